@@ -1,0 +1,50 @@
+cmake_minimum_required(VERSION 3.25)
+project(kinematic_calibration LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release)
+endif()
+set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
+
+find_package(Ceres 2.1 REQUIRED)
+find_package(Eigen3 3.3 REQUIRED NO_MODULE)
+find_package(nlohmann_json 3 REQUIRED)
+find_package(gflags REQUIRED)
+
+# Where the shared reference data (../shared/external) lives; tests that use it
+# are skipped with a message when it is absent.
+set(CALIB_SHARED_DIR "${CMAKE_SOURCE_DIR}/../shared" CACHE PATH "Shared reference folder")
+
+add_library(calib_core OBJECT
+  models/robot_model.cc
+  models/kinematic_path.cc
+  problems/problem_builder.cc
+  problems/skin_touch_builder.cc
+  problems/losses.cc
+  datasets/csv.cc
+  datasets/skin_touch_dataset.cc
+  datasets/self_touch_simulator.cc
+  calib/json_util.cc
+  calib/robot_io.cc
+  calib/parameters.cc
+  calib/job.cc
+  calib/solve.cc
+  calib/metrics.cc
+  calib/output.cc
+  calib/seed_tables.cc
+)
+target_include_directories(calib_core PUBLIC ${CMAKE_SOURCE_DIR})
+target_link_libraries(calib_core PUBLIC Ceres::ceres Eigen3::Eigen nlohmann_json::nlohmann_json)
+target_compile_options(calib_core PRIVATE -Wall -Wextra)
+
+add_executable(calib calib/main.cc)
+target_link_libraries(calib PRIVATE calib_core gflags)
+
+include(CTest)
+if(BUILD_TESTING)
+  add_subdirectory(tests)
+endif()
+add_subdirectory(bench)

@@ -1,0 +1,149 @@
+#include "calib/job.h"
+
+#include "calib/json_util.h"
+#include "calib/robot_io.h"
+
+namespace calib {
+namespace {
+
+std::vector<std::pair<int, int>> Match(JsonObject& obj, const std::string& key,
+                                       const RobotModel& model, const std::string& pattern) {
+  auto matches = MatchParameters(model, pattern);
+  if (matches.empty()) {
+    obj.Fail(key, "'" + pattern + "' matches no parameter of robot '" + model.name +
+                      "' (names are <joint>.<a|d|alpha|offset>)");
+  }
+  return matches;
+}
+
+LossOptions ReadLoss(JsonObject obj) {
+  LossOptions loss;
+  loss.type = obj.Choice("type", "none", {"none", "huber", "cauchy", "soft_l1", "sum_of_norms"});
+  loss.scale = obj.Number("scale", loss.type == "sum_of_norms" ? 1e-3 : 1.0);
+  std::string error;
+  if (!loss.IsValid(&error)) obj.Fail("scale", error);
+  obj.Finish();
+  return loss;
+}
+
+SolverOptions ReadSolver(JsonObject obj) {
+  SolverOptions s;
+  s.linear_solver = obj.Choice("linear_solver", s.linear_solver,
+                               {"dense_qr", "dense_normal_cholesky", "sparse_normal_cholesky",
+                                "dense_schur", "sparse_schur", "iterative_schur", "cgnr"});
+  s.trust_region_strategy = obj.Choice("trust_region_strategy", s.trust_region_strategy,
+                                       {"levenberg_marquardt", "dogleg"});
+  s.max_iterations = obj.Int("max_iterations", s.max_iterations, 1);
+  s.function_tolerance = obj.Number("function_tolerance", s.function_tolerance);
+  s.gradient_tolerance = obj.Number("gradient_tolerance", s.gradient_tolerance);
+  s.parameter_tolerance = obj.Number("parameter_tolerance", s.parameter_tolerance);
+  s.num_threads = obj.Int("num_threads", s.num_threads, 1);
+  if (obj.Has("loss")) s.loss = ReadLoss(obj.Object("loss"));
+  std::string error;
+  if (!s.IsValid(&error)) obj.Fail("solver", error);
+  obj.Finish();
+  return s;
+}
+
+void ReadParameters(JsonObject obj, Job* job) {
+  const RobotModel& model = job->nominal;
+  ParameterSet& set = job->parameters;
+  job->free_patterns = obj.Strings("free");
+  for (const std::string& p : job->free_patterns) {
+    for (auto [j, c] : Match(obj, "free", model, p)) set.free[j][c] = true;
+  }
+  if (obj.Has("fixed")) {
+    for (const std::string& p : obj.Strings("fixed")) {
+      for (auto [j, c] : Match(obj, "fixed", model, p)) set.free[j][c] = false;
+    }
+  }
+  if (obj.Has("bounds")) {
+    JsonObject bounds = obj.Object("bounds");
+    for (const std::string& p : bounds.Keys()) {
+      const std::vector<double> lu = bounds.Numbers(p, 2);
+      if (!(lu[0] < lu[1])) bounds.Fail(p, "expected [lower, upper] with lower < upper");
+      for (auto [j, c] : Match(bounds, p, model, p)) {
+        const double x = model.joints[j].dh[c];
+        if (x < lu[0] || x > lu[1]) {
+          bounds.Fail(p, "nominal value " + std::to_string(x) + " of " +
+                             ParameterSet::Name(model, j, c) + " is outside the bounds");
+        }
+        set.lower[j][c] = lu[0];
+        set.upper[j][c] = lu[1];
+      }
+    }
+    bounds.Finish();
+  }
+  if (obj.Has("priors")) {
+    JsonObject priors = obj.Object("priors");
+    for (const std::string& p : priors.Keys()) {
+      JsonObject prior = priors.Object(p);
+      const double sigma = prior.Number("sigma");
+      if (!(sigma > 0)) prior.Fail("sigma", "must be positive");
+      const bool has_mean = prior.Has("mean");
+      const double mean = has_mean ? prior.Number("mean") : 0.0;
+      prior.Finish();
+      for (auto [j, c] : Match(priors, p, model, p)) {
+        set.prior[j][c] = {true, has_mean ? mean : model.joints[j].dh[c], sigma};
+      }
+    }
+    priors.Finish();
+  }
+  obj.Finish();
+  if (set.NumFree() == 0) obj.Fail("free", "no parameter is free: nothing to calibrate");
+}
+
+}  // namespace
+
+bool SolverOptions::IsValid(std::string* error) const {
+  if (!(function_tolerance >= 0) || !(gradient_tolerance >= 0) || !(parameter_tolerance >= 0)) {
+    *error = "tolerances must be >= 0";
+    return false;
+  }
+  return loss.IsValid(error);
+}
+
+Job LoadJob(const std::filesystem::path& file) {
+  const nlohmann::json json = ReadJsonFile(file);
+  JsonObject top(json, file.string(), "");
+  const std::filesystem::path dir = file.parent_path();
+  Job job;
+  job.file = file;
+  job.name = top.String("name", file.stem().string());
+  job.description = top.String("description", "");
+  job.robot_file = dir / top.String("robot");
+  job.nominal = LoadRobotModel(job.robot_file);
+  job.parameters = ParameterSet(job.nominal);
+  if (top.Has("solver")) job.solver = ReadSolver(top.Object("solver"));
+  std::vector<JsonObject> datasets = top.Objects("datasets");
+  if (datasets.empty()) top.Fail("datasets", "a job needs at least one dataset");
+  for (JsonObject& d : datasets) {
+    DatasetSpec spec;
+    spec.kind = d.String("kind");
+    spec.path = dir / d.String("path");
+    spec.name = d.String("name", spec.path.parent_path().filename().string());
+    spec.sigma_m = d.Number("sigma_m", -1);
+    if (d.Has("sigma_m") && !(spec.sigma_m > 0)) d.Fail("sigma_m", "must be positive [m]");
+    spec.loss = d.Has("loss") ? ReadLoss(d.Object("loss")) : job.solver.loss;
+    d.Finish();
+    for (const DatasetSpec& other : job.datasets) {
+      if (other.name == spec.name) d.Fail("name", "two datasets are named '" + spec.name + "'");
+    }
+    job.datasets.push_back(spec);
+  }
+  ReadParameters(top.Object("parameters"), &job);
+  if (top.Has("perturbation")) {
+    JsonObject p = top.Object("perturbation");
+    job.perturbation.fraction = p.Number("fraction", 0.0);
+    if (job.perturbation.fraction < 0 || job.perturbation.fraction >= 1) {
+      p.Fail("fraction", "expected a fraction in [0, 1), e.g. 0.1 for 10 %");
+    }
+    job.perturbation.trials = p.Int("trials", 1, 1);
+    job.perturbation.seed = static_cast<uint64_t>(p.Int("seed", 1, 0));
+    p.Finish();
+  }
+  top.Finish();
+  return job;
+}
+
+}  // namespace calib

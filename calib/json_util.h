@@ -1,0 +1,69 @@
+// Strict reading of user JSON files: every error names the file and the field
+// ("job.json: solver.max_iterations: expected an integer >= 1, got -3"), and
+// keys that nobody asked for are errors, not no-ops.
+#pragma once
+
+#include <filesystem>
+#include <set>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+namespace calib {
+
+// Bad user input: caught in main, printed, non-zero exit.
+class InputError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+// Parses a file; syntax errors carry the file name and line/column.
+nlohmann::json ReadJsonFile(const std::filesystem::path& file);
+
+// A view of one JSON object that records which keys were read.
+class JsonObject {
+ public:
+  JsonObject(const nlohmann::json& value, std::string file, std::string path);
+
+  bool Has(const std::string& key);
+  const nlohmann::json& Raw(const std::string& key);  // required key
+  double Number(const std::string& key);
+  double Number(const std::string& key, double fallback);
+  int Int(const std::string& key, int fallback, int min_value);
+  int Int(const std::string& key, int min_value);
+  bool Bool(const std::string& key, bool fallback);
+  std::string String(const std::string& key);
+  std::string String(const std::string& key, const std::string& fallback);
+  // One of `choices`.
+  std::string Choice(const std::string& key,
+                     const std::string& fallback,
+                     const std::vector<std::string>& choices);
+  std::vector<double> Numbers(const std::string& key, int size);  // size -1: any
+  std::vector<std::string> Strings(const std::string& key);
+  JsonObject Object(const std::string& key);
+  std::vector<JsonObject> Objects(const std::string& key);
+  // Errors on any key that was not read.
+  void Finish() const;
+
+  [[noreturn]] void Fail(const std::string& key, const std::string& message) const;
+  std::string Where(const std::string& key) const;
+  const std::string& file() const { return file_; }
+  const nlohmann::json& value() const { return value_; }
+  std::vector<std::string> Keys() const;
+
+ private:
+  const nlohmann::json& value_;
+  std::string file_;
+  std::string path_;
+  std::set<std::string> read_;
+};
+
+// A number from JSON that must be finite; the description goes into errors.
+std::string Describe(const nlohmann::json& value);
+
+// Writes `text` to `file` via a temporary and a rename.
+void WriteTextFile(const std::filesystem::path& file, const std::string& text);
+
+}  // namespace calib

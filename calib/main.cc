@@ -1,0 +1,248 @@
+// The `calib` command line: run calibration jobs, simulate datasets, print the
+// seed's tables. Flags live here only; the library never reads FLAGS_.
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <iostream>
+#include <map>
+#include <string>
+#include <vector>
+
+#include <gflags/gflags.h>
+#include <glog/logging.h>
+
+#include "calib/job.h"
+#include "calib/json_util.h"
+#include "calib/output.h"
+#include "calib/robot_io.h"
+#include "calib/seed_tables.h"
+#include "calib/solve.h"
+#include "datasets/self_touch_simulator.h"
+
+DEFINE_string(out, "", "Output folder; written complete or not at all (replaces an older one).");
+DEFINE_bool(quiet, false, "No progress on stderr.");
+// simulate
+DEFINE_string(scenario, "self_touch", "Simulation scenario: self_touch (seed 000).");
+DEFINE_string(robot, "models/robots/icub_v1.json", "Nominal robot model file.");
+DEFINE_int32(samples, 300, "Successful self-touches kept for calibration.");
+DEFINE_int32(held_out, 200, "Further self-touches kept for held-out evaluation.");
+DEFINE_uint64(seed, 1, "Random seed of the simulation (truth, touches, noise).");
+DEFINE_double(length_perturbation_m, 0.002, "Truth: each a, d moved by U[-x, x] [m].");
+DEFINE_double(angle_perturbation_deg, 1.0, "Truth: each alpha, offset moved by U[-x, x] [deg].");
+DEFINE_double(encoder_sigma_deg, 0.1, "Gaussian encoder noise on recorded joint angles [deg].");
+DEFINE_double(activation_radius_m, 0.008, "Taxels within this distance of the contact fire [m].");
+DEFINE_double(contact_offset_m, 0.004, "Contact point: a taxel plus a uniform offset in a disc of this radius [m].");
+DEFINE_string(touched_link, "l_wrist_prosup", "Joint whose frame carries the touched skin.");
+DEFINE_string(touching_frame, "r_index_tip", "Frame that touches (fingertip).");
+
+namespace {
+
+struct Command {
+  const char* usage;
+  const char* summary;
+  std::vector<const char*> flags;
+  int (*run)(const std::vector<std::string>& args);
+};
+
+void PrintFlags(const std::vector<const char*>& flags) {
+  for (const char* name : flags) {
+    gflags::CommandLineFlagInfo info;
+    if (!gflags::GetCommandLineFlagInfo(name, &info)) continue;
+    std::printf("  --%-24s %s (default: %s)\n", name, info.description.c_str(),
+                info.default_value.empty() ? "\"\"" : info.default_value.c_str());
+  }
+}
+
+void Progress(int done, int wanted) { std::fprintf(stderr, "  %d/%d self-touches\n", done, wanted); }
+
+int RunJob(const std::vector<std::string>& args) {
+  if (args.size() != 1 || FLAGS_out.empty()) {
+    std::fprintf(stderr, "usage: calib run JOB.json --out DIR [--quiet]\n");
+    return 2;
+  }
+  const calib::Job job = calib::LoadJob(args[0]);
+  if (!FLAGS_quiet) {
+    std::fprintf(stderr, "job '%s': robot %s, %d free parameters, %d start(s)\n", job.name.c_str(),
+                 job.nominal.name.c_str(), job.parameters.NumFree(), job.perturbation.trials);
+  }
+  const calib::Calibration calibration(job, !FLAGS_quiet);
+  const calib::RunResult result = calibration.Run();
+  if (result.best < 0) {
+    std::fprintf(stderr, "error: %s: no start converged (", args[0].c_str());
+    for (const auto& t : result.trials) std::fprintf(stderr, " %s: %s;", t.termination.c_str(), t.message.c_str());
+    std::fprintf(stderr, " ); raise solver.max_iterations or check the data. Nothing written.\n");
+    return 1;
+  }
+  calib::WriteRunOutputs(calibration, result, FLAGS_out);
+  const calib::TrialResult& best = result.trials[result.best];
+  std::printf("%s: mean error %.5f m -> %.5f m over %d samples", job.name.c_str(), best.before.all.mean_m,
+              best.after.all.mean_m, best.after.all.count);
+  if (best.after.has_held_out) {
+    std::printf("; held-out vs truth %.5f m -> %.5f m", best.before.held_out.mean_m, best.after.held_out.mean_m);
+  }
+  std::printf(" (best of %zu starts, %d iterations, %.3f s)\nwrote %s/{result.json,robot.json,report.md}\n",
+              result.trials.size(), best.iterations, best.time_s, FLAGS_out.c_str());
+  return 0;
+}
+
+int Simulate(const std::vector<std::string>& args) {
+  if (!args.empty() || FLAGS_out.empty()) {
+    std::fprintf(stderr, "usage: calib simulate --out DIR [--robot FILE] [options]\n");
+    return 2;
+  }
+  if (FLAGS_scenario != "self_touch") {
+    throw calib::InputError("--scenario: unknown scenario '" + FLAGS_scenario + "' (known: self_touch)");
+  }
+  const calib::RobotModel nominal = calib::LoadRobotModel(FLAGS_robot);
+  calib::SelfTouchOptions o;
+  o.num_samples = FLAGS_samples;
+  o.num_held_out = FLAGS_held_out;
+  o.seed = FLAGS_seed;
+  o.length_perturbation_m = FLAGS_length_perturbation_m;
+  o.angle_perturbation_rad = FLAGS_angle_perturbation_deg * M_PI / 180;
+  o.encoder_sigma_rad = FLAGS_encoder_sigma_deg * M_PI / 180;
+  o.activation_radius_m = FLAGS_activation_radius_m;
+  o.contact_offset_m = FLAGS_contact_offset_m;
+  o.touched_link = FLAGS_touched_link;
+  o.touching_frame = FLAGS_touching_frame;
+  std::string error;
+  if (!o.IsValid(nominal, &error)) throw calib::InputError("simulate: " + error);
+  if (!FLAGS_quiet) std::fprintf(stderr, "simulating %d + %d self-touches on a perturbed %s\n",
+                                 o.num_samples, o.num_held_out, nominal.name.c_str());
+  const calib::SelfTouchSimulation sim = calib::SimulateSelfTouch(nominal, o, FLAGS_quiet ? nullptr : Progress);
+  const double rate = sim.attempts ? static_cast<double>(sim.successes) / sim.attempts : 0.0;
+  if (static_cast<int>(sim.samples.size()) < o.num_samples || static_cast<int>(sim.held_out.size()) < o.num_held_out) {
+    std::fprintf(stderr, "error: only %d of %d self-touches succeeded in %d attempts; nothing written\n",
+                 sim.successes, o.num_samples + o.num_held_out, sim.attempts);
+    return 1;
+  }
+  namespace fs = std::filesystem;
+  const fs::path out = FLAGS_out;
+  const fs::path robot_abs = fs::absolute(FLAGS_robot);
+  calib::WriteFolderAtomically(out, [&](const fs::path& dir) {
+    calib::SaveRobotModel(sim.truth, dir / "truth.json");
+    const std::string comment = "joint angles in rad; taxels: activated taxel ids of robot " + nominal.name;
+    calib::WriteSkinTouchSamples(dir / "samples.csv", nominal, sim.samples, comment + " (measured)");
+    calib::WriteSkinTouchSamples(dir / "held_out.csv", nominal, sim.held_out, comment + " (true angles)");
+    const fs::path out_abs = fs::absolute(out);
+    nlohmann::json meta = {
+        {"kind", "skin_touch"},
+        {"description", "Simulated self-touch of " + nominal.name + " (seed 000 protocol)"},
+        {"robot", fs::relative(robot_abs, out_abs).string()},
+        {"touched_link", o.touched_link},
+        {"touching_frame", o.touching_frame},
+        {"samples", "samples.csv"},
+        {"held_out", "held_out.csv"},
+        {"truth", "truth.json"},
+        {"position_sigma_m", sim.position_sigma_m},
+        {"simulation",
+         {{"seed", o.seed},
+          {"truth_perturbation", {{"length_m", o.length_perturbation_m}, {"angle_rad", o.angle_perturbation_rad}}},
+          {"noise", {{"encoder_sigma_rad", o.encoder_sigma_rad},
+                     {"activation_radius_m", o.activation_radius_m},
+                     {"contact_offset_m", o.contact_offset_m}}},
+          {"fixed_variables", o.fixed_variables},
+          {"limit_margin_rad", o.limit_margin_rad},
+          {"max_normal_angle_rad", o.max_normal_angle_rad},
+          {"attempts", sim.attempts},
+          {"successes", sim.successes},
+          {"success_rate", rate}}}};
+    calib::WriteTextFile(dir / "dataset.json", meta.dump(1) + "\n");
+  });
+  std::printf("%d self-touches in %d attempts (success rate %.1f %%); position sigma %.4f m; wrote %s\n",
+              sim.successes, sim.attempts, 100 * rate, sim.position_sigma_m, out.c_str());
+  return 0;
+}
+
+int Tables(const std::vector<std::string>& args) {
+  if (args.empty()) {
+    std::fprintf(stderr, "usage: calib tables RUN_DIR...\n");
+    return 2;
+  }
+  std::vector<std::filesystem::path> dirs(args.begin(), args.end());
+  std::printf("%s", calib::SeedTables(dirs).c_str());
+  return 0;
+}
+
+const std::map<std::string, Command>& Commands() {
+  static const std::map<std::string, Command> commands = {
+      {"run", {"calib run JOB.json --out DIR [--quiet]",
+               "Run a calibration job: load the robot and datasets, solve from every start, write "
+               "DIR/result.json, DIR/robot.json and DIR/report.md. Exits non-zero, writing nothing, "
+               "on bad input or when no start converges.",
+               {"out", "quiet"}, RunJob}},
+      {"simulate", {"calib simulate --out DIR [--robot FILE] [options]",
+                    "Simulate a self-touch dataset (seed 000): a true robot perturbed from the nominal "
+                    "one, the self-touch solver, noisy encoders and activated-taxel positions. Writes "
+                    "DIR/dataset.json, samples.csv, held_out.csv and truth.json.",
+                    {"out", "quiet", "scenario", "robot", "samples", "held_out", "seed",
+                     "length_perturbation_m", "angle_perturbation_deg", "encoder_sigma_deg",
+                     "activation_radius_m", "contact_offset_m", "touched_link", "touching_frame"},
+                    Simulate}},
+      {"tables", {"calib tables RUN_DIR...",
+                  "Print the seed's Table II (end-effector error before/after, mean ± std over "
+                  "starts, plus held-out and parameter error against the simulated truth) and "
+                  "Table I (DH parameters, reversed links negated) from run folders.",
+                  {}, Tables}},
+  };
+  return commands;
+}
+
+void PrintUsage() {
+  std::printf("calib: kinematic calibration engine (Ceres)\n\nusage: calib <command> [args] [flags]\n\n");
+  for (const auto& [name, c] : Commands()) std::printf("  %-10s %s\n", name.c_str(), c.usage);
+  std::printf("\n`calib <command> --help` documents the command and its flags.\n");
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  google::InitGoogleLogging(argv[0]);
+  FLAGS_logtostderr = true;
+  if (argc < 2 || !std::strcmp(argv[1], "--help") || !std::strcmp(argv[1], "-h") ||
+      !std::strcmp(argv[1], "help")) {
+    PrintUsage();
+    return argc < 2 ? 2 : 0;
+  }
+  const std::string name = argv[1];
+  auto it = Commands().find(name);
+  if (it == Commands().end()) {
+    std::fprintf(stderr, "calib: unknown command '%s'\n\n", name.c_str());
+    PrintUsage();
+    return 2;
+  }
+  const Command& command = it->second;
+  for (int i = 2; i < argc; ++i) {
+    if (!std::strcmp(argv[i], "--help") || !std::strcmp(argv[i], "-h")) {
+      std::printf("usage: %s\n\n%s\n\nflags:\n", command.usage, command.summary);
+      PrintFlags(command.flags);
+      return 0;
+    }
+  }
+  // Flags of other commands are rejected rather than silently ignored.
+  for (int i = 2; i < argc; ++i) {
+    if (std::strncmp(argv[i], "--", 2) != 0) continue;
+    std::string flag = argv[i] + 2;
+    flag = flag.substr(0, flag.find('='));
+    bool known = false;
+    for (const char* f : command.flags) known |= flag == f || flag == std::string("no") + f;
+    if (!known) {
+      std::fprintf(stderr, "calib %s: unknown flag --%s (see calib %s --help)\n", name.c_str(), flag.c_str(),
+                   name.c_str());
+      return 2;
+    }
+  }
+  int sub_argc = argc - 1;
+  char** sub_argv = argv + 1;
+  gflags::ParseCommandLineFlags(&sub_argc, &sub_argv, true);
+  std::vector<std::string> args(sub_argv + 1, sub_argv + sub_argc);
+  try {
+    return command.run(args);
+  } catch (const calib::InputError& e) {
+    std::fprintf(stderr, "error: %s\n", e.what());
+    return 1;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "error: %s\n", e.what());
+    return 1;
+  }
+}

@@ -1,0 +1,27 @@
+// The files a run leaves in its output folder: result.json (numbers for
+// programs), robot.json (the calibrated model) and report.md (for a person).
+// Written into a temporary sibling folder that replaces DIR only when complete.
+#pragma once
+
+#include <filesystem>
+#include <functional>
+
+#include <nlohmann/json.hpp>
+
+#include "calib/solve.h"
+
+namespace calib {
+
+nlohmann::json ResultJson(const Calibration& calibration, const RunResult& result);
+std::string ReportMarkdown(const Calibration& calibration, const RunResult& result);
+void WriteRunOutputs(const Calibration& calibration,
+                     const RunResult& result,
+                     const std::filesystem::path& out_dir);
+
+// Makes DIR.partial-XXXX next to `out_dir`, lets `write` fill it, then moves it
+// to `out_dir` (replacing an older one). On any exception the partial folder is
+// removed and the exception goes on.
+void WriteFolderAtomically(const std::filesystem::path& out_dir,
+                           const std::function<void(const std::filesystem::path&)>& write);
+
+}  // namespace calib

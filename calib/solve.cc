@@ -1,0 +1,204 @@
+#include "calib/solve.h"
+
+#include <algorithm>
+#include <cctype>
+#include <cmath>
+#include <cstdio>
+
+#include <ceres/ceres.h>
+
+#include "calib/json_util.h"
+
+namespace calib {
+namespace {
+
+// Per-iteration progress on stderr.
+class ProgressPrinter : public ceres::IterationCallback {
+ public:
+  ProgressPrinter(int trial, int trials) : trial_(trial), trials_(trials) {}
+  ceres::CallbackReturnType operator()(const ceres::IterationSummary& s) override {
+    std::fprintf(stderr, "  [start %d/%d] iter %3d  cost %.6e  |dcost| %.2e  |grad| %.2e  |step| %.2e  tr %.1e\n",
+                 trial_ + 1, trials_, s.iteration, s.cost, s.cost_change, s.gradient_max_norm,
+                 s.step_norm, s.trust_region_radius);
+    return ceres::SOLVER_CONTINUE;
+  }
+
+ private:
+  int trial_, trials_;
+};
+
+std::string Upper(std::string s) {
+  for (char& c : s) c = static_cast<char>(std::toupper(static_cast<unsigned char>(c)));
+  return s;
+}
+
+ceres::Solver::Options MakeSolverOptions(const SolverOptions& s) {
+  ceres::Solver::Options o;
+  CHECK(ceres::StringToLinearSolverType(Upper(s.linear_solver), &o.linear_solver_type));
+  CHECK(ceres::StringToTrustRegionStrategyType(Upper(s.trust_region_strategy),
+                                               &o.trust_region_strategy_type));
+  o.max_num_iterations = s.max_iterations;
+  o.function_tolerance = s.function_tolerance;
+  o.gradient_tolerance = s.gradient_tolerance;
+  o.parameter_tolerance = s.parameter_tolerance;
+  o.num_threads = s.num_threads;
+  o.logging_type = ceres::SILENT;
+  return o;
+}
+
+void ParameterErrors(const RobotModel& model, const RobotModel& truth, const ParameterSet& set,
+                     const std::vector<std::array<bool, kDhSize>>& observed, Metrics* m) {
+  double len = 0, ang = 0;
+  int nl = 0, na = 0;
+  for (size_t j = 0; j < model.joints.size(); ++j) {
+    for (int c = 0; c < kDhSize; ++c) {
+      if (!set.free[j][c] || !observed[j][c]) continue;
+      const double e = model.joints[j].dh[c] - truth.joints[j].dh[c];
+      if (ParameterSet::IsLength(c)) {
+        len += e * e;
+        ++nl;
+      } else {
+        ang += e * e;
+        ++na;
+      }
+    }
+  }
+  m->has_truth = true;
+  m->length_error_rms_m = nl ? std::sqrt(len / nl) : 0;
+  m->angle_error_rms_rad = na ? std::sqrt(ang / na) : 0;
+}
+
+std::vector<std::array<double, kDhSize>> Values(const RobotModel& model) {
+  std::vector<std::array<double, kDhSize>> v;
+  for (const Joint& j : model.joints) v.push_back(j.dh);
+  return v;
+}
+
+}  // namespace
+
+Calibration::Calibration(const Job& job, bool verbose) : job_(job), verbose_(verbose) {
+  for (const DatasetSpec& spec : job_.datasets) {
+    if (verbose_) std::fprintf(stderr, "loading dataset '%s' (%s)\n", spec.name.c_str(), spec.path.c_str());
+    builders_.push_back(MakeBuilder(spec, job_.nominal));
+    if (verbose_) {
+      std::fprintf(stderr, "  %d samples, sigma %.4g m\n", builders_.back()->num_samples(),
+                   builders_.back()->sigma_m());
+    }
+  }
+}
+
+const RobotModel* Calibration::truth() const {
+  for (const auto& b : builders_) {
+    if (b->truth()) return b->truth();
+  }
+  return nullptr;
+}
+
+RobotModel Calibration::WithValues(const std::vector<std::array<double, kDhSize>>& values) const {
+  RobotModel model = job_.nominal;
+  for (size_t j = 0; j < model.joints.size(); ++j) model.joints[j].dh = values[j];
+  return model;
+}
+
+Metrics Calibration::Evaluate(const RobotModel& model,
+                              const std::vector<std::array<bool, kDhSize>>& observed) const {
+  Metrics m;
+  std::vector<double> all, held_out;
+  for (const auto& b : builders_) {
+    const std::vector<double> e = b->SampleErrors(model);
+    all.insert(all.end(), e.begin(), e.end());
+    m.per_dataset.push_back(ComputeStats(e));
+    const std::vector<double> h = b->HeldOutErrors(model);
+    held_out.insert(held_out.end(), h.begin(), h.end());
+  }
+  m.all = ComputeStats(all);
+  m.has_held_out = !held_out.empty();
+  m.held_out = ComputeStats(held_out);
+  if (truth()) ParameterErrors(model, *truth(), job_.parameters, observed, &m);
+  return m;
+}
+
+TrialResult Calibration::RunTrial(int trial, const std::vector<std::array<bool, kDhSize>>& observed) const {
+  const ParameterSet& set = job_.parameters;
+  RobotModel model = job_.nominal;
+  if (job_.perturbation.fraction > 0) {
+    std::mt19937_64 rng(job_.perturbation.seed * 1000003ULL + static_cast<uint64_t>(trial));
+    PerturbFree(set, observed, job_.perturbation.fraction, &rng, &model);
+  }
+  for (size_t j = 0; j < model.joints.size(); ++j) {
+    for (int c = 0; c < kDhSize; ++c) {
+      double& x = model.joints[j].dh[c];
+      x = std::clamp(x, set.lower[j][c], set.upper[j][c]);
+    }
+  }
+  TrialResult r;
+  r.initial = Values(model);
+  r.before = Evaluate(model, observed);
+
+  ceres::Problem problem;
+  for (const auto& b : builders_) b->AddResidualBlocks(&model, &problem);
+  set.Apply(&model, &problem);
+  ceres::Solver::Options options = MakeSolverOptions(job_.solver);
+  ProgressPrinter printer(trial, job_.perturbation.trials);
+  if (verbose_) {
+    options.callbacks.push_back(&printer);
+    options.update_state_every_iteration = false;
+  }
+  ceres::Solver::Summary summary;
+  ceres::Solve(options, &problem, &summary);
+
+  r.final = Values(model);
+  r.after = Evaluate(model, observed);
+  r.initial_cost = summary.initial_cost;
+  r.final_cost = summary.final_cost;
+  r.iterations = static_cast<int>(summary.iterations.size()) - 1;
+  r.converged = summary.termination_type == ceres::CONVERGENCE;
+  r.termination = ceres::TerminationTypeToString(summary.termination_type);
+  r.message = summary.message;
+  r.time_s = summary.total_time_in_seconds;
+  if (verbose_) {
+    std::fprintf(stderr, "  [start %d/%d] %s after %d iterations (%.3f s): %s\n", trial + 1,
+                 job_.perturbation.trials, r.termination.c_str(), r.iterations, r.time_s,
+                 r.message.c_str());
+  }
+  return r;
+}
+
+RunResult Calibration::Run() const {
+  RunResult result;
+  // Which blocks the residuals read: build the problem once on a scratch copy.
+  {
+    RobotModel scratch = job_.nominal;
+    ceres::Problem problem;
+    for (const auto& b : builders_) b->AddResidualBlocks(&scratch, &problem);
+    result.num_residuals = problem.NumResiduals();
+    result.observed.assign(scratch.joints.size(), {false, false, false, false});
+    for (size_t j = 0; j < scratch.joints.size(); ++j) {
+      if (problem.HasParameterBlock(scratch.joints[j].dh.data())) result.observed[j].fill(true);
+    }
+  }
+  std::vector<std::string> unobserved;
+  for (size_t j = 0; j < job_.nominal.joints.size(); ++j) {
+    for (int c = 0; c < kDhSize; ++c) {
+      if (job_.parameters.free[j][c] && !result.observed[j][c]) {
+        unobserved.push_back(ParameterSet::Name(job_.nominal, static_cast<int>(j), c));
+      }
+    }
+  }
+  if (!unobserved.empty()) {
+    std::fprintf(stderr, "warning: %zu free parameters are read by no dataset and keep their nominal values:",
+                 unobserved.size());
+    for (const std::string& n : unobserved) std::fprintf(stderr, " %s", n.c_str());
+    std::fprintf(stderr, "\n");
+  }
+  for (int t = 0; t < job_.perturbation.trials; ++t) {
+    result.trials.push_back(RunTrial(t, result.observed));
+    const TrialResult& r = result.trials.back();
+    if (r.converged && (result.best < 0 || r.final_cost < result.trials[result.best].final_cost)) {
+      result.best = t;
+    }
+  }
+  return result;
+}
+
+}  // namespace calib

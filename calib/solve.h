@@ -1,0 +1,65 @@
+// Problem -> Solve -> Result: builds one ceres::Problem from a job's datasets,
+// solves it from one or more starts, and evaluates every start before and
+// after against the data and, for simulated data, against the true robot.
+#pragma once
+
+#include <memory>
+#include <string>
+#include <vector>
+
+#include "calib/job.h"
+#include "calib/metrics.h"
+#include "problems/problem_builder.h"
+
+namespace calib {
+
+struct Metrics {
+  ErrorStats all;                      // every sample of every dataset
+  std::vector<ErrorStats> per_dataset; // job.datasets order
+  bool has_held_out = false;
+  ErrorStats held_out;                 // model vs truth on held-out configurations
+  bool has_truth = false;
+  double length_error_rms_m = 0;       // free, observed lengths vs truth
+  double angle_error_rms_rad = 0;      // free, observed angles vs truth
+};
+
+struct TrialResult {
+  std::vector<std::array<double, kDhSize>> initial, final;  // per joint
+  Metrics before, after;
+  double initial_cost = 0, final_cost = 0;
+  int iterations = 0;
+  bool converged = false;
+  std::string termination;  // Ceres termination type
+  std::string message;
+  double time_s = 0;
+};
+
+struct RunResult {
+  std::vector<TrialResult> trials;
+  int best = -1;            // lowest final cost among converged trials
+  int num_residuals = 0;
+  std::vector<std::array<bool, kDhSize>> observed;  // value read by a residual
+};
+
+class Calibration {
+ public:
+  // Loads every dataset through its registered builder.
+  Calibration(const Job& job, bool verbose);
+  const Job& job() const { return job_; }
+  const std::vector<std::unique_ptr<ProblemBuilder>>& builders() const { return builders_; }
+  // The first dataset's simulated truth, or nullptr.
+  const RobotModel* truth() const;
+
+  RunResult Run() const;
+  Metrics Evaluate(const RobotModel& model, const std::vector<std::array<bool, kDhSize>>& observed) const;
+  // Copy of the nominal model carrying a trial's values.
+  RobotModel WithValues(const std::vector<std::array<double, kDhSize>>& values) const;
+
+ private:
+  TrialResult RunTrial(int trial, const std::vector<std::array<bool, kDhSize>>& observed) const;
+  Job job_;
+  bool verbose_;
+  std::vector<std::unique_ptr<ProblemBuilder>> builders_;
+};
+
+}  // namespace calib

@@ -1,0 +1,154 @@
+#include "models/robot_model.h"
+
+#include <cmath>
+#include <set>
+
+namespace calib {
+namespace {
+
+template <typename Item>
+int IndexByName(const std::vector<Item>& items, const std::string& name) {
+  for (size_t i = 0; i < items.size(); ++i) {
+    if (items[i].name == name) return static_cast<int>(i);
+  }
+  return -1;
+}
+
+template <typename Item>
+bool UniqueNames(const std::vector<Item>& items, const char* what, std::string* error) {
+  std::set<std::string> seen;
+  for (const Item& item : items) {
+    if (item.name.empty()) {
+      *error = std::string(what) + " with an empty name";
+      return false;
+    }
+    if (!seen.insert(item.name).second) {
+      *error = std::string("duplicate ") + what + " name '" + item.name + "'";
+      return false;
+    }
+  }
+  return true;
+}
+
+}  // namespace
+
+int RobotModel::JointIndex(const std::string& n) const { return IndexByName(joints, n); }
+int RobotModel::ChainIndex(const std::string& n) const { return IndexByName(chains, n); }
+int RobotModel::FrameIndex(const std::string& n) const { return IndexByName(frames, n); }
+int RobotModel::VariableIndex(const std::string& n) const { return IndexByName(variables, n); }
+int RobotModel::PatchIndex(const std::string& n) const { return IndexByName(skin, n); }
+
+bool RobotModel::FindTaxel(int id, int* patch, int* taxel) const {
+  for (size_t p = 0; p < skin.size(); ++p) {
+    for (size_t t = 0; t < skin[p].taxels.size(); ++t) {
+      if (skin[p].taxels[t].id == id) {
+        *patch = static_cast<int>(p);
+        *taxel = static_cast<int>(t);
+        return true;
+      }
+    }
+  }
+  return false;
+}
+
+Attachment RobotModel::JointAttachment(int joint) const {
+  Attachment a;
+  for (size_t c = 0; c < chains.size(); ++c) {
+    for (size_t k = 0; k < chains[c].joints.size(); ++k) {
+      if (chains[c].joints[k] == joint) {
+        a.chain = static_cast<int>(c);
+        a.num_links = static_cast<int>(k) + 1;
+        return a;
+      }
+    }
+  }
+  return a;  // Finalize() guarantees every joint is in a chain.
+}
+
+bool RobotModel::FrameAttachment(const std::string& frame, Attachment* out) const {
+  if (frame == "root") {
+    *out = Attachment();
+    return true;
+  }
+  const int f = FrameIndex(frame);
+  if (f < 0) return false;
+  *out = frames[f].parent_joint < 0 ? Attachment() : JointAttachment(frames[f].parent_joint);
+  out->T_link_point = frames[f].T_parent_frame;
+  return true;
+}
+
+bool RobotModel::Finalize(std::string* error) {
+  if (!UniqueNames(joints, "joint", error) || !UniqueNames(chains, "chain", error) ||
+      !UniqueNames(frames, "frame", error) || !UniqueNames(skin, "skin patch", error)) {
+    return false;
+  }
+  variables.clear();
+  joint_variable.assign(joints.size(), -1);
+  for (size_t j = 0; j < joints.size(); ++j) {
+    const Joint& joint = joints[j];
+    if (!(joint.lower < joint.upper)) {
+      *error = "joint '" + joint.name + "': limits must satisfy lower < upper";
+      return false;
+    }
+    int v = VariableIndex(joint.variable);
+    if (v < 0) {
+      variables.push_back({joint.variable, joint.lower, joint.upper});
+      v = static_cast<int>(variables.size()) - 1;
+    } else if (variables[v].lower != joint.lower || variables[v].upper != joint.upper) {
+      *error = "joint '" + joint.name + "': limits differ from another joint driven by variable '" +
+               joint.variable + "'";
+      return false;
+    }
+    joint_variable[j] = v;
+  }
+  // A joint may appear in several chains only with the same base and the same
+  // joints before it, so that its frame is one frame of the tree.
+  std::vector<int> first_chain(joints.size(), -1), first_pos(joints.size(), -1);
+  for (size_t c = 0; c < chains.size(); ++c) {
+    const Chain& chain = chains[c];
+    if (chain.joints.empty()) {
+      *error = "chain '" + chain.name + "' has no joints";
+      return false;
+    }
+    for (size_t k = 0; k < chain.joints.size(); ++k) {
+      const int j = chain.joints[k];
+      if (first_chain[j] < 0) {
+        first_chain[j] = static_cast<int>(c);
+        first_pos[j] = static_cast<int>(k);
+        continue;
+      }
+      const Chain& other = chains[first_chain[j]];
+      bool same = first_pos[j] == static_cast<int>(k) && other.T_root_base == chain.T_root_base;
+      for (size_t i = 0; same && i < k; ++i) same = other.joints[i] == chain.joints[i];
+      if (!same) {
+        *error = "joint '" + joints[j].name + "' appears in chains '" + other.name + "' and '" +
+                 chain.name + "' with different links or bases before it";
+        return false;
+      }
+    }
+  }
+  for (size_t j = 0; j < joints.size(); ++j) {
+    if (first_chain[j] < 0) {
+      *error = "joint '" + joints[j].name + "' is in no chain";
+      return false;
+    }
+  }
+  std::set<int> taxel_ids;
+  for (const SkinPatch& patch : skin) {
+    for (const Taxel& t : patch.taxels) {
+      if (!taxel_ids.insert(t.id).second) {
+        *error = "skin patch '" + patch.name + "': taxel id " + std::to_string(t.id) +
+                 " is used twice in the model";
+        return false;
+      }
+      if (std::abs(t.normal.norm() - 1.0) > 1e-6) {
+        *error = "skin patch '" + patch.name + "': taxel " + std::to_string(t.id) +
+                 " normal is not a unit vector";
+        return false;
+      }
+    }
+  }
+  return true;
+}
+
+}  // namespace calib

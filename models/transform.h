@@ -1,0 +1,78 @@
+// Homogeneous-transform primitives of the kinematics, templated on the scalar so
+// the same code serves double (simulation, evaluation) and ceres::Jet (autodiff).
+// Conventions: T_a_b maps points in frame b into frame a; angles in radians.
+#pragma once
+
+#include <cmath>
+
+#include <Eigen/Core>
+
+namespace calib {
+
+template <typename T>
+using Matrix4 = Eigen::Matrix<T, 4, 4>;
+template <typename T>
+using Vector3 = Eigen::Matrix<T, 3, 1>;
+
+// Standard (distal) DH link: A = Rz(theta) Tz(d) Tx(a) Rx(alpha), the seed's dDH.
+template <typename T>
+Matrix4<T> DhMatrix(const T& a, const T& d, const T& alpha, const T& theta) {
+  using std::cos;
+  using std::sin;
+  const T ct = cos(theta), st = sin(theta), ca = cos(alpha), sa = sin(alpha);
+  Matrix4<T> m;
+  m << ct, -st * ca, st * sa, a * ct,  //
+      st, ct * ca, -ct * sa, a * st,   //
+      T(0), sa, ca, d,                 //
+      T(0), T(0), T(0), T(1);
+  return m;
+}
+
+// The seed's rDH matrix (seed 000, after eq. 1): the inverse of a standard link
+// written in the reversed parameters (a^, d^, alpha^, theta^) = -(a, d, alpha,
+// theta). Equal to Tx(a^) Rx(alpha^) Rz(theta^) Tz(d^) (Craig's modified DH).
+template <typename T>
+Matrix4<T> ReversedDhMatrix(const T& a_hat,
+                            const T& d_hat,
+                            const T& alpha_hat,
+                            const T& theta_hat) {
+  using std::cos;
+  using std::sin;
+  const T ct = cos(theta_hat), st = sin(theta_hat);
+  const T ca = cos(alpha_hat), sa = sin(alpha_hat);
+  Matrix4<T> m;
+  m << ct, -st, T(0), a_hat,                  //
+      st * ca, ct * ca, -sa, -d_hat * sa,     //
+      st * sa, ct * sa, ca, d_hat * ca,       //
+      T(0), T(0), T(0), T(1);
+  return m;
+}
+
+// Fixed transform from a translation and roll-pitch-yaw angles:
+// R = Rz(yaw) Ry(pitch) Rx(roll) (URDF convention).
+template <typename T>
+Matrix4<T> XyzRpyMatrix(const T* xyz, const T* rpy) {
+  using std::cos;
+  using std::sin;
+  const T cr = cos(rpy[0]), sr = sin(rpy[0]);
+  const T cp = cos(rpy[1]), sp = sin(rpy[1]);
+  const T cy = cos(rpy[2]), sy = sin(rpy[2]);
+  Matrix4<T> m;
+  m << cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr, xyz[0],  //
+      sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr, xyz[1],   //
+      -sp, cp * sr, cp * cr, xyz[2],                                     //
+      T(0), T(0), T(0), T(1);
+  return m;
+}
+
+// Inverse of a rigid transform without a general matrix inverse.
+template <typename T>
+Matrix4<T> RigidInverse(const Matrix4<T>& m) {
+  Matrix4<T> inv = Matrix4<T>::Identity();
+  inv.template topLeftCorner<3, 3>() = m.template topLeftCorner<3, 3>().transpose();
+  inv.template topRightCorner<3, 1>() =
+      -(m.template topLeftCorner<3, 3>().transpose() * m.template topRightCorner<3, 1>());
+  return inv;
+}
+
+}  // namespace calib

@@ -1,0 +1,62 @@
+// Skin-touch point residual (seed 000, eq. 3, as a least-squares block).
+//
+//   r = sqrt(w) / sigma * (p_e(Phi, theta) - p_s)          [3, whitened, unitless]
+//
+// p_e: origin of the touching frame (fingertip) expressed in the touched link's
+// frame through the floating-base chain taxel -> reversed touched arm ->
+// touching arm -> fingertip; p_s: mean position of the activated taxels in the
+// same frame [m]. Parameter blocks: the 4 DH values [a, d, alpha, offset] of each
+// joint on the path, in KinematicPath::joints() order. Joint angles theta are
+// data (rad). The 3-vector difference, not its norm, keeps the derivative
+// defined at exact contact.
+#pragma once
+
+#include <memory>
+#include <vector>
+
+#include <ceres/dynamic_autodiff_cost_function.h>
+#include <Eigen/Core>
+
+#include "models/kinematic_path.h"
+
+namespace calib {
+
+struct SkinTouchResidual {
+  // Derivative passes of 16 parameters: at most 4 passes for a 14-joint path.
+  static constexpr int kStride = 16;
+
+  SkinTouchResidual(std::shared_ptr<const KinematicPath> path,
+                    std::vector<double> q,
+                    const Eigen::Vector3d& p_s,
+                    double scale)
+      : path_(std::move(path)), q_(std::move(q)), p_s_(p_s), scale_(scale) {}
+
+  template <typename T>
+  bool operator()(T const* const* dh_blocks, T* residuals) const {
+    std::vector<T> q(q_.size());
+    for (size_t i = 0; i < q_.size(); ++i) q[i] = T(q_[i]);
+    const Matrix4<T> T_link_tip = path_->Evaluate<T>(dh_blocks, q.data());
+    for (int i = 0; i < 3; ++i) residuals[i] = T(scale_) * (T_link_tip(i, 3) - T(p_s_[i]));
+    return true;
+  }
+
+  static ceres::CostFunction* Create(std::shared_ptr<const KinematicPath> path,
+                                     std::vector<double> q,
+                                     const Eigen::Vector3d& p_s,
+                                     double scale) {
+    const size_t num_blocks = path->joints().size();
+    auto* cost = new ceres::DynamicAutoDiffCostFunction<SkinTouchResidual, kStride>(
+        new SkinTouchResidual(std::move(path), std::move(q), p_s, scale));
+    for (size_t b = 0; b < num_blocks; ++b) cost->AddParameterBlock(4);
+    cost->SetNumResiduals(3);
+    return cost;
+  }
+
+ private:
+  std::shared_ptr<const KinematicPath> path_;
+  std::vector<double> q_;
+  Eigen::Vector3d p_s_;
+  double scale_;
+};
+
+}  // namespace calib

@@ -1,0 +1,14 @@
+find_package(GTest REQUIRED)
+include(GoogleTest)
+
+function(calib_test name)
+  add_executable(${name} ${name}.cc)
+  target_link_libraries(${name} PRIVATE calib_core GTest::gtest_main)
+  target_compile_definitions(${name} PRIVATE
+    CALIB_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
+    CALIB_SHARED_DIR="${CALIB_SHARED_DIR}"
+    CALIB_BINARY="${CMAKE_BINARY_DIR}/bin/calib")
+  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
+endfunction()
+
+calib_test(kinematics_test)

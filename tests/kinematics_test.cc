@@ -1,0 +1,111 @@
+// Kinematics: the seed's rDH matrix is the inverse of dDH, the floating-base
+// path agrees with the two forward chains, autodiff Jacobians match numeric
+// differences.
+#include <random>
+
+#include <ceres/ceres.h>
+#include <ceres/gradient_checker.h>
+#include <gtest/gtest.h>
+
+#include "calib/robot_io.h"
+#include "models/kinematic_path.h"
+#include "models/transform.h"
+#include "problems/skin_touch_residual.h"
+
+namespace calib {
+namespace {
+
+RobotModel Icub() { return LoadRobotModel(std::string(CALIB_SOURCE_DIR) + "/models/robots/icub_v1.json"); }
+
+TEST(Transform, ReversedDhIsInverseOfDh) {
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> len(-0.3, 0.3), ang(-M_PI, M_PI);
+  for (int i = 0; i < 1000; ++i) {
+    const double a = len(rng), d = len(rng), alpha = ang(rng), theta = ang(rng);
+    const Eigen::Matrix4d forward = DhMatrix(a, d, alpha, theta);
+    const Eigen::Matrix4d reversed = ReversedDhMatrix(-a, -d, -alpha, -theta);
+    EXPECT_LT((reversed - forward.inverse()).cwiseAbs().maxCoeff(), 1e-14);
+    EXPECT_LT((reversed * forward - Eigen::Matrix4d::Identity()).cwiseAbs().maxCoeff(), 1e-14);
+  }
+}
+
+TEST(Transform, DhMatchesItsDefinition) {
+  // A = Rz(theta) Tz(d) Tx(a) Rx(alpha), built from elementary transforms.
+  const double a = 0.1, d = -0.2, alpha = 0.7, theta = -1.3;
+  Eigen::Affine3d e = Eigen::AngleAxisd(theta, Eigen::Vector3d::UnitZ()) *
+                      Eigen::Translation3d(0, 0, d) * Eigen::Translation3d(a, 0, 0) *
+                      Eigen::AngleAxisd(alpha, Eigen::Vector3d::UnitX());
+  EXPECT_LT((DhMatrix(a, d, alpha, theta) - e.matrix()).cwiseAbs().maxCoeff(), 1e-15);
+}
+
+Eigen::Matrix4d ForwardFk(const RobotModel& m, const Attachment& a, const std::vector<double>& q) {
+  return KinematicPath(m, Attachment(), a).Evaluate(m, q.data());
+}
+
+TEST(KinematicPath, FloatingBaseChainMatchesTwoForwardChains) {
+  RobotModel m = Icub();
+  std::mt19937_64 rng(3);
+  const Attachment forearm = m.JointAttachment(m.JointIndex("l_wrist_prosup"));
+  Attachment tip;
+  ASSERT_TRUE(m.FrameAttachment("r_index_tip", &tip));
+  const KinematicPath path(m, forearm, tip);
+  // Torso pitch and roll are shared and cancel: the path reads 5 + 2 + 7 joints.
+  EXPECT_EQ(path.joints().size(), 14u);
+  for (int trial = 0; trial < 200; ++trial) {
+    std::vector<double> q;
+    for (const Variable& v : m.variables) q.push_back(std::uniform_real_distribution<double>(v.lower, v.upper)(rng));
+    const Eigen::Matrix4d expected = ForwardFk(m, forearm, q).inverse() * ForwardFk(m, tip, q);
+    EXPECT_LT((path.Evaluate(m, q.data()) - expected).cwiseAbs().maxCoeff(), 1e-12);
+  }
+}
+
+TEST(KinematicPath, ForearmFrameHasElbowOnMinusY) {
+  // REFERENCE.md s2: in the frame after wrist prosup the forearm axis is y and
+  // the elbow lies at y = -0.1373 m.
+  RobotModel m = Icub();
+  const int prosup = m.JointIndex("l_wrist_prosup");
+  const Attachment forearm = m.JointAttachment(prosup);
+  const Attachment elbow = m.JointAttachment(m.JointIndex("l_elbow"));
+  std::vector<double> q(m.variables.size(), 0.3);
+  const Eigen::Matrix4d T = KinematicPath(m, forearm, elbow).Evaluate(m, q.data());
+  EXPECT_NEAR(T(0, 3), 0.0, 1e-12);
+  EXPECT_NEAR(T(1, 3), -0.1373, 1e-12);
+  EXPECT_NEAR(T(2, 3), 0.0, 1e-12);
+}
+
+TEST(SkinTouchResidual, AutodiffJacobianMatchesNumericDifferences) {
+  RobotModel m = Icub();
+  Attachment tip;
+  m.FrameAttachment("r_index_tip", &tip);
+  auto path = std::make_shared<KinematicPath>(m, m.JointAttachment(m.JointIndex("l_wrist_prosup")), tip);
+  std::mt19937_64 rng(11);
+  for (int trial = 0; trial < 5; ++trial) {
+    std::vector<double> q;
+    for (const Variable& v : m.variables) {
+      // trial 0 at zero angles (clamped into the limits), the others random
+      const double x = trial == 0 ? 0.0 : std::uniform_real_distribution<double>(v.lower, v.upper)(rng);
+      q.push_back(std::clamp(x, v.lower, v.upper));
+    }
+    std::unique_ptr<ceres::CostFunction> cost(
+        SkinTouchResidual::Create(path, q, Eigen::Vector3d(0.01, -0.05, 0.03), 1.0 / 0.002));
+    std::vector<const double*> blocks;
+    for (int j : path->joints()) blocks.push_back(m.joints[j].dh.data());
+    ceres::NumericDiffOptions numeric;
+    ceres::GradientChecker checker(cost.get(), static_cast<const std::vector<const ceres::Manifold*>*>(nullptr), numeric);
+    ceres::GradientChecker::ProbeResults results;
+    // Probe's own verdict is relative per entry and fails on entries that are
+    // zero up to round-off (1e-14); compare absolutely against the scale of J.
+    checker.Probe(blocks.data(), 1e-7, &results);
+    ASSERT_EQ(results.jacobians.size(), path->joints().size());
+    double scale = 0, worst = 0;
+    for (size_t b = 0; b < results.jacobians.size(); ++b) {
+      scale = std::max(scale, results.jacobians[b].cwiseAbs().maxCoeff());
+      worst = std::max(worst, (results.jacobians[b] - results.numeric_jacobians[b]).cwiseAbs().maxCoeff());
+    }
+    EXPECT_GT(scale, 1.0);
+    EXPECT_LT(worst, 1e-6 * scale) << results.error_log;
+  }
+}
+
+}  // namespace
+}  // namespace calib
