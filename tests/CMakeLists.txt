@@ -12,3 +12,4 @@ function(calib_test name)
 endfunction()
 
 calib_test(kinematics_test)
+calib_test(ctu_mrc_test)
