@@ -116,41 +116,11 @@ int Simulate(const std::vector<std::string>& args) {
                  sim.successes, o.num_samples + o.num_held_out, sim.attempts);
     return 1;
   }
-  namespace fs = std::filesystem;
-  const fs::path out = FLAGS_out;
-  const fs::path robot_abs = fs::absolute(FLAGS_robot);
-  calib::WriteFolderAtomically(out, [&](const fs::path& dir) {
-    calib::SaveRobotModel(sim.truth, dir / "truth.json");
-    const std::string comment = "joint angles in rad; taxels: activated taxel ids of robot " + nominal.name;
-    calib::WriteSkinTouchSamples(dir / "samples.csv", nominal, sim.samples, comment + " (measured)");
-    calib::WriteSkinTouchSamples(dir / "held_out.csv", nominal, sim.held_out, comment + " (true angles)");
-    const fs::path out_abs = fs::absolute(out);
-    nlohmann::json meta = {
-        {"kind", "skin_touch"},
-        {"description", "Simulated self-touch of " + nominal.name + " (seed 000 protocol)"},
-        {"robot", fs::relative(robot_abs, out_abs).string()},
-        {"touched_link", o.touched_link},
-        {"touching_frame", o.touching_frame},
-        {"samples", "samples.csv"},
-        {"held_out", "held_out.csv"},
-        {"truth", "truth.json"},
-        {"position_sigma_m", sim.position_sigma_m},
-        {"simulation",
-         {{"seed", o.seed},
-          {"truth_perturbation", {{"length_m", o.length_perturbation_m}, {"angle_rad", o.angle_perturbation_rad}}},
-          {"noise", {{"encoder_sigma_rad", o.encoder_sigma_rad},
-                     {"activation_radius_m", o.activation_radius_m},
-                     {"contact_offset_m", o.contact_offset_m}}},
-          {"fixed_variables", o.fixed_variables},
-          {"limit_margin_rad", o.limit_margin_rad},
-          {"max_normal_angle_rad", o.max_normal_angle_rad},
-          {"attempts", sim.attempts},
-          {"successes", sim.successes},
-          {"success_rate", rate}}}};
-    calib::WriteTextFile(dir / "dataset.json", meta.dump(1) + "\n");
+  calib::WriteFolderAtomically(FLAGS_out, [&](const std::filesystem::path& dir) {
+    calib::WriteSelfTouchDataset(dir, std::filesystem::absolute(FLAGS_out), FLAGS_robot, nominal, o, sim);
   });
   std::printf("%d self-touches in %d attempts (success rate %.1f %%); position sigma %.4f m; wrote %s\n",
-              sim.successes, sim.attempts, 100 * rate, sim.position_sigma_m, out.c_str());
+              sim.successes, sim.attempts, 100 * rate, sim.position_sigma_m, FLAGS_out.c_str());
   return 0;
 }
 

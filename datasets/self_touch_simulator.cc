@@ -4,6 +4,10 @@
 #include <cmath>
 
 #include <ceres/ceres.h>
+#include <nlohmann/json.hpp>
+
+#include "calib/json_util.h"
+#include "calib/robot_io.h"
 
 namespace calib {
 namespace {
@@ -238,6 +242,43 @@ SelfTouchSimulation SimulateSelfTouch(const RobotModel& nominal,
   }
   if (!sim.samples.empty()) sim.position_sigma_m = std::sqrt(sum_sq / (3.0 * sim.samples.size()));
   return sim;
+}
+
+void WriteSelfTouchDataset(const std::filesystem::path& dir,
+                           const std::filesystem::path& final_dir,
+                           const std::filesystem::path& robot_file,
+                           const RobotModel& nominal,
+                           const SelfTouchOptions& o,
+                           const SelfTouchSimulation& sim) {
+  namespace fs = std::filesystem;
+  SaveRobotModel(sim.truth, dir / "truth.json");
+  const std::string comment = "joint angles in rad; taxels: activated taxel ids of robot " + nominal.name;
+  WriteSkinTouchSamples(dir / "samples.csv", nominal, sim.samples, comment + " (measured)");
+  WriteSkinTouchSamples(dir / "held_out.csv", nominal, sim.held_out, comment + " (true angles)");
+  const double rate = sim.attempts ? static_cast<double>(sim.successes) / sim.attempts : 0.0;
+  const nlohmann::json meta = {
+      {"kind", "skin_touch"},
+      {"description", "Simulated self-touch of " + nominal.name + " (seed 000 protocol)"},
+      {"robot", fs::relative(fs::absolute(robot_file), fs::absolute(final_dir)).string()},
+      {"touched_link", o.touched_link},
+      {"touching_frame", o.touching_frame},
+      {"samples", "samples.csv"},
+      {"held_out", "held_out.csv"},
+      {"truth", "truth.json"},
+      {"position_sigma_m", sim.position_sigma_m},
+      {"simulation",
+       {{"seed", o.seed},
+        {"truth_perturbation", {{"length_m", o.length_perturbation_m}, {"angle_rad", o.angle_perturbation_rad}}},
+        {"noise", {{"encoder_sigma_rad", o.encoder_sigma_rad},
+                   {"activation_radius_m", o.activation_radius_m},
+                   {"contact_offset_m", o.contact_offset_m}}},
+        {"fixed_variables", o.fixed_variables},
+        {"limit_margin_rad", o.limit_margin_rad},
+        {"max_normal_angle_rad", o.max_normal_angle_rad},
+        {"attempts", sim.attempts},
+        {"successes", sim.successes},
+        {"success_rate", rate}}}};
+  WriteTextFile(dir / "dataset.json", meta.dump(1) + "\n");
 }
 
 }  // namespace calib

@@ -5,6 +5,7 @@
 #pragma once
 
 #include <cstdint>
+#include <filesystem>
 #include <map>
 #include <random>
 #include <string>
@@ -76,6 +77,16 @@ struct SelfTouchSimulation {
 };
 
 // Progress (done, wanted) is reported through `progress` when not null.
+// Writes dataset.json, samples.csv, held_out.csv and truth.json into `dir`;
+// the metadata names `robot_file` relative to `final_dir`, where the folder
+// will live (it may be written elsewhere first).
+void WriteSelfTouchDataset(const std::filesystem::path& dir,
+                           const std::filesystem::path& final_dir,
+                           const std::filesystem::path& robot_file,
+                           const RobotModel& nominal,
+                           const SelfTouchOptions& options,
+                           const SelfTouchSimulation& sim);
+
 SelfTouchSimulation SimulateSelfTouch(const RobotModel& nominal,
                                       const SelfTouchOptions& options,
                                       void (*progress)(int, int) = nullptr);

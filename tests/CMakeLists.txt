@@ -4,6 +4,7 @@ include(GoogleTest)
 function(calib_test name)
   add_executable(${name} ${name}.cc)
   target_link_libraries(${name} PRIVATE calib_core GTest::gtest_main)
+  target_include_directories(${name} PRIVATE ${CMAKE_SOURCE_DIR})
   target_compile_definitions(${name} PRIVATE
     CALIB_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
     CALIB_SHARED_DIR="${CALIB_SHARED_DIR}"
@@ -13,3 +14,5 @@ endfunction()
 
 calib_test(kinematics_test)
 calib_test(ctu_mrc_test)
+calib_test(job_test)
+calib_test(dataset_test)

@@ -1,0 +1,113 @@
+// Job files: every documented key is read, and bad input fails with a message
+// naming the file and the field.
+#include <gtest/gtest.h>
+
+#include "calib/job.h"
+#include "calib/json_util.h"
+#include "tests/test_util.h"
+
+namespace calib {
+namespace {
+
+using test::ScratchDir;
+using test::Source;
+using test::WriteFile;
+
+// A valid job against the bundled dataset, with `extra` spliced in at top level.
+std::string JobText(const std::string& extra, const std::string& parameters = R"({"free": ["r_elbow"]})") {
+  return R"({
+    "robot": ")" + Source("models/robots/icub_v1.json") + R"(",
+    "datasets": [{"kind": "skin_touch", "path": ")" + Source("datasets/data/icub_selftouch/dataset.json") + R"("}],
+    "parameters": )" + parameters + extra + "}";
+}
+
+std::string LoadError(const std::string& text) {
+  const auto dir = ScratchDir("job");
+  WriteFile(dir / "job.json", text);
+  try {
+    LoadJob(dir / "job.json");
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(Job, LoadsDocumentedKeys) {
+  const auto dir = ScratchDir("job");
+  WriteFile(dir / "job.json", JobText(R"(,
+    "name": "t", "description": "d",
+    "perturbation": {"fraction": 0.1, "trials": 3, "seed": 4},
+    "solver": {"linear_solver": "dense_normal_cholesky", "trust_region_strategy": "dogleg",
+               "max_iterations": 7, "function_tolerance": 1e-9, "gradient_tolerance": 1e-11,
+               "parameter_tolerance": 1e-9, "num_threads": 2, "loss": {"type": "huber", "scale": 2.5}})",
+                                      R"({"free": ["r_*"], "fixed": ["r_wrist_yaw.alpha"],
+      "bounds": {"r_elbow.a": [0.0, 0.03]}, "priors": {"r_elbow.d": {"sigma": 0.001}}})"));
+  const Job job = LoadJob(dir / "job.json");
+  EXPECT_EQ(job.name, "t");
+  EXPECT_EQ(job.perturbation.trials, 3);
+  EXPECT_DOUBLE_EQ(job.perturbation.fraction, 0.1);
+  EXPECT_EQ(job.solver.linear_solver, "dense_normal_cholesky");
+  EXPECT_EQ(job.solver.trust_region_strategy, "dogleg");
+  EXPECT_EQ(job.solver.max_iterations, 7);
+  EXPECT_EQ(job.solver.num_threads, 2);
+  EXPECT_EQ(job.datasets[0].loss.type, "huber");
+  EXPECT_DOUBLE_EQ(job.datasets[0].loss.scale, 2.5);
+  // r_* matches r_torso_yaw, the 7 right-arm joints and the right eye tilt and
+  // pan links (10 joints), minus one fixed value.
+  EXPECT_EQ(job.parameters.NumFree(), 10 * 4 - 1);
+  const int elbow = job.nominal.JointIndex("r_elbow");
+  EXPECT_DOUBLE_EQ(job.parameters.upper[elbow][kDhA], 0.03);
+  EXPECT_TRUE(job.parameters.prior[elbow][kDhD].active);
+  EXPECT_DOUBLE_EQ(job.parameters.prior[elbow][kDhD].mean, job.nominal.joints[elbow].dh[kDhD]);
+}
+
+TEST(Job, UnknownKeyIsAnError) {
+  const std::string e = LoadError(JobText(R"(, "solver": {"max_iteration": 10})"));
+  EXPECT_NE(e.find("job.json: solver.max_iteration: unknown key"), std::string::npos) << e;
+}
+
+TEST(Job, UnknownTopLevelKeyIsAnError) {
+  const std::string e = LoadError(JobText(R"(, "outptu": "x")"));
+  EXPECT_NE(e.find("outptu: unknown key"), std::string::npos) << e;
+}
+
+TEST(Job, MalformedJsonNamesTheFile) {
+  const std::string e = LoadError("{\"robot\": \"x\",\n  \"datasets\": [}");
+  EXPECT_NE(e.find("job.json: malformed JSON"), std::string::npos) << e;
+  EXPECT_NE(e.find("line 2"), std::string::npos) << e;
+}
+
+TEST(Job, WrongTypeNamesFieldAndValue) {
+  const std::string e = LoadError(JobText(R"(, "solver": {"max_iterations": "lots"})"));
+  EXPECT_NE(e.find("solver.max_iterations: expected an integer >= 1, got string"), std::string::npos) << e;
+}
+
+TEST(Job, PatternMatchingNothingIsAnError) {
+  const std::string e = LoadError(JobText("", R"({"free": ["r_elbo.a"]})"));
+  EXPECT_NE(e.find("parameters.free: 'r_elbo.a' matches no parameter"), std::string::npos) << e;
+}
+
+TEST(Job, NoFreeParameterIsAnError) {
+  const std::string e = LoadError(JobText("", R"({"free": ["r_elbow"], "fixed": ["r_elbow"]})"));
+  EXPECT_NE(e.find("nothing to calibrate"), std::string::npos) << e;
+}
+
+TEST(Job, BadChoicesAndRangesAreErrors) {
+  EXPECT_NE(LoadError(JobText(R"(, "solver": {"linear_solver": "magic"})")).find("expected one of"),
+            std::string::npos);
+  EXPECT_NE(LoadError(JobText(R"(, "solver": {"loss": {"type": "huber", "scale": -1}})")).find("loss scale"),
+            std::string::npos);
+  EXPECT_NE(LoadError(JobText(R"(, "perturbation": {"fraction": 30})")).find("perturbation.fraction"),
+            std::string::npos);
+  EXPECT_NE(LoadError(JobText("", R"({"free": ["r_elbow"], "bounds": {"r_elbow.a": [0.1, 0.2]}})"))
+                .find("outside the bounds"),
+            std::string::npos);
+}
+
+TEST(Job, MissingRobotFileIsNamed) {
+  const std::string e = LoadError(R"({"robot": "nope.json", "datasets": [], "parameters": {"free": ["x"]}})");
+  EXPECT_NE(e.find("nope.json: cannot open file"), std::string::npos) << e;
+}
+
+}  // namespace
+}  // namespace calib
