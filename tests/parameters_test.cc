@@ -1,0 +1,124 @@
+// Parameter selection, the seed's perturbation (eq. 4), fixed values held by
+// SubsetManifold, bounds and priors.
+#include <gtest/gtest.h>
+
+#include <ceres/ceres.h>
+
+#include "calib/parameters.h"
+#include "calib/robot_io.h"
+#include "problems/losses.h"
+#include "tests/test_util.h"
+
+namespace calib {
+namespace {
+
+RobotModel Icub() { return LoadRobotModel(test::Source("models/robots/icub_v1.json")); }
+
+TEST(Parameters, GlobPatternsMatchNames) {
+  const RobotModel m = Icub();
+  EXPECT_EQ(MatchParameters(m, "r_elbow").size(), 4u);
+  EXPECT_EQ(MatchParameters(m, "r_elbow.a").size(), 1u);
+  EXPECT_EQ(MatchParameters(m, "*.offset").size(), m.joints.size());
+  EXPECT_EQ(MatchParameters(m, "l_shoulder_*.d").size(), 3u);
+  EXPECT_TRUE(MatchParameters(m, "r_elbow.b").empty());
+  EXPECT_EQ(ParameterSet::Name(m, m.JointIndex("r_elbow"), kDhAlpha), "r_elbow.alpha");
+}
+
+TEST(Parameters, PerturbationFollowsSeedEquation4) {
+  const RobotModel nominal = Icub();
+  RobotModel m = nominal;
+  ParameterSet set(m);
+  for (auto [j, c] : MatchParameters(m, "r_*")) set.free[j][c] = true;
+  std::vector<std::array<bool, kDhSize>> used(m.joints.size(), {true, true, true, true});
+  std::mt19937_64 rng(1);
+  PerturbFree(set, used, 0.3, &rng, &m);
+  int moved = 0;
+  for (size_t j = 0; j < m.joints.size(); ++j) {
+    for (int c = 0; c < kDhSize; ++c) {
+      const double x0 = nominal.joints[j].dh[c], x = m.joints[j].dh[c];
+      if (!set.free[j][c] || x0 == 0.0) {
+        EXPECT_EQ(x, x0) << ParameterSet::Name(m, j, c);  // fixed or zero: untouched
+        continue;
+      }
+      EXPECT_LE(std::abs(x - x0), 0.3 * std::abs(x0) + 1e-15);
+      moved += x != x0;
+    }
+  }
+  EXPECT_GT(moved, 15);
+}
+
+// r = x - target on a 4-block, to check which coordinates a solve may move.
+struct ToTarget {
+  template <typename T>
+  bool operator()(const T* x, T* r) const {
+    for (int i = 0; i < 4; ++i) r[i] = x[i] - T(1.0 + i);
+    return true;
+  }
+};
+
+// Solves the ToTarget problem on r_elbow's block under `set`.
+std::array<double, kDhSize> SolveToTarget(RobotModel m, const ParameterSet& set) {
+  const int j = m.JointIndex("r_elbow");
+  m.joints[j].dh = {0.0, 0.0, 0.25, 0.0};
+  ceres::Problem problem;
+  problem.AddResidualBlock(new ceres::AutoDiffCostFunction<ToTarget, 4, 4>(new ToTarget), nullptr,
+                           m.joints[j].dh.data());
+  set.Apply(&m, &problem);
+  ceres::Solver::Options options;
+  options.logging_type = ceres::SILENT;
+  options.function_tolerance = options.gradient_tolerance = options.parameter_tolerance = 1e-15;
+  ceres::Solver::Summary summary;
+  ceres::Solve(options, &problem, &summary);
+  EXPECT_EQ(summary.termination_type, ceres::CONVERGENCE) << summary.message;
+  return m.joints[j].dh;
+}
+
+TEST(Parameters, FixedValuesAndPriorsAreApplied) {
+  const RobotModel m = Icub();
+  ParameterSet set(m);
+  const int j = m.JointIndex("r_elbow");
+  set.free[j] = {true, true, false, true};     // alpha fixed
+  set.prior[j][kDhOffset] = {true, 0.0, 1.0};  // offset pulled to 0 with sigma 1
+  const auto x = SolveToTarget(m, set);
+  // LM on a linear problem converges geometrically: allow 1e-6.
+  EXPECT_NEAR(x[kDhA], 1.0, 1e-6);       // free: at the target
+  EXPECT_NEAR(x[kDhD], 2.0, 1e-6);
+  EXPECT_EQ(x[kDhAlpha], 0.25);          // fixed: untouched
+  EXPECT_NEAR(x[kDhOffset], 2.0, 1e-6);  // target 4, prior 0, equal weights
+}
+
+TEST(Parameters, BoundsAreApplied) {
+  const RobotModel m = Icub();
+  ParameterSet set(m);
+  const int j = m.JointIndex("r_elbow");
+  set.free[j][kDhA] = true;
+  set.upper[j][kDhA] = 0.5;  // below the target 1
+  const auto x = SolveToTarget(m, set);
+  EXPECT_NEAR(x[kDhA], 0.5, 1e-6);
+  EXPECT_EQ(x[kDhD], 0.0);  // fixed
+}
+
+TEST(Losses, SumOfNormsIsTheEuclideanNorm) {
+  SumOfNormsLoss loss(1e-6);
+  for (double norm : {0.0, 1e-3, 0.5, 3.0}) {
+    double rho[3];
+    loss.Evaluate(norm * norm, rho);
+    EXPECT_NEAR(0.5 * rho[0], norm, 1e-6);  // Ceres cost 1/2 rho(|r|^2) ~ |r|
+    EXPECT_TRUE(std::isfinite(rho[1]));
+    // rho' by central differences
+    const double s = norm * norm + 1e-3, h = 1e-7;
+    double lo[3], hi[3], mid[3];
+    loss.Evaluate(s - h, lo);
+    loss.Evaluate(s + h, hi);
+    loss.Evaluate(s, mid);
+    EXPECT_NEAR(mid[1], (hi[0] - lo[0]) / (2 * h), 1e-5 * std::abs(mid[1]));
+    EXPECT_NEAR(mid[2], (hi[1] - lo[1]) / (2 * h), 1e-4 * std::abs(mid[2]));
+  }
+  std::string error;
+  const LossOptions tukey{"tukey", 1.0}, cauchy{"cauchy", 1.0};
+  EXPECT_FALSE(tukey.IsValid(&error));
+  EXPECT_TRUE(cauchy.IsValid(&error));
+}
+
+}  // namespace
+}  // namespace calib
