@@ -107,12 +107,17 @@ Job LoadJob(const std::filesystem::path& file) {
   const nlohmann::json json = ReadJsonFile(file);
   JsonObject top(json, file.string(), "");
   const std::filesystem::path dir = file.parent_path();
+  top.CheckKeys({"name", "description", "robot", "datasets", "parameters", "perturbation", "solver"});
   Job job;
   job.file = file;
   job.name = top.String("name", file.stem().string());
   job.description = top.String("description", "");
   job.robot_file = dir / top.String("robot");
-  job.nominal = LoadRobotModel(job.robot_file);
+  try {
+    job.nominal = LoadRobotModel(job.robot_file);
+  } catch (const InputError& e) {
+    top.Fail("robot", e.what());
+  }
   job.parameters = ParameterSet(job.nominal);
   if (top.Has("solver")) job.solver = ReadSolver(top.Object("solver"));
   std::vector<JsonObject> datasets = top.Objects("datasets");

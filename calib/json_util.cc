@@ -1,5 +1,6 @@
 #include "calib/json_util.h"
 
+#include <algorithm>
 #include <cmath>
 #include <fstream>
 #include <sstream>
@@ -159,6 +160,16 @@ void JsonObject::Finish() const {
       std::string known;
       for (const std::string& k : read_) known += (known.empty() ? "" : ", ") + k;
       Fail(it.key(), "unknown key (known keys here: " + known + ")");
+    }
+  }
+}
+
+void JsonObject::CheckKeys(const std::vector<std::string>& known) const {
+  for (auto it = value_.begin(); it != value_.end(); ++it) {
+    if (std::find(known.begin(), known.end(), it.key()) == known.end()) {
+      std::string list;
+      for (const std::string& k : known) list += (list.empty() ? "" : ", ") + k;
+      Fail(it.key(), "unknown key (known keys here: " + list + ")");
     }
   }
 }

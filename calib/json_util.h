@@ -46,6 +46,8 @@ class JsonObject {
   std::vector<JsonObject> Objects(const std::string& key);
   // Errors on any key that was not read.
   void Finish() const;
+  // Errors early on any key outside `known` (before expensive work).
+  void CheckKeys(const std::vector<std::string>& known) const;
 
   [[noreturn]] void Fail(const std::string& key, const std::string& message) const;
   std::string Where(const std::string& key) const;

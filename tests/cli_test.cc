@@ -1,0 +1,146 @@
+// The `calib` command line as a user meets it: help, bad input, failed solves
+// (non-zero exit, nothing written) and a complete simulate -> run round trip.
+#include <cstdio>
+#include <cstdlib>
+#include <fstream>
+#include <sstream>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "calib/robot_io.h"
+#include "datasets/skin_touch_dataset.h"
+#include "problems/skin_touch_builder.h"
+#include "tests/test_util.h"
+
+namespace calib {
+namespace {
+
+using test::ScratchDir;
+using test::Source;
+using test::WriteFile;
+
+struct Output {
+  int code = 0;
+  std::string text;  // stdout and stderr
+};
+
+Output Calib(const std::string& args) {
+  const std::string cmd = std::string(CALIB_BINARY) + " " + args + " 2>&1";
+  Output out;
+  FILE* pipe = popen(cmd.c_str(), "r");
+  char buf[4096];
+  size_t n;
+  while ((n = fread(buf, 1, sizeof buf, pipe)) > 0) out.text.append(buf, n);
+  const int status = pclose(pipe);
+  out.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return out;
+}
+
+std::string JobFor(const std::filesystem::path& data, const std::string& solver) {
+  return R"({"robot": ")" + Source("models/robots/icub_v1.json") + R"(",
+    "datasets": [{"kind": "skin_touch", "path": ")" + (data / "dataset.json").string() + R"("}],
+    "parameters": {"free": ["r_*", "l_shoulder_*", "l_elbow", "l_wrist_prosup"], "fixed": ["r_eye_*"]},
+    "perturbation": {"fraction": 0.1, "trials": 2, "seed": 3},
+    "solver": )" + solver + "}";
+}
+
+class CliTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    data_ = new std::filesystem::path(std::filesystem::path(::testing::TempDir()) / "calib_cli_data");
+    std::filesystem::remove_all(*data_);
+    const Output sim = Calib("simulate --quiet --samples 80 --held_out 30 --seed 4 --robot " +
+                             Source("models/robots/icub_v1.json") + " --out " + data_->string());
+    ASSERT_EQ(sim.code, 0) << sim.text;
+  }
+  static std::filesystem::path* data_;
+};
+std::filesystem::path* CliTest::data_ = nullptr;
+
+TEST_F(CliTest, HelpDocumentsCommandsAndFlags) {
+  const Output top = Calib("--help");
+  EXPECT_EQ(top.code, 0);
+  for (const char* c : {"run", "simulate", "tables"}) EXPECT_NE(top.text.find(c), std::string::npos);
+  const Output run = Calib("run --help");
+  EXPECT_EQ(run.code, 0);
+  EXPECT_NE(run.text.find("--out"), std::string::npos);
+  EXPECT_NE(run.text.find("--quiet"), std::string::npos);
+  const Output sim = Calib("simulate --help");
+  EXPECT_NE(sim.text.find("--encoder_sigma_deg"), std::string::npos);
+}
+
+TEST_F(CliTest, UnknownCommandAndFlagAreRejected) {
+  EXPECT_EQ(Calib("calibrate x.json").code, 2);
+  const Output flag = Calib("run x.json --out /tmp/x --samples 3");
+  EXPECT_EQ(flag.code, 2);
+  EXPECT_NE(flag.text.find("unknown flag --samples"), std::string::npos) << flag.text;
+}
+
+TEST_F(CliTest, BadJobExitsNonZeroAndWritesNothing) {
+  const auto dir = ScratchDir("bad");
+  WriteFile(dir / "job.json", R"({"robot": "r.json", "datasets": [], "parameters": {}, "typo": 1})");
+  const Output out = Calib("run " + (dir / "job.json").string() + " --out " + (dir / "out").string());
+  EXPECT_EQ(out.code, 1);
+  EXPECT_NE(out.text.find("job.json"), std::string::npos) << out.text;
+  EXPECT_FALSE(std::filesystem::exists(dir / "out"));
+}
+
+TEST_F(CliTest, NonConvergedSolveExitsNonZeroAndKeepsOldOutput) {
+  const auto dir = ScratchDir("noconv");
+  WriteFile(dir / "job.json", JobFor(*data_, R"({"max_iterations": 1})"));
+  std::filesystem::create_directories(dir / "out");
+  WriteFile(dir / "out" / "marker", "old");
+  const Output out = Calib("run --quiet " + (dir / "job.json").string() + " --out " + (dir / "out").string());
+  EXPECT_EQ(out.code, 1);
+  EXPECT_NE(out.text.find("no start converged"), std::string::npos) << out.text;
+  EXPECT_TRUE(std::filesystem::exists(dir / "out" / "marker"));
+  EXPECT_FALSE(std::filesystem::exists(dir / "out" / "result.json"));
+}
+
+TEST_F(CliTest, RunWritesResultRobotAndReport) {
+  const auto dir = ScratchDir("good");
+  WriteFile(dir / "job.json", JobFor(*data_, R"({"max_iterations": 300})"));
+  const Output out = Calib("run --quiet " + (dir / "job.json").string() + " --out " + (dir / "out").string());
+  ASSERT_EQ(out.code, 0) << out.text;
+  nlohmann::json r;
+  std::ifstream(dir / "out" / "result.json") >> r;
+  for (const char* k : {"parameters", "metrics", "trials", "solver"}) ASSERT_TRUE(r.contains(k)) << k;
+  for (const char* k : {"name", "nominal", "initial", "final", "free"}) EXPECT_TRUE(r["parameters"][0].contains(k)) << k;
+  for (const char* phase : {"before", "after"}) {
+    for (const char* k : {"mean_m", "rms_m", "median_m", "max_m", "per_dataset", "held_out"}) {
+      EXPECT_TRUE(r["metrics"][phase].contains(k)) << phase << "." << k;
+    }
+  }
+  EXPECT_EQ(r["trials"].size(), 2u);
+  for (const char* k : {"iterations", "termination", "time_s"}) EXPECT_TRUE(r["solver"].contains(k)) << k;
+  EXPECT_LT(r["metrics"]["after"]["held_out"]["mean_m"].get<double>(),
+            0.2 * r["metrics"]["before"]["held_out"]["mean_m"].get<double>());
+  // The calibrated model loads as a robot model and reproduces the reported error.
+  const RobotModel calibrated = LoadRobotModel(dir / "out" / "robot.json");
+  DatasetSpec spec;
+  spec.kind = "skin_touch";
+  spec.path = *data_ / "dataset.json";
+  const SkinTouchBuilder builder(spec, calibrated);
+  const std::vector<double> e = builder.SampleErrors(calibrated);
+  double mean = 0;
+  for (double x : e) mean += x / e.size();
+  EXPECT_NEAR(mean, r["metrics"]["after"]["mean_m"].get<double>(), 1e-9);
+  std::ifstream report(dir / "out" / "report.md");
+  std::stringstream text;
+  text << report.rdbuf();
+  EXPECT_NE(text.str().find("End-effector error"), std::string::npos);
+  // Table command reads it back.
+  const Output tables = Calib("tables " + (dir / "out").string());
+  EXPECT_EQ(tables.code, 0) << tables.text;
+  EXPECT_NE(tables.text.find("Table II"), std::string::npos);
+}
+
+TEST_F(CliTest, TablesOnMissingRunFails) {
+  const Output out = Calib("tables /nonexistent/run");
+  EXPECT_EQ(out.code, 1);
+  EXPECT_NE(out.text.find("/nonexistent/run/result.json: cannot open file"), std::string::npos) << out.text;
+}
+
+}  // namespace
+}  // namespace calib
