@@ -57,7 +57,8 @@ std::string SeedTables(const std::vector<std::filesystem::path>& run_dirs) {
   std::ostringstream out;
   out << "Table II: error at the end-effector [m], mean ± std over starts\n\n";
   out << "| run | starts | initial | optimized | held-out initial | held-out optimized | "
-         "length error rms [m] | angle error rms [rad] |\n|---|---|---|---|---|---|---|---|\n";
+         "length error rms [m] initial → optimized | angle error rms [rad] initial → optimized |\n"
+         "|---|---|---|---|---|---|---|---|\n";
   for (const Run& r : runs) {
     const bool truth = r.result.at("trials").at(0).at("after").contains("held_out");
     out << "| " << r.name << " | " << r.result.at("trials").size() << " | "
@@ -66,9 +67,11 @@ std::string SeedTables(const std::vector<std::filesystem::path>& run_dirs) {
     if (truth) {
       out << PlusMinus(TrialValues(r.result, "before", {"held_out", "mean_m"}), "%.4f") << " | "
           << PlusMinus(TrialValues(r.result, "after", {"held_out", "mean_m"}), "%.4f") << " | "
-          << PlusMinus(TrialValues(r.result, "after", {"parameter_error", "length_rms_m"}), "%.4f")
+          << PlusMinus(TrialValues(r.result, "before", {"parameter_error", "length_rms_m"}), "%.4f")
+          << " → " << PlusMinus(TrialValues(r.result, "after", {"parameter_error", "length_rms_m"}), "%.4f")
           << " | "
-          << PlusMinus(TrialValues(r.result, "after", {"parameter_error", "angle_rms_rad"}), "%.4f")
+          << PlusMinus(TrialValues(r.result, "before", {"parameter_error", "angle_rms_rad"}), "%.4f")
+          << " → " << PlusMinus(TrialValues(r.result, "after", {"parameter_error", "angle_rms_rad"}), "%.4f")
           << " |\n";
     } else {
       out << "- | - | - | - |\n";

@@ -238,6 +238,7 @@ SelfTouchSimulation SimulateSelfTouch(const RobotModel& nominal,
       sim.held_out.push_back(s);
     }
     ++sim.successes;
+    sim.mean_normal_angle_rad += sol.normal_angle_rad / wanted;
     if (progress && sim.successes % 25 == 0) progress(sim.successes, wanted);
   }
   if (!sim.samples.empty()) sim.position_sigma_m = std::sqrt(sum_sq / (3.0 * sim.samples.size()));
@@ -277,7 +278,8 @@ void WriteSelfTouchDataset(const std::filesystem::path& dir,
         {"max_normal_angle_rad", o.max_normal_angle_rad},
         {"attempts", sim.attempts},
         {"successes", sim.successes},
-        {"success_rate", rate}}}};
+        {"success_rate", rate},
+        {"mean_normal_angle_rad", sim.mean_normal_angle_rad}}}};
   WriteTextFile(dir / "dataset.json", meta.dump(1) + "\n");
 }
 

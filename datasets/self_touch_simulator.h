@@ -74,6 +74,7 @@ struct SelfTouchSimulation {
   int attempts = 0;
   int successes = 0;
   double position_sigma_m = 0;  // RMS per axis of p_e(truth, q_measured) - p_s
+  double mean_normal_angle_rad = 0;  // mean angle between z_tip and -normal of the kept touches
 };
 
 // Progress (done, wanted) is reported through `progress` when not null.
