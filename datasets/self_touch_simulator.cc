@@ -72,6 +72,12 @@ double Uniform(std::mt19937_64* rng, double lo, double hi) {
   return std::uniform_real_distribution<double>(lo, hi)(*rng);
 }
 
+std::string TouchingChain(const RobotModel& model, const std::string& frame) {
+  Attachment a;
+  model.FrameAttachment(frame, &a);
+  return a.chain < 0 ? "root" : model.chains[a.chain].name;
+}
+
 }  // namespace
 
 bool SelfTouchOptions::IsValid(const RobotModel& model, std::string* error) const {
@@ -261,7 +267,9 @@ void WriteSelfTouchDataset(const std::filesystem::path& dir,
       {"kind", "skin_touch"},
       {"description", "Simulated self-touch of " + nominal.name + " (seed 000 protocol)"},
       {"robot", fs::relative(fs::absolute(robot_file), fs::absolute(final_dir)).string()},
+      {"touched_chain", nominal.chains[nominal.JointAttachment(nominal.JointIndex(o.touched_link)).chain].name},
       {"touched_link", o.touched_link},
+      {"touching_chain", TouchingChain(nominal, o.touching_frame)},
       {"touching_frame", o.touching_frame},
       {"samples", "samples.csv"},
       {"held_out", "held_out.csv"},

@@ -1,5 +1,6 @@
 #include "datasets/skin_touch_dataset.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <sstream>
@@ -123,6 +124,20 @@ SkinTouchDataset LoadSkinTouchDataset(const std::filesystem::path& file, const R
   Attachment to;
   if (!model.FrameAttachment(ds.touching_frame, &to)) {
     meta.Fail("touching_frame", "robot '" + model.name + "' has no frame '" + ds.touching_frame + "'");
+  }
+  // Optional chain names, for people; checked so that they cannot mislead.
+  for (const char* key : {"touched_chain", "touching_chain"}) {
+    if (!meta.Has(key)) continue;
+    const std::string chain = meta.String(key);
+    const int c = model.ChainIndex(chain);
+    if (c < 0) meta.Fail(key, "robot '" + model.name + "' has no chain '" + chain + "'");
+    const std::vector<int>& joints = model.chains[c].joints;
+    const int tip_joint = to.chain < 0 ? -1 : model.chains[to.chain].joints[to.num_links - 1];
+    const int joint = std::string(key) == "touched_chain" ? touched : tip_joint;
+    if (std::find(joints.begin(), joints.end(), joint) == joints.end()) {
+      meta.Fail(key, "chain '" + chain + "' does not contain the " +
+                         (std::string(key) == "touched_chain" ? "touched link" : "touching frame's link"));
+    }
   }
   const KinematicPath path(model, model.JointAttachment(touched), to);
   const std::string samples = meta.String("samples");
