@@ -22,10 +22,14 @@ add_library(calib_core OBJECT
   models/robot_model.cc
   models/kinematic_path.cc
   problems/problem_builder.cc
+  problems/point_path_builder.cc
   problems/skin_touch_builder.cc
+  problems/position_builder.cc
   problems/losses.cc
   datasets/csv.cc
+  datasets/sample_io.cc
   datasets/skin_touch_dataset.cc
+  datasets/position_dataset.cc
   datasets/self_touch_simulator.cc
   calib/json_util.cc
   calib/robot_io.cc

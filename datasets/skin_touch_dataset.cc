@@ -33,44 +33,14 @@ std::vector<SkinTouchSample> ReadSamples(const std::filesystem::path& file,
                                          const std::vector<int>& required_variables,
                                          int touched_joint) {
   const CsvTable table = ReadCsv(file);
+  const JointRows rows = ReadJointRows(table, model, required_variables, {"taxels"});
   const int taxel_col = table.Column("taxels");
-  const int weight_col = table.Column("weight");
-  if (taxel_col < 0) throw InputError(table.file + ": missing column 'taxels'");
-  for (int v : required_variables) {
-    if (table.Column(model.variables[v].name) < 0) {
-      throw InputError(table.file + ": missing joint column '" + model.variables[v].name +
-                       "' (the touch chain uses it)");
-    }
-  }
-  std::vector<int> var_of_col(table.header.size(), -1);
-  for (size_t c = 0; c < table.header.size(); ++c) {
-    if (static_cast<int>(c) == taxel_col || static_cast<int>(c) == weight_col) continue;
-    var_of_col[c] = model.VariableIndex(table.header[c]);
-    if (var_of_col[c] < 0) {
-      throw InputError(table.file + ": unknown column '" + table.header[c] +
-                       "' (not a joint variable of robot '" + model.name + "')");
-    }
-  }
-  if (table.rows.empty()) throw InputError(table.file + ": no samples");
   std::vector<SkinTouchSample> samples;
   for (size_t r = 0; r < table.rows.size(); ++r) {
     SkinTouchSample s;
-    s.line = table.lines[r];
-    s.q.assign(model.variables.size(), 0.0);
-    for (size_t c = 0; c < table.header.size(); ++c) {
-      const int v = var_of_col[c];
-      if (v < 0) continue;
-      const double q = table.Number(r, static_cast<int>(c));
-      const Variable& var = model.variables[v];
-      if (q < var.lower || q > var.upper) {
-        char msg[200];
-        std::snprintf(msg, sizeof msg,
-                      "%.6g rad is outside the joint limits [%.6g, %.6g] rad%s", q, var.lower,
-                      var.upper, std::abs(q) > 2 * M_PI ? " (angles must be in radians)" : "");
-        table.Fail(r, static_cast<int>(c), msg);
-      }
-      s.q[v] = q;
-    }
+    s.line = rows.line[r];
+    s.q = rows.q[r];
+    s.weight = rows.weight[r];
     s.taxels = ParseTaxelIds(table, r, taxel_col);
     for (int id : s.taxels) {
       int p = -1, t = -1;
@@ -83,10 +53,6 @@ std::vector<SkinTouchSample> ReadSamples(const std::filesystem::path& file,
       }
     }
     s.p_s = MeanTaxelPosition(model, s.taxels);
-    if (weight_col >= 0) {
-      s.weight = table.Number(r, weight_col);
-      if (!(s.weight > 0)) table.Fail(r, weight_col, "weight must be positive");
-    }
     samples.push_back(std::move(s));
   }
   return samples;
@@ -106,19 +72,11 @@ Eigen::Vector3d MeanTaxelPosition(const RobotModel& model, const std::vector<int
 
 SkinTouchDataset LoadSkinTouchDataset(const std::filesystem::path& file, const RobotModel& model) {
   SkinTouchDataset ds;
-  ds.file = file;
-  ds.metadata = ReadJsonFile(file);
-  JsonObject meta(ds.metadata, file.string(), "");
-  const std::filesystem::path dir = file.parent_path();
-  const std::string kind = meta.String("kind");
-  if (kind != "skin_touch") meta.Fail("kind", "expected \"skin_touch\", got \"" + kind + "\"");
-  if (meta.Has("robot")) ds.robot_file = dir / meta.String("robot");
+  const nlohmann::json json = ReadJsonFile(file);
+  JsonObject meta(json, file.string(), "");
+  ds.common = ReadDatasetCommon(meta, "skin_touch");
   ds.touched_link = meta.String("touched_link");
   ds.touching_frame = meta.String("touching_frame");
-  ds.position_sigma_m = meta.Number("position_sigma_m", -1);
-  if (meta.Has("position_sigma_m") && !(ds.position_sigma_m > 0)) {
-    meta.Fail("position_sigma_m", "must be positive [m]");
-  }
   const int touched = model.JointIndex(ds.touched_link);
   if (touched < 0) meta.Fail("touched_link", "robot '" + model.name + "' has no joint '" + ds.touched_link + "'");
   Attachment to;
@@ -126,6 +84,7 @@ SkinTouchDataset LoadSkinTouchDataset(const std::filesystem::path& file, const R
     meta.Fail("touching_frame", "robot '" + model.name + "' has no frame '" + ds.touching_frame + "'");
   }
   // Optional chain names, for people; checked so that they cannot mislead.
+  ds.chains = nlohmann::json::object();
   for (const char* key : {"touched_chain", "touching_chain"}) {
     if (!meta.Has(key)) continue;
     const std::string chain = meta.String(key);
@@ -138,44 +97,50 @@ SkinTouchDataset LoadSkinTouchDataset(const std::filesystem::path& file, const R
       meta.Fail(key, "chain '" + chain + "' does not contain the " +
                          (std::string(key) == "touched_chain" ? "touched link" : "touching frame's link"));
     }
+    ds.chains[key] = chain;
   }
-  const KinematicPath path(model, model.JointAttachment(touched), to);
-  const std::string samples = meta.String("samples");
-  ds.samples = ReadSamples(dir / samples, model, path.Variables(), touched);
-  if (meta.Has("truth")) ds.truth_file = dir / meta.String("truth");
-  if (meta.Has("held_out")) {
-    ds.held_out = ReadSamples(dir / meta.String("held_out"), model, path.Variables(), touched);
-  }
-  if (!ds.held_out.empty() && ds.truth_file.empty()) {
-    meta.Fail("held_out", "held-out configurations need a truth file (\"truth\")");
-  }
-  meta.Has("description");
-  meta.Has("simulation");  // free-form record of how the data were made
   meta.Finish();
+  const KinematicPath path(model, model.JointAttachment(touched), to);
+  ds.samples = ReadSamples(ds.common.samples_file, model, path.Variables(), touched);
+  if (!ds.common.held_out_file.empty()) {
+    ds.held_out = ReadSamples(ds.common.held_out_file, model, path.Variables(), touched);
+  }
   return ds;
+}
+
+void WriteSkinTouchSubset(const SkinTouchDataset& ds,
+                          const RobotModel& model,
+                          const std::vector<int>& indices,
+                          const std::filesystem::path& dir,
+                          const std::string& description) {
+  std::vector<SkinTouchSample> subset;
+  for (int i : indices) subset.push_back(ds.samples[i]);
+  WriteSkinTouchSamples(dir / "samples.csv", model, subset, description);
+  nlohmann::json meta = {{"kind", "skin_touch"},
+                         {"touched_link", ds.touched_link},
+                         {"touching_frame", ds.touching_frame},
+                         {"samples", "samples.csv"}};
+  WriteDatasetCommon(ds.common, dir, &meta);
+  meta.update(ds.chains);
+  meta["description"] = description;
+  WriteTextFile(dir / "dataset.json", meta.dump(1) + "\n");
 }
 
 void WriteSkinTouchSamples(const std::filesystem::path& file,
                            const RobotModel& model,
                            const std::vector<SkinTouchSample>& samples,
                            const std::string& comment) {
-  std::vector<std::string> header;
-  for (const Variable& v : model.variables) header.push_back(v.name);
+  std::vector<std::string> header = JointHeader(model);
   header.push_back("taxels");
   header.push_back("weight");
   std::vector<std::vector<std::string>> rows;
-  char buf[64];
   for (const SkinTouchSample& s : samples) {
     std::vector<std::string> row;
-    for (double q : s.q) {
-      std::snprintf(buf, sizeof buf, "%.10f", q);
-      row.push_back(buf);
-    }
+    AppendJointCells(s.q, &row);
     std::string ids;
     for (int id : s.taxels) ids += (ids.empty() ? "" : ";") + std::to_string(id);
     row.push_back(ids);
-    std::snprintf(buf, sizeof buf, "%g", s.weight);
-    row.push_back(buf);
+    row.push_back(FormatNumber(s.weight, "%g"));
     rows.push_back(std::move(row));
   }
   WriteCsv(file, header, rows, comment);

@@ -11,6 +11,7 @@
 #include <Eigen/Core>
 #include <nlohmann/json.hpp>
 
+#include "datasets/sample_io.h"
 #include "models/robot_model.h"
 
 namespace calib {
@@ -24,13 +25,10 @@ struct SkinTouchSample {
 };
 
 struct SkinTouchDataset {
-  std::filesystem::path file;          // the metadata file
-  std::filesystem::path robot_file;    // robot the samples were taken with (may be empty)
-  std::string touched_link;            // joint whose frame holds the touched taxels
-  std::string touching_frame;          // frame that touches (a fingertip)
-  double position_sigma_m = -1;        // stated noise of p_s per axis; <= 0: not stated
-  std::filesystem::path truth_file;    // simulated true robot (may be empty)
-  nlohmann::json metadata;             // the whole metadata file, for reports
+  DatasetCommon common;       // metadata file, noise, truth, held-out file
+  std::string touched_link;   // joint whose frame holds the touched taxels
+  std::string touching_frame; // frame that touches (a fingertip)
+  nlohmann::json chains;      // optional touched_chain / touching_chain, for people
   std::vector<SkinTouchSample> samples;
   std::vector<SkinTouchSample> held_out;
 };
@@ -42,6 +40,14 @@ SkinTouchDataset LoadSkinTouchDataset(const std::filesystem::path& file, const R
 
 // p_s of a set of taxels: the mean of their positions (seed 000, II.C.1).
 Eigen::Vector3d MeanTaxelPosition(const RobotModel& model, const std::vector<int>& taxels);
+
+// Writes a dataset made of `indices` of ds.samples into `dir` (dataset.json and
+// samples.csv; truth and held-out set are referenced where they are).
+void WriteSkinTouchSubset(const SkinTouchDataset& ds,
+                          const RobotModel& model,
+                          const std::vector<int>& indices,
+                          const std::filesystem::path& dir,
+                          const std::string& description);
 
 // Writes samples as CSV with one column per model variable, `taxels`, `weight`.
 void WriteSkinTouchSamples(const std::filesystem::path& file,

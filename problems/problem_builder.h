@@ -39,11 +39,22 @@ class ProblemBuilder {
   virtual ~ProblemBuilder() = default;
   virtual const std::string& kind() const = 0;
   virtual int num_samples() const = 0;
-  // Measurement noise used for whitening [m].
+  // Measurement noise used for whitening [m], and whether it was stated (by
+  // the dataset or the job) rather than assumed to be 1 m.
   virtual double sigma_m() const = 0;
-  // Adds one residual block per sample; parameter blocks point into
-  // model->joints[j].dh, which must outlive the problem.
-  virtual void AddResidualBlocks(RobotModel* model, ceres::Problem* problem) const = 0;
+  virtual bool sigma_stated() const = 0;
+  // Adds one residual block per sample, in sample order, and returns their ids;
+  // parameter blocks point into model->joints[j].dh, which must outlive the
+  // problem.
+  virtual std::vector<ceres::ResidualBlockId> AddResidualBlocks(RobotModel* model,
+                                                                ceres::Problem* problem) const = 0;
+  // Factor that turns sample i's residual back into metres (sigma / sqrt(w)).
+  virtual double ResidualToMetres(int sample) const = 0;
+  // Writes the samples `indices` as a dataset of this kind into `dir`.
+  virtual void WriteSubset(const RobotModel& model,
+                           const std::vector<int>& indices,
+                           const std::filesystem::path& dir,
+                           const std::string& description) const = 0;
   // Euclidean error per sample [m] under `model`.
   virtual std::vector<double> SampleErrors(const RobotModel& model) const = 0;
   // The simulated true robot, when the dataset has one (else nullptr), and the

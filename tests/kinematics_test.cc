@@ -10,7 +10,7 @@
 #include "calib/robot_io.h"
 #include "models/kinematic_path.h"
 #include "models/transform.h"
-#include "problems/skin_touch_residual.h"
+#include "problems/point_residual.h"
 
 namespace calib {
 namespace {
@@ -73,7 +73,7 @@ TEST(KinematicPath, ForearmFrameHasElbowOnMinusY) {
   EXPECT_NEAR(T(2, 3), 0.0, 1e-12);
 }
 
-TEST(SkinTouchResidual, AutodiffJacobianMatchesNumericDifferences) {
+TEST(PointResidual, AutodiffJacobianMatchesNumericDifferences) {
   RobotModel m = Icub();
   Attachment tip;
   m.FrameAttachment("r_index_tip", &tip);
@@ -87,7 +87,7 @@ TEST(SkinTouchResidual, AutodiffJacobianMatchesNumericDifferences) {
       q.push_back(std::clamp(x, v.lower, v.upper));
     }
     std::unique_ptr<ceres::CostFunction> cost(
-        SkinTouchResidual::Create(path, q, Eigen::Vector3d(0.01, -0.05, 0.03), 1.0 / 0.002));
+        PointResidual::Create(path, q, Eigen::Vector3d(0.01, -0.05, 0.03), 1.0 / 0.002));
     std::vector<const double*> blocks;
     for (int j : path->joints()) blocks.push_back(m.joints[j].dh.data());
     ceres::NumericDiffOptions numeric;

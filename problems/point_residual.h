@@ -1,14 +1,15 @@
-// Skin-touch point residual (seed 000, eq. 3, as a least-squares block).
+// Point residual at the end of a kinematic path: the skin-touch point residual
+// (seed 000, eq. 3, as a least-squares block) and any measured point position.
 //
 //   r = sqrt(w) / sigma * (p_e(Phi, theta) - p_s)          [3, whitened, unitless]
 //
-// p_e: origin of the touching frame (fingertip) expressed in the touched link's
-// frame through the floating-base chain taxel -> reversed touched arm ->
-// touching arm -> fingertip; p_s: mean position of the activated taxels in the
-// same frame [m]. Parameter blocks: the 4 DH values [a, d, alpha, offset] of each
-// joint on the path, in KinematicPath::joints() order. Joint angles theta are
-// data (rad). The 3-vector difference, not its norm, keeps the derivative
-// defined at exact contact.
+// p_e: origin of the path's end frame expressed in its start frame; for a
+// self-touch the floating-base chain taxel -> reversed touched arm -> touching
+// arm -> fingertip, p_s the mean position of the activated taxels in the
+// touched link's frame [m]. Parameter blocks: the 4 DH values [a, d, alpha,
+// offset] of each joint on the path, in KinematicPath::joints() order. Joint
+// angles theta are data (rad). The 3-vector difference, not its norm, keeps the
+// derivative defined at exact contact.
 #pragma once
 
 #include <memory>
@@ -21,11 +22,11 @@
 
 namespace calib {
 
-struct SkinTouchResidual {
+struct PointResidual {
   // Derivative passes of 16 parameters: at most 4 passes for a 14-joint path.
   static constexpr int kStride = 16;
 
-  SkinTouchResidual(std::shared_ptr<const KinematicPath> path,
+  PointResidual(std::shared_ptr<const KinematicPath> path,
                     std::vector<double> q,
                     const Eigen::Vector3d& p_s,
                     double scale)
@@ -45,8 +46,8 @@ struct SkinTouchResidual {
                                      const Eigen::Vector3d& p_s,
                                      double scale) {
     const size_t num_blocks = path->joints().size();
-    auto* cost = new ceres::DynamicAutoDiffCostFunction<SkinTouchResidual, kStride>(
-        new SkinTouchResidual(std::move(path), std::move(q), p_s, scale));
+    auto* cost = new ceres::DynamicAutoDiffCostFunction<PointResidual, kStride>(
+        new PointResidual(std::move(path), std::move(q), p_s, scale));
     for (size_t b = 0; b < num_blocks; ++b) cost->AddParameterBlock(4);
     cost->SetNumResiduals(3);
     return cost;
