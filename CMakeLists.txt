@@ -36,6 +36,7 @@ add_library(calib_core OBJECT
   calib/parameters.cc
   calib/job.cc
   calib/solve.cc
+  calib/analysis.cc
   calib/metrics.cc
   calib/output.cc
   calib/seed_tables.cc

@@ -93,6 +93,22 @@ void ReadParameters(JsonObject obj, Job* job) {
   if (set.NumFree() == 0) obj.Fail("free", "no parameter is free: nothing to calibrate");
 }
 
+AnalysisOptions ReadAnalysis(JsonObject obj, const RobotModel& model) {
+  AnalysisOptions a;
+  a.scaling = obj.Choice("scaling", a.scaling, {"column_norm", "prior_sigma"});
+  a.rank_tolerance = obj.Number("rank_tolerance", a.rank_tolerance);
+  a.weak_threshold = obj.Number("weak_threshold", a.weak_threshold);
+  a.coefficient_cutoff = obj.Number("coefficient_cutoff", a.coefficient_cutoff);
+  if (obj.Has("prefer")) {
+    a.prefer = obj.Strings("prefer");
+    for (const std::string& p : a.prefer) Match(obj, "prefer", model, p);
+  }
+  std::string error;
+  if (!a.IsValid(&error)) obj.Fail("rank_tolerance", error);
+  obj.Finish();
+  return a;
+}
+
 }  // namespace
 
 bool SolverOptions::IsValid(std::string* error) const {
@@ -107,7 +123,8 @@ Job LoadJob(const std::filesystem::path& file) {
   const nlohmann::json json = ReadJsonFile(file);
   JsonObject top(json, file.string(), "");
   const std::filesystem::path dir = file.parent_path();
-  top.CheckKeys({"name", "description", "robot", "datasets", "parameters", "perturbation", "solver"});
+  top.CheckKeys({"name", "description", "robot", "datasets", "parameters", "perturbation", "solver",
+                 "analysis", "identifiability"});
   Job job;
   job.file = file;
   job.name = top.String("name", file.stem().string());
@@ -146,6 +163,12 @@ Job LoadJob(const std::filesystem::path& file) {
     job.perturbation.trials = p.Int("trials", 1, 1);
     job.perturbation.seed = static_cast<uint64_t>(p.Int("seed", 1, 0));
     p.Finish();
+  }
+  if (top.Has("analysis")) job.analysis = ReadAnalysis(top.Object("analysis"), job.nominal);
+  if (top.Has("identifiability")) {
+    JsonObject ident = top.Object("identifiability");
+    job.auto_fix = ident.Bool("auto_fix", false);
+    ident.Finish();
   }
   top.Finish();
   return job;

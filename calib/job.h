@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "calib/parameters.h"
+#include "calib/analysis_options.h"
 #include "models/robot_model.h"
 #include "problems/losses.h"
 #include "problems/problem_builder.h"
@@ -44,6 +45,8 @@ struct Job {
   ParameterSet parameters;
   Perturbation perturbation;
   SolverOptions solver;
+  AnalysisOptions analysis;  // "analysis": how the Jacobian is analysed
+  bool auto_fix = false;     // "identifiability.auto_fix": fix dependent values before solving
 };
 
 Job LoadJob(const std::filesystem::path& file);

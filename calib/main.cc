@@ -66,22 +66,45 @@ int RunJob(const std::vector<std::string>& args) {
                  job.nominal.name.c_str(), job.parameters.NumFree(), job.perturbation.trials);
   }
   const calib::Calibration calibration(job, !FLAGS_quiet);
-  const calib::RunResult result = calibration.Run();
+  const calib::AnalyzedRun analyzed = calib::RunAndAnalyze(calibration, !FLAGS_quiet);
+  const calib::RunResult& result = analyzed.run;
   if (result.best < 0) {
     std::fprintf(stderr, "error: %s: no start converged (", args[0].c_str());
     for (const auto& t : result.trials) std::fprintf(stderr, " %s: %s;", t.termination.c_str(), t.message.c_str());
     std::fprintf(stderr, " ); raise solver.max_iterations or check the data. Nothing written.\n");
     return 1;
   }
-  calib::WriteRunOutputs(calibration, result, FLAGS_out);
+  calib::WriteRunOutputs(calibration, analyzed, FLAGS_out);
   const calib::TrialResult& best = result.trials[result.best];
   std::printf("%s: mean error %.5f m -> %.5f m over %d samples", job.name.c_str(), best.before.all.mean_m,
               best.after.all.mean_m, best.after.all.count);
   if (best.after.has_held_out) {
     std::printf("; held-out vs truth %.5f m -> %.5f m", best.before.held_out.mean_m, best.after.held_out.mean_m);
   }
-  std::printf(" (best of %zu starts, %d iterations, %.3f s)\nwrote %s/{result.json,robot.json,report.md}\n",
-              result.trials.size(), best.iterations, best.time_s, FLAGS_out.c_str());
+  const calib::Identifiability& id = analyzed.at_solution.identifiability;
+  std::printf(" (best of %zu starts, %d iterations, %.3f s)\nidentifiability: rank %d of %zu free parameters%s\n"
+              "wrote %s/{result.json,robot.json,identifiability.json,report.md}\n",
+              result.trials.size(), best.iterations, best.time_s, id.rank, id.columns.size(),
+              analyzed.auto_fixed.empty() ? "" : (", " + std::to_string(analyzed.auto_fixed.size()) + " dependent values fixed").c_str(),
+              FLAGS_out.c_str());
+  return 0;
+}
+
+int Analyze(const std::vector<std::string>& args) {
+  if (args.size() != 1 || FLAGS_out.empty()) {
+    std::fprintf(stderr, "usage: calib analyze JOB.json --out DIR [--quiet]\n");
+    return 2;
+  }
+  const calib::Job job = calib::LoadJob(args[0]);
+  const calib::Calibration calibration(job, !FLAGS_quiet);
+  const calib::Analysis analysis = calib::AnalyzeAt(calibration, job.nominal, job.parameters);
+  calib::WriteAnalysisOutputs(calibration, analysis, FLAGS_out);
+  const calib::Identifiability& id = analysis.identifiability;
+  std::printf("%s: %zu free parameters, rank %d; %zu not identifiable, %zu weakly identifiable; O1 %.4g (identifiable set)\n",
+              job.name.c_str(), id.columns.size(), id.rank, id.unidentifiable.size(), id.weakly_identifiable.size(),
+              id.observability_base.O1);
+  for (const auto& c : id.unidentifiable) std::printf("  - %s\n", c.words.c_str());
+  std::printf("wrote %s/{identifiability.json,report.md}\n", FLAGS_out.c_str());
   return 0;
 }
 
@@ -137,10 +160,18 @@ int Tables(const std::vector<std::string>& args) {
 const std::map<std::string, Command>& Commands() {
   static const std::map<std::string, Command> commands = {
       {"run", {"calib run JOB.json --out DIR [--quiet]",
-               "Run a calibration job: load the robot and datasets, solve from every start, write "
-               "DIR/result.json, DIR/robot.json and DIR/report.md. Exits non-zero, writing nothing, "
-               "on bad input or when no start converges.",
+               "Run a calibration job: load the robot and datasets, check identifiability (a loud "
+               "warning when rank-deficient; \"identifiability\": {\"auto_fix\": true} fixes the "
+               "dependent values), solve from every start, analyse the solution, write "
+               "DIR/result.json, DIR/robot.json, DIR/identifiability.json and DIR/report.md. Exits "
+               "non-zero, writing nothing, on bad input or when no start converges.",
                {"out", "quiet"}, RunJob}},
+      {"analyze", {"calib analyze JOB.json --out DIR [--quiet]",
+                   "Observability and identifiability of the job's free parameters at its initial values, "
+                   "before any fit: singular values, rank, indices O1-O5, the combinations the data cannot "
+                   "see, a base parameter set and the covariance of the identifiable part. Writes "
+                   "DIR/identifiability.json and DIR/report.md.",
+                   {"out", "quiet"}, Analyze}},
       {"simulate", {"calib simulate --out DIR [--robot FILE] [options]",
                     "Simulate a self-touch dataset (seed 000): a true robot perturbed from the nominal "
                     "one, the self-touch solver, noisy encoders and activated-taxel positions. Writes "

@@ -3,6 +3,7 @@
 #include <unistd.h>
 
 #include <cmath>
+#include <map>
 #include <cstdio>
 #include <sstream>
 
@@ -33,10 +34,20 @@ std::string Fmt(const char* format, double x) {
   return buf;
 }
 
+// Standard deviation of each covariance parameter by name.
+std::map<std::string, double> StdByName(const CovarianceReport& cov) {
+  std::map<std::string, double> out;
+  if (!cov.ok) return out;
+  for (size_t i = 0; i < cov.parameters.size(); ++i) out[cov.parameters[i]] = cov.std[i];
+  return out;
+}
+
 }  // namespace
 
-nlohmann::json ResultJson(const Calibration& cal, const RunResult& result) {
+nlohmann::json ResultJson(const Calibration& cal, const AnalyzedRun& analyzed) {
+  const RunResult& result = analyzed.run;
   const Job& job = cal.job();
+  const std::map<std::string, double> std_by_name = StdByName(analyzed.at_solution.covariance);
   const TrialResult& best = result.trials[result.best];
   const RobotModel* truth = cal.truth();
   nlohmann::json out;
@@ -49,8 +60,11 @@ nlohmann::json ResultJson(const Calibration& cal, const RunResult& result) {
                           {"initial", best.initial[j][c]},
                           {"final", best.final[j][c]},
                           {"free", job.parameters.free[j][c]},
+                          {"estimated", analyzed.solved_set.free[j][c] && result.observed[j][c]},
                           {"observed", result.observed[j][c]}};
       if (truth) p["truth"] = truth->joints[j].dh[c];
+      auto sd = std_by_name.find(p["name"].get<std::string>());
+      if (sd != std_by_name.end()) p["std"] = sd->second;
       out["parameters"].push_back(p);
     }
   }
@@ -61,7 +75,7 @@ nlohmann::json ResultJson(const Calibration& cal, const RunResult& result) {
     nlohmann::json finals = nlohmann::json::object();
     for (size_t j = 0; j < job.nominal.joints.size(); ++j) {
       for (int c = 0; c < kDhSize; ++c) {
-        if (job.parameters.free[j][c] && result.observed[j][c]) {
+        if (analyzed.solved_set.free[j][c] && result.observed[j][c]) {
           finals[ParameterSet::Name(job.nominal, static_cast<int>(j), c)] = r.final[j][c];
         }
       }
@@ -104,14 +118,25 @@ nlohmann::json ResultJson(const Calibration& cal, const RunResult& result) {
                                {"chain", path},
                                {"metadata", b.metadata()}});
   }
+  const Identifiability& id = analyzed.at_solution.identifiability;
+  nlohmann::json dependent = nlohmann::json::array();
+  for (const DependentParameter& d : id.dependents) dependent.push_back(d.name);
+  out["identifiability"] = {{"num_parameters", id.columns.size()},
+                            {"rank", id.rank},
+                            {"rank_deficient", id.rank < static_cast<int>(id.columns.size())},
+                            {"dependent", dependent},
+                            {"auto_fixed", analyzed.auto_fixed},
+                            {"file", "identifiability.json"}};
   out["perturbation"] = {{"fraction", job.perturbation.fraction},
                          {"trials", job.perturbation.trials},
                          {"seed", job.perturbation.seed}};
   return out;
 }
 
-std::string ReportMarkdown(const Calibration& cal, const RunResult& result) {
+std::string ReportMarkdown(const Calibration& cal, const AnalyzedRun& analyzed) {
+  const RunResult& result = analyzed.run;
   const Job& job = cal.job();
+  const std::map<std::string, double> std_by_name = StdByName(analyzed.at_solution.covariance);
   const TrialResult& best = result.trials[result.best];
   const RobotModel* truth = cal.truth();
   std::ostringstream md;
@@ -141,7 +166,7 @@ std::string ReportMarkdown(const Calibration& cal, const RunResult& result) {
          << Fmt("%.5f", r.after.all.mean_m) << " | " << r.termination << " | " << r.iterations << " |\n";
     }
   }
-  md << "\n## Parameters (free and read by a dataset)\n\n| name | nominal | initial | final | change |"
+  md << "\n## Parameters (free and read by a dataset)\n\n| name | nominal | initial | final ± std | change |"
      << (truth ? " truth | final - truth |" : "") << "\n|---|---|---|---|---|" << (truth ? "---|---|" : "")
      << "\n";
   for (size_t j = 0; j < job.nominal.joints.size(); ++j) {
@@ -150,7 +175,17 @@ std::string ReportMarkdown(const Calibration& cal, const RunResult& result) {
       const double nominal = job.nominal.joints[j].dh[c];
       md << "| " << ParameterSet::Name(job.nominal, static_cast<int>(j), c) << " | "
          << Fmt("%.5f", nominal) << " | " << Fmt("%.5f", best.initial[j][c]) << " | "
-         << Fmt("%.5f", best.final[j][c]) << " | " << Fmt("%+.5f", best.final[j][c] - nominal) << " |";
+         << Fmt("%.5f", best.final[j][c]);
+      const std::string name = ParameterSet::Name(job.nominal, static_cast<int>(j), c);
+      auto sd = std_by_name.find(name);
+      if (sd != std_by_name.end()) {
+        md << " ± " << Fmt("%.5f", sd->second);
+      } else if (!analyzed.solved_set.free[j][c]) {
+        md << " (fixed: dependent)";
+      } else {
+        md << " (not identifiable)";
+      }
+      md << " | " << Fmt("%+.5f", best.final[j][c] - nominal) << " |";
       if (truth) {
         md << " " << Fmt("%.5f", truth->joints[j].dh[c]) << " | "
            << Fmt("%+.5f", best.final[j][c] - truth->joints[j].dh[c]) << " |";
@@ -158,8 +193,11 @@ std::string ReportMarkdown(const Calibration& cal, const RunResult& result) {
       md << "\n";
     }
   }
-  md << "\nLengths in m, angles in rad. Parameters that the data cannot separate (see `calib analyze` "
-        "when available) move along their null space; their individual values are not meaningful.\n";
+  md << "\nLengths in m, angles in rad. Standard deviations are those of the identifiable set "
+        "(dependent values held fixed); values marked not identifiable moved along combinations the data "
+        "cannot see and mean nothing on their own.\n\n";
+  md << IdentifiabilityMarkdown(analyzed.at_solution.identifiability, analyzed.at_solution.covariance,
+                                analyzed.auto_fixed);
   return md.str();
 }
 
@@ -181,14 +219,31 @@ void WriteFolderAtomically(const std::filesystem::path& out_dir,
   }
 }
 
-void WriteRunOutputs(const Calibration& cal, const RunResult& result, const std::filesystem::path& out_dir) {
+void WriteRunOutputs(const Calibration& cal, const AnalyzedRun& run, const std::filesystem::path& out_dir) {
   WriteFolderAtomically(out_dir, [&](const std::filesystem::path& dir) {
-    WriteTextFile(dir / "result.json", ResultJson(cal, result).dump(1) + "\n");
-    RobotModel calibrated = cal.WithValues(result.trials[result.best].final);
+    WriteTextFile(dir / "result.json", ResultJson(cal, run).dump(1) + "\n");
+    WriteTextFile(dir / "identifiability.json",
+                  IdentifiabilityJson(run.at_solution.identifiability, run.at_solution.covariance, run.auto_fixed)
+                          .dump(1) + "\n");
+    RobotModel calibrated = cal.WithValues(run.run.trials[run.run.best].final);
     calibrated.description = "Calibrated by job '" + cal.job().name + "' from " + cal.job().nominal.name +
                              ". " + cal.job().nominal.description;
     SaveRobotModel(calibrated, dir / "robot.json");
-    WriteTextFile(dir / "report.md", ReportMarkdown(cal, result));
+    WriteTextFile(dir / "report.md", ReportMarkdown(cal, run));
+  });
+}
+
+void WriteAnalysisOutputs(const Calibration& cal, const Analysis& analysis, const std::filesystem::path& out_dir) {
+  WriteFolderAtomically(out_dir, [&](const std::filesystem::path& dir) {
+    WriteTextFile(dir / "identifiability.json",
+                  IdentifiabilityJson(analysis.identifiability, analysis.covariance, {}).dump(1) + "\n");
+    std::ostringstream md;
+    md << "# Identifiability analysis: " << cal.job().name << "\n\n";
+    if (!cal.job().description.empty()) md << cal.job().description << "\n\n";
+    md << "At the job's initial (nominal) values of robot `" << cal.job().nominal.name
+       << "`, before any fit. The covariance uses the stated measurement noise.\n\n";
+    md << IdentifiabilityMarkdown(analysis.identifiability, analysis.covariance, {});
+    WriteTextFile(dir / "report.md", md.str());
   });
 }
 

@@ -8,15 +8,21 @@
 
 #include <nlohmann/json.hpp>
 
+#include "calib/analysis.h"
 #include "calib/solve.h"
 
 namespace calib {
 
-nlohmann::json ResultJson(const Calibration& calibration, const RunResult& result);
-std::string ReportMarkdown(const Calibration& calibration, const RunResult& result);
+nlohmann::json ResultJson(const Calibration& calibration, const AnalyzedRun& run);
+std::string ReportMarkdown(const Calibration& calibration, const AnalyzedRun& run);
+// DIR/result.json, robot.json, identifiability.json, report.md.
 void WriteRunOutputs(const Calibration& calibration,
-                     const RunResult& result,
+                     const AnalyzedRun& run,
                      const std::filesystem::path& out_dir);
+// `calib analyze`: DIR/identifiability.json and report.md at the job's initial values.
+void WriteAnalysisOutputs(const Calibration& calibration,
+                          const Analysis& analysis,
+                          const std::filesystem::path& out_dir);
 
 // Makes DIR.partial-XXXX next to `out_dir`, lets `write` fill it, then moves it
 // to `out_dir` (replacing an older one). On any exception the partial folder is

@@ -100,7 +100,7 @@ RobotModel Calibration::WithValues(const std::vector<std::array<double, kDhSize>
   return model;
 }
 
-Metrics Calibration::Evaluate(const RobotModel& model,
+Metrics Calibration::Evaluate(const RobotModel& model, const ParameterSet& set,
                               const std::vector<std::array<bool, kDhSize>>& observed) const {
   Metrics m;
   std::vector<double> all, held_out;
@@ -114,12 +114,12 @@ Metrics Calibration::Evaluate(const RobotModel& model,
   m.all = ComputeStats(all);
   m.has_held_out = !held_out.empty();
   m.held_out = ComputeStats(held_out);
-  if (truth()) ParameterErrors(model, *truth(), job_.parameters, observed, &m);
+  if (truth()) ParameterErrors(model, *truth(), set, observed, &m);
   return m;
 }
 
-TrialResult Calibration::RunTrial(int trial, const std::vector<std::array<bool, kDhSize>>& observed) const {
-  const ParameterSet& set = job_.parameters;
+TrialResult Calibration::RunTrial(int trial, const ParameterSet& set,
+                                  const std::vector<std::array<bool, kDhSize>>& observed) const {
   RobotModel model = job_.nominal;
   if (job_.perturbation.fraction > 0) {
     std::mt19937_64 rng(job_.perturbation.seed * 1000003ULL + static_cast<uint64_t>(trial));
@@ -133,7 +133,7 @@ TrialResult Calibration::RunTrial(int trial, const std::vector<std::array<bool, 
   }
   TrialResult r;
   r.initial = Values(model);
-  r.before = Evaluate(model, observed);
+  r.before = Evaluate(model, set, observed);
 
   ceres::Problem problem;
   for (const auto& b : builders_) b->AddResidualBlocks(&model, &problem);
@@ -148,7 +148,7 @@ TrialResult Calibration::RunTrial(int trial, const std::vector<std::array<bool, 
   ceres::Solve(options, &problem, &summary);
 
   r.final = Values(model);
-  r.after = Evaluate(model, observed);
+  r.after = Evaluate(model, set, observed);
   r.initial_cost = summary.initial_cost;
   r.final_cost = summary.final_cost;
   r.iterations = static_cast<int>(summary.iterations.size()) - 1;
@@ -164,7 +164,7 @@ TrialResult Calibration::RunTrial(int trial, const std::vector<std::array<bool, 
   return r;
 }
 
-RunResult Calibration::Run() const {
+RunResult Calibration::Run(const ParameterSet& set) const {
   RunResult result;
   // Which blocks the residuals read: build the problem once on a scratch copy.
   {
@@ -180,7 +180,7 @@ RunResult Calibration::Run() const {
   std::vector<std::string> unobserved;
   for (size_t j = 0; j < job_.nominal.joints.size(); ++j) {
     for (int c = 0; c < kDhSize; ++c) {
-      if (job_.parameters.free[j][c] && !result.observed[j][c]) {
+      if (set.free[j][c] && !result.observed[j][c]) {
         unobserved.push_back(ParameterSet::Name(job_.nominal, static_cast<int>(j), c));
       }
     }
@@ -192,7 +192,7 @@ RunResult Calibration::Run() const {
     std::fprintf(stderr, "\n");
   }
   for (int t = 0; t < job_.perturbation.trials; ++t) {
-    result.trials.push_back(RunTrial(t, result.observed));
+    result.trials.push_back(RunTrial(t, set, result.observed));
     const TrialResult& r = result.trials.back();
     if (r.converged && (result.best < 0 || r.final_cost < result.trials[result.best].final_cost)) {
       result.best = t;

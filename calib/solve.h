@@ -50,13 +50,19 @@ class Calibration {
   // The first dataset's simulated truth, or nullptr.
   const RobotModel* truth() const;
 
-  RunResult Run() const;
-  Metrics Evaluate(const RobotModel& model, const std::vector<std::array<bool, kDhSize>>& observed) const;
+  // Solves from every start with the free values of `set` (the job's, or with
+  // dependent values fixed).
+  RunResult Run(const ParameterSet& set) const;
+  RunResult Run() const { return Run(job_.parameters); }
+  // Parameter errors against truth are over the free values of `set` that a residual reads.
+  Metrics Evaluate(const RobotModel& model, const ParameterSet& set,
+                   const std::vector<std::array<bool, kDhSize>>& observed) const;
   // Copy of the nominal model carrying a trial's values.
   RobotModel WithValues(const std::vector<std::array<double, kDhSize>>& values) const;
 
  private:
-  TrialResult RunTrial(int trial, const std::vector<std::array<bool, kDhSize>>& observed) const;
+  TrialResult RunTrial(int trial, const ParameterSet& set,
+                       const std::vector<std::array<bool, kDhSize>>& observed) const;
   Job job_;
   bool verbose_;
   std::vector<std::unique_ptr<ProblemBuilder>> builders_;

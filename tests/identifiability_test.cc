@@ -1,0 +1,261 @@
+// Identifiability analysis on cases whose null space is known by hand, and on
+// the seed's 48-parameter iCub problem (checked by finite differences).
+#include <random>
+
+#include <gtest/gtest.h>
+
+#include "calib/analysis.h"
+#include "calib/job.h"
+#include "calib/robot_io.h"
+#include "datasets/position_dataset.h"
+#include "models/kinematic_path.h"
+#include "problems/skin_touch_builder.h"
+#include "tests/test_util.h"
+
+namespace calib {
+namespace {
+
+using test::ScratchDir;
+using test::Source;
+using test::WriteFile;
+
+struct LinkSpec {
+  double a, d, alpha, offset;
+};
+
+// A serial arm of revolute DH links and a "tip" frame at `tip` in the last
+// link's frame; its positions in the root at random angles as a dataset.
+std::filesystem::path MakeArm(const std::vector<LinkSpec>& links, const Eigen::Vector3d& tip, int samples,
+                              double noise_m, const std::string& name) {
+  const auto dir = ScratchDir(name);
+  nlohmann::json robot = {{"name", "arm"}, {"joints", nlohmann::json::array()}};
+  nlohmann::json names = nlohmann::json::array();
+  for (size_t i = 0; i < links.size(); ++i) {
+    const std::string j = "j" + std::to_string(i + 1);
+    robot["joints"].push_back({{"name", j}, {"a", links[i].a}, {"d", links[i].d}, {"alpha", links[i].alpha},
+                               {"offset", links[i].offset}, {"limits", {-3.0, 3.0}}});
+    names.push_back(j);
+  }
+  robot["chains"] = {{{"name", "arm"}, {"joints", names}}};
+  robot["frames"] = {{{"name", "tip"}, {"parent", names.back()},
+                      {"transform", {{"xyz", {tip.x(), tip.y(), tip.z()}}, {"rpy", {0, 0, 0}}}}}};
+  WriteFile(dir / "robot.json", robot.dump());
+  const RobotModel model = LoadRobotModel(dir / "robot.json");
+  Attachment to;
+  model.FrameAttachment("tip", &to);
+  const KinematicPath path(model, Attachment(), to);
+  std::mt19937_64 rng(42);
+  std::uniform_real_distribution<double> angle(-2.5, 2.5);
+  std::normal_distribution<double> noise(0.0, noise_m);
+  std::vector<PositionSample> data;
+  for (int s = 0; s < samples; ++s) {
+    PositionSample p;
+    for (size_t v = 0; v < model.variables.size(); ++v) p.q.push_back(angle(rng));
+    p.p = path.Evaluate(model, p.q.data()).topRightCorner<3, 1>();
+    for (int i = 0; i < 3; ++i) p.p[i] += noise_m > 0 ? noise(rng) : 0.0;
+    data.push_back(p);
+  }
+  WritePositionSamples(dir / "samples.csv", model, data, "test arm");
+  WriteFile(dir / "dataset.json", R"({"kind": "position", "frame": "tip", "samples": "samples.csv",
+      "position_sigma_m": )" + std::to_string(noise_m > 0 ? noise_m : 1e-3) + "}");
+  return dir;
+}
+
+Job ArmJob(const std::filesystem::path& dir, const std::string& free, const std::string& extra = "") {
+  WriteFile(dir / "job.json", R"({"robot": "robot.json",
+      "datasets": [{"kind": "position", "path": "dataset.json"}],
+      "parameters": {"free": )" + free + "}" + extra + "}");
+  return LoadJob(dir / "job.json");
+}
+
+Analysis AnalyzeJob(const Job& job) {
+  const Calibration cal(job, false);
+  return AnalyzeAt(cal, job.nominal, job.parameters);
+}
+
+double Coefficient(const Combination& c, const std::string& name) {
+  for (const Term& t : c.terms) {
+    if (t.name == name) return t.coefficient;
+  }
+  return 0.0;
+}
+
+TEST(Identifiability, PlanarArmSeesOnlyTheSumOfParallelOffsets) {
+  // Two parallel z axes (alpha = 0): d1 and d2 both shift the tip along z.
+  const auto dir = MakeArm({{0.3, 0.1, 0, 0}, {0.2, 0.05, 0, 0}}, Eigen::Vector3d::Zero(), 40, 0, "planar2");
+  const Analysis a = AnalyzeJob(ArmJob(dir, R"(["j1.a", "j1.d", "j1.offset", "j2.a", "j2.d", "j2.offset"])"));
+  const Identifiability& id = a.identifiability;
+  EXPECT_EQ(id.columns.size(), 6u);
+  EXPECT_EQ(id.rank, 5);
+  ASSERT_EQ(id.unidentifiable.size(), 1u);
+  const Combination& c = id.unidentifiable[0];
+  ASSERT_EQ(c.terms.size(), 2u);
+  EXPECT_NEAR(std::abs(Coefficient(c, "j1.d")), 1.0, 1e-9);
+  EXPECT_NEAR(Coefficient(c, "j1.d") + Coefficient(c, "j2.d"), 0.0, 1e-9);  // d1 - d2 is unseen
+  EXPECT_NE(c.words.find("only their sum"), std::string::npos) << c.words;
+  EXPECT_LT(c.singular_value, 1e-10);
+  ASSERT_EQ(id.dependents.size(), 1u);
+  EXPECT_EQ(id.base.size(), 5u);
+  // The dependent d is expressed as exactly the other d.
+  const DependentParameter& dep = id.dependents[0];
+  ASSERT_EQ(dep.expression.size(), 1u);
+  EXPECT_NEAR(dep.expression[0].coefficient, 1.0, 1e-9);
+  EXPECT_LT(dep.fit_residual, 1e-10);
+}
+
+TEST(Identifiability, PreferredParametersEnterTheBaseSetFirst) {
+  const auto dir = MakeArm({{0.3, 0.1, 0, 0}, {0.2, 0.05, 0, 0}}, Eigen::Vector3d::Zero(), 40, 0, "prefer");
+  const std::string free = R"(["j1.a", "j1.d", "j1.offset", "j2.a", "j2.d", "j2.offset"])";
+  for (const char* preferred : {"j1.d", "j2.d"}) {
+    const Analysis a = AnalyzeJob(ArmJob(dir, free, std::string(R"(, "analysis": {"prefer": [")") + preferred + "\"]}"));
+    ASSERT_EQ(a.identifiability.dependents.size(), 1u);
+    const std::string other = std::string(preferred) == "j1.d" ? "j2.d" : "j1.d";
+    EXPECT_EQ(a.identifiability.dependents[0].name, other);
+    EXPECT_EQ(a.identifiability.columns[a.identifiability.base[0]].name, preferred);
+  }
+}
+
+TEST(Identifiability, ConsecutiveParallelAxesLoseAllButOneOffset) {
+  const auto dir = MakeArm({{0.3, 0.1, 0, 0}, {0.25, 0.05, 0, 0.3}, {0.15, -0.02, 0, -0.2}},
+                           Eigen::Vector3d::Zero(), 60, 0, "planar3");
+  const Analysis a = AnalyzeJob(ArmJob(dir, R"(["j1.a", "j1.d", "j1.offset", "j2.a", "j2.d", "j2.offset",
+                                                 "j3.a", "j3.d", "j3.offset"])"));
+  const Identifiability& id = a.identifiability;
+  EXPECT_EQ(id.rank, 7);
+  ASSERT_EQ(id.unidentifiable.size(), 2u);
+  int d_in_base = 0;
+  for (int b : id.base) d_in_base += id.columns[b].coord == kDhD;
+  EXPECT_EQ(d_in_base, 1);
+  for (const DependentParameter& d : id.dependents) {
+    EXPECT_EQ(d.name.substr(2), ".d");
+    ASSERT_EQ(d.expression.size(), 1u);
+    EXPECT_NEAR(d.expression[0].coefficient, 1.0, 1e-9);  // each acts exactly like the base d
+  }
+  for (const Combination& c : id.unidentifiable) {
+    for (const Term& t : c.terms) EXPECT_EQ(t.name.substr(2), ".d") << c.words;
+  }
+}
+
+TEST(Identifiability, TipOnTheLastXAxisDoesNotSeeTheLastTwist) {
+  // The tip lies on x of the last frame: rotating that frame about its x axis
+  // (alpha of the last link) moves nothing.
+  const auto dir = MakeArm({{0.3, 0.1, 0, 0}, {0.2, 0.05, 0, 0}}, Eigen::Vector3d(0.1, 0, 0), 40, 0, "tipx");
+  const Analysis a = AnalyzeJob(ArmJob(dir, R"(["j1.a", "j1.offset", "j2.a", "j2.d", "j2.alpha", "j2.offset"])"));
+  const Identifiability& id = a.identifiability;
+  EXPECT_EQ(id.rank, 5);
+  ASSERT_EQ(id.unidentifiable.size(), 1u);
+  ASSERT_EQ(id.unidentifiable[0].terms.size(), 1u);
+  EXPECT_EQ(id.unidentifiable[0].terms[0].name, "j2.alpha");
+  EXPECT_NE(id.unidentifiable[0].words.find("not seen at all"), std::string::npos);
+}
+
+TEST(Identifiability, GenericTipPointHasOneRedundantLastLinkValue) {
+  // A point fixed to the last link traces a circle about the last joint axis:
+  // radius, height and phase are seen, so its 4 DH values hold one unseen
+  // combination, and nothing else is lost.
+  const auto dir = MakeArm({{0.05, 0.3, M_PI / 2, 0.1}, {0.25, 0.02, -M_PI / 2, 0.4}, {0.1, 0.06, M_PI / 2, -0.3}},
+                           Eigen::Vector3d(0.04, 0.03, 0.02), 80, 0, "spatial");
+  const Analysis a = AnalyzeJob(ArmJob(dir, R"(["j2", "j3"])"));
+  const Identifiability& id = a.identifiability;
+  EXPECT_EQ(id.columns.size(), 8u);
+  EXPECT_EQ(id.rank, 7);
+  ASSERT_EQ(id.unidentifiable.size(), 1u);
+  for (const Term& t : id.unidentifiable[0].terms) EXPECT_EQ(t.name.substr(0, 3), "j3.") << id.unidentifiable[0].words;
+  EXPECT_GE(id.unidentifiable[0].terms.size(), 2u);
+}
+
+TEST(Identifiability, CovarianceMatchesTheGaussNewtonInverse) {
+  // An independent check of the Ceres covariance plumbing: sigma^2 (J^T J)^-1
+  // from the whitened Jacobian (whitening by sigma gives (J^T J)^-1 directly).
+  const auto dir = MakeArm({{0.3, 0.1, 0, 0}, {0.2, 0.05, 0, 0}}, Eigen::Vector3d::Zero(), 40, 1e-3, "cov");
+  const Job job = ArmJob(dir, R"(["j1.a", "j1.offset", "j2.a", "j2.d", "j2.offset"])");
+  const Calibration cal(job, false);
+  const Analysis a = AnalyzeAt(cal, job.nominal, job.parameters);
+  ASSERT_TRUE(a.covariance.ok) << a.covariance.message;
+  EXPECT_EQ(a.identifiability.rank, 5);
+  const IdentificationJacobian jac = ComputeIdentificationJacobian(cal, job.nominal, job.parameters);
+  const Eigen::MatrixXd expected = (jac.J.transpose() * jac.J).inverse();
+  EXPECT_LT((a.covariance.covariance - expected).cwiseAbs().maxCoeff(), 1e-9 * expected.cwiseAbs().maxCoeff());
+  EXPECT_FALSE(a.covariance.scaled);  // the noise was stated
+  for (int i = 0; i < 5; ++i) EXPECT_NEAR(a.covariance.correlation(i, i), 1.0, 1e-12);
+}
+
+TEST(Identifiability, AutoFixFixesTheDependentValuesAndSolvesFullRank) {
+  const auto dir = MakeArm({{0.3, 0.1, 0, 0}, {0.2, 0.05, 0, 0}}, Eigen::Vector3d::Zero(), 40, 1e-4, "autofix");
+  const Job job = ArmJob(dir, R"(["j1.a", "j1.d", "j1.offset", "j2.a", "j2.d", "j2.offset"])",
+                         R"(, "identifiability": {"auto_fix": true}, "perturbation": {"fraction": 0.05, "seed": 3})");
+  ASSERT_TRUE(job.auto_fix);
+  const Calibration cal(job, false);
+  const AnalyzedRun run = RunAndAnalyze(cal, false);
+  ASSERT_GE(run.run.best, 0);
+  ASSERT_EQ(run.auto_fixed.size(), 1u);
+  EXPECT_EQ(run.solved_set.NumFree(), 5);
+  EXPECT_TRUE(run.at_solution.covariance.ok) << run.at_solution.covariance.message;
+  EXPECT_EQ(run.at_solution.covariance.parameters.size(), 5u);
+  // Fitting the noisy data leaves the residual at the noise level.
+  EXPECT_LT(run.run.trials[run.run.best].after.all.rms_m, 3e-4);
+}
+
+TEST(Identifiability, PriorSigmaScalingNeedsEveryPrior) {
+  const auto dir = MakeArm({{0.3, 0.1, 0, 0}, {0.2, 0.05, 0, 0}}, Eigen::Vector3d::Zero(), 20, 0, "priors");
+  const Job job = ArmJob(dir, R"(["j1.a", "j2.a"], "priors": {"j1.a": {"sigma": 0.001}})",
+                         R"(, "analysis": {"scaling": "prior_sigma"})");
+  try {
+    AnalyzeJob(job);
+    FAIL() << "expected an error";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("missing: j2.a"), std::string::npos) << e.what();
+  }
+}
+
+// The seed's 48-parameter problem: rank and the unseen combination, checked
+// against finite differences of the residuals, independent of the autodiff
+// Jacobian the analysis uses.
+TEST(Identifiability, SeedProblemHasOneUnseenCombinationOnTheLastLink) {
+  Job job = LoadJob(Source("examples/seed1/exp1.json"));
+  job.analysis.coefficient_cutoff = 0;  // keep every term for the numeric check
+  const Calibration cal(job, false);
+  const Analysis a = AnalyzeAt(cal, job.nominal, job.parameters);
+  const Identifiability& id = a.identifiability;
+  ASSERT_EQ(id.columns.size(), 48u);
+  EXPECT_EQ(id.rank, 47);
+  ASSERT_EQ(id.unidentifiable.size(), 1u);
+  const Combination& c = id.unidentifiable[0];
+  // Only the last link's values carry weight (the rest is round-off).
+  for (const Term& t : c.terms) {
+    if (t.name.rfind("r_wrist_yaw.", 0) != 0) EXPECT_LT(std::abs(t.coefficient), 1e-6) << t.name;
+  }
+  EXPECT_NEAR(Coefficient(c, "r_wrist_yaw.alpha"), 1.0, 1e-12);
+  EXPECT_TRUE(a.covariance.ok);
+  EXPECT_EQ(a.covariance.parameters.size(), 47u);
+
+  const auto* builder = dynamic_cast<const SkinTouchBuilder*>(cal.builders()[0].get());
+  ASSERT_NE(builder, nullptr);
+  // Move along the combination (physical units) by t and along a single
+  // identifiable value by the same t: the first changes the fit only at second
+  // order.
+  auto residual_change = [&](const std::vector<Term>& direction, double t) {
+    RobotModel moved = job.nominal;
+    for (const Term& term : direction) {
+      const auto dot = term.name.find('.');
+      const int j = moved.JointIndex(term.name.substr(0, dot));
+      const std::string coord = term.name.substr(dot + 1);
+      for (int k = 0; k < kDhSize; ++k) {
+        if (coord == kDhNames[k]) moved.joints[j].dh[k] += t * term.coefficient;
+      }
+    }
+    double change = 0;
+    for (const SkinTouchSample& s : builder->data().samples) {
+      change = std::max(change, (builder->Predict(moved, s.q) - builder->Predict(job.nominal, s.q)).norm());
+    }
+    return change;
+  };
+  const double t = 1e-3;
+  const double unseen = residual_change(c.terms, t);
+  const double seen = residual_change({{"r_wrist_yaw.alpha", 1.0}}, t);
+  EXPECT_GT(seen, 1e-5);           // alpha alone moves the fingertip (~ t * 2 cm)
+  EXPECT_LT(unseen, 1e-2 * seen);  // the combination only at second order (~ t^2 * 2 cm)
+}
+
+}  // namespace
+}  // namespace calib
