@@ -37,6 +37,7 @@ add_library(calib_core OBJECT
   calib/job.cc
   calib/solve.cc
   calib/analysis.cc
+  calib/monte_carlo.cc
   calib/metrics.cc
   calib/output.cc
   calib/seed_tables.cc

@@ -6,3 +6,7 @@ if(benchmark_FOUND)
 else()
   message(STATUS "Google Benchmark not found: bench/ is not built")
 endif()
+
+# Accuracy studies: plain executables that print tables.
+add_executable(cramer_rao cramer_rao.cc)
+target_link_libraries(cramer_rao PRIVATE calib_core gflags)

@@ -159,11 +159,19 @@ bool AnalysisOptions::IsValid(std::string* error) const {
 IdentificationJacobian ComputeIdentificationJacobian(const Calibration& cal,
                                                      const RobotModel& at,
                                                      const ParameterSet& set) {
+  std::vector<const ProblemBuilder*> builders;
+  for (const auto& b : cal.builders()) builders.push_back(b.get());
+  return ComputeIdentificationJacobian(builders, at, set);
+}
+
+IdentificationJacobian ComputeIdentificationJacobian(const std::vector<const ProblemBuilder*>& builders,
+                                                     const RobotModel& at,
+                                                     const ParameterSet& set) {
   IdentificationJacobian out;
   RobotModel model = at;
   ceres::Problem problem;
   std::vector<ceres::ResidualBlockId> ids;
-  for (const auto& b : cal.builders()) {
+  for (const ProblemBuilder* b : builders) {
     const std::vector<ceres::ResidualBlockId> bids = b->AddResidualBlocks(&model, &problem);
     for (size_t i = 0; i < bids.size(); ++i) {
       const int rows = problem.GetCostFunctionForResidualBlock(bids[i])->num_residuals();

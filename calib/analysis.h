@@ -39,6 +39,9 @@ struct IdentificationJacobian {
 IdentificationJacobian ComputeIdentificationJacobian(const Calibration& calibration,
                                                      const RobotModel& at,
                                                      const ParameterSet& set);
+IdentificationJacobian ComputeIdentificationJacobian(const std::vector<const ProblemBuilder*>& builders,
+                                                     const RobotModel& at,
+                                                     const ParameterSet& set);
 
 struct Term {
   std::string name;

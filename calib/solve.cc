@@ -32,7 +32,9 @@ std::string Upper(std::string s) {
   return s;
 }
 
-ceres::Solver::Options MakeSolverOptions(const SolverOptions& s) {
+}  // namespace
+
+ceres::Solver::Options ToCeresOptions(const SolverOptions& s) {
   ceres::Solver::Options o;
   CHECK(ceres::StringToLinearSolverType(Upper(s.linear_solver), &o.linear_solver_type));
   CHECK(ceres::StringToTrustRegionStrategyType(Upper(s.trust_region_strategy),
@@ -45,6 +47,8 @@ ceres::Solver::Options MakeSolverOptions(const SolverOptions& s) {
   o.logging_type = ceres::SILENT;
   return o;
 }
+
+namespace {
 
 void ParameterErrors(const RobotModel& model, const RobotModel& truth, const ParameterSet& set,
                      const std::vector<std::array<bool, kDhSize>>& observed, Metrics* m) {
@@ -138,7 +142,7 @@ TrialResult Calibration::RunTrial(int trial, const ParameterSet& set,
   ceres::Problem problem;
   for (const auto& b : builders_) b->AddResidualBlocks(&model, &problem);
   set.Apply(&model, &problem);
-  ceres::Solver::Options options = MakeSolverOptions(job_.solver);
+  ceres::Solver::Options options = ToCeresOptions(job_.solver);
   ProgressPrinter printer(trial, job_.perturbation.trials);
   if (verbose_) {
     options.callbacks.push_back(&printer);

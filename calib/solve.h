@@ -7,6 +7,8 @@
 #include <string>
 #include <vector>
 
+#include <ceres/solver.h>
+
 #include "calib/job.h"
 #include "calib/metrics.h"
 #include "problems/problem_builder.h"
@@ -40,6 +42,9 @@ struct RunResult {
   int num_residuals = 0;
   std::vector<std::array<bool, kDhSize>> observed;  // value read by a residual
 };
+
+// The job's solver options as Ceres options (silent; no callbacks).
+ceres::Solver::Options ToCeresOptions(const SolverOptions& options);
 
 class Calibration {
  public:

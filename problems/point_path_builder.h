@@ -35,6 +35,11 @@ class PointPathBuilder : public ProblemBuilder {
   // End-of-path position in its start frame [m].
   Eigen::Vector3d Predict(const RobotModel& model, const std::vector<double>& q) const;
 
+  // The samples as residuals see them; Monte Carlo studies replace them with
+  // synthetic measurements of the same poses.
+  const std::vector<PointSample>& samples() const { return samples_; }
+  void SetSamples(std::vector<PointSample> samples) { samples_ = std::move(samples); }
+
  protected:
   // Called by the kind's constructor once its dataset is loaded. A missing
   // noise (neither job nor dataset) whitens with 1 m and is reported as not

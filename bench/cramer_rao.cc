@@ -1,0 +1,37 @@
+// Monte Carlo study against the Cramér-Rao bound on a simulated problem: fixed
+// poses, true parameters, K noise draws, per identifiable parameter the sample
+// std over the predicted std, bias in sigma, coverage, and the NEES with its
+// chi^2 band. Default: the seed-1 problem (examples/seed1/exp1.json) with the
+// dependent value fixed, 200 draws of Gaussian position noise.
+//   build/bin/cramer_rao [--job FILE] [--draws K] [--seed S] [--encoder_sigma_deg X]
+#include <cstdio>
+
+#include <gflags/gflags.h>
+
+#include "calib/json_util.h"
+#include "calib/monte_carlo.h"
+
+DEFINE_string(job, "examples/seed1/exp1.json", "Job whose first dataset (with a truth) fixes poses and noise.");
+DEFINE_int32(draws, 200, "Number of noise draws K.");
+DEFINE_uint64(seed, 1, "Seed of the noise draws.");
+DEFINE_double(encoder_sigma_deg, 0.0, "Also perturb recorded joint angles (errors in variables) [deg].");
+
+int main(int argc, char** argv) {
+  gflags::SetUsageMessage("Monte Carlo validation of the covariance against the Cramér-Rao bound");
+  gflags::ParseCommandLineFlags(&argc, &argv, true);
+  try {
+    const calib::Job job = calib::LoadJob(FLAGS_job);
+    calib::MonteCarloOptions o;
+    o.draws = FLAGS_draws;
+    o.seed = FLAGS_seed;
+    o.encoder_sigma_rad = FLAGS_encoder_sigma_deg * M_PI / 180;
+    std::fprintf(stderr, "%s: %d draws%s\n", FLAGS_job.c_str(), o.draws,
+                 o.encoder_sigma_rad > 0 ? " with encoder noise" : "");
+    const calib::MonteCarloResult r = calib::RunMonteCarlo(job, o, true);
+    std::printf("%s", calib::MonteCarloTable(r).c_str());
+  } catch (const calib::InputError& e) {
+    std::fprintf(stderr, "error: %s\n", e.what());
+    return 1;
+  }
+  return 0;
+}

@@ -1,0 +1,51 @@
+// The covariance the engine reports is the Cramér-Rao bound of the seed-1
+// problem: Monte Carlo over fresh Gaussian noise agrees with it, and detects
+// unmodelled encoder noise (a negative control: the check can fail).
+#include <gtest/gtest.h>
+
+#include "calib/monte_carlo.h"
+#include "tests/test_util.h"
+
+namespace calib {
+namespace {
+
+TEST(MonteCarlo, ChiSquareQuantilesAreAccurate) {
+  // Reference values of the chi^2 distribution (tables): nu = 100.
+  EXPECT_NEAR(ChiSquareQuantile(100, 0.975), 129.561, 0.05);
+  EXPECT_NEAR(ChiSquareQuantile(100, 0.025), 74.222, 0.05);
+}
+
+TEST(MonteCarlo, SeedProblemMatchesTheCramerRaoBound) {
+  const Job job = LoadJob(test::Source("examples/seed1/exp1.json"));
+  MonteCarloOptions o;
+  o.draws = 100;
+  o.seed = 7;
+  const MonteCarloResult r = RunMonteCarlo(job, o, false);
+  EXPECT_EQ(r.converged, 100);
+  EXPECT_EQ(r.num_parameters, 47);  // the dependent value is held at truth
+  EXPECT_GE(r.nees, r.nees_band_lo);
+  EXPECT_LE(r.nees, r.nees_band_hi);
+  double mean_ratio = 0, mean_coverage = 0;
+  for (const ParameterStats& s : r.parameters) {
+    mean_ratio += s.variance_ratio / r.parameters.size();
+    mean_coverage += s.coverage / r.parameters.size();
+  }
+  EXPECT_NEAR(mean_ratio, 1.0, 0.06);
+  EXPECT_NEAR(mean_coverage, 0.95, 0.02);
+  EXPECT_NEAR(r.whitened_cost, 1.0, 0.03);
+  EXPECT_GE(r.ratios_in_band, 42);  // a 95 % band: ~2.4 of 47 outside by chance
+}
+
+TEST(MonteCarlo, UnmodelledEncoderNoiseMakesTheBoundOptimistic) {
+  const Job job = LoadJob(test::Source("examples/seed1/exp1.json"));
+  MonteCarloOptions o;
+  o.draws = 60;
+  o.seed = 7;
+  o.encoder_sigma_rad = 0.2 * M_PI / 180;
+  const MonteCarloResult r = RunMonteCarlo(job, o, false);
+  EXPECT_GT(r.nees, r.nees_band_hi);
+  EXPECT_GT(r.whitened_cost, 1.2);
+}
+
+}  // namespace
+}  // namespace calib
