@@ -38,6 +38,7 @@ add_library(calib_core OBJECT
   calib/solve.cc
   calib/analysis.cc
   calib/monte_carlo.cc
+  calib/pose_selection.cc
   calib/metrics.cc
   calib/output.cc
   calib/seed_tables.cc

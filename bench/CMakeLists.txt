@@ -10,3 +10,5 @@ endif()
 # Accuracy studies: plain executables that print tables.
 add_executable(cramer_rao cramer_rao.cc)
 target_link_libraries(cramer_rao PRIVATE calib_core gflags)
+add_executable(pose_selection_bench pose_selection_bench.cc)
+target_link_libraries(pose_selection_bench PRIVATE calib_core gflags)

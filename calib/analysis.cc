@@ -518,33 +518,33 @@ Analysis AnalyzeAt(const Calibration& cal, const RobotModel& at, const Parameter
   return a;
 }
 
-AnalyzedRun RunAndAnalyze(const Calibration& cal, bool verbose) {
+AnalyzedRun RunAndAnalyze(const Calibration& cal, bool verbose, bool warn) {
   const Job& job = cal.job();
   AnalyzedRun out;
   out.solved_set = job.parameters;
   const Identifiability before =
       AnalyzeIdentifiability(ComputeIdentificationJacobian(cal, job.nominal, job.parameters), job.parameters, job.analysis);
   const int n = static_cast<int>(before.columns.size());
-  if (before.rank < n) {
+  if (before.rank < n && warn) {
     std::fprintf(stderr,
                  "\nWARNING: rank-deficient problem: %d free parameters read by the data, rank %d. "
                  "%d combinations are not identifiable from these data:\n",
                  n, before.rank, n - before.rank);
     for (const Combination& c : before.unidentifiable) std::fprintf(stderr, "  - %s\n", c.words.c_str());
+    std::fprintf(stderr, job.auto_fix ? "identifiability.auto_fix holds the dependent values at their initial values:"
+                                      : "They will drift along what the data cannot see; their individual values "
+                                        "mean nothing. Set \"identifiability\": {\"auto_fix\": true} to fix them "
+                                        "(see identifiability.json).");
     if (job.auto_fix) {
-      out.solved_set = FixDependent(job.parameters, before);
-      for (int d : before.dependent) out.auto_fixed.push_back(before.columns[d].name);
-      std::fprintf(stderr, "identifiability.auto_fix: holding %zu dependent values at their initial values:",
-                   out.auto_fixed.size());
-      for (const std::string& s : out.auto_fixed) std::fprintf(stderr, " %s", s.c_str());
-      std::fprintf(stderr, "\n\n");
-    } else {
-      std::fprintf(stderr,
-                   "They will drift along what the data cannot see; their individual values mean nothing. "
-                   "Set \"identifiability\": {\"auto_fix\": true} to fix them (see identifiability.json).\n\n");
+      for (int d : before.dependent) std::fprintf(stderr, " %s", before.columns[d].name.c_str());
     }
-  } else if (verbose) {
+    std::fprintf(stderr, "\n\n");
+  } else if (verbose && before.rank == n) {
     std::fprintf(stderr, "identifiability: %d free parameters, full rank\n", n);
+  }
+  if (before.rank < n && job.auto_fix) {
+    out.solved_set = FixDependent(job.parameters, before);
+    for (int d : before.dependent) out.auto_fixed.push_back(before.columns[d].name);
   }
   out.run = cal.Run(out.solved_set);
   if (out.run.best < 0) return out;

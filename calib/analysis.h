@@ -131,7 +131,9 @@ struct AnalyzedRun {
   ParameterSet solved_set;  // the free set actually solved
   Analysis at_solution;     // over the job's free set
 };
-AnalyzedRun RunAndAnalyze(const Calibration& calibration, bool verbose);
+// `warn`: print the rank-deficiency warning (always on in the CLI; studies that
+// run many subsets turn it off).
+AnalyzedRun RunAndAnalyze(const Calibration& calibration, bool verbose, bool warn = true);
 
 nlohmann::json IdentifiabilityJson(const Identifiability& id,
                                    const CovarianceReport& covariance,

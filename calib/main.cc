@@ -14,6 +14,7 @@
 #include "calib/job.h"
 #include "calib/json_util.h"
 #include "calib/output.h"
+#include "calib/pose_selection.h"
 #include "calib/robot_io.h"
 #include "calib/seed_tables.h"
 #include "calib/solve.h"
@@ -34,6 +35,9 @@ DEFINE_double(activation_radius_m, 0.008, "Taxels within this distance of the co
 DEFINE_double(contact_offset_m, 0.004, "Contact point: a taxel plus a uniform offset in a disc of this radius [m].");
 DEFINE_string(touched_link, "l_wrist_prosup", "Joint whose frame carries the touched skin.");
 DEFINE_string(touching_frame, "r_index_tip", "Frame that touches (fingertip).");
+// select-poses
+DEFINE_int32(count, 30, "Number of samples to choose.");
+DEFINE_string(criterion, "O1", "Observability index to maximise: O1 (D-optimal), O3 (E-optimal), O4 (noise amplification).");
 
 namespace {
 
@@ -147,6 +151,53 @@ int Simulate(const std::vector<std::string>& args) {
   return 0;
 }
 
+int SelectPosesCommand(const std::vector<std::string>& args) {
+  if (args.size() != 1 || FLAGS_out.empty()) {
+    std::fprintf(stderr, "usage: calib select-poses JOB.json --count N --criterion O1|O3|O4 --out DIR\n");
+    return 2;
+  }
+  const calib::Job job = calib::LoadJob(args[0]);
+  const calib::Calibration calibration(job, !FLAGS_quiet);
+  calib::PoseSelectionOptions o;
+  o.count = FLAGS_count;
+  o.criterion = FLAGS_criterion;
+  int n = 0;
+  const std::vector<Eigen::MatrixXd> blocks = calib::SampleBlocks(calibration, &n);
+  std::string error;
+  if (!o.IsValid(static_cast<int>(blocks.size()), &error)) throw calib::InputError(error);
+  if (!FLAGS_quiet) {
+    std::fprintf(stderr, "selecting %d of %zu samples by %s over %d identifiable parameters\n", o.count, blocks.size(),
+                 o.criterion.c_str(), n);
+  }
+  const calib::PoseSelection sel = calib::SelectPoses(blocks, o);
+  char summary[512];
+  std::snprintf(summary, sizeof summary,
+                "%s of %d poses: all %zu samples %.5g; random %d (mean of %d) %.5g; greedy %.5g; after %d exchanges "
+                "in %d passes %.5g",
+                o.criterion.c_str(), o.count, blocks.size(), sel.index_all, o.count, o.random_subsets,
+                sel.index_random, sel.index_greedy, sel.exchanges, sel.passes, sel.index_after);
+  calib::WriteFolderAtomically(FLAGS_out, [&](const std::filesystem::path& dir) {
+    const std::string description = std::string("Selected by calib select-poses from ") + args[0] + ": " + summary;
+    calibration.builders()[0]->WriteSubset(job.nominal, sel.indices, dir, description);
+    const nlohmann::json report = {{"job", args[0]},
+                                   {"criterion", o.criterion},
+                                   {"count", o.count},
+                                   {"num_candidates", blocks.size()},
+                                   {"num_parameters", sel.num_parameters},
+                                   {"indices", sel.indices},
+                                   {"index", {{"all_samples", sel.index_all},
+                                              {"random_mean", sel.index_random},
+                                              {"random_subsets", o.random_subsets},
+                                              {"greedy", sel.index_greedy},
+                                              {"after_exchange", sel.index_after}}},
+                                   {"exchanges", sel.exchanges},
+                                   {"passes", sel.passes}};
+    calib::WriteTextFile(dir / "selection.json", report.dump(1) + "\n");
+  });
+  std::printf("%s\nwrote %s/{dataset.json,samples.csv,selection.json}\n", summary, FLAGS_out.c_str());
+  return 0;
+}
+
 int Tables(const std::vector<std::string>& args) {
   if (args.empty()) {
     std::fprintf(stderr, "usage: calib tables RUN_DIR...\n");
@@ -180,6 +231,13 @@ const std::map<std::string, Command>& Commands() {
                      "length_perturbation_m", "angle_perturbation_deg", "encoder_sigma_deg",
                      "activation_radius_m", "contact_offset_m", "touched_link", "touching_frame"},
                     Simulate}},
+      {"select-poses", {"calib select-poses JOB.json --count N --criterion O1|O3|O4 --out DIR",
+                        "Choose N of the job's dataset samples that maximise an observability index of the "
+                        "identifiable parameters (greedy addition, then exchange; determinant-lemma and "
+                        "Woodbury updates for O1). Writes the subset as a dataset (DIR/dataset.json, "
+                        "samples.csv) and DIR/selection.json with the index of all samples, of random "
+                        "subsets, after greedy and after exchange.",
+                        {"out", "quiet", "count", "criterion"}, SelectPosesCommand}},
       {"tables", {"calib tables RUN_DIR...",
                   "Print the seed's Table II (end-effector error before/after, mean ± std over "
                   "starts, plus held-out and parameter error against the simulated truth) and "
