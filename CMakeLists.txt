@@ -18,6 +18,11 @@ find_package(gflags REQUIRED)
 # are skipped with a message when it is absent.
 set(CALIB_SHARED_DIR "${CMAKE_SOURCE_DIR}/../shared" CACHE PATH "Shared reference folder")
 
+# The report's plotting script, embedded so that the binary needs no data files.
+file(READ ${CMAKE_SOURCE_DIR}/calib/report_plots.py CALIB_PLOT_SCRIPT)
+configure_file(calib/report_plots_script.h.in ${CMAKE_BINARY_DIR}/generated/calib/report_plots_script.h @ONLY)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS calib/report_plots.py)
+
 add_library(calib_core OBJECT
   models/robot_model.cc
   models/kinematic_path.cc
@@ -41,9 +46,10 @@ add_library(calib_core OBJECT
   calib/pose_selection.cc
   calib/metrics.cc
   calib/output.cc
+  calib/report.cc
   calib/seed_tables.cc
 )
-target_include_directories(calib_core PUBLIC ${CMAKE_SOURCE_DIR})
+target_include_directories(calib_core PUBLIC ${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR}/generated)
 target_link_libraries(calib_core PUBLIC Ceres::ceres Eigen3::Eigen nlohmann_json::nlohmann_json)
 target_compile_options(calib_core PRIVATE -Wall -Wextra)
 

@@ -453,62 +453,6 @@ nlohmann::json IdentifiabilityJson(const Identifiability& id,
   return j;
 }
 
-std::string IdentifiabilityMarkdown(const Identifiability& id,
-                                    const CovarianceReport& cov,
-                                    const std::vector<std::string>& auto_fixed) {
-  std::ostringstream md;
-  md << "## Identifiability\n\n";
-  md << id.columns.size() << " free parameters, rank " << id.rank << " (tolerance " << Fmt("%.0e", id.relative_tolerance)
-     << " x sigma_1, " << id.scaling << " scaling), " << id.num_poses << " poses, " << id.num_residuals
-     << " residuals.\n\n";
-  if (id.rank < static_cast<int>(id.columns.size())) {
-    md << "**Rank-deficient: " << id.columns.size() - id.rank
-       << " combinations of the free parameters are not seen by the data.**\n\n";
-  }
-  md << "| index | all free parameters | identifiable set | formula |\n|---|---|---|---|\n";
-  const ObservabilityIndices& a = id.observability;
-  const ObservabilityIndices& b = id.observability_base;
-  md << "| O1 | " << Fmt("%.4g", a.O1) << " | " << Fmt("%.4g", b.O1) << " | (σ1…σL)^(1/L)/√m |\n";
-  md << "| O2 | " << Fmt("%.4g", a.O2) << " | " << Fmt("%.4g", b.O2) << " | σL/σ1 |\n";
-  md << "| O3 | " << Fmt("%.4g", a.O3) << " | " << Fmt("%.4g", b.O3) << " | σL |\n";
-  md << "| O4 | " << Fmt("%.4g", a.O4) << " | " << Fmt("%.4g", b.O4) << " | σL²/σ1 |\n";
-  md << "| O5 | " << Fmt("%.4g", a.O5) << " | " << Fmt("%.4g", b.O5) << " | 1/Σ(1/σi) |\n\n";
-  if (!id.unidentifiable.empty()) {
-    md << "### Not identifiable\n\n";
-    for (const Combination& c : id.unidentifiable) md << "- " << c.words << "\n";
-    md << "\n";
-  }
-  if (!id.weakly_identifiable.empty()) {
-    md << "### Weakly identifiable (σ/σ1 below threshold)\n\n";
-    for (const Combination& c : id.weakly_identifiable) {
-      md << "- σ = " << Fmt("%.3g", c.singular_value) << ": " << c.words << "\n";
-    }
-    md << "\n";
-  }
-  if (!auto_fixed.empty()) {
-    md << "Fixed before the solve (`identifiability.auto_fix`), because the data cannot separate them from the "
-          "identifiable set:";
-    for (const std::string& s : auto_fixed) md << " `" << s << "`";
-    md << "\n\n";
-  }
-  if (cov.ok) {
-    md << "### Covariance of the identifiable parameters\n\n";
-    if (!cov.conditional_on.empty()) md << "Conditional on the " << cov.conditional_on.size() << " dependent values held fixed. ";
-    md << "Variance factor 2·cost/(m − n) = " << Fmt("%.3f", cov.variance_factor)
-       << (cov.scaled ? " (noise not stated: covariance scaled by it)" : " (noise stated: ≈ 1 expected)") << ". "
-       << "Predicted end-effector position std over the samples: mean " << Fmt("%.2e", cov.position_std_mean_m)
-       << " m, max " << Fmt("%.2e", cov.position_std_max_m) << " m.\n\n";
-    md << "| parameter | std |\n|---|---|\n";
-    for (size_t i = 0; i < cov.parameters.size(); ++i) {
-      md << "| " << cov.parameters[i] << " | " << Fmt("%.3e", cov.std[i]) << " |\n";
-    }
-    md << "\n";
-  } else {
-    md << "Covariance: " << cov.message << "\n\n";
-  }
-  return md.str();
-}
-
 Analysis AnalyzeAt(const Calibration& cal, const RobotModel& at, const ParameterSet& set) {
   Analysis a;
   a.identifiability = AnalyzeIdentifiability(ComputeIdentificationJacobian(cal, at, set), set, cal.job().analysis);

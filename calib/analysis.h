@@ -138,7 +138,5 @@ AnalyzedRun RunAndAnalyze(const Calibration& calibration, bool verbose, bool war
 nlohmann::json IdentifiabilityJson(const Identifiability& id,
                                    const CovarianceReport& covariance,
                                    const std::vector<std::string>& auto_fixed);
-std::string IdentifiabilityMarkdown(const Identifiability& id, const CovarianceReport& covariance,
-                                    const std::vector<std::string>& auto_fixed);
 
 }  // namespace calib

@@ -22,6 +22,7 @@
 
 DEFINE_string(out, "", "Output folder; written complete or not at all (replaces an older one).");
 DEFINE_bool(quiet, false, "No progress on stderr.");
+DEFINE_string(python, "", "Python interpreter for the report plots (needs matplotlib); empty: /usr/bin/python3, then python3.");
 // simulate
 DEFINE_string(scenario, "self_touch", "Simulation scenario: self_touch (seed 000).");
 DEFINE_string(robot, "models/robots/icub_v1.json", "Nominal robot model file.");
@@ -78,7 +79,7 @@ int RunJob(const std::vector<std::string>& args) {
     std::fprintf(stderr, " ); raise solver.max_iterations or check the data. Nothing written.\n");
     return 1;
   }
-  calib::WriteRunOutputs(calibration, analyzed, FLAGS_out);
+  calib::WriteRunOutputs(calibration, analyzed, FLAGS_out, FLAGS_python);
   const calib::TrialResult& best = result.trials[result.best];
   std::printf("%s: mean error %.5f m -> %.5f m over %d samples", job.name.c_str(), best.before.all.mean_m,
               best.after.all.mean_m, best.after.all.count);
@@ -87,7 +88,7 @@ int RunJob(const std::vector<std::string>& args) {
   }
   const calib::Identifiability& id = analyzed.at_solution.identifiability;
   std::printf(" (best of %zu starts, %d iterations, %.3f s)\nidentifiability: rank %d of %zu free parameters%s\n"
-              "wrote %s/{result.json,robot.json,identifiability.json,report.md}\n",
+              "wrote %s/{result.json,robot.json,identifiability.json,report.md,report.html}\n",
               result.trials.size(), best.iterations, best.time_s, id.rank, id.columns.size(),
               analyzed.auto_fixed.empty() ? "" : (", " + std::to_string(analyzed.auto_fixed.size()) + " dependent values fixed").c_str(),
               FLAGS_out.c_str());
@@ -102,13 +103,13 @@ int Analyze(const std::vector<std::string>& args) {
   const calib::Job job = calib::LoadJob(args[0]);
   const calib::Calibration calibration(job, !FLAGS_quiet);
   const calib::Analysis analysis = calib::AnalyzeAt(calibration, job.nominal, job.parameters);
-  calib::WriteAnalysisOutputs(calibration, analysis, FLAGS_out);
+  calib::WriteAnalysisOutputs(calibration, analysis, FLAGS_out, FLAGS_python);
   const calib::Identifiability& id = analysis.identifiability;
   std::printf("%s: %zu free parameters, rank %d; %zu not identifiable, %zu weakly identifiable; O1 %.4g (identifiable set)\n",
               job.name.c_str(), id.columns.size(), id.rank, id.unidentifiable.size(), id.weakly_identifiable.size(),
               id.observability_base.O1);
   for (const auto& c : id.unidentifiable) std::printf("  - %s\n", c.words.c_str());
-  std::printf("wrote %s/{identifiability.json,report.md}\n", FLAGS_out.c_str());
+  std::printf("wrote %s/{identifiability.json,report.md,report.html}\n", FLAGS_out.c_str());
   return 0;
 }
 
@@ -216,13 +217,13 @@ const std::map<std::string, Command>& Commands() {
                "dependent values), solve from every start, analyse the solution, write "
                "DIR/result.json, DIR/robot.json, DIR/identifiability.json and DIR/report.md. Exits "
                "non-zero, writing nothing, on bad input or when no start converges.",
-               {"out", "quiet"}, RunJob}},
+               {"out", "quiet", "python"}, RunJob}},
       {"analyze", {"calib analyze JOB.json --out DIR [--quiet]",
                    "Observability and identifiability of the job's free parameters at its initial values, "
                    "before any fit: singular values, rank, indices O1-O5, the combinations the data cannot "
                    "see, a base parameter set and the covariance of the identifiable part. Writes "
                    "DIR/identifiability.json and DIR/report.md.",
-                   {"out", "quiet"}, Analyze}},
+                   {"out", "quiet", "python"}, Analyze}},
       {"simulate", {"calib simulate --out DIR [--robot FILE] [options]",
                     "Simulate a self-touch dataset (seed 000): a true robot perturbed from the nominal "
                     "one, the self-touch solver, noisy encoders and activated-taxel positions. Writes "

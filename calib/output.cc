@@ -133,72 +133,220 @@ nlohmann::json ResultJson(const Calibration& cal, const AnalyzedRun& analyzed) {
   return out;
 }
 
-std::string ReportMarkdown(const Calibration& cal, const AnalyzedRun& analyzed) {
+namespace {
+
+void AddIdentifiabilitySection(Report* r, const Identifiability& id, const CovarianceReport& cov,
+                               const std::vector<std::string>& auto_fixed, const ReportPlots& plots) {
+  r->Heading(1, "Identifiability");
+  r->Paragraph(std::to_string(id.columns.size()) + " free parameters read by the data, rank " +
+               std::to_string(id.rank) + " (tolerance " + Fmt("%.0e", id.relative_tolerance) + " × σ1, " +
+               id.scaling + " scaling), " + std::to_string(id.num_poses) + " poses, " +
+               std::to_string(id.num_residuals) + " residuals.");
+  if (id.rank < static_cast<int>(id.columns.size())) {
+    r->Paragraph("Rank-deficient: " + std::to_string(id.columns.size() - id.rank) +
+                     " combination(s) of the free parameters are not seen by the data.",
+                 true);
+  }
+  const ObservabilityIndices& a = id.observability;
+  const ObservabilityIndices& b = id.observability_base;
+  r->Table({"index", "all free parameters", "identifiable set", "formula"},
+           {{"O1", Fmt("%.4g", a.O1), Fmt("%.4g", b.O1), "(σ1…σL)^(1/L)/√m, m = poses (D-optimality)"},
+            {"O2", Fmt("%.4g", a.O2), Fmt("%.4g", b.O2), "σL/σ1 (inverse condition number)"},
+            {"O3", Fmt("%.4g", a.O3), Fmt("%.4g", b.O3), "σL (E-optimality)"},
+            {"O4", Fmt("%.4g", a.O4), Fmt("%.4g", b.O4), "σL²/σ1 (noise amplification)"},
+            {"O5", Fmt("%.4g", a.O5), Fmt("%.4g", b.O5), "1/Σ(1/σi)"}});
+  r->Paragraph("σ are the singular values of the whitened, column-scaled identification Jacobian (not of JᵀJ).");
+  for (const std::string& f : plots.files) {
+    if (f == "plots/singular_values.png") r->Image("plot-singular-values", f, "singular value spectrum");
+  }
+  if (!id.unidentifiable.empty()) {
+    r->Heading(2, "Not identifiable");
+    std::vector<std::string> items;
+    for (const Combination& c : id.unidentifiable) items.push_back(c.words);
+    r->List(items);
+  }
+  if (!id.weakly_identifiable.empty()) {
+    r->Heading(2, "Weakly identifiable (σ/σ1 below the threshold)");
+    std::vector<std::string> items;
+    for (const Combination& c : id.weakly_identifiable) items.push_back("σ = " + Fmt("%.3g", c.singular_value) + ": " + c.words);
+    r->List(items);
+  }
+  if (!id.dependents.empty()) {
+    r->Heading(2, "Base parameter set");
+    std::vector<std::vector<std::string>> rows;
+    for (const DependentParameter& d : id.dependents) {
+      std::string expr;
+      for (const Term& t : d.expression) expr += (expr.empty() ? "" : " ") + Fmt("%+.4g", t.coefficient) + "·" + t.name;
+      rows.push_back({d.name, expr.empty() ? "(no effect at all)" : expr});
+    }
+    r->Paragraph(std::to_string(id.base.size()) + " identifiable parameters (pivoted QR); each dependent one acts on the "
+                 "data like this combination of them:");
+    r->Table({"dependent", "acts like"}, rows);
+  }
+  if (!auto_fixed.empty()) {
+    std::string list;
+    for (const std::string& s : auto_fixed) list += " " + s;
+    r->Paragraph("Fixed before the solve (identifiability.auto_fix), because the data cannot separate them from the "
+                 "identifiable set:" + list);
+  }
+  r->Heading(2, "Covariance of the identifiable parameters");
+  if (!cov.ok) {
+    r->Paragraph(cov.message, true);
+    return;
+  }
+  r->Paragraph((cov.conditional_on.empty() ? std::string()
+                                           : "Conditional on the " + std::to_string(cov.conditional_on.size()) +
+                                                 " dependent value(s) held fixed. ") +
+               "Variance factor 2·cost/(m − n) = " + Fmt("%.3f", cov.variance_factor) +
+               (cov.scaled ? " (noise not stated: the covariance is scaled by it)" : " (noise stated: about 1 expected)") +
+               ". Predicted end-effector position std over the samples: mean " + Fmt("%.2e", cov.position_std_mean_m) +
+               " m, max " + Fmt("%.2e", cov.position_std_max_m) + " m.");
+  for (const std::string& f : plots.files) {
+    if (f == "plots/correlation.png") r->Image("plot-correlation", f, "correlation matrix");
+  }
+}
+
+void AddPlotNote(Report* r, const ReportPlots& plots) {
+  if (!plots.note.empty()) r->Paragraph(plots.note, true);
+}
+
+nlohmann::json PlotData(const Identifiability& id, const CovarianceReport& cov, nlohmann::json errors) {
+  nlohmann::json data;
+  data["errors"] = std::move(errors);
+  data["singular_values"] = std::vector<double>(id.singular_values.data(), id.singular_values.data() + id.singular_values.size());
+  data["tolerance"] = id.absolute_tolerance;
+  data["rank"] = id.rank;
+  if (cov.ok) {
+    nlohmann::json m = nlohmann::json::array();
+    for (int i = 0; i < cov.correlation.rows(); ++i) {
+      std::vector<double> row(cov.correlation.cols());
+      for (int k = 0; k < cov.correlation.cols(); ++k) row[k] = cov.correlation(i, k);
+      m.push_back(row);
+    }
+    data["correlation"] = {{"names", cov.parameters}, {"matrix", m}};
+  }
+  return data;
+}
+
+std::vector<double> Millimetres(std::vector<double> v) {
+  for (double& x : v) x *= 1e3;
+  return v;
+}
+
+std::vector<double> AllSampleErrors(const Calibration& cal, const RobotModel& model) {
+  std::vector<double> all;
+  for (const auto& b : cal.builders()) {
+    const std::vector<double> e = b->SampleErrors(model);
+    all.insert(all.end(), e.begin(), e.end());
+  }
+  return all;
+}
+
+std::vector<std::string> StatsRow(const std::string& name, const ErrorStats& s) {
+  return {name, Fmt("%.5f", s.mean_m), Fmt("%.5f", s.rms_m), Fmt("%.5f", s.median_m), Fmt("%.5f", s.max_m)};
+}
+
+}  // namespace
+
+Report RunReport(const Calibration& cal, const AnalyzedRun& analyzed, const ReportPlots& plots) {
   const RunResult& result = analyzed.run;
   const Job& job = cal.job();
   const std::map<std::string, double> std_by_name = StdByName(analyzed.at_solution.covariance);
   const TrialResult& best = result.trials[result.best];
   const RobotModel* truth = cal.truth();
-  std::ostringstream md;
-  md << "# Calibration report: " << job.name << "\n\n";
-  if (!job.description.empty()) md << job.description << "\n\n";
-  md << "Robot `" << job.nominal.name << "`, " << job.parameters.NumFree() << " free parameters, "
-     << result.num_residuals << " residuals, " << result.trials.size() << " start(s); best start "
-     << result.best + 1 << ": " << best.termination << " after " << best.iterations
-     << " iterations in " << Fmt("%.3f", best.time_s) << " s.\n\n";
-  md << "## End-effector error [m]\n\n| set | mean | rms | median | max |\n|---|---|---|---|---|\n";
-  auto row = [&](const std::string& name, const ErrorStats& s) {
-    md << "| " << name << " | " << Fmt("%.5f", s.mean_m) << " | " << Fmt("%.5f", s.rms_m) << " | "
-       << Fmt("%.5f", s.median_m) << " | " << Fmt("%.5f", s.max_m) << " |\n";
-  };
-  row("samples, before", best.before.all);
-  row("samples, after", best.after.all);
+  Report r("Calibration report: " + job.name);
+  if (!job.description.empty()) r.Paragraph(job.description);
+  r.Paragraph("Robot " + job.nominal.name + ", " + std::to_string(analyzed.solved_set.NumFree()) +
+              " free parameters solved, " + std::to_string(result.num_residuals) + " residuals, " +
+              std::to_string(result.trials.size()) + " start(s); best start " + std::to_string(result.best + 1) +
+              ": " + best.termination + " after " + std::to_string(best.iterations) + " iterations in " +
+              Fmt("%.3f", best.time_s) + " s.");
+  AddPlotNote(&r, plots);
+  r.Heading(1, "End-effector error [m]");
+  std::vector<std::vector<std::string>> rows = {StatsRow("samples, before", best.before.all),
+                                                StatsRow("samples, after", best.after.all)};
   if (best.after.has_held_out) {
-    row("held-out vs truth, before", best.before.held_out);
-    row("held-out vs truth, after", best.after.held_out);
+    rows.push_back(StatsRow("held-out vs truth, before", best.before.held_out));
+    rows.push_back(StatsRow("held-out vs truth, after", best.after.held_out));
+  }
+  r.Table({"set", "mean", "rms", "median", "max"}, rows);
+  for (const std::string& f : plots.files) {
+    if (f == "plots/errors.png") r.Image("plot-errors", f, "per-sample error histogram before and after");
   }
   if (result.trials.size() > 1) {
-    md << "\n## Starts\n\n| start | before mean [m] | after mean [m] | termination | iterations |\n"
-          "|---|---|---|---|---|\n";
+    r.Heading(1, "Starts");
+    rows.clear();
     for (size_t t = 0; t < result.trials.size(); ++t) {
-      const TrialResult& r = result.trials[t];
-      md << "| " << t + 1 << " | " << Fmt("%.5f", r.before.all.mean_m) << " | "
-         << Fmt("%.5f", r.after.all.mean_m) << " | " << r.termination << " | " << r.iterations << " |\n";
+      const TrialResult& tr = result.trials[t];
+      rows.push_back({std::to_string(t + 1), Fmt("%.5f", tr.before.all.mean_m), Fmt("%.5f", tr.after.all.mean_m),
+                      tr.termination, std::to_string(tr.iterations)});
     }
+    r.Table({"start", "before mean [m]", "after mean [m]", "termination", "iterations"}, rows);
   }
-  md << "\n## Parameters (free and read by a dataset)\n\n| name | nominal | initial | final ± std | change |"
-     << (truth ? " truth | final - truth |" : "") << "\n|---|---|---|---|---|" << (truth ? "---|---|" : "")
-     << "\n";
+  r.Heading(1, "Parameters (free and read by a dataset)");
+  rows.clear();
   for (size_t j = 0; j < job.nominal.joints.size(); ++j) {
     for (int c = 0; c < kDhSize; ++c) {
       if (!job.parameters.free[j][c] || !result.observed[j][c]) continue;
-      const double nominal = job.nominal.joints[j].dh[c];
-      md << "| " << ParameterSet::Name(job.nominal, static_cast<int>(j), c) << " | "
-         << Fmt("%.5f", nominal) << " | " << Fmt("%.5f", best.initial[j][c]) << " | "
-         << Fmt("%.5f", best.final[j][c]);
       const std::string name = ParameterSet::Name(job.nominal, static_cast<int>(j), c);
+      const double nominal = job.nominal.joints[j].dh[c];
+      std::string estimate = Fmt("%.5f", best.final[j][c]);
       auto sd = std_by_name.find(name);
       if (sd != std_by_name.end()) {
-        md << " ± " << Fmt("%.5f", sd->second);
-      } else if (!analyzed.solved_set.free[j][c]) {
-        md << " (fixed: dependent)";
+        estimate += " ± " + Fmt("%.5f", sd->second);
       } else {
-        md << " (not identifiable)";
+        estimate += analyzed.solved_set.free[j][c] ? " (not identifiable)" : " (fixed: dependent)";
       }
-      md << " | " << Fmt("%+.5f", best.final[j][c] - nominal) << " |";
+      std::vector<std::string> row = {name, Fmt("%.5f", nominal), Fmt("%.5f", best.initial[j][c]), estimate,
+                                      Fmt("%+.5f", best.final[j][c] - nominal)};
       if (truth) {
-        md << " " << Fmt("%.5f", truth->joints[j].dh[c]) << " | "
-           << Fmt("%+.5f", best.final[j][c] - truth->joints[j].dh[c]) << " |";
+        row.push_back(Fmt("%.5f", truth->joints[j].dh[c]));
+        row.push_back(Fmt("%+.5f", best.final[j][c] - truth->joints[j].dh[c]));
       }
-      md << "\n";
+      rows.push_back(row);
     }
   }
-  md << "\nLengths in m, angles in rad. Standard deviations are those of the identifiable set "
-        "(dependent values held fixed); values marked not identifiable moved along combinations the data "
-        "cannot see and mean nothing on their own.\n\n";
-  md << IdentifiabilityMarkdown(analyzed.at_solution.identifiability, analyzed.at_solution.covariance,
-                                analyzed.auto_fixed);
-  return md.str();
+  std::vector<std::string> header = {"name", "nominal", "initial", "estimate ± std", "change from nominal"};
+  if (truth) {
+    header.push_back("truth");
+    header.push_back("estimate − truth");
+  }
+  r.Table(header, rows);
+  r.Paragraph("Lengths in m, angles in rad. Standard deviations are those of the identifiable set (dependent values "
+              "held fixed); values marked not identifiable moved along combinations the data cannot see and mean "
+              "nothing on their own.");
+  AddIdentifiabilitySection(&r, analyzed.at_solution.identifiability, analyzed.at_solution.covariance,
+                            analyzed.auto_fixed, plots);
+  return r;
+}
+
+Report AnalysisReport(const Calibration& cal, const Analysis& analysis, const ReportPlots& plots) {
+  const Job& job = cal.job();
+  Report r("Identifiability analysis: " + job.name);
+  if (!job.description.empty()) r.Paragraph(job.description);
+  r.Paragraph("At the job's initial (nominal) values of robot " + job.nominal.name +
+              ", before any fit; standard deviations follow from the stated measurement noise.");
+  AddPlotNote(&r, plots);
+  r.Heading(1, "End-effector error at the initial values [m]");
+  const Metrics m = cal.Evaluate(job.nominal, job.parameters,
+                                 std::vector<std::array<bool, kDhSize>>(job.nominal.joints.size(), {true, true, true, true}));
+  std::vector<std::vector<std::string>> rows = {StatsRow("samples", m.all)};
+  if (m.has_held_out) rows.push_back(StatsRow("held-out vs truth", m.held_out));
+  r.Table({"set", "mean", "rms", "median", "max"}, rows);
+  for (const std::string& f : plots.files) {
+    if (f == "plots/errors.png") r.Image("plot-errors", f, "per-sample error histogram at the initial values");
+  }
+  r.Heading(1, "Parameters");
+  const std::map<std::string, double> std_by_name = StdByName(analysis.covariance);
+  rows.clear();
+  for (const FreeColumn& c : analysis.identifiability.columns) {
+    auto sd = std_by_name.find(c.name);
+    rows.push_back({c.name, Fmt("%.5f", job.nominal.joints[c.joint].dh[c.coord]),
+                    sd != std_by_name.end() ? Fmt("%.3e", sd->second) : std::string("not identifiable (dependent)")});
+  }
+  r.Table({"name", "nominal", "predicted std"}, rows);
+  AddIdentifiabilitySection(&r, analysis.identifiability, analysis.covariance, {}, plots);
+  return r;
 }
 
 void WriteFolderAtomically(const std::filesystem::path& out_dir,
@@ -219,31 +367,40 @@ void WriteFolderAtomically(const std::filesystem::path& out_dir,
   }
 }
 
-void WriteRunOutputs(const Calibration& cal, const AnalyzedRun& run, const std::filesystem::path& out_dir) {
+void WriteRunOutputs(const Calibration& cal, const AnalyzedRun& run, const std::filesystem::path& out_dir,
+                     const std::string& python) {
   WriteFolderAtomically(out_dir, [&](const std::filesystem::path& dir) {
     WriteTextFile(dir / "result.json", ResultJson(cal, run).dump(1) + "\n");
     WriteTextFile(dir / "identifiability.json",
                   IdentifiabilityJson(run.at_solution.identifiability, run.at_solution.covariance, run.auto_fixed)
                           .dump(1) + "\n");
-    RobotModel calibrated = cal.WithValues(run.run.trials[run.run.best].final);
+    const TrialResult& best = run.run.trials[run.run.best];
+    RobotModel calibrated = cal.WithValues(best.final);
     calibrated.description = "Calibrated by job '" + cal.job().name + "' from " + cal.job().nominal.name +
                              ". " + cal.job().nominal.description;
     SaveRobotModel(calibrated, dir / "robot.json");
-    WriteTextFile(dir / "report.md", ReportMarkdown(cal, run));
+    const nlohmann::json errors = {
+        {{"label", "before"}, {"values", Millimetres(AllSampleErrors(cal, cal.WithValues(best.initial)))}},
+        {{"label", "after"}, {"values", Millimetres(AllSampleErrors(cal, calibrated))}}};
+    const ReportPlots plots =
+        DrawReportPlots(PlotData(run.at_solution.identifiability, run.at_solution.covariance, errors), dir, python);
+    const Report report = RunReport(cal, run, plots);
+    WriteTextFile(dir / "report.md", report.Markdown());
+    WriteTextFile(dir / "report.html", report.Html(dir));
   });
 }
 
-void WriteAnalysisOutputs(const Calibration& cal, const Analysis& analysis, const std::filesystem::path& out_dir) {
+void WriteAnalysisOutputs(const Calibration& cal, const Analysis& analysis, const std::filesystem::path& out_dir,
+                          const std::string& python) {
   WriteFolderAtomically(out_dir, [&](const std::filesystem::path& dir) {
     WriteTextFile(dir / "identifiability.json",
                   IdentifiabilityJson(analysis.identifiability, analysis.covariance, {}).dump(1) + "\n");
-    std::ostringstream md;
-    md << "# Identifiability analysis: " << cal.job().name << "\n\n";
-    if (!cal.job().description.empty()) md << cal.job().description << "\n\n";
-    md << "At the job's initial (nominal) values of robot `" << cal.job().nominal.name
-       << "`, before any fit. The covariance uses the stated measurement noise.\n\n";
-    md << IdentifiabilityMarkdown(analysis.identifiability, analysis.covariance, {});
-    WriteTextFile(dir / "report.md", md.str());
+    const nlohmann::json errors = {
+        {{"label", "at the initial values"}, {"values", Millimetres(AllSampleErrors(cal, cal.job().nominal))}}};
+    const ReportPlots plots = DrawReportPlots(PlotData(analysis.identifiability, analysis.covariance, errors), dir, python);
+    const Report report = AnalysisReport(cal, analysis, plots);
+    WriteTextFile(dir / "report.md", report.Markdown());
+    WriteTextFile(dir / "report.html", report.Html(dir));
   });
 }
 

@@ -9,20 +9,26 @@
 #include <nlohmann/json.hpp>
 
 #include "calib/analysis.h"
+#include "calib/report.h"
 #include "calib/solve.h"
 
 namespace calib {
 
 nlohmann::json ResultJson(const Calibration& calibration, const AnalyzedRun& run);
-std::string ReportMarkdown(const Calibration& calibration, const AnalyzedRun& run);
-// DIR/result.json, robot.json, identifiability.json, report.md.
+// The report of a run (report.md and report.html) and of `calib analyze`.
+Report RunReport(const Calibration& calibration, const AnalyzedRun& run, const ReportPlots& plots);
+Report AnalysisReport(const Calibration& calibration, const Analysis& analysis, const ReportPlots& plots);
+// DIR/result.json, robot.json, identifiability.json, report.md, report.html, plots/.
+// `python`: interpreter for the plots (empty: the default search).
 void WriteRunOutputs(const Calibration& calibration,
                      const AnalyzedRun& run,
-                     const std::filesystem::path& out_dir);
-// `calib analyze`: DIR/identifiability.json and report.md at the job's initial values.
+                     const std::filesystem::path& out_dir,
+                     const std::string& python = "");
+// `calib analyze`: DIR/identifiability.json, report.md, report.html, plots/ at the job's initial values.
 void WriteAnalysisOutputs(const Calibration& calibration,
                           const Analysis& analysis,
-                          const std::filesystem::path& out_dir);
+                          const std::filesystem::path& out_dir,
+                          const std::string& python = "");
 
 // Makes DIR.partial-XXXX next to `out_dir`, lets `write` fill it, then moves it
 // to `out_dir` (replacing an older one). On any exception the partial folder is

@@ -1,9 +1,11 @@
 #!/usr/bin/env bash
 # Installs the Debian 12 packages the engine needs (as root, or through sudo).
 # Already-installed packages are left alone, so this is quick on a ready machine.
+# python3-matplotlib draws the report plots; chromium renders report.html in a test.
 set -euo pipefail
 packages=(build-essential cmake libceres-dev libeigen3-dev libsuitesparse-dev libgflags-dev
-          libgoogle-glog-dev nlohmann-json3-dev libgtest-dev libbenchmark-dev python3)
+          libgoogle-glog-dev nlohmann-json3-dev libgtest-dev libbenchmark-dev python3
+          python3-matplotlib chromium)
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

@@ -20,22 +20,8 @@ using test::ScratchDir;
 using test::Source;
 using test::WriteFile;
 
-struct Output {
-  int code = 0;
-  std::string text;  // stdout and stderr
-};
-
-Output Calib(const std::string& args) {
-  const std::string cmd = std::string(CALIB_BINARY) + " " + args + " 2>&1";
-  Output out;
-  FILE* pipe = popen(cmd.c_str(), "r");
-  char buf[4096];
-  size_t n;
-  while ((n = fread(buf, 1, sizeof buf, pipe)) > 0) out.text.append(buf, n);
-  const int status = pclose(pipe);
-  out.code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  return out;
-}
+using test::Calib;
+using test::Output;
 
 std::string JobFor(const std::filesystem::path& data, const std::string& solver) {
   return R"({"robot": ")" + Source("models/robots/icub_v1.json") + R"(",
@@ -134,6 +120,65 @@ TEST_F(CliTest, RunWritesResultRobotAndReport) {
   const Output tables = Calib("tables " + (dir / "out").string());
   EXPECT_EQ(tables.code, 0) << tables.text;
   EXPECT_NE(tables.text.find("Table II"), std::string::npos);
+}
+
+TEST_F(CliTest, RunWritesIdentifiabilityReport) {
+  const auto dir = ScratchDir("ident");
+  WriteFile(dir / "job.json", JobFor(*data_, R"({"max_iterations": 300})"));
+  const Output out = Calib("run " + (dir / "job.json").string() + " --out " + (dir / "out").string());
+  ASSERT_EQ(out.code, 0) << out.text;
+  // The seed-like chain is rank-deficient by one: the run warns loudly.
+  EXPECT_NE(out.text.find("WARNING: rank-deficient problem"), std::string::npos) << out.text;
+  nlohmann::json id;
+  std::ifstream(dir / "out" / "identifiability.json") >> id;
+  for (const char* k : {"num_parameters", "rank", "tolerance", "scaling", "singular_values", "observability",
+                        "unidentifiable", "weakly_identifiable", "identifiable_set", "dependent", "covariance"}) {
+    EXPECT_TRUE(id.contains(k)) << k;
+  }
+  for (const char* k : {"O1", "O2", "O3", "O4", "O5"}) EXPECT_TRUE(id["observability"][k].contains("formula")) << k;
+  for (const char* k : {"parameters", "std", "correlation"}) EXPECT_TRUE(id["covariance"].contains(k)) << k;
+  EXPECT_EQ(id["rank"].get<int>() + static_cast<int>(id["unidentifiable"].size()), id["num_parameters"].get<int>());
+  EXPECT_TRUE(std::filesystem::exists(dir / "out" / "report.html"));
+}
+
+TEST_F(CliTest, AutoFixAndAnalyze) {
+  const auto dir = ScratchDir("autofix");
+  std::string job = JobFor(*data_, R"({"max_iterations": 300})");
+  job.insert(job.rfind('}'), R"(, "identifiability": {"auto_fix": true})");
+  WriteFile(dir / "job.json", job);
+  const Output run = Calib("run --quiet " + (dir / "job.json").string() + " --out " + (dir / "run").string());
+  ASSERT_EQ(run.code, 0) << run.text;
+  nlohmann::json r;
+  std::ifstream(dir / "run" / "result.json") >> r;
+  EXPECT_EQ(r["identifiability"]["auto_fixed"].size(), r["identifiability"]["dependent"].size());
+  EXPECT_GE(r["identifiability"]["auto_fixed"].size(), 1u);
+  const Output analyze = Calib("analyze --quiet " + (dir / "job.json").string() + " --out " + (dir / "an").string());
+  ASSERT_EQ(analyze.code, 0) << analyze.text;
+  EXPECT_TRUE(std::filesystem::exists(dir / "an" / "identifiability.json"));
+  EXPECT_TRUE(std::filesystem::exists(dir / "an" / "report.md"));
+}
+
+TEST_F(CliTest, SelectPosesWritesALoadableSubset) {
+  const auto dir = ScratchDir("select");
+  WriteFile(dir / "job.json", JobFor(*data_, R"({"max_iterations": 300})"));
+  const Output out = Calib("select-poses --quiet " + (dir / "job.json").string() +
+                           " --count 20 --criterion O1 --out " + (dir / "sel").string());
+  ASSERT_EQ(out.code, 0) << out.text;
+  nlohmann::json sel;
+  std::ifstream(dir / "sel" / "selection.json") >> sel;
+  EXPECT_EQ(sel["indices"].size(), 20u);
+  EXPECT_GT(sel["index"]["after_exchange"].get<double>(), sel["index"]["random_mean"].get<double>());
+  // The subset is a dataset a job can use, with the truth and held-out set.
+  std::string job = JobFor(dir / "sel", R"({"max_iterations": 300})");
+  WriteFile(dir / "job2.json", job);
+  const Output run = Calib("run --quiet " + (dir / "job2.json").string() + " --out " + (dir / "run").string());
+  ASSERT_EQ(run.code, 0) << run.text;
+  nlohmann::json r;
+  std::ifstream(dir / "run" / "result.json") >> r;
+  EXPECT_EQ(r["metrics"]["after"]["count"].get<int>(), 20);
+  EXPECT_TRUE(r["metrics"]["after"].contains("held_out"));
+  EXPECT_EQ(Calib("select-poses " + (dir / "job.json").string() + " --count 5000 --out " + (dir / "x").string()).code, 1);
+  EXPECT_FALSE(std::filesystem::exists(dir / "x"));
 }
 
 TEST_F(CliTest, TablesOnMissingRunFails) {

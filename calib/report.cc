@@ -1,0 +1,215 @@
+#include "calib/report.h"
+
+#include <unistd.h>
+
+#include <cstdlib>
+#include <fstream>
+#include <sstream>
+
+#include "calib/json_util.h"
+#include "calib/report_plots_script.h"
+
+namespace calib {
+namespace {
+
+std::string Escape(const std::string& s) {
+  std::string out;
+  for (char c : s) {
+    switch (c) {
+      case '&': out += "&amp;"; break;
+      case '<': out += "&lt;"; break;
+      case '>': out += "&gt;"; break;
+      case '"': out += "&quot;"; break;
+      default: out += c;
+    }
+  }
+  return out;
+}
+
+std::string ReadFile(const std::filesystem::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+std::string Quote(const std::string& s) {
+  std::string out = "'";
+  for (char c : s) out += c == '\'' ? std::string("'\\''") : std::string(1, c);
+  return out + "'";
+}
+
+constexpr const char* kStyle =
+    "body{font-family:sans-serif;max-width:1100px;margin:2em auto;padding:0 1em;color:#222}"
+    "table{border-collapse:collapse;margin:1em 0;font-size:14px}"
+    "th,td{border:1px solid #bbb;padding:3px 8px;text-align:left}th{background:#eee}"
+    "td{font-variant-numeric:tabular-nums}img{max-width:100%;display:block;margin:1em 0}"
+    ".strong{font-weight:bold;color:#a00}";
+
+// After load, record what rendered, for people debugging and for the browser test.
+constexpr const char* kProbe =
+    "<script>window.addEventListener('load',function(){var im=document.images,ok=0;"
+    "for(var i=0;i<im.length;i++){if(im[i].complete&&im[i].naturalWidth>0)ok++;}"
+    "document.body.setAttribute('data-images',im.length);"
+    "document.body.setAttribute('data-images-loaded',ok);"
+    "document.body.setAttribute('data-tables',document.getElementsByTagName('table').length);});</script>";
+
+}  // namespace
+
+void Report::Heading(int level, const std::string& text) { blocks_.push_back({Block::kHeading, level, false, text}); }
+
+void Report::Paragraph(const std::string& text, bool strong) {
+  blocks_.push_back({Block::kParagraph, 0, strong, text});
+}
+
+void Report::Table(const std::vector<std::string>& header, const std::vector<std::vector<std::string>>& rows) {
+  Block b{Block::kTable};
+  b.header = header;
+  b.rows = rows;
+  blocks_.push_back(b);
+}
+
+void Report::List(const std::vector<std::string>& items) {
+  Block b{Block::kList};
+  b.items = items;
+  blocks_.push_back(b);
+}
+
+void Report::Image(const std::string& id, const std::string& file, const std::string& alt) {
+  Block b{Block::kImage};
+  b.id = id;
+  b.file = file;
+  b.text = alt;
+  blocks_.push_back(b);
+}
+
+std::string Report::Markdown() const {
+  std::ostringstream md;
+  md << "# " << title_ << "\n\n";
+  for (const Block& b : blocks_) {
+    switch (b.kind) {
+      case Block::kHeading:
+        md << std::string(b.level + 1, '#') << " " << b.text << "\n\n";
+        break;
+      case Block::kParagraph:
+        md << (b.strong ? "**" + b.text + "**" : b.text) << "\n\n";
+        break;
+      case Block::kTable:
+        md << "|";
+        for (const std::string& h : b.header) md << " " << h << " |";
+        md << "\n|";
+        for (size_t i = 0; i < b.header.size(); ++i) md << "---|";
+        md << "\n";
+        for (const auto& row : b.rows) {
+          md << "|";
+          for (const std::string& cell : row) md << " " << cell << " |";
+          md << "\n";
+        }
+        md << "\n";
+        break;
+      case Block::kList:
+        for (const std::string& item : b.items) md << "- " << item << "\n";
+        md << "\n";
+        break;
+      case Block::kImage:
+        md << "![" << b.text << "](" << b.file << ")\n\n";
+        break;
+    }
+  }
+  return md.str();
+}
+
+std::string Report::Html(const std::filesystem::path& dir) const {
+  std::ostringstream h;
+  h << "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>" << Escape(title_)
+    << "</title><style>" << kStyle << "</style></head>\n<body>\n<h1>" << Escape(title_) << "</h1>\n";
+  for (const Block& b : blocks_) {
+    switch (b.kind) {
+      case Block::kHeading:
+        h << "<h" << b.level + 1 << ">" << Escape(b.text) << "</h" << b.level + 1 << ">\n";
+        break;
+      case Block::kParagraph:
+        h << "<p" << (b.strong ? " class=\"strong\"" : "") << ">" << Escape(b.text) << "</p>\n";
+        break;
+      case Block::kTable:
+        h << "<table><thead><tr>";
+        for (const std::string& c : b.header) h << "<th>" << Escape(c) << "</th>";
+        h << "</tr></thead><tbody>\n";
+        for (const auto& row : b.rows) {
+          h << "<tr>";
+          for (const std::string& c : row) h << "<td>" << Escape(c) << "</td>";
+          h << "</tr>\n";
+        }
+        h << "</tbody></table>\n";
+        break;
+      case Block::kList:
+        h << "<ul>";
+        for (const std::string& item : b.items) h << "<li>" << Escape(item) << "</li>";
+        h << "</ul>\n";
+        break;
+      case Block::kImage:
+        h << "<img id=\"" << Escape(b.id) << "\" alt=\"" << Escape(b.text) << "\" src=\"data:image/png;base64,"
+          << Base64(ReadFile(dir / b.file)) << "\">\n";
+        break;
+    }
+  }
+  h << kProbe << "\n</body></html>\n";
+  return h.str();
+}
+
+std::string Base64(const std::string& bytes) {
+  static const char* kAlphabet = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+  std::string out;
+  size_t i = 0;
+  for (; i + 2 < bytes.size(); i += 3) {
+    const unsigned v = (static_cast<unsigned char>(bytes[i]) << 16) | (static_cast<unsigned char>(bytes[i + 1]) << 8) |
+                       static_cast<unsigned char>(bytes[i + 2]);
+    for (int k = 18; k >= 0; k -= 6) out += kAlphabet[(v >> k) & 63];
+  }
+  if (i < bytes.size()) {
+    unsigned v = static_cast<unsigned char>(bytes[i]) << 16;
+    if (i + 1 < bytes.size()) v |= static_cast<unsigned char>(bytes[i + 1]) << 8;
+    out += kAlphabet[(v >> 18) & 63];
+    out += kAlphabet[(v >> 12) & 63];
+    out += i + 1 < bytes.size() ? kAlphabet[(v >> 6) & 63] : '=';
+    out += '=';
+  }
+  return out;
+}
+
+ReportPlots DrawReportPlots(const nlohmann::json& data, const std::filesystem::path& dir, const std::string& python) {
+  namespace fs = std::filesystem;
+  ReportPlots plots;
+  const fs::path plot_dir = dir / "plots";
+  fs::create_directories(plot_dir);
+  const fs::path work = fs::temp_directory_path() / ("calib_plots_" + std::to_string(getpid()));
+  fs::create_directories(work);
+  WriteTextFile(work / "report_plots.py", kReportPlotsScript);
+  WriteTextFile(work / "data.json", data.dump());
+  // Debian's matplotlib belongs to /usr/bin/python3; another python3 on PATH may lack it.
+  int status = -1;
+  const std::vector<std::string> interpreters =
+      python.empty() ? std::vector<std::string>{"/usr/bin/python3", "python3"} : std::vector<std::string>{python};
+  for (const std::string& interpreter : interpreters) {
+    const std::string cmd = Quote(interpreter) + " " + Quote((work / "report_plots.py").string()) + " " +
+                            Quote((work / "data.json").string()) + " " + Quote(plot_dir.string()) + " 2> " +
+                            Quote((work / "stderr.txt").string());
+    status = std::system(cmd.c_str());
+    if (status == 0) break;
+  }
+  if (status != 0) {
+    const std::string err = ReadFile(work / "stderr.txt");
+    plots.note = WEXITSTATUS(status) == 3 || WEXITSTATUS(status) == 127 || WEXITSTATUS(status) == 126
+                     ? "No plots: python3 with matplotlib (Debian package python3-matplotlib) is not installed."
+                     : "No plots: the plotting script failed: " + err.substr(0, 300);
+    fs::remove_all(plot_dir);
+  } else {
+    for (const char* name : {"errors.png", "singular_values.png", "correlation.png"}) {
+      if (fs::exists(plot_dir / name)) plots.files.push_back(std::string("plots/") + name);
+    }
+  }
+  fs::remove_all(work);
+  return plots;
+}
+
+}  // namespace calib

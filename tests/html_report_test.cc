@@ -1,0 +1,114 @@
+// The HTML report renders in headless Chromium (Debian's chromium package) with
+// no network: its tables are there and every plot image decodes. Skipped, with
+// a message, where chromium or matplotlib is not installed; CI installs both.
+#include <fstream>
+#include <regex>
+#include <sstream>
+
+#include <gtest/gtest.h>
+
+#include "calib/report.h"
+#include "tests/test_util.h"
+
+namespace calib {
+namespace {
+
+using test::Calib;
+using test::Output;
+using test::RunShell;
+using test::ScratchDir;
+using test::Source;
+
+int Attribute(const std::string& dom, const std::string& name) {
+  std::smatch m;
+  if (!std::regex_search(dom, m, std::regex(name + "=\"(\\d+)\""))) return -1;
+  return std::stoi(m[1]);
+}
+
+Output RenderDom(const std::filesystem::path& html, const std::filesystem::path& profile) {
+  return RunShell("timeout 120 chromium --headless --no-sandbox --disable-gpu --disable-quic --no-first-run "
+             "--disable-background-networking --disable-component-update --disable-sync --user-data-dir=" +
+             profile.string() + " --dump-dom file://" + html.string());
+}
+
+TEST(HtmlReport, RunAndAnalyzeReportsShowTablesAndPlots) {
+  if (RunShell("command -v chromium").code != 0) GTEST_SKIP() << "chromium is not installed";
+  if (RunShell("/usr/bin/python3 -c 'import matplotlib'").code != 0) GTEST_SKIP() << "python3-matplotlib is not installed";
+  const auto dir = ScratchDir("html");
+  const Output sim = Calib("simulate --quiet --samples 60 --held_out 20 --seed 8 --robot " +
+                           Source("models/robots/icub_v1.json") + " --out " + (dir / "data").string());
+  ASSERT_EQ(sim.code, 0) << sim.text;
+  test::WriteFile(dir / "job.json", R"({"robot": ")" + Source("models/robots/icub_v1.json") + R"(",
+      "datasets": [{"kind": "skin_touch", "path": "data/dataset.json"}],
+      "parameters": {"free": ["r_elbow", "r_wrist_prosup", "l_elbow"]},
+      "solver": {"max_iterations": 200}})");
+  for (const char* command : {"run", "analyze"}) {
+    const auto out = dir / command;
+    const Output r = Calib(std::string(command) + " --quiet " + (dir / "job.json").string() + " --out " + out.string());
+    ASSERT_EQ(r.code, 0) << r.text;
+    ASSERT_TRUE(std::filesystem::exists(out / "report.html"));
+    const Output dom = RenderDom(out / "report.html", dir / (std::string("profile_") + command));
+    ASSERT_EQ(dom.code, 0) << dom.text.substr(0, 2000);
+    // Histogram, singular values, correlation: all three decode in the browser.
+    EXPECT_EQ(Attribute(dom.text, "data-images"), 3) << command;
+    EXPECT_EQ(Attribute(dom.text, "data-images-loaded"), 3) << command;
+    EXPECT_GE(Attribute(dom.text, "data-tables"), 3) << command;
+    EXPECT_NE(dom.text.find("Identifiability"), std::string::npos);
+    EXPECT_NE(dom.text.find("r_elbow.offset"), std::string::npos);
+    // Self-contained: no reference to another file or the network.
+    std::ifstream in(out / "report.html");
+    std::stringstream html;
+    html << in.rdbuf();
+    EXPECT_EQ(html.str().find("src=\"plots/"), std::string::npos);
+    EXPECT_EQ(html.str().find("http"), std::string::npos);
+  }
+}
+
+TEST(HtmlReport, WithoutMatplotlibTheReportIsWrittenWithANote) {
+  const auto dir = ScratchDir("noplots");
+  ASSERT_EQ(Calib("simulate --quiet --samples 40 --held_out 10 --seed 9 --robot " + Source("models/robots/icub_v1.json") +
+                  " --out " + (dir / "data").string())
+                .code,
+            0);
+  test::WriteFile(dir / "job.json", R"({"robot": ")" + Source("models/robots/icub_v1.json") + R"(",
+      "datasets": [{"kind": "skin_touch", "path": "data/dataset.json"}],
+      "parameters": {"free": ["r_elbow"]}})");
+  const Output r = Calib("run --quiet --python /nonexistent/python3 " + (dir / "job.json").string() + " --out " +
+                         (dir / "out").string());
+  ASSERT_EQ(r.code, 0) << r.text;
+  std::ifstream in(dir / "out" / "report.html");
+  std::stringstream html;
+  html << in.rdbuf();
+  EXPECT_NE(html.str().find("No plots: python3 with matplotlib"), std::string::npos);
+  EXPECT_EQ(html.str().find("<img"), std::string::npos);
+  EXPECT_NE(html.str().find("<table>"), std::string::npos);
+  EXPECT_FALSE(std::filesystem::exists(dir / "out" / "plots"));
+}
+
+TEST(HtmlReport, TheBrowserProbeSeesABrokenImage) {
+  // A negative control for the check above: an image that does not decode
+  // is counted as not loaded.
+  if (RunShell("command -v chromium").code != 0) GTEST_SKIP() << "chromium is not installed";
+  const auto dir = ScratchDir("broken");
+  test::WriteFile(dir / "bad.png", "this is not a PNG");
+  Report r("broken");
+  r.Table({"a"}, {{"1"}});
+  r.Image("bad", "bad.png", "broken image");
+  test::WriteFile(dir / "report.html", r.Html(dir));
+  const Output dom = RenderDom(dir / "report.html", dir / "profile");
+  ASSERT_EQ(dom.code, 0);
+  EXPECT_EQ(Attribute(dom.text, "data-images"), 1);
+  EXPECT_EQ(Attribute(dom.text, "data-images-loaded"), 0);
+  EXPECT_EQ(Attribute(dom.text, "data-tables"), 1);
+}
+
+TEST(Report, Base64MatchesKnownEncodings) {
+  EXPECT_EQ(Base64(""), "");
+  EXPECT_EQ(Base64("f"), "Zg==");
+  EXPECT_EQ(Base64("fo"), "Zm8=");
+  EXPECT_EQ(Base64("foo"), "Zm9v");
+  EXPECT_EQ(Base64("foobar"), "Zm9vYmFy");
+}
+
+}  // namespace
+}  // namespace calib
