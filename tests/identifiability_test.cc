@@ -103,6 +103,21 @@ TEST(Identifiability, PlanarArmSeesOnlyTheSumOfParallelOffsets) {
   EXPECT_LT(dep.fit_residual, 1e-10);
 }
 
+TEST(Identifiability, NearlyParallelAxesMakeTheOffsetsWeaklyIdentifiable) {
+  // Tilting the first axis by 3 mrad separates d1 from d2, but barely: the
+  // direction d1 - d2 is above the rank tolerance and listed as weak.
+  const auto dir = MakeArm({{0.3, 0.1, 0.003, 0}, {0.2, 0.05, 0, 0}}, Eigen::Vector3d::Zero(), 40, 0, "weak");
+  const Analysis a = AnalyzeJob(ArmJob(dir, R"(["j1.a", "j1.d", "j1.offset", "j2.a", "j2.d", "j2.offset"])"));
+  const Identifiability& id = a.identifiability;
+  EXPECT_EQ(id.rank, 6);
+  EXPECT_TRUE(id.unidentifiable.empty());
+  ASSERT_EQ(id.weakly_identifiable.size(), 1u);
+  const Combination& c = id.weakly_identifiable[0];
+  EXPECT_NEAR(std::abs(Coefficient(c, "j1.d")), 1.0, 1e-3);
+  EXPECT_NEAR(Coefficient(c, "j1.d") + Coefficient(c, "j2.d"), 0.0, 1e-3);
+  EXPECT_LT(c.singular_value / id.singular_values[0], 1e-2);
+}
+
 TEST(Identifiability, PreferredParametersEnterTheBaseSetFirst) {
   const auto dir = MakeArm({{0.3, 0.1, 0, 0}, {0.2, 0.05, 0, 0}}, Eigen::Vector3d::Zero(), 40, 0, "prefer");
   const std::string free = R"(["j1.a", "j1.d", "j1.offset", "j2.a", "j2.d", "j2.offset"])";
@@ -178,6 +193,25 @@ TEST(Identifiability, CovarianceMatchesTheGaussNewtonInverse) {
   EXPECT_LT((a.covariance.covariance - expected).cwiseAbs().maxCoeff(), 1e-9 * expected.cwiseAbs().maxCoeff());
   EXPECT_FALSE(a.covariance.scaled);  // the noise was stated
   for (int i = 0; i < 5; ++i) EXPECT_NEAR(a.covariance.correlation(i, i), 1.0, 1e-12);
+}
+
+TEST(Identifiability, UnstatedNoiseScalesTheCovarianceByTheFittedVariance) {
+  const auto dir = MakeArm({{0.3, 0.1, 0, 0}, {0.2, 0.05, 0, 0}}, Eigen::Vector3d::Zero(), 40, 2e-3, "unstated");
+  // Drop the stated noise from the dataset: residuals are then in metres.
+  WriteFile(dir / "dataset.json", R"({"kind": "position", "frame": "tip", "samples": "samples.csv"})");
+  const Job job = ArmJob(dir, R"(["j1.a", "j1.offset", "j2.a", "j2.d", "j2.offset"])");
+  const Calibration cal(job, false);
+  const AnalyzedRun run = RunAndAnalyze(cal, false);
+  ASSERT_GE(run.run.best, 0);
+  const CovarianceReport& cov = run.at_solution.covariance;
+  ASSERT_TRUE(cov.ok);
+  EXPECT_TRUE(cov.scaled);
+  // sigma^2 = 2 cost / (m - n) estimates the 2 mm noise (per axis, squared).
+  EXPECT_NEAR(std::sqrt(cov.variance_factor), 2e-3, 0.3e-3);
+  const RobotModel solution = cal.WithValues(run.run.trials[run.run.best].final);
+  const IdentificationJacobian jac = ComputeIdentificationJacobian(cal, solution, job.parameters);
+  const Eigen::MatrixXd expected = cov.variance_factor * (jac.J.transpose() * jac.J).inverse();
+  EXPECT_LT((cov.covariance - expected).cwiseAbs().maxCoeff(), 1e-8 * expected.cwiseAbs().maxCoeff());
 }
 
 TEST(Identifiability, AutoFixFixesTheDependentValuesAndSolvesFullRank) {
