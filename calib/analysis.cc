@@ -72,10 +72,13 @@ std::string Words(const std::vector<Term>& terms, const std::vector<FreeColumn>&
       return w.str();
     }
   }
+  // Words name the six largest terms; identifiability.json keeps them all.
+  constexpr size_t kShown = 6;
   w << (unseen ? "moving " : "the data barely see moving ");
-  for (size_t i = 0; i < terms.size(); ++i) {
+  for (size_t i = 0; i < std::min(terms.size(), kShown); ++i) {
     w << (i ? ", " : "") << terms[i].name << " by " << Fmt("%+.4g", terms[i].coefficient) << " " << unit(terms[i].name);
   }
+  if (terms.size() > kShown) w << " (and " << terms.size() - kShown << " smaller terms)";
   w << (unseen ? " together leaves every residual unchanged" : " together");
   return w.str();
 }
@@ -296,6 +299,7 @@ Identifiability AnalyzeIdentifiability(const IdentificationJacobian& jac,
   Eigen::MatrixXd JB(Js.rows(), id.base.size());
   for (size_t k = 0; k < id.base.size(); ++k) JB.col(k) = Js.col(id.base[k]);
   const Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qrB(JB);
+  id.beta = Eigen::MatrixXd::Zero(id.base.size(), id.dependent.size());
   for (int d : id.dependent) {
     const Eigen::VectorXd beta = id.base.empty() ? Eigen::VectorXd() : Eigen::VectorXd(qrB.solve(Js.col(d)));
     DependentParameter dep;
@@ -305,6 +309,7 @@ Identifiability AnalyzeIdentifiability(const IdentificationJacobian& jac,
     // Physical: J_d = sum_b beta_s D_b / D_d J_b.
     for (size_t k = 0; k < id.base.size(); ++k) {
       const double coef = beta[k] * id.columns[id.base[k]].scale / id.columns[d].scale;
+      id.beta(k, id.dependents.size()) = coef;
       if (std::abs(beta[k]) >= options.coefficient_cutoff) dep.expression.push_back({id.columns[id.base[k]].name, coef});
     }
     id.dependents.push_back(dep);
@@ -321,6 +326,20 @@ Identifiability AnalyzeIdentifiability(const IdentificationJacobian& jac,
   Eigen::BDCSVD<Eigen::MatrixXd> svd_base(JB);
   id.observability_base = ComputeIndices(svd_base.singularValues(), id.num_poses);
   return id;
+}
+
+std::vector<double> TruthEquivalent(const Identifiability& id, const RobotModel& truth, const RobotModel& at) {
+  std::vector<double> out;
+  for (size_t k = 0; k < id.base.size(); ++k) {
+    const FreeColumn& b = id.columns[id.base[k]];
+    double v = truth.joints[b.joint].dh[b.coord];
+    for (size_t i = 0; i < id.dependent.size(); ++i) {
+      const FreeColumn& d = id.columns[id.dependent[i]];
+      v += id.beta(k, i) * (truth.joints[d.joint].dh[d.coord] - at.joints[d.joint].dh[d.coord]);
+    }
+    out.push_back(v);
+  }
+  return out;
 }
 
 ParameterSet FixDependent(const ParameterSet& set, const Identifiability& id) {

@@ -82,6 +82,7 @@ struct Identifiability {
   std::vector<int> base;       // column indices, in pivot order
   std::vector<int> dependent;  // column indices
   std::vector<DependentParameter> dependents;
+  Eigen::MatrixXd beta;  // base x dependent, physical: J_d = sum_k beta(k, d) J_base[k]
   Eigen::MatrixXd scaled_jacobian;  // J * D, for pose selection and reports
 };
 
@@ -110,6 +111,12 @@ CovarianceReport ComputeCovariance(const Calibration& calibration,
                                    const RobotModel& at,
                                    const ParameterSet& set,
                                    const std::vector<std::string>& held);
+
+// What the data can determine of each base parameter when the dependent
+// values sit at their values in `at` while the truth has its own: to first
+// order, b_truth + sum_d beta(b, d) (d_truth - d_at). Base estimates should
+// scatter around these, not around b_truth.
+std::vector<double> TruthEquivalent(const Identifiability& id, const RobotModel& truth, const RobotModel& at);
 
 // `set` with the dependent values of `id` fixed.
 ParameterSet FixDependent(const ParameterSet& set, const Identifiability& id);

@@ -2,6 +2,7 @@
 
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <map>
 #include <cstdio>
@@ -34,6 +35,18 @@ std::string Fmt(const char* format, double x) {
   return buf;
 }
 
+// The value each base parameter's estimate should scatter around (see
+// TruthEquivalent), by name; empty without a truth.
+std::map<std::string, double> TruthEquivalentByName(const Calibration& cal, const AnalyzedRun& run) {
+  std::map<std::string, double> out;
+  if (!cal.truth()) return out;
+  const Identifiability& id = run.at_solution.identifiability;
+  const std::vector<double> v =
+      TruthEquivalent(id, *cal.truth(), cal.WithValues(run.run.trials[run.run.best].final));
+  for (size_t k = 0; k < id.base.size(); ++k) out[id.columns[id.base[k]].name] = v[k];
+  return out;
+}
+
 // Standard deviation of each covariance parameter by name.
 std::map<std::string, double> StdByName(const CovarianceReport& cov) {
   std::map<std::string, double> out;
@@ -48,6 +61,9 @@ nlohmann::json ResultJson(const Calibration& cal, const AnalyzedRun& analyzed) {
   const RunResult& result = analyzed.run;
   const Job& job = cal.job();
   const std::map<std::string, double> std_by_name = StdByName(analyzed.at_solution.covariance);
+  const std::map<std::string, double> truth_eq = TruthEquivalentByName(cal, analyzed);
+  double z_sum = 0, z_max = 0;
+  int z_count = 0;
   const TrialResult& best = result.trials[result.best];
   const RobotModel* truth = cal.truth();
   nlohmann::json out;
@@ -65,10 +81,26 @@ nlohmann::json ResultJson(const Calibration& cal, const AnalyzedRun& analyzed) {
       if (truth) p["truth"] = truth->joints[j].dh[c];
       auto sd = std_by_name.find(p["name"].get<std::string>());
       if (sd != std_by_name.end()) p["std"] = sd->second;
+      auto eq = truth_eq.find(p["name"].get<std::string>());
+      if (eq != truth_eq.end()) {
+        p["truth_equivalent"] = eq->second;
+        if (sd != std_by_name.end() && sd->second > 0) {
+          const double z = (best.final[j][c] - eq->second) / sd->second;
+          z_sum += z * z;
+          z_max = std::max(z_max, std::abs(z));
+          ++z_count;
+        }
+      }
       out["parameters"].push_back(p);
     }
   }
   out["metrics"] = {{"before", MetricsJson(cal, best.before)}, {"after", MetricsJson(cal, best.after)}};
+  if (z_count > 0) {
+    // (estimate - truth-equivalent) / std over the identifiable set: about 1
+    // rms when the model can represent the truth and the noise is as stated.
+    out["metrics"]["truth_check"] = {
+        {"count", z_count}, {"z_rms", std::sqrt(z_sum / z_count)}, {"z_max_abs", z_max}};
+  }
   out["trials"] = nlohmann::json::array();
   for (size_t t = 0; t < result.trials.size(); ++t) {
     const TrialResult& r = result.trials[t];
@@ -252,6 +284,7 @@ Report RunReport(const Calibration& cal, const AnalyzedRun& analyzed, const Repo
   const RunResult& result = analyzed.run;
   const Job& job = cal.job();
   const std::map<std::string, double> std_by_name = StdByName(analyzed.at_solution.covariance);
+  const std::map<std::string, double> truth_eq = TruthEquivalentByName(cal, analyzed);
   const TrialResult& best = result.trials[result.best];
   const RobotModel* truth = cal.truth();
   Report r("Calibration report: " + job.name);
@@ -301,7 +334,11 @@ Report RunReport(const Calibration& cal, const AnalyzedRun& analyzed, const Repo
                                       Fmt("%+.5f", best.final[j][c] - nominal)};
       if (truth) {
         row.push_back(Fmt("%.5f", truth->joints[j].dh[c]));
-        row.push_back(Fmt("%+.5f", best.final[j][c] - truth->joints[j].dh[c]));
+        auto eq = truth_eq.find(name);
+        row.push_back(eq == truth_eq.end() ? std::string("-") : Fmt("%.5f", eq->second));
+        row.push_back(eq == truth_eq.end() || sd == std_by_name.end()
+                          ? std::string("-")
+                          : Fmt("%+.2f", (best.final[j][c] - eq->second) / sd->second));
       }
       rows.push_back(row);
     }
@@ -309,12 +346,18 @@ Report RunReport(const Calibration& cal, const AnalyzedRun& analyzed, const Repo
   std::vector<std::string> header = {"name", "nominal", "initial", "estimate ± std", "change from nominal"};
   if (truth) {
     header.push_back("truth");
-    header.push_back("estimate − truth");
+    header.push_back("truth-equivalent");
+    header.push_back("(estimate − truth-eq.)/std");
   }
   r.Table(header, rows);
   r.Paragraph("Lengths in m, angles in rad. Standard deviations are those of the identifiable set (dependent values "
               "held fixed); values marked not identifiable moved along combinations the data cannot see and mean "
               "nothing on their own.");
+  if (truth) {
+    r.Paragraph("The truth-equivalent of a base parameter is what the data can determine of it while the dependent "
+                "values sit where they are: truth + Σ β·(dependent truth − dependent value), to first order. "
+                "Estimates should scatter around it by their std.");
+  }
   AddIdentifiabilitySection(&r, analyzed.at_solution.identifiability, analyzed.at_solution.covariance,
                             analyzed.auto_fixed, plots);
   return r;

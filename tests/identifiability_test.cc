@@ -24,10 +24,8 @@ struct LinkSpec {
 };
 
 // A serial arm of revolute DH links and a "tip" frame at `tip` in the last
-// link's frame; its positions in the root at random angles as a dataset.
-std::filesystem::path MakeArm(const std::vector<LinkSpec>& links, const Eigen::Vector3d& tip, int samples,
-                              double noise_m, const std::string& name) {
-  const auto dir = ScratchDir(name);
+// link's frame, as a robot model file.
+void WriteArm(const std::vector<LinkSpec>& links, const Eigen::Vector3d& tip, const std::filesystem::path& file) {
   nlohmann::json robot = {{"name", "arm"}, {"joints", nlohmann::json::array()}};
   nlohmann::json names = nlohmann::json::array();
   for (size_t i = 0; i < links.size(); ++i) {
@@ -39,8 +37,19 @@ std::filesystem::path MakeArm(const std::vector<LinkSpec>& links, const Eigen::V
   robot["chains"] = {{{"name", "arm"}, {"joints", names}}};
   robot["frames"] = {{{"name", "tip"}, {"parent", names.back()},
                       {"transform", {{"xyz", {tip.x(), tip.y(), tip.z()}}, {"rpy", {0, 0, 0}}}}}};
-  WriteFile(dir / "robot.json", robot.dump());
-  const RobotModel model = LoadRobotModel(dir / "robot.json");
+  WriteFile(file, robot.dump());
+}
+
+// The arm's tip positions in the root at random angles as a dataset, made
+// with `truth_links` when given (then also written as the dataset's truth).
+std::filesystem::path MakeArm(const std::vector<LinkSpec>& links, const Eigen::Vector3d& tip, int samples,
+                              double noise_m, const std::string& name,
+                              const std::vector<LinkSpec>& truth_links = {}) {
+  const auto dir = ScratchDir(name);
+  WriteArm(links, tip, dir / "robot.json");
+  const bool has_truth = !truth_links.empty();
+  if (has_truth) WriteArm(truth_links, tip, dir / "truth.json");
+  const RobotModel model = LoadRobotModel(dir / (has_truth ? "truth.json" : "robot.json"));
   Attachment to;
   model.FrameAttachment("tip", &to);
   const KinematicPath path(model, Attachment(), to);
@@ -57,7 +66,8 @@ std::filesystem::path MakeArm(const std::vector<LinkSpec>& links, const Eigen::V
   }
   WritePositionSamples(dir / "samples.csv", model, data, "test arm");
   WriteFile(dir / "dataset.json", R"({"kind": "position", "frame": "tip", "samples": "samples.csv",
-      "position_sigma_m": )" + std::to_string(noise_m > 0 ? noise_m : 1e-3) + "}");
+      "position_sigma_m": )" + std::to_string(noise_m > 0 ? noise_m : 1e-3) +
+                                      (has_truth ? R"(, "truth": "truth.json")" : "") + "}");
   return dir;
 }
 
@@ -228,6 +238,28 @@ TEST(Identifiability, AutoFixFixesTheDependentValuesAndSolvesFullRank) {
   EXPECT_EQ(run.at_solution.covariance.parameters.size(), 5u);
   // Fitting the noisy data leaves the residual at the noise level.
   EXPECT_LT(run.run.trials[run.run.best].after.all.rms_m, 3e-4);
+}
+
+TEST(Identifiability, BaseEstimatesLandOnTheirTruthEquivalents) {
+  // Truth has d1 and d2 off by 3 and 2 mm; only their sum is seen. With d2
+  // fixed at its nominal value, d1 must absorb d2's error: it lands on
+  // d1* + (d2* - d2_nominal), the truth-equivalent, not on d1*.
+  const auto dir = MakeArm({{0.3, 0.1, 0, 0}, {0.2, 0.05, 0, 0}}, Eigen::Vector3d::Zero(), 40, 0, "truth_eq",
+                           {{0.301, 0.103, 0, 0.01}, {0.199, 0.052, 0, -0.02}});
+  const Job job = ArmJob(dir, R"(["j1.a", "j1.d", "j1.offset", "j2.a", "j2.d", "j2.offset"])",
+                         R"(, "identifiability": {"auto_fix": true}, "analysis": {"prefer": ["j1.d"]})");
+  const Calibration cal(job, false);
+  const AnalyzedRun run = RunAndAnalyze(cal, false, false);
+  ASSERT_GE(run.run.best, 0);
+  ASSERT_EQ(run.auto_fixed, std::vector<std::string>{"j2.d"});
+  const RobotModel solution = cal.WithValues(run.run.trials[run.run.best].final);
+  const Identifiability& id = run.at_solution.identifiability;
+  const std::vector<double> eq = TruthEquivalent(id, *cal.truth(), solution);
+  for (size_t k = 0; k < id.base.size(); ++k) {
+    const FreeColumn& b = id.columns[id.base[k]];
+    EXPECT_NEAR(solution.joints[b.joint].dh[b.coord], eq[k], 1e-7) << b.name;
+    if (b.name == "j1.d") EXPECT_NEAR(eq[k], 0.103 + 0.002, 1e-12);
+  }
 }
 
 TEST(Identifiability, PriorSigmaScalingNeedsEveryPrior) {
