@@ -56,27 +56,39 @@ constexpr const char* kProbe =
 
 }  // namespace
 
-void Report::Heading(int level, const std::string& text) { blocks_.push_back({Block::kHeading, level, false, text}); }
+void Report::Heading(int level, const std::string& text) {
+  Block b;
+  b.kind = Block::kHeading;
+  b.level = level;
+  b.text = text;
+  blocks_.push_back(b);
+}
 
 void Report::Paragraph(const std::string& text, bool strong) {
-  blocks_.push_back({Block::kParagraph, 0, strong, text});
+  Block b;
+  b.strong = strong;
+  b.text = text;
+  blocks_.push_back(b);
 }
 
 void Report::Table(const std::vector<std::string>& header, const std::vector<std::vector<std::string>>& rows) {
-  Block b{Block::kTable};
+  Block b;
+  b.kind = Block::kTable;
   b.header = header;
   b.rows = rows;
   blocks_.push_back(b);
 }
 
 void Report::List(const std::vector<std::string>& items) {
-  Block b{Block::kList};
+  Block b;
+  b.kind = Block::kList;
   b.items = items;
   blocks_.push_back(b);
 }
 
 void Report::Image(const std::string& id, const std::string& file, const std::string& alt) {
-  Block b{Block::kImage};
+  Block b;
+  b.kind = Block::kImage;
   b.id = id;
   b.file = file;
   b.text = alt;

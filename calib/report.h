@@ -28,7 +28,7 @@ class Report {
 
  private:
   struct Block {
-    enum Kind { kHeading, kParagraph, kTable, kList, kImage } kind;
+    enum Kind { kHeading, kParagraph, kTable, kList, kImage } kind = kParagraph;
     int level = 0;
     bool strong = false;
     std::string text, id, file;
