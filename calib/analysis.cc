@@ -23,7 +23,7 @@ std::string Fmt(const char* format, double x) {
   return buf;
 }
 
-const char* Unit(const FreeColumn& c) { return ParameterSet::IsLength(c.coord) ? "m" : "rad"; }
+const char* Unit(const FreeColumn& c) { return c.length ? "m" : "rad"; }
 
 // Physical direction D v, scaled so that its largest term is +1, small terms dropped.
 std::vector<Term> ToTerms(const Eigen::VectorXd& v_scaled, const std::vector<FreeColumn>& cols, double cutoff) {
@@ -188,13 +188,20 @@ IdentificationJacobian ComputeIdentificationJacobian(const std::vector<const Pro
   }
   set.Apply(&model, &problem);
   ceres::Problem::EvaluateOptions options;
-  for (size_t j = 0; j < model.joints.size(); ++j) {
-    double* block = model.joints[j].dh.data();
+  const std::vector<Coordinate> coords = Coordinates(model);
+  for (size_t k = 0; k < coords.size(); ++k) {
+    const Coordinate& c = coords[k];
+    double* block = model.BlockData(c.block);
     if (!problem.HasParameterBlock(block) || problem.IsParameterBlockConstant(block)) continue;
-    options.parameter_blocks.push_back(block);
-    for (int c = 0; c < kDhSize; ++c) {
-      if (set.free[j][c]) out.columns.push_back({static_cast<int>(j), c, ParameterSet::Name(model, j, c), 1.0});
-    }
+    if (c.index == 0) options.parameter_blocks.push_back(block);
+    if (!set.free[c.block][c.index]) continue;
+    FreeColumn col;
+    col.block = c.block;
+    col.coord = c.index;
+    col.index = static_cast<int>(k);
+    col.name = c.name;
+    col.length = c.length;
+    out.columns.push_back(col);
   }
   options.residual_blocks = ids;
   options.apply_loss_function = false;
@@ -245,7 +252,7 @@ Identifiability AnalyzeIdentifiability(const IdentificationJacobian& jac,
   for (int j = 0; j < n; ++j) {
     FreeColumn& c = id.columns[j];
     if (options.scaling == "prior_sigma") {
-      const Prior& p = set.prior[c.joint][c.coord];
+      const Prior& p = set.prior[c.block][c.coord];
       if (!p.active) no_prior.push_back(c.name);
       c.scale = p.sigma;
     } else {
@@ -328,14 +335,15 @@ Identifiability AnalyzeIdentifiability(const IdentificationJacobian& jac,
   return id;
 }
 
-std::vector<double> TruthEquivalent(const Identifiability& id, const RobotModel& truth, const RobotModel& at) {
+std::vector<double> TruthEquivalent(const Identifiability& id, const RobotModel& truth, const RobotModel& at,
+                                    const RobotModel& reference) {
+  const std::vector<double> t = CoordinateValues(truth, reference), a = CoordinateValues(at, reference);
   std::vector<double> out;
   for (size_t k = 0; k < id.base.size(); ++k) {
-    const FreeColumn& b = id.columns[id.base[k]];
-    double v = truth.joints[b.joint].dh[b.coord];
+    double v = t[id.columns[id.base[k]].index];
     for (size_t i = 0; i < id.dependent.size(); ++i) {
-      const FreeColumn& d = id.columns[id.dependent[i]];
-      v += id.beta(k, i) * (truth.joints[d.joint].dh[d.coord] - at.joints[d.joint].dh[d.coord]);
+      const int d = id.columns[id.dependent[i]].index;
+      v += id.beta(k, i) * (t[d] - a[d]);
     }
     out.push_back(v);
   }
@@ -344,7 +352,7 @@ std::vector<double> TruthEquivalent(const Identifiability& id, const RobotModel&
 
 ParameterSet FixDependent(const ParameterSet& set, const Identifiability& id) {
   ParameterSet out = set;
-  for (int d : id.dependent) out.free[id.columns[d].joint][id.columns[d].coord] = false;
+  for (int d : id.dependent) out.free[id.columns[d].block][id.columns[d].coord] = false;
   return out;
 }
 
@@ -368,8 +376,8 @@ CovarianceReport ComputeCovariance(const Calibration& cal,
   for (const auto& b : cal.builders()) b->AddResidualBlocks(&model, &problem);
   set.Apply(&model, &problem);
   std::vector<const double*> blocks;
-  for (size_t j = 0; j < model.joints.size(); ++j) {
-    const double* block = model.joints[j].dh.data();
+  for (int b = 0; b < model.NumBlocks(); ++b) {
+    const double* block = model.BlockData(b);
     if (problem.HasParameterBlock(block) && !problem.IsParameterBlockConstant(block)) blocks.push_back(block);
   }
   ceres::Covariance::Options options;

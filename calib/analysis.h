@@ -17,12 +17,14 @@
 
 namespace calib {
 
-// One column of the identification Jacobian: a free DH value.
+// One column of the identification Jacobian: a free tangent coordinate.
 struct FreeColumn {
-  int joint = -1;
-  int coord = -1;
+  int block = -1;
+  int coord = -1;      // tangent coordinate within the block
+  int index = -1;      // position in Coordinates(model)
   std::string name;
-  double scale = 1;  // column scale D_j: J_scaled = J * D
+  bool length = false; // metres, else radians
+  double scale = 1;    // column scale D_j: J_scaled = J * D
 };
 
 // The whitened Jacobian of the measurement residuals (no priors, no loss)
@@ -115,8 +117,10 @@ CovarianceReport ComputeCovariance(const Calibration& calibration,
 // What the data can determine of each base parameter when the dependent
 // values sit at their values in `at` while the truth has its own: to first
 // order, b_truth + sum_d beta(b, d) (d_truth - d_at). Base estimates should
-// scatter around these, not around b_truth.
-std::vector<double> TruthEquivalent(const Identifiability& id, const RobotModel& truth, const RobotModel& at);
+// scatter around these, not around b_truth. Values in the convention of
+// CoordinateValues(., reference).
+std::vector<double> TruthEquivalent(const Identifiability& id, const RobotModel& truth, const RobotModel& at,
+                                    const RobotModel& reference);
 
 // `set` with the dependent values of `id` fixed.
 ParameterSet FixDependent(const ParameterSet& set, const Identifiability& id);

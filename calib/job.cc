@@ -1,19 +1,28 @@
 #include "calib/job.h"
 
+#include <algorithm>
+
 #include "calib/json_util.h"
 #include "calib/robot_io.h"
 
 namespace calib {
 namespace {
 
-std::vector<std::pair<int, int>> Match(JsonObject& obj, const std::string& key,
-                                       const RobotModel& model, const std::string& pattern) {
+std::vector<Coordinate> Match(JsonObject& obj, const std::string& key, const RobotModel& model,
+                              const std::string& pattern) {
   auto matches = MatchParameters(model, pattern);
   if (matches.empty()) {
     obj.Fail(key, "'" + pattern + "' matches no parameter of robot '" + model.name +
-                      "' (names are <joint>.<a|d|alpha|offset>)");
+                      "' (names are <joint>.<a|d|alpha|offset> and <frame>.<tx|ty|tz|rx|ry|rz>)");
   }
   return matches;
+}
+
+// Bounds and priors act on values, which rotations (a quaternion) do not have.
+void NoRotations(JsonObject& obj, const std::string& key, const std::vector<Coordinate>& matches) {
+  for (const Coordinate& c : matches) {
+    if (c.rotation) obj.Fail(key, c.name + " is a rotation: bounds and priors apply to DH and translation values only");
+  }
 }
 
 LossOptions ReadLoss(JsonObject obj) {
@@ -50,11 +59,11 @@ void ReadParameters(JsonObject obj, Job* job) {
   ParameterSet& set = job->parameters;
   job->free_patterns = obj.Strings("free");
   for (const std::string& p : job->free_patterns) {
-    for (auto [j, c] : Match(obj, "free", model, p)) set.free[j][c] = true;
+    for (const Coordinate& c : Match(obj, "free", model, p)) set.free[c.block][c.index] = true;
   }
   if (obj.Has("fixed")) {
     for (const std::string& p : obj.Strings("fixed")) {
-      for (auto [j, c] : Match(obj, "fixed", model, p)) set.free[j][c] = false;
+      for (const Coordinate& c : Match(obj, "fixed", model, p)) set.free[c.block][c.index] = false;
     }
   }
   if (obj.Has("bounds")) {
@@ -62,14 +71,15 @@ void ReadParameters(JsonObject obj, Job* job) {
     for (const std::string& p : bounds.Keys()) {
       const std::vector<double> lu = bounds.Numbers(p, 2);
       if (!(lu[0] < lu[1])) bounds.Fail(p, "expected [lower, upper] with lower < upper");
-      for (auto [j, c] : Match(bounds, p, model, p)) {
-        const double x = model.joints[j].dh[c];
+      const std::vector<Coordinate> matches = Match(bounds, p, model, p);
+      NoRotations(bounds, p, matches);
+      for (const Coordinate& c : matches) {
+        const double x = model.BlockData(c.block)[c.index];
         if (x < lu[0] || x > lu[1]) {
-          bounds.Fail(p, "nominal value " + std::to_string(x) + " of " +
-                             ParameterSet::Name(model, j, c) + " is outside the bounds");
+          bounds.Fail(p, "nominal value " + std::to_string(x) + " of " + c.name + " is outside the bounds");
         }
-        set.lower[j][c] = lu[0];
-        set.upper[j][c] = lu[1];
+        set.lower[c.block][c.index] = lu[0];
+        set.upper[c.block][c.index] = lu[1];
       }
     }
     bounds.Finish();
@@ -83,8 +93,10 @@ void ReadParameters(JsonObject obj, Job* job) {
       const bool has_mean = prior.Has("mean");
       const double mean = has_mean ? prior.Number("mean") : 0.0;
       prior.Finish();
-      for (auto [j, c] : Match(priors, p, model, p)) {
-        set.prior[j][c] = {true, has_mean ? mean : model.joints[j].dh[c], sigma};
+      const std::vector<Coordinate> matches = Match(priors, p, model, p);
+      NoRotations(priors, p, matches);
+      for (const Coordinate& c : matches) {
+        set.prior[c.block][c.index] = {true, has_mean ? mean : model.BlockData(c.block)[c.index], sigma};
       }
     }
     priors.Finish();

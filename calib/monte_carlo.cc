@@ -88,10 +88,8 @@ MonteCarloResult RunMonteCarlo(const Job& job, const MonteCarloOptions& options,
     if (summary.termination_type != ceres::CONVERGENCE) continue;
     ++r.converged;
     Eigen::VectorXd e(n);
-    for (int j = 0; j < n; ++j) {
-      const FreeColumn& c = jac.columns[j];
-      e[j] = model.joints[c.joint].dh[c.coord] - truth.joints[c.joint].dh[c.coord];
-    }
+    const std::vector<double> x = CoordinateValues(model, truth), t = CoordinateValues(truth, truth);
+    for (int j = 0; j < n; ++j) e[j] = x[jac.columns[j].index] - t[jac.columns[j].index];
     errors.push_back(e);
     nees_sum += e.dot(P_inv * e);
     cost_sum += 2.0 * summary.final_cost / (m - n);

@@ -41,11 +41,25 @@ std::map<std::string, double> TruthEquivalentByName(const Calibration& cal, cons
   std::map<std::string, double> out;
   if (!cal.truth()) return out;
   const Identifiability& id = run.at_solution.identifiability;
-  const std::vector<double> v =
-      TruthEquivalent(id, *cal.truth(), cal.WithValues(run.run.trials[run.run.best].final));
+  const std::vector<double> v = TruthEquivalent(id, *cal.truth(), cal.WithValues(run.run.trials[run.run.best].final),
+                                                cal.job().nominal);
   for (size_t k = 0; k < id.base.size(); ++k) out[id.columns[id.base[k]].name] = v[k];
   return out;
 }
+
+// Every coordinate's values in the convention of CoordinateValues(., nominal):
+// DH and translation values as they are, rotations relative to the nominal.
+struct CoordinateTable {
+  std::vector<Coordinate> coords;
+  std::vector<double> nominal, initial, final, truth;
+  CoordinateTable(const Calibration& cal, const TrialResult& trial) : coords(Coordinates(cal.job().nominal)) {
+    const RobotModel& nom = cal.job().nominal;
+    nominal = CoordinateValues(nom, nom);
+    initial = CoordinateValues(cal.WithValues(trial.initial), nom);
+    final = CoordinateValues(cal.WithValues(trial.final), nom);
+    if (cal.truth()) truth = CoordinateValues(*cal.truth(), nom);
+  }
+};
 
 // Standard deviation of each covariance parameter by name.
 std::map<std::string, double> StdByName(const CovarianceReport& cov) {
@@ -69,30 +83,32 @@ nlohmann::json ResultJson(const Calibration& cal, const AnalyzedRun& analyzed) {
   nlohmann::json out;
   out["job"] = {{"name", job.name}, {"file", job.file.string()}, {"robot", job.robot_file.string()}};
   out["parameters"] = nlohmann::json::array();
-  for (size_t j = 0; j < job.nominal.joints.size(); ++j) {
-    for (int c = 0; c < kDhSize; ++c) {
-      nlohmann::json p = {{"name", ParameterSet::Name(job.nominal, static_cast<int>(j), c)},
-                          {"nominal", job.nominal.joints[j].dh[c]},
-                          {"initial", best.initial[j][c]},
-                          {"final", best.final[j][c]},
-                          {"free", job.parameters.free[j][c]},
-                          {"estimated", analyzed.solved_set.free[j][c] && result.observed[j][c]},
-                          {"observed", result.observed[j][c]}};
-      if (truth) p["truth"] = truth->joints[j].dh[c];
-      auto sd = std_by_name.find(p["name"].get<std::string>());
-      if (sd != std_by_name.end()) p["std"] = sd->second;
-      auto eq = truth_eq.find(p["name"].get<std::string>());
-      if (eq != truth_eq.end()) {
-        p["truth_equivalent"] = eq->second;
-        if (sd != std_by_name.end() && sd->second > 0) {
-          const double z = (best.final[j][c] - eq->second) / sd->second;
-          z_sum += z * z;
-          z_max = std::max(z_max, std::abs(z));
-          ++z_count;
-        }
+  const CoordinateTable table(cal, best);
+  for (size_t k = 0; k < table.coords.size(); ++k) {
+    const Coordinate& c = table.coords[k];
+    nlohmann::json p = {{"name", c.name},
+                        {"unit", c.length ? "m" : "rad"},
+                        {"nominal", table.nominal[k]},
+                        {"initial", table.initial[k]},
+                        {"final", table.final[k]},
+                        {"free", job.parameters.free[c.block][c.index]},
+                        {"estimated", analyzed.solved_set.free[c.block][c.index] && result.observed[c.block][c.index]},
+                        {"observed", result.observed[c.block][c.index]}};
+    if (c.rotation) p["convention"] = "rotation vector relative to the nominal rotation";
+    if (truth) p["truth"] = table.truth[k];
+    auto sd = std_by_name.find(c.name);
+    if (sd != std_by_name.end()) p["std"] = sd->second;
+    auto eq = truth_eq.find(c.name);
+    if (eq != truth_eq.end()) {
+      p["truth_equivalent"] = eq->second;
+      if (sd != std_by_name.end() && sd->second > 0) {
+        const double z = (table.final[k] - eq->second) / sd->second;
+        z_sum += z * z;
+        z_max = std::max(z_max, std::abs(z));
+        ++z_count;
       }
-      out["parameters"].push_back(p);
     }
+    out["parameters"].push_back(p);
   }
   out["metrics"] = {{"before", MetricsJson(cal, best.before)}, {"after", MetricsJson(cal, best.after)}};
   if (z_count > 0) {
@@ -105,11 +121,11 @@ nlohmann::json ResultJson(const Calibration& cal, const AnalyzedRun& analyzed) {
   for (size_t t = 0; t < result.trials.size(); ++t) {
     const TrialResult& r = result.trials[t];
     nlohmann::json finals = nlohmann::json::object();
-    for (size_t j = 0; j < job.nominal.joints.size(); ++j) {
-      for (int c = 0; c < kDhSize; ++c) {
-        if (analyzed.solved_set.free[j][c] && result.observed[j][c]) {
-          finals[ParameterSet::Name(job.nominal, static_cast<int>(j), c)] = r.final[j][c];
-        }
+    const CoordinateTable trial_table(cal, r);
+    for (size_t k = 0; k < trial_table.coords.size(); ++k) {
+      const Coordinate& c = trial_table.coords[k];
+      if (analyzed.solved_set.free[c.block][c.index] && result.observed[c.block][c.index]) {
+        finals[c.name] = trial_table.final[k];
       }
     }
     out["trials"].push_back({{"index", t},
@@ -318,30 +334,28 @@ Report RunReport(const Calibration& cal, const AnalyzedRun& analyzed, const Repo
   }
   r.Heading(1, "Parameters (free and read by a dataset)");
   rows.clear();
-  for (size_t j = 0; j < job.nominal.joints.size(); ++j) {
-    for (int c = 0; c < kDhSize; ++c) {
-      if (!job.parameters.free[j][c] || !result.observed[j][c]) continue;
-      const std::string name = ParameterSet::Name(job.nominal, static_cast<int>(j), c);
-      const double nominal = job.nominal.joints[j].dh[c];
-      std::string estimate = Fmt("%.5f", best.final[j][c]);
-      auto sd = std_by_name.find(name);
-      if (sd != std_by_name.end()) {
-        estimate += " ± " + Fmt("%.5f", sd->second);
-      } else {
-        estimate += analyzed.solved_set.free[j][c] ? " (not identifiable)" : " (fixed: dependent)";
-      }
-      std::vector<std::string> row = {name, Fmt("%.5f", nominal), Fmt("%.5f", best.initial[j][c]), estimate,
-                                      Fmt("%+.5f", best.final[j][c] - nominal)};
-      if (truth) {
-        row.push_back(Fmt("%.5f", truth->joints[j].dh[c]));
-        auto eq = truth_eq.find(name);
-        row.push_back(eq == truth_eq.end() ? std::string("-") : Fmt("%.5f", eq->second));
-        row.push_back(eq == truth_eq.end() || sd == std_by_name.end()
-                          ? std::string("-")
-                          : Fmt("%+.2f", (best.final[j][c] - eq->second) / sd->second));
-      }
-      rows.push_back(row);
+  const CoordinateTable table(cal, best);
+  for (size_t k = 0; k < table.coords.size(); ++k) {
+    const Coordinate& c = table.coords[k];
+    if (!job.parameters.free[c.block][c.index] || !result.observed[c.block][c.index]) continue;
+    std::string estimate = Fmt("%.5f", table.final[k]);
+    auto sd = std_by_name.find(c.name);
+    if (sd != std_by_name.end()) {
+      estimate += " ± " + Fmt("%.5f", sd->second);
+    } else {
+      estimate += analyzed.solved_set.free[c.block][c.index] ? " (not identifiable)" : " (fixed: dependent)";
     }
+    std::vector<std::string> row = {c.name, Fmt("%.5f", table.nominal[k]), Fmt("%.5f", table.initial[k]), estimate,
+                                    Fmt("%+.5f", table.final[k] - table.nominal[k])};
+    if (truth) {
+      row.push_back(Fmt("%.5f", table.truth[k]));
+      auto eq = truth_eq.find(c.name);
+      row.push_back(eq == truth_eq.end() ? std::string("-") : Fmt("%.5f", eq->second));
+      row.push_back(eq == truth_eq.end() || sd == std_by_name.end()
+                        ? std::string("-")
+                        : Fmt("%+.2f", (table.final[k] - eq->second) / sd->second));
+    }
+    rows.push_back(row);
   }
   std::vector<std::string> header = {"name", "nominal", "initial", "estimate ± std", "change from nominal"};
   if (truth) {
@@ -350,7 +364,8 @@ Report RunReport(const Calibration& cal, const AnalyzedRun& analyzed, const Repo
     header.push_back("(estimate − truth-eq.)/std");
   }
   r.Table(header, rows);
-  r.Paragraph("Lengths in m, angles in rad. Standard deviations are those of the identifiable set (dependent values "
+  r.Paragraph("Lengths in m, angles in rad; frame rotations (rx, ry, rz) as the rotation vector relative to the "
+              "nominal rotation. Standard deviations are those of the identifiable set (dependent values "
               "held fixed); values marked not identifiable moved along combinations the data cannot see and mean "
               "nothing on their own.");
   if (truth) {
@@ -371,8 +386,9 @@ Report AnalysisReport(const Calibration& cal, const Analysis& analysis, const Re
               ", before any fit; standard deviations follow from the stated measurement noise.");
   AddPlotNote(&r, plots);
   r.Heading(1, "End-effector error at the initial values [m]");
-  const Metrics m = cal.Evaluate(job.nominal, job.parameters,
-                                 std::vector<std::array<bool, kDhSize>>(job.nominal.joints.size(), {true, true, true, true}));
+  PerCoordinate<bool> all;
+  for (int b = 0; b < job.nominal.NumBlocks(); ++b) all.emplace_back(job.nominal.TangentSize(b), true);
+  const Metrics m = cal.Evaluate(job.nominal, job.parameters, all);
   std::vector<std::vector<std::string>> rows = {StatsRow("samples", m.all)};
   if (m.has_held_out) rows.push_back(StatsRow("held-out vs truth", m.held_out));
   r.Table({"set", "mean", "rms", "median", "max"}, rows);
@@ -384,7 +400,7 @@ Report AnalysisReport(const Calibration& cal, const Analysis& analysis, const Re
   rows.clear();
   for (const FreeColumn& c : analysis.identifiability.columns) {
     auto sd = std_by_name.find(c.name);
-    rows.push_back({c.name, Fmt("%.5f", job.nominal.joints[c.joint].dh[c.coord]),
+    rows.push_back({c.name, Fmt("%.5f", CoordinateValues(job.nominal, job.nominal)[c.index]),
                     sd != std_by_name.end() ? Fmt("%.3e", sd->second) : std::string("not identifiable (dependent)")});
   }
   r.Table({"name", "nominal", "predicted std"}, rows);

@@ -108,7 +108,7 @@ RobotModel RobotModelFromJson(const nlohmann::json& json, const std::string& fil
       Frame tool;
       tool.name = chain.name + ".tool";
       tool.parent_joint = chain.joints.empty() ? -1 : chain.joints.back();
-      tool.T_parent_frame = ReadTransform(c.Object("tool"));
+      tool.SetTransform(ReadTransform(c.Object("tool")));
       model.frames.push_back(tool);
     }
     c.Finish();
@@ -120,7 +120,7 @@ RobotModel RobotModelFromJson(const nlohmann::json& json, const std::string& fil
       frame.name = f.String("name");
       const std::string parent = f.String("parent");
       frame.parent_joint = parent == "root" ? -1 : JointByName(model, f, "parent", parent);
-      frame.T_parent_frame = ReadTransform(f.Object("transform"));
+      frame.SetTransform(ReadTransform(f.Object("transform")));
       f.Finish();
       model.frames.push_back(frame);
     }
@@ -178,7 +178,7 @@ nlohmann::json RobotModelToJson(const RobotModel& model) {
     out["frames"].push_back(
         {{"name", f.name},
          {"parent", f.parent_joint < 0 ? std::string("root") : model.joints[f.parent_joint].name},
-         {"transform", WriteTransform(f.T_parent_frame)}});
+         {"transform", WriteTransform(f.T_parent_frame())}});
   }
   out["skin"] = nlohmann::json::array();
   for (const SkinPatch& p : model.skin) {

@@ -51,31 +51,26 @@ ceres::Solver::Options ToCeresOptions(const SolverOptions& s) {
 namespace {
 
 void ParameterErrors(const RobotModel& model, const RobotModel& truth, const ParameterSet& set,
-                     const std::vector<std::array<bool, kDhSize>>& observed, Metrics* m) {
+                     const PerCoordinate<bool>& observed, Metrics* m) {
+  const std::vector<Coordinate> coords = Coordinates(model);
+  const std::vector<double> x = CoordinateValues(model, truth), t = CoordinateValues(truth, truth);
   double len = 0, ang = 0;
   int nl = 0, na = 0;
-  for (size_t j = 0; j < model.joints.size(); ++j) {
-    for (int c = 0; c < kDhSize; ++c) {
-      if (!set.free[j][c] || !observed[j][c]) continue;
-      const double e = model.joints[j].dh[c] - truth.joints[j].dh[c];
-      if (ParameterSet::IsLength(c)) {
-        len += e * e;
-        ++nl;
-      } else {
-        ang += e * e;
-        ++na;
-      }
+  for (size_t k = 0; k < coords.size(); ++k) {
+    const Coordinate& c = coords[k];
+    if (!set.free[c.block][c.index] || !observed[c.block][c.index]) continue;
+    const double e = x[k] - t[k];  // rotations: the rotation vector of q q_truth^-1 (t = 0)
+    if (c.length) {
+      len += e * e;
+      ++nl;
+    } else {
+      ang += e * e;
+      ++na;
     }
   }
   m->has_truth = true;
   m->length_error_rms_m = nl ? std::sqrt(len / nl) : 0;
   m->angle_error_rms_rad = na ? std::sqrt(ang / na) : 0;
-}
-
-std::vector<std::array<double, kDhSize>> Values(const RobotModel& model) {
-  std::vector<std::array<double, kDhSize>> v;
-  for (const Joint& j : model.joints) v.push_back(j.dh);
-  return v;
 }
 
 }  // namespace
@@ -98,14 +93,14 @@ const RobotModel* Calibration::truth() const {
   return nullptr;
 }
 
-RobotModel Calibration::WithValues(const std::vector<std::array<double, kDhSize>>& values) const {
+RobotModel Calibration::WithValues(const std::vector<std::vector<double>>& values) const {
   RobotModel model = job_.nominal;
-  for (size_t j = 0; j < model.joints.size(); ++j) model.joints[j].dh = values[j];
+  SetBlockValues(values, &model);
   return model;
 }
 
 Metrics Calibration::Evaluate(const RobotModel& model, const ParameterSet& set,
-                              const std::vector<std::array<bool, kDhSize>>& observed) const {
+                              const PerCoordinate<bool>& observed) const {
   Metrics m;
   std::vector<double> all, held_out;
   for (const auto& b : builders_) {
@@ -122,21 +117,19 @@ Metrics Calibration::Evaluate(const RobotModel& model, const ParameterSet& set,
   return m;
 }
 
-TrialResult Calibration::RunTrial(int trial, const ParameterSet& set,
-                                  const std::vector<std::array<bool, kDhSize>>& observed) const {
+TrialResult Calibration::RunTrial(int trial, const ParameterSet& set, const PerCoordinate<bool>& observed) const {
   RobotModel model = job_.nominal;
   if (job_.perturbation.fraction > 0) {
     std::mt19937_64 rng(job_.perturbation.seed * 1000003ULL + static_cast<uint64_t>(trial));
     PerturbFree(set, observed, job_.perturbation.fraction, &rng, &model);
   }
-  for (size_t j = 0; j < model.joints.size(); ++j) {
-    for (int c = 0; c < kDhSize; ++c) {
-      double& x = model.joints[j].dh[c];
-      x = std::clamp(x, set.lower[j][c], set.upper[j][c]);
-    }
+  for (int b = 0; b < model.NumBlocks(); ++b) {
+    if (model.Block(b).kind == ParameterBlock::kRotation) continue;  // no bounds on rotations
+    double* x = model.BlockData(b);
+    for (int c = 0; c < model.BlockSize(b); ++c) x[c] = std::clamp(x[c], set.lower[b][c], set.upper[b][c]);
   }
   TrialResult r;
-  r.initial = Values(model);
+  r.initial = BlockValues(model);
   r.before = Evaluate(model, set, observed);
 
   ceres::Problem problem;
@@ -151,7 +144,7 @@ TrialResult Calibration::RunTrial(int trial, const ParameterSet& set,
   ceres::Solver::Summary summary;
   ceres::Solve(options, &problem, &summary);
 
-  r.final = Values(model);
+  r.final = BlockValues(model);
   r.after = Evaluate(model, set, observed);
   r.initial_cost = summary.initial_cost;
   r.final_cost = summary.final_cost;
@@ -176,18 +169,13 @@ RunResult Calibration::Run(const ParameterSet& set) const {
     ceres::Problem problem;
     for (const auto& b : builders_) b->AddResidualBlocks(&scratch, &problem);
     result.num_residuals = problem.NumResiduals();
-    result.observed.assign(scratch.joints.size(), {false, false, false, false});
-    for (size_t j = 0; j < scratch.joints.size(); ++j) {
-      if (problem.HasParameterBlock(scratch.joints[j].dh.data())) result.observed[j].fill(true);
+    for (int b = 0; b < scratch.NumBlocks(); ++b) {
+      result.observed.emplace_back(scratch.TangentSize(b), problem.HasParameterBlock(scratch.BlockData(b)));
     }
   }
   std::vector<std::string> unobserved;
-  for (size_t j = 0; j < job_.nominal.joints.size(); ++j) {
-    for (int c = 0; c < kDhSize; ++c) {
-      if (set.free[j][c] && !result.observed[j][c]) {
-        unobserved.push_back(ParameterSet::Name(job_.nominal, static_cast<int>(j), c));
-      }
-    }
+  for (const Coordinate& c : Coordinates(job_.nominal)) {
+    if (set.free[c.block][c.index] && !result.observed[c.block][c.index]) unobserved.push_back(c.name);
   }
   if (!unobserved.empty()) {
     std::fprintf(stderr, "warning: %zu free parameters are read by no dataset and keep their nominal values:",

@@ -26,7 +26,7 @@ struct Metrics {
 };
 
 struct TrialResult {
-  std::vector<std::array<double, kDhSize>> initial, final;  // per joint
+  std::vector<std::vector<double>> initial, final;  // per parameter block
   Metrics before, after;
   double initial_cost = 0, final_cost = 0;
   int iterations = 0;
@@ -40,7 +40,7 @@ struct RunResult {
   std::vector<TrialResult> trials;
   int best = -1;            // lowest final cost among converged trials
   int num_residuals = 0;
-  std::vector<std::array<bool, kDhSize>> observed;  // value read by a residual
+  PerCoordinate<bool> observed;  // coordinate read by a residual
 };
 
 // The job's solver options as Ceres options (silent; no callbacks).
@@ -60,14 +60,12 @@ class Calibration {
   RunResult Run(const ParameterSet& set) const;
   RunResult Run() const { return Run(job_.parameters); }
   // Parameter errors against truth are over the free values of `set` that a residual reads.
-  Metrics Evaluate(const RobotModel& model, const ParameterSet& set,
-                   const std::vector<std::array<bool, kDhSize>>& observed) const;
+  Metrics Evaluate(const RobotModel& model, const ParameterSet& set, const PerCoordinate<bool>& observed) const;
   // Copy of the nominal model carrying a trial's values.
-  RobotModel WithValues(const std::vector<std::array<double, kDhSize>>& values) const;
+  RobotModel WithValues(const std::vector<std::vector<double>>& values) const;
 
  private:
-  TrialResult RunTrial(int trial, const ParameterSet& set,
-                       const std::vector<std::array<bool, kDhSize>>& observed) const;
+  TrialResult RunTrial(int trial, const ParameterSet& set, const PerCoordinate<bool>& observed) const;
   Job job_;
   bool verbose_;
   std::vector<std::unique_ptr<ProblemBuilder>> builders_;

@@ -17,7 +17,7 @@ namespace {
 //   r[3:6] = w_o (z_tip(x) + normal)       |z + n|^2 = 2 + 2 cos(alpha), seed eq. 2
 struct SelfTouchIkResidual {
   KinematicPath path;
-  std::vector<std::array<double, kDhSize>> dh;
+  std::vector<std::vector<double>> values;  // the path's parameter blocks (constant here)
   std::vector<double> q_base;
   std::vector<int> ik_variables;
   Eigen::Vector3d contact, normal;
@@ -28,11 +28,11 @@ struct SelfTouchIkResidual {
     std::vector<T> q(q_base.size());
     for (size_t i = 0; i < q_base.size(); ++i) q[i] = T(q_base[i]);
     for (size_t k = 0; k < ik_variables.size(); ++k) q[ik_variables[k]] = x[0][k];
-    std::vector<std::array<T, kDhSize>> values(dh.size());
-    std::vector<const T*> blocks(dh.size());
-    for (size_t b = 0; b < dh.size(); ++b) {
-      for (int i = 0; i < kDhSize; ++i) values[b][i] = T(dh[b][i]);
-      blocks[b] = values[b].data();
+    std::vector<std::vector<T>> typed(values.size());
+    std::vector<const T*> blocks(values.size());
+    for (size_t b = 0; b < values.size(); ++b) {
+      for (double v : values[b]) typed[b].push_back(T(v));
+      blocks[b] = typed[b].data();
     }
     const Matrix4<T> m = path.Evaluate<T>(blocks.data(), q.data());
     for (int i = 0; i < 3; ++i) {
@@ -147,7 +147,10 @@ SelfTouchSolution SolveSelfTouch(const RobotModel& robot,
                                  const SelfTouchOptions& options) {
   SelfTouchIkResidual functor;
   functor.path = path;
-  for (int j : path.joints()) functor.dh.push_back(robot.joints[j].dh);
+  for (int b : path.blocks()) {
+    const double* data = robot.BlockData(b);
+    functor.values.emplace_back(data, data + robot.BlockSize(b));
+  }
   functor.q_base = q_start;
   functor.ik_variables = ik_variables;
   functor.contact = contact;

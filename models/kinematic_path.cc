@@ -5,7 +5,7 @@
 namespace calib {
 namespace {
 
-// The joints from the root up to an attachment, and the base they start from.
+// The joints from the root up to an attachment.
 std::vector<int> RootPath(const RobotModel& model, const Attachment& a) {
   if (a.chain < 0) return {};
   const std::vector<int>& joints = model.chains[a.chain].joints;
@@ -18,9 +18,8 @@ Eigen::Matrix4d BaseOf(const RobotModel& model, const Attachment& a) {
 
 }  // namespace
 
-KinematicPath::KinematicPath(const RobotModel& model,
-                             const Attachment& from,
-                             const Attachment& to) {
+KinematicPath::KinematicPath(const RobotModel& model, const Attachment& from, const Attachment& to)
+    : local_(model.NumBlocks(), -1) {
   const std::vector<int> up = RootPath(model, from);
   const std::vector<int> down = RootPath(model, to);
   const Eigen::Matrix4d base_from = BaseOf(model, from);
@@ -30,18 +29,18 @@ KinematicPath::KinematicPath(const RobotModel& model,
   if (base_from == base_to) {
     while (common < up.size() && common < down.size() && up[common] == down[common]) ++common;
   }
-  // T_from_to = T_point_link(from) * A_k^-1 ... A_{c+1}^-1 * [base_from^-1 base_to]
-  //             * B_{c+1} ... B_l * T_link_point(to)
-  AddFixed(RigidInverse<double>(from.T_link_point));
+  // T_from_to = F_from^-1 * A_k^-1 ... A_{c+1}^-1 * [base_from^-1 base_to]
+  //             * B_{c+1} ... B_l * F_to
+  if (from.frame >= 0) AddFrame(model, from.frame, true);
   for (size_t i = up.size(); i > common; --i) AddLink(model, up[i - 1], true);
   if (common == 0) AddFixed(RigidInverse<double>(base_from) * base_to);
   for (size_t i = common; i < down.size(); ++i) AddLink(model, down[i], false);
-  AddFixed(to.T_link_point);
+  if (to.frame >= 0) AddFrame(model, to.frame, false);
 }
 
 void KinematicPath::AddFixed(const Eigen::Matrix4d& m) {
   if (m == Eigen::Matrix4d::Identity()) return;
-  if (!steps_.empty() && !steps_.back().is_link) {
+  if (!steps_.empty() && steps_.back().kind == PathStep::kFixed) {
     steps_.back().fixed = steps_.back().fixed * m;
     return;
   }
@@ -50,21 +49,37 @@ void KinematicPath::AddFixed(const Eigen::Matrix4d& m) {
   steps_.push_back(s);
 }
 
+void KinematicPath::UseBlock(const RobotModel& model, int block) {
+  if (local_[block] >= 0) return;
+  local_[block] = static_cast<int>(blocks_.size());
+  blocks_.push_back(block);
+  block_sizes_.push_back(model.BlockSize(block));
+}
+
 void KinematicPath::AddLink(const RobotModel& model, int joint, bool reversed) {
-  auto it = std::find(joints_.begin(), joints_.end(), joint);
   PathStep s;
-  s.is_link = true;
-  s.block = static_cast<int>(it - joints_.begin());
-  if (it == joints_.end()) joints_.push_back(joint);
+  s.kind = PathStep::kLink;
+  s.block = model.JointBlock(joint);
   s.variable = model.joint_variable[joint];
   s.reversed = reversed;
+  UseBlock(model, s.block);
+  steps_.push_back(s);
+}
+
+void KinematicPath::AddFrame(const RobotModel& model, int frame, bool inverse) {
+  PathStep s;
+  s.kind = PathStep::kFrame;
+  s.block = model.TranslationBlock(frame);
+  s.reversed = inverse;
+  UseBlock(model, s.block);
+  UseBlock(model, s.block + 1);
   steps_.push_back(s);
 }
 
 std::vector<int> KinematicPath::Variables() const {
   std::vector<int> vars;
   for (const PathStep& s : steps_) {
-    if (s.is_link && std::find(vars.begin(), vars.end(), s.variable) == vars.end()) {
+    if (s.kind == PathStep::kLink && std::find(vars.begin(), vars.end(), s.variable) == vars.end()) {
       vars.push_back(s.variable);
     }
   }
@@ -72,9 +87,9 @@ std::vector<int> KinematicPath::Variables() const {
 }
 
 Eigen::Matrix4d KinematicPath::Evaluate(const RobotModel& model, const double* q) const {
-  std::vector<const double*> blocks;
-  for (int j : joints_) blocks.push_back(model.joints[j].dh.data());
-  return Evaluate<double>(blocks.data(), q);
+  std::vector<const double*> values;
+  for (int b : blocks_) values.push_back(model.BlockData(b));
+  return Evaluate<double>(values.data(), q);
 }
 
 }  // namespace calib

@@ -3,12 +3,14 @@
 // links of A's chain backwards (reversed DH, the rDH matrix of eq. 1) down to
 // the last link A and B share, then B's chain forwards. Links shared by both
 // sides cancel exactly and are left out, as in the seed. A forward chain is the
-// special case A = root.
+// special case A = root. Frames at either end enter through their translation
+// and rotation blocks, so that their poses can be calibrated.
 #pragma once
 
 #include <vector>
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>
 
 #include "models/robot_model.h"
 #include "models/transform.h"
@@ -16,13 +18,11 @@
 namespace calib {
 
 struct PathStep {
-  bool is_link = false;
-  // Link steps.
-  int block = -1;     // index into KinematicPath::joints (the parameter blocks)
-  int variable = -1;  // index into RobotModel::variables
-  bool reversed = false;
-  // Fixed steps.
-  Eigen::Matrix4d fixed = Eigen::Matrix4d::Identity();
+  enum Kind { kFixed, kLink, kFrame } kind = kFixed;
+  int block = -1;      // kLink: DH block; kFrame: translation block (rotation is block + 1)
+  int variable = -1;   // kLink: index into RobotModel::variables
+  bool reversed = false;  // kLink: rDH; kFrame: inverse transform
+  Eigen::Matrix4d fixed = Eigen::Matrix4d::Identity();  // kFixed
 };
 
 class KinematicPath {
@@ -31,41 +31,52 @@ class KinematicPath {
   // T_from_to as a product of steps.
   KinematicPath(const RobotModel& model, const Attachment& from, const Attachment& to);
 
-  // Model joint indices whose DH blocks the path reads, in block order.
-  const std::vector<int>& joints() const { return joints_; }
+  // Model parameter blocks the path reads, in the order Evaluate expects them.
+  const std::vector<int>& blocks() const { return blocks_; }
+  const std::vector<int>& block_sizes() const { return block_sizes_; }
   const std::vector<PathStep>& steps() const { return steps_; }
   // Variables driving at least one link of the path.
   std::vector<int> Variables() const;
 
-  // T_from_to. blocks[b] points at the 4 DH values of joints()[b]; q holds all
-  // model variables (RobotModel::variables order).
+  // T_from_to. values[k] points at the data of blocks()[k]; q holds all model
+  // variables (RobotModel::variables order).
   template <typename T>
-  Matrix4<T> Evaluate(T const* const* blocks, const T* q) const {
+  Matrix4<T> Evaluate(T const* const* values, const T* q) const {
     Matrix4<T> m = Matrix4<T>::Identity();
     for (const PathStep& s : steps_) {
-      if (!s.is_link) {
+      if (s.kind == PathStep::kFixed) {
         m = m * s.fixed.template cast<T>();
-        continue;
-      }
-      const T* p = blocks[s.block];
-      const T theta = q[s.variable] + p[kDhOffset];
-      if (s.reversed) {
-        m = m * ReversedDhMatrix<T>(-p[kDhA], -p[kDhD], -p[kDhAlpha], -theta);
+      } else if (s.kind == PathStep::kLink) {
+        const T* p = values[local_[s.block]];
+        const T theta = q[s.variable] + p[kDhOffset];
+        if (s.reversed) {
+          m = m * ReversedDhMatrix<T>(-p[kDhA], -p[kDhD], -p[kDhAlpha], -theta);
+        } else {
+          m = m * DhMatrix<T>(p[kDhA], p[kDhD], p[kDhAlpha], theta);
+        }
       } else {
-        m = m * DhMatrix<T>(p[kDhA], p[kDhD], p[kDhAlpha], theta);
+        const T* t = values[local_[s.block]];
+        const T* r = values[local_[s.block + 1]];
+        Matrix4<T> f = Matrix4<T>::Identity();
+        f.template topLeftCorner<3, 3>() = Eigen::Quaternion<T>(r[3], r[0], r[1], r[2]).toRotationMatrix();
+        f.template topRightCorner<3, 1>() << t[0], t[1], t[2];
+        m = m * (s.reversed ? RigidInverse<T>(f) : f);
       }
     }
     return m;
   }
 
-  // Convenience for double evaluation straight from a model's joint values.
+  // Convenience for double evaluation straight from a model's values.
   Eigen::Matrix4d Evaluate(const RobotModel& model, const double* q) const;
 
  private:
-  std::vector<int> joints_;
+  std::vector<int> blocks_, block_sizes_;
+  std::vector<int> local_;  // model block -> position in blocks_ (or -1)
   std::vector<PathStep> steps_;
   void AddFixed(const Eigen::Matrix4d& m);
   void AddLink(const RobotModel& model, int joint, bool reversed);
+  void AddFrame(const RobotModel& model, int frame, bool inverse);
+  void UseBlock(const RobotModel& model, int block);
 };
 
 }  // namespace calib

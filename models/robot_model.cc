@@ -1,6 +1,8 @@
 #include "models/robot_model.h"
 
 #include <cmath>
+
+#include <Eigen/Geometry>
 #include <set>
 
 namespace calib {
@@ -73,8 +75,51 @@ bool RobotModel::FrameAttachment(const std::string& frame, Attachment* out) cons
   const int f = FrameIndex(frame);
   if (f < 0) return false;
   *out = frames[f].parent_joint < 0 ? Attachment() : JointAttachment(frames[f].parent_joint);
-  out->T_link_point = frames[f].T_parent_frame;
+  out->frame = f;
   return true;
+}
+
+Eigen::Matrix4d Frame::T_parent_frame() const {
+  Eigen::Matrix4d m = Eigen::Matrix4d::Identity();
+  m.topLeftCorner<3, 3>() = Eigen::Quaterniond(rotation[3], rotation[0], rotation[1], rotation[2]).toRotationMatrix();
+  m.topRightCorner<3, 1>() << translation[0], translation[1], translation[2];
+  return m;
+}
+
+void Frame::SetTransform(const Eigen::Matrix4d& T) {
+  const Eigen::Quaterniond q(Eigen::Matrix3d(T.topLeftCorner<3, 3>()));
+  rotation = {q.x(), q.y(), q.z(), q.w()};
+  translation = {T(0, 3), T(1, 3), T(2, 3)};
+}
+
+ParameterBlock RobotModel::Block(int b) const {
+  const int J = static_cast<int>(joints.size());
+  if (b < J) return {ParameterBlock::kDh, b};
+  return {(b - J) % 2 == 0 ? ParameterBlock::kTranslation : ParameterBlock::kRotation, (b - J) / 2};
+}
+
+double* RobotModel::BlockData(int b) {
+  const ParameterBlock k = Block(b);
+  if (k.kind == ParameterBlock::kDh) return joints[k.owner].dh.data();
+  return k.kind == ParameterBlock::kTranslation ? frames[k.owner].translation.data() : frames[k.owner].rotation.data();
+}
+
+const double* RobotModel::BlockData(int b) const { return const_cast<RobotModel*>(this)->BlockData(b); }
+
+int RobotModel::BlockSize(int b) const {
+  const ParameterBlock k = Block(b);
+  return k.kind == ParameterBlock::kDh ? kDhSize : k.kind == ParameterBlock::kTranslation ? 3 : 4;
+}
+
+int RobotModel::TangentSize(int b) const { return Block(b).kind == ParameterBlock::kDh ? kDhSize : 3; }
+
+std::string RobotModel::CoordinateName(int b, int c) const {
+  static const char* kTranslationNames[3] = {"tx", "ty", "tz"};
+  static const char* kRotationNames[3] = {"rx", "ry", "rz"};
+  const ParameterBlock k = Block(b);
+  if (k.kind == ParameterBlock::kDh) return joints[k.owner].name + "." + kDhNames[c];
+  return frames[k.owner].name + "." +
+         (k.kind == ParameterBlock::kTranslation ? kTranslationNames[c] : kRotationNames[c]);
 }
 
 bool RobotModel::Finalize(std::string* error) {
@@ -130,6 +175,14 @@ bool RobotModel::Finalize(std::string* error) {
   for (size_t j = 0; j < joints.size(); ++j) {
     if (first_chain[j] < 0) {
       *error = "joint '" + joints[j].name + "' is in no chain";
+      return false;
+    }
+  }
+  for (const Frame& f : frames) {
+    const double norm = std::sqrt(f.rotation[0] * f.rotation[0] + f.rotation[1] * f.rotation[1] +
+                                  f.rotation[2] * f.rotation[2] + f.rotation[3] * f.rotation[3]);
+    if (std::abs(norm - 1.0) > 1e-9) {
+      *error = "frame '" + f.name + "': rotation is not a unit quaternion";
       return false;
     }
   }

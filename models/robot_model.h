@@ -33,11 +33,23 @@ struct Chain {
 };
 
 // A rigid frame attached to the frame after `parent_joint` (or to the root when
-// parent_joint is -1): tool points, fingertips, sensor mounts.
+// parent_joint is -1): tool points, fingertips, sensor mounts. Its pose is two
+// parameter blocks, so that a job can calibrate it (camera extrinsics, an
+// external sensor): a translation and a unit quaternion.
 struct Frame {
   std::string name;
   int parent_joint = -1;
-  Eigen::Matrix4d T_parent_frame = Eigen::Matrix4d::Identity();
+  std::array<double, 3> translation = {0, 0, 0};  // [m]
+  std::array<double, 4> rotation = {0, 0, 0, 1};  // unit quaternion, Eigen order x, y, z, w
+  Eigen::Matrix4d T_parent_frame() const;
+  void SetTransform(const Eigen::Matrix4d& T_parent_frame);
+};
+
+// The model's parameter blocks: one DH block per joint (blocks 0..J-1), then a
+// translation and a rotation block per frame.
+struct ParameterBlock {
+  enum Kind { kDh, kTranslation, kRotation } kind = kDh;
+  int owner = -1;  // joint or frame index
 };
 
 struct Taxel {
@@ -54,11 +66,12 @@ struct SkinPatch {
 };
 
 // A point of attachment in the kinematic tree: the frame after the first
-// `num_links` joints of `chain` (chain -1: the root), then a fixed transform.
+// `num_links` joints of `chain` (chain -1: the root), then optionally a
+// frame (index into RobotModel::frames) attached there.
 struct Attachment {
   int chain = -1;
   int num_links = 0;
-  Eigen::Matrix4d T_link_point = Eigen::Matrix4d::Identity();
+  int frame = -1;
 };
 
 struct Variable {
@@ -95,6 +108,18 @@ struct RobotModel {
   // Where a joint's frame, a named frame or the root sits in the tree.
   Attachment JointAttachment(int joint) const;
   bool FrameAttachment(const std::string& frame, Attachment* out) const;
+
+  int NumBlocks() const { return static_cast<int>(joints.size() + 2 * frames.size()); }
+  ParameterBlock Block(int b) const;
+  int JointBlock(int joint) const { return joint; }
+  int TranslationBlock(int frame) const { return static_cast<int>(joints.size()) + 2 * frame; }
+  int RotationBlock(int frame) const { return TranslationBlock(frame) + 1; }
+  double* BlockData(int b);
+  const double* BlockData(int b) const;
+  int BlockSize(int b) const;    // ambient
+  int TangentSize(int b) const;  // 3 for rotations
+  // Name of tangent coordinate c of block b: "<joint>.a", "<frame>.tx", "<frame>.rx".
+  std::string CoordinateName(int b, int c) const;
 };
 
 }  // namespace calib

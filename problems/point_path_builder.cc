@@ -47,7 +47,7 @@ void PointPathBuilder::Init(const DatasetSpec& spec,
 std::vector<ceres::ResidualBlockId> PointPathBuilder::AddResidualBlocks(RobotModel* model,
                                                                         ceres::Problem* problem) const {
   std::vector<double*> blocks;
-  for (int j : path_->joints()) blocks.push_back(model->joints[j].dh.data());
+  for (int b : path_->blocks()) blocks.push_back(model->BlockData(b));
   // One loss object shared by the dataset's blocks; the problem owns it.
   ceres::LossFunction* loss = MakeLoss(loss_);
   std::vector<ceres::ResidualBlockId> ids;
@@ -83,7 +83,7 @@ std::vector<double> PointPathBuilder::HeldOutErrors(const RobotModel& model) con
 std::vector<PathJoint> PointPathBuilder::path() const {
   std::vector<PathJoint> out;
   for (const PathStep& s : path_->steps()) {
-    if (s.is_link) out.push_back({path_->joints()[s.block], s.reversed});
+    if (s.kind == PathStep::kLink) out.push_back({s.block, s.reversed});  // DH block = joint index
   }
   return out;
 }

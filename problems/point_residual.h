@@ -6,8 +6,9 @@
 // p_e: origin of the path's end frame expressed in its start frame; for a
 // self-touch the floating-base chain taxel -> reversed touched arm -> touching
 // arm -> fingertip, p_s the mean position of the activated taxels in the
-// touched link's frame [m]. Parameter blocks: the 4 DH values [a, d, alpha,
-// offset] of each joint on the path, in KinematicPath::joints() order. Joint
+// touched link's frame [m]. Parameter blocks: those of KinematicPath::blocks():
+// the 4 DH values [a, d, alpha, offset] of each joint on the path, and a
+// translation (3) and unit quaternion (4: x y z w) for each frame at its ends. Joint
 // angles theta are data (rad). The 3-vector difference, not its norm, keeps the
 // derivative defined at exact contact.
 #pragma once
@@ -45,10 +46,10 @@ struct PointResidual {
                                      std::vector<double> q,
                                      const Eigen::Vector3d& p_s,
                                      double scale) {
-    const size_t num_blocks = path->joints().size();
+    const std::vector<int> sizes = path->block_sizes();
     auto* cost = new ceres::DynamicAutoDiffCostFunction<PointResidual, kStride>(
         new PointResidual(std::move(path), std::move(q), p_s, scale));
-    for (size_t b = 0; b < num_blocks; ++b) cost->AddParameterBlock(4);
+    for (int size : sizes) cost->AddParameterBlock(size);
     cost->SetNumResiduals(3);
     return cost;
   }

@@ -254,10 +254,11 @@ TEST(Identifiability, BaseEstimatesLandOnTheirTruthEquivalents) {
   ASSERT_EQ(run.auto_fixed, std::vector<std::string>{"j2.d"});
   const RobotModel solution = cal.WithValues(run.run.trials[run.run.best].final);
   const Identifiability& id = run.at_solution.identifiability;
-  const std::vector<double> eq = TruthEquivalent(id, *cal.truth(), solution);
+  const std::vector<double> eq = TruthEquivalent(id, *cal.truth(), solution, job.nominal);
+  const std::vector<double> values = CoordinateValues(solution, job.nominal);
   for (size_t k = 0; k < id.base.size(); ++k) {
     const FreeColumn& b = id.columns[id.base[k]];
-    EXPECT_NEAR(solution.joints[b.joint].dh[b.coord], eq[k], 1e-7) << b.name;
+    EXPECT_NEAR(values[b.index], eq[k], 1e-7) << b.name;
     if (b.name == "j1.d") EXPECT_NEAR(eq[k], 0.103 + 0.002, 1e-12);
   }
 }

@@ -53,8 +53,9 @@ TEST(Job, LoadsDocumentedKeys) {
   EXPECT_EQ(job.datasets[0].loss.type, "huber");
   EXPECT_DOUBLE_EQ(job.datasets[0].loss.scale, 2.5);
   // r_* matches r_torso_yaw, the 7 right-arm joints and the right eye tilt and
-  // pan links (10 joints), minus one fixed value.
-  EXPECT_EQ(job.parameters.NumFree(), 10 * 4 - 1);
+  // pan links (10 joints), and the r_index_tip frame's pose (6), minus one
+  // fixed value.
+  EXPECT_EQ(job.parameters.NumFree(), 10 * 4 + 6 - 1);
   const int elbow = job.nominal.JointIndex("r_elbow");
   EXPECT_DOUBLE_EQ(job.parameters.upper[elbow][kDhA], 0.03);
   EXPECT_TRUE(job.parameters.prior[elbow][kDhD].active);

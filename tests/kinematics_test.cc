@@ -49,8 +49,9 @@ TEST(KinematicPath, FloatingBaseChainMatchesTwoForwardChains) {
   Attachment tip;
   ASSERT_TRUE(m.FrameAttachment("r_index_tip", &tip));
   const KinematicPath path(m, forearm, tip);
-  // Torso pitch and roll are shared and cancel: the path reads 5 + 2 + 7 joints.
-  EXPECT_EQ(path.joints().size(), 14u);
+  // Torso pitch and roll are shared and cancel: the path reads 5 + 2 + 7 joints
+  // and the fingertip frame's translation and rotation.
+  EXPECT_EQ(path.blocks().size(), 16u);
   for (int trial = 0; trial < 200; ++trial) {
     std::vector<double> q;
     for (const Variable& v : m.variables) q.push_back(std::uniform_real_distribution<double>(v.lower, v.upper)(rng));
@@ -89,14 +90,14 @@ TEST(PointResidual, AutodiffJacobianMatchesNumericDifferences) {
     std::unique_ptr<ceres::CostFunction> cost(
         PointResidual::Create(path, q, Eigen::Vector3d(0.01, -0.05, 0.03), 1.0 / 0.002));
     std::vector<const double*> blocks;
-    for (int j : path->joints()) blocks.push_back(m.joints[j].dh.data());
+    for (int b : path->blocks()) blocks.push_back(m.BlockData(b));
     ceres::NumericDiffOptions numeric;
     ceres::GradientChecker checker(cost.get(), static_cast<const std::vector<const ceres::Manifold*>*>(nullptr), numeric);
     ceres::GradientChecker::ProbeResults results;
     // Probe's own verdict is relative per entry and fails on entries that are
     // zero up to round-off (1e-14); compare absolutely against the scale of J.
     checker.Probe(blocks.data(), 1e-7, &results);
-    ASSERT_EQ(results.jacobians.size(), path->joints().size());
+    ASSERT_EQ(results.jacobians.size(), path->blocks().size());
     double scale = 0, worst = 0;
     for (size_t b = 0; b < results.jacobians.size(); ++b) {
       scale = std::max(scale, results.jacobians[b].cwiseAbs().maxCoeff());

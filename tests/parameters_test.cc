@@ -21,15 +21,20 @@ TEST(Parameters, GlobPatternsMatchNames) {
   EXPECT_EQ(MatchParameters(m, "*.offset").size(), m.joints.size());
   EXPECT_EQ(MatchParameters(m, "l_shoulder_*.d").size(), 3u);
   EXPECT_TRUE(MatchParameters(m, "r_elbow.b").empty());
-  EXPECT_EQ(ParameterSet::Name(m, m.JointIndex("r_elbow"), kDhAlpha), "r_elbow.alpha");
+  EXPECT_EQ(m.CoordinateName(m.JointBlock(m.JointIndex("r_elbow")), kDhAlpha), "r_elbow.alpha");
+  // Frames: translation tx, ty, tz and rotation rx, ry, rz.
+  EXPECT_EQ(MatchParameters(m, "r_index_tip").size(), 6u);
+  EXPECT_EQ(MatchParameters(m, "r_index_tip.r*").size(), 3u);
+  EXPECT_EQ(MatchParameters(m, "r_index_tip.tz")[0].name, "r_index_tip.tz");
 }
 
 TEST(Parameters, PerturbationFollowsSeedEquation4) {
   const RobotModel nominal = Icub();
   RobotModel m = nominal;
   ParameterSet set(m);
-  for (auto [j, c] : MatchParameters(m, "r_*")) set.free[j][c] = true;
-  std::vector<std::array<bool, kDhSize>> used(m.joints.size(), {true, true, true, true});
+  for (const Coordinate& c : MatchParameters(m, "r_*")) set.free[c.block][c.index] = true;
+  PerCoordinate<bool> used;
+  for (int b = 0; b < m.NumBlocks(); ++b) used.emplace_back(m.TangentSize(b), true);
   std::mt19937_64 rng(1);
   PerturbFree(set, used, 0.3, &rng, &m);
   int moved = 0;
@@ -37,7 +42,7 @@ TEST(Parameters, PerturbationFollowsSeedEquation4) {
     for (int c = 0; c < kDhSize; ++c) {
       const double x0 = nominal.joints[j].dh[c], x = m.joints[j].dh[c];
       if (!set.free[j][c] || x0 == 0.0) {
-        EXPECT_EQ(x, x0) << ParameterSet::Name(m, j, c);  // fixed or zero: untouched
+        EXPECT_EQ(x, x0) << m.CoordinateName(j, c);  // fixed or zero: untouched
         continue;
       }
       EXPECT_LE(std::abs(x - x0), 0.3 * std::abs(x0) + 1e-15);
@@ -96,6 +101,41 @@ TEST(Parameters, BoundsAreApplied) {
   const auto x = SolveToTarget(m, set);
   EXPECT_NEAR(x[kDhA], 0.5, 1e-6);
   EXPECT_EQ(x[kDhD], 0.0);  // fixed
+}
+
+TEST(RotationManifold, IsConsistentAndMatchesNumericDifferences) {
+  // Plus/Minus round trip, and the Plus Jacobian against central differences,
+  // for the full manifold and a yaw-only one.
+  const double x[4] = {0.1, -0.2, 0.3, std::sqrt(1 - 0.01 - 0.04 - 0.09)};
+  for (const std::vector<int>& fixed : {std::vector<int>{}, std::vector<int>{0, 1}}) {
+    const RotationManifold m(fixed);
+    const int n = m.TangentSize();
+    const double delta[3] = {0.03, -0.02, 0.05};
+    double y[4], back[3];
+    ASSERT_TRUE(m.Plus(x, delta, y));
+    ASSERT_TRUE(m.Minus(y, x, back));
+    for (int i = 0; i < n; ++i) EXPECT_NEAR(back[i], delta[i], 1e-12);
+    double J[12];
+    m.PlusJacobian(x, J);
+    const double h = 1e-6;
+    for (int i = 0; i < n; ++i) {
+      double dp[3] = {0, 0, 0}, dm[3] = {0, 0, 0}, yp[4], ym[4];
+      dp[i] = h;
+      dm[i] = -h;
+      m.Plus(x, dp, yp);
+      m.Plus(x, dm, ym);
+      for (int r = 0; r < 4; ++r) EXPECT_NEAR(J[r * n + i], (yp[r] - ym[r]) / (2 * h), 1e-8);
+    }
+    double Jm[12];
+    m.MinusJacobian(x, Jm);
+    for (int i = 0; i < n; ++i) {
+      for (int k = 0; k < n; ++k) {
+        double dot = 0;
+        for (int r = 0; r < 4; ++r) dot += Jm[i * 4 + r] * J[r * n + k];
+        EXPECT_NEAR(dot, i == k ? 1.0 : 0.0, 1e-12);  // MinusJacobian * PlusJacobian = I
+      }
+    }
+  }
 }
 
 TEST(Losses, SumOfNormsIsTheEuclideanNorm) {
