@@ -26,6 +26,7 @@ set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS calib/report_plot
 add_library(calib_core OBJECT
   models/robot_model.cc
   models/kinematic_path.cc
+  models/stereo_camera.cc
   problems/problem_builder.cc
   problems/point_path_builder.cc
   problems/skin_touch_builder.cc
