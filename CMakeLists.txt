@@ -37,6 +37,7 @@ add_library(calib_core OBJECT
   datasets/skin_touch_dataset.cc
   datasets/position_dataset.cc
   datasets/self_touch_simulator.cc
+  datasets/inverse_kinematics.cc
   calib/json_util.cc
   calib/robot_io.cc
   calib/parameters.cc

@@ -1,0 +1,52 @@
+// Inverse kinematics for the hand-eye protocol of seed 002: the arm to a hand
+// position with a fixed orientation, its redundancy resolved as a function of
+// the target (every solve starts at the same rest posture and is pulled
+// towards it), and the neck pointing the camera's optical axis at a point.
+// Solved with Ceres on whatever model the caller holds (nominal or true).
+#pragma once
+
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "models/kinematic_path.h"
+#include "models/robot_model.h"
+
+namespace calib {
+
+struct IkOptions {
+  double position_tolerance_m = 1e-6;
+  double orientation_tolerance_rad = 1e-5;
+  double gaze_tolerance = 1e-6;       // |x/z|, |y/z| of the target in the camera frame
+  double rest_weight = 1e-2;          // pull towards the rest posture [1/rad, vs 1/mm for position]
+  double limit_margin_rad = 0.02;     // solutions keep this far from the limits
+  int max_iterations = 200;
+};
+
+struct IkResult {
+  bool success = false;
+  std::vector<double> q;  // all model variables
+  double position_error_m = 0;
+  double orientation_error_rad = 0;
+};
+
+// Moves `variables` of `rest` so that path's end frame (root -> hand) reaches
+// `position` with rotation `orientation` (root frame).
+IkResult SolvePose(const RobotModel& model,
+                   const KinematicPath& path,
+                   const Eigen::Vector3d& position,
+                   const Eigen::Matrix3d& orientation,
+                   const std::vector<double>& rest,
+                   const std::vector<int>& variables,
+                   const IkOptions& options);
+
+// Moves `variables` so that `target` (root frame) lies on the optical axis
+// (z) of path's end frame (root -> camera), in front of it.
+IkResult SolveGaze(const RobotModel& model,
+                   const KinematicPath& path,
+                   const Eigen::Vector3d& target,
+                   const std::vector<double>& rest,
+                   const std::vector<int>& variables,
+                   const IkOptions& options);
+
+}  // namespace calib
