@@ -178,10 +178,8 @@ IdentificationJacobian ComputeIdentificationJacobian(const std::vector<const Pro
     const std::vector<ceres::ResidualBlockId> bids = b->AddResidualBlocks(&model, &problem);
     for (size_t i = 0; i < bids.size(); ++i) {
       const int rows = problem.GetCostFunctionForResidualBlock(bids[i])->num_residuals();
-      for (int r = 0; r < rows; ++r) {
-        out.row_to_metres.push_back(b->ResidualToMetres(static_cast<int>(i)));
-        out.sample_of_row.push_back(out.num_samples + static_cast<int>(i));
-      }
+      out.sample_to_metres.push_back(b->ResidualToMetres(static_cast<int>(i)));
+      for (int r = 0; r < rows; ++r) out.sample_of_row.push_back(out.num_samples + static_cast<int>(i));
     }
     out.num_samples += static_cast<int>(bids.size());
     ids.insert(ids.end(), bids.begin(), bids.end());
@@ -408,8 +406,7 @@ CovarianceReport ComputeCovariance(const Calibration& cal,
   for (int r0 = 0; r0 < m;) {
     int r1 = r0;
     while (r1 < m && jac.sample_of_row[r1] == jac.sample_of_row[r0]) ++r1;
-    Eigen::MatrixXd Jp = jac.J.middleRows(r0, r1 - r0);
-    for (int r = r0; r < r1; ++r) Jp.row(r - r0) *= jac.row_to_metres[r];
+    const Eigen::MatrixXd Jp = jac.sample_to_metres[jac.sample_of_row[r0]] * jac.J.middleRows(r0, r1 - r0);
     stds.push_back(std::sqrt(std::max(0.0, (Jp * rep.covariance * Jp.transpose()).trace())));
     r0 = r1;
   }

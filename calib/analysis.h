@@ -32,7 +32,7 @@ struct FreeColumn {
 struct IdentificationJacobian {
   Eigen::MatrixXd J;                // rows: residuals (3 per sample); columns: free values
   std::vector<FreeColumn> columns;
-  std::vector<double> row_to_metres;  // per row: sigma / sqrt(w)
+  std::vector<Eigen::MatrixXd> sample_to_metres;  // per sample: whitened rows -> metres
   std::vector<int> sample_of_row;     // global sample index of each row
   int num_samples = 0;
   double cost = 0;                    // 1/2 |r|^2 of the measurement residuals at `at`

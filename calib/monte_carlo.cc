@@ -71,9 +71,9 @@ MonteCarloResult RunMonteCarlo(const Job& job, const MonteCarloOptions& options,
   for (int k = 0; k < options.draws; ++k) {
     std::vector<PointSample> noisy = poses;
     for (size_t i = 0; i < noisy.size(); ++i) {
-      const double s = builder->ResidualToMetres(static_cast<int>(i));
-      noisy[i].target = builder->Predict(truth, poses[i].q);
-      for (int a = 0; a < 3; ++a) noisy[i].target[a] += s * unit(rng);
+      const Eigen::MatrixXd s = builder->ResidualToMetres(static_cast<int>(i));
+      const Eigen::Vector3d white(unit(rng), unit(rng), unit(rng));
+      noisy[i].target = builder->Predict(truth, poses[i].q) + s * white;
       if (options.encoder_sigma_rad > 0) {
         for (double& q : noisy[i].q) q += options.encoder_sigma_rad * unit(rng);
       }

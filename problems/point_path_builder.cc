@@ -1,6 +1,8 @@
 #include "problems/point_path_builder.h"
 
 #include <cmath>
+
+#include <Eigen/Cholesky>
 #include <cstdio>
 
 #include "calib/json_util.h"
@@ -53,14 +55,17 @@ std::vector<ceres::ResidualBlockId> PointPathBuilder::AddResidualBlocks(RobotMod
   std::vector<ceres::ResidualBlockId> ids;
   for (size_t i = 0; i < samples_.size(); ++i) {
     const PointSample& s = samples_[i];
-    const double scale = 1.0 / ResidualToMetres(static_cast<int>(i));
-    ids.push_back(problem->AddResidualBlock(PointResidual::Create(path_, s.q, s.target, scale), loss, blocks));
+    const Eigen::Matrix3d whitening = ResidualToMetres(static_cast<int>(i)).inverse();
+    ids.push_back(problem->AddResidualBlock(PointResidual::Create(path_, s.q, s.target, whitening), loss, blocks));
   }
   return ids;
 }
 
-double PointPathBuilder::ResidualToMetres(int sample) const {
-  return sigma_m_ / std::sqrt(samples_[sample].weight);
+Eigen::MatrixXd PointPathBuilder::ResidualToMetres(int sample) const {
+  const PointSample& s = samples_[sample];
+  // Sigma = L L^T: r = L^-1 e is white, and e = L r.
+  if (!s.covariance.isZero()) return Eigen::Matrix3d(s.covariance.llt().matrixL()) / std::sqrt(s.weight);
+  return Eigen::Matrix3d::Identity() * (sigma_m_ / std::sqrt(s.weight));
 }
 
 Eigen::Vector3d PointPathBuilder::Predict(const RobotModel& model, const std::vector<double>& q) const {

@@ -18,6 +18,9 @@ struct PointSample {
   std::vector<double> q;      // every model variable [rad]
   Eigen::Vector3d target;     // measured point in the path's start frame [m]
   double weight = 1.0;
+  // Measurement covariance [m^2] when the noise is not isotropic (a stereo
+  // point); all zero: sigma^2 I.
+  Eigen::Matrix3d covariance = Eigen::Matrix3d::Zero();
 };
 
 class PointPathBuilder : public ProblemBuilder {
@@ -26,7 +29,7 @@ class PointPathBuilder : public ProblemBuilder {
   bool sigma_stated() const override { return sigma_stated_; }
   int num_samples() const override { return static_cast<int>(samples_.size()); }
   std::vector<ceres::ResidualBlockId> AddResidualBlocks(RobotModel* model, ceres::Problem* problem) const override;
-  double ResidualToMetres(int sample) const override;
+  Eigen::MatrixXd ResidualToMetres(int sample) const override;
   std::vector<double> SampleErrors(const RobotModel& model) const override;
   const RobotModel* truth() const override { return truth_.get(); }
   std::vector<double> HeldOutErrors(const RobotModel& model) const override;

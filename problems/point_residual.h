@@ -1,7 +1,10 @@
 // Point residual at the end of a kinematic path: the skin-touch point residual
 // (seed 000, eq. 3, as a least-squares block) and any measured point position.
 //
-//   r = sqrt(w) / sigma * (p_e(Phi, theta) - p_s)          [3, whitened, unitless]
+//   r = W (p_e(Phi, theta) - p_s)          [3, whitened, unitless]
+//
+// W: the square-root information of the measurement, sqrt(w) / sigma I for
+// isotropic noise, chol(Sigma)^-1 for a stereo point whose depth is noisier.
 //
 // p_e: origin of the path's end frame expressed in its start frame; for a
 // self-touch the floating-base chain taxel -> reversed touched arm -> touching
@@ -28,27 +31,30 @@ struct PointResidual {
   static constexpr int kStride = 16;
 
   PointResidual(std::shared_ptr<const KinematicPath> path,
-                    std::vector<double> q,
-                    const Eigen::Vector3d& p_s,
-                    double scale)
-      : path_(std::move(path)), q_(std::move(q)), p_s_(p_s), scale_(scale) {}
+                std::vector<double> q,
+                const Eigen::Vector3d& p_s,
+                const Eigen::Matrix3d& whitening)
+      : path_(std::move(path)), q_(std::move(q)), p_s_(p_s), whitening_(whitening) {}
 
   template <typename T>
   bool operator()(T const* const* dh_blocks, T* residuals) const {
     std::vector<T> q(q_.size());
     for (size_t i = 0; i < q_.size(); ++i) q[i] = T(q_[i]);
     const Matrix4<T> T_link_tip = path_->Evaluate<T>(dh_blocks, q.data());
-    for (int i = 0; i < 3; ++i) residuals[i] = T(scale_) * (T_link_tip(i, 3) - T(p_s_[i]));
+    Vector3<T> e;
+    for (int i = 0; i < 3; ++i) e[i] = T_link_tip(i, 3) - T(p_s_[i]);
+    Eigen::Map<Vector3<T>> r(residuals);
+    r = whitening_.cast<T>() * e;
     return true;
   }
 
   static ceres::CostFunction* Create(std::shared_ptr<const KinematicPath> path,
                                      std::vector<double> q,
                                      const Eigen::Vector3d& p_s,
-                                     double scale) {
+                                     const Eigen::Matrix3d& whitening) {
     const std::vector<int> sizes = path->block_sizes();
     auto* cost = new ceres::DynamicAutoDiffCostFunction<PointResidual, kStride>(
-        new PointResidual(std::move(path), std::move(q), p_s, scale));
+        new PointResidual(std::move(path), std::move(q), p_s, whitening));
     for (int size : sizes) cost->AddParameterBlock(size);
     cost->SetNumResiduals(3);
     return cost;
@@ -58,7 +64,7 @@ struct PointResidual {
   std::shared_ptr<const KinematicPath> path_;
   std::vector<double> q_;
   Eigen::Vector3d p_s_;
-  double scale_;
+  Eigen::Matrix3d whitening_;
 };
 
 }  // namespace calib

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include <ceres/ceres.h>
+#include <Eigen/Core>
 #include <nlohmann/json.hpp>
 
 #include "models/robot_model.h"
@@ -48,8 +49,9 @@ class ProblemBuilder {
   // problem.
   virtual std::vector<ceres::ResidualBlockId> AddResidualBlocks(RobotModel* model,
                                                                 ceres::Problem* problem) const = 0;
-  // Factor that turns sample i's residual back into metres (sigma / sqrt(w)).
-  virtual double ResidualToMetres(int sample) const = 0;
+  // Matrix that turns sample i's whitened residual back into metres: the
+  // inverse of its square-root information (sigma / sqrt(w) I for isotropic noise).
+  virtual Eigen::MatrixXd ResidualToMetres(int sample) const = 0;
   // Writes the samples `indices` as a dataset of this kind into `dir`.
   virtual void WriteSubset(const RobotModel& model,
                            const std::vector<int>& indices,

@@ -74,6 +74,13 @@ TEST(KinematicPath, ForearmFrameHasElbowOnMinusY) {
   EXPECT_NEAR(T(2, 3), 0.0, 1e-12);
 }
 
+// A full (stereo-like) square-root information, so the test covers the matrix.
+Eigen::Matrix3d Whitening() {
+  Eigen::Matrix3d W;
+  W << 500, 20, 0, 0, 400, 10, 0, 0, 300;
+  return W;
+}
+
 TEST(PointResidual, AutodiffJacobianMatchesNumericDifferences) {
   RobotModel m = Icub();
   Attachment tip;
@@ -88,7 +95,7 @@ TEST(PointResidual, AutodiffJacobianMatchesNumericDifferences) {
       q.push_back(std::clamp(x, v.lower, v.upper));
     }
     std::unique_ptr<ceres::CostFunction> cost(
-        PointResidual::Create(path, q, Eigen::Vector3d(0.01, -0.05, 0.03), 1.0 / 0.002));
+        PointResidual::Create(path, q, Eigen::Vector3d(0.01, -0.05, 0.03), Whitening()));
     std::vector<const double*> blocks;
     for (int b : path->blocks()) blocks.push_back(m.BlockData(b));
     ceres::NumericDiffOptions numeric;
