@@ -31,11 +31,13 @@ add_library(calib_core OBJECT
   problems/point_path_builder.cc
   problems/skin_touch_builder.cc
   problems/position_builder.cc
+  problems/camera_arm_builder.cc
   problems/losses.cc
   datasets/csv.cc
   datasets/sample_io.cc
   datasets/skin_touch_dataset.cc
   datasets/position_dataset.cc
+  datasets/camera_arm_dataset.cc
   datasets/self_touch_simulator.cc
   datasets/inverse_kinematics.cc
   calib/json_util.cc

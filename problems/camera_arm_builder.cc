@@ -1,0 +1,51 @@
+// Builder for "camera_arm" datasets (seed 002's cube placements): one point
+// residual per placement,
+//   r = W (T_camera_hand(Phi, q_neck, q_arm) * 0 - p_camera),
+// the cube centre predicted in the camera frame through the reversed neck
+// chain (camera -> head -> root) and the forward arm chain (root -> hand),
+// against the stereo measurement; W = chol(Sigma_stereo(p_camera))^-1. The
+// equivalent base-frame form is arm FK * cube-in-hand - neck FK * T_neck_camera *
+// p_camera. With a camera frame fixed to the root (an external sensor) the
+// path has no neck.
+#include "datasets/camera_arm_dataset.h"
+#include "problems/point_path_builder.h"
+
+namespace calib {
+namespace {
+
+class CameraArmBuilder : public PointPathBuilder {
+ public:
+  CameraArmBuilder(const DatasetSpec& spec, const RobotModel& model) : data_(LoadCameraArmDataset(spec.path, model)) {
+    Attachment from, to;
+    model.FrameAttachment(data_.camera_frame, &from);
+    model.FrameAttachment(data_.hand_frame, &to);
+    if (!data_.has_stereo && !(spec.sigma_m > 0) && !(data_.common.position_sigma_m > 0)) {
+      throw InputError(spec.path.string() + ": give a stereo model (\"stereo\") or position_sigma_m for the noise");
+    }
+    Init(spec, model, from, to, data_.has_stereo ? 1.0 : data_.common.position_sigma_m, data_.common.truth_file);
+    for (const CameraArmSample& s : data_.samples) {
+      PointSample p{s.q, s.p_camera, s.weight};
+      if (data_.has_stereo && !(spec.sigma_m > 0)) p.covariance = data_.stereo.Covariance(s.p_camera);
+      samples_.push_back(p);
+    }
+    for (const CameraArmSample& s : data_.held_out) held_out_q_.push_back(s.q);
+  }
+  const std::string& kind() const override { return kind_; }
+  nlohmann::json metadata() const override { return data_.common.metadata; }
+  void WriteSubset(const RobotModel& model, const std::vector<int>& indices, const std::filesystem::path& dir,
+                   const std::string& description) const override {
+    WriteCameraArmSubset(data_, model, indices, dir, description);
+  }
+  const CameraArmDataset& data() const { return data_; }
+
+ private:
+  std::string kind_ = "camera_arm";
+  CameraArmDataset data_;
+};
+
+const bool kRegistered = RegisterBuilder("camera_arm", [](const DatasetSpec& spec, const RobotModel& model) {
+  return std::unique_ptr<ProblemBuilder>(new CameraArmBuilder(spec, model));
+});
+
+}  // namespace
+}  // namespace calib
