@@ -48,6 +48,7 @@ add_library(calib_core OBJECT
   calib/analysis.cc
   calib/monte_carlo.cc
   calib/pose_selection.cc
+  calib/knn_map.cc
   calib/metrics.cc
   calib/output.cc
   calib/report.cc

@@ -5,7 +5,7 @@
 set -euo pipefail
 packages=(build-essential cmake libceres-dev libeigen3-dev libsuitesparse-dev libgflags-dev
           libgoogle-glog-dev nlohmann-json3-dev libgtest-dev libbenchmark-dev python3
-          python3-matplotlib chromium)
+          python3-matplotlib chromium libnanoflann-dev)
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
