@@ -40,6 +40,7 @@ add_library(calib_core OBJECT
   datasets/camera_arm_dataset.cc
   datasets/self_touch_simulator.cc
   datasets/inverse_kinematics.cc
+  datasets/joint_errors.cc
   calib/json_util.cc
   calib/robot_io.cc
   calib/parameters.cc
