@@ -41,6 +41,7 @@ add_library(calib_core OBJECT
   datasets/self_touch_simulator.cc
   datasets/inverse_kinematics.cc
   datasets/joint_errors.cc
+  datasets/hand_eye_simulator.cc
   calib/json_util.cc
   calib/robot_io.cc
   calib/parameters.cc

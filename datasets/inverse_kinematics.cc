@@ -11,7 +11,10 @@ namespace {
 //   pose: 1e3 (p(x) - p*) [per mm], 1e3 (R(x) - R*) / sqrt(2) (9 entries; its
 //         norm is 2 sin(angle / 2) * sqrt(2) ... minimal only at R = R*, unlike
 //         a cross-product error, which also vanishes at 180 degrees),
-//   gaze: 1e3 (x_c / z_c, y_c / z_c) of the target in the camera frame,
+//   gaze: 1e3 (c / |c| - e_z) for the target c in the camera frame: zero only
+//         when the target is on the optical axis in front (a ratio x/z would
+//         also vanish behind the camera), bounded so solves from far off
+//         converge; |c| is never 0 for a target away from the lens,
 //   then w_rest (x - x_rest) for the redundancy.
 struct IkResidual {
   enum Mode { kPose, kGaze } mode = kPose;
@@ -23,7 +26,7 @@ struct IkResidual {
   Eigen::Matrix3d orientation = Eigen::Matrix3d::Identity();
   double w_task = 1e3, w_rest = 0;
 
-  int NumResiduals() const { return (mode == kPose ? 12 : 2) + static_cast<int>(variables.size()); }
+  int NumResiduals() const { return (mode == kPose ? 12 : 3) + static_cast<int>(variables.size()); }
 
   template <typename T>
   bool operator()(T const* const* x, T* r) const {
@@ -48,8 +51,11 @@ struct IkResidual {
       Vector3<T> d;
       for (int i = 0; i < 3; ++i) d[i] = T(point[i]) - m(i, 3);
       const Vector3<T> c = m.template topLeftCorner<3, 3>().transpose() * d;
-      r[n++] = T(w_task) * c[0] / c[2];
-      r[n++] = T(w_task) * c[1] / c[2];
+      using std::sqrt;
+      const T norm = sqrt(c.squaredNorm());
+      r[n++] = T(w_task) * c[0] / norm;
+      r[n++] = T(w_task) * c[1] / norm;
+      r[n++] = T(w_task) * (c[2] / norm - T(1));
     }
     for (size_t k = 0; k < variables.size(); ++k) r[n++] = T(w_rest) * (x[0][k] - T(rest[variables[k]]));
     return true;

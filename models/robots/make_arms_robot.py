@@ -7,7 +7,7 @@ stacked pan-tilt units carrying a stereo head. Units m, rad.
 Frame layout (root = WAM base, z up, x forward to the table):
 - arm: the 7 WAM links; frame "hand" = cube centre when grasped (0.18 m along
   the flange z axis: BH-280 palm plus half the 0.126 m cube).
-- neck: base 0.25 m to the left of and 0.45 m above the arm base, looking
+- neck: base 0.35 m behind, 0.25 m to the left of and 0.55 m above the arm base, looking
   forward; pan1 (vertical axis), tilt1, pan2, tilt2 (DH below); frame "camera"
   = the left camera's optical frame (z forward along the lens, x right,
   y down), 0.06 m to the left of the head centre (half the 0.12 m baseline).
@@ -53,7 +53,7 @@ model = {
     "chains": [
         {"name": "arm", "joints": [j["name"] for j in wam]},
         # Neck base: z up; tilt-2 frame x points along the line of sight.
-        {"name": "neck", "base": {"xyz": [0.0, 0.25, 0.45], "rpy": [0.0, 0.0, 0.0]},
+        {"name": "neck", "base": {"xyz": [-0.35, 0.25, 0.55], "rpy": [0.0, 0.0, 0.0]},
          "joints": [j["name"] for j in neck]},
     ],
     "frames": [
