@@ -79,7 +79,7 @@ AnalyzedRun Calibrate(const std::filesystem::path& dir, const std::string& free)
       "datasets": [{"kind": "camera_arm", "path": "dataset.json"}],
       "parameters": {"free": )" + free + R"(},
       "identifiability": {"auto_fix": true},
-      "solver": {"max_iterations": 300, "function_tolerance": 1e-14, "parameter_tolerance": 1e-14}})");
+      "solver": {"max_iterations": 2000, "function_tolerance": 1e-14, "parameter_tolerance": 1e-14}})");
   const Calibration cal(LoadJob(dir / "job.json"), false);
   return RunAndAnalyze(cal, false, false);
 }
