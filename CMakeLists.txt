@@ -51,6 +51,7 @@ add_library(calib_core OBJECT
   calib/monte_carlo.cc
   calib/pose_selection.cc
   calib/knn_map.cc
+  calib/hand_eye_evaluation.cc
   calib/metrics.cc
   calib/output.cc
   calib/report.cc

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 
+#include "calib/hand_eye_evaluation.h"
 #include "calib/json_util.h"
 #include "calib/robot_io.h"
 
@@ -136,7 +137,7 @@ Job LoadJob(const std::filesystem::path& file) {
   JsonObject top(json, file.string(), "");
   const std::filesystem::path dir = file.parent_path();
   top.CheckKeys({"name", "description", "robot", "datasets", "parameters", "perturbation", "solver",
-                 "analysis", "identifiability"});
+                 "analysis", "identifiability", "evaluation"});
   Job job;
   job.file = file;
   job.name = top.String("name", file.stem().string());
@@ -177,6 +178,11 @@ Job LoadJob(const std::filesystem::path& file) {
     p.Finish();
   }
   if (top.Has("analysis")) job.analysis = ReadAnalysis(top.Object("analysis"), job.nominal);
+  if (top.Has("evaluation")) {
+    job.has_evaluation = true;
+    job.evaluation = top.Raw("evaluation");
+    ReadHandEyeEvaluation(job.evaluation, file.string(), dir);  // errors now, not after the fit
+  }
   if (top.Has("identifiability")) {
     JsonObject ident = top.Object("identifiability");
     job.auto_fix = ident.Bool("auto_fix", false);

@@ -7,6 +7,8 @@
 #include <string>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
 #include "calib/parameters.h"
 #include "calib/analysis_options.h"
 #include "models/robot_model.h"
@@ -46,6 +48,9 @@ struct Job {
   Perturbation perturbation;
   SolverOptions solver;
   AnalysisOptions analysis;  // "analysis": how the Jacobian is analysed
+  // "evaluation": seed-002 test touches after the fit (simulated data only).
+  bool has_evaluation = false;
+  nlohmann::json evaluation;  // checked by ReadHandEyeEvaluation when loading
   bool auto_fix = false;     // "identifiability.auto_fix": fix dependent values before solving
 };
 

@@ -11,6 +11,7 @@
 #include <gflags/gflags.h>
 #include <glog/logging.h>
 
+#include "calib/hand_eye_evaluation.h"
 #include "calib/job.h"
 #include "calib/json_util.h"
 #include "calib/output.h"
@@ -18,13 +19,16 @@
 #include "calib/robot_io.h"
 #include "calib/seed_tables.h"
 #include "calib/solve.h"
+#include "datasets/hand_eye_simulator.h"
 #include "datasets/self_touch_simulator.h"
 
 DEFINE_string(out, "", "Output folder; written complete or not at all (replaces an older one).");
 DEFINE_bool(quiet, false, "No progress on stderr.");
 DEFINE_string(python, "", "Python interpreter for the report plots (needs matplotlib); empty: /usr/bin/python3, then python3.");
 // simulate
-DEFINE_string(scenario, "self_touch", "Simulation scenario: self_touch (seed 000).");
+DEFINE_string(scenario, "self_touch", "Simulation scenario: self_touch (seed 000) or hand_eye (seed 002: cube placements).");
+DEFINE_double(compliance_factor, 2.0, "hand_eye: size of the gravity compliance of the true arm (0: none).");
+DEFINE_double(stretch_factor, 1.0, "hand_eye: size of the cable stretch of the true arm (0: none).");
 DEFINE_string(robot, "models/robots/icub_v1.json", "Nominal robot model file.");
 DEFINE_int32(samples, 300, "Successful self-touches kept for calibration.");
 DEFINE_int32(held_out, 200, "Further self-touches kept for held-out evaluation.");
@@ -79,7 +83,20 @@ int RunJob(const std::vector<std::string>& args) {
     std::fprintf(stderr, " ); raise solver.max_iterations or check the data. Nothing written.\n");
     return 1;
   }
-  calib::WriteRunOutputs(calibration, analyzed, FLAGS_out, FLAGS_python);
+  nlohmann::json extra = nlohmann::json::object();
+  std::vector<std::pair<std::string, nlohmann::json>> files;
+  if (job.has_evaluation) {
+    const calib::HandEyeEvaluationOptions options =
+        calib::ReadHandEyeEvaluation(job.evaluation, job.file.string(), job.file.parent_path());
+    const calib::HandEyeEvaluation e =
+        calib::EvaluateHandEye(calibration, calibration.WithValues(result.trials[result.best].final), options);
+    extra["evaluation"] = calib::ToJson(e);
+    files = {{"knn_map.json", e.knn_map}, {"hybrid_map.json", e.hybrid_map}};
+    std::printf("%s: mean touch error over %d tests (%d dropped): uncalibrated %.4f m, kNN map %.4f m, "
+                "parametric %.4f m, hybrid %.4f m\n",
+                options.protocol.c_str(), e.tests, e.failures, e.uncalibrated_m, e.knn_m, e.parametric_m, e.hybrid_m);
+  }
+  calib::WriteRunOutputs(calibration, analyzed, FLAGS_out, FLAGS_python, extra, files);
   const calib::TrialResult& best = result.trials[result.best];
   std::printf("%s: mean error %.5f m -> %.5f m over %d samples", job.name.c_str(), best.before.all.mean_m,
               best.after.all.mean_m, best.after.all.count);
@@ -113,13 +130,40 @@ int Analyze(const std::vector<std::string>& args) {
   return 0;
 }
 
+// Seed 002: cube placements by the WAM arm, sensed by the stereo head.
+int SimulateHandEye() {
+  const bool default_robot = gflags::GetCommandLineFlagInfoOrDie("robot").is_default;
+  const std::string robot = default_robot ? "models/robots/arms_robot.json" : FLAGS_robot;
+  const calib::RobotModel nominal = calib::LoadRobotModel(robot);
+  calib::HandEyeScenario sc;
+  sc.seed = FLAGS_seed;
+  sc.compliance_factor = FLAGS_compliance_factor;
+  sc.stretch_factor = FLAGS_stretch_factor;
+  calib::HandEyeSystem system(nominal, sc);
+  int attempts = 0;
+  const std::vector<calib::HandEyeSystem::Placement> placements = system.CollectCalibration(&attempts);
+  if (placements.empty()) {
+    std::fprintf(stderr, "error: no placement reachable and visible in %d attempts; nothing written\n", attempts);
+    return 1;
+  }
+  calib::WriteFolderAtomically(FLAGS_out, [&](const std::filesystem::path& dir) {
+    calib::WriteHandEyeDataset(dir, std::filesystem::absolute(FLAGS_out), robot, system, placements, attempts);
+  });
+  int top = 0;
+  for (const auto& p : placements) top += p.sample.grasp == "top";
+  std::printf("%zu cube placements of %d grid positions x orientations (%d top-down, %zu side); wrote %s\n",
+              placements.size(), attempts, top, placements.size() - top, FLAGS_out.c_str());
+  return 0;
+}
+
 int Simulate(const std::vector<std::string>& args) {
   if (!args.empty() || FLAGS_out.empty()) {
     std::fprintf(stderr, "usage: calib simulate --out DIR [--robot FILE] [options]\n");
     return 2;
   }
+  if (FLAGS_scenario == "hand_eye") return SimulateHandEye();
   if (FLAGS_scenario != "self_touch") {
-    throw calib::InputError("--scenario: unknown scenario '" + FLAGS_scenario + "' (known: self_touch)");
+    throw calib::InputError("--scenario: unknown scenario '" + FLAGS_scenario + "' (known: self_touch, hand_eye)");
   }
   const calib::RobotModel nominal = calib::LoadRobotModel(FLAGS_robot);
   calib::SelfTouchOptions o;
@@ -230,7 +274,8 @@ const std::map<std::string, Command>& Commands() {
                     "DIR/dataset.json, samples.csv, held_out.csv and truth.json.",
                     {"out", "quiet", "scenario", "robot", "samples", "held_out", "seed",
                      "length_perturbation_m", "angle_perturbation_deg", "encoder_sigma_deg",
-                     "activation_radius_m", "contact_offset_m", "touched_link", "touching_frame"},
+                     "activation_radius_m", "contact_offset_m", "touched_link", "touching_frame",
+                     "compliance_factor", "stretch_factor"},
                     Simulate}},
       {"select-poses", {"calib select-poses JOB.json --count N --criterion O1|O3|O4 --out DIR",
                         "Choose N of the job's dataset samples that maximise an observability index of the "

@@ -427,9 +427,13 @@ void WriteFolderAtomically(const std::filesystem::path& out_dir,
 }
 
 void WriteRunOutputs(const Calibration& cal, const AnalyzedRun& run, const std::filesystem::path& out_dir,
-                     const std::string& python) {
+                     const std::string& python, const nlohmann::json& extra,
+                     const std::vector<std::pair<std::string, nlohmann::json>>& files) {
   WriteFolderAtomically(out_dir, [&](const std::filesystem::path& dir) {
-    WriteTextFile(dir / "result.json", ResultJson(cal, run).dump(1) + "\n");
+    nlohmann::json result = ResultJson(cal, run);
+    result.update(extra);
+    WriteTextFile(dir / "result.json", result.dump(1) + "\n");
+    for (const auto& [name, json] : files) WriteTextFile(dir / name, json.dump(1) + "\n");
     WriteTextFile(dir / "identifiability.json",
                   IdentifiabilityJson(run.at_solution.identifiability, run.at_solution.covariance, run.auto_fixed)
                           .dump(1) + "\n");

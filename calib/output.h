@@ -20,10 +20,14 @@ Report RunReport(const Calibration& calibration, const AnalyzedRun& run, const R
 Report AnalysisReport(const Calibration& calibration, const Analysis& analysis, const ReportPlots& plots);
 // DIR/result.json, robot.json, identifiability.json, report.md, report.html, plots/.
 // `python`: interpreter for the plots (empty: the default search).
+// `extra`: merged into result.json (e.g. "evaluation"); `files`: more files
+// (name, JSON) written next to it (e.g. the kNN maps).
 void WriteRunOutputs(const Calibration& calibration,
                      const AnalyzedRun& run,
                      const std::filesystem::path& out_dir,
-                     const std::string& python = "");
+                     const std::string& python = "",
+                     const nlohmann::json& extra = nlohmann::json::object(),
+                     const std::vector<std::pair<std::string, nlohmann::json>>& files = {});
 // `calib analyze`: DIR/identifiability.json, report.md, report.html, plots/ at the job's initial values.
 void WriteAnalysisOutputs(const Calibration& calibration,
                           const Analysis& analysis,

@@ -4,7 +4,8 @@
 
 #include <Eigen/Geometry>
 
-#include "datasets/self_touch_simulator.h"
+#include "calib/json_util.h"
+#include "calib/robot_io.h"
 
 namespace calib {
 
@@ -21,6 +22,37 @@ nlohmann::json HandEyeScenario::ToJson() const {
           {"cube_half_m", cube_half_m},
           {"grid_x", grid_x},
           {"grid_y", grid_y}};
+}
+
+HandEyeScenario HandEyeScenario::FromJson(const nlohmann::json& json, const std::string& file) {
+  JsonObject top(json, file, "");
+  HandEyeScenario s;
+  s.seed = static_cast<uint64_t>(top.Int("seed", 0));
+  JsonObject t = top.Object("truth_perturbation");
+  s.arm_length_m = t.Number("arm_length_m");
+  s.arm_angle_rad = t.Number("arm_angle_rad");
+  s.neck_length_m = t.Number("neck_length_m");
+  s.neck_angle_rad = t.Number("neck_angle_rad");
+  s.camera_translation_m = t.Number("camera_translation_m");
+  s.camera_rotation_rad = t.Number("camera_rotation_rad");
+  t.Finish();
+  JsonObject n = top.Object("non_geometric");
+  s.compliance_factor = n.Number("compliance_factor");
+  s.stretch_factor = n.Number("stretch_factor");
+  n.Finish();
+  s.encoder_sigma_rad = top.Number("encoder_sigma_rad");
+  JsonObject st = top.Object("stereo");
+  s.stereo.focal_px = st.Number("focal_px");
+  s.stereo.baseline_m = st.Number("baseline_m");
+  s.stereo.pixel_sigma = st.Number("pixel_sigma");
+  st.Finish();
+  s.table_z = top.Number("table_z");
+  s.cube_half_m = top.Number("cube_half_m");
+  s.grid_x = top.Numbers("grid_x", -1);
+  s.grid_y = top.Numbers("grid_y", -1);
+  top.Has("joint_errors");  // written for people; rebuilt from the factors
+  top.Finish();
+  return s;
 }
 
 Eigen::Matrix3d GraspOrientation(const std::string& grasp, double yaw) {
@@ -129,6 +161,43 @@ bool HandEyeSystem::Place(const Eigen::Vector3d& target, const std::string& gras
   out->sample.grasp = grasp;
   out->sample.yaw_rad = yaw;
   return true;
+}
+
+void WriteHandEyeDataset(const std::filesystem::path& dir,
+                         const std::filesystem::path& final_dir,
+                         const std::filesystem::path& robot_file,
+                         const HandEyeSystem& system,
+                         const std::vector<HandEyeSystem::Placement>& placements,
+                         int attempts) {
+  namespace fs = std::filesystem;
+  std::vector<CameraArmSample> samples;
+  int top = 0;
+  for (const auto& p : placements) {
+    samples.push_back(p.sample);
+    top += p.sample.grasp == "top";
+  }
+  WriteCameraArmSamples(dir / "samples.csv", system.nominal(), samples,
+                        "cube placements: encoder angles [rad] of arm and neck, cube centre in the camera frame [m]");
+  SaveRobotModel(system.truth(), dir / "truth.json");
+  nlohmann::json scenario = system.scenario().ToJson();
+  scenario["joint_errors"] = system.joint_errors().ToJson();
+  WriteTextFile(dir / "scenario.json", scenario.dump(1) + "\n");
+  const nlohmann::json meta = {
+      {"kind", "camera_arm"},
+      {"description", "Simulated cube placements of seed 002 on " + system.nominal().name},
+      {"robot", fs::relative(fs::absolute(robot_file), fs::absolute(final_dir)).string()},
+      {"hand_frame", "hand"},
+      {"camera_frame", "camera"},
+      {"samples", "samples.csv"},
+      {"truth", "truth.json"},
+      {"stereo", StereoJson(system.scenario().stereo)},
+      {"simulation",
+       {{"scenario", "scenario.json"},
+        {"placements", placements.size()},
+        {"attempts", attempts},
+        {"top_down", top},
+        {"side", static_cast<int>(placements.size()) - top}}}};
+  WriteTextFile(dir / "dataset.json", meta.dump(1) + "\n");
 }
 
 std::vector<HandEyeSystem::Placement> HandEyeSystem::CollectCalibration(int* attempts) {

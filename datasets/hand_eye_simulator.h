@@ -10,6 +10,7 @@
 #pragma once
 
 #include <cstdint>
+#include <filesystem>
 #include <random>
 #include <string>
 #include <vector>
@@ -44,6 +45,8 @@ struct HandEyeScenario {
   std::vector<double> grid_x = {0.4, 0.6, 0.8};
   std::vector<double> grid_y = {-0.375, -0.125, 0.125, 0.375};
   nlohmann::json ToJson() const;
+  // Strict reading of ToJson()'s output (scenario.json of a simulated dataset).
+  static HandEyeScenario FromJson(const nlohmann::json& json, const std::string& file);
 };
 
 // Wrist orientations of the protocol: top-down, or from the side with the
@@ -96,5 +99,16 @@ class HandEyeSystem {
   std::vector<int> arm_vars_, neck_vars_;
   std::vector<double> rest_;
 };
+
+// Writes a camera_arm dataset of `placements` into `dir`: dataset.json (with the
+// stereo model), samples.csv, truth.json (the true geometry) and scenario.json
+// (everything needed to rebuild the true robot, its joint errors and the test
+// protocols). `robot_file` is named relative to `final_dir`.
+void WriteHandEyeDataset(const std::filesystem::path& dir,
+                         const std::filesystem::path& final_dir,
+                         const std::filesystem::path& robot_file,
+                         const HandEyeSystem& system,
+                         const std::vector<HandEyeSystem::Placement>& placements,
+                         int attempts);
 
 }  // namespace calib

@@ -7,15 +7,12 @@
 // equivalent base-frame form is arm FK * cube-in-hand - neck FK * T_neck_camera *
 // p_camera. With a camera frame fixed to the root (an external sensor) the
 // path has no neck.
-#include "datasets/camera_arm_dataset.h"
-#include "problems/point_path_builder.h"
+#include "problems/camera_arm_builder.h"
 
 namespace calib {
-namespace {
 
-class CameraArmBuilder : public PointPathBuilder {
- public:
-  CameraArmBuilder(const DatasetSpec& spec, const RobotModel& model) : data_(LoadCameraArmDataset(spec.path, model)) {
+CameraArmBuilder::CameraArmBuilder(const DatasetSpec& spec, const RobotModel& model)
+    : data_(LoadCameraArmDataset(spec.path, model)) {
     Attachment from, to;
     model.FrameAttachment(data_.camera_frame, &from);
     model.FrameAttachment(data_.hand_frame, &to);
@@ -29,19 +26,10 @@ class CameraArmBuilder : public PointPathBuilder {
       samples_.push_back(p);
     }
     for (const CameraArmSample& s : data_.held_out) held_out_q_.push_back(s.q);
-  }
-  const std::string& kind() const override { return kind_; }
-  nlohmann::json metadata() const override { return data_.common.metadata; }
-  void WriteSubset(const RobotModel& model, const std::vector<int>& indices, const std::filesystem::path& dir,
-                   const std::string& description) const override {
-    WriteCameraArmSubset(data_, model, indices, dir, description);
-  }
-  const CameraArmDataset& data() const { return data_; }
+}
 
- private:
-  std::string kind_ = "camera_arm";
-  CameraArmDataset data_;
-};
+namespace {
+
 
 const bool kRegistered = RegisterBuilder("camera_arm", [](const DatasetSpec& spec, const RobotModel& model) {
   return std::unique_ptr<ProblemBuilder>(new CameraArmBuilder(spec, model));

@@ -1,0 +1,138 @@
+#include "calib/hand_eye_evaluation.h"
+
+#include <cstdio>
+
+#include "calib/json_util.h"
+#include "datasets/hand_eye_simulator.h"
+#include "problems/camera_arm_builder.h"
+
+namespace calib {
+namespace {
+
+struct TestTouch {
+  Eigen::Vector3d world;
+  std::string grasp;
+  double yaw;
+};
+
+// Exp 1: 15 top-down locations at half the calibration spacing; Exp 2: one
+// location touched from the side at 9 yaws from +90 to -90 degrees.
+std::vector<TestTouch> Protocol(const std::string& protocol, const HandEyeScenario& s) {
+  std::vector<TestTouch> t;
+  const double z = s.table_z + s.cube_half_m;
+  if (protocol == "seed2_top_down") {
+    for (double x : {0.5, 0.6, 0.7}) {
+      for (double y : {-0.25, -0.125, 0.0, 0.125, 0.25}) t.push_back({Eigen::Vector3d(x, y, z), "top", 0.0});
+    }
+  } else {
+    for (int k = 0; k < 9; ++k) t.push_back({Eigen::Vector3d(0.6, 0.0, z), "side", (90.0 - 22.5 * k) * M_PI / 180});
+  }
+  return t;
+}
+
+// Map samples from the calibration placements, with positions as `model` computes them.
+std::vector<MapSample> MapSamples(const CameraArmBuilder& builder, const HandEyeSystem& system, const RobotModel& model) {
+  std::vector<MapSample> out;
+  Attachment hand;
+  model.FrameAttachment(builder.data().hand_frame, &hand);
+  const KinematicPath to_hand(model, Attachment(), hand);
+  for (const CameraArmSample& s : builder.data().samples) {
+    MapSample m;
+    m.arm = to_hand.Evaluate(model, s.q.data()).topRightCorner<3, 1>();
+    m.sensed = system.SensedPosition(model, {s.q, s.p_camera});
+    m.orientation = GraspOrientation(s.grasp, s.yaw_rad);
+    out.push_back(m);
+  }
+  return out;
+}
+
+}  // namespace
+
+HandEyeEvaluationOptions ReadHandEyeEvaluation(const nlohmann::json& json, const std::string& file,
+                                               const std::filesystem::path& dir) {
+  JsonObject obj(json, file, "evaluation");
+  HandEyeEvaluationOptions o;
+  o.protocol = obj.Choice("protocol", "", {"seed2_top_down", "seed2_side"});
+  o.scenario = dir / obj.String("scenario");
+  if (obj.Has("knn")) {
+    JsonObject k = obj.Object("knn");
+    o.knn.k = k.Int("k", o.knn.k, 1);
+    o.knn.weighting = k.Choice("weighting", o.knn.weighting, {"inverse_distance", "uniform"});
+    o.knn.orientation_window_rad = k.Number("orientation_window_deg", 45.0) * M_PI / 180;
+    k.Finish();
+  }
+  obj.Finish();
+  return o;
+}
+
+HandEyeEvaluation EvaluateHandEye(const Calibration& cal, const RobotModel& calibrated,
+                                  const HandEyeEvaluationOptions& options) {
+  const auto* builder = dynamic_cast<const CameraArmBuilder*>(cal.builders().at(0).get());
+  if (!builder) throw InputError(cal.job().file.string() + ": evaluation needs a camera_arm dataset first");
+  const HandEyeScenario scenario = HandEyeScenario::FromJson(ReadJsonFile(options.scenario), options.scenario.string());
+  const RobotModel& nominal = cal.job().nominal;
+  HandEyeSystem system(nominal, scenario);  // the same true robot, rebuilt from its seed
+  const KnnMap knn(MapSamples(*builder, system, nominal), options.knn);
+  const KnnMap hybrid(MapSamples(*builder, system, calibrated), options.knn);
+
+  HandEyeEvaluation e;
+  e.protocol = options.protocol;
+  e.knn_map = knn.ToJson();
+  e.hybrid_map = hybrid.ToJson();
+  e.per_test = nlohmann::json::array();
+  for (const TestTouch& t : Protocol(options.protocol, scenario)) {
+    const Eigen::Matrix3d R = GraspOrientation(t.grasp, t.yaw);
+    HandEyeSystem::Sensing s;
+    if (!system.Sense(t.world, t.world, &s)) {
+      ++e.failures;
+      continue;
+    }
+    const Eigen::Vector3d sensed = system.SensedPosition(nominal, s);
+    const Eigen::Vector3d sensed_cal = system.SensedPosition(calibrated, s);
+    Eigen::Vector3d via_knn, via_hybrid, hand[4];
+    knn.Correct(sensed, R, &via_knn);
+    hybrid.Correct(sensed_cal, R, &via_hybrid);
+    const bool ok = system.Touch(nominal, sensed, R, &hand[0]) && system.Touch(nominal, via_knn, R, &hand[1]) &&
+                    system.Touch(calibrated, sensed_cal, R, &hand[2]) &&
+                    system.Touch(calibrated, via_hybrid, R, &hand[3]);
+    if (!ok) {
+      ++e.failures;
+      continue;
+    }
+    double err[4];
+    for (int m = 0; m < 4; ++m) err[m] = (hand[m] - t.world).norm();
+    e.uncalibrated_m += err[0];
+    e.knn_m += err[1];
+    e.parametric_m += err[2];
+    e.hybrid_m += err[3];
+    ++e.tests;
+    e.per_test.push_back({{"world", {t.world.x(), t.world.y(), t.world.z()}},
+                          {"grasp", t.grasp},
+                          {"yaw_rad", t.yaw},
+                          {"uncalibrated_m", err[0]},
+                          {"knn_m", err[1]},
+                          {"parametric_m", err[2]},
+                          {"hybrid_m", err[3]}});
+  }
+  if (e.tests == 0) throw InputError(options.scenario.string() + ": no test touch could be completed");
+  e.uncalibrated_m /= e.tests;
+  e.knn_m /= e.tests;
+  e.parametric_m /= e.tests;
+  e.hybrid_m /= e.tests;
+  return e;
+}
+
+nlohmann::json ToJson(const HandEyeEvaluation& e) {
+  const bool top = e.protocol == "seed2_top_down";
+  return {{"protocol", e.protocol},
+          {"tests", e.tests},
+          {"failures", e.failures},
+          {"uncalibrated_m", e.uncalibrated_m},
+          {"knn_m", e.knn_m},
+          {"parametric_m", e.parametric_m},
+          {"hybrid_m", e.hybrid_m},
+          {"seed_reference", {{"uncalibrated_m", top ? 0.068 : 0.069}, {"knn_m", top ? 0.020 : 0.019}}},
+          {"per_test", e.per_test}};
+}
+
+}  // namespace calib
