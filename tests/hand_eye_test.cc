@@ -1,0 +1,78 @@
+// Seed 002 end to end on the simulator: cube placements -> camera_arm
+// calibration -> test touches. Every method beats the uncalibrated system in
+// both experiments, and with the non-geometric effects switched off the
+// parametric model reaches the sensing noise floor.
+#include <fstream>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "tests/test_util.h"
+
+namespace calib {
+namespace {
+
+using test::Calib;
+using test::Output;
+using test::ScratchDir;
+using test::Source;
+using test::WriteFile;
+
+nlohmann::json RunExperiment(const std::filesystem::path& dir, const std::string& protocol) {
+  WriteFile(dir / (protocol + ".json"), R"({"robot": ")" + Source("models/robots/arms_robot.json") + R"(",
+      "datasets": [{"kind": "camera_arm", "path": "data/dataset.json"}],
+      "parameters": {"free": ["camera", "neck_*", "wam_*"]},
+      "identifiability": {"auto_fix": true},
+      "solver": {"max_iterations": 3000},
+      "evaluation": {"protocol": ")" + protocol + R"(", "scenario": "data/scenario.json"}})");
+  const Output out = Calib("run --quiet --python /nonexistent " + (dir / (protocol + ".json")).string() + " --out " +
+                           (dir / protocol).string());
+  EXPECT_EQ(out.code, 0) << out.text;
+  nlohmann::json r;
+  std::ifstream(dir / protocol / "result.json") >> r;
+  EXPECT_TRUE(std::filesystem::exists(dir / protocol / "knn_map.json"));
+  return r["evaluation"];
+}
+
+TEST(HandEye, EveryMethodBeatsTheUncalibratedSystem) {
+  const auto dir = ScratchDir("full");
+  const Output sim = Calib("simulate --quiet --scenario hand_eye --seed 3 --robot " + Source("models/robots/arms_robot.json") + " --out " + (dir / "data").string());
+  ASSERT_EQ(sim.code, 0) << sim.text;
+  for (const char* protocol : {"seed2_top_down", "seed2_side"}) {
+    const nlohmann::json e = RunExperiment(dir, protocol);
+    ASSERT_GE(e["tests"].get<int>(), 7) << protocol;
+    const double uncal = e["uncalibrated_m"];
+    EXPECT_GT(uncal, 0.03) << protocol;  // centimetres, as in the seed
+    for (const char* m : {"knn_m", "parametric_m", "hybrid_m"}) {
+      EXPECT_LT(e[m].get<double>(), 0.5 * uncal) << protocol << " " << m;
+    }
+  }
+}
+
+TEST(HandEye, WithoutNonGeometricErrorsTheModelReachesTheNoiseFloor) {
+  const auto dir = ScratchDir("geometric");
+  const Output sim = Calib("simulate --quiet --scenario hand_eye --seed 4 --compliance_factor 0 --stretch_factor 0 --robot " +
+                           Source("models/robots/arms_robot.json") + " --out " +
+                           (dir / "data").string());
+  ASSERT_EQ(sim.code, 0) << sim.text;
+  const nlohmann::json e = RunExperiment(dir, "seed2_top_down");
+  // Stereo noise at ~1.2 m is ~3-4 mm in depth; geometry alone is what the
+  // parametric model describes, so it lands at that level, below the map.
+  EXPECT_LT(e["parametric_m"].get<double>(), 0.006);
+  EXPECT_LE(e["parametric_m"].get<double>(), e["knn_m"].get<double>());
+}
+
+TEST(HandEye, BadEvaluationBlockIsRejectedBeforeTheFit) {
+  const auto dir = ScratchDir("bad");
+  WriteFile(dir / "job.json", R"({"robot": ")" + Source("models/robots/arms_robot.json") + R"(",
+      "datasets": [{"kind": "camera_arm", "path": "nowhere.json"}],
+      "parameters": {"free": ["camera"]},
+      "evaluation": {"protocol": "seed2_diagonal", "scenario": "s.json"}})");
+  const Output out = Calib("run " + (dir / "job.json").string() + " --out " + (dir / "out").string());
+  EXPECT_EQ(out.code, 1);
+  EXPECT_NE(out.text.find("evaluation.protocol"), std::string::npos) << out.text;
+  EXPECT_FALSE(std::filesystem::exists(dir / "out"));
+}
+
+}  // namespace
+}  // namespace calib
