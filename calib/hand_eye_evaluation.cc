@@ -16,13 +16,19 @@ struct TestTouch {
 };
 
 // Exp 1: 15 top-down locations at half the calibration spacing; Exp 2: one
-// location touched from the side at 9 yaws from +90 to -90 degrees.
+// location touched from the side at 9 yaws from +90 to -90 degrees; and, not
+// in the seed, top-down touches outside the calibration grid (extrapolation).
 std::vector<TestTouch> Protocol(const std::string& protocol, const HandEyeScenario& s) {
   std::vector<TestTouch> t;
   const double z = s.table_z + s.cube_half_m;
   if (protocol == "seed2_top_down") {
     for (double x : {0.5, 0.6, 0.7}) {
       for (double y : {-0.25, -0.125, 0.0, 0.125, 0.25}) t.push_back({Eigen::Vector3d(x, y, z), "top", 0.0});
+    }
+  } else if (protocol == "seed2_outside") {
+    for (const auto& [x, y] : std::vector<std::pair<double, double>>{
+             {0.3, -0.3}, {0.3, -0.15}, {0.3, 0.0}, {0.5, -0.45}, {0.6, -0.45}, {0.5, 0.45}, {0.6, 0.45}, {0.85, 0.0}}) {
+      t.push_back({Eigen::Vector3d(x, y, z), "top", 0.0});
     }
   } else {
     for (int k = 0; k < 9; ++k) t.push_back({Eigen::Vector3d(0.6, 0.0, z), "side", (90.0 - 22.5 * k) * M_PI / 180});
@@ -52,7 +58,7 @@ HandEyeEvaluationOptions ReadHandEyeEvaluation(const nlohmann::json& json, const
                                                const std::filesystem::path& dir) {
   JsonObject obj(json, file, "evaluation");
   HandEyeEvaluationOptions o;
-  o.protocol = obj.Choice("protocol", "", {"seed2_top_down", "seed2_side"});
+  o.protocol = obj.Choice("protocol", "", {"seed2_top_down", "seed2_side", "seed2_outside"});
   o.scenario = dir / obj.String("scenario");
   if (obj.Has("knn")) {
     JsonObject k = obj.Object("knn");
@@ -124,6 +130,10 @@ HandEyeEvaluation EvaluateHandEye(const Calibration& cal, const RobotModel& cali
 
 nlohmann::json ToJson(const HandEyeEvaluation& e) {
   const bool top = e.protocol == "seed2_top_down";
+  nlohmann::json reference = nullptr;  // the seed has no extrapolation experiment
+  if (e.protocol != "seed2_outside") {
+    reference = {{"uncalibrated_m", top ? 0.068 : 0.069}, {"knn_m", top ? 0.020 : 0.019}};
+  }
   return {{"protocol", e.protocol},
           {"tests", e.tests},
           {"failures", e.failures},
@@ -131,7 +141,7 @@ nlohmann::json ToJson(const HandEyeEvaluation& e) {
           {"knn_m", e.knn_m},
           {"parametric_m", e.parametric_m},
           {"hybrid_m", e.hybrid_m},
-          {"seed_reference", {{"uncalibrated_m", top ? 0.068 : 0.069}, {"knn_m", top ? 0.020 : 0.019}}},
+          {"seed_reference", reference},
           {"per_test", e.per_test}};
 }
 

@@ -17,7 +17,7 @@
 namespace calib {
 
 struct HandEyeEvaluationOptions {
-  std::string protocol;               // seed2_top_down (Exp 1) | seed2_side (Exp 2)
+  std::string protocol;               // seed2_top_down (Exp 1) | seed2_side (Exp 2) | seed2_outside
   std::filesystem::path scenario;     // scenario.json of the simulated dataset
   KnnMapOptions knn;
 };

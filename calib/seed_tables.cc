@@ -55,6 +55,40 @@ std::string SeedTables(const std::vector<std::filesystem::path>& run_dirs) {
     runs.push_back(std::move(run));
   }
   std::ostringstream out;
+  // Seed 002 runs (with an evaluation) get their own table.
+  std::vector<Run> hand_eye;
+  for (auto it = runs.begin(); it != runs.end();) {
+    if (it->result.contains("evaluation")) {
+      hand_eye.push_back(*it);
+      it = runs.erase(it);
+    } else {
+      ++it;
+    }
+  }
+  if (!hand_eye.empty()) {
+    out << "Seed 002: mean distance between the real hand and the real object [cm]\n\n"
+           "| run | protocol | tests | uncalibrated | kNN map | parametric | hybrid | seed: uncalibrated -> kNN map |\n"
+           "|---|---|---|---|---|---|---|---|\n";
+    for (const Run& r : hand_eye) {
+      const nlohmann::json& e = r.result.at("evaluation");
+      char buf[256];
+      std::snprintf(buf, sizeof buf, "| %s | %s | %d | %.2f | %.2f | %.2f | %.2f | ", r.name.c_str(),
+                    e.at("protocol").get<std::string>().c_str(), e.at("tests").get<int>(),
+                    100 * e.at("uncalibrated_m").get<double>(), 100 * e.at("knn_m").get<double>(),
+                    100 * e.at("parametric_m").get<double>(), 100 * e.at("hybrid_m").get<double>());
+      out << buf;
+      const nlohmann::json& ref = e.at("seed_reference");
+      if (ref.is_null()) {
+        out << "(no such experiment in the seed) |\n";
+      } else {
+        std::snprintf(buf, sizeof buf, "%.1f -> %.1f |\n", 100 * ref.at("uncalibrated_m").get<double>(),
+                      100 * ref.at("knn_m").get<double>());
+        out << buf;
+      }
+    }
+    if (runs.empty()) return out.str();
+    out << "\n";
+  }
   out << "Table II: error at the end-effector [m], mean ± std over starts\n\n";
   out << "| run | starts | initial | optimized | held-out initial | held-out optimized | "
          "length error rms [m] initial → optimized | angle error rms [rad] initial → optimized |\n"
