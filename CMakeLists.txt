@@ -52,6 +52,7 @@ add_library(calib_core OBJECT
   calib/pose_selection.cc
   calib/knn_map.cc
   calib/hand_eye_evaluation.cc
+  calib/correction.cc
   calib/metrics.cc
   calib/output.cc
   calib/report.cc

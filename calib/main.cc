@@ -11,6 +11,7 @@
 #include <gflags/gflags.h>
 #include <glog/logging.h>
 
+#include "calib/correction.h"
 #include "calib/hand_eye_evaluation.h"
 #include "calib/job.h"
 #include "calib/json_util.h"
@@ -40,6 +41,10 @@ DEFINE_double(activation_radius_m, 0.008, "Taxels within this distance of the co
 DEFINE_double(contact_offset_m, 0.004, "Contact point: a taxel plus a uniform offset in a disc of this radius [m].");
 DEFINE_string(touched_link, "l_wrist_prosup", "Joint whose frame carries the touched skin.");
 DEFINE_string(touching_frame, "r_index_tip", "Frame that touches (fingertip).");
+// correct
+DEFINE_string(points, "", "CSV of points to correct (see calib correct --help).");
+DEFINE_string(map, "", "kNN map written by a seed-002 run (knn_map.json or hybrid_map.json).");
+DEFINE_string(camera_frame, "camera", "Frame the camera measurements are in.");
 // select-poses
 DEFINE_int32(count, 30, "Number of samples to choose.");
 DEFINE_string(criterion, "O1", "Observability index to maximise: O1 (D-optimal), O3 (E-optimal), O4 (noise amplification).");
@@ -243,6 +248,26 @@ int SelectPosesCommand(const std::vector<std::string>& args) {
   return 0;
 }
 
+int Correct(const std::vector<std::string>& args) {
+  if (!args.empty() || FLAGS_out.empty() || FLAGS_points.empty()) {
+    std::fprintf(stderr, "usage: calib correct --points FILE.csv --out OUT.csv [--map MAP.json] [--robot ROBOT.json]\n");
+    return 2;
+  }
+  calib::CorrectionInputs in;
+  in.camera_frame = FLAGS_camera_frame;
+  if (!FLAGS_map.empty()) {
+    in.map = std::make_unique<calib::KnnMap>(calib::KnnMap::FromJson(calib::ReadJsonFile(FLAGS_map), FLAGS_map));
+  }
+  if (!gflags::GetCommandLineFlagInfoOrDie("robot").is_default) {
+    in.robot = std::make_unique<calib::RobotModel>(calib::LoadRobotModel(FLAGS_robot));
+  }
+  const int n = calib::CorrectPoints(in, FLAGS_points, FLAGS_out);
+  std::printf("corrected %d points (%s); wrote %s\n", n,
+              in.map && in.robot ? "calibrated model, then kNN map" : in.map ? "kNN map" : "calibrated model",
+              FLAGS_out.c_str());
+  return 0;
+}
+
 int Tables(const std::vector<std::string>& args) {
   if (args.empty()) {
     std::fprintf(stderr, "usage: calib tables RUN_DIR...\n");
@@ -277,6 +302,14 @@ const std::map<std::string, Command>& Commands() {
                      "activation_radius_m", "contact_offset_m", "touched_link", "touching_frame",
                      "compliance_factor", "stretch_factor"},
                     Simulate}},
+      {"correct", {"calib correct --points FILE.csv --out OUT.csv [--map MAP.json] [--robot ROBOT.json]",
+                   "Apply a seed-002 calibration to new sensed points (objects, obstacles): --map applies a kNN "
+                   "map (knn_map.json of a run) to positions x, y, z sensed with the nominal model; --robot "
+                   "(a calibrated robot.json) turns raw measurements (neck angles, camera_x, camera_y, "
+                   "camera_z) into root-frame positions; both give the hybrid (use hybrid_map.json). Columns "
+                   "grasp (top | side) and yaw_rad give the wrist orientation. Writes the input columns plus "
+                   "corrected_x, corrected_y, corrected_z.",
+                   {"out", "points", "map", "robot", "camera_frame"}, Correct}},
       {"select-poses", {"calib select-poses JOB.json --count N --criterion O1|O3|O4 --out DIR",
                         "Choose N of the job's dataset samples that maximise an observability index of the "
                         "identifiable parameters (greedy addition, then exchange; determinant-lemma and "

@@ -62,6 +62,39 @@ TEST(HandEye, WithoutNonGeometricErrorsTheModelReachesTheNoiseFloor) {
   EXPECT_LE(e["parametric_m"].get<double>(), e["knn_m"].get<double>());
 }
 
+TEST(HandEye, CorrectAppliesTheSavedMap) {
+  const auto dir = ScratchDir("correct");
+  ASSERT_EQ(Calib("simulate --quiet --scenario hand_eye --seed 5 --robot " + Source("models/robots/arms_robot.json") +
+                  " --out " + (dir / "data").string())
+                .code,
+            0);
+  RunExperiment(dir, "seed2_top_down");
+  nlohmann::json map;
+  std::ifstream(dir / "seed2_top_down" / "knn_map.json") >> map;
+  // A point sensed exactly where a calibration sample was sensed goes (almost
+  // entirely, by the 1/(d + eps) weights) to that sample's arm position.
+  const nlohmann::json& s = map["samples"][0];
+  WriteFile(dir / "points.csv", "x,y,z,grasp,yaw_rad\n" + std::to_string(s["sensed"][0].get<double>()) + "," +
+                                    std::to_string(s["sensed"][1].get<double>()) + "," +
+                                    std::to_string(s["sensed"][2].get<double>()) + ",top,0\n");
+  const Output out = Calib("correct --points " + (dir / "points.csv").string() + " --map " +
+                           (dir / "seed2_top_down" / "knn_map.json").string() + " --out " + (dir / "out.csv").string());
+  ASSERT_EQ(out.code, 0) << out.text;
+  std::ifstream in(dir / "out.csv");
+  std::string line, last;
+  while (std::getline(in, line)) last = line;
+  double c[3];
+  ASSERT_EQ(std::sscanf(last.c_str() + last.find(",top,0,") + 7, "%lf,%lf,%lf", &c[0], &c[1], &c[2]), 3) << last;
+  for (int i = 0; i < 3; ++i) EXPECT_NEAR(c[i], s["arm"][i].get<double>(), 2e-4);
+  // Bad input: a points file without the columns fails and writes nothing.
+  WriteFile(dir / "bad.csv", "a,b\n1,2\n");
+  EXPECT_EQ(Calib("correct --points " + (dir / "bad.csv").string() + " --map " +
+                  (dir / "seed2_top_down" / "knn_map.json").string() + " --out " + (dir / "bad_out.csv").string())
+                .code,
+            1);
+  EXPECT_FALSE(std::filesystem::exists(dir / "bad_out.csv"));
+}
+
 TEST(HandEye, BadEvaluationBlockIsRejectedBeforeTheFit) {
   const auto dir = ScratchDir("bad");
   WriteFile(dir / "job.json", R"({"robot": ")" + Source("models/robots/arms_robot.json") + R"(",
