@@ -31,7 +31,7 @@ std::vector<TestTouch> Protocol(const std::string& protocol, const HandEyeScenar
       t.push_back({Eigen::Vector3d(x, y, z), "top", 0.0});
     }
   } else {
-    for (int k = 0; k < 9; ++k) t.push_back({Eigen::Vector3d(0.6, 0.0, z), "side", (90.0 - 22.5 * k) * M_PI / 180});
+    for (int k = 0; k < 9; ++k) t.push_back({Eigen::Vector3d(0.7, -0.05, z), "side", (90.0 - 22.5 * k) * M_PI / 180});
   }
   return t;
 }
@@ -91,6 +91,7 @@ HandEyeEvaluation EvaluateHandEye(const Calibration& cal, const RobotModel& cali
     HandEyeSystem::Sensing s;
     if (!system.Sense(t.world, t.world, &s)) {
       ++e.failures;
+      std::fprintf(stderr, "evaluation: test at (%.3f, %.3f) dropped: not visible\n", t.world.x(), t.world.y());
       continue;
     }
     const Eigen::Vector3d sensed = system.SensedPosition(nominal, s);
@@ -103,6 +104,8 @@ HandEyeEvaluation EvaluateHandEye(const Calibration& cal, const RobotModel& cali
                     system.Touch(calibrated, via_hybrid, R, &hand[3]);
     if (!ok) {
       ++e.failures;
+      std::fprintf(stderr, "evaluation: test at (%.3f, %.3f) %s yaw %.1f deg dropped: IK failed for a method's command\n",
+                   t.world.x(), t.world.y(), t.grasp.c_str(), t.yaw * 180 / M_PI);
       continue;
     }
     double err[4];

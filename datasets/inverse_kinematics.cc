@@ -126,10 +126,17 @@ IkResult SolvePose(const RobotModel& model,
   f.orientation = orientation;
   IkResult r;
   // A start can sit on the symmetric saddle half a turn away about the last
-  // axis; the retries turn the rest posture's last joint (a fixed sequence, so
-  // the answer stays a function of the target).
-  for (double turn : {0.0, M_PI / 2, -M_PI / 2}) {
+  // axis, or in a local minimum; the retries turn the rest posture's last
+  // joint, then its first (a fixed sequence, so the answer stays a function of
+  // the target).
+  // Then the first joint is turned a little either way.
+  std::vector<std::pair<double, double>> starts;
+  for (double base : {0.0, 0.3, -0.3}) {
+    for (double turn : {0.0, M_PI / 2, -M_PI / 2}) starts.emplace_back(base, turn);
+  }
+  for (const auto& [base, turn] : starts) {
     IkResidual g = f;
+    g.rest[variables.front()] += base;
     g.rest[variables.back()] += turn;
     r.q = TwoStage(g, model, options);
     const Eigen::Matrix4d m = path.Evaluate(model, r.q.data());
