@@ -1,5 +1,7 @@
 // The `calib` command line as a user meets it: help, bad input, failed solves
 // (non-zero exit, nothing written) and a complete simulate -> run round trip.
+#include <unistd.h>
+
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
@@ -34,7 +36,9 @@ std::string JobFor(const std::filesystem::path& data, const std::string& solver)
 class CliTest : public ::testing::Test {
  protected:
   static void SetUpTestSuite() {
-    data_ = new std::filesystem::path(std::filesystem::path(::testing::TempDir()) / "calib_cli_data");
+    // One folder per process: ctest -j runs the cases of this suite in parallel processes.
+    data_ = new std::filesystem::path(std::filesystem::path(::testing::TempDir()) /
+                                      ("calib_cli_data_" + std::to_string(getpid())));
     std::filesystem::remove_all(*data_);
     const Output sim = Calib("simulate --quiet --samples 80 --held_out 30 --seed 4 --robot " +
                              Source("models/robots/icub_v1.json") + " --out " + data_->string());
