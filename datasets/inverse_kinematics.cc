@@ -30,16 +30,7 @@ struct IkResidual {
 
   template <typename T>
   bool operator()(T const* const* x, T* r) const {
-    std::vector<T> q(rest.size());
-    for (size_t i = 0; i < rest.size(); ++i) q[i] = T(rest[i]);
-    for (size_t k = 0; k < variables.size(); ++k) q[variables[k]] = x[0][k];
-    std::vector<std::vector<T>> typed(values.size());
-    std::vector<const T*> blocks(values.size());
-    for (size_t b = 0; b < values.size(); ++b) {
-      for (double v : values[b]) typed[b].push_back(T(v));
-      blocks[b] = typed[b].data();
-    }
-    const Matrix4<T> m = path.Evaluate<T>(blocks.data(), q.data());
+    const Matrix4<T> m = path.EvaluateAtAngles<T>(values, rest, variables, x[0]);
     int n = 0;
     if (mode == kPose) {
       for (int i = 0; i < 3; ++i) r[n++] = T(w_task) * (m(i, 3) - T(point[i]));
@@ -88,10 +79,7 @@ IkResidual MakeFunctor(const RobotModel& model, const KinematicPath& path, const
                        const std::vector<int>& variables) {
   IkResidual f;
   f.path = path;
-  for (int b : path.blocks()) {
-    const double* data = model.BlockData(b);
-    f.values.emplace_back(data, data + model.BlockSize(b));
-  }
+  f.values = path.BlockValues(model);
   f.rest = rest;
   f.variables = variables;
   return f;

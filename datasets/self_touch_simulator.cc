@@ -25,16 +25,7 @@ struct SelfTouchIkResidual {
 
   template <typename T>
   bool operator()(T const* const* x, T* r) const {
-    std::vector<T> q(q_base.size());
-    for (size_t i = 0; i < q_base.size(); ++i) q[i] = T(q_base[i]);
-    for (size_t k = 0; k < ik_variables.size(); ++k) q[ik_variables[k]] = x[0][k];
-    std::vector<std::vector<T>> typed(values.size());
-    std::vector<const T*> blocks(values.size());
-    for (size_t b = 0; b < values.size(); ++b) {
-      for (double v : values[b]) typed[b].push_back(T(v));
-      blocks[b] = typed[b].data();
-    }
-    const Matrix4<T> m = path.Evaluate<T>(blocks.data(), q.data());
+    const Matrix4<T> m = path.EvaluateAtAngles<T>(values, q_base, ik_variables, x[0]);
     for (int i = 0; i < 3; ++i) {
       r[i] = T(w_p) * (m(i, 3) - T(contact[i]));
       r[3 + i] = T(w_o) * (m(i, 2) + T(normal[i]));
@@ -147,10 +138,7 @@ SelfTouchSolution SolveSelfTouch(const RobotModel& robot,
                                  const SelfTouchOptions& options) {
   SelfTouchIkResidual functor;
   functor.path = path;
-  for (int b : path.blocks()) {
-    const double* data = robot.BlockData(b);
-    functor.values.emplace_back(data, data + robot.BlockSize(b));
-  }
+  functor.values = path.BlockValues(robot);
   functor.q_base = q_start;
   functor.ik_variables = ik_variables;
   functor.contact = contact;

@@ -86,6 +86,15 @@ std::vector<int> KinematicPath::Variables() const {
   return vars;
 }
 
+std::vector<std::vector<double>> KinematicPath::BlockValues(const RobotModel& model) const {
+  std::vector<std::vector<double>> values;
+  for (int b : blocks_) {
+    const double* data = model.BlockData(b);
+    values.emplace_back(data, data + model.BlockSize(b));
+  }
+  return values;
+}
+
 Eigen::Matrix4d KinematicPath::Evaluate(const RobotModel& model, const double* q) const {
   std::vector<const double*> values;
   for (int b : blocks_) values.push_back(model.BlockData(b));

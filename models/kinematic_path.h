@@ -66,6 +66,28 @@ class KinematicPath {
     return m;
   }
 
+  // T_from_to with the DH and frame values held constant (copied in as
+  // `values`, one vector per block) and the joint angles `moving` (of type T)
+  // written over `q_base` at `variables`: what inverse kinematics solves over.
+  template <typename T>
+  Matrix4<T> EvaluateAtAngles(const std::vector<std::vector<double>>& values,
+                              const std::vector<double>& q_base,
+                              const std::vector<int>& variables,
+                              const T* moving) const {
+    std::vector<T> q(q_base.size());
+    for (size_t i = 0; i < q_base.size(); ++i) q[i] = T(q_base[i]);
+    for (size_t k = 0; k < variables.size(); ++k) q[variables[k]] = moving[k];
+    std::vector<std::vector<T>> typed(values.size());
+    std::vector<const T*> blocks(values.size());
+    for (size_t b = 0; b < values.size(); ++b) {
+      for (double v : values[b]) typed[b].push_back(T(v));
+      blocks[b] = typed[b].data();
+    }
+    return Evaluate<T>(blocks.data(), q.data());
+  }
+  // The values of this path's blocks in `model`, for EvaluateAtAngles.
+  std::vector<std::vector<double>> BlockValues(const RobotModel& model) const;
+
   // Convenience for double evaluation straight from a model's values.
   Eigen::Matrix4d Evaluate(const RobotModel& model, const double* q) const;
 
