@@ -9,6 +9,9 @@
 // path has no neck.
 #include "problems/camera_arm_builder.h"
 
+#include <algorithm>
+#include <cmath>
+
 namespace calib {
 
 CameraArmBuilder::CameraArmBuilder(const DatasetSpec& spec, const RobotModel& model)
@@ -26,6 +29,12 @@ CameraArmBuilder::CameraArmBuilder(const DatasetSpec& spec, const RobotModel& mo
       samples_.push_back(p);
     }
     for (const CameraArmSample& s : data_.held_out) held_out_q_.push_back(s.q);
+    std::vector<double> per_axis;
+    for (const PointSample& p : samples_) {
+      per_axis.push_back(p.covariance.isZero() ? PointPathBuilder::sigma_m() : std::sqrt(p.covariance.trace() / 3));
+    }
+    std::sort(per_axis.begin(), per_axis.end());
+    equivalent_sigma_m_ = per_axis.empty() ? PointPathBuilder::sigma_m() : per_axis[per_axis.size() / 2];
 }
 
 namespace {

@@ -13,6 +13,9 @@ class CameraArmBuilder : public PointPathBuilder {
  public:
   CameraArmBuilder(const DatasetSpec& spec, const RobotModel& model);
   const std::string& kind() const override { return kind_; }
+  // With a stereo model: the median over the samples of sqrt(trace(Sigma) / 3),
+  // an equivalent per-axis noise for reports (the residuals use each Sigma).
+  double sigma_m() const override { return equivalent_sigma_m_; }
   nlohmann::json metadata() const override { return data_.common.metadata; }
   void WriteSubset(const RobotModel& model, const std::vector<int>& indices, const std::filesystem::path& dir,
                    const std::string& description) const override {
@@ -22,6 +25,7 @@ class CameraArmBuilder : public PointPathBuilder {
 
  private:
   std::string kind_ = "camera_arm";
+  double equivalent_sigma_m_ = 0;
   CameraArmDataset data_;
 };
 
