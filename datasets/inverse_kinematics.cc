@@ -54,25 +54,12 @@ struct IkResidual {
 };
 
 void Solve(const IkResidual& functor, const RobotModel& model, const IkOptions& options, std::vector<double>* x) {
-  ceres::Problem problem;
-  auto* cost = new ceres::DynamicAutoDiffCostFunction<IkResidual, 8>(new IkResidual(functor));
-  cost->AddParameterBlock(static_cast<int>(x->size()));
-  cost->SetNumResiduals(functor.NumResiduals());
-  problem.AddResidualBlock(cost, nullptr, x->data());
-  for (size_t k = 0; k < x->size(); ++k) {
-    const Variable& v = model.variables[functor.variables[k]];
-    problem.SetParameterLowerBound(x->data(), static_cast<int>(k), v.lower + options.limit_margin_rad);
-    problem.SetParameterUpperBound(x->data(), static_cast<int>(k), v.upper - options.limit_margin_rad);
+  std::vector<double> lower, upper;
+  for (int v : functor.variables) {
+    lower.push_back(model.variables[v].lower + options.limit_margin_rad);
+    upper.push_back(model.variables[v].upper - options.limit_margin_rad);
   }
-  ceres::Solver::Options o;
-  o.linear_solver_type = ceres::DENSE_QR;
-  o.max_num_iterations = options.max_iterations;
-  o.function_tolerance = 1e-16;
-  o.gradient_tolerance = 1e-16;
-  o.parameter_tolerance = 1e-15;
-  o.logging_type = ceres::SILENT;
-  ceres::Solver::Summary summary;
-  ceres::Solve(o, &problem, &summary);
+  SolveBoundedLeastSquares(functor, functor.NumResiduals(), lower, upper, options.max_iterations, 1e-16, x);
 }
 
 IkResidual MakeFunctor(const RobotModel& model, const KinematicPath& path, const std::vector<double>& rest,

@@ -7,12 +7,40 @@
 
 #include <vector>
 
+#include <ceres/ceres.h>
 #include <Eigen/Core>
 
 #include "models/kinematic_path.h"
 #include "models/robot_model.h"
 
 namespace calib {
+
+// Minimises |functor(x)|^2 over one block x within [lower, upper] by LM with
+// dense QR: the solve every IK here (and the self-touch solver) runs.
+// Function and gradient tolerance `tolerance`, parameter tolerance 10x that.
+template <typename Functor>
+void SolveBoundedLeastSquares(Functor functor, int num_residuals, const std::vector<double>& lower,
+                              const std::vector<double>& upper, int max_iterations, double tolerance,
+                              std::vector<double>* x) {
+  ceres::Problem problem;
+  auto* cost = new ceres::DynamicAutoDiffCostFunction<Functor, 8>(new Functor(std::move(functor)));
+  cost->AddParameterBlock(static_cast<int>(x->size()));
+  cost->SetNumResiduals(num_residuals);
+  problem.AddResidualBlock(cost, nullptr, x->data());
+  for (size_t k = 0; k < x->size(); ++k) {
+    problem.SetParameterLowerBound(x->data(), static_cast<int>(k), lower[k]);
+    problem.SetParameterUpperBound(x->data(), static_cast<int>(k), upper[k]);
+  }
+  ceres::Solver::Options o;
+  o.linear_solver_type = ceres::DENSE_QR;
+  o.max_num_iterations = max_iterations;
+  o.function_tolerance = tolerance;
+  o.gradient_tolerance = tolerance;
+  o.parameter_tolerance = 10 * tolerance;
+  o.logging_type = ceres::SILENT;
+  ceres::Solver::Summary summary;
+  ceres::Solve(o, &problem, &summary);
+}
 
 struct IkOptions {
   double position_tolerance_m = 1e-6;

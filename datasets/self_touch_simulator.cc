@@ -8,6 +8,7 @@
 
 #include "calib/json_util.h"
 #include "calib/robot_io.h"
+#include "datasets/inverse_kinematics.h"
 
 namespace calib {
 namespace {
@@ -38,25 +39,7 @@ void RunIkStage(SelfTouchIkResidual functor,
                 std::vector<double>* x,
                 const std::vector<double>& lower,
                 const std::vector<double>& upper) {
-  ceres::Problem problem;
-  auto* cost = new ceres::DynamicAutoDiffCostFunction<SelfTouchIkResidual, 4>(
-      new SelfTouchIkResidual(std::move(functor)));
-  cost->AddParameterBlock(static_cast<int>(x->size()));
-  cost->SetNumResiduals(6);
-  problem.AddResidualBlock(cost, nullptr, x->data());
-  for (size_t k = 0; k < x->size(); ++k) {
-    problem.SetParameterLowerBound(x->data(), static_cast<int>(k), lower[k]);
-    problem.SetParameterUpperBound(x->data(), static_cast<int>(k), upper[k]);
-  }
-  ceres::Solver::Options options;
-  options.linear_solver_type = ceres::DENSE_QR;
-  options.max_num_iterations = 200;
-  options.function_tolerance = 1e-15;
-  options.gradient_tolerance = 1e-15;
-  options.parameter_tolerance = 1e-14;
-  options.logging_type = ceres::SILENT;
-  ceres::Solver::Summary summary;
-  ceres::Solve(options, &problem, &summary);
+  SolveBoundedLeastSquares(std::move(functor), 6, lower, upper, 200, 1e-15, x);
 }
 
 double Uniform(std::mt19937_64* rng, double lo, double hi) {
