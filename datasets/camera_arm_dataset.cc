@@ -88,17 +88,13 @@ void WriteCameraArmSamples(const std::filesystem::path& file, const RobotModel& 
 
 void WriteCameraArmSubset(const CameraArmDataset& ds, const RobotModel& model, const std::vector<int>& indices,
                           const std::filesystem::path& dir, const std::string& description) {
-  std::vector<CameraArmSample> subset;
-  for (int i : indices) subset.push_back(ds.samples[i]);
-  WriteCameraArmSamples(dir / "samples.csv", model, subset, description);
+  WriteCameraArmSamples(dir / "samples.csv", model, Pick(ds.samples, indices), description);
   nlohmann::json meta = {{"kind", "camera_arm"},
                          {"hand_frame", ds.hand_frame},
                          {"camera_frame", ds.camera_frame},
                          {"samples", "samples.csv"}};
   if (ds.has_stereo) meta["stereo"] = StereoJson(ds.stereo);
-  WriteDatasetCommon(ds.common, dir, &meta);
-  meta["description"] = description;
-  WriteTextFile(dir / "dataset.json", meta.dump(1) + "\n");
+  WriteSubsetMetadata(ds.common, dir, meta, description);
 }
 
 }  // namespace calib

@@ -67,16 +67,13 @@ void WritePositionSubset(const PositionDataset& ds,
                          const std::vector<int>& indices,
                          const std::filesystem::path& dir,
                          const std::string& description) {
-  std::vector<PositionSample> subset;
-  for (int i : indices) subset.push_back(ds.samples[i]);
-  WritePositionSamples(dir / "samples.csv", model, subset, description);
-  nlohmann::json meta = {{"kind", "position"},
-                         {"frame", ds.frame},
-                         {"reference_frame", ds.reference_frame},
-                         {"samples", "samples.csv"}};
-  WriteDatasetCommon(ds.common, dir, &meta);
-  meta["description"] = description;
-  WriteTextFile(dir / "dataset.json", meta.dump(1) + "\n");
+  WritePositionSamples(dir / "samples.csv", model, Pick(ds.samples, indices), description);
+  WriteSubsetMetadata(ds.common, dir,
+                      {{"kind", "position"},
+                       {"frame", ds.frame},
+                       {"reference_frame", ds.reference_frame},
+                       {"samples", "samples.csv"}},
+                      description);
 }
 
 }  // namespace calib

@@ -112,4 +112,11 @@ void WriteDatasetCommon(const DatasetCommon& c, const std::filesystem::path& dir
   if (!c.held_out_file.empty()) (*meta)["held_out"] = rel(c.held_out_file);
 }
 
+void WriteSubsetMetadata(const DatasetCommon& common, const std::filesystem::path& dir, nlohmann::json meta,
+                         const std::string& description) {
+  WriteDatasetCommon(common, dir, &meta);
+  meta["description"] = description;
+  WriteTextFile(dir / "dataset.json", meta.dump(1) + "\n");
+}
+
 }  // namespace calib

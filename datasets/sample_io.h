@@ -51,4 +51,18 @@ DatasetCommon ReadDatasetCommon(JsonObject& meta, const std::string& expected_ki
 // Writes the common keys back (paths relative to the metadata's folder).
 void WriteDatasetCommon(const DatasetCommon& common, const std::filesystem::path& dir, nlohmann::json* meta);
 
+// dir/dataset.json of a subset: the kind's own keys in `meta`, the common keys
+// of the original (truth and held-out set referenced where they are), and
+// `description`.
+void WriteSubsetMetadata(const DatasetCommon& common, const std::filesystem::path& dir,
+                         nlohmann::json meta, const std::string& description);
+
+// The samples at `indices`, in that order.
+template <typename Sample>
+std::vector<Sample> Pick(const std::vector<Sample>& samples, const std::vector<int>& indices) {
+  std::vector<Sample> out;
+  for (int i : indices) out.push_back(samples[i]);
+  return out;
+}
+
 }  // namespace calib

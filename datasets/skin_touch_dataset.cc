@@ -113,17 +113,13 @@ void WriteSkinTouchSubset(const SkinTouchDataset& ds,
                           const std::vector<int>& indices,
                           const std::filesystem::path& dir,
                           const std::string& description) {
-  std::vector<SkinTouchSample> subset;
-  for (int i : indices) subset.push_back(ds.samples[i]);
-  WriteSkinTouchSamples(dir / "samples.csv", model, subset, description);
+  WriteSkinTouchSamples(dir / "samples.csv", model, Pick(ds.samples, indices), description);
   nlohmann::json meta = {{"kind", "skin_touch"},
                          {"touched_link", ds.touched_link},
                          {"touching_frame", ds.touching_frame},
                          {"samples", "samples.csv"}};
-  WriteDatasetCommon(ds.common, dir, &meta);
   meta.update(ds.chains);
-  meta["description"] = description;
-  WriteTextFile(dir / "dataset.json", meta.dump(1) + "\n");
+  WriteSubsetMetadata(ds.common, dir, meta, description);
 }
 
 void WriteSkinTouchSamples(const std::filesystem::path& file,
