@@ -1,5 +1,5 @@
 cmake_minimum_required(VERSION 3.25)
-project(kinematic_calibration LANGUAGES CXX)
+project(kinematic_calibration VERSION 0.6.0 LANGUAGES CXX)
 
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -22,8 +22,13 @@ set(CALIB_SHARED_DIR "${CMAKE_SOURCE_DIR}/../shared" CACHE PATH "Shared referenc
 file(READ ${CMAKE_SOURCE_DIR}/calib/report_plots.py CALIB_PLOT_SCRIPT)
 configure_file(calib/report_plots_script.h.in ${CMAKE_BINARY_DIR}/generated/calib/report_plots_script.h @ONLY)
 set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS calib/report_plots.py)
+# The version recorded in every output's marker file.
+file(WRITE ${CMAKE_BINARY_DIR}/generated/calib_version.h.tmp
+     "#pragma once\n#define CALIB_VERSION \"${PROJECT_VERSION}\"\n")
+configure_file(${CMAKE_BINARY_DIR}/generated/calib_version.h.tmp ${CMAKE_BINARY_DIR}/generated/calib_version.h COPYONLY)
 
 add_library(calib_core OBJECT
+  models/base/interrupt.cc
   models/robot_model.cc
   models/kinematic_path.cc
   models/stereo_camera.cc
@@ -33,6 +38,8 @@ add_library(calib_core OBJECT
   problems/position_builder.cc
   problems/camera_arm_builder.cc
   problems/losses.cc
+  datasets/io/input_files.cc
+  datasets/io/output_folder.cc
   datasets/csv.cc
   datasets/sample_io.cc
   datasets/skin_touch_dataset.cc

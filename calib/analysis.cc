@@ -273,7 +273,10 @@ Identifiability AnalyzeIdentifiability(const IdentificationJacobian& jac,
     R = qr.matrixQR().topRows(n).triangularView<Eigen::Upper>();
   }
   Eigen::BDCSVD<Eigen::MatrixXd> svd(R, Eigen::ComputeFullV);
-  id.singular_values = svd.singularValues();
+  // With fewer residuals than parameters (m < n) the SVD has only m values;
+  // the other n - m directions are unseen, so their singular values are 0.
+  id.singular_values = Eigen::VectorXd::Zero(n);
+  id.singular_values.head(svd.singularValues().size()) = svd.singularValues();
   const double s1 = n > 0 ? id.singular_values[0] : 0;
   id.absolute_tolerance = options.rank_tolerance * s1;
   for (int i = 0; i < n; ++i) id.rank += id.singular_values[i] > id.absolute_tolerance;
@@ -488,6 +491,7 @@ Analysis AnalyzeAt(const Calibration& cal, const RobotModel& at, const Parameter
 
 AnalyzedRun RunAndAnalyze(const Calibration& cal, bool verbose, bool warn) {
   const Job& job = cal.job();
+  cal.RequireEnoughResiduals(job.parameters);
   AnalyzedRun out;
   out.solved_set = job.parameters;
   const Identifiability before =

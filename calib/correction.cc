@@ -26,8 +26,8 @@ int CorrectPoints(const CorrectionInputs& in, const std::filesystem::path& point
     }
     const JointRows rows = ReadJointRows(table, *in.robot, path.Variables(), data);
     for (size_t r = 0; r < table.rows.size(); ++r) {
-      const Eigen::Vector3d p(table.Number(r, table.Column("camera_x")), table.Number(r, table.Column("camera_y")),
-                              table.Number(r, table.Column("camera_z")));
+      const Eigen::Vector3d p(table.NumberIn(r, table.Column("camera_x"), -100, 100, "m"), table.NumberIn(r, table.Column("camera_y"), -100, 100, "m"),
+                              table.NumberIn(r, table.Column("camera_z"), -100, 100, "m"));
       const Eigen::Matrix4d T = path.Evaluate(*in.robot, rows.q[r].data());
       positions[r] = T.topLeftCorner<3, 3>() * p + T.topRightCorner<3, 1>();
     }
@@ -36,8 +36,8 @@ int CorrectPoints(const CorrectionInputs& in, const std::filesystem::path& point
       if (table.Column(c) < 0) throw InputError(table.file + ": missing column '" + c + "' (sensed position, root frame)");
     }
     for (size_t r = 0; r < table.rows.size(); ++r) {
-      positions[r] = Eigen::Vector3d(table.Number(r, table.Column("x")), table.Number(r, table.Column("y")),
-                                     table.Number(r, table.Column("z")));
+      positions[r] = Eigen::Vector3d(table.NumberIn(r, table.Column("x"), -100, 100, "m"), table.NumberIn(r, table.Column("y"), -100, 100, "m"),
+                                     table.NumberIn(r, table.Column("z"), -100, 100, "m"));
     }
   }
   std::vector<std::string> header = table.header;
@@ -48,7 +48,7 @@ int CorrectPoints(const CorrectionInputs& in, const std::filesystem::path& point
     if (in.map) {
       const std::string grasp = grasp_col >= 0 ? table.rows[r][grasp_col] : "top";
       if (grasp != "top" && grasp != "side") table.Fail(r, grasp_col, "expected top or side");
-      const double yaw = yaw_col >= 0 ? table.Number(r, yaw_col) : 0.0;
+      const double yaw = yaw_col >= 0 ? table.NumberIn(r, yaw_col, -2 * M_PI, 2 * M_PI, "rad") : 0.0;
       if (!in.map->Correct(positions[r], GraspOrientation(grasp, yaw), &corrected)) {
         table.Fail(r, grasp_col >= 0 ? grasp_col : 0,
                    "no calibration sample within the map's orientation window of this wrist orientation");

@@ -62,9 +62,9 @@ HandEyeEvaluationOptions ReadHandEyeEvaluation(const nlohmann::json& json, const
   o.scenario = dir / obj.String("scenario");
   if (obj.Has("knn")) {
     JsonObject k = obj.Object("knn");
-    o.knn.k = k.Int("k", o.knn.k, 1);
+    o.knn.k = k.Int("k", o.knn.k, 1, 1000);
     o.knn.weighting = k.Choice("weighting", o.knn.weighting, {"inverse_distance", "uniform"});
-    o.knn.orientation_window_rad = k.Number("orientation_window_deg", 45.0) * M_PI / 180;
+    o.knn.orientation_window_rad = k.Positive("orientation_window_deg", 45.0, 180, "deg") * M_PI / 180;
     k.Finish();
   }
   obj.Finish();

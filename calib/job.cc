@@ -29,7 +29,7 @@ void NoRotations(JsonObject& obj, const std::string& key, const std::vector<Coor
 LossOptions ReadLoss(JsonObject obj) {
   LossOptions loss;
   loss.type = obj.Choice("type", "none", {"none", "huber", "cauchy", "soft_l1", "sum_of_norms"});
-  loss.scale = obj.Number("scale", loss.type == "sum_of_norms" ? 1e-3 : 1.0);
+  loss.scale = obj.Positive("scale", loss.type == "sum_of_norms" ? 1e-3 : 1.0, 1e6, "");
   std::string error;
   if (!loss.IsValid(&error)) obj.Fail("scale", error);
   obj.Finish();
@@ -43,11 +43,11 @@ SolverOptions ReadSolver(JsonObject obj) {
                                 "dense_schur", "sparse_schur", "iterative_schur", "cgnr"});
   s.trust_region_strategy = obj.Choice("trust_region_strategy", s.trust_region_strategy,
                                        {"levenberg_marquardt", "dogleg"});
-  s.max_iterations = obj.Int("max_iterations", s.max_iterations, 1);
-  s.function_tolerance = obj.Number("function_tolerance", s.function_tolerance);
-  s.gradient_tolerance = obj.Number("gradient_tolerance", s.gradient_tolerance);
-  s.parameter_tolerance = obj.Number("parameter_tolerance", s.parameter_tolerance);
-  s.num_threads = obj.Int("num_threads", s.num_threads, 1);
+  s.max_iterations = obj.Int("max_iterations", s.max_iterations, 1, 1000000);
+  s.function_tolerance = obj.NumberIn("function_tolerance", s.function_tolerance, 0, 1, "");
+  s.gradient_tolerance = obj.NumberIn("gradient_tolerance", s.gradient_tolerance, 0, 1, "");
+  s.parameter_tolerance = obj.NumberIn("parameter_tolerance", s.parameter_tolerance, 0, 1, "");
+  s.num_threads = obj.Int("num_threads", s.num_threads, 1, 256);
   if (obj.Has("loss")) s.loss = ReadLoss(obj.Object("loss"));
   std::string error;
   if (!s.IsValid(&error)) obj.Fail("solver", error);
@@ -89,10 +89,9 @@ void ReadParameters(JsonObject obj, Job* job) {
     JsonObject priors = obj.Object("priors");
     for (const std::string& p : priors.Keys()) {
       JsonObject prior = priors.Object(p);
-      const double sigma = prior.Number("sigma");
-      if (!(sigma > 0)) prior.Fail("sigma", "must be positive");
+      const double sigma = prior.Positive("sigma", 100, "m or rad");
       const bool has_mean = prior.Has("mean");
-      const double mean = has_mean ? prior.Number("mean") : 0.0;
+      const double mean = has_mean ? prior.NumberIn("mean", -100, 100, "m or rad") : 0.0;
       prior.Finish();
       const std::vector<Coordinate> matches = Match(priors, p, model, p);
       NoRotations(priors, p, matches);
@@ -157,8 +156,7 @@ Job LoadJob(const std::filesystem::path& file) {
     spec.kind = d.String("kind");
     spec.path = dir / d.String("path");
     spec.name = d.String("name", spec.path.parent_path().filename().string());
-    spec.sigma_m = d.Number("sigma_m", -1);
-    if (d.Has("sigma_m") && !(spec.sigma_m > 0)) d.Fail("sigma_m", "must be positive [m]");
+    spec.sigma_m = d.Positive("sigma_m", -1, 1, "m");
     spec.loss = d.Has("loss") ? ReadLoss(d.Object("loss")) : job.solver.loss;
     d.Finish();
     for (const DatasetSpec& other : job.datasets) {
@@ -169,12 +167,12 @@ Job LoadJob(const std::filesystem::path& file) {
   ReadParameters(top.Object("parameters"), &job);
   if (top.Has("perturbation")) {
     JsonObject p = top.Object("perturbation");
-    job.perturbation.fraction = p.Number("fraction", 0.0);
-    if (job.perturbation.fraction < 0 || job.perturbation.fraction >= 1) {
+    job.perturbation.fraction = p.NumberIn("fraction", 0.0, 0, 1, "");
+    if (job.perturbation.fraction >= 1) {
       p.Fail("fraction", "expected a fraction in [0, 1), e.g. 0.1 for 10 %");
     }
-    job.perturbation.trials = p.Int("trials", 1, 1);
-    job.perturbation.seed = static_cast<uint64_t>(p.Int("seed", 1, 0));
+    job.perturbation.trials = p.Int("trials", 1, 1, 1000);
+    job.perturbation.seed = static_cast<uint64_t>(p.Int("seed", 1, 0, 2147483647));
     p.Finish();
   }
   if (top.Has("analysis")) job.analysis = ReadAnalysis(top.Object("analysis"), job.nominal);

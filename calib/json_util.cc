@@ -1,22 +1,101 @@
 #include "calib/json_util.h"
 
 #include <algorithm>
+#include <cstdio>
 #include <cmath>
 #include <fstream>
+#include <functional>
 #include <sstream>
+
+#include "datasets/io/input_files.h"
 
 namespace calib {
 
-nlohmann::json ReadJsonFile(const std::filesystem::path& file) {
-  std::ifstream in(file);
-  if (!in) throw InputError(file.string() + ": cannot open file");
-  std::stringstream buffer;
-  buffer << in.rdbuf();
-  try {
-    return nlohmann::json::parse(buffer.str());
-  } catch (const nlohmann::json::parse_error& e) {
-    throw InputError(file.string() + ": malformed JSON: " + e.what());
+namespace {
+
+// Tracks where the parser is ("solver.loss.type", "datasets[1]") so that a
+// key given twice, or a number too large, can be named.
+class JsonPathTracker {
+ public:
+  explicit JsonPathTracker(std::string file) : file_(std::move(file)) {}
+
+  bool operator()(int /*depth*/, nlohmann::json::parse_event_t event, nlohmann::json& parsed) {
+    using E = nlohmann::json::parse_event_t;
+    switch (event) {
+      case E::object_start:
+      case E::array_start:
+        frames_.push_back({event == E::array_start, ChildName(), 0, {}, ""});
+        break;
+      case E::key: {
+        Frame& f = frames_.back();
+        f.key = parsed.get<std::string>();
+        if (!f.keys.insert(f.key).second) {
+          throw InputError(file_ + ": " + Path() + ": key given twice in one object (only one value may be given)");
+        }
+        break;
+      }
+      case E::object_end:
+      case E::array_end:
+        frames_.pop_back();
+        Advance();
+        break;
+      case E::value:
+        Advance();
+        break;
+    }
+    return true;
   }
+
+  // The field being read: "solver.max_iterations", "top level".
+  std::string Path() const {
+    std::string p;
+    for (const Frame& f : frames_) {
+      if (!f.name.empty()) p += (p.empty() || f.name[0] == '[' ? "" : ".") + f.name;
+    }
+    if (!frames_.empty() && !frames_.back().array && !frames_.back().key.empty()) {
+      p += (p.empty() ? "" : ".") + frames_.back().key;
+    }
+    return p.empty() ? "top level" : p;
+  }
+
+ private:
+  struct Frame {
+    bool array;
+    std::string name;  // this container's name in its parent
+    int count;         // array: elements read so far
+    std::set<std::string> keys;
+    std::string key;   // object: the key being read
+  };
+  std::string ChildName() const {
+    if (frames_.empty()) return "";
+    const Frame& f = frames_.back();
+    return f.array ? "[" + std::to_string(f.count) + "]" : f.key;
+  }
+  void Advance() {
+    if (!frames_.empty() && frames_.back().array) ++frames_.back().count;
+  }
+  std::string file_;
+  std::vector<Frame> frames_;
+};
+
+}  // namespace
+
+nlohmann::json ParseJsonText(const std::string& text, const std::string& file) {
+  JsonPathTracker tracker(file);
+  try {
+    return nlohmann::json::parse(text, std::ref(tracker));
+  } catch (const nlohmann::json::parse_error& e) {
+    throw InputError(file + ": malformed JSON: " + e.what());
+  } catch (const nlohmann::json::out_of_range& e) {
+    std::string what = e.what();
+    const size_t bracket = what.find("] ");
+    if (bracket != std::string::npos) what = what.substr(bracket + 2);
+    throw InputError(file + ": " + tracker.Path() + ": " + what + " (out of the range of a double)");
+  }
+}
+
+nlohmann::json ReadJsonFile(const std::filesystem::path& file) {
+  return ParseJsonText(ReadInputFile(file), file.string());
 }
 
 std::string Describe(const nlohmann::json& value) {
@@ -63,17 +142,65 @@ double JsonObject::Number(const std::string& key, double fallback) {
   return Has(key) ? Number(key) : fallback;
 }
 
-int JsonObject::Int(const std::string& key, int min_value) {
-  const nlohmann::json& v = Raw(key);
-  if (!v.is_number_integer() || v.get<long long>() < min_value ||
-      v.get<long long>() > 1000000000LL) {
-    Fail(key, "expected an integer >= " + std::to_string(min_value) + ", got " + Describe(v));
-  }
-  return v.get<int>();
+namespace {
+
+std::string Bound(double x, const std::string& unit) {
+  char buf[48];
+  std::snprintf(buf, sizeof buf, "%g", x);
+  return buf + (unit.empty() ? "" : " " + unit);
 }
 
-int JsonObject::Int(const std::string& key, int fallback, int min_value) {
-  return Has(key) ? Int(key, min_value) : fallback;
+}  // namespace
+
+double JsonObject::NumberIn(const std::string& key, double min_value, double max_value, const std::string& unit) {
+  const nlohmann::json& v = Raw(key);
+  const double x = Number(key);
+  if (!(x >= min_value && x <= max_value)) {
+    Fail(key, "expected a number in [" + Bound(min_value, "") + ", " + Bound(max_value, unit) + "], got " + Describe(v));
+  }
+  return x;
+}
+
+double JsonObject::NumberIn(const std::string& key, double fallback, double min_value, double max_value,
+                            const std::string& unit) {
+  return Has(key) ? NumberIn(key, min_value, max_value, unit) : fallback;
+}
+
+double JsonObject::Positive(const std::string& key, double max_value, const std::string& unit) {
+  const nlohmann::json& v = Raw(key);
+  const double x = Number(key);
+  if (!(x > 0 && x <= max_value)) {
+    Fail(key, "expected a positive number up to " + Bound(max_value, unit) + ", got " + Describe(v));
+  }
+  return x;
+}
+
+double JsonObject::Positive(const std::string& key, double fallback, double max_value, const std::string& unit) {
+  return Has(key) ? Positive(key, max_value, unit) : fallback;
+}
+
+int JsonObject::Int(const std::string& key, int min_value, int max_value) {
+  const nlohmann::json& v = Raw(key);
+  bool in_range = false;
+  long long x = 0;
+  if (v.is_number_unsigned()) {
+    const unsigned long long u = v.get<unsigned long long>();
+    in_range = u <= static_cast<unsigned long long>(std::max(max_value, 0));
+    x = in_range ? static_cast<long long>(u) : 0;
+    in_range = in_range && x >= min_value;
+  } else if (v.is_number_integer()) {
+    x = v.get<long long>();
+    in_range = x >= min_value && x <= max_value;
+  }
+  if (!in_range) {
+    Fail(key, "expected an integer in [" + std::to_string(min_value) + ", " + std::to_string(max_value) + "], got " +
+                  Describe(v));
+  }
+  return static_cast<int>(x);
+}
+
+int JsonObject::Int(const std::string& key, int fallback, int min_value, int max_value) {
+  return Has(key) ? Int(key, min_value, max_value) : fallback;
 }
 
 bool JsonObject::Bool(const std::string& key, bool fallback) {

@@ -11,16 +11,16 @@
 
 #include <nlohmann/json.hpp>
 
+#include "models/base/errors.h"
+
 namespace calib {
 
-// Bad user input: caught in main, printed, non-zero exit.
-class InputError : public std::runtime_error {
- public:
-  using std::runtime_error::runtime_error;
-};
-
-// Parses a file; syntax errors carry the file name and line/column.
+// Parses a file (a regular file of bounded size, see datasets/io/input_files.h);
+// syntax errors carry the file name and line/column, a key given twice in one
+// object and a number out of the double range name the file and the field.
 nlohmann::json ReadJsonFile(const std::filesystem::path& file);
+// The same for text already read; `file` names it in errors.
+nlohmann::json ParseJsonText(const std::string& text, const std::string& file);
 
 // A view of one JSON object that records which keys were read.
 class JsonObject {
@@ -31,8 +31,16 @@ class JsonObject {
   const nlohmann::json& Raw(const std::string& key);  // required key
   double Number(const std::string& key);
   double Number(const std::string& key, double fallback);
-  int Int(const std::string& key, int fallback, int min_value);
-  int Int(const std::string& key, int min_value);
+  // A finite number in [min_value, max_value]; `unit` ("m", "rad") goes into errors.
+  double NumberIn(const std::string& key, double min_value, double max_value, const std::string& unit);
+  double NumberIn(const std::string& key, double fallback, double min_value, double max_value,
+                  const std::string& unit);
+  // A finite number in (0, max_value].
+  double Positive(const std::string& key, double max_value, const std::string& unit);
+  double Positive(const std::string& key, double fallback, double max_value, const std::string& unit);
+  // An integer in [min_value, max_value] (no overflow, no fraction).
+  int Int(const std::string& key, int fallback, int min_value, int max_value);
+  int Int(const std::string& key, int min_value, int max_value);
   bool Bool(const std::string& key, bool fallback);
   std::string String(const std::string& key);
   std::string String(const std::string& key, const std::string& fallback);

@@ -119,10 +119,10 @@ KnnMap KnnMap::FromJson(const nlohmann::json& json, const std::string& file) {
   JsonObject top(json, file, "");
   if (top.String("kind") != "knn_map") top.Fail("kind", "expected \"knn_map\"");
   KnnMapOptions o;
-  o.k = top.Int("k", 1);
+  o.k = top.Int("k", 1, 1000);
   o.weighting = top.Choice("weighting", o.weighting, {"inverse_distance", "uniform"});
-  o.orientation_window_rad = top.Number("orientation_window_rad", o.orientation_window_rad);
-  o.epsilon_m = top.Number("epsilon_m", o.epsilon_m);
+  o.orientation_window_rad = top.Positive("orientation_window_rad", o.orientation_window_rad, M_PI, "rad");
+  o.epsilon_m = top.Positive("epsilon_m", o.epsilon_m, 1, "m");
   std::string error;
   if (!o.IsValid(&error)) top.Fail("k", error);
   std::vector<MapSample> samples;

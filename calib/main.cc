@@ -1,5 +1,11 @@
 // The `calib` command line: run calibration jobs, simulate datasets, print the
 // seed's tables. Flags live here only; the library never reads FLAGS_.
+// Exit codes: 0 success, 1 a run that did not converge or failed, 2 bad input
+// or a refused output place, 128 + n a signal (130 SIGINT, 143 SIGTERM, 129 SIGHUP).
+#include <signal.h>
+#include <unistd.h>
+
+#include <cmath>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
@@ -21,9 +27,12 @@
 #include "calib/seed_tables.h"
 #include "calib/solve.h"
 #include "datasets/hand_eye_simulator.h"
+#include "datasets/io/input_files.h"
+#include "datasets/io/output_folder.h"
 #include "datasets/self_touch_simulator.h"
+#include "models/base/interrupt.h"
 
-DEFINE_string(out, "", "Output folder; written complete or not at all (replaces an older one).");
+DEFINE_string(out, "", "Output folder: a new or empty folder, or an earlier output of calib (replaced only once the new one is complete).");
 DEFINE_bool(quiet, false, "No progress on stderr.");
 DEFINE_string(python, "", "Python interpreter for the report plots (needs matplotlib); empty: /usr/bin/python3, then python3.");
 // simulate
@@ -45,6 +54,7 @@ DEFINE_string(touching_frame, "r_index_tip", "Frame that touches (fingertip).");
 DEFINE_string(points, "", "CSV of points to correct (see calib correct --help).");
 DEFINE_string(map, "", "kNN map written by a seed-002 run (knn_map.json or hybrid_map.json).");
 DEFINE_string(camera_frame, "camera", "Frame the camera measurements are in.");
+DEFINE_bool(overwrite, false, "correct: replace an existing --out file (never one of the inputs).");
 // select-poses
 DEFINE_int32(count, 30, "Number of samples to choose.");
 DEFINE_string(criterion, "O1", "Observability index to maximise: O1 (D-optimal), O3 (E-optimal), O4 (noise amplification).");
@@ -69,12 +79,29 @@ void PrintFlags(const std::vector<const char*>& flags) {
 
 void Progress(int done, int wanted) { std::fprintf(stderr, "  %d/%d self-touches\n", done, wanted); }
 
+void PrintNotes(const std::vector<std::string>& notes) {
+  for (const std::string& n : notes) std::fprintf(stderr, "note: %s\n", n.c_str());
+}
+
+// Whether a flag was given on the command line (rather than left at its default).
+bool Given(const char* flag) { return !gflags::GetCommandLineFlagInfoOrDie(flag).is_default; }
+
+// Range check of a numeric flag: finite and in [lo, hi].
+void RequireRange(const char* flag, double value, double lo, double hi, const char* unit) {
+  if (!(std::isfinite(value) && value >= lo && value <= hi)) {
+    char msg[200];
+    std::snprintf(msg, sizeof msg, "--%s: expected a number in [%g, %g] %s, got %g", flag, lo, hi, unit, value);
+    throw calib::InputError(msg);
+  }
+}
+
 int RunJob(const std::vector<std::string>& args) {
   if (args.size() != 1 || FLAGS_out.empty()) {
     std::fprintf(stderr, "usage: calib run JOB.json --out DIR [--quiet]\n");
     return 2;
   }
   const calib::Job job = calib::LoadJob(args[0]);
+  calib::OutputFolder out(FLAGS_out, "run");  // refused now, not after the solve
   if (!FLAGS_quiet) {
     std::fprintf(stderr, "job '%s': robot %s, %d free parameters, %d start(s)\n", job.name.c_str(),
                  job.nominal.name.c_str(), job.parameters.NumFree(), job.perturbation.trials);
@@ -101,7 +128,10 @@ int RunJob(const std::vector<std::string>& args) {
                 "parametric %.4f m, hybrid %.4f m\n",
                 options.protocol.c_str(), e.tests, e.failures, e.uncalibrated_m, e.knn_m, e.parametric_m, e.hybrid_m);
   }
-  calib::WriteRunOutputs(calibration, analyzed, FLAGS_out, FLAGS_python, extra, files);
+  out.Write([&](const std::filesystem::path& dir) {
+    calib::WriteRunOutputs(calibration, analyzed, dir, FLAGS_python, extra, files);
+  });
+  PrintNotes(out.notes());
   const calib::TrialResult& best = result.trials[result.best];
   std::printf("%s: mean error %.5f m -> %.5f m over %d samples", job.name.c_str(), best.before.all.mean_m,
               best.after.all.mean_m, best.after.all.count);
@@ -123,10 +153,18 @@ int Analyze(const std::vector<std::string>& args) {
     return 2;
   }
   const calib::Job job = calib::LoadJob(args[0]);
+  calib::OutputFolder out(FLAGS_out, "analyze");
   const calib::Calibration calibration(job, !FLAGS_quiet);
   const calib::Analysis analysis = calib::AnalyzeAt(calibration, job.nominal, job.parameters);
-  calib::WriteAnalysisOutputs(calibration, analysis, FLAGS_out, FLAGS_python);
+  out.Write([&](const std::filesystem::path& dir) {
+    calib::WriteAnalysisOutputs(calibration, analysis, dir, FLAGS_python);
+  });
+  PrintNotes(out.notes());
   const calib::Identifiability& id = analysis.identifiability;
+  if (id.num_residuals < static_cast<int>(id.columns.size())) {
+    std::printf("%s: only %d residuals for %zu free parameters: at most %d combinations can be identified\n",
+                job.name.c_str(), id.num_residuals, id.columns.size(), id.num_residuals);
+  }
   std::printf("%s: %zu free parameters, rank %d; %zu not identifiable, %zu weakly identifiable; O1 %.4g (identifiable set)\n",
               job.name.c_str(), id.columns.size(), id.rank, id.unidentifiable.size(), id.weakly_identifiable.size(),
               id.observability_base.O1);
@@ -139,7 +177,10 @@ int Analyze(const std::vector<std::string>& args) {
 int SimulateHandEye() {
   const bool default_robot = gflags::GetCommandLineFlagInfoOrDie("robot").is_default;
   const std::string robot = default_robot ? "models/robots/arms_robot.json" : FLAGS_robot;
+  RequireRange("compliance_factor", FLAGS_compliance_factor, 0, 100, "");
+  RequireRange("stretch_factor", FLAGS_stretch_factor, 0, 100, "");
   const calib::RobotModel nominal = calib::LoadRobotModel(robot);
+  calib::OutputFolder out(FLAGS_out, "simulate");
   calib::HandEyeScenario sc;
   sc.seed = FLAGS_seed;
   sc.compliance_factor = FLAGS_compliance_factor;
@@ -151,9 +192,10 @@ int SimulateHandEye() {
     std::fprintf(stderr, "error: no placement reachable and visible in %d attempts; nothing written\n", attempts);
     return 1;
   }
-  calib::WriteFolderAtomically(FLAGS_out, [&](const std::filesystem::path& dir) {
-    calib::WriteHandEyeDataset(dir, std::filesystem::absolute(FLAGS_out), robot, system, placements, attempts);
+  out.Write([&](const std::filesystem::path& dir) {
+    calib::WriteHandEyeDataset(dir, out.path(), robot, system, placements, attempts);
   });
+  PrintNotes(out.notes());
   int top = 0;
   for (const auto& p : placements) top += p.sample.grasp == "top";
   std::printf("%zu cube placements of %d grid positions x orientations (%d top-down, %zu side); wrote %s\n",
@@ -166,11 +208,33 @@ int Simulate(const std::vector<std::string>& args) {
     std::fprintf(stderr, "usage: calib simulate --out DIR [--robot FILE] [options]\n");
     return 2;
   }
-  if (FLAGS_scenario == "hand_eye") return SimulateHandEye();
-  if (FLAGS_scenario != "self_touch") {
+  // Flags of the other scenario are refused rather than silently ignored.
+  const std::map<std::string, std::vector<const char*>> own = {
+      {"self_touch", {"samples", "held_out", "length_perturbation_m", "angle_perturbation_deg", "encoder_sigma_deg",
+                      "activation_radius_m", "contact_offset_m", "touched_link", "touching_frame"}},
+      {"hand_eye", {"compliance_factor", "stretch_factor"}}};
+  if (own.count(FLAGS_scenario) == 0) {
     throw calib::InputError("--scenario: unknown scenario '" + FLAGS_scenario + "' (known: self_touch, hand_eye)");
   }
+  for (const auto& [scenario, flags] : own) {
+    if (scenario == FLAGS_scenario) continue;
+    for (const char* f : flags) {
+      if (Given(f)) {
+        throw calib::InputError(std::string("--") + f + " applies to --scenario " + scenario + ", not to " +
+                                FLAGS_scenario + " (see calib simulate --help)");
+      }
+    }
+  }
+  if (FLAGS_scenario == "hand_eye") return SimulateHandEye();
+  RequireRange("samples", FLAGS_samples, 1, calib::SelfTouchOptions::kMaxSamples, "");
+  RequireRange("held_out", FLAGS_held_out, 0, calib::SelfTouchOptions::kMaxSamples, "");
+  RequireRange("length_perturbation_m", FLAGS_length_perturbation_m, 0, 0.1, "m");
+  RequireRange("angle_perturbation_deg", FLAGS_angle_perturbation_deg, 0, 28, "deg");
+  RequireRange("encoder_sigma_deg", FLAGS_encoder_sigma_deg, 0, 5, "deg");
+  RequireRange("activation_radius_m", FLAGS_activation_radius_m, 1e-6, 0.1, "m");
+  RequireRange("contact_offset_m", FLAGS_contact_offset_m, 0, 0.1, "m");
   const calib::RobotModel nominal = calib::LoadRobotModel(FLAGS_robot);
+  calib::OutputFolder out(FLAGS_out, "simulate");
   calib::SelfTouchOptions o;
   o.num_samples = FLAGS_samples;
   o.num_held_out = FLAGS_held_out;
@@ -193,9 +257,10 @@ int Simulate(const std::vector<std::string>& args) {
                  sim.successes, o.num_samples + o.num_held_out, sim.attempts);
     return 1;
   }
-  calib::WriteFolderAtomically(FLAGS_out, [&](const std::filesystem::path& dir) {
-    calib::WriteSelfTouchDataset(dir, std::filesystem::absolute(FLAGS_out), FLAGS_robot, nominal, o, sim);
+  out.Write([&](const std::filesystem::path& dir) {
+    calib::WriteSelfTouchDataset(dir, out.path(), FLAGS_robot, nominal, o, sim);
   });
+  PrintNotes(out.notes());
   std::printf("%d self-touches in %d attempts (success rate %.1f %%); position sigma %.4f m; wrote %s\n",
               sim.successes, sim.attempts, 100 * rate, sim.position_sigma_m, FLAGS_out.c_str());
   return 0;
@@ -206,7 +271,9 @@ int SelectPosesCommand(const std::vector<std::string>& args) {
     std::fprintf(stderr, "usage: calib select-poses JOB.json --count N --criterion O1|O3|O4 --out DIR\n");
     return 2;
   }
+  RequireRange("count", FLAGS_count, 1, 1000000, "");
   const calib::Job job = calib::LoadJob(args[0]);
+  calib::OutputFolder out(FLAGS_out, "select-poses");
   const calib::Calibration calibration(job, !FLAGS_quiet);
   calib::PoseSelectionOptions o;
   o.count = FLAGS_count;
@@ -226,7 +293,7 @@ int SelectPosesCommand(const std::vector<std::string>& args) {
                 "in %d passes %.5g",
                 o.criterion.c_str(), o.count, blocks.size(), sel.index_all, o.count, o.random_subsets,
                 sel.index_random, sel.index_greedy, sel.exchanges, sel.passes, sel.index_after);
-  calib::WriteFolderAtomically(FLAGS_out, [&](const std::filesystem::path& dir) {
+  out.Write([&](const std::filesystem::path& dir) {
     const std::string description = std::string("Selected by calib select-poses from ") + args[0] + ": " + summary;
     calibration.builders()[0]->WriteSubset(job.nominal, sel.indices, dir, description);
     const nlohmann::json report = {{"job", args[0]},
@@ -244,15 +311,19 @@ int SelectPosesCommand(const std::vector<std::string>& args) {
                                    {"passes", sel.passes}};
     calib::WriteTextFile(dir / "selection.json", report.dump(1) + "\n");
   });
+  PrintNotes(out.notes());
   std::printf("%s\nwrote %s/{dataset.json,samples.csv,selection.json}\n", summary, FLAGS_out.c_str());
   return 0;
 }
 
 int Correct(const std::vector<std::string>& args) {
   if (!args.empty() || FLAGS_out.empty() || FLAGS_points.empty()) {
-    std::fprintf(stderr, "usage: calib correct --points FILE.csv --out OUT.csv [--map MAP.json] [--robot ROBOT.json]\n");
+    std::fprintf(stderr,
+                 "usage: calib correct --points FILE.csv --out OUT.csv [--map MAP.json] [--robot ROBOT.json] "
+                 "[--overwrite]\n");
     return 2;
   }
+  calib::CheckInputFile(FLAGS_points);
   calib::CorrectionInputs in;
   in.camera_frame = FLAGS_camera_frame;
   if (!FLAGS_map.empty()) {
@@ -261,7 +332,10 @@ int Correct(const std::vector<std::string>& args) {
   if (!gflags::GetCommandLineFlagInfoOrDie("robot").is_default) {
     in.robot = std::make_unique<calib::RobotModel>(calib::LoadRobotModel(FLAGS_robot));
   }
-  const int n = calib::CorrectPoints(in, FLAGS_points, FLAGS_out);
+  calib::OutputFile out(FLAGS_out, FLAGS_overwrite);
+  int n = 0;
+  out.Write([&](const std::filesystem::path& file) { n = calib::CorrectPoints(in, FLAGS_points, file); });
+  PrintNotes(out.notes());
   std::printf("corrected %d points (%s); wrote %s\n", n,
               in.map && in.robot ? "calibrated model, then kNN map" : in.map ? "kNN map" : "calibrated model",
               FLAGS_out.c_str());
@@ -302,14 +376,15 @@ const std::map<std::string, Command>& Commands() {
                      "activation_radius_m", "contact_offset_m", "touched_link", "touching_frame",
                      "compliance_factor", "stretch_factor"},
                     Simulate}},
-      {"correct", {"calib correct --points FILE.csv --out OUT.csv [--map MAP.json] [--robot ROBOT.json]",
+      {"correct", {"calib correct --points FILE.csv --out OUT.csv [--map MAP.json] [--robot ROBOT.json] [--overwrite]",
                    "Apply a seed-002 calibration to new sensed points (objects, obstacles): --map applies a kNN "
                    "map (knn_map.json of a run) to positions x, y, z sensed with the nominal model; --robot "
                    "(a calibrated robot.json) turns raw measurements (neck angles, camera_x, camera_y, "
                    "camera_z) into root-frame positions; both give the hybrid (use hybrid_map.json). Columns "
                    "grasp (top | side) and yaw_rad give the wrist orientation. Writes the input columns plus "
-                   "corrected_x, corrected_y, corrected_z.",
-                   {"out", "points", "map", "robot", "camera_frame"}, Correct}},
+                   "corrected_x, corrected_y, corrected_z. An existing OUT.csv is replaced only with --overwrite, "
+                   "and never when it is one of the inputs.",
+                   {"out", "points", "map", "robot", "camera_frame", "overwrite"}, Correct}},
       {"select-poses", {"calib select-poses JOB.json --count N --criterion O1|O3|O4 --out DIR",
                         "Choose N of the job's dataset samples that maximise an observability index of the "
                         "identifiable parameters (greedy addition, then exchange; determinant-lemma and "
@@ -328,8 +403,108 @@ const std::map<std::string, Command>& Commands() {
 
 void PrintUsage() {
   std::printf("calib: kinematic calibration engine (Ceres)\n\nusage: calib <command> [args] [flags]\n\n");
-  for (const auto& [name, c] : Commands()) std::printf("  %-10s %s\n", name.c_str(), c.usage);
-  std::printf("\n`calib <command> --help` documents the command and its flags.\n");
+  for (const auto& [name, c] : Commands()) std::printf("  %-12s %s\n", name.c_str(), c.usage);
+  std::printf("\n`calib <command> --help` documents the command and its flags.\n"
+              "Exit codes: 0 success, 1 a run that did not converge or failed, 2 bad input or a refused output "
+              "place, 128+n a signal (130 SIGINT, 143 SIGTERM, 129 SIGHUP).\n");
+}
+
+// First SIGINT/SIGTERM/SIGHUP: ask the work to stop (it unwinds, removes its
+// temporaries and keeps older outputs). A second one ends the process at once,
+// unless an output is being swapped into place; the next run into the same
+// place removes what is left.
+extern "C" void OnStopSignal(int signal) {
+  if (calib::PendingSignal() != 0 && !calib::CommitInProgress()) {
+    static const char kMessage[] = "\ncalib: second signal: stopping now\n";
+    (void)!write(STDERR_FILENO, kMessage, sizeof kMessage - 1);
+    _exit(128 + signal);
+  }
+  calib::RequestStop(signal);
+}
+
+void InstallStopHandlers() {
+  struct sigaction sa {};
+  sa.sa_handler = OnStopSignal;
+  sigemptyset(&sa.sa_mask);
+  sa.sa_flags = 0;  // no SA_RESTART: blocking calls return with EINTR
+  for (int s : {SIGINT, SIGTERM, SIGHUP}) sigaction(s, &sa, nullptr);
+}
+
+// Sets the command's flags from argv[2..] and returns the positional
+// arguments. Unlike gflags' parser, a bad value or an unknown flag is an
+// input error (exit 2) rather than an exit(1) from inside the library.
+std::vector<std::string> ParseFlags(const std::string& name, const Command& command, int argc, char** argv) {
+  std::vector<std::string> args;
+  for (int i = 2; i < argc; ++i) {
+    const std::string arg = argv[i];
+    if (arg.rfind("--", 0) != 0 || arg == "--") {
+      args.push_back(arg);
+      continue;
+    }
+    std::string flag = arg.substr(2), value;
+    const size_t eq = flag.find('=');
+    const bool has_value = eq != std::string::npos;
+    if (has_value) {
+      value = flag.substr(eq + 1);
+      flag = flag.substr(0, eq);
+    }
+    bool negated = false;
+    auto known = [&](const std::string& f) {
+      for (const char* c : command.flags) {
+        if (f == c) return true;
+      }
+      return false;
+    };
+    if (!known(flag) && flag.rfind("no", 0) == 0 && known(flag.substr(2))) {
+      flag = flag.substr(2);
+      negated = true;
+    }
+    if (!known(flag)) {
+      throw calib::InputError("calib " + name + ": unknown flag --" + flag + " (see calib " + name + " --help)");
+    }
+    const bool is_bool = gflags::GetCommandLineFlagInfoOrDie(flag.c_str()).type == "bool";
+    if (negated) {
+      if (!is_bool || has_value) throw calib::InputError("--no" + flag + ": only boolean flags can be negated");
+      value = "false";
+    } else if (!has_value) {
+      if (is_bool) {
+        value = "true";
+      } else if (i + 1 < argc) {
+        value = argv[++i];
+      } else {
+        throw calib::InputError("--" + flag + ": missing value");
+      }
+    }
+    if (gflags::SetCommandLineOption(flag.c_str(), value.c_str()).empty()) {
+      throw calib::InputError("--" + flag + ": invalid value '" + value + "' (expected " +
+                              gflags::GetCommandLineFlagInfoOrDie(flag.c_str()).type + ")");
+    }
+  }
+  return args;
+}
+
+int RunCommand(const std::string& name, const Command& command, int argc, char** argv) {
+  try {
+    const std::vector<std::string> args = ParseFlags(name, command, argc, argv);
+    const int code = command.run(args);
+    if (code == 0 && calib::PendingSignal() != 0) {
+      // The signal came while the finished output was swapped into place.
+      std::fprintf(stderr, "calib %s: %s arrived after the output was complete; it holds the new results\n",
+                   name.c_str(), calib::SignalName(calib::PendingSignal()).c_str());
+      return 128 + calib::PendingSignal();
+    }
+    return code;
+  } catch (const calib::Interrupted& e) {
+    std::fprintf(stderr, "calib %s: %s; nothing was written and any earlier output is unchanged\n", name.c_str(),
+                 e.what());
+    return 128 + e.signal();
+  } catch (const calib::InputError& e) {
+    std::fprintf(stderr, "error: %s\n", e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "error: %s\n", e.what());
+    return 1;
+  }
 }
 
 }  // namespace
@@ -337,6 +512,7 @@ void PrintUsage() {
 int main(int argc, char** argv) {
   google::InitGoogleLogging(argv[0]);
   FLAGS_logtostderr = true;
+  InstallStopHandlers();
   if (argc < 2 || !std::strcmp(argv[1], "--help") || !std::strcmp(argv[1], "-h") ||
       !std::strcmp(argv[1], "help")) {
     PrintUsage();
@@ -357,30 +533,5 @@ int main(int argc, char** argv) {
       return 0;
     }
   }
-  // Flags of other commands are rejected rather than silently ignored.
-  for (int i = 2; i < argc; ++i) {
-    if (std::strncmp(argv[i], "--", 2) != 0) continue;
-    std::string flag = argv[i] + 2;
-    flag = flag.substr(0, flag.find('='));
-    bool known = false;
-    for (const char* f : command.flags) known |= flag == f || flag == std::string("no") + f;
-    if (!known) {
-      std::fprintf(stderr, "calib %s: unknown flag --%s (see calib %s --help)\n", name.c_str(), flag.c_str(),
-                   name.c_str());
-      return 2;
-    }
-  }
-  int sub_argc = argc - 1;
-  char** sub_argv = argv + 1;
-  gflags::ParseCommandLineFlags(&sub_argc, &sub_argv, true);
-  std::vector<std::string> args(sub_argv + 1, sub_argv + sub_argc);
-  try {
-    return command.run(args);
-  } catch (const calib::InputError& e) {
-    std::fprintf(stderr, "error: %s\n", e.what());
-    return 1;
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "error: %s\n", e.what());
-    return 1;
-  }
+  return RunCommand(name, command, argc, argv);
 }

@@ -1,3 +1,4 @@
+#include "models/base/interrupt.h"
 #include "calib/monte_carlo.h"
 
 #include <cmath>
@@ -69,6 +70,7 @@ MonteCarloResult RunMonteCarlo(const Job& job, const MonteCarloOptions& options,
   double nees_sum = 0, cost_sum = 0;
   ceres::Solver::Options solver = ToCeresOptions(job.solver);
   for (int k = 0; k < options.draws; ++k) {
+    ThrowIfInterrupted("the Monte Carlo study");
     std::vector<PointSample> noisy = poses;
     for (size_t i = 0; i < noisy.size(); ++i) {
       const Eigen::MatrixXd s = builder->ResidualToMetres(static_cast<int>(i));

@@ -408,63 +408,41 @@ Report AnalysisReport(const Calibration& cal, const Analysis& analysis, const Re
   return r;
 }
 
-void WriteFolderAtomically(const std::filesystem::path& out_dir,
-                           const std::function<void(const std::filesystem::path&)>& write) {
-  namespace fs = std::filesystem;
-  const fs::path parent = out_dir.has_parent_path() ? out_dir.parent_path() : fs::path(".");
-  fs::create_directories(parent);
-  const fs::path tmp = parent / (out_dir.filename().string() + ".partial-" + std::to_string(getpid()));
-  fs::remove_all(tmp);
-  fs::create_directory(tmp);
-  try {
-    write(tmp);
-    fs::remove_all(out_dir);
-    fs::rename(tmp, out_dir);
-  } catch (...) {
-    fs::remove_all(tmp);
-    throw;
-  }
-}
-
-void WriteRunOutputs(const Calibration& cal, const AnalyzedRun& run, const std::filesystem::path& out_dir,
+void WriteRunOutputs(const Calibration& cal, const AnalyzedRun& run, const std::filesystem::path& dir,
                      const std::string& python, const nlohmann::json& extra,
                      const std::vector<std::pair<std::string, nlohmann::json>>& files) {
-  WriteFolderAtomically(out_dir, [&](const std::filesystem::path& dir) {
-    nlohmann::json result = ResultJson(cal, run);
-    result.update(extra);
-    WriteTextFile(dir / "result.json", result.dump(1) + "\n");
-    for (const auto& [name, json] : files) WriteTextFile(dir / name, json.dump(1) + "\n");
-    WriteTextFile(dir / "identifiability.json",
-                  IdentifiabilityJson(run.at_solution.identifiability, run.at_solution.covariance, run.auto_fixed)
-                          .dump(1) + "\n");
-    const TrialResult& best = run.run.trials[run.run.best];
-    RobotModel calibrated = cal.WithValues(best.final);
-    calibrated.description = "Calibrated by job '" + cal.job().name + "' from " + cal.job().nominal.name +
-                             ". " + cal.job().nominal.description;
-    SaveRobotModel(calibrated, dir / "robot.json");
-    const nlohmann::json errors = {
-        {{"label", "before"}, {"values", Millimetres(AllSampleErrors(cal, cal.WithValues(best.initial)))}},
-        {{"label", "after"}, {"values", Millimetres(AllSampleErrors(cal, calibrated))}}};
-    const ReportPlots plots =
-        DrawReportPlots(PlotData(run.at_solution.identifiability, run.at_solution.covariance, errors), dir, python);
-    const Report report = RunReport(cal, run, plots);
-    WriteTextFile(dir / "report.md", report.Markdown());
-    WriteTextFile(dir / "report.html", report.Html(dir));
-  });
+  nlohmann::json result = ResultJson(cal, run);
+  result.update(extra);
+  WriteTextFile(dir / "result.json", result.dump(1) + "\n");
+  for (const auto& [name, json] : files) WriteTextFile(dir / name, json.dump(1) + "\n");
+  WriteTextFile(dir / "identifiability.json",
+                IdentifiabilityJson(run.at_solution.identifiability, run.at_solution.covariance, run.auto_fixed)
+                        .dump(1) + "\n");
+  const TrialResult& best = run.run.trials[run.run.best];
+  RobotModel calibrated = cal.WithValues(best.final);
+  calibrated.description = "Calibrated by job '" + cal.job().name + "' from " + cal.job().nominal.name +
+                           ". " + cal.job().nominal.description;
+  SaveRobotModel(calibrated, dir / "robot.json");
+  const nlohmann::json errors = {
+      {{"label", "before"}, {"values", Millimetres(AllSampleErrors(cal, cal.WithValues(best.initial)))}},
+      {{"label", "after"}, {"values", Millimetres(AllSampleErrors(cal, calibrated))}}};
+  const ReportPlots plots =
+      DrawReportPlots(PlotData(run.at_solution.identifiability, run.at_solution.covariance, errors), dir, python);
+  const Report report = RunReport(cal, run, plots);
+  WriteTextFile(dir / "report.md", report.Markdown());
+  WriteTextFile(dir / "report.html", report.Html(dir));
 }
 
-void WriteAnalysisOutputs(const Calibration& cal, const Analysis& analysis, const std::filesystem::path& out_dir,
+void WriteAnalysisOutputs(const Calibration& cal, const Analysis& analysis, const std::filesystem::path& dir,
                           const std::string& python) {
-  WriteFolderAtomically(out_dir, [&](const std::filesystem::path& dir) {
-    WriteTextFile(dir / "identifiability.json",
-                  IdentifiabilityJson(analysis.identifiability, analysis.covariance, {}).dump(1) + "\n");
-    const nlohmann::json errors = {
-        {{"label", "at the initial values"}, {"values", Millimetres(AllSampleErrors(cal, cal.job().nominal))}}};
-    const ReportPlots plots = DrawReportPlots(PlotData(analysis.identifiability, analysis.covariance, errors), dir, python);
-    const Report report = AnalysisReport(cal, analysis, plots);
-    WriteTextFile(dir / "report.md", report.Markdown());
-    WriteTextFile(dir / "report.html", report.Html(dir));
-  });
+  WriteTextFile(dir / "identifiability.json",
+                IdentifiabilityJson(analysis.identifiability, analysis.covariance, {}).dump(1) + "\n");
+  const nlohmann::json errors = {
+      {{"label", "at the initial values"}, {"values", Millimetres(AllSampleErrors(cal, cal.job().nominal))}}};
+  const ReportPlots plots = DrawReportPlots(PlotData(analysis.identifiability, analysis.covariance, errors), dir, python);
+  const Report report = AnalysisReport(cal, analysis, plots);
+  WriteTextFile(dir / "report.md", report.Markdown());
+  WriteTextFile(dir / "report.html", report.Html(dir));
 }
 
 }  // namespace calib

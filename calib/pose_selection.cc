@@ -1,3 +1,4 @@
+#include "models/base/interrupt.h"
 #include "calib/pose_selection.h"
 
 #include <algorithm>
@@ -91,6 +92,7 @@ void Exchange(const std::vector<Eigen::MatrixXd>& blocks, const PoseSelectionOpt
   const int n = static_cast<int>(blocks[0].cols());
   const int N = static_cast<int>(chosen->size());
   for (int pass = 0; pass < o.max_exchange_passes; ++pass) {
+    ThrowIfInterrupted("selecting poses");
     ++out->passes;
     bool improved = false;
     for (int slot = 0; slot < N; ++slot) {

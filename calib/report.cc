@@ -1,12 +1,19 @@
 #include "calib/report.h"
 
+#include <fcntl.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
 #include <unistd.h>
 
+#include <cerrno>
 #include <cstdlib>
+#include <cstring>
 #include <fstream>
 #include <sstream>
 
 #include "calib/json_util.h"
+#include "models/base/interrupt.h"
 #include "calib/report_plots_script.h"
 
 namespace calib {
@@ -31,12 +38,6 @@ std::string ReadFile(const std::filesystem::path& file) {
   std::stringstream ss;
   ss << in.rdbuf();
   return ss.str();
-}
-
-std::string Quote(const std::string& s) {
-  std::string out = "'";
-  for (char c : s) out += c == '\'' ? std::string("'\\''") : std::string(1, c);
-  return out + "'";
 }
 
 constexpr const char* kStyle =
@@ -189,31 +190,76 @@ std::string Base64(const std::string& bytes) {
   return out;
 }
 
+namespace {
+
+// Runs `argv` (argv[0] searched on PATH when it has no '/'), stdout to
+// /dev/null and stderr into `stderr_file`, and waits. A pending stop signal
+// terminates the child and throws Interrupted. Returns "" on exit 0, else why not.
+std::string RunProgram(const std::vector<std::string>& argv, const std::filesystem::path& stderr_file) {
+  posix_spawn_file_actions_t actions;
+  posix_spawn_file_actions_init(&actions);
+  posix_spawn_file_actions_addopen(&actions, STDOUT_FILENO, "/dev/null", O_WRONLY, 0);
+  posix_spawn_file_actions_addopen(&actions, STDERR_FILENO, stderr_file.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  std::vector<char*> args;
+  for (const std::string& a : argv) args.push_back(const_cast<char*>(a.c_str()));
+  args.push_back(nullptr);
+  pid_t child = -1;
+  const int spawn_error = posix_spawnp(&child, args[0], &actions, nullptr, args.data(), environ);
+  posix_spawn_file_actions_destroy(&actions);
+  if (spawn_error != 0) return argv[0] + " could not be started (" + std::strerror(spawn_error) + ")";
+  int status = 0;
+  while (true) {
+    const pid_t r = waitpid(child, &status, WNOHANG);
+    if (r == child) break;
+    if (r < 0 && errno != EINTR) return std::string("waiting for ") + argv[0] + " failed: " + std::strerror(errno);
+    if (PendingSignal() != 0) {
+      kill(child, SIGTERM);
+      while (waitpid(child, &status, 0) < 0 && errno == EINTR) {
+      }
+      ThrowIfInterrupted("drawing the plots");
+    }
+    usleep(5000);
+  }
+  ThrowIfInterrupted("drawing the plots");  // e.g. Ctrl-C reached the child too
+  if (WIFSIGNALED(status)) return argv[0] + " was killed by signal " + std::to_string(WTERMSIG(status));
+  if (WEXITSTATUS(status) == 0) return "";
+  if (WEXITSTATUS(status) == 3) return argv[0] + " has no matplotlib (Debian package python3-matplotlib)";
+  std::string err = ReadFile(stderr_file);
+  if (err.size() > 300) err = "..." + err.substr(err.size() - 300);
+  return "the plotting script failed under " + argv[0] + " (exit " + std::to_string(WEXITSTATUS(status)) + ")" +
+         (err.empty() ? std::string(" with no message") : ": " + err);
+}
+
+}  // namespace
+
 ReportPlots DrawReportPlots(const nlohmann::json& data, const std::filesystem::path& dir, const std::string& python) {
   namespace fs = std::filesystem;
   ReportPlots plots;
   const fs::path plot_dir = dir / "plots";
   fs::create_directories(plot_dir);
-  const fs::path work = fs::temp_directory_path() / ("calib_plots_" + std::to_string(getpid()));
+  // The script's inputs live inside the output being written (ours), not in /tmp.
+  const fs::path work = dir / ".plot-work";
   fs::create_directories(work);
   WriteTextFile(work / "report_plots.py", kReportPlotsScript);
   WriteTextFile(work / "data.json", data.dump());
   // Debian's matplotlib belongs to /usr/bin/python3; another python3 on PATH may lack it.
-  int status = -1;
   const std::vector<std::string> interpreters =
       python.empty() ? std::vector<std::string>{"/usr/bin/python3", "python3"} : std::vector<std::string>{python};
+  std::string failures;
+  bool drawn = false;
   for (const std::string& interpreter : interpreters) {
-    const std::string cmd = Quote(interpreter) + " " + Quote((work / "report_plots.py").string()) + " " +
-                            Quote((work / "data.json").string()) + " " + Quote(plot_dir.string()) + " 2> " +
-                            Quote((work / "stderr.txt").string());
-    status = std::system(cmd.c_str());
-    if (status == 0) break;
+    TestHoldPoint("plots");
+    const std::string why = RunProgram(
+        {interpreter, (work / "report_plots.py").string(), (work / "data.json").string(), plot_dir.string()},
+        work / "stderr.txt");
+    if (why.empty()) {
+      drawn = true;
+      break;
+    }
+    failures += (failures.empty() ? "" : "; ") + why;
   }
-  if (status != 0) {
-    const std::string err = ReadFile(work / "stderr.txt");
-    plots.note = WEXITSTATUS(status) == 3 || WEXITSTATUS(status) == 127 || WEXITSTATUS(status) == 126
-                     ? "No plots: python3 with matplotlib (Debian package python3-matplotlib) is not installed."
-                     : "No plots: the plotting script failed: " + err.substr(0, 300);
+  if (!drawn) {
+    plots.note = "No plots: " + failures + ".";
     fs::remove_all(plot_dir);
   } else {
     for (const char* name : {"errors.png", "singular_values.png", "correlation.png"}) {

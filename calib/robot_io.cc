@@ -56,8 +56,8 @@ Joint ReadJoint(JsonObject obj) {
   Joint j;
   j.name = obj.String("name");
   j.variable = obj.String("variable", j.name);
-  j.dh[kDhA] = obj.Number("a");
-  j.dh[kDhD] = obj.Number("d");
+  j.dh[kDhA] = obj.NumberIn("a", -100, 100, "m");
+  j.dh[kDhD] = obj.NumberIn("d", -100, 100, "m");
   j.dh[kDhAlpha] = obj.Number("alpha");
   j.dh[kDhOffset] = obj.Number("offset");
   for (const char* angle : {"alpha", "offset"}) {
@@ -132,7 +132,7 @@ RobotModel RobotModelFromJson(const nlohmann::json& json, const std::string& fil
       patch.link = JointByName(model, p, "link", p.String("link"));
       for (JsonObject t : p.Objects("taxels")) {
         Taxel taxel;
-        taxel.id = t.Int("id", 0);
+        taxel.id = t.Int("id", 0, 2147483647);
         taxel.position = ReadVector(t, "position");
         taxel.normal = ReadVector(t, "normal");
         if (std::abs(taxel.normal.norm() - 1.0) > 1e-6) t.Fail("normal", "not a unit vector");

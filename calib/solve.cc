@@ -8,6 +8,7 @@
 #include <ceres/ceres.h>
 
 #include "calib/json_util.h"
+#include "models/base/interrupt.h"
 
 namespace calib {
 namespace {
@@ -25,6 +26,16 @@ class ProgressPrinter : public ceres::IterationCallback {
 
  private:
   int trial_, trials_;
+};
+
+// Stops the solve when SIGINT, SIGTERM or SIGHUP is pending (Ceres then ends
+// with USER_FAILURE and the caller throws Interrupted).
+class StopOnSignal : public ceres::IterationCallback {
+ public:
+  ceres::CallbackReturnType operator()(const ceres::IterationSummary&) override {
+    TestHoldPoint("solve");
+    return PendingSignal() != 0 ? ceres::SOLVER_ABORT : ceres::SOLVER_CONTINUE;
+  }
 };
 
 std::string Upper(std::string s) {
@@ -137,12 +148,13 @@ TrialResult Calibration::RunTrial(int trial, const ParameterSet& set, const PerC
   set.Apply(&model, &problem);
   ceres::Solver::Options options = ToCeresOptions(job_.solver);
   ProgressPrinter printer(trial, job_.perturbation.trials);
-  if (verbose_) {
-    options.callbacks.push_back(&printer);
-    options.update_state_every_iteration = false;
-  }
+  StopOnSignal stop;
+  options.callbacks.push_back(&stop);
+  if (verbose_) options.callbacks.push_back(&printer);
   ceres::Solver::Summary summary;
   ceres::Solve(options, &problem, &summary);
+  ThrowIfInterrupted("solving (start " + std::to_string(trial + 1) + " of " +
+                     std::to_string(job_.perturbation.trials) + ")");
 
   r.final = BlockValues(model);
   r.after = Evaluate(model, set, observed);
@@ -161,18 +173,39 @@ TrialResult Calibration::RunTrial(int trial, const ParameterSet& set, const PerC
   return r;
 }
 
-RunResult Calibration::Run(const ParameterSet& set) const {
-  RunResult result;
+RunResult Calibration::Observe() const {
   // Which blocks the residuals read: build the problem once on a scratch copy.
-  {
-    RobotModel scratch = job_.nominal;
-    ceres::Problem problem;
-    for (const auto& b : builders_) b->AddResidualBlocks(&scratch, &problem);
-    result.num_residuals = problem.NumResiduals();
-    for (int b = 0; b < scratch.NumBlocks(); ++b) {
-      result.observed.emplace_back(scratch.TangentSize(b), problem.HasParameterBlock(scratch.BlockData(b)));
-    }
+  RunResult result;
+  RobotModel scratch = job_.nominal;
+  ceres::Problem problem;
+  for (const auto& b : builders_) b->AddResidualBlocks(&scratch, &problem);
+  result.num_residuals = problem.NumResiduals();
+  for (int b = 0; b < scratch.NumBlocks(); ++b) {
+    result.observed.emplace_back(scratch.TangentSize(b), problem.HasParameterBlock(scratch.BlockData(b)));
   }
+  return result;
+}
+
+void Calibration::RequireEnoughResiduals(const ParameterSet& set) const {
+  const RunResult seen = Observe();
+  int num_free = 0, num_priors = 0;
+  for (const Coordinate& c : Coordinates(job_.nominal)) {
+    if (!set.free[c.block][c.index] || !seen.observed[c.block][c.index]) continue;
+    ++num_free;
+    num_priors += !c.rotation && set.prior[c.block][c.index].active;
+  }
+  if (seen.num_residuals + num_priors < num_free) {
+    throw InputError(job_.file.string() + ": the datasets give " + std::to_string(seen.num_residuals) +
+                     " residuals" + (num_priors ? " and the priors " + std::to_string(num_priors) : std::string()) +
+                     " for " + std::to_string(num_free) +
+                     " free parameters: a least-squares fit needs at least as many residuals as unknowns (add "
+                     "samples or free fewer parameters)");
+  }
+}
+
+RunResult Calibration::Run(const ParameterSet& set) const {
+  RequireEnoughResiduals(set);
+  RunResult result = Observe();
   std::vector<std::string> unobserved;
   for (const Coordinate& c : Coordinates(job_.nominal)) {
     if (set.free[c.block][c.index] && !result.observed[c.block][c.index]) unobserved.push_back(c.name);

@@ -59,12 +59,17 @@ class Calibration {
   // dependent values fixed).
   RunResult Run(const ParameterSet& set) const;
   RunResult Run() const { return Run(job_.parameters); }
+  // Throws InputError when the data give fewer residuals (priors included)
+  // than `set` has free parameters read by them.
+  void RequireEnoughResiduals(const ParameterSet& set) const;
   // Parameter errors against truth are over the free values of `set` that a residual reads.
   Metrics Evaluate(const RobotModel& model, const ParameterSet& set, const PerCoordinate<bool>& observed) const;
   // Copy of the nominal model carrying a trial's values.
   RobotModel WithValues(const std::vector<std::vector<double>>& values) const;
 
  private:
+  // num_residuals and observed of a run, from a scratch problem.
+  RunResult Observe() const;
   TrialResult RunTrial(int trial, const ParameterSet& set, const PerCoordinate<bool>& observed) const;
   Job job_;
   bool verbose_;

@@ -19,13 +19,13 @@ std::vector<CameraArmSample> ReadSamples(const std::filesystem::path& file, cons
     CameraArmSample s;
     s.q = rows.q[r];
     s.weight = rows.weight[r];
-    s.p_camera = Eigen::Vector3d(table.Number(r, x), table.Number(r, y), table.Number(r, z));
+    s.p_camera = Eigen::Vector3d(table.NumberIn(r, x, -100, 100, "m"), table.NumberIn(r, y, -100, 100, "m"), table.NumberIn(r, z, -100, 100, "m"));
     if (!(s.p_camera.z() > 0)) table.Fail(r, z, "the cube must be in front of the sensor (camera_z > 0)");
     if (has_grasp) {
       s.grasp = table.rows[r][table.Column("grasp")];
       if (s.grasp != "top" && s.grasp != "side") table.Fail(r, table.Column("grasp"), "expected top or side");
     }
-    if (has_yaw) s.yaw_rad = table.Number(r, table.Column("yaw_rad"));
+    if (has_yaw) s.yaw_rad = table.NumberIn(r, table.Column("yaw_rad"), -2 * M_PI, 2 * M_PI, "rad");
     samples.push_back(std::move(s));
   }
   return samples;
@@ -54,9 +54,9 @@ CameraArmDataset LoadCameraArmDataset(const std::filesystem::path& file, const R
   if (meta.Has("stereo")) {
     JsonObject st = meta.Object("stereo");
     ds.has_stereo = true;
-    ds.stereo.focal_px = st.Number("focal_px");
-    ds.stereo.baseline_m = st.Number("baseline_m");
-    ds.stereo.pixel_sigma = st.Number("pixel_sigma");
+    ds.stereo.focal_px = st.Positive("focal_px", 1e6, "px");
+    ds.stereo.baseline_m = st.Positive("baseline_m", 10, "m");
+    ds.stereo.pixel_sigma = st.Positive("pixel_sigma", 100, "px");
     if (!(ds.stereo.focal_px > 0 && ds.stereo.baseline_m > 0 && ds.stereo.pixel_sigma > 0)) {
       st.Fail("pixel_sigma", "focal_px, baseline_m and pixel_sigma must be positive");
     }

@@ -1,13 +1,13 @@
 #include "datasets/csv.h"
 
-#include <cerrno>
+#include <charconv>
 #include <cmath>
-#include <cstdlib>
-#include <fstream>
+#include <cstdio>
 #include <set>
 #include <sstream>
 
 #include "calib/json_util.h"
+#include "datasets/io/input_files.h"
 
 namespace calib {
 namespace {
@@ -44,19 +44,54 @@ void CsvTable::Fail(size_t r, int c, const std::string& message) const {
 
 double CsvTable::Number(size_t r, int c) const {
   const std::string& cell = rows[r][c];
-  char* end = nullptr;
-  errno = 0;
-  const double x = std::strtod(cell.c_str(), &end);
-  if (cell.empty() || end != cell.c_str() + cell.size() || errno == ERANGE) {
-    Fail(r, c, "expected a number, got '" + cell + "'");
-  }
+  double x = 0;
+  if (!ParseDecimal(cell, &x)) Fail(r, c, "expected a decimal number, got '" + cell + "'");
   if (!std::isfinite(x)) Fail(r, c, "expected a finite number, got '" + cell + "'");
   return x;
 }
 
+double CsvTable::NumberIn(size_t r, int c, double min_value, double max_value, const char* unit) const {
+  const double x = Number(r, c);
+  if (!(x >= min_value && x <= max_value)) {
+    char msg[160];
+    std::snprintf(msg, sizeof msg, "expected a number in [%g, %g] %s, got '%s'", min_value, max_value, unit,
+                  rows[r][c].c_str());
+    Fail(r, c, msg);
+  }
+  return x;
+}
+
+bool ParseDecimal(const std::string& text, double* x) {
+  // Plain decimal or scientific notation only: from_chars takes no hex floats,
+  // and a leading '+' is allowed by hand.
+  const char* begin = text.data();
+  const char* end = text.data() + text.size();
+  if (begin != end && *begin == '+') ++begin;
+  if (begin == end) return false;
+  const auto [ptr, ec] = std::from_chars(begin, end, *x, std::chars_format::general);
+  return ec == std::errc() && ptr == end;
+}
+
+bool ParseInteger(const std::string& text, long long min_value, long long max_value, long long* x) {
+  const char* begin = text.data();
+  const char* end = text.data() + text.size();
+  if (begin != end && *begin == '+') ++begin;
+  if (begin == end) return false;
+  const auto [ptr, ec] = std::from_chars(begin, end, *x, 10);
+  return ec == std::errc() && ptr == end && *x >= min_value && *x <= max_value;
+}
+
 CsvTable ReadCsv(const std::filesystem::path& file) {
-  std::ifstream in(file);
-  if (!in) throw InputError(file.string() + ": cannot open file");
+  std::string text = ReadInputFile(file);
+  // A UTF-8 byte-order mark is dropped; CRLF and CR-only line ends are lines.
+  if (text.compare(0, 3, "\xEF\xBB\xBF") == 0) text.erase(0, 3);
+  for (size_t i = 0; i < text.size(); ++i) {
+    if (text[i] == '\r') text[i] = (i + 1 < text.size() && text[i + 1] == '\n') ? ' ' : '\n';
+  }
+  if (text.find('\0') != std::string::npos) {
+    throw InputError(file.string() + ": holds NUL bytes: not a text (CSV) file");
+  }
+  std::istringstream in(text);
   CsvTable table;
   table.file = file.string();
   std::string line;

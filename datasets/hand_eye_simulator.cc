@@ -6,6 +6,7 @@
 
 #include "calib/json_util.h"
 #include "calib/robot_io.h"
+#include "models/base/interrupt.h"
 
 namespace calib {
 
@@ -27,27 +28,27 @@ nlohmann::json HandEyeScenario::ToJson() const {
 HandEyeScenario HandEyeScenario::FromJson(const nlohmann::json& json, const std::string& file) {
   JsonObject top(json, file, "");
   HandEyeScenario s;
-  s.seed = static_cast<uint64_t>(top.Int("seed", 0));
+  s.seed = static_cast<uint64_t>(top.Int("seed", 0, 2147483647));
   JsonObject t = top.Object("truth_perturbation");
-  s.arm_length_m = t.Number("arm_length_m");
-  s.arm_angle_rad = t.Number("arm_angle_rad");
-  s.neck_length_m = t.Number("neck_length_m");
-  s.neck_angle_rad = t.Number("neck_angle_rad");
-  s.camera_translation_m = t.Number("camera_translation_m");
-  s.camera_rotation_rad = t.Number("camera_rotation_rad");
+  s.arm_length_m = t.NumberIn("arm_length_m", 0, 0.1, "m");
+  s.arm_angle_rad = t.NumberIn("arm_angle_rad", 0, 0.5, "rad");
+  s.neck_length_m = t.NumberIn("neck_length_m", 0, 0.1, "m");
+  s.neck_angle_rad = t.NumberIn("neck_angle_rad", 0, 0.5, "rad");
+  s.camera_translation_m = t.NumberIn("camera_translation_m", 0, 0.5, "m");
+  s.camera_rotation_rad = t.NumberIn("camera_rotation_rad", 0, 0.5, "rad");
   t.Finish();
   JsonObject n = top.Object("non_geometric");
-  s.compliance_factor = n.Number("compliance_factor");
-  s.stretch_factor = n.Number("stretch_factor");
+  s.compliance_factor = n.NumberIn("compliance_factor", 0, 100, "");
+  s.stretch_factor = n.NumberIn("stretch_factor", 0, 100, "");
   n.Finish();
-  s.encoder_sigma_rad = top.Number("encoder_sigma_rad");
+  s.encoder_sigma_rad = top.NumberIn("encoder_sigma_rad", 0, 0.1, "rad");
   JsonObject st = top.Object("stereo");
-  s.stereo.focal_px = st.Number("focal_px");
-  s.stereo.baseline_m = st.Number("baseline_m");
-  s.stereo.pixel_sigma = st.Number("pixel_sigma");
+  s.stereo.focal_px = st.Positive("focal_px", 1e6, "px");
+  s.stereo.baseline_m = st.Positive("baseline_m", 10, "m");
+  s.stereo.pixel_sigma = st.Positive("pixel_sigma", 100, "px");
   st.Finish();
-  s.table_z = top.Number("table_z");
-  s.cube_half_m = top.Number("cube_half_m");
+  s.table_z = top.NumberIn("table_z", -10, 10, "m");
+  s.cube_half_m = top.Positive("cube_half_m", 1, "m");
   s.grid_x = top.Numbers("grid_x", -1);
   s.grid_y = top.Numbers("grid_y", -1);
   top.Has("joint_errors");  // written for people; rebuilt from the factors
@@ -65,8 +66,46 @@ Eigen::Matrix3d GraspOrientation(const std::string& grasp, double yaw) {
   return Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix() * R;
 }
 
+bool HandEyeScenario::IsValid(std::string* error) const {
+  if (!(compliance_factor >= 0 && compliance_factor <= 100) || !(stretch_factor >= 0 && stretch_factor <= 100)) {
+    *error = "compliance_factor and stretch_factor must lie in [0, 100] (0: no such error, 1: the nominal size)";
+    return false;
+  }
+  if (!(encoder_sigma_rad >= 0 && encoder_sigma_rad <= 0.1)) {
+    *error = "encoder_sigma_rad must lie in [0, 0.1] rad";
+    return false;
+  }
+  return true;
+}
+
+bool HandEyeSystem::FitsRobot(const RobotModel& model, std::string* error) {
+  const std::string who = "robot '" + model.name + "' does not fit the hand_eye scenario: ";
+  Attachment hand, cam;
+  if (!model.FrameAttachment("hand", &hand) || hand.chain < 0) {
+    *error = who + "it has no frame 'hand' on an arm chain";
+    return false;
+  }
+  if (!model.FrameAttachment("camera", &cam) || cam.chain < 0) {
+    *error = who + "it has no frame 'camera' on a neck chain";
+    return false;
+  }
+  const KinematicPath arm(model, Attachment(), hand), neck(model, Attachment(), cam);
+  if (arm.Variables().size() != 7) {
+    *error = who + "the path to 'hand' has " + std::to_string(arm.Variables().size()) +
+             " joint variables, the scenario's arm (a WAM) has 7";
+    return false;
+  }
+  if (neck.Variables().size() < 2) {
+    *error = who + "the path to 'camera' has fewer than 2 joint variables (a pan and a tilt)";
+    return false;
+  }
+  return WamJointErrors(1.0, 1.0).IsValid(model, error) || (*error = who + *error, false);
+}
+
 HandEyeSystem::HandEyeSystem(const RobotModel& nominal, const HandEyeScenario& scenario)
     : nominal_(nominal), scenario_(scenario), rng_(scenario.seed) {
+  std::string error;
+  if (!FitsRobot(nominal_, &error) || !scenario_.IsValid(&error)) throw InputError(error);
   // Truth: arm and neck DH moved separately, the camera frame moved and turned.
   truth_ = nominal_;
   truth_.name = nominal_.name + "_truth";
@@ -212,6 +251,7 @@ std::vector<HandEyeSystem::Placement> HandEyeSystem::CollectCalibration(int* att
                                Orientation{"side", -M_PI / 2}}) {
     for (double x : scenario_.grid_x) {
       for (double y : scenario_.grid_y) {
+        ThrowIfInterrupted("simulating cube placements");
         ++*attempts;
         Placement p;
         if (Place(Eigen::Vector3d(x, y, z), o.grasp, o.yaw, &p)) out.push_back(p);  // unreachable: skipped

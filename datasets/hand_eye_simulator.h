@@ -47,6 +47,8 @@ struct HandEyeScenario {
   nlohmann::json ToJson() const;
   // Strict reading of ToJson()'s output (scenario.json of a simulated dataset).
   static HandEyeScenario FromJson(const nlohmann::json& json, const std::string& file);
+  // Ranges of the factors and noise levels (what the CLI flags can set).
+  bool IsValid(std::string* error) const;
 };
 
 // Wrist orientations of the protocol: top-down, or from the side with the
@@ -56,7 +58,11 @@ Eigen::Matrix3d GraspOrientation(const std::string& grasp, double yaw);
 
 class HandEyeSystem {
  public:
+  // Throws InputError when `nominal` lacks what the scenario needs (a "hand"
+  // frame at the end of a 7-joint arm chain, a "camera" frame on a neck).
   HandEyeSystem(const RobotModel& nominal, const HandEyeScenario& scenario);
+  // Whether `model` has what the scenario needs; false with the reason.
+  static bool FitsRobot(const RobotModel& model, std::string* error);
 
   const RobotModel& nominal() const { return nominal_; }
   const RobotModel& truth() const { return truth_; }

@@ -16,7 +16,7 @@ std::vector<PositionSample> ReadSamples(const std::filesystem::path& file,
     PositionSample s;
     s.q = rows.q[r];
     s.weight = rows.weight[r];
-    s.p = Eigen::Vector3d(table.Number(r, x), table.Number(r, y), table.Number(r, z));
+    s.p = Eigen::Vector3d(table.NumberIn(r, x, -100, 100, "m"), table.NumberIn(r, y, -100, 100, "m"), table.NumberIn(r, z, -100, 100, "m"));
     samples.push_back(std::move(s));
   }
   return samples;

@@ -51,7 +51,7 @@ JointRows ReadJointRows(const CsvTable& table,
     }
     double w = 1.0;
     if (weight_col >= 0) {
-      w = table.Number(r, weight_col);
+      w = table.NumberIn(r, weight_col, 0, 1e6, "");
       if (!(w > 0)) table.Fail(r, weight_col, "weight must be positive");
     }
     out.q.push_back(std::move(q));
@@ -86,10 +86,7 @@ DatasetCommon ReadDatasetCommon(JsonObject& meta, const std::string& expected_ki
   if (kind != expected_kind) meta.Fail("kind", "expected \"" + expected_kind + "\", got \"" + kind + "\"");
   if (meta.Has("robot")) c.robot_file = dir / meta.String("robot");
   c.samples_file = dir / meta.String("samples");
-  c.position_sigma_m = meta.Number("position_sigma_m", -1);
-  if (meta.Has("position_sigma_m") && !(c.position_sigma_m > 0)) {
-    meta.Fail("position_sigma_m", "must be positive [m]");
-  }
+  c.position_sigma_m = meta.Positive("position_sigma_m", -1, 1, "m");
   if (meta.Has("truth")) c.truth_file = dir / meta.String("truth");
   if (meta.Has("held_out")) {
     c.held_out_file = dir / meta.String("held_out");

@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 
 #include "calib/json_util.h"
+#include "models/base/interrupt.h"
 #include "calib/robot_io.h"
 #include "datasets/inverse_kinematics.h"
 
@@ -55,14 +56,19 @@ std::string TouchingChain(const RobotModel& model, const std::string& frame) {
 }  // namespace
 
 bool SelfTouchOptions::IsValid(const RobotModel& model, std::string* error) const {
-  if (num_samples < 1 || num_held_out < 0) {
-    *error = "num_samples must be >= 1 and num_held_out >= 0";
+  if (num_samples < 1 || num_samples > kMaxSamples || num_held_out < 0 || num_held_out > kMaxSamples) {
+    *error = "samples must lie in [1, " + std::to_string(kMaxSamples) + "] and held_out in [0, " +
+             std::to_string(kMaxSamples) + "]";
     return false;
   }
-  if (!(length_perturbation_m >= 0) || !(angle_perturbation_rad >= 0) ||
-      !(encoder_sigma_rad >= 0) || !(activation_radius_m > 0) || !(contact_offset_m >= 0) ||
-      !(limit_margin_rad >= 0)) {
-    *error = "perturbations and noise levels must be >= 0, the activation radius > 0";
+  // Upper limits far above any real robot, below what makes the simulation meaningless.
+  if (!(length_perturbation_m >= 0 && length_perturbation_m <= 0.1) ||
+      !(angle_perturbation_rad >= 0 && angle_perturbation_rad <= 0.5) ||
+      !(encoder_sigma_rad >= 0 && encoder_sigma_rad <= 5 * M_PI / 180) ||
+      !(activation_radius_m > 0 && activation_radius_m <= 0.1) || !(contact_offset_m >= 0) ||
+      !(limit_margin_rad >= 0 && limit_margin_rad <= 0.5)) {
+    *error = "length_perturbation_m must lie in [0, 0.1] m, angle_perturbation in [0, 0.5] rad (28.6 deg), "
+             "encoder_sigma in [0, 5] deg, activation_radius_m in (0, 0.1] m, contact_offset_m >= 0";
     return false;
   }
   if (contact_offset_m >= activation_radius_m) {
@@ -183,6 +189,7 @@ SelfTouchSimulation SimulateSelfTouch(const RobotModel& nominal,
   std::normal_distribution<double> encoder(0.0, options.encoder_sigma_rad);
   double sum_sq = 0;
   while (sim.successes < wanted && sim.attempts < max_attempts) {
+    ThrowIfInterrupted("simulating self-touches");
     ++sim.attempts;
     // The experimenter touches the skin near a taxel (seed II.C.1).
     const Taxel& target = *taxels[std::uniform_int_distribution<size_t>(0, taxels.size() - 1)(rng)];

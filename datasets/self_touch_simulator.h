@@ -20,6 +20,7 @@
 namespace calib {
 
 struct SelfTouchOptions {
+  static constexpr int kMaxSamples = 100000;
   int num_samples = 300;            // successful touches kept for the fit
   int num_held_out = 200;           // further touches kept for evaluation only
   uint64_t seed = 1;                // every random draw follows from it

@@ -12,19 +12,25 @@
 namespace calib {
 namespace {
 
+// "12;13;40": distinct non-negative ids, no empty item (a trailing ';' is an error).
 std::vector<int> ParseTaxelIds(const CsvTable& table, size_t r, int c) {
+  const std::string& cell = table.rows[r][c];
+  if (cell.empty()) table.Fail(r, c, "no taxel ids");
   std::vector<int> ids;
-  std::stringstream ss(table.rows[r][c]);
-  std::string item;
-  while (std::getline(ss, item, ';')) {
-    char* end = nullptr;
-    const long id = std::strtol(item.c_str(), &end, 10);
-    if (item.empty() || *end != '\0') {
-      table.Fail(r, c, "expected taxel ids separated by ';', got '" + table.rows[r][c] + "'");
+  size_t begin = 0;
+  while (true) {
+    const size_t end = std::min(cell.find(';', begin), cell.size());
+    long long id = 0;
+    if (!ParseInteger(cell.substr(begin, end - begin), 0, 2147483647, &id)) {
+      table.Fail(r, c, "expected taxel ids (integers from 0 to 2147483647) separated by ';', got '" + cell + "'");
+    }
+    if (std::find(ids.begin(), ids.end(), static_cast<int>(id)) != ids.end()) {
+      table.Fail(r, c, "taxel id " + std::to_string(id) + " is listed twice in '" + cell + "'");
     }
     ids.push_back(static_cast<int>(id));
+    if (end == cell.size()) break;
+    begin = end + 1;
   }
-  if (ids.empty()) table.Fail(r, c, "no taxel ids");
   return ids;
 }
 

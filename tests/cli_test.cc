@@ -71,7 +71,7 @@ TEST_F(CliTest, BadJobExitsNonZeroAndWritesNothing) {
   const auto dir = ScratchDir("bad");
   WriteFile(dir / "job.json", R"({"robot": "r.json", "datasets": [], "parameters": {}, "typo": 1})");
   const Output out = Calib("run " + (dir / "job.json").string() + " --out " + (dir / "out").string());
-  EXPECT_EQ(out.code, 1);
+  EXPECT_EQ(out.code, 2);
   EXPECT_NE(out.text.find("job.json"), std::string::npos) << out.text;
   EXPECT_FALSE(std::filesystem::exists(dir / "out"));
 }
@@ -79,12 +79,13 @@ TEST_F(CliTest, BadJobExitsNonZeroAndWritesNothing) {
 TEST_F(CliTest, NonConvergedSolveExitsNonZeroAndKeepsOldOutput) {
   const auto dir = ScratchDir("noconv");
   WriteFile(dir / "job.json", JobFor(*data_, R"({"max_iterations": 1})"));
-  std::filesystem::create_directories(dir / "out");
-  WriteFile(dir / "out" / "marker", "old");
+  // An earlier output of calib in the place: an analysis.
+  ASSERT_EQ(Calib("analyze --quiet " + (dir / "job.json").string() + " --out " + (dir / "out").string()).code, 0);
+  const std::string before = test::ReadText(dir / "out" / "identifiability.json");
   const Output out = Calib("run --quiet " + (dir / "job.json").string() + " --out " + (dir / "out").string());
   EXPECT_EQ(out.code, 1);
   EXPECT_NE(out.text.find("no start converged"), std::string::npos) << out.text;
-  EXPECT_TRUE(std::filesystem::exists(dir / "out" / "marker"));
+  EXPECT_EQ(test::ReadText(dir / "out" / "identifiability.json"), before);
   EXPECT_FALSE(std::filesystem::exists(dir / "out" / "result.json"));
 }
 
@@ -181,14 +182,14 @@ TEST_F(CliTest, SelectPosesWritesALoadableSubset) {
   std::ifstream(dir / "run" / "result.json") >> r;
   EXPECT_EQ(r["metrics"]["after"]["count"].get<int>(), 20);
   EXPECT_TRUE(r["metrics"]["after"].contains("held_out"));
-  EXPECT_EQ(Calib("select-poses " + (dir / "job.json").string() + " --count 5000 --out " + (dir / "x").string()).code, 1);
+  EXPECT_EQ(Calib("select-poses " + (dir / "job.json").string() + " --count 5000 --out " + (dir / "x").string()).code, 2);
   EXPECT_FALSE(std::filesystem::exists(dir / "x"));
 }
 
 TEST_F(CliTest, TablesOnMissingRunFails) {
   const Output out = Calib("tables /nonexistent/run");
-  EXPECT_EQ(out.code, 1);
-  EXPECT_NE(out.text.find("/nonexistent/run/result.json: cannot open file"), std::string::npos) << out.text;
+  EXPECT_EQ(out.code, 2);
+  EXPECT_NE(out.text.find("/nonexistent/run/result.json: no such file"), std::string::npos) << out.text;
 }
 
 }  // namespace

@@ -91,7 +91,7 @@ TEST(HandEye, CorrectAppliesTheSavedMap) {
   EXPECT_EQ(Calib("correct --points " + (dir / "bad.csv").string() + " --map " +
                   (dir / "seed2_top_down" / "knn_map.json").string() + " --out " + (dir / "bad_out.csv").string())
                 .code,
-            1);
+            2);
   EXPECT_FALSE(std::filesystem::exists(dir / "bad_out.csv"));
 }
 
@@ -102,7 +102,7 @@ TEST(HandEye, BadEvaluationBlockIsRejectedBeforeTheFit) {
       "parameters": {"free": ["camera"]},
       "evaluation": {"protocol": "seed2_diagonal", "scenario": "s.json"}})");
   const Output out = Calib("run " + (dir / "job.json").string() + " --out " + (dir / "out").string());
-  EXPECT_EQ(out.code, 1);
+  EXPECT_EQ(out.code, 2);
   EXPECT_NE(out.text.find("evaluation.protocol"), std::string::npos) << out.text;
   EXPECT_FALSE(std::filesystem::exists(dir / "out"));
 }

@@ -79,7 +79,7 @@ TEST(HtmlReport, WithoutMatplotlibTheReportIsWrittenWithANote) {
   std::ifstream in(dir / "out" / "report.html");
   std::stringstream html;
   html << in.rdbuf();
-  EXPECT_NE(html.str().find("No plots: python3 with matplotlib"), std::string::npos);
+  EXPECT_NE(html.str().find("No plots: /nonexistent/python3 could not be started"), std::string::npos);
   EXPECT_EQ(html.str().find("<img"), std::string::npos);
   EXPECT_NE(html.str().find("<table>"), std::string::npos);
   EXPECT_FALSE(std::filesystem::exists(dir / "out" / "plots"));

@@ -80,7 +80,7 @@ TEST(Job, MalformedJsonNamesTheFile) {
 
 TEST(Job, WrongTypeNamesFieldAndValue) {
   const std::string e = LoadError(JobText(R"(, "solver": {"max_iterations": "lots"})"));
-  EXPECT_NE(e.find("solver.max_iterations: expected an integer >= 1, got string"), std::string::npos) << e;
+  EXPECT_NE(e.find("solver.max_iterations: expected an integer in [1, 1000000], got string"), std::string::npos) << e;
 }
 
 TEST(Job, PatternMatchingNothingIsAnError) {
@@ -96,7 +96,7 @@ TEST(Job, NoFreeParameterIsAnError) {
 TEST(Job, BadChoicesAndRangesAreErrors) {
   EXPECT_NE(LoadError(JobText(R"(, "solver": {"linear_solver": "magic"})")).find("expected one of"),
             std::string::npos);
-  EXPECT_NE(LoadError(JobText(R"(, "solver": {"loss": {"type": "huber", "scale": -1}})")).find("loss scale"),
+  EXPECT_NE(LoadError(JobText(R"(, "solver": {"loss": {"type": "huber", "scale": -1}})")).find("solver.loss.scale: expected a positive number"),
             std::string::npos);
   EXPECT_NE(LoadError(JobText(R"(, "perturbation": {"fraction": 30})")).find("perturbation.fraction"),
             std::string::npos);
@@ -107,7 +107,7 @@ TEST(Job, BadChoicesAndRangesAreErrors) {
 
 TEST(Job, MissingRobotFileIsNamed) {
   const std::string e = LoadError(R"({"robot": "nope.json", "datasets": [], "parameters": {"free": ["x"]}})");
-  EXPECT_NE(e.find("nope.json: cannot open file"), std::string::npos) << e;
+  EXPECT_NE(e.find("nope.json: no such file"), std::string::npos) << e;
 }
 
 }  // namespace

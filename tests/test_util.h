@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <string>
 
 #include <gtest/gtest.h>
@@ -23,6 +24,11 @@ inline std::filesystem::path ScratchDir(const std::string& name) {
 
 inline void WriteFile(const std::filesystem::path& file, const std::string& text) {
   std::ofstream(file) << text;
+}
+
+inline std::string ReadText(const std::filesystem::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
 }
 
 inline std::string Source(const std::string& relative) {

@@ -1,0 +1,398 @@
+#include "datasets/io/output_folder.h"
+
+#include <fcntl.h>
+#include <signal.h>
+#include <stdio.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <cstdlib>
+#include <cstring>
+#include <ctime>
+#include <fstream>
+#include <set>
+#include <sstream>
+
+#include <nlohmann/json.hpp>
+
+#include "calib_version.h"
+#include "datasets/io/input_files.h"
+#include "models/base/errors.h"
+#include "models/base/interrupt.h"
+
+namespace calib {
+namespace fs = std::filesystem;
+namespace {
+
+constexpr const char* kTmpPrefix = ".calib-tmp-";
+
+// p is `dir` or lies below it (both absolute and normalised).
+bool IsWithin(const fs::path& p, const fs::path& dir) {
+  const fs::path rel = p.lexically_relative(dir);
+  return !rel.empty() && *rel.begin() != "..";
+}
+
+fs::path CanonicalOrEmpty(const fs::path& p) {
+  std::error_code ec;
+  fs::path c = fs::canonical(p, ec);
+  return ec ? fs::path() : c;
+}
+
+std::string ReadSmallFile(const fs::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+// Clock ticks after boot at which process `pid` started (field 22 of
+// /proc/PID/stat), or 0 when there is no such process.
+unsigned long long ProcessStartTicks(pid_t pid) {
+  const std::string stat = ReadSmallFile("/proc/" + std::to_string(pid) + "/stat");
+  const size_t close = stat.rfind(')');
+  if (close == std::string::npos) return 0;
+  std::istringstream fields(stat.substr(close + 2));
+  std::string field;
+  for (int k = 3; k <= 22 && fields >> field; ++k) {
+    if (k == 22) return std::strtoull(field.c_str(), nullptr, 10);
+  }
+  return 0;
+}
+
+std::string BootId() {
+  std::string id = ReadSmallFile("/proc/sys/kernel/random/boot_id");
+  while (!id.empty() && (id.back() == '\n' || id.back() == ' ')) id.pop_back();
+  return id;
+}
+
+nlohmann::json WriterIdentity() {
+  return {{"pid", static_cast<long long>(getpid())},
+          {"start_ticks", ProcessStartTicks(getpid())},
+          {"boot_id", BootId()}};
+}
+
+// Whether the process that wrote a temporary may still be running: its pid is
+// alive and, when the marker recorded it, started at the same time in this boot.
+bool WriterMayBeAlive(pid_t pid, const nlohmann::json& writer) {
+  if (writer.is_object() && writer.value("pid", -1LL) == pid && writer.contains("start_ticks")) {
+    if (writer.value("boot_id", std::string()) != BootId()) return false;
+    return ProcessStartTicks(pid) == writer.value("start_ticks", 0ULL);
+  }
+  if (pid == getpid()) return true;
+  return kill(pid, 0) == 0 || errno == EPERM;
+}
+
+std::string Tag(const std::string& name) {
+  uint64_t h = 1469598103934665603ULL;  // FNV-1a
+  for (unsigned char c : name) h = (h ^ c) * 1099511628211ULL;
+  char buf[17];
+  std::snprintf(buf, sizeof buf, "%08llx", static_cast<unsigned long long>(h & 0xffffffffULL));
+  return buf;
+}
+
+// .calib-tmp-PID-TAG: short whatever the target's name, so that it always fits
+// the 255-byte limit of a file name.
+fs::path TemporaryFor(const fs::path& target) {
+  return target.parent_path() / (kTmpPrefix + std::to_string(getpid()) + "-" + Tag(target.filename().string()));
+}
+
+nlohmann::json ReadMarker(const fs::path& file) {
+  std::error_code ec;
+  if (!fs::is_regular_file(fs::symlink_status(file, ec))) return nullptr;
+  const nlohmann::json j = nlohmann::json::parse(ReadSmallFile(file), nullptr, false);
+  if (!j.is_object() || j.value("program", std::string()) != "calib") return nullptr;
+  return j;
+}
+
+void WriteJson(const fs::path& file, const nlohmann::json& j) {
+  std::ofstream out(file, std::ios::binary);
+  out << j.dump(1) << "\n";
+  out.close();
+  if (!out) throw std::runtime_error(file.string() + ": cannot write file");
+}
+
+// Relative paths of the regular files (and links) below `dir`, and of its folders.
+void ListTree(const fs::path& dir, std::vector<std::string>* files, std::vector<std::string>* dirs) {
+  for (auto it = fs::recursive_directory_iterator(dir); it != fs::recursive_directory_iterator(); ++it) {
+    const std::string rel = it->path().lexically_relative(dir).generic_string();
+    if (it->is_directory() && !it->is_symlink()) {
+      if (dirs) dirs->push_back(rel);
+    } else {
+      files->push_back(rel);
+    }
+  }
+  std::sort(files->begin(), files->end());
+  if (dirs) std::sort(dirs->begin(), dirs->end());
+}
+
+std::string FirstEntries(const std::vector<std::string>& names) {
+  std::string list;
+  for (size_t i = 0; i < names.size() && i < 5; ++i) list += (i ? ", " : "") + names[i];
+  if (names.size() > 5) list += ", ... (" + std::to_string(names.size()) + " in all)";
+  return list;
+}
+
+// Entries of an existing folder that no marker accounts for (empty: the
+// folder may be replaced). `marked` is set when it has a valid marker.
+std::vector<std::string> UnaccountedEntries(const fs::path& dir, bool* marked) {
+  std::vector<std::string> files, dirs, extra;
+  ListTree(dir, &files, &dirs);
+  const nlohmann::json marker = ReadMarker(dir / kOutputMarker);
+  *marked = marker.is_object() && marker.contains("files") && marker["files"].is_array();
+  std::set<std::string> listed;
+  if (*marked) {
+    for (const auto& f : marker["files"]) {
+      if (f.is_string()) listed.insert(f.get<std::string>());
+    }
+    listed.insert(kOutputMarker);
+  }
+  for (const std::string& f : files) {
+    if (!listed.count(f)) extra.push_back(f);
+  }
+  for (const std::string& d : dirs) {
+    const std::string prefix = d + "/";
+    const bool used = std::any_of(listed.begin(), listed.end(),
+                                  [&](const std::string& f) { return f.compare(0, prefix.size(), prefix) == 0; });
+    if (!used) extra.push_back(d + "/");
+  }
+  return extra;
+}
+
+// Refusals that hold for any output place, file or folder.
+void CheckProtectedPlace(const fs::path& target, const std::string& what) {
+  const std::string hint = "; choose another " + what + " (a new name, or " +
+                           (what == "folder" ? "an empty folder or an earlier output of calib)" : "a file of yours)");
+  if (target == target.root_path()) throw InputError(target.string() + ": is the filesystem root" + hint);
+  std::error_code ec;
+  if (fs::is_symlink(fs::symlink_status(target, ec))) {
+    throw InputError(target.string() + ": is a symbolic link; name the place itself" + hint);
+  }
+  const fs::path cwd = CanonicalOrEmpty(fs::current_path());
+  if (!cwd.empty() && IsWithin(cwd, target)) {
+    throw InputError(target.string() + (target == cwd ? ": is the current folder" : ": contains the current folder") +
+                     hint);
+  }
+  if (const char* home = std::getenv("HOME")) {
+    const fs::path h = CanonicalOrEmpty(home);
+    if (!h.empty() && IsWithin(h, target)) {
+      throw InputError(target.string() + (target == h ? ": is the home folder" : ": contains the home folder") + hint);
+    }
+  }
+  for (const fs::path& input : InputsRead()) {
+    if (IsWithin(input, target)) {
+      throw InputError(target.string() + (input == target ? ": is an input of this command"
+                                                          : ": contains an input of this command (" +
+                                                                input.string() + ")") + hint);
+    }
+  }
+}
+
+// Temporaries .calib-tmp-PID-TAG beside `target` whose writer is gone and
+// which carry one of our markers; returns what was removed.
+std::vector<std::string> RemoveDeadTemporaries(const fs::path& target) {
+  std::vector<std::string> removed;
+  const fs::path parent = target.parent_path();
+  const std::string tag = Tag(target.filename().string());
+  std::error_code ec;
+  if (!fs::is_directory(parent, ec)) return removed;
+  for (const fs::directory_entry& e : fs::directory_iterator(parent, ec)) {
+    const std::string name = e.path().filename().string();
+    if (name.rfind(kTmpPrefix, 0) != 0) continue;
+    const std::string rest = name.substr(std::strlen(kTmpPrefix));
+    const size_t dash = rest.find('-');
+    if (dash == std::string::npos || rest.substr(dash + 1) != tag) continue;
+    const std::string pid_text = rest.substr(0, dash);
+    if (pid_text.empty() || pid_text.size() > 9 ||
+        !std::all_of(pid_text.begin(), pid_text.end(), [](char c) { return c >= '0' && c <= '9'; })) {
+      continue;
+    }
+    const pid_t pid = static_cast<pid_t>(std::stol(pid_text));
+    if (!e.is_directory() || e.is_symlink()) continue;
+    const nlohmann::json partial = ReadMarker(e.path() / kPartialMarker);
+    const nlohmann::json output = ReadMarker(e.path() / kOutputMarker);
+    const bool ours = (partial.is_object() && partial.value("target", std::string()) == target.filename().string()) ||
+                      output.is_object();
+    if (!ours) continue;
+    const nlohmann::json writer = partial.is_object() ? partial.value("writer", nlohmann::json())
+                                                      : output.value("writer", nlohmann::json());
+    if (WriterMayBeAlive(pid, writer)) continue;
+    fs::remove_all(e.path(), ec);
+    if (!ec) removed.push_back(e.path().string());
+  }
+  return removed;
+}
+
+// Makes the temporary folder, marked as ours before anything else goes in.
+fs::path MakeTemporary(const fs::path& target) {
+  const fs::path tmp = TemporaryFor(target);
+  std::error_code ec;
+  fs::create_directories(target.parent_path(), ec);
+  if (ec) throw InputError(target.parent_path().string() + ": cannot create the folder: " + ec.message());
+  if (!fs::create_directory(tmp, ec) || ec) {
+    throw InputError(tmp.string() + ": cannot create a temporary folder beside the output" +
+                     (ec ? ": " + ec.message() : std::string(" (it exists)")));
+  }
+  WriteJson(tmp / kPartialMarker, {{"program", "calib"},
+                                   {"version", CALIB_VERSION},
+                                   {"target", target.filename().string()},
+                                   {"writer", WriterIdentity()}});
+  return tmp;
+}
+
+std::string UtcNow() {
+  const std::time_t t = std::time(nullptr);
+  char buf[32];
+  std::strftime(buf, sizeof buf, "%Y-%m-%dT%H:%M:%SZ", std::gmtime(&t));
+  return buf;
+}
+
+// Removes what an earlier output's marker lists, then its emptied folders.
+// Anything else stays; returns false when something did.
+bool RemoveMarkedOutput(const fs::path& dir) {
+  std::error_code ec;
+  const nlohmann::json marker = ReadMarker(dir / kOutputMarker);
+  if (marker.is_object() && marker.contains("files") && marker["files"].is_array()) {
+    for (const auto& f : marker["files"]) {
+      if (!f.is_string()) continue;
+      const fs::path p = (dir / f.get<std::string>()).lexically_normal();
+      if (IsWithin(p, dir) && p != dir) fs::remove(p, ec);
+    }
+    fs::remove(dir / kOutputMarker, ec);
+  }
+  std::vector<std::string> files, dirs;
+  ListTree(dir, &files, &dirs);
+  for (auto it = dirs.rbegin(); it != dirs.rend(); ++it) fs::remove(dir / *it, ec);  // only if empty
+  fs::remove(dir, ec);
+  return !fs::exists(dir, ec);
+}
+
+// Holds a second signal back while an output is swapped into place.
+struct CommitGuard {
+  CommitGuard() { SetCommitInProgress(true); }
+  ~CommitGuard() { SetCommitInProgress(false); }
+};
+
+}  // namespace
+
+fs::path ResolveOutputPath(const fs::path& out) {
+  if (out.empty()) throw InputError("the output name is empty");
+  fs::path abs = fs::absolute(out).lexically_normal();
+  while (!abs.has_filename() && abs != abs.root_path()) abs = abs.parent_path();
+  if (abs == abs.root_path()) return abs;
+  return fs::weakly_canonical(abs.parent_path()) / abs.filename();
+}
+
+OutputFolder::OutputFolder(const fs::path& out, std::string command)
+    : target_(ResolveOutputPath(out)), command_(std::move(command)) {
+  Check();
+}
+
+void OutputFolder::Check() const {
+  CheckProtectedPlace(target_, "folder");
+  std::error_code ec;
+  const fs::file_status st = fs::symlink_status(target_, ec);
+  if (!fs::exists(st)) return;
+  const std::string hint =
+      "; choose another output folder (a new name, an empty folder, or an earlier output of calib)";
+  if (!fs::is_directory(st)) throw InputError(target_.string() + ": exists and is not a folder" + hint);
+  bool marked = false;
+  const std::vector<std::string> extra = UnaccountedEntries(target_, &marked);
+  if (extra.empty()) return;
+  if (marked) {
+    throw InputError(target_.string() + ": is an earlier output of calib, but holds " +
+                     std::to_string(extra.size()) + " file(s) calib did not write (" + FirstEntries(extra) +
+                     "); move them away or" + hint.substr(1));
+  }
+  throw InputError(target_.string() + ": is a folder that calib did not write (it holds " + FirstEntries(extra) +
+                   "); nothing in it was touched" + hint);
+}
+
+void OutputFolder::Write(const std::function<void(const fs::path& dir)>& write) {
+  Check();
+  for (const std::string& r : RemoveDeadTemporaries(target_)) notes_.push_back("removed " + r + " left by a killed run");
+  const fs::path tmp = MakeTemporary(target_);
+  try {
+    write(tmp);
+    TestHoldPoint("write");
+    ThrowIfInterrupted("writing " + target_.string());
+    std::vector<std::string> files;
+    ListTree(tmp, &files, nullptr);
+    files.erase(std::remove(files.begin(), files.end(), std::string(kPartialMarker)), files.end());
+    WriteJson(tmp / kOutputMarker, {{"program", "calib"},
+                                    {"version", CALIB_VERSION},
+                                    {"command", command_},
+                                    {"written_utc", UtcNow()},
+                                    {"writer", WriterIdentity()},
+                                    {"files", files}});
+    fs::remove(tmp / kPartialMarker);
+    Commit(tmp);
+  } catch (...) {
+    std::error_code ec;
+    fs::remove_all(tmp, ec);  // ours: made above, marked before anything went in
+    throw;
+  }
+}
+
+void OutputFolder::Commit(const fs::path& tmp) {
+  CommitGuard guard;
+  ThrowIfInterrupted("replacing " + target_.string());
+  Check();
+  if (renameat2(AT_FDCWD, tmp.c_str(), AT_FDCWD, target_.c_str(), RENAME_NOREPLACE) == 0) return;
+  if (errno != EEXIST && errno != ENOTEMPTY) {
+    throw std::runtime_error(target_.string() + ": cannot move the output into place: " + std::strerror(errno));
+  }
+  // An older output (or an empty folder) is there: swap atomically, then
+  // remove it from where the temporary was.
+  if (renameat2(AT_FDCWD, tmp.c_str(), AT_FDCWD, target_.c_str(), RENAME_EXCHANGE) != 0) {
+    throw std::runtime_error(target_.string() + ": cannot swap the new output into place: " + std::strerror(errno));
+  }
+  if (RemoveMarkedOutput(tmp)) {
+    notes_.push_back("replaced the earlier output in " + target_.string());
+  } else {
+    notes_.push_back("replaced the earlier output in " + target_.string() + "; files that appeared in it meanwhile "
+                     "were kept in " + tmp.string());
+  }
+}
+
+OutputFile::OutputFile(const fs::path& out, bool overwrite) : target_(ResolveOutputPath(out)), overwrite_(overwrite) {
+  if (out.has_filename() == false && out != out.root_path()) {
+    throw InputError(out.string() + ": names a folder; give the file to write");
+  }
+  Check();
+}
+
+void OutputFile::Check() const {
+  CheckProtectedPlace(target_, "file");
+  std::error_code ec;
+  const fs::file_status st = fs::symlink_status(target_, ec);
+  if (!fs::exists(st)) return;
+  if (fs::is_directory(st)) throw InputError(target_.string() + ": is a folder; give the file to write");
+  if (!fs::is_regular_file(st)) throw InputError(target_.string() + ": exists and is not a regular file");
+  if (!overwrite_) {
+    throw InputError(target_.string() + ": exists; pass --overwrite to replace it, or choose another file name");
+  }
+}
+
+void OutputFile::Write(const std::function<void(const fs::path& file)>& write) {
+  Check();
+  for (const std::string& r : RemoveDeadTemporaries(target_)) notes_.push_back("removed " + r + " left by a killed run");
+  const fs::path tmp = MakeTemporary(target_);
+  try {
+    const fs::path file = tmp / target_.filename();
+    write(file);
+    TestHoldPoint("write");
+    ThrowIfInterrupted("writing " + target_.string());
+    CommitGuard guard;
+    Check();
+    fs::rename(file, target_);
+  } catch (...) {
+    std::error_code ec;
+    fs::remove_all(tmp, ec);
+    throw;
+  }
+  std::error_code ec;
+  fs::remove_all(tmp, ec);
+}
+
+}  // namespace calib
