@@ -3,6 +3,7 @@
 // Exit codes: 0 success, 1 a run that did not converge or failed, 2 bad input
 // or a refused output place, 128 + n a signal (130 SIGINT, 143 SIGTERM, 129 SIGHUP).
 #include <signal.h>
+#include <time.h>
 #include <unistd.h>
 
 #include <cmath>
@@ -90,7 +91,8 @@ bool Given(const char* flag) { return !gflags::GetCommandLineFlagInfoOrDie(flag)
 void RequireRange(const char* flag, double value, double lo, double hi, const char* unit) {
   if (!(std::isfinite(value) && value >= lo && value <= hi)) {
     char msg[200];
-    std::snprintf(msg, sizeof msg, "--%s: expected a number in [%g, %g] %s, got %g", flag, lo, hi, unit, value);
+    std::snprintf(msg, sizeof msg, "--%s: expected a number in [%.10g, %.10g]%s%s, got %.10g", flag, lo, hi,
+                  *unit ? " " : "", unit, value);
     throw calib::InputError(msg);
   }
 }
@@ -101,12 +103,12 @@ int RunJob(const std::vector<std::string>& args) {
     return 2;
   }
   const calib::Job job = calib::LoadJob(args[0]);
-  calib::OutputFolder out(FLAGS_out, "run");  // refused now, not after the solve
   if (!FLAGS_quiet) {
     std::fprintf(stderr, "job '%s': robot %s, %d free parameters, %d start(s)\n", job.name.c_str(),
                  job.nominal.name.c_str(), job.parameters.NumFree(), job.perturbation.trials);
   }
   const calib::Calibration calibration(job, !FLAGS_quiet);
+  calib::OutputFolder out(FLAGS_out, "run");  // refused now (inputs read), not after the solve
   const calib::AnalyzedRun analyzed = calib::RunAndAnalyze(calibration, !FLAGS_quiet);
   const calib::RunResult& result = analyzed.run;
   if (result.best < 0) {
@@ -143,7 +145,7 @@ int RunJob(const std::vector<std::string>& args) {
               "wrote %s/{result.json,robot.json,identifiability.json,report.md,report.html}\n",
               result.trials.size(), best.iterations, best.time_s, id.rank, id.columns.size(),
               analyzed.auto_fixed.empty() ? "" : (", " + std::to_string(analyzed.auto_fixed.size()) + " dependent values fixed").c_str(),
-              FLAGS_out.c_str());
+              out.path().c_str());
   return 0;
 }
 
@@ -153,8 +155,8 @@ int Analyze(const std::vector<std::string>& args) {
     return 2;
   }
   const calib::Job job = calib::LoadJob(args[0]);
-  calib::OutputFolder out(FLAGS_out, "analyze");
   const calib::Calibration calibration(job, !FLAGS_quiet);
+  calib::OutputFolder out(FLAGS_out, "analyze");
   const calib::Analysis analysis = calib::AnalyzeAt(calibration, job.nominal, job.parameters);
   out.Write([&](const std::filesystem::path& dir) {
     calib::WriteAnalysisOutputs(calibration, analysis, dir, FLAGS_python);
@@ -169,7 +171,7 @@ int Analyze(const std::vector<std::string>& args) {
               job.name.c_str(), id.columns.size(), id.rank, id.unidentifiable.size(), id.weakly_identifiable.size(),
               id.observability_base.O1);
   for (const auto& c : id.unidentifiable) std::printf("  - %s\n", c.words.c_str());
-  std::printf("wrote %s/{identifiability.json,report.md,report.html}\n", FLAGS_out.c_str());
+  std::printf("wrote %s/{identifiability.json,report.md,report.html}\n", out.path().c_str());
   return 0;
 }
 
@@ -180,7 +182,7 @@ int SimulateHandEye() {
   RequireRange("compliance_factor", FLAGS_compliance_factor, 0, 100, "");
   RequireRange("stretch_factor", FLAGS_stretch_factor, 0, 100, "");
   const calib::RobotModel nominal = calib::LoadRobotModel(robot);
-  calib::OutputFolder out(FLAGS_out, "simulate");
+  calib::OutputFolder out(FLAGS_out, "simulate", /*dataset=*/true);
   calib::HandEyeScenario sc;
   sc.seed = FLAGS_seed;
   sc.compliance_factor = FLAGS_compliance_factor;
@@ -199,7 +201,7 @@ int SimulateHandEye() {
   int top = 0;
   for (const auto& p : placements) top += p.sample.grasp == "top";
   std::printf("%zu cube placements of %d grid positions x orientations (%d top-down, %zu side); wrote %s\n",
-              placements.size(), attempts, top, placements.size() - top, FLAGS_out.c_str());
+              placements.size(), attempts, top, placements.size() - top, out.path().c_str());
   return 0;
 }
 
@@ -234,7 +236,7 @@ int Simulate(const std::vector<std::string>& args) {
   RequireRange("activation_radius_m", FLAGS_activation_radius_m, 1e-6, 0.1, "m");
   RequireRange("contact_offset_m", FLAGS_contact_offset_m, 0, 0.1, "m");
   const calib::RobotModel nominal = calib::LoadRobotModel(FLAGS_robot);
-  calib::OutputFolder out(FLAGS_out, "simulate");
+  calib::OutputFolder out(FLAGS_out, "simulate", /*dataset=*/true);
   calib::SelfTouchOptions o;
   o.num_samples = FLAGS_samples;
   o.num_held_out = FLAGS_held_out;
@@ -262,7 +264,7 @@ int Simulate(const std::vector<std::string>& args) {
   });
   PrintNotes(out.notes());
   std::printf("%d self-touches in %d attempts (success rate %.1f %%); position sigma %.4f m; wrote %s\n",
-              sim.successes, sim.attempts, 100 * rate, sim.position_sigma_m, FLAGS_out.c_str());
+              sim.successes, sim.attempts, 100 * rate, sim.position_sigma_m, out.path().c_str());
   return 0;
 }
 
@@ -273,8 +275,8 @@ int SelectPosesCommand(const std::vector<std::string>& args) {
   }
   RequireRange("count", FLAGS_count, 1, 1000000, "");
   const calib::Job job = calib::LoadJob(args[0]);
-  calib::OutputFolder out(FLAGS_out, "select-poses");
   const calib::Calibration calibration(job, !FLAGS_quiet);
+  calib::OutputFolder out(FLAGS_out, "select-poses", /*dataset=*/true);
   calib::PoseSelectionOptions o;
   o.count = FLAGS_count;
   o.criterion = FLAGS_criterion;
@@ -312,7 +314,7 @@ int SelectPosesCommand(const std::vector<std::string>& args) {
     calib::WriteTextFile(dir / "selection.json", report.dump(1) + "\n");
   });
   PrintNotes(out.notes());
-  std::printf("%s\nwrote %s/{dataset.json,samples.csv,selection.json}\n", summary, FLAGS_out.c_str());
+  std::printf("%s\nwrote %s/{dataset.json,samples.csv,selection.json}\n", summary, out.path().c_str());
   return 0;
 }
 
@@ -338,7 +340,7 @@ int Correct(const std::vector<std::string>& args) {
   PrintNotes(out.notes());
   std::printf("corrected %d points (%s); wrote %s\n", n,
               in.map && in.robot ? "calibrated model, then kNN map" : in.map ? "kNN map" : "calibrated model",
-              FLAGS_out.c_str());
+              out.path().c_str());
   return 0;
 }
 
@@ -410,11 +412,18 @@ void PrintUsage() {
 }
 
 // First SIGINT/SIGTERM/SIGHUP: ask the work to stop (it unwinds, removes its
-// temporaries and keeps older outputs). A second one ends the process at once,
-// unless an output is being swapped into place; the next run into the same
-// place removes what is left.
+// temporaries and keeps older outputs). A second one, a second or more later
+// (supervisors such as timeout(1) deliver one signal twice), ends the process
+// at once, unless an output is being swapped into place; the next run into
+// the same place removes what is left.
+struct timespec g_first_signal_time;
+
 extern "C" void OnStopSignal(int signal) {
-  if (calib::PendingSignal() != 0 && !calib::CommitInProgress()) {
+  struct timespec now;
+  clock_gettime(CLOCK_MONOTONIC, &now);  // async-signal-safe
+  if (calib::PendingSignal() == 0) g_first_signal_time = now;
+  const bool repeated = now.tv_sec - g_first_signal_time.tv_sec >= 2;
+  if (calib::PendingSignal() != 0 && repeated && !calib::CommitInProgress()) {
     static const char kMessage[] = "\ncalib: second signal: stopping now\n";
     (void)!write(STDERR_FILENO, kMessage, sizeof kMessage - 1);
     _exit(128 + signal);

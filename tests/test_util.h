@@ -1,8 +1,16 @@
 // Helpers shared by the tests: scratch folders and small files.
 #pragma once
 
+#include <fcntl.h>
+#include <signal.h>
 #include <sys/wait.h>
+#include <unistd.h>
 
+#include <chrono>
+#include <thread>
+#include <vector>
+
+#include <cerrno>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
@@ -54,5 +62,45 @@ inline Output RunShell(const std::string& command) {
 
 // The calib binary with arguments.
 inline Output Calib(const std::string& args) { return RunShell(std::string(CALIB_BINARY) + " " + args); }
+
+// Starts calib in `cwd` in a process group of its own (as a shell job is),
+// with `env` ("NAME=value") added and stdout + stderr into `log`; for the
+// tests that send it signals. Returns the pid (also the group id).
+inline pid_t StartCalib(const std::vector<std::string>& args, const std::vector<std::string>& env,
+                        const std::filesystem::path& cwd, const std::filesystem::path& log) {
+  const pid_t pid = fork();
+  if (pid == 0) {
+    setpgid(0, 0);
+    if (chdir(cwd.c_str()) != 0) _exit(126);
+    const int fd = open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+    dup2(fd, STDOUT_FILENO);
+    dup2(fd, STDERR_FILENO);
+    for (const std::string& e : env) putenv(const_cast<char*>(e.c_str()));
+    std::vector<char*> argv{const_cast<char*>(CALIB_BINARY)};
+    for (const std::string& a : args) argv.push_back(const_cast<char*>(a.c_str()));
+    argv.push_back(nullptr);
+    execv(CALIB_BINARY, argv.data());
+    _exit(127);
+  }
+  setpgid(pid, pid);
+  return pid;
+}
+
+// The exit code of `pid`, or 128 + n when signal n killed it.
+inline int WaitExit(pid_t pid) {
+  int status = 0;
+  while (waitpid(pid, &status, 0) < 0 && errno == EINTR) {
+  }
+  return WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
+}
+
+inline bool WaitForFile(const std::filesystem::path& file, double seconds) {
+  const auto end = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
+  while (!std::filesystem::exists(file)) {
+    if (std::chrono::steady_clock::now() > end) return false;
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  return true;
+}
 
 }  // namespace calib::test

@@ -134,14 +134,17 @@ std::string FirstEntries(const std::vector<std::string>& names) {
 }
 
 // Entries of an existing folder that no marker accounts for (empty: the
-// folder may be replaced). `marked` is set when it has a valid marker.
-std::vector<std::string> UnaccountedEntries(const fs::path& dir, bool* marked) {
+// folder may be replaced). `command` is set to the command named by a valid
+// marker (empty without one), `dataset` to whether it holds a dataset.
+std::vector<std::string> UnaccountedEntries(const fs::path& dir, std::string* command, bool* dataset) {
   std::vector<std::string> files, dirs, extra;
   ListTree(dir, &files, &dirs);
   const nlohmann::json marker = ReadMarker(dir / kOutputMarker);
-  *marked = marker.is_object() && marker.contains("files") && marker["files"].is_array();
+  const bool marked = marker.is_object() && marker.contains("files") && marker["files"].is_array();
+  *command = marked ? marker.value("command", std::string("?")) : std::string();
+  *dataset = marked && marker.value("dataset", false);
   std::set<std::string> listed;
-  if (*marked) {
+  if (marked) {
     for (const auto& f : marker["files"]) {
       if (f.is_string()) listed.insert(f.get<std::string>());
     }
@@ -283,8 +286,8 @@ fs::path ResolveOutputPath(const fs::path& out) {
   return fs::weakly_canonical(abs.parent_path()) / abs.filename();
 }
 
-OutputFolder::OutputFolder(const fs::path& out, std::string command)
-    : target_(ResolveOutputPath(out)), command_(std::move(command)) {
+OutputFolder::OutputFolder(const fs::path& out, std::string command, bool dataset)
+    : target_(ResolveOutputPath(out)), command_(std::move(command)), dataset_(dataset) {
   Check();
 }
 
@@ -296,10 +299,15 @@ void OutputFolder::Check() const {
   const std::string hint =
       "; choose another output folder (a new name, an empty folder, or an earlier output of calib)";
   if (!fs::is_directory(st)) throw InputError(target_.string() + ": exists and is not a folder" + hint);
-  bool marked = false;
-  const std::vector<std::string> extra = UnaccountedEntries(target_, &marked);
+  std::string command;
+  bool dataset = false;
+  const std::vector<std::string> extra = UnaccountedEntries(target_, &command, &dataset);
+  if (dataset && command != command_) {
+    throw InputError(target_.string() + ": holds a dataset made by `calib " + command + "`, which `calib " + command_ +
+                     "` does not replace" + hint);
+  }
   if (extra.empty()) return;
-  if (marked) {
+  if (!command.empty()) {
     throw InputError(target_.string() + ": is an earlier output of calib, but holds " +
                      std::to_string(extra.size()) + " file(s) calib did not write (" + FirstEntries(extra) +
                      "); move them away or" + hint.substr(1));
@@ -322,6 +330,7 @@ void OutputFolder::Write(const std::function<void(const fs::path& dir)>& write) 
     WriteJson(tmp / kOutputMarker, {{"program", "calib"},
                                     {"version", CALIB_VERSION},
                                     {"command", command_},
+                                    {"dataset", dataset_},
                                     {"written_utc", UtcNow()},
                                     {"writer", WriterIdentity()},
                                     {"files", files}});

@@ -25,8 +25,10 @@ class OutputFolder {
   // Resolves `out` (trailing slashes, "..", links in the parent) and checks
   // it against the inputs read so far (InputsRead()); throws InputError with
   // what is there and how to choose another folder. `command` ("run",
-  // "simulate", ...) goes into the marker.
-  OutputFolder(const std::filesystem::path& out, std::string command);
+  // "simulate", ...) goes into the marker. A folder that holds a dataset
+  // (`dataset`: simulate, select-poses) is replaced only by the same command,
+  // so that a run never replaces data that later runs read.
+  OutputFolder(const std::filesystem::path& out, std::string command, bool dataset = false);
 
   const std::filesystem::path& path() const { return target_; }
 
@@ -46,6 +48,7 @@ class OutputFolder {
   void Commit(const std::filesystem::path& tmp);
   std::filesystem::path target_;
   std::string command_;
+  bool dataset_;
   std::vector<std::string> notes_;
 };
 

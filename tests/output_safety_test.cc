@@ -1,0 +1,513 @@
+// No command deletes or overwrites what it did not write. Every case runs in a
+// scratch folder holding a sentinel file, a job and its dataset: after each
+// command they must all be byte-identical, and no temporary may be left.
+// Signals are real (sent by this test to the process group, as a terminal
+// does); the program waits at a named stage only so that the signal lands
+// there (CALIB_TEST_HOLD_AT).
+#include <signal.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+#include <filesystem>
+#include <algorithm>
+#include <map>
+#include <sstream>
+#include <string>
+
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "tests/test_util.h"
+
+namespace calib {
+namespace {
+
+namespace fs = std::filesystem;
+using test::Calib;
+using test::Output;
+using test::ReadText;
+using test::Source;
+using test::WriteFile;
+
+// Every file below `dir`, by relative path, with its bytes.
+std::map<std::string, std::string> Snapshot(const fs::path& dir) {
+  std::map<std::string, std::string> files;
+  for (const auto& e : fs::recursive_directory_iterator(dir)) {
+    if (e.is_regular_file()) files[e.path().lexically_relative(dir).string()] = ReadText(e.path());
+  }
+  return files;
+}
+
+std::vector<std::string> Temporaries(const fs::path& dir) {
+  std::vector<std::string> out;
+  for (const auto& e : fs::directory_iterator(dir)) {
+    if (e.path().filename().string().rfind(".calib-tmp-", 0) == 0) out.push_back(e.path().filename().string());
+  }
+  return out;
+}
+
+class OutputSafetyTest : public ::testing::Test {
+ protected:
+  static void SetUpTestSuite() {
+    data_ = new fs::path(fs::path(::testing::TempDir()) / ("calib_safety_data_" + std::to_string(getpid())));
+    fs::remove_all(*data_);
+    const Output sim = Calib("simulate --quiet --samples 40 --held_out 10 --seed 6 --robot " +
+                             Source("models/robots/icub_v1.json") + " --out " + data_->string());
+    ASSERT_EQ(sim.code, 0) << sim.text;
+  }
+
+  // scratch/sentinel.txt, scratch/j/job.json, scratch/j/data/* (a user's
+  // dataset: the files without calib's marker).
+  void SetUp() override {
+    dir_ = test::ScratchDir("s");
+    WriteFile(dir_ / "sentinel.txt", "irreplaceable measurements\n");
+    fs::create_directories(dir_ / "j" / "data");
+    for (const char* f : {"dataset.json", "samples.csv", "held_out.csv", "truth.json"}) {
+      fs::copy_file(*data_ / f, dir_ / "j" / "data" / f);
+    }
+    WriteFile(dir_ / "j" / "job.json", R"({"robot": ")" + Source("models/robots/icub_v1.json") + R"(",
+      "datasets": [{"kind": "skin_touch", "path": "data/dataset.json"}],
+      "parameters": {"free": ["r_elbow"]}})");
+    before_ = Snapshot(dir_);
+  }
+
+  // The inputs and the sentinel are byte-identical, and no temporary is left.
+  void ExpectUntouched() const {
+    const std::map<std::string, std::string> now = Snapshot(dir_);
+    for (const auto& [file, bytes] : before_) {
+      auto it = now.find(file);
+      ASSERT_NE(it, now.end()) << file << " was deleted";
+      EXPECT_EQ(it->second, bytes) << file << " was changed";
+    }
+    EXPECT_TRUE(Temporaries(dir_).empty());
+    EXPECT_TRUE(Temporaries(dir_ / "j").empty());
+  }
+
+  // `calib run` of the scratch job in the scratch folder, without plots.
+  Output Run(const std::string& out, const std::string& job = "j/job.json") const {
+    return test::RunShell("cd " + dir_.string() + " && " + CALIB_BINARY + " run --quiet --python /nonexistent/python3 " +
+                          job + " --out '" + out + "'");
+  }
+
+  static fs::path* data_;
+  fs::path dir_;
+  std::map<std::string, std::string> before_;
+};
+fs::path* OutputSafetyTest::data_ = nullptr;
+
+TEST_F(OutputSafetyTest, CurrentFolderIsRefused) {
+  const Output out = Run(".");
+  EXPECT_EQ(out.code, 2) << out.text;
+  EXPECT_NE(out.text.find("is the current folder"), std::string::npos) << out.text;
+  ExpectUntouched();
+}
+
+TEST_F(OutputSafetyTest, TheDatasetsFolderIsRefused) {
+  for (const std::string& out_dir : {"j/data", "j/data/", "./j/data/."}) {
+    const Output out = Run(out_dir);
+    EXPECT_EQ(out.code, 2) << out.text;
+    EXPECT_NE(out.text.find("contains an input of this command"), std::string::npos) << out.text;
+  }
+  ExpectUntouched();
+}
+
+TEST_F(OutputSafetyTest, TheJobsFolderAndAnAncestorOfTheInputsAreRefused) {
+  EXPECT_EQ(Run("j").code, 2);
+  // From elsewhere, the scratch folder is an ancestor of every input.
+  const Output out = test::RunShell("cd / && " + std::string(CALIB_BINARY) + " run --quiet " +
+                                    (dir_ / "j" / "job.json").string() + " --out " + dir_.string());
+  EXPECT_EQ(out.code, 2) << out.text;
+  EXPECT_NE(out.text.find("contains an input"), std::string::npos) << out.text;
+  ExpectUntouched();
+}
+
+TEST_F(OutputSafetyTest, AnInputFileItselfIsRefused) {
+  const Output out = Run("j/data/samples.csv");
+  EXPECT_EQ(out.code, 2) << out.text;
+  EXPECT_NE(out.text.find("is an input of this command"), std::string::npos) << out.text;
+  ExpectUntouched();
+}
+
+TEST_F(OutputSafetyTest, AFolderOfSomeoneElseIsRefused) {
+  fs::create_directories(dir_ / "theirs");
+  WriteFile(dir_ / "theirs" / "notes.txt", "mine\n");
+  before_ = Snapshot(dir_);
+  const Output out = Run("theirs");
+  EXPECT_EQ(out.code, 2) << out.text;
+  EXPECT_NE(out.text.find("calib did not write (it holds notes.txt)"), std::string::npos) << out.text;
+  ExpectUntouched();
+}
+
+TEST_F(OutputSafetyTest, AnExistingFileIsRefused) {
+  const Output out = Run("sentinel.txt");
+  EXPECT_EQ(out.code, 2) << out.text;
+  EXPECT_NE(out.text.find("exists and is not a folder"), std::string::npos) << out.text;
+  ExpectUntouched();
+}
+
+TEST_F(OutputSafetyTest, RootHomeAndAncestorsAreRefused) {
+  fs::create_directories(dir_ / "home" / "user");
+  const std::string home = (dir_ / "home" / "user").string();
+  for (const std::string& out_dir : {std::string("/"), home, (dir_ / "home").string(), std::string("..")}) {
+    const Output out = test::RunShell("cd " + dir_.string() + " && HOME=" + home + " " + CALIB_BINARY +
+                                      " run --quiet j/job.json --out " + out_dir);
+    EXPECT_EQ(out.code, 2) << out_dir << ": " << out.text;
+  }
+  ExpectUntouched();
+}
+
+TEST_F(OutputSafetyTest, ASymbolicLinkIsRefused) {
+  fs::create_directories(dir_ / "real");
+  fs::create_directory_symlink(dir_ / "real", dir_ / "link");
+  const Output out = Run("link");
+  EXPECT_EQ(out.code, 2) << out.text;
+  EXPECT_NE(out.text.find("symbolic link"), std::string::npos) << out.text;
+  EXPECT_TRUE(fs::is_empty(dir_ / "real"));
+  ExpectUntouched();
+}
+
+TEST_F(OutputSafetyTest, AnEarlierOutputIsReplacedWithOrWithoutATrailingSlash) {
+  ASSERT_EQ(Run("out").code, 0);
+  const std::string marker = ReadText(dir_ / "out" / ".calib-output.json");
+  EXPECT_NE(marker.find("\"command\": \"run\""), std::string::npos) << marker;
+  const Output again = Run("out/");
+  ASSERT_EQ(again.code, 0) << again.text;
+  EXPECT_NE(again.text.find("replaced the earlier output"), std::string::npos) << again.text;
+  EXPECT_TRUE(fs::exists(dir_ / "out" / "result.json"));
+  // An empty folder is also fine.
+  fs::create_directories(dir_ / "empty");
+  EXPECT_EQ(Run("empty").code, 0);
+  EXPECT_TRUE(fs::exists(dir_ / "empty" / "result.json"));
+  ExpectUntouched();
+}
+
+TEST_F(OutputSafetyTest, AnEarlierOutputWithAForeignFileIsRefused) {
+  ASSERT_EQ(Run("out").code, 0);
+  WriteFile(dir_ / "out" / "my_notes.txt", "notes\n");
+  fs::create_directories(dir_ / "out" / "my_folder");
+  before_ = Snapshot(dir_);
+  const Output out = Run("out");
+  EXPECT_EQ(out.code, 2) << out.text;
+  EXPECT_NE(out.text.find("calib did not write (my_notes.txt"), std::string::npos) << out.text;
+  EXPECT_NE(out.text.find("my_notes.txt"), std::string::npos) << out.text;
+  EXPECT_TRUE(fs::is_directory(dir_ / "out" / "my_folder"));
+  ExpectUntouched();
+}
+
+TEST_F(OutputSafetyTest, ADatasetIsNotReplacedByARun) {
+  const Output sim = test::RunShell("cd " + dir_.string() + " && " + CALIB_BINARY +
+                                    " simulate --quiet --samples 20 --held_out 5 --robot " +
+                                    Source("models/robots/icub_v1.json") + " --out sim");
+  ASSERT_EQ(sim.code, 0) << sim.text;
+  before_ = Snapshot(dir_);
+  const Output out = Run("sim");
+  EXPECT_EQ(out.code, 2) << out.text;
+  EXPECT_NE(out.text.find("holds a dataset made by `calib simulate`"), std::string::npos) << out.text;
+  ExpectUntouched();
+}
+
+TEST_F(OutputSafetyTest, ALongOutputNameFits) {
+  const std::string name(250, 'x');
+  const Output out = Run(name);
+  ASSERT_EQ(out.code, 0) << out.text;
+  EXPECT_TRUE(fs::exists(dir_ / name / "result.json"));
+  ASSERT_EQ(Run(name).code, 0);  // and is replaced
+  ExpectUntouched();
+}
+
+TEST_F(OutputSafetyTest, DevicesFoldersAndFifosAreRefusedAsInputs) {
+  for (const std::string& job : {"/dev/zero", "/dev/urandom", "j"}) {
+    const Output out = Run("out", job);
+    EXPECT_EQ(out.code, 2) << job << ": " << out.text;
+    EXPECT_NE(out.text.find("expected a regular file"), std::string::npos) << out.text;
+  }
+  WriteFile(dir_ / "j" / "dev.json", R"({"robot": ")" + Source("models/robots/icub_v1.json") + R"(",
+      "datasets": [{"kind": "skin_touch", "path": "/dev/zero"}], "parameters": {"free": ["r_elbow"]}})");
+  const Output dev = Run("out", "j/dev.json");
+  EXPECT_EQ(dev.code, 2) << dev.text;
+  EXPECT_NE(dev.text.find("/dev/zero: is a character device"), std::string::npos) << dev.text;
+  ASSERT_EQ(mkfifo((dir_ / "fifo").c_str(), 0644), 0);
+  const Output fifo = Run("out", "fifo");
+  EXPECT_EQ(fifo.code, 2) << fifo.text;
+  EXPECT_NE(fifo.text.find("FIFO"), std::string::npos) << fifo.text;
+  EXPECT_FALSE(fs::exists(dir_ / "out"));
+  ExpectUntouched();
+}
+
+// --- signals -----------------------------------------------------------
+
+class SignalTest : public OutputSafetyTest {
+ protected:
+  // Runs the job into `out`, holding at `stage`, sends `signal` to the
+  // process group once it holds there, and returns the exit code.
+  int RunAndSignal(const std::string& stage, int signal, const std::vector<std::string>& extra = {}) {
+    const fs::path hold = dir_ / "hold.txt";
+    fs::remove(hold);
+    std::vector<std::string> args = {"run", "--quiet", "j/job.json", "--out", "out"};
+    args.insert(args.end(), extra.begin(), extra.end());
+    if (std::find(extra.begin(), extra.end(), "--python") == extra.end()) {
+      args.insert(args.end(), {"--python", "/nonexistent/python3"});
+    }
+    const pid_t pid = test::StartCalib(args, {"CALIB_TEST_HOLD_AT=" + stage, "CALIB_TEST_HOLD_FILE=" + hold.string()},
+                                       dir_, dir_ / "log.txt");
+    EXPECT_TRUE(test::WaitForFile(hold, 60)) << "never reached " << stage;
+    kill(-pid, signal);
+    const int code = test::WaitExit(pid);
+    log_ = ReadText(dir_ / "log.txt");
+    fs::remove(hold);
+    fs::remove(dir_ / "log.txt");
+    return code;
+  }
+
+  // An earlier output to keep: the run's result.json as written by a first run.
+  void MakeEarlierOutput() {
+    ASSERT_EQ(Run("out").code, 0);
+    before_ = Snapshot(dir_);
+  }
+
+  std::string log_;
+};
+
+TEST_F(SignalTest, SigtermDuringTheSolveKeepsTheEarlierOutput) {
+  MakeEarlierOutput();
+  EXPECT_EQ(RunAndSignal("solve", SIGTERM), 143) << log_;
+  EXPECT_NE(log_.find("interrupted by SIGTERM while solving"), std::string::npos) << log_;
+  ExpectUntouched();  // the earlier out/ included
+}
+
+TEST_F(SignalTest, SighupWhileWritingLeavesNoTemporary) {
+  MakeEarlierOutput();
+  EXPECT_EQ(RunAndSignal("write", SIGHUP), 129) << log_;
+  EXPECT_NE(log_.find("interrupted by SIGHUP while writing"), std::string::npos) << log_;
+  ExpectUntouched();
+}
+
+TEST_F(SignalTest, CtrlCWhileThePlotsAreDrawnIsNotLost) {
+  // The plotting subprocess is a slow stand-in that announces itself and sleeps;
+  // SIGINT goes to the whole process group, as from a terminal.
+  WriteFile(dir_ / "slow_python.sh", "#!/bin/sh\necho > \"$CALIB_TEST_HOLD_FILE\"\nsleep 30\n");
+  fs::permissions(dir_ / "slow_python.sh", fs::perms::owner_all);
+  MakeEarlierOutput();
+  EXPECT_EQ(RunAndSignal("child", SIGINT, {"--python", (dir_ / "slow_python.sh").string()}), 130) << log_;
+  EXPECT_NE(log_.find("interrupted by SIGINT while drawing the plots"), std::string::npos) << log_;
+  ExpectUntouched();
+}
+
+TEST_F(SignalTest, SigtermToTheProgramAloneStopsThePlottingChildToo) {
+  WriteFile(dir_ / "slow_python.sh", "#!/bin/sh\necho $$ > \"$CALIB_TEST_HOLD_FILE\"\nexec sleep 30\n");
+  fs::permissions(dir_ / "slow_python.sh", fs::perms::owner_all);
+  MakeEarlierOutput();
+  const fs::path hold = dir_ / "hold.txt";
+  const pid_t pid = test::StartCalib({"run", "--quiet", "j/job.json", "--out", "out", "--python",
+                                      (dir_ / "slow_python.sh").string()},
+                                     {"CALIB_TEST_HOLD_FILE=" + hold.string()}, dir_, dir_ / "log.txt");
+  ASSERT_TRUE(test::WaitForFile(hold, 60));
+  std::this_thread::sleep_for(std::chrono::milliseconds(100));
+  const pid_t child = std::stoi(ReadText(hold));
+  kill(pid, SIGTERM);  // not the group: only the program
+  EXPECT_EQ(test::WaitExit(pid), 143) << ReadText(dir_ / "log.txt");
+  EXPECT_NE(kill(child, 0), 0) << "the plotting child is still running";
+  fs::remove(hold);
+  fs::remove(dir_ / "log.txt");
+  ExpectUntouched();
+}
+
+TEST_F(SignalTest, AKilledRunsTemporaryIsRemovedByTheNextRunAndNothingElse) {
+  MakeEarlierOutput();
+  // Look-alikes the program did not make: no marker, or another target's tag.
+  fs::create_directories(dir_ / ".calib-tmp-1-3ef54435");
+  WriteFile(dir_ / ".calib-tmp-1-3ef54435" / "keep.txt", "not calib's\n");
+  before_ = Snapshot(dir_);
+  EXPECT_EQ(RunAndSignal("write", SIGKILL), 128 + SIGKILL);
+  std::vector<std::string> left = Temporaries(dir_);
+  EXPECT_EQ(left.size(), 2u);  // the look-alike and the killed run's
+  const Output next = Run("out");
+  ASSERT_EQ(next.code, 0) << next.text;
+  EXPECT_NE(next.text.find("left by a killed run"), std::string::npos) << next.text;
+  left = Temporaries(dir_);
+  ASSERT_EQ(left.size(), 1u);
+  EXPECT_EQ(left[0], ".calib-tmp-1-3ef54435");
+  fs::remove_all(dir_ / left[0]);  // ours to clean, for ExpectUntouched
+  before_.erase(".calib-tmp-1-3ef54435/keep.txt");
+  before_.erase("out/result.json");  // rewritten by the next run (timings)
+  before_.erase("out/report.md");
+  before_.erase("out/report.html");
+  before_.erase("out/.calib-output.json");
+  ExpectUntouched();
+}
+
+// --- calib correct -------------------------------------------------------
+
+class CorrectTest : public OutputSafetyTest {
+ protected:
+  void SetUp() override {
+    OutputSafetyTest::SetUp();
+    // A calibrated robot of the hand-eye kind is not needed: a saved map is,
+    // so use the camera model route with the arms robot on raw measurements.
+    WriteFile(dir_ / "points.csv",
+              "neck_pan1,neck_tilt1,neck_pan2,neck_tilt2,camera_x,camera_y,camera_z\n0,0,0,0,0.1,0.0,1.0\n");
+    before_ = Snapshot(dir_);
+  }
+  Output Correct(const std::string& out, const std::string& more = "") const {
+    return test::RunShell("cd " + dir_.string() + " && " + CALIB_BINARY + " correct --points points.csv --robot " +
+                          Source("models/robots/arms_robot.json") + " --out '" + out + "' " + more);
+  }
+};
+
+TEST_F(CorrectTest, WritesANewFile) {
+  const Output out = Correct("corrected.csv");
+  ASSERT_EQ(out.code, 0) << out.text;
+  EXPECT_NE(ReadText(dir_ / "corrected.csv").find("corrected_x"), std::string::npos);
+  ExpectUntouched();
+}
+
+TEST_F(CorrectTest, NeverOverwritesItsInput) {
+  for (const std::string more : {"", "--overwrite"}) {
+    const Output out = Correct("points.csv", more);
+    EXPECT_EQ(out.code, 2) << out.text;
+    EXPECT_NE(out.text.find("is an input of this command"), std::string::npos) << out.text;
+  }
+  ExpectUntouched();
+}
+
+TEST_F(CorrectTest, ReplacesAnExistingFileOnlyWhenAsked) {
+  const Output refused = Correct("sentinel.txt");
+  EXPECT_EQ(refused.code, 2) << refused.text;
+  EXPECT_NE(refused.text.find("pass --overwrite"), std::string::npos) << refused.text;
+  ExpectUntouched();
+  WriteFile(dir_ / "old.csv", "old\n");
+  ASSERT_EQ(Correct("old.csv", "--overwrite").code, 0);
+  EXPECT_NE(ReadText(dir_ / "old.csv").find("corrected_x"), std::string::npos);
+}
+
+TEST_F(CorrectTest, AFolderIsNotAnOutputFile) {
+  fs::create_directories(dir_ / "folder");
+  for (const std::string out_dir : {"folder", "folder/", "/tmp"}) {
+    const Output out = Correct(out_dir);
+    EXPECT_EQ(out.code, 2) << out_dir << ": " << out.text;
+  }
+  EXPECT_FALSE(fs::exists("/tmp.tmp"));
+  EXPECT_TRUE(fs::is_empty(dir_ / "folder"));
+  ExpectUntouched();
+}
+
+// --- the simulator and hostile values -------------------------------------
+
+TEST_F(OutputSafetyTest, TheHandEyeScenarioRefusesARobotWithoutArmNeckAndCamera) {
+  const Output out = test::RunShell("cd " + dir_.string() + " && " + CALIB_BINARY +
+                                    " simulate --scenario hand_eye --robot " + Source("models/robots/icub_v1.json") +
+                                    " --out sim");
+  EXPECT_EQ(out.code, 2) << out.text;
+  EXPECT_NE(out.text.find("does not fit the hand_eye scenario"), std::string::npos) << out.text;
+  EXPECT_FALSE(fs::exists(dir_ / "sim"));
+  ExpectUntouched();
+}
+
+TEST_F(OutputSafetyTest, FlagsOfAnotherScenarioAndOutOfRangeValuesAreRefused) {
+  const std::string robot = " --robot " + Source("models/robots/icub_v1.json");
+  for (const std::string& flags : std::vector<std::string>{"--scenario hand_eye --samples 5", "--scenario hand_eye --stretch_factor -5",
+        "--scenario hand_eye --compliance_factor nan", "--samples 2147483647" + robot,
+        "--samples 99999999999" + robot, "--encoder_sigma_deg inf" + robot, "--held_out -1" + robot,
+        "--activation_radius_m 0" + robot, "--samples" + robot}) {
+    const Output out = test::RunShell("cd " + dir_.string() + " && " + CALIB_BINARY + " simulate " + flags +
+                                      " --out sim");
+    EXPECT_EQ(out.code, 2) << flags << ": " << out.text;
+    EXPECT_NE(out.text.find("--"), std::string::npos) << out.text;  // names the flag
+  }
+  EXPECT_FALSE(fs::exists(dir_ / "sim"));
+  ExpectUntouched();
+}
+
+TEST_F(OutputSafetyTest, HostileValuesInDataAndJobsAreRefusedByName) {
+  // The first sample row with one cell replaced.
+  const std::string csv = ReadText(dir_ / "j" / "data" / "samples.csv");
+  const size_t header = csv.find("torso_pitch");
+  const size_t first_row = csv.find('\n', header) + 1;
+  const size_t end_row = csv.find('\n', first_row);
+  auto cells = [](const std::string& line) {
+    std::vector<std::string> out;
+    std::stringstream ss(line);
+    for (std::string c; std::getline(ss, c, ',');) out.push_back(c);
+    return out;
+  };
+  const std::vector<std::string> names = cells(csv.substr(header, first_row - 1 - header));
+  const std::vector<std::string> row = cells(csv.substr(first_row, end_row - first_row));
+  const size_t taxels = std::find(names.begin(), names.end(), "taxels") - names.begin();
+  ASSERT_LT(taxels, row.size());
+  auto with = [&](size_t column, const std::string& value) {
+    std::string line;
+    for (size_t i = 0; i < row.size(); ++i) line += (i ? "," : "") + (i == column ? value : row[i]);
+    return line;
+  };
+  const std::string first_id = row[taxels].substr(0, row[taxels].find(';'));
+  struct Case {
+    std::string row, message;
+  };
+  const std::vector<Case> cases = {
+      {with(taxels, "4294967297"), "integers from 0 to 2147483647"},
+      {with(taxels, first_id + ";" + first_id), "is listed twice"},
+      {with(taxels, first_id + ";"), "separated by ';'"},
+      {with(0, "0x1p-3"), "expected a decimal number, got '0x1p-3'"},
+      {with(0, "nan"), "expected a finite number"},
+  };
+  for (const Case& c : cases) {
+    fs::create_directories(dir_ / "bad");
+    for (const char* f : {"dataset.json", "held_out.csv", "truth.json"}) {
+      fs::copy_file(dir_ / "j" / "data" / f, dir_ / "bad" / f, fs::copy_options::overwrite_existing);
+    }
+    WriteFile(dir_ / "bad" / "samples.csv", csv.substr(0, first_row) + c.row + csv.substr(end_row));
+    WriteFile(dir_ / "bad.json", R"({"robot": ")" + Source("models/robots/icub_v1.json") + R"(",
+      "datasets": [{"kind": "skin_touch", "path": "bad/dataset.json"}], "parameters": {"free": ["r_elbow"]}})");
+    const Output out = Run("out", "bad.json");
+    EXPECT_EQ(out.code, 2) << c.row << ": " << out.text;
+    EXPECT_NE(out.text.find("samples.csv: line "), std::string::npos) << out.text;
+    EXPECT_NE(out.text.find(c.message), std::string::npos) << out.text;
+  }
+  const std::string job_head = R"({"robot": ")" + Source("models/robots/icub_v1.json") +
+                               R"(", "datasets": [{"kind": "skin_touch", "path": "j/data/dataset.json"}], )";
+  const std::vector<Case> jobs = {
+      {R"("parameters": {"free": ["r_elbow"]}, "solver": {"max_iterations": 10, "max_iterations": 20}})",
+       "solver.max_iterations: key given twice"},
+      {R"("parameters": {"free": ["r_elbow"]}, "perturbation": {"fraction": 0.1, "trials": 1000000000}})",
+       "perturbation.trials: expected an integer in [1, 1000]"},
+      {R"("parameters": {"free": ["r_elbow"]}, "solver": {"function_tolerance": 1e400}})",
+       "solver.function_tolerance: number overflow"},
+  };
+  for (const Case& c : jobs) {
+    WriteFile(dir_ / "bad.json", job_head + c.row);
+    const Output out = Run("out", "bad.json");
+    EXPECT_EQ(out.code, 2) << c.row << ": " << out.text;
+    EXPECT_NE(out.text.find("bad.json: " + c.message), std::string::npos) << out.text;
+  }
+  EXPECT_FALSE(fs::exists(dir_ / "out"));
+  ExpectUntouched();
+}
+
+TEST_F(OutputSafetyTest, FewerResidualsThanParametersAreReported) {
+  // One sample (3 residuals) for the 58 values of the seed-like chain.
+  const std::string csv = ReadText(dir_ / "j" / "data" / "samples.csv");
+  const size_t first_row = csv.find('\n', csv.find("torso_pitch")) + 1;
+  fs::create_directories(dir_ / "one");
+  for (const char* f : {"dataset.json", "held_out.csv", "truth.json"}) {
+    fs::copy_file(dir_ / "j" / "data" / f, dir_ / "one" / f);
+  }
+  WriteFile(dir_ / "one" / "samples.csv", csv.substr(0, csv.find('\n', first_row) + 1));
+  WriteFile(dir_ / "one.json", R"({"robot": ")" + Source("models/robots/icub_v1.json") + R"(",
+      "datasets": [{"kind": "skin_touch", "path": "one/dataset.json"}],
+      "parameters": {"free": ["r_*", "l_shoulder_*", "l_elbow", "l_wrist_prosup"], "fixed": ["r_eye_*"]}})");
+  const Output run = Run("out", "one.json");
+  EXPECT_EQ(run.code, 2) << run.text;
+  EXPECT_NE(run.text.find("give 3 residuals for 58 free parameters"), std::string::npos) << run.text;
+  EXPECT_FALSE(fs::exists(dir_ / "out"));
+  const Output analyze = test::RunShell("cd " + dir_.string() + " && " + CALIB_BINARY +
+                                        " analyze --quiet --python /nonexistent/python3 one.json --out an");
+  ASSERT_EQ(analyze.code, 0) << analyze.text;
+  EXPECT_NE(analyze.text.find("only 3 residuals for 58 free parameters"), std::string::npos) << analyze.text;
+  nlohmann::json id = nlohmann::json::parse(ReadText(dir_ / "an" / "identifiability.json"));
+  EXPECT_LE(id["rank"].get<int>(), 3);
+  EXPECT_EQ(id["singular_values"].size(), 58u);
+  ExpectUntouched();
+}
+
+}  // namespace
+}  // namespace calib
