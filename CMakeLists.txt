@@ -9,6 +9,24 @@ if(NOT CMAKE_BUILD_TYPE)
 endif()
 set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 
+# Sanitizer variant: -DCALIB_SANITIZE=address,undefined (use a separate build
+# folder). Debian's libceres is built without sanitizers and with Eigen's
+# default alignment assumption: glibc's malloc is 16-byte aligned, so Eigen
+# uses plain malloc/free for its heap arrays (EIGEN_MALLOC_ALREADY_ALIGNED).
+# Eigen turns that assumption off when __SANITIZE_ADDRESS__ is defined, which
+# would make our objects free Ceres' Eigen arrays with its hand-made aligned
+# free (and the reverse). Keeping the define at 1 keeps both sides on one
+# allocator; the sanitizer variant is built without NDEBUG, so Eigen's assert
+# checks that every such block is really 16-byte aligned. The normal build
+# uses Eigen exactly as Ceres does (same headers, default alignment and
+# vectorisation flags: no -march, no EIGEN_* overrides).
+set(CALIB_SANITIZE "" CACHE STRING "Sanitizers to build with, e.g. address,undefined (empty: none)")
+if(CALIB_SANITIZE)
+  add_compile_options(-fsanitize=${CALIB_SANITIZE} -fno-omit-frame-pointer -fno-sanitize-recover=all -O1 -g -UNDEBUG)
+  add_compile_definitions(EIGEN_MALLOC_ALREADY_ALIGNED=1)
+  add_link_options(-fsanitize=${CALIB_SANITIZE})
+endif()
+
 find_package(Ceres 2.1 REQUIRED)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(nlohmann_json 3 REQUIRED)

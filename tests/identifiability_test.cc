@@ -113,6 +113,23 @@ TEST(Identifiability, PlanarArmSeesOnlyTheSumOfParallelOffsets) {
   EXPECT_LT(dep.fit_residual, 1e-10);
 }
 
+TEST(Identifiability, FewerResidualsThanParametersBoundTheRank) {
+  // Two tip positions (6 residuals) for a 3-link arm's 9 values: the SVD has
+  // only 6 values; the 3 missing ones are zero, never read past the end.
+  const auto dir = MakeArm({{0.3, 0.1, 0.5, 0}, {0.2, 0.05, -0.4, 0}, {0.1, 0.02, 0.3, 0}},
+                           Eigen::Vector3d(0.05, 0.02, 0.01), 2, 0, "two_poses");
+  const Analysis a = AnalyzeJob(ArmJob(dir, R"(["j1.a", "j1.d", "j1.offset", "j2.a", "j2.d", "j2.offset",
+                                                  "j3.a", "j3.d", "j3.offset"])"));
+  const Identifiability& id = a.identifiability;
+  EXPECT_EQ(id.num_residuals, 6);
+  ASSERT_EQ(id.singular_values.size(), 9);
+  EXPECT_LE(id.rank, 6);
+  EXPECT_GE(id.rank, 5);
+  for (int i = 6; i < 9; ++i) EXPECT_EQ(id.singular_values[i], 0.0);
+  EXPECT_EQ(id.unidentifiable.size(), static_cast<size_t>(9 - id.rank));
+  EXPECT_EQ(id.base.size(), static_cast<size_t>(id.rank));
+}
+
 TEST(Identifiability, NearlyParallelAxesMakeTheOffsetsWeaklyIdentifiable) {
   // Tilting the first axis by 3 mrad separates d1 from d2, but barely: the
   // direction d1 - d2 is above the rank tolerance and listed as weak.

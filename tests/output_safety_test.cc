@@ -48,22 +48,14 @@ std::vector<std::string> Temporaries(const fs::path& dir) {
 
 class OutputSafetyTest : public ::testing::Test {
  protected:
-  static void SetUpTestSuite() {
-    data_ = new fs::path(fs::path(::testing::TempDir()) / ("calib_safety_data_" + std::to_string(getpid())));
-    fs::remove_all(*data_);
-    const Output sim = Calib("simulate --quiet --samples 40 --held_out 10 --seed 6 --robot " +
-                             Source("models/robots/icub_v1.json") + " --out " + data_->string());
-    ASSERT_EQ(sim.code, 0) << sim.text;
-  }
-
   // scratch/sentinel.txt, scratch/j/job.json, scratch/j/data/* (a user's
-  // dataset: the files without calib's marker).
+  // dataset: the bundled self-touch data).
   void SetUp() override {
     dir_ = test::ScratchDir("s");
     WriteFile(dir_ / "sentinel.txt", "irreplaceable measurements\n");
     fs::create_directories(dir_ / "j" / "data");
     for (const char* f : {"dataset.json", "samples.csv", "held_out.csv", "truth.json"}) {
-      fs::copy_file(*data_ / f, dir_ / "j" / "data" / f);
+      fs::copy_file(Source("datasets/data/icub_selftouch/") + f, dir_ / "j" / "data" / f);
     }
     WriteFile(dir_ / "j" / "job.json", R"({"robot": ")" + Source("models/robots/icub_v1.json") + R"(",
       "datasets": [{"kind": "skin_touch", "path": "data/dataset.json"}],
@@ -89,11 +81,9 @@ class OutputSafetyTest : public ::testing::Test {
                           job + " --out '" + out + "'");
   }
 
-  static fs::path* data_;
   fs::path dir_;
   std::map<std::string, std::string> before_;
 };
-fs::path* OutputSafetyTest::data_ = nullptr;
 
 TEST_F(OutputSafetyTest, CurrentFolderIsRefused) {
   const Output out = Run(".");
