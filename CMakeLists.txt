@@ -37,9 +37,9 @@ find_package(gflags REQUIRED)
 set(CALIB_SHARED_DIR "${CMAKE_SOURCE_DIR}/../shared" CACHE PATH "Shared reference folder")
 
 # The report's plotting script, embedded so that the binary needs no data files.
-file(READ ${CMAKE_SOURCE_DIR}/calib/report_plots.py CALIB_PLOT_SCRIPT)
-configure_file(calib/report_plots_script.h.in ${CMAKE_BINARY_DIR}/generated/calib/report_plots_script.h @ONLY)
-set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS calib/report_plots.py)
+file(READ ${CMAKE_SOURCE_DIR}/calib/report/report_plots.py CALIB_PLOT_SCRIPT)
+configure_file(calib/report/report_plots_script.h.in ${CMAKE_BINARY_DIR}/generated/calib/report_plots_script.h @ONLY)
+set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS calib/report/report_plots.py)
 # The version recorded in every output's marker file.
 file(WRITE ${CMAKE_BINARY_DIR}/generated/calib_version.h.tmp
      "#pragma once\n#define CALIB_VERSION \"${PROJECT_VERSION}\"\n")
@@ -51,43 +51,43 @@ add_library(calib_core OBJECT
   models/kinematic_path.cc
   models/stereo_camera.cc
   problems/problem_builder.cc
-  problems/point_path_builder.cc
-  problems/skin_touch_builder.cc
-  problems/position_builder.cc
-  problems/camera_arm_builder.cc
+  problems/point/point_path_builder.cc
+  problems/skin_touch/skin_touch_builder.cc
+  problems/position/position_builder.cc
+  problems/camera_arm/camera_arm_builder.cc
   problems/losses.cc
   datasets/io/input_files.cc
   datasets/io/output_folder.cc
-  datasets/csv.cc
-  datasets/sample_io.cc
-  datasets/skin_touch_dataset.cc
-  datasets/position_dataset.cc
-  datasets/camera_arm_dataset.cc
-  datasets/self_touch_simulator.cc
-  datasets/inverse_kinematics.cc
-  datasets/joint_errors.cc
-  datasets/hand_eye_simulator.cc
-  calib/json_util.cc
-  calib/robot_io.cc
-  calib/parameters.cc
-  calib/job.cc
-  calib/solve.cc
-  calib/analysis.cc
-  calib/monte_carlo.cc
-  calib/pose_selection.cc
-  calib/knn_map.cc
-  calib/hand_eye_evaluation.cc
-  calib/correction.cc
-  calib/metrics.cc
-  calib/output.cc
-  calib/report.cc
-  calib/seed_tables.cc
+  datasets/io/csv.cc
+  datasets/io/sample_io.cc
+  datasets/skin_touch/skin_touch_dataset.cc
+  datasets/position/position_dataset.cc
+  datasets/camera_arm/camera_arm_dataset.cc
+  datasets/simulators/self_touch_simulator.cc
+  datasets/simulators/inverse_kinematics.cc
+  datasets/simulators/joint_errors.cc
+  datasets/simulators/hand_eye_simulator.cc
+  datasets/io/json_reader.cc
+  datasets/io/robot_io.cc
+  calib/engine/parameters.cc
+  calib/engine/job.cc
+  calib/engine/solve.cc
+  calib/analysis/analysis.cc
+  calib/analysis/monte_carlo.cc
+  calib/analysis/pose_selection.cc
+  calib/seeds/knn_map.cc
+  calib/seeds/hand_eye_evaluation.cc
+  calib/seeds/correction.cc
+  calib/engine/metrics.cc
+  calib/report/output.cc
+  calib/report/report.cc
+  calib/seeds/seed_tables.cc
 )
 target_include_directories(calib_core PUBLIC ${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR}/generated)
 target_link_libraries(calib_core PUBLIC Ceres::ceres Eigen3::Eigen nlohmann_json::nlohmann_json)
 target_compile_options(calib_core PRIVATE -Wall -Wextra)
 
-add_executable(calib calib/main.cc)
+add_executable(calib calib/cli/main.cc)
 target_link_libraries(calib PRIVATE calib_core gflags)
 
 include(CTest)

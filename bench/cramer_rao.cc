@@ -8,8 +8,8 @@
 
 #include <gflags/gflags.h>
 
-#include "calib/json_util.h"
-#include "calib/monte_carlo.h"
+#include "datasets/io/json_reader.h"
+#include "calib/analysis/monte_carlo.h"
 
 DEFINE_string(job, "examples/seed1/exp1.json", "Job whose first dataset (with a truth) fixes poses and noise.");
 DEFINE_int32(draws, 200, "Number of noise draws K.");

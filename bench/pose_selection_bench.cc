@@ -11,10 +11,10 @@
 
 #include <gflags/gflags.h>
 
-#include "calib/analysis.h"
-#include "calib/json_util.h"
-#include "calib/metrics.h"
-#include "calib/pose_selection.h"
+#include "calib/analysis/analysis.h"
+#include "datasets/io/json_reader.h"
+#include "calib/engine/metrics.h"
+#include "calib/analysis/pose_selection.h"
 
 DEFINE_string(job, "examples/seed1/exp1.json", "Job with one dataset that has a truth and held-out touches.");
 DEFINE_int32(random, 5, "Random subsets per N.");

@@ -6,8 +6,8 @@
 
 #include <ceres/ceres.h>
 
-#include "calib/job.h"
-#include "calib/solve.h"
+#include "calib/engine/job.h"
+#include "calib/engine/solve.h"
 
 namespace {
 

@@ -2,7 +2,7 @@
 
 #include <map>
 
-#include "calib/json_util.h"
+#include "datasets/io/json_reader.h"
 
 namespace calib {
 namespace {

@@ -5,12 +5,12 @@
 
 #include <gtest/gtest.h>
 
-#include "calib/analysis.h"
-#include "calib/job.h"
-#include "calib/robot_io.h"
-#include "datasets/camera_arm_dataset.h"
-#include "datasets/inverse_kinematics.h"
-#include "datasets/self_touch_simulator.h"
+#include "calib/analysis/analysis.h"
+#include "calib/engine/job.h"
+#include "datasets/io/robot_io.h"
+#include "datasets/camera_arm/camera_arm_dataset.h"
+#include "datasets/simulators/inverse_kinematics.h"
+#include "datasets/simulators/self_touch_simulator.h"
 #include "tests/test_util.h"
 
 namespace calib {

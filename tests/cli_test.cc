@@ -10,9 +10,9 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
-#include "calib/robot_io.h"
-#include "datasets/skin_touch_dataset.h"
-#include "problems/skin_touch_builder.h"
+#include "datasets/io/robot_io.h"
+#include "datasets/skin_touch/skin_touch_dataset.h"
+#include "problems/skin_touch/skin_touch_builder.h"
 #include "tests/test_util.h"
 
 namespace calib {

@@ -9,7 +9,7 @@
 
 #include <gtest/gtest.h>
 
-#include "calib/robot_io.h"
+#include "datasets/io/robot_io.h"
 #include "models/kinematic_path.h"
 
 namespace calib {

@@ -2,9 +2,9 @@
 // column; nothing is silently dropped.
 #include <gtest/gtest.h>
 
-#include "calib/json_util.h"
-#include "calib/robot_io.h"
-#include "datasets/skin_touch_dataset.h"
+#include "datasets/io/json_reader.h"
+#include "datasets/io/robot_io.h"
+#include "datasets/skin_touch/skin_touch_dataset.h"
 #include "tests/test_util.h"
 
 namespace calib {

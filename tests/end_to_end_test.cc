@@ -1,10 +1,10 @@
 // End to end: truth -> simulate -> perturb -> solve -> compare. Fixed seeds.
 #include <gtest/gtest.h>
 
-#include "calib/job.h"
-#include "calib/robot_io.h"
-#include "calib/solve.h"
-#include "datasets/self_touch_simulator.h"
+#include "calib/engine/job.h"
+#include "datasets/io/robot_io.h"
+#include "calib/engine/solve.h"
+#include "datasets/simulators/self_touch_simulator.h"
 #include "tests/test_util.h"
 
 namespace calib {

@@ -6,10 +6,10 @@
 
 #include <gtest/gtest.h>
 
-#include "calib/analysis.h"
-#include "calib/job.h"
-#include "calib/robot_io.h"
-#include "datasets/position_dataset.h"
+#include "calib/analysis/analysis.h"
+#include "calib/engine/job.h"
+#include "datasets/io/robot_io.h"
+#include "datasets/position/position_dataset.h"
 #include "models/kinematic_path.h"
 #include "tests/test_util.h"
 

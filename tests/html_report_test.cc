@@ -7,7 +7,7 @@
 
 #include <gtest/gtest.h>
 
-#include "calib/report.h"
+#include "calib/report/report.h"
 #include "tests/test_util.h"
 
 namespace calib {

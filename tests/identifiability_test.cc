@@ -4,12 +4,12 @@
 
 #include <gtest/gtest.h>
 
-#include "calib/analysis.h"
-#include "calib/job.h"
-#include "calib/robot_io.h"
-#include "datasets/position_dataset.h"
+#include "calib/analysis/analysis.h"
+#include "calib/engine/job.h"
+#include "datasets/io/robot_io.h"
+#include "datasets/position/position_dataset.h"
 #include "models/kinematic_path.h"
-#include "problems/skin_touch_builder.h"
+#include "problems/skin_touch/skin_touch_builder.h"
 #include "tests/test_util.h"
 
 namespace calib {

@@ -4,8 +4,8 @@
 // the neck puts a target on the camera's optical axis.
 #include <gtest/gtest.h>
 
-#include "calib/robot_io.h"
-#include "datasets/inverse_kinematics.h"
+#include "datasets/io/robot_io.h"
+#include "datasets/simulators/inverse_kinematics.h"
 #include "tests/test_util.h"
 
 namespace calib {

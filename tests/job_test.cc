@@ -2,8 +2,8 @@
 // naming the file and the field.
 #include <gtest/gtest.h>
 
-#include "calib/job.h"
-#include "calib/json_util.h"
+#include "calib/engine/job.h"
+#include "datasets/io/json_reader.h"
 #include "tests/test_util.h"
 
 namespace calib {

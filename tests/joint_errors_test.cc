@@ -3,8 +3,8 @@
 // encoder readings to joint angles as stated.
 #include <gtest/gtest.h>
 
-#include "calib/robot_io.h"
-#include "datasets/joint_errors.h"
+#include "datasets/io/robot_io.h"
+#include "datasets/simulators/joint_errors.h"
 #include "models/kinematic_path.h"
 #include "tests/test_util.h"
 

@@ -7,10 +7,10 @@
 #include <ceres/gradient_checker.h>
 #include <gtest/gtest.h>
 
-#include "calib/robot_io.h"
+#include "datasets/io/robot_io.h"
 #include "models/kinematic_path.h"
 #include "models/transform.h"
-#include "problems/point_residual.h"
+#include "problems/point/point_residual.h"
 
 namespace calib {
 namespace {

@@ -6,8 +6,8 @@
 #include <gtest/gtest.h>
 #include <Eigen/Geometry>
 
-#include "calib/json_util.h"
-#include "calib/knn_map.h"
+#include "datasets/io/json_reader.h"
+#include "calib/seeds/knn_map.h"
 
 namespace calib {
 namespace {

@@ -3,7 +3,7 @@
 // unmodelled encoder noise (a negative control: the check can fail).
 #include <gtest/gtest.h>
 
-#include "calib/monte_carlo.h"
+#include "calib/analysis/monte_carlo.h"
 #include "tests/test_util.h"
 
 namespace calib {

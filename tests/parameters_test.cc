@@ -4,8 +4,8 @@
 
 #include <ceres/ceres.h>
 
-#include "calib/parameters.h"
-#include "calib/robot_io.h"
+#include "calib/engine/parameters.h"
+#include "datasets/io/robot_io.h"
 #include "problems/losses.h"
 #include "tests/test_util.h"
 

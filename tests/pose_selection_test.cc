@@ -7,8 +7,8 @@
 #include <gtest/gtest.h>
 #include <Eigen/Cholesky>
 
-#include "calib/job.h"
-#include "calib/pose_selection.h"
+#include "calib/engine/job.h"
+#include "calib/analysis/pose_selection.h"
 #include "tests/test_util.h"
 
 namespace calib {

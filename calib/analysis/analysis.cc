@@ -1,0 +1,536 @@
+#include "calib/analysis/analysis.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+#include <sstream>
+
+#include <fnmatch.h>
+
+#include <ceres/ceres.h>
+#include <Eigen/QR>
+#include <Eigen/SVD>
+
+#include "datasets/io/json_reader.h"
+
+namespace calib {
+namespace {
+
+std::string Fmt(const char* format, double x) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, format, x);
+  return buf;
+}
+
+const char* Unit(const FreeColumn& c) { return c.length ? "m" : "rad"; }
+
+// Physical direction D v, scaled so that its largest term is +1, small terms dropped.
+std::vector<Term> ToTerms(const Eigen::VectorXd& v_scaled, const std::vector<FreeColumn>& cols, double cutoff) {
+  Eigen::VectorXd v(v_scaled.size());
+  for (int j = 0; j < v.size(); ++j) v[j] = v_scaled[j] * cols[j].scale;
+  int big = 0;
+  v.cwiseAbs().maxCoeff(&big);
+  if (v[big] == 0) return {};
+  v /= v[big];
+  std::vector<Term> terms;
+  for (int j = 0; j < v.size(); ++j) {
+    if (std::abs(v[j]) >= cutoff) terms.push_back({cols[j].name, v[j]});
+  }
+  std::stable_sort(terms.begin(), terms.end(),
+                   [](const Term& a, const Term& b) { return std::abs(a.coefficient) > std::abs(b.coefficient); });
+  return terms;
+}
+
+// "only r_elbow.d + l_elbow.d is seen" and the like.
+std::string Words(const std::vector<Term>& terms, const std::vector<FreeColumn>& cols, bool unseen) {
+  auto unit = [&](const std::string& name) {
+    for (const FreeColumn& c : cols) {
+      if (c.name == name) return Unit(c);
+    }
+    return "";
+  };
+  if (terms.empty()) return "";
+  if (terms.size() == 1) {
+    return terms[0].name + (unseen ? " is not seen at all: changing it leaves every residual unchanged"
+                                   : " is barely seen on its own");
+  }
+  std::ostringstream w;
+  if (terms.size() == 2) {
+    // J_x + c J_y = 0: the residuals depend on x and y only through y - c x.
+    const double c = terms[1].coefficient;
+    const std::string x = terms[0].name, y = terms[1].name;
+    if (unseen) {
+      if (std::abs(c + 1) < 0.02) {
+        w << x << " and " << y << " cannot be separated: only their sum " << x << " + " << y << " is seen";
+      } else if (std::abs(c - 1) < 0.02) {
+        w << x << " and " << y << " cannot be separated: only their difference " << y << " - " << x << " is seen";
+      } else {
+        w << x << " and " << y << " cannot be separated: only " << y << " " << (c < 0 ? "+ " : "- ")
+          << Fmt("%.4g", std::abs(c)) << " " << x << " is seen";
+      }
+      return w.str();
+    }
+  }
+  // Words name the six largest terms; identifiability.json keeps them all.
+  constexpr size_t kShown = 6;
+  w << (unseen ? "moving " : "the data barely see moving ");
+  for (size_t i = 0; i < std::min(terms.size(), kShown); ++i) {
+    w << (i ? ", " : "") << terms[i].name << " by " << Fmt("%+.4g", terms[i].coefficient) << " " << unit(terms[i].name);
+  }
+  if (terms.size() > kShown) w << " (and " << terms.size() - kShown << " smaller terms)";
+  w << (unseen ? " together leaves every residual unchanged" : " together");
+  return w.str();
+}
+
+int Tier(const std::string& name, const std::vector<std::string>& prefer) {
+  for (size_t i = 0; i < prefer.size(); ++i) {
+    const std::string p = prefer[i].find('.') == std::string::npos ? prefer[i] + ".*" : prefer[i];
+    if (fnmatch(p.c_str(), name.c_str(), 0) == 0) return static_cast<int>(i);
+  }
+  return static_cast<int>(prefer.size());
+}
+
+// Column-pivoted Gram-Schmidt QR that picks `rank` columns, always from the
+// most preferred tier that still has a column above `tol` (Khalil & Dombre's
+// base parameters by QR with column pivoting, with a user preference).
+std::vector<int> PivotedBase(Eigen::MatrixXd work, int rank, double tol, const std::vector<int>& tier) {
+  const int n = static_cast<int>(work.cols());
+  std::vector<bool> chosen(n, false);
+  std::vector<int> base;
+  for (int k = 0; k < rank; ++k) {
+    int best = -1;
+    double best_norm = 0;
+    int best_tier = std::numeric_limits<int>::max();
+    for (int j = 0; j < n; ++j) {
+      if (chosen[j]) continue;
+      const double norm = work.col(j).norm();
+      if (norm <= tol) continue;
+      if (tier[j] < best_tier || (tier[j] == best_tier && norm > best_norm)) {
+        best = j;
+        best_norm = norm;
+        best_tier = tier[j];
+      }
+    }
+    if (best < 0) break;
+    chosen[best] = true;
+    base.push_back(best);
+    const Eigen::VectorXd q = work.col(best) / best_norm;
+    for (int pass = 0; pass < 2; ++pass) {  // re-orthogonalise once
+      for (int j = 0; j < n; ++j) {
+        if (!chosen[j]) work.col(j) -= q * q.dot(work.col(j));
+      }
+    }
+    work.col(best).setZero();
+  }
+  return base;
+}
+
+nlohmann::json TermsJson(const std::vector<Term>& terms) {
+  nlohmann::json j = nlohmann::json::object();
+  for (const Term& t : terms) j[t.name] = t.coefficient;
+  return j;
+}
+
+nlohmann::json IndicesJson(const ObservabilityIndices& o) {
+  const char* convention =
+      "singular values sigma_1 >= ... >= sigma_L of the whitened, column-scaled identification "
+      "Jacobian (not of J^T J); m = number of poses";
+  return {
+      {"O1", {{"value", o.O1}, {"formula", "(sigma_1 ... sigma_L)^(1/L) / sqrt(m)"}, {"name", "Borm & Menq 1991, D-optimality"}, {"convention", convention}}},
+      {"O2", {{"value", o.O2}, {"formula", "sigma_L / sigma_1"}, {"name", "Driels & Pathre 1990, inverse condition number"}, {"convention", convention}}},
+      {"O3", {{"value", o.O3}, {"formula", "sigma_L"}, {"name", "Nahvi et al. 1994, E-optimality"}, {"convention", convention}}},
+      {"O4", {{"value", o.O4}, {"formula", "sigma_L^2 / sigma_1"}, {"name", "Nahvi & Hollerbach 1996, noise amplification index"}, {"convention", convention}}},
+      {"O5", {{"value", o.O5}, {"formula", "1 / (1/sigma_1 + ... + 1/sigma_L)"}, {"name", "Sun & Hollerbach 2008, A-type (formula as in REFERENCE.md, marked unverified there)"}, {"convention", convention}}}};
+}
+
+}  // namespace
+
+bool AnalysisOptions::IsValid(std::string* error) const {
+  if (scaling != "column_norm" && scaling != "prior_sigma") {
+    *error = "scaling must be column_norm or prior_sigma";
+    return false;
+  }
+  if (!(rank_tolerance > 0 && rank_tolerance < 1) || !(weak_threshold > 0 && weak_threshold < 1) ||
+      !(coefficient_cutoff >= 0 && coefficient_cutoff < 1)) {
+    *error = "rank_tolerance, weak_threshold and coefficient_cutoff must lie in (0, 1)";
+    return false;
+  }
+  return true;
+}
+
+IdentificationJacobian ComputeIdentificationJacobian(const Calibration& cal,
+                                                     const RobotModel& at,
+                                                     const ParameterSet& set) {
+  std::vector<const ProblemBuilder*> builders;
+  for (const auto& b : cal.builders()) builders.push_back(b.get());
+  return ComputeIdentificationJacobian(builders, at, set);
+}
+
+IdentificationJacobian ComputeIdentificationJacobian(const std::vector<const ProblemBuilder*>& builders,
+                                                     const RobotModel& at,
+                                                     const ParameterSet& set) {
+  IdentificationJacobian out;
+  RobotModel model = at;
+  ceres::Problem problem;
+  std::vector<ceres::ResidualBlockId> ids;
+  for (const ProblemBuilder* b : builders) {
+    const std::vector<ceres::ResidualBlockId> bids = b->AddResidualBlocks(&model, &problem);
+    for (size_t i = 0; i < bids.size(); ++i) {
+      const int rows = problem.GetCostFunctionForResidualBlock(bids[i])->num_residuals();
+      out.sample_to_metres.push_back(b->ResidualToMetres(static_cast<int>(i)));
+      for (int r = 0; r < rows; ++r) out.sample_of_row.push_back(out.num_samples + static_cast<int>(i));
+    }
+    out.num_samples += static_cast<int>(bids.size());
+    ids.insert(ids.end(), bids.begin(), bids.end());
+  }
+  set.Apply(&model, &problem);
+  ceres::Problem::EvaluateOptions options;
+  const std::vector<Coordinate> coords = Coordinates(model);
+  for (size_t k = 0; k < coords.size(); ++k) {
+    const Coordinate& c = coords[k];
+    double* block = model.BlockData(c.block);
+    if (!problem.HasParameterBlock(block) || problem.IsParameterBlockConstant(block)) continue;
+    if (c.index == 0) options.parameter_blocks.push_back(block);
+    if (!set.free[c.block][c.index]) continue;
+    FreeColumn col;
+    col.block = c.block;
+    col.coord = c.index;
+    col.index = static_cast<int>(k);
+    col.name = c.name;
+    col.length = c.length;
+    out.columns.push_back(col);
+  }
+  options.residual_blocks = ids;
+  options.apply_loss_function = false;
+  ceres::CRSMatrix crs;
+  problem.Evaluate(options, &out.cost, nullptr, nullptr, &crs);
+  CHECK_EQ(crs.num_cols, static_cast<int>(out.columns.size())) << "Jacobian columns are not the free values";
+  out.J = Eigen::MatrixXd::Zero(crs.num_rows, crs.num_cols);
+  for (int r = 0; r < crs.num_rows; ++r) {
+    for (int k = crs.rows[r]; k < crs.rows[r + 1]; ++k) out.J(r, crs.cols[k]) = crs.values[k];
+  }
+  return out;
+}
+
+ObservabilityIndices ComputeIndices(const Eigen::VectorXd& s, int num_poses) {
+  ObservabilityIndices o;
+  const int L = static_cast<int>(s.size());
+  if (L == 0 || num_poses <= 0) return o;
+  const double s1 = s[0], sL = s[L - 1];
+  double log_sum = 0, inv_sum = 0;
+  bool zero = false;
+  for (int i = 0; i < L; ++i) {
+    if (s[i] <= 0) {
+      zero = true;
+      break;
+    }
+    log_sum += std::log(s[i]);
+    inv_sum += 1.0 / s[i];
+  }
+  o.O1 = zero ? 0 : std::exp(log_sum / L) / std::sqrt(static_cast<double>(num_poses));
+  o.O2 = s1 > 0 ? sL / s1 : 0;
+  o.O3 = sL;
+  o.O4 = s1 > 0 ? sL * sL / s1 : 0;
+  o.O5 = zero ? 0 : 1.0 / inv_sum;
+  return o;
+}
+
+Identifiability AnalyzeIdentifiability(const IdentificationJacobian& jac,
+                                       const ParameterSet& set,
+                                       const AnalysisOptions& options) {
+  Identifiability id;
+  id.scaling = options.scaling;
+  id.relative_tolerance = options.rank_tolerance;
+  id.num_residuals = static_cast<int>(jac.J.rows());
+  id.num_poses = jac.num_samples;
+  id.columns = jac.columns;
+  const int n = static_cast<int>(jac.columns.size());
+  std::vector<std::string> no_prior;
+  for (int j = 0; j < n; ++j) {
+    FreeColumn& c = id.columns[j];
+    if (options.scaling == "prior_sigma") {
+      const Prior& p = set.prior[c.block][c.coord];
+      if (!p.active) no_prior.push_back(c.name);
+      c.scale = p.sigma;
+    } else {
+      const double norm = jac.J.col(j).norm();
+      c.scale = norm > 0 ? 1.0 / norm : 1.0;
+    }
+  }
+  if (!no_prior.empty()) {
+    std::string list;
+    for (const std::string& s : no_prior) list += (list.empty() ? "" : ", ") + s;
+    throw InputError("analysis.scaling prior_sigma needs a prior for every free parameter; missing: " + list);
+  }
+  Eigen::MatrixXd Js = jac.J;
+  for (int j = 0; j < n; ++j) Js.col(j) *= id.columns[j].scale;
+  id.scaled_jacobian = Js;
+  // SVD of the small triangular factor: same singular values and V as Js.
+  Eigen::MatrixXd R = Js;
+  if (Js.rows() > Js.cols()) {
+    Eigen::HouseholderQR<Eigen::MatrixXd> qr(Js);
+    R = qr.matrixQR().topRows(n).triangularView<Eigen::Upper>();
+  }
+  Eigen::BDCSVD<Eigen::MatrixXd> svd(R, Eigen::ComputeFullV);
+  // With fewer residuals than parameters (m < n) the SVD has only m values;
+  // the other n - m directions are unseen, so their singular values are 0.
+  id.singular_values = Eigen::VectorXd::Zero(n);
+  id.singular_values.head(svd.singularValues().size()) = svd.singularValues();
+  const double s1 = n > 0 ? id.singular_values[0] : 0;
+  id.absolute_tolerance = options.rank_tolerance * s1;
+  for (int i = 0; i < n; ++i) id.rank += id.singular_values[i] > id.absolute_tolerance;
+  id.observability = ComputeIndices(id.singular_values, id.num_poses);
+
+  // Weakly identifiable: singular directions above the tolerance but small.
+  const Eigen::MatrixXd& V = svd.matrixV();
+  for (int i = 0; i < id.rank; ++i) {
+    if (id.singular_values[i] >= options.weak_threshold * s1) continue;
+    Combination c;
+    c.terms = ToTerms(V.col(i), id.columns, options.coefficient_cutoff);
+    c.singular_value = id.singular_values[i];
+    c.words = Words(c.terms, id.columns, false);
+    id.weakly_identifiable.push_back(c);
+  }
+  std::sort(id.weakly_identifiable.begin(), id.weakly_identifiable.end(),
+            [](const Combination& a, const Combination& b) { return a.singular_value < b.singular_value; });
+
+  // Base set and the dependent values expressed in it.
+  std::vector<int> tier(n);
+  for (int j = 0; j < n; ++j) tier[j] = Tier(id.columns[j].name, options.prefer);
+  id.base = PivotedBase(Js, id.rank, id.absolute_tolerance, tier);
+  std::vector<bool> in_base(n, false);
+  for (int j : id.base) in_base[j] = true;
+  for (int j = 0; j < n; ++j) {
+    if (!in_base[j]) id.dependent.push_back(j);
+  }
+  Eigen::MatrixXd JB(Js.rows(), id.base.size());
+  for (size_t k = 0; k < id.base.size(); ++k) JB.col(k) = Js.col(id.base[k]);
+  const Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qrB(JB);
+  id.beta = Eigen::MatrixXd::Zero(id.base.size(), id.dependent.size());
+  for (int d : id.dependent) {
+    const Eigen::VectorXd beta = id.base.empty() ? Eigen::VectorXd() : Eigen::VectorXd(qrB.solve(Js.col(d)));
+    DependentParameter dep;
+    dep.name = id.columns[d].name;
+    const double norm_d = Js.col(d).norm();
+    dep.fit_residual = norm_d > 0 && !id.base.empty() ? (JB * beta - Js.col(d)).norm() / norm_d : 0;
+    // Physical: J_d = sum_b beta_s D_b / D_d J_b.
+    for (size_t k = 0; k < id.base.size(); ++k) {
+      const double coef = beta[k] * id.columns[id.base[k]].scale / id.columns[d].scale;
+      id.beta(k, id.dependents.size()) = coef;
+      if (std::abs(beta[k]) >= options.coefficient_cutoff) dep.expression.push_back({id.columns[id.base[k]].name, coef});
+    }
+    id.dependents.push_back(dep);
+    // The unseen direction: +1 on d, -beta on the base (scaled units).
+    Eigen::VectorXd v = Eigen::VectorXd::Zero(n);
+    v[d] = 1.0;
+    for (size_t k = 0; k < id.base.size(); ++k) v[id.base[k]] = -beta[k];
+    Combination c;
+    c.terms = ToTerms(v, id.columns, options.coefficient_cutoff);
+    c.singular_value = (Js * v).norm() / v.norm();
+    c.words = Words(c.terms, id.columns, true);
+    id.unidentifiable.push_back(c);
+  }
+  Eigen::BDCSVD<Eigen::MatrixXd> svd_base(JB);
+  id.observability_base = ComputeIndices(svd_base.singularValues(), id.num_poses);
+  return id;
+}
+
+std::vector<double> TruthEquivalent(const Identifiability& id, const RobotModel& truth, const RobotModel& at,
+                                    const RobotModel& reference) {
+  const std::vector<double> t = CoordinateValues(truth, reference), a = CoordinateValues(at, reference);
+  std::vector<double> out;
+  for (size_t k = 0; k < id.base.size(); ++k) {
+    double v = t[id.columns[id.base[k]].index];
+    for (size_t i = 0; i < id.dependent.size(); ++i) {
+      const int d = id.columns[id.dependent[i]].index;
+      v += id.beta(k, i) * (t[d] - a[d]);
+    }
+    out.push_back(v);
+  }
+  return out;
+}
+
+ParameterSet FixDependent(const ParameterSet& set, const Identifiability& id) {
+  ParameterSet out = set;
+  for (int d : id.dependent) out.free[id.columns[d].block][id.columns[d].coord] = false;
+  return out;
+}
+
+CovarianceReport ComputeCovariance(const Calibration& cal,
+                                   const RobotModel& at,
+                                   const ParameterSet& set,
+                                   const std::vector<std::string>& held) {
+  CovarianceReport rep;
+  rep.conditional_on = held;
+  const IdentificationJacobian jac = ComputeIdentificationJacobian(cal, at, set);
+  const int n = static_cast<int>(jac.columns.size());
+  const int m = static_cast<int>(jac.J.rows());
+  for (const FreeColumn& c : jac.columns) rep.parameters.push_back(c.name);
+  bool stated = true;
+  for (const auto& b : cal.builders()) stated &= b->sigma_stated();
+  rep.variance_factor = m > n ? 2.0 * jac.cost / (m - n) : 1.0;
+  rep.scaled = !stated;
+
+  RobotModel model = at;
+  ceres::Problem problem;
+  for (const auto& b : cal.builders()) b->AddResidualBlocks(&model, &problem);
+  set.Apply(&model, &problem);
+  std::vector<const double*> blocks;
+  for (int b = 0; b < model.NumBlocks(); ++b) {
+    const double* block = model.BlockData(b);
+    if (problem.HasParameterBlock(block) && !problem.IsParameterBlockConstant(block)) blocks.push_back(block);
+  }
+  ceres::Covariance::Options options;
+  options.algorithm_type = ceres::DENSE_SVD;
+  options.min_reciprocal_condition_number = 1e-20;
+  options.apply_loss_function = true;
+  ceres::Covariance covariance(options);
+  if (blocks.empty() || !covariance.Compute(blocks, &problem)) {
+    rep.message = "ceres::Covariance failed: the free parameters are not identifiable (fix the dependent ones)";
+    return rep;
+  }
+  rep.covariance.resize(n, n);
+  std::vector<double> dense(static_cast<size_t>(n) * n);
+  covariance.GetCovarianceMatrixInTangentSpace(blocks, dense.data());
+  for (int r = 0; r < n; ++r) {
+    for (int c = 0; c < n; ++c) rep.covariance(r, c) = dense[static_cast<size_t>(r) * n + c];
+  }
+  if (rep.scaled) rep.covariance *= rep.variance_factor;
+  rep.std = rep.covariance.diagonal().cwiseMax(0.0).cwiseSqrt();
+  rep.correlation = Eigen::MatrixXd::Identity(n, n);
+  for (int r = 0; r < n; ++r) {
+    for (int c = 0; c < n; ++c) {
+      if (r != c && rep.std[r] > 0 && rep.std[c] > 0) rep.correlation(r, c) = rep.covariance(r, c) / (rep.std[r] * rep.std[c]);
+    }
+  }
+  // Position uncertainty per sample: J_p = whitened rows * sigma / sqrt(w).
+  std::vector<double> stds;
+  for (int r0 = 0; r0 < m;) {
+    int r1 = r0;
+    while (r1 < m && jac.sample_of_row[r1] == jac.sample_of_row[r0]) ++r1;
+    const Eigen::MatrixXd Jp = jac.sample_to_metres[jac.sample_of_row[r0]] * jac.J.middleRows(r0, r1 - r0);
+    stds.push_back(std::sqrt(std::max(0.0, (Jp * rep.covariance * Jp.transpose()).trace())));
+    r0 = r1;
+  }
+  const ErrorStats s = ComputeStats(stds);
+  rep.position_std_mean_m = s.mean_m;
+  rep.position_std_median_m = s.median_m;
+  rep.position_std_max_m = s.max_m;
+  rep.ok = true;
+  return rep;
+}
+
+nlohmann::json IdentifiabilityJson(const Identifiability& id,
+                                   const CovarianceReport& cov,
+                                   const std::vector<std::string>& auto_fixed) {
+  nlohmann::json j;
+  j["num_parameters"] = id.columns.size();
+  j["num_residuals"] = id.num_residuals;
+  j["num_poses"] = id.num_poses;
+  j["rank"] = id.rank;
+  j["tolerance"] = {{"relative", id.relative_tolerance},
+                    {"absolute", id.absolute_tolerance},
+                    {"rule", "rank = #{sigma_i > relative * sigma_1}"}};
+  j["scaling"] = id.scaling;
+  nlohmann::json params = nlohmann::json::array();
+  for (const FreeColumn& c : id.columns) params.push_back({{"name", c.name}, {"column_scale", c.scale}});
+  j["parameters"] = params;
+  j["singular_values"] = std::vector<double>(id.singular_values.data(), id.singular_values.data() + id.singular_values.size());
+  j["observability"] = IndicesJson(id.observability);
+  j["observability_identifiable_set"] = IndicesJson(id.observability_base);
+  auto combos = [](const std::vector<Combination>& list) {
+    nlohmann::json a = nlohmann::json::array();
+    for (const Combination& c : list) {
+      a.push_back({{"combination", TermsJson(c.terms)}, {"singular_value", c.singular_value}, {"words", c.words}});
+    }
+    return a;
+  };
+  j["unidentifiable"] = combos(id.unidentifiable);
+  j["weakly_identifiable"] = combos(id.weakly_identifiable);
+  nlohmann::json base = nlohmann::json::array();
+  for (int b : id.base) base.push_back(id.columns[b].name);
+  j["identifiable_set"] = base;
+  nlohmann::json dep = nlohmann::json::array();
+  for (const DependentParameter& d : id.dependents) {
+    dep.push_back({{"name", d.name}, {"expression", TermsJson(d.expression)}, {"fit_residual", d.fit_residual}});
+  }
+  j["dependent"] = dep;
+  j["auto_fixed"] = auto_fixed;
+  nlohmann::json c = {{"ok", cov.ok},
+                      {"parameters", cov.parameters},
+                      {"conditional_on_fixed", cov.conditional_on},
+                      {"variance_factor", cov.variance_factor},
+                      {"scaled_by_variance_factor", cov.scaled}};
+  if (!cov.ok) c["message"] = cov.message;
+  if (cov.ok) {
+    c["std"] = std::vector<double>(cov.std.data(), cov.std.data() + cov.std.size());
+    nlohmann::json corr = nlohmann::json::array();
+    for (int r = 0; r < cov.correlation.rows(); ++r) {
+      std::vector<double> row(cov.correlation.cols());
+      for (int k = 0; k < cov.correlation.cols(); ++k) row[k] = cov.correlation(r, k);
+      corr.push_back(row);
+    }
+    c["correlation"] = corr;
+    c["position_std_m"] = {{"mean", cov.position_std_mean_m},
+                           {"median", cov.position_std_median_m},
+                           {"max", cov.position_std_max_m}};
+  }
+  j["covariance"] = c;
+  return j;
+}
+
+Analysis AnalyzeAt(const Calibration& cal, const RobotModel& at, const ParameterSet& set) {
+  Analysis a;
+  a.identifiability = AnalyzeIdentifiability(ComputeIdentificationJacobian(cal, at, set), set, cal.job().analysis);
+  std::vector<std::string> held;
+  for (const DependentParameter& d : a.identifiability.dependents) held.push_back(d.name);
+  a.covariance = ComputeCovariance(cal, at, FixDependent(set, a.identifiability), held);
+  return a;
+}
+
+AnalyzedRun RunAndAnalyze(const Calibration& cal, bool verbose, bool warn) {
+  const Job& job = cal.job();
+  cal.RequireEnoughResiduals(job.parameters);
+  AnalyzedRun out;
+  out.solved_set = job.parameters;
+  const Identifiability before =
+      AnalyzeIdentifiability(ComputeIdentificationJacobian(cal, job.nominal, job.parameters), job.parameters, job.analysis);
+  const int n = static_cast<int>(before.columns.size());
+  if (before.rank < n && warn) {
+    std::fprintf(stderr,
+                 "\nWARNING: rank-deficient problem: %d free parameters read by the data, rank %d. "
+                 "%d combinations are not identifiable from these data:\n",
+                 n, before.rank, n - before.rank);
+    for (const Combination& c : before.unidentifiable) std::fprintf(stderr, "  - %s\n", c.words.c_str());
+    std::fprintf(stderr, job.auto_fix ? "identifiability.auto_fix holds the dependent values at their initial values:"
+                                      : "They will drift along what the data cannot see; their individual values "
+                                        "mean nothing. Set \"identifiability\": {\"auto_fix\": true} to fix them "
+                                        "(see identifiability.json).");
+    if (job.auto_fix) {
+      for (int d : before.dependent) std::fprintf(stderr, " %s", before.columns[d].name.c_str());
+    }
+    std::fprintf(stderr, "\n\n");
+  } else if (verbose && before.rank == n) {
+    std::fprintf(stderr, "identifiability: %d free parameters, full rank\n", n);
+  }
+  if (before.rank < n && job.auto_fix) {
+    out.solved_set = FixDependent(job.parameters, before);
+    for (int d : before.dependent) out.auto_fixed.push_back(before.columns[d].name);
+  }
+  out.run = cal.Run(out.solved_set);
+  if (out.run.best < 0) return out;
+  const RobotModel solution = cal.WithValues(out.run.trials[out.run.best].final);
+  out.at_solution.identifiability =
+      AnalyzeIdentifiability(ComputeIdentificationJacobian(cal, solution, job.parameters), job.parameters, job.analysis);
+  std::vector<std::string> held = out.auto_fixed;
+  ParameterSet cov_set = out.solved_set;
+  if (out.auto_fixed.empty()) {
+    for (const DependentParameter& d : out.at_solution.identifiability.dependents) held.push_back(d.name);
+    cov_set = FixDependent(job.parameters, out.at_solution.identifiability);
+  }
+  out.at_solution.covariance = ComputeCovariance(cal, solution, cov_set, held);
+  return out;
+}
+
+}  // namespace calib

@@ -1,0 +1,153 @@
+// Observability and identifiability analysis on the identification Jacobian:
+// singular values, rank, observability indices O1-O5, the parameter
+// combinations the data cannot see (in parameter names and physical units), a
+// base (identifiable) parameter set by pivoted QR with the dependent ones
+// expressed in it, and the covariance of the identifiable parameters.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+#include <nlohmann/json.hpp>
+
+#include "calib/engine/analysis_options.h"
+#include "calib/engine/parameters.h"
+#include "calib/engine/solve.h"
+
+namespace calib {
+
+// One column of the identification Jacobian: a free tangent coordinate.
+struct FreeColumn {
+  int block = -1;
+  int coord = -1;      // tangent coordinate within the block
+  int index = -1;      // position in Coordinates(model)
+  std::string name;
+  bool length = false; // metres, else radians
+  double scale = 1;    // column scale D_j: J_scaled = J * D
+};
+
+// The whitened Jacobian of the measurement residuals (no priors, no loss)
+// with respect to the free values, evaluated at `at`.
+struct IdentificationJacobian {
+  Eigen::MatrixXd J;                // rows: residuals (3 per sample); columns: free values
+  std::vector<FreeColumn> columns;
+  std::vector<Eigen::MatrixXd> sample_to_metres;  // per sample: whitened rows -> metres
+  std::vector<int> sample_of_row;     // global sample index of each row
+  int num_samples = 0;
+  double cost = 0;                    // 1/2 |r|^2 of the measurement residuals at `at`
+};
+
+IdentificationJacobian ComputeIdentificationJacobian(const Calibration& calibration,
+                                                     const RobotModel& at,
+                                                     const ParameterSet& set);
+IdentificationJacobian ComputeIdentificationJacobian(const std::vector<const ProblemBuilder*>& builders,
+                                                     const RobotModel& at,
+                                                     const ParameterSet& set);
+
+struct Term {
+  std::string name;
+  double coefficient = 0;
+};
+
+// A direction in parameter space, in physical units (m, rad), largest term 1.
+struct Combination {
+  std::vector<Term> terms;
+  double singular_value = 0;  // |J_scaled v| / |v| for the scaled direction v
+  std::string words;
+};
+
+struct DependentParameter {
+  std::string name;
+  std::vector<Term> expression;  // its column = sum coefficient * base column (physical units)
+  double fit_residual = 0;       // relative residual of that expression
+};
+
+struct ObservabilityIndices {
+  double O1 = 0, O2 = 0, O3 = 0, O4 = 0, O5 = 0;
+};
+ObservabilityIndices ComputeIndices(const Eigen::VectorXd& singular_values, int num_poses);
+
+struct Identifiability {
+  std::string scaling;
+  double relative_tolerance = 0;
+  double absolute_tolerance = 0;
+  int num_residuals = 0;
+  int num_poses = 0;
+  std::vector<FreeColumn> columns;
+  Eigen::VectorXd singular_values;
+  int rank = 0;
+  ObservabilityIndices observability;       // all free parameters
+  ObservabilityIndices observability_base;  // the identifiable (base) set
+  std::vector<Combination> unidentifiable;
+  std::vector<Combination> weakly_identifiable;
+  std::vector<int> base;       // column indices, in pivot order
+  std::vector<int> dependent;  // column indices
+  std::vector<DependentParameter> dependents;
+  Eigen::MatrixXd beta;  // base x dependent, physical: J_d = sum_k beta(k, d) J_base[k]
+  Eigen::MatrixXd scaled_jacobian;  // J * D, for pose selection and reports
+};
+
+Identifiability AnalyzeIdentifiability(const IdentificationJacobian& jacobian,
+                                       const ParameterSet& set,
+                                       const AnalysisOptions& options);
+
+struct CovarianceReport {
+  bool ok = false;
+  std::string message;
+  std::vector<std::string> parameters;
+  Eigen::MatrixXd covariance;   // physical units
+  Eigen::VectorXd std;
+  Eigen::MatrixXd correlation;
+  std::vector<std::string> conditional_on;  // held fixed (dependent) values
+  double variance_factor = 1;   // 2 cost / (m - rank)
+  bool scaled = false;          // covariance multiplied by variance_factor
+  // Predicted 3-D end-effector position std sqrt(trace(J_p C J_p^T)) over the samples [m].
+  double position_std_mean_m = 0, position_std_median_m = 0, position_std_max_m = 0;
+};
+
+// Covariance of the free values of `set` (which must be identifiable: fix the
+// dependent ones first) with ceres::Covariance at `at`; `held` names the values
+// that were fixed for it.
+CovarianceReport ComputeCovariance(const Calibration& calibration,
+                                   const RobotModel& at,
+                                   const ParameterSet& set,
+                                   const std::vector<std::string>& held);
+
+// What the data can determine of each base parameter when the dependent
+// values sit at their values in `at` while the truth has its own: to first
+// order, b_truth + sum_d beta(b, d) (d_truth - d_at). Base estimates should
+// scatter around these, not around b_truth. Values in the convention of
+// CoordinateValues(., reference).
+std::vector<double> TruthEquivalent(const Identifiability& id, const RobotModel& truth, const RobotModel& at,
+                                    const RobotModel& reference);
+
+// `set` with the dependent values of `id` fixed.
+ParameterSet FixDependent(const ParameterSet& set, const Identifiability& id);
+
+// Identifiability of `set` at `at`, and the covariance of its identifiable
+// part (the dependent values held fixed).
+struct Analysis {
+  Identifiability identifiability;
+  CovarianceReport covariance;
+};
+Analysis AnalyzeAt(const Calibration& calibration, const RobotModel& at, const ParameterSet& set);
+
+// `calib run`: the identifiability of the job's free set at the initial values
+// (a loud warning when rank-deficient; with auto_fix the dependent values are
+// fixed), the solve, and the analysis again at the solution.
+struct AnalyzedRun {
+  RunResult run;
+  std::vector<std::string> auto_fixed;
+  ParameterSet solved_set;  // the free set actually solved
+  Analysis at_solution;     // over the job's free set
+};
+// `warn`: print the rank-deficiency warning (always on in the CLI; studies that
+// run many subsets turn it off).
+AnalyzedRun RunAndAnalyze(const Calibration& calibration, bool verbose, bool warn = true);
+
+nlohmann::json IdentifiabilityJson(const Identifiability& id,
+                                   const CovarianceReport& covariance,
+                                   const std::vector<std::string>& auto_fixed);
+
+}  // namespace calib

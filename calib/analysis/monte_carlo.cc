@@ -1,0 +1,168 @@
+#include "models/base/interrupt.h"
+#include "calib/analysis/monte_carlo.h"
+
+#include <cmath>
+#include <cstdio>
+#include <random>
+#include <sstream>
+
+#include <ceres/ceres.h>
+
+#include "calib/analysis/analysis.h"
+#include "datasets/io/json_reader.h"
+#include "problems/point/point_path_builder.h"
+
+namespace calib {
+
+bool MonteCarloOptions::IsValid(std::string* error) const {
+  if (draws < 10) {
+    *error = "draws must be >= 10 (the bands assume many draws; use >= 200)";
+    return false;
+  }
+  if (!(encoder_sigma_rad >= 0)) {
+    *error = "encoder_sigma_rad must be >= 0";
+    return false;
+  }
+  return true;
+}
+
+double ChiSquareQuantile(double nu, double p) {
+  // Wilson & Hilferty (1931): (X/nu)^(1/3) ~ N(1 - 2/(9 nu), 2/(9 nu)).
+  const double z = p == 0.975 ? 1.959963984540054 : p == 0.025 ? -1.959963984540054 : 0.0;
+  const double h = 2.0 / (9.0 * nu);
+  return nu * std::pow(1.0 - h + z * std::sqrt(h), 3.0);
+}
+
+MonteCarloResult RunMonteCarlo(const Job& job, const MonteCarloOptions& options, bool verbose) {
+  std::string error;
+  if (!options.IsValid(&error)) throw InputError("monte carlo: " + error);
+  std::unique_ptr<ProblemBuilder> owned = MakeBuilder(job.datasets.at(0), job.nominal);
+  auto* builder = dynamic_cast<PointPathBuilder*>(owned.get());
+  if (!builder || !builder->truth()) {
+    throw InputError(job.datasets[0].path.string() + ": the Monte Carlo study needs a point dataset with a truth file");
+  }
+  if (!builder->sigma_stated()) throw InputError(job.datasets[0].path.string() + ": the noise must be stated");
+  for (const auto& joint : job.parameters.prior) {
+    for (const Prior& p : joint) {
+      if (p.active) throw InputError(job.file.string() + ": priors change the bound; remove them for this study");
+    }
+  }
+  const RobotModel truth = *builder->truth();
+  const std::vector<PointSample> poses = builder->samples();
+
+  // Dependent values are held at truth; the bound covers the base set.
+  const Identifiability id =
+      AnalyzeIdentifiability(ComputeIdentificationJacobian({builder}, truth, job.parameters), job.parameters, job.analysis);
+  const ParameterSet set = FixDependent(job.parameters, id);
+  const IdentificationJacobian jac = ComputeIdentificationJacobian({builder}, truth, set);
+  const int n = static_cast<int>(jac.columns.size());
+  const int m = static_cast<int>(jac.J.rows());
+  const Eigen::MatrixXd P = (jac.J.transpose() * jac.J).inverse();
+  const Eigen::MatrixXd P_inv = jac.J.transpose() * jac.J;
+
+  MonteCarloResult r;
+  r.draws = options.draws;
+  r.num_parameters = n;
+  for (int d : id.dependent) r.fixed.push_back(id.columns[d].name);
+  std::mt19937_64 rng(options.seed);
+  std::normal_distribution<double> unit(0.0, 1.0);
+  std::vector<Eigen::VectorXd> errors;
+  double nees_sum = 0, cost_sum = 0;
+  ceres::Solver::Options solver = ToCeresOptions(job.solver);
+  for (int k = 0; k < options.draws; ++k) {
+    ThrowIfInterrupted("the Monte Carlo study");
+    std::vector<PointSample> noisy = poses;
+    for (size_t i = 0; i < noisy.size(); ++i) {
+      const Eigen::MatrixXd s = builder->ResidualToMetres(static_cast<int>(i));
+      const Eigen::Vector3d white(unit(rng), unit(rng), unit(rng));
+      noisy[i].target = builder->Predict(truth, poses[i].q) + s * white;
+      if (options.encoder_sigma_rad > 0) {
+        for (double& q : noisy[i].q) q += options.encoder_sigma_rad * unit(rng);
+      }
+    }
+    builder->SetSamples(noisy);
+    RobotModel model = truth;
+    ceres::Problem problem;
+    builder->AddResidualBlocks(&model, &problem);
+    set.Apply(&model, &problem);
+    ceres::Solver::Summary summary;
+    ceres::Solve(solver, &problem, &summary);
+    if (summary.termination_type != ceres::CONVERGENCE) continue;
+    ++r.converged;
+    Eigen::VectorXd e(n);
+    const std::vector<double> x = CoordinateValues(model, truth), t = CoordinateValues(truth, truth);
+    for (int j = 0; j < n; ++j) e[j] = x[jac.columns[j].index] - t[jac.columns[j].index];
+    errors.push_back(e);
+    nees_sum += e.dot(P_inv * e);
+    cost_sum += 2.0 * summary.final_cost / (m - n);
+    if (verbose && (k + 1) % 50 == 0) std::fprintf(stderr, "  %d/%d draws\n", k + 1, options.draws);
+  }
+  builder->SetSamples(poses);
+  const int K = r.converged;
+  if (K < 10) throw InputError("monte carlo: only " + std::to_string(K) + " draws converged");
+  r.ratio_band_lo = 1.0 - 1.96 * std::sqrt(2.0 / (K - 1));
+  r.ratio_band_hi = 1.0 + 1.96 * std::sqrt(2.0 / (K - 1));
+  r.bias_band = 1.96 / std::sqrt(static_cast<double>(K));
+  const double c95 = std::sqrt(0.95 * 0.05 / K) * 1.96;
+  r.coverage_band_lo = 0.95 - c95;
+  r.coverage_band_hi = 0.95 + c95;
+  r.nees = nees_sum / K;
+  r.nees_band_lo = ChiSquareQuantile(static_cast<double>(K) * n, 0.025) / K;
+  r.nees_band_hi = ChiSquareQuantile(static_cast<double>(K) * n, 0.975) / K;
+  r.whitened_cost = cost_sum / K;
+  for (int j = 0; j < n; ++j) {
+    ParameterStats s;
+    s.name = jac.columns[j].name;
+    s.crlb_std = std::sqrt(P(j, j));
+    double mean = 0, var = 0, inside = 0;
+    for (const Eigen::VectorXd& e : errors) mean += e[j] / K;
+    for (const Eigen::VectorXd& e : errors) {
+      var += (e[j] - mean) * (e[j] - mean) / (K - 1);
+      inside += std::abs(e[j]) <= 1.96 * s.crlb_std;
+    }
+    s.sample_std = std::sqrt(var);
+    s.variance_ratio = var / P(j, j);
+    s.bias_sigma = mean / s.crlb_std;
+    s.coverage = inside / K;
+    r.ratios_in_band += s.variance_ratio >= r.ratio_band_lo && s.variance_ratio <= r.ratio_band_hi;
+    r.parameters.push_back(s);
+  }
+  return r;
+}
+
+std::string MonteCarloTable(const MonteCarloResult& r) {
+  std::ostringstream out;
+  char buf[1024];
+  out << "Monte Carlo against the Cramér-Rao bound: " << r.converged << " of " << r.draws
+      << " draws converged, " << r.num_parameters << " identifiable parameters";
+  if (!r.fixed.empty()) {
+    out << " (held at truth:";
+    for (const std::string& f : r.fixed) out << " " << f;
+    out << ")";
+  }
+  out << "\n\n| parameter | CRLB std | sample std | var ratio | bias [σ] | coverage ±1.96σ |\n|---|---|---|---|---|---|\n";
+  for (const ParameterStats& s : r.parameters) {
+    std::snprintf(buf, sizeof buf, "| %s | %.3e | %.3e | %.3f%s | %+.3f | %.3f |\n", s.name.c_str(), s.crlb_std,
+                  s.sample_std, s.variance_ratio,
+                  s.variance_ratio < r.ratio_band_lo || s.variance_ratio > r.ratio_band_hi ? " (out)" : "",
+                  s.bias_sigma, s.coverage);
+    out << buf;
+  }
+  double mean_ratio = 0, mean_coverage = 0;
+  for (const ParameterStats& s : r.parameters) {
+    mean_ratio += s.variance_ratio / r.parameters.size();
+    mean_coverage += s.coverage / r.parameters.size();
+  }
+  std::snprintf(buf, sizeof buf,
+                "\nvariance ratios: %d of %d inside the band [%.3f, %.3f] (a 95 %% band: about %.1f outside by chance); mean %.3f\n"
+                "bias band ±%.3f σ; mean coverage %.3f (band per parameter [%.3f, %.3f])\n"
+                "NEES %.2f, band [%.2f, %.2f] (chi^2 of K*n = %d*%d, divided by K)\n"
+                "whitened cost 2·cost/(m - n): %.3f (1 expected)\n",
+                r.ratios_in_band, r.num_parameters, r.ratio_band_lo, r.ratio_band_hi, 0.05 * r.num_parameters,
+                mean_ratio, r.bias_band, mean_coverage, r.coverage_band_lo, r.coverage_band_hi, r.nees,
+                r.nees_band_lo, r.nees_band_hi, r.converged, r.num_parameters, r.whitened_cost);
+  out << buf;
+  return out.str();
+}
+
+}  // namespace calib

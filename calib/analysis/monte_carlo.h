@@ -1,0 +1,57 @@
+// Statistical validation against the Cramer-Rao bound (REFERENCE.md s7): fixed
+// poses and true parameters, K draws of fresh measurement noise, one solve per
+// draw, and the sample statistics of the estimates against the bound
+// sigma^2 (J^T J)^-1 of the identifiable parameters.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "calib/engine/job.h"
+
+namespace calib {
+
+struct MonteCarloOptions {
+  int draws = 200;                 // K
+  uint64_t seed = 1;
+  double position_sigma_m = -1;    // Gaussian noise per axis; <= 0: the dataset's stated sigma
+  double encoder_sigma_rad = 0;    // > 0: also perturb the recorded angles (errors in variables)
+  bool IsValid(std::string* error) const;
+};
+
+struct ParameterStats {
+  std::string name;
+  double crlb_std = 0;     // sqrt(P_ii)
+  double sample_std = 0;
+  double variance_ratio = 0;  // sample variance / P_ii
+  double bias_sigma = 0;      // mean error / sqrt(P_ii)
+  double coverage = 0;        // fraction of |e_i| <= 1.96 sqrt(P_ii)
+};
+
+struct MonteCarloResult {
+  int draws = 0;
+  int converged = 0;
+  int num_parameters = 0;          // identifiable (base) parameters estimated
+  std::vector<std::string> fixed;  // dependent values held at truth
+  std::vector<ParameterStats> parameters;
+  double ratio_band_lo = 0, ratio_band_hi = 0;  // 1 -+ 1.96 sqrt(2 / (K - 1))
+  double bias_band = 0;                         // 1.96 / sqrt(K)
+  double coverage_band_lo = 0, coverage_band_hi = 0;
+  double nees = 0;                              // mean over draws of e^T P^-1 e
+  double nees_band_lo = 0, nees_band_hi = 0;    // chi^2_{K n} 2.5 % / 97.5 % quantiles / K
+  double whitened_cost = 0;                     // mean 2 cost / (m - n)
+  int ratios_in_band = 0;
+};
+
+// Runs the study on the job's first dataset (a point-path kind with a truth).
+MonteCarloResult RunMonteCarlo(const Job& job, const MonteCarloOptions& options, bool verbose);
+
+// chi^2 quantile by the Wilson-Hilferty approximation (accurate to ~1e-3 relative for nu > 30).
+double ChiSquareQuantile(double nu, double p);
+
+std::string MonteCarloTable(const MonteCarloResult& r);
+
+}  // namespace calib

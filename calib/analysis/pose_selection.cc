@@ -1,0 +1,226 @@
+#include "models/base/interrupt.h"
+#include "calib/analysis/pose_selection.h"
+
+#include <algorithm>
+#include <cmath>
+#include <limits>
+#include <numeric>
+#include <random>
+
+#include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
+#include <Eigen/LU>
+
+#include "calib/analysis/analysis.h"
+#include "datasets/io/json_reader.h"
+
+namespace calib {
+namespace {
+
+Eigen::MatrixXd Information(const std::vector<Eigen::MatrixXd>& blocks, const std::vector<int>& chosen, int n) {
+  Eigen::MatrixXd M = Eigen::MatrixXd::Zero(n, n);
+  for (int k : chosen) M.noalias() += blocks[k].transpose() * blocks[k];
+  return M;
+}
+
+double LogDet(const Eigen::MatrixXd& M) {
+  const Eigen::LLT<Eigen::MatrixXd> llt(M);
+  if (llt.info() != Eigen::Success) return -std::numeric_limits<double>::infinity();
+  return 2.0 * llt.matrixL().toDenseMatrix().diagonal().array().log().sum();
+}
+
+// Greedy D-optimal addition with M^-1 kept by Woodbury updates; M starts at
+// eps I so that the first poses can be ranked.
+void GreedyD(const std::vector<Eigen::MatrixXd>& blocks, int count, double eps, std::vector<int>* chosen,
+             std::vector<bool>* used) {
+  const int n = static_cast<int>(blocks[0].cols());
+  Eigen::MatrixXd Minv = Eigen::MatrixXd::Identity(n, n) / eps;
+  for (int k : *chosen) {
+    const Eigen::MatrixXd& G = blocks[k];
+    const Eigen::MatrixXd S = Eigen::MatrixXd::Identity(G.rows(), G.rows()) + G * Minv * G.transpose();
+    Minv -= Minv * G.transpose() * S.inverse() * G * Minv;
+  }
+  while (static_cast<int>(chosen->size()) < count) {
+    int best = -1;
+    double best_gain = -std::numeric_limits<double>::infinity();
+    for (size_t k = 0; k < blocks.size(); ++k) {
+      if ((*used)[k]) continue;
+      const Eigen::MatrixXd& G = blocks[k];
+      // det(M + G^T G) = det M * det(I + G M^-1 G^T)
+      const Eigen::MatrixXd S = Eigen::MatrixXd::Identity(G.rows(), G.rows()) + G * Minv * G.transpose();
+      const double gain = std::log(S.determinant());
+      if (gain > best_gain) {
+        best_gain = gain;
+        best = static_cast<int>(k);
+      }
+    }
+    const Eigen::MatrixXd& G = blocks[best];
+    const Eigen::MatrixXd S = Eigen::MatrixXd::Identity(G.rows(), G.rows()) + G * Minv * G.transpose();
+    Minv -= Minv * G.transpose() * S.inverse() * G * Minv;
+    chosen->push_back(best);
+    (*used)[best] = true;
+  }
+}
+
+// Greedy addition for an eigenvalue criterion (no cheap update): full
+// evaluation of each candidate.
+void GreedyEigen(const std::vector<Eigen::MatrixXd>& blocks, int count, const std::string& criterion,
+                 std::vector<int>* chosen, std::vector<bool>* used) {
+  const int n = static_cast<int>(blocks[0].cols());
+  Eigen::MatrixXd M = Information(blocks, *chosen, n);
+  while (static_cast<int>(chosen->size()) < count) {
+    int best = -1;
+    double best_value = -std::numeric_limits<double>::infinity();
+    for (size_t k = 0; k < blocks.size(); ++k) {
+      if ((*used)[k]) continue;
+      const double v = PoseIndex(M + blocks[k].transpose() * blocks[k], criterion, 1);
+      if (v > best_value) {
+        best_value = v;
+        best = static_cast<int>(k);
+      }
+    }
+    M += blocks[best].transpose() * blocks[best];
+    chosen->push_back(best);
+    (*used)[best] = true;
+  }
+}
+
+// Exchange passes: swap a chosen pose for an unused one while the criterion
+// improves. For O1 the swap is scored with two determinant-lemma updates.
+void Exchange(const std::vector<Eigen::MatrixXd>& blocks, const PoseSelectionOptions& o, std::vector<int>* chosen,
+              std::vector<bool>* used, PoseSelection* out) {
+  const int n = static_cast<int>(blocks[0].cols());
+  const int N = static_cast<int>(chosen->size());
+  for (int pass = 0; pass < o.max_exchange_passes; ++pass) {
+    ThrowIfInterrupted("selecting poses");
+    ++out->passes;
+    bool improved = false;
+    for (int slot = 0; slot < N; ++slot) {
+      Eigen::MatrixXd M = Information(blocks, *chosen, n);
+      const double current = o.criterion == "O1" ? LogDet(M) : PoseIndex(M, o.criterion, N);
+      const Eigen::MatrixXd& Gi = blocks[(*chosen)[slot]];
+      const Eigen::MatrixXd M_minus = M - Gi.transpose() * Gi;
+      int best = -1;
+      double best_value = current;
+      if (o.criterion == "O1") {
+        const Eigen::LLT<Eigen::MatrixXd> llt(M_minus);
+        if (llt.info() != Eigen::Success) continue;  // this pose is needed for full rank
+        const Eigen::MatrixXd Minv_minus = llt.solve(Eigen::MatrixXd::Identity(n, n));
+        const double base = LogDet(M_minus);
+        for (size_t k = 0; k < blocks.size(); ++k) {
+          if ((*used)[k]) continue;
+          const Eigen::MatrixXd& G = blocks[k];
+          const Eigen::MatrixXd S = Eigen::MatrixXd::Identity(G.rows(), G.rows()) + G * Minv_minus * G.transpose();
+          const double value = base + std::log(S.determinant());
+          if (value > best_value + 1e-10) {  // log det: additive margin
+            best_value = value;
+            best = static_cast<int>(k);
+          }
+        }
+      } else {
+        for (size_t k = 0; k < blocks.size(); ++k) {
+          if ((*used)[k]) continue;
+          const double value = PoseIndex(M_minus + blocks[k].transpose() * blocks[k], o.criterion, N);
+          if (value > best_value * (1 + 1e-12)) {
+            best_value = value;
+            best = static_cast<int>(k);
+          }
+        }
+      }
+      if (best >= 0) {
+        (*used)[(*chosen)[slot]] = false;
+        (*used)[best] = true;
+        (*chosen)[slot] = best;
+        ++out->exchanges;
+        improved = true;
+      }
+    }
+    if (!improved) break;
+  }
+}
+
+}  // namespace
+
+bool PoseSelectionOptions::IsValid(int num_samples, std::string* error) const {
+  if (criterion != "O1" && criterion != "O3" && criterion != "O4") {
+    *error = "--criterion must be O1, O3 or O4, got '" + criterion + "'";
+    return false;
+  }
+  if (count < 1 || count >= num_samples) {
+    *error = "--count must be between 1 and the number of samples - 1 (" + std::to_string(num_samples - 1) +
+             "), got " + std::to_string(count);
+    return false;
+  }
+  return true;
+}
+
+double PoseIndex(const Eigen::MatrixXd& M, const std::string& criterion, int n_poses) {
+  // sigma_i(J) = sqrt(lambda_i(J^T J)).
+  const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(M, Eigen::EigenvaluesOnly);
+  const Eigen::VectorXd lambda = eig.eigenvalues().cwiseMax(0.0);  // ascending
+  const double lmin = lambda[0], lmax = lambda[lambda.size() - 1];
+  if (criterion == "O3") return std::sqrt(lmin);
+  if (criterion == "O4") return lmax > 0 ? lmin / std::sqrt(lmax) : 0.0;
+  if (lmin <= 0) return 0.0;
+  return std::exp(0.5 * lambda.array().log().mean()) / std::sqrt(static_cast<double>(n_poses));
+}
+
+std::vector<Eigen::MatrixXd> SampleBlocks(const Calibration& cal, int* num_parameters) {
+  const Job& job = cal.job();
+  if (cal.builders().size() != 1) {
+    throw InputError(job.file.string() + ": datasets: pose selection works on a job with exactly one dataset");
+  }
+  const IdentificationJacobian full = ComputeIdentificationJacobian(cal, job.nominal, job.parameters);
+  const Identifiability id = AnalyzeIdentifiability(full, job.parameters, job.analysis);
+  // Base columns, scaled as in the analysis of all samples.
+  Eigen::MatrixXd J(full.J.rows(), id.base.size());
+  for (size_t k = 0; k < id.base.size(); ++k) J.col(k) = id.scaled_jacobian.col(id.base[k]);
+  *num_parameters = static_cast<int>(id.base.size());
+  std::vector<Eigen::MatrixXd> blocks(full.num_samples);
+  for (int r0 = 0; r0 < J.rows();) {
+    int r1 = r0;
+    while (r1 < J.rows() && full.sample_of_row[r1] == full.sample_of_row[r0]) ++r1;
+    blocks[full.sample_of_row[r0]] = J.middleRows(r0, r1 - r0);
+    r0 = r1;
+  }
+  return blocks;
+}
+
+PoseSelection SelectPoses(const std::vector<Eigen::MatrixXd>& blocks, const PoseSelectionOptions& o) {
+  std::string error;
+  if (!o.IsValid(static_cast<int>(blocks.size()), &error)) throw InputError(error);
+  const int n = static_cast<int>(blocks[0].cols());
+  PoseSelection out;
+  out.num_parameters = n;
+  std::vector<int> all(blocks.size());
+  std::iota(all.begin(), all.end(), 0);
+  const Eigen::MatrixXd M_all = Information(blocks, all, n);
+  out.index_all = PoseIndex(M_all, o.criterion, static_cast<int>(blocks.size()));
+  std::mt19937_64 rng(o.seed);
+  for (int r = 0; r < o.random_subsets; ++r) {
+    std::vector<int> pick = all;
+    std::shuffle(pick.begin(), pick.end(), rng);
+    pick.resize(o.count);
+    out.index_random += PoseIndex(Information(blocks, pick, n), o.criterion, o.count) / o.random_subsets;
+  }
+  std::vector<int> chosen;
+  std::vector<bool> used(blocks.size(), false);
+  const double eps = 1e-9 * M_all.trace() / n;
+  if (o.criterion == "O1") {
+    GreedyD(blocks, o.count, eps, &chosen, &used);
+  } else {
+    // Eigenvalue criteria are flat until the information is full rank: start
+    // with D-optimal poses up to ceil(n / rows per pose), then follow the criterion.
+    const int seed_poses = std::min(o.count, (n + static_cast<int>(blocks[0].rows()) - 1) / static_cast<int>(blocks[0].rows()));
+    GreedyD(blocks, seed_poses, eps, &chosen, &used);
+    GreedyEigen(blocks, o.count, o.criterion, &chosen, &used);
+  }
+  out.index_greedy = PoseIndex(Information(blocks, chosen, n), o.criterion, o.count);
+  Exchange(blocks, o, &chosen, &used, &out);
+  out.index_after = PoseIndex(Information(blocks, chosen, n), o.criterion, o.count);
+  std::sort(chosen.begin(), chosen.end());
+  out.indices = chosen;
+  return out;
+}
+
+}  // namespace calib

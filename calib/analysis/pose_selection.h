@@ -1,0 +1,46 @@
+// Pose selection for calibration experiments: choose N of a dataset's
+// samples that maximise an observability index of the identifiable
+// parameters, by greedy addition then pairwise exchange (DETMAX, Mitchell 1974;
+// Sun & Hollerbach 2008), with determinant-lemma and Woodbury updates for O1.
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "calib/engine/solve.h"
+
+namespace calib {
+
+struct PoseSelectionOptions {
+  int count = 30;                 // N
+  std::string criterion = "O1";   // O1 (D-optimal) | O3 (E-optimal) | O4 (noise amplification)
+  int max_exchange_passes = 20;
+  int random_subsets = 20;        // for the random baseline
+  uint64_t seed = 1;
+  bool IsValid(int num_samples, std::string* error) const;
+};
+
+struct PoseSelection {
+  std::vector<int> indices;  // chosen samples (dataset order), sorted
+  int num_parameters = 0;    // identifiable parameters the index is computed on
+  double index_all = 0;      // the criterion on every sample
+  double index_random = 0;   // mean over random subsets of N
+  double index_greedy = 0;   // after greedy addition
+  double index_after = 0;    // after exchange
+  int exchanges = 0;
+  int passes = 0;
+};
+
+// Per-sample blocks of the scaled identification Jacobian (base parameters,
+// columns scaled by the full data's column norms) of the job's single dataset
+// at its initial values.
+std::vector<Eigen::MatrixXd> SampleBlocks(const Calibration& calibration, int* num_parameters);
+
+// Observability index of the information matrix M = sum G_k^T G_k of `n_poses` poses.
+double PoseIndex(const Eigen::MatrixXd& M, const std::string& criterion, int n_poses);
+
+PoseSelection SelectPoses(const std::vector<Eigen::MatrixXd>& blocks, const PoseSelectionOptions& options);
+
+}  // namespace calib

@@ -1,0 +1,546 @@
+// The `calib` command line: run calibration jobs, simulate datasets, print the
+// seed's tables. Flags live here only; the library never reads FLAGS_.
+// Exit codes: 0 success, 1 a run that did not converge or failed, 2 bad input
+// or a refused output place, 128 + n a signal (130 SIGINT, 143 SIGTERM, 129 SIGHUP).
+#include <signal.h>
+#include <time.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <filesystem>
+#include <iostream>
+#include <map>
+#include <string>
+#include <vector>
+
+#include <gflags/gflags.h>
+#include <glog/logging.h>
+
+#include "calib/seeds/correction.h"
+#include "calib/seeds/hand_eye_evaluation.h"
+#include "calib/engine/job.h"
+#include "datasets/io/json_reader.h"
+#include "calib/report/output.h"
+#include "calib/analysis/pose_selection.h"
+#include "datasets/io/robot_io.h"
+#include "calib/seeds/seed_tables.h"
+#include "calib/engine/solve.h"
+#include "datasets/simulators/hand_eye_simulator.h"
+#include "datasets/io/input_files.h"
+#include "datasets/io/output_folder.h"
+#include "datasets/simulators/self_touch_simulator.h"
+#include "models/base/interrupt.h"
+
+DEFINE_string(out, "", "Output folder: a new or empty folder, or an earlier output of calib (replaced only once the new one is complete).");
+DEFINE_bool(quiet, false, "No progress on stderr.");
+DEFINE_string(python, "", "Python interpreter for the report plots (needs matplotlib); empty: /usr/bin/python3, then python3.");
+// simulate
+DEFINE_string(scenario, "self_touch", "Simulation scenario: self_touch (seed 000) or hand_eye (seed 002: cube placements).");
+DEFINE_double(compliance_factor, 2.0, "hand_eye: size of the gravity compliance of the true arm (0: none).");
+DEFINE_double(stretch_factor, 1.0, "hand_eye: size of the cable stretch of the true arm (0: none).");
+DEFINE_string(robot, "models/robots/icub_v1.json", "Nominal robot model file.");
+DEFINE_int32(samples, 300, "Successful self-touches kept for calibration.");
+DEFINE_int32(held_out, 200, "Further self-touches kept for held-out evaluation.");
+DEFINE_uint64(seed, 1, "Random seed of the simulation (truth, touches, noise).");
+DEFINE_double(length_perturbation_m, 0.002, "Truth: each a, d moved by U[-x, x] [m].");
+DEFINE_double(angle_perturbation_deg, 1.0, "Truth: each alpha, offset moved by U[-x, x] [deg].");
+DEFINE_double(encoder_sigma_deg, 0.1, "Gaussian encoder noise on recorded joint angles [deg].");
+DEFINE_double(activation_radius_m, 0.008, "Taxels within this distance of the contact fire [m].");
+DEFINE_double(contact_offset_m, 0.004, "Contact point: a taxel plus a uniform offset in a disc of this radius [m].");
+DEFINE_string(touched_link, "l_wrist_prosup", "Joint whose frame carries the touched skin.");
+DEFINE_string(touching_frame, "r_index_tip", "Frame that touches (fingertip).");
+// correct
+DEFINE_string(points, "", "CSV of points to correct (see calib correct --help).");
+DEFINE_string(map, "", "kNN map written by a seed-002 run (knn_map.json or hybrid_map.json).");
+DEFINE_string(camera_frame, "camera", "Frame the camera measurements are in.");
+DEFINE_bool(overwrite, false, "correct: replace an existing --out file (never one of the inputs).");
+// select-poses
+DEFINE_int32(count, 30, "Number of samples to choose.");
+DEFINE_string(criterion, "O1", "Observability index to maximise: O1 (D-optimal), O3 (E-optimal), O4 (noise amplification).");
+
+namespace {
+
+struct Command {
+  const char* usage;
+  const char* summary;
+  std::vector<const char*> flags;
+  int (*run)(const std::vector<std::string>& args);
+};
+
+void PrintFlags(const std::vector<const char*>& flags) {
+  for (const char* name : flags) {
+    gflags::CommandLineFlagInfo info;
+    if (!gflags::GetCommandLineFlagInfo(name, &info)) continue;
+    std::printf("  --%-24s %s (default: %s)\n", name, info.description.c_str(),
+                info.default_value.empty() ? "\"\"" : info.default_value.c_str());
+  }
+}
+
+void Progress(int done, int wanted) { std::fprintf(stderr, "  %d/%d self-touches\n", done, wanted); }
+
+void PrintNotes(const std::vector<std::string>& notes) {
+  for (const std::string& n : notes) std::fprintf(stderr, "note: %s\n", n.c_str());
+}
+
+// Whether a flag was given on the command line (rather than left at its default).
+bool Given(const char* flag) { return !gflags::GetCommandLineFlagInfoOrDie(flag).is_default; }
+
+// Range check of a numeric flag: finite and in [lo, hi].
+void RequireRange(const char* flag, double value, double lo, double hi, const char* unit) {
+  if (!(std::isfinite(value) && value >= lo && value <= hi)) {
+    char msg[200];
+    std::snprintf(msg, sizeof msg, "--%s: expected a number in [%.10g, %.10g]%s%s, got %.10g", flag, lo, hi,
+                  *unit ? " " : "", unit, value);
+    throw calib::InputError(msg);
+  }
+}
+
+int RunJob(const std::vector<std::string>& args) {
+  if (args.size() != 1 || FLAGS_out.empty()) {
+    std::fprintf(stderr, "usage: calib run JOB.json --out DIR [--quiet]\n");
+    return 2;
+  }
+  const calib::Job job = calib::LoadJob(args[0]);
+  if (!FLAGS_quiet) {
+    std::fprintf(stderr, "job '%s': robot %s, %d free parameters, %d start(s)\n", job.name.c_str(),
+                 job.nominal.name.c_str(), job.parameters.NumFree(), job.perturbation.trials);
+  }
+  const calib::Calibration calibration(job, !FLAGS_quiet);
+  calib::OutputFolder out(FLAGS_out, "run");  // refused now (inputs read), not after the solve
+  const calib::AnalyzedRun analyzed = calib::RunAndAnalyze(calibration, !FLAGS_quiet);
+  const calib::RunResult& result = analyzed.run;
+  if (result.best < 0) {
+    std::fprintf(stderr, "error: %s: no start converged (", args[0].c_str());
+    for (const auto& t : result.trials) std::fprintf(stderr, " %s: %s;", t.termination.c_str(), t.message.c_str());
+    std::fprintf(stderr, " ); raise solver.max_iterations or check the data. Nothing written.\n");
+    return 1;
+  }
+  nlohmann::json extra = nlohmann::json::object();
+  std::vector<std::pair<std::string, nlohmann::json>> files;
+  if (job.has_evaluation) {
+    const calib::HandEyeEvaluationOptions options =
+        calib::ReadHandEyeEvaluation(job.evaluation, job.file.string(), job.file.parent_path());
+    const calib::HandEyeEvaluation e =
+        calib::EvaluateHandEye(calibration, calibration.WithValues(result.trials[result.best].final), options);
+    extra["evaluation"] = calib::ToJson(e);
+    files = {{"knn_map.json", e.knn_map}, {"hybrid_map.json", e.hybrid_map}};
+    std::printf("%s: mean touch error over %d tests (%d dropped): uncalibrated %.4f m, kNN map %.4f m, "
+                "parametric %.4f m, hybrid %.4f m\n",
+                options.protocol.c_str(), e.tests, e.failures, e.uncalibrated_m, e.knn_m, e.parametric_m, e.hybrid_m);
+  }
+  out.Write([&](const std::filesystem::path& dir) {
+    calib::WriteRunOutputs(calibration, analyzed, dir, FLAGS_python, extra, files);
+  });
+  PrintNotes(out.notes());
+  const calib::TrialResult& best = result.trials[result.best];
+  std::printf("%s: mean error %.5f m -> %.5f m over %d samples", job.name.c_str(), best.before.all.mean_m,
+              best.after.all.mean_m, best.after.all.count);
+  if (best.after.has_held_out) {
+    std::printf("; held-out vs truth %.5f m -> %.5f m", best.before.held_out.mean_m, best.after.held_out.mean_m);
+  }
+  const calib::Identifiability& id = analyzed.at_solution.identifiability;
+  std::printf(" (best of %zu starts, %d iterations, %.3f s)\nidentifiability: rank %d of %zu free parameters%s\n"
+              "wrote %s/{result.json,robot.json,identifiability.json,report.md,report.html}\n",
+              result.trials.size(), best.iterations, best.time_s, id.rank, id.columns.size(),
+              analyzed.auto_fixed.empty() ? "" : (", " + std::to_string(analyzed.auto_fixed.size()) + " dependent values fixed").c_str(),
+              out.path().c_str());
+  return 0;
+}
+
+int Analyze(const std::vector<std::string>& args) {
+  if (args.size() != 1 || FLAGS_out.empty()) {
+    std::fprintf(stderr, "usage: calib analyze JOB.json --out DIR [--quiet]\n");
+    return 2;
+  }
+  const calib::Job job = calib::LoadJob(args[0]);
+  const calib::Calibration calibration(job, !FLAGS_quiet);
+  calib::OutputFolder out(FLAGS_out, "analyze");
+  const calib::Analysis analysis = calib::AnalyzeAt(calibration, job.nominal, job.parameters);
+  out.Write([&](const std::filesystem::path& dir) {
+    calib::WriteAnalysisOutputs(calibration, analysis, dir, FLAGS_python);
+  });
+  PrintNotes(out.notes());
+  const calib::Identifiability& id = analysis.identifiability;
+  if (id.num_residuals < static_cast<int>(id.columns.size())) {
+    std::printf("%s: only %d residuals for %zu free parameters: at most %d combinations can be identified\n",
+                job.name.c_str(), id.num_residuals, id.columns.size(), id.num_residuals);
+  }
+  std::printf("%s: %zu free parameters, rank %d; %zu not identifiable, %zu weakly identifiable; O1 %.4g (identifiable set)\n",
+              job.name.c_str(), id.columns.size(), id.rank, id.unidentifiable.size(), id.weakly_identifiable.size(),
+              id.observability_base.O1);
+  for (const auto& c : id.unidentifiable) std::printf("  - %s\n", c.words.c_str());
+  std::printf("wrote %s/{identifiability.json,report.md,report.html}\n", out.path().c_str());
+  return 0;
+}
+
+// Seed 002: cube placements by the WAM arm, sensed by the stereo head.
+int SimulateHandEye() {
+  const bool default_robot = gflags::GetCommandLineFlagInfoOrDie("robot").is_default;
+  const std::string robot = default_robot ? "models/robots/arms_robot.json" : FLAGS_robot;
+  RequireRange("compliance_factor", FLAGS_compliance_factor, 0, 100, "");
+  RequireRange("stretch_factor", FLAGS_stretch_factor, 0, 100, "");
+  const calib::RobotModel nominal = calib::LoadRobotModel(robot);
+  calib::OutputFolder out(FLAGS_out, "simulate", /*dataset=*/true);
+  calib::HandEyeScenario sc;
+  sc.seed = FLAGS_seed;
+  sc.compliance_factor = FLAGS_compliance_factor;
+  sc.stretch_factor = FLAGS_stretch_factor;
+  calib::HandEyeSystem system(nominal, sc);
+  int attempts = 0;
+  const std::vector<calib::HandEyeSystem::Placement> placements = system.CollectCalibration(&attempts);
+  if (placements.empty()) {
+    std::fprintf(stderr, "error: no placement reachable and visible in %d attempts; nothing written\n", attempts);
+    return 1;
+  }
+  out.Write([&](const std::filesystem::path& dir) {
+    calib::WriteHandEyeDataset(dir, out.path(), robot, system, placements, attempts);
+  });
+  PrintNotes(out.notes());
+  int top = 0;
+  for (const auto& p : placements) top += p.sample.grasp == "top";
+  std::printf("%zu cube placements of %d grid positions x orientations (%d top-down, %zu side); wrote %s\n",
+              placements.size(), attempts, top, placements.size() - top, out.path().c_str());
+  return 0;
+}
+
+int Simulate(const std::vector<std::string>& args) {
+  if (!args.empty() || FLAGS_out.empty()) {
+    std::fprintf(stderr, "usage: calib simulate --out DIR [--robot FILE] [options]\n");
+    return 2;
+  }
+  // Flags of the other scenario are refused rather than silently ignored.
+  const std::map<std::string, std::vector<const char*>> own = {
+      {"self_touch", {"samples", "held_out", "length_perturbation_m", "angle_perturbation_deg", "encoder_sigma_deg",
+                      "activation_radius_m", "contact_offset_m", "touched_link", "touching_frame"}},
+      {"hand_eye", {"compliance_factor", "stretch_factor"}}};
+  if (own.count(FLAGS_scenario) == 0) {
+    throw calib::InputError("--scenario: unknown scenario '" + FLAGS_scenario + "' (known: self_touch, hand_eye)");
+  }
+  for (const auto& [scenario, flags] : own) {
+    if (scenario == FLAGS_scenario) continue;
+    for (const char* f : flags) {
+      if (Given(f)) {
+        throw calib::InputError(std::string("--") + f + " applies to --scenario " + scenario + ", not to " +
+                                FLAGS_scenario + " (see calib simulate --help)");
+      }
+    }
+  }
+  if (FLAGS_scenario == "hand_eye") return SimulateHandEye();
+  RequireRange("samples", FLAGS_samples, 1, calib::SelfTouchOptions::kMaxSamples, "");
+  RequireRange("held_out", FLAGS_held_out, 0, calib::SelfTouchOptions::kMaxSamples, "");
+  RequireRange("length_perturbation_m", FLAGS_length_perturbation_m, 0, 0.1, "m");
+  RequireRange("angle_perturbation_deg", FLAGS_angle_perturbation_deg, 0, 28, "deg");
+  RequireRange("encoder_sigma_deg", FLAGS_encoder_sigma_deg, 0, 5, "deg");
+  RequireRange("activation_radius_m", FLAGS_activation_radius_m, 1e-6, 0.1, "m");
+  RequireRange("contact_offset_m", FLAGS_contact_offset_m, 0, 0.1, "m");
+  const calib::RobotModel nominal = calib::LoadRobotModel(FLAGS_robot);
+  calib::OutputFolder out(FLAGS_out, "simulate", /*dataset=*/true);
+  calib::SelfTouchOptions o;
+  o.num_samples = FLAGS_samples;
+  o.num_held_out = FLAGS_held_out;
+  o.seed = FLAGS_seed;
+  o.length_perturbation_m = FLAGS_length_perturbation_m;
+  o.angle_perturbation_rad = FLAGS_angle_perturbation_deg * M_PI / 180;
+  o.encoder_sigma_rad = FLAGS_encoder_sigma_deg * M_PI / 180;
+  o.activation_radius_m = FLAGS_activation_radius_m;
+  o.contact_offset_m = FLAGS_contact_offset_m;
+  o.touched_link = FLAGS_touched_link;
+  o.touching_frame = FLAGS_touching_frame;
+  std::string error;
+  if (!o.IsValid(nominal, &error)) throw calib::InputError("simulate: " + error);
+  if (!FLAGS_quiet) std::fprintf(stderr, "simulating %d + %d self-touches on a perturbed %s\n",
+                                 o.num_samples, o.num_held_out, nominal.name.c_str());
+  const calib::SelfTouchSimulation sim = calib::SimulateSelfTouch(nominal, o, FLAGS_quiet ? nullptr : Progress);
+  const double rate = sim.attempts ? static_cast<double>(sim.successes) / sim.attempts : 0.0;
+  if (static_cast<int>(sim.samples.size()) < o.num_samples || static_cast<int>(sim.held_out.size()) < o.num_held_out) {
+    std::fprintf(stderr, "error: only %d of %d self-touches succeeded in %d attempts; nothing written\n",
+                 sim.successes, o.num_samples + o.num_held_out, sim.attempts);
+    return 1;
+  }
+  out.Write([&](const std::filesystem::path& dir) {
+    calib::WriteSelfTouchDataset(dir, out.path(), FLAGS_robot, nominal, o, sim);
+  });
+  PrintNotes(out.notes());
+  std::printf("%d self-touches in %d attempts (success rate %.1f %%); position sigma %.4f m; wrote %s\n",
+              sim.successes, sim.attempts, 100 * rate, sim.position_sigma_m, out.path().c_str());
+  return 0;
+}
+
+int SelectPosesCommand(const std::vector<std::string>& args) {
+  if (args.size() != 1 || FLAGS_out.empty()) {
+    std::fprintf(stderr, "usage: calib select-poses JOB.json --count N --criterion O1|O3|O4 --out DIR\n");
+    return 2;
+  }
+  RequireRange("count", FLAGS_count, 1, 1000000, "");
+  const calib::Job job = calib::LoadJob(args[0]);
+  const calib::Calibration calibration(job, !FLAGS_quiet);
+  calib::OutputFolder out(FLAGS_out, "select-poses", /*dataset=*/true);
+  calib::PoseSelectionOptions o;
+  o.count = FLAGS_count;
+  o.criterion = FLAGS_criterion;
+  int n = 0;
+  const std::vector<Eigen::MatrixXd> blocks = calib::SampleBlocks(calibration, &n);
+  std::string error;
+  if (!o.IsValid(static_cast<int>(blocks.size()), &error)) throw calib::InputError(error);
+  if (!FLAGS_quiet) {
+    std::fprintf(stderr, "selecting %d of %zu samples by %s over %d identifiable parameters\n", o.count, blocks.size(),
+                 o.criterion.c_str(), n);
+  }
+  const calib::PoseSelection sel = calib::SelectPoses(blocks, o);
+  char summary[512];
+  std::snprintf(summary, sizeof summary,
+                "%s of %d poses: all %zu samples %.5g; random %d (mean of %d) %.5g; greedy %.5g; after %d exchanges "
+                "in %d passes %.5g",
+                o.criterion.c_str(), o.count, blocks.size(), sel.index_all, o.count, o.random_subsets,
+                sel.index_random, sel.index_greedy, sel.exchanges, sel.passes, sel.index_after);
+  out.Write([&](const std::filesystem::path& dir) {
+    const std::string description = std::string("Selected by calib select-poses from ") + args[0] + ": " + summary;
+    calibration.builders()[0]->WriteSubset(job.nominal, sel.indices, dir, description);
+    const nlohmann::json report = {{"job", args[0]},
+                                   {"criterion", o.criterion},
+                                   {"count", o.count},
+                                   {"num_candidates", blocks.size()},
+                                   {"num_parameters", sel.num_parameters},
+                                   {"indices", sel.indices},
+                                   {"index", {{"all_samples", sel.index_all},
+                                              {"random_mean", sel.index_random},
+                                              {"random_subsets", o.random_subsets},
+                                              {"greedy", sel.index_greedy},
+                                              {"after_exchange", sel.index_after}}},
+                                   {"exchanges", sel.exchanges},
+                                   {"passes", sel.passes}};
+    calib::WriteTextFile(dir / "selection.json", report.dump(1) + "\n");
+  });
+  PrintNotes(out.notes());
+  std::printf("%s\nwrote %s/{dataset.json,samples.csv,selection.json}\n", summary, out.path().c_str());
+  return 0;
+}
+
+int Correct(const std::vector<std::string>& args) {
+  if (!args.empty() || FLAGS_out.empty() || FLAGS_points.empty()) {
+    std::fprintf(stderr,
+                 "usage: calib correct --points FILE.csv --out OUT.csv [--map MAP.json] [--robot ROBOT.json] "
+                 "[--overwrite]\n");
+    return 2;
+  }
+  calib::CheckInputFile(FLAGS_points);
+  calib::CorrectionInputs in;
+  in.camera_frame = FLAGS_camera_frame;
+  if (!FLAGS_map.empty()) {
+    in.map = std::make_unique<calib::KnnMap>(calib::KnnMap::FromJson(calib::ReadJsonFile(FLAGS_map), FLAGS_map));
+  }
+  if (!gflags::GetCommandLineFlagInfoOrDie("robot").is_default) {
+    in.robot = std::make_unique<calib::RobotModel>(calib::LoadRobotModel(FLAGS_robot));
+  }
+  calib::OutputFile out(FLAGS_out, FLAGS_overwrite);
+  int n = 0;
+  out.Write([&](const std::filesystem::path& file) { n = calib::CorrectPoints(in, FLAGS_points, file); });
+  PrintNotes(out.notes());
+  std::printf("corrected %d points (%s); wrote %s\n", n,
+              in.map && in.robot ? "calibrated model, then kNN map" : in.map ? "kNN map" : "calibrated model",
+              out.path().c_str());
+  return 0;
+}
+
+int Tables(const std::vector<std::string>& args) {
+  if (args.empty()) {
+    std::fprintf(stderr, "usage: calib tables RUN_DIR...\n");
+    return 2;
+  }
+  std::vector<std::filesystem::path> dirs(args.begin(), args.end());
+  std::printf("%s", calib::SeedTables(dirs).c_str());
+  return 0;
+}
+
+const std::map<std::string, Command>& Commands() {
+  static const std::map<std::string, Command> commands = {
+      {"run", {"calib run JOB.json --out DIR [--quiet]",
+               "Run a calibration job: load the robot and datasets, check identifiability (a loud "
+               "warning when rank-deficient; \"identifiability\": {\"auto_fix\": true} fixes the "
+               "dependent values), solve from every start, analyse the solution, write "
+               "DIR/result.json, DIR/robot.json, DIR/identifiability.json and DIR/report.md. Exits "
+               "non-zero, writing nothing, on bad input or when no start converges.",
+               {"out", "quiet", "python"}, RunJob}},
+      {"analyze", {"calib analyze JOB.json --out DIR [--quiet]",
+                   "Observability and identifiability of the job's free parameters at its initial values, "
+                   "before any fit: singular values, rank, indices O1-O5, the combinations the data cannot "
+                   "see, a base parameter set and the covariance of the identifiable part. Writes "
+                   "DIR/identifiability.json and DIR/report.md.",
+                   {"out", "quiet", "python"}, Analyze}},
+      {"simulate", {"calib simulate --out DIR [--robot FILE] [options]",
+                    "Simulate a self-touch dataset (seed 000): a true robot perturbed from the nominal "
+                    "one, the self-touch solver, noisy encoders and activated-taxel positions. Writes "
+                    "DIR/dataset.json, samples.csv, held_out.csv and truth.json.",
+                    {"out", "quiet", "scenario", "robot", "samples", "held_out", "seed",
+                     "length_perturbation_m", "angle_perturbation_deg", "encoder_sigma_deg",
+                     "activation_radius_m", "contact_offset_m", "touched_link", "touching_frame",
+                     "compliance_factor", "stretch_factor"},
+                    Simulate}},
+      {"correct", {"calib correct --points FILE.csv --out OUT.csv [--map MAP.json] [--robot ROBOT.json] [--overwrite]",
+                   "Apply a seed-002 calibration to new sensed points (objects, obstacles): --map applies a kNN "
+                   "map (knn_map.json of a run) to positions x, y, z sensed with the nominal model; --robot "
+                   "(a calibrated robot.json) turns raw measurements (neck angles, camera_x, camera_y, "
+                   "camera_z) into root-frame positions; both give the hybrid (use hybrid_map.json). Columns "
+                   "grasp (top | side) and yaw_rad give the wrist orientation. Writes the input columns plus "
+                   "corrected_x, corrected_y, corrected_z. An existing OUT.csv is replaced only with --overwrite, "
+                   "and never when it is one of the inputs.",
+                   {"out", "points", "map", "robot", "camera_frame", "overwrite"}, Correct}},
+      {"select-poses", {"calib select-poses JOB.json --count N --criterion O1|O3|O4 --out DIR",
+                        "Choose N of the job's dataset samples that maximise an observability index of the "
+                        "identifiable parameters (greedy addition, then exchange; determinant-lemma and "
+                        "Woodbury updates for O1). Writes the subset as a dataset (DIR/dataset.json, "
+                        "samples.csv) and DIR/selection.json with the index of all samples, of random "
+                        "subsets, after greedy and after exchange.",
+                        {"out", "quiet", "count", "criterion"}, SelectPosesCommand}},
+      {"tables", {"calib tables RUN_DIR...",
+                  "Print the seed's Table II (end-effector error before/after, mean ± std over "
+                  "starts, plus held-out and parameter error against the simulated truth) and "
+                  "Table I (DH parameters, reversed links negated) from run folders.",
+                  {}, Tables}},
+  };
+  return commands;
+}
+
+void PrintUsage() {
+  std::printf("calib: kinematic calibration engine (Ceres)\n\nusage: calib <command> [args] [flags]\n\n");
+  for (const auto& [name, c] : Commands()) std::printf("  %-12s %s\n", name.c_str(), c.usage);
+  std::printf("\n`calib <command> --help` documents the command and its flags.\n"
+              "Exit codes: 0 success, 1 a run that did not converge or failed, 2 bad input or a refused output "
+              "place, 128+n a signal (130 SIGINT, 143 SIGTERM, 129 SIGHUP).\n");
+}
+
+// First SIGINT/SIGTERM/SIGHUP: ask the work to stop (it unwinds, removes its
+// temporaries and keeps older outputs). A second one, a second or more later
+// (supervisors such as timeout(1) deliver one signal twice), ends the process
+// at once, unless an output is being swapped into place; the next run into
+// the same place removes what is left.
+struct timespec g_first_signal_time;
+
+extern "C" void OnStopSignal(int signal) {
+  struct timespec now;
+  clock_gettime(CLOCK_MONOTONIC, &now);  // async-signal-safe
+  if (calib::PendingSignal() == 0) g_first_signal_time = now;
+  const bool repeated = now.tv_sec - g_first_signal_time.tv_sec >= 2;
+  if (calib::PendingSignal() != 0 && repeated && !calib::CommitInProgress()) {
+    static const char kMessage[] = "\ncalib: second signal: stopping now\n";
+    (void)!write(STDERR_FILENO, kMessage, sizeof kMessage - 1);
+    _exit(128 + signal);
+  }
+  calib::RequestStop(signal);
+}
+
+void InstallStopHandlers() {
+  struct sigaction sa {};
+  sa.sa_handler = OnStopSignal;
+  sigemptyset(&sa.sa_mask);
+  sa.sa_flags = 0;  // no SA_RESTART: blocking calls return with EINTR
+  for (int s : {SIGINT, SIGTERM, SIGHUP}) sigaction(s, &sa, nullptr);
+}
+
+// Sets the command's flags from argv[2..] and returns the positional
+// arguments. Unlike gflags' parser, a bad value or an unknown flag is an
+// input error (exit 2) rather than an exit(1) from inside the library.
+std::vector<std::string> ParseFlags(const std::string& name, const Command& command, int argc, char** argv) {
+  std::vector<std::string> args;
+  for (int i = 2; i < argc; ++i) {
+    const std::string arg = argv[i];
+    if (arg.rfind("--", 0) != 0 || arg == "--") {
+      args.push_back(arg);
+      continue;
+    }
+    std::string flag = arg.substr(2), value;
+    const size_t eq = flag.find('=');
+    const bool has_value = eq != std::string::npos;
+    if (has_value) {
+      value = flag.substr(eq + 1);
+      flag = flag.substr(0, eq);
+    }
+    bool negated = false;
+    auto known = [&](const std::string& f) {
+      for (const char* c : command.flags) {
+        if (f == c) return true;
+      }
+      return false;
+    };
+    if (!known(flag) && flag.rfind("no", 0) == 0 && known(flag.substr(2))) {
+      flag = flag.substr(2);
+      negated = true;
+    }
+    if (!known(flag)) {
+      throw calib::InputError("calib " + name + ": unknown flag --" + flag + " (see calib " + name + " --help)");
+    }
+    const bool is_bool = gflags::GetCommandLineFlagInfoOrDie(flag.c_str()).type == "bool";
+    if (negated) {
+      if (!is_bool || has_value) throw calib::InputError("--no" + flag + ": only boolean flags can be negated");
+      value = "false";
+    } else if (!has_value) {
+      if (is_bool) {
+        value = "true";
+      } else if (i + 1 < argc) {
+        value = argv[++i];
+      } else {
+        throw calib::InputError("--" + flag + ": missing value");
+      }
+    }
+    if (gflags::SetCommandLineOption(flag.c_str(), value.c_str()).empty()) {
+      throw calib::InputError("--" + flag + ": invalid value '" + value + "' (expected " +
+                              gflags::GetCommandLineFlagInfoOrDie(flag.c_str()).type + ")");
+    }
+  }
+  return args;
+}
+
+int RunCommand(const std::string& name, const Command& command, int argc, char** argv) {
+  try {
+    const std::vector<std::string> args = ParseFlags(name, command, argc, argv);
+    const int code = command.run(args);
+    if (code == 0 && calib::PendingSignal() != 0) {
+      // The signal came while the finished output was swapped into place.
+      std::fprintf(stderr, "calib %s: %s arrived after the output was complete; it holds the new results\n",
+                   name.c_str(), calib::SignalName(calib::PendingSignal()).c_str());
+      return 128 + calib::PendingSignal();
+    }
+    return code;
+  } catch (const calib::Interrupted& e) {
+    std::fprintf(stderr, "calib %s: %s; nothing was written and any earlier output is unchanged\n", name.c_str(),
+                 e.what());
+    return 128 + e.signal();
+  } catch (const calib::InputError& e) {
+    std::fprintf(stderr, "error: %s\n", e.what());
+    return 2;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "error: %s\n", e.what());
+    return 1;
+  }
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  google::InitGoogleLogging(argv[0]);
+  FLAGS_logtostderr = true;
+  InstallStopHandlers();
+  if (argc < 2 || !std::strcmp(argv[1], "--help") || !std::strcmp(argv[1], "-h") ||
+      !std::strcmp(argv[1], "help")) {
+    PrintUsage();
+    return argc < 2 ? 2 : 0;
+  }
+  const std::string name = argv[1];
+  auto it = Commands().find(name);
+  if (it == Commands().end()) {
+    std::fprintf(stderr, "calib: unknown command '%s'\n\n", name.c_str());
+    PrintUsage();
+    return 2;
+  }
+  const Command& command = it->second;
+  for (int i = 2; i < argc; ++i) {
+    if (!std::strcmp(argv[i], "--help") || !std::strcmp(argv[i], "-h")) {
+      std::printf("usage: %s\n\n%s\n\nflags:\n", command.usage, command.summary);
+      PrintFlags(command.flags);
+      return 0;
+    }
+  }
+  return RunCommand(name, command, argc, argv);
+}

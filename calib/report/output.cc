@@ -1,0 +1,448 @@
+#include "calib/report/output.h"
+
+#include <unistd.h>
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <cstdio>
+#include <sstream>
+
+#include "datasets/io/json_reader.h"
+#include "datasets/io/robot_io.h"
+
+namespace calib {
+namespace {
+
+nlohmann::json MetricsJson(const Calibration& cal, const Metrics& m) {
+  nlohmann::json j = ToJson(m.all);
+  nlohmann::json per = nlohmann::json::object();
+  for (size_t d = 0; d < m.per_dataset.size(); ++d) {
+    per[cal.job().datasets[d].name] = ToJson(m.per_dataset[d]);
+  }
+  j["per_dataset"] = per;
+  if (m.has_held_out) j["held_out"] = ToJson(m.held_out);
+  if (m.has_truth) {
+    j["parameter_error"] = {{"length_rms_m", m.length_error_rms_m},
+                            {"angle_rms_rad", m.angle_error_rms_rad}};
+  }
+  return j;
+}
+
+std::string Fmt(const char* format, double x) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, format, x);
+  return buf;
+}
+
+// The value each base parameter's estimate should scatter around (see
+// TruthEquivalent), by name; empty without a truth.
+std::map<std::string, double> TruthEquivalentByName(const Calibration& cal, const AnalyzedRun& run) {
+  std::map<std::string, double> out;
+  if (!cal.truth()) return out;
+  const Identifiability& id = run.at_solution.identifiability;
+  const std::vector<double> v = TruthEquivalent(id, *cal.truth(), cal.WithValues(run.run.trials[run.run.best].final),
+                                                cal.job().nominal);
+  for (size_t k = 0; k < id.base.size(); ++k) out[id.columns[id.base[k]].name] = v[k];
+  return out;
+}
+
+// Every coordinate's values in the convention of CoordinateValues(., nominal):
+// DH and translation values as they are, rotations relative to the nominal.
+struct CoordinateTable {
+  std::vector<Coordinate> coords;
+  std::vector<double> nominal, initial, final, truth;
+  CoordinateTable(const Calibration& cal, const TrialResult& trial) : coords(Coordinates(cal.job().nominal)) {
+    const RobotModel& nom = cal.job().nominal;
+    nominal = CoordinateValues(nom, nom);
+    initial = CoordinateValues(cal.WithValues(trial.initial), nom);
+    final = CoordinateValues(cal.WithValues(trial.final), nom);
+    if (cal.truth()) truth = CoordinateValues(*cal.truth(), nom);
+  }
+};
+
+// Standard deviation of each covariance parameter by name.
+std::map<std::string, double> StdByName(const CovarianceReport& cov) {
+  std::map<std::string, double> out;
+  if (!cov.ok) return out;
+  for (size_t i = 0; i < cov.parameters.size(); ++i) out[cov.parameters[i]] = cov.std[i];
+  return out;
+}
+
+}  // namespace
+
+nlohmann::json ResultJson(const Calibration& cal, const AnalyzedRun& analyzed) {
+  const RunResult& result = analyzed.run;
+  const Job& job = cal.job();
+  const std::map<std::string, double> std_by_name = StdByName(analyzed.at_solution.covariance);
+  const std::map<std::string, double> truth_eq = TruthEquivalentByName(cal, analyzed);
+  double z_sum = 0, z_max = 0;
+  int z_count = 0;
+  const TrialResult& best = result.trials[result.best];
+  const RobotModel* truth = cal.truth();
+  nlohmann::json out;
+  out["job"] = {{"name", job.name}, {"file", job.file.string()}, {"robot", job.robot_file.string()}};
+  out["parameters"] = nlohmann::json::array();
+  const CoordinateTable table(cal, best);
+  for (size_t k = 0; k < table.coords.size(); ++k) {
+    const Coordinate& c = table.coords[k];
+    nlohmann::json p = {{"name", c.name},
+                        {"unit", c.length ? "m" : "rad"},
+                        {"nominal", table.nominal[k]},
+                        {"initial", table.initial[k]},
+                        {"final", table.final[k]},
+                        {"free", job.parameters.free[c.block][c.index]},
+                        {"estimated", analyzed.solved_set.free[c.block][c.index] && result.observed[c.block][c.index]},
+                        {"observed", result.observed[c.block][c.index]}};
+    if (c.rotation) p["convention"] = "rotation vector relative to the nominal rotation";
+    if (truth) p["truth"] = table.truth[k];
+    auto sd = std_by_name.find(c.name);
+    if (sd != std_by_name.end()) p["std"] = sd->second;
+    auto eq = truth_eq.find(c.name);
+    if (eq != truth_eq.end()) {
+      p["truth_equivalent"] = eq->second;
+      if (sd != std_by_name.end() && sd->second > 0) {
+        const double z = (table.final[k] - eq->second) / sd->second;
+        z_sum += z * z;
+        z_max = std::max(z_max, std::abs(z));
+        ++z_count;
+      }
+    }
+    out["parameters"].push_back(p);
+  }
+  out["metrics"] = {{"before", MetricsJson(cal, best.before)}, {"after", MetricsJson(cal, best.after)}};
+  if (z_count > 0) {
+    // (estimate - truth-equivalent) / std over the identifiable set: about 1
+    // rms when the model can represent the truth and the noise is as stated.
+    out["metrics"]["truth_check"] = {
+        {"count", z_count}, {"z_rms", std::sqrt(z_sum / z_count)}, {"z_max_abs", z_max}};
+  }
+  out["trials"] = nlohmann::json::array();
+  for (size_t t = 0; t < result.trials.size(); ++t) {
+    const TrialResult& r = result.trials[t];
+    nlohmann::json finals = nlohmann::json::object();
+    const CoordinateTable trial_table(cal, r);
+    for (size_t k = 0; k < trial_table.coords.size(); ++k) {
+      const Coordinate& c = trial_table.coords[k];
+      if (analyzed.solved_set.free[c.block][c.index] && result.observed[c.block][c.index]) {
+        finals[c.name] = trial_table.final[k];
+      }
+    }
+    out["trials"].push_back({{"index", t},
+                             {"final_parameters", finals},
+                             {"before", MetricsJson(cal, r.before)},
+                             {"after", MetricsJson(cal, r.after)},
+                             {"initial_cost", r.initial_cost},
+                             {"final_cost", r.final_cost},
+                             {"iterations", r.iterations},
+                             {"termination", r.termination},
+                             {"converged", r.converged},
+                             {"time_s", r.time_s}});
+  }
+  out["best_trial"] = result.best;
+  out["solver"] = {{"iterations", best.iterations},
+                   {"termination", best.termination},
+                   {"message", best.message},
+                   {"time_s", best.time_s},
+                   {"initial_cost", best.initial_cost},
+                   {"final_cost", best.final_cost},
+                   {"num_residuals", result.num_residuals},
+                   {"num_free_parameters", job.parameters.NumFree()},
+                   {"linear_solver", job.solver.linear_solver},
+                   {"trust_region_strategy", job.solver.trust_region_strategy}};
+  out["datasets"] = nlohmann::json::array();
+  for (size_t d = 0; d < cal.builders().size(); ++d) {
+    const ProblemBuilder& b = *cal.builders()[d];
+    nlohmann::json path = nlohmann::json::array();
+    for (const PathJoint& pj : b.path()) {
+      path.push_back({{"joint", job.nominal.joints[pj.joint].name}, {"reversed", pj.reversed}});
+    }
+    out["datasets"].push_back({{"name", job.datasets[d].name},
+                               {"kind", b.kind()},
+                               {"path", job.datasets[d].path.string()},
+                               {"samples", b.num_samples()},
+                               {"sigma_m", b.sigma_m()},
+                               {"loss", job.datasets[d].loss.type},
+                               {"chain", path},
+                               {"metadata", b.metadata()}});
+  }
+  const Identifiability& id = analyzed.at_solution.identifiability;
+  nlohmann::json dependent = nlohmann::json::array();
+  for (const DependentParameter& d : id.dependents) dependent.push_back(d.name);
+  out["identifiability"] = {{"num_parameters", id.columns.size()},
+                            {"rank", id.rank},
+                            {"rank_deficient", id.rank < static_cast<int>(id.columns.size())},
+                            {"dependent", dependent},
+                            {"auto_fixed", analyzed.auto_fixed},
+                            {"file", "identifiability.json"}};
+  out["perturbation"] = {{"fraction", job.perturbation.fraction},
+                         {"trials", job.perturbation.trials},
+                         {"seed", job.perturbation.seed}};
+  return out;
+}
+
+namespace {
+
+void AddIdentifiabilitySection(Report* r, const Identifiability& id, const CovarianceReport& cov,
+                               const std::vector<std::string>& auto_fixed, const ReportPlots& plots) {
+  r->Heading(1, "Identifiability");
+  r->Paragraph(std::to_string(id.columns.size()) + " free parameters read by the data, rank " +
+               std::to_string(id.rank) + " (tolerance " + Fmt("%.0e", id.relative_tolerance) + " × σ1, " +
+               id.scaling + " scaling), " + std::to_string(id.num_poses) + " poses, " +
+               std::to_string(id.num_residuals) + " residuals.");
+  if (id.rank < static_cast<int>(id.columns.size())) {
+    r->Paragraph("Rank-deficient: " + std::to_string(id.columns.size() - id.rank) +
+                     " combination(s) of the free parameters are not seen by the data.",
+                 true);
+  }
+  const ObservabilityIndices& a = id.observability;
+  const ObservabilityIndices& b = id.observability_base;
+  r->Table({"index", "all free parameters", "identifiable set", "formula"},
+           {{"O1", Fmt("%.4g", a.O1), Fmt("%.4g", b.O1), "(σ1…σL)^(1/L)/√m, m = poses (D-optimality)"},
+            {"O2", Fmt("%.4g", a.O2), Fmt("%.4g", b.O2), "σL/σ1 (inverse condition number)"},
+            {"O3", Fmt("%.4g", a.O3), Fmt("%.4g", b.O3), "σL (E-optimality)"},
+            {"O4", Fmt("%.4g", a.O4), Fmt("%.4g", b.O4), "σL²/σ1 (noise amplification)"},
+            {"O5", Fmt("%.4g", a.O5), Fmt("%.4g", b.O5), "1/Σ(1/σi)"}});
+  r->Paragraph("σ are the singular values of the whitened, column-scaled identification Jacobian (not of JᵀJ).");
+  for (const std::string& f : plots.files) {
+    if (f == "plots/singular_values.png") r->Image("plot-singular-values", f, "singular value spectrum");
+  }
+  if (!id.unidentifiable.empty()) {
+    r->Heading(2, "Not identifiable");
+    std::vector<std::string> items;
+    for (const Combination& c : id.unidentifiable) items.push_back(c.words);
+    r->List(items);
+  }
+  if (!id.weakly_identifiable.empty()) {
+    r->Heading(2, "Weakly identifiable (σ/σ1 below the threshold)");
+    std::vector<std::string> items;
+    for (const Combination& c : id.weakly_identifiable) items.push_back("σ = " + Fmt("%.3g", c.singular_value) + ": " + c.words);
+    r->List(items);
+  }
+  if (!id.dependents.empty()) {
+    r->Heading(2, "Base parameter set");
+    std::vector<std::vector<std::string>> rows;
+    for (const DependentParameter& d : id.dependents) {
+      std::string expr;
+      for (const Term& t : d.expression) expr += (expr.empty() ? "" : " ") + Fmt("%+.4g", t.coefficient) + "·" + t.name;
+      rows.push_back({d.name, expr.empty() ? "(no effect at all)" : expr});
+    }
+    r->Paragraph(std::to_string(id.base.size()) + " identifiable parameters (pivoted QR); each dependent one acts on the "
+                 "data like this combination of them:");
+    r->Table({"dependent", "acts like"}, rows);
+  }
+  if (!auto_fixed.empty()) {
+    std::string list;
+    for (const std::string& s : auto_fixed) list += " " + s;
+    r->Paragraph("Fixed before the solve (identifiability.auto_fix), because the data cannot separate them from the "
+                 "identifiable set:" + list);
+  }
+  r->Heading(2, "Covariance of the identifiable parameters");
+  if (!cov.ok) {
+    r->Paragraph(cov.message, true);
+    return;
+  }
+  r->Paragraph((cov.conditional_on.empty() ? std::string()
+                                           : "Conditional on the " + std::to_string(cov.conditional_on.size()) +
+                                                 " dependent value(s) held fixed. ") +
+               "Variance factor 2·cost/(m − n) = " + Fmt("%.3f", cov.variance_factor) +
+               (cov.scaled ? " (noise not stated: the covariance is scaled by it)" : " (noise stated: about 1 expected)") +
+               ". Predicted end-effector position std over the samples: mean " + Fmt("%.2e", cov.position_std_mean_m) +
+               " m, max " + Fmt("%.2e", cov.position_std_max_m) + " m.");
+  for (const std::string& f : plots.files) {
+    if (f == "plots/correlation.png") r->Image("plot-correlation", f, "correlation matrix");
+  }
+}
+
+void AddPlotNote(Report* r, const ReportPlots& plots) {
+  if (!plots.note.empty()) r->Paragraph(plots.note, true);
+}
+
+nlohmann::json PlotData(const Identifiability& id, const CovarianceReport& cov, nlohmann::json errors) {
+  nlohmann::json data;
+  data["errors"] = std::move(errors);
+  data["singular_values"] = std::vector<double>(id.singular_values.data(), id.singular_values.data() + id.singular_values.size());
+  data["tolerance"] = id.absolute_tolerance;
+  data["rank"] = id.rank;
+  if (cov.ok) {
+    nlohmann::json m = nlohmann::json::array();
+    for (int i = 0; i < cov.correlation.rows(); ++i) {
+      std::vector<double> row(cov.correlation.cols());
+      for (int k = 0; k < cov.correlation.cols(); ++k) row[k] = cov.correlation(i, k);
+      m.push_back(row);
+    }
+    data["correlation"] = {{"names", cov.parameters}, {"matrix", m}};
+  }
+  return data;
+}
+
+std::vector<double> Millimetres(std::vector<double> v) {
+  for (double& x : v) x *= 1e3;
+  return v;
+}
+
+std::vector<double> AllSampleErrors(const Calibration& cal, const RobotModel& model) {
+  std::vector<double> all;
+  for (const auto& b : cal.builders()) {
+    const std::vector<double> e = b->SampleErrors(model);
+    all.insert(all.end(), e.begin(), e.end());
+  }
+  return all;
+}
+
+std::vector<std::string> StatsRow(const std::string& name, const ErrorStats& s) {
+  return {name, Fmt("%.5f", s.mean_m), Fmt("%.5f", s.rms_m), Fmt("%.5f", s.median_m), Fmt("%.5f", s.max_m)};
+}
+
+}  // namespace
+
+Report RunReport(const Calibration& cal, const AnalyzedRun& analyzed, const ReportPlots& plots) {
+  const RunResult& result = analyzed.run;
+  const Job& job = cal.job();
+  const std::map<std::string, double> std_by_name = StdByName(analyzed.at_solution.covariance);
+  const std::map<std::string, double> truth_eq = TruthEquivalentByName(cal, analyzed);
+  const TrialResult& best = result.trials[result.best];
+  const RobotModel* truth = cal.truth();
+  Report r("Calibration report: " + job.name);
+  if (!job.description.empty()) r.Paragraph(job.description);
+  r.Paragraph("Robot " + job.nominal.name + ", " + std::to_string(analyzed.solved_set.NumFree()) +
+              " free parameters solved, " + std::to_string(result.num_residuals) + " residuals, " +
+              std::to_string(result.trials.size()) + " start(s); best start " + std::to_string(result.best + 1) +
+              ": " + best.termination + " after " + std::to_string(best.iterations) + " iterations in " +
+              Fmt("%.3f", best.time_s) + " s.");
+  AddPlotNote(&r, plots);
+  r.Heading(1, "End-effector error [m]");
+  std::vector<std::vector<std::string>> rows = {StatsRow("samples, before", best.before.all),
+                                                StatsRow("samples, after", best.after.all)};
+  if (best.after.has_held_out) {
+    rows.push_back(StatsRow("held-out vs truth, before", best.before.held_out));
+    rows.push_back(StatsRow("held-out vs truth, after", best.after.held_out));
+  }
+  r.Table({"set", "mean", "rms", "median", "max"}, rows);
+  for (const std::string& f : plots.files) {
+    if (f == "plots/errors.png") r.Image("plot-errors", f, "per-sample error histogram before and after");
+  }
+  if (result.trials.size() > 1) {
+    r.Heading(1, "Starts");
+    rows.clear();
+    for (size_t t = 0; t < result.trials.size(); ++t) {
+      const TrialResult& tr = result.trials[t];
+      rows.push_back({std::to_string(t + 1), Fmt("%.5f", tr.before.all.mean_m), Fmt("%.5f", tr.after.all.mean_m),
+                      tr.termination, std::to_string(tr.iterations)});
+    }
+    r.Table({"start", "before mean [m]", "after mean [m]", "termination", "iterations"}, rows);
+  }
+  r.Heading(1, "Parameters (free and read by a dataset)");
+  rows.clear();
+  const CoordinateTable table(cal, best);
+  for (size_t k = 0; k < table.coords.size(); ++k) {
+    const Coordinate& c = table.coords[k];
+    if (!job.parameters.free[c.block][c.index] || !result.observed[c.block][c.index]) continue;
+    std::string estimate = Fmt("%.5f", table.final[k]);
+    auto sd = std_by_name.find(c.name);
+    if (sd != std_by_name.end()) {
+      estimate += " ± " + Fmt("%.5f", sd->second);
+    } else {
+      estimate += analyzed.solved_set.free[c.block][c.index] ? " (not identifiable)" : " (fixed: dependent)";
+    }
+    std::vector<std::string> row = {c.name, Fmt("%.5f", table.nominal[k]), Fmt("%.5f", table.initial[k]), estimate,
+                                    Fmt("%+.5f", table.final[k] - table.nominal[k])};
+    if (truth) {
+      row.push_back(Fmt("%.5f", table.truth[k]));
+      auto eq = truth_eq.find(c.name);
+      row.push_back(eq == truth_eq.end() ? std::string("-") : Fmt("%.5f", eq->second));
+      row.push_back(eq == truth_eq.end() || sd == std_by_name.end()
+                        ? std::string("-")
+                        : Fmt("%+.2f", (table.final[k] - eq->second) / sd->second));
+    }
+    rows.push_back(row);
+  }
+  std::vector<std::string> header = {"name", "nominal", "initial", "estimate ± std", "change from nominal"};
+  if (truth) {
+    header.push_back("truth");
+    header.push_back("truth-equivalent");
+    header.push_back("(estimate − truth-eq.)/std");
+  }
+  r.Table(header, rows);
+  r.Paragraph("Lengths in m, angles in rad; frame rotations (rx, ry, rz) as the rotation vector relative to the "
+              "nominal rotation. Standard deviations are those of the identifiable set (dependent values "
+              "held fixed); values marked not identifiable moved along combinations the data cannot see and mean "
+              "nothing on their own.");
+  if (truth) {
+    r.Paragraph("The truth-equivalent of a base parameter is what the data can determine of it while the dependent "
+                "values sit where they are: truth + Σ β·(dependent truth − dependent value), to first order. "
+                "Estimates should scatter around it by their std.");
+  }
+  AddIdentifiabilitySection(&r, analyzed.at_solution.identifiability, analyzed.at_solution.covariance,
+                            analyzed.auto_fixed, plots);
+  return r;
+}
+
+Report AnalysisReport(const Calibration& cal, const Analysis& analysis, const ReportPlots& plots) {
+  const Job& job = cal.job();
+  Report r("Identifiability analysis: " + job.name);
+  if (!job.description.empty()) r.Paragraph(job.description);
+  r.Paragraph("At the job's initial (nominal) values of robot " + job.nominal.name +
+              ", before any fit; standard deviations follow from the stated measurement noise.");
+  AddPlotNote(&r, plots);
+  r.Heading(1, "End-effector error at the initial values [m]");
+  PerCoordinate<bool> all;
+  for (int b = 0; b < job.nominal.NumBlocks(); ++b) all.emplace_back(job.nominal.TangentSize(b), true);
+  const Metrics m = cal.Evaluate(job.nominal, job.parameters, all);
+  std::vector<std::vector<std::string>> rows = {StatsRow("samples", m.all)};
+  if (m.has_held_out) rows.push_back(StatsRow("held-out vs truth", m.held_out));
+  r.Table({"set", "mean", "rms", "median", "max"}, rows);
+  for (const std::string& f : plots.files) {
+    if (f == "plots/errors.png") r.Image("plot-errors", f, "per-sample error histogram at the initial values");
+  }
+  r.Heading(1, "Parameters");
+  const std::map<std::string, double> std_by_name = StdByName(analysis.covariance);
+  rows.clear();
+  for (const FreeColumn& c : analysis.identifiability.columns) {
+    auto sd = std_by_name.find(c.name);
+    rows.push_back({c.name, Fmt("%.5f", CoordinateValues(job.nominal, job.nominal)[c.index]),
+                    sd != std_by_name.end() ? Fmt("%.3e", sd->second) : std::string("not identifiable (dependent)")});
+  }
+  r.Table({"name", "nominal", "predicted std"}, rows);
+  AddIdentifiabilitySection(&r, analysis.identifiability, analysis.covariance, {}, plots);
+  return r;
+}
+
+void WriteRunOutputs(const Calibration& cal, const AnalyzedRun& run, const std::filesystem::path& dir,
+                     const std::string& python, const nlohmann::json& extra,
+                     const std::vector<std::pair<std::string, nlohmann::json>>& files) {
+  nlohmann::json result = ResultJson(cal, run);
+  result.update(extra);
+  WriteTextFile(dir / "result.json", result.dump(1) + "\n");
+  for (const auto& [name, json] : files) WriteTextFile(dir / name, json.dump(1) + "\n");
+  WriteTextFile(dir / "identifiability.json",
+                IdentifiabilityJson(run.at_solution.identifiability, run.at_solution.covariance, run.auto_fixed)
+                        .dump(1) + "\n");
+  const TrialResult& best = run.run.trials[run.run.best];
+  RobotModel calibrated = cal.WithValues(best.final);
+  calibrated.description = "Calibrated by job '" + cal.job().name + "' from " + cal.job().nominal.name +
+                           ". " + cal.job().nominal.description;
+  SaveRobotModel(calibrated, dir / "robot.json");
+  const nlohmann::json errors = {
+      {{"label", "before"}, {"values", Millimetres(AllSampleErrors(cal, cal.WithValues(best.initial)))}},
+      {{"label", "after"}, {"values", Millimetres(AllSampleErrors(cal, calibrated))}}};
+  const ReportPlots plots =
+      DrawReportPlots(PlotData(run.at_solution.identifiability, run.at_solution.covariance, errors), dir, python);
+  const Report report = RunReport(cal, run, plots);
+  WriteTextFile(dir / "report.md", report.Markdown());
+  WriteTextFile(dir / "report.html", report.Html(dir));
+}
+
+void WriteAnalysisOutputs(const Calibration& cal, const Analysis& analysis, const std::filesystem::path& dir,
+                          const std::string& python) {
+  WriteTextFile(dir / "identifiability.json",
+                IdentifiabilityJson(analysis.identifiability, analysis.covariance, {}).dump(1) + "\n");
+  const nlohmann::json errors = {
+      {{"label", "at the initial values"}, {"values", Millimetres(AllSampleErrors(cal, cal.job().nominal))}}};
+  const ReportPlots plots = DrawReportPlots(PlotData(analysis.identifiability, analysis.covariance, errors), dir, python);
+  const Report report = AnalysisReport(cal, analysis, plots);
+  WriteTextFile(dir / "report.md", report.Markdown());
+  WriteTextFile(dir / "report.html", report.Html(dir));
+}
+
+}  // namespace calib

@@ -1,0 +1,37 @@
+// The files a run leaves in its output folder: result.json (numbers for
+// programs), robot.json (the calibrated model) and report.md (for a person).
+// Written into a folder the caller provides (an OutputFolder's temporary, see
+// datasets/io/output_folder.h), which replaces the older output only when complete.
+#pragma once
+
+#include <filesystem>
+
+#include <nlohmann/json.hpp>
+
+#include "calib/analysis/analysis.h"
+#include "calib/report/report.h"
+#include "calib/engine/solve.h"
+
+namespace calib {
+
+nlohmann::json ResultJson(const Calibration& calibration, const AnalyzedRun& run);
+// The report of a run (report.md and report.html) and of `calib analyze`.
+Report RunReport(const Calibration& calibration, const AnalyzedRun& run, const ReportPlots& plots);
+Report AnalysisReport(const Calibration& calibration, const Analysis& analysis, const ReportPlots& plots);
+// dir/result.json, robot.json, identifiability.json, report.md, report.html, plots/.
+// `python`: interpreter for the plots (empty: the default search).
+// `extra`: merged into result.json (e.g. "evaluation"); `files`: more files
+// (name, JSON) written next to it (e.g. the kNN maps).
+void WriteRunOutputs(const Calibration& calibration,
+                     const AnalyzedRun& run,
+                     const std::filesystem::path& dir,
+                     const std::string& python = "",
+                     const nlohmann::json& extra = nlohmann::json::object(),
+                     const std::vector<std::pair<std::string, nlohmann::json>>& files = {});
+// `calib analyze`: dir/identifiability.json, report.md, report.html, plots/ at the job's initial values.
+void WriteAnalysisOutputs(const Calibration& calibration,
+                          const Analysis& analysis,
+                          const std::filesystem::path& dir,
+                          const std::string& python = "");
+
+}  // namespace calib

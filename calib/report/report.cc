@@ -1,0 +1,273 @@
+#include "calib/report/report.h"
+
+#include <fcntl.h>
+#include <signal.h>
+#include <spawn.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cerrno>
+#include <cstdlib>
+#include <cstring>
+#include <fstream>
+#include <sstream>
+
+#include "datasets/io/json_reader.h"
+#include "models/base/interrupt.h"
+#include "calib/report_plots_script.h"
+
+namespace calib {
+namespace {
+
+std::string Escape(const std::string& s) {
+  std::string out;
+  for (char c : s) {
+    switch (c) {
+      case '&': out += "&amp;"; break;
+      case '<': out += "&lt;"; break;
+      case '>': out += "&gt;"; break;
+      case '"': out += "&quot;"; break;
+      default: out += c;
+    }
+  }
+  return out;
+}
+
+std::string ReadFile(const std::filesystem::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  std::stringstream ss;
+  ss << in.rdbuf();
+  return ss.str();
+}
+
+constexpr const char* kStyle =
+    "body{font-family:sans-serif;max-width:1100px;margin:2em auto;padding:0 1em;color:#222}"
+    "table{border-collapse:collapse;margin:1em 0;font-size:14px}"
+    "th,td{border:1px solid #bbb;padding:3px 8px;text-align:left}th{background:#eee}"
+    "td{font-variant-numeric:tabular-nums}img{max-width:100%;display:block;margin:1em 0}"
+    ".strong{font-weight:bold;color:#a00}";
+
+// After load, record what rendered, for people debugging and for the browser test.
+constexpr const char* kProbe =
+    "<script>window.addEventListener('load',function(){var im=document.images,ok=0;"
+    "for(var i=0;i<im.length;i++){if(im[i].complete&&im[i].naturalWidth>0)ok++;}"
+    "document.body.setAttribute('data-images',im.length);"
+    "document.body.setAttribute('data-images-loaded',ok);"
+    "document.body.setAttribute('data-tables',document.getElementsByTagName('table').length);});</script>";
+
+}  // namespace
+
+void Report::Heading(int level, const std::string& text) {
+  Block b;
+  b.kind = Block::kHeading;
+  b.level = level;
+  b.text = text;
+  blocks_.push_back(b);
+}
+
+void Report::Paragraph(const std::string& text, bool strong) {
+  Block b;
+  b.strong = strong;
+  b.text = text;
+  blocks_.push_back(b);
+}
+
+void Report::Table(const std::vector<std::string>& header, const std::vector<std::vector<std::string>>& rows) {
+  Block b;
+  b.kind = Block::kTable;
+  b.header = header;
+  b.rows = rows;
+  blocks_.push_back(b);
+}
+
+void Report::List(const std::vector<std::string>& items) {
+  Block b;
+  b.kind = Block::kList;
+  b.items = items;
+  blocks_.push_back(b);
+}
+
+void Report::Image(const std::string& id, const std::string& file, const std::string& alt) {
+  Block b;
+  b.kind = Block::kImage;
+  b.id = id;
+  b.file = file;
+  b.text = alt;
+  blocks_.push_back(b);
+}
+
+std::string Report::Markdown() const {
+  std::ostringstream md;
+  md << "# " << title_ << "\n\n";
+  for (const Block& b : blocks_) {
+    switch (b.kind) {
+      case Block::kHeading:
+        md << std::string(b.level + 1, '#') << " " << b.text << "\n\n";
+        break;
+      case Block::kParagraph:
+        md << (b.strong ? "**" + b.text + "**" : b.text) << "\n\n";
+        break;
+      case Block::kTable:
+        md << "|";
+        for (const std::string& h : b.header) md << " " << h << " |";
+        md << "\n|";
+        for (size_t i = 0; i < b.header.size(); ++i) md << "---|";
+        md << "\n";
+        for (const auto& row : b.rows) {
+          md << "|";
+          for (const std::string& cell : row) md << " " << cell << " |";
+          md << "\n";
+        }
+        md << "\n";
+        break;
+      case Block::kList:
+        for (const std::string& item : b.items) md << "- " << item << "\n";
+        md << "\n";
+        break;
+      case Block::kImage:
+        md << "![" << b.text << "](" << b.file << ")\n\n";
+        break;
+    }
+  }
+  return md.str();
+}
+
+std::string Report::Html(const std::filesystem::path& dir) const {
+  std::ostringstream h;
+  h << "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>" << Escape(title_)
+    << "</title><style>" << kStyle << "</style></head>\n<body>\n<h1>" << Escape(title_) << "</h1>\n";
+  for (const Block& b : blocks_) {
+    switch (b.kind) {
+      case Block::kHeading:
+        h << "<h" << b.level + 1 << ">" << Escape(b.text) << "</h" << b.level + 1 << ">\n";
+        break;
+      case Block::kParagraph:
+        h << "<p" << (b.strong ? " class=\"strong\"" : "") << ">" << Escape(b.text) << "</p>\n";
+        break;
+      case Block::kTable:
+        h << "<table><thead><tr>";
+        for (const std::string& c : b.header) h << "<th>" << Escape(c) << "</th>";
+        h << "</tr></thead><tbody>\n";
+        for (const auto& row : b.rows) {
+          h << "<tr>";
+          for (const std::string& c : row) h << "<td>" << Escape(c) << "</td>";
+          h << "</tr>\n";
+        }
+        h << "</tbody></table>\n";
+        break;
+      case Block::kList:
+        h << "<ul>";
+        for (const std::string& item : b.items) h << "<li>" << Escape(item) << "</li>";
+        h << "</ul>\n";
+        break;
+      case Block::kImage:
+        h << "<img id=\"" << Escape(b.id) << "\" alt=\"" << Escape(b.text) << "\" src=\"data:image/png;base64,"
+          << Base64(ReadFile(dir / b.file)) << "\">\n";
+        break;
+    }
+  }
+  h << kProbe << "\n</body></html>\n";
+  return h.str();
+}
+
+std::string Base64(const std::string& bytes) {
+  static const char* kAlphabet = "ABCDEFGHIJKLMNOPQRSTUVWXYZabcdefghijklmnopqrstuvwxyz0123456789+/";
+  std::string out;
+  size_t i = 0;
+  for (; i + 2 < bytes.size(); i += 3) {
+    const unsigned v = (static_cast<unsigned char>(bytes[i]) << 16) | (static_cast<unsigned char>(bytes[i + 1]) << 8) |
+                       static_cast<unsigned char>(bytes[i + 2]);
+    for (int k = 18; k >= 0; k -= 6) out += kAlphabet[(v >> k) & 63];
+  }
+  if (i < bytes.size()) {
+    unsigned v = static_cast<unsigned char>(bytes[i]) << 16;
+    if (i + 1 < bytes.size()) v |= static_cast<unsigned char>(bytes[i + 1]) << 8;
+    out += kAlphabet[(v >> 18) & 63];
+    out += kAlphabet[(v >> 12) & 63];
+    out += i + 1 < bytes.size() ? kAlphabet[(v >> 6) & 63] : '=';
+    out += '=';
+  }
+  return out;
+}
+
+namespace {
+
+// Runs `argv` (argv[0] searched on PATH when it has no '/'), stdout to
+// /dev/null and stderr into `stderr_file`, and waits. A pending stop signal
+// terminates the child and throws Interrupted. Returns "" on exit 0, else why not.
+std::string RunProgram(const std::vector<std::string>& argv, const std::filesystem::path& stderr_file) {
+  posix_spawn_file_actions_t actions;
+  posix_spawn_file_actions_init(&actions);
+  posix_spawn_file_actions_addopen(&actions, STDOUT_FILENO, "/dev/null", O_WRONLY, 0);
+  posix_spawn_file_actions_addopen(&actions, STDERR_FILENO, stderr_file.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+  std::vector<char*> args;
+  for (const std::string& a : argv) args.push_back(const_cast<char*>(a.c_str()));
+  args.push_back(nullptr);
+  pid_t child = -1;
+  const int spawn_error = posix_spawnp(&child, args[0], &actions, nullptr, args.data(), environ);
+  posix_spawn_file_actions_destroy(&actions);
+  if (spawn_error != 0) return argv[0] + " could not be started (" + std::strerror(spawn_error) + ")";
+  int status = 0;
+  while (true) {
+    const pid_t r = waitpid(child, &status, WNOHANG);
+    if (r == child) break;
+    if (r < 0 && errno != EINTR) return std::string("waiting for ") + argv[0] + " failed: " + std::strerror(errno);
+    if (PendingSignal() != 0) {
+      kill(child, SIGTERM);
+      while (waitpid(child, &status, 0) < 0 && errno == EINTR) {
+      }
+      ThrowIfInterrupted("drawing the plots");
+    }
+    usleep(5000);
+  }
+  ThrowIfInterrupted("drawing the plots");  // e.g. Ctrl-C reached the child too
+  if (WIFSIGNALED(status)) return argv[0] + " was killed by signal " + std::to_string(WTERMSIG(status));
+  if (WEXITSTATUS(status) == 0) return "";
+  if (WEXITSTATUS(status) == 3) return argv[0] + " has no matplotlib (Debian package python3-matplotlib)";
+  std::string err = ReadFile(stderr_file);
+  if (err.size() > 300) err = "..." + err.substr(err.size() - 300);
+  return "the plotting script failed under " + argv[0] + " (exit " + std::to_string(WEXITSTATUS(status)) + ")" +
+         (err.empty() ? std::string(" with no message") : ": " + err);
+}
+
+}  // namespace
+
+ReportPlots DrawReportPlots(const nlohmann::json& data, const std::filesystem::path& dir, const std::string& python) {
+  namespace fs = std::filesystem;
+  ReportPlots plots;
+  const fs::path plot_dir = dir / "plots";
+  fs::create_directories(plot_dir);
+  // The script's inputs live inside the output being written (ours), not in /tmp.
+  const fs::path work = dir / ".plot-work";
+  fs::create_directories(work);
+  WriteTextFile(work / "report_plots.py", kReportPlotsScript);
+  WriteTextFile(work / "data.json", data.dump());
+  // Debian's matplotlib belongs to /usr/bin/python3; another python3 on PATH may lack it.
+  const std::vector<std::string> interpreters =
+      python.empty() ? std::vector<std::string>{"/usr/bin/python3", "python3"} : std::vector<std::string>{python};
+  std::string failures;
+  bool drawn = false;
+  for (const std::string& interpreter : interpreters) {
+    TestHoldPoint("plots");
+    const std::string why = RunProgram(
+        {interpreter, (work / "report_plots.py").string(), (work / "data.json").string(), plot_dir.string()},
+        work / "stderr.txt");
+    if (why.empty()) {
+      drawn = true;
+      break;
+    }
+    failures += (failures.empty() ? "" : "; ") + why;
+  }
+  if (!drawn) {
+    plots.note = "No plots: " + failures + ".";
+    fs::remove_all(plot_dir);
+  } else {
+    for (const char* name : {"errors.png", "singular_values.png", "correlation.png"}) {
+      if (fs::exists(plot_dir / name)) plots.files.push_back(std::string("plots/") + name);
+    }
+  }
+  fs::remove_all(work);
+  return plots;
+}
+
+}  // namespace calib

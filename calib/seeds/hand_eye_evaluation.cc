@@ -1,0 +1,151 @@
+#include "calib/seeds/hand_eye_evaluation.h"
+
+#include <cstdio>
+
+#include "datasets/io/json_reader.h"
+#include "datasets/simulators/hand_eye_simulator.h"
+#include "problems/camera_arm/camera_arm_builder.h"
+
+namespace calib {
+namespace {
+
+struct TestTouch {
+  Eigen::Vector3d world;
+  std::string grasp;
+  double yaw;
+};
+
+// Exp 1: 15 top-down locations at half the calibration spacing; Exp 2: one
+// location touched from the side at 9 yaws from +90 to -90 degrees; and, not
+// in the seed, top-down touches outside the calibration grid (extrapolation).
+std::vector<TestTouch> Protocol(const std::string& protocol, const HandEyeScenario& s) {
+  std::vector<TestTouch> t;
+  const double z = s.table_z + s.cube_half_m;
+  if (protocol == "seed2_top_down") {
+    for (double x : {0.5, 0.6, 0.7}) {
+      for (double y : {-0.25, -0.125, 0.0, 0.125, 0.25}) t.push_back({Eigen::Vector3d(x, y, z), "top", 0.0});
+    }
+  } else if (protocol == "seed2_outside") {
+    for (const auto& [x, y] : std::vector<std::pair<double, double>>{
+             {0.3, -0.3}, {0.3, -0.15}, {0.3, 0.0}, {0.5, -0.45}, {0.6, -0.45}, {0.5, 0.45}, {0.6, 0.45}, {0.85, 0.0}}) {
+      t.push_back({Eigen::Vector3d(x, y, z), "top", 0.0});
+    }
+  } else {
+    for (int k = 0; k < 9; ++k) t.push_back({Eigen::Vector3d(0.7, -0.05, z), "side", (90.0 - 22.5 * k) * M_PI / 180});
+  }
+  return t;
+}
+
+// Map samples from the calibration placements, with positions as `model` computes them.
+std::vector<MapSample> MapSamples(const CameraArmBuilder& builder, const HandEyeSystem& system, const RobotModel& model) {
+  std::vector<MapSample> out;
+  Attachment hand;
+  model.FrameAttachment(builder.data().hand_frame, &hand);
+  const KinematicPath to_hand(model, Attachment(), hand);
+  for (const CameraArmSample& s : builder.data().samples) {
+    MapSample m;
+    m.arm = to_hand.Evaluate(model, s.q.data()).topRightCorner<3, 1>();
+    m.sensed = system.SensedPosition(model, {s.q, s.p_camera});
+    m.orientation = GraspOrientation(s.grasp, s.yaw_rad);
+    out.push_back(m);
+  }
+  return out;
+}
+
+}  // namespace
+
+HandEyeEvaluationOptions ReadHandEyeEvaluation(const nlohmann::json& json, const std::string& file,
+                                               const std::filesystem::path& dir) {
+  JsonObject obj(json, file, "evaluation");
+  HandEyeEvaluationOptions o;
+  o.protocol = obj.Choice("protocol", "", {"seed2_top_down", "seed2_side", "seed2_outside"});
+  o.scenario = dir / obj.String("scenario");
+  if (obj.Has("knn")) {
+    JsonObject k = obj.Object("knn");
+    o.knn.k = k.Int("k", o.knn.k, 1, 1000);
+    o.knn.weighting = k.Choice("weighting", o.knn.weighting, {"inverse_distance", "uniform"});
+    o.knn.orientation_window_rad = k.Positive("orientation_window_deg", 45.0, 180, "deg") * M_PI / 180;
+    k.Finish();
+  }
+  obj.Finish();
+  return o;
+}
+
+HandEyeEvaluation EvaluateHandEye(const Calibration& cal, const RobotModel& calibrated,
+                                  const HandEyeEvaluationOptions& options) {
+  const auto* builder = dynamic_cast<const CameraArmBuilder*>(cal.builders().at(0).get());
+  if (!builder) throw InputError(cal.job().file.string() + ": evaluation needs a camera_arm dataset first");
+  const HandEyeScenario scenario = HandEyeScenario::FromJson(ReadJsonFile(options.scenario), options.scenario.string());
+  const RobotModel& nominal = cal.job().nominal;
+  HandEyeSystem system(nominal, scenario);  // the same true robot, rebuilt from its seed
+  const KnnMap knn(MapSamples(*builder, system, nominal), options.knn);
+  const KnnMap hybrid(MapSamples(*builder, system, calibrated), options.knn);
+
+  HandEyeEvaluation e;
+  e.protocol = options.protocol;
+  e.knn_map = knn.ToJson();
+  e.hybrid_map = hybrid.ToJson();
+  e.per_test = nlohmann::json::array();
+  for (const TestTouch& t : Protocol(options.protocol, scenario)) {
+    const Eigen::Matrix3d R = GraspOrientation(t.grasp, t.yaw);
+    HandEyeSystem::Sensing s;
+    if (!system.Sense(t.world, t.world, &s)) {
+      ++e.failures;
+      std::fprintf(stderr, "evaluation: test at (%.3f, %.3f) dropped: not visible\n", t.world.x(), t.world.y());
+      continue;
+    }
+    const Eigen::Vector3d sensed = system.SensedPosition(nominal, s);
+    const Eigen::Vector3d sensed_cal = system.SensedPosition(calibrated, s);
+    Eigen::Vector3d via_knn, via_hybrid, hand[4];
+    knn.Correct(sensed, R, &via_knn);
+    hybrid.Correct(sensed_cal, R, &via_hybrid);
+    const bool ok = system.Touch(nominal, sensed, R, &hand[0]) && system.Touch(nominal, via_knn, R, &hand[1]) &&
+                    system.Touch(calibrated, sensed_cal, R, &hand[2]) &&
+                    system.Touch(calibrated, via_hybrid, R, &hand[3]);
+    if (!ok) {
+      ++e.failures;
+      std::fprintf(stderr, "evaluation: test at (%.3f, %.3f) %s yaw %.1f deg dropped: IK failed for a method's command\n",
+                   t.world.x(), t.world.y(), t.grasp.c_str(), t.yaw * 180 / M_PI);
+      continue;
+    }
+    double err[4];
+    for (int m = 0; m < 4; ++m) err[m] = (hand[m] - t.world).norm();
+    e.uncalibrated_m += err[0];
+    e.knn_m += err[1];
+    e.parametric_m += err[2];
+    e.hybrid_m += err[3];
+    ++e.tests;
+    e.per_test.push_back({{"world", {t.world.x(), t.world.y(), t.world.z()}},
+                          {"grasp", t.grasp},
+                          {"yaw_rad", t.yaw},
+                          {"uncalibrated_m", err[0]},
+                          {"knn_m", err[1]},
+                          {"parametric_m", err[2]},
+                          {"hybrid_m", err[3]}});
+  }
+  if (e.tests == 0) throw InputError(options.scenario.string() + ": no test touch could be completed");
+  e.uncalibrated_m /= e.tests;
+  e.knn_m /= e.tests;
+  e.parametric_m /= e.tests;
+  e.hybrid_m /= e.tests;
+  return e;
+}
+
+nlohmann::json ToJson(const HandEyeEvaluation& e) {
+  const bool top = e.protocol == "seed2_top_down";
+  nlohmann::json reference = nullptr;  // the seed has no extrapolation experiment
+  if (e.protocol != "seed2_outside") {
+    reference = {{"uncalibrated_m", top ? 0.068 : 0.069}, {"knn_m", top ? 0.020 : 0.019}};
+  }
+  return {{"protocol", e.protocol},
+          {"tests", e.tests},
+          {"failures", e.failures},
+          {"uncalibrated_m", e.uncalibrated_m},
+          {"knn_m", e.knn_m},
+          {"parametric_m", e.parametric_m},
+          {"hybrid_m", e.hybrid_m},
+          {"seed_reference", reference},
+          {"per_test", e.per_test}};
+}
+
+}  // namespace calib

@@ -1,0 +1,162 @@
+#include "calib/seeds/seed_tables.h"
+
+#include <cstdio>
+#include <map>
+#include <sstream>
+
+#include "datasets/io/json_reader.h"
+#include "calib/engine/metrics.h"
+
+namespace calib {
+namespace {
+
+struct Run {
+  std::string name;
+  nlohmann::json result;
+};
+
+std::string PlusMinus(const std::vector<double>& x, const char* fmt) {
+  double mean = 0, std = 0;
+  MeanStd(x, &mean, &std);
+  char buf[96];
+  if (x.size() > 1) {
+    std::string f = std::string(fmt) + " ± " + fmt;
+    std::snprintf(buf, sizeof buf, f.c_str(), mean, std);
+  } else {
+    std::snprintf(buf, sizeof buf, fmt, mean);
+  }
+  return buf;
+}
+
+std::vector<double> TrialValues(const nlohmann::json& result, const char* phase,
+                                const std::vector<std::string>& keys) {
+  std::vector<double> v;
+  for (const nlohmann::json& t : result.at("trials")) {
+    const nlohmann::json* node = &t.at(phase);
+    for (const std::string& k : keys) node = &node->at(k);
+    v.push_back(node->get<double>());
+  }
+  return v;
+}
+
+}  // namespace
+
+std::string SeedTables(const std::vector<std::filesystem::path>& run_dirs) {
+  std::vector<Run> runs;
+  for (const auto& dir : run_dirs) {
+    const std::filesystem::path file = dir / "result.json";
+    Run run{"", ReadJsonFile(file)};
+    try {
+      run.name = run.result.at("job").at("name").get<std::string>();
+      run.result.at("trials").at(0).at("before").at("mean_m");
+    } catch (const nlohmann::json::exception& e) {
+      throw InputError(file.string() + ": not a calib run result (" + e.what() + ")");
+    }
+    runs.push_back(std::move(run));
+  }
+  std::ostringstream out;
+  // Seed 002 runs (with an evaluation) get their own table.
+  std::vector<Run> hand_eye;
+  for (auto it = runs.begin(); it != runs.end();) {
+    if (it->result.contains("evaluation")) {
+      hand_eye.push_back(*it);
+      it = runs.erase(it);
+    } else {
+      ++it;
+    }
+  }
+  if (!hand_eye.empty()) {
+    out << "Seed 002: mean distance between the real hand and the real object [cm]\n\n"
+           "| run | protocol | tests | uncalibrated | kNN map | parametric | hybrid | seed: uncalibrated -> kNN map |\n"
+           "|---|---|---|---|---|---|---|---|\n";
+    for (const Run& r : hand_eye) {
+      const nlohmann::json& e = r.result.at("evaluation");
+      char buf[256];
+      std::snprintf(buf, sizeof buf, "| %s | %s | %d | %.2f | %.2f | %.2f | %.2f | ", r.name.c_str(),
+                    e.at("protocol").get<std::string>().c_str(), e.at("tests").get<int>(),
+                    100 * e.at("uncalibrated_m").get<double>(), 100 * e.at("knn_m").get<double>(),
+                    100 * e.at("parametric_m").get<double>(), 100 * e.at("hybrid_m").get<double>());
+      out << buf;
+      const nlohmann::json& ref = e.at("seed_reference");
+      if (ref.is_null()) {
+        out << "(no such experiment in the seed) |\n";
+      } else {
+        std::snprintf(buf, sizeof buf, "%.1f -> %.1f |\n", 100 * ref.at("uncalibrated_m").get<double>(),
+                      100 * ref.at("knn_m").get<double>());
+        out << buf;
+      }
+    }
+    if (runs.empty()) return out.str();
+    out << "\n";
+  }
+  out << "Table II: error at the end-effector [m], mean ± std over starts\n\n";
+  out << "| run | starts | initial | optimized | held-out initial | held-out optimized | "
+         "length error rms [m] initial → optimized | angle error rms [rad] initial → optimized |\n"
+         "|---|---|---|---|---|---|---|---|\n";
+  for (const Run& r : runs) {
+    const bool truth = r.result.at("trials").at(0).at("after").contains("held_out");
+    out << "| " << r.name << " | " << r.result.at("trials").size() << " | "
+        << PlusMinus(TrialValues(r.result, "before", {"mean_m"}), "%.4f") << " | "
+        << PlusMinus(TrialValues(r.result, "after", {"mean_m"}), "%.4f") << " | ";
+    if (truth) {
+      out << PlusMinus(TrialValues(r.result, "before", {"held_out", "mean_m"}), "%.4f") << " | "
+          << PlusMinus(TrialValues(r.result, "after", {"held_out", "mean_m"}), "%.4f") << " | "
+          << PlusMinus(TrialValues(r.result, "before", {"parameter_error", "length_rms_m"}), "%.4f")
+          << " → " << PlusMinus(TrialValues(r.result, "after", {"parameter_error", "length_rms_m"}), "%.4f")
+          << " | "
+          << PlusMinus(TrialValues(r.result, "before", {"parameter_error", "angle_rms_rad"}), "%.4f")
+          << " → " << PlusMinus(TrialValues(r.result, "after", {"parameter_error", "angle_rms_rad"}), "%.4f")
+          << " |\n";
+    } else {
+      out << "- | - | - | - |\n";
+    }
+  }
+  // Table I over the first run's chain: reversed links shown negated (seed eq. 1).
+  const nlohmann::json& first = runs.front().result;
+  std::map<std::string, const nlohmann::json*> params;
+  for (const nlohmann::json& p : first.at("parameters")) params[p.at("name").get<std::string>()] = &p;
+  out << "\nTable I: DH parameters along the chain of dataset '"
+      << first.at("datasets").at(0).at("name").get<std::string>()
+      << "', in the seed's convention (reversed links negated); estimates mean ± std over starts\n\n";
+  out << "| label | parameter | CAD | truth |";
+  for (const Run& r : runs) out << " " << r.name << " |";
+  out << "\n|---|---|---|---|";
+  for (size_t i = 0; i < runs.size(); ++i) out << "---|";
+  out << "\n";
+  int index = 0;
+  for (const nlohmann::json& link : first.at("datasets").at(0).at("chain")) {
+    const std::string joint = link.at("joint").get<std::string>();
+    const double sign = link.at("reversed").get<bool>() ? -1.0 : 1.0;
+    bool any_free = false;
+    for (const char* c : {"a", "d", "alpha", "offset"}) any_free |= params.at(joint + "." + c)->at("free").get<bool>();
+    if (!any_free) continue;
+    ++index;
+    for (const char* c : {"a", "d", "alpha", "offset"}) {
+      const std::string name = joint + "." + c;
+      const nlohmann::json& p = *params.at(name);
+      const std::string label = std::string(c[0] == 'o' ? "o" : c[0] == 'a' && c[1] == 'l' ? "α" : std::string(1, c[0])) +
+                                "_" + std::to_string(index);
+      char buf[64];
+      std::snprintf(buf, sizeof buf, "%.4f", sign * p.at("nominal").get<double>());
+      out << "| " << label << " | " << (sign < 0 ? "-" : "") << name << " | " << buf << " | ";
+      if (p.contains("truth")) {
+        std::snprintf(buf, sizeof buf, "%.4f", sign * p.at("truth").get<double>());
+        out << buf;
+      } else {
+        out << "-";
+      }
+      out << " |";
+      for (const Run& r : runs) {
+        std::vector<double> v;
+        for (const nlohmann::json& t : r.result.at("trials")) {
+          if (t.at("final_parameters").contains(name)) v.push_back(sign * t.at("final_parameters").at(name).get<double>());
+        }
+        out << " " << (v.empty() ? std::string("fixed") : PlusMinus(v, "%.4f")) << " |";
+      }
+      out << "\n";
+    }
+  }
+  return out.str();
+}
+
+}  // namespace calib

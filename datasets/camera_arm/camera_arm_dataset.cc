@@ -1,0 +1,100 @@
+#include "datasets/camera_arm/camera_arm_dataset.h"
+
+#include "models/kinematic_path.h"
+
+namespace calib {
+namespace {
+
+std::vector<CameraArmSample> ReadSamples(const std::filesystem::path& file, const RobotModel& model,
+                                         const std::vector<int>& required) {
+  const CsvTable table = ReadCsv(file);
+  std::vector<std::string> data = {"camera_x", "camera_y", "camera_z"};
+  const bool has_grasp = table.Column("grasp") >= 0, has_yaw = table.Column("yaw_rad") >= 0;
+  if (has_grasp) data.push_back("grasp");
+  if (has_yaw) data.push_back("yaw_rad");
+  const JointRows rows = ReadJointRows(table, model, required, data);
+  const int x = table.Column("camera_x"), y = table.Column("camera_y"), z = table.Column("camera_z");
+  std::vector<CameraArmSample> samples;
+  for (size_t r = 0; r < table.rows.size(); ++r) {
+    CameraArmSample s;
+    s.q = rows.q[r];
+    s.weight = rows.weight[r];
+    s.p_camera = Eigen::Vector3d(table.NumberIn(r, x, -100, 100, "m"), table.NumberIn(r, y, -100, 100, "m"), table.NumberIn(r, z, -100, 100, "m"));
+    if (!(s.p_camera.z() > 0)) table.Fail(r, z, "the cube must be in front of the sensor (camera_z > 0)");
+    if (has_grasp) {
+      s.grasp = table.rows[r][table.Column("grasp")];
+      if (s.grasp != "top" && s.grasp != "side") table.Fail(r, table.Column("grasp"), "expected top or side");
+    }
+    if (has_yaw) s.yaw_rad = table.NumberIn(r, table.Column("yaw_rad"), -2 * M_PI, 2 * M_PI, "rad");
+    samples.push_back(std::move(s));
+  }
+  return samples;
+}
+
+}  // namespace
+
+nlohmann::json StereoJson(const StereoCamera& s) {
+  return {{"focal_px", s.focal_px}, {"baseline_m", s.baseline_m}, {"pixel_sigma", s.pixel_sigma}};
+}
+
+CameraArmDataset LoadCameraArmDataset(const std::filesystem::path& file, const RobotModel& model) {
+  CameraArmDataset ds;
+  const nlohmann::json json = ReadJsonFile(file);
+  JsonObject meta(json, file.string(), "");
+  ds.common = ReadDatasetCommon(meta, "camera_arm");
+  ds.hand_frame = meta.String("hand_frame", ds.hand_frame);
+  ds.camera_frame = meta.String("camera_frame", ds.camera_frame);
+  Attachment from, to;
+  if (!model.FrameAttachment(ds.camera_frame, &from)) {
+    meta.Fail("camera_frame", "robot '" + model.name + "' has no frame '" + ds.camera_frame + "'");
+  }
+  if (!model.FrameAttachment(ds.hand_frame, &to)) {
+    meta.Fail("hand_frame", "robot '" + model.name + "' has no frame '" + ds.hand_frame + "'");
+  }
+  if (meta.Has("stereo")) {
+    JsonObject st = meta.Object("stereo");
+    ds.has_stereo = true;
+    ds.stereo.focal_px = st.Positive("focal_px", 1e6, "px");
+    ds.stereo.baseline_m = st.Positive("baseline_m", 10, "m");
+    ds.stereo.pixel_sigma = st.Positive("pixel_sigma", 100, "px");
+    if (!(ds.stereo.focal_px > 0 && ds.stereo.baseline_m > 0 && ds.stereo.pixel_sigma > 0)) {
+      st.Fail("pixel_sigma", "focal_px, baseline_m and pixel_sigma must be positive");
+    }
+    st.Finish();
+  }
+  meta.Finish();
+  const KinematicPath path(model, from, to);
+  ds.samples = ReadSamples(ds.common.samples_file, model, path.Variables());
+  if (!ds.common.held_out_file.empty()) ds.held_out = ReadSamples(ds.common.held_out_file, model, path.Variables());
+  return ds;
+}
+
+void WriteCameraArmSamples(const std::filesystem::path& file, const RobotModel& model,
+                           const std::vector<CameraArmSample>& samples, const std::string& comment) {
+  std::vector<std::string> header = JointHeader(model);
+  for (const char* c : {"camera_x", "camera_y", "camera_z", "grasp", "yaw_rad", "weight"}) header.push_back(c);
+  std::vector<std::vector<std::string>> rows;
+  for (const CameraArmSample& s : samples) {
+    std::vector<std::string> row;
+    AppendJointCells(s.q, &row);
+    for (int i = 0; i < 3; ++i) row.push_back(FormatNumber(s.p_camera[i], "%.9f"));
+    row.push_back(s.grasp);
+    row.push_back(FormatNumber(s.yaw_rad, "%.6f"));
+    row.push_back(FormatNumber(s.weight, "%g"));
+    rows.push_back(std::move(row));
+  }
+  WriteCsv(file, header, rows, comment);
+}
+
+void WriteCameraArmSubset(const CameraArmDataset& ds, const RobotModel& model, const std::vector<int>& indices,
+                          const std::filesystem::path& dir, const std::string& description) {
+  WriteCameraArmSamples(dir / "samples.csv", model, Pick(ds.samples, indices), description);
+  nlohmann::json meta = {{"kind", "camera_arm"},
+                         {"hand_frame", ds.hand_frame},
+                         {"camera_frame", ds.camera_frame},
+                         {"samples", "samples.csv"}};
+  if (ds.has_stereo) meta["stereo"] = StereoJson(ds.stereo);
+  WriteSubsetMetadata(ds.common, dir, meta, description);
+}
+
+}  // namespace calib

@@ -1,0 +1,51 @@
+// Camera-arm cube placement datasets (seed 002): the arm holds or has just
+// placed the calibration cube, the head camera (or a fixed external sensor)
+// locates it; each sample is the joint angles of arm and neck and the cube
+// centre measured in the camera frame. Format: docs/formats.md.
+#pragma once
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "datasets/io/sample_io.h"
+#include "models/robot_model.h"
+#include "models/stereo_camera.h"
+
+namespace calib {
+
+struct CameraArmSample {
+  std::vector<double> q;  // every model variable [rad] (arm and neck)
+  Eigen::Vector3d p_camera = Eigen::Vector3d::Zero();  // cube centre in the camera frame [m]
+  std::string grasp = "top";  // wrist orientation class: top (top-down) or side
+  double yaw_rad = 0;         // wrist yaw within the class
+  double weight = 1.0;
+};
+
+struct CameraArmDataset {
+  DatasetCommon common;
+  std::string hand_frame = "hand";      // the cube centre in the hand
+  std::string camera_frame = "camera";  // the sensor frame the cube is measured in
+  bool has_stereo = false;              // noise from a stereo model (else position_sigma_m)
+  StereoCamera stereo;
+  std::vector<CameraArmSample> samples;
+  std::vector<CameraArmSample> held_out;
+};
+
+// CSV columns: joint variables [rad], camera_x, camera_y, camera_z [m],
+// optional grasp (top | side), yaw_rad, weight.
+CameraArmDataset LoadCameraArmDataset(const std::filesystem::path& file, const RobotModel& model);
+void WriteCameraArmSamples(const std::filesystem::path& file,
+                           const RobotModel& model,
+                           const std::vector<CameraArmSample>& samples,
+                           const std::string& comment);
+void WriteCameraArmSubset(const CameraArmDataset& ds,
+                          const RobotModel& model,
+                          const std::vector<int>& indices,
+                          const std::filesystem::path& dir,
+                          const std::string& description);
+nlohmann::json StereoJson(const StereoCamera& stereo);
+
+}  // namespace calib

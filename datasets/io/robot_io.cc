@@ -1,0 +1,200 @@
+#include "datasets/io/robot_io.h"
+
+#include <cmath>
+
+#include <Eigen/LU>
+
+#include "datasets/io/json_reader.h"
+#include "models/transform.h"
+
+namespace calib {
+namespace {
+
+constexpr double kTwoPi = 2.0 * M_PI;
+
+// {"xyz": [..], "rpy": [..]} or {"xyz": [..], "rotation": [[..],[..],[..]]}.
+Eigen::Matrix4d ReadTransform(JsonObject obj) {
+  Eigen::Matrix4d m = Eigen::Matrix4d::Identity();
+  if (obj.Has("xyz")) {
+    const std::vector<double> xyz = obj.Numbers("xyz", 3);
+    m.topRightCorner<3, 1>() << xyz[0], xyz[1], xyz[2];
+  }
+  const bool has_rpy = obj.Has("rpy"), has_rot = obj.Has("rotation");
+  if (has_rpy && has_rot) obj.Fail("rotation", "give either rpy or rotation, not both");
+  if (has_rpy) {
+    const std::vector<double> rpy = obj.Numbers("rpy", 3);
+    const double zero[3] = {0, 0, 0};
+    m.topLeftCorner<3, 3>() = XyzRpyMatrix<double>(zero, rpy.data()).topLeftCorner<3, 3>();
+  } else if (has_rot) {
+    const nlohmann::json& rows = obj.Raw("rotation");
+    if (!rows.is_array() || rows.size() != 3) obj.Fail("rotation", "expected 3 rows of 3 numbers");
+    for (int r = 0; r < 3; ++r) {
+      if (!rows[r].is_array() || rows[r].size() != 3) {
+        obj.Fail("rotation", "expected 3 rows of 3 numbers");
+      }
+      for (int c = 0; c < 3; ++c) {
+        if (!rows[r][c].is_number()) obj.Fail("rotation", "expected 3 rows of 3 numbers");
+        m(r, c) = rows[r][c].get<double>();
+      }
+    }
+    const Eigen::Matrix3d R = m.topLeftCorner<3, 3>();
+    if (!(R.transpose() * R).isIdentity(1e-6) || std::abs(R.determinant() - 1.0) > 1e-6) {
+      obj.Fail("rotation", "not a rotation matrix (R^T R != I or det != 1)");
+    }
+  }
+  obj.Finish();
+  return m;
+}
+
+nlohmann::json WriteTransform(const Eigen::Matrix4d& m) {
+  nlohmann::json rot = nlohmann::json::array();
+  for (int r = 0; r < 3; ++r) rot.push_back({m(r, 0), m(r, 1), m(r, 2)});
+  return {{"xyz", {m(0, 3), m(1, 3), m(2, 3)}}, {"rotation", rot}};
+}
+
+Joint ReadJoint(JsonObject obj) {
+  Joint j;
+  j.name = obj.String("name");
+  j.variable = obj.String("variable", j.name);
+  j.dh[kDhA] = obj.NumberIn("a", -100, 100, "m");
+  j.dh[kDhD] = obj.NumberIn("d", -100, 100, "m");
+  j.dh[kDhAlpha] = obj.Number("alpha");
+  j.dh[kDhOffset] = obj.Number("offset");
+  for (const char* angle : {"alpha", "offset"}) {
+    if (std::abs(j.dh[angle[0] == 'a' ? kDhAlpha : kDhOffset]) > kTwoPi) {
+      obj.Fail(angle, "larger than 2*pi: angles are in radians");
+    }
+  }
+  const std::vector<double> limits = obj.Numbers("limits", 2);
+  if (!(limits[0] < limits[1])) obj.Fail("limits", "expected [lower, upper] with lower < upper");
+  if (std::abs(limits[0]) > kTwoPi || std::abs(limits[1]) > kTwoPi) {
+    obj.Fail("limits", "larger than 2*pi: limits are in radians");
+  }
+  j.lower = limits[0];
+  j.upper = limits[1];
+  obj.Finish();
+  return j;
+}
+
+int JointByName(const RobotModel& model, JsonObject& obj, const std::string& key,
+                const std::string& name) {
+  const int j = model.JointIndex(name);
+  if (j < 0) obj.Fail(key, "unknown joint '" + name + "'");
+  return j;
+}
+
+Eigen::Vector3d ReadVector(JsonObject& obj, const std::string& key) {
+  const std::vector<double> v = obj.Numbers(key, 3);
+  return Eigen::Vector3d(v[0], v[1], v[2]);
+}
+
+}  // namespace
+
+RobotModel RobotModelFromJson(const nlohmann::json& json, const std::string& file) {
+  JsonObject top(json, file, "");
+  RobotModel model;
+  model.name = top.String("name");
+  model.description = top.String("description", "");
+  for (JsonObject j : top.Objects("joints")) model.joints.push_back(ReadJoint(j));
+  if (model.joints.empty()) top.Fail("joints", "a robot needs at least one joint");
+  for (JsonObject c : top.Objects("chains")) {
+    Chain chain;
+    chain.name = c.String("name");
+    if (c.Has("base")) chain.T_root_base = ReadTransform(c.Object("base"));
+    for (const std::string& name : c.Strings("joints")) {
+      chain.joints.push_back(JointByName(model, c, "joints", name));
+    }
+    if (c.Has("tool")) {
+      Frame tool;
+      tool.name = chain.name + ".tool";
+      tool.parent_joint = chain.joints.empty() ? -1 : chain.joints.back();
+      tool.SetTransform(ReadTransform(c.Object("tool")));
+      model.frames.push_back(tool);
+    }
+    c.Finish();
+    model.chains.push_back(chain);
+  }
+  if (top.Has("frames")) {
+    for (JsonObject f : top.Objects("frames")) {
+      Frame frame;
+      frame.name = f.String("name");
+      const std::string parent = f.String("parent");
+      frame.parent_joint = parent == "root" ? -1 : JointByName(model, f, "parent", parent);
+      frame.SetTransform(ReadTransform(f.Object("transform")));
+      f.Finish();
+      model.frames.push_back(frame);
+    }
+  }
+  if (top.Has("skin")) {
+    for (JsonObject p : top.Objects("skin")) {
+      SkinPatch patch;
+      patch.name = p.String("name");
+      patch.link = JointByName(model, p, "link", p.String("link"));
+      for (JsonObject t : p.Objects("taxels")) {
+        Taxel taxel;
+        taxel.id = t.Int("id", 0, 2147483647);
+        taxel.position = ReadVector(t, "position");
+        taxel.normal = ReadVector(t, "normal");
+        if (std::abs(taxel.normal.norm() - 1.0) > 1e-6) t.Fail("normal", "not a unit vector");
+        t.Finish();
+        patch.taxels.push_back(taxel);
+      }
+      p.Finish();
+      model.skin.push_back(patch);
+    }
+  }
+  top.Finish();
+  std::string error;
+  if (!model.Finalize(&error)) throw InputError(file + ": " + error);
+  return model;
+}
+
+RobotModel LoadRobotModel(const std::filesystem::path& file) {
+  return RobotModelFromJson(ReadJsonFile(file), file.string());
+}
+
+nlohmann::json RobotModelToJson(const RobotModel& model) {
+  nlohmann::json out;
+  out["name"] = model.name;
+  if (!model.description.empty()) out["description"] = model.description;
+  out["joints"] = nlohmann::json::array();
+  for (const Joint& j : model.joints) {
+    nlohmann::json jj = {{"name", j.name}, {"a", j.dh[kDhA]}, {"d", j.dh[kDhD]},
+                         {"alpha", j.dh[kDhAlpha]}, {"offset", j.dh[kDhOffset]},
+                         {"limits", {j.lower, j.upper}}};
+    if (j.variable != j.name) jj["variable"] = j.variable;
+    out["joints"].push_back(jj);
+  }
+  out["chains"] = nlohmann::json::array();
+  for (const Chain& c : model.chains) {
+    nlohmann::json names = nlohmann::json::array();
+    for (int j : c.joints) names.push_back(model.joints[j].name);
+    nlohmann::json cc = {{"name", c.name}, {"joints", names}};
+    if (c.T_root_base != Eigen::Matrix4d::Identity()) cc["base"] = WriteTransform(c.T_root_base);
+    out["chains"].push_back(cc);
+  }
+  out["frames"] = nlohmann::json::array();
+  for (const Frame& f : model.frames) {
+    out["frames"].push_back(
+        {{"name", f.name},
+         {"parent", f.parent_joint < 0 ? std::string("root") : model.joints[f.parent_joint].name},
+         {"transform", WriteTransform(f.T_parent_frame())}});
+  }
+  out["skin"] = nlohmann::json::array();
+  for (const SkinPatch& p : model.skin) {
+    nlohmann::json taxels = nlohmann::json::array();
+    for (const Taxel& t : p.taxels) {
+      taxels.push_back({{"id", t.id},
+                        {"position", {t.position.x(), t.position.y(), t.position.z()}},
+                        {"normal", {t.normal.x(), t.normal.y(), t.normal.z()}}});
+    }
+    out["skin"].push_back({{"name", p.name}, {"link", model.joints[p.link].name}, {"taxels", taxels}});
+  }
+  return out;
+}
+
+void SaveRobotModel(const RobotModel& model, const std::filesystem::path& file) {
+  WriteTextFile(file, RobotModelToJson(model).dump(1) + "\n");
+}
+
+}  // namespace calib

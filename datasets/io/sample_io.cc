@@ -1,0 +1,119 @@
+#include "datasets/io/sample_io.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+
+namespace calib {
+
+JointRows ReadJointRows(const CsvTable& table,
+                        const RobotModel& model,
+                        const std::vector<int>& required,
+                        const std::vector<std::string>& data_columns) {
+  for (int v : required) {
+    if (table.Column(model.variables[v].name) < 0) {
+      throw InputError(table.file + ": missing joint column '" + model.variables[v].name +
+                       "' (the measured chain uses it)");
+    }
+  }
+  for (const std::string& c : data_columns) {
+    if (table.Column(c) < 0) throw InputError(table.file + ": missing column '" + c + "'");
+  }
+  const int weight_col = table.Column("weight");
+  std::vector<int> var_of_col(table.header.size(), -1);
+  for (size_t c = 0; c < table.header.size(); ++c) {
+    const std::string& name = table.header[c];
+    if (name == "weight" || std::find(data_columns.begin(), data_columns.end(), name) != data_columns.end()) {
+      continue;
+    }
+    var_of_col[c] = model.VariableIndex(name);
+    if (var_of_col[c] < 0) {
+      throw InputError(table.file + ": unknown column '" + name + "' (not a joint variable of robot '" +
+                       model.name + "')");
+    }
+  }
+  if (table.rows.empty()) throw InputError(table.file + ": no samples");
+  JointRows out;
+  for (size_t r = 0; r < table.rows.size(); ++r) {
+    std::vector<double> q(model.variables.size(), 0.0);
+    for (size_t c = 0; c < table.header.size(); ++c) {
+      const int v = var_of_col[c];
+      if (v < 0) continue;
+      const double x = table.Number(r, static_cast<int>(c));
+      const Variable& var = model.variables[v];
+      if (x < var.lower || x > var.upper) {
+        char msg[200];
+        std::snprintf(msg, sizeof msg, "%.6g rad is outside the joint limits [%.6g, %.6g] rad%s", x,
+                      var.lower, var.upper, std::abs(x) > 2 * M_PI ? " (angles must be in radians)" : "");
+        table.Fail(r, static_cast<int>(c), msg);
+      }
+      q[v] = x;
+    }
+    double w = 1.0;
+    if (weight_col >= 0) {
+      w = table.NumberIn(r, weight_col, 0, 1e6, "");
+      if (!(w > 0)) table.Fail(r, weight_col, "weight must be positive");
+    }
+    out.q.push_back(std::move(q));
+    out.weight.push_back(w);
+    out.line.push_back(table.lines[r]);
+  }
+  return out;
+}
+
+std::vector<std::string> JointHeader(const RobotModel& model) {
+  std::vector<std::string> header;
+  for (const Variable& v : model.variables) header.push_back(v.name);
+  return header;
+}
+
+std::string FormatNumber(double x, const char* format) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, format, x);
+  return buf;
+}
+
+void AppendJointCells(const std::vector<double>& q, std::vector<std::string>* row) {
+  for (double x : q) row->push_back(FormatNumber(x));
+}
+
+DatasetCommon ReadDatasetCommon(JsonObject& meta, const std::string& expected_kind) {
+  DatasetCommon c;
+  c.file = meta.file();
+  c.metadata = meta.value();
+  const std::filesystem::path dir = c.file.parent_path();
+  const std::string kind = meta.String("kind");
+  if (kind != expected_kind) meta.Fail("kind", "expected \"" + expected_kind + "\", got \"" + kind + "\"");
+  if (meta.Has("robot")) c.robot_file = dir / meta.String("robot");
+  c.samples_file = dir / meta.String("samples");
+  c.position_sigma_m = meta.Positive("position_sigma_m", -1, 1, "m");
+  if (meta.Has("truth")) c.truth_file = dir / meta.String("truth");
+  if (meta.Has("held_out")) {
+    c.held_out_file = dir / meta.String("held_out");
+    if (c.truth_file.empty()) meta.Fail("held_out", "held-out configurations need a truth file (\"truth\")");
+  }
+  meta.Has("description");
+  meta.Has("simulation");  // free-form record of how the data were made
+  return c;
+}
+
+void WriteDatasetCommon(const DatasetCommon& c, const std::filesystem::path& dir, nlohmann::json* meta) {
+  namespace fs = std::filesystem;
+  auto rel = [&](const fs::path& p) { return fs::relative(fs::absolute(p), fs::absolute(dir)).string(); };
+  for (const char* key : {"description", "simulation"}) {
+    if (c.metadata.contains(key)) (*meta)[key] = c.metadata[key];
+  }
+  if (!c.robot_file.empty()) (*meta)["robot"] = rel(c.robot_file);
+  if (c.position_sigma_m > 0) (*meta)["position_sigma_m"] = c.position_sigma_m;
+  if (!c.truth_file.empty()) (*meta)["truth"] = rel(c.truth_file);
+  if (!c.held_out_file.empty()) (*meta)["held_out"] = rel(c.held_out_file);
+}
+
+void WriteSubsetMetadata(const DatasetCommon& common, const std::filesystem::path& dir, nlohmann::json meta,
+                         const std::string& description) {
+  WriteDatasetCommon(common, dir, &meta);
+  meta["description"] = description;
+  WriteTextFile(dir / "dataset.json", meta.dump(1) + "\n");
+}
+
+}  // namespace calib

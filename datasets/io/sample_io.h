@@ -1,0 +1,68 @@
+// Shared parts of sample datasets on disk: the joint-angle and weight columns of
+// sample CSVs, and the metadata fields every dataset kind has (robot, noise,
+// samples, truth, held-out set).
+#pragma once
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "datasets/io/json_reader.h"
+#include "datasets/io/csv.h"
+#include "models/robot_model.h"
+
+namespace calib {
+
+struct JointRows {
+  std::vector<std::vector<double>> q;  // every model variable [rad]; absent columns are 0
+  std::vector<double> weight;          // 1 without a weight column
+  std::vector<int> line;
+};
+
+// Joint columns must be model variables within their limits; `required` must
+// be present; besides them only `data_columns` (read by the caller) and
+// `weight` may appear.
+JointRows ReadJointRows(const CsvTable& table,
+                        const RobotModel& model,
+                        const std::vector<int>& required,
+                        const std::vector<std::string>& data_columns);
+
+std::vector<std::string> JointHeader(const RobotModel& model);
+void AppendJointCells(const std::vector<double>& q, std::vector<std::string>* row);
+std::string FormatNumber(double x, const char* format = "%.10f");
+
+struct DatasetCommon {
+  std::filesystem::path file;        // the metadata file
+  std::filesystem::path robot_file;  // informational (may be empty)
+  std::filesystem::path samples_file;
+  std::filesystem::path held_out_file;  // may be empty
+  std::filesystem::path truth_file;     // may be empty
+  double position_sigma_m = -1;         // <= 0: not stated
+  nlohmann::json metadata;
+};
+
+// Reads the common keys of `meta` (kind, description, robot, samples,
+// position_sigma_m, truth, held_out, simulation); the caller reads its own and
+// calls meta.Finish().
+DatasetCommon ReadDatasetCommon(JsonObject& meta, const std::string& expected_kind);
+
+// Writes the common keys back (paths relative to the metadata's folder).
+void WriteDatasetCommon(const DatasetCommon& common, const std::filesystem::path& dir, nlohmann::json* meta);
+
+// dir/dataset.json of a subset: the kind's own keys in `meta`, the common keys
+// of the original (truth and held-out set referenced where they are), and
+// `description`.
+void WriteSubsetMetadata(const DatasetCommon& common, const std::filesystem::path& dir,
+                         nlohmann::json meta, const std::string& description);
+
+// The samples at `indices`, in that order.
+template <typename Sample>
+std::vector<Sample> Pick(const std::vector<Sample>& samples, const std::vector<int>& indices) {
+  std::vector<Sample> out;
+  for (int i : indices) out.push_back(samples[i]);
+  return out;
+}
+
+}  // namespace calib

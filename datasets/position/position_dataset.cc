@@ -1,0 +1,79 @@
+#include "datasets/position/position_dataset.h"
+
+#include "models/kinematic_path.h"
+
+namespace calib {
+namespace {
+
+std::vector<PositionSample> ReadSamples(const std::filesystem::path& file,
+                                        const RobotModel& model,
+                                        const std::vector<int>& required) {
+  const CsvTable table = ReadCsv(file);
+  const JointRows rows = ReadJointRows(table, model, required, {"x", "y", "z"});
+  const int x = table.Column("x"), y = table.Column("y"), z = table.Column("z");
+  std::vector<PositionSample> samples;
+  for (size_t r = 0; r < table.rows.size(); ++r) {
+    PositionSample s;
+    s.q = rows.q[r];
+    s.weight = rows.weight[r];
+    s.p = Eigen::Vector3d(table.NumberIn(r, x, -100, 100, "m"), table.NumberIn(r, y, -100, 100, "m"), table.NumberIn(r, z, -100, 100, "m"));
+    samples.push_back(std::move(s));
+  }
+  return samples;
+}
+
+}  // namespace
+
+PositionDataset LoadPositionDataset(const std::filesystem::path& file, const RobotModel& model) {
+  PositionDataset ds;
+  const nlohmann::json json = ReadJsonFile(file);
+  JsonObject meta(json, file.string(), "");
+  ds.common = ReadDatasetCommon(meta, "position");
+  ds.frame = meta.String("frame");
+  ds.reference_frame = meta.String("reference_frame", "root");
+  Attachment from, to;
+  if (!model.FrameAttachment(ds.reference_frame, &from)) {
+    meta.Fail("reference_frame", "robot '" + model.name + "' has no frame '" + ds.reference_frame + "'");
+  }
+  if (!model.FrameAttachment(ds.frame, &to)) {
+    meta.Fail("frame", "robot '" + model.name + "' has no frame '" + ds.frame + "'");
+  }
+  meta.Finish();
+  const KinematicPath path(model, from, to);
+  ds.samples = ReadSamples(ds.common.samples_file, model, path.Variables());
+  if (!ds.common.held_out_file.empty()) ds.held_out = ReadSamples(ds.common.held_out_file, model, path.Variables());
+  return ds;
+}
+
+void WritePositionSamples(const std::filesystem::path& file,
+                          const RobotModel& model,
+                          const std::vector<PositionSample>& samples,
+                          const std::string& comment) {
+  std::vector<std::string> header = JointHeader(model);
+  for (const char* c : {"x", "y", "z", "weight"}) header.push_back(c);
+  std::vector<std::vector<std::string>> rows;
+  for (const PositionSample& s : samples) {
+    std::vector<std::string> row;
+    AppendJointCells(s.q, &row);
+    for (int i = 0; i < 3; ++i) row.push_back(FormatNumber(s.p[i], "%.12f"));
+    row.push_back(FormatNumber(s.weight, "%g"));
+    rows.push_back(std::move(row));
+  }
+  WriteCsv(file, header, rows, comment);
+}
+
+void WritePositionSubset(const PositionDataset& ds,
+                         const RobotModel& model,
+                         const std::vector<int>& indices,
+                         const std::filesystem::path& dir,
+                         const std::string& description) {
+  WritePositionSamples(dir / "samples.csv", model, Pick(ds.samples, indices), description);
+  WriteSubsetMetadata(ds.common, dir,
+                      {{"kind", "position"},
+                       {"frame", ds.frame},
+                       {"reference_frame", ds.reference_frame},
+                       {"samples", "samples.csv"}},
+                      description);
+}
+
+}  // namespace calib

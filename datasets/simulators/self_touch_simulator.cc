@@ -1,0 +1,275 @@
+#include "datasets/simulators/self_touch_simulator.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include <ceres/ceres.h>
+#include <nlohmann/json.hpp>
+
+#include "datasets/io/json_reader.h"
+#include "models/base/interrupt.h"
+#include "datasets/io/robot_io.h"
+#include "datasets/simulators/inverse_kinematics.h"
+
+namespace calib {
+namespace {
+
+// Residual of the self-touch solver over the IK variables x (one block):
+//   r[0:3] = w_p (p_tip(x) - contact)      position, [m] * w_p
+//   r[3:6] = w_o (z_tip(x) + normal)       |z + n|^2 = 2 + 2 cos(alpha), seed eq. 2
+struct SelfTouchIkResidual {
+  KinematicPath path;
+  std::vector<std::vector<double>> values;  // the path's parameter blocks (constant here)
+  std::vector<double> q_base;
+  std::vector<int> ik_variables;
+  Eigen::Vector3d contact, normal;
+  double w_p = 1, w_o = 1;
+
+  template <typename T>
+  bool operator()(T const* const* x, T* r) const {
+    const Matrix4<T> m = path.EvaluateAtAngles<T>(values, q_base, ik_variables, x[0]);
+    for (int i = 0; i < 3; ++i) {
+      r[i] = T(w_p) * (m(i, 3) - T(contact[i]));
+      r[3 + i] = T(w_o) * (m(i, 2) + T(normal[i]));
+    }
+    return true;
+  }
+};
+
+void RunIkStage(SelfTouchIkResidual functor,
+                std::vector<double>* x,
+                const std::vector<double>& lower,
+                const std::vector<double>& upper) {
+  SolveBoundedLeastSquares(std::move(functor), 6, lower, upper, 200, 1e-15, x);
+}
+
+double Uniform(std::mt19937_64* rng, double lo, double hi) {
+  return std::uniform_real_distribution<double>(lo, hi)(*rng);
+}
+
+std::string TouchingChain(const RobotModel& model, const std::string& frame) {
+  Attachment a;
+  model.FrameAttachment(frame, &a);
+  return a.chain < 0 ? "root" : model.chains[a.chain].name;
+}
+
+}  // namespace
+
+bool SelfTouchOptions::IsValid(const RobotModel& model, std::string* error) const {
+  if (num_samples < 1 || num_samples > kMaxSamples || num_held_out < 0 || num_held_out > kMaxSamples) {
+    *error = "samples must lie in [1, " + std::to_string(kMaxSamples) + "] and held_out in [0, " +
+             std::to_string(kMaxSamples) + "]";
+    return false;
+  }
+  // Upper limits far above any real robot, below what makes the simulation meaningless.
+  if (!(length_perturbation_m >= 0 && length_perturbation_m <= 0.1) ||
+      !(angle_perturbation_rad >= 0 && angle_perturbation_rad <= 0.5) ||
+      !(encoder_sigma_rad >= 0 && encoder_sigma_rad <= 5 * M_PI / 180) ||
+      !(activation_radius_m > 0 && activation_radius_m <= 0.1) || !(contact_offset_m >= 0) ||
+      !(limit_margin_rad >= 0 && limit_margin_rad <= 0.5)) {
+    *error = "length_perturbation_m must lie in [0, 0.1] m, angle_perturbation in [0, 0.5] rad (28.6 deg), "
+             "encoder_sigma in [0, 5] deg, activation_radius_m in (0, 0.1] m, contact_offset_m >= 0";
+    return false;
+  }
+  if (contact_offset_m >= activation_radius_m) {
+    *error = "contact_offset_m must be smaller than activation_radius_m (a touch activates its taxel)";
+    return false;
+  }
+  const int link = model.JointIndex(touched_link);
+  if (link < 0) {
+    *error = "robot '" + model.name + "' has no joint '" + touched_link + "'";
+    return false;
+  }
+  bool has_taxels = false;
+  for (const SkinPatch& p : model.skin) has_taxels |= p.link == link && !p.taxels.empty();
+  if (!has_taxels) {
+    *error = "no skin patch on link '" + touched_link + "'";
+    return false;
+  }
+  Attachment a;
+  if (!model.FrameAttachment(touching_frame, &a)) {
+    *error = "robot '" + model.name + "' has no frame '" + touching_frame + "'";
+    return false;
+  }
+  for (const auto& [name, value] : fixed_variables) {
+    const int v = model.VariableIndex(name);
+    if (v < 0 || value < model.variables[v].lower || value > model.variables[v].upper) {
+      *error = "fixed variable '" + name + "' is unknown or outside its limits";
+      return false;
+    }
+  }
+  return true;
+}
+
+RobotModel PerturbRobot(const RobotModel& nominal,
+                        double length_m,
+                        double angle_rad,
+                        std::mt19937_64* rng) {
+  RobotModel truth = nominal;
+  truth.name = nominal.name + "_truth";
+  for (Joint& j : truth.joints) {
+    j.dh[kDhA] += Uniform(rng, -length_m, length_m);
+    j.dh[kDhD] += Uniform(rng, -length_m, length_m);
+    j.dh[kDhAlpha] += Uniform(rng, -angle_rad, angle_rad);
+    j.dh[kDhOffset] += Uniform(rng, -angle_rad, angle_rad);
+  }
+  return truth;
+}
+
+SelfTouchSolution SolveSelfTouch(const RobotModel& robot,
+                                 const KinematicPath& path,
+                                 const Eigen::Vector3d& contact,
+                                 const Eigen::Vector3d& normal,
+                                 const std::vector<double>& q_start,
+                                 const std::vector<int>& ik_variables,
+                                 const std::vector<double>& lower,
+                                 const std::vector<double>& upper,
+                                 const SelfTouchOptions& options) {
+  SelfTouchIkResidual functor;
+  functor.path = path;
+  functor.values = path.BlockValues(robot);
+  functor.q_base = q_start;
+  functor.ik_variables = ik_variables;
+  functor.contact = contact;
+  functor.normal = normal;
+  std::vector<double> x;
+  for (int v : ik_variables) x.push_back(q_start[v]);
+  // Stage 1: orientation and position together (1 mm weighs like |z + n| = 1).
+  functor.w_p = 1e3;
+  functor.w_o = 1.0;
+  RunIkStage(functor, &x, lower, upper);
+  // Stage 2: close the contact, orientation only as a tie-breaker.
+  functor.w_o = 1e-3;
+  RunIkStage(functor, &x, lower, upper);
+
+  SelfTouchSolution sol;
+  sol.q = q_start;
+  for (size_t k = 0; k < ik_variables.size(); ++k) sol.q[ik_variables[k]] = x[k];
+  const Eigen::Matrix4d m = path.Evaluate(robot, sol.q.data());
+  sol.position_error_m = (m.topRightCorner<3, 1>() - contact).norm();
+  const double c = std::clamp(-m.block<3, 1>(0, 2).dot(normal), -1.0, 1.0);
+  sol.normal_angle_rad = std::acos(c);
+  sol.success = sol.position_error_m < options.position_tolerance_m &&
+                sol.normal_angle_rad < options.max_normal_angle_rad;
+  return sol;
+}
+
+SelfTouchSimulation SimulateSelfTouch(const RobotModel& nominal,
+                                      const SelfTouchOptions& options,
+                                      void (*progress)(int, int)) {
+  std::mt19937_64 rng(options.seed);
+  SelfTouchSimulation sim;
+  sim.truth = PerturbRobot(nominal, options.length_perturbation_m, options.angle_perturbation_rad,
+                           &rng);
+  const RobotModel& truth = sim.truth;
+  const int link = truth.JointIndex(options.touched_link);
+  Attachment tip;
+  truth.FrameAttachment(options.touching_frame, &tip);
+  const KinematicPath path(truth, truth.JointAttachment(link), tip);
+
+  std::vector<double> q_base(truth.variables.size(), 0.0);
+  std::vector<int> ik_variables;
+  std::vector<double> lower, upper;
+  for (int v : path.Variables()) {
+    auto fixed = options.fixed_variables.find(truth.variables[v].name);
+    if (fixed != options.fixed_variables.end()) continue;
+    ik_variables.push_back(v);
+    lower.push_back(truth.variables[v].lower + options.limit_margin_rad);
+    upper.push_back(truth.variables[v].upper - options.limit_margin_rad);
+  }
+  for (const auto& [name, value] : options.fixed_variables) q_base[truth.VariableIndex(name)] = value;
+
+  std::vector<const Taxel*> taxels;
+  for (const SkinPatch& p : truth.skin) {
+    if (p.link != link) continue;
+    for (const Taxel& t : p.taxels) taxels.push_back(&t);
+  }
+  const int wanted = options.num_samples + options.num_held_out;
+  const int max_attempts = options.max_attempts_per_sample * wanted;
+  std::normal_distribution<double> encoder(0.0, options.encoder_sigma_rad);
+  double sum_sq = 0;
+  while (sim.successes < wanted && sim.attempts < max_attempts) {
+    ThrowIfInterrupted("simulating self-touches");
+    ++sim.attempts;
+    // The experimenter touches the skin near a taxel (seed II.C.1).
+    const Taxel& target = *taxels[std::uniform_int_distribution<size_t>(0, taxels.size() - 1)(rng)];
+    const Eigen::Vector3d u = target.normal.unitOrthogonal();
+    const Eigen::Vector3d w = target.normal.cross(u);
+    const double radius = options.contact_offset_m * std::sqrt(Uniform(&rng, 0, 1));
+    const double phi = Uniform(&rng, 0, 2 * M_PI);
+    const Eigen::Vector3d contact = target.position + radius * (std::cos(phi) * u + std::sin(phi) * w);
+    std::vector<double> q_start = q_base;
+    for (size_t k = 0; k < ik_variables.size(); ++k) {
+      q_start[ik_variables[k]] = Uniform(&rng, lower[k], upper[k]);
+    }
+    const SelfTouchSolution sol =
+        SolveSelfTouch(truth, path, contact, target.normal, q_start, ik_variables, lower, upper, options);
+    if (!sol.success) continue;  // failed attempts are discarded, as in the seed
+    SkinTouchSample s;
+    for (const Taxel* t : taxels) {
+      if ((t->position - contact).norm() < options.activation_radius_m) s.taxels.push_back(t->id);
+    }
+    s.p_s = MeanTaxelPosition(truth, s.taxels);
+    s.q = sol.q;
+    if (sim.successes < options.num_samples) {
+      for (size_t v = 0; v < s.q.size(); ++v) {
+        double noisy;
+        do {
+          noisy = sol.q[v] + encoder(rng);
+        } while (noisy < truth.variables[v].lower || noisy > truth.variables[v].upper);
+        s.q[v] = noisy;
+      }
+      sum_sq += (path.Evaluate(truth, s.q.data()).topRightCorner<3, 1>() - s.p_s).squaredNorm();
+      sim.samples.push_back(s);
+    } else {
+      sim.held_out.push_back(s);
+    }
+    ++sim.successes;
+    sim.mean_normal_angle_rad += sol.normal_angle_rad / wanted;
+    if (progress && sim.successes % 25 == 0) progress(sim.successes, wanted);
+  }
+  if (!sim.samples.empty()) sim.position_sigma_m = std::sqrt(sum_sq / (3.0 * sim.samples.size()));
+  return sim;
+}
+
+void WriteSelfTouchDataset(const std::filesystem::path& dir,
+                           const std::filesystem::path& final_dir,
+                           const std::filesystem::path& robot_file,
+                           const RobotModel& nominal,
+                           const SelfTouchOptions& o,
+                           const SelfTouchSimulation& sim) {
+  namespace fs = std::filesystem;
+  SaveRobotModel(sim.truth, dir / "truth.json");
+  const std::string comment = "joint angles in rad; taxels: activated taxel ids of robot " + nominal.name;
+  WriteSkinTouchSamples(dir / "samples.csv", nominal, sim.samples, comment + " (measured)");
+  WriteSkinTouchSamples(dir / "held_out.csv", nominal, sim.held_out, comment + " (true angles)");
+  const double rate = sim.attempts ? static_cast<double>(sim.successes) / sim.attempts : 0.0;
+  const nlohmann::json meta = {
+      {"kind", "skin_touch"},
+      {"description", "Simulated self-touch of " + nominal.name + " (seed 000 protocol)"},
+      {"robot", fs::relative(fs::absolute(robot_file), fs::absolute(final_dir)).string()},
+      {"touched_chain", nominal.chains[nominal.JointAttachment(nominal.JointIndex(o.touched_link)).chain].name},
+      {"touched_link", o.touched_link},
+      {"touching_chain", TouchingChain(nominal, o.touching_frame)},
+      {"touching_frame", o.touching_frame},
+      {"samples", "samples.csv"},
+      {"held_out", "held_out.csv"},
+      {"truth", "truth.json"},
+      {"position_sigma_m", sim.position_sigma_m},
+      {"simulation",
+       {{"seed", o.seed},
+        {"truth_perturbation", {{"length_m", o.length_perturbation_m}, {"angle_rad", o.angle_perturbation_rad}}},
+        {"noise", {{"encoder_sigma_rad", o.encoder_sigma_rad},
+                   {"activation_radius_m", o.activation_radius_m},
+                   {"contact_offset_m", o.contact_offset_m}}},
+        {"fixed_variables", o.fixed_variables},
+        {"limit_margin_rad", o.limit_margin_rad},
+        {"max_normal_angle_rad", o.max_normal_angle_rad},
+        {"attempts", sim.attempts},
+        {"successes", sim.successes},
+        {"success_rate", rate},
+        {"mean_normal_angle_rad", sim.mean_normal_angle_rad}}}};
+  WriteTextFile(dir / "dataset.json", meta.dump(1) + "\n");
+}
+
+}  // namespace calib

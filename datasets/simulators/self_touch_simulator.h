@@ -1,0 +1,96 @@
+// Self-touch simulator (seed 000, II.B-C): a "true" robot that differs from the
+// nominal model, the seed's self-touch solver on the single floating-base chain,
+// and measurements as the robot would record them (noisy encoders, the mean
+// of the activated taxels rather than the contact point).
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <map>
+#include <random>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "datasets/skin_touch/skin_touch_dataset.h"
+#include "models/kinematic_path.h"
+#include "models/robot_model.h"
+
+namespace calib {
+
+struct SelfTouchOptions {
+  static constexpr int kMaxSamples = 100000;
+  int num_samples = 300;            // successful touches kept for the fit
+  int num_held_out = 200;           // further touches kept for evaluation only
+  uint64_t seed = 1;                // every random draw follows from it
+  double length_perturbation_m = 0.002;        // truth: a, d += U[-x, x]
+  double angle_perturbation_rad = M_PI / 180;  // truth: alpha, offset += U[-x, x]
+  double encoder_sigma_rad = 0.1 * M_PI / 180; // Gaussian noise on recorded angles
+  double activation_radius_m = 0.008;  // taxels within this distance of the contact fire
+  double contact_offset_m = 0.004;     // contact point: a taxel + U(disc of this radius)
+  double limit_margin_rad = M_PI / 180;  // touches keep this far from the joint limits
+  double max_normal_angle_rad = M_PI / 3;  // angle(z_tip, -n) above this: not a touch
+  double position_tolerance_m = 1e-6;    // solver contact tolerance (eps of eq. 2)
+  std::string touched_link = "l_wrist_prosup";
+  std::string touching_frame = "r_index_tip";
+  // Variables held at a value during the touch (the seed holds the torso).
+  std::map<std::string, double> fixed_variables = {
+      {"torso_pitch", 0.0}, {"torso_roll", 0.0}, {"torso_yaw", 0.0}};
+  int max_attempts_per_sample = 20;
+  bool IsValid(const RobotModel& model, std::string* error) const;
+};
+
+// Nominal model with each joint's a, d and alpha, offset moved uniformly within
+// the stated amounts.
+RobotModel PerturbRobot(const RobotModel& nominal,
+                        double length_m,
+                        double angle_rad,
+                        std::mt19937_64* rng);
+
+// The seed's self-touch solver (eq. 2) on `path` (touched link -> fingertip):
+// bring the fingertip onto `contact` with its z axis as close as possible to
+// -normal, every joint within [lower, upper]. Solved with Ceres: a weighted
+// orientation + position stage, then a position-only polish.
+struct SelfTouchSolution {
+  bool success = false;
+  std::vector<double> q;          // all model variables
+  double position_error_m = 0;
+  double normal_angle_rad = 0;    // angle between z_tip and -normal
+};
+SelfTouchSolution SolveSelfTouch(const RobotModel& robot,
+                                 const KinematicPath& path,
+                                 const Eigen::Vector3d& contact,
+                                 const Eigen::Vector3d& normal,
+                                 const std::vector<double>& q_start,
+                                 const std::vector<int>& ik_variables,
+                                 const std::vector<double>& lower,
+                                 const std::vector<double>& upper,
+                                 const SelfTouchOptions& options);
+
+struct SelfTouchSimulation {
+  RobotModel truth;
+  std::vector<SkinTouchSample> samples;   // measured: noisy angles, mean taxel position
+  std::vector<SkinTouchSample> held_out;  // true angles of further touches
+  int attempts = 0;
+  int successes = 0;
+  double position_sigma_m = 0;  // RMS per axis of p_e(truth, q_measured) - p_s
+  double mean_normal_angle_rad = 0;  // mean angle between z_tip and -normal of the kept touches
+};
+
+// Progress (done, wanted) is reported through `progress` when not null.
+// Writes dataset.json, samples.csv, held_out.csv and truth.json into `dir`;
+// the metadata names `robot_file` relative to `final_dir`, where the folder
+// will live (it may be written elsewhere first).
+void WriteSelfTouchDataset(const std::filesystem::path& dir,
+                           const std::filesystem::path& final_dir,
+                           const std::filesystem::path& robot_file,
+                           const RobotModel& nominal,
+                           const SelfTouchOptions& options,
+                           const SelfTouchSimulation& sim);
+
+SelfTouchSimulation SimulateSelfTouch(const RobotModel& nominal,
+                                      const SelfTouchOptions& options,
+                                      void (*progress)(int, int) = nullptr);
+
+}  // namespace calib

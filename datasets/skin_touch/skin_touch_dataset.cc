@@ -1,0 +1,151 @@
+#include "datasets/skin_touch/skin_touch_dataset.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <sstream>
+
+#include "datasets/io/json_reader.h"
+#include "datasets/io/csv.h"
+#include "models/kinematic_path.h"
+
+namespace calib {
+namespace {
+
+// "12;13;40": distinct non-negative ids, no empty item (a trailing ';' is an error).
+std::vector<int> ParseTaxelIds(const CsvTable& table, size_t r, int c) {
+  const std::string& cell = table.rows[r][c];
+  if (cell.empty()) table.Fail(r, c, "no taxel ids");
+  std::vector<int> ids;
+  size_t begin = 0;
+  while (true) {
+    const size_t end = std::min(cell.find(';', begin), cell.size());
+    long long id = 0;
+    if (!ParseInteger(cell.substr(begin, end - begin), 0, 2147483647, &id)) {
+      table.Fail(r, c, "expected taxel ids (integers from 0 to 2147483647) separated by ';', got '" + cell + "'");
+    }
+    if (std::find(ids.begin(), ids.end(), static_cast<int>(id)) != ids.end()) {
+      table.Fail(r, c, "taxel id " + std::to_string(id) + " is listed twice in '" + cell + "'");
+    }
+    ids.push_back(static_cast<int>(id));
+    if (end == cell.size()) break;
+    begin = end + 1;
+  }
+  return ids;
+}
+
+std::vector<SkinTouchSample> ReadSamples(const std::filesystem::path& file,
+                                         const RobotModel& model,
+                                         const std::vector<int>& required_variables,
+                                         int touched_joint) {
+  const CsvTable table = ReadCsv(file);
+  const JointRows rows = ReadJointRows(table, model, required_variables, {"taxels"});
+  const int taxel_col = table.Column("taxels");
+  std::vector<SkinTouchSample> samples;
+  for (size_t r = 0; r < table.rows.size(); ++r) {
+    SkinTouchSample s;
+    s.line = rows.line[r];
+    s.q = rows.q[r];
+    s.weight = rows.weight[r];
+    s.taxels = ParseTaxelIds(table, r, taxel_col);
+    for (int id : s.taxels) {
+      int p = -1, t = -1;
+      if (!model.FindTaxel(id, &p, &t)) {
+        table.Fail(r, taxel_col, "unknown taxel id " + std::to_string(id));
+      }
+      if (model.skin[p].link != touched_joint) {
+        table.Fail(r, taxel_col, "taxel " + std::to_string(id) + " is on patch '" +
+                                     model.skin[p].name + "', not on the touched link");
+      }
+    }
+    s.p_s = MeanTaxelPosition(model, s.taxels);
+    samples.push_back(std::move(s));
+  }
+  return samples;
+}
+
+}  // namespace
+
+Eigen::Vector3d MeanTaxelPosition(const RobotModel& model, const std::vector<int>& taxels) {
+  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+  for (int id : taxels) {
+    int p = -1, t = -1;
+    model.FindTaxel(id, &p, &t);
+    sum += model.skin[p].taxels[t].position;
+  }
+  return sum / static_cast<double>(taxels.size());
+}
+
+SkinTouchDataset LoadSkinTouchDataset(const std::filesystem::path& file, const RobotModel& model) {
+  SkinTouchDataset ds;
+  const nlohmann::json json = ReadJsonFile(file);
+  JsonObject meta(json, file.string(), "");
+  ds.common = ReadDatasetCommon(meta, "skin_touch");
+  ds.touched_link = meta.String("touched_link");
+  ds.touching_frame = meta.String("touching_frame");
+  const int touched = model.JointIndex(ds.touched_link);
+  if (touched < 0) meta.Fail("touched_link", "robot '" + model.name + "' has no joint '" + ds.touched_link + "'");
+  Attachment to;
+  if (!model.FrameAttachment(ds.touching_frame, &to)) {
+    meta.Fail("touching_frame", "robot '" + model.name + "' has no frame '" + ds.touching_frame + "'");
+  }
+  // Optional chain names, for people; checked so that they cannot mislead.
+  ds.chains = nlohmann::json::object();
+  for (const char* key : {"touched_chain", "touching_chain"}) {
+    if (!meta.Has(key)) continue;
+    const std::string chain = meta.String(key);
+    const int c = model.ChainIndex(chain);
+    if (c < 0) meta.Fail(key, "robot '" + model.name + "' has no chain '" + chain + "'");
+    const std::vector<int>& joints = model.chains[c].joints;
+    const int tip_joint = to.chain < 0 ? -1 : model.chains[to.chain].joints[to.num_links - 1];
+    const int joint = std::string(key) == "touched_chain" ? touched : tip_joint;
+    if (std::find(joints.begin(), joints.end(), joint) == joints.end()) {
+      meta.Fail(key, "chain '" + chain + "' does not contain the " +
+                         (std::string(key) == "touched_chain" ? "touched link" : "touching frame's link"));
+    }
+    ds.chains[key] = chain;
+  }
+  meta.Finish();
+  const KinematicPath path(model, model.JointAttachment(touched), to);
+  ds.samples = ReadSamples(ds.common.samples_file, model, path.Variables(), touched);
+  if (!ds.common.held_out_file.empty()) {
+    ds.held_out = ReadSamples(ds.common.held_out_file, model, path.Variables(), touched);
+  }
+  return ds;
+}
+
+void WriteSkinTouchSubset(const SkinTouchDataset& ds,
+                          const RobotModel& model,
+                          const std::vector<int>& indices,
+                          const std::filesystem::path& dir,
+                          const std::string& description) {
+  WriteSkinTouchSamples(dir / "samples.csv", model, Pick(ds.samples, indices), description);
+  nlohmann::json meta = {{"kind", "skin_touch"},
+                         {"touched_link", ds.touched_link},
+                         {"touching_frame", ds.touching_frame},
+                         {"samples", "samples.csv"}};
+  meta.update(ds.chains);
+  WriteSubsetMetadata(ds.common, dir, meta, description);
+}
+
+void WriteSkinTouchSamples(const std::filesystem::path& file,
+                           const RobotModel& model,
+                           const std::vector<SkinTouchSample>& samples,
+                           const std::string& comment) {
+  std::vector<std::string> header = JointHeader(model);
+  header.push_back("taxels");
+  header.push_back("weight");
+  std::vector<std::vector<std::string>> rows;
+  for (const SkinTouchSample& s : samples) {
+    std::vector<std::string> row;
+    AppendJointCells(s.q, &row);
+    std::string ids;
+    for (int id : s.taxels) ids += (ids.empty() ? "" : ";") + std::to_string(id);
+    row.push_back(ids);
+    row.push_back(FormatNumber(s.weight, "%g"));
+    rows.push_back(std::move(row));
+  }
+  WriteCsv(file, header, rows, comment);
+}
+
+}  // namespace calib

@@ -1,0 +1,58 @@
+// Skin-touch datasets on disk: a JSON metadata file naming the robot, the
+// touched link and the touching frame, a CSV of samples (joint angles in rad
+// and the activated taxels), and optionally the simulated true robot with
+// held-out configurations. Format: docs/formats.md.
+#pragma once
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+#include <nlohmann/json.hpp>
+
+#include "datasets/io/sample_io.h"
+#include "models/robot_model.h"
+
+namespace calib {
+
+struct SkinTouchSample {
+  std::vector<double> q;       // every model variable [rad]; absent columns are 0
+  std::vector<int> taxels;     // activated taxel ids
+  Eigen::Vector3d p_s = Eigen::Vector3d::Zero();  // mean taxel position, touched link frame [m]
+  double weight = 1.0;
+  int line = 0;                // CSV line, for messages
+};
+
+struct SkinTouchDataset {
+  DatasetCommon common;       // metadata file, noise, truth, held-out file
+  std::string touched_link;   // joint whose frame holds the touched taxels
+  std::string touching_frame; // frame that touches (a fingertip)
+  nlohmann::json chains;      // optional touched_chain / touching_chain, for people
+  std::vector<SkinTouchSample> samples;
+  std::vector<SkinTouchSample> held_out;
+};
+
+// Loads and checks a dataset against `model`: required columns present, no
+// unknown columns, finite angles within the joint limits, known taxels on the
+// touched link.
+SkinTouchDataset LoadSkinTouchDataset(const std::filesystem::path& file, const RobotModel& model);
+
+// p_s of a set of taxels: the mean of their positions (seed 000, II.C.1).
+Eigen::Vector3d MeanTaxelPosition(const RobotModel& model, const std::vector<int>& taxels);
+
+// Writes a dataset made of `indices` of ds.samples into `dir` (dataset.json and
+// samples.csv; truth and held-out set are referenced where they are).
+void WriteSkinTouchSubset(const SkinTouchDataset& ds,
+                          const RobotModel& model,
+                          const std::vector<int>& indices,
+                          const std::filesystem::path& dir,
+                          const std::string& description);
+
+// Writes samples as CSV with one column per model variable, `taxels`, `weight`.
+void WriteSkinTouchSamples(const std::filesystem::path& file,
+                           const RobotModel& model,
+                           const std::vector<SkinTouchSample>& samples,
+                           const std::string& comment);
+
+}  // namespace calib
