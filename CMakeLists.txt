@@ -45,20 +45,43 @@ file(WRITE ${CMAKE_BINARY_DIR}/generated/calib_version.h.tmp
      "#pragma once\n#define CALIB_VERSION \"${PROJECT_VERSION}\"\n")
 configure_file(${CMAKE_BINARY_DIR}/generated/calib_version.h.tmp ${CMAKE_BINARY_DIR}/generated/calib_version.h COPYONLY)
 
-add_library(calib_core OBJECT
+# One library per layer; each lists only the layer below it, so that an
+# include against the direction fails to link (and tests/layering_test checks
+# the includes themselves):
+#   models <- problems <- datasets <- engine <- analysis <- report, seeds <- cli
+set(CALIB_WARNINGS -Wall -Wextra -Wshadow)
+
+add_library(calib_models STATIC
   models/base/interrupt.cc
+  models/base/reporter.cc
   models/robot_model.cc
   models/kinematic_path.cc
-  models/stereo_camera.cc
-  problems/problem_builder.cc
+  models/stereo_camera.cc)
+target_link_libraries(calib_models PUBLIC Eigen3::Eigen)
+
+add_library(calib_problems STATIC
+  problems/losses.cc
+  problems/noise_model.cc
+  problems/parameter_layout.cc
+  problems/rotation_manifold.cc
   problems/point/point_path_builder.cc
   problems/skin_touch/skin_touch_builder.cc
   problems/position/position_builder.cc
-  problems/camera_arm/camera_arm_builder.cc
-  problems/losses.cc
+  problems/camera_arm/camera_arm_builder.cc)
+target_link_libraries(calib_problems PUBLIC calib_models Ceres::ceres)
+
+# Dataset kinds register their loaders from static initialisers in their own
+# files (a new kind touches no central list). A static library drops object
+# files nothing refers to, and with them the registration, so every consumer
+# links this library whole (LINK_LIBRARY:WHOLE_ARCHIVE, passed on through
+# calib_engine's public link).
+add_library(calib_datasets STATIC
+  datasets/dataset.cc
   datasets/io/input_files.cc
   datasets/io/output_folder.cc
+  datasets/io/json_reader.cc
   datasets/io/csv.cc
+  datasets/io/robot_io.cc
   datasets/io/sample_io.cc
   datasets/skin_touch/skin_touch_dataset.cc
   datasets/position/position_dataset.cc
@@ -66,29 +89,46 @@ add_library(calib_core OBJECT
   datasets/simulators/self_touch_simulator.cc
   datasets/simulators/inverse_kinematics.cc
   datasets/simulators/joint_errors.cc
-  datasets/simulators/hand_eye_simulator.cc
-  datasets/io/json_reader.cc
-  datasets/io/robot_io.cc
-  calib/engine/parameters.cc
+  datasets/simulators/hand_eye_simulator.cc)
+target_link_libraries(calib_datasets PUBLIC calib_problems nlohmann_json::nlohmann_json)
+
+add_library(calib_engine STATIC
+  calib/engine/analysis_options.cc
+  calib/engine/assembly.cc
+  calib/engine/calibration_problem.cc
   calib/engine/job.cc
-  calib/engine/solve.cc
+  calib/engine/metrics.cc
+  calib/engine/parameters.cc
+  calib/engine/solve.cc)
+target_link_libraries(calib_engine PUBLIC "$<LINK_LIBRARY:WHOLE_ARCHIVE,calib_datasets>")
+
+add_library(calib_analysis STATIC
   calib/analysis/analysis.cc
   calib/analysis/monte_carlo.cc
-  calib/analysis/pose_selection.cc
-  calib/seeds/knn_map.cc
-  calib/seeds/hand_eye_evaluation.cc
-  calib/seeds/correction.cc
-  calib/engine/metrics.cc
-  calib/report/output.cc
+  calib/analysis/pose_selection.cc)
+target_link_libraries(calib_analysis PUBLIC calib_engine)
+
+add_library(calib_report STATIC
   calib/report/report.cc
+  calib/report/output.cc)
+target_link_libraries(calib_report PUBLIC calib_analysis)
+
+add_library(calib_seeds STATIC
   calib/seeds/seed_tables.cc
-)
-target_include_directories(calib_core PUBLIC ${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR}/generated)
-target_link_libraries(calib_core PUBLIC Ceres::ceres Eigen3::Eigen nlohmann_json::nlohmann_json)
-target_compile_options(calib_core PRIVATE -Wall -Wextra)
+  calib/seeds/hand_eye_evaluation.cc
+  calib/seeds/knn_map.cc
+  calib/seeds/correction.cc)
+target_link_libraries(calib_seeds PUBLIC calib_engine)
+
+set(CALIB_LIBRARIES calib_models calib_problems calib_datasets calib_engine calib_analysis calib_report calib_seeds)
+foreach(lib ${CALIB_LIBRARIES})
+  target_include_directories(${lib} PUBLIC $<BUILD_INTERFACE:${CMAKE_SOURCE_DIR}> $<BUILD_INTERFACE:${CMAKE_BINARY_DIR}/generated>)
+  target_compile_options(${lib} PRIVATE ${CALIB_WARNINGS})
+endforeach()
 
 add_executable(calib calib/cli/main.cc)
-target_link_libraries(calib PRIVATE calib_core gflags)
+target_link_libraries(calib PRIVATE calib_report calib_seeds gflags)
+target_compile_options(calib PRIVATE ${CALIB_WARNINGS})
 
 include(CTest)
 if(BUILD_TESTING)

@@ -8,8 +8,9 @@
 
 #include <gflags/gflags.h>
 
-#include "datasets/io/json_reader.h"
 #include "calib/analysis/monte_carlo.h"
+#include "calib/engine/job.h"
+#include "models/base/errors.h"
 
 DEFINE_string(job, "examples/seed1/exp1.json", "Job whose first dataset (with a truth) fixes poses and noise.");
 DEFINE_int32(draws, 200, "Number of noise draws K.");
@@ -20,14 +21,18 @@ int main(int argc, char** argv) {
   gflags::SetUsageMessage("Monte Carlo validation of the covariance against the Cramér-Rao bound");
   gflags::ParseCommandLineFlags(&argc, &argv, true);
   try {
-    const calib::Job job = calib::LoadJob(FLAGS_job);
+    const calib::CalibrationProblem job = calib::LoadJob(FLAGS_job, calib::SilentReporter());
     calib::MonteCarloOptions o;
     o.draws = FLAGS_draws;
     o.seed = FLAGS_seed;
     o.encoder_sigma_rad = FLAGS_encoder_sigma_deg * M_PI / 180;
     std::fprintf(stderr, "%s: %d draws%s\n", FLAGS_job.c_str(), o.draws,
                  o.encoder_sigma_rad > 0 ? " with encoder noise" : "");
-    const calib::MonteCarloResult r = calib::RunMonteCarlo(job, o, true);
+    struct : calib::Reporter {
+      void Progress(const std::string& line) override { std::fprintf(stderr, "%s\n", line.c_str()); }
+      void Warning(const std::string& text) override { std::fprintf(stderr, "%s\n", text.c_str()); }
+    } reporter;
+    const calib::MonteCarloResult r = calib::RunMonteCarlo(job, o, reporter);
     std::printf("%s", calib::MonteCarloTable(r).c_str());
   } catch (const calib::InputError& e) {
     std::fprintf(stderr, "error: %s\n", e.what());

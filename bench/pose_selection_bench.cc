@@ -12,7 +12,8 @@
 #include <gflags/gflags.h>
 
 #include "calib/analysis/analysis.h"
-#include "datasets/io/json_reader.h"
+#include "calib/engine/job.h"
+#include "models/base/errors.h"
 #include "calib/engine/metrics.h"
 #include "calib/analysis/pose_selection.h"
 
@@ -20,8 +21,6 @@ DEFINE_string(job, "examples/seed1/exp1.json", "Job with one dataset that has a 
 DEFINE_int32(random, 5, "Random subsets per N.");
 DEFINE_string(counts, "15,20,30,50,80,150", "Comma-separated N values.");
 DEFINE_string(criteria, "O1,O3", "Selection criteria to compare.");
-
-namespace fs = std::filesystem;
 
 namespace {
 
@@ -33,18 +32,11 @@ std::vector<std::string> Split(const std::string& s) {
   return out;
 }
 
-// Calibrates the subset and returns the held-out mean error [m].
-double HeldOut(const calib::Calibration& cal, const std::vector<int>& subset, const fs::path& dir) {
-  fs::remove_all(dir);
-  fs::create_directories(dir);
-  cal.builders()[0]->WriteSubset(cal.job().nominal, subset, dir, "bench subset");
-  nlohmann::json job = calib::ReadJsonFile(cal.job().file);
-  job["robot"] = fs::absolute(cal.job().robot_file).string();
-  job["datasets"][0]["path"] = fs::absolute(dir / "dataset.json").string();
-  job["identifiability"] = {{"auto_fix", true}};
-  calib::WriteTextFile(dir / "job.json", job.dump());
-  const calib::Calibration sub(calib::LoadJob(dir / "job.json"), false);
-  const calib::AnalyzedRun run = calib::RunAndAnalyze(sub, false, /*warn=*/false);
+// Calibrates the subset (in memory) and returns the held-out mean error [m].
+double HeldOut(const calib::CalibrationProblem& problem, const std::vector<int>& subset) {
+  calib::CalibrationProblem sub = calib::SubsetProblem(problem, subset);
+  sub.auto_fix = true;
+  const calib::AnalyzedRun run = calib::RunAndAnalyze(sub, calib::SilentReporter(), /*warn=*/false);
   if (run.run.best < 0) return -1;
   return run.run.trials[run.run.best].after.held_out.mean_m;
 }
@@ -54,10 +46,9 @@ double HeldOut(const calib::Calibration& cal, const std::vector<int>& subset, co
 int main(int argc, char** argv) {
   gflags::ParseCommandLineFlags(&argc, &argv, true);
   try {
-    const calib::Calibration cal(calib::LoadJob(FLAGS_job), false);
+    const calib::CalibrationProblem problem = calib::LoadJob(FLAGS_job, calib::SilentReporter());
     int n = 0;
-    const std::vector<Eigen::MatrixXd> blocks = calib::SampleBlocks(cal, &n);
-    const fs::path scratch = fs::temp_directory_path() / "calib_pose_bench";
+    const std::vector<Eigen::MatrixXd> blocks = calib::SampleBlocks(problem, &n);
     std::printf("Held-out mean error [mm] after calibrating on N poses (%zu candidates, %d identifiable parameters)\n\n",
                 blocks.size(), n);
     std::printf("| N | random (mean ± std of %d) |", FLAGS_random);
@@ -76,7 +67,7 @@ int main(int argc, char** argv) {
         std::shuffle(all.begin(), all.end(), rng);
         all.resize(N);
         std::sort(all.begin(), all.end());
-        const double e = HeldOut(cal, all, scratch / "random");
+        const double e = HeldOut(problem, all);
         if (e >= 0) random.push_back(e * 1e3);
       }
       double mean = 0, sd = 0;
@@ -87,12 +78,11 @@ int main(int argc, char** argv) {
         o.count = N;
         o.criterion = c;
         const calib::PoseSelection sel = calib::SelectPoses(blocks, o);
-        std::printf(" %.3f |", HeldOut(cal, sel.indices, scratch / "selected") * 1e3);
+        std::printf(" %.3f |", HeldOut(problem, sel.indices) * 1e3);
       }
       std::printf("\n");
       std::fflush(stdout);
     }
-    fs::remove_all(scratch);
   } catch (const calib::InputError& e) {
     std::fprintf(stderr, "error: %s\n", e.what());
     return 1;

@@ -6,29 +6,30 @@
 
 #include <ceres/ceres.h>
 
+#include "calib/engine/assembly.h"
 #include "calib/engine/job.h"
 #include "calib/engine/solve.h"
 
 namespace {
 
-const calib::Job& SeedJob() {
-  static const calib::Job job = calib::LoadJob(std::string(CALIB_SOURCE_DIR) + "/examples/seed1/exp1.json");
+const calib::CalibrationProblem& SeedJob() {
+  static const calib::CalibrationProblem job =
+      calib::LoadJob(std::string(CALIB_SOURCE_DIR) + "/examples/seed1/exp1.json", calib::SilentReporter());
   return job;
 }
 
 void BM_Solve(benchmark::State& state, const char* linear_solver, const char* strategy, int trials) {
-  calib::Job job = SeedJob();
+  calib::CalibrationProblem job = SeedJob();
   job.solver.linear_solver = linear_solver;
   job.solver.trust_region_strategy = strategy;
   if (trials > 1) {
     job.perturbation.fraction = 0.1;
     job.perturbation.trials = trials;
   }
-  const calib::Calibration cal(job, false);
   int iterations = 0;
   double after = 0;
   for (auto _ : state) {
-    const calib::RunResult r = cal.Run();
+    const calib::RunResult r = calib::Run(job, job.parameters, calib::SilentReporter());
     if (r.best < 0) state.SkipWithError("did not converge");
     iterations = r.trials[r.best].iterations;
     after = r.trials[r.best].after.all.mean_m;
@@ -49,11 +50,9 @@ BENCHMARK_CAPTURE(BM_Solve, dense_qr_lm_5starts_10pct, "dense_qr", "levenberg_ma
 
 // One evaluation of all residuals and the Jacobian at the nominal values.
 void BM_EvaluateJacobian(benchmark::State& state) {
-  const calib::Calibration cal(SeedJob(), false);
-  calib::RobotModel model = SeedJob().nominal;
-  ceres::Problem problem;
-  for (const auto& b : cal.builders()) b->AddResidualBlocks(&model, &problem);
-  SeedJob().parameters.Apply(&model, &problem);
+  calib::ParameterValues values = SeedJob().initial;
+  const calib::Assembly assembly = calib::Assemble(SeedJob(), SeedJob().parameters, &values);
+  ceres::Problem& problem = *assembly.problem;
   double cost = 0;
   ceres::CRSMatrix jacobian;
   for (auto _ : state) {

@@ -62,6 +62,9 @@ void KinematicPath::AddLink(const RobotModel& model, int joint, bool reversed) {
   s.block = model.JointBlock(joint);
   s.variable = model.joint_variable[joint];
   s.reversed = reversed;
+  auto it = std::find(variables_.begin(), variables_.end(), s.variable);
+  s.local_variable = static_cast<int>(it - variables_.begin());
+  if (it == variables_.end()) variables_.push_back(s.variable);
   UseBlock(model, s.block);
   steps_.push_back(s);
 }
@@ -76,14 +79,10 @@ void KinematicPath::AddFrame(const RobotModel& model, int frame, bool inverse) {
   steps_.push_back(s);
 }
 
-std::vector<int> KinematicPath::Variables() const {
-  std::vector<int> vars;
-  for (const PathStep& s : steps_) {
-    if (s.kind == PathStep::kLink && std::find(vars.begin(), vars.end(), s.variable) == vars.end()) {
-      vars.push_back(s.variable);
-    }
-  }
-  return vars;
+std::vector<double> KinematicPath::LocalAngles(const std::vector<double>& q) const {
+  std::vector<double> local;
+  for (int v : variables_) local.push_back(q[v]);
+  return local;
 }
 
 std::vector<std::vector<double>> KinematicPath::BlockValues(const RobotModel& model) const {
@@ -99,6 +98,12 @@ Eigen::Matrix4d KinematicPath::Evaluate(const RobotModel& model, const double* q
   std::vector<const double*> values;
   for (int b : blocks_) values.push_back(model.BlockData(b));
   return Evaluate<double>(values.data(), q);
+}
+
+Eigen::Matrix4d KinematicPath::Evaluate(const ParameterValues& values, const double* q) const {
+  std::vector<const double*> v;
+  for (int b : blocks_) v.push_back(values[b].data());
+  return Evaluate<double>(v.data(), q);
 }
 
 }  // namespace calib

@@ -21,6 +21,7 @@ struct PathStep {
   enum Kind { kFixed, kLink, kFrame } kind = kFixed;
   int block = -1;      // kLink: DH block; kFrame: translation block (rotation is block + 1)
   int variable = -1;   // kLink: index into RobotModel::variables
+  int local_variable = -1;  // kLink: index into Variables()
   bool reversed = false;  // kLink: rDH; kFrame: inverse transform
   Eigen::Matrix4d fixed = Eigen::Matrix4d::Identity();  // kFixed
 };
@@ -35,20 +36,34 @@ class KinematicPath {
   const std::vector<int>& blocks() const { return blocks_; }
   const std::vector<int>& block_sizes() const { return block_sizes_; }
   const std::vector<PathStep>& steps() const { return steps_; }
-  // Variables driving at least one link of the path.
-  std::vector<int> Variables() const;
+  // Variables driving at least one link of the path, in order of first use.
+  const std::vector<int>& Variables() const { return variables_; }
+  // The path's variables picked out of all model variables `q`.
+  std::vector<double> LocalAngles(const std::vector<double>& q) const;
 
   // T_from_to. values[k] points at the data of blocks()[k]; q holds all model
   // variables (RobotModel::variables order).
   template <typename T>
   Matrix4<T> Evaluate(T const* const* values, const T* q) const {
+    return EvaluateSteps<T>(values, q, false);
+  }
+  // The same with only the path's own variables, q_local[i] = q[Variables()[i]]:
+  // what a residual stores and converts to the scalar type.
+  template <typename T>
+  Matrix4<T> EvaluateLocal(T const* const* values, const T* q_local) const {
+    return EvaluateSteps<T>(values, q_local, true);
+  }
+
+ private:
+  template <typename T>
+  Matrix4<T> EvaluateSteps(T const* const* values, const T* q, bool local) const {
     Matrix4<T> m = Matrix4<T>::Identity();
     for (const PathStep& s : steps_) {
       if (s.kind == PathStep::kFixed) {
         m = m * s.fixed.template cast<T>();
       } else if (s.kind == PathStep::kLink) {
         const T* p = values[local_[s.block]];
-        const T theta = q[s.variable] + p[kDhOffset];
+        const T theta = q[local ? s.local_variable : s.variable] + p[kDhOffset];
         if (s.reversed) {
           m = m * ReversedDhMatrix<T>(-p[kDhA], -p[kDhD], -p[kDhAlpha], -theta);
         } else {
@@ -66,6 +81,7 @@ class KinematicPath {
     return m;
   }
 
+ public:
   // T_from_to with the DH and frame values held constant (copied in as
   // `values`, one vector per block) and the joint angles `moving` (of type T)
   // written over `q_base` at `variables`: what inverse kinematics solves over.
@@ -88,11 +104,14 @@ class KinematicPath {
   // The values of this path's blocks in `model`, for EvaluateAtAngles.
   std::vector<std::vector<double>> BlockValues(const RobotModel& model) const;
 
-  // Convenience for double evaluation straight from a model's values.
+  // Convenience for double evaluation straight from a model's values, or from
+  // block values (model block order; only the path's blocks are read).
   Eigen::Matrix4d Evaluate(const RobotModel& model, const double* q) const;
+  Eigen::Matrix4d Evaluate(const ParameterValues& values, const double* q) const;
 
  private:
   std::vector<int> blocks_, block_sizes_;
+  std::vector<int> variables_;
   std::vector<int> local_;  // model block -> position in blocks_ (or -1)
   std::vector<PathStep> steps_;
   void AddFixed(const Eigen::Matrix4d& m);

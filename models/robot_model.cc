@@ -1,5 +1,7 @@
 #include "models/robot_model.h"
 
+#include <algorithm>
+
 #include <cmath>
 
 #include <Eigen/Geometry>
@@ -120,6 +122,19 @@ std::string RobotModel::CoordinateName(int b, int c) const {
   if (k.kind == ParameterBlock::kDh) return joints[k.owner].name + "." + kDhNames[c];
   return frames[k.owner].name + "." +
          (k.kind == ParameterBlock::kTranslation ? kTranslationNames[c] : kRotationNames[c]);
+}
+
+ParameterValues RobotModel::Values() const {
+  ParameterValues v;
+  for (int b = 0; b < NumBlocks(); ++b) {
+    const double* x = BlockData(b);
+    v.emplace_back(x, x + BlockSize(b));
+  }
+  return v;
+}
+
+void RobotModel::SetValues(const ParameterValues& values) {
+  for (int b = 0; b < NumBlocks(); ++b) std::copy(values[b].begin(), values[b].end(), BlockData(b));
 }
 
 bool RobotModel::Finalize(std::string* error) {

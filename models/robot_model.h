@@ -1,6 +1,8 @@
 // What a robot is: DH joints, chains sharing a root and joints, fixed frames
 // (tools, fingertips) and skin patches. Pure data plus look-ups; loading and
-// saving live in calib/robot_io.h, kinematics in models/kinematic_path.h.
+// saving live in datasets/io/robot_io.h, kinematics in models/kinematic_path.h.
+// The model carries its nominal values; a calibration works on copies of the
+// values alone (ParameterValues), never on copies of the robot.
 #pragma once
 
 #include <array>
@@ -44,6 +46,10 @@ struct Frame {
   Eigen::Matrix4d T_parent_frame() const;
   void SetTransform(const Eigen::Matrix4d& T_parent_frame);
 };
+
+// Values of parameter blocks, one vector per block: the model's blocks first
+// (RobotModel block order), then any blocks a calibration adds.
+using ParameterValues = std::vector<std::vector<double>>;
 
 // The model's parameter blocks: one DH block per joint (blocks 0..J-1), then a
 // translation and a rotation block per frame.
@@ -120,6 +126,10 @@ struct RobotModel {
   int TangentSize(int b) const;  // 3 for rotations
   // Name of tangent coordinate c of block b: "<joint>.a", "<frame>.tx", "<frame>.rx".
   std::string CoordinateName(int b, int c) const;
+  // The values of the model's blocks, and a copy of the model carrying `values`
+  // (only the first NumBlocks() entries are read).
+  ParameterValues Values() const;
+  void SetValues(const ParameterValues& values);
 };
 
 }  // namespace calib

@@ -1,32 +1,31 @@
-// The problem-builder interface: one builder per measurement kind turns a
-// dataset's samples into Ceres residual blocks whose parameter blocks are the
-// DH values stored in a working RobotModel. Builders register themselves by the
-// kind name used in job files, so adding a kind touches only problems/.
+// The problem-builder interface: one builder per measurement kind turns typed
+// in-memory samples into Ceres residual blocks. A builder owns its samples and
+// their noise; it reads the model's parameter blocks and may add blocks of its
+// own (a plane, a contact point), which the engine stores next to the model's.
+// Loading, writing and simulated truths are the dataset side's (datasets/).
 #pragma once
 
-#include <filesystem>
-#include <functional>
 #include <memory>
+#include <random>
 #include <string>
 #include <vector>
 
-#include <ceres/ceres.h>
+#include <ceres/problem.h>
 #include <Eigen/Core>
-#include <nlohmann/json.hpp>
 
-#include "models/robot_model.h"
-#include "problems/losses.h"
+#include "problems/parameter_layout.h"
 
 namespace calib {
 
-// What a job says about one dataset.
-struct DatasetSpec {
-  std::string name;                // label in results
-  std::string kind;                // registered builder name, e.g. "skin_touch"
-  std::filesystem::path path;      // dataset metadata file
-  double sigma_m = -1;             // stated measurement noise; <= 0: from the dataset
-  LossOptions loss;                // robust loss for this dataset's blocks
+// Where the values a builder reads are stored: a pointer per model block
+// (RobotModel block order) and per block of its own (OwnBlocks() order).
+template <typename P>
+struct BlockView {
+  std::vector<P> model;
+  std::vector<P> own;
 };
+using MutableBlocks = BlockView<double*>;
+using ConstBlocks = BlockView<const double*>;
 
 // A path through the model that a builder reads, for reports (e.g. the seed's
 // Table I lists the reversed links with negated parameters).
@@ -40,43 +39,48 @@ class ProblemBuilder {
   virtual ~ProblemBuilder() = default;
   virtual const std::string& kind() const = 0;
   virtual int num_samples() const = 0;
-  // Measurement noise used for whitening [m], and whether it was stated (by
-  // the dataset or the job) rather than assumed to be 1 m.
-  virtual double sigma_m() const = 0;
-  virtual bool sigma_stated() const = 0;
-  // Adds one residual block per sample, in sample order, and returns their ids;
-  // parameter blocks point into model->joints[j].dh, which must outlive the
-  // problem.
-  virtual std::vector<ceres::ResidualBlockId> AddResidualBlocks(RobotModel* model,
-                                                                ceres::Problem* problem) const = 0;
-  // Matrix that turns sample i's whitened residual back into metres: the
-  // inverse of its square-root information (sigma / sqrt(w) I for isotropic noise).
+
+  // Parameter blocks of the builder's own, and their initial values.
+  virtual std::vector<BlockInfo> OwnBlocks() const { return {}; }
+  virtual ParameterValues OwnInitialValues() const { return {}; }
+
+  // Adds one residual block per sample, in sample order, to `problem`; the
+  // pointed-to values must outlive it. Appends the ids to `ids`.
+  virtual void AddResidualBlocks(const MutableBlocks& blocks, ceres::Problem* problem,
+                                 std::vector<ceres::ResidualBlockId>* ids) const = 0;
+
+  // Whether every sample's noise was stated (else residuals are in metres and
+  // covariances get scaled by the fitted variance); an equivalent per-axis
+  // sigma for reports [m].
+  virtual bool noise_stated() const = 0;
+  virtual double equivalent_sigma_m() const = 0;
+  // Matrix that turns sample i's whitened residual back into metres (the
+  // square root of its covariance, divided by sqrt(weight)).
   virtual Eigen::MatrixXd ResidualToMetres(int sample) const = 0;
-  // Writes the samples `indices` as a dataset of this kind into `dir`.
-  virtual void WriteSubset(const RobotModel& model,
-                           const std::vector<int>& indices,
-                           const std::filesystem::path& dir,
-                           const std::string& description) const = 0;
-  // Euclidean error per sample [m] under `model`.
-  virtual std::vector<double> SampleErrors(const RobotModel& model) const = 0;
-  // The simulated true robot, when the dataset has one (else nullptr), and the
-  // error of `model` against it on held-out configurations [m].
-  virtual const RobotModel* truth() const = 0;
-  virtual std::vector<double> HeldOutErrors(const RobotModel& model) const = 0;
-  // Joints whose DH values the residuals read.
-  virtual std::vector<PathJoint> path() const = 0;
-  // Free-form description of the dataset (its metadata) for result.json.
-  virtual nlohmann::json metadata() const = 0;
+
+  // The size of each sample's error [m] under `values` (a point's distance,
+  // a plane's |signed distance|).
+  virtual std::vector<double> SampleErrors(const ConstBlocks& values) const = 0;
+  // The measured point of the kind at each configuration `q` (all model
+  // variables), for held-out comparisons of two sets of values; kinds that
+  // measure no point return nothing.
+  virtual std::vector<Eigen::Vector3d> PredictPoints(const ConstBlocks& values,
+                                                     const std::vector<std::vector<double>>& q) const {
+    (void)values;
+    (void)q;
+    return {};
+  }
+
+  // The same kind with the samples at `indices` (in that order).
+  virtual std::unique_ptr<ProblemBuilder> Subset(const std::vector<int>& indices) const = 0;
+  // The same poses with synthetic measurements: what `truth` predicts plus
+  // noise drawn from each sample's noise model, then (when > 0) Gaussian noise
+  // of `encoder_sigma_rad` on every recorded joint angle. For Monte Carlo.
+  virtual std::unique_ptr<ProblemBuilder> Resampled(const ConstBlocks& truth, double encoder_sigma_rad,
+                                                    std::mt19937_64* rng) const = 0;
+
+  // Joints whose DH values the residuals read, in path order.
+  virtual std::vector<PathJoint> path() const { return {}; }
 };
-
-using BuilderFactory =
-    std::function<std::unique_ptr<ProblemBuilder>(const DatasetSpec&, const RobotModel&)>;
-
-// Registration by kind name; returns true so it can initialise a static.
-bool RegisterBuilder(const std::string& kind, BuilderFactory factory);
-// Loads the dataset through the registered builder; throws InputError for an
-// unknown kind (naming the known ones) or bad data.
-std::unique_ptr<ProblemBuilder> MakeBuilder(const DatasetSpec& spec, const RobotModel& model);
-std::vector<std::string> RegisteredKinds();
 
 }  // namespace calib

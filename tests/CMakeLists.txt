@@ -3,7 +3,8 @@ include(GoogleTest)
 
 function(calib_test name)
   add_executable(${name} ${name}.cc)
-  target_link_libraries(${name} PRIVATE calib_core GTest::gtest_main)
+  target_link_libraries(${name} PRIVATE calib_report calib_seeds GTest::gtest_main)
+  target_compile_options(${name} PRIVATE ${CALIB_WARNINGS})
   target_include_directories(${name} PRIVATE ${CMAKE_SOURCE_DIR})
   target_compile_definitions(${name} PRIVATE
     CALIB_SOURCE_DIR="${CMAKE_SOURCE_DIR}"

@@ -80,8 +80,7 @@ AnalyzedRun Calibrate(const std::filesystem::path& dir, const std::string& free)
       "parameters": {"free": )" + free + R"(},
       "identifiability": {"auto_fix": true},
       "solver": {"max_iterations": 2000, "function_tolerance": 1e-14, "parameter_tolerance": 1e-14}})");
-  const Calibration cal(LoadJob(dir / "job.json"), false);
-  return RunAndAnalyze(cal, false, false);
+  return RunAndAnalyze(LoadJob(dir / "job.json", SilentReporter()), SilentReporter(), false);
 }
 
 TEST(CameraArm, HeadCameraPlacementsRecoverTheGeometricTruth) {

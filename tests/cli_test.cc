@@ -12,7 +12,7 @@
 
 #include "datasets/io/robot_io.h"
 #include "datasets/skin_touch/skin_touch_dataset.h"
-#include "problems/skin_touch/skin_touch_builder.h"
+#include "datasets/dataset.h"
 #include "tests/test_util.h"
 
 namespace calib {
@@ -112,8 +112,11 @@ TEST_F(CliTest, RunWritesResultRobotAndReport) {
   DatasetSpec spec;
   spec.kind = "skin_touch";
   spec.path = *data_ / "dataset.json";
-  const SkinTouchBuilder builder(spec, calibrated);
-  const std::vector<double> e = builder.SampleErrors(calibrated);
+  const Dataset d = LoadDataset(spec, calibrated, SilentReporter());
+  ParameterValues values = calibrated.Values();
+  ConstBlocks view;
+  for (const auto& v : values) view.model.push_back(v.data());
+  const std::vector<double> e = d.builder->SampleErrors(view);
   double mean = 0;
   for (double x : e) mean += x / e.size();
   EXPECT_NEAR(mean, r["metrics"]["after"]["mean_m"].get<double>(), 1e-9);

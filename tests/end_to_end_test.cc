@@ -37,8 +37,8 @@ RunResult RunJob(const std::filesystem::path& data, const std::string& robot, co
       "datasets": [{"kind": "skin_touch", "path": "dataset.json"}],
       "parameters": {"free": )" + kSeedChain + R"(},
       "solver": )" + solver + extra + "}");
-  const Calibration cal(LoadJob(file), false);
-  return cal.Run();
+  const CalibrationProblem problem = LoadJob(file, SilentReporter());
+  return Run(problem, problem.parameters, SilentReporter());
 }
 
 TEST(EndToEnd, PerturbedStartsReachTheNoiseFloorOnHeldOutTouches) {

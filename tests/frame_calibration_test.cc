@@ -60,10 +60,9 @@ TEST(FrameCalibration, FixedExternalSensorPoseIsRecovered) {
       "parameters": {"free": ["tracker", "j2.a", "j3"]},
       "identifiability": {"auto_fix": true},
       "solver": {"max_iterations": 200, "function_tolerance": 1e-14, "parameter_tolerance": 1e-14}})");
-  const Job job = LoadJob(dir / "job.json");
+  const CalibrationProblem job = LoadJob(dir / "job.json", SilentReporter());
   EXPECT_EQ(job.parameters.NumFree(), 6 + 1 + 4);
-  const Calibration cal(job, false);
-  const AnalyzedRun run = RunAndAnalyze(cal, false, false);
+  const AnalyzedRun run = RunAndAnalyze(job, SilentReporter(), false);
   ASSERT_GE(run.run.best, 0);
   const TrialResult& best = run.run.trials[run.run.best];
   EXPECT_GT(best.before.all.mean_m, 0.01);
@@ -71,9 +70,9 @@ TEST(FrameCalibration, FixedExternalSensorPoseIsRecovered) {
   // A point on the last link leaves one of j3's values unseen (auto-fixed);
   // the tracker pose and j2.a are identifiable and recovered.
   EXPECT_EQ(run.auto_fixed.size(), 1u);
-  const RobotModel solution = cal.WithValues(best.final);
-  const std::vector<Coordinate> coords = Coordinates(solution);
-  const std::vector<double> error = CoordinateValues(solution, truth), zero = CoordinateValues(truth, truth);
+  const std::vector<Coordinate> coords = Coordinates(job.layout);
+  const std::vector<double> error = CoordinateValues(job.layout, best.final, truth.Values());
+  const std::vector<double> zero = CoordinateValues(job.layout, truth.Values(), truth.Values());
   for (size_t k = 0; k < coords.size(); ++k) {
     if (coords[k].name.rfind("tracker.", 0) == 0 || coords[k].name == "j2.a") {
       EXPECT_NEAR(error[k], zero[k], 1e-6) << coords[k].name;
@@ -95,7 +94,7 @@ TEST(FrameCalibration, BoundsOnRotationsAreRejected) {
       "datasets": [{"kind": "position", "path": "dataset.json"}],
       "parameters": {"free": ["tracker"], "bounds": {"tracker.rx": [-0.1, 0.1]}}})");
   try {
-    LoadJob(dir / "job.json");
+    LoadJob(dir / "job.json", SilentReporter());
     FAIL() << "expected an error";
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("tracker.rx is a rotation"), std::string::npos) << e.what();

@@ -98,7 +98,7 @@ TEST(HandEye, CorrectAppliesTheSavedMap) {
 TEST(HandEye, BadEvaluationBlockIsRejectedBeforeTheFit) {
   const auto dir = ScratchDir("bad");
   WriteFile(dir / "job.json", R"({"robot": ")" + Source("models/robots/arms_robot.json") + R"(",
-      "datasets": [{"kind": "camera_arm", "path": "nowhere.json"}],
+      "datasets": [{"kind": "camera_arm", "path": ")" + Source("datasets/data/arms_cube/dataset.json") + R"("}],
       "parameters": {"free": ["camera"]},
       "evaluation": {"protocol": "seed2_diagonal", "scenario": "s.json"}})");
   const Output out = Calib("run " + (dir / "job.json").string() + " --out " + (dir / "out").string());

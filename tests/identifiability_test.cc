@@ -7,25 +7,23 @@
 #include "calib/analysis/analysis.h"
 #include "calib/engine/job.h"
 #include "datasets/io/robot_io.h"
-#include "datasets/position/position_dataset.h"
+#include "models/base/errors.h"
 #include "models/kinematic_path.h"
-#include "problems/skin_touch/skin_touch_builder.h"
+#include "problems/position/position_builder.h"
 #include "tests/test_util.h"
 
 namespace calib {
 namespace {
 
-using test::ScratchDir;
 using test::Source;
-using test::WriteFile;
 
 struct LinkSpec {
   double a, d, alpha, offset;
 };
 
 // A serial arm of revolute DH links and a "tip" frame at `tip` in the last
-// link's frame, as a robot model file.
-void WriteArm(const std::vector<LinkSpec>& links, const Eigen::Vector3d& tip, const std::filesystem::path& file) {
+// link's frame.
+RobotModel ArmModel(const std::vector<LinkSpec>& links, const Eigen::Vector3d& tip) {
   nlohmann::json robot = {{"name", "arm"}, {"joints", nlohmann::json::array()}};
   nlohmann::json names = nlohmann::json::array();
   for (size_t i = 0; i < links.size(); ++i) {
@@ -36,51 +34,50 @@ void WriteArm(const std::vector<LinkSpec>& links, const Eigen::Vector3d& tip, co
   }
   robot["chains"] = {{{"name", "arm"}, {"joints", names}}};
   robot["frames"] = {{{"name", "tip"}, {"parent", names.back()},
-                      {"transform", {{"xyz", {tip.x(), tip.y(), tip.z()}}, {"rpy", {0, 0, 0}}}}}};
-  WriteFile(file, robot.dump());
+                      {"transform", {{"xyz", {tip.x(), tip.y(), tip.z()}}, {"rpy", {0, 0, 0}}}}},
+                     // a frame on no measured path
+                     {{"name", "aside"}, {"parent", "root"}, {"transform", {{"xyz", {1, 0, 0}}, {"rpy", {0, 0, 0}}}}}};
+  return RobotModelFromJson(robot, "arm");
 }
 
-// The arm's tip positions in the root at random angles as a dataset, made
-// with `truth_links` when given (then also written as the dataset's truth).
-std::filesystem::path MakeArm(const std::vector<LinkSpec>& links, const Eigen::Vector3d& tip, int samples,
-                              double noise_m, const std::string& name,
-                              const std::vector<LinkSpec>& truth_links = {}) {
-  const auto dir = ScratchDir(name);
-  WriteArm(links, tip, dir / "robot.json");
-  const bool has_truth = !truth_links.empty();
-  if (has_truth) WriteArm(truth_links, tip, dir / "truth.json");
-  const RobotModel model = LoadRobotModel(dir / (has_truth ? "truth.json" : "robot.json"));
-  Attachment to;
-  model.FrameAttachment("tip", &to);
-  const KinematicPath path(model, Attachment(), to);
+struct ArmOptions {
+  int samples = 40;
+  double noise_m = 0;               // Gaussian noise per axis of the simulated positions
+  bool noise_stated = true;         // else the residuals are in metres
+  std::vector<LinkSpec> truth;      // the true arm (default: the nominal one)
+};
+
+// The arm's tip positions in the root at random angles as an in-memory
+// position dataset, measured on the true arm; `free` patterns freed.
+CalibrationProblem ArmProblem(const std::vector<LinkSpec>& links, const Eigen::Vector3d& tip,
+                              const std::vector<std::string>& free, const ArmOptions& o = {}) {
+  const RobotModel model = ArmModel(links, tip);
+  const RobotModel truth = o.truth.empty() ? model : ArmModel(o.truth, tip);
+  const std::shared_ptr<const KinematicPath> path = FramePath(model, "root", "tip");
   std::mt19937_64 rng(42);
   std::uniform_real_distribution<double> angle(-2.5, 2.5);
-  std::normal_distribution<double> noise(0.0, noise_m);
-  std::vector<PositionSample> data;
-  for (int s = 0; s < samples; ++s) {
-    PositionSample p;
+  std::normal_distribution<double> noise(0.0, o.noise_m);
+  const NoiseModel stated = NoiseModel::Isotropic(o.noise_m > 0 ? o.noise_m : 1e-3);
+  std::vector<PointSample> samples;
+  for (int s = 0; s < o.samples; ++s) {
+    PointSample p;
     for (size_t v = 0; v < model.variables.size(); ++v) p.q.push_back(angle(rng));
-    p.p = path.Evaluate(model, p.q.data()).topRightCorner<3, 1>();
-    for (int i = 0; i < 3; ++i) p.p[i] += noise_m > 0 ? noise(rng) : 0.0;
-    data.push_back(p);
+    p.target = path->Evaluate(truth, p.q.data()).topRightCorner<3, 1>();
+    for (int i = 0; i < 3; ++i) p.target[i] += o.noise_m > 0 ? noise(rng) : 0.0;
+    p.noise = o.noise_stated ? stated : NoiseModel::Unstated();
+    samples.push_back(p);
   }
-  WritePositionSamples(dir / "samples.csv", model, data, "test arm");
-  WriteFile(dir / "dataset.json", R"({"kind": "position", "frame": "tip", "samples": "samples.csv",
-      "position_sigma_m": )" + std::to_string(noise_m > 0 ? noise_m : 1e-3) +
-                                      (has_truth ? R"(, "truth": "truth.json")" : "") + "}");
-  return dir;
+  Dataset d = InMemoryDataset("arm", MakePositionBuilder(model, "tip", "root", std::move(samples)));
+  if (!o.truth.empty()) d.truth = std::make_shared<RobotModel>(truth);
+  CalibrationProblem problem = MakeProblem(std::make_shared<RobotModel>(model), {d});
+  for (const std::string& pattern : free) {
+    for (const Coordinate& c : MatchParameters(problem.layout, pattern)) problem.parameters.free[c.block][c.index] = true;
+  }
+  return problem;
 }
 
-Job ArmJob(const std::filesystem::path& dir, const std::string& free, const std::string& extra = "") {
-  WriteFile(dir / "job.json", R"({"robot": "robot.json",
-      "datasets": [{"kind": "position", "path": "dataset.json"}],
-      "parameters": {"free": )" + free + "}" + extra + "}");
-  return LoadJob(dir / "job.json");
-}
-
-Analysis AnalyzeJob(const Job& job) {
-  const Calibration cal(job, false);
-  return AnalyzeAt(cal, job.nominal, job.parameters);
+Analysis AnalyzeProblem(const CalibrationProblem& problem) {
+  return AnalyzeAt(problem, problem.initial, problem.parameters);
 }
 
 double Coefficient(const Combination& c, const std::string& name) {
@@ -92,8 +89,7 @@ double Coefficient(const Combination& c, const std::string& name) {
 
 TEST(Identifiability, PlanarArmSeesOnlyTheSumOfParallelOffsets) {
   // Two parallel z axes (alpha = 0): d1 and d2 both shift the tip along z.
-  const auto dir = MakeArm({{0.3, 0.1, 0, 0}, {0.2, 0.05, 0, 0}}, Eigen::Vector3d::Zero(), 40, 0, "planar2");
-  const Analysis a = AnalyzeJob(ArmJob(dir, R"(["j1.a", "j1.d", "j1.offset", "j2.a", "j2.d", "j2.offset"])"));
+  const Analysis a = AnalyzeProblem(ArmProblem({{0.3, 0.1, 0, 0}, {0.2, 0.05, 0, 0}}, Eigen::Vector3d::Zero(), {"j1.a", "j1.d", "j1.offset", "j2.a", "j2.d", "j2.offset"}, {40, 0}));
   const Identifiability& id = a.identifiability;
   EXPECT_EQ(id.columns.size(), 6u);
   EXPECT_EQ(id.rank, 5);
@@ -116,10 +112,8 @@ TEST(Identifiability, PlanarArmSeesOnlyTheSumOfParallelOffsets) {
 TEST(Identifiability, FewerResidualsThanParametersBoundTheRank) {
   // Two tip positions (6 residuals) for a 3-link arm's 9 values: the SVD has
   // only 6 values; the 3 missing ones are zero, never read past the end.
-  const auto dir = MakeArm({{0.3, 0.1, 0.5, 0}, {0.2, 0.05, -0.4, 0}, {0.1, 0.02, 0.3, 0}},
-                           Eigen::Vector3d(0.05, 0.02, 0.01), 2, 0, "two_poses");
-  const Analysis a = AnalyzeJob(ArmJob(dir, R"(["j1.a", "j1.d", "j1.offset", "j2.a", "j2.d", "j2.offset",
-                                                  "j3.a", "j3.d", "j3.offset"])"));
+  const Analysis a = AnalyzeProblem(ArmProblem({{0.3, 0.1, 0.5, 0}, {0.2, 0.05, -0.4, 0}, {0.1, 0.02, 0.3, 0}},
+                           Eigen::Vector3d(0.05, 0.02, 0.01), {"j1.a", "j1.d", "j1.offset", "j2.a", "j2.d", "j2.offset", "j3.a", "j3.d", "j3.offset"}, {2, 0}));
   const Identifiability& id = a.identifiability;
   EXPECT_EQ(id.num_residuals, 6);
   ASSERT_EQ(id.singular_values.size(), 9);
@@ -133,8 +127,7 @@ TEST(Identifiability, FewerResidualsThanParametersBoundTheRank) {
 TEST(Identifiability, NearlyParallelAxesMakeTheOffsetsWeaklyIdentifiable) {
   // Tilting the first axis by 3 mrad separates d1 from d2, but barely: the
   // direction d1 - d2 is above the rank tolerance and listed as weak.
-  const auto dir = MakeArm({{0.3, 0.1, 0.003, 0}, {0.2, 0.05, 0, 0}}, Eigen::Vector3d::Zero(), 40, 0, "weak");
-  const Analysis a = AnalyzeJob(ArmJob(dir, R"(["j1.a", "j1.d", "j1.offset", "j2.a", "j2.d", "j2.offset"])"));
+  const Analysis a = AnalyzeProblem(ArmProblem({{0.3, 0.1, 0.003, 0}, {0.2, 0.05, 0, 0}}, Eigen::Vector3d::Zero(), {"j1.a", "j1.d", "j1.offset", "j2.a", "j2.d", "j2.offset"}, {40, 0}));
   const Identifiability& id = a.identifiability;
   EXPECT_EQ(id.rank, 6);
   EXPECT_TRUE(id.unidentifiable.empty());
@@ -146,10 +139,11 @@ TEST(Identifiability, NearlyParallelAxesMakeTheOffsetsWeaklyIdentifiable) {
 }
 
 TEST(Identifiability, PreferredParametersEnterTheBaseSetFirst) {
-  const auto dir = MakeArm({{0.3, 0.1, 0, 0}, {0.2, 0.05, 0, 0}}, Eigen::Vector3d::Zero(), 40, 0, "prefer");
-  const std::string free = R"(["j1.a", "j1.d", "j1.offset", "j2.a", "j2.d", "j2.offset"])";
+  const std::vector<std::string> free = {"j1.a", "j1.d", "j1.offset", "j2.a", "j2.d", "j2.offset"};
   for (const char* preferred : {"j1.d", "j2.d"}) {
-    const Analysis a = AnalyzeJob(ArmJob(dir, free, std::string(R"(, "analysis": {"prefer": [")") + preferred + "\"]}"));
+    CalibrationProblem problem = ArmProblem({{0.3, 0.1, 0, 0}, {0.2, 0.05, 0, 0}}, Eigen::Vector3d::Zero(), free);
+    problem.analysis.prefer = {preferred};
+    const Analysis a = AnalyzeProblem(problem);
     ASSERT_EQ(a.identifiability.dependents.size(), 1u);
     const std::string other = std::string(preferred) == "j1.d" ? "j2.d" : "j1.d";
     EXPECT_EQ(a.identifiability.dependents[0].name, other);
@@ -158,10 +152,11 @@ TEST(Identifiability, PreferredParametersEnterTheBaseSetFirst) {
 }
 
 TEST(Identifiability, ConsecutiveParallelAxesLoseAllButOneOffset) {
-  const auto dir = MakeArm({{0.3, 0.1, 0, 0}, {0.25, 0.05, 0, 0.3}, {0.15, -0.02, 0, -0.2}},
-                           Eigen::Vector3d::Zero(), 60, 0, "planar3");
-  const Analysis a = AnalyzeJob(ArmJob(dir, R"(["j1.a", "j1.d", "j1.offset", "j2.a", "j2.d", "j2.offset",
-                                                 "j3.a", "j3.d", "j3.offset"])"));
+  const Analysis a = AnalyzeProblem(ArmProblem({{0.3, 0.1, 0, 0}, {0.25, 0.05, 0, 0.3}, {0.15, -0.02, 0, -0.2}},
+                                               Eigen::Vector3d::Zero(),
+                                               {"j1.a", "j1.d", "j1.offset", "j2.a", "j2.d", "j2.offset", "j3.a",
+                                                "j3.d", "j3.offset"},
+                                               {60, 0}));
   const Identifiability& id = a.identifiability;
   EXPECT_EQ(id.rank, 7);
   ASSERT_EQ(id.unidentifiable.size(), 2u);
@@ -181,8 +176,7 @@ TEST(Identifiability, ConsecutiveParallelAxesLoseAllButOneOffset) {
 TEST(Identifiability, TipOnTheLastXAxisDoesNotSeeTheLastTwist) {
   // The tip lies on x of the last frame: rotating that frame about its x axis
   // (alpha of the last link) moves nothing.
-  const auto dir = MakeArm({{0.3, 0.1, 0, 0}, {0.2, 0.05, 0, 0}}, Eigen::Vector3d(0.1, 0, 0), 40, 0, "tipx");
-  const Analysis a = AnalyzeJob(ArmJob(dir, R"(["j1.a", "j1.offset", "j2.a", "j2.d", "j2.alpha", "j2.offset"])"));
+  const Analysis a = AnalyzeProblem(ArmProblem({{0.3, 0.1, 0, 0}, {0.2, 0.05, 0, 0}}, Eigen::Vector3d(0.1, 0, 0), {"j1.a", "j1.offset", "j2.a", "j2.d", "j2.alpha", "j2.offset"}, {40, 0}));
   const Identifiability& id = a.identifiability;
   EXPECT_EQ(id.rank, 5);
   ASSERT_EQ(id.unidentifiable.size(), 1u);
@@ -195,9 +189,8 @@ TEST(Identifiability, GenericTipPointHasOneRedundantLastLinkValue) {
   // A point fixed to the last link traces a circle about the last joint axis:
   // radius, height and phase are seen, so its 4 DH values hold one unseen
   // combination, and nothing else is lost.
-  const auto dir = MakeArm({{0.05, 0.3, M_PI / 2, 0.1}, {0.25, 0.02, -M_PI / 2, 0.4}, {0.1, 0.06, M_PI / 2, -0.3}},
-                           Eigen::Vector3d(0.04, 0.03, 0.02), 80, 0, "spatial");
-  const Analysis a = AnalyzeJob(ArmJob(dir, R"(["j2", "j3"])"));
+  const Analysis a = AnalyzeProblem(ArmProblem({{0.05, 0.3, M_PI / 2, 0.1}, {0.25, 0.02, -M_PI / 2, 0.4}, {0.1, 0.06, M_PI / 2, -0.3}},
+                           Eigen::Vector3d(0.04, 0.03, 0.02), {"j2", "j3"}, {80, 0}));
   const Identifiability& id = a.identifiability;
   EXPECT_EQ(id.columns.size(), 8u);
   EXPECT_EQ(id.rank, 7);
@@ -209,13 +202,12 @@ TEST(Identifiability, GenericTipPointHasOneRedundantLastLinkValue) {
 TEST(Identifiability, CovarianceMatchesTheGaussNewtonInverse) {
   // An independent check of the Ceres covariance plumbing: sigma^2 (J^T J)^-1
   // from the whitened Jacobian (whitening by sigma gives (J^T J)^-1 directly).
-  const auto dir = MakeArm({{0.3, 0.1, 0, 0}, {0.2, 0.05, 0, 0}}, Eigen::Vector3d::Zero(), 40, 1e-3, "cov");
-  const Job job = ArmJob(dir, R"(["j1.a", "j1.offset", "j2.a", "j2.d", "j2.offset"])");
-  const Calibration cal(job, false);
-  const Analysis a = AnalyzeAt(cal, job.nominal, job.parameters);
+  const CalibrationProblem problem = ArmProblem({{0.3, 0.1, 0, 0}, {0.2, 0.05, 0, 0}}, Eigen::Vector3d::Zero(),
+                                                {"j1.a", "j1.offset", "j2.a", "j2.d", "j2.offset"}, {40, 1e-3});
+  const Analysis a = AnalyzeProblem(problem);
   ASSERT_TRUE(a.covariance.ok) << a.covariance.message;
   EXPECT_EQ(a.identifiability.rank, 5);
-  const IdentificationJacobian jac = ComputeIdentificationJacobian(cal, job.nominal, job.parameters);
+  const IdentificationJacobian jac = ComputeIdentificationJacobian(problem, problem.initial, problem.parameters);
   const Eigen::MatrixXd expected = (jac.J.transpose() * jac.J).inverse();
   EXPECT_LT((a.covariance.covariance - expected).cwiseAbs().maxCoeff(), 1e-9 * expected.cwiseAbs().maxCoeff());
   EXPECT_FALSE(a.covariance.scaled);  // the noise was stated
@@ -223,31 +215,31 @@ TEST(Identifiability, CovarianceMatchesTheGaussNewtonInverse) {
 }
 
 TEST(Identifiability, UnstatedNoiseScalesTheCovarianceByTheFittedVariance) {
-  const auto dir = MakeArm({{0.3, 0.1, 0, 0}, {0.2, 0.05, 0, 0}}, Eigen::Vector3d::Zero(), 40, 2e-3, "unstated");
-  // Drop the stated noise from the dataset: residuals are then in metres.
-  WriteFile(dir / "dataset.json", R"({"kind": "position", "frame": "tip", "samples": "samples.csv"})");
-  const Job job = ArmJob(dir, R"(["j1.a", "j1.offset", "j2.a", "j2.d", "j2.offset"])");
-  const Calibration cal(job, false);
-  const AnalyzedRun run = RunAndAnalyze(cal, false);
+  ArmOptions o;
+  o.noise_m = 2e-3;
+  o.noise_stated = false;  // residuals are then in metres
+  const CalibrationProblem problem = ArmProblem({{0.3, 0.1, 0, 0}, {0.2, 0.05, 0, 0}}, Eigen::Vector3d::Zero(),
+                                                {"j1.a", "j1.offset", "j2.a", "j2.d", "j2.offset"}, o);
+  const AnalyzedRun run = RunAndAnalyze(problem, SilentReporter());
   ASSERT_GE(run.run.best, 0);
   const CovarianceReport& cov = run.at_solution.covariance;
   ASSERT_TRUE(cov.ok);
   EXPECT_TRUE(cov.scaled);
   // sigma^2 = 2 cost / (m - n) estimates the 2 mm noise (per axis, squared).
   EXPECT_NEAR(std::sqrt(cov.variance_factor), 2e-3, 0.3e-3);
-  const RobotModel solution = cal.WithValues(run.run.trials[run.run.best].final);
-  const IdentificationJacobian jac = ComputeIdentificationJacobian(cal, solution, job.parameters);
+  const IdentificationJacobian jac =
+      ComputeIdentificationJacobian(problem, run.run.trials[run.run.best].final, problem.parameters);
   const Eigen::MatrixXd expected = cov.variance_factor * (jac.J.transpose() * jac.J).inverse();
   EXPECT_LT((cov.covariance - expected).cwiseAbs().maxCoeff(), 1e-8 * expected.cwiseAbs().maxCoeff());
 }
 
 TEST(Identifiability, AutoFixFixesTheDependentValuesAndSolvesFullRank) {
-  const auto dir = MakeArm({{0.3, 0.1, 0, 0}, {0.2, 0.05, 0, 0}}, Eigen::Vector3d::Zero(), 40, 1e-4, "autofix");
-  const Job job = ArmJob(dir, R"(["j1.a", "j1.d", "j1.offset", "j2.a", "j2.d", "j2.offset"])",
-                         R"(, "identifiability": {"auto_fix": true}, "perturbation": {"fraction": 0.05, "seed": 3})");
-  ASSERT_TRUE(job.auto_fix);
-  const Calibration cal(job, false);
-  const AnalyzedRun run = RunAndAnalyze(cal, false);
+  CalibrationProblem problem = ArmProblem({{0.3, 0.1, 0, 0}, {0.2, 0.05, 0, 0}}, Eigen::Vector3d::Zero(),
+                                          {"j1.a", "j1.d", "j1.offset", "j2.a", "j2.d", "j2.offset"}, {40, 1e-4});
+  problem.auto_fix = true;
+  problem.perturbation.fraction = 0.05;
+  problem.perturbation.seed = 3;
+  const AnalyzedRun run = RunAndAnalyze(problem, SilentReporter());
   ASSERT_GE(run.run.best, 0);
   ASSERT_EQ(run.auto_fixed.size(), 1u);
   EXPECT_EQ(run.solved_set.NumFree(), 5);
@@ -261,18 +253,19 @@ TEST(Identifiability, BaseEstimatesLandOnTheirTruthEquivalents) {
   // Truth has d1 and d2 off by 3 and 2 mm; only their sum is seen. With d2
   // fixed at its nominal value, d1 must absorb d2's error: it lands on
   // d1* + (d2* - d2_nominal), the truth-equivalent, not on d1*.
-  const auto dir = MakeArm({{0.3, 0.1, 0, 0}, {0.2, 0.05, 0, 0}}, Eigen::Vector3d::Zero(), 40, 0, "truth_eq",
-                           {{0.301, 0.103, 0, 0.01}, {0.199, 0.052, 0, -0.02}});
-  const Job job = ArmJob(dir, R"(["j1.a", "j1.d", "j1.offset", "j2.a", "j2.d", "j2.offset"])",
-                         R"(, "identifiability": {"auto_fix": true}, "analysis": {"prefer": ["j1.d"]})");
-  const Calibration cal(job, false);
-  const AnalyzedRun run = RunAndAnalyze(cal, false, false);
+  ArmOptions o;
+  o.truth = {{0.301, 0.103, 0, 0.01}, {0.199, 0.052, 0, -0.02}};
+  CalibrationProblem problem = ArmProblem({{0.3, 0.1, 0, 0}, {0.2, 0.05, 0, 0}}, Eigen::Vector3d::Zero(),
+                                          {"j1.a", "j1.d", "j1.offset", "j2.a", "j2.d", "j2.offset"}, o);
+  problem.auto_fix = true;
+  problem.analysis.prefer = {"j1.d"};
+  const AnalyzedRun run = RunAndAnalyze(problem, SilentReporter(), false);
   ASSERT_GE(run.run.best, 0);
   ASSERT_EQ(run.auto_fixed, std::vector<std::string>{"j2.d"});
-  const RobotModel solution = cal.WithValues(run.run.trials[run.run.best].final);
+  const ParameterValues& solution = run.run.trials[run.run.best].final;
   const Identifiability& id = run.at_solution.identifiability;
-  const std::vector<double> eq = TruthEquivalent(id, *cal.truth(), solution, job.nominal);
-  const std::vector<double> values = CoordinateValues(solution, job.nominal);
+  const std::vector<double> eq = TruthEquivalent(problem.layout, id, *TruthValues(problem), solution, problem.initial);
+  const std::vector<double> values = CoordinateValues(problem.layout, solution, problem.initial);
   for (size_t k = 0; k < id.base.size(); ++k) {
     const FreeColumn& b = id.columns[id.base[k]];
     EXPECT_NEAR(values[b.index], eq[k], 1e-7) << b.name;
@@ -281,25 +274,51 @@ TEST(Identifiability, BaseEstimatesLandOnTheirTruthEquivalents) {
 }
 
 TEST(Identifiability, PriorSigmaScalingNeedsEveryPrior) {
-  const auto dir = MakeArm({{0.3, 0.1, 0, 0}, {0.2, 0.05, 0, 0}}, Eigen::Vector3d::Zero(), 20, 0, "priors");
-  const Job job = ArmJob(dir, R"(["j1.a", "j2.a"], "priors": {"j1.a": {"sigma": 0.001}})",
-                         R"(, "analysis": {"scaling": "prior_sigma"})");
+  CalibrationProblem problem =
+      ArmProblem({{0.3, 0.1, 0, 0}, {0.2, 0.05, 0, 0}}, Eigen::Vector3d::Zero(), {"j1.a", "j2.a"}, {20, 0});
+  const Coordinate j1a = MatchParameters(problem.layout, "j1.a").at(0);
+  problem.parameters.prior[j1a.block][j1a.index] = {true, problem.initial[j1a.block][j1a.index], 0.001};
+  problem.analysis.scaling = "prior_sigma";
   try {
-    AnalyzeJob(job);
+    AnalyzeProblem(problem);
     FAIL() << "expected an error";
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("missing: j2.a"), std::string::npos) << e.what();
   }
 }
 
+TEST(Identifiability, NoFreeValueOnAnyMeasuredPathIsAClearError) {
+  // A frame beside the arm is on no measured path: nothing to analyse or solve.
+  const CalibrationProblem problem =
+      ArmProblem({{0.3, 0.1, 0, 0}, {0.2, 0.05, 0, 0}}, Eigen::Vector3d::Zero(), {"aside.tx"});
+  for (int k = 0; k < 2; ++k) {
+    try {
+      if (k == 0) AnalyzeProblem(problem);
+      if (k == 1) RunAndAnalyze(problem, SilentReporter());
+      FAIL() << "expected an error";
+    } catch (const InputError& e) {
+      EXPECT_NE(std::string(e.what()).find("no free parameter is read by any dataset"), std::string::npos)
+          << e.what();
+    }
+  }
+}
+
+TEST(Identifiability, OnlyUnseenFreeValuesGiveRankZero) {
+  // The tip sits at its frame's origin: turning the frame moves no point.
+  CalibrationProblem problem = ArmProblem({{0.3, 0.1, 0, 0}, {0.2, 0.05, 0, 0}}, Eigen::Vector3d::Zero(), {"tip.rx"});
+  const Analysis a = AnalyzeProblem(problem);
+  EXPECT_EQ(a.identifiability.rank, 0);
+  ASSERT_EQ(a.identifiability.unidentifiable.size(), 1u);
+  EXPECT_NE(a.identifiability.unidentifiable[0].words.find("tip.rx is not seen at all"), std::string::npos);
+}
+
 // The seed's 48-parameter problem: rank and the unseen combination, checked
 // against finite differences of the residuals, independent of the autodiff
 // Jacobian the analysis uses.
 TEST(Identifiability, SeedProblemHasOneUnseenCombinationOnTheLastLink) {
-  Job job = LoadJob(Source("examples/seed1/exp1.json"));
-  job.analysis.coefficient_cutoff = 0;  // keep every term for the numeric check
-  const Calibration cal(job, false);
-  const Analysis a = AnalyzeAt(cal, job.nominal, job.parameters);
+  CalibrationProblem problem = LoadJob(Source("examples/seed1/exp1.json"), SilentReporter());
+  problem.analysis.coefficient_cutoff = 0;  // keep every term for the numeric check
+  const Analysis a = AnalyzeProblem(problem);
   const Identifiability& id = a.identifiability;
   ASSERT_EQ(id.columns.size(), 48u);
   EXPECT_EQ(id.rank, 47);
@@ -313,24 +332,22 @@ TEST(Identifiability, SeedProblemHasOneUnseenCombinationOnTheLastLink) {
   EXPECT_TRUE(a.covariance.ok);
   EXPECT_EQ(a.covariance.parameters.size(), 47u);
 
-  const auto* builder = dynamic_cast<const SkinTouchBuilder*>(cal.builders()[0].get());
+  const auto* builder = dynamic_cast<const PointPathBuilder*>(problem.datasets[0].builder.get());
   ASSERT_NE(builder, nullptr);
   // Move along the combination (physical units) by t and along a single
   // identifiable value by the same t: the first changes the fit only at second
   // order.
   auto residual_change = [&](const std::vector<Term>& direction, double t) {
-    RobotModel moved = job.nominal;
+    ParameterValues moved = problem.initial;
     for (const Term& term : direction) {
-      const auto dot = term.name.find('.');
-      const int j = moved.JointIndex(term.name.substr(0, dot));
-      const std::string coord = term.name.substr(dot + 1);
-      for (int k = 0; k < kDhSize; ++k) {
-        if (coord == kDhNames[k]) moved.joints[j].dh[k] += t * term.coefficient;
-      }
+      const Coordinate x = MatchParameters(problem.layout, term.name).at(0);
+      moved[x.block][x.index] += t * term.coefficient;
     }
     double change = 0;
-    for (const SkinTouchSample& s : builder->data().samples) {
-      change = std::max(change, (builder->Predict(moved, s.q) - builder->Predict(job.nominal, s.q)).norm());
+    for (const PointSample& s : builder->samples()) {
+      change = std::max(change, (builder->Predict(DatasetView(problem, 0, moved), s.q) -
+                                 builder->Predict(DatasetView(problem, 0, problem.initial), s.q))
+                                    .norm());
     }
     return change;
   };

@@ -25,7 +25,7 @@ std::string LoadError(const std::string& text) {
   const auto dir = ScratchDir("job");
   WriteFile(dir / "job.json", text);
   try {
-    LoadJob(dir / "job.json");
+    LoadJob(dir / "job.json", SilentReporter());
   } catch (const InputError& e) {
     return e.what();
   }
@@ -42,7 +42,7 @@ TEST(Job, LoadsDocumentedKeys) {
                "parameter_tolerance": 1e-9, "num_threads": 2, "loss": {"type": "huber", "scale": 2.5}})",
                                       R"({"free": ["r_*"], "fixed": ["r_wrist_yaw.alpha"],
       "bounds": {"r_elbow.a": [0.0, 0.03]}, "priors": {"r_elbow.d": {"sigma": 0.001}}})"));
-  const Job job = LoadJob(dir / "job.json");
+  const CalibrationProblem job = LoadJob(dir / "job.json", SilentReporter());
   EXPECT_EQ(job.name, "t");
   EXPECT_EQ(job.perturbation.trials, 3);
   EXPECT_DOUBLE_EQ(job.perturbation.fraction, 0.1);
@@ -50,16 +50,16 @@ TEST(Job, LoadsDocumentedKeys) {
   EXPECT_EQ(job.solver.trust_region_strategy, "dogleg");
   EXPECT_EQ(job.solver.max_iterations, 7);
   EXPECT_EQ(job.solver.num_threads, 2);
-  EXPECT_EQ(job.datasets[0].loss.type, "huber");
-  EXPECT_DOUBLE_EQ(job.datasets[0].loss.scale, 2.5);
+  EXPECT_EQ(job.datasets[0].spec.loss.type, "huber");
+  EXPECT_DOUBLE_EQ(job.datasets[0].spec.loss.scale, 2.5);
   // r_* matches r_torso_yaw, the 7 right-arm joints and the right eye tilt and
   // pan links (10 joints), and the r_index_tip frame's pose (6), minus one
   // fixed value.
   EXPECT_EQ(job.parameters.NumFree(), 10 * 4 + 6 - 1);
-  const int elbow = job.nominal.JointIndex("r_elbow");
+  const int elbow = job.model->JointIndex("r_elbow");
   EXPECT_DOUBLE_EQ(job.parameters.upper[elbow][kDhA], 0.03);
   EXPECT_TRUE(job.parameters.prior[elbow][kDhD].active);
-  EXPECT_DOUBLE_EQ(job.parameters.prior[elbow][kDhD].mean, job.nominal.joints[elbow].dh[kDhD]);
+  EXPECT_DOUBLE_EQ(job.parameters.prior[elbow][kDhD].mean, job.model->joints[elbow].dh[kDhD]);
 }
 
 TEST(Job, UnknownKeyIsAnError) {

@@ -4,6 +4,7 @@
 #include <gtest/gtest.h>
 
 #include "calib/analysis/monte_carlo.h"
+#include "calib/engine/job.h"
 #include "tests/test_util.h"
 
 namespace calib {
@@ -16,11 +17,11 @@ TEST(MonteCarlo, ChiSquareQuantilesAreAccurate) {
 }
 
 TEST(MonteCarlo, SeedProblemMatchesTheCramerRaoBound) {
-  const Job job = LoadJob(test::Source("examples/seed1/exp1.json"));
+  const CalibrationProblem job = LoadJob(test::Source("examples/seed1/exp1.json"), SilentReporter());
   MonteCarloOptions o;
   o.draws = 100;
   o.seed = 7;
-  const MonteCarloResult r = RunMonteCarlo(job, o, false);
+  const MonteCarloResult r = RunMonteCarlo(job, o, SilentReporter());
   EXPECT_EQ(r.converged, 100);
   EXPECT_EQ(r.num_parameters, 47);  // the dependent value is held at truth
   EXPECT_GE(r.nees, r.nees_band_lo);
@@ -37,12 +38,12 @@ TEST(MonteCarlo, SeedProblemMatchesTheCramerRaoBound) {
 }
 
 TEST(MonteCarlo, UnmodelledEncoderNoiseMakesTheBoundOptimistic) {
-  const Job job = LoadJob(test::Source("examples/seed1/exp1.json"));
+  const CalibrationProblem job = LoadJob(test::Source("examples/seed1/exp1.json"), SilentReporter());
   MonteCarloOptions o;
   o.draws = 60;
   o.seed = 7;
   o.encoder_sigma_rad = 0.2 * M_PI / 180;
-  const MonteCarloResult r = RunMonteCarlo(job, o, false);
+  const MonteCarloResult r = RunMonteCarlo(job, o, SilentReporter());
   EXPECT_GT(r.nees, r.nees_band_hi);
   EXPECT_GT(r.whitened_cost, 1.2);
 }

@@ -7,6 +7,7 @@
 #include "calib/engine/parameters.h"
 #include "datasets/io/robot_io.h"
 #include "problems/losses.h"
+#include "problems/rotation_manifold.h"
 #include "tests/test_util.h"
 
 namespace calib {
@@ -16,33 +17,35 @@ RobotModel Icub() { return LoadRobotModel(test::Source("models/robots/icub_v1.js
 
 TEST(Parameters, GlobPatternsMatchNames) {
   const RobotModel m = Icub();
-  EXPECT_EQ(MatchParameters(m, "r_elbow").size(), 4u);
-  EXPECT_EQ(MatchParameters(m, "r_elbow.a").size(), 1u);
-  EXPECT_EQ(MatchParameters(m, "*.offset").size(), m.joints.size());
-  EXPECT_EQ(MatchParameters(m, "l_shoulder_*.d").size(), 3u);
-  EXPECT_TRUE(MatchParameters(m, "r_elbow.b").empty());
+  const ParameterLayout layout(m);
+  EXPECT_EQ(MatchParameters(layout, "r_elbow").size(), 4u);
+  EXPECT_EQ(MatchParameters(layout, "r_elbow.a").size(), 1u);
+  EXPECT_EQ(MatchParameters(layout, "*.offset").size(), m.joints.size());
+  EXPECT_EQ(MatchParameters(layout, "l_shoulder_*.d").size(), 3u);
+  EXPECT_TRUE(MatchParameters(layout, "r_elbow.b").empty());
   EXPECT_EQ(m.CoordinateName(m.JointBlock(m.JointIndex("r_elbow")), kDhAlpha), "r_elbow.alpha");
   // Frames: translation tx, ty, tz and rotation rx, ry, rz.
-  EXPECT_EQ(MatchParameters(m, "r_index_tip").size(), 6u);
-  EXPECT_EQ(MatchParameters(m, "r_index_tip.r*").size(), 3u);
-  EXPECT_EQ(MatchParameters(m, "r_index_tip.tz")[0].name, "r_index_tip.tz");
+  EXPECT_EQ(MatchParameters(layout, "r_index_tip").size(), 6u);
+  EXPECT_EQ(MatchParameters(layout, "r_index_tip.r*").size(), 3u);
+  EXPECT_EQ(MatchParameters(layout, "r_index_tip.tz")[0].name, "r_index_tip.tz");
 }
 
 TEST(Parameters, PerturbationFollowsSeedEquation4) {
   const RobotModel nominal = Icub();
-  RobotModel m = nominal;
-  ParameterSet set(m);
-  for (const Coordinate& c : MatchParameters(m, "r_*")) set.free[c.block][c.index] = true;
+  const ParameterLayout layout(nominal);
+  ParameterValues values = nominal.Values();
+  ParameterSet set(layout);
+  for (const Coordinate& c : MatchParameters(layout, "r_*")) set.free[c.block][c.index] = true;
   PerCoordinate<bool> used;
-  for (int b = 0; b < m.NumBlocks(); ++b) used.emplace_back(m.TangentSize(b), true);
+  for (int b = 0; b < layout.size(); ++b) used.emplace_back(layout[b].TangentSize(), true);
   std::mt19937_64 rng(1);
-  PerturbFree(set, used, 0.3, &rng, &m);
+  PerturbFree(layout, set, used, 0.3, &rng, &values);
   int moved = 0;
-  for (size_t j = 0; j < m.joints.size(); ++j) {
+  for (size_t j = 0; j < nominal.joints.size(); ++j) {
     for (int c = 0; c < kDhSize; ++c) {
-      const double x0 = nominal.joints[j].dh[c], x = m.joints[j].dh[c];
+      const double x0 = nominal.joints[j].dh[c], x = values[j][c];
       if (!set.free[j][c] || x0 == 0.0) {
-        EXPECT_EQ(x, x0) << m.CoordinateName(j, c);  // fixed or zero: untouched
+        EXPECT_EQ(x, x0) << nominal.CoordinateName(j, c);  // fixed or zero: untouched
         continue;
       }
       EXPECT_LE(std::abs(x - x0), 0.3 * std::abs(x0) + 1e-15);
@@ -62,25 +65,25 @@ struct ToTarget {
 };
 
 // Solves the ToTarget problem on r_elbow's block under `set`.
-std::array<double, kDhSize> SolveToTarget(RobotModel m, const ParameterSet& set) {
+std::vector<double> SolveToTarget(const RobotModel& m, const ParameterSet& set) {
   const int j = m.JointIndex("r_elbow");
-  m.joints[j].dh = {0.0, 0.0, 0.25, 0.0};
+  ParameterValues values = m.Values();
+  values[j] = {0.0, 0.0, 0.25, 0.0};
   ceres::Problem problem;
-  problem.AddResidualBlock(new ceres::AutoDiffCostFunction<ToTarget, 4, 4>(new ToTarget), nullptr,
-                           m.joints[j].dh.data());
-  set.Apply(&m, &problem);
+  problem.AddResidualBlock(new ceres::AutoDiffCostFunction<ToTarget, 4, 4>(new ToTarget), nullptr, values[j].data());
+  set.Apply(ParameterLayout(m), &values, &problem);
   ceres::Solver::Options options;
   options.logging_type = ceres::SILENT;
   options.function_tolerance = options.gradient_tolerance = options.parameter_tolerance = 1e-15;
   ceres::Solver::Summary summary;
   ceres::Solve(options, &problem, &summary);
   EXPECT_EQ(summary.termination_type, ceres::CONVERGENCE) << summary.message;
-  return m.joints[j].dh;
+  return values[j];
 }
 
 TEST(Parameters, FixedValuesAndPriorsAreApplied) {
   const RobotModel m = Icub();
-  ParameterSet set(m);
+  ParameterSet set{ParameterLayout(m)};
   const int j = m.JointIndex("r_elbow");
   set.free[j] = {true, true, false, true};     // alpha fixed
   set.prior[j][kDhOffset] = {true, 0.0, 1.0};  // offset pulled to 0 with sigma 1
@@ -94,7 +97,7 @@ TEST(Parameters, FixedValuesAndPriorsAreApplied) {
 
 TEST(Parameters, BoundsAreApplied) {
   const RobotModel m = Icub();
-  ParameterSet set(m);
+  ParameterSet set{ParameterLayout(m)};
   const int j = m.JointIndex("r_elbow");
   set.free[j][kDhA] = true;
   set.upper[j][kDhA] = 0.5;  // below the target 1

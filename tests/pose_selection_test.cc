@@ -83,10 +83,9 @@ TEST(PoseSelection, ExchangeEndsAtALocalOptimum) {
 }
 
 TEST(PoseSelection, EveryCriterionBeatsRandomSubsetsOnTheSeedProblem) {
-  const Job job = LoadJob(test::Source("examples/seed1/exp1.json"));
-  const Calibration cal(job, false);
+  const CalibrationProblem job = LoadJob(test::Source("examples/seed1/exp1.json"), SilentReporter());
   int n = 0;
-  const auto blocks = SampleBlocks(cal, &n);
+  const auto blocks = SampleBlocks(job, &n);
   EXPECT_EQ(n, 47);
   EXPECT_EQ(blocks.size(), 300u);
   for (const char* criterion : {"O1", "O3", "O4"}) {

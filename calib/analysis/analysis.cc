@@ -12,7 +12,8 @@
 #include <Eigen/QR>
 #include <Eigen/SVD>
 
-#include "datasets/io/json_reader.h"
+#include "calib/engine/assembly.h"
+#include "models/base/errors.h"
 
 namespace calib {
 namespace {
@@ -146,51 +147,27 @@ nlohmann::json IndicesJson(const ObservabilityIndices& o) {
 
 }  // namespace
 
-bool AnalysisOptions::IsValid(std::string* error) const {
-  if (scaling != "column_norm" && scaling != "prior_sigma") {
-    *error = "scaling must be column_norm or prior_sigma";
-    return false;
-  }
-  if (!(rank_tolerance > 0 && rank_tolerance < 1) || !(weak_threshold > 0 && weak_threshold < 1) ||
-      !(coefficient_cutoff >= 0 && coefficient_cutoff < 1)) {
-    *error = "rank_tolerance, weak_threshold and coefficient_cutoff must lie in (0, 1)";
-    return false;
-  }
-  return true;
-}
-
-IdentificationJacobian ComputeIdentificationJacobian(const Calibration& cal,
-                                                     const RobotModel& at,
-                                                     const ParameterSet& set) {
-  std::vector<const ProblemBuilder*> builders;
-  for (const auto& b : cal.builders()) builders.push_back(b.get());
-  return ComputeIdentificationJacobian(builders, at, set);
-}
-
-IdentificationJacobian ComputeIdentificationJacobian(const std::vector<const ProblemBuilder*>& builders,
-                                                     const RobotModel& at,
+IdentificationJacobian ComputeIdentificationJacobian(const CalibrationProblem& p, const ParameterValues& at,
                                                      const ParameterSet& set) {
   IdentificationJacobian out;
-  RobotModel model = at;
-  ceres::Problem problem;
-  std::vector<ceres::ResidualBlockId> ids;
-  for (const ProblemBuilder* b : builders) {
-    const std::vector<ceres::ResidualBlockId> bids = b->AddResidualBlocks(&model, &problem);
-    for (size_t i = 0; i < bids.size(); ++i) {
-      const int rows = problem.GetCostFunctionForResidualBlock(bids[i])->num_residuals();
-      out.sample_to_metres.push_back(b->ResidualToMetres(static_cast<int>(i)));
-      for (int r = 0; r < rows; ++r) out.sample_of_row.push_back(out.num_samples + static_cast<int>(i));
-    }
-    out.num_samples += static_cast<int>(bids.size());
-    ids.insert(ids.end(), bids.begin(), bids.end());
+  ParameterValues values = at;
+  const Assembly a = Assemble(p, set, &values, {/*constraints=*/false});
+  for (size_t i = 0; i < a.measurements.size(); ++i) {
+    const int rows = a.problem->GetCostFunctionForResidualBlock(a.measurements[i])->num_residuals();
+    out.sample_of_row.insert(out.sample_of_row.end(), rows, static_cast<int>(i));
   }
-  set.Apply(&model, &problem);
+  for (size_t d = 0; d < p.datasets.size(); ++d) {
+    for (int i = 0; i < p.datasets[d].builder->num_samples(); ++i) {
+      out.sample_to_metres.push_back(p.datasets[d].builder->ResidualToMetres(i));
+    }
+  }
+  out.num_samples = static_cast<int>(a.measurements.size());
   ceres::Problem::EvaluateOptions options;
-  const std::vector<Coordinate> coords = Coordinates(model);
+  const std::vector<Coordinate> coords = Coordinates(p.layout);
   for (size_t k = 0; k < coords.size(); ++k) {
     const Coordinate& c = coords[k];
-    double* block = model.BlockData(c.block);
-    if (!problem.HasParameterBlock(block) || problem.IsParameterBlockConstant(block)) continue;
+    double* block = values[c.block].data();
+    if (!a.problem->HasParameterBlock(block) || a.problem->IsParameterBlockConstant(block)) continue;
     if (c.index == 0) options.parameter_blocks.push_back(block);
     if (!set.free[c.block][c.index]) continue;
     FreeColumn col;
@@ -201,10 +178,14 @@ IdentificationJacobian ComputeIdentificationJacobian(const std::vector<const Pro
     col.length = c.length;
     out.columns.push_back(col);
   }
-  options.residual_blocks = ids;
+  if (out.columns.empty()) {
+    throw InputError(WhereOf(p) + ": no free parameter is read by any dataset (the free values lie off every "
+                     "measured path): nothing to analyse");
+  }
+  options.residual_blocks = a.measurements;
   options.apply_loss_function = false;
   ceres::CRSMatrix crs;
-  problem.Evaluate(options, &out.cost, nullptr, nullptr, &crs);
+  a.problem->Evaluate(options, &out.cost, nullptr, nullptr, &crs);
   CHECK_EQ(crs.num_cols, static_cast<int>(out.columns.size())) << "Jacobian columns are not the free values";
   out.J = Eigen::MatrixXd::Zero(crs.num_rows, crs.num_cols);
   for (int r = 0; r < crs.num_rows; ++r) {
@@ -306,7 +287,9 @@ Identifiability AnalyzeIdentifiability(const IdentificationJacobian& jac,
   }
   Eigen::MatrixXd JB(Js.rows(), id.base.size());
   for (size_t k = 0; k < id.base.size(); ++k) JB.col(k) = Js.col(id.base[k]);
-  const Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qrB(JB);
+  // No identifiable value at all (every free value unseen): nothing to factor.
+  Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qrB;
+  if (!id.base.empty()) qrB.compute(JB);
   id.beta = Eigen::MatrixXd::Zero(id.base.size(), id.dependent.size());
   for (int d : id.dependent) {
     const Eigen::VectorXd beta = id.base.empty() ? Eigen::VectorXd() : Eigen::VectorXd(qrB.solve(Js.col(d)));
@@ -331,14 +314,17 @@ Identifiability AnalyzeIdentifiability(const IdentificationJacobian& jac,
     c.words = Words(c.terms, id.columns, true);
     id.unidentifiable.push_back(c);
   }
-  Eigen::BDCSVD<Eigen::MatrixXd> svd_base(JB);
-  id.observability_base = ComputeIndices(svd_base.singularValues(), id.num_poses);
+  if (!id.base.empty()) {
+    Eigen::BDCSVD<Eigen::MatrixXd> svd_base(JB);
+    id.observability_base = ComputeIndices(svd_base.singularValues(), id.num_poses);
+  }
   return id;
 }
 
-std::vector<double> TruthEquivalent(const Identifiability& id, const RobotModel& truth, const RobotModel& at,
-                                    const RobotModel& reference) {
-  const std::vector<double> t = CoordinateValues(truth, reference), a = CoordinateValues(at, reference);
+std::vector<double> TruthEquivalent(const ParameterLayout& layout, const Identifiability& id,
+                                    const ParameterValues& truth, const ParameterValues& at,
+                                    const ParameterValues& reference) {
+  const std::vector<double> t = CoordinateValues(layout, truth, reference), a = CoordinateValues(layout, at, reference);
   std::vector<double> out;
   for (size_t k = 0; k < id.base.size(); ++k) {
     double v = t[id.columns[id.base[k]].index];
@@ -357,28 +343,34 @@ ParameterSet FixDependent(const ParameterSet& set, const Identifiability& id) {
   return out;
 }
 
-CovarianceReport ComputeCovariance(const Calibration& cal,
-                                   const RobotModel& at,
-                                   const ParameterSet& set,
+CovarianceReport ComputeCovariance(const CalibrationProblem& p, const ParameterValues& at, const ParameterSet& set,
                                    const std::vector<std::string>& held) {
   CovarianceReport rep;
   rep.conditional_on = held;
-  const IdentificationJacobian jac = ComputeIdentificationJacobian(cal, at, set);
+  const PerCoordinate<bool> observed = Observe(p).observed;
+  bool any = false;
+  for (size_t b = 0; b < observed.size(); ++b) {
+    for (size_t c = 0; c < observed[b].size(); ++c) any |= observed[b][c] && set.free[b][c];
+  }
+  if (!any) {
+    rep.message = "no identifiable parameter: every free value is unseen by the data";
+    return rep;
+  }
+  const IdentificationJacobian jac = ComputeIdentificationJacobian(p, at, set);
   const int n = static_cast<int>(jac.columns.size());
   const int m = static_cast<int>(jac.J.rows());
   for (const FreeColumn& c : jac.columns) rep.parameters.push_back(c.name);
   bool stated = true;
-  for (const auto& b : cal.builders()) stated &= b->sigma_stated();
+  for (const Dataset& d : p.datasets) stated &= d.builder->noise_stated();
   rep.variance_factor = m > n ? 2.0 * jac.cost / (m - n) : 1.0;
   rep.scaled = !stated;
 
-  RobotModel model = at;
-  ceres::Problem problem;
-  for (const auto& b : cal.builders()) b->AddResidualBlocks(&model, &problem);
-  set.Apply(&model, &problem);
+  ParameterValues values = at;
+  const Assembly assembly = Assemble(p, set, &values);
+  ceres::Problem& problem = *assembly.problem;
   std::vector<const double*> blocks;
-  for (int b = 0; b < model.NumBlocks(); ++b) {
-    const double* block = model.BlockData(b);
+  for (int b = 0; b < p.layout.size(); ++b) {
+    const double* block = values[b].data();
     if (problem.HasParameterBlock(block) && !problem.IsParameterBlockConstant(block)) blocks.push_back(block);
   }
   ceres::Covariance::Options options;
@@ -480,56 +472,66 @@ nlohmann::json IdentifiabilityJson(const Identifiability& id,
   return j;
 }
 
-Analysis AnalyzeAt(const Calibration& cal, const RobotModel& at, const ParameterSet& set) {
+Analysis AnalyzeAt(const CalibrationProblem& p, const ParameterValues& at, const ParameterSet& set) {
   Analysis a;
-  a.identifiability = AnalyzeIdentifiability(ComputeIdentificationJacobian(cal, at, set), set, cal.job().analysis);
+  a.identifiability = AnalyzeIdentifiability(ComputeIdentificationJacobian(p, at, set), set, p.analysis);
   std::vector<std::string> held;
   for (const DependentParameter& d : a.identifiability.dependents) held.push_back(d.name);
-  a.covariance = ComputeCovariance(cal, at, FixDependent(set, a.identifiability), held);
+  a.covariance = ComputeCovariance(p, at, FixDependent(set, a.identifiability), held);
   return a;
 }
 
-AnalyzedRun RunAndAnalyze(const Calibration& cal, bool verbose, bool warn) {
-  const Job& job = cal.job();
-  cal.RequireEnoughResiduals(job.parameters);
+namespace {
+
+void WarnRankDeficient(const CalibrationProblem& p, const Identifiability& before, Reporter& reporter) {
+  const int n = static_cast<int>(before.columns.size());
+  char head[200];
+  std::snprintf(head, sizeof head,
+                "\nWARNING: rank-deficient problem: %d free parameters read by the data, rank %d. "
+                "%d combinations are not identifiable from these data:",
+                n, before.rank, n - before.rank);
+  std::string text = head;
+  for (const Combination& c : before.unidentifiable) text += "\n  - " + c.words;
+  text += "\n";
+  text += p.auto_fix ? "identifiability.auto_fix holds the dependent values at their initial values:"
+                     : "They will drift along what the data cannot see; their individual values mean nothing. Set "
+                       "\"identifiability\": {\"auto_fix\": true} to fix them (see identifiability.json).";
+  if (p.auto_fix) {
+    for (int d : before.dependent) text += " " + before.columns[d].name;
+  }
+  reporter.Warning(text + "\n");
+}
+
+}  // namespace
+
+AnalyzedRun RunAndAnalyze(const CalibrationProblem& p, Reporter& reporter, bool warn) {
+  RequireEnoughResiduals(p, p.parameters);
   AnalyzedRun out;
-  out.solved_set = job.parameters;
+  out.solved_set = p.parameters;
   const Identifiability before =
-      AnalyzeIdentifiability(ComputeIdentificationJacobian(cal, job.nominal, job.parameters), job.parameters, job.analysis);
+      AnalyzeIdentifiability(ComputeIdentificationJacobian(p, p.initial, p.parameters), p.parameters, p.analysis);
   const int n = static_cast<int>(before.columns.size());
   if (before.rank < n && warn) {
-    std::fprintf(stderr,
-                 "\nWARNING: rank-deficient problem: %d free parameters read by the data, rank %d. "
-                 "%d combinations are not identifiable from these data:\n",
-                 n, before.rank, n - before.rank);
-    for (const Combination& c : before.unidentifiable) std::fprintf(stderr, "  - %s\n", c.words.c_str());
-    std::fprintf(stderr, job.auto_fix ? "identifiability.auto_fix holds the dependent values at their initial values:"
-                                      : "They will drift along what the data cannot see; their individual values "
-                                        "mean nothing. Set \"identifiability\": {\"auto_fix\": true} to fix them "
-                                        "(see identifiability.json).");
-    if (job.auto_fix) {
-      for (int d : before.dependent) std::fprintf(stderr, " %s", before.columns[d].name.c_str());
-    }
-    std::fprintf(stderr, "\n\n");
-  } else if (verbose && before.rank == n) {
-    std::fprintf(stderr, "identifiability: %d free parameters, full rank\n", n);
+    WarnRankDeficient(p, before, reporter);
+  } else if (before.rank == n) {
+    reporter.Progress("identifiability: " + std::to_string(n) + " free parameters, full rank");
   }
-  if (before.rank < n && job.auto_fix) {
-    out.solved_set = FixDependent(job.parameters, before);
+  if (before.rank < n && p.auto_fix) {
+    out.solved_set = FixDependent(p.parameters, before);
     for (int d : before.dependent) out.auto_fixed.push_back(before.columns[d].name);
   }
-  out.run = cal.Run(out.solved_set);
+  out.run = Run(p, out.solved_set, reporter);
   if (out.run.best < 0) return out;
-  const RobotModel solution = cal.WithValues(out.run.trials[out.run.best].final);
+  const ParameterValues& solution = out.run.trials[out.run.best].final;
   out.at_solution.identifiability =
-      AnalyzeIdentifiability(ComputeIdentificationJacobian(cal, solution, job.parameters), job.parameters, job.analysis);
+      AnalyzeIdentifiability(ComputeIdentificationJacobian(p, solution, p.parameters), p.parameters, p.analysis);
   std::vector<std::string> held = out.auto_fixed;
   ParameterSet cov_set = out.solved_set;
   if (out.auto_fixed.empty()) {
     for (const DependentParameter& d : out.at_solution.identifiability.dependents) held.push_back(d.name);
-    cov_set = FixDependent(job.parameters, out.at_solution.identifiability);
+    cov_set = FixDependent(p.parameters, out.at_solution.identifiability);
   }
-  out.at_solution.covariance = ComputeCovariance(cal, solution, cov_set, held);
+  out.at_solution.covariance = ComputeCovariance(p, solution, cov_set, held);
   return out;
 }
 

@@ -12,8 +12,10 @@
 #include <nlohmann/json.hpp>
 
 #include "calib/engine/analysis_options.h"
+#include "calib/engine/calibration_problem.h"
 #include "calib/engine/parameters.h"
 #include "calib/engine/solve.h"
+#include "models/base/reporter.h"
 
 namespace calib {
 
@@ -38,11 +40,8 @@ struct IdentificationJacobian {
   double cost = 0;                    // 1/2 |r|^2 of the measurement residuals at `at`
 };
 
-IdentificationJacobian ComputeIdentificationJacobian(const Calibration& calibration,
-                                                     const RobotModel& at,
-                                                     const ParameterSet& set);
-IdentificationJacobian ComputeIdentificationJacobian(const std::vector<const ProblemBuilder*>& builders,
-                                                     const RobotModel& at,
+// Throws InputError when no free value is read by any dataset.
+IdentificationJacobian ComputeIdentificationJacobian(const CalibrationProblem& problem, const ParameterValues& at,
                                                      const ParameterSet& set);
 
 struct Term {
@@ -109,18 +108,17 @@ struct CovarianceReport {
 // Covariance of the free values of `set` (which must be identifiable: fix the
 // dependent ones first) with ceres::Covariance at `at`; `held` names the values
 // that were fixed for it.
-CovarianceReport ComputeCovariance(const Calibration& calibration,
-                                   const RobotModel& at,
-                                   const ParameterSet& set,
-                                   const std::vector<std::string>& held);
+CovarianceReport ComputeCovariance(const CalibrationProblem& problem, const ParameterValues& at,
+                                   const ParameterSet& set, const std::vector<std::string>& held);
 
 // What the data can determine of each base parameter when the dependent
 // values sit at their values in `at` while the truth has its own: to first
 // order, b_truth + sum_d beta(b, d) (d_truth - d_at). Base estimates should
 // scatter around these, not around b_truth. Values in the convention of
 // CoordinateValues(., reference).
-std::vector<double> TruthEquivalent(const Identifiability& id, const RobotModel& truth, const RobotModel& at,
-                                    const RobotModel& reference);
+std::vector<double> TruthEquivalent(const ParameterLayout& layout, const Identifiability& id,
+                                    const ParameterValues& truth, const ParameterValues& at,
+                                    const ParameterValues& reference);
 
 // `set` with the dependent values of `id` fixed.
 ParameterSet FixDependent(const ParameterSet& set, const Identifiability& id);
@@ -131,7 +129,7 @@ struct Analysis {
   Identifiability identifiability;
   CovarianceReport covariance;
 };
-Analysis AnalyzeAt(const Calibration& calibration, const RobotModel& at, const ParameterSet& set);
+Analysis AnalyzeAt(const CalibrationProblem& problem, const ParameterValues& at, const ParameterSet& set);
 
 // `calib run`: the identifiability of the job's free set at the initial values
 // (a loud warning when rank-deficient; with auto_fix the dependent values are
@@ -142,9 +140,10 @@ struct AnalyzedRun {
   ParameterSet solved_set;  // the free set actually solved
   Analysis at_solution;     // over the job's free set
 };
-// `warn`: print the rank-deficiency warning (always on in the CLI; studies that
-// run many subsets turn it off).
-AnalyzedRun RunAndAnalyze(const Calibration& calibration, bool verbose, bool warn = true);
+// `warn`: report the rank-deficiency warning (always on in the CLI; studies
+// that run many subsets turn it off). Throws InputError when the data give
+// fewer residuals than free parameters.
+AnalyzedRun RunAndAnalyze(const CalibrationProblem& problem, Reporter& reporter, bool warn = true);
 
 nlohmann::json IdentifiabilityJson(const Identifiability& id,
                                    const CovarianceReport& covariance,

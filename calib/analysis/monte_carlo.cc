@@ -1,4 +1,3 @@
-#include "models/base/interrupt.h"
 #include "calib/analysis/monte_carlo.h"
 
 #include <cmath>
@@ -9,8 +8,9 @@
 #include <ceres/ceres.h>
 
 #include "calib/analysis/analysis.h"
-#include "datasets/io/json_reader.h"
-#include "problems/point/point_path_builder.h"
+#include "calib/engine/assembly.h"
+#include "models/base/errors.h"
+#include "models/base/interrupt.h"
 
 namespace calib {
 
@@ -33,28 +33,27 @@ double ChiSquareQuantile(double nu, double p) {
   return nu * std::pow(1.0 - h + z * std::sqrt(h), 3.0);
 }
 
-MonteCarloResult RunMonteCarlo(const Job& job, const MonteCarloOptions& options, bool verbose) {
+MonteCarloResult RunMonteCarlo(const CalibrationProblem& problem, const MonteCarloOptions& options,
+                               Reporter& reporter) {
   std::string error;
   if (!options.IsValid(&error)) throw InputError("monte carlo: " + error);
-  std::unique_ptr<ProblemBuilder> owned = MakeBuilder(job.datasets.at(0), job.nominal);
-  auto* builder = dynamic_cast<PointPathBuilder*>(owned.get());
-  if (!builder || !builder->truth()) {
-    throw InputError(job.datasets[0].path.string() + ": the Monte Carlo study needs a point dataset with a truth file");
+  const std::optional<ParameterValues> truth_values = TruthValues(problem);
+  if (!truth_values) throw InputError(WhereOf(problem) + ": the Monte Carlo study needs a dataset with a truth");
+  for (const Dataset& d : problem.datasets) {
+    if (!d.builder->noise_stated()) throw InputError(d.spec.path.string() + ": the noise must be stated");
   }
-  if (!builder->sigma_stated()) throw InputError(job.datasets[0].path.string() + ": the noise must be stated");
-  for (const auto& joint : job.parameters.prior) {
-    for (const Prior& p : joint) {
-      if (p.active) throw InputError(job.file.string() + ": priors change the bound; remove them for this study");
+  for (const auto& block : problem.parameters.prior) {
+    for (const Prior& p : block) {
+      if (p.active) throw InputError(WhereOf(problem) + ": priors change the bound; remove them for this study");
     }
   }
-  const RobotModel truth = *builder->truth();
-  const std::vector<PointSample> poses = builder->samples();
+  const ParameterValues& truth = *truth_values;
 
   // Dependent values are held at truth; the bound covers the base set.
-  const Identifiability id =
-      AnalyzeIdentifiability(ComputeIdentificationJacobian({builder}, truth, job.parameters), job.parameters, job.analysis);
-  const ParameterSet set = FixDependent(job.parameters, id);
-  const IdentificationJacobian jac = ComputeIdentificationJacobian({builder}, truth, set);
+  const Identifiability id = AnalyzeIdentifiability(ComputeIdentificationJacobian(problem, truth, problem.parameters),
+                                                    problem.parameters, problem.analysis);
+  const ParameterSet set = FixDependent(problem.parameters, id);
+  const IdentificationJacobian jac = ComputeIdentificationJacobian(problem, truth, set);
   const int n = static_cast<int>(jac.columns.size());
   const int m = static_cast<int>(jac.J.rows());
   const Eigen::MatrixXd P = (jac.J.transpose() * jac.J).inverse();
@@ -65,39 +64,32 @@ MonteCarloResult RunMonteCarlo(const Job& job, const MonteCarloOptions& options,
   r.num_parameters = n;
   for (int d : id.dependent) r.fixed.push_back(id.columns[d].name);
   std::mt19937_64 rng(options.seed);
-  std::normal_distribution<double> unit(0.0, 1.0);
   std::vector<Eigen::VectorXd> errors;
   double nees_sum = 0, cost_sum = 0;
-  ceres::Solver::Options solver = ToCeresOptions(job.solver);
+  const ceres::Solver::Options solver = ToCeresOptions(problem.solver);
+  const std::vector<double> t = CoordinateValues(problem.layout, truth, truth);
   for (int k = 0; k < options.draws; ++k) {
     ThrowIfInterrupted("the Monte Carlo study");
-    std::vector<PointSample> noisy = poses;
-    for (size_t i = 0; i < noisy.size(); ++i) {
-      const Eigen::MatrixXd s = builder->ResidualToMetres(static_cast<int>(i));
-      const Eigen::Vector3d white(unit(rng), unit(rng), unit(rng));
-      noisy[i].target = builder->Predict(truth, poses[i].q) + s * white;
-      if (options.encoder_sigma_rad > 0) {
-        for (double& q : noisy[i].q) q += options.encoder_sigma_rad * unit(rng);
-      }
+    // Fresh measurements of the same poses; the solve starts at the truth.
+    CalibrationProblem noisy = problem;
+    for (size_t d = 0; d < problem.datasets.size(); ++d) {
+      noisy.datasets[d].builder = problem.datasets[d].builder->Resampled(
+          DatasetView(problem, static_cast<int>(d), truth), options.encoder_sigma_rad, &rng);
     }
-    builder->SetSamples(noisy);
-    RobotModel model = truth;
-    ceres::Problem problem;
-    builder->AddResidualBlocks(&model, &problem);
-    set.Apply(&model, &problem);
+    ParameterValues values = truth;
+    const Assembly assembly = Assemble(noisy, set, &values);
     ceres::Solver::Summary summary;
-    ceres::Solve(solver, &problem, &summary);
+    ceres::Solve(solver, assembly.problem.get(), &summary);
     if (summary.termination_type != ceres::CONVERGENCE) continue;
     ++r.converged;
     Eigen::VectorXd e(n);
-    const std::vector<double> x = CoordinateValues(model, truth), t = CoordinateValues(truth, truth);
+    const std::vector<double> x = CoordinateValues(problem.layout, values, truth);
     for (int j = 0; j < n; ++j) e[j] = x[jac.columns[j].index] - t[jac.columns[j].index];
     errors.push_back(e);
     nees_sum += e.dot(P_inv * e);
     cost_sum += 2.0 * summary.final_cost / (m - n);
-    if (verbose && (k + 1) % 50 == 0) std::fprintf(stderr, "  %d/%d draws\n", k + 1, options.draws);
+    if ((k + 1) % 50 == 0) reporter.Progress("  " + std::to_string(k + 1) + "/" + std::to_string(options.draws) + " draws");
   }
-  builder->SetSamples(poses);
   const int K = r.converged;
   if (K < 10) throw InputError("monte carlo: only " + std::to_string(K) + " draws converged");
   r.ratio_band_lo = 1.0 - 1.96 * std::sqrt(2.0 / (K - 1));

@@ -10,14 +10,14 @@
 
 #include <Eigen/Core>
 
-#include "calib/engine/job.h"
+#include "calib/engine/calibration_problem.h"
+#include "models/base/reporter.h"
 
 namespace calib {
 
 struct MonteCarloOptions {
   int draws = 200;                 // K
   uint64_t seed = 1;
-  double position_sigma_m = -1;    // Gaussian noise per axis; <= 0: the dataset's stated sigma
   double encoder_sigma_rad = 0;    // > 0: also perturb the recorded angles (errors in variables)
   bool IsValid(std::string* error) const;
 };
@@ -46,8 +46,10 @@ struct MonteCarloResult {
   int ratios_in_band = 0;
 };
 
-// Runs the study on the job's first dataset (a point-path kind with a truth).
-MonteCarloResult RunMonteCarlo(const Job& job, const MonteCarloOptions& options, bool verbose);
+// Runs the study on the problem's datasets (noise stated, a simulated truth,
+// no priors): every draw resamples every dataset's measurements.
+MonteCarloResult RunMonteCarlo(const CalibrationProblem& problem, const MonteCarloOptions& options,
+                               Reporter& reporter);
 
 // chi^2 quantile by the Wilson-Hilferty approximation (accurate to ~1e-3 relative for nu > 30).
 double ChiSquareQuantile(double nu, double p);

@@ -1,4 +1,3 @@
-#include "models/base/interrupt.h"
 #include "calib/analysis/pose_selection.h"
 
 #include <algorithm>
@@ -12,7 +11,8 @@
 #include <Eigen/LU>
 
 #include "calib/analysis/analysis.h"
-#include "datasets/io/json_reader.h"
+#include "models/base/errors.h"
+#include "models/base/interrupt.h"
 
 namespace calib {
 namespace {
@@ -165,13 +165,12 @@ double PoseIndex(const Eigen::MatrixXd& M, const std::string& criterion, int n_p
   return std::exp(0.5 * lambda.array().log().mean()) / std::sqrt(static_cast<double>(n_poses));
 }
 
-std::vector<Eigen::MatrixXd> SampleBlocks(const Calibration& cal, int* num_parameters) {
-  const Job& job = cal.job();
-  if (cal.builders().size() != 1) {
-    throw InputError(job.file.string() + ": datasets: pose selection works on a job with exactly one dataset");
+std::vector<Eigen::MatrixXd> SampleBlocks(const CalibrationProblem& problem, int* num_parameters) {
+  if (problem.datasets.size() != 1) {
+    throw InputError(WhereOf(problem) + ": datasets: pose selection works on a problem with exactly one dataset");
   }
-  const IdentificationJacobian full = ComputeIdentificationJacobian(cal, job.nominal, job.parameters);
-  const Identifiability id = AnalyzeIdentifiability(full, job.parameters, job.analysis);
+  const IdentificationJacobian full = ComputeIdentificationJacobian(problem, problem.initial, problem.parameters);
+  const Identifiability id = AnalyzeIdentifiability(full, problem.parameters, problem.analysis);
   // Base columns, scaled as in the analysis of all samples.
   Eigen::MatrixXd J(full.J.rows(), id.base.size());
   for (size_t k = 0; k < id.base.size(); ++k) J.col(k) = id.scaled_jacobian.col(id.base[k]);
@@ -220,6 +219,22 @@ PoseSelection SelectPoses(const std::vector<Eigen::MatrixXd>& blocks, const Pose
   out.index_after = PoseIndex(Information(blocks, chosen, n), o.criterion, o.count);
   std::sort(chosen.begin(), chosen.end());
   out.indices = chosen;
+  return out;
+}
+
+CalibrationProblem SubsetProblem(const CalibrationProblem& problem, const std::vector<int>& indices) {
+  CalibrationProblem out = problem;
+  Dataset& d = out.datasets.at(0);
+  d.builder = problem.datasets.at(0).builder->Subset(indices);
+  if (d.write_subset) {
+    // Subset indices of the subset are indices into `indices`.
+    d.write_subset = [write = d.write_subset, indices](const RobotModel& model, const std::vector<int>& picked,
+                                                       const std::filesystem::path& dir, const std::string& text) {
+      std::vector<int> original;
+      for (int i : picked) original.push_back(indices.at(i));
+      write(model, original, dir, text);
+    };
+  }
   return out;
 }
 

@@ -9,7 +9,7 @@
 
 #include <Eigen/Core>
 
-#include "calib/engine/solve.h"
+#include "calib/engine/calibration_problem.h"
 
 namespace calib {
 
@@ -35,12 +35,17 @@ struct PoseSelection {
 
 // Per-sample blocks of the scaled identification Jacobian (base parameters,
 // columns scaled by the full data's column norms) of the job's single dataset
-// at its initial values.
-std::vector<Eigen::MatrixXd> SampleBlocks(const Calibration& calibration, int* num_parameters);
+// at its initial values. The problem of a subset of the samples is
+// SubsetProblem(problem, indices).
+std::vector<Eigen::MatrixXd> SampleBlocks(const CalibrationProblem& problem, int* num_parameters);
 
 // Observability index of the information matrix M = sum G_k^T G_k of `n_poses` poses.
 double PoseIndex(const Eigen::MatrixXd& M, const std::string& criterion, int n_poses);
 
 PoseSelection SelectPoses(const std::vector<Eigen::MatrixXd>& blocks, const PoseSelectionOptions& options);
+
+// The problem restricted to the samples `indices` of its single dataset (in
+// memory: the dataset's truth and held-out set are kept).
+CalibrationProblem SubsetProblem(const CalibrationProblem& problem, const std::vector<int>& indices);
 
 }  // namespace calib

@@ -7,6 +7,7 @@
 #include <unistd.h>
 
 #include <cmath>
+#include <optional>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
@@ -21,6 +22,7 @@
 #include "calib/seeds/correction.h"
 #include "calib/seeds/hand_eye_evaluation.h"
 #include "calib/engine/job.h"
+#include "datasets/camera_arm/camera_arm_dataset.h"
 #include "datasets/io/json_reader.h"
 #include "calib/report/output.h"
 #include "calib/analysis/pose_selection.h"
@@ -97,19 +99,35 @@ void RequireRange(const char* flag, double value, double lo, double hi, const ch
   }
 }
 
+// Progress on stderr unless --quiet; warnings always.
+class StderrReporter : public calib::Reporter {
+ public:
+  void Progress(const std::string& line) override {
+    if (!FLAGS_quiet) std::fprintf(stderr, "%s\n", line.c_str());
+  }
+  void Warning(const std::string& text) override { std::fprintf(stderr, "%s\n", text.c_str()); }
+};
+
 int RunJob(const std::vector<std::string>& args) {
   if (args.size() != 1 || FLAGS_out.empty()) {
     std::fprintf(stderr, "usage: calib run JOB.json --out DIR [--quiet]\n");
     return 2;
   }
-  const calib::Job job = calib::LoadJob(args[0]);
-  if (!FLAGS_quiet) {
-    std::fprintf(stderr, "job '%s': robot %s, %d free parameters, %d start(s)\n", job.name.c_str(),
-                 job.nominal.name.c_str(), job.parameters.NumFree(), job.perturbation.trials);
+  StderrReporter reporter;
+  const calib::CalibrationProblem job = calib::LoadJob(args[0], reporter);
+  // The seed-002 evaluation block is checked now, not after the fit.
+  std::optional<calib::HandEyeEvaluationOptions> evaluation;
+  if (!job.evaluation.is_null()) {
+    evaluation = calib::ReadHandEyeEvaluation(job.evaluation, job.file.string(), job.file.parent_path());
+    if (job.datasets.at(0).spec.kind != "camera_arm") {
+      throw calib::InputError(job.file.string() + ": evaluation: needs a camera_arm dataset first in \"datasets\"");
+    }
   }
-  const calib::Calibration calibration(job, !FLAGS_quiet);
+  reporter.Progress("job '" + job.name + "': robot " + job.model->name + ", " +
+                    std::to_string(job.parameters.NumFree()) + " free parameters, " +
+                    std::to_string(job.perturbation.trials) + " start(s)");
   calib::OutputFolder out(FLAGS_out, "run");  // refused now (inputs read), not after the solve
-  const calib::AnalyzedRun analyzed = calib::RunAndAnalyze(calibration, !FLAGS_quiet);
+  const calib::AnalyzedRun analyzed = calib::RunAndAnalyze(job, reporter);
   const calib::RunResult& result = analyzed.run;
   if (result.best < 0) {
     std::fprintf(stderr, "error: %s: no start converged (", args[0].c_str());
@@ -119,11 +137,12 @@ int RunJob(const std::vector<std::string>& args) {
   }
   nlohmann::json extra = nlohmann::json::object();
   std::vector<std::pair<std::string, nlohmann::json>> files;
-  if (job.has_evaluation) {
-    const calib::HandEyeEvaluationOptions options =
-        calib::ReadHandEyeEvaluation(job.evaluation, job.file.string(), job.file.parent_path());
+  if (evaluation) {
+    const calib::HandEyeEvaluationOptions& options = *evaluation;
+    const calib::CameraArmDataset placements = calib::LoadCameraArmDataset(job.datasets[0].spec.path, *job.model);
     const calib::HandEyeEvaluation e =
-        calib::EvaluateHandEye(calibration, calibration.WithValues(result.trials[result.best].final), options);
+        calib::EvaluateHandEye(placements, *job.model, calib::ModelWithValues(job, result.trials[result.best].final),
+                               options, reporter);
     extra["evaluation"] = calib::ToJson(e);
     files = {{"knn_map.json", e.knn_map}, {"hybrid_map.json", e.hybrid_map}};
     std::printf("%s: mean touch error over %d tests (%d dropped): uncalibrated %.4f m, kNN map %.4f m, "
@@ -131,7 +150,7 @@ int RunJob(const std::vector<std::string>& args) {
                 options.protocol.c_str(), e.tests, e.failures, e.uncalibrated_m, e.knn_m, e.parametric_m, e.hybrid_m);
   }
   out.Write([&](const std::filesystem::path& dir) {
-    calib::WriteRunOutputs(calibration, analyzed, dir, FLAGS_python, extra, files);
+    calib::WriteRunOutputs(job, analyzed, dir, FLAGS_python, extra, files);
   });
   PrintNotes(out.notes());
   const calib::TrialResult& best = result.trials[result.best];
@@ -154,13 +173,11 @@ int Analyze(const std::vector<std::string>& args) {
     std::fprintf(stderr, "usage: calib analyze JOB.json --out DIR [--quiet]\n");
     return 2;
   }
-  const calib::Job job = calib::LoadJob(args[0]);
-  const calib::Calibration calibration(job, !FLAGS_quiet);
+  StderrReporter reporter;
+  const calib::CalibrationProblem job = calib::LoadJob(args[0], reporter);
   calib::OutputFolder out(FLAGS_out, "analyze");
-  const calib::Analysis analysis = calib::AnalyzeAt(calibration, job.nominal, job.parameters);
-  out.Write([&](const std::filesystem::path& dir) {
-    calib::WriteAnalysisOutputs(calibration, analysis, dir, FLAGS_python);
-  });
+  const calib::Analysis analysis = calib::AnalyzeAt(job, job.initial, job.parameters);
+  out.Write([&](const std::filesystem::path& dir) { calib::WriteAnalysisOutputs(job, analysis, dir, FLAGS_python); });
   PrintNotes(out.notes());
   const calib::Identifiability& id = analysis.identifiability;
   if (id.num_residuals < static_cast<int>(id.columns.size())) {
@@ -274,20 +291,18 @@ int SelectPosesCommand(const std::vector<std::string>& args) {
     return 2;
   }
   RequireRange("count", FLAGS_count, 1, 1000000, "");
-  const calib::Job job = calib::LoadJob(args[0]);
-  const calib::Calibration calibration(job, !FLAGS_quiet);
+  StderrReporter reporter;
+  const calib::CalibrationProblem job = calib::LoadJob(args[0], reporter);
   calib::OutputFolder out(FLAGS_out, "select-poses", /*dataset=*/true);
   calib::PoseSelectionOptions o;
   o.count = FLAGS_count;
   o.criterion = FLAGS_criterion;
   int n = 0;
-  const std::vector<Eigen::MatrixXd> blocks = calib::SampleBlocks(calibration, &n);
+  const std::vector<Eigen::MatrixXd> blocks = calib::SampleBlocks(job, &n);
   std::string error;
   if (!o.IsValid(static_cast<int>(blocks.size()), &error)) throw calib::InputError(error);
-  if (!FLAGS_quiet) {
-    std::fprintf(stderr, "selecting %d of %zu samples by %s over %d identifiable parameters\n", o.count, blocks.size(),
-                 o.criterion.c_str(), n);
-  }
+  reporter.Progress("selecting " + std::to_string(o.count) + " of " + std::to_string(blocks.size()) +
+                    " samples by " + o.criterion + " over " + std::to_string(n) + " identifiable parameters");
   const calib::PoseSelection sel = calib::SelectPoses(blocks, o);
   char summary[512];
   std::snprintf(summary, sizeof summary,
@@ -297,7 +312,7 @@ int SelectPosesCommand(const std::vector<std::string>& args) {
                 sel.index_random, sel.index_greedy, sel.exchanges, sel.passes, sel.index_after);
   out.Write([&](const std::filesystem::path& dir) {
     const std::string description = std::string("Selected by calib select-poses from ") + args[0] + ": " + summary;
-    calibration.builders()[0]->WriteSubset(job.nominal, sel.indices, dir, description);
+    job.datasets[0].write_subset(*job.model, sel.indices, dir, description);
     const nlohmann::json report = {{"job", args[0]},
                                    {"criterion", o.criterion},
                                    {"count", o.count},

@@ -1,28 +1,33 @@
 #include "calib/engine/job.h"
 
 #include <algorithm>
+#include <cstdio>
 
-#include "calib/seeds/hand_eye_evaluation.h"
 #include "datasets/io/json_reader.h"
 #include "datasets/io/robot_io.h"
 
 namespace calib {
 namespace {
 
-std::vector<Coordinate> Match(JsonObject& obj, const std::string& key, const RobotModel& model,
+std::vector<Coordinate> Match(JsonObject& obj, const std::string& key, const CalibrationProblem& p,
                               const std::string& pattern) {
-  auto matches = MatchParameters(model, pattern);
+  auto matches = MatchParameters(p.layout, pattern);
   if (matches.empty()) {
-    obj.Fail(key, "'" + pattern + "' matches no parameter of robot '" + model.name +
-                      "' (names are <joint>.<a|d|alpha|offset> and <frame>.<tx|ty|tz|rx|ry|rz>)");
+    obj.Fail(key, "'" + pattern + "' matches no parameter of robot '" + p.model->name +
+                      "' or its datasets (names are <joint>.<a|d|alpha|offset>, <frame>.<tx|ty|tz|rx|ry|rz> "
+                      "and those of the datasets' own blocks)");
   }
   return matches;
 }
 
-// Bounds and priors act on values, which rotations (a quaternion) do not have.
-void NoRotations(JsonObject& obj, const std::string& key, const std::vector<Coordinate>& matches) {
+// Bounds and priors act on values, which rotations (a quaternion) and unit
+// vectors do not have.
+void NoManifold(JsonObject& obj, const std::string& key, const std::vector<Coordinate>& matches) {
   for (const Coordinate& c : matches) {
-    if (c.rotation) obj.Fail(key, c.name + " is a rotation: bounds and priors apply to DH and translation values only");
+    if (c.on_manifold) {
+      obj.Fail(key, c.name + " is a rotation or a direction: bounds and priors apply to DH, translation and other "
+                             "plain values only");
+    }
   }
 }
 
@@ -55,16 +60,16 @@ SolverOptions ReadSolver(JsonObject obj) {
   return s;
 }
 
-void ReadParameters(JsonObject obj, Job* job) {
-  const RobotModel& model = job->nominal;
-  ParameterSet& set = job->parameters;
-  job->free_patterns = obj.Strings("free");
-  for (const std::string& p : job->free_patterns) {
-    for (const Coordinate& c : Match(obj, "free", model, p)) set.free[c.block][c.index] = true;
+void ReadParameters(JsonObject obj, CalibrationProblem* problem) {
+  const CalibrationProblem& pr = *problem;
+  ParameterSet& set = problem->parameters;
+  problem->free_patterns = obj.Strings("free");
+  for (const std::string& p : problem->free_patterns) {
+    for (const Coordinate& c : Match(obj, "free", pr, p)) set.free[c.block][c.index] = true;
   }
   if (obj.Has("fixed")) {
     for (const std::string& p : obj.Strings("fixed")) {
-      for (const Coordinate& c : Match(obj, "fixed", model, p)) set.free[c.block][c.index] = false;
+      for (const Coordinate& c : Match(obj, "fixed", pr, p)) set.free[c.block][c.index] = false;
     }
   }
   if (obj.Has("bounds")) {
@@ -72,10 +77,10 @@ void ReadParameters(JsonObject obj, Job* job) {
     for (const std::string& p : bounds.Keys()) {
       const std::vector<double> lu = bounds.Numbers(p, 2);
       if (!(lu[0] < lu[1])) bounds.Fail(p, "expected [lower, upper] with lower < upper");
-      const std::vector<Coordinate> matches = Match(bounds, p, model, p);
-      NoRotations(bounds, p, matches);
+      const std::vector<Coordinate> matches = Match(bounds, p, pr, p);
+      NoManifold(bounds, p, matches);
       for (const Coordinate& c : matches) {
-        const double x = model.BlockData(c.block)[c.index];
+        const double x = pr.initial[c.block][c.index];
         if (x < lu[0] || x > lu[1]) {
           bounds.Fail(p, "nominal value " + std::to_string(x) + " of " + c.name + " is outside the bounds");
         }
@@ -93,10 +98,10 @@ void ReadParameters(JsonObject obj, Job* job) {
       const bool has_mean = prior.Has("mean");
       const double mean = has_mean ? prior.NumberIn("mean", -100, 100, "m or rad") : 0.0;
       prior.Finish();
-      const std::vector<Coordinate> matches = Match(priors, p, model, p);
-      NoRotations(priors, p, matches);
+      const std::vector<Coordinate> matches = Match(priors, p, pr, p);
+      NoManifold(priors, p, matches);
       for (const Coordinate& c : matches) {
-        set.prior[c.block][c.index] = {true, has_mean ? mean : model.BlockData(c.block)[c.index], sigma};
+        set.prior[c.block][c.index] = {true, has_mean ? mean : pr.initial[c.block][c.index], sigma};
       }
     }
     priors.Finish();
@@ -105,7 +110,7 @@ void ReadParameters(JsonObject obj, Job* job) {
   if (set.NumFree() == 0) obj.Fail("free", "no parameter is free: nothing to calibrate");
 }
 
-AnalysisOptions ReadAnalysis(JsonObject obj, const RobotModel& model) {
+AnalysisOptions ReadAnalysis(JsonObject obj, const CalibrationProblem& problem) {
   AnalysisOptions a;
   a.scaling = obj.Choice("scaling", a.scaling, {"column_norm", "prior_sigma"});
   a.rank_tolerance = obj.Number("rank_tolerance", a.rank_tolerance);
@@ -113,7 +118,7 @@ AnalysisOptions ReadAnalysis(JsonObject obj, const RobotModel& model) {
   a.coefficient_cutoff = obj.Number("coefficient_cutoff", a.coefficient_cutoff);
   if (obj.Has("prefer")) {
     a.prefer = obj.Strings("prefer");
-    for (const std::string& p : a.prefer) Match(obj, "prefer", model, p);
+    for (const std::string& p : a.prefer) Match(obj, "prefer", problem, p);
   }
   std::string error;
   if (!a.IsValid(&error)) obj.Fail("rank_tolerance", error);
@@ -123,71 +128,72 @@ AnalysisOptions ReadAnalysis(JsonObject obj, const RobotModel& model) {
 
 }  // namespace
 
-bool SolverOptions::IsValid(std::string* error) const {
-  if (!(function_tolerance >= 0) || !(gradient_tolerance >= 0) || !(parameter_tolerance >= 0)) {
-    *error = "tolerances must be >= 0";
-    return false;
-  }
-  return loss.IsValid(error);
-}
-
-Job LoadJob(const std::filesystem::path& file) {
+CalibrationProblem LoadJob(const std::filesystem::path& file, Reporter& reporter) {
   const nlohmann::json json = ReadJsonFile(file);
   JsonObject top(json, file.string(), "");
   const std::filesystem::path dir = file.parent_path();
   top.CheckKeys({"name", "description", "robot", "datasets", "parameters", "perturbation", "solver",
                  "analysis", "identifiability", "evaluation"});
-  Job job;
-  job.file = file;
-  job.name = top.String("name", file.stem().string());
-  job.description = top.String("description", "");
-  job.robot_file = dir / top.String("robot");
+  const std::filesystem::path robot_file = dir / top.String("robot");
+  std::shared_ptr<const RobotModel> model;
   try {
-    job.nominal = LoadRobotModel(job.robot_file);
+    model = std::make_shared<const RobotModel>(LoadRobotModel(robot_file));
   } catch (const InputError& e) {
     top.Fail("robot", e.what());
   }
-  job.parameters = ParameterSet(job.nominal);
-  if (top.Has("solver")) job.solver = ReadSolver(top.Object("solver"));
-  std::vector<JsonObject> datasets = top.Objects("datasets");
-  if (datasets.empty()) top.Fail("datasets", "a job needs at least one dataset");
-  for (JsonObject& d : datasets) {
+  SolverOptions solver;
+  if (top.Has("solver")) solver = ReadSolver(top.Object("solver"));
+  std::vector<JsonObject> entries = top.Objects("datasets");
+  if (entries.empty()) top.Fail("datasets", "a job needs at least one dataset");
+  std::vector<DatasetSpec> specs;
+  for (JsonObject& d : entries) {
     DatasetSpec spec;
     spec.kind = d.String("kind");
     spec.path = dir / d.String("path");
     spec.name = d.String("name", spec.path.parent_path().filename().string());
-    spec.sigma_m = d.Positive("sigma_m", -1, 1, "m");
-    spec.loss = d.Has("loss") ? ReadLoss(d.Object("loss")) : job.solver.loss;
+    if (d.Has("sigma_m")) spec.sigma_m = d.Positive("sigma_m", 1, "m");
+    spec.loss = d.Has("loss") ? ReadLoss(d.Object("loss")) : solver.loss;
     d.Finish();
-    for (const DatasetSpec& other : job.datasets) {
+    for (const DatasetSpec& other : specs) {
       if (other.name == spec.name) d.Fail("name", "two datasets are named '" + spec.name + "'");
     }
-    job.datasets.push_back(spec);
+    specs.push_back(spec);
   }
-  ReadParameters(top.Object("parameters"), &job);
+  std::vector<Dataset> datasets;
+  for (const DatasetSpec& spec : specs) {
+    reporter.Progress("loading dataset '" + spec.name + "' (" + spec.path.string() + ")");
+    datasets.push_back(LoadDataset(spec, *model, reporter));
+    char line[160];
+    std::snprintf(line, sizeof line, "  %d samples, sigma %.4g m", datasets.back().builder->num_samples(),
+                  datasets.back().builder->equivalent_sigma_m());
+    reporter.Progress(line);
+  }
+  CalibrationProblem problem = MakeProblem(model, std::move(datasets));
+  problem.file = file;
+  problem.robot_file = robot_file;
+  problem.name = top.String("name", file.stem().string());
+  problem.description = top.String("description", "");
+  problem.solver = solver;
+  ReadParameters(top.Object("parameters"), &problem);
   if (top.Has("perturbation")) {
     JsonObject p = top.Object("perturbation");
-    job.perturbation.fraction = p.NumberIn("fraction", 0.0, 0, 1, "");
-    if (job.perturbation.fraction >= 1) {
+    problem.perturbation.fraction = p.NumberIn("fraction", 0.0, 0, 1, "");
+    if (problem.perturbation.fraction >= 1) {
       p.Fail("fraction", "expected a fraction in [0, 1), e.g. 0.1 for 10 %");
     }
-    job.perturbation.trials = p.Int("trials", 1, 1, 1000);
-    job.perturbation.seed = static_cast<uint64_t>(p.Int("seed", 1, 0, 2147483647));
+    problem.perturbation.trials = p.Int("trials", 1, 1, 1000);
+    problem.perturbation.seed = static_cast<uint64_t>(p.Int("seed", 1, 0, 2147483647));
     p.Finish();
   }
-  if (top.Has("analysis")) job.analysis = ReadAnalysis(top.Object("analysis"), job.nominal);
-  if (top.Has("evaluation")) {
-    job.has_evaluation = true;
-    job.evaluation = top.Raw("evaluation");
-    ReadHandEyeEvaluation(job.evaluation, file.string(), dir);  // errors now, not after the fit
-  }
+  if (top.Has("analysis")) problem.analysis = ReadAnalysis(top.Object("analysis"), problem);
+  if (top.Has("evaluation")) problem.evaluation = top.Raw("evaluation");
   if (top.Has("identifiability")) {
     JsonObject ident = top.Object("identifiability");
-    job.auto_fix = ident.Bool("auto_fix", false);
+    problem.auto_fix = ident.Bool("auto_fix", false);
     ident.Finish();
   }
   top.Finish();
-  return job;
+  return problem;
 }
 
 }  // namespace calib

@@ -1,9 +1,9 @@
-// Which parameters a job estimates: the free set selected by names or glob
-// patterns ("r_*.offset", "camera"), bounds, Gaussian priors, and the seed's
-// perturbation of initial values (seed 000, eq. 4). The values themselves live
-// in a RobotModel's parameter blocks: one DH block of 4 per joint, and a
-// translation (3) and a rotation (unit quaternion, 3 tangent coordinates) per
-// frame. Everything here is indexed by block and tangent coordinate.
+// Which parameters a calibration estimates: the free set selected by names or
+// glob patterns ("r_*.offset", "camera", "table"), bounds, Gaussian priors, and
+// the seed's perturbation of initial values (seed 000, eq. 4). Everything is
+// indexed by the blocks of a ParameterLayout (the model's, then the datasets'
+// own) and their tangent coordinates; the values live in a ParameterValues
+// store that Ceres points into.
 #pragma once
 
 #include <cstdint>
@@ -12,10 +12,9 @@
 #include <string>
 #include <vector>
 
-#include <ceres/manifold.h>
 #include <ceres/problem.h>
 
-#include "models/robot_model.h"
+#include "problems/parameter_layout.h"
 
 namespace calib {
 
@@ -29,13 +28,13 @@ struct Prior {
 struct Coordinate {
   int block = -1;
   int index = -1;
-  std::string name;    // "<joint>.a", "<frame>.tx", "<frame>.rx"
-  bool length = false; // metres (a, d, t*), else radians (alpha, offset, r*)
-  bool rotation = false;
+  std::string name;          // "<joint>.a", "<frame>.tx", "<frame>.rx", "<plane>.d"
+  bool length = false;       // metres, else radians
+  bool on_manifold = false;  // of a non-Euclidean block (a rotation, a unit vector)
 };
 
-// Every tangent coordinate of the model, block by block.
-std::vector<Coordinate> Coordinates(const RobotModel& model);
+// Every tangent coordinate of the layout, block by block.
+std::vector<Coordinate> Coordinates(const ParameterLayout& layout);
 
 // Per block, per tangent coordinate.
 template <typename T>
@@ -43,57 +42,36 @@ using PerCoordinate = std::vector<std::vector<T>>;
 
 struct ParameterSet {
   PerCoordinate<bool> free;
-  PerCoordinate<double> lower, upper;  // DH and translation coordinates only
-  PerCoordinate<Prior> prior;          // DH and translation coordinates only
+  PerCoordinate<double> lower, upper;  // Euclidean blocks only
+  PerCoordinate<Prior> prior;          // Euclidean blocks only
 
-  explicit ParameterSet(const RobotModel& model = RobotModel());
+  ParameterSet() = default;
+  explicit ParameterSet(const ParameterLayout& layout);
   int NumFree() const;
   bool AnyFree(int block) const;
-  static bool IsLength(int coord) { return coord == kDhA || coord == kDhD; }
 
-  // Applies free/fixed masks (SubsetManifold; RotationManifold for rotations),
-  // bounds and priors to the blocks of `model` that are in `problem` (blocks
-  // that no residual reads are left alone).
-  void Apply(RobotModel* model, ceres::Problem* problem) const;
-};
-
-// Unit quaternions (Eigen order x, y, z, w) with a rotation vector as tangent:
-// Plus(q, d) = exp(d) * q, a rotation by |d| rad about d in the parent frame.
-// Tangent coordinates listed in `fixed` are held (e.g. a camera free in yaw only).
-class RotationManifold : public ceres::Manifold {
- public:
-  explicit RotationManifold(const std::vector<int>& fixed = {});
-  int AmbientSize() const override { return 4; }
-  int TangentSize() const override { return static_cast<int>(free_.size()); }
-  bool Plus(const double* x, const double* delta, double* x_plus_delta) const override;
-  bool PlusJacobian(const double* x, double* jacobian) const override;
-  bool Minus(const double* y, const double* x, double* y_minus_x) const override;
-  bool MinusJacobian(const double* x, double* jacobian) const override;
-
- private:
-  std::vector<int> free_;  // tangent coordinates (0..2) that move
+  // Applies free/fixed masks (SubsetManifold, or the block's own manifold),
+  // bounds and priors to the blocks of `values` that are in `problem` (blocks
+  // that no residual reads are left alone). `constraints` false leaves out
+  // priors and bounds (the identification Jacobian sees the data alone).
+  void Apply(const ParameterLayout& layout, ParameterValues* values, ceres::Problem* problem,
+             bool constraints = true) const;
 };
 
 // Coordinates whose names match a glob pattern (fnmatch); a pattern without '.'
-// matches every coordinate of matching joints and frames.
-std::vector<Coordinate> MatchParameters(const RobotModel& model, const std::string& pattern);
+// matches every coordinate of matching joints, frames and blocks.
+std::vector<Coordinate> MatchParameters(const ParameterLayout& layout, const std::string& pattern);
 
-// Values of every coordinate of `model`: DH and translation values as they are,
-// rotations as the rotation vector of q * q_reference^-1 (rad), the tangent
-// coordinates of the quaternion manifold about `reference`.
-std::vector<double> CoordinateValues(const RobotModel& model, const RobotModel& reference);
+// Values of every coordinate: Euclidean values as they are, others as their
+// tangent coordinates about `reference` (a rotation: the rotation vector of
+// q * q_reference^-1 [rad]).
+std::vector<double> CoordinateValues(const ParameterLayout& layout, const ParameterValues& values,
+                                     const ParameterValues& reference);
 
-// Seed eq. (4): x <- x + p * U[-1, 1] * x for every free DH or translation value
-// in `used` (zero values stay zero, as the seed notes). Rotations are not
-// perturbed.
-void PerturbFree(const ParameterSet& set,
-                 const PerCoordinate<bool>& used,
-                 double fraction,
-                 std::mt19937_64* rng,
-                 RobotModel* model);
-
-// A model's block values and back.
-std::vector<std::vector<double>> BlockValues(const RobotModel& model);
-void SetBlockValues(const std::vector<std::vector<double>>& values, RobotModel* model);
+// Seed eq. (4): x <- x + p * U[-1, 1] * x for every free Euclidean value in
+// `used` (zero values stay zero, as the seed notes). A draw is made for every
+// Euclidean value, free or not, so that streams do not depend on the set.
+void PerturbFree(const ParameterLayout& layout, const ParameterSet& set, const PerCoordinate<bool>& used,
+                 double fraction, std::mt19937_64* rng, ParameterValues* values);
 
 }  // namespace calib

@@ -14,11 +14,11 @@
 namespace calib {
 namespace {
 
-nlohmann::json MetricsJson(const Calibration& cal, const Metrics& m) {
+nlohmann::json MetricsJson(const CalibrationProblem& problem, const Metrics& m) {
   nlohmann::json j = ToJson(m.all);
   nlohmann::json per = nlohmann::json::object();
   for (size_t d = 0; d < m.per_dataset.size(); ++d) {
-    per[cal.job().datasets[d].name] = ToJson(m.per_dataset[d]);
+    per[problem.datasets[d].spec.name] = ToJson(m.per_dataset[d]);
   }
   j["per_dataset"] = per;
   if (m.has_held_out) j["held_out"] = ToJson(m.held_out);
@@ -37,27 +37,28 @@ std::string Fmt(const char* format, double x) {
 
 // The value each base parameter's estimate should scatter around (see
 // TruthEquivalent), by name; empty without a truth.
-std::map<std::string, double> TruthEquivalentByName(const Calibration& cal, const AnalyzedRun& run) {
+std::map<std::string, double> TruthEquivalentByName(const CalibrationProblem& problem, const AnalyzedRun& run) {
   std::map<std::string, double> out;
-  if (!cal.truth()) return out;
+  const std::optional<ParameterValues> truth = TruthValues(problem);
+  if (!truth) return out;
   const Identifiability& id = run.at_solution.identifiability;
-  const std::vector<double> v = TruthEquivalent(id, *cal.truth(), cal.WithValues(run.run.trials[run.run.best].final),
-                                                cal.job().nominal);
+  const std::vector<double> v =
+      TruthEquivalent(problem.layout, id, *truth, run.run.trials[run.run.best].final, problem.initial);
   for (size_t k = 0; k < id.base.size(); ++k) out[id.columns[id.base[k]].name] = v[k];
   return out;
 }
 
 // Every coordinate's values in the convention of CoordinateValues(., nominal):
-// DH and translation values as they are, rotations relative to the nominal.
+// plain values as they are, rotations and directions relative to the nominal.
 struct CoordinateTable {
   std::vector<Coordinate> coords;
   std::vector<double> nominal, initial, final, truth;
-  CoordinateTable(const Calibration& cal, const TrialResult& trial) : coords(Coordinates(cal.job().nominal)) {
-    const RobotModel& nom = cal.job().nominal;
-    nominal = CoordinateValues(nom, nom);
-    initial = CoordinateValues(cal.WithValues(trial.initial), nom);
-    final = CoordinateValues(cal.WithValues(trial.final), nom);
-    if (cal.truth()) truth = CoordinateValues(*cal.truth(), nom);
+  CoordinateTable(const CalibrationProblem& problem, const TrialResult& trial) : coords(Coordinates(problem.layout)) {
+    const ParameterValues& nom = problem.initial;
+    nominal = CoordinateValues(problem.layout, nom, nom);
+    initial = CoordinateValues(problem.layout, trial.initial, nom);
+    final = CoordinateValues(problem.layout, trial.final, nom);
+    if (const std::optional<ParameterValues> t = TruthValues(problem)) truth = CoordinateValues(problem.layout, *t, nom);
   }
 };
 
@@ -71,19 +72,18 @@ std::map<std::string, double> StdByName(const CovarianceReport& cov) {
 
 }  // namespace
 
-nlohmann::json ResultJson(const Calibration& cal, const AnalyzedRun& analyzed) {
+nlohmann::json ResultJson(const CalibrationProblem& job, const AnalyzedRun& analyzed) {
   const RunResult& result = analyzed.run;
-  const Job& job = cal.job();
   const std::map<std::string, double> std_by_name = StdByName(analyzed.at_solution.covariance);
-  const std::map<std::string, double> truth_eq = TruthEquivalentByName(cal, analyzed);
+  const std::map<std::string, double> truth_eq = TruthEquivalentByName(job, analyzed);
   double z_sum = 0, z_max = 0;
   int z_count = 0;
   const TrialResult& best = result.trials[result.best];
-  const RobotModel* truth = cal.truth();
+  const bool truth = TruthValues(job).has_value();
   nlohmann::json out;
   out["job"] = {{"name", job.name}, {"file", job.file.string()}, {"robot", job.robot_file.string()}};
   out["parameters"] = nlohmann::json::array();
-  const CoordinateTable table(cal, best);
+  const CoordinateTable table(job, best);
   for (size_t k = 0; k < table.coords.size(); ++k) {
     const Coordinate& c = table.coords[k];
     nlohmann::json p = {{"name", c.name},
@@ -94,7 +94,7 @@ nlohmann::json ResultJson(const Calibration& cal, const AnalyzedRun& analyzed) {
                         {"free", job.parameters.free[c.block][c.index]},
                         {"estimated", analyzed.solved_set.free[c.block][c.index] && result.observed[c.block][c.index]},
                         {"observed", result.observed[c.block][c.index]}};
-    if (c.rotation) p["convention"] = "rotation vector relative to the nominal rotation";
+    if (c.on_manifold) p["convention"] = "tangent coordinates relative to the nominal (a rotation: its rotation vector)";
     if (truth) p["truth"] = table.truth[k];
     auto sd = std_by_name.find(c.name);
     if (sd != std_by_name.end()) p["std"] = sd->second;
@@ -110,7 +110,7 @@ nlohmann::json ResultJson(const Calibration& cal, const AnalyzedRun& analyzed) {
     }
     out["parameters"].push_back(p);
   }
-  out["metrics"] = {{"before", MetricsJson(cal, best.before)}, {"after", MetricsJson(cal, best.after)}};
+  out["metrics"] = {{"before", MetricsJson(job, best.before)}, {"after", MetricsJson(job, best.after)}};
   if (z_count > 0) {
     // (estimate - truth-equivalent) / std over the identifiable set: about 1
     // rms when the model can represent the truth and the noise is as stated.
@@ -121,7 +121,7 @@ nlohmann::json ResultJson(const Calibration& cal, const AnalyzedRun& analyzed) {
   for (size_t t = 0; t < result.trials.size(); ++t) {
     const TrialResult& r = result.trials[t];
     nlohmann::json finals = nlohmann::json::object();
-    const CoordinateTable trial_table(cal, r);
+    const CoordinateTable trial_table(job, r);
     for (size_t k = 0; k < trial_table.coords.size(); ++k) {
       const Coordinate& c = trial_table.coords[k];
       if (analyzed.solved_set.free[c.block][c.index] && result.observed[c.block][c.index]) {
@@ -130,8 +130,8 @@ nlohmann::json ResultJson(const Calibration& cal, const AnalyzedRun& analyzed) {
     }
     out["trials"].push_back({{"index", t},
                              {"final_parameters", finals},
-                             {"before", MetricsJson(cal, r.before)},
-                             {"after", MetricsJson(cal, r.after)},
+                             {"before", MetricsJson(job, r.before)},
+                             {"after", MetricsJson(job, r.after)},
                              {"initial_cost", r.initial_cost},
                              {"final_cost", r.final_cost},
                              {"iterations", r.iterations},
@@ -151,20 +151,20 @@ nlohmann::json ResultJson(const Calibration& cal, const AnalyzedRun& analyzed) {
                    {"linear_solver", job.solver.linear_solver},
                    {"trust_region_strategy", job.solver.trust_region_strategy}};
   out["datasets"] = nlohmann::json::array();
-  for (size_t d = 0; d < cal.builders().size(); ++d) {
-    const ProblemBuilder& b = *cal.builders()[d];
+  for (const Dataset& ds : job.datasets) {
+    const ProblemBuilder& b = *ds.builder;
     nlohmann::json path = nlohmann::json::array();
     for (const PathJoint& pj : b.path()) {
-      path.push_back({{"joint", job.nominal.joints[pj.joint].name}, {"reversed", pj.reversed}});
+      path.push_back({{"joint", job.model->joints[pj.joint].name}, {"reversed", pj.reversed}});
     }
-    out["datasets"].push_back({{"name", job.datasets[d].name},
+    out["datasets"].push_back({{"name", ds.spec.name},
                                {"kind", b.kind()},
-                               {"path", job.datasets[d].path.string()},
+                               {"path", ds.spec.path.string()},
                                {"samples", b.num_samples()},
-                               {"sigma_m", b.sigma_m()},
-                               {"loss", job.datasets[d].loss.type},
+                               {"sigma_m", b.equivalent_sigma_m()},
+                               {"loss", ds.spec.loss.type},
                                {"chain", path},
-                               {"metadata", b.metadata()}});
+                               {"metadata", ds.metadata}});
   }
   const Identifiability& id = analyzed.at_solution.identifiability;
   nlohmann::json dependent = nlohmann::json::array();
@@ -281,31 +281,21 @@ std::vector<double> Millimetres(std::vector<double> v) {
   return v;
 }
 
-std::vector<double> AllSampleErrors(const Calibration& cal, const RobotModel& model) {
-  std::vector<double> all;
-  for (const auto& b : cal.builders()) {
-    const std::vector<double> e = b->SampleErrors(model);
-    all.insert(all.end(), e.begin(), e.end());
-  }
-  return all;
-}
-
 std::vector<std::string> StatsRow(const std::string& name, const ErrorStats& s) {
   return {name, Fmt("%.5f", s.mean_m), Fmt("%.5f", s.rms_m), Fmt("%.5f", s.median_m), Fmt("%.5f", s.max_m)};
 }
 
 }  // namespace
 
-Report RunReport(const Calibration& cal, const AnalyzedRun& analyzed, const ReportPlots& plots) {
+Report RunReport(const CalibrationProblem& job, const AnalyzedRun& analyzed, const ReportPlots& plots) {
   const RunResult& result = analyzed.run;
-  const Job& job = cal.job();
   const std::map<std::string, double> std_by_name = StdByName(analyzed.at_solution.covariance);
-  const std::map<std::string, double> truth_eq = TruthEquivalentByName(cal, analyzed);
+  const std::map<std::string, double> truth_eq = TruthEquivalentByName(job, analyzed);
   const TrialResult& best = result.trials[result.best];
-  const RobotModel* truth = cal.truth();
+  const bool truth = TruthValues(job).has_value();
   Report r("Calibration report: " + job.name);
   if (!job.description.empty()) r.Paragraph(job.description);
-  r.Paragraph("Robot " + job.nominal.name + ", " + std::to_string(analyzed.solved_set.NumFree()) +
+  r.Paragraph("Robot " + job.model->name + ", " + std::to_string(analyzed.solved_set.NumFree()) +
               " free parameters solved, " + std::to_string(result.num_residuals) + " residuals, " +
               std::to_string(result.trials.size()) + " start(s); best start " + std::to_string(result.best + 1) +
               ": " + best.termination + " after " + std::to_string(best.iterations) + " iterations in " +
@@ -334,7 +324,7 @@ Report RunReport(const Calibration& cal, const AnalyzedRun& analyzed, const Repo
   }
   r.Heading(1, "Parameters (free and read by a dataset)");
   rows.clear();
-  const CoordinateTable table(cal, best);
+  const CoordinateTable table(job, best);
   for (size_t k = 0; k < table.coords.size(); ++k) {
     const Coordinate& c = table.coords[k];
     if (!job.parameters.free[c.block][c.index] || !result.observed[c.block][c.index]) continue;
@@ -378,17 +368,16 @@ Report RunReport(const Calibration& cal, const AnalyzedRun& analyzed, const Repo
   return r;
 }
 
-Report AnalysisReport(const Calibration& cal, const Analysis& analysis, const ReportPlots& plots) {
-  const Job& job = cal.job();
+Report AnalysisReport(const CalibrationProblem& job, const Analysis& analysis, const ReportPlots& plots) {
   Report r("Identifiability analysis: " + job.name);
   if (!job.description.empty()) r.Paragraph(job.description);
-  r.Paragraph("At the job's initial (nominal) values of robot " + job.nominal.name +
+  r.Paragraph("At the job's initial (nominal) values of robot " + job.model->name +
               ", before any fit; standard deviations follow from the stated measurement noise.");
   AddPlotNote(&r, plots);
   r.Heading(1, "End-effector error at the initial values [m]");
   PerCoordinate<bool> all;
-  for (int b = 0; b < job.nominal.NumBlocks(); ++b) all.emplace_back(job.nominal.TangentSize(b), true);
-  const Metrics m = cal.Evaluate(job.nominal, job.parameters, all);
+  for (int b = 0; b < job.layout.size(); ++b) all.emplace_back(job.layout[b].TangentSize(), true);
+  const Metrics m = Evaluate(job, job.initial, job.parameters, all);
   std::vector<std::vector<std::string>> rows = {StatsRow("samples", m.all)};
   if (m.has_held_out) rows.push_back(StatsRow("held-out vs truth", m.held_out));
   r.Table({"set", "mean", "rms", "median", "max"}, rows);
@@ -400,7 +389,7 @@ Report AnalysisReport(const Calibration& cal, const Analysis& analysis, const Re
   rows.clear();
   for (const FreeColumn& c : analysis.identifiability.columns) {
     auto sd = std_by_name.find(c.name);
-    rows.push_back({c.name, Fmt("%.5f", CoordinateValues(job.nominal, job.nominal)[c.index]),
+    rows.push_back({c.name, Fmt("%.5f", CoordinateValues(job.layout, job.initial, job.initial)[c.index]),
                     sd != std_by_name.end() ? Fmt("%.3e", sd->second) : std::string("not identifiable (dependent)")});
   }
   r.Table({"name", "nominal", "predicted std"}, rows);
@@ -408,10 +397,10 @@ Report AnalysisReport(const Calibration& cal, const Analysis& analysis, const Re
   return r;
 }
 
-void WriteRunOutputs(const Calibration& cal, const AnalyzedRun& run, const std::filesystem::path& dir,
+void WriteRunOutputs(const CalibrationProblem& job, const AnalyzedRun& run, const std::filesystem::path& dir,
                      const std::string& python, const nlohmann::json& extra,
                      const std::vector<std::pair<std::string, nlohmann::json>>& files) {
-  nlohmann::json result = ResultJson(cal, run);
+  nlohmann::json result = ResultJson(job, run);
   result.update(extra);
   WriteTextFile(dir / "result.json", result.dump(1) + "\n");
   for (const auto& [name, json] : files) WriteTextFile(dir / name, json.dump(1) + "\n");
@@ -419,28 +408,28 @@ void WriteRunOutputs(const Calibration& cal, const AnalyzedRun& run, const std::
                 IdentifiabilityJson(run.at_solution.identifiability, run.at_solution.covariance, run.auto_fixed)
                         .dump(1) + "\n");
   const TrialResult& best = run.run.trials[run.run.best];
-  RobotModel calibrated = cal.WithValues(best.final);
-  calibrated.description = "Calibrated by job '" + cal.job().name + "' from " + cal.job().nominal.name +
-                           ". " + cal.job().nominal.description;
+  RobotModel calibrated = ModelWithValues(job, best.final);
+  calibrated.description =
+      "Calibrated by job '" + job.name + "' from " + job.model->name + ". " + job.model->description;
   SaveRobotModel(calibrated, dir / "robot.json");
   const nlohmann::json errors = {
-      {{"label", "before"}, {"values", Millimetres(AllSampleErrors(cal, cal.WithValues(best.initial)))}},
-      {{"label", "after"}, {"values", Millimetres(AllSampleErrors(cal, calibrated))}}};
+      {{"label", "before"}, {"values", Millimetres(AllSampleErrors(job, best.initial))}},
+      {{"label", "after"}, {"values", Millimetres(AllSampleErrors(job, best.final))}}};
   const ReportPlots plots =
       DrawReportPlots(PlotData(run.at_solution.identifiability, run.at_solution.covariance, errors), dir, python);
-  const Report report = RunReport(cal, run, plots);
+  const Report report = RunReport(job, run, plots);
   WriteTextFile(dir / "report.md", report.Markdown());
   WriteTextFile(dir / "report.html", report.Html(dir));
 }
 
-void WriteAnalysisOutputs(const Calibration& cal, const Analysis& analysis, const std::filesystem::path& dir,
+void WriteAnalysisOutputs(const CalibrationProblem& job, const Analysis& analysis, const std::filesystem::path& dir,
                           const std::string& python) {
   WriteTextFile(dir / "identifiability.json",
                 IdentifiabilityJson(analysis.identifiability, analysis.covariance, {}).dump(1) + "\n");
   const nlohmann::json errors = {
-      {{"label", "at the initial values"}, {"values", Millimetres(AllSampleErrors(cal, cal.job().nominal))}}};
+      {{"label", "at the initial values"}, {"values", Millimetres(AllSampleErrors(job, job.initial))}}};
   const ReportPlots plots = DrawReportPlots(PlotData(analysis.identifiability, analysis.covariance, errors), dir, python);
-  const Report report = AnalysisReport(cal, analysis, plots);
+  const Report report = AnalysisReport(job, analysis, plots);
   WriteTextFile(dir / "report.md", report.Markdown());
   WriteTextFile(dir / "report.html", report.Html(dir));
 }

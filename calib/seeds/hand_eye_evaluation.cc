@@ -4,7 +4,6 @@
 
 #include "datasets/io/json_reader.h"
 #include "datasets/simulators/hand_eye_simulator.h"
-#include "problems/camera_arm/camera_arm_builder.h"
 
 namespace calib {
 namespace {
@@ -37,12 +36,12 @@ std::vector<TestTouch> Protocol(const std::string& protocol, const HandEyeScenar
 }
 
 // Map samples from the calibration placements, with positions as `model` computes them.
-std::vector<MapSample> MapSamples(const CameraArmBuilder& builder, const HandEyeSystem& system, const RobotModel& model) {
+std::vector<MapSample> MapSamples(const CameraArmDataset& data, const HandEyeSystem& system, const RobotModel& model) {
   std::vector<MapSample> out;
   Attachment hand;
-  model.FrameAttachment(builder.data().hand_frame, &hand);
+  model.FrameAttachment(data.hand_frame, &hand);
   const KinematicPath to_hand(model, Attachment(), hand);
-  for (const CameraArmSample& s : builder.data().samples) {
+  for (const CameraArmSample& s : data.samples) {
     MapSample m;
     m.arm = to_hand.Evaluate(model, s.q.data()).topRightCorner<3, 1>();
     m.sensed = system.SensedPosition(model, {s.q, s.p_camera});
@@ -71,15 +70,13 @@ HandEyeEvaluationOptions ReadHandEyeEvaluation(const nlohmann::json& json, const
   return o;
 }
 
-HandEyeEvaluation EvaluateHandEye(const Calibration& cal, const RobotModel& calibrated,
-                                  const HandEyeEvaluationOptions& options) {
-  const auto* builder = dynamic_cast<const CameraArmBuilder*>(cal.builders().at(0).get());
-  if (!builder) throw InputError(cal.job().file.string() + ": evaluation needs a camera_arm dataset first");
+HandEyeEvaluation EvaluateHandEye(const CameraArmDataset& data, const RobotModel& nominal,
+                                  const RobotModel& calibrated, const HandEyeEvaluationOptions& options,
+                                  Reporter& reporter) {
   const HandEyeScenario scenario = HandEyeScenario::FromJson(ReadJsonFile(options.scenario), options.scenario.string());
-  const RobotModel& nominal = cal.job().nominal;
   HandEyeSystem system(nominal, scenario);  // the same true robot, rebuilt from its seed
-  const KnnMap knn(MapSamples(*builder, system, nominal), options.knn);
-  const KnnMap hybrid(MapSamples(*builder, system, calibrated), options.knn);
+  const KnnMap knn(MapSamples(data, system, nominal), options.knn);
+  const KnnMap hybrid(MapSamples(data, system, calibrated), options.knn);
 
   HandEyeEvaluation e;
   e.protocol = options.protocol;
@@ -91,7 +88,10 @@ HandEyeEvaluation EvaluateHandEye(const Calibration& cal, const RobotModel& cali
     HandEyeSystem::Sensing s;
     if (!system.Sense(t.world, t.world, &s)) {
       ++e.failures;
-      std::fprintf(stderr, "evaluation: test at (%.3f, %.3f) dropped: not visible\n", t.world.x(), t.world.y());
+      char line[120];
+      std::snprintf(line, sizeof line, "evaluation: test at (%.3f, %.3f) dropped: not visible", t.world.x(),
+                    t.world.y());
+      reporter.Warning(line);
       continue;
     }
     const Eigen::Vector3d sensed = system.SensedPosition(nominal, s);
@@ -104,8 +104,11 @@ HandEyeEvaluation EvaluateHandEye(const Calibration& cal, const RobotModel& cali
                     system.Touch(calibrated, via_hybrid, R, &hand[3]);
     if (!ok) {
       ++e.failures;
-      std::fprintf(stderr, "evaluation: test at (%.3f, %.3f) %s yaw %.1f deg dropped: IK failed for a method's command\n",
-                   t.world.x(), t.world.y(), t.grasp.c_str(), t.yaw * 180 / M_PI);
+      char line[160];
+      std::snprintf(line, sizeof line,
+                    "evaluation: test at (%.3f, %.3f) %s yaw %.1f deg dropped: IK failed for a method's command",
+                    t.world.x(), t.world.y(), t.grasp.c_str(), t.yaw * 180 / M_PI);
+      reporter.Warning(line);
       continue;
     }
     double err[4];

@@ -12,7 +12,9 @@
 #include <nlohmann/json.hpp>
 
 #include "calib/seeds/knn_map.h"
-#include "calib/engine/solve.h"
+#include "datasets/camera_arm/camera_arm_dataset.h"
+#include "models/base/reporter.h"
+#include "models/robot_model.h"
 
 namespace calib {
 
@@ -35,8 +37,11 @@ struct HandEyeEvaluation {
   nlohmann::json knn_map, hybrid_map;  // the maps, as saved for `calib correct`
 };
 
-HandEyeEvaluation EvaluateHandEye(const Calibration& calibration, const RobotModel& calibrated,
-                                  const HandEyeEvaluationOptions& options);
+// `data`: the camera_arm placements the calibration used (they make the kNN
+// maps); `nominal` and `calibrated`: the model before and after.
+HandEyeEvaluation EvaluateHandEye(const CameraArmDataset& data, const RobotModel& nominal,
+                                  const RobotModel& calibrated, const HandEyeEvaluationOptions& options,
+                                  Reporter& reporter);
 nlohmann::json ToJson(const HandEyeEvaluation& e);
 
 }  // namespace calib

@@ -1,6 +1,7 @@
 #include "datasets/camera_arm/camera_arm_dataset.h"
 
 #include "models/kinematic_path.h"
+#include "problems/camera_arm/camera_arm_builder.h"
 
 namespace calib {
 namespace {
@@ -96,5 +97,35 @@ void WriteCameraArmSubset(const CameraArmDataset& ds, const RobotModel& model, c
   if (ds.has_stereo) meta["stereo"] = StereoJson(ds.stereo);
   WriteSubsetMetadata(ds.common, dir, meta, description);
 }
+
+namespace {
+
+// Noise: the job's sigma_m, else the stereo model's covariance of each point,
+// else the dataset's position_sigma_m.
+Dataset LoadCameraArm(const DatasetSpec& spec, const RobotModel& model, Reporter& reporter) {
+  auto ds = std::make_shared<const CameraArmDataset>(LoadCameraArmDataset(spec.path, model));
+  if (!ds->has_stereo && !spec.sigma_m && !ds->common.position_sigma_m) {
+    throw InputError(spec.path.string() + ": give a stereo model (\"stereo\") or position_sigma_m for the noise");
+  }
+  const NoiseModel noise = ds->has_stereo && !spec.sigma_m ? NoiseModel() : ChooseNoise(spec, ds->common, reporter);
+  std::vector<PointSample> samples;
+  for (const CameraArmSample& s : ds->samples) {
+    const bool stereo = ds->has_stereo && !spec.sigma_m;
+    samples.push_back({s.q, s.p_camera, s.weight,
+                       stereo ? NoiseModel::FromCovariance(ds->stereo.Covariance(s.p_camera)) : noise});
+  }
+  Dataset d;
+  d.builder = MakeCameraArmBuilder(model, ds->camera_frame, ds->hand_frame, std::move(samples), spec.loss);
+  d.metadata = ds->common.metadata;
+  d.truth = LoadTruth(ds->common, model);
+  for (const CameraArmSample& s : ds->held_out) d.held_out.push_back(s.q);
+  d.write_subset = [ds](const RobotModel& m, const std::vector<int>& indices, const std::filesystem::path& dir,
+                        const std::string& description) { WriteCameraArmSubset(*ds, m, indices, dir, description); };
+  return d;
+}
+
+const bool kRegistered = RegisterDatasetKind("camera_arm", LoadCameraArm);
+
+}  // namespace
 
 }  // namespace calib

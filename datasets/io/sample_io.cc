@@ -4,6 +4,8 @@
 #include <cmath>
 #include <cstdio>
 
+#include "datasets/io/robot_io.h"
+
 namespace calib {
 
 JointRows ReadJointRows(const CsvTable& table,
@@ -86,7 +88,7 @@ DatasetCommon ReadDatasetCommon(JsonObject& meta, const std::string& expected_ki
   if (kind != expected_kind) meta.Fail("kind", "expected \"" + expected_kind + "\", got \"" + kind + "\"");
   if (meta.Has("robot")) c.robot_file = dir / meta.String("robot");
   c.samples_file = dir / meta.String("samples");
-  c.position_sigma_m = meta.Positive("position_sigma_m", -1, 1, "m");
+  if (meta.Has("position_sigma_m")) c.position_sigma_m = meta.Positive("position_sigma_m", 1, "m");
   if (meta.Has("truth")) c.truth_file = dir / meta.String("truth");
   if (meta.Has("held_out")) {
     c.held_out_file = dir / meta.String("held_out");
@@ -97,6 +99,28 @@ DatasetCommon ReadDatasetCommon(JsonObject& meta, const std::string& expected_ki
   return c;
 }
 
+NoiseModel ChooseNoise(const DatasetSpec& spec, const DatasetCommon& common, Reporter& reporter) {
+  if (spec.sigma_m) return NoiseModel::Isotropic(*spec.sigma_m);
+  if (common.position_sigma_m) return NoiseModel::Isotropic(*common.position_sigma_m);
+  reporter.Warning("warning: " + spec.path.string() +
+                   ": no measurement noise stated (position_sigma_m in the dataset or sigma_m in the job): "
+                   "residuals are in metres and covariances are scaled by the fitted variance");
+  return NoiseModel::Unstated();
+}
+
+std::shared_ptr<const RobotModel> LoadTruth(const DatasetCommon& common, const RobotModel& model) {
+  if (common.truth_file.empty()) return nullptr;
+  auto truth = std::make_shared<RobotModel>(LoadRobotModel(common.truth_file));
+  // The truth must describe the same robot: the same joints in the same order.
+  bool same = model.joints.size() == truth->joints.size() && model.chains.size() == truth->chains.size();
+  for (size_t j = 0; same && j < model.joints.size(); ++j) same = model.joints[j].name == truth->joints[j].name;
+  if (!same) {
+    throw InputError(common.truth_file.string() + ": the truth robot '" + truth->name +
+                     "' does not have the same joints as the job's robot '" + model.name + "'");
+  }
+  return truth;
+}
+
 void WriteDatasetCommon(const DatasetCommon& c, const std::filesystem::path& dir, nlohmann::json* meta) {
   namespace fs = std::filesystem;
   auto rel = [&](const fs::path& p) { return fs::relative(fs::absolute(p), fs::absolute(dir)).string(); };
@@ -104,7 +128,7 @@ void WriteDatasetCommon(const DatasetCommon& c, const std::filesystem::path& dir
     if (c.metadata.contains(key)) (*meta)[key] = c.metadata[key];
   }
   if (!c.robot_file.empty()) (*meta)["robot"] = rel(c.robot_file);
-  if (c.position_sigma_m > 0) (*meta)["position_sigma_m"] = c.position_sigma_m;
+  if (c.position_sigma_m) (*meta)["position_sigma_m"] = *c.position_sigma_m;
   if (!c.truth_file.empty()) (*meta)["truth"] = rel(c.truth_file);
   if (!c.held_out_file.empty()) (*meta)["held_out"] = rel(c.held_out_file);
 }

@@ -4,6 +4,8 @@
 #pragma once
 
 #include <filesystem>
+#include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -11,7 +13,10 @@
 
 #include "datasets/io/json_reader.h"
 #include "datasets/io/csv.h"
+#include "datasets/dataset.h"
+#include "models/base/reporter.h"
 #include "models/robot_model.h"
+#include "problems/noise_model.h"
 
 namespace calib {
 
@@ -39,7 +44,7 @@ struct DatasetCommon {
   std::filesystem::path samples_file;
   std::filesystem::path held_out_file;  // may be empty
   std::filesystem::path truth_file;     // may be empty
-  double position_sigma_m = -1;         // <= 0: not stated
+  std::optional<double> position_sigma_m;  // stated noise per axis [m]
   nlohmann::json metadata;
 };
 
@@ -56,6 +61,15 @@ void WriteDatasetCommon(const DatasetCommon& common, const std::filesystem::path
 // `description`.
 void WriteSubsetMetadata(const DatasetCommon& common, const std::filesystem::path& dir,
                          nlohmann::json meta, const std::string& description);
+
+// The noise of a dataset's points: the job's sigma_m, else the dataset's
+// position_sigma_m, else unstated (with a warning: residuals in metres,
+// covariances scaled by the fitted variance).
+NoiseModel ChooseNoise(const DatasetSpec& spec, const DatasetCommon& common, Reporter& reporter);
+
+// The simulated true robot of `common` (null without one); it must have the
+// same joints as `model`.
+std::shared_ptr<const RobotModel> LoadTruth(const DatasetCommon& common, const RobotModel& model);
 
 // The samples at `indices`, in that order.
 template <typename Sample>

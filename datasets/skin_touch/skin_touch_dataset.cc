@@ -8,6 +8,7 @@
 #include "datasets/io/json_reader.h"
 #include "datasets/io/csv.h"
 #include "models/kinematic_path.h"
+#include "problems/skin_touch/skin_touch_builder.h"
 
 namespace calib {
 namespace {
@@ -147,5 +148,26 @@ void WriteSkinTouchSamples(const std::filesystem::path& file,
   }
   WriteCsv(file, header, rows, comment);
 }
+
+namespace {
+
+Dataset LoadSkinTouch(const DatasetSpec& spec, const RobotModel& model, Reporter& reporter) {
+  auto ds = std::make_shared<const SkinTouchDataset>(LoadSkinTouchDataset(spec.path, model));
+  const NoiseModel noise = ChooseNoise(spec, ds->common, reporter);
+  std::vector<PointSample> samples;
+  for (const SkinTouchSample& s : ds->samples) samples.push_back({s.q, s.p_s, s.weight, noise});
+  Dataset d;
+  d.builder = MakeSkinTouchBuilder(model, ds->touched_link, ds->touching_frame, std::move(samples), spec.loss);
+  d.metadata = ds->common.metadata;
+  d.truth = LoadTruth(ds->common, model);
+  for (const SkinTouchSample& s : ds->held_out) d.held_out.push_back(s.q);
+  d.write_subset = [ds](const RobotModel& m, const std::vector<int>& indices, const std::filesystem::path& dir,
+                        const std::string& description) { WriteSkinTouchSubset(*ds, m, indices, dir, description); };
+  return d;
+}
+
+const bool kRegistered = RegisterDatasetKind("skin_touch", LoadSkinTouch);
+
+}  // namespace
 
 }  // namespace calib

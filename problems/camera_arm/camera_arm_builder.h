@@ -1,32 +1,25 @@
-// Builder for "camera_arm" datasets (seed 002's cube placements): one point
-// residual per placement, the cube centre predicted in the camera frame
-// through the reversed neck chain and the forward arm chain, whitened by the
-// stereo covariance. See camera_arm_builder.cc for the residual.
+// "camera_arm" samples (seed 002's cube placements): one point residual per
+// placement,
+//   r = W (T_camera_hand(Phi, q_neck, q_arm) * 0 - p_camera),
+// the cube centre predicted in the camera frame through the reversed neck
+// chain (camera -> head -> root) and the forward arm chain (root -> hand),
+// against the stereo measurement; W = chol(Sigma_stereo(p_camera))^-1, so each
+// sample carries its own noise model. The equivalent base-frame form is arm
+// FK * cube-in-hand - neck FK * T_neck_camera * p_camera. With a camera frame
+// fixed to the root (an external sensor) the path has no neck.
 #pragma once
 
-#include "datasets/camera_arm/camera_arm_dataset.h"
+#include <memory>
+#include <string>
+#include <vector>
+
 #include "problems/point/point_path_builder.h"
 
 namespace calib {
 
-class CameraArmBuilder : public PointPathBuilder {
- public:
-  CameraArmBuilder(const DatasetSpec& spec, const RobotModel& model);
-  const std::string& kind() const override { return kind_; }
-  // With a stereo model: the median over the samples of sqrt(trace(Sigma) / 3),
-  // an equivalent per-axis noise for reports (the residuals use each Sigma).
-  double sigma_m() const override { return equivalent_sigma_m_; }
-  nlohmann::json metadata() const override { return data_.common.metadata; }
-  void WriteSubset(const RobotModel& model, const std::vector<int>& indices, const std::filesystem::path& dir,
-                   const std::string& description) const override {
-    WriteCameraArmSubset(data_, model, indices, dir, description);
-  }
-  const CameraArmDataset& data() const { return data_; }
-
- private:
-  std::string kind_ = "camera_arm";
-  double equivalent_sigma_m_ = 0;
-  CameraArmDataset data_;
-};
+// Throws InputError when the model lacks either frame.
+std::unique_ptr<PointPathBuilder> MakeCameraArmBuilder(const RobotModel& model, const std::string& camera_frame,
+                                                       const std::string& hand_frame,
+                                                       std::vector<PointSample> samples, LossOptions loss = {});
 
 }  // namespace calib

@@ -1,88 +1,94 @@
 #include "problems/point/point_path_builder.h"
 
+#include <algorithm>
 #include <cmath>
 
-#include <Eigen/Cholesky>
-#include <cstdio>
-
-#include "datasets/io/json_reader.h"
-#include "datasets/io/robot_io.h"
+#include "models/base/errors.h"
 #include "problems/point/point_residual.h"
 
 namespace calib {
-namespace {
 
-// The truth must describe the same robot: the same joints in the same order.
-void CheckSameStructure(const RobotModel& model, const RobotModel& truth, const std::string& file) {
-  bool same = model.joints.size() == truth.joints.size() && model.chains.size() == truth.chains.size();
-  for (size_t j = 0; same && j < model.joints.size(); ++j) same = model.joints[j].name == truth.joints[j].name;
-  if (!same) {
-    throw InputError(file + ": the truth robot '" + truth.name +
-                     "' does not have the same joints as the job's robot '" + model.name + "'");
-  }
+std::shared_ptr<const KinematicPath> FramePath(const RobotModel& model, const std::string& from,
+                                               const std::string& to) {
+  Attachment a, b;
+  if (!model.FrameAttachment(from, &a)) throw InputError("robot '" + model.name + "' has no frame '" + from + "'");
+  if (!model.FrameAttachment(to, &b)) throw InputError("robot '" + model.name + "' has no frame '" + to + "'");
+  return std::make_shared<KinematicPath>(model, a, b);
 }
 
-}  // namespace
+PointPathBuilder::PointPathBuilder(std::string kind, std::shared_ptr<const KinematicPath> path,
+                                   std::vector<PointSample> samples, LossOptions loss)
+    : kind_(std::move(kind)), path_(std::move(path)), samples_(std::move(samples)), loss_(std::move(loss)) {}
 
-void PointPathBuilder::Init(const DatasetSpec& spec,
-                            const RobotModel& model,
-                            const Attachment& from,
-                            const Attachment& to,
-                            double dataset_sigma_m,
-                            const std::filesystem::path& truth_file) {
-  path_ = std::make_shared<KinematicPath>(model, from, to);
-  loss_ = spec.loss;
-  sigma_stated_ = spec.sigma_m > 0 || dataset_sigma_m > 0;
-  sigma_m_ = spec.sigma_m > 0 ? spec.sigma_m : dataset_sigma_m > 0 ? dataset_sigma_m : 1.0;
-  if (!sigma_stated_) {
-    std::fprintf(stderr,
-                 "warning: %s: no measurement noise stated (position_sigma_m in the dataset or sigma_m "
-                 "in the job): residuals are in metres and covariances are scaled by the fitted variance\n",
-                 spec.path.c_str());
-  }
-  if (!truth_file.empty()) {
-    truth_ = std::make_unique<RobotModel>(LoadRobotModel(truth_file));
-    CheckSameStructure(model, *truth_, truth_file.string());
-  }
-}
-
-std::vector<ceres::ResidualBlockId> PointPathBuilder::AddResidualBlocks(RobotModel* model,
-                                                                        ceres::Problem* problem) const {
-  std::vector<double*> blocks;
-  for (int b : path_->blocks()) blocks.push_back(model->BlockData(b));
+void PointPathBuilder::AddResidualBlocks(const MutableBlocks& blocks, ceres::Problem* problem,
+                                         std::vector<ceres::ResidualBlockId>* ids) const {
+  std::vector<double*> path_blocks;
+  for (int b : path_->blocks()) path_blocks.push_back(blocks.model[b]);
   // One loss object shared by the dataset's blocks; the problem owns it.
   ceres::LossFunction* loss = MakeLoss(loss_);
-  std::vector<ceres::ResidualBlockId> ids;
   for (size_t i = 0; i < samples_.size(); ++i) {
     const PointSample& s = samples_[i];
     const Eigen::Matrix3d whitening = ResidualToMetres(static_cast<int>(i)).inverse();
-    ids.push_back(problem->AddResidualBlock(PointResidual::Create(path_, s.q, s.target, whitening), loss, blocks));
+    ids->push_back(
+        problem->AddResidualBlock(PointResidual::Create(path_, s.q, s.target, whitening), loss, path_blocks));
   }
-  return ids;
+}
+
+bool PointPathBuilder::noise_stated() const {
+  return std::all_of(samples_.begin(), samples_.end(), [](const PointSample& s) { return s.noise.stated(); });
+}
+
+double PointPathBuilder::equivalent_sigma_m() const {
+  if (samples_.empty()) return 1.0;
+  std::vector<double> per_axis;
+  for (const PointSample& s : samples_) per_axis.push_back(s.noise.EquivalentSigma());
+  std::sort(per_axis.begin(), per_axis.end());
+  return per_axis[per_axis.size() / 2];
 }
 
 Eigen::MatrixXd PointPathBuilder::ResidualToMetres(int sample) const {
   const PointSample& s = samples_[sample];
-  // Sigma = L L^T: r = L^-1 e is white, and e = L r.
-  if (!s.covariance.isZero()) return Eigen::Matrix3d(s.covariance.llt().matrixL()) / std::sqrt(s.weight);
-  return Eigen::Matrix3d::Identity() * (sigma_m_ / std::sqrt(s.weight));
+  return s.noise.SqrtCovariance(s.weight);
 }
 
-Eigen::Vector3d PointPathBuilder::Predict(const RobotModel& model, const std::vector<double>& q) const {
-  return path_->Evaluate(model, q.data()).topRightCorner<3, 1>();
+Eigen::Vector3d PointPathBuilder::Predict(const ConstBlocks& values, const std::vector<double>& q) const {
+  std::vector<const double*> v;
+  for (int b : path_->blocks()) v.push_back(values.model[b]);
+  return path_->Evaluate<double>(v.data(), q.data()).topRightCorner<3, 1>();
 }
 
-std::vector<double> PointPathBuilder::SampleErrors(const RobotModel& model) const {
+std::vector<double> PointPathBuilder::SampleErrors(const ConstBlocks& values) const {
   std::vector<double> errors;
-  for (const PointSample& s : samples_) errors.push_back((Predict(model, s.q) - s.target).norm());
+  for (const PointSample& s : samples_) errors.push_back((Predict(values, s.q) - s.target).norm());
   return errors;
 }
 
-std::vector<double> PointPathBuilder::HeldOutErrors(const RobotModel& model) const {
-  std::vector<double> errors;
-  if (!truth_) return errors;
-  for (const std::vector<double>& q : held_out_q_) errors.push_back((Predict(model, q) - Predict(*truth_, q)).norm());
-  return errors;
+std::vector<Eigen::Vector3d> PointPathBuilder::PredictPoints(const ConstBlocks& values,
+                                                             const std::vector<std::vector<double>>& q) const {
+  std::vector<Eigen::Vector3d> out;
+  for (const std::vector<double>& c : q) out.push_back(Predict(values, c));
+  return out;
+}
+
+std::unique_ptr<ProblemBuilder> PointPathBuilder::Subset(const std::vector<int>& indices) const {
+  std::vector<PointSample> picked;
+  for (int i : indices) picked.push_back(samples_.at(i));
+  return std::make_unique<PointPathBuilder>(kind_, path_, std::move(picked), loss_);
+}
+
+std::unique_ptr<ProblemBuilder> PointPathBuilder::Resampled(const ConstBlocks& truth, double encoder_sigma_rad,
+                                                            std::mt19937_64* rng) const {
+  std::normal_distribution<double> unit(0.0, 1.0);
+  std::vector<PointSample> noisy = samples_;
+  for (size_t i = 0; i < noisy.size(); ++i) {
+    const Eigen::MatrixXd s = ResidualToMetres(static_cast<int>(i));
+    const Eigen::Vector3d white(unit(*rng), unit(*rng), unit(*rng));
+    noisy[i].target = Predict(truth, samples_[i].q) + s * white;
+    if (encoder_sigma_rad > 0) {
+      for (double& q : noisy[i].q) q += encoder_sigma_rad * unit(*rng);
+    }
+  }
+  return std::make_unique<PointPathBuilder>(kind_, path_, std::move(noisy), loss_);
 }
 
 std::vector<PathJoint> PointPathBuilder::path() const {

@@ -12,8 +12,9 @@
 // touched link's frame [m]. Parameter blocks: those of KinematicPath::blocks():
 // the 4 DH values [a, d, alpha, offset] of each joint on the path, and a
 // translation (3) and unit quaternion (4: x y z w) for each frame at its ends. Joint
-// angles theta are data (rad). The 3-vector difference, not its norm, keeps the
-// derivative defined at exact contact.
+// angles theta are data (rad): only the path's own, KinematicPath::Variables()
+// order. The 3-vector difference, not its norm, keeps the derivative defined
+// at exact contact.
 #pragma once
 
 #include <memory>
@@ -31,16 +32,16 @@ struct PointResidual {
   static constexpr int kStride = 16;
 
   PointResidual(std::shared_ptr<const KinematicPath> path,
-                std::vector<double> q,
+                std::vector<double> q_local,
                 const Eigen::Vector3d& p_s,
                 const Eigen::Matrix3d& whitening)
-      : path_(std::move(path)), q_(std::move(q)), p_s_(p_s), whitening_(whitening) {}
+      : path_(std::move(path)), q_(std::move(q_local)), p_s_(p_s), whitening_(whitening) {}
 
   template <typename T>
   bool operator()(T const* const* dh_blocks, T* residuals) const {
     std::vector<T> q(q_.size());
     for (size_t i = 0; i < q_.size(); ++i) q[i] = T(q_[i]);
-    const Matrix4<T> T_link_tip = path_->Evaluate<T>(dh_blocks, q.data());
+    const Matrix4<T> T_link_tip = path_->EvaluateLocal<T>(dh_blocks, q.data());
     Vector3<T> e;
     for (int i = 0; i < 3; ++i) e[i] = T_link_tip(i, 3) - T(p_s_[i]);
     Eigen::Map<Vector3<T>> r(residuals);
@@ -48,13 +49,15 @@ struct PointResidual {
     return true;
   }
 
+  // `q`: all model variables; the path's are kept.
   static ceres::CostFunction* Create(std::shared_ptr<const KinematicPath> path,
-                                     std::vector<double> q,
+                                     const std::vector<double>& q,
                                      const Eigen::Vector3d& p_s,
                                      const Eigen::Matrix3d& whitening) {
     const std::vector<int> sizes = path->block_sizes();
+    std::vector<double> q_local = path->LocalAngles(q);
     auto* cost = new ceres::DynamicAutoDiffCostFunction<PointResidual, kStride>(
-        new PointResidual(std::move(path), std::move(q), p_s, whitening));
+        new PointResidual(std::move(path), std::move(q_local), p_s, whitening));
     for (int size : sizes) cost->AddParameterBlock(size);
     cost->SetNumResiduals(3);
     return cost;

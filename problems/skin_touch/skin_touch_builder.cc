@@ -1,29 +1,25 @@
 #include "problems/skin_touch/skin_touch_builder.h"
 
+#include "models/base/errors.h"
+
 namespace calib {
-namespace {
 
-const bool kRegistered = RegisterBuilder("skin_touch", [](const DatasetSpec& spec, const RobotModel& model) {
-  return std::unique_ptr<ProblemBuilder>(new SkinTouchBuilder(spec, model));
-});
-
-}  // namespace
-
-SkinTouchBuilder::SkinTouchBuilder(const DatasetSpec& spec, const RobotModel& model)
-    : data_(LoadSkinTouchDataset(spec.path, model)) {
+std::shared_ptr<const KinematicPath> SkinTouchPath(const RobotModel& model, const std::string& touched_link,
+                                                   const std::string& touching_frame) {
+  const int touched = model.JointIndex(touched_link);
+  if (touched < 0) throw InputError("robot '" + model.name + "' has no joint '" + touched_link + "'");
   Attachment to;
-  model.FrameAttachment(data_.touching_frame, &to);
-  Init(spec, model, model.JointAttachment(model.JointIndex(data_.touched_link)), to,
-       data_.common.position_sigma_m, data_.common.truth_file);
-  for (const SkinTouchSample& s : data_.samples) samples_.push_back({s.q, s.p_s, s.weight});
-  for (const SkinTouchSample& s : data_.held_out) held_out_q_.push_back(s.q);
+  if (!model.FrameAttachment(touching_frame, &to)) {
+    throw InputError("robot '" + model.name + "' has no frame '" + touching_frame + "'");
+  }
+  return std::make_shared<KinematicPath>(model, model.JointAttachment(touched), to);
 }
 
-void SkinTouchBuilder::WriteSubset(const RobotModel& model,
-                                   const std::vector<int>& indices,
-                                   const std::filesystem::path& dir,
-                                   const std::string& description) const {
-  WriteSkinTouchSubset(data_, model, indices, dir, description);
+std::unique_ptr<PointPathBuilder> MakeSkinTouchBuilder(const RobotModel& model, const std::string& touched_link,
+                                                       const std::string& touching_frame,
+                                                       std::vector<PointSample> samples, LossOptions loss) {
+  return std::make_unique<PointPathBuilder>("skin_touch", SkinTouchPath(model, touched_link, touching_frame),
+                                            std::move(samples), std::move(loss));
 }
 
 }  // namespace calib

@@ -1,27 +1,25 @@
-// Builder for "skin_touch" datasets (seed 000): one point residual per
-// self-touch, from the touched link's frame along the floating-base chain to
-// the touching fingertip.
+// "skin_touch" samples (seed 000): a robot touching its own skin. One point
+// residual per self-touch along the floating-base chain from the touched
+// link's frame (reversed DH) to the touching fingertip; the measured point is
+// the mean of the activated taxels, in the touched link's frame.
 #pragma once
 
-#include "datasets/skin_touch/skin_touch_dataset.h"
+#include <memory>
+#include <string>
+#include <vector>
+
 #include "problems/point/point_path_builder.h"
 
 namespace calib {
 
-class SkinTouchBuilder : public PointPathBuilder {
- public:
-  SkinTouchBuilder(const DatasetSpec& spec, const RobotModel& model);
-  const std::string& kind() const override { return kind_; }
-  nlohmann::json metadata() const override { return data_.common.metadata; }
-  void WriteSubset(const RobotModel& model,
-                   const std::vector<int>& indices,
-                   const std::filesystem::path& dir,
-                   const std::string& description) const override;
-  const SkinTouchDataset& data() const { return data_; }
+// Throws InputError when the model has no joint `touched_link` or no frame
+// `touching_frame`.
+std::unique_ptr<PointPathBuilder> MakeSkinTouchBuilder(const RobotModel& model, const std::string& touched_link,
+                                                       const std::string& touching_frame,
+                                                       std::vector<PointSample> samples, LossOptions loss = {});
 
- private:
-  std::string kind_ = "skin_touch";
-  SkinTouchDataset data_;
-};
+// The path those residuals follow.
+std::shared_ptr<const KinematicPath> SkinTouchPath(const RobotModel& model, const std::string& touched_link,
+                                                   const std::string& touching_frame);
 
 }  // namespace calib

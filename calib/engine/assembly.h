@@ -1,0 +1,34 @@
+// The one assembly of a ceres::Problem from a calibration problem: every
+// dataset's residual blocks over a value store, then the parameter set's
+// masks, manifolds, bounds and priors. Solving, the identification Jacobian,
+// the covariance, Monte Carlo and pose selection all build their problems here.
+#pragma once
+
+#include <memory>
+#include <vector>
+
+#include <ceres/problem.h>
+
+#include "calib/engine/calibration_problem.h"
+
+namespace calib {
+
+struct Assembly {
+  std::unique_ptr<ceres::Problem> problem;
+  // The measurement residual blocks, dataset after dataset, in sample order
+  // (priors are not among them), and the dataset of each.
+  std::vector<ceres::ResidualBlockId> measurements;
+  std::vector<int> dataset_of;
+  // Coordinates of the blocks some residual reads.
+  PerCoordinate<bool> observed;
+};
+
+struct AssemblyOptions {
+  bool constraints = true;  // priors and bounds (false: the data alone)
+};
+
+// `values` must outlive the assembly: its blocks are the parameter blocks.
+Assembly Assemble(const CalibrationProblem& problem, const ParameterSet& set, ParameterValues* values,
+                  const AssemblyOptions& options = {});
+
+}  // namespace calib

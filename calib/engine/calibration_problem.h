@@ -1,0 +1,83 @@
+// The in-memory calibration problem: the robot model (structure and nominal
+// values), the datasets with their samples and noise, the parameter set, the
+// perturbation of the starts and the solver options. A job file fills it
+// (calib/engine/job.h); tests, benches, Monte Carlo studies and pose selection
+// build it directly. The parameter store is the model's blocks followed by
+// each dataset's own blocks (a plane per planar dataset, ...).
+#pragma once
+
+#include <filesystem>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "calib/engine/analysis_options.h"
+#include "calib/engine/parameters.h"
+#include "datasets/dataset.h"
+#include "models/robot_model.h"
+#include "problems/losses.h"
+
+namespace calib {
+
+struct SolverOptions {
+  std::string linear_solver = "dense_qr";  // dense_qr | dense_normal_cholesky | sparse_normal_cholesky | dense_schur | sparse_schur | iterative_schur | cgnr
+  std::string trust_region_strategy = "levenberg_marquardt";  // or dogleg
+  int max_iterations = 200;
+  double function_tolerance = 1e-10;   // |delta cost| / cost
+  double gradient_tolerance = 1e-12;   // max-norm of the projected gradient
+  double parameter_tolerance = 1e-10;  // |delta x| / (|x| + tol)
+  int num_threads = 1;
+  LossOptions loss;                    // default loss for every dataset
+  bool IsValid(std::string* error) const;
+};
+
+// Seed eq. (4) perturbation of the initial values over several starts.
+struct Perturbation {
+  double fraction = 0.0;  // p: 0.1 for 10 %, 0.3 for 30 %
+  int trials = 1;         // starts; each draws its own perturbation
+  uint64_t seed = 1;
+};
+
+struct CalibrationProblem {
+  std::string name = "calibration";
+  std::string description;
+  std::filesystem::path file;        // the job file, for messages (may be empty)
+  std::filesystem::path robot_file;  // may be empty
+  std::shared_ptr<const RobotModel> model;
+  std::vector<Dataset> datasets;
+  ParameterLayout layout;            // model blocks, then each dataset's own
+  std::vector<int> own_first;        // per dataset: its first own block in `layout`
+  ParameterValues initial;           // every block's initial (nominal) value
+  ParameterSet parameters;           // what is free, bounds, priors
+  std::vector<std::string> free_patterns;
+  Perturbation perturbation;
+  SolverOptions solver;
+  AnalysisOptions analysis;
+  bool auto_fix = false;             // fix the dependent values before solving
+  nlohmann::json evaluation;         // seed-002 "evaluation" block (null when absent), read by calib/seeds
+};
+
+// The problem of `model` and `datasets`, nothing free yet: the layout with
+// the datasets' own blocks, and the initial values. Own block names are
+// prefixed by nothing: a kind names them (e.g. after its plane).
+CalibrationProblem MakeProblem(std::shared_ptr<const RobotModel> model, std::vector<Dataset> datasets);
+
+// The blocks dataset `d` reads, stored in `values`.
+ConstBlocks DatasetView(const CalibrationProblem& problem, int d, const ParameterValues& values);
+MutableBlocks DatasetView(const CalibrationProblem& problem, int d, ParameterValues* values);
+
+// A copy of the model carrying `values` (to save robot.json, run IK).
+RobotModel ModelWithValues(const CalibrationProblem& problem, const ParameterValues& values);
+
+// The simulated truth of every block, when the first dataset with a truth has
+// one: the true model's values, each dataset's own true values where known
+// (else their initial values).
+std::optional<ParameterValues> TruthValues(const CalibrationProblem& problem);
+
+// A name for messages: the job file, or the problem's name.
+std::string WhereOf(const CalibrationProblem& problem);
+
+}  // namespace calib

@@ -1,0 +1,49 @@
+#include "datasets/dataset.h"
+
+#include <map>
+
+#include "models/base/errors.h"
+
+namespace calib {
+namespace {
+
+std::map<std::string, DatasetLoader>& Registry() {
+  static std::map<std::string, DatasetLoader> registry;
+  return registry;
+}
+
+}  // namespace
+
+Dataset InMemoryDataset(std::string name, std::shared_ptr<const ProblemBuilder> builder) {
+  Dataset d;
+  d.spec.name = std::move(name);
+  d.spec.kind = builder->kind();
+  d.builder = std::move(builder);
+  return d;
+}
+
+bool RegisterDatasetKind(const std::string& kind, DatasetLoader loader) {
+  Registry()[kind] = std::move(loader);
+  return true;
+}
+
+std::vector<std::string> RegisteredKinds() {
+  std::vector<std::string> kinds;
+  for (const auto& [kind, loader] : Registry()) kinds.push_back(kind);
+  return kinds;
+}
+
+Dataset LoadDataset(const DatasetSpec& spec, const RobotModel& model, Reporter& reporter) {
+  auto it = Registry().find(spec.kind);
+  if (it == Registry().end()) {
+    std::string known;
+    for (const std::string& k : RegisteredKinds()) known += (known.empty() ? "" : ", ") + k;
+    throw InputError(spec.path.string() + ": dataset '" + spec.name + "': unknown kind '" + spec.kind +
+                     "' (known kinds: " + known + ")");
+  }
+  Dataset d = it->second(spec, model, reporter);
+  d.spec = spec;
+  return d;
+}
+
+}  // namespace calib

@@ -1,0 +1,61 @@
+// A dataset as the engine sees it: the kind's problem builder with its typed
+// samples and noise, and what the dataset side adds: the file's metadata, the
+// simulated true robot and held-out configurations (when the data were
+// simulated), and how to write a subset of the samples back as files. Loaders
+// register themselves by the kind name used in job files; a new kind adds a
+// folder with its loader and touches nothing else.
+#pragma once
+
+#include <filesystem>
+#include <functional>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "models/base/reporter.h"
+#include "models/robot_model.h"
+#include "problems/losses.h"
+#include "problems/problem_builder.h"
+
+namespace calib {
+
+// What a job says about one dataset.
+struct DatasetSpec {
+  std::string name;               // label in results
+  std::string kind;               // registered kind, e.g. "skin_touch"
+  std::filesystem::path path;     // dataset metadata file
+  std::optional<double> sigma_m;  // noise stated by the job [m]; overrides the dataset's
+  LossOptions loss;               // robust loss for this dataset's blocks
+};
+
+struct Dataset {
+  DatasetSpec spec;
+  std::shared_ptr<const ProblemBuilder> builder;
+  nlohmann::json metadata = nlohmann::json::object();  // the metadata file, for result.json
+  std::shared_ptr<const RobotModel> truth;            // simulated true robot, or null
+  ParameterValues own_truth;                          // true values of the builder's own blocks, if known
+  std::vector<std::vector<double>> held_out;          // configurations (all variables) to compare with the truth
+  // Writes the samples at `indices` as a dataset of this kind into `dir`
+  // (unset for data made in memory).
+  std::function<void(const RobotModel& model, const std::vector<int>& indices, const std::filesystem::path& dir,
+                     const std::string& description)>
+      write_subset;
+};
+
+// A dataset made in memory (tests, benches, studies): no file behind it.
+Dataset InMemoryDataset(std::string name, std::shared_ptr<const ProblemBuilder> builder);
+
+using DatasetLoader = std::function<Dataset(const DatasetSpec& spec, const RobotModel& model, Reporter& reporter)>;
+
+// Registration by kind name; returns true so that it can initialise a static
+// in the kind's own file (the libraries are linked whole, see CMakeLists.txt).
+bool RegisterDatasetKind(const std::string& kind, DatasetLoader loader);
+// Loads through the registered loader; throws InputError for an unknown kind
+// (naming the known ones) or bad data.
+Dataset LoadDataset(const DatasetSpec& spec, const RobotModel& model, Reporter& reporter);
+std::vector<std::string> RegisteredKinds();
+
+}  // namespace calib
