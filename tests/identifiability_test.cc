@@ -5,6 +5,7 @@
 #include <gtest/gtest.h>
 
 #include "calib/analysis/analysis.h"
+#include "calib/engine/assembly.h"
 #include "calib/engine/job.h"
 #include "datasets/io/robot_io.h"
 #include "models/base/errors.h"
@@ -46,6 +47,13 @@ struct ArmOptions {
   bool noise_stated = true;         // else the residuals are in metres
   std::vector<LinkSpec> truth;      // the true arm (default: the nominal one)
 };
+
+ArmOptions Sampled(int samples, double noise_m) {
+  ArmOptions o;
+  o.samples = samples;
+  o.noise_m = noise_m;
+  return o;
+}
 
 // The arm's tip positions in the root at random angles as an in-memory
 // position dataset, measured on the true arm; `free` patterns freed.
@@ -89,7 +97,7 @@ double Coefficient(const Combination& c, const std::string& name) {
 
 TEST(Identifiability, PlanarArmSeesOnlyTheSumOfParallelOffsets) {
   // Two parallel z axes (alpha = 0): d1 and d2 both shift the tip along z.
-  const Analysis a = AnalyzeProblem(ArmProblem({{0.3, 0.1, 0, 0}, {0.2, 0.05, 0, 0}}, Eigen::Vector3d::Zero(), {"j1.a", "j1.d", "j1.offset", "j2.a", "j2.d", "j2.offset"}, {40, 0}));
+  const Analysis a = AnalyzeProblem(ArmProblem({{0.3, 0.1, 0, 0}, {0.2, 0.05, 0, 0}}, Eigen::Vector3d::Zero(), {"j1.a", "j1.d", "j1.offset", "j2.a", "j2.d", "j2.offset"}, Sampled(40, 0)));
   const Identifiability& id = a.identifiability;
   EXPECT_EQ(id.columns.size(), 6u);
   EXPECT_EQ(id.rank, 5);
@@ -113,7 +121,7 @@ TEST(Identifiability, FewerResidualsThanParametersBoundTheRank) {
   // Two tip positions (6 residuals) for a 3-link arm's 9 values: the SVD has
   // only 6 values; the 3 missing ones are zero, never read past the end.
   const Analysis a = AnalyzeProblem(ArmProblem({{0.3, 0.1, 0.5, 0}, {0.2, 0.05, -0.4, 0}, {0.1, 0.02, 0.3, 0}},
-                           Eigen::Vector3d(0.05, 0.02, 0.01), {"j1.a", "j1.d", "j1.offset", "j2.a", "j2.d", "j2.offset", "j3.a", "j3.d", "j3.offset"}, {2, 0}));
+                           Eigen::Vector3d(0.05, 0.02, 0.01), {"j1.a", "j1.d", "j1.offset", "j2.a", "j2.d", "j2.offset", "j3.a", "j3.d", "j3.offset"}, Sampled(2, 0)));
   const Identifiability& id = a.identifiability;
   EXPECT_EQ(id.num_residuals, 6);
   ASSERT_EQ(id.singular_values.size(), 9);
@@ -127,7 +135,7 @@ TEST(Identifiability, FewerResidualsThanParametersBoundTheRank) {
 TEST(Identifiability, NearlyParallelAxesMakeTheOffsetsWeaklyIdentifiable) {
   // Tilting the first axis by 3 mrad separates d1 from d2, but barely: the
   // direction d1 - d2 is above the rank tolerance and listed as weak.
-  const Analysis a = AnalyzeProblem(ArmProblem({{0.3, 0.1, 0.003, 0}, {0.2, 0.05, 0, 0}}, Eigen::Vector3d::Zero(), {"j1.a", "j1.d", "j1.offset", "j2.a", "j2.d", "j2.offset"}, {40, 0}));
+  const Analysis a = AnalyzeProblem(ArmProblem({{0.3, 0.1, 0.003, 0}, {0.2, 0.05, 0, 0}}, Eigen::Vector3d::Zero(), {"j1.a", "j1.d", "j1.offset", "j2.a", "j2.d", "j2.offset"}, Sampled(40, 0)));
   const Identifiability& id = a.identifiability;
   EXPECT_EQ(id.rank, 6);
   EXPECT_TRUE(id.unidentifiable.empty());
@@ -156,7 +164,7 @@ TEST(Identifiability, ConsecutiveParallelAxesLoseAllButOneOffset) {
                                                Eigen::Vector3d::Zero(),
                                                {"j1.a", "j1.d", "j1.offset", "j2.a", "j2.d", "j2.offset", "j3.a",
                                                 "j3.d", "j3.offset"},
-                                               {60, 0}));
+                                               Sampled(60, 0)));
   const Identifiability& id = a.identifiability;
   EXPECT_EQ(id.rank, 7);
   ASSERT_EQ(id.unidentifiable.size(), 2u);
@@ -176,7 +184,7 @@ TEST(Identifiability, ConsecutiveParallelAxesLoseAllButOneOffset) {
 TEST(Identifiability, TipOnTheLastXAxisDoesNotSeeTheLastTwist) {
   // The tip lies on x of the last frame: rotating that frame about its x axis
   // (alpha of the last link) moves nothing.
-  const Analysis a = AnalyzeProblem(ArmProblem({{0.3, 0.1, 0, 0}, {0.2, 0.05, 0, 0}}, Eigen::Vector3d(0.1, 0, 0), {"j1.a", "j1.offset", "j2.a", "j2.d", "j2.alpha", "j2.offset"}, {40, 0}));
+  const Analysis a = AnalyzeProblem(ArmProblem({{0.3, 0.1, 0, 0}, {0.2, 0.05, 0, 0}}, Eigen::Vector3d(0.1, 0, 0), {"j1.a", "j1.offset", "j2.a", "j2.d", "j2.alpha", "j2.offset"}, Sampled(40, 0)));
   const Identifiability& id = a.identifiability;
   EXPECT_EQ(id.rank, 5);
   ASSERT_EQ(id.unidentifiable.size(), 1u);
@@ -190,7 +198,7 @@ TEST(Identifiability, GenericTipPointHasOneRedundantLastLinkValue) {
   // radius, height and phase are seen, so its 4 DH values hold one unseen
   // combination, and nothing else is lost.
   const Analysis a = AnalyzeProblem(ArmProblem({{0.05, 0.3, M_PI / 2, 0.1}, {0.25, 0.02, -M_PI / 2, 0.4}, {0.1, 0.06, M_PI / 2, -0.3}},
-                           Eigen::Vector3d(0.04, 0.03, 0.02), {"j2", "j3"}, {80, 0}));
+                           Eigen::Vector3d(0.04, 0.03, 0.02), {"j2", "j3"}, Sampled(80, 0)));
   const Identifiability& id = a.identifiability;
   EXPECT_EQ(id.columns.size(), 8u);
   EXPECT_EQ(id.rank, 7);
@@ -203,7 +211,7 @@ TEST(Identifiability, CovarianceMatchesTheGaussNewtonInverse) {
   // An independent check of the Ceres covariance plumbing: sigma^2 (J^T J)^-1
   // from the whitened Jacobian (whitening by sigma gives (J^T J)^-1 directly).
   const CalibrationProblem problem = ArmProblem({{0.3, 0.1, 0, 0}, {0.2, 0.05, 0, 0}}, Eigen::Vector3d::Zero(),
-                                                {"j1.a", "j1.offset", "j2.a", "j2.d", "j2.offset"}, {40, 1e-3});
+                                                {"j1.a", "j1.offset", "j2.a", "j2.d", "j2.offset"}, Sampled(40, 1e-3));
   const Analysis a = AnalyzeProblem(problem);
   ASSERT_TRUE(a.covariance.ok) << a.covariance.message;
   EXPECT_EQ(a.identifiability.rank, 5);
@@ -235,7 +243,7 @@ TEST(Identifiability, UnstatedNoiseScalesTheCovarianceByTheFittedVariance) {
 
 TEST(Identifiability, AutoFixFixesTheDependentValuesAndSolvesFullRank) {
   CalibrationProblem problem = ArmProblem({{0.3, 0.1, 0, 0}, {0.2, 0.05, 0, 0}}, Eigen::Vector3d::Zero(),
-                                          {"j1.a", "j1.d", "j1.offset", "j2.a", "j2.d", "j2.offset"}, {40, 1e-4});
+                                          {"j1.a", "j1.d", "j1.offset", "j2.a", "j2.d", "j2.offset"}, Sampled(40, 1e-4));
   problem.auto_fix = true;
   problem.perturbation.fraction = 0.05;
   problem.perturbation.seed = 3;
@@ -269,13 +277,15 @@ TEST(Identifiability, BaseEstimatesLandOnTheirTruthEquivalents) {
   for (size_t k = 0; k < id.base.size(); ++k) {
     const FreeColumn& b = id.columns[id.base[k]];
     EXPECT_NEAR(values[b.index], eq[k], 1e-7) << b.name;
-    if (b.name == "j1.d") EXPECT_NEAR(eq[k], 0.103 + 0.002, 1e-12);
+    if (b.name == "j1.d") {
+      EXPECT_NEAR(eq[k], 0.103 + 0.002, 1e-12);
+    }
   }
 }
 
 TEST(Identifiability, PriorSigmaScalingNeedsEveryPrior) {
   CalibrationProblem problem =
-      ArmProblem({{0.3, 0.1, 0, 0}, {0.2, 0.05, 0, 0}}, Eigen::Vector3d::Zero(), {"j1.a", "j2.a"}, {20, 0});
+      ArmProblem({{0.3, 0.1, 0, 0}, {0.2, 0.05, 0, 0}}, Eigen::Vector3d::Zero(), {"j1.a", "j2.a"}, Sampled(20, 0));
   const Coordinate j1a = MatchParameters(problem.layout, "j1.a").at(0);
   problem.parameters.prior[j1a.block][j1a.index] = {true, problem.initial[j1a.block][j1a.index], 0.001};
   problem.analysis.scaling = "prior_sigma";
@@ -326,7 +336,9 @@ TEST(Identifiability, SeedProblemHasOneUnseenCombinationOnTheLastLink) {
   const Combination& c = id.unidentifiable[0];
   // Only the last link's values carry weight (the rest is round-off).
   for (const Term& t : c.terms) {
-    if (t.name.rfind("r_wrist_yaw.", 0) != 0) EXPECT_LT(std::abs(t.coefficient), 1e-6) << t.name;
+    if (t.name.rfind("r_wrist_yaw.", 0) != 0) {
+      EXPECT_LT(std::abs(t.coefficient), 1e-6) << t.name;
+    }
   }
   EXPECT_NEAR(Coefficient(c, "r_wrist_yaw.alpha"), 1.0, 1e-12);
   EXPECT_TRUE(a.covariance.ok);
@@ -356,6 +368,87 @@ TEST(Identifiability, SeedProblemHasOneUnseenCombinationOnTheLastLink) {
   const double seen = residual_change({{"r_wrist_yaw.alpha", 1.0}}, t);
   EXPECT_GT(seen, 1e-5);           // alpha alone moves the fingertip (~ t * 2 cm)
   EXPECT_LT(unseen, 1e-2 * seen);  // the combination only at second order (~ t^2 * 2 cm)
+}
+
+// The whitened measurement residuals at `values`.
+Eigen::VectorXd Residuals(const CalibrationProblem& problem, ParameterValues values) {
+  const Assembly a = Assemble(problem, problem.parameters, &values, {false});
+  ceres::Problem::EvaluateOptions options;
+  options.residual_blocks = a.measurements;
+  double cost = 0;
+  std::vector<double> r;
+  a.problem->Evaluate(options, &cost, &r, nullptr, nullptr);
+  return Eigen::Map<Eigen::VectorXd>(r.data(), static_cast<Eigen::Index>(r.size()));
+}
+
+// |r(x + t v) - r(x)| / |r(x + t/2 v) - r(x)|: about 4 when v changes the
+// residuals only at second order (a combination the data cannot see), about
+// 2 when it changes them at first order.
+double StepRatio(const CalibrationProblem& problem, const ParameterValues& at, const std::vector<Term>& v, double t) {
+  auto moved = [&](double step) {
+    ParameterValues x = at;
+    for (const Term& term : v) {
+      const Coordinate c = MatchParameters(problem.layout, term.name).at(0);
+      x[c.block][c.index] += step * term.coefficient;
+    }
+    return x;
+  };
+  const Eigen::VectorXd r0 = Residuals(problem, at);
+  return (Residuals(problem, moved(t)) - r0).norm() / (Residuals(problem, moved(t / 2)) - r0).norm();
+}
+
+TEST(Identifiability, ThePrintedCombinationIsUnseenToFirstOrder) {
+  // Seed 1, Exp 1 at the nominal values and Exp 3 at its solution: stepping
+  // along the combination the analysis prints (cutoff applied in scaled units)
+  // changes the residuals at second order only. A negative control drops the
+  // smallest printed term: the change becomes first order.
+  for (const char* file : {"examples/seed1/exp1.json", "examples/seed1/exp3.json"}) {
+    const CalibrationProblem problem = LoadJob(Source(file), SilentReporter());
+    Identifiability id;
+    ParameterValues at = problem.initial;
+    if (std::string(file).find("exp3") != std::string::npos) {
+      const AnalyzedRun run = RunAndAnalyze(problem, SilentReporter(), false);
+      ASSERT_GE(run.run.best, 0);
+      id = run.at_solution.identifiability;
+      at = run.run.trials[run.run.best].final;
+    } else {
+      id = AnalyzeProblem(problem).identifiability;
+    }
+    ASSERT_EQ(id.unidentifiable.size(), 1u) << file;
+    const std::vector<Term>& v = id.unidentifiable[0].terms;
+    ASSERT_GE(v.size(), 4u) << id.unidentifiable[0].words;  // alpha, offset, d and a of the last link
+    EXPECT_GT(StepRatio(problem, at, v, 0.01), 3.5) << file << ": " << id.unidentifiable[0].words;
+    const std::vector<Term> truncated(v.begin(), v.end() - 1);
+    EXPECT_LT(StepRatio(problem, at, truncated, 0.01), 3.0) << file << ": without " << v.back().name;
+  }
+}
+
+TEST(Identifiability, ARunMakesOneRankDecision) {
+  // The rank and base set found at the initial values are the ones reported at
+  // the solution, even where the solution's singular values differ.
+  CalibrationProblem problem = LoadJob(Source("examples/seed1/exp1.json"), SilentReporter());
+  problem.auto_fix = true;
+  const AnalyzedRun run = RunAndAnalyze(problem, SilentReporter(), false);
+  ASSERT_GE(run.run.best, 0);
+  EXPECT_EQ(run.at_solution.identifiability.rank, run.before.rank);
+  EXPECT_EQ(run.at_solution.identifiability.base, run.before.base);
+  EXPECT_EQ(run.at_solution.identifiability.rank_decided_at, "initial values");
+  ASSERT_EQ(run.auto_fixed.size(), 1u);
+  EXPECT_EQ(run.at_solution.identifiability.dependents.at(0).name, run.auto_fixed[0]);
+}
+
+TEST(Identifiability, IndicesOfARankDeficientSetAreZeroByRank) {
+  // O1 and O5 of a set below full rank are 0, even when round-off leaves the
+  // smallest singular value above 0.
+  Eigen::VectorXd s(3);
+  s << 2.0, 1.0, 1e-14;
+  const ObservabilityIndices deficient = ComputeIndices(s, 10, 2);
+  EXPECT_EQ(deficient.O1, 0.0);
+  EXPECT_EQ(deficient.O5, 0.0);
+  EXPECT_DOUBLE_EQ(deficient.O3, 1e-14);
+  const ObservabilityIndices full = ComputeIndices(s, 10, 3);
+  EXPECT_GT(full.O1, 0.0);
+  EXPECT_GT(full.O5, 0.0);
 }
 
 }  // namespace

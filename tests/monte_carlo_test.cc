@@ -1,6 +1,9 @@
 // The covariance the engine reports is the Cramér-Rao bound of the seed-1
 // problem: Monte Carlo over fresh Gaussian noise agrees with it, and detects
 // unmodelled encoder noise (a negative control: the check can fail).
+#include <cmath>
+#include <stdexcept>
+
 #include <gtest/gtest.h>
 
 #include "calib/analysis/monte_carlo.h"
@@ -11,9 +14,27 @@ namespace calib {
 namespace {
 
 TEST(MonteCarlo, ChiSquareQuantilesAreAccurate) {
-  // Reference values of the chi^2 distribution (tables): nu = 100.
+  // Reference values of the chi^2 distribution (tables): nu = 100, at the
+  // band's quantiles and at others (the approximation once knew only 2.5 and
+  // 97.5 %).
   EXPECT_NEAR(ChiSquareQuantile(100, 0.975), 129.561, 0.05);
   EXPECT_NEAR(ChiSquareQuantile(100, 0.025), 74.222, 0.05);
+  EXPECT_NEAR(ChiSquareQuantile(100, 0.95), 124.342, 0.05);
+  EXPECT_NEAR(ChiSquareQuantile(100, 0.05), 77.929, 0.05);
+  EXPECT_NEAR(ChiSquareQuantile(100, 0.99), 135.807, 0.06);
+  EXPECT_NEAR(ChiSquareQuantile(100, 0.5), 99.334, 0.02);
+  EXPECT_THROW(ChiSquareQuantile(100, 1.5), std::invalid_argument);
+}
+
+TEST(MonteCarlo, NormalQuantilesMatchTheCdf) {
+  EXPECT_NEAR(NormalQuantile(0.975), 1.959963984540054, 1e-12);
+  EXPECT_NEAR(NormalQuantile(0.5), 0.0, 1e-15);
+  EXPECT_NEAR(NormalQuantile(0.995), 2.5758293035489004, 1e-12);
+  EXPECT_NEAR(NormalQuantile(1e-6), -4.753424308822899, 1e-10);
+  // Round trip through the CDF over the whole range.
+  for (double p : {1e-10, 0.001, 0.02, 0.3, 0.7, 0.98, 0.999}) {
+    EXPECT_NEAR(0.5 * std::erfc(-NormalQuantile(p) / std::sqrt(2.0)), p, 1e-13 + 1e-12 * p) << p;
+  }
 }
 
 TEST(MonteCarlo, SeedProblemMatchesTheCramerRaoBound) {

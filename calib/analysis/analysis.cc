@@ -26,18 +26,25 @@ std::string Fmt(const char* format, double x) {
 
 const char* Unit(const FreeColumn& c) { return c.length ? "m" : "rad"; }
 
-// Physical direction D v, scaled so that its largest term is +1, small terms dropped.
+// The physical direction D v of a scaled direction v. Terms are kept when
+// they reach `cutoff` of the largest in scaled units (the units the analysis
+// works in: physical coefficients mix m and rad, and a cutoff on them drops
+// terms that matter); the kept terms are given in physical units, the largest
+// of them +1.
 std::vector<Term> ToTerms(const Eigen::VectorXd& v_scaled, const std::vector<FreeColumn>& cols, double cutoff) {
-  Eigen::VectorXd v(v_scaled.size());
-  for (int j = 0; j < v.size(); ++j) v[j] = v_scaled[j] * cols[j].scale;
-  int big = 0;
-  v.cwiseAbs().maxCoeff(&big);
-  if (v[big] == 0) return {};
-  v /= v[big];
-  std::vector<Term> terms;
-  for (int j = 0; j < v.size(); ++j) {
-    if (std::abs(v[j]) >= cutoff) terms.push_back({cols[j].name, v[j]});
+  const double big_scaled = v_scaled.cwiseAbs().maxCoeff();
+  if (!(big_scaled > 0)) return {};
+  std::vector<int> kept;
+  for (int j = 0; j < v_scaled.size(); ++j) {
+    if (std::abs(v_scaled[j]) >= cutoff * big_scaled) kept.push_back(j);
   }
+  double big = 0;
+  for (int j : kept) {
+    const double x = v_scaled[j] * cols[j].scale;
+    if (std::abs(x) > std::abs(big)) big = x;
+  }
+  std::vector<Term> terms;
+  for (int j : kept) terms.push_back({cols[j].name, v_scaled[j] * cols[j].scale / big});
   std::stable_sort(terms.begin(), terms.end(),
                    [](const Term& a, const Term& b) { return std::abs(a.coefficient) > std::abs(b.coefficient); });
   return terms;
@@ -194,48 +201,41 @@ IdentificationJacobian ComputeIdentificationJacobian(const CalibrationProblem& p
   return out;
 }
 
-ObservabilityIndices ComputeIndices(const Eigen::VectorXd& s, int num_poses) {
+ObservabilityIndices ComputeIndices(const Eigen::VectorXd& s, int num_poses, int rank) {
   ObservabilityIndices o;
   const int L = static_cast<int>(s.size());
   if (L == 0 || num_poses <= 0) return o;
   const double s1 = s[0], sL = s[L - 1];
+  // D- and A-type indices of a rank-deficient set are 0 by definition: the
+  // rank decides, not whether round-off left the smallest value above 0.
+  const bool full_rank = rank >= L && sL > 0;
   double log_sum = 0, inv_sum = 0;
-  bool zero = false;
-  for (int i = 0; i < L; ++i) {
-    if (s[i] <= 0) {
-      zero = true;
-      break;
-    }
+  for (int i = 0; full_rank && i < L; ++i) {
     log_sum += std::log(s[i]);
     inv_sum += 1.0 / s[i];
   }
-  o.O1 = zero ? 0 : std::exp(log_sum / L) / std::sqrt(static_cast<double>(num_poses));
+  o.O1 = full_rank ? std::exp(log_sum / L) / std::sqrt(static_cast<double>(num_poses)) : 0;
   o.O2 = s1 > 0 ? sL / s1 : 0;
   o.O3 = sL;
   o.O4 = s1 > 0 ? sL * sL / s1 : 0;
-  o.O5 = zero ? 0 : 1.0 / inv_sum;
+  o.O5 = full_rank ? 1.0 / inv_sum : 0;
   return o;
 }
 
-Identifiability AnalyzeIdentifiability(const IdentificationJacobian& jac,
-                                       const ParameterSet& set,
-                                       const AnalysisOptions& options) {
-  Identifiability id;
-  id.scaling = options.scaling;
-  id.relative_tolerance = options.rank_tolerance;
-  id.num_residuals = static_cast<int>(jac.J.rows());
-  id.num_poses = jac.num_samples;
-  id.columns = jac.columns;
-  const int n = static_cast<int>(jac.columns.size());
+namespace {
+
+// Column scales D: J_scaled = J D.
+void ScaleColumns(const IdentificationJacobian& jac, const ParameterSet& set, const AnalysisOptions& options,
+                  Identifiability* id) {
   std::vector<std::string> no_prior;
-  for (int j = 0; j < n; ++j) {
-    FreeColumn& c = id.columns[j];
+  for (size_t j = 0; j < id->columns.size(); ++j) {
+    FreeColumn& c = id->columns[j];
     if (options.scaling == "prior_sigma") {
       const Prior& p = set.prior[c.block][c.coord];
       if (!p.active) no_prior.push_back(c.name);
       c.scale = p.sigma;
     } else {
-      const double norm = jac.J.col(j).norm();
+      const double norm = jac.J.col(static_cast<int>(j)).norm();
       c.scale = norm > 0 ? 1.0 / norm : 1.0;
     }
   }
@@ -244,9 +244,13 @@ Identifiability AnalyzeIdentifiability(const IdentificationJacobian& jac,
     for (const std::string& s : no_prior) list += (list.empty() ? "" : ", ") + s;
     throw InputError("analysis.scaling prior_sigma needs a prior for every free parameter; missing: " + list);
   }
-  Eigen::MatrixXd Js = jac.J;
-  for (int j = 0; j < n; ++j) Js.col(j) *= id.columns[j].scale;
-  id.scaled_jacobian = Js;
+}
+
+// Singular values of Js (all n of them: with fewer residuals than parameters
+// the SVD has only m, and the other n - m directions are unseen, value 0) and
+// the right singular vectors.
+Eigen::MatrixXd SingularValues(const Eigen::MatrixXd& Js, Identifiability* id) {
+  const int n = static_cast<int>(Js.cols());
   // SVD of the small triangular factor: same singular values and V as Js.
   Eigen::MatrixXd R = Js;
   if (Js.rows() > Js.cols()) {
@@ -254,70 +258,121 @@ Identifiability AnalyzeIdentifiability(const IdentificationJacobian& jac,
     R = qr.matrixQR().topRows(n).triangularView<Eigen::Upper>();
   }
   Eigen::BDCSVD<Eigen::MatrixXd> svd(R, Eigen::ComputeFullV);
-  // With fewer residuals than parameters (m < n) the SVD has only m values;
-  // the other n - m directions are unseen, so their singular values are 0.
-  id.singular_values = Eigen::VectorXd::Zero(n);
-  id.singular_values.head(svd.singularValues().size()) = svd.singularValues();
-  const double s1 = n > 0 ? id.singular_values[0] : 0;
-  id.absolute_tolerance = options.rank_tolerance * s1;
-  for (int i = 0; i < n; ++i) id.rank += id.singular_values[i] > id.absolute_tolerance;
-  id.observability = ComputeIndices(id.singular_values, id.num_poses);
+  id->singular_values = Eigen::VectorXd::Zero(n);
+  id->singular_values.head(svd.singularValues().size()) = svd.singularValues();
+  return svd.matrixV();
+}
 
-  // Weakly identifiable: singular directions above the tolerance but small.
-  const Eigen::MatrixXd& V = svd.matrixV();
-  for (int i = 0; i < id.rank; ++i) {
-    if (id.singular_values[i] >= options.weak_threshold * s1) continue;
+// Weakly identifiable: singular directions inside the rank but small.
+void WeakDirections(const Eigen::MatrixXd& V, const AnalysisOptions& options, Identifiability* id) {
+  const double s1 = id->singular_values.size() > 0 ? id->singular_values[0] : 0;
+  for (int i = 0; i < id->rank; ++i) {
+    if (id->singular_values[i] >= options.weak_threshold * s1) continue;
     Combination c;
-    c.terms = ToTerms(V.col(i), id.columns, options.coefficient_cutoff);
-    c.singular_value = id.singular_values[i];
-    c.words = Words(c.terms, id.columns, false);
-    id.weakly_identifiable.push_back(c);
+    c.terms = ToTerms(V.col(i), id->columns, options.coefficient_cutoff);
+    c.singular_value = id->singular_values[i];
+    c.words = Words(c.terms, id->columns, false);
+    id->weakly_identifiable.push_back(c);
   }
-  std::sort(id.weakly_identifiable.begin(), id.weakly_identifiable.end(),
+  std::sort(id->weakly_identifiable.begin(), id->weakly_identifiable.end(),
             [](const Combination& a, const Combination& b) { return a.singular_value < b.singular_value; });
+}
 
-  // Base set and the dependent values expressed in it.
-  std::vector<int> tier(n);
-  for (int j = 0; j < n; ++j) tier[j] = Tier(id.columns[j].name, options.prefer);
-  id.base = PivotedBase(Js, id.rank, id.absolute_tolerance, tier);
-  std::vector<bool> in_base(n, false);
-  for (int j : id.base) in_base[j] = true;
-  for (int j = 0; j < n; ++j) {
-    if (!in_base[j]) id.dependent.push_back(j);
+// The base set (chosen here by pivoted QR, or given), each dependent value
+// expressed in it, and the unseen directions.
+void BaseAndDependents(const Eigen::MatrixXd& Js, const AnalysisOptions& options, const std::vector<int>* given,
+                       Identifiability* id) {
+  const int n = static_cast<int>(Js.cols());
+  if (given) {
+    id->base = *given;
+  } else {
+    std::vector<int> tier(n);
+    for (int j = 0; j < n; ++j) tier[j] = Tier(id->columns[j].name, options.prefer);
+    id->base = PivotedBase(Js, id->rank, id->absolute_tolerance, tier);
   }
-  Eigen::MatrixXd JB(Js.rows(), id.base.size());
-  for (size_t k = 0; k < id.base.size(); ++k) JB.col(k) = Js.col(id.base[k]);
+  std::vector<bool> in_base(n, false);
+  for (int j : id->base) in_base[j] = true;
+  for (int j = 0; j < n; ++j) {
+    if (!in_base[j]) id->dependent.push_back(j);
+  }
+  Eigen::MatrixXd JB(Js.rows(), id->base.size());
+  for (size_t k = 0; k < id->base.size(); ++k) JB.col(k) = Js.col(id->base[k]);
   // No identifiable value at all (every free value unseen): nothing to factor.
   Eigen::ColPivHouseholderQR<Eigen::MatrixXd> qrB;
-  if (!id.base.empty()) qrB.compute(JB);
-  id.beta = Eigen::MatrixXd::Zero(id.base.size(), id.dependent.size());
-  for (int d : id.dependent) {
-    const Eigen::VectorXd beta = id.base.empty() ? Eigen::VectorXd() : Eigen::VectorXd(qrB.solve(Js.col(d)));
+  if (!id->base.empty()) qrB.compute(JB);
+  id->beta = Eigen::MatrixXd::Zero(id->base.size(), id->dependent.size());
+  for (int d : id->dependent) {
+    const Eigen::VectorXd beta = id->base.empty() ? Eigen::VectorXd() : Eigen::VectorXd(qrB.solve(Js.col(d)));
     DependentParameter dep;
-    dep.name = id.columns[d].name;
+    dep.name = id->columns[d].name;
     const double norm_d = Js.col(d).norm();
-    dep.fit_residual = norm_d > 0 && !id.base.empty() ? (JB * beta - Js.col(d)).norm() / norm_d : 0;
+    dep.fit_residual = norm_d > 0 && !id->base.empty() ? (JB * beta - Js.col(d)).norm() / norm_d : 0;
     // Physical: J_d = sum_b beta_s D_b / D_d J_b.
-    for (size_t k = 0; k < id.base.size(); ++k) {
-      const double coef = beta[k] * id.columns[id.base[k]].scale / id.columns[d].scale;
-      id.beta(k, id.dependents.size()) = coef;
-      if (std::abs(beta[k]) >= options.coefficient_cutoff) dep.expression.push_back({id.columns[id.base[k]].name, coef});
+    for (size_t k = 0; k < id->base.size(); ++k) {
+      const double coef = beta[k] * id->columns[id->base[k]].scale / id->columns[d].scale;
+      id->beta(k, id->dependents.size()) = coef;
+      if (std::abs(beta[k]) >= options.coefficient_cutoff) dep.expression.push_back({id->columns[id->base[k]].name, coef});
     }
-    id.dependents.push_back(dep);
+    id->dependents.push_back(dep);
     // The unseen direction: +1 on d, -beta on the base (scaled units).
     Eigen::VectorXd v = Eigen::VectorXd::Zero(n);
     v[d] = 1.0;
-    for (size_t k = 0; k < id.base.size(); ++k) v[id.base[k]] = -beta[k];
+    for (size_t k = 0; k < id->base.size(); ++k) v[id->base[k]] = -beta[k];
     Combination c;
-    c.terms = ToTerms(v, id.columns, options.coefficient_cutoff);
+    c.terms = ToTerms(v, id->columns, options.coefficient_cutoff);
     c.singular_value = (Js * v).norm() / v.norm();
-    c.words = Words(c.terms, id.columns, true);
-    id.unidentifiable.push_back(c);
+    c.words = Words(c.terms, id->columns, true);
+    id->unidentifiable.push_back(c);
   }
-  if (!id.base.empty()) {
+  if (!id->base.empty()) {
     Eigen::BDCSVD<Eigen::MatrixXd> svd_base(JB);
-    id.observability_base = ComputeIndices(svd_base.singularValues(), id.num_poses);
+    id->observability_base = ComputeIndices(svd_base.singularValues(), id->num_poses, static_cast<int>(id->base.size()));
   }
+}
+
+// The base columns of `decision` in `id`'s columns, by name; false when the
+// columns differ (another free set).
+bool SameDecision(const Identifiability& decision, const Identifiability& id, std::vector<int>* base) {
+  if (decision.columns.size() != id.columns.size()) return false;
+  for (size_t j = 0; j < id.columns.size(); ++j) {
+    if (decision.columns[j].name != id.columns[j].name) return false;
+  }
+  *base = decision.base;
+  return true;
+}
+
+}  // namespace
+
+Identifiability AnalyzeIdentifiability(const IdentificationJacobian& jac, const ParameterSet& set,
+                                       const AnalysisOptions& options, const Identifiability* decision) {
+  Identifiability id;
+  id.scaling = options.scaling;
+  id.relative_tolerance = options.rank_tolerance;
+  id.num_residuals = static_cast<int>(jac.J.rows());
+  id.num_poses = jac.num_samples;
+  id.columns = jac.columns;
+  const int n = static_cast<int>(jac.columns.size());
+  ScaleColumns(jac, set, options, &id);
+  Eigen::MatrixXd Js = jac.J;
+  for (int j = 0; j < n; ++j) Js.col(j) *= id.columns[j].scale;
+  id.scaled_jacobian = Js;
+  const Eigen::MatrixXd V = SingularValues(Js, &id);
+  const double s1 = n > 0 ? id.singular_values[0] : 0;
+  id.absolute_tolerance = options.rank_tolerance * s1;
+  std::vector<int> given;
+  const bool decided = decision && SameDecision(*decision, id, &given);
+  if (decided) {
+    // One rank decision per job: the one made at the initial values holds at
+    // the solution too, where round-off or a nearly singular structure could
+    // put a singular value on the other side of the tolerance.
+    id.rank = decision->rank;
+    id.rank_decided_at = "initial values";
+  } else {
+    for (int i = 0; i < n; ++i) id.rank += id.singular_values[i] > id.absolute_tolerance;
+  }
+  id.observability = ComputeIndices(id.singular_values, id.num_poses, id.rank);
+  WeakDirections(V, options, &id);
+  BaseAndDependents(Js, options, decided ? &given : nullptr, &id);
   return id;
 }
 
@@ -423,7 +478,8 @@ nlohmann::json IdentifiabilityJson(const Identifiability& id,
   j["rank"] = id.rank;
   j["tolerance"] = {{"relative", id.relative_tolerance},
                     {"absolute", id.absolute_tolerance},
-                    {"rule", "rank = #{sigma_i > relative * sigma_1}"}};
+                    {"rule", "rank = #{sigma_i > relative * sigma_1}"},
+                    {"decided_at", id.rank_decided_at}};
   j["scaling"] = id.scaling;
   nlohmann::json params = nlohmann::json::array();
   for (const FreeColumn& c : id.columns) params.push_back({{"name", c.name}, {"column_scale", c.scale}});
@@ -510,6 +566,7 @@ AnalyzedRun RunAndAnalyze(const CalibrationProblem& p, Reporter& reporter, bool 
   out.solved_set = p.parameters;
   const Identifiability before =
       AnalyzeIdentifiability(ComputeIdentificationJacobian(p, p.initial, p.parameters), p.parameters, p.analysis);
+  out.before = before;
   const int n = static_cast<int>(before.columns.size());
   if (before.rank < n && warn) {
     WarnRankDeficient(p, before, reporter);
@@ -523,8 +580,8 @@ AnalyzedRun RunAndAnalyze(const CalibrationProblem& p, Reporter& reporter, bool 
   out.run = Run(p, out.solved_set, reporter);
   if (out.run.best < 0) return out;
   const ParameterValues& solution = out.run.trials[out.run.best].final;
-  out.at_solution.identifiability =
-      AnalyzeIdentifiability(ComputeIdentificationJacobian(p, solution, p.parameters), p.parameters, p.analysis);
+  out.at_solution.identifiability = AnalyzeIdentifiability(ComputeIdentificationJacobian(p, solution, p.parameters),
+                                                           p.parameters, p.analysis, &before);
   std::vector<std::string> held = out.auto_fixed;
   ParameterSet cov_set = out.solved_set;
   if (out.auto_fixed.empty()) {

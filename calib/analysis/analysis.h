@@ -65,7 +65,9 @@ struct DependentParameter {
 struct ObservabilityIndices {
   double O1 = 0, O2 = 0, O3 = 0, O4 = 0, O5 = 0;
 };
-ObservabilityIndices ComputeIndices(const Eigen::VectorXd& singular_values, int num_poses);
+// The indices of singular values sigma_1 >= ... of `rank` (O1 and O5 are 0
+// below full rank).
+ObservabilityIndices ComputeIndices(const Eigen::VectorXd& singular_values, int num_poses, int rank);
 
 struct Identifiability {
   std::string scaling;
@@ -76,6 +78,7 @@ struct Identifiability {
   std::vector<FreeColumn> columns;
   Eigen::VectorXd singular_values;
   int rank = 0;
+  std::string rank_decided_at = "here";  // or "initial values": the job's one decision, reused
   ObservabilityIndices observability;       // all free parameters
   ObservabilityIndices observability_base;  // the identifiable (base) set
   std::vector<Combination> unidentifiable;
@@ -87,9 +90,11 @@ struct Identifiability {
   Eigen::MatrixXd scaled_jacobian;  // J * D, for pose selection and reports
 };
 
-Identifiability AnalyzeIdentifiability(const IdentificationJacobian& jacobian,
-                                       const ParameterSet& set,
-                                       const AnalysisOptions& options);
+// `decision`: an analysis of the same free set made earlier (at the initial
+// values); its rank and base set are kept, so that a job makes one rank
+// decision and reports it everywhere.
+Identifiability AnalyzeIdentifiability(const IdentificationJacobian& jacobian, const ParameterSet& set,
+                                       const AnalysisOptions& options, const Identifiability* decision = nullptr);
 
 struct CovarianceReport {
   bool ok = false;
@@ -135,6 +140,7 @@ Analysis AnalyzeAt(const CalibrationProblem& problem, const ParameterValues& at,
 // (a loud warning when rank-deficient; with auto_fix the dependent values are
 // fixed), the solve, and the analysis again at the solution.
 struct AnalyzedRun {
+  Identifiability before;   // at the initial values: the job's rank decision
   RunResult run;
   std::vector<std::string> auto_fixed;
   ParameterSet solved_set;  // the free set actually solved

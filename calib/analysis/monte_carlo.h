@@ -51,7 +51,11 @@ struct MonteCarloResult {
 MonteCarloResult RunMonteCarlo(const CalibrationProblem& problem, const MonteCarloOptions& options,
                                Reporter& reporter);
 
-// chi^2 quantile by the Wilson-Hilferty approximation (accurate to ~1e-3 relative for nu > 30).
+// The standard normal quantile (inverse CDF) for any p in (0, 1), to about
+// machine precision; throws std::invalid_argument outside.
+double NormalQuantile(double p);
+// chi^2 quantile by the Wilson-Hilferty approximation (accurate to ~1e-3
+// relative for nu > 30), for any p in (0, 1).
 double ChiSquareQuantile(double nu, double p);
 
 std::string MonteCarloTable(const MonteCarloResult& r);

@@ -187,7 +187,10 @@ void AddIdentifiabilitySection(Report* r, const Identifiability& id, const Covar
                                const std::vector<std::string>& auto_fixed, const ReportPlots& plots) {
   r->Heading(1, "Identifiability");
   r->Paragraph(std::to_string(id.columns.size()) + " free parameters read by the data, rank " +
-               std::to_string(id.rank) + " (tolerance " + Fmt("%.0e", id.relative_tolerance) + " × σ1, " +
+               std::to_string(id.rank) +
+               (id.rank_decided_at == "here" ? std::string()
+                                             : " (decided once for the job, at the " + id.rank_decided_at + ")") +
+               " (tolerance " + Fmt("%.0e", id.relative_tolerance) + " × σ1, " +
                id.scaling + " scaling), " + std::to_string(id.num_poses) + " poses, " +
                std::to_string(id.num_residuals) + " residuals.");
   if (id.rank < static_cast<int>(id.columns.size())) {
