@@ -67,7 +67,8 @@ add_library(calib_problems STATIC
   problems/point/point_path_builder.cc
   problems/skin_touch/skin_touch_builder.cc
   problems/position/position_builder.cc
-  problems/camera_arm/camera_arm_builder.cc)
+  problems/camera_arm/camera_arm_builder.cc
+  problems/planar/planar_builder.cc)
 target_link_libraries(calib_problems PUBLIC calib_models Ceres::ceres)
 
 # Dataset kinds register their loaders from static initialisers in their own
@@ -77,6 +78,7 @@ target_link_libraries(calib_problems PUBLIC calib_models Ceres::ceres)
 # calib_engine's public link).
 add_library(calib_datasets STATIC
   datasets/dataset.cc
+  datasets/scenario.cc
   datasets/io/input_files.cc
   datasets/io/output_folder.cc
   datasets/io/json_reader.cc
@@ -86,6 +88,8 @@ add_library(calib_datasets STATIC
   datasets/skin_touch/skin_touch_dataset.cc
   datasets/position/position_dataset.cc
   datasets/camera_arm/camera_arm_dataset.cc
+  datasets/planar/planar_dataset.cc
+  datasets/planar/planar_simulator.cc
   datasets/simulators/self_touch_simulator.cc
   datasets/simulators/inverse_kinematics.cc
   datasets/simulators/joint_errors.cc

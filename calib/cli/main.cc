@@ -6,6 +6,7 @@
 #include <time.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <optional>
 #include <cstdio>
@@ -32,6 +33,7 @@
 #include "datasets/simulators/hand_eye_simulator.h"
 #include "datasets/io/input_files.h"
 #include "datasets/io/output_folder.h"
+#include "datasets/scenario.h"
 #include "datasets/simulators/self_touch_simulator.h"
 #include "models/base/interrupt.h"
 
@@ -39,10 +41,13 @@ DEFINE_string(out, "", "Output folder: a new or empty folder, or an earlier outp
 DEFINE_bool(quiet, false, "No progress on stderr.");
 DEFINE_string(python, "", "Python interpreter for the report plots (needs matplotlib); empty: /usr/bin/python3, then python3.");
 // simulate
-DEFINE_string(scenario, "self_touch", "Simulation scenario: self_touch (seed 000) or hand_eye (seed 002: cube placements).");
+DEFINE_string(scenario, "self_touch", "Simulation scenario: self_touch (seed 000), hand_eye (seed 002: cube placements) or planar (plane touches).");
 DEFINE_double(compliance_factor, 2.0, "hand_eye: size of the gravity compliance of the true arm (0: none).");
 DEFINE_double(stretch_factor, 1.0, "hand_eye: size of the cable stretch of the true arm (0: none).");
-DEFINE_string(robot, "models/robots/icub_v1.json", "Nominal robot model file.");
+DEFINE_string(robot, "",
+              "simulate: the nominal robot model (default per scenario: models/robots/icub_v1.json for self_touch, "
+              "arms_robot.json for hand_eye, ur5_probe.json for planar); correct: the calibrated robot.json of a run.");
+DEFINE_string(options, "", "simulate: JSON file of a registered scenario's own options (e.g. planar; see docs/formats.md).");
 DEFINE_int32(samples, 300, "Successful self-touches kept for calibration.");
 DEFINE_int32(held_out, 200, "Further self-touches kept for held-out evaluation.");
 DEFINE_uint64(seed, 1, "Random seed of the simulation (truth, touches, noise).");
@@ -194,8 +199,7 @@ int Analyze(const std::vector<std::string>& args) {
 
 // Seed 002: cube placements by the WAM arm, sensed by the stereo head.
 int SimulateHandEye() {
-  const bool default_robot = gflags::GetCommandLineFlagInfoOrDie("robot").is_default;
-  const std::string robot = default_robot ? "models/robots/arms_robot.json" : FLAGS_robot;
+  const std::string robot = FLAGS_robot.empty() ? "models/robots/arms_robot.json" : FLAGS_robot;
   RequireRange("compliance_factor", FLAGS_compliance_factor, 0, 100, "");
   RequireRange("stretch_factor", FLAGS_stretch_factor, 0, 100, "");
   const calib::RobotModel nominal = calib::LoadRobotModel(robot);
@@ -222,29 +226,59 @@ int SimulateHandEye() {
   return 0;
 }
 
+// A scenario registered by the datasets library (planar, ...): generic flags
+// and its own options from --options FILE.json.
+int SimulateRegistered(const calib::Scenario& scenario) {
+  StderrReporter reporter;
+  calib::ScenarioOptions o;
+  o.seed = FLAGS_seed;
+  if (Given("samples")) o.samples = FLAGS_samples;
+  if (Given("held_out")) o.held_out = FLAGS_held_out;
+  if (!FLAGS_options.empty()) {
+    o.options = calib::ReadJsonFile(FLAGS_options);
+    o.options_file = FLAGS_options;
+  }
+  o.robot_file = FLAGS_robot.empty() ? scenario.default_robot : std::filesystem::path(FLAGS_robot);
+  const calib::RobotModel nominal = calib::LoadRobotModel(o.robot_file);
+  calib::OutputFolder out(FLAGS_out, "simulate", /*dataset=*/true);
+  reporter.Progress("simulating scenario '" + FLAGS_scenario + "' on " + nominal.name);
+  const calib::SimulatedData data = scenario.run(nominal, o, reporter);
+  out.Write([&](const std::filesystem::path& dir) { data.write(dir, out.path()); });
+  PrintNotes(out.notes());
+  std::printf("%s; wrote %s\n", data.summary.c_str(), out.path().c_str());
+  return 0;
+}
+
 int Simulate(const std::vector<std::string>& args) {
   if (!args.empty() || FLAGS_out.empty()) {
     std::fprintf(stderr, "usage: calib simulate --out DIR [--robot FILE] [options]\n");
     return 2;
   }
-  // Flags of the other scenario are refused rather than silently ignored.
-  const std::map<std::string, std::vector<const char*>> own = {
+  // Flags of another scenario are refused rather than silently ignored.
+  const calib::Scenario* registered = calib::FindScenario(FLAGS_scenario);
+  std::map<std::string, std::vector<const char*>> own = {
       {"self_touch", {"samples", "held_out", "length_perturbation_m", "angle_perturbation_deg", "encoder_sigma_deg",
                       "activation_radius_m", "contact_offset_m", "touched_link", "touching_frame"}},
       {"hand_eye", {"compliance_factor", "stretch_factor"}}};
+  for (const std::string& name : calib::RegisteredScenarios()) own[name] = {"samples", "held_out", "options"};
   if (own.count(FLAGS_scenario) == 0) {
-    throw calib::InputError("--scenario: unknown scenario '" + FLAGS_scenario + "' (known: self_touch, hand_eye)");
+    std::string known;
+    for (const auto& [name, flags] : own) known += (known.empty() ? "" : ", ") + name;
+    throw calib::InputError("--scenario: unknown scenario '" + FLAGS_scenario + "' (known: " + known + ")");
   }
   for (const auto& [scenario, flags] : own) {
-    if (scenario == FLAGS_scenario) continue;
     for (const char* f : flags) {
-      if (Given(f)) {
+      const std::vector<const char*>& mine = own[FLAGS_scenario];
+      const bool applies = std::find_if(mine.begin(), mine.end(), [&](const char* m) { return !std::strcmp(m, f); }) !=
+                           mine.end();
+      if (Given(f) && !applies) {
         throw calib::InputError(std::string("--") + f + " applies to --scenario " + scenario + ", not to " +
                                 FLAGS_scenario + " (see calib simulate --help)");
       }
     }
   }
   if (FLAGS_scenario == "hand_eye") return SimulateHandEye();
+  if (registered && FLAGS_scenario != "self_touch") return SimulateRegistered(*registered);
   RequireRange("samples", FLAGS_samples, 1, calib::SelfTouchOptions::kMaxSamples, "");
   RequireRange("held_out", FLAGS_held_out, 0, calib::SelfTouchOptions::kMaxSamples, "");
   RequireRange("length_perturbation_m", FLAGS_length_perturbation_m, 0, 0.1, "m");
@@ -252,7 +286,8 @@ int Simulate(const std::vector<std::string>& args) {
   RequireRange("encoder_sigma_deg", FLAGS_encoder_sigma_deg, 0, 5, "deg");
   RequireRange("activation_radius_m", FLAGS_activation_radius_m, 1e-6, 0.1, "m");
   RequireRange("contact_offset_m", FLAGS_contact_offset_m, 0, 0.1, "m");
-  const calib::RobotModel nominal = calib::LoadRobotModel(FLAGS_robot);
+  const std::string robot = FLAGS_robot.empty() ? "models/robots/icub_v1.json" : FLAGS_robot;
+  const calib::RobotModel nominal = calib::LoadRobotModel(robot);
   calib::OutputFolder out(FLAGS_out, "simulate", /*dataset=*/true);
   calib::SelfTouchOptions o;
   o.num_samples = FLAGS_samples;
@@ -277,7 +312,7 @@ int Simulate(const std::vector<std::string>& args) {
     return 1;
   }
   out.Write([&](const std::filesystem::path& dir) {
-    calib::WriteSelfTouchDataset(dir, out.path(), FLAGS_robot, nominal, o, sim);
+    calib::WriteSelfTouchDataset(dir, out.path(), robot, nominal, o, sim);
   });
   PrintNotes(out.notes());
   std::printf("%d self-touches in %d attempts (success rate %.1f %%); position sigma %.4f m; wrote %s\n",
@@ -346,9 +381,7 @@ int Correct(const std::vector<std::string>& args) {
   if (!FLAGS_map.empty()) {
     in.map = std::make_unique<calib::KnnMap>(calib::KnnMap::FromJson(calib::ReadJsonFile(FLAGS_map), FLAGS_map));
   }
-  if (!gflags::GetCommandLineFlagInfoOrDie("robot").is_default) {
-    in.robot = std::make_unique<calib::RobotModel>(calib::LoadRobotModel(FLAGS_robot));
-  }
+  if (!FLAGS_robot.empty()) in.robot = std::make_unique<calib::RobotModel>(calib::LoadRobotModel(FLAGS_robot));
   calib::OutputFile out(FLAGS_out, FLAGS_overwrite);
   int n = 0;
   out.Write([&](const std::filesystem::path& file) { n = calib::CorrectPoints(in, FLAGS_points, file); });
@@ -385,13 +418,15 @@ const std::map<std::string, Command>& Commands() {
                    "DIR/identifiability.json and DIR/report.md.",
                    {"out", "quiet", "python"}, Analyze}},
       {"simulate", {"calib simulate --out DIR [--robot FILE] [options]",
-                    "Simulate a self-touch dataset (seed 000): a true robot perturbed from the nominal "
-                    "one, the self-touch solver, noisy encoders and activated-taxel positions. Writes "
-                    "DIR/dataset.json, samples.csv, held_out.csv and truth.json.",
+                    "Simulate a dataset from a true robot perturbed from the nominal one. --scenario "
+                    "self_touch (seed 000): the self-touch solver, noisy encoders and activated-taxel "
+                    "positions; hand_eye (seed 002): cube placements sensed by the stereo head; planar: a "
+                    "probe touching planes (its own options in --options FILE.json). Writes DIR/dataset.json, "
+                    "samples.csv, held_out.csv and truth.json.",
                     {"out", "quiet", "scenario", "robot", "samples", "held_out", "seed",
                      "length_perturbation_m", "angle_perturbation_deg", "encoder_sigma_deg",
                      "activation_radius_m", "contact_offset_m", "touched_link", "touching_frame",
-                     "compliance_factor", "stretch_factor"},
+                     "compliance_factor", "stretch_factor", "options"},
                     Simulate}},
       {"correct", {"calib correct --points FILE.csv --out OUT.csv [--map MAP.json] [--robot ROBOT.json] [--overwrite]",
                    "Apply a seed-002 calibration to new sensed points (objects, obstacles): --map applies a kNN "

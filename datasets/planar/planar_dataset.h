@@ -1,0 +1,49 @@
+// Planar-contact datasets: a probe (a frame of the robot) touching planes of
+// unknown or known pose; each sample is the joint angles, the plane touched
+// and the probe's measured signed distance from it (0 for a touch). The planes
+// and their initial values are listed in the metadata file; a simulation also
+// records the true planes. Format: docs/formats.md.
+#pragma once
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+#include <nlohmann/json.hpp>
+
+#include "datasets/io/sample_io.h"
+#include "models/robot_model.h"
+#include "problems/planar/planar_builder.h"
+
+namespace calib {
+
+struct PlanarTouch {
+  std::vector<double> q;  // every model variable [rad]
+  int plane = 0;          // index into PlanarDataset::planes
+  double distance_m = 0;  // measured signed distance from the plane
+  double weight = 1.0;
+};
+
+struct PlanarDataset {
+  DatasetCommon common;
+  std::string frame;                     // the probe
+  std::string reference_frame = "root";  // the frame the planes are given in
+  std::vector<Plane> planes;             // initial values
+  std::vector<Plane> plane_truth;        // simulated true planes (empty: unknown)
+  std::vector<PlanarTouch> samples;
+  std::vector<PlanarTouch> held_out;
+};
+
+// CSV columns: joint variables [rad], plane (a plane's name; optional with
+// one plane), optional distance_m [m] and weight.
+PlanarDataset LoadPlanarDataset(const std::filesystem::path& file, const RobotModel& model);
+
+nlohmann::json PlanesJson(const std::vector<Plane>& planes);
+void WritePlanarSamples(const std::filesystem::path& file, const RobotModel& model, const std::vector<Plane>& planes,
+                        const std::vector<PlanarTouch>& samples, const std::string& comment);
+// dir/dataset.json and samples.csv of the touches at `indices`.
+void WritePlanarSubset(const PlanarDataset& ds, const RobotModel& model, const std::vector<int>& indices,
+                       const std::filesystem::path& dir, const std::string& description);
+
+}  // namespace calib

@@ -1,0 +1,50 @@
+// Simulation scenarios that register themselves by name, so that
+// `calib simulate --scenario NAME` runs a new one without touching the CLI.
+// A scenario makes its data in memory first; files are written only when the
+// simulation succeeded (into the output folder's temporary).
+#pragma once
+
+#include <cstdint>
+#include <filesystem>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include <nlohmann/json.hpp>
+
+#include "models/base/reporter.h"
+#include "models/robot_model.h"
+
+namespace calib {
+
+struct ScenarioOptions {
+  uint64_t seed = 1;
+  int samples = -1;   // -1: the scenario's default
+  int held_out = -1;  // -1: the scenario's default
+  // The scenario's own options (calib simulate --options FILE.json), read
+  // strictly by the scenario; `options_file` names them in errors.
+  nlohmann::json options = nlohmann::json::object();
+  std::string options_file = "--options";
+  std::filesystem::path robot_file;  // recorded in the dataset
+};
+
+struct SimulatedData {
+  std::string summary;  // one line for the terminal
+  // Writes the dataset into `dir`, which becomes `final_dir` (relative paths
+  // inside the dataset are taken from there).
+  std::function<void(const std::filesystem::path& dir, const std::filesystem::path& final_dir)> write;
+};
+
+struct Scenario {
+  std::string description;
+  std::filesystem::path default_robot;  // relative to the source tree's root
+  // Throws InputError for options out of range or a robot that does not fit.
+  std::function<SimulatedData(const RobotModel& nominal, const ScenarioOptions& options, Reporter& reporter)> run;
+};
+
+// Returns true so that it can initialise a static in the scenario's own file.
+bool RegisterScenario(const std::string& name, Scenario scenario);
+const Scenario* FindScenario(const std::string& name);
+std::vector<std::string> RegisteredScenarios();
+
+}  // namespace calib

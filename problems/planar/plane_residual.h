@@ -1,0 +1,64 @@
+// Point-on-plane residual: a probe point at the end of a kinematic path,
+// expressed in the path's start frame, against a plane given in that frame by
+// its unit normal n and offset d (the plane is n . x = d):
+//
+//   r = W (n . p(Phi, theta) - d - s)        [1, whitened, unitless]
+//
+// s: the measured signed distance of the probe from the plane (0 for a touch).
+// W = sqrt(w) / sigma, sigma the noise of that distance along the normal [m].
+// Parameter blocks: those of KinematicPath::blocks(), then the plane's normal
+// (3, unit vector on ceres::SphereManifold<3>) and offset (1) [m]. Joint angles
+// theta are data: the path's own, KinematicPath::Variables() order.
+#pragma once
+
+#include <memory>
+#include <vector>
+
+#include <ceres/dynamic_autodiff_cost_function.h>
+
+#include "models/kinematic_path.h"
+
+namespace calib {
+
+struct PlaneResidual {
+  static constexpr int kStride = 16;
+
+  PlaneResidual(std::shared_ptr<const KinematicPath> path, std::vector<double> q_local, double distance,
+                double whitening)
+      : path_(std::move(path)), q_(std::move(q_local)), distance_(distance), whitening_(whitening) {}
+
+  template <typename T>
+  bool operator()(T const* const* blocks, T* residual) const {
+    std::vector<T> q(q_.size());
+    for (size_t i = 0; i < q_.size(); ++i) q[i] = T(q_[i]);
+    const Matrix4<T> T_plane_probe = path_->EvaluateLocal<T>(blocks, q.data());
+    const size_t k = path_->blocks().size();
+    const T* n = blocks[k];
+    const T* d = blocks[k + 1];
+    const T along = n[0] * T_plane_probe(0, 3) + n[1] * T_plane_probe(1, 3) + n[2] * T_plane_probe(2, 3);
+    residual[0] = T(whitening_) * (along - d[0] - T(distance_));
+    return true;
+  }
+
+  // `q`: all model variables; the path's are kept.
+  static ceres::CostFunction* Create(std::shared_ptr<const KinematicPath> path, const std::vector<double>& q,
+                                     double distance, double whitening) {
+    const std::vector<int> sizes = path->block_sizes();
+    std::vector<double> q_local = path->LocalAngles(q);
+    auto* cost = new ceres::DynamicAutoDiffCostFunction<PlaneResidual, kStride>(
+        new PlaneResidual(std::move(path), std::move(q_local), distance, whitening));
+    for (int size : sizes) cost->AddParameterBlock(size);
+    cost->AddParameterBlock(3);
+    cost->AddParameterBlock(1);
+    cost->SetNumResiduals(1);
+    return cost;
+  }
+
+ private:
+  std::shared_ptr<const KinematicPath> path_;
+  std::vector<double> q_;
+  double distance_;
+  double whitening_;
+};
+
+}  // namespace calib
