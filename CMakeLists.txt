@@ -59,16 +59,16 @@ add_library(calib_models STATIC
   models/stereo_camera.cc)
 target_link_libraries(calib_models PUBLIC Eigen3::Eigen)
 
+# Measurement kinds live in folders of their own (problems/<kind>/ and
+# datasets/<kind>/); they are picked up by these globs, so that adding a kind
+# touches no list here.
+file(GLOB CALIB_KIND_PROBLEMS CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/problems/*/*.cc)
 add_library(calib_problems STATIC
   problems/losses.cc
   problems/noise_model.cc
   problems/parameter_layout.cc
   problems/rotation_manifold.cc
-  problems/point/point_path_builder.cc
-  problems/skin_touch/skin_touch_builder.cc
-  problems/position/position_builder.cc
-  problems/camera_arm/camera_arm_builder.cc
-  problems/planar/planar_builder.cc)
+  ${CALIB_KIND_PROBLEMS})
 target_link_libraries(calib_problems PUBLIC calib_models Ceres::ceres)
 
 # Dataset kinds register their loaders from static initialisers in their own
@@ -76,6 +76,8 @@ target_link_libraries(calib_problems PUBLIC calib_models Ceres::ceres)
 # files nothing refers to, and with them the registration, so every consumer
 # links this library whole (LINK_LIBRARY:WHOLE_ARCHIVE, passed on through
 # calib_engine's public link).
+file(GLOB CALIB_KIND_DATASETS CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/datasets/*/*.cc)
+list(FILTER CALIB_KIND_DATASETS EXCLUDE REGEX "/datasets/(io|data)/")
 add_library(calib_datasets STATIC
   datasets/dataset.cc
   datasets/scenario.cc
@@ -85,15 +87,7 @@ add_library(calib_datasets STATIC
   datasets/io/csv.cc
   datasets/io/robot_io.cc
   datasets/io/sample_io.cc
-  datasets/skin_touch/skin_touch_dataset.cc
-  datasets/position/position_dataset.cc
-  datasets/camera_arm/camera_arm_dataset.cc
-  datasets/planar/planar_dataset.cc
-  datasets/planar/planar_simulator.cc
-  datasets/simulators/self_touch_simulator.cc
-  datasets/simulators/inverse_kinematics.cc
-  datasets/simulators/joint_errors.cc
-  datasets/simulators/hand_eye_simulator.cc)
+  ${CALIB_KIND_DATASETS})
 target_link_libraries(calib_datasets PUBLIC calib_problems nlohmann_json::nlohmann_json)
 
 add_library(calib_engine STATIC
