@@ -33,3 +33,12 @@ calib_test(joint_errors_test)
 calib_test(hand_eye_test)
 calib_test(output_safety_test)
 calib_test(planar_test)
+
+# The dependency direction of the includes (models <- problems <- datasets <-
+# engine <- analysis <- report, seeds <- cli), and a negative control.
+find_package(Python3 COMPONENTS Interpreter REQUIRED)
+add_test(NAME Layering.IncludesFollowTheDependencyDirection
+         COMMAND ${Python3_EXECUTABLE} ${CMAKE_SOURCE_DIR}/tests/check_layering.py ${CMAKE_SOURCE_DIR})
+add_test(NAME Layering.TheCheckFindsAViolation
+         COMMAND ${Python3_EXECUTABLE} ${CMAKE_SOURCE_DIR}/tests/check_layering.py ${CMAKE_SOURCE_DIR}/tests/data/layering_bad)
+set_tests_properties(Layering.TheCheckFindsAViolation PROPERTIES WILL_FAIL TRUE)
