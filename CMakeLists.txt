@@ -98,7 +98,8 @@ add_library(calib_engine STATIC
   calib/engine/metrics.cc
   calib/engine/parameters.cc
   calib/engine/solve.cc)
-target_link_libraries(calib_engine PUBLIC "$<LINK_LIBRARY:WHOLE_ARCHIVE,calib_datasets>")
+target_link_libraries(calib_engine PUBLIC "$<BUILD_INTERFACE:$<LINK_LIBRARY:WHOLE_ARCHIVE,calib_datasets>>"
+                                           "$<INSTALL_INTERFACE:$<LINK_LIBRARY:WHOLE_ARCHIVE,calib::datasets>>")
 
 add_library(calib_analysis STATIC
   calib/analysis/analysis.cc
@@ -120,13 +121,35 @@ target_link_libraries(calib_seeds PUBLIC calib_engine)
 
 set(CALIB_LIBRARIES calib_models calib_problems calib_datasets calib_engine calib_analysis calib_report calib_seeds)
 foreach(lib ${CALIB_LIBRARIES})
-  target_include_directories(${lib} PUBLIC $<BUILD_INTERFACE:${CMAKE_SOURCE_DIR}> $<BUILD_INTERFACE:${CMAKE_BINARY_DIR}/generated>)
+  target_include_directories(${lib} PUBLIC $<BUILD_INTERFACE:${CMAKE_SOURCE_DIR}>
+                                           $<BUILD_INTERFACE:${CMAKE_BINARY_DIR}/generated>
+                                           $<INSTALL_INTERFACE:include/calib>)
   target_compile_options(${lib} PRIVATE ${CALIB_WARNINGS})
+  string(REPLACE "calib_" "" export_name ${lib})
+  set_target_properties(${lib} PROPERTIES EXPORT_NAME ${export_name})  # calib::engine, ...
 endforeach()
 
 add_executable(calib calib/cli/main.cc)
 target_link_libraries(calib PRIVATE calib_report calib_seeds gflags)
 target_compile_options(calib PRIVATE ${CALIB_WARNINGS})
+
+# Installed tree: the libraries (calib::models ... calib::seeds), their headers
+# under include/calib/ (same paths as in the source tree), the CLI, and
+# calibConfig.cmake for find_package(calib). tests/downstream builds against it.
+include(GNUInstallDirs)
+include(CMakePackageConfigHelpers)
+install(TARGETS ${CALIB_LIBRARIES} calib EXPORT calibTargets
+        ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
+foreach(dir models problems datasets calib)
+  install(DIRECTORY ${dir} DESTINATION include/calib FILES_MATCHING PATTERN "*.h")
+endforeach()
+install(FILES ${CMAKE_BINARY_DIR}/generated/calib_version.h DESTINATION include/calib)
+install(EXPORT calibTargets NAMESPACE calib:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/calib)
+configure_package_config_file(cmake/calibConfig.cmake.in ${CMAKE_BINARY_DIR}/calibConfig.cmake
+                              INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/calib)
+write_basic_package_version_file(${CMAKE_BINARY_DIR}/calibConfigVersion.cmake COMPATIBILITY SameMinorVersion)
+install(FILES ${CMAKE_BINARY_DIR}/calibConfig.cmake ${CMAKE_BINARY_DIR}/calibConfigVersion.cmake
+        DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/calib)
 
 include(CTest)
 if(BUILD_TESTING)
