@@ -85,7 +85,6 @@ void PrintFlags(const std::vector<const char*>& flags) {
   }
 }
 
-void Progress(int done, int wanted) { std::fprintf(stderr, "  %d/%d self-touches\n", done, wanted); }
 
 void PrintNotes(const std::vector<std::string>& notes) {
   for (const std::string& n : notes) std::fprintf(stderr, "note: %s\n", n.c_str());
@@ -249,14 +248,9 @@ int SimulateRegistered(const calib::Scenario& scenario) {
   return 0;
 }
 
-int Simulate(const std::vector<std::string>& args) {
-  if (!args.empty() || FLAGS_out.empty()) {
-    std::fprintf(stderr, "usage: calib simulate --out DIR [--robot FILE] [options]\n");
-    return 2;
-  }
-  // Flags of another scenario are refused rather than silently ignored.
-  const calib::Scenario* registered = calib::FindScenario(FLAGS_scenario);
-  std::map<std::string, std::vector<const char*>> own = {
+// Flags of another scenario are refused rather than silently ignored.
+void CheckScenarioFlags() {
+  std::map<std::string, std::vector<std::string>> own = {
       {"self_touch", {"samples", "held_out", "length_perturbation_m", "angle_perturbation_deg", "encoder_sigma_deg",
                       "activation_radius_m", "contact_offset_m", "touched_link", "touching_frame"}},
       {"hand_eye", {"compliance_factor", "stretch_factor"}}};
@@ -266,19 +260,18 @@ int Simulate(const std::vector<std::string>& args) {
     for (const auto& [name, flags] : own) known += (known.empty() ? "" : ", ") + name;
     throw calib::InputError("--scenario: unknown scenario '" + FLAGS_scenario + "' (known: " + known + ")");
   }
+  const std::vector<std::string>& mine = own[FLAGS_scenario];
   for (const auto& [scenario, flags] : own) {
-    for (const char* f : flags) {
-      const std::vector<const char*>& mine = own[FLAGS_scenario];
-      const bool applies = std::find_if(mine.begin(), mine.end(), [&](const char* m) { return !std::strcmp(m, f); }) !=
-                           mine.end();
-      if (Given(f) && !applies) {
-        throw calib::InputError(std::string("--") + f + " applies to --scenario " + scenario + ", not to " +
-                                FLAGS_scenario + " (see calib simulate --help)");
+    for (const std::string& f : flags) {
+      if (Given(f.c_str()) && std::find(mine.begin(), mine.end(), f) == mine.end()) {
+        throw calib::InputError("--" + f + " applies to --scenario " + scenario + ", not to " + FLAGS_scenario +
+                                " (see calib simulate --help)");
       }
     }
   }
-  if (FLAGS_scenario == "hand_eye") return SimulateHandEye();
-  if (registered && FLAGS_scenario != "self_touch") return SimulateRegistered(*registered);
+}
+
+calib::SelfTouchOptions SelfTouchOptionsFromFlags() {
   RequireRange("samples", FLAGS_samples, 1, calib::SelfTouchOptions::kMaxSamples, "");
   RequireRange("held_out", FLAGS_held_out, 0, calib::SelfTouchOptions::kMaxSamples, "");
   RequireRange("length_perturbation_m", FLAGS_length_perturbation_m, 0, 0.1, "m");
@@ -286,9 +279,6 @@ int Simulate(const std::vector<std::string>& args) {
   RequireRange("encoder_sigma_deg", FLAGS_encoder_sigma_deg, 0, 5, "deg");
   RequireRange("activation_radius_m", FLAGS_activation_radius_m, 1e-6, 0.1, "m");
   RequireRange("contact_offset_m", FLAGS_contact_offset_m, 0, 0.1, "m");
-  const std::string robot = FLAGS_robot.empty() ? "models/robots/icub_v1.json" : FLAGS_robot;
-  const calib::RobotModel nominal = calib::LoadRobotModel(robot);
-  calib::OutputFolder out(FLAGS_out, "simulate", /*dataset=*/true);
   calib::SelfTouchOptions o;
   o.num_samples = FLAGS_samples;
   o.num_held_out = FLAGS_held_out;
@@ -300,11 +290,21 @@ int Simulate(const std::vector<std::string>& args) {
   o.contact_offset_m = FLAGS_contact_offset_m;
   o.touched_link = FLAGS_touched_link;
   o.touching_frame = FLAGS_touching_frame;
+  return o;
+}
+
+// Seed 000: self-touches on the iCub.
+int SimulateSelfTouch() {
+  const calib::SelfTouchOptions o = SelfTouchOptionsFromFlags();
+  const std::string robot = FLAGS_robot.empty() ? "models/robots/icub_v1.json" : FLAGS_robot;
+  const calib::RobotModel nominal = calib::LoadRobotModel(robot);
+  calib::OutputFolder out(FLAGS_out, "simulate", /*dataset=*/true);
   std::string error;
   if (!o.IsValid(nominal, &error)) throw calib::InputError("simulate: " + error);
-  if (!FLAGS_quiet) std::fprintf(stderr, "simulating %d + %d self-touches on a perturbed %s\n",
-                                 o.num_samples, o.num_held_out, nominal.name.c_str());
-  const calib::SelfTouchSimulation sim = calib::SimulateSelfTouch(nominal, o, FLAGS_quiet ? nullptr : Progress);
+  StderrReporter reporter;
+  reporter.Progress("simulating " + std::to_string(o.num_samples) + " + " + std::to_string(o.num_held_out) +
+                    " self-touches on a perturbed " + nominal.name);
+  const calib::SelfTouchSimulation sim = calib::SimulateSelfTouch(nominal, o, reporter);
   const double rate = sim.attempts ? static_cast<double>(sim.successes) / sim.attempts : 0.0;
   if (static_cast<int>(sim.samples.size()) < o.num_samples || static_cast<int>(sim.held_out.size()) < o.num_held_out) {
     std::fprintf(stderr, "error: only %d of %d self-touches succeeded in %d attempts; nothing written\n",
@@ -318,6 +318,17 @@ int Simulate(const std::vector<std::string>& args) {
   std::printf("%d self-touches in %d attempts (success rate %.1f %%); position sigma %.4f m; wrote %s\n",
               sim.successes, sim.attempts, 100 * rate, sim.position_sigma_m, out.path().c_str());
   return 0;
+}
+
+int Simulate(const std::vector<std::string>& args) {
+  if (!args.empty() || FLAGS_out.empty()) {
+    std::fprintf(stderr, "usage: calib simulate --out DIR [--scenario NAME] [--robot FILE] [options]\n");
+    return 2;
+  }
+  CheckScenarioFlags();
+  if (FLAGS_scenario == "self_touch") return SimulateSelfTouch();
+  if (FLAGS_scenario == "hand_eye") return SimulateHandEye();
+  return SimulateRegistered(*calib::FindScenario(FLAGS_scenario));
 }
 
 int SelectPosesCommand(const std::vector<std::string>& args) {

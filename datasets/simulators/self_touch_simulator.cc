@@ -154,36 +154,72 @@ SelfTouchSolution SolveSelfTouch(const RobotModel& robot,
   return sol;
 }
 
-SelfTouchSimulation SimulateSelfTouch(const RobotModel& nominal,
-                                      const SelfTouchOptions& options,
-                                      void (*progress)(int, int)) {
-  std::mt19937_64 rng(options.seed);
-  SelfTouchSimulation sim;
-  sim.truth = PerturbRobot(nominal, options.length_perturbation_m, options.angle_perturbation_rad,
-                           &rng);
-  const RobotModel& truth = sim.truth;
+namespace {
+
+// What every attempt shares: the floating-base path, the solver's variables
+// and bounds, and the taxels of the touched link.
+struct TouchSetup {
+  KinematicPath path;
+  std::vector<double> q_base;
+  std::vector<int> ik_variables;
+  std::vector<double> lower, upper;
+  std::vector<const Taxel*> taxels;
+};
+
+TouchSetup MakeSetup(const RobotModel& truth, const SelfTouchOptions& options) {
+  TouchSetup t;
   const int link = truth.JointIndex(options.touched_link);
   Attachment tip;
   truth.FrameAttachment(options.touching_frame, &tip);
-  const KinematicPath path(truth, truth.JointAttachment(link), tip);
-
-  std::vector<double> q_base(truth.variables.size(), 0.0);
-  std::vector<int> ik_variables;
-  std::vector<double> lower, upper;
-  for (int v : path.Variables()) {
-    auto fixed = options.fixed_variables.find(truth.variables[v].name);
-    if (fixed != options.fixed_variables.end()) continue;
-    ik_variables.push_back(v);
-    lower.push_back(truth.variables[v].lower + options.limit_margin_rad);
-    upper.push_back(truth.variables[v].upper - options.limit_margin_rad);
+  t.path = KinematicPath(truth, truth.JointAttachment(link), tip);
+  t.q_base.assign(truth.variables.size(), 0.0);
+  for (int v : t.path.Variables()) {
+    if (options.fixed_variables.count(truth.variables[v].name)) continue;
+    t.ik_variables.push_back(v);
+    t.lower.push_back(truth.variables[v].lower + options.limit_margin_rad);
+    t.upper.push_back(truth.variables[v].upper - options.limit_margin_rad);
   }
-  for (const auto& [name, value] : options.fixed_variables) q_base[truth.VariableIndex(name)] = value;
-
-  std::vector<const Taxel*> taxels;
+  for (const auto& [name, value] : options.fixed_variables) t.q_base[truth.VariableIndex(name)] = value;
   for (const SkinPatch& p : truth.skin) {
     if (p.link != link) continue;
-    for (const Taxel& t : p.taxels) taxels.push_back(&t);
+    for (const Taxel& x : p.taxels) t.taxels.push_back(&x);
   }
+  return t;
+}
+
+// The experimenter touches the skin near a taxel (seed II.C.1): a point in a
+// disc of contact_offset_m around it, in its tangent plane.
+Eigen::Vector3d DrawContact(const Taxel& target, const SelfTouchOptions& options, std::mt19937_64* rng) {
+  const Eigen::Vector3d u = target.normal.unitOrthogonal();
+  const Eigen::Vector3d w = target.normal.cross(u);
+  const double radius = options.contact_offset_m * std::sqrt(Uniform(rng, 0, 1));
+  const double phi = Uniform(rng, 0, 2 * M_PI);
+  return target.position + radius * (std::cos(phi) * u + std::sin(phi) * w);
+}
+
+// Recorded angles: the solution plus encoder noise, redrawn until within the limits.
+std::vector<double> NoisyAngles(const RobotModel& truth, const std::vector<double>& q,
+                                std::normal_distribution<double>* encoder, std::mt19937_64* rng) {
+  std::vector<double> out = q;
+  for (size_t v = 0; v < q.size(); ++v) {
+    double noisy;
+    do {
+      noisy = q[v] + (*encoder)(*rng);
+    } while (noisy < truth.variables[v].lower || noisy > truth.variables[v].upper);
+    out[v] = noisy;
+  }
+  return out;
+}
+
+}  // namespace
+
+SelfTouchSimulation SimulateSelfTouch(const RobotModel& nominal, const SelfTouchOptions& options,
+                                      Reporter& reporter) {
+  std::mt19937_64 rng(options.seed);
+  SelfTouchSimulation sim;
+  sim.truth = PerturbRobot(nominal, options.length_perturbation_m, options.angle_perturbation_rad, &rng);
+  const RobotModel& truth = sim.truth;
+  const TouchSetup setup = MakeSetup(truth, options);
   const int wanted = options.num_samples + options.num_held_out;
   const int max_attempts = options.max_attempts_per_sample * wanted;
   std::normal_distribution<double> encoder(0.0, options.encoder_sigma_rad);
@@ -191,42 +227,33 @@ SelfTouchSimulation SimulateSelfTouch(const RobotModel& nominal,
   while (sim.successes < wanted && sim.attempts < max_attempts) {
     ThrowIfInterrupted("simulating self-touches");
     ++sim.attempts;
-    // The experimenter touches the skin near a taxel (seed II.C.1).
-    const Taxel& target = *taxels[std::uniform_int_distribution<size_t>(0, taxels.size() - 1)(rng)];
-    const Eigen::Vector3d u = target.normal.unitOrthogonal();
-    const Eigen::Vector3d w = target.normal.cross(u);
-    const double radius = options.contact_offset_m * std::sqrt(Uniform(&rng, 0, 1));
-    const double phi = Uniform(&rng, 0, 2 * M_PI);
-    const Eigen::Vector3d contact = target.position + radius * (std::cos(phi) * u + std::sin(phi) * w);
-    std::vector<double> q_start = q_base;
-    for (size_t k = 0; k < ik_variables.size(); ++k) {
-      q_start[ik_variables[k]] = Uniform(&rng, lower[k], upper[k]);
+    const Taxel& target = *setup.taxels[std::uniform_int_distribution<size_t>(0, setup.taxels.size() - 1)(rng)];
+    const Eigen::Vector3d contact = DrawContact(target, options, &rng);
+    std::vector<double> q_start = setup.q_base;
+    for (size_t k = 0; k < setup.ik_variables.size(); ++k) {
+      q_start[setup.ik_variables[k]] = Uniform(&rng, setup.lower[k], setup.upper[k]);
     }
-    const SelfTouchSolution sol =
-        SolveSelfTouch(truth, path, contact, target.normal, q_start, ik_variables, lower, upper, options);
+    const SelfTouchSolution sol = SolveSelfTouch(truth, setup.path, contact, target.normal, q_start,
+                                                 setup.ik_variables, setup.lower, setup.upper, options);
     if (!sol.success) continue;  // failed attempts are discarded, as in the seed
     SkinTouchSample s;
-    for (const Taxel* t : taxels) {
+    for (const Taxel* t : setup.taxels) {
       if ((t->position - contact).norm() < options.activation_radius_m) s.taxels.push_back(t->id);
     }
     s.p_s = MeanTaxelPosition(truth, s.taxels);
     s.q = sol.q;
     if (sim.successes < options.num_samples) {
-      for (size_t v = 0; v < s.q.size(); ++v) {
-        double noisy;
-        do {
-          noisy = sol.q[v] + encoder(rng);
-        } while (noisy < truth.variables[v].lower || noisy > truth.variables[v].upper);
-        s.q[v] = noisy;
-      }
-      sum_sq += (path.Evaluate(truth, s.q.data()).topRightCorner<3, 1>() - s.p_s).squaredNorm();
+      s.q = NoisyAngles(truth, sol.q, &encoder, &rng);
+      sum_sq += (setup.path.Evaluate(truth, s.q.data()).topRightCorner<3, 1>() - s.p_s).squaredNorm();
       sim.samples.push_back(s);
     } else {
       sim.held_out.push_back(s);
     }
     ++sim.successes;
     sim.mean_normal_angle_rad += sol.normal_angle_rad / wanted;
-    if (progress && sim.successes % 25 == 0) progress(sim.successes, wanted);
+    if (sim.successes % 25 == 0) {
+      reporter.Progress("  " + std::to_string(sim.successes) + "/" + std::to_string(wanted) + " self-touches");
+    }
   }
   if (!sim.samples.empty()) sim.position_sigma_m = std::sqrt(sum_sq / (3.0 * sim.samples.size()));
   return sim;

@@ -15,6 +15,7 @@
 
 #include "datasets/skin_touch/skin_touch_dataset.h"
 #include "models/kinematic_path.h"
+#include "models/base/reporter.h"
 #include "models/robot_model.h"
 
 namespace calib {
@@ -89,8 +90,8 @@ void WriteSelfTouchDataset(const std::filesystem::path& dir,
                            const SelfTouchOptions& options,
                            const SelfTouchSimulation& sim);
 
-SelfTouchSimulation SimulateSelfTouch(const RobotModel& nominal,
-                                      const SelfTouchOptions& options,
-                                      void (*progress)(int, int) = nullptr);
+// Progress every 25 touches through `reporter`.
+SelfTouchSimulation SimulateSelfTouch(const RobotModel& nominal, const SelfTouchOptions& options,
+                                      Reporter& reporter = SilentReporter());
 
 }  // namespace calib
