@@ -60,6 +60,31 @@ TEST_F(CliTest, HelpDocumentsCommandsAndFlags) {
   EXPECT_NE(sim.text.find("--encoder_sigma_deg"), std::string::npos);
 }
 
+TEST_F(CliTest, CorrectHasNoDefaultRobot) {
+  // The calibrated model must be given: no default robot (once the iCub's,
+  // whatever robot the map was made from).
+  const Output help = Calib("correct --help");
+  ASSERT_EQ(help.code, 0);
+  const size_t robot = help.text.find("--robot");
+  ASSERT_NE(robot, std::string::npos);
+  EXPECT_NE(help.text.find("(default: \"\")", robot), std::string::npos) << help.text;
+}
+
+TEST_F(CliTest, NoFreeValueReadByAnyDatasetIsAClearError) {
+  // The eyes are on no self-touch path: run and analyze say so, exit 2, no abort.
+  const auto dir = ScratchDir("offpath");
+  WriteFile(dir / "job.json", R"({"robot": ")" + Source("models/robots/icub_v1.json") + R"(",
+    "datasets": [{"kind": "skin_touch", "path": ")" + Source("datasets/data/icub_selftouch/dataset.json") + R"("}],
+    "parameters": {"free": ["l_eye_tilt"]}})");
+  for (const char* command : {"run", "analyze"}) {
+    const Output out = Calib(std::string(command) + " --quiet " + (dir / "job.json").string() + " --out " +
+                             (dir / command).string());
+    EXPECT_EQ(out.code, 2) << command << ": " << out.text;
+    EXPECT_NE(out.text.find("no free parameter is read by any dataset"), std::string::npos) << out.text;
+    EXPECT_FALSE(std::filesystem::exists(dir / command));
+  }
+}
+
 TEST_F(CliTest, UnknownCommandAndFlagAreRejected) {
   EXPECT_EQ(Calib("calibrate x.json").code, 2);
   const Output flag = Calib("run x.json --out /tmp/x --samples 3");
