@@ -137,32 +137,38 @@ void RobotModel::SetValues(const ParameterValues& values) {
   for (int b = 0; b < NumBlocks(); ++b) std::copy(values[b].begin(), values[b].end(), BlockData(b));
 }
 
-bool RobotModel::Finalize(std::string* error) {
-  if (!UniqueNames(joints, "joint", error) || !UniqueNames(chains, "chain", error) ||
-      !UniqueNames(frames, "frame", error) || !UniqueNames(skin, "skin patch", error)) {
-    return false;
-  }
-  variables.clear();
-  joint_variable.assign(joints.size(), -1);
-  for (size_t j = 0; j < joints.size(); ++j) {
-    const Joint& joint = joints[j];
+namespace {
+
+// One variable per distinct name, in order of first appearance; the joints a
+// variable drives must agree on its limits.
+bool DeriveVariables(RobotModel* model, std::string* error) {
+  model->variables.clear();
+  model->joint_variable.assign(model->joints.size(), -1);
+  for (size_t j = 0; j < model->joints.size(); ++j) {
+    const Joint& joint = model->joints[j];
     if (!(joint.lower < joint.upper)) {
       *error = "joint '" + joint.name + "': limits must satisfy lower < upper";
       return false;
     }
-    int v = VariableIndex(joint.variable);
+    int v = model->VariableIndex(joint.variable);
     if (v < 0) {
-      variables.push_back({joint.variable, joint.lower, joint.upper});
-      v = static_cast<int>(variables.size()) - 1;
-    } else if (variables[v].lower != joint.lower || variables[v].upper != joint.upper) {
+      model->variables.push_back({joint.variable, joint.lower, joint.upper});
+      v = static_cast<int>(model->variables.size()) - 1;
+    } else if (model->variables[v].lower != joint.lower || model->variables[v].upper != joint.upper) {
       *error = "joint '" + joint.name + "': limits differ from another joint driven by variable '" +
                joint.variable + "'";
       return false;
     }
-    joint_variable[j] = v;
+    model->joint_variable[j] = v;
   }
-  // A joint may appear in several chains only with the same base and the same
-  // joints before it, so that its frame is one frame of the tree.
+  return true;
+}
+
+// A joint may appear in several chains only with the same base and the same
+// joints before it, so that its frame is one frame of the tree.
+bool CheckChains(const RobotModel& model, std::string* error) {
+  const std::vector<Joint>& joints = model.joints;
+  const std::vector<Chain>& chains = model.chains;
   std::vector<int> first_chain(joints.size(), -1), first_pos(joints.size(), -1);
   for (size_t c = 0; c < chains.size(); ++c) {
     const Chain& chain = chains[c];
@@ -193,6 +199,10 @@ bool RobotModel::Finalize(std::string* error) {
       return false;
     }
   }
+  return true;
+}
+
+bool CheckFrames(const std::vector<Frame>& frames, std::string* error) {
   for (const Frame& f : frames) {
     const double norm = std::sqrt(f.rotation[0] * f.rotation[0] + f.rotation[1] * f.rotation[1] +
                                   f.rotation[2] * f.rotation[2] + f.rotation[3] * f.rotation[3]);
@@ -201,6 +211,12 @@ bool RobotModel::Finalize(std::string* error) {
       return false;
     }
   }
+  return true;
+}
+
+// Taxel ids are unique over the whole model, not per patch: a measurement
+// names its taxel by id alone.
+bool CheckSkin(const std::vector<SkinPatch>& skin, std::string* error) {
   std::set<int> taxel_ids;
   for (const SkinPatch& patch : skin) {
     for (const Taxel& t : patch.taxels) {
@@ -217,6 +233,17 @@ bool RobotModel::Finalize(std::string* error) {
     }
   }
   return true;
+}
+
+}  // namespace
+
+bool RobotModel::Finalize(std::string* error) {
+  if (!UniqueNames(joints, "joint", error) || !UniqueNames(chains, "chain", error) ||
+      !UniqueNames(frames, "frame", error) || !UniqueNames(skin, "skin patch", error)) {
+    return false;
+  }
+  return DeriveVariables(this, error) && CheckChains(*this, error) && CheckFrames(frames, error) &&
+         CheckSkin(skin, error);
 }
 
 }  // namespace calib

@@ -398,28 +398,23 @@ ParameterSet FixDependent(const ParameterSet& set, const Identifiability& id) {
   return out;
 }
 
-CovarianceReport ComputeCovariance(const CalibrationProblem& p, const ParameterValues& at, const ParameterSet& set,
-                                   const std::vector<std::string>& held) {
-  CovarianceReport rep;
-  rep.conditional_on = held;
+namespace {
+
+// Checked before the Jacobian: with no free value that a dataset reads there
+// is nothing to invert.
+bool AnyObservedFree(const CalibrationProblem& p, const ParameterSet& set) {
   const PerCoordinate<bool> observed = Observe(p).observed;
   bool any = false;
   for (size_t b = 0; b < observed.size(); ++b) {
     for (size_t c = 0; c < observed[b].size(); ++c) any |= observed[b][c] && set.free[b][c];
   }
-  if (!any) {
-    rep.message = "no identifiable parameter: every free value is unseen by the data";
-    return rep;
-  }
-  const IdentificationJacobian jac = ComputeIdentificationJacobian(p, at, set);
-  const int n = static_cast<int>(jac.columns.size());
-  const int m = static_cast<int>(jac.J.rows());
-  for (const FreeColumn& c : jac.columns) rep.parameters.push_back(c.name);
-  bool stated = true;
-  for (const Dataset& d : p.datasets) stated &= d.builder->noise_stated();
-  rep.variance_factor = m > n ? 2.0 * jac.cost / (m - n) : 1.0;
-  rep.scaled = !stated;
+  return any;
+}
 
+// The n x n covariance of the free values in tangent space, before any
+// variance factor; false when ceres cannot invert (a dependent value is free).
+bool TangentCovariance(const CalibrationProblem& p, const ParameterValues& at, const ParameterSet& set, int n,
+                       Eigen::MatrixXd* out) {
   ParameterValues values = at;
   const Assembly assembly = Assemble(p, set, &values);
   ceres::Problem& problem = *assembly.problem;
@@ -433,37 +428,70 @@ CovarianceReport ComputeCovariance(const CalibrationProblem& p, const ParameterV
   options.min_reciprocal_condition_number = 1e-20;
   options.apply_loss_function = true;
   ceres::Covariance covariance(options);
-  if (blocks.empty() || !covariance.Compute(blocks, &problem)) {
-    rep.message = "ceres::Covariance failed: the free parameters are not identifiable (fix the dependent ones)";
-    return rep;
-  }
-  rep.covariance.resize(n, n);
+  if (blocks.empty() || !covariance.Compute(blocks, &problem)) return false;
+  out->resize(n, n);
   std::vector<double> dense(static_cast<size_t>(n) * n);
   covariance.GetCovarianceMatrixInTangentSpace(blocks, dense.data());
   for (int r = 0; r < n; ++r) {
-    for (int c = 0; c < n; ++c) rep.covariance(r, c) = dense[static_cast<size_t>(r) * n + c];
+    for (int c = 0; c < n; ++c) (*out)(r, c) = dense[static_cast<size_t>(r) * n + c];
   }
-  if (rep.scaled) rep.covariance *= rep.variance_factor;
-  rep.std = rep.covariance.diagonal().cwiseMax(0.0).cwiseSqrt();
-  rep.correlation = Eigen::MatrixXd::Identity(n, n);
+  return true;
+}
+
+void StdAndCorrelation(int n, CovarianceReport* rep) {
+  rep->std = rep->covariance.diagonal().cwiseMax(0.0).cwiseSqrt();
+  rep->correlation = Eigen::MatrixXd::Identity(n, n);
   for (int r = 0; r < n; ++r) {
     for (int c = 0; c < n; ++c) {
-      if (r != c && rep.std[r] > 0 && rep.std[c] > 0) rep.correlation(r, c) = rep.covariance(r, c) / (rep.std[r] * rep.std[c]);
+      if (r != c && rep->std[r] > 0 && rep->std[c] > 0) {
+        rep->correlation(r, c) = rep->covariance(r, c) / (rep->std[r] * rep->std[c]);
+      }
     }
   }
-  // Position uncertainty per sample: J_p = whitened rows * sigma / sqrt(w).
+}
+
+// Position uncertainty per sample: J_p = whitened rows * sigma / sqrt(w).
+void PositionStd(const IdentificationJacobian& jac, CovarianceReport* rep) {
+  const int m = static_cast<int>(jac.J.rows());
   std::vector<double> stds;
   for (int r0 = 0; r0 < m;) {
     int r1 = r0;
     while (r1 < m && jac.sample_of_row[r1] == jac.sample_of_row[r0]) ++r1;
     const Eigen::MatrixXd Jp = jac.sample_to_metres[jac.sample_of_row[r0]] * jac.J.middleRows(r0, r1 - r0);
-    stds.push_back(std::sqrt(std::max(0.0, (Jp * rep.covariance * Jp.transpose()).trace())));
+    stds.push_back(std::sqrt(std::max(0.0, (Jp * rep->covariance * Jp.transpose()).trace())));
     r0 = r1;
   }
   const ErrorStats s = ComputeStats(stds);
-  rep.position_std_mean_m = s.mean_m;
-  rep.position_std_median_m = s.median_m;
-  rep.position_std_max_m = s.max_m;
+  rep->position_std_mean_m = s.mean_m;
+  rep->position_std_median_m = s.median_m;
+  rep->position_std_max_m = s.max_m;
+}
+
+}  // namespace
+
+CovarianceReport ComputeCovariance(const CalibrationProblem& p, const ParameterValues& at, const ParameterSet& set,
+                                   const std::vector<std::string>& held) {
+  CovarianceReport rep;
+  rep.conditional_on = held;
+  if (!AnyObservedFree(p, set)) {
+    rep.message = "no identifiable parameter: every free value is unseen by the data";
+    return rep;
+  }
+  const IdentificationJacobian jac = ComputeIdentificationJacobian(p, at, set);
+  const int n = static_cast<int>(jac.columns.size());
+  const int m = static_cast<int>(jac.J.rows());
+  for (const FreeColumn& c : jac.columns) rep.parameters.push_back(c.name);
+  bool stated = true;
+  for (const Dataset& d : p.datasets) stated &= d.builder->noise_stated();
+  rep.variance_factor = m > n ? 2.0 * jac.cost / (m - n) : 1.0;
+  rep.scaled = !stated;
+  if (!TangentCovariance(p, at, set, n, &rep.covariance)) {
+    rep.message = "ceres::Covariance failed: the free parameters are not identifiable (fix the dependent ones)";
+    return rep;
+  }
+  if (rep.scaled) rep.covariance *= rep.variance_factor;
+  StdAndCorrelation(n, &rep);
+  PositionStd(jac, &rep);
   rep.ok = true;
   return rep;
 }

@@ -64,8 +64,11 @@ double ChiSquareQuantile(double nu, double p) {
   return nu * std::pow(1.0 - h + z * std::sqrt(h), 3.0);
 }
 
-MonteCarloResult RunMonteCarlo(const CalibrationProblem& problem, const MonteCarloOptions& options,
-                               Reporter& reporter) {
+namespace {
+
+// The truth the study draws around; the checks are those under which the
+// covariance is the Cramér-Rao bound the study tests.
+ParameterValues CheckedTruth(const CalibrationProblem& problem, const MonteCarloOptions& options) {
   std::string error;
   if (!options.IsValid(&error)) throw InputError("monte carlo: " + error);
   const std::optional<ParameterValues> truth_values = TruthValues(problem);
@@ -78,7 +81,68 @@ MonteCarloResult RunMonteCarlo(const CalibrationProblem& problem, const MonteCar
       if (p.active) throw InputError(WhereOf(problem) + ": priors change the bound; remove them for this study");
     }
   }
-  const ParameterValues& truth = *truth_values;
+  return *truth_values;
+}
+
+// Fresh measurements of the same poses; the solve starts at the truth. False
+// when it does not converge.
+bool SolveDraw(const CalibrationProblem& problem, const ParameterSet& set, const ParameterValues& truth,
+               const ceres::Solver::Options& solver, double encoder_sigma_rad, std::mt19937_64* rng,
+               ParameterValues* values, double* final_cost) {
+  CalibrationProblem noisy = problem;
+  for (size_t d = 0; d < problem.datasets.size(); ++d) {
+    noisy.datasets[d].builder = problem.datasets[d].builder->Resampled(
+        DatasetView(problem, static_cast<int>(d), truth), encoder_sigma_rad, rng);
+  }
+  *values = truth;
+  const Assembly assembly = Assemble(noisy, set, values);
+  ceres::Solver::Summary summary;
+  ceres::Solve(solver, assembly.problem.get(), &summary);
+  *final_cost = summary.final_cost;
+  return summary.termination_type == ceres::CONVERGENCE;
+}
+
+// 95 % bands of each statistic for K converged draws of n parameters.
+void SetBands(int K, int n, MonteCarloResult* r) {
+  r->ratio_band_lo = 1.0 - 1.96 * std::sqrt(2.0 / (K - 1));
+  r->ratio_band_hi = 1.0 + 1.96 * std::sqrt(2.0 / (K - 1));
+  r->bias_band = 1.96 / std::sqrt(static_cast<double>(K));
+  const double c95 = std::sqrt(0.95 * 0.05 / K) * 1.96;
+  r->coverage_band_lo = 0.95 - c95;
+  r->coverage_band_hi = 0.95 + c95;
+  r->nees_band_lo = ChiSquareQuantile(static_cast<double>(K) * n, 0.025) / K;
+  r->nees_band_hi = ChiSquareQuantile(static_cast<double>(K) * n, 0.975) / K;
+}
+
+// Per parameter, the draws' errors against the bound P; needs the bands set.
+void AddParameterStats(const IdentificationJacobian& jac, const Eigen::MatrixXd& P,
+                       const std::vector<Eigen::VectorXd>& errors, MonteCarloResult* r) {
+  const int K = r->converged;
+  const int n = static_cast<int>(jac.columns.size());
+  for (int j = 0; j < n; ++j) {
+    ParameterStats s;
+    s.name = jac.columns[j].name;
+    s.crlb_std = std::sqrt(P(j, j));
+    double mean = 0, var = 0, inside = 0;
+    for (const Eigen::VectorXd& e : errors) mean += e[j] / K;
+    for (const Eigen::VectorXd& e : errors) {
+      var += (e[j] - mean) * (e[j] - mean) / (K - 1);
+      inside += std::abs(e[j]) <= 1.96 * s.crlb_std;
+    }
+    s.sample_std = std::sqrt(var);
+    s.variance_ratio = var / P(j, j);
+    s.bias_sigma = mean / s.crlb_std;
+    s.coverage = inside / K;
+    r->ratios_in_band += s.variance_ratio >= r->ratio_band_lo && s.variance_ratio <= r->ratio_band_hi;
+    r->parameters.push_back(s);
+  }
+}
+
+}  // namespace
+
+MonteCarloResult RunMonteCarlo(const CalibrationProblem& problem, const MonteCarloOptions& options,
+                               Reporter& reporter) {
+  const ParameterValues truth = CheckedTruth(problem, options);
 
   // Dependent values are held at truth; the bound covers the base set.
   const Identifiability id = AnalyzeIdentifiability(ComputeIdentificationJacobian(problem, truth, problem.parameters),
@@ -101,55 +165,24 @@ MonteCarloResult RunMonteCarlo(const CalibrationProblem& problem, const MonteCar
   const std::vector<double> t = CoordinateValues(problem.layout, truth, truth);
   for (int k = 0; k < options.draws; ++k) {
     ThrowIfInterrupted("the Monte Carlo study");
-    // Fresh measurements of the same poses; the solve starts at the truth.
-    CalibrationProblem noisy = problem;
-    for (size_t d = 0; d < problem.datasets.size(); ++d) {
-      noisy.datasets[d].builder = problem.datasets[d].builder->Resampled(
-          DatasetView(problem, static_cast<int>(d), truth), options.encoder_sigma_rad, &rng);
-    }
-    ParameterValues values = truth;
-    const Assembly assembly = Assemble(noisy, set, &values);
-    ceres::Solver::Summary summary;
-    ceres::Solve(solver, assembly.problem.get(), &summary);
-    if (summary.termination_type != ceres::CONVERGENCE) continue;
+    ParameterValues values;
+    double final_cost = 0;
+    if (!SolveDraw(problem, set, truth, solver, options.encoder_sigma_rad, &rng, &values, &final_cost)) continue;
     ++r.converged;
     Eigen::VectorXd e(n);
     const std::vector<double> x = CoordinateValues(problem.layout, values, truth);
     for (int j = 0; j < n; ++j) e[j] = x[jac.columns[j].index] - t[jac.columns[j].index];
     errors.push_back(e);
     nees_sum += e.dot(P_inv * e);
-    cost_sum += 2.0 * summary.final_cost / (m - n);
+    cost_sum += 2.0 * final_cost / (m - n);
     if ((k + 1) % 50 == 0) reporter.Progress("  " + std::to_string(k + 1) + "/" + std::to_string(options.draws) + " draws");
   }
   const int K = r.converged;
   if (K < 10) throw InputError("monte carlo: only " + std::to_string(K) + " draws converged");
-  r.ratio_band_lo = 1.0 - 1.96 * std::sqrt(2.0 / (K - 1));
-  r.ratio_band_hi = 1.0 + 1.96 * std::sqrt(2.0 / (K - 1));
-  r.bias_band = 1.96 / std::sqrt(static_cast<double>(K));
-  const double c95 = std::sqrt(0.95 * 0.05 / K) * 1.96;
-  r.coverage_band_lo = 0.95 - c95;
-  r.coverage_band_hi = 0.95 + c95;
+  SetBands(K, n, &r);
   r.nees = nees_sum / K;
-  r.nees_band_lo = ChiSquareQuantile(static_cast<double>(K) * n, 0.025) / K;
-  r.nees_band_hi = ChiSquareQuantile(static_cast<double>(K) * n, 0.975) / K;
   r.whitened_cost = cost_sum / K;
-  for (int j = 0; j < n; ++j) {
-    ParameterStats s;
-    s.name = jac.columns[j].name;
-    s.crlb_std = std::sqrt(P(j, j));
-    double mean = 0, var = 0, inside = 0;
-    for (const Eigen::VectorXd& e : errors) mean += e[j] / K;
-    for (const Eigen::VectorXd& e : errors) {
-      var += (e[j] - mean) * (e[j] - mean) / (K - 1);
-      inside += std::abs(e[j]) <= 1.96 * s.crlb_std;
-    }
-    s.sample_std = std::sqrt(var);
-    s.variance_ratio = var / P(j, j);
-    s.bias_sigma = mean / s.crlb_std;
-    s.coverage = inside / K;
-    r.ratios_in_band += s.variance_ratio >= r.ratio_band_lo && s.variance_ratio <= r.ratio_band_hi;
-    r.parameters.push_back(s);
-  }
+  AddParameterStats(jac, P, errors, &r);
   return r;
 }
 

@@ -126,23 +126,18 @@ AnalysisOptions ReadAnalysis(JsonObject obj, const CalibrationProblem& problem) 
   return a;
 }
 
-}  // namespace
-
-CalibrationProblem LoadJob(const std::filesystem::path& file, Reporter& reporter) {
-  const nlohmann::json json = ReadJsonFile(file);
-  JsonObject top(json, file.string(), "");
-  const std::filesystem::path dir = file.parent_path();
-  top.CheckKeys({"name", "description", "robot", "datasets", "parameters", "perturbation", "solver",
-                 "analysis", "identifiability", "evaluation"});
-  const std::filesystem::path robot_file = dir / top.String("robot");
-  std::shared_ptr<const RobotModel> model;
+std::shared_ptr<const RobotModel> ReadRobot(const JsonObject& top, const std::filesystem::path& robot_file) {
   try {
-    model = std::make_shared<const RobotModel>(LoadRobotModel(robot_file));
+    return std::make_shared<const RobotModel>(LoadRobotModel(robot_file));
   } catch (const InputError& e) {
     top.Fail("robot", e.what());
   }
-  SolverOptions solver;
-  if (top.Has("solver")) solver = ReadSolver(top.Object("solver"));
+}
+
+// Every entry is read and checked before any dataset is loaded, so that a
+// mistake in the last one shows before the expensive work.
+std::vector<DatasetSpec> ReadDatasetSpecs(JsonObject& top, const std::filesystem::path& dir,
+                                          const SolverOptions& solver) {
   std::vector<JsonObject> entries = top.Objects("datasets");
   if (entries.empty()) top.Fail("datasets", "a job needs at least one dataset");
   std::vector<DatasetSpec> specs;
@@ -159,32 +154,52 @@ CalibrationProblem LoadJob(const std::filesystem::path& file, Reporter& reporter
     }
     specs.push_back(spec);
   }
+  return specs;
+}
+
+std::vector<Dataset> LoadDatasets(const std::vector<DatasetSpec>& specs, const RobotModel& model,
+                                  Reporter& reporter) {
   std::vector<Dataset> datasets;
   for (const DatasetSpec& spec : specs) {
     reporter.Progress("loading dataset '" + spec.name + "' (" + spec.path.string() + ")");
-    datasets.push_back(LoadDataset(spec, *model, reporter));
+    datasets.push_back(LoadDataset(spec, model, reporter));
     char line[160];
     std::snprintf(line, sizeof line, "  %d samples, sigma %.4g m", datasets.back().builder->num_samples(),
                   datasets.back().builder->equivalent_sigma_m());
     reporter.Progress(line);
   }
-  CalibrationProblem problem = MakeProblem(model, std::move(datasets));
+  return datasets;
+}
+
+void ReadPerturbation(JsonObject p, Perturbation* perturbation) {
+  perturbation->fraction = p.NumberIn("fraction", 0.0, 0, 1, "");
+  if (perturbation->fraction >= 1) p.Fail("fraction", "expected a fraction in [0, 1), e.g. 0.1 for 10 %");
+  perturbation->trials = p.Int("trials", 1, 1, 1000);
+  perturbation->seed = static_cast<uint64_t>(p.Int("seed", 1, 0, 2147483647));
+  p.Finish();
+}
+
+}  // namespace
+
+CalibrationProblem LoadJob(const std::filesystem::path& file, Reporter& reporter) {
+  const nlohmann::json json = ReadJsonFile(file);
+  JsonObject top(json, file.string(), "");
+  const std::filesystem::path dir = file.parent_path();
+  top.CheckKeys({"name", "description", "robot", "datasets", "parameters", "perturbation", "solver",
+                 "analysis", "identifiability", "evaluation"});
+  const std::filesystem::path robot_file = dir / top.String("robot");
+  const std::shared_ptr<const RobotModel> model = ReadRobot(top, robot_file);
+  SolverOptions solver;
+  if (top.Has("solver")) solver = ReadSolver(top.Object("solver"));
+  const std::vector<DatasetSpec> specs = ReadDatasetSpecs(top, dir, solver);
+  CalibrationProblem problem = MakeProblem(model, LoadDatasets(specs, *model, reporter));
   problem.file = file;
   problem.robot_file = robot_file;
   problem.name = top.String("name", file.stem().string());
   problem.description = top.String("description", "");
   problem.solver = solver;
   ReadParameters(top.Object("parameters"), &problem);
-  if (top.Has("perturbation")) {
-    JsonObject p = top.Object("perturbation");
-    problem.perturbation.fraction = p.NumberIn("fraction", 0.0, 0, 1, "");
-    if (problem.perturbation.fraction >= 1) {
-      p.Fail("fraction", "expected a fraction in [0, 1), e.g. 0.1 for 10 %");
-    }
-    problem.perturbation.trials = p.Int("trials", 1, 1, 1000);
-    problem.perturbation.seed = static_cast<uint64_t>(p.Int("seed", 1, 0, 2147483647));
-    p.Finish();
-  }
+  if (top.Has("perturbation")) ReadPerturbation(top.Object("perturbation"), &problem.perturbation);
   if (top.Has("analysis")) problem.analysis = ReadAnalysis(top.Object("analysis"), problem);
   if (top.Has("evaluation")) problem.evaluation = top.Raw("evaluation");
   if (top.Has("identifiability")) {

@@ -70,20 +70,20 @@ std::map<std::string, double> StdByName(const CovarianceReport& cov) {
   return out;
 }
 
-}  // namespace
+// (estimate - truth-equivalent) / std over the identifiable set: about 1
+// rms when the model can represent the truth and the noise is as stated.
+struct TruthCheck {
+  double z_sum = 0, z_max = 0;
+  int count = 0;
+};
 
-nlohmann::json ResultJson(const CalibrationProblem& job, const AnalyzedRun& analyzed) {
+nlohmann::json ParametersJson(const CalibrationProblem& job, const AnalyzedRun& analyzed, TruthCheck* check) {
   const RunResult& result = analyzed.run;
   const std::map<std::string, double> std_by_name = StdByName(analyzed.at_solution.covariance);
   const std::map<std::string, double> truth_eq = TruthEquivalentByName(job, analyzed);
-  double z_sum = 0, z_max = 0;
-  int z_count = 0;
-  const TrialResult& best = result.trials[result.best];
   const bool truth = TruthValues(job).has_value();
-  nlohmann::json out;
-  out["job"] = {{"name", job.name}, {"file", job.file.string()}, {"robot", job.robot_file.string()}};
-  out["parameters"] = nlohmann::json::array();
-  const CoordinateTable table(job, best);
+  nlohmann::json params = nlohmann::json::array();
+  const CoordinateTable table(job, result.trials[result.best]);
   for (size_t k = 0; k < table.coords.size(); ++k) {
     const Coordinate& c = table.coords[k];
     nlohmann::json p = {{"name", c.name},
@@ -103,21 +103,19 @@ nlohmann::json ResultJson(const CalibrationProblem& job, const AnalyzedRun& anal
       p["truth_equivalent"] = eq->second;
       if (sd != std_by_name.end() && sd->second > 0) {
         const double z = (table.final[k] - eq->second) / sd->second;
-        z_sum += z * z;
-        z_max = std::max(z_max, std::abs(z));
-        ++z_count;
+        check->z_sum += z * z;
+        check->z_max = std::max(check->z_max, std::abs(z));
+        ++check->count;
       }
     }
-    out["parameters"].push_back(p);
+    params.push_back(p);
   }
-  out["metrics"] = {{"before", MetricsJson(job, best.before)}, {"after", MetricsJson(job, best.after)}};
-  if (z_count > 0) {
-    // (estimate - truth-equivalent) / std over the identifiable set: about 1
-    // rms when the model can represent the truth and the noise is as stated.
-    out["metrics"]["truth_check"] = {
-        {"count", z_count}, {"z_rms", std::sqrt(z_sum / z_count)}, {"z_max_abs", z_max}};
-  }
-  out["trials"] = nlohmann::json::array();
+  return params;
+}
+
+nlohmann::json TrialsJson(const CalibrationProblem& job, const AnalyzedRun& analyzed) {
+  const RunResult& result = analyzed.run;
+  nlohmann::json trials = nlohmann::json::array();
   for (size_t t = 0; t < result.trials.size(); ++t) {
     const TrialResult& r = result.trials[t];
     nlohmann::json finals = nlohmann::json::object();
@@ -128,53 +126,86 @@ nlohmann::json ResultJson(const CalibrationProblem& job, const AnalyzedRun& anal
         finals[c.name] = trial_table.final[k];
       }
     }
-    out["trials"].push_back({{"index", t},
-                             {"final_parameters", finals},
-                             {"before", MetricsJson(job, r.before)},
-                             {"after", MetricsJson(job, r.after)},
-                             {"initial_cost", r.initial_cost},
-                             {"final_cost", r.final_cost},
-                             {"iterations", r.iterations},
-                             {"termination", r.termination},
-                             {"converged", r.converged},
-                             {"time_s", r.time_s}});
+    trials.push_back({{"index", t},
+                      {"final_parameters", finals},
+                      {"before", MetricsJson(job, r.before)},
+                      {"after", MetricsJson(job, r.after)},
+                      {"initial_cost", r.initial_cost},
+                      {"final_cost", r.final_cost},
+                      {"iterations", r.iterations},
+                      {"termination", r.termination},
+                      {"converged", r.converged},
+                      {"time_s", r.time_s}});
   }
-  out["best_trial"] = result.best;
-  out["solver"] = {{"iterations", best.iterations},
-                   {"termination", best.termination},
-                   {"message", best.message},
-                   {"time_s", best.time_s},
-                   {"initial_cost", best.initial_cost},
-                   {"final_cost", best.final_cost},
-                   {"num_residuals", result.num_residuals},
-                   {"num_free_parameters", job.parameters.NumFree()},
-                   {"linear_solver", job.solver.linear_solver},
-                   {"trust_region_strategy", job.solver.trust_region_strategy}};
-  out["datasets"] = nlohmann::json::array();
+  return trials;
+}
+
+nlohmann::json SolverJson(const CalibrationProblem& job, const RunResult& result) {
+  const TrialResult& best = result.trials[result.best];
+  return {{"iterations", best.iterations},
+          {"termination", best.termination},
+          {"message", best.message},
+          {"time_s", best.time_s},
+          {"initial_cost", best.initial_cost},
+          {"final_cost", best.final_cost},
+          {"num_residuals", result.num_residuals},
+          {"num_free_parameters", job.parameters.NumFree()},
+          {"linear_solver", job.solver.linear_solver},
+          {"trust_region_strategy", job.solver.trust_region_strategy}};
+}
+
+nlohmann::json DatasetsJson(const CalibrationProblem& job) {
+  nlohmann::json datasets = nlohmann::json::array();
   for (const Dataset& ds : job.datasets) {
     const ProblemBuilder& b = *ds.builder;
     nlohmann::json path = nlohmann::json::array();
     for (const PathJoint& pj : b.path()) {
       path.push_back({{"joint", job.model->joints[pj.joint].name}, {"reversed", pj.reversed}});
     }
-    out["datasets"].push_back({{"name", ds.spec.name},
-                               {"kind", b.kind()},
-                               {"path", ds.spec.path.string()},
-                               {"samples", b.num_samples()},
-                               {"sigma_m", b.equivalent_sigma_m()},
-                               {"loss", ds.spec.loss.type},
-                               {"chain", path},
-                               {"metadata", ds.metadata}});
+    datasets.push_back({{"name", ds.spec.name},
+                        {"kind", b.kind()},
+                        {"path", ds.spec.path.string()},
+                        {"samples", b.num_samples()},
+                        {"sigma_m", b.equivalent_sigma_m()},
+                        {"loss", ds.spec.loss.type},
+                        {"chain", path},
+                        {"metadata", ds.metadata}});
   }
+  return datasets;
+}
+
+// The summary only: identifiability.json holds the full analysis.
+nlohmann::json IdentifiabilitySummaryJson(const AnalyzedRun& analyzed) {
   const Identifiability& id = analyzed.at_solution.identifiability;
   nlohmann::json dependent = nlohmann::json::array();
   for (const DependentParameter& d : id.dependents) dependent.push_back(d.name);
-  out["identifiability"] = {{"num_parameters", id.columns.size()},
-                            {"rank", id.rank},
-                            {"rank_deficient", id.rank < static_cast<int>(id.columns.size())},
-                            {"dependent", dependent},
-                            {"auto_fixed", analyzed.auto_fixed},
-                            {"file", "identifiability.json"}};
+  return {{"num_parameters", id.columns.size()},
+          {"rank", id.rank},
+          {"rank_deficient", id.rank < static_cast<int>(id.columns.size())},
+          {"dependent", dependent},
+          {"auto_fixed", analyzed.auto_fixed},
+          {"file", "identifiability.json"}};
+}
+
+}  // namespace
+
+nlohmann::json ResultJson(const CalibrationProblem& job, const AnalyzedRun& analyzed) {
+  const RunResult& result = analyzed.run;
+  const TrialResult& best = result.trials[result.best];
+  nlohmann::json out;
+  out["job"] = {{"name", job.name}, {"file", job.file.string()}, {"robot", job.robot_file.string()}};
+  TruthCheck check;
+  out["parameters"] = ParametersJson(job, analyzed, &check);
+  out["metrics"] = {{"before", MetricsJson(job, best.before)}, {"after", MetricsJson(job, best.after)}};
+  if (check.count > 0) {
+    out["metrics"]["truth_check"] = {
+        {"count", check.count}, {"z_rms", std::sqrt(check.z_sum / check.count)}, {"z_max_abs", check.z_max}};
+  }
+  out["trials"] = TrialsJson(job, analyzed);
+  out["best_trial"] = result.best;
+  out["solver"] = SolverJson(job, result);
+  out["datasets"] = DatasetsJson(job);
+  out["identifiability"] = IdentifiabilitySummaryJson(analyzed);
   out["perturbation"] = {{"fraction", job.perturbation.fraction},
                          {"trials", job.perturbation.trials},
                          {"seed", job.perturbation.seed}};
@@ -183,8 +214,7 @@ nlohmann::json ResultJson(const CalibrationProblem& job, const AnalyzedRun& anal
 
 namespace {
 
-void AddIdentifiabilitySection(Report* r, const Identifiability& id, const CovarianceReport& cov,
-                               const std::vector<std::string>& auto_fixed, const ReportPlots& plots) {
+void AddRankSummary(Report* r, const Identifiability& id, const ReportPlots& plots) {
   r->Heading(1, "Identifiability");
   r->Paragraph(std::to_string(id.columns.size()) + " free parameters read by the data, rank " +
                std::to_string(id.rank) +
@@ -210,6 +240,9 @@ void AddIdentifiabilitySection(Report* r, const Identifiability& id, const Covar
   for (const std::string& f : plots.files) {
     if (f == "plots/singular_values.png") r->Image("plot-singular-values", f, "singular value spectrum");
   }
+}
+
+void AddCombinations(Report* r, const Identifiability& id, const std::vector<std::string>& auto_fixed) {
   if (!id.unidentifiable.empty()) {
     r->Heading(2, "Not identifiable");
     std::vector<std::string> items;
@@ -240,6 +273,9 @@ void AddIdentifiabilitySection(Report* r, const Identifiability& id, const Covar
     r->Paragraph("Fixed before the solve (identifiability.auto_fix), because the data cannot separate them from the "
                  "identifiable set:" + list);
   }
+}
+
+void AddCovarianceSummary(Report* r, const CovarianceReport& cov, const ReportPlots& plots) {
   r->Heading(2, "Covariance of the identifiable parameters");
   if (!cov.ok) {
     r->Paragraph(cov.message, true);
@@ -255,6 +291,13 @@ void AddIdentifiabilitySection(Report* r, const Identifiability& id, const Covar
   for (const std::string& f : plots.files) {
     if (f == "plots/correlation.png") r->Image("plot-correlation", f, "correlation matrix");
   }
+}
+
+void AddIdentifiabilitySection(Report* r, const Identifiability& id, const CovarianceReport& cov,
+                               const std::vector<std::string>& auto_fixed, const ReportPlots& plots) {
+  AddRankSummary(r, id, plots);
+  AddCombinations(r, id, auto_fixed);
+  AddCovarianceSummary(r, cov, plots);
 }
 
 void AddPlotNote(Report* r, const ReportPlots& plots) {
@@ -288,46 +331,41 @@ std::vector<std::string> StatsRow(const std::string& name, const ErrorStats& s) 
   return {name, Fmt("%.5f", s.mean_m), Fmt("%.5f", s.rms_m), Fmt("%.5f", s.median_m), Fmt("%.5f", s.max_m)};
 }
 
-}  // namespace
-
-Report RunReport(const CalibrationProblem& job, const AnalyzedRun& analyzed, const ReportPlots& plots) {
-  const RunResult& result = analyzed.run;
-  const std::map<std::string, double> std_by_name = StdByName(analyzed.at_solution.covariance);
-  const std::map<std::string, double> truth_eq = TruthEquivalentByName(job, analyzed);
-  const TrialResult& best = result.trials[result.best];
-  const bool truth = TruthValues(job).has_value();
-  Report r("Calibration report: " + job.name);
-  if (!job.description.empty()) r.Paragraph(job.description);
-  r.Paragraph("Robot " + job.model->name + ", " + std::to_string(analyzed.solved_set.NumFree()) +
-              " free parameters solved, " + std::to_string(result.num_residuals) + " residuals, " +
-              std::to_string(result.trials.size()) + " start(s); best start " + std::to_string(result.best + 1) +
-              ": " + best.termination + " after " + std::to_string(best.iterations) + " iterations in " +
-              Fmt("%.3f", best.time_s) + " s.");
-  AddPlotNote(&r, plots);
-  r.Heading(1, "End-effector error [m]");
+void AddErrorSection(Report* r, const TrialResult& best, const ReportPlots& plots) {
+  r->Heading(1, "End-effector error [m]");
   std::vector<std::vector<std::string>> rows = {StatsRow("samples, before", best.before.all),
                                                 StatsRow("samples, after", best.after.all)};
   if (best.after.has_held_out) {
     rows.push_back(StatsRow("held-out vs truth, before", best.before.held_out));
     rows.push_back(StatsRow("held-out vs truth, after", best.after.held_out));
   }
-  r.Table({"set", "mean", "rms", "median", "max"}, rows);
+  r->Table({"set", "mean", "rms", "median", "max"}, rows);
   for (const std::string& f : plots.files) {
-    if (f == "plots/errors.png") r.Image("plot-errors", f, "per-sample error histogram before and after");
+    if (f == "plots/errors.png") r->Image("plot-errors", f, "per-sample error histogram before and after");
   }
-  if (result.trials.size() > 1) {
-    r.Heading(1, "Starts");
-    rows.clear();
-    for (size_t t = 0; t < result.trials.size(); ++t) {
-      const TrialResult& tr = result.trials[t];
-      rows.push_back({std::to_string(t + 1), Fmt("%.5f", tr.before.all.mean_m), Fmt("%.5f", tr.after.all.mean_m),
-                      tr.termination, std::to_string(tr.iterations)});
-    }
-    r.Table({"start", "before mean [m]", "after mean [m]", "termination", "iterations"}, rows);
+}
+
+void AddStartsSection(Report* r, const RunResult& result) {
+  if (result.trials.size() <= 1) return;
+  r->Heading(1, "Starts");
+  std::vector<std::vector<std::string>> rows;
+  for (size_t t = 0; t < result.trials.size(); ++t) {
+    const TrialResult& tr = result.trials[t];
+    rows.push_back({std::to_string(t + 1), Fmt("%.5f", tr.before.all.mean_m), Fmt("%.5f", tr.after.all.mean_m),
+                    tr.termination, std::to_string(tr.iterations)});
   }
-  r.Heading(1, "Parameters (free and read by a dataset)");
-  rows.clear();
-  const CoordinateTable table(job, best);
+  r->Table({"start", "before mean [m]", "after mean [m]", "termination", "iterations"}, rows);
+}
+
+// One row per value that is free and read by a dataset; the truth columns
+// only when a dataset has a truth.
+std::vector<std::vector<std::string>> ParameterRows(const CalibrationProblem& job, const AnalyzedRun& analyzed,
+                                                    bool truth) {
+  const RunResult& result = analyzed.run;
+  const std::map<std::string, double> std_by_name = StdByName(analyzed.at_solution.covariance);
+  const std::map<std::string, double> truth_eq = TruthEquivalentByName(job, analyzed);
+  std::vector<std::vector<std::string>> rows;
+  const CoordinateTable table(job, result.trials[result.best]);
   for (size_t k = 0; k < table.coords.size(); ++k) {
     const Coordinate& c = table.coords[k];
     if (!job.parameters.free[c.block][c.index] || !result.observed[c.block][c.index]) continue;
@@ -350,22 +388,47 @@ Report RunReport(const CalibrationProblem& job, const AnalyzedRun& analyzed, con
     }
     rows.push_back(row);
   }
+  return rows;
+}
+
+void AddParameterSection(Report* r, const CalibrationProblem& job, const AnalyzedRun& analyzed) {
+  const bool truth = TruthValues(job).has_value();
+  r->Heading(1, "Parameters (free and read by a dataset)");
+  const std::vector<std::vector<std::string>> rows = ParameterRows(job, analyzed, truth);
   std::vector<std::string> header = {"name", "nominal", "initial", "estimate ± std", "change from nominal"};
   if (truth) {
     header.push_back("truth");
     header.push_back("truth-equivalent");
     header.push_back("(estimate − truth-eq.)/std");
   }
-  r.Table(header, rows);
-  r.Paragraph("Lengths in m, angles in rad; frame rotations (rx, ry, rz) as the rotation vector relative to the "
-              "nominal rotation. Standard deviations are those of the identifiable set (dependent values "
-              "held fixed); values marked not identifiable moved along combinations the data cannot see and mean "
-              "nothing on their own.");
+  r->Table(header, rows);
+  r->Paragraph("Lengths in m, angles in rad; frame rotations (rx, ry, rz) as the rotation vector relative to the "
+               "nominal rotation. Standard deviations are those of the identifiable set (dependent values "
+               "held fixed); values marked not identifiable moved along combinations the data cannot see and mean "
+               "nothing on their own.");
   if (truth) {
-    r.Paragraph("The truth-equivalent of a base parameter is what the data can determine of it while the dependent "
-                "values sit where they are: truth + Σ β·(dependent truth − dependent value), to first order. "
-                "Estimates should scatter around it by their std.");
+    r->Paragraph("The truth-equivalent of a base parameter is what the data can determine of it while the dependent "
+                 "values sit where they are: truth + Σ β·(dependent truth − dependent value), to first order. "
+                 "Estimates should scatter around it by their std.");
   }
+}
+
+}  // namespace
+
+Report RunReport(const CalibrationProblem& job, const AnalyzedRun& analyzed, const ReportPlots& plots) {
+  const RunResult& result = analyzed.run;
+  const TrialResult& best = result.trials[result.best];
+  Report r("Calibration report: " + job.name);
+  if (!job.description.empty()) r.Paragraph(job.description);
+  r.Paragraph("Robot " + job.model->name + ", " + std::to_string(analyzed.solved_set.NumFree()) +
+              " free parameters solved, " + std::to_string(result.num_residuals) + " residuals, " +
+              std::to_string(result.trials.size()) + " start(s); best start " + std::to_string(result.best + 1) +
+              ": " + best.termination + " after " + std::to_string(best.iterations) + " iterations in " +
+              Fmt("%.3f", best.time_s) + " s.");
+  AddPlotNote(&r, plots);
+  AddErrorSection(&r, best, plots);
+  AddStartsSection(&r, result);
+  AddParameterSection(&r, job, analyzed);
   AddIdentifiabilitySection(&r, analyzed.at_solution.identifiability, analyzed.at_solution.covariance,
                             analyzed.auto_fixed, plots);
   return r;

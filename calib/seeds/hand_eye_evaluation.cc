@@ -51,6 +51,39 @@ std::vector<MapSample> MapSamples(const CameraArmDataset& data, const HandEyeSys
   return out;
 }
 
+void WarnNotVisible(const TestTouch& t, Reporter& reporter) {
+  char line[120];
+  std::snprintf(line, sizeof line, "evaluation: test at (%.3f, %.3f) dropped: not visible", t.world.x(), t.world.y());
+  reporter.Warning(line);
+}
+
+void WarnIkFailed(const TestTouch& t, Reporter& reporter) {
+  char line[160];
+  std::snprintf(line, sizeof line,
+                "evaluation: test at (%.3f, %.3f) %s yaw %.1f deg dropped: IK failed for a method's command",
+                t.world.x(), t.world.y(), t.grasp.c_str(), t.yaw * 180 / M_PI);
+  reporter.Warning(line);
+}
+
+// Adds one completed test; `hand` is where each method's command put the real
+// hand: uncalibrated, kNN map, parametric, hybrid. Sums until the caller averages.
+void AddTest(const TestTouch& t, const Eigen::Vector3d hand[4], HandEyeEvaluation* e) {
+  double err[4];
+  for (int m = 0; m < 4; ++m) err[m] = (hand[m] - t.world).norm();
+  e->uncalibrated_m += err[0];
+  e->knn_m += err[1];
+  e->parametric_m += err[2];
+  e->hybrid_m += err[3];
+  ++e->tests;
+  e->per_test.push_back({{"world", {t.world.x(), t.world.y(), t.world.z()}},
+                         {"grasp", t.grasp},
+                         {"yaw_rad", t.yaw},
+                         {"uncalibrated_m", err[0]},
+                         {"knn_m", err[1]},
+                         {"parametric_m", err[2]},
+                         {"hybrid_m", err[3]}});
+}
+
 }  // namespace
 
 HandEyeEvaluationOptions ReadHandEyeEvaluation(const nlohmann::json& json, const std::string& file,
@@ -88,10 +121,7 @@ HandEyeEvaluation EvaluateHandEye(const CameraArmDataset& data, const RobotModel
     HandEyeSystem::Sensing s;
     if (!system.Sense(t.world, t.world, &s)) {
       ++e.failures;
-      char line[120];
-      std::snprintf(line, sizeof line, "evaluation: test at (%.3f, %.3f) dropped: not visible", t.world.x(),
-                    t.world.y());
-      reporter.Warning(line);
+      WarnNotVisible(t, reporter);
       continue;
     }
     const Eigen::Vector3d sensed = system.SensedPosition(nominal, s);
@@ -104,27 +134,10 @@ HandEyeEvaluation EvaluateHandEye(const CameraArmDataset& data, const RobotModel
                     system.Touch(calibrated, via_hybrid, R, &hand[3]);
     if (!ok) {
       ++e.failures;
-      char line[160];
-      std::snprintf(line, sizeof line,
-                    "evaluation: test at (%.3f, %.3f) %s yaw %.1f deg dropped: IK failed for a method's command",
-                    t.world.x(), t.world.y(), t.grasp.c_str(), t.yaw * 180 / M_PI);
-      reporter.Warning(line);
+      WarnIkFailed(t, reporter);
       continue;
     }
-    double err[4];
-    for (int m = 0; m < 4; ++m) err[m] = (hand[m] - t.world).norm();
-    e.uncalibrated_m += err[0];
-    e.knn_m += err[1];
-    e.parametric_m += err[2];
-    e.hybrid_m += err[3];
-    ++e.tests;
-    e.per_test.push_back({{"world", {t.world.x(), t.world.y(), t.world.z()}},
-                          {"grasp", t.grasp},
-                          {"yaw_rad", t.yaw},
-                          {"uncalibrated_m", err[0]},
-                          {"knn_m", err[1]},
-                          {"parametric_m", err[2]},
-                          {"hybrid_m", err[3]}});
+    AddTest(t, hand, &e);
   }
   if (e.tests == 0) throw InputError(options.scenario.string() + ": no test touch could be completed");
   e.uncalibrated_m /= e.tests;

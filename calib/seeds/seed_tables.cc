@@ -39,9 +39,7 @@ std::vector<double> TrialValues(const nlohmann::json& result, const char* phase,
   return v;
 }
 
-}  // namespace
-
-std::string SeedTables(const std::vector<std::filesystem::path>& run_dirs) {
+std::vector<Run> ReadRuns(const std::vector<std::filesystem::path>& run_dirs) {
   std::vector<Run> runs;
   for (const auto& dir : run_dirs) {
     const std::filesystem::path file = dir / "result.json";
@@ -54,41 +52,51 @@ std::string SeedTables(const std::vector<std::filesystem::path>& run_dirs) {
     }
     runs.push_back(std::move(run));
   }
-  std::ostringstream out;
-  // Seed 002 runs (with an evaluation) get their own table.
+  return runs;
+}
+
+// Seed 002 runs (with an evaluation) get their own table.
+std::vector<Run> TakeHandEyeRuns(std::vector<Run>* runs) {
   std::vector<Run> hand_eye;
-  for (auto it = runs.begin(); it != runs.end();) {
+  for (auto it = runs->begin(); it != runs->end();) {
     if (it->result.contains("evaluation")) {
       hand_eye.push_back(*it);
-      it = runs.erase(it);
+      it = runs->erase(it);
     } else {
       ++it;
     }
   }
-  if (!hand_eye.empty()) {
-    out << "Seed 002: mean distance between the real hand and the real object [cm]\n\n"
-           "| run | protocol | tests | uncalibrated | kNN map | parametric | hybrid | seed: uncalibrated -> kNN map |\n"
-           "|---|---|---|---|---|---|---|---|\n";
-    for (const Run& r : hand_eye) {
-      const nlohmann::json& e = r.result.at("evaluation");
-      char buf[256];
-      std::snprintf(buf, sizeof buf, "| %s | %s | %d | %.2f | %.2f | %.2f | %.2f | ", r.name.c_str(),
-                    e.at("protocol").get<std::string>().c_str(), e.at("tests").get<int>(),
-                    100 * e.at("uncalibrated_m").get<double>(), 100 * e.at("knn_m").get<double>(),
-                    100 * e.at("parametric_m").get<double>(), 100 * e.at("hybrid_m").get<double>());
+  return hand_eye;
+}
+
+std::string HandEyeTable(const std::vector<Run>& hand_eye) {
+  std::ostringstream out;
+  out << "Seed 002: mean distance between the real hand and the real object [cm]\n\n"
+         "| run | protocol | tests | uncalibrated | kNN map | parametric | hybrid | seed: uncalibrated -> kNN map |\n"
+         "|---|---|---|---|---|---|---|---|\n";
+  for (const Run& r : hand_eye) {
+    const nlohmann::json& e = r.result.at("evaluation");
+    char buf[256];
+    std::snprintf(buf, sizeof buf, "| %s | %s | %d | %.2f | %.2f | %.2f | %.2f | ", r.name.c_str(),
+                  e.at("protocol").get<std::string>().c_str(), e.at("tests").get<int>(),
+                  100 * e.at("uncalibrated_m").get<double>(), 100 * e.at("knn_m").get<double>(),
+                  100 * e.at("parametric_m").get<double>(), 100 * e.at("hybrid_m").get<double>());
+    out << buf;
+    const nlohmann::json& ref = e.at("seed_reference");
+    if (ref.is_null()) {
+      out << "(no such experiment in the seed) |\n";
+    } else {
+      std::snprintf(buf, sizeof buf, "%.1f -> %.1f |\n", 100 * ref.at("uncalibrated_m").get<double>(),
+                    100 * ref.at("knn_m").get<double>());
       out << buf;
-      const nlohmann::json& ref = e.at("seed_reference");
-      if (ref.is_null()) {
-        out << "(no such experiment in the seed) |\n";
-      } else {
-        std::snprintf(buf, sizeof buf, "%.1f -> %.1f |\n", 100 * ref.at("uncalibrated_m").get<double>(),
-                      100 * ref.at("knn_m").get<double>());
-        out << buf;
-      }
     }
-    if (runs.empty()) return out.str();
-    out << "\n";
   }
+  return out.str();
+}
+
+// The seed's Table II; the held-out and parameter columns only for runs with a truth.
+std::string ErrorTable(const std::vector<Run>& runs) {
+  std::ostringstream out;
   out << "Table II: error at the end-effector [m], mean ± std over starts\n\n";
   out << "| run | starts | initial | optimized | held-out initial | held-out optimized | "
          "length error rms [m] initial → optimized | angle error rms [rad] initial → optimized |\n"
@@ -111,7 +119,41 @@ std::string SeedTables(const std::vector<std::filesystem::path>& run_dirs) {
       out << "- | - | - | - |\n";
     }
   }
-  // Table I over the first run's chain: reversed links shown negated (seed eq. 1).
+  return out.str();
+}
+
+// The row of DH value `c` of `joint`, link `index` of Table I; `sign` -1 on a
+// reversed link.
+std::string DhRow(const std::string& joint, const char* c, int index, double sign, const nlohmann::json& p,
+                  const std::vector<Run>& runs) {
+  std::ostringstream out;
+  const std::string name = joint + "." + c;
+  const std::string label = std::string(c[0] == 'o' ? "o" : c[0] == 'a' && c[1] == 'l' ? "α" : std::string(1, c[0])) +
+                            "_" + std::to_string(index);
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.4f", sign * p.at("nominal").get<double>());
+  out << "| " << label << " | " << (sign < 0 ? "-" : "") << name << " | " << buf << " | ";
+  if (p.contains("truth")) {
+    std::snprintf(buf, sizeof buf, "%.4f", sign * p.at("truth").get<double>());
+    out << buf;
+  } else {
+    out << "-";
+  }
+  out << " |";
+  for (const Run& r : runs) {
+    std::vector<double> v;
+    for (const nlohmann::json& t : r.result.at("trials")) {
+      if (t.at("final_parameters").contains(name)) v.push_back(sign * t.at("final_parameters").at(name).get<double>());
+    }
+    out << " " << (v.empty() ? std::string("fixed") : PlusMinus(v, "%.4f")) << " |";
+  }
+  out << "\n";
+  return out.str();
+}
+
+// Table I over the first run's chain: reversed links shown negated (seed eq. 1).
+std::string DhTable(const std::vector<Run>& runs) {
+  std::ostringstream out;
   const nlohmann::json& first = runs.front().result;
   std::map<std::string, const nlohmann::json*> params;
   for (const nlohmann::json& p : first.at("parameters")) params[p.at("name").get<std::string>()] = &p;
@@ -132,30 +174,25 @@ std::string SeedTables(const std::vector<std::filesystem::path>& run_dirs) {
     if (!any_free) continue;
     ++index;
     for (const char* c : {"a", "d", "alpha", "offset"}) {
-      const std::string name = joint + "." + c;
-      const nlohmann::json& p = *params.at(name);
-      const std::string label = std::string(c[0] == 'o' ? "o" : c[0] == 'a' && c[1] == 'l' ? "α" : std::string(1, c[0])) +
-                                "_" + std::to_string(index);
-      char buf[64];
-      std::snprintf(buf, sizeof buf, "%.4f", sign * p.at("nominal").get<double>());
-      out << "| " << label << " | " << (sign < 0 ? "-" : "") << name << " | " << buf << " | ";
-      if (p.contains("truth")) {
-        std::snprintf(buf, sizeof buf, "%.4f", sign * p.at("truth").get<double>());
-        out << buf;
-      } else {
-        out << "-";
-      }
-      out << " |";
-      for (const Run& r : runs) {
-        std::vector<double> v;
-        for (const nlohmann::json& t : r.result.at("trials")) {
-          if (t.at("final_parameters").contains(name)) v.push_back(sign * t.at("final_parameters").at(name).get<double>());
-        }
-        out << " " << (v.empty() ? std::string("fixed") : PlusMinus(v, "%.4f")) << " |";
-      }
-      out << "\n";
+      out << DhRow(joint, c, index, sign, *params.at(joint + "." + c), runs);
     }
   }
+  return out.str();
+}
+
+}  // namespace
+
+std::string SeedTables(const std::vector<std::filesystem::path>& run_dirs) {
+  std::vector<Run> runs = ReadRuns(run_dirs);
+  std::ostringstream out;
+  const std::vector<Run> hand_eye = TakeHandEyeRuns(&runs);
+  if (!hand_eye.empty()) {
+    out << HandEyeTable(hand_eye);
+    if (runs.empty()) return out.str();
+    out << "\n";
+  }
+  out << ErrorTable(runs);
+  out << DhTable(runs);
   return out.str();
 }
 
