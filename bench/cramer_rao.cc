@@ -4,9 +4,9 @@
 // chi^2 band. Default: the seed-1 problem (examples/seed1/exp1.json) with the
 // dependent value fixed, 200 draws of Gaussian position noise.
 //   build/bin/cramer_rao [--job FILE] [--draws K] [--seed S] [--encoder_sigma_deg X]
-#include <cstdio>
-
 #include <gflags/gflags.h>
+
+#include <cstdio>
 
 #include "calib/analysis/monte_carlo.h"
 #include "calib/engine/job.h"
@@ -26,8 +26,8 @@ int main(int argc, char** argv) {
     o.draws = FLAGS_draws;
     o.seed = FLAGS_seed;
     o.encoder_sigma_rad = FLAGS_encoder_sigma_deg * M_PI / 180;
-    std::fprintf(stderr, "%s: %d draws%s\n", FLAGS_job.c_str(), o.draws,
-                 o.encoder_sigma_rad > 0 ? " with encoder noise" : "");
+    std::fprintf(
+        stderr, "%s: %d draws%s\n", FLAGS_job.c_str(), o.draws, o.encoder_sigma_rad > 0 ? " with encoder noise" : "");
     struct : calib::Reporter {
       void Progress(const std::string& line) override { std::fprintf(stderr, "%s\n", line.c_str()); }
       void Warning(const std::string& text) override { std::fprintf(stderr, "%s\n", text.c_str()); }

@@ -4,18 +4,18 @@
 // dependent one fixed) and evaluated on the dataset's held-out touches against
 // the simulated truth.
 //   build/bin/pose_selection_bench [--job FILE] [--random 5] [--counts 15,20,30,50,80]
+#include <gflags/gflags.h>
+
 #include <cstdio>
 #include <filesystem>
 #include <random>
 #include <sstream>
 
-#include <gflags/gflags.h>
-
 #include "calib/analysis/analysis.h"
-#include "calib/engine/job.h"
-#include "models/base/errors.h"
-#include "calib/engine/metrics.h"
 #include "calib/analysis/pose_selection.h"
+#include "calib/engine/job.h"
+#include "calib/engine/metrics.h"
+#include "models/base/errors.h"
 
 DEFINE_string(job, "examples/seed1/exp1.json", "Job with one dataset that has a truth and held-out touches.");
 DEFINE_int32(random, 5, "Random subsets per N.");
@@ -49,8 +49,10 @@ int main(int argc, char** argv) {
     const calib::CalibrationProblem problem = calib::LoadJob(FLAGS_job, calib::SilentReporter());
     int n = 0;
     const std::vector<Eigen::MatrixXd> blocks = calib::SampleBlocks(problem, &n);
-    std::printf("Held-out mean error [mm] after calibrating on N poses (%zu candidates, %d identifiable parameters)\n\n",
-                blocks.size(), n);
+    std::printf(
+        "Held-out mean error [mm] after calibrating on N poses (%zu candidates, %d identifiable parameters)\n\n",
+        blocks.size(),
+        n);
     std::printf("| N | random (mean ± std of %d) |", FLAGS_random);
     const std::vector<std::string> criteria = Split(FLAGS_criteria);
     for (const std::string& c : criteria) std::printf(" selected %s |", c.c_str());

@@ -3,7 +3,6 @@
 // solver and trust-region strategy, plus one residual + Jacobian evaluation.
 // Run: build/bin/solver_bench   (targets: a 300-sample solve well under 1 s)
 #include <benchmark/benchmark.h>
-
 #include <ceres/ceres.h>
 
 #include "calib/engine/assembly.h"

@@ -9,11 +9,10 @@
 #include <filesystem>
 #include <functional>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "models/base/reporter.h"
 #include "models/robot_model.h"
@@ -35,12 +34,14 @@ struct Dataset {
   DatasetSpec spec;
   std::shared_ptr<const ProblemBuilder> builder;
   nlohmann::json metadata = nlohmann::json::object();  // the metadata file, for result.json
-  std::shared_ptr<const RobotModel> truth;            // simulated true robot, or null
-  ParameterValues own_truth;                          // true values of the builder's own blocks, if known
-  std::vector<std::vector<double>> held_out;          // configurations (all variables) to compare with the truth
+  std::shared_ptr<const RobotModel> truth;             // simulated true robot, or null
+  ParameterValues own_truth;                           // true values of the builder's own blocks, if known
+  std::vector<std::vector<double>> held_out;           // configurations (all variables) to compare with the truth
   // Writes the samples at `indices` as a dataset of this kind into `dir`
   // (unset for data made in memory).
-  std::function<void(const RobotModel& model, const std::vector<int>& indices, const std::filesystem::path& dir,
+  std::function<void(const RobotModel& model,
+                     const std::vector<int>& indices,
+                     const std::filesystem::path& dir,
                      const std::string& description)>
       write_subset;
 };

@@ -7,10 +7,9 @@
 // and rotation blocks, so that their poses can be calibrated.
 #pragma once
 
-#include <vector>
-
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <vector>
 
 #include "models/robot_model.h"
 #include "models/transform.h"
@@ -19,10 +18,10 @@ namespace calib {
 
 struct PathStep {
   enum Kind { kFixed, kLink, kFrame } kind = kFixed;
-  int block = -1;      // kLink: DH block; kFrame: translation block (rotation is block + 1)
-  int variable = -1;   // kLink: index into RobotModel::variables
+  int block = -1;           // kLink: DH block; kFrame: translation block (rotation is block + 1)
+  int variable = -1;        // kLink: index into RobotModel::variables
   int local_variable = -1;  // kLink: index into Variables()
-  bool reversed = false;  // kLink: rDH; kFrame: inverse transform
+  bool reversed = false;    // kLink: rDH; kFrame: inverse transform
   Eigen::Matrix4d fixed = Eigen::Matrix4d::Identity();  // kFixed
 };
 

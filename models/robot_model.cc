@@ -1,10 +1,8 @@
 #include "models/robot_model.h"
 
-#include <algorithm>
-
-#include <cmath>
-
 #include <Eigen/Geometry>
+#include <algorithm>
+#include <cmath>
 #include <set>
 
 namespace calib {
@@ -155,8 +153,8 @@ bool DeriveVariables(RobotModel* model, std::string* error) {
       model->variables.push_back({joint.variable, joint.lower, joint.upper});
       v = static_cast<int>(model->variables.size()) - 1;
     } else if (model->variables[v].lower != joint.lower || model->variables[v].upper != joint.upper) {
-      *error = "joint '" + joint.name + "': limits differ from another joint driven by variable '" +
-               joint.variable + "'";
+      *error =
+          "joint '" + joint.name + "': limits differ from another joint driven by variable '" + joint.variable + "'";
       return false;
     }
     model->joint_variable[j] = v;
@@ -187,8 +185,8 @@ bool CheckChains(const RobotModel& model, std::string* error) {
       bool same = first_pos[j] == static_cast<int>(k) && other.T_root_base == chain.T_root_base;
       for (size_t i = 0; same && i < k; ++i) same = other.joints[i] == chain.joints[i];
       if (!same) {
-        *error = "joint '" + joints[j].name + "' appears in chains '" + other.name + "' and '" +
-                 chain.name + "' with different links or bases before it";
+        *error = "joint '" + joints[j].name + "' appears in chains '" + other.name + "' and '" + chain.name +
+                 "' with different links or bases before it";
         return false;
       }
     }
@@ -221,13 +219,11 @@ bool CheckSkin(const std::vector<SkinPatch>& skin, std::string* error) {
   for (const SkinPatch& patch : skin) {
     for (const Taxel& t : patch.taxels) {
       if (!taxel_ids.insert(t.id).second) {
-        *error = "skin patch '" + patch.name + "': taxel id " + std::to_string(t.id) +
-                 " is used twice in the model";
+        *error = "skin patch '" + patch.name + "': taxel id " + std::to_string(t.id) + " is used twice in the model";
         return false;
       }
       if (std::abs(t.normal.norm() - 1.0) > 1e-6) {
-        *error = "skin patch '" + patch.name + "': taxel " + std::to_string(t.id) +
-                 " normal is not a unit vector";
+        *error = "skin patch '" + patch.name + "': taxel " + std::to_string(t.id) + " normal is not a unit vector";
         return false;
       }
     }

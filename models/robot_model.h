@@ -5,11 +5,10 @@
 // values alone (ParameterValues), never on copies of the robot.
 #pragma once
 
+#include <Eigen/Core>
 #include <array>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
 
 namespace calib {
 
@@ -20,10 +19,10 @@ inline constexpr const char* kDhNames[kDhSize] = {"a", "d", "alpha", "offset"};
 
 // One standard-DH revolute link. theta = q(variable) + offset.
 struct Joint {
-  std::string name;      // also the parameter-block name: "<name>.a" etc.
-  std::string variable;  // joint-angle variable (encoder) driving the link
+  std::string name;                               // also the parameter-block name: "<name>.a" etc.
+  std::string variable;                           // joint-angle variable (encoder) driving the link
   std::array<double, kDhSize> dh = {0, 0, 0, 0};  // a [m], d [m], alpha, offset [rad]
-  double lower = 0;      // limits of the variable [rad]
+  double lower = 0;                               // limits of the variable [rad]
   double upper = 0;
 };
 

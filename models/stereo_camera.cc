@@ -3,8 +3,7 @@
 namespace calib {
 
 Eigen::Vector3d StereoCamera::Project(const Eigen::Vector3d& p) const {
-  return Eigen::Vector3d(focal_px * p.x() / p.z(), focal_px * p.y() / p.z(),
-                         focal_px * (p.x() - baseline_m) / p.z());
+  return Eigen::Vector3d(focal_px * p.x() / p.z(), focal_px * p.y() / p.z(), focal_px * (p.x() - baseline_m) / p.z());
 }
 
 Eigen::Vector3d StereoCamera::Triangulate(const Eigen::Vector3d& px) const {

@@ -4,16 +4,15 @@
 // z^2 / (f b), the stereo behaviour seed 002's cube localisation has.
 #pragma once
 
-#include <random>
-
 #include <Eigen/Core>
+#include <random>
 
 namespace calib {
 
 struct StereoCamera {
-  double focal_px = 1000.0;    // focal length [px]
-  double baseline_m = 0.12;    // Bumblebee2-like baseline [m]
-  double pixel_sigma = 0.2;    // std of each localised pixel coordinate [px]
+  double focal_px = 1000.0;  // focal length [px]
+  double baseline_m = 0.12;  // Bumblebee2-like baseline [m]
+  double pixel_sigma = 0.2;  // std of each localised pixel coordinate [px]
 
   // (u_l, v, u_r) in pixels relative to the principal point.
   Eigen::Vector3d Project(const Eigen::Vector3d& p) const;

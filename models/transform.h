@@ -3,9 +3,8 @@
 // Conventions: T_a_b maps points in frame b into frame a; angles in radians.
 #pragma once
 
-#include <cmath>
-
 #include <Eigen/Core>
+#include <cmath>
 
 namespace calib {
 
@@ -32,18 +31,15 @@ Matrix4<T> DhMatrix(const T& a, const T& d, const T& alpha, const T& theta) {
 // written in the reversed parameters (a^, d^, alpha^, theta^) = -(a, d, alpha,
 // theta). Equal to Tx(a^) Rx(alpha^) Rz(theta^) Tz(d^) (Craig's modified DH).
 template <typename T>
-Matrix4<T> ReversedDhMatrix(const T& a_hat,
-                            const T& d_hat,
-                            const T& alpha_hat,
-                            const T& theta_hat) {
+Matrix4<T> ReversedDhMatrix(const T& a_hat, const T& d_hat, const T& alpha_hat, const T& theta_hat) {
   using std::cos;
   using std::sin;
   const T ct = cos(theta_hat), st = sin(theta_hat);
   const T ca = cos(alpha_hat), sa = sin(alpha_hat);
   Matrix4<T> m;
-  m << ct, -st, T(0), a_hat,                  //
-      st * ca, ct * ca, -sa, -d_hat * sa,     //
-      st * sa, ct * sa, ca, d_hat * ca,       //
+  m << ct, -st, T(0), a_hat,               //
+      st * ca, ct * ca, -sa, -d_hat * sa,  //
+      st * sa, ct * sa, ca, d_hat * ca,    //
       T(0), T(0), T(0), T(1);
   return m;
 }

@@ -5,8 +5,7 @@
 namespace calib {
 
 bool LossOptions::IsValid(std::string* error) const {
-  if (type != "none" && type != "huber" && type != "cauchy" && type != "soft_l1" &&
-      type != "sum_of_norms") {
+  if (type != "none" && type != "huber" && type != "cauchy" && type != "soft_l1" && type != "sum_of_norms") {
     *error = "loss type must be one of none, huber, cauchy, soft_l1, sum_of_norms; got '" + type + "'";
     return false;
   }

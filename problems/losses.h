@@ -2,10 +2,10 @@
 // norms (seed 000, eq. 3) as a smoothed Ceres loss.
 #pragma once
 
+#include <ceres/loss_function.h>
+
 #include <memory>
 #include <string>
-
-#include <ceres/loss_function.h>
 
 namespace calib {
 

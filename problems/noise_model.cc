@@ -1,9 +1,8 @@
 #include "problems/noise_model.h"
 
-#include <cmath>
-
 #include <Eigen/Cholesky>
 #include <Eigen/LU>
+#include <cmath>
 
 namespace calib {
 

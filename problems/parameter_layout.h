@@ -5,12 +5,12 @@
 // priors, Jacobians, covariances and reports treat every block alike.
 #pragma once
 
+#include <ceres/manifold.h>
+
 #include <functional>
 #include <memory>
 #include <string>
 #include <vector>
-
-#include <ceres/manifold.h>
 
 #include "models/robot_model.h"
 

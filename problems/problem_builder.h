@@ -5,13 +5,13 @@
 // Loading, writing and simulated truths are the dataset side's (datasets/).
 #pragma once
 
+#include <ceres/problem.h>
+
+#include <Eigen/Core>
 #include <memory>
 #include <random>
 #include <string>
 #include <vector>
-
-#include <ceres/problem.h>
-#include <Eigen/Core>
 
 #include "problems/parameter_layout.h"
 
@@ -46,7 +46,8 @@ class ProblemBuilder {
 
   // Adds one residual block per sample, in sample order, to `problem`; the
   // pointed-to values must outlive it. Appends the ids to `ids`.
-  virtual void AddResidualBlocks(const MutableBlocks& blocks, ceres::Problem* problem,
+  virtual void AddResidualBlocks(const MutableBlocks& blocks,
+                                 ceres::Problem* problem,
                                  std::vector<ceres::ResidualBlockId>* ids) const = 0;
 
   // Whether every sample's noise was stated (else residuals are in metres and
@@ -76,7 +77,8 @@ class ProblemBuilder {
   // The same poses with synthetic measurements: what `truth` predicts plus
   // noise drawn from each sample's noise model, then (when > 0) Gaussian noise
   // of `encoder_sigma_rad` on every recorded joint angle. For Monte Carlo.
-  virtual std::unique_ptr<ProblemBuilder> Resampled(const ConstBlocks& truth, double encoder_sigma_rad,
+  virtual std::unique_ptr<ProblemBuilder> Resampled(const ConstBlocks& truth,
+                                                    double encoder_sigma_rad,
                                                     std::mt19937_64* rng) const = 0;
 
   // Joints whose DH values the residuals read, in path order.

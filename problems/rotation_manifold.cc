@@ -1,10 +1,9 @@
 #include "problems/rotation_manifold.h"
 
-#include <algorithm>
-#include <cmath>
-
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <algorithm>
+#include <cmath>
 
 namespace calib {
 

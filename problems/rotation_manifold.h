@@ -3,9 +3,9 @@
 // Tangent coordinates listed in `fixed` are held (e.g. a camera free in yaw only).
 #pragma once
 
-#include <vector>
-
 #include <ceres/manifold.h>
+
+#include <vector>
 
 namespace calib {
 

@@ -1,14 +1,14 @@
 // The camera-arm cube-placement builder (seed 002): with geometric errors only
 // it recovers the simulated truth (held-out predictions at the noise floor),
 // through the head camera or a fixed external sensor.
-#include <random>
-
 #include <gtest/gtest.h>
+
+#include <random>
 
 #include "calib/analysis/analysis.h"
 #include "calib/engine/job.h"
-#include "datasets/io/robot_io.h"
 #include "datasets/camera_arm/camera_arm_dataset.h"
+#include "datasets/io/robot_io.h"
 #include "datasets/simulators/inverse_kinematics.h"
 #include "datasets/simulators/self_touch_simulator.h"
 #include "tests/test_util.h"
@@ -31,7 +31,8 @@ std::filesystem::path Placements(const std::string& sensor, double pixel_sigma, 
   for (Frame& f : truth.frames) {
     Eigen::Matrix4d T = f.T_parent_frame();
     T.topRightCorner<3, 1>() += Eigen::Vector3d(0.004, -0.003, 0.005);
-    T.topLeftCorner<3, 3>() = T.topLeftCorner<3, 3>() * Eigen::AngleAxisd(0.02, Eigen::Vector3d(1, 2, 3).normalized()).toRotationMatrix();
+    T.topLeftCorner<3, 3>() =
+        T.topLeftCorner<3, 3>() * Eigen::AngleAxisd(0.02, Eigen::Vector3d(1, 2, 3).normalized()).toRotationMatrix();
     f.SetTransform(T);
   }
   SaveRobotModel(truth, dir / "truth.json");
@@ -68,16 +69,22 @@ std::filesystem::path Placements(const std::string& sensor, double pixel_sigma, 
   }
   WriteCameraArmSamples(dir / "samples.csv", nominal, samples, "test placements");
   WriteCameraArmSamples(dir / "held_out.csv", nominal, held_out, "test placements");
-  nlohmann::json meta = {{"kind", "camera_arm"}, {"camera_frame", sensor}, {"samples", "samples.csv"},
-                         {"held_out", "held_out.csv"}, {"truth", "truth.json"}, {"stereo", StereoJson(stereo)}};
+  nlohmann::json meta = {{"kind", "camera_arm"},
+                         {"camera_frame", sensor},
+                         {"samples", "samples.csv"},
+                         {"held_out", "held_out.csv"},
+                         {"truth", "truth.json"},
+                         {"stereo", StereoJson(stereo)}};
   WriteFile(dir / "dataset.json", meta.dump());
   return dir;
 }
 
 AnalyzedRun Calibrate(const std::filesystem::path& dir, const std::string& free) {
-  WriteFile(dir / "job.json", R"({"robot": ")" + Source("models/robots/arms_robot.json") + R"(",
+  WriteFile(dir / "job.json",
+            R"({"robot": ")" + Source("models/robots/arms_robot.json") + R"(",
       "datasets": [{"kind": "camera_arm", "path": "dataset.json"}],
-      "parameters": {"free": )" + free + R"(},
+      "parameters": {"free": )" +
+                free + R"(},
       "identifiability": {"auto_fix": true},
       "solver": {"max_iterations": 2000, "function_tolerance": 1e-14, "parameter_tolerance": 1e-14}})");
   return RunAndAnalyze(LoadJob(dir / "job.json", SilentReporter()), SilentReporter(), false);
@@ -94,8 +101,8 @@ TEST(CameraArm, HeadCameraPlacementsRecoverTheGeometricTruth) {
   // make two more directions singular than at the (perturbed) truth, and holds
   // those values at their wrong nominal values.
   EXPECT_LT(t.after.all.max_m, 2e-5);
-  EXPECT_LT(t.after.held_out.max_m, 2e-5);     // the truth's predictions elsewhere
-  EXPECT_FALSE(run.auto_fixed.empty());        // placements cannot see every DH value
+  EXPECT_LT(t.after.held_out.max_m, 2e-5);  // the truth's predictions elsewhere
+  EXPECT_FALSE(run.auto_fixed.empty());     // placements cannot see every DH value
 }
 
 TEST(CameraArm, StereoNoiseIsWhitenedToTheRightScale) {

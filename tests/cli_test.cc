@@ -1,18 +1,17 @@
 // The `calib` command line as a user meets it: help, bad input, failed solves
 // (non-zero exit, nothing written) and a complete simulate -> run round trip.
+#include <gtest/gtest.h>
 #include <unistd.h>
 
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <sstream>
 
-#include <gtest/gtest.h>
-#include <nlohmann/json.hpp>
-
+#include "datasets/dataset.h"
 #include "datasets/io/robot_io.h"
 #include "datasets/skin_touch/skin_touch_dataset.h"
-#include "datasets/dataset.h"
 #include "tests/test_util.h"
 
 namespace calib {
@@ -27,10 +26,12 @@ using test::Output;
 
 std::string JobFor(const std::filesystem::path& data, const std::string& solver) {
   return R"({"robot": ")" + Source("models/robots/icub_v1.json") + R"(",
-    "datasets": [{"kind": "skin_touch", "path": ")" + (data / "dataset.json").string() + R"("}],
+    "datasets": [{"kind": "skin_touch", "path": ")" +
+         (data / "dataset.json").string() + R"("}],
     "parameters": {"free": ["r_*", "l_shoulder_*", "l_elbow", "l_wrist_prosup"], "fixed": ["r_eye_*"]},
     "perturbation": {"fraction": 0.1, "trials": 2, "seed": 3},
-    "solver": )" + solver + "}";
+    "solver": )" +
+         solver + "}";
 }
 
 class CliTest : public ::testing::Test {
@@ -73,12 +74,14 @@ TEST_F(CliTest, CorrectHasNoDefaultRobot) {
 TEST_F(CliTest, NoFreeValueReadByAnyDatasetIsAClearError) {
   // The eyes are on no self-touch path: run and analyze say so, exit 2, no abort.
   const auto dir = ScratchDir("offpath");
-  WriteFile(dir / "job.json", R"({"robot": ")" + Source("models/robots/icub_v1.json") + R"(",
-    "datasets": [{"kind": "skin_touch", "path": ")" + Source("datasets/data/icub_selftouch/dataset.json") + R"("}],
+  WriteFile(dir / "job.json",
+            R"({"robot": ")" + Source("models/robots/icub_v1.json") + R"(",
+    "datasets": [{"kind": "skin_touch", "path": ")" +
+                Source("datasets/data/icub_selftouch/dataset.json") + R"("}],
     "parameters": {"free": ["l_eye_tilt"]}})");
   for (const char* command : {"run", "analyze"}) {
-    const Output out = Calib(std::string(command) + " --quiet " + (dir / "job.json").string() + " --out " +
-                             (dir / command).string());
+    const Output out =
+        Calib(std::string(command) + " --quiet " + (dir / "job.json").string() + " --out " + (dir / command).string());
     EXPECT_EQ(out.code, 2) << command << ": " << out.text;
     EXPECT_NE(out.text.find("no free parameter is read by any dataset"), std::string::npos) << out.text;
     EXPECT_FALSE(std::filesystem::exists(dir / command));
@@ -122,7 +125,8 @@ TEST_F(CliTest, RunWritesResultRobotAndReport) {
   nlohmann::json r;
   std::ifstream(dir / "out" / "result.json") >> r;
   for (const char* k : {"parameters", "metrics", "trials", "solver"}) ASSERT_TRUE(r.contains(k)) << k;
-  for (const char* k : {"name", "nominal", "initial", "final", "free"}) EXPECT_TRUE(r["parameters"][0].contains(k)) << k;
+  for (const char* k : {"name", "nominal", "initial", "final", "free"})
+    EXPECT_TRUE(r["parameters"][0].contains(k)) << k;
   for (const char* phase : {"before", "after"}) {
     for (const char* k : {"mean_m", "rms_m", "median_m", "max_m", "per_dataset", "held_out"}) {
       EXPECT_TRUE(r["metrics"][phase].contains(k)) << phase << "." << k;
@@ -164,8 +168,17 @@ TEST_F(CliTest, RunWritesIdentifiabilityReport) {
   EXPECT_NE(out.text.find("WARNING: rank-deficient problem"), std::string::npos) << out.text;
   nlohmann::json id;
   std::ifstream(dir / "out" / "identifiability.json") >> id;
-  for (const char* k : {"num_parameters", "rank", "tolerance", "scaling", "singular_values", "observability",
-                        "unidentifiable", "weakly_identifiable", "identifiable_set", "dependent", "covariance"}) {
+  for (const char* k : {"num_parameters",
+                        "rank",
+                        "tolerance",
+                        "scaling",
+                        "singular_values",
+                        "observability",
+                        "unidentifiable",
+                        "weakly_identifiable",
+                        "identifiable_set",
+                        "dependent",
+                        "covariance"}) {
     EXPECT_TRUE(id.contains(k)) << k;
   }
   for (const char* k : {"O1", "O2", "O3", "O4", "O5"}) EXPECT_TRUE(id["observability"][k].contains("formula")) << k;
@@ -194,8 +207,8 @@ TEST_F(CliTest, AutoFixAndAnalyze) {
 TEST_F(CliTest, SelectPosesWritesALoadableSubset) {
   const auto dir = ScratchDir("select");
   WriteFile(dir / "job.json", JobFor(*data_, R"({"max_iterations": 300})"));
-  const Output out = Calib("select-poses --quiet " + (dir / "job.json").string() +
-                           " --count 20 --criterion O1 --out " + (dir / "sel").string());
+  const Output out = Calib("select-poses --quiet " + (dir / "job.json").string() + " --count 20 --criterion O1 --out " +
+                           (dir / "sel").string());
   ASSERT_EQ(out.code, 0) << out.text;
   nlohmann::json sel;
   std::ifstream(dir / "sel" / "selection.json") >> sel;
@@ -210,7 +223,8 @@ TEST_F(CliTest, SelectPosesWritesALoadableSubset) {
   std::ifstream(dir / "run" / "result.json") >> r;
   EXPECT_EQ(r["metrics"]["after"]["count"].get<int>(), 20);
   EXPECT_TRUE(r["metrics"]["after"].contains("held_out"));
-  EXPECT_EQ(Calib("select-poses " + (dir / "job.json").string() + " --count 5000 --out " + (dir / "x").string()).code, 2);
+  EXPECT_EQ(Calib("select-poses " + (dir / "job.json").string() + " --count 5000 --out " + (dir / "x").string()).code,
+            2);
   EXPECT_FALSE(std::filesystem::exists(dir / "x"));
 }
 

@@ -2,12 +2,12 @@
 // palm-to-palm configurations from the CTU MRC toolbox. The icub_v1 model must
 // put both palms on the logged targets where the palms meet, and the
 // floating-base path from one palm to the other must close there.
+#include <gtest/gtest.h>
+
 #include <algorithm>
 #include <filesystem>
 #include <fstream>
 #include <sstream>
-
-#include <gtest/gtest.h>
 
 #include "datasets/io/robot_io.h"
 #include "models/kinematic_path.h"
@@ -27,8 +27,8 @@ struct Row {
 std::vector<Row> ReadLog(const RobotModel& m) {
   std::ifstream in(kLog);
   std::vector<Row> rows;
-  const char* arm[] = {"shoulder_pitch", "shoulder_roll", "shoulder_yaw", "elbow",
-                       "wrist_prosup", "wrist_pitch", "wrist_yaw"};
+  const char* arm[] = {
+      "shoulder_pitch", "shoulder_roll", "shoulder_yaw", "elbow", "wrist_prosup", "wrist_pitch", "wrist_yaw"};
   std::string line;
   while (std::getline(in, line)) {
     std::istringstream ss(line);

@@ -23,9 +23,10 @@ const char* kRow = "0,0,0,-0.5,0.5,0.3,1.0,0,0,0,-0.5,0.5,0.3,1.0,0,12;13";
 std::string LoadError(const std::string& csv, const std::string& meta_extra = "") {
   const auto dir = ScratchDir("ds");
   WriteFile(dir / "samples.csv", csv);
-  WriteFile(dir / "dataset.json", R"({"kind": "skin_touch", "touched_link": "l_wrist_prosup",
+  WriteFile(dir / "dataset.json",
+            R"({"kind": "skin_touch", "touched_link": "l_wrist_prosup",
       "touching_frame": "r_index_tip", "samples": "samples.csv", "position_sigma_m": 0.001)" +
-                                      meta_extra + "}");
+                meta_extra + "}");
   const RobotModel model = LoadRobotModel(Source("models/robots/icub_v1.json"));
   try {
     LoadSkinTouchDataset(dir / "dataset.json", model);
@@ -52,7 +53,9 @@ TEST(SkinTouchDataset, ValidFileLoadsWithMeanTaxelPosition) {
   EXPECT_EQ(ds.samples[0].line, 2);
 }
 
-TEST(SkinTouchDataset, EmptyOutputForValidInput) { EXPECT_EQ(LoadError(std::string(kHeader) + "\n" + kRow + "\n"), ""); }
+TEST(SkinTouchDataset, EmptyOutputForValidInput) {
+  EXPECT_EQ(LoadError(std::string(kHeader) + "\n" + kRow + "\n"), "");
+}
 
 TEST(SkinTouchDataset, MissingJointColumnIsNamed) {
   std::string header = kHeader;
@@ -75,8 +78,7 @@ TEST(SkinTouchDataset, NanIsRejectedWithLineAndColumn) {
   std::string row = kRow;
   row.replace(row.find("1.0,"), 3, "nan");
   const std::string e = LoadError(std::string(kHeader) + "\n" + kRow + "\n" + row + "\n");
-  EXPECT_NE(e.find("samples.csv: line 3, column 'r_elbow': expected a finite number, got 'nan'"),
-            std::string::npos)
+  EXPECT_NE(e.find("samples.csv: line 3, column 'r_elbow': expected a finite number, got 'nan'"), std::string::npos)
       << e;
 }
 

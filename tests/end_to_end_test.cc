@@ -2,8 +2,8 @@
 #include <gtest/gtest.h>
 
 #include "calib/engine/job.h"
-#include "datasets/io/robot_io.h"
 #include "calib/engine/solve.h"
+#include "datasets/io/robot_io.h"
 #include "datasets/simulators/self_touch_simulator.h"
 #include "tests/test_util.h"
 
@@ -16,7 +16,8 @@ using test::WriteFile;
 
 // The seed's 12 joints plus the two torso-yaw links between the shoulders, so
 // that the model can represent the (fully perturbed) truth exactly.
-const char* kSeedChain = R"(["l_torso_yaw", "r_torso_yaw", "l_wrist_prosup", "l_elbow", "l_shoulder_yaw", "l_shoulder_roll",
+const char* kSeedChain =
+    R"(["l_torso_yaw", "r_torso_yaw", "l_wrist_prosup", "l_elbow", "l_shoulder_yaw", "l_shoulder_roll",
     "l_shoulder_pitch", "r_shoulder_pitch", "r_shoulder_roll", "r_shoulder_yaw", "r_elbow",
     "r_wrist_prosup", "r_wrist_pitch", "r_wrist_yaw"])";
 
@@ -30,13 +31,19 @@ std::filesystem::path Simulate(const SelfTouchOptions& o, const std::string& nam
   return dir;
 }
 
-RunResult RunJob(const std::filesystem::path& data, const std::string& robot, const std::string& extra,
+RunResult RunJob(const std::filesystem::path& data,
+                 const std::string& robot,
+                 const std::string& extra,
                  const std::string& solver = R"({"max_iterations": 500})") {
-  const std::filesystem::path file = data / ("job" + std::to_string(std::hash<std::string>()(robot + extra + solver)) + ".json");
-  WriteFile(file, R"({"robot": ")" + robot + R"(",
+  const std::filesystem::path file =
+      data / ("job" + std::to_string(std::hash<std::string>()(robot + extra + solver)) + ".json");
+  WriteFile(file,
+            R"({"robot": ")" + robot + R"(",
       "datasets": [{"kind": "skin_touch", "path": "dataset.json"}],
-      "parameters": {"free": )" + kSeedChain + R"(},
-      "solver": )" + solver + extra + "}");
+      "parameters": {"free": )" +
+                kSeedChain + R"(},
+      "solver": )" +
+                solver + extra + "}");
   const CalibrationProblem problem = LoadJob(file, SilentReporter());
   return Run(problem, problem.parameters, SilentReporter());
 }
@@ -53,8 +60,8 @@ TEST(EndToEnd, PerturbedStartsReachTheNoiseFloorOnHeldOutTouches) {
   const double floor_m = floor.trials[0].after.held_out.mean_m;
   EXPECT_LT(floor_m, 1.2e-3);  // below the per-sample noise (~1.2 mm per axis)
 
-  const RunResult run = RunJob(data, Source("models/robots/icub_v1.json"),
-                               R"(, "perturbation": {"fraction": 0.1, "trials": 3, "seed": 9})");
+  const RunResult run = RunJob(
+      data, Source("models/robots/icub_v1.json"), R"(, "perturbation": {"fraction": 0.1, "trials": 3, "seed": 9})");
   ASSERT_EQ(run.trials.size(), 3u);
   for (const TrialResult& t : run.trials) {
     EXPECT_TRUE(t.converged) << t.message;
@@ -70,8 +77,8 @@ TEST(EndToEnd, NoiseFreeDataIsFittedExactly) {
   o.num_held_out = 40;
   o.seed = 6;
   o.encoder_sigma_rad = 0;
-  o.contact_offset_m = 0;          // touch exactly at a taxel ...
-  o.activation_radius_m = 1e-4;    // ... and only that taxel fires
+  o.contact_offset_m = 0;        // touch exactly at a taxel ...
+  o.activation_radius_m = 1e-4;  // ... and only that taxel fires
   const auto data = Simulate(o, "exact");
   const RunResult run = RunJob(data, Source("models/robots/icub_v1.json"), "");
   ASSERT_GE(run.best, 0);
@@ -88,8 +95,8 @@ TEST(EndToEnd, SumOfNormsLossOfTheSeedConvergesToo) {
   o.seed = 5;
   const auto data = Simulate(o, "l1");
   const RunResult l2 = RunJob(data, Source("models/robots/icub_v1.json"), "");
-  const RunResult l1 = RunJob(data, Source("models/robots/icub_v1.json"), "",
-                              R"({"max_iterations": 500, "loss": {"type": "sum_of_norms"}})");
+  const RunResult l1 = RunJob(
+      data, Source("models/robots/icub_v1.json"), "", R"({"max_iterations": 500, "loss": {"type": "sum_of_norms"}})");
   ASSERT_GE(l1.best, 0);
   ASSERT_GE(l2.best, 0);
   // Eq. (3) minimises the sum of distances, so its mean sample error is not

@@ -2,9 +2,9 @@
 // (a laser tracker watching a point on the tool) is recovered together with
 // the arm's DH values, through the rotation manifold and the inverse frame
 // step of the kinematic path.
-#include <random>
-
 #include <gtest/gtest.h>
+
+#include <random>
 
 #include "calib/analysis/analysis.h"
 #include "calib/engine/job.h"
@@ -28,8 +28,7 @@ nlohmann::json Arm(const std::vector<double>& tracker_xyz, const std::vector<dou
           {"chains", {{{"name", "arm"}, {"joints", {"j1", "j2", "j3"}}}}},
           {"frames",
            {{{"name", "reflector"}, {"parent", "j3"}, {"transform", {{"xyz", {0.05, 0.02, 0.03}}}}},
-            {{"name", "tracker"}, {"parent", "root"},
-             {"transform", {{"xyz", tracker_xyz}, {"rpy", tracker_rpy}}}}}}};
+            {{"name", "tracker"}, {"parent", "root"}, {"transform", {{"xyz", tracker_xyz}, {"rpy", tracker_rpy}}}}}}};
 }
 
 TEST(FrameCalibration, FixedExternalSensorPoseIsRecovered) {

@@ -2,9 +2,9 @@
 // calibration -> test touches. Every method beats the uncalibrated system in
 // both experiments, and with the non-geometric effects switched off the
 // parametric model reaches the sensing noise floor.
-#include <fstream>
-
 #include <gtest/gtest.h>
+
+#include <fstream>
 #include <nlohmann/json.hpp>
 
 #include "tests/test_util.h"
@@ -19,12 +19,14 @@ using test::Source;
 using test::WriteFile;
 
 nlohmann::json RunExperiment(const std::filesystem::path& dir, const std::string& protocol) {
-  WriteFile(dir / (protocol + ".json"), R"({"robot": ")" + Source("models/robots/arms_robot.json") + R"(",
+  WriteFile(dir / (protocol + ".json"),
+            R"({"robot": ")" + Source("models/robots/arms_robot.json") + R"(",
       "datasets": [{"kind": "camera_arm", "path": "data/dataset.json"}],
       "parameters": {"free": ["camera", "neck_*", "wam_*"]},
       "identifiability": {"auto_fix": true},
       "solver": {"max_iterations": 3000},
-      "evaluation": {"protocol": ")" + protocol + R"(", "scenario": "data/scenario.json"}})");
+      "evaluation": {"protocol": ")" +
+                protocol + R"(", "scenario": "data/scenario.json"}})");
   const Output out = Calib("run --quiet --python /nonexistent " + (dir / (protocol + ".json")).string() + " --out " +
                            (dir / protocol).string());
   EXPECT_EQ(out.code, 0) << out.text;
@@ -36,7 +38,8 @@ nlohmann::json RunExperiment(const std::filesystem::path& dir, const std::string
 
 TEST(HandEye, EveryMethodBeatsTheUncalibratedSystem) {
   const auto dir = ScratchDir("full");
-  const Output sim = Calib("simulate --quiet --scenario hand_eye --seed 3 --robot " + Source("models/robots/arms_robot.json") + " --out " + (dir / "data").string());
+  const Output sim = Calib("simulate --quiet --scenario hand_eye --seed 3 --robot " +
+                           Source("models/robots/arms_robot.json") + " --out " + (dir / "data").string());
   ASSERT_EQ(sim.code, 0) << sim.text;
   for (const char* protocol : {"seed2_top_down", "seed2_side"}) {
     const nlohmann::json e = RunExperiment(dir, protocol);
@@ -51,9 +54,9 @@ TEST(HandEye, EveryMethodBeatsTheUncalibratedSystem) {
 
 TEST(HandEye, WithoutNonGeometricErrorsTheModelReachesTheNoiseFloor) {
   const auto dir = ScratchDir("geometric");
-  const Output sim = Calib("simulate --quiet --scenario hand_eye --seed 4 --compliance_factor 0 --stretch_factor 0 --robot " +
-                           Source("models/robots/arms_robot.json") + " --out " +
-                           (dir / "data").string());
+  const Output sim =
+      Calib("simulate --quiet --scenario hand_eye --seed 4 --compliance_factor 0 --stretch_factor 0 --robot " +
+            Source("models/robots/arms_robot.json") + " --out " + (dir / "data").string());
   ASSERT_EQ(sim.code, 0) << sim.text;
   const nlohmann::json e = RunExperiment(dir, "seed2_top_down");
   // Stereo noise at ~1.2 m is ~3-4 mm in depth; geometry alone is what the
@@ -74,9 +77,10 @@ TEST(HandEye, CorrectAppliesTheSavedMap) {
   // A point sensed exactly where a calibration sample was sensed goes (almost
   // entirely, by the 1/(d + eps) weights) to that sample's arm position.
   const nlohmann::json& s = map["samples"][0];
-  WriteFile(dir / "points.csv", "x,y,z,grasp,yaw_rad\n" + std::to_string(s["sensed"][0].get<double>()) + "," +
-                                    std::to_string(s["sensed"][1].get<double>()) + "," +
-                                    std::to_string(s["sensed"][2].get<double>()) + ",top,0\n");
+  WriteFile(dir / "points.csv",
+            "x,y,z,grasp,yaw_rad\n" + std::to_string(s["sensed"][0].get<double>()) + "," +
+                std::to_string(s["sensed"][1].get<double>()) + "," + std::to_string(s["sensed"][2].get<double>()) +
+                ",top,0\n");
   const Output out = Calib("correct --points " + (dir / "points.csv").string() + " --map " +
                            (dir / "seed2_top_down" / "knn_map.json").string() + " --out " + (dir / "out.csv").string());
   ASSERT_EQ(out.code, 0) << out.text;
@@ -97,8 +101,10 @@ TEST(HandEye, CorrectAppliesTheSavedMap) {
 
 TEST(HandEye, BadEvaluationBlockIsRejectedBeforeTheFit) {
   const auto dir = ScratchDir("bad");
-  WriteFile(dir / "job.json", R"({"robot": ")" + Source("models/robots/arms_robot.json") + R"(",
-      "datasets": [{"kind": "camera_arm", "path": ")" + Source("datasets/data/arms_cube/dataset.json") + R"("}],
+  WriteFile(dir / "job.json",
+            R"({"robot": ")" + Source("models/robots/arms_robot.json") + R"(",
+      "datasets": [{"kind": "camera_arm", "path": ")" +
+                Source("datasets/data/arms_cube/dataset.json") + R"("}],
       "parameters": {"free": ["camera"]},
       "evaluation": {"protocol": "seed2_diagonal", "scenario": "s.json"}})");
   const Output out = Calib("run " + (dir / "job.json").string() + " --out " + (dir / "out").string());

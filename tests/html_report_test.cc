@@ -1,11 +1,11 @@
 // The HTML report renders in headless Chromium (Debian's chromium package) with
 // no network: its tables are there and every plot image decodes. Skipped, with
 // a message, where chromium or matplotlib is not installed; CI installs both.
+#include <gtest/gtest.h>
+
 #include <fstream>
 #include <regex>
 #include <sstream>
-
-#include <gtest/gtest.h>
 
 #include "calib/report/report.h"
 #include "tests/test_util.h"
@@ -26,14 +26,16 @@ int Attribute(const std::string& dom, const std::string& name) {
 }
 
 Output RenderDom(const std::filesystem::path& html, const std::filesystem::path& profile) {
-  return RunShell("timeout 120 chromium --headless --no-sandbox --disable-gpu --disable-quic --no-first-run "
-             "--disable-background-networking --disable-component-update --disable-sync --user-data-dir=" +
-             profile.string() + " --dump-dom file://" + html.string());
+  return RunShell(
+      "timeout 120 chromium --headless --no-sandbox --disable-gpu --disable-quic --no-first-run "
+      "--disable-background-networking --disable-component-update --disable-sync --user-data-dir=" +
+      profile.string() + " --dump-dom file://" + html.string());
 }
 
 TEST(HtmlReport, RunAndAnalyzeReportsShowTablesAndPlots) {
   if (RunShell("command -v chromium").code != 0) GTEST_SKIP() << "chromium is not installed";
-  if (RunShell("/usr/bin/python3 -c 'import matplotlib'").code != 0) GTEST_SKIP() << "python3-matplotlib is not installed";
+  if (RunShell("/usr/bin/python3 -c 'import matplotlib'").code != 0)
+    GTEST_SKIP() << "python3-matplotlib is not installed";
   const auto dir = ScratchDir("html");
   const Output sim = Calib("simulate --quiet --samples 60 --held_out 20 --seed 8 --robot " +
                            Source("models/robots/icub_v1.json") + " --out " + (dir / "data").string());
@@ -66,8 +68,8 @@ TEST(HtmlReport, RunAndAnalyzeReportsShowTablesAndPlots) {
 
 TEST(HtmlReport, WithoutMatplotlibTheReportIsWrittenWithANote) {
   const auto dir = ScratchDir("noplots");
-  ASSERT_EQ(Calib("simulate --quiet --samples 40 --held_out 10 --seed 9 --robot " + Source("models/robots/icub_v1.json") +
-                  " --out " + (dir / "data").string())
+  ASSERT_EQ(Calib("simulate --quiet --samples 40 --held_out 10 --seed 9 --robot " +
+                  Source("models/robots/icub_v1.json") + " --out " + (dir / "data").string())
                 .code,
             0);
   test::WriteFile(dir / "job.json", R"({"robot": ")" + Source("models/robots/icub_v1.json") + R"(",

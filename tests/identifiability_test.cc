@@ -1,8 +1,8 @@
 // Identifiability analysis on cases whose null space is known by hand, and on
 // the seed's 48-parameter iCub problem (checked by finite differences).
-#include <random>
-
 #include <gtest/gtest.h>
+
+#include <random>
 
 #include "calib/analysis/analysis.h"
 #include "calib/engine/assembly.h"
@@ -29,12 +29,17 @@ RobotModel ArmModel(const std::vector<LinkSpec>& links, const Eigen::Vector3d& t
   nlohmann::json names = nlohmann::json::array();
   for (size_t i = 0; i < links.size(); ++i) {
     const std::string j = "j" + std::to_string(i + 1);
-    robot["joints"].push_back({{"name", j}, {"a", links[i].a}, {"d", links[i].d}, {"alpha", links[i].alpha},
-                               {"offset", links[i].offset}, {"limits", {-3.0, 3.0}}});
+    robot["joints"].push_back({{"name", j},
+                               {"a", links[i].a},
+                               {"d", links[i].d},
+                               {"alpha", links[i].alpha},
+                               {"offset", links[i].offset},
+                               {"limits", {-3.0, 3.0}}});
     names.push_back(j);
   }
   robot["chains"] = {{{"name", "arm"}, {"joints", names}}};
-  robot["frames"] = {{{"name", "tip"}, {"parent", names.back()},
+  robot["frames"] = {{{"name", "tip"},
+                      {"parent", names.back()},
                       {"transform", {{"xyz", {tip.x(), tip.y(), tip.z()}}, {"rpy", {0, 0, 0}}}}},
                      // a frame on no measured path
                      {{"name", "aside"}, {"parent", "root"}, {"transform", {{"xyz", {1, 0, 0}}, {"rpy", {0, 0, 0}}}}}};
@@ -43,9 +48,9 @@ RobotModel ArmModel(const std::vector<LinkSpec>& links, const Eigen::Vector3d& t
 
 struct ArmOptions {
   int samples = 40;
-  double noise_m = 0;               // Gaussian noise per axis of the simulated positions
-  bool noise_stated = true;         // else the residuals are in metres
-  std::vector<LinkSpec> truth;      // the true arm (default: the nominal one)
+  double noise_m = 0;           // Gaussian noise per axis of the simulated positions
+  bool noise_stated = true;     // else the residuals are in metres
+  std::vector<LinkSpec> truth;  // the true arm (default: the nominal one)
 };
 
 ArmOptions Sampled(int samples, double noise_m) {
@@ -57,8 +62,10 @@ ArmOptions Sampled(int samples, double noise_m) {
 
 // The arm's tip positions in the root at random angles as an in-memory
 // position dataset, measured on the true arm; `free` patterns freed.
-CalibrationProblem ArmProblem(const std::vector<LinkSpec>& links, const Eigen::Vector3d& tip,
-                              const std::vector<std::string>& free, const ArmOptions& o = {}) {
+CalibrationProblem ArmProblem(const std::vector<LinkSpec>& links,
+                              const Eigen::Vector3d& tip,
+                              const std::vector<std::string>& free,
+                              const ArmOptions& o = {}) {
   const RobotModel model = ArmModel(links, tip);
   const RobotModel truth = o.truth.empty() ? model : ArmModel(o.truth, tip);
   const std::shared_ptr<const KinematicPath> path = FramePath(model, "root", "tip");
@@ -79,7 +86,8 @@ CalibrationProblem ArmProblem(const std::vector<LinkSpec>& links, const Eigen::V
   if (!o.truth.empty()) d.truth = std::make_shared<RobotModel>(truth);
   CalibrationProblem problem = MakeProblem(std::make_shared<RobotModel>(model), {d});
   for (const std::string& pattern : free) {
-    for (const Coordinate& c : MatchParameters(problem.layout, pattern)) problem.parameters.free[c.block][c.index] = true;
+    for (const Coordinate& c : MatchParameters(problem.layout, pattern))
+      problem.parameters.free[c.block][c.index] = true;
   }
   return problem;
 }
@@ -97,7 +105,10 @@ double Coefficient(const Combination& c, const std::string& name) {
 
 TEST(Identifiability, PlanarArmSeesOnlyTheSumOfParallelOffsets) {
   // Two parallel z axes (alpha = 0): d1 and d2 both shift the tip along z.
-  const Analysis a = AnalyzeProblem(ArmProblem({{0.3, 0.1, 0, 0}, {0.2, 0.05, 0, 0}}, Eigen::Vector3d::Zero(), {"j1.a", "j1.d", "j1.offset", "j2.a", "j2.d", "j2.offset"}, Sampled(40, 0)));
+  const Analysis a = AnalyzeProblem(ArmProblem({{0.3, 0.1, 0, 0}, {0.2, 0.05, 0, 0}},
+                                               Eigen::Vector3d::Zero(),
+                                               {"j1.a", "j1.d", "j1.offset", "j2.a", "j2.d", "j2.offset"},
+                                               Sampled(40, 0)));
   const Identifiability& id = a.identifiability;
   EXPECT_EQ(id.columns.size(), 6u);
   EXPECT_EQ(id.rank, 5);
@@ -120,8 +131,11 @@ TEST(Identifiability, PlanarArmSeesOnlyTheSumOfParallelOffsets) {
 TEST(Identifiability, FewerResidualsThanParametersBoundTheRank) {
   // Two tip positions (6 residuals) for a 3-link arm's 9 values: the SVD has
   // only 6 values; the 3 missing ones are zero, never read past the end.
-  const Analysis a = AnalyzeProblem(ArmProblem({{0.3, 0.1, 0.5, 0}, {0.2, 0.05, -0.4, 0}, {0.1, 0.02, 0.3, 0}},
-                           Eigen::Vector3d(0.05, 0.02, 0.01), {"j1.a", "j1.d", "j1.offset", "j2.a", "j2.d", "j2.offset", "j3.a", "j3.d", "j3.offset"}, Sampled(2, 0)));
+  const Analysis a =
+      AnalyzeProblem(ArmProblem({{0.3, 0.1, 0.5, 0}, {0.2, 0.05, -0.4, 0}, {0.1, 0.02, 0.3, 0}},
+                                Eigen::Vector3d(0.05, 0.02, 0.01),
+                                {"j1.a", "j1.d", "j1.offset", "j2.a", "j2.d", "j2.offset", "j3.a", "j3.d", "j3.offset"},
+                                Sampled(2, 0)));
   const Identifiability& id = a.identifiability;
   EXPECT_EQ(id.num_residuals, 6);
   ASSERT_EQ(id.singular_values.size(), 9);
@@ -135,7 +149,10 @@ TEST(Identifiability, FewerResidualsThanParametersBoundTheRank) {
 TEST(Identifiability, NearlyParallelAxesMakeTheOffsetsWeaklyIdentifiable) {
   // Tilting the first axis by 3 mrad separates d1 from d2, but barely: the
   // direction d1 - d2 is above the rank tolerance and listed as weak.
-  const Analysis a = AnalyzeProblem(ArmProblem({{0.3, 0.1, 0.003, 0}, {0.2, 0.05, 0, 0}}, Eigen::Vector3d::Zero(), {"j1.a", "j1.d", "j1.offset", "j2.a", "j2.d", "j2.offset"}, Sampled(40, 0)));
+  const Analysis a = AnalyzeProblem(ArmProblem({{0.3, 0.1, 0.003, 0}, {0.2, 0.05, 0, 0}},
+                                               Eigen::Vector3d::Zero(),
+                                               {"j1.a", "j1.d", "j1.offset", "j2.a", "j2.d", "j2.offset"},
+                                               Sampled(40, 0)));
   const Identifiability& id = a.identifiability;
   EXPECT_EQ(id.rank, 6);
   EXPECT_TRUE(id.unidentifiable.empty());
@@ -160,11 +177,11 @@ TEST(Identifiability, PreferredParametersEnterTheBaseSetFirst) {
 }
 
 TEST(Identifiability, ConsecutiveParallelAxesLoseAllButOneOffset) {
-  const Analysis a = AnalyzeProblem(ArmProblem({{0.3, 0.1, 0, 0}, {0.25, 0.05, 0, 0.3}, {0.15, -0.02, 0, -0.2}},
-                                               Eigen::Vector3d::Zero(),
-                                               {"j1.a", "j1.d", "j1.offset", "j2.a", "j2.d", "j2.offset", "j3.a",
-                                                "j3.d", "j3.offset"},
-                                               Sampled(60, 0)));
+  const Analysis a =
+      AnalyzeProblem(ArmProblem({{0.3, 0.1, 0, 0}, {0.25, 0.05, 0, 0.3}, {0.15, -0.02, 0, -0.2}},
+                                Eigen::Vector3d::Zero(),
+                                {"j1.a", "j1.d", "j1.offset", "j2.a", "j2.d", "j2.offset", "j3.a", "j3.d", "j3.offset"},
+                                Sampled(60, 0)));
   const Identifiability& id = a.identifiability;
   EXPECT_EQ(id.rank, 7);
   ASSERT_EQ(id.unidentifiable.size(), 2u);
@@ -184,7 +201,10 @@ TEST(Identifiability, ConsecutiveParallelAxesLoseAllButOneOffset) {
 TEST(Identifiability, TipOnTheLastXAxisDoesNotSeeTheLastTwist) {
   // The tip lies on x of the last frame: rotating that frame about its x axis
   // (alpha of the last link) moves nothing.
-  const Analysis a = AnalyzeProblem(ArmProblem({{0.3, 0.1, 0, 0}, {0.2, 0.05, 0, 0}}, Eigen::Vector3d(0.1, 0, 0), {"j1.a", "j1.offset", "j2.a", "j2.d", "j2.alpha", "j2.offset"}, Sampled(40, 0)));
+  const Analysis a = AnalyzeProblem(ArmProblem({{0.3, 0.1, 0, 0}, {0.2, 0.05, 0, 0}},
+                                               Eigen::Vector3d(0.1, 0, 0),
+                                               {"j1.a", "j1.offset", "j2.a", "j2.d", "j2.alpha", "j2.offset"},
+                                               Sampled(40, 0)));
   const Identifiability& id = a.identifiability;
   EXPECT_EQ(id.rank, 5);
   ASSERT_EQ(id.unidentifiable.size(), 1u);
@@ -197,8 +217,11 @@ TEST(Identifiability, GenericTipPointHasOneRedundantLastLinkValue) {
   // A point fixed to the last link traces a circle about the last joint axis:
   // radius, height and phase are seen, so its 4 DH values hold one unseen
   // combination, and nothing else is lost.
-  const Analysis a = AnalyzeProblem(ArmProblem({{0.05, 0.3, M_PI / 2, 0.1}, {0.25, 0.02, -M_PI / 2, 0.4}, {0.1, 0.06, M_PI / 2, -0.3}},
-                           Eigen::Vector3d(0.04, 0.03, 0.02), {"j2", "j3"}, Sampled(80, 0)));
+  const Analysis a =
+      AnalyzeProblem(ArmProblem({{0.05, 0.3, M_PI / 2, 0.1}, {0.25, 0.02, -M_PI / 2, 0.4}, {0.1, 0.06, M_PI / 2, -0.3}},
+                                Eigen::Vector3d(0.04, 0.03, 0.02),
+                                {"j2", "j3"},
+                                Sampled(80, 0)));
   const Identifiability& id = a.identifiability;
   EXPECT_EQ(id.columns.size(), 8u);
   EXPECT_EQ(id.rank, 7);
@@ -210,8 +233,10 @@ TEST(Identifiability, GenericTipPointHasOneRedundantLastLinkValue) {
 TEST(Identifiability, CovarianceMatchesTheGaussNewtonInverse) {
   // An independent check of the Ceres covariance plumbing: sigma^2 (J^T J)^-1
   // from the whitened Jacobian (whitening by sigma gives (J^T J)^-1 directly).
-  const CalibrationProblem problem = ArmProblem({{0.3, 0.1, 0, 0}, {0.2, 0.05, 0, 0}}, Eigen::Vector3d::Zero(),
-                                                {"j1.a", "j1.offset", "j2.a", "j2.d", "j2.offset"}, Sampled(40, 1e-3));
+  const CalibrationProblem problem = ArmProblem({{0.3, 0.1, 0, 0}, {0.2, 0.05, 0, 0}},
+                                                Eigen::Vector3d::Zero(),
+                                                {"j1.a", "j1.offset", "j2.a", "j2.d", "j2.offset"},
+                                                Sampled(40, 1e-3));
   const Analysis a = AnalyzeProblem(problem);
   ASSERT_TRUE(a.covariance.ok) << a.covariance.message;
   EXPECT_EQ(a.identifiability.rank, 5);
@@ -226,8 +251,10 @@ TEST(Identifiability, UnstatedNoiseScalesTheCovarianceByTheFittedVariance) {
   ArmOptions o;
   o.noise_m = 2e-3;
   o.noise_stated = false;  // residuals are then in metres
-  const CalibrationProblem problem = ArmProblem({{0.3, 0.1, 0, 0}, {0.2, 0.05, 0, 0}}, Eigen::Vector3d::Zero(),
-                                                {"j1.a", "j1.offset", "j2.a", "j2.d", "j2.offset"}, o);
+  const CalibrationProblem problem = ArmProblem({{0.3, 0.1, 0, 0}, {0.2, 0.05, 0, 0}},
+                                                Eigen::Vector3d::Zero(),
+                                                {"j1.a", "j1.offset", "j2.a", "j2.d", "j2.offset"},
+                                                o);
   const AnalyzedRun run = RunAndAnalyze(problem, SilentReporter());
   ASSERT_GE(run.run.best, 0);
   const CovarianceReport& cov = run.at_solution.covariance;
@@ -242,8 +269,10 @@ TEST(Identifiability, UnstatedNoiseScalesTheCovarianceByTheFittedVariance) {
 }
 
 TEST(Identifiability, AutoFixFixesTheDependentValuesAndSolvesFullRank) {
-  CalibrationProblem problem = ArmProblem({{0.3, 0.1, 0, 0}, {0.2, 0.05, 0, 0}}, Eigen::Vector3d::Zero(),
-                                          {"j1.a", "j1.d", "j1.offset", "j2.a", "j2.d", "j2.offset"}, Sampled(40, 1e-4));
+  CalibrationProblem problem = ArmProblem({{0.3, 0.1, 0, 0}, {0.2, 0.05, 0, 0}},
+                                          Eigen::Vector3d::Zero(),
+                                          {"j1.a", "j1.d", "j1.offset", "j2.a", "j2.d", "j2.offset"},
+                                          Sampled(40, 1e-4));
   problem.auto_fix = true;
   problem.perturbation.fraction = 0.05;
   problem.perturbation.seed = 3;
@@ -263,8 +292,10 @@ TEST(Identifiability, BaseEstimatesLandOnTheirTruthEquivalents) {
   // d1* + (d2* - d2_nominal), the truth-equivalent, not on d1*.
   ArmOptions o;
   o.truth = {{0.301, 0.103, 0, 0.01}, {0.199, 0.052, 0, -0.02}};
-  CalibrationProblem problem = ArmProblem({{0.3, 0.1, 0, 0}, {0.2, 0.05, 0, 0}}, Eigen::Vector3d::Zero(),
-                                          {"j1.a", "j1.d", "j1.offset", "j2.a", "j2.d", "j2.offset"}, o);
+  CalibrationProblem problem = ArmProblem({{0.3, 0.1, 0, 0}, {0.2, 0.05, 0, 0}},
+                                          Eigen::Vector3d::Zero(),
+                                          {"j1.a", "j1.d", "j1.offset", "j2.a", "j2.d", "j2.offset"},
+                                          o);
   problem.auto_fix = true;
   problem.analysis.prefer = {"j1.d"};
   const AnalyzedRun run = RunAndAnalyze(problem, SilentReporter(), false);
@@ -307,8 +338,7 @@ TEST(Identifiability, NoFreeValueOnAnyMeasuredPathIsAClearError) {
       if (k == 1) RunAndAnalyze(problem, SilentReporter());
       FAIL() << "expected an error";
     } catch (const InputError& e) {
-      EXPECT_NE(std::string(e.what()).find("no free parameter is read by any dataset"), std::string::npos)
-          << e.what();
+      EXPECT_NE(std::string(e.what()).find("no free parameter is read by any dataset"), std::string::npos) << e.what();
     }
   }
 }
@@ -357,9 +387,10 @@ TEST(Identifiability, SeedProblemHasOneUnseenCombinationOnTheLastLink) {
     }
     double change = 0;
     for (const PointSample& s : builder->samples()) {
-      change = std::max(change, (builder->Predict(DatasetView(problem, 0, moved), s.q) -
-                                 builder->Predict(DatasetView(problem, 0, problem.initial), s.q))
-                                    .norm());
+      change = std::max(change,
+                        (builder->Predict(DatasetView(problem, 0, moved), s.q) -
+                         builder->Predict(DatasetView(problem, 0, problem.initial), s.q))
+                            .norm());
     }
     return change;
   };

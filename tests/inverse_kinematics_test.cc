@@ -2,10 +2,11 @@
 // are reached with the top-down orientation, the redundancy is a function of
 // the target (same target, same angles; nearby targets, nearby angles), and
 // the neck puts a target on the camera's optical axis.
+#include "datasets/simulators/inverse_kinematics.h"
+
 #include <gtest/gtest.h>
 
 #include "datasets/io/robot_io.h"
-#include "datasets/simulators/inverse_kinematics.h"
 #include "tests/test_util.h"
 
 namespace calib {

@@ -1,8 +1,9 @@
 // Job files: every documented key is read, and bad input fails with a message
 // naming the file and the field.
+#include "calib/engine/job.h"
+
 #include <gtest/gtest.h>
 
-#include "calib/engine/job.h"
 #include "datasets/io/json_reader.h"
 #include "tests/test_util.h"
 
@@ -16,9 +17,12 @@ using test::WriteFile;
 // A valid job against the bundled dataset, with `extra` spliced in at top level.
 std::string JobText(const std::string& extra, const std::string& parameters = R"({"free": ["r_elbow"]})") {
   return R"({
-    "robot": ")" + Source("models/robots/icub_v1.json") + R"(",
-    "datasets": [{"kind": "skin_touch", "path": ")" + Source("datasets/data/icub_selftouch/dataset.json") + R"("}],
-    "parameters": )" + parameters + extra + "}";
+    "robot": ")" +
+         Source("models/robots/icub_v1.json") + R"(",
+    "datasets": [{"kind": "skin_touch", "path": ")" +
+         Source("datasets/data/icub_selftouch/dataset.json") + R"("}],
+    "parameters": )" +
+         parameters + extra + "}";
 }
 
 std::string LoadError(const std::string& text) {
@@ -34,13 +38,14 @@ std::string LoadError(const std::string& text) {
 
 TEST(Job, LoadsDocumentedKeys) {
   const auto dir = ScratchDir("job");
-  WriteFile(dir / "job.json", JobText(R"(,
+  WriteFile(dir / "job.json",
+            JobText(R"(,
     "name": "t", "description": "d",
     "perturbation": {"fraction": 0.1, "trials": 3, "seed": 4},
     "solver": {"linear_solver": "dense_normal_cholesky", "trust_region_strategy": "dogleg",
                "max_iterations": 7, "function_tolerance": 1e-9, "gradient_tolerance": 1e-11,
                "parameter_tolerance": 1e-9, "num_threads": 2, "loss": {"type": "huber", "scale": 2.5}})",
-                                      R"({"free": ["r_*"], "fixed": ["r_wrist_yaw.alpha"],
+                    R"({"free": ["r_*"], "fixed": ["r_wrist_yaw.alpha"],
       "bounds": {"r_elbow.a": [0.0, 0.03]}, "priors": {"r_elbow.d": {"sigma": 0.001}}})"));
   const CalibrationProblem job = LoadJob(dir / "job.json", SilentReporter());
   EXPECT_EQ(job.name, "t");
@@ -94,9 +99,9 @@ TEST(Job, NoFreeParameterIsAnError) {
 }
 
 TEST(Job, BadChoicesAndRangesAreErrors) {
-  EXPECT_NE(LoadError(JobText(R"(, "solver": {"linear_solver": "magic"})")).find("expected one of"),
-            std::string::npos);
-  EXPECT_NE(LoadError(JobText(R"(, "solver": {"loss": {"type": "huber", "scale": -1}})")).find("solver.loss.scale: expected a positive number"),
+  EXPECT_NE(LoadError(JobText(R"(, "solver": {"linear_solver": "magic"})")).find("expected one of"), std::string::npos);
+  EXPECT_NE(LoadError(JobText(R"(, "solver": {"loss": {"type": "huber", "scale": -1}})"))
+                .find("solver.loss.scale: expected a positive number"),
             std::string::npos);
   EXPECT_NE(LoadError(JobText(R"(, "perturbation": {"fraction": 30})")).find("perturbation.fraction"),
             std::string::npos);

@@ -1,10 +1,11 @@
 // Non-geometric joint errors: gravity torques equal the derivative of the
 // potential energy (finite differences), and the joint error model maps
 // encoder readings to joint angles as stated.
+#include "datasets/simulators/joint_errors.h"
+
 #include <gtest/gtest.h>
 
 #include "datasets/io/robot_io.h"
-#include "datasets/simulators/joint_errors.h"
 #include "models/kinematic_path.h"
 #include "tests/test_util.h"
 
@@ -19,11 +20,14 @@ double NegativePotential(const RobotModel& robot, const JointErrorModel& m, cons
     Attachment a;
     a.chain = c;
     a.num_links = static_cast<int>(k);
-    e += m.link_mass_kg[k - 1] * m.gravity.dot(KinematicPath(robot, Attachment(), a).Evaluate(robot, q.data()).topRightCorner<3, 1>());
+    e += m.link_mass_kg[k - 1] *
+         m.gravity.dot(KinematicPath(robot, Attachment(), a).Evaluate(robot, q.data()).topRightCorner<3, 1>());
   }
   Attachment pay;
   robot.FrameAttachment(m.payload_frame, &pay);
-  return e + m.payload_kg * m.gravity.dot(KinematicPath(robot, Attachment(), pay).Evaluate(robot, q.data()).topRightCorner<3, 1>());
+  return e +
+         m.payload_kg *
+             m.gravity.dot(KinematicPath(robot, Attachment(), pay).Evaluate(robot, q.data()).topRightCorner<3, 1>());
 }
 
 TEST(JointErrors, GravityTorquesAreTheGradientOfThePotential) {

@@ -1,11 +1,11 @@
 // Kinematics: the seed's rDH matrix is the inverse of dDH, the floating-base
 // path agrees with the two forward chains, autodiff Jacobians match numeric
 // differences.
-#include <random>
-
 #include <ceres/ceres.h>
 #include <ceres/gradient_checker.h>
 #include <gtest/gtest.h>
+
+#include <random>
 
 #include "datasets/io/robot_io.h"
 #include "models/kinematic_path.h"
@@ -32,9 +32,8 @@ TEST(Transform, ReversedDhIsInverseOfDh) {
 TEST(Transform, DhMatchesItsDefinition) {
   // A = Rz(theta) Tz(d) Tx(a) Rx(alpha), built from elementary transforms.
   const double a = 0.1, d = -0.2, alpha = 0.7, theta = -1.3;
-  Eigen::Affine3d e = Eigen::AngleAxisd(theta, Eigen::Vector3d::UnitZ()) *
-                      Eigen::Translation3d(0, 0, d) * Eigen::Translation3d(a, 0, 0) *
-                      Eigen::AngleAxisd(alpha, Eigen::Vector3d::UnitX());
+  Eigen::Affine3d e = Eigen::AngleAxisd(theta, Eigen::Vector3d::UnitZ()) * Eigen::Translation3d(0, 0, d) *
+                      Eigen::Translation3d(a, 0, 0) * Eigen::AngleAxisd(alpha, Eigen::Vector3d::UnitX());
   EXPECT_LT((DhMatrix(a, d, alpha, theta) - e.matrix()).cwiseAbs().maxCoeff(), 1e-15);
 }
 
@@ -99,7 +98,8 @@ TEST(PointResidual, AutodiffJacobianMatchesNumericDifferences) {
     std::vector<const double*> blocks;
     for (int b : path->blocks()) blocks.push_back(m.BlockData(b));
     ceres::NumericDiffOptions numeric;
-    ceres::GradientChecker checker(cost.get(), static_cast<const std::vector<const ceres::Manifold*>*>(nullptr), numeric);
+    ceres::GradientChecker checker(
+        cost.get(), static_cast<const std::vector<const ceres::Manifold*>*>(nullptr), numeric);
     ceres::GradientChecker::ProbeResults results;
     // Probe's own verdict is relative per entry and fails on entries that are
     // zero up to round-off (1e-14); compare absolutely against the scale of J.

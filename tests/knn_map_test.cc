@@ -1,13 +1,14 @@
 // The seed-002 k-nearest-neighbour map: neighbours equal a brute-force search
 // within the orientation window, offsets are averaged with the stated weights,
 // and the map survives a JSON round trip.
-#include <random>
+#include "calib/seeds/knn_map.h"
 
 #include <gtest/gtest.h>
+
 #include <Eigen/Geometry>
+#include <random>
 
 #include "datasets/io/json_reader.h"
-#include "calib/seeds/knn_map.h"
 
 namespace calib {
 namespace {
@@ -82,7 +83,8 @@ TEST(KnnMap, ConstantOffsetIsReproducedAndOrientationsAreKeptApart) {
   ASSERT_TRUE(map.Correct(Eigen::Vector3d(0.23, 0.05, 0), Eigen::Matrix3d::Identity(), &c));
   EXPECT_LT((c - Eigen::Vector3d(0.25, 0.04, 0)).norm(), 1e-12);
   // 90 degrees away from both groups' neighbours in a different axis: none eligible.
-  EXPECT_FALSE(map.Correct(Eigen::Vector3d(0, 0, 0), Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitX()).toRotationMatrix(), &c));
+  EXPECT_FALSE(map.Correct(
+      Eigen::Vector3d(0, 0, 0), Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitX()).toRotationMatrix(), &c));
 }
 
 TEST(KnnMap, JsonRoundTripAndErrors) {

@@ -1,12 +1,13 @@
 // The covariance the engine reports is the Cramér-Rao bound of the seed-1
 // problem: Monte Carlo over fresh Gaussian noise agrees with it, and detects
 // unmodelled encoder noise (a negative control: the check can fail).
-#include <cmath>
-#include <stdexcept>
+#include "calib/analysis/monte_carlo.h"
 
 #include <gtest/gtest.h>
 
-#include "calib/analysis/monte_carlo.h"
+#include <cmath>
+#include <stdexcept>
+
 #include "calib/engine/job.h"
 #include "tests/test_util.h"
 

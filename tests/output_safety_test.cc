@@ -4,18 +4,17 @@
 // Signals are real (sent by this test to the process group, as a terminal
 // does); the program waits at a named stage only so that the signal lands
 // there (CALIB_TEST_HOLD_AT).
+#include <gtest/gtest.h>
 #include <signal.h>
 #include <sys/stat.h>
 #include <unistd.h>
 
-#include <filesystem>
 #include <algorithm>
+#include <filesystem>
 #include <map>
+#include <nlohmann/json.hpp>
 #include <sstream>
 #include <string>
-
-#include <gtest/gtest.h>
-#include <nlohmann/json.hpp>
 
 #include "tests/test_util.h"
 
@@ -77,8 +76,8 @@ class OutputSafetyTest : public ::testing::Test {
 
   // `calib run` of the scratch job in the scratch folder, without plots.
   Output Run(const std::string& out, const std::string& job = "j/job.json") const {
-    return test::RunShell("cd " + dir_.string() + " && " + CALIB_BINARY + " run --quiet --python /nonexistent/python3 " +
-                          job + " --out '" + out + "'");
+    return test::RunShell("cd " + dir_.string() + " && " + CALIB_BINARY +
+                          " run --quiet --python /nonexistent/python3 " + job + " --out '" + out + "'");
   }
 
   fs::path dir_;
@@ -238,8 +237,8 @@ class SignalTest : public OutputSafetyTest {
     if (std::find(extra.begin(), extra.end(), "--python") == extra.end()) {
       args.insert(args.end(), {"--python", "/nonexistent/python3"});
     }
-    const pid_t pid = test::StartCalib(args, {"CALIB_TEST_HOLD_AT=" + stage, "CALIB_TEST_HOLD_FILE=" + hold.string()},
-                                       dir_, dir_ / "log.txt");
+    const pid_t pid = test::StartCalib(
+        args, {"CALIB_TEST_HOLD_AT=" + stage, "CALIB_TEST_HOLD_FILE=" + hold.string()}, dir_, dir_ / "log.txt");
     EXPECT_TRUE(test::WaitForFile(hold, 60)) << "never reached " << stage;
     kill(-pid, signal);
     const int code = test::WaitExit(pid);
@@ -288,9 +287,11 @@ TEST_F(SignalTest, SigtermToTheProgramAloneStopsThePlottingChildToo) {
   fs::permissions(dir_ / "slow_python.sh", fs::perms::owner_all);
   MakeEarlierOutput();
   const fs::path hold = dir_ / "hold.txt";
-  const pid_t pid = test::StartCalib({"run", "--quiet", "j/job.json", "--out", "out", "--python",
-                                      (dir_ / "slow_python.sh").string()},
-                                     {"CALIB_TEST_HOLD_FILE=" + hold.string()}, dir_, dir_ / "log.txt");
+  const pid_t pid =
+      test::StartCalib({"run", "--quiet", "j/job.json", "--out", "out", "--python", (dir_ / "slow_python.sh").string()},
+                       {"CALIB_TEST_HOLD_FILE=" + hold.string()},
+                       dir_,
+                       dir_ / "log.txt");
   ASSERT_TRUE(test::WaitForFile(hold, 60));
   std::this_thread::sleep_for(std::chrono::milliseconds(100));
   const pid_t child = std::stoi(ReadText(hold));
@@ -384,9 +385,9 @@ TEST_F(CorrectTest, AFolderIsNotAnOutputFile) {
 // --- the simulator and hostile values -------------------------------------
 
 TEST_F(OutputSafetyTest, TheHandEyeScenarioRefusesARobotWithoutArmNeckAndCamera) {
-  const Output out = test::RunShell("cd " + dir_.string() + " && " + CALIB_BINARY +
-                                    " simulate --scenario hand_eye --robot " + Source("models/robots/icub_v1.json") +
-                                    " --out sim");
+  const Output out =
+      test::RunShell("cd " + dir_.string() + " && " + CALIB_BINARY + " simulate --scenario hand_eye --robot " +
+                     Source("models/robots/icub_v1.json") + " --out sim");
   EXPECT_EQ(out.code, 2) << out.text;
   EXPECT_NE(out.text.find("does not fit the hand_eye scenario"), std::string::npos) << out.text;
   EXPECT_FALSE(fs::exists(dir_ / "sim"));
@@ -395,12 +396,17 @@ TEST_F(OutputSafetyTest, TheHandEyeScenarioRefusesARobotWithoutArmNeckAndCamera)
 
 TEST_F(OutputSafetyTest, FlagsOfAnotherScenarioAndOutOfRangeValuesAreRefused) {
   const std::string robot = " --robot " + Source("models/robots/icub_v1.json");
-  for (const std::string& flags : std::vector<std::string>{"--scenario hand_eye --samples 5", "--scenario hand_eye --stretch_factor -5",
-        "--scenario hand_eye --compliance_factor nan", "--samples 2147483647" + robot,
-        "--samples 99999999999" + robot, "--encoder_sigma_deg inf" + robot, "--held_out -1" + robot,
-        "--activation_radius_m 0" + robot, "--samples" + robot}) {
-    const Output out = test::RunShell("cd " + dir_.string() + " && " + CALIB_BINARY + " simulate " + flags +
-                                      " --out sim");
+  for (const std::string& flags : std::vector<std::string>{"--scenario hand_eye --samples 5",
+                                                           "--scenario hand_eye --stretch_factor -5",
+                                                           "--scenario hand_eye --compliance_factor nan",
+                                                           "--samples 2147483647" + robot,
+                                                           "--samples 99999999999" + robot,
+                                                           "--encoder_sigma_deg inf" + robot,
+                                                           "--held_out -1" + robot,
+                                                           "--activation_radius_m 0" + robot,
+                                                           "--samples" + robot}) {
+    const Output out =
+        test::RunShell("cd " + dir_.string() + " && " + CALIB_BINARY + " simulate " + flags + " --out sim");
     EXPECT_EQ(out.code, 2) << flags << ": " << out.text;
     EXPECT_NE(out.text.find("--"), std::string::npos) << out.text;  // names the flag
   }

@@ -1,10 +1,10 @@
 // Parameter selection, the seed's perturbation (eq. 4), fixed values held by
 // SubsetManifold, bounds and priors.
-#include <gtest/gtest.h>
+#include "calib/engine/parameters.h"
 
 #include <ceres/ceres.h>
+#include <gtest/gtest.h>
 
-#include "calib/engine/parameters.h"
 #include "datasets/io/robot_io.h"
 #include "problems/losses.h"
 #include "problems/rotation_manifold.h"
@@ -89,7 +89,7 @@ TEST(Parameters, FixedValuesAndPriorsAreApplied) {
   set.prior[j][kDhOffset] = {true, 0.0, 1.0};  // offset pulled to 0 with sigma 1
   const auto x = SolveToTarget(m, set);
   // LM on a linear problem converges geometrically: allow 1e-6.
-  EXPECT_NEAR(x[kDhA], 1.0, 1e-6);       // free: at the target
+  EXPECT_NEAR(x[kDhA], 1.0, 1e-6);  // free: at the target
   EXPECT_NEAR(x[kDhD], 2.0, 1e-6);
   EXPECT_EQ(x[kDhAlpha], 0.25);          // fixed: untouched
   EXPECT_NEAR(x[kDhOffset], 2.0, 1e-6);  // target 4, prior 0, equal weights

@@ -3,11 +3,11 @@
 // three non-parallel planes see it all, planes estimated as parameter blocks
 // with their covariance, Monte Carlo through the kind's own resampling, and
 // its loader's errors.
-#include <algorithm>
-#include <random>
-
 #include <ceres/gradient_checker.h>
 #include <gtest/gtest.h>
+
+#include <algorithm>
+#include <random>
 
 #include "calib/analysis/analysis.h"
 #include "calib/analysis/monte_carlo.h"
@@ -31,7 +31,9 @@ RobotModel Ur5() { return LoadRobotModel(Source("models/robots/ur5_probe.json"))
 
 // A simulated planar problem in memory: the robot's mounting ("world") free,
 // the planes held at their (known) values.
-CalibrationProblem PlanarProblem(const std::vector<std::string>& touch, int samples, uint64_t seed,
+CalibrationProblem PlanarProblem(const std::vector<std::string>& touch,
+                                 int samples,
+                                 uint64_t seed,
                                  const std::vector<std::string>& free) {
   const RobotModel nominal = Ur5();
   PlanarScenario s;
@@ -47,8 +49,9 @@ CalibrationProblem PlanarProblem(const std::vector<std::string>& touch, int samp
   for (const PlanarTouch& t : sim.samples) {
     data.push_back({t.q, t.plane, t.distance_m, t.weight, NoiseModel::Isotropic(sim.position_sigma_m, 1)});
   }
-  Dataset d = InMemoryDataset("planes", std::make_shared<PlanarBuilder>(FramePath(nominal, "world", "probe"),
-                                                                        sim.planes, std::move(data), LossOptions()));
+  Dataset d = InMemoryDataset("planes",
+                              std::make_shared<PlanarBuilder>(
+                                  FramePath(nominal, "world", "probe"), sim.planes, std::move(data), LossOptions()));
   d.truth = std::make_shared<RobotModel>(sim.truth);
   for (const PlanarTouch& t : sim.held_out) d.held_out.push_back(t.q);
   for (const Plane& p : s.planes) {
@@ -57,7 +60,8 @@ CalibrationProblem PlanarProblem(const std::vector<std::string>& touch, int samp
   }
   CalibrationProblem problem = MakeProblem(std::make_shared<RobotModel>(nominal), {d});
   for (const std::string& pattern : free) {
-    for (const Coordinate& c : MatchParameters(problem.layout, pattern)) problem.parameters.free[c.block][c.index] = true;
+    for (const Coordinate& c : MatchParameters(problem.layout, pattern))
+      problem.parameters.free[c.block][c.index] = true;
   }
   return problem;
 }
@@ -85,8 +89,8 @@ TEST(Planar, ResidualJacobianMatchesNumericDifferences) {
     for (int b : path->blocks()) blocks.push_back(m.BlockData(b));
     blocks.push_back(normal.data());
     blocks.push_back(offset.data());
-    ceres::GradientChecker checker(cost.get(), static_cast<const std::vector<const ceres::Manifold*>*>(nullptr),
-                                   ceres::NumericDiffOptions());
+    ceres::GradientChecker checker(
+        cost.get(), static_cast<const std::vector<const ceres::Manifold*>*>(nullptr), ceres::NumericDiffOptions());
     ceres::GradientChecker::ProbeResults results;
     checker.Probe(blocks.data(), 1e-7, &results);
     double scale = 0, worst = 0;
@@ -158,8 +162,9 @@ TEST(Planar, PlanesAreEstimatedBlocksWithACovariance) {
   for (const PlanarTouch& t : sim.samples) {
     data.push_back({t.q, t.plane, t.distance_m, t.weight, NoiseModel::Isotropic(sim.position_sigma_m, 1)});
   }
-  Dataset d = InMemoryDataset("fixture", std::make_shared<PlanarBuilder>(FramePath(nominal, "world", "probe"),
-                                                                         sim.planes, std::move(data), LossOptions()));
+  Dataset d = InMemoryDataset("fixture",
+                              std::make_shared<PlanarBuilder>(
+                                  FramePath(nominal, "world", "probe"), sim.planes, std::move(data), LossOptions()));
   CalibrationProblem problem = MakeProblem(std::make_shared<RobotModel>(nominal), {d});
   for (const char* plane : {"table", "front", "side"}) {
     for (const Coordinate& c : MatchParameters(problem.layout, plane)) problem.parameters.free[c.block][c.index] = true;
@@ -216,7 +221,8 @@ TEST(Planar, LoaderErrorsNameTheFileAndField) {
     }
     return std::string();
   };
-  const std::string two = R"([{"name": "a", "normal": [0, 0, 1], "offset_m": 0}, {"name": "b", "normal": [1, 0, 0], "offset_m": 0.5}])";
+  const std::string two =
+      R"([{"name": "a", "normal": [0, 0, 1], "offset_m": 0}, {"name": "b", "normal": [1, 0, 0], "offset_m": 0.5}])";
   const std::string header = "shoulder_pan,shoulder_lift,elbow,wrist_1,wrist_2,wrist_3";
   EXPECT_NE(load(two, header + ",plane\n0,-1,1,0,0,0,c\n").find("s.csv: line 2, column 'plane': unknown plane 'c'"),
             std::string::npos);
@@ -224,10 +230,11 @@ TEST(Planar, LoaderErrorsNameTheFileAndField) {
   EXPECT_NE(load(R"([{"name": "a", "normal": [0, 0, 0], "offset_m": 0}])", header + "\n0,-1,1,0,0,0\n")
                 .find("dataset.json: planes[0].normal: expected a nonzero vector"),
             std::string::npos);
-  EXPECT_NE(load(R"([{"name": "a", "normal": [0, 0, 1], "offset_m": 0}, {"name": "a", "normal": [0, 0, 1], "offset_m": 1}])",
-                 header + "\n0,-1,1,0,0,0\n")
-                .find("two planes are named 'a'"),
-            std::string::npos);
+  EXPECT_NE(
+      load(R"([{"name": "a", "normal": [0, 0, 1], "offset_m": 0}, {"name": "a", "normal": [0, 0, 1], "offset_m": 1}])",
+           header + "\n0,-1,1,0,0,0\n")
+          .find("two planes are named 'a'"),
+      std::string::npos);
   // One plane needs no plane column.
   EXPECT_EQ(load(R"([{"name": "a", "normal": [0, 0, 1], "offset_m": 0}])", header + "\n0,-1,1,0,0,0\n"), "");
 }

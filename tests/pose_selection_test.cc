@@ -1,14 +1,15 @@
 // Pose selection: the incremental (determinant lemma / Woodbury) greedy choice
 // equals a brute-force greedy choice, exchange ends at a local optimum, and
 // the selected subset beats random subsets on the index it maximises.
+#include "calib/analysis/pose_selection.h"
+
+#include <gtest/gtest.h>
+
+#include <Eigen/Cholesky>
 #include <numeric>
 #include <random>
 
-#include <gtest/gtest.h>
-#include <Eigen/Cholesky>
-
 #include "calib/engine/job.h"
-#include "calib/analysis/pose_selection.h"
 #include "tests/test_util.h"
 
 namespace calib {

@@ -1,8 +1,8 @@
 // The stereo sensor: triangulation inverts projection, and the predicted
 // covariance (depth noise growing as z^2) matches Monte Carlo.
-#include <gtest/gtest.h>
-
 #include "models/stereo_camera.h"
+
+#include <gtest/gtest.h>
 
 namespace calib {
 namespace {

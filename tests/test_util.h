@@ -2,22 +2,20 @@
 #pragma once
 
 #include <fcntl.h>
+#include <gtest/gtest.h>
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
-#include <chrono>
-#include <thread>
-#include <vector>
-
 #include <cerrno>
+#include <chrono>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
 #include <string>
-
-#include <gtest/gtest.h>
+#include <thread>
+#include <vector>
 
 namespace calib::test {
 
@@ -30,18 +28,14 @@ inline std::filesystem::path ScratchDir(const std::string& name) {
   return dir;
 }
 
-inline void WriteFile(const std::filesystem::path& file, const std::string& text) {
-  std::ofstream(file) << text;
-}
+inline void WriteFile(const std::filesystem::path& file, const std::string& text) { std::ofstream(file) << text; }
 
 inline std::string ReadText(const std::filesystem::path& file) {
   std::ifstream in(file, std::ios::binary);
   return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
 }
 
-inline std::string Source(const std::string& relative) {
-  return std::string(CALIB_SOURCE_DIR) + "/" + relative;
-}
+inline std::string Source(const std::string& relative) { return std::string(CALIB_SOURCE_DIR) + "/" + relative; }
 
 struct Output {
   int code = 0;
@@ -66,8 +60,10 @@ inline Output Calib(const std::string& args) { return RunShell(std::string(CALIB
 // Starts calib in `cwd` in a process group of its own (as a shell job is),
 // with `env` ("NAME=value") added and stdout + stderr into `log`; for the
 // tests that send it signals. Returns the pid (also the group id).
-inline pid_t StartCalib(const std::vector<std::string>& args, const std::vector<std::string>& env,
-                        const std::filesystem::path& cwd, const std::filesystem::path& log) {
+inline pid_t StartCalib(const std::vector<std::string>& args,
+                        const std::vector<std::string>& env,
+                        const std::filesystem::path& cwd,
+                        const std::filesystem::path& log) {
   const pid_t pid = fork();
   if (pid == 0) {
     setpgid(0, 0);

@@ -1,16 +1,15 @@
 #include "calib/analysis/analysis.h"
 
+#include <ceres/ceres.h>
+#include <fnmatch.h>
+
+#include <Eigen/QR>
+#include <Eigen/SVD>
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <limits>
 #include <sstream>
-
-#include <fnmatch.h>
-
-#include <ceres/ceres.h>
-#include <Eigen/QR>
-#include <Eigen/SVD>
 
 #include "calib/engine/assembly.h"
 #include "models/base/errors.h"
@@ -45,8 +44,9 @@ std::vector<Term> ToTerms(const Eigen::VectorXd& v_scaled, const std::vector<Fre
   }
   std::vector<Term> terms;
   for (int j : kept) terms.push_back({cols[j].name, v_scaled[j] * cols[j].scale / big});
-  std::stable_sort(terms.begin(), terms.end(),
-                   [](const Term& a, const Term& b) { return std::abs(a.coefficient) > std::abs(b.coefficient); });
+  std::stable_sort(terms.begin(), terms.end(), [](const Term& a, const Term& b) {
+    return std::abs(a.coefficient) > std::abs(b.coefficient);
+  });
   return terms;
 }
 
@@ -60,8 +60,8 @@ std::string Words(const std::vector<Term>& terms, const std::vector<FreeColumn>&
   };
   if (terms.empty()) return "";
   if (terms.size() == 1) {
-    return terms[0].name + (unseen ? " is not seen at all: changing it leaves every residual unchanged"
-                                   : " is barely seen on its own");
+    return terms[0].name +
+           (unseen ? " is not seen at all: changing it leaves every residual unchanged" : " is barely seen on its own");
   }
   std::ostringstream w;
   if (terms.size() == 2) {
@@ -144,17 +144,37 @@ nlohmann::json IndicesJson(const ObservabilityIndices& o) {
   const char* convention =
       "singular values sigma_1 >= ... >= sigma_L of the whitened, column-scaled identification "
       "Jacobian (not of J^T J); m = number of poses";
-  return {
-      {"O1", {{"value", o.O1}, {"formula", "(sigma_1 ... sigma_L)^(1/L) / sqrt(m)"}, {"name", "Borm & Menq 1991, D-optimality"}, {"convention", convention}}},
-      {"O2", {{"value", o.O2}, {"formula", "sigma_L / sigma_1"}, {"name", "Driels & Pathre 1990, inverse condition number"}, {"convention", convention}}},
-      {"O3", {{"value", o.O3}, {"formula", "sigma_L"}, {"name", "Nahvi et al. 1994, E-optimality"}, {"convention", convention}}},
-      {"O4", {{"value", o.O4}, {"formula", "sigma_L^2 / sigma_1"}, {"name", "Nahvi & Hollerbach 1996, noise amplification index"}, {"convention", convention}}},
-      {"O5", {{"value", o.O5}, {"formula", "1 / (1/sigma_1 + ... + 1/sigma_L)"}, {"name", "Sun & Hollerbach 2008, A-type (formula as in REFERENCE.md, marked unverified there)"}, {"convention", convention}}}};
+  return {{"O1",
+           {{"value", o.O1},
+            {"formula", "(sigma_1 ... sigma_L)^(1/L) / sqrt(m)"},
+            {"name", "Borm & Menq 1991, D-optimality"},
+            {"convention", convention}}},
+          {"O2",
+           {{"value", o.O2},
+            {"formula", "sigma_L / sigma_1"},
+            {"name", "Driels & Pathre 1990, inverse condition number"},
+            {"convention", convention}}},
+          {"O3",
+           {{"value", o.O3},
+            {"formula", "sigma_L"},
+            {"name", "Nahvi et al. 1994, E-optimality"},
+            {"convention", convention}}},
+          {"O4",
+           {{"value", o.O4},
+            {"formula", "sigma_L^2 / sigma_1"},
+            {"name", "Nahvi & Hollerbach 1996, noise amplification index"},
+            {"convention", convention}}},
+          {"O5",
+           {{"value", o.O5},
+            {"formula", "1 / (1/sigma_1 + ... + 1/sigma_L)"},
+            {"name", "Sun & Hollerbach 2008, A-type (formula as in REFERENCE.md, marked unverified there)"},
+            {"convention", convention}}}};
 }
 
 }  // namespace
 
-IdentificationJacobian ComputeIdentificationJacobian(const CalibrationProblem& p, const ParameterValues& at,
+IdentificationJacobian ComputeIdentificationJacobian(const CalibrationProblem& p,
+                                                     const ParameterValues& at,
                                                      const ParameterSet& set) {
   IdentificationJacobian out;
   ParameterValues values = at;
@@ -186,7 +206,8 @@ IdentificationJacobian ComputeIdentificationJacobian(const CalibrationProblem& p
     out.columns.push_back(col);
   }
   if (out.columns.empty()) {
-    throw InputError(WhereOf(p) + ": no free parameter is read by any dataset (the free values lie off every "
+    throw InputError(WhereOf(p) +
+                     ": no free parameter is read by any dataset (the free values lie off every "
                      "measured path): nothing to analyse");
   }
   options.residual_blocks = a.measurements;
@@ -225,7 +246,9 @@ ObservabilityIndices ComputeIndices(const Eigen::VectorXd& s, int num_poses, int
 namespace {
 
 // Column scales D: J_scaled = J D.
-void ScaleColumns(const IdentificationJacobian& jac, const ParameterSet& set, const AnalysisOptions& options,
+void ScaleColumns(const IdentificationJacobian& jac,
+                  const ParameterSet& set,
+                  const AnalysisOptions& options,
                   Identifiability* id) {
   std::vector<std::string> no_prior;
   for (size_t j = 0; j < id->columns.size(); ++j) {
@@ -274,13 +297,16 @@ void WeakDirections(const Eigen::MatrixXd& V, const AnalysisOptions& options, Id
     c.words = Words(c.terms, id->columns, false);
     id->weakly_identifiable.push_back(c);
   }
-  std::sort(id->weakly_identifiable.begin(), id->weakly_identifiable.end(),
+  std::sort(id->weakly_identifiable.begin(),
+            id->weakly_identifiable.end(),
             [](const Combination& a, const Combination& b) { return a.singular_value < b.singular_value; });
 }
 
 // The base set (chosen here by pivoted QR, or given), each dependent value
 // expressed in it, and the unseen directions.
-void BaseAndDependents(const Eigen::MatrixXd& Js, const AnalysisOptions& options, const std::vector<int>* given,
+void BaseAndDependents(const Eigen::MatrixXd& Js,
+                       const AnalysisOptions& options,
+                       const std::vector<int>* given,
                        Identifiability* id) {
   const int n = static_cast<int>(Js.cols());
   if (given) {
@@ -311,7 +337,8 @@ void BaseAndDependents(const Eigen::MatrixXd& Js, const AnalysisOptions& options
     for (size_t k = 0; k < id->base.size(); ++k) {
       const double coef = beta[k] * id->columns[id->base[k]].scale / id->columns[d].scale;
       id->beta(k, id->dependents.size()) = coef;
-      if (std::abs(beta[k]) >= options.coefficient_cutoff) dep.expression.push_back({id->columns[id->base[k]].name, coef});
+      if (std::abs(beta[k]) >= options.coefficient_cutoff)
+        dep.expression.push_back({id->columns[id->base[k]].name, coef});
     }
     id->dependents.push_back(dep);
     // The unseen direction: +1 on d, -beta on the base (scaled units).
@@ -326,7 +353,8 @@ void BaseAndDependents(const Eigen::MatrixXd& Js, const AnalysisOptions& options
   }
   if (!id->base.empty()) {
     Eigen::BDCSVD<Eigen::MatrixXd> svd_base(JB);
-    id->observability_base = ComputeIndices(svd_base.singularValues(), id->num_poses, static_cast<int>(id->base.size()));
+    id->observability_base =
+        ComputeIndices(svd_base.singularValues(), id->num_poses, static_cast<int>(id->base.size()));
   }
 }
 
@@ -343,8 +371,10 @@ bool SameDecision(const Identifiability& decision, const Identifiability& id, st
 
 }  // namespace
 
-Identifiability AnalyzeIdentifiability(const IdentificationJacobian& jac, const ParameterSet& set,
-                                       const AnalysisOptions& options, const Identifiability* decision) {
+Identifiability AnalyzeIdentifiability(const IdentificationJacobian& jac,
+                                       const ParameterSet& set,
+                                       const AnalysisOptions& options,
+                                       const Identifiability* decision) {
   Identifiability id;
   id.scaling = options.scaling;
   id.relative_tolerance = options.rank_tolerance;
@@ -376,8 +406,10 @@ Identifiability AnalyzeIdentifiability(const IdentificationJacobian& jac, const 
   return id;
 }
 
-std::vector<double> TruthEquivalent(const ParameterLayout& layout, const Identifiability& id,
-                                    const ParameterValues& truth, const ParameterValues& at,
+std::vector<double> TruthEquivalent(const ParameterLayout& layout,
+                                    const Identifiability& id,
+                                    const ParameterValues& truth,
+                                    const ParameterValues& at,
                                     const ParameterValues& reference) {
   const std::vector<double> t = CoordinateValues(layout, truth, reference), a = CoordinateValues(layout, at, reference);
   std::vector<double> out;
@@ -413,8 +445,8 @@ bool AnyObservedFree(const CalibrationProblem& p, const ParameterSet& set) {
 
 // The n x n covariance of the free values in tangent space, before any
 // variance factor; false when ceres cannot invert (a dependent value is free).
-bool TangentCovariance(const CalibrationProblem& p, const ParameterValues& at, const ParameterSet& set, int n,
-                       Eigen::MatrixXd* out) {
+bool TangentCovariance(
+    const CalibrationProblem& p, const ParameterValues& at, const ParameterSet& set, int n, Eigen::MatrixXd* out) {
   ParameterValues values = at;
   const Assembly assembly = Assemble(p, set, &values);
   ceres::Problem& problem = *assembly.problem;
@@ -469,7 +501,9 @@ void PositionStd(const IdentificationJacobian& jac, CovarianceReport* rep) {
 
 }  // namespace
 
-CovarianceReport ComputeCovariance(const CalibrationProblem& p, const ParameterValues& at, const ParameterSet& set,
+CovarianceReport ComputeCovariance(const CalibrationProblem& p,
+                                   const ParameterValues& at,
+                                   const ParameterSet& set,
                                    const std::vector<std::string>& held) {
   CovarianceReport rep;
   rep.conditional_on = held;
@@ -512,7 +546,8 @@ nlohmann::json IdentifiabilityJson(const Identifiability& id,
   nlohmann::json params = nlohmann::json::array();
   for (const FreeColumn& c : id.columns) params.push_back({{"name", c.name}, {"column_scale", c.scale}});
   j["parameters"] = params;
-  j["singular_values"] = std::vector<double>(id.singular_values.data(), id.singular_values.data() + id.singular_values.size());
+  j["singular_values"] =
+      std::vector<double>(id.singular_values.data(), id.singular_values.data() + id.singular_values.size());
   j["observability"] = IndicesJson(id.observability);
   j["observability_identifiable_set"] = IndicesJson(id.observability_base);
   auto combos = [](const std::vector<Combination>& list) {
@@ -548,9 +583,8 @@ nlohmann::json IdentifiabilityJson(const Identifiability& id,
       corr.push_back(row);
     }
     c["correlation"] = corr;
-    c["position_std_m"] = {{"mean", cov.position_std_mean_m},
-                           {"median", cov.position_std_median_m},
-                           {"max", cov.position_std_max_m}};
+    c["position_std_m"] = {
+        {"mean", cov.position_std_mean_m}, {"median", cov.position_std_median_m}, {"max", cov.position_std_max_m}};
   }
   j["covariance"] = c;
   return j;
@@ -570,10 +604,13 @@ namespace {
 void WarnRankDeficient(const CalibrationProblem& p, const Identifiability& before, Reporter& reporter) {
   const int n = static_cast<int>(before.columns.size());
   char head[200];
-  std::snprintf(head, sizeof head,
+  std::snprintf(head,
+                sizeof head,
                 "\nWARNING: rank-deficient problem: %d free parameters read by the data, rank %d. "
                 "%d combinations are not identifiable from these data:",
-                n, before.rank, n - before.rank);
+                n,
+                before.rank,
+                n - before.rank);
   std::string text = head;
   for (const Combination& c : before.unidentifiable) text += "\n  - " + c.words;
   text += "\n";
@@ -608,8 +645,8 @@ AnalyzedRun RunAndAnalyze(const CalibrationProblem& p, Reporter& reporter, bool 
   out.run = Run(p, out.solved_set, reporter);
   if (out.run.best < 0) return out;
   const ParameterValues& solution = out.run.trials[out.run.best].final;
-  out.at_solution.identifiability = AnalyzeIdentifiability(ComputeIdentificationJacobian(p, solution, p.parameters),
-                                                           p.parameters, p.analysis, &before);
+  out.at_solution.identifiability = AnalyzeIdentifiability(
+      ComputeIdentificationJacobian(p, solution, p.parameters), p.parameters, p.analysis, &before);
   std::vector<std::string> held = out.auto_fixed;
   ParameterSet cov_set = out.solved_set;
   if (out.auto_fixed.empty()) {

@@ -5,11 +5,10 @@
 // expressed in it, and the covariance of the identifiable parameters.
 #pragma once
 
-#include <string>
-#include <vector>
-
 #include <Eigen/Core>
 #include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
 
 #include "calib/engine/analysis_options.h"
 #include "calib/engine/calibration_problem.h"
@@ -22,26 +21,27 @@ namespace calib {
 // One column of the identification Jacobian: a free tangent coordinate.
 struct FreeColumn {
   int block = -1;
-  int coord = -1;      // tangent coordinate within the block
-  int index = -1;      // position in Coordinates(model)
+  int coord = -1;  // tangent coordinate within the block
+  int index = -1;  // position in Coordinates(model)
   std::string name;
-  bool length = false; // metres, else radians
-  double scale = 1;    // column scale D_j: J_scaled = J * D
+  bool length = false;  // metres, else radians
+  double scale = 1;     // column scale D_j: J_scaled = J * D
 };
 
 // The whitened Jacobian of the measurement residuals (no priors, no loss)
 // with respect to the free values, evaluated at `at`.
 struct IdentificationJacobian {
-  Eigen::MatrixXd J;                // rows: residuals (3 per sample); columns: free values
+  Eigen::MatrixXd J;  // rows: residuals (3 per sample); columns: free values
   std::vector<FreeColumn> columns;
   std::vector<Eigen::MatrixXd> sample_to_metres;  // per sample: whitened rows -> metres
-  std::vector<int> sample_of_row;     // global sample index of each row
+  std::vector<int> sample_of_row;                 // global sample index of each row
   int num_samples = 0;
-  double cost = 0;                    // 1/2 |r|^2 of the measurement residuals at `at`
+  double cost = 0;  // 1/2 |r|^2 of the measurement residuals at `at`
 };
 
 // Throws InputError when no free value is read by any dataset.
-IdentificationJacobian ComputeIdentificationJacobian(const CalibrationProblem& problem, const ParameterValues& at,
+IdentificationJacobian ComputeIdentificationJacobian(const CalibrationProblem& problem,
+                                                     const ParameterValues& at,
                                                      const ParameterSet& set);
 
 struct Term {
@@ -78,7 +78,7 @@ struct Identifiability {
   std::vector<FreeColumn> columns;
   Eigen::VectorXd singular_values;
   int rank = 0;
-  std::string rank_decided_at = "here";  // or "initial values": the job's one decision, reused
+  std::string rank_decided_at = "here";     // or "initial values": the job's one decision, reused
   ObservabilityIndices observability;       // all free parameters
   ObservabilityIndices observability_base;  // the identifiable (base) set
   std::vector<Combination> unidentifiable;
@@ -86,26 +86,28 @@ struct Identifiability {
   std::vector<int> base;       // column indices, in pivot order
   std::vector<int> dependent;  // column indices
   std::vector<DependentParameter> dependents;
-  Eigen::MatrixXd beta;  // base x dependent, physical: J_d = sum_k beta(k, d) J_base[k]
+  Eigen::MatrixXd beta;             // base x dependent, physical: J_d = sum_k beta(k, d) J_base[k]
   Eigen::MatrixXd scaled_jacobian;  // J * D, for pose selection and reports
 };
 
 // `decision`: an analysis of the same free set made earlier (at the initial
 // values); its rank and base set are kept, so that a job makes one rank
 // decision and reports it everywhere.
-Identifiability AnalyzeIdentifiability(const IdentificationJacobian& jacobian, const ParameterSet& set,
-                                       const AnalysisOptions& options, const Identifiability* decision = nullptr);
+Identifiability AnalyzeIdentifiability(const IdentificationJacobian& jacobian,
+                                       const ParameterSet& set,
+                                       const AnalysisOptions& options,
+                                       const Identifiability* decision = nullptr);
 
 struct CovarianceReport {
   bool ok = false;
   std::string message;
   std::vector<std::string> parameters;
-  Eigen::MatrixXd covariance;   // physical units
+  Eigen::MatrixXd covariance;  // physical units
   Eigen::VectorXd std;
   Eigen::MatrixXd correlation;
   std::vector<std::string> conditional_on;  // held fixed (dependent) values
-  double variance_factor = 1;   // 2 cost / (m - rank)
-  bool scaled = false;          // covariance multiplied by variance_factor
+  double variance_factor = 1;               // 2 cost / (m - rank)
+  bool scaled = false;                      // covariance multiplied by variance_factor
   // Predicted 3-D end-effector position std sqrt(trace(J_p C J_p^T)) over the samples [m].
   double position_std_mean_m = 0, position_std_median_m = 0, position_std_max_m = 0;
 };
@@ -113,16 +115,20 @@ struct CovarianceReport {
 // Covariance of the free values of `set` (which must be identifiable: fix the
 // dependent ones first) with ceres::Covariance at `at`; `held` names the values
 // that were fixed for it.
-CovarianceReport ComputeCovariance(const CalibrationProblem& problem, const ParameterValues& at,
-                                   const ParameterSet& set, const std::vector<std::string>& held);
+CovarianceReport ComputeCovariance(const CalibrationProblem& problem,
+                                   const ParameterValues& at,
+                                   const ParameterSet& set,
+                                   const std::vector<std::string>& held);
 
 // What the data can determine of each base parameter when the dependent
 // values sit at their values in `at` while the truth has its own: to first
 // order, b_truth + sum_d beta(b, d) (d_truth - d_at). Base estimates should
 // scatter around these, not around b_truth. Values in the convention of
 // CoordinateValues(., reference).
-std::vector<double> TruthEquivalent(const ParameterLayout& layout, const Identifiability& id,
-                                    const ParameterValues& truth, const ParameterValues& at,
+std::vector<double> TruthEquivalent(const ParameterLayout& layout,
+                                    const Identifiability& id,
+                                    const ParameterValues& truth,
+                                    const ParameterValues& at,
                                     const ParameterValues& reference);
 
 // `set` with the dependent values of `id` fixed.
@@ -140,7 +146,7 @@ Analysis AnalyzeAt(const CalibrationProblem& problem, const ParameterValues& at,
 // (a loud warning when rank-deficient; with auto_fix the dependent values are
 // fixed), the solve, and the analysis again at the solution.
 struct AnalyzedRun {
-  Identifiability before;   // at the initial values: the job's rank decision
+  Identifiability before;  // at the initial values: the job's rank decision
   RunResult run;
   std::vector<std::string> auto_fixed;
   ParameterSet solved_set;  // the free set actually solved

@@ -1,12 +1,12 @@
 #include "calib/analysis/monte_carlo.h"
 
+#include <ceres/ceres.h>
+
 #include <cmath>
 #include <cstdio>
 #include <random>
 #include <sstream>
 #include <stdexcept>
-
-#include <ceres/ceres.h>
 
 #include "calib/analysis/analysis.h"
 #include "calib/engine/assembly.h"
@@ -31,14 +31,25 @@ double NormalQuantile(double p) {
   if (!(p > 0 && p < 1)) throw std::invalid_argument("NormalQuantile: p must lie in (0, 1)");
   // Acklam's rational approximation (relative error < 1.2e-9), then one Halley
   // step on erfc, which brings it to about machine precision.
-  static const double a[] = {-3.969683028665376e+01, 2.209460984245205e+02, -2.759285104469687e+02,
-                             1.383577518672690e+02,  -3.066479806614716e+01, 2.506628277459239e+00};
-  static const double b[] = {-5.447609879822406e+01, 1.615858368580409e+02, -1.556989798598866e+02,
-                             6.680131188771972e+01, -1.328068155288572e+01};
-  static const double c[] = {-7.784894002430293e-03, -3.223964580411365e-01, -2.400758277161838e+00,
-                             -2.549732539343734e+00, 4.374664141464968e+00,  2.938163982698783e+00};
-  static const double d[] = {7.784695709041462e-03, 3.224671290700398e-01, 2.445134137142996e+00,
-                             3.754408661907416e+00};
+  static const double a[] = {-3.969683028665376e+01,
+                             2.209460984245205e+02,
+                             -2.759285104469687e+02,
+                             1.383577518672690e+02,
+                             -3.066479806614716e+01,
+                             2.506628277459239e+00};
+  static const double b[] = {-5.447609879822406e+01,
+                             1.615858368580409e+02,
+                             -1.556989798598866e+02,
+                             6.680131188771972e+01,
+                             -1.328068155288572e+01};
+  static const double c[] = {-7.784894002430293e-03,
+                             -3.223964580411365e-01,
+                             -2.400758277161838e+00,
+                             -2.549732539343734e+00,
+                             4.374664141464968e+00,
+                             2.938163982698783e+00};
+  static const double d[] = {
+      7.784695709041462e-03, 3.224671290700398e-01, 2.445134137142996e+00, 3.754408661907416e+00};
   const double p_low = 0.02425;
   double x;
   if (p < p_low || p > 1 - p_low) {
@@ -86,9 +97,14 @@ ParameterValues CheckedTruth(const CalibrationProblem& problem, const MonteCarlo
 
 // Fresh measurements of the same poses; the solve starts at the truth. False
 // when it does not converge.
-bool SolveDraw(const CalibrationProblem& problem, const ParameterSet& set, const ParameterValues& truth,
-               const ceres::Solver::Options& solver, double encoder_sigma_rad, std::mt19937_64* rng,
-               ParameterValues* values, double* final_cost) {
+bool SolveDraw(const CalibrationProblem& problem,
+               const ParameterSet& set,
+               const ParameterValues& truth,
+               const ceres::Solver::Options& solver,
+               double encoder_sigma_rad,
+               std::mt19937_64* rng,
+               ParameterValues* values,
+               double* final_cost) {
   CalibrationProblem noisy = problem;
   for (size_t d = 0; d < problem.datasets.size(); ++d) {
     noisy.datasets[d].builder = problem.datasets[d].builder->Resampled(
@@ -115,8 +131,10 @@ void SetBands(int K, int n, MonteCarloResult* r) {
 }
 
 // Per parameter, the draws' errors against the bound P; needs the bands set.
-void AddParameterStats(const IdentificationJacobian& jac, const Eigen::MatrixXd& P,
-                       const std::vector<Eigen::VectorXd>& errors, MonteCarloResult* r) {
+void AddParameterStats(const IdentificationJacobian& jac,
+                       const Eigen::MatrixXd& P,
+                       const std::vector<Eigen::VectorXd>& errors,
+                       MonteCarloResult* r) {
   const int K = r->converged;
   const int n = static_cast<int>(jac.columns.size());
   for (int j = 0; j < n; ++j) {
@@ -140,13 +158,14 @@ void AddParameterStats(const IdentificationJacobian& jac, const Eigen::MatrixXd&
 
 }  // namespace
 
-MonteCarloResult RunMonteCarlo(const CalibrationProblem& problem, const MonteCarloOptions& options,
+MonteCarloResult RunMonteCarlo(const CalibrationProblem& problem,
+                               const MonteCarloOptions& options,
                                Reporter& reporter) {
   const ParameterValues truth = CheckedTruth(problem, options);
 
   // Dependent values are held at truth; the bound covers the base set.
-  const Identifiability id = AnalyzeIdentifiability(ComputeIdentificationJacobian(problem, truth, problem.parameters),
-                                                    problem.parameters, problem.analysis);
+  const Identifiability id = AnalyzeIdentifiability(
+      ComputeIdentificationJacobian(problem, truth, problem.parameters), problem.parameters, problem.analysis);
   const ParameterSet set = FixDependent(problem.parameters, id);
   const IdentificationJacobian jac = ComputeIdentificationJacobian(problem, truth, set);
   const int n = static_cast<int>(jac.columns.size());
@@ -175,7 +194,8 @@ MonteCarloResult RunMonteCarlo(const CalibrationProblem& problem, const MonteCar
     errors.push_back(e);
     nees_sum += e.dot(P_inv * e);
     cost_sum += 2.0 * final_cost / (m - n);
-    if ((k + 1) % 50 == 0) reporter.Progress("  " + std::to_string(k + 1) + "/" + std::to_string(options.draws) + " draws");
+    if ((k + 1) % 50 == 0)
+      reporter.Progress("  " + std::to_string(k + 1) + "/" + std::to_string(options.draws) + " draws");
   }
   const int K = r.converged;
   if (K < 10) throw InputError("monte carlo: only " + std::to_string(K) + " draws converged");
@@ -189,19 +209,26 @@ MonteCarloResult RunMonteCarlo(const CalibrationProblem& problem, const MonteCar
 std::string MonteCarloTable(const MonteCarloResult& r) {
   std::ostringstream out;
   char buf[1024];
-  out << "Monte Carlo against the Cramér-Rao bound: " << r.converged << " of " << r.draws
-      << " draws converged, " << r.num_parameters << " identifiable parameters";
+  out << "Monte Carlo against the Cramér-Rao bound: " << r.converged << " of " << r.draws << " draws converged, "
+      << r.num_parameters << " identifiable parameters";
   if (!r.fixed.empty()) {
     out << " (held at truth:";
     for (const std::string& f : r.fixed) out << " " << f;
     out << ")";
   }
-  out << "\n\n| parameter | CRLB std | sample std | var ratio | bias [σ] | coverage ±1.96σ |\n|---|---|---|---|---|---|\n";
+  out << "\n\n| parameter | CRLB std | sample std | var ratio | bias [σ] | coverage ±1.96σ "
+         "|\n|---|---|---|---|---|---|\n";
   for (const ParameterStats& s : r.parameters) {
-    std::snprintf(buf, sizeof buf, "| %s | %.3e | %.3e | %.3f%s | %+.3f | %.3f |\n", s.name.c_str(), s.crlb_std,
-                  s.sample_std, s.variance_ratio,
+    std::snprintf(buf,
+                  sizeof buf,
+                  "| %s | %.3e | %.3e | %.3f%s | %+.3f | %.3f |\n",
+                  s.name.c_str(),
+                  s.crlb_std,
+                  s.sample_std,
+                  s.variance_ratio,
                   s.variance_ratio < r.ratio_band_lo || s.variance_ratio > r.ratio_band_hi ? " (out)" : "",
-                  s.bias_sigma, s.coverage);
+                  s.bias_sigma,
+                  s.coverage);
     out << buf;
   }
   double mean_ratio = 0, mean_coverage = 0;
@@ -209,14 +236,29 @@ std::string MonteCarloTable(const MonteCarloResult& r) {
     mean_ratio += s.variance_ratio / r.parameters.size();
     mean_coverage += s.coverage / r.parameters.size();
   }
-  std::snprintf(buf, sizeof buf,
-                "\nvariance ratios: %d of %d inside the band [%.3f, %.3f] (a 95 %% band: about %.1f outside by chance); mean %.3f\n"
+  std::snprintf(buf,
+                sizeof buf,
+                "\nvariance ratios: %d of %d inside the band [%.3f, %.3f] (a 95 %% band: about %.1f outside by "
+                "chance); mean %.3f\n"
                 "bias band ±%.3f σ; mean coverage %.3f (band per parameter [%.3f, %.3f])\n"
                 "NEES %.2f, band [%.2f, %.2f] (chi^2 of K*n = %d*%d, divided by K)\n"
                 "whitened cost 2·cost/(m - n): %.3f (1 expected)\n",
-                r.ratios_in_band, r.num_parameters, r.ratio_band_lo, r.ratio_band_hi, 0.05 * r.num_parameters,
-                mean_ratio, r.bias_band, mean_coverage, r.coverage_band_lo, r.coverage_band_hi, r.nees,
-                r.nees_band_lo, r.nees_band_hi, r.converged, r.num_parameters, r.whitened_cost);
+                r.ratios_in_band,
+                r.num_parameters,
+                r.ratio_band_lo,
+                r.ratio_band_hi,
+                0.05 * r.num_parameters,
+                mean_ratio,
+                r.bias_band,
+                mean_coverage,
+                r.coverage_band_lo,
+                r.coverage_band_hi,
+                r.nees,
+                r.nees_band_lo,
+                r.nees_band_hi,
+                r.converged,
+                r.num_parameters,
+                r.whitened_cost);
   out << buf;
   return out.str();
 }

@@ -4,11 +4,10 @@
 // sigma^2 (J^T J)^-1 of the identifiable parameters.
 #pragma once
 
+#include <Eigen/Core>
 #include <cstdint>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "calib/engine/calibration_problem.h"
 #include "models/base/reporter.h"
@@ -16,15 +15,15 @@
 namespace calib {
 
 struct MonteCarloOptions {
-  int draws = 200;                 // K
+  int draws = 200;  // K
   uint64_t seed = 1;
-  double encoder_sigma_rad = 0;    // > 0: also perturb the recorded angles (errors in variables)
+  double encoder_sigma_rad = 0;  // > 0: also perturb the recorded angles (errors in variables)
   bool IsValid(std::string* error) const;
 };
 
 struct ParameterStats {
   std::string name;
-  double crlb_std = 0;     // sqrt(P_ii)
+  double crlb_std = 0;  // sqrt(P_ii)
   double sample_std = 0;
   double variance_ratio = 0;  // sample variance / P_ii
   double bias_sigma = 0;      // mean error / sqrt(P_ii)
@@ -40,16 +39,15 @@ struct MonteCarloResult {
   double ratio_band_lo = 0, ratio_band_hi = 0;  // 1 -+ 1.96 sqrt(2 / (K - 1))
   double bias_band = 0;                         // 1.96 / sqrt(K)
   double coverage_band_lo = 0, coverage_band_hi = 0;
-  double nees = 0;                              // mean over draws of e^T P^-1 e
-  double nees_band_lo = 0, nees_band_hi = 0;    // chi^2_{K n} 2.5 % / 97.5 % quantiles / K
-  double whitened_cost = 0;                     // mean 2 cost / (m - n)
+  double nees = 0;                            // mean over draws of e^T P^-1 e
+  double nees_band_lo = 0, nees_band_hi = 0;  // chi^2_{K n} 2.5 % / 97.5 % quantiles / K
+  double whitened_cost = 0;                   // mean 2 cost / (m - n)
   int ratios_in_band = 0;
 };
 
 // Runs the study on the problem's datasets (noise stated, a simulated truth,
 // no priors): every draw resamples every dataset's measurements.
-MonteCarloResult RunMonteCarlo(const CalibrationProblem& problem, const MonteCarloOptions& options,
-                               Reporter& reporter);
+MonteCarloResult RunMonteCarlo(const CalibrationProblem& problem, const MonteCarloOptions& options, Reporter& reporter);
 
 // The standard normal quantile (inverse CDF) for any p in (0, 1), to about
 // machine precision; throws std::invalid_argument outside.

@@ -1,14 +1,13 @@
 #include "calib/analysis/pose_selection.h"
 
+#include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
+#include <Eigen/LU>
 #include <algorithm>
 #include <cmath>
 #include <limits>
 #include <numeric>
 #include <random>
-
-#include <Eigen/Cholesky>
-#include <Eigen/Eigenvalues>
-#include <Eigen/LU>
 
 #include "calib/analysis/analysis.h"
 #include "models/base/errors.h"
@@ -31,7 +30,10 @@ double LogDet(const Eigen::MatrixXd& M) {
 
 // Greedy D-optimal addition with M^-1 kept by Woodbury updates; M starts at
 // eps I so that the first poses can be ranked.
-void GreedyD(const std::vector<Eigen::MatrixXd>& blocks, int count, double eps, std::vector<int>* chosen,
+void GreedyD(const std::vector<Eigen::MatrixXd>& blocks,
+             int count,
+             double eps,
+             std::vector<int>* chosen,
              std::vector<bool>* used) {
   const int n = static_cast<int>(blocks[0].cols());
   Eigen::MatrixXd Minv = Eigen::MatrixXd::Identity(n, n) / eps;
@@ -64,8 +66,11 @@ void GreedyD(const std::vector<Eigen::MatrixXd>& blocks, int count, double eps, 
 
 // Greedy addition for an eigenvalue criterion (no cheap update): full
 // evaluation of each candidate.
-void GreedyEigen(const std::vector<Eigen::MatrixXd>& blocks, int count, const std::string& criterion,
-                 std::vector<int>* chosen, std::vector<bool>* used) {
+void GreedyEigen(const std::vector<Eigen::MatrixXd>& blocks,
+                 int count,
+                 const std::string& criterion,
+                 std::vector<int>* chosen,
+                 std::vector<bool>* used) {
   const int n = static_cast<int>(blocks[0].cols());
   Eigen::MatrixXd M = Information(blocks, *chosen, n);
   while (static_cast<int>(chosen->size()) < count) {
@@ -87,8 +92,11 @@ void GreedyEigen(const std::vector<Eigen::MatrixXd>& blocks, int count, const st
 
 // Exchange passes: swap a chosen pose for an unused one while the criterion
 // improves. For O1 the swap is scored with two determinant-lemma updates.
-void Exchange(const std::vector<Eigen::MatrixXd>& blocks, const PoseSelectionOptions& o, std::vector<int>* chosen,
-              std::vector<bool>* used, PoseSelection* out) {
+void Exchange(const std::vector<Eigen::MatrixXd>& blocks,
+              const PoseSelectionOptions& o,
+              std::vector<int>* chosen,
+              std::vector<bool>* used,
+              PoseSelection* out) {
   const int n = static_cast<int>(blocks[0].cols());
   const int N = static_cast<int>(chosen->size());
   for (int pass = 0; pass < o.max_exchange_passes; ++pass) {
@@ -147,8 +155,8 @@ bool PoseSelectionOptions::IsValid(int num_samples, std::string* error) const {
     return false;
   }
   if (count < 1 || count >= num_samples) {
-    *error = "--count must be between 1 and the number of samples - 1 (" + std::to_string(num_samples - 1) +
-             "), got " + std::to_string(count);
+    *error = "--count must be between 1 and the number of samples - 1 (" + std::to_string(num_samples - 1) + "), got " +
+             std::to_string(count);
     return false;
   }
   return true;
@@ -210,7 +218,8 @@ PoseSelection SelectPoses(const std::vector<Eigen::MatrixXd>& blocks, const Pose
   } else {
     // Eigenvalue criteria are flat until the information is full rank: start
     // with D-optimal poses up to ceil(n / rows per pose), then follow the criterion.
-    const int seed_poses = std::min(o.count, (n + static_cast<int>(blocks[0].rows()) - 1) / static_cast<int>(blocks[0].rows()));
+    const int seed_poses =
+        std::min(o.count, (n + static_cast<int>(blocks[0].rows()) - 1) / static_cast<int>(blocks[0].rows()));
     GreedyD(blocks, seed_poses, eps, &chosen, &used);
     GreedyEigen(blocks, o.count, o.criterion, &chosen, &used);
   }
@@ -228,8 +237,10 @@ CalibrationProblem SubsetProblem(const CalibrationProblem& problem, const std::v
   d.builder = problem.datasets.at(0).builder->Subset(indices);
   if (d.write_subset) {
     // Subset indices of the subset are indices into `indices`.
-    d.write_subset = [write = d.write_subset, indices](const RobotModel& model, const std::vector<int>& picked,
-                                                       const std::filesystem::path& dir, const std::string& text) {
+    d.write_subset = [write = d.write_subset, indices](const RobotModel& model,
+                                                       const std::vector<int>& picked,
+                                                       const std::filesystem::path& dir,
+                                                       const std::string& text) {
       std::vector<int> original;
       for (int i : picked) original.push_back(indices.at(i));
       write(model, original, dir, text);

@@ -4,20 +4,19 @@
 // Sun & Hollerbach 2008), with determinant-lemma and Woodbury updates for O1.
 #pragma once
 
+#include <Eigen/Core>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "calib/engine/calibration_problem.h"
 
 namespace calib {
 
 struct PoseSelectionOptions {
-  int count = 30;                 // N
-  std::string criterion = "O1";   // O1 (D-optimal) | O3 (E-optimal) | O4 (noise amplification)
+  int count = 30;                // N
+  std::string criterion = "O1";  // O1 (D-optimal) | O3 (E-optimal) | O4 (noise amplification)
   int max_exchange_passes = 20;
-  int random_subsets = 20;        // for the random baseline
+  int random_subsets = 20;  // for the random baseline
   uint64_t seed = 1;
   bool IsValid(int num_samples, std::string* error) const;
 };

@@ -2,52 +2,62 @@
 // seed's tables. Flags live here only; the library never reads FLAGS_.
 // Exit codes: 0 success, 1 a run that did not converge or failed, 2 bad input
 // or a refused output place, 128 + n a signal (130 SIGINT, 143 SIGTERM, 129 SIGHUP).
+#include <gflags/gflags.h>
+#include <glog/logging.h>
 #include <signal.h>
 #include <time.h>
 #include <unistd.h>
 
 #include <algorithm>
 #include <cmath>
-#include <optional>
 #include <cstdio>
 #include <cstring>
 #include <filesystem>
 #include <iostream>
 #include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
-#include <gflags/gflags.h>
-#include <glog/logging.h>
-
+#include "calib/analysis/pose_selection.h"
+#include "calib/engine/job.h"
+#include "calib/engine/solve.h"
+#include "calib/report/output.h"
 #include "calib/seeds/correction.h"
 #include "calib/seeds/hand_eye_evaluation.h"
-#include "calib/engine/job.h"
-#include "datasets/camera_arm/camera_arm_dataset.h"
-#include "datasets/io/json_reader.h"
-#include "calib/report/output.h"
-#include "calib/analysis/pose_selection.h"
-#include "datasets/io/robot_io.h"
 #include "calib/seeds/seed_tables.h"
-#include "calib/engine/solve.h"
-#include "datasets/simulators/hand_eye_simulator.h"
+#include "datasets/camera_arm/camera_arm_dataset.h"
 #include "datasets/io/input_files.h"
+#include "datasets/io/json_reader.h"
 #include "datasets/io/output_folder.h"
+#include "datasets/io/robot_io.h"
 #include "datasets/scenario.h"
+#include "datasets/simulators/hand_eye_simulator.h"
 #include "datasets/simulators/self_touch_simulator.h"
 #include "models/base/interrupt.h"
 
-DEFINE_string(out, "", "Output folder: a new or empty folder, or an earlier output of calib (replaced only once the new one is complete).");
+DEFINE_string(out,
+              "",
+              "Output folder: a new or empty folder, or an earlier output of calib (replaced only once the new one is "
+              "complete).");
 DEFINE_bool(quiet, false, "No progress on stderr.");
-DEFINE_string(python, "", "Python interpreter for the report plots (needs matplotlib); empty: /usr/bin/python3, then python3.");
+DEFINE_string(python,
+              "",
+              "Python interpreter for the report plots (needs matplotlib); empty: /usr/bin/python3, then python3.");
 // simulate
-DEFINE_string(scenario, "self_touch", "Simulation scenario: self_touch (seed 000), hand_eye (seed 002: cube placements) or planar (plane touches).");
+DEFINE_string(
+    scenario,
+    "self_touch",
+    "Simulation scenario: self_touch (seed 000), hand_eye (seed 002: cube placements) or planar (plane touches).");
 DEFINE_double(compliance_factor, 2.0, "hand_eye: size of the gravity compliance of the true arm (0: none).");
 DEFINE_double(stretch_factor, 1.0, "hand_eye: size of the cable stretch of the true arm (0: none).");
-DEFINE_string(robot, "",
+DEFINE_string(robot,
+              "",
               "simulate: the nominal robot model (default per scenario: models/robots/icub_v1.json for self_touch, "
               "arms_robot.json for hand_eye, ur5_probe.json for planar); correct: the calibrated robot.json of a run.");
-DEFINE_string(options, "", "simulate: JSON file of a registered scenario's own options (e.g. planar; see docs/formats.md).");
+DEFINE_string(options,
+              "",
+              "simulate: JSON file of a registered scenario's own options (e.g. planar; see docs/formats.md).");
 DEFINE_int32(samples, 300, "Successful self-touches kept for calibration.");
 DEFINE_int32(held_out, 200, "Further self-touches kept for held-out evaluation.");
 DEFINE_uint64(seed, 1, "Random seed of the simulation (truth, touches, noise).");
@@ -65,7 +75,9 @@ DEFINE_string(camera_frame, "camera", "Frame the camera measurements are in.");
 DEFINE_bool(overwrite, false, "correct: replace an existing --out file (never one of the inputs).");
 // select-poses
 DEFINE_int32(count, 30, "Number of samples to choose.");
-DEFINE_string(criterion, "O1", "Observability index to maximise: O1 (D-optimal), O3 (E-optimal), O4 (noise amplification).");
+DEFINE_string(criterion,
+              "O1",
+              "Observability index to maximise: O1 (D-optimal), O3 (E-optimal), O4 (noise amplification).");
 
 namespace {
 
@@ -80,11 +92,12 @@ void PrintFlags(const std::vector<const char*>& flags) {
   for (const char* name : flags) {
     gflags::CommandLineFlagInfo info;
     if (!gflags::GetCommandLineFlagInfo(name, &info)) continue;
-    std::printf("  --%-24s %s (default: %s)\n", name, info.description.c_str(),
+    std::printf("  --%-24s %s (default: %s)\n",
+                name,
+                info.description.c_str(),
                 info.default_value.empty() ? "\"\"" : info.default_value.c_str());
   }
 }
-
 
 void PrintNotes(const std::vector<std::string>& notes) {
   for (const std::string& n : notes) std::fprintf(stderr, "note: %s\n", n.c_str());
@@ -97,8 +110,15 @@ bool Given(const char* flag) { return !gflags::GetCommandLineFlagInfoOrDie(flag)
 void RequireRange(const char* flag, double value, double lo, double hi, const char* unit) {
   if (!(std::isfinite(value) && value >= lo && value <= hi)) {
     char msg[200];
-    std::snprintf(msg, sizeof msg, "--%s: expected a number in [%.10g, %.10g]%s%s, got %.10g", flag, lo, hi,
-                  *unit ? " " : "", unit, value);
+    std::snprintf(msg,
+                  sizeof msg,
+                  "--%s: expected a number in [%.10g, %.10g]%s%s, got %.10g",
+                  flag,
+                  lo,
+                  hi,
+                  *unit ? " " : "",
+                  unit,
+                  value);
     throw calib::InputError(msg);
   }
 }
@@ -144,31 +164,47 @@ int RunJob(const std::vector<std::string>& args) {
   if (evaluation) {
     const calib::HandEyeEvaluationOptions& options = *evaluation;
     const calib::CameraArmDataset placements = calib::LoadCameraArmDataset(job.datasets[0].spec.path, *job.model);
-    const calib::HandEyeEvaluation e =
-        calib::EvaluateHandEye(placements, *job.model, calib::ModelWithValues(job, result.trials[result.best].final),
-                               options, reporter);
+    const calib::HandEyeEvaluation e = calib::EvaluateHandEye(
+        placements, *job.model, calib::ModelWithValues(job, result.trials[result.best].final), options, reporter);
     extra["evaluation"] = calib::ToJson(e);
     files = {{"knn_map.json", e.knn_map}, {"hybrid_map.json", e.hybrid_map}};
-    std::printf("%s: mean touch error over %d tests (%d dropped): uncalibrated %.4f m, kNN map %.4f m, "
-                "parametric %.4f m, hybrid %.4f m\n",
-                options.protocol.c_str(), e.tests, e.failures, e.uncalibrated_m, e.knn_m, e.parametric_m, e.hybrid_m);
+    std::printf(
+        "%s: mean touch error over %d tests (%d dropped): uncalibrated %.4f m, kNN map %.4f m, "
+        "parametric %.4f m, hybrid %.4f m\n",
+        options.protocol.c_str(),
+        e.tests,
+        e.failures,
+        e.uncalibrated_m,
+        e.knn_m,
+        e.parametric_m,
+        e.hybrid_m);
   }
   out.Write([&](const std::filesystem::path& dir) {
     calib::WriteRunOutputs(job, analyzed, dir, FLAGS_python, extra, files);
   });
   PrintNotes(out.notes());
   const calib::TrialResult& best = result.trials[result.best];
-  std::printf("%s: mean error %.5f m -> %.5f m over %d samples", job.name.c_str(), best.before.all.mean_m,
-              best.after.all.mean_m, best.after.all.count);
+  std::printf("%s: mean error %.5f m -> %.5f m over %d samples",
+              job.name.c_str(),
+              best.before.all.mean_m,
+              best.after.all.mean_m,
+              best.after.all.count);
   if (best.after.has_held_out) {
     std::printf("; held-out vs truth %.5f m -> %.5f m", best.before.held_out.mean_m, best.after.held_out.mean_m);
   }
   const calib::Identifiability& id = analyzed.at_solution.identifiability;
-  std::printf(" (best of %zu starts, %d iterations, %.3f s)\nidentifiability: rank %d of %zu free parameters%s\n"
-              "wrote %s/{result.json,robot.json,identifiability.json,report.md,report.html}\n",
-              result.trials.size(), best.iterations, best.time_s, id.rank, id.columns.size(),
-              analyzed.auto_fixed.empty() ? "" : (", " + std::to_string(analyzed.auto_fixed.size()) + " dependent values fixed").c_str(),
-              out.path().c_str());
+  std::printf(
+      " (best of %zu starts, %d iterations, %.3f s)\nidentifiability: rank %d of %zu free parameters%s\n"
+      "wrote %s/{result.json,robot.json,identifiability.json,report.md,report.html}\n",
+      result.trials.size(),
+      best.iterations,
+      best.time_s,
+      id.rank,
+      id.columns.size(),
+      analyzed.auto_fixed.empty()
+          ? ""
+          : (", " + std::to_string(analyzed.auto_fixed.size()) + " dependent values fixed").c_str(),
+      out.path().c_str());
   return 0;
 }
 
@@ -186,11 +222,19 @@ int Analyze(const std::vector<std::string>& args) {
   const calib::Identifiability& id = analysis.identifiability;
   if (id.num_residuals < static_cast<int>(id.columns.size())) {
     std::printf("%s: only %d residuals for %zu free parameters: at most %d combinations can be identified\n",
-                job.name.c_str(), id.num_residuals, id.columns.size(), id.num_residuals);
+                job.name.c_str(),
+                id.num_residuals,
+                id.columns.size(),
+                id.num_residuals);
   }
-  std::printf("%s: %zu free parameters, rank %d; %zu not identifiable, %zu weakly identifiable; O1 %.4g (identifiable set)\n",
-              job.name.c_str(), id.columns.size(), id.rank, id.unidentifiable.size(), id.weakly_identifiable.size(),
-              id.observability_base.O1);
+  std::printf(
+      "%s: %zu free parameters, rank %d; %zu not identifiable, %zu weakly identifiable; O1 %.4g (identifiable set)\n",
+      job.name.c_str(),
+      id.columns.size(),
+      id.rank,
+      id.unidentifiable.size(),
+      id.weakly_identifiable.size(),
+      id.observability_base.O1);
   for (const auto& c : id.unidentifiable) std::printf("  - %s\n", c.words.c_str());
   std::printf("wrote %s/{identifiability.json,report.md,report.html}\n", out.path().c_str());
   return 0;
@@ -221,7 +265,11 @@ int SimulateHandEye() {
   int top = 0;
   for (const auto& p : placements) top += p.sample.grasp == "top";
   std::printf("%zu cube placements of %d grid positions x orientations (%d top-down, %zu side); wrote %s\n",
-              placements.size(), attempts, top, placements.size() - top, out.path().c_str());
+              placements.size(),
+              attempts,
+              top,
+              placements.size() - top,
+              out.path().c_str());
   return 0;
 }
 
@@ -250,10 +298,17 @@ int SimulateRegistered(const calib::Scenario& scenario) {
 
 // Flags of another scenario are refused rather than silently ignored.
 void CheckScenarioFlags() {
-  std::map<std::string, std::vector<std::string>> own = {
-      {"self_touch", {"samples", "held_out", "length_perturbation_m", "angle_perturbation_deg", "encoder_sigma_deg",
-                      "activation_radius_m", "contact_offset_m", "touched_link", "touching_frame"}},
-      {"hand_eye", {"compliance_factor", "stretch_factor"}}};
+  std::map<std::string, std::vector<std::string>> own = {{"self_touch",
+                                                          {"samples",
+                                                           "held_out",
+                                                           "length_perturbation_m",
+                                                           "angle_perturbation_deg",
+                                                           "encoder_sigma_deg",
+                                                           "activation_radius_m",
+                                                           "contact_offset_m",
+                                                           "touched_link",
+                                                           "touching_frame"}},
+                                                         {"hand_eye", {"compliance_factor", "stretch_factor"}}};
   for (const std::string& name : calib::RegisteredScenarios()) own[name] = {"samples", "held_out", "options"};
   if (own.count(FLAGS_scenario) == 0) {
     std::string known;
@@ -307,16 +362,22 @@ int SimulateSelfTouch() {
   const calib::SelfTouchSimulation sim = calib::SimulateSelfTouch(nominal, o, reporter);
   const double rate = sim.attempts ? static_cast<double>(sim.successes) / sim.attempts : 0.0;
   if (static_cast<int>(sim.samples.size()) < o.num_samples || static_cast<int>(sim.held_out.size()) < o.num_held_out) {
-    std::fprintf(stderr, "error: only %d of %d self-touches succeeded in %d attempts; nothing written\n",
-                 sim.successes, o.num_samples + o.num_held_out, sim.attempts);
+    std::fprintf(stderr,
+                 "error: only %d of %d self-touches succeeded in %d attempts; nothing written\n",
+                 sim.successes,
+                 o.num_samples + o.num_held_out,
+                 sim.attempts);
     return 1;
   }
-  out.Write([&](const std::filesystem::path& dir) {
-    calib::WriteSelfTouchDataset(dir, out.path(), robot, nominal, o, sim);
-  });
+  out.Write(
+      [&](const std::filesystem::path& dir) { calib::WriteSelfTouchDataset(dir, out.path(), robot, nominal, o, sim); });
   PrintNotes(out.notes());
   std::printf("%d self-touches in %d attempts (success rate %.1f %%); position sigma %.4f m; wrote %s\n",
-              sim.successes, sim.attempts, 100 * rate, sim.position_sigma_m, out.path().c_str());
+              sim.successes,
+              sim.attempts,
+              100 * rate,
+              sim.position_sigma_m,
+              out.path().c_str());
   return 0;
 }
 
@@ -347,15 +408,25 @@ int SelectPosesCommand(const std::vector<std::string>& args) {
   const std::vector<Eigen::MatrixXd> blocks = calib::SampleBlocks(job, &n);
   std::string error;
   if (!o.IsValid(static_cast<int>(blocks.size()), &error)) throw calib::InputError(error);
-  reporter.Progress("selecting " + std::to_string(o.count) + " of " + std::to_string(blocks.size()) +
-                    " samples by " + o.criterion + " over " + std::to_string(n) + " identifiable parameters");
+  reporter.Progress("selecting " + std::to_string(o.count) + " of " + std::to_string(blocks.size()) + " samples by " +
+                    o.criterion + " over " + std::to_string(n) + " identifiable parameters");
   const calib::PoseSelection sel = calib::SelectPoses(blocks, o);
   char summary[512];
-  std::snprintf(summary, sizeof summary,
+  std::snprintf(summary,
+                sizeof summary,
                 "%s of %d poses: all %zu samples %.5g; random %d (mean of %d) %.5g; greedy %.5g; after %d exchanges "
                 "in %d passes %.5g",
-                o.criterion.c_str(), o.count, blocks.size(), sel.index_all, o.count, o.random_subsets,
-                sel.index_random, sel.index_greedy, sel.exchanges, sel.passes, sel.index_after);
+                o.criterion.c_str(),
+                o.count,
+                blocks.size(),
+                sel.index_all,
+                o.count,
+                o.random_subsets,
+                sel.index_random,
+                sel.index_greedy,
+                sel.exchanges,
+                sel.passes,
+                sel.index_after);
   out.Write([&](const std::filesystem::path& dir) {
     const std::string description = std::string("Selected by calib select-poses from ") + args[0] + ": " + summary;
     job.datasets[0].write_subset(*job.model, sel.indices, dir, description);
@@ -365,11 +436,12 @@ int SelectPosesCommand(const std::vector<std::string>& args) {
                                    {"num_candidates", blocks.size()},
                                    {"num_parameters", sel.num_parameters},
                                    {"indices", sel.indices},
-                                   {"index", {{"all_samples", sel.index_all},
-                                              {"random_mean", sel.index_random},
-                                              {"random_subsets", o.random_subsets},
-                                              {"greedy", sel.index_greedy},
-                                              {"after_exchange", sel.index_after}}},
+                                   {"index",
+                                    {{"all_samples", sel.index_all},
+                                     {"random_mean", sel.index_random},
+                                     {"random_subsets", o.random_subsets},
+                                     {"greedy", sel.index_greedy},
+                                     {"after_exchange", sel.index_after}}},
                                    {"exchanges", sel.exchanges},
                                    {"passes", sel.passes}};
     calib::WriteTextFile(dir / "selection.json", report.dump(1) + "\n");
@@ -397,8 +469,11 @@ int Correct(const std::vector<std::string>& args) {
   int n = 0;
   out.Write([&](const std::filesystem::path& file) { n = calib::CorrectPoints(in, FLAGS_points, file); });
   PrintNotes(out.notes());
-  std::printf("corrected %d points (%s); wrote %s\n", n,
-              in.map && in.robot ? "calibrated model, then kNN map" : in.map ? "kNN map" : "calibrated model",
+  std::printf("corrected %d points (%s); wrote %s\n",
+              n,
+              in.map && in.robot ? "calibrated model, then kNN map"
+              : in.map           ? "kNN map"
+                                 : "calibrated model",
               out.path().c_str());
   return 0;
 }
@@ -415,51 +490,75 @@ int Tables(const std::vector<std::string>& args) {
 
 const std::map<std::string, Command>& Commands() {
   static const std::map<std::string, Command> commands = {
-      {"run", {"calib run JOB.json --out DIR [--quiet]",
-               "Run a calibration job: load the robot and datasets, check identifiability (a loud "
-               "warning when rank-deficient; \"identifiability\": {\"auto_fix\": true} fixes the "
-               "dependent values), solve from every start, analyse the solution, write "
-               "DIR/result.json, DIR/robot.json, DIR/identifiability.json and DIR/report.md. Exits "
-               "non-zero, writing nothing, on bad input or when no start converges.",
-               {"out", "quiet", "python"}, RunJob}},
-      {"analyze", {"calib analyze JOB.json --out DIR [--quiet]",
-                   "Observability and identifiability of the job's free parameters at its initial values, "
-                   "before any fit: singular values, rank, indices O1-O5, the combinations the data cannot "
-                   "see, a base parameter set and the covariance of the identifiable part. Writes "
-                   "DIR/identifiability.json and DIR/report.md.",
-                   {"out", "quiet", "python"}, Analyze}},
-      {"simulate", {"calib simulate --out DIR [--robot FILE] [options]",
-                    "Simulate a dataset from a true robot perturbed from the nominal one. --scenario "
-                    "self_touch (seed 000): the self-touch solver, noisy encoders and activated-taxel "
-                    "positions; hand_eye (seed 002): cube placements sensed by the stereo head; planar: a "
-                    "probe touching planes (its own options in --options FILE.json). Writes DIR/dataset.json, "
-                    "samples.csv, held_out.csv and truth.json.",
-                    {"out", "quiet", "scenario", "robot", "samples", "held_out", "seed",
-                     "length_perturbation_m", "angle_perturbation_deg", "encoder_sigma_deg",
-                     "activation_radius_m", "contact_offset_m", "touched_link", "touching_frame",
-                     "compliance_factor", "stretch_factor", "options"},
-                    Simulate}},
-      {"correct", {"calib correct --points FILE.csv --out OUT.csv [--map MAP.json] [--robot ROBOT.json] [--overwrite]",
-                   "Apply a seed-002 calibration to new sensed points (objects, obstacles): --map applies a kNN "
-                   "map (knn_map.json of a run) to positions x, y, z sensed with the nominal model; --robot "
-                   "(a calibrated robot.json) turns raw measurements (neck angles, camera_x, camera_y, "
-                   "camera_z) into root-frame positions; both give the hybrid (use hybrid_map.json). Columns "
-                   "grasp (top | side) and yaw_rad give the wrist orientation. Writes the input columns plus "
-                   "corrected_x, corrected_y, corrected_z. An existing OUT.csv is replaced only with --overwrite, "
-                   "and never when it is one of the inputs.",
-                   {"out", "points", "map", "robot", "camera_frame", "overwrite"}, Correct}},
-      {"select-poses", {"calib select-poses JOB.json --count N --criterion O1|O3|O4 --out DIR",
-                        "Choose N of the job's dataset samples that maximise an observability index of the "
-                        "identifiable parameters (greedy addition, then exchange; determinant-lemma and "
-                        "Woodbury updates for O1). Writes the subset as a dataset (DIR/dataset.json, "
-                        "samples.csv) and DIR/selection.json with the index of all samples, of random "
-                        "subsets, after greedy and after exchange.",
-                        {"out", "quiet", "count", "criterion"}, SelectPosesCommand}},
-      {"tables", {"calib tables RUN_DIR...",
-                  "Print the seed's Table II (end-effector error before/after, mean ± std over "
-                  "starts, plus held-out and parameter error against the simulated truth) and "
-                  "Table I (DH parameters, reversed links negated) from run folders.",
-                  {}, Tables}},
+      {"run",
+       {"calib run JOB.json --out DIR [--quiet]",
+        "Run a calibration job: load the robot and datasets, check identifiability (a loud "
+        "warning when rank-deficient; \"identifiability\": {\"auto_fix\": true} fixes the "
+        "dependent values), solve from every start, analyse the solution, write "
+        "DIR/result.json, DIR/robot.json, DIR/identifiability.json and DIR/report.md. Exits "
+        "non-zero, writing nothing, on bad input or when no start converges.",
+        {"out", "quiet", "python"},
+        RunJob}},
+      {"analyze",
+       {"calib analyze JOB.json --out DIR [--quiet]",
+        "Observability and identifiability of the job's free parameters at its initial values, "
+        "before any fit: singular values, rank, indices O1-O5, the combinations the data cannot "
+        "see, a base parameter set and the covariance of the identifiable part. Writes "
+        "DIR/identifiability.json and DIR/report.md.",
+        {"out", "quiet", "python"},
+        Analyze}},
+      {"simulate",
+       {"calib simulate --out DIR [--robot FILE] [options]",
+        "Simulate a dataset from a true robot perturbed from the nominal one. --scenario "
+        "self_touch (seed 000): the self-touch solver, noisy encoders and activated-taxel "
+        "positions; hand_eye (seed 002): cube placements sensed by the stereo head; planar: a "
+        "probe touching planes (its own options in --options FILE.json). Writes DIR/dataset.json, "
+        "samples.csv, held_out.csv and truth.json.",
+        {"out",
+         "quiet",
+         "scenario",
+         "robot",
+         "samples",
+         "held_out",
+         "seed",
+         "length_perturbation_m",
+         "angle_perturbation_deg",
+         "encoder_sigma_deg",
+         "activation_radius_m",
+         "contact_offset_m",
+         "touched_link",
+         "touching_frame",
+         "compliance_factor",
+         "stretch_factor",
+         "options"},
+        Simulate}},
+      {"correct",
+       {"calib correct --points FILE.csv --out OUT.csv [--map MAP.json] [--robot ROBOT.json] [--overwrite]",
+        "Apply a seed-002 calibration to new sensed points (objects, obstacles): --map applies a kNN "
+        "map (knn_map.json of a run) to positions x, y, z sensed with the nominal model; --robot "
+        "(a calibrated robot.json) turns raw measurements (neck angles, camera_x, camera_y, "
+        "camera_z) into root-frame positions; both give the hybrid (use hybrid_map.json). Columns "
+        "grasp (top | side) and yaw_rad give the wrist orientation. Writes the input columns plus "
+        "corrected_x, corrected_y, corrected_z. An existing OUT.csv is replaced only with --overwrite, "
+        "and never when it is one of the inputs.",
+        {"out", "points", "map", "robot", "camera_frame", "overwrite"},
+        Correct}},
+      {"select-poses",
+       {"calib select-poses JOB.json --count N --criterion O1|O3|O4 --out DIR",
+        "Choose N of the job's dataset samples that maximise an observability index of the "
+        "identifiable parameters (greedy addition, then exchange; determinant-lemma and "
+        "Woodbury updates for O1). Writes the subset as a dataset (DIR/dataset.json, "
+        "samples.csv) and DIR/selection.json with the index of all samples, of random "
+        "subsets, after greedy and after exchange.",
+        {"out", "quiet", "count", "criterion"},
+        SelectPosesCommand}},
+      {"tables",
+       {"calib tables RUN_DIR...",
+        "Print the seed's Table II (end-effector error before/after, mean ± std over "
+        "starts, plus held-out and parameter error against the simulated truth) and "
+        "Table I (DH parameters, reversed links negated) from run folders.",
+        {},
+        Tables}},
   };
   return commands;
 }
@@ -467,9 +566,10 @@ const std::map<std::string, Command>& Commands() {
 void PrintUsage() {
   std::printf("calib: kinematic calibration engine (Ceres)\n\nusage: calib <command> [args] [flags]\n\n");
   for (const auto& [name, c] : Commands()) std::printf("  %-12s %s\n", name.c_str(), c.usage);
-  std::printf("\n`calib <command> --help` documents the command and its flags.\n"
-              "Exit codes: 0 success, 1 a run that did not converge or failed, 2 bad input or a refused output "
-              "place, 128+n a signal (130 SIGINT, 143 SIGTERM, 129 SIGHUP).\n");
+  std::printf(
+      "\n`calib <command> --help` documents the command and its flags.\n"
+      "Exit codes: 0 success, 1 a run that did not converge or failed, 2 bad input or a refused output "
+      "place, 128+n a signal (130 SIGINT, 143 SIGTERM, 129 SIGHUP).\n");
 }
 
 // First SIGINT/SIGTERM/SIGHUP: ask the work to stop (it unwinds, removes its
@@ -559,14 +659,16 @@ int RunCommand(const std::string& name, const Command& command, int argc, char**
     const int code = command.run(args);
     if (code == 0 && calib::PendingSignal() != 0) {
       // The signal came while the finished output was swapped into place.
-      std::fprintf(stderr, "calib %s: %s arrived after the output was complete; it holds the new results\n",
-                   name.c_str(), calib::SignalName(calib::PendingSignal()).c_str());
+      std::fprintf(stderr,
+                   "calib %s: %s arrived after the output was complete; it holds the new results\n",
+                   name.c_str(),
+                   calib::SignalName(calib::PendingSignal()).c_str());
       return 128 + calib::PendingSignal();
     }
     return code;
   } catch (const calib::Interrupted& e) {
-    std::fprintf(stderr, "calib %s: %s; nothing was written and any earlier output is unchanged\n", name.c_str(),
-                 e.what());
+    std::fprintf(
+        stderr, "calib %s: %s; nothing was written and any earlier output is unchanged\n", name.c_str(), e.what());
     return 128 + e.signal();
   } catch (const calib::InputError& e) {
     std::fprintf(stderr, "error: %s\n", e.what());
@@ -583,8 +685,7 @@ int main(int argc, char** argv) {
   google::InitGoogleLogging(argv[0]);
   FLAGS_logtostderr = true;
   InstallStopHandlers();
-  if (argc < 2 || !std::strcmp(argv[1], "--help") || !std::strcmp(argv[1], "-h") ||
-      !std::strcmp(argv[1], "help")) {
+  if (argc < 2 || !std::strcmp(argv[1], "--help") || !std::strcmp(argv[1], "-h") || !std::strcmp(argv[1], "help")) {
     PrintUsage();
     return argc < 2 ? 2 : 0;
   }

@@ -10,8 +10,8 @@ struct AnalysisOptions {
   // Column scaling of the whitened Jacobian: "column_norm" (1/|J_j|) or
   // "prior_sigma" (each parameter's prior sigma; every free value needs one).
   std::string scaling = "column_norm";
-  double rank_tolerance = 1e-8;   // sigma_i <= tol * sigma_1: not identifiable
-  double weak_threshold = 1e-2;   // sigma_i / sigma_1 below this: weakly identifiable
+  double rank_tolerance = 1e-8;      // sigma_i <= tol * sigma_1: not identifiable
+  double weak_threshold = 1e-2;      // sigma_i / sigma_1 below this: weakly identifiable
   double coefficient_cutoff = 0.01;  // terms below this fraction of the largest are dropped
   std::vector<std::string> prefer;   // patterns: base-set preference, first listed first
   bool IsValid(std::string* error) const;

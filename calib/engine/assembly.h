@@ -4,10 +4,10 @@
 // the covariance, Monte Carlo and pose selection all build their problems here.
 #pragma once
 
+#include <ceres/problem.h>
+
 #include <memory>
 #include <vector>
-
-#include <ceres/problem.h>
 
 #include "calib/engine/calibration_problem.h"
 
@@ -28,7 +28,9 @@ struct AssemblyOptions {
 };
 
 // `values` must outlive the assembly: its blocks are the parameter blocks.
-Assembly Assemble(const CalibrationProblem& problem, const ParameterSet& set, ParameterValues* values,
+Assembly Assemble(const CalibrationProblem& problem,
+                  const ParameterSet& set,
+                  ParameterValues* values,
                   const AssemblyOptions& options = {});
 
 }  // namespace calib

@@ -8,11 +8,10 @@
 
 #include <filesystem>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "calib/engine/analysis_options.h"
 #include "calib/engine/parameters.h"
@@ -23,14 +22,15 @@
 namespace calib {
 
 struct SolverOptions {
-  std::string linear_solver = "dense_qr";  // dense_qr | dense_normal_cholesky | sparse_normal_cholesky | dense_schur | sparse_schur | iterative_schur | cgnr
+  std::string linear_solver = "dense_qr";  // dense_qr | dense_normal_cholesky | sparse_normal_cholesky | dense_schur |
+                                           // sparse_schur | iterative_schur | cgnr
   std::string trust_region_strategy = "levenberg_marquardt";  // or dogleg
   int max_iterations = 200;
   double function_tolerance = 1e-10;   // |delta cost| / cost
   double gradient_tolerance = 1e-12;   // max-norm of the projected gradient
   double parameter_tolerance = 1e-10;  // |delta x| / (|x| + tol)
   int num_threads = 1;
-  LossOptions loss;                    // default loss for every dataset
+  LossOptions loss;  // default loss for every dataset
   bool IsValid(std::string* error) const;
 };
 
@@ -48,16 +48,16 @@ struct CalibrationProblem {
   std::filesystem::path robot_file;  // may be empty
   std::shared_ptr<const RobotModel> model;
   std::vector<Dataset> datasets;
-  ParameterLayout layout;            // model blocks, then each dataset's own
-  std::vector<int> own_first;        // per dataset: its first own block in `layout`
-  ParameterValues initial;           // every block's initial (nominal) value
-  ParameterSet parameters;           // what is free, bounds, priors
+  ParameterLayout layout;      // model blocks, then each dataset's own
+  std::vector<int> own_first;  // per dataset: its first own block in `layout`
+  ParameterValues initial;     // every block's initial (nominal) value
+  ParameterSet parameters;     // what is free, bounds, priors
   std::vector<std::string> free_patterns;
   Perturbation perturbation;
   SolverOptions solver;
   AnalysisOptions analysis;
-  bool auto_fix = false;             // fix the dependent values before solving
-  nlohmann::json evaluation;         // seed-002 "evaluation" block (null when absent), read by calib/seeds
+  bool auto_fix = false;      // fix the dependent values before solving
+  nlohmann::json evaluation;  // seed-002 "evaluation" block (null when absent), read by calib/seeds
 };
 
 // The problem of `model` and `datasets`, nothing free yet: the layout with

@@ -9,13 +9,16 @@
 namespace calib {
 namespace {
 
-std::vector<Coordinate> Match(JsonObject& obj, const std::string& key, const CalibrationProblem& p,
+std::vector<Coordinate> Match(JsonObject& obj,
+                              const std::string& key,
+                              const CalibrationProblem& p,
                               const std::string& pattern) {
   auto matches = MatchParameters(p.layout, pattern);
   if (matches.empty()) {
-    obj.Fail(key, "'" + pattern + "' matches no parameter of robot '" + p.model->name +
-                      "' or its datasets (names are <joint>.<a|d|alpha|offset>, <frame>.<tx|ty|tz|rx|ry|rz> "
-                      "and those of the datasets' own blocks)");
+    obj.Fail(key,
+             "'" + pattern + "' matches no parameter of robot '" + p.model->name +
+                 "' or its datasets (names are <joint>.<a|d|alpha|offset>, <frame>.<tx|ty|tz|rx|ry|rz> "
+                 "and those of the datasets' own blocks)");
   }
   return matches;
 }
@@ -25,8 +28,10 @@ std::vector<Coordinate> Match(JsonObject& obj, const std::string& key, const Cal
 void NoManifold(JsonObject& obj, const std::string& key, const std::vector<Coordinate>& matches) {
   for (const Coordinate& c : matches) {
     if (c.on_manifold) {
-      obj.Fail(key, c.name + " is a rotation or a direction: bounds and priors apply to DH, translation and other "
-                             "plain values only");
+      obj.Fail(key,
+               c.name +
+                   " is a rotation or a direction: bounds and priors apply to DH, translation and other "
+                   "plain values only");
     }
   }
 }
@@ -43,11 +48,17 @@ LossOptions ReadLoss(JsonObject obj) {
 
 SolverOptions ReadSolver(JsonObject obj) {
   SolverOptions s;
-  s.linear_solver = obj.Choice("linear_solver", s.linear_solver,
-                               {"dense_qr", "dense_normal_cholesky", "sparse_normal_cholesky",
-                                "dense_schur", "sparse_schur", "iterative_schur", "cgnr"});
-  s.trust_region_strategy = obj.Choice("trust_region_strategy", s.trust_region_strategy,
-                                       {"levenberg_marquardt", "dogleg"});
+  s.linear_solver = obj.Choice("linear_solver",
+                               s.linear_solver,
+                               {"dense_qr",
+                                "dense_normal_cholesky",
+                                "sparse_normal_cholesky",
+                                "dense_schur",
+                                "sparse_schur",
+                                "iterative_schur",
+                                "cgnr"});
+  s.trust_region_strategy =
+      obj.Choice("trust_region_strategy", s.trust_region_strategy, {"levenberg_marquardt", "dogleg"});
   s.max_iterations = obj.Int("max_iterations", s.max_iterations, 1, 1000000);
   s.function_tolerance = obj.NumberIn("function_tolerance", s.function_tolerance, 0, 1, "");
   s.gradient_tolerance = obj.NumberIn("gradient_tolerance", s.gradient_tolerance, 0, 1, "");
@@ -136,7 +147,8 @@ std::shared_ptr<const RobotModel> ReadRobot(const JsonObject& top, const std::fi
 
 // Every entry is read and checked before any dataset is loaded, so that a
 // mistake in the last one shows before the expensive work.
-std::vector<DatasetSpec> ReadDatasetSpecs(JsonObject& top, const std::filesystem::path& dir,
+std::vector<DatasetSpec> ReadDatasetSpecs(JsonObject& top,
+                                          const std::filesystem::path& dir,
                                           const SolverOptions& solver) {
   std::vector<JsonObject> entries = top.Objects("datasets");
   if (entries.empty()) top.Fail("datasets", "a job needs at least one dataset");
@@ -157,14 +169,16 @@ std::vector<DatasetSpec> ReadDatasetSpecs(JsonObject& top, const std::filesystem
   return specs;
 }
 
-std::vector<Dataset> LoadDatasets(const std::vector<DatasetSpec>& specs, const RobotModel& model,
-                                  Reporter& reporter) {
+std::vector<Dataset> LoadDatasets(const std::vector<DatasetSpec>& specs, const RobotModel& model, Reporter& reporter) {
   std::vector<Dataset> datasets;
   for (const DatasetSpec& spec : specs) {
     reporter.Progress("loading dataset '" + spec.name + "' (" + spec.path.string() + ")");
     datasets.push_back(LoadDataset(spec, model, reporter));
     char line[160];
-    std::snprintf(line, sizeof line, "  %d samples, sigma %.4g m", datasets.back().builder->num_samples(),
+    std::snprintf(line,
+                  sizeof line,
+                  "  %d samples, sigma %.4g m",
+                  datasets.back().builder->num_samples(),
                   datasets.back().builder->equivalent_sigma_m());
     reporter.Progress(line);
   }
@@ -185,8 +199,16 @@ CalibrationProblem LoadJob(const std::filesystem::path& file, Reporter& reporter
   const nlohmann::json json = ReadJsonFile(file);
   JsonObject top(json, file.string(), "");
   const std::filesystem::path dir = file.parent_path();
-  top.CheckKeys({"name", "description", "robot", "datasets", "parameters", "perturbation", "solver",
-                 "analysis", "identifiability", "evaluation"});
+  top.CheckKeys({"name",
+                 "description",
+                 "robot",
+                 "datasets",
+                 "parameters",
+                 "perturbation",
+                 "solver",
+                 "analysis",
+                 "identifiability",
+                 "evaluation"});
   const std::filesystem::path robot_file = dir / top.String("robot");
   const std::shared_ptr<const RobotModel> model = ReadRobot(top, robot_file);
   SolverOptions solver;

@@ -25,8 +25,12 @@ ErrorStats ComputeStats(std::vector<double> e) {
 }
 
 nlohmann::json ToJson(const ErrorStats& s) {
-  return {{"count", s.count}, {"mean_m", s.mean_m}, {"rms_m", s.rms_m},
-          {"median_m", s.median_m}, {"max_m", s.max_m}, {"std_m", s.std_m}};
+  return {{"count", s.count},
+          {"mean_m", s.mean_m},
+          {"rms_m", s.rms_m},
+          {"median_m", s.median_m},
+          {"max_m", s.max_m},
+          {"std_m", s.std_m}};
 }
 
 void MeanStd(const std::vector<double>& x, double* mean, double* std) {

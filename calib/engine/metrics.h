@@ -2,9 +2,8 @@
 // Euclidean errors [m].
 #pragma once
 
-#include <vector>
-
 #include <nlohmann/json.hpp>
+#include <vector>
 
 namespace calib {
 

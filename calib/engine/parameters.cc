@@ -1,12 +1,11 @@
 #include "calib/engine/parameters.h"
 
+#include <ceres/manifold.h>
+#include <ceres/normal_prior.h>
 #include <fnmatch.h>
 
 #include <algorithm>
 #include <cmath>
-
-#include <ceres/manifold.h>
-#include <ceres/normal_prior.h>
 
 namespace calib {
 
@@ -56,7 +55,9 @@ std::vector<Coordinate> MatchParameters(const ParameterLayout& layout, const std
   return out;
 }
 
-void ParameterSet::Apply(const ParameterLayout& layout, ParameterValues* values, ceres::Problem* problem,
+void ParameterSet::Apply(const ParameterLayout& layout,
+                         ParameterValues* values,
+                         ceres::Problem* problem,
                          bool constraints) const {
   for (int b = 0; b < layout.size(); ++b) {
     double* block = (*values)[b].data();
@@ -99,7 +100,8 @@ void ParameterSet::Apply(const ParameterLayout& layout, ParameterValues* values,
   }
 }
 
-std::vector<double> CoordinateValues(const ParameterLayout& layout, const ParameterValues& values,
+std::vector<double> CoordinateValues(const ParameterLayout& layout,
+                                     const ParameterValues& values,
                                      const ParameterValues& reference) {
   std::vector<double> out;
   for (int b = 0; b < layout.size(); ++b) {
@@ -109,8 +111,12 @@ std::vector<double> CoordinateValues(const ParameterLayout& layout, const Parame
   return out;
 }
 
-void PerturbFree(const ParameterLayout& layout, const ParameterSet& set, const PerCoordinate<bool>& used,
-                 double fraction, std::mt19937_64* rng, ParameterValues* values) {
+void PerturbFree(const ParameterLayout& layout,
+                 const ParameterSet& set,
+                 const PerCoordinate<bool>& used,
+                 double fraction,
+                 std::mt19937_64* rng,
+                 ParameterValues* values) {
   std::uniform_real_distribution<double> u(-1.0, 1.0);
   for (int b = 0; b < layout.size(); ++b) {
     if (!layout[b].euclidean) continue;

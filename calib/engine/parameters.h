@@ -6,13 +6,13 @@
 // store that Ceres points into.
 #pragma once
 
+#include <ceres/problem.h>
+
 #include <cstdint>
 #include <limits>
 #include <random>
 #include <string>
 #include <vector>
-
-#include <ceres/problem.h>
 
 #include "problems/parameter_layout.h"
 
@@ -54,7 +54,9 @@ struct ParameterSet {
   // bounds and priors to the blocks of `values` that are in `problem` (blocks
   // that no residual reads are left alone). `constraints` false leaves out
   // priors and bounds (the identification Jacobian sees the data alone).
-  void Apply(const ParameterLayout& layout, ParameterValues* values, ceres::Problem* problem,
+  void Apply(const ParameterLayout& layout,
+             ParameterValues* values,
+             ceres::Problem* problem,
              bool constraints = true) const;
 };
 
@@ -65,13 +67,18 @@ std::vector<Coordinate> MatchParameters(const ParameterLayout& layout, const std
 // Values of every coordinate: Euclidean values as they are, others as their
 // tangent coordinates about `reference` (a rotation: the rotation vector of
 // q * q_reference^-1 [rad]).
-std::vector<double> CoordinateValues(const ParameterLayout& layout, const ParameterValues& values,
+std::vector<double> CoordinateValues(const ParameterLayout& layout,
+                                     const ParameterValues& values,
                                      const ParameterValues& reference);
 
 // Seed eq. (4): x <- x + p * U[-1, 1] * x for every free Euclidean value in
 // `used` (zero values stay zero, as the seed notes). A draw is made for every
 // Euclidean value, free or not, so that streams do not depend on the set.
-void PerturbFree(const ParameterLayout& layout, const ParameterSet& set, const PerCoordinate<bool>& used,
-                 double fraction, std::mt19937_64* rng, ParameterValues* values);
+void PerturbFree(const ParameterLayout& layout,
+                 const ParameterSet& set,
+                 const PerCoordinate<bool>& used,
+                 double fraction,
+                 std::mt19937_64* rng,
+                 ParameterValues* values);
 
 }  // namespace calib

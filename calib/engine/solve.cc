@@ -1,11 +1,11 @@
 #include "calib/engine/solve.h"
 
+#include <ceres/ceres.h>
+
 #include <algorithm>
 #include <cctype>
 #include <cmath>
 #include <cstdio>
-
-#include <ceres/ceres.h>
 
 #include "calib/engine/assembly.h"
 #include "models/base/errors.h"
@@ -20,9 +20,16 @@ class ProgressPrinter : public ceres::IterationCallback {
   ProgressPrinter(int trial, int trials, Reporter& reporter) : trial_(trial), trials_(trials), reporter_(reporter) {}
   ceres::CallbackReturnType operator()(const ceres::IterationSummary& s) override {
     char line[200];
-    std::snprintf(line, sizeof line,
-                  "  [start %d/%d] iter %3d  cost %.6e  |dcost| %.2e  |grad| %.2e  |step| %.2e  tr %.1e", trial_ + 1,
-                  trials_, s.iteration, s.cost, s.cost_change, s.gradient_max_norm, s.step_norm,
+    std::snprintf(line,
+                  sizeof line,
+                  "  [start %d/%d] iter %3d  cost %.6e  |dcost| %.2e  |grad| %.2e  |step| %.2e  tr %.1e",
+                  trial_ + 1,
+                  trials_,
+                  s.iteration,
+                  s.cost,
+                  s.cost_change,
+                  s.gradient_max_norm,
+                  s.step_norm,
                   s.trust_region_radius);
     reporter_.Progress(line);
     return ceres::SOLVER_CONTINUE;
@@ -48,8 +55,12 @@ std::string Upper(std::string s) {
   return s;
 }
 
-void ParameterErrors(const CalibrationProblem& p, const ParameterValues& values, const ParameterValues& truth,
-                     const ParameterSet& set, const PerCoordinate<bool>& observed, Metrics* m) {
+void ParameterErrors(const CalibrationProblem& p,
+                     const ParameterValues& values,
+                     const ParameterValues& truth,
+                     const ParameterSet& set,
+                     const PerCoordinate<bool>& observed,
+                     Metrics* m) {
   const std::vector<Coordinate> coords = Coordinates(p.layout);
   // Rotations as the rotation vector of q q_truth^-1 (the truth itself is 0).
   const std::vector<double> x = CoordinateValues(p.layout, values, truth), t = CoordinateValues(p.layout, truth, truth);
@@ -86,8 +97,11 @@ std::vector<double> HeldOutErrors(const CalibrationProblem& p, int d, const Para
   return errors;
 }
 
-TrialResult RunTrial(const CalibrationProblem& p, int trial, const ParameterSet& set,
-                     const PerCoordinate<bool>& observed, Reporter& reporter) {
+TrialResult RunTrial(const CalibrationProblem& p,
+                     int trial,
+                     const ParameterSet& set,
+                     const PerCoordinate<bool>& observed,
+                     Reporter& reporter) {
   ParameterValues values = p.initial;
   if (p.perturbation.fraction > 0) {
     std::mt19937_64 rng(p.perturbation.seed * 1000003ULL + static_cast<uint64_t>(trial));
@@ -124,8 +138,15 @@ TrialResult RunTrial(const CalibrationProblem& p, int trial, const ParameterSet&
   r.message = summary.message;
   r.time_s = summary.total_time_in_seconds;
   char line[300];
-  std::snprintf(line, sizeof line, "  [start %d/%d] %s after %d iterations (%.3f s): %s", trial + 1,
-                p.perturbation.trials, r.termination.c_str(), r.iterations, r.time_s, r.message.c_str());
+  std::snprintf(line,
+                sizeof line,
+                "  [start %d/%d] %s after %d iterations (%.3f s): %s",
+                trial + 1,
+                p.perturbation.trials,
+                r.termination.c_str(),
+                r.iterations,
+                r.time_s,
+                r.message.c_str());
   reporter.Progress(line);
   return r;
 }
@@ -154,7 +175,9 @@ std::vector<double> AllSampleErrors(const CalibrationProblem& p, const Parameter
   return all;
 }
 
-Metrics Evaluate(const CalibrationProblem& p, const ParameterValues& values, const ParameterSet& set,
+Metrics Evaluate(const CalibrationProblem& p,
+                 const ParameterValues& values,
+                 const ParameterSet& set,
                  const PerCoordinate<bool>& observed) {
   Metrics m;
   std::vector<double> all, held_out;
@@ -168,7 +191,8 @@ Metrics Evaluate(const CalibrationProblem& p, const ParameterValues& values, con
   m.all = ComputeStats(all);
   m.has_held_out = !held_out.empty();
   m.held_out = ComputeStats(held_out);
-  if (const std::optional<ParameterValues> truth = TruthValues(p)) ParameterErrors(p, values, *truth, set, observed, &m);
+  if (const std::optional<ParameterValues> truth = TruthValues(p))
+    ParameterErrors(p, values, *truth, set, observed, &m);
   return m;
 }
 
@@ -190,7 +214,8 @@ void RequireEnoughResiduals(const CalibrationProblem& p, const ParameterSet& set
     num_priors += !c.on_manifold && set.prior[c.block][c.index].active;
   }
   if (num_free == 0) {
-    throw InputError(WhereOf(p) + ": no free parameter is read by any dataset (the free values lie off every "
+    throw InputError(WhereOf(p) +
+                     ": no free parameter is read by any dataset (the free values lie off every "
                      "measured path): nothing to calibrate");
   }
   if (seen.num_residuals + num_priors < num_free) {

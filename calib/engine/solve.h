@@ -3,10 +3,10 @@
 // and after against the data and, for simulated data, against the true robot.
 #pragma once
 
+#include <ceres/solver.h>
+
 #include <string>
 #include <vector>
-
-#include <ceres/solver.h>
 
 #include "calib/engine/calibration_problem.h"
 #include "calib/engine/metrics.h"
@@ -15,13 +15,13 @@
 namespace calib {
 
 struct Metrics {
-  ErrorStats all;                      // every sample of every dataset
-  std::vector<ErrorStats> per_dataset; // problem.datasets order
+  ErrorStats all;                       // every sample of every dataset
+  std::vector<ErrorStats> per_dataset;  // problem.datasets order
   bool has_held_out = false;
-  ErrorStats held_out;                 // model vs truth on held-out configurations
+  ErrorStats held_out;  // model vs truth on held-out configurations
   bool has_truth = false;
-  double length_error_rms_m = 0;       // free, observed lengths vs truth
-  double angle_error_rms_rad = 0;      // free, observed angles vs truth
+  double length_error_rms_m = 0;   // free, observed lengths vs truth
+  double angle_error_rms_rad = 0;  // free, observed angles vs truth
 };
 
 struct TrialResult {
@@ -37,7 +37,7 @@ struct TrialResult {
 
 struct RunResult {
   std::vector<TrialResult> trials;
-  int best = -1;            // lowest final cost among converged trials
+  int best = -1;  // lowest final cost among converged trials
   int num_residuals = 0;
   PerCoordinate<bool> observed;  // coordinate read by a residual
 };
@@ -59,7 +59,9 @@ RunResult Run(const CalibrationProblem& problem, const ParameterSet& set, Report
 // Errors of `values` on every sample, per dataset, on held-out configurations
 // (simulated data) and, against the truth, over the free values of `set` that a
 // residual reads.
-Metrics Evaluate(const CalibrationProblem& problem, const ParameterValues& values, const ParameterSet& set,
+Metrics Evaluate(const CalibrationProblem& problem,
+                 const ParameterValues& values,
+                 const ParameterSet& set,
                  const PerCoordinate<bool>& observed);
 
 // Every dataset's per-sample errors under `values`, one list [m].

@@ -4,8 +4,8 @@
 
 #include <algorithm>
 #include <cmath>
-#include <map>
 #include <cstdio>
+#include <map>
 #include <sstream>
 
 #include "datasets/io/json_reader.h"
@@ -23,8 +23,7 @@ nlohmann::json MetricsJson(const CalibrationProblem& problem, const Metrics& m) 
   j["per_dataset"] = per;
   if (m.has_held_out) j["held_out"] = ToJson(m.held_out);
   if (m.has_truth) {
-    j["parameter_error"] = {{"length_rms_m", m.length_error_rms_m},
-                            {"angle_rms_rad", m.angle_error_rms_rad}};
+    j["parameter_error"] = {{"length_rms_m", m.length_error_rms_m}, {"angle_rms_rad", m.angle_error_rms_rad}};
   }
   return j;
 }
@@ -58,7 +57,8 @@ struct CoordinateTable {
     nominal = CoordinateValues(problem.layout, nom, nom);
     initial = CoordinateValues(problem.layout, trial.initial, nom);
     final = CoordinateValues(problem.layout, trial.final, nom);
-    if (const std::optional<ParameterValues> t = TruthValues(problem)) truth = CoordinateValues(problem.layout, *t, nom);
+    if (const std::optional<ParameterValues> t = TruthValues(problem))
+      truth = CoordinateValues(problem.layout, *t, nom);
   }
 };
 
@@ -94,7 +94,8 @@ nlohmann::json ParametersJson(const CalibrationProblem& job, const AnalyzedRun& 
                         {"free", job.parameters.free[c.block][c.index]},
                         {"estimated", analyzed.solved_set.free[c.block][c.index] && result.observed[c.block][c.index]},
                         {"observed", result.observed[c.block][c.index]}};
-    if (c.on_manifold) p["convention"] = "tangent coordinates relative to the nominal (a rotation: its rotation vector)";
+    if (c.on_manifold)
+      p["convention"] = "tangent coordinates relative to the nominal (a rotation: its rotation vector)";
     if (truth) p["truth"] = table.truth[k];
     auto sd = std_by_name.find(c.name);
     if (sd != std_by_name.end()) p["std"] = sd->second;
@@ -206,9 +207,8 @@ nlohmann::json ResultJson(const CalibrationProblem& job, const AnalyzedRun& anal
   out["solver"] = SolverJson(job, result);
   out["datasets"] = DatasetsJson(job);
   out["identifiability"] = IdentifiabilitySummaryJson(analyzed);
-  out["perturbation"] = {{"fraction", job.perturbation.fraction},
-                         {"trials", job.perturbation.trials},
-                         {"seed", job.perturbation.seed}};
+  out["perturbation"] = {
+      {"fraction", job.perturbation.fraction}, {"trials", job.perturbation.trials}, {"seed", job.perturbation.seed}};
   return out;
 }
 
@@ -220,9 +220,8 @@ void AddRankSummary(Report* r, const Identifiability& id, const ReportPlots& plo
                std::to_string(id.rank) +
                (id.rank_decided_at == "here" ? std::string()
                                              : " (decided once for the job, at the " + id.rank_decided_at + ")") +
-               " (tolerance " + Fmt("%.0e", id.relative_tolerance) + " × σ1, " +
-               id.scaling + " scaling), " + std::to_string(id.num_poses) + " poses, " +
-               std::to_string(id.num_residuals) + " residuals.");
+               " (tolerance " + Fmt("%.0e", id.relative_tolerance) + " × σ1, " + id.scaling + " scaling), " +
+               std::to_string(id.num_poses) + " poses, " + std::to_string(id.num_residuals) + " residuals.");
   if (id.rank < static_cast<int>(id.columns.size())) {
     r->Paragraph("Rank-deficient: " + std::to_string(id.columns.size() - id.rank) +
                      " combination(s) of the free parameters are not seen by the data.",
@@ -252,7 +251,8 @@ void AddCombinations(Report* r, const Identifiability& id, const std::vector<std
   if (!id.weakly_identifiable.empty()) {
     r->Heading(2, "Weakly identifiable (σ/σ1 below the threshold)");
     std::vector<std::string> items;
-    for (const Combination& c : id.weakly_identifiable) items.push_back("σ = " + Fmt("%.3g", c.singular_value) + ": " + c.words);
+    for (const Combination& c : id.weakly_identifiable)
+      items.push_back("σ = " + Fmt("%.3g", c.singular_value) + ": " + c.words);
     r->List(items);
   }
   if (!id.dependents.empty()) {
@@ -263,15 +263,18 @@ void AddCombinations(Report* r, const Identifiability& id, const std::vector<std
       for (const Term& t : d.expression) expr += (expr.empty() ? "" : " ") + Fmt("%+.4g", t.coefficient) + "·" + t.name;
       rows.push_back({d.name, expr.empty() ? "(no effect at all)" : expr});
     }
-    r->Paragraph(std::to_string(id.base.size()) + " identifiable parameters (pivoted QR); each dependent one acts on the "
+    r->Paragraph(std::to_string(id.base.size()) +
+                 " identifiable parameters (pivoted QR); each dependent one acts on the "
                  "data like this combination of them:");
     r->Table({"dependent", "acts like"}, rows);
   }
   if (!auto_fixed.empty()) {
     std::string list;
     for (const std::string& s : auto_fixed) list += " " + s;
-    r->Paragraph("Fixed before the solve (identifiability.auto_fix), because the data cannot separate them from the "
-                 "identifiable set:" + list);
+    r->Paragraph(
+        "Fixed before the solve (identifiability.auto_fix), because the data cannot separate them from the "
+        "identifiable set:" +
+        list);
   }
 }
 
@@ -281,20 +284,24 @@ void AddCovarianceSummary(Report* r, const CovarianceReport& cov, const ReportPl
     r->Paragraph(cov.message, true);
     return;
   }
-  r->Paragraph((cov.conditional_on.empty() ? std::string()
-                                           : "Conditional on the " + std::to_string(cov.conditional_on.size()) +
-                                                 " dependent value(s) held fixed. ") +
-               "Variance factor 2·cost/(m − n) = " + Fmt("%.3f", cov.variance_factor) +
-               (cov.scaled ? " (noise not stated: the covariance is scaled by it)" : " (noise stated: about 1 expected)") +
-               ". Predicted end-effector position std over the samples: mean " + Fmt("%.2e", cov.position_std_mean_m) +
-               " m, max " + Fmt("%.2e", cov.position_std_max_m) + " m.");
+  r->Paragraph(
+      (cov.conditional_on.empty()
+           ? std::string()
+           : "Conditional on the " + std::to_string(cov.conditional_on.size()) + " dependent value(s) held fixed. ") +
+      "Variance factor 2·cost/(m − n) = " + Fmt("%.3f", cov.variance_factor) +
+      (cov.scaled ? " (noise not stated: the covariance is scaled by it)" : " (noise stated: about 1 expected)") +
+      ". Predicted end-effector position std over the samples: mean " + Fmt("%.2e", cov.position_std_mean_m) +
+      " m, max " + Fmt("%.2e", cov.position_std_max_m) + " m.");
   for (const std::string& f : plots.files) {
     if (f == "plots/correlation.png") r->Image("plot-correlation", f, "correlation matrix");
   }
 }
 
-void AddIdentifiabilitySection(Report* r, const Identifiability& id, const CovarianceReport& cov,
-                               const std::vector<std::string>& auto_fixed, const ReportPlots& plots) {
+void AddIdentifiabilitySection(Report* r,
+                               const Identifiability& id,
+                               const CovarianceReport& cov,
+                               const std::vector<std::string>& auto_fixed,
+                               const ReportPlots& plots) {
   AddRankSummary(r, id, plots);
   AddCombinations(r, id, auto_fixed);
   AddCovarianceSummary(r, cov, plots);
@@ -307,7 +314,8 @@ void AddPlotNote(Report* r, const ReportPlots& plots) {
 nlohmann::json PlotData(const Identifiability& id, const CovarianceReport& cov, nlohmann::json errors) {
   nlohmann::json data;
   data["errors"] = std::move(errors);
-  data["singular_values"] = std::vector<double>(id.singular_values.data(), id.singular_values.data() + id.singular_values.size());
+  data["singular_values"] =
+      std::vector<double>(id.singular_values.data(), id.singular_values.data() + id.singular_values.size());
   data["tolerance"] = id.absolute_tolerance;
   data["rank"] = id.rank;
   if (cov.ok) {
@@ -351,15 +359,19 @@ void AddStartsSection(Report* r, const RunResult& result) {
   std::vector<std::vector<std::string>> rows;
   for (size_t t = 0; t < result.trials.size(); ++t) {
     const TrialResult& tr = result.trials[t];
-    rows.push_back({std::to_string(t + 1), Fmt("%.5f", tr.before.all.mean_m), Fmt("%.5f", tr.after.all.mean_m),
-                    tr.termination, std::to_string(tr.iterations)});
+    rows.push_back({std::to_string(t + 1),
+                    Fmt("%.5f", tr.before.all.mean_m),
+                    Fmt("%.5f", tr.after.all.mean_m),
+                    tr.termination,
+                    std::to_string(tr.iterations)});
   }
   r->Table({"start", "before mean [m]", "after mean [m]", "termination", "iterations"}, rows);
 }
 
 // One row per value that is free and read by a dataset; the truth columns
 // only when a dataset has a truth.
-std::vector<std::vector<std::string>> ParameterRows(const CalibrationProblem& job, const AnalyzedRun& analyzed,
+std::vector<std::vector<std::string>> ParameterRows(const CalibrationProblem& job,
+                                                    const AnalyzedRun& analyzed,
                                                     bool truth) {
   const RunResult& result = analyzed.run;
   const std::map<std::string, double> std_by_name = StdByName(analyzed.at_solution.covariance);
@@ -376,7 +388,10 @@ std::vector<std::vector<std::string>> ParameterRows(const CalibrationProblem& jo
     } else {
       estimate += analyzed.solved_set.free[c.block][c.index] ? " (not identifiable)" : " (fixed: dependent)";
     }
-    std::vector<std::string> row = {c.name, Fmt("%.5f", table.nominal[k]), Fmt("%.5f", table.initial[k]), estimate,
+    std::vector<std::string> row = {c.name,
+                                    Fmt("%.5f", table.nominal[k]),
+                                    Fmt("%.5f", table.initial[k]),
+                                    estimate,
                                     Fmt("%+.5f", table.final[k] - table.nominal[k])};
     if (truth) {
       row.push_back(Fmt("%.5f", table.truth[k]));
@@ -402,14 +417,16 @@ void AddParameterSection(Report* r, const CalibrationProblem& job, const Analyze
     header.push_back("(estimate − truth-eq.)/std");
   }
   r->Table(header, rows);
-  r->Paragraph("Lengths in m, angles in rad; frame rotations (rx, ry, rz) as the rotation vector relative to the "
-               "nominal rotation. Standard deviations are those of the identifiable set (dependent values "
-               "held fixed); values marked not identifiable moved along combinations the data cannot see and mean "
-               "nothing on their own.");
+  r->Paragraph(
+      "Lengths in m, angles in rad; frame rotations (rx, ry, rz) as the rotation vector relative to the "
+      "nominal rotation. Standard deviations are those of the identifiable set (dependent values "
+      "held fixed); values marked not identifiable moved along combinations the data cannot see and mean "
+      "nothing on their own.");
   if (truth) {
-    r->Paragraph("The truth-equivalent of a base parameter is what the data can determine of it while the dependent "
-                 "values sit where they are: truth + Σ β·(dependent truth − dependent value), to first order. "
-                 "Estimates should scatter around it by their std.");
+    r->Paragraph(
+        "The truth-equivalent of a base parameter is what the data can determine of it while the dependent "
+        "values sit where they are: truth + Σ β·(dependent truth − dependent value), to first order. "
+        "Estimates should scatter around it by their std.");
   }
 }
 
@@ -422,15 +439,15 @@ Report RunReport(const CalibrationProblem& job, const AnalyzedRun& analyzed, con
   if (!job.description.empty()) r.Paragraph(job.description);
   r.Paragraph("Robot " + job.model->name + ", " + std::to_string(analyzed.solved_set.NumFree()) +
               " free parameters solved, " + std::to_string(result.num_residuals) + " residuals, " +
-              std::to_string(result.trials.size()) + " start(s); best start " + std::to_string(result.best + 1) +
-              ": " + best.termination + " after " + std::to_string(best.iterations) + " iterations in " +
+              std::to_string(result.trials.size()) + " start(s); best start " + std::to_string(result.best + 1) + ": " +
+              best.termination + " after " + std::to_string(best.iterations) + " iterations in " +
               Fmt("%.3f", best.time_s) + " s.");
   AddPlotNote(&r, plots);
   AddErrorSection(&r, best, plots);
   AddStartsSection(&r, result);
   AddParameterSection(&r, job, analyzed);
-  AddIdentifiabilitySection(&r, analyzed.at_solution.identifiability, analyzed.at_solution.covariance,
-                            analyzed.auto_fixed, plots);
+  AddIdentifiabilitySection(
+      &r, analyzed.at_solution.identifiability, analyzed.at_solution.covariance, analyzed.auto_fixed, plots);
   return r;
 }
 
@@ -455,7 +472,8 @@ Report AnalysisReport(const CalibrationProblem& job, const Analysis& analysis, c
   rows.clear();
   for (const FreeColumn& c : analysis.identifiability.columns) {
     auto sd = std_by_name.find(c.name);
-    rows.push_back({c.name, Fmt("%.5f", CoordinateValues(job.layout, job.initial, job.initial)[c.index]),
+    rows.push_back({c.name,
+                    Fmt("%.5f", CoordinateValues(job.layout, job.initial, job.initial)[c.index]),
                     sd != std_by_name.end() ? Fmt("%.3e", sd->second) : std::string("not identifiable (dependent)")});
   }
   r.Table({"name", "nominal", "predicted std"}, rows);
@@ -463,24 +481,26 @@ Report AnalysisReport(const CalibrationProblem& job, const Analysis& analysis, c
   return r;
 }
 
-void WriteRunOutputs(const CalibrationProblem& job, const AnalyzedRun& run, const std::filesystem::path& dir,
-                     const std::string& python, const nlohmann::json& extra,
+void WriteRunOutputs(const CalibrationProblem& job,
+                     const AnalyzedRun& run,
+                     const std::filesystem::path& dir,
+                     const std::string& python,
+                     const nlohmann::json& extra,
                      const std::vector<std::pair<std::string, nlohmann::json>>& files) {
   nlohmann::json result = ResultJson(job, run);
   result.update(extra);
   WriteTextFile(dir / "result.json", result.dump(1) + "\n");
   for (const auto& [name, json] : files) WriteTextFile(dir / name, json.dump(1) + "\n");
-  WriteTextFile(dir / "identifiability.json",
-                IdentifiabilityJson(run.at_solution.identifiability, run.at_solution.covariance, run.auto_fixed)
-                        .dump(1) + "\n");
+  WriteTextFile(
+      dir / "identifiability.json",
+      IdentifiabilityJson(run.at_solution.identifiability, run.at_solution.covariance, run.auto_fixed).dump(1) + "\n");
   const TrialResult& best = run.run.trials[run.run.best];
   RobotModel calibrated = ModelWithValues(job, best.final);
   calibrated.description =
       "Calibrated by job '" + job.name + "' from " + job.model->name + ". " + job.model->description;
   SaveRobotModel(calibrated, dir / "robot.json");
-  const nlohmann::json errors = {
-      {{"label", "before"}, {"values", Millimetres(AllSampleErrors(job, best.initial))}},
-      {{"label", "after"}, {"values", Millimetres(AllSampleErrors(job, best.final))}}};
+  const nlohmann::json errors = {{{"label", "before"}, {"values", Millimetres(AllSampleErrors(job, best.initial))}},
+                                 {{"label", "after"}, {"values", Millimetres(AllSampleErrors(job, best.final))}}};
   const ReportPlots plots =
       DrawReportPlots(PlotData(run.at_solution.identifiability, run.at_solution.covariance, errors), dir, python);
   const Report report = RunReport(job, run, plots);
@@ -488,13 +508,16 @@ void WriteRunOutputs(const CalibrationProblem& job, const AnalyzedRun& run, cons
   WriteTextFile(dir / "report.html", report.Html(dir));
 }
 
-void WriteAnalysisOutputs(const CalibrationProblem& job, const Analysis& analysis, const std::filesystem::path& dir,
+void WriteAnalysisOutputs(const CalibrationProblem& job,
+                          const Analysis& analysis,
+                          const std::filesystem::path& dir,
                           const std::string& python) {
   WriteTextFile(dir / "identifiability.json",
                 IdentifiabilityJson(analysis.identifiability, analysis.covariance, {}).dump(1) + "\n");
   const nlohmann::json errors = {
       {{"label", "at the initial values"}, {"values", Millimetres(AllSampleErrors(job, job.initial))}}};
-  const ReportPlots plots = DrawReportPlots(PlotData(analysis.identifiability, analysis.covariance, errors), dir, python);
+  const ReportPlots plots =
+      DrawReportPlots(PlotData(analysis.identifiability, analysis.covariance, errors), dir, python);
   const Report report = AnalysisReport(job, analysis, plots);
   WriteTextFile(dir / "report.md", report.Markdown());
   WriteTextFile(dir / "report.html", report.Html(dir));

@@ -5,12 +5,11 @@
 #pragma once
 
 #include <filesystem>
-
 #include <nlohmann/json.hpp>
 
 #include "calib/analysis/analysis.h"
-#include "calib/report/report.h"
 #include "calib/engine/solve.h"
+#include "calib/report/report.h"
 
 namespace calib {
 

@@ -12,9 +12,9 @@
 #include <fstream>
 #include <sstream>
 
+#include "calib/report_plots_script.h"
 #include "datasets/io/json_reader.h"
 #include "models/base/interrupt.h"
-#include "calib/report_plots_script.h"
 
 namespace calib {
 namespace {
@@ -23,11 +23,20 @@ std::string Escape(const std::string& s) {
   std::string out;
   for (char c : s) {
     switch (c) {
-      case '&': out += "&amp;"; break;
-      case '<': out += "&lt;"; break;
-      case '>': out += "&gt;"; break;
-      case '"': out += "&quot;"; break;
-      default: out += c;
+      case '&':
+        out += "&amp;";
+        break;
+      case '<':
+        out += "&lt;";
+        break;
+      case '>':
+        out += "&gt;";
+        break;
+      case '"':
+        out += "&quot;";
+        break;
+      default:
+        out += c;
     }
   }
   return out;
@@ -134,8 +143,8 @@ std::string Report::Markdown() const {
 
 std::string Report::Html(const std::filesystem::path& dir) const {
   std::ostringstream h;
-  h << "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>" << Escape(title_)
-    << "</title><style>" << kStyle << "</style></head>\n<body>\n<h1>" << Escape(title_) << "</h1>\n";
+  h << "<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\"><title>" << Escape(title_) << "</title><style>"
+    << kStyle << "</style></head>\n<body>\n<h1>" << Escape(title_) << "</h1>\n";
   for (const Block& b : blocks_) {
     switch (b.kind) {
       case Block::kHeading:
@@ -249,9 +258,9 @@ ReportPlots DrawReportPlots(const nlohmann::json& data, const std::filesystem::p
   bool drawn = false;
   for (const std::string& interpreter : interpreters) {
     TestHoldPoint("plots");
-    const std::string why = RunProgram(
-        {interpreter, (work / "report_plots.py").string(), (work / "data.json").string(), plot_dir.string()},
-        work / "stderr.txt");
+    const std::string why =
+        RunProgram({interpreter, (work / "report_plots.py").string(), (work / "data.json").string(), plot_dir.string()},
+                   work / "stderr.txt");
     if (why.empty()) {
       drawn = true;
       break;

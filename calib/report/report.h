@@ -5,10 +5,9 @@
 #pragma once
 
 #include <filesystem>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 namespace calib {
 
@@ -48,7 +47,8 @@ struct ReportPlots {
 // (empty: /usr/bin/python3, whose matplotlib Debian installs, then python3 on
 // PATH) and writes PNGs into dir/plots. Without python3 + matplotlib it
 // returns no files and a note.
-ReportPlots DrawReportPlots(const nlohmann::json& data, const std::filesystem::path& dir,
+ReportPlots DrawReportPlots(const nlohmann::json& data,
+                            const std::filesystem::path& dir,
                             const std::string& python = "");
 
 std::string Base64(const std::string& bytes);

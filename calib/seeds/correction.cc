@@ -1,9 +1,9 @@
 #include "calib/seeds/correction.h"
 
-#include "datasets/io/json_reader.h"
 #include "datasets/io/csv.h"
-#include "datasets/simulators/hand_eye_simulator.h"
+#include "datasets/io/json_reader.h"
 #include "datasets/io/sample_io.h"
+#include "datasets/simulators/hand_eye_simulator.h"
 #include "models/kinematic_path.h"
 
 namespace calib {
@@ -26,17 +26,20 @@ int CorrectPoints(const CorrectionInputs& in, const std::filesystem::path& point
     }
     const JointRows rows = ReadJointRows(table, *in.robot, path.Variables(), data);
     for (size_t r = 0; r < table.rows.size(); ++r) {
-      const Eigen::Vector3d p(table.NumberIn(r, table.Column("camera_x"), -100, 100, "m"), table.NumberIn(r, table.Column("camera_y"), -100, 100, "m"),
+      const Eigen::Vector3d p(table.NumberIn(r, table.Column("camera_x"), -100, 100, "m"),
+                              table.NumberIn(r, table.Column("camera_y"), -100, 100, "m"),
                               table.NumberIn(r, table.Column("camera_z"), -100, 100, "m"));
       const Eigen::Matrix4d T = path.Evaluate(*in.robot, rows.q[r].data());
       positions[r] = T.topLeftCorner<3, 3>() * p + T.topRightCorner<3, 1>();
     }
   } else {
     for (const char* c : {"x", "y", "z"}) {
-      if (table.Column(c) < 0) throw InputError(table.file + ": missing column '" + c + "' (sensed position, root frame)");
+      if (table.Column(c) < 0)
+        throw InputError(table.file + ": missing column '" + c + "' (sensed position, root frame)");
     }
     for (size_t r = 0; r < table.rows.size(); ++r) {
-      positions[r] = Eigen::Vector3d(table.NumberIn(r, table.Column("x"), -100, 100, "m"), table.NumberIn(r, table.Column("y"), -100, 100, "m"),
+      positions[r] = Eigen::Vector3d(table.NumberIn(r, table.Column("x"), -100, 100, "m"),
+                                     table.NumberIn(r, table.Column("y"), -100, 100, "m"),
                                      table.NumberIn(r, table.Column("z"), -100, 100, "m"));
     }
   }
@@ -50,7 +53,8 @@ int CorrectPoints(const CorrectionInputs& in, const std::filesystem::path& point
       if (grasp != "top" && grasp != "side") table.Fail(r, grasp_col, "expected top or side");
       const double yaw = yaw_col >= 0 ? table.NumberIn(r, yaw_col, -2 * M_PI, 2 * M_PI, "rad") : 0.0;
       if (!in.map->Correct(positions[r], GraspOrientation(grasp, yaw), &corrected)) {
-        table.Fail(r, grasp_col >= 0 ? grasp_col : 0,
+        table.Fail(r,
+                   grasp_col >= 0 ? grasp_col : 0,
                    "no calibration sample within the map's orientation window of this wrist orientation");
       }
     }

@@ -25,6 +25,8 @@ struct CorrectionInputs {
 // variables and camera_x, camera_y, camera_z. Optional columns grasp (top |
 // side) and yaw_rad give the wrist orientation for the map (default: top, 0).
 // Returns the number of points; throws InputError naming file and line.
-int CorrectPoints(const CorrectionInputs& inputs, const std::filesystem::path& points, const std::filesystem::path& out);
+int CorrectPoints(const CorrectionInputs& inputs,
+                  const std::filesystem::path& points,
+                  const std::filesystem::path& out);
 
 }  // namespace calib

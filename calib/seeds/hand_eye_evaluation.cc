@@ -25,8 +25,14 @@ std::vector<TestTouch> Protocol(const std::string& protocol, const HandEyeScenar
       for (double y : {-0.25, -0.125, 0.0, 0.125, 0.25}) t.push_back({Eigen::Vector3d(x, y, z), "top", 0.0});
     }
   } else if (protocol == "seed2_outside") {
-    for (const auto& [x, y] : std::vector<std::pair<double, double>>{
-             {0.3, -0.3}, {0.3, -0.15}, {0.3, 0.0}, {0.5, -0.45}, {0.6, -0.45}, {0.5, 0.45}, {0.6, 0.45}, {0.85, 0.0}}) {
+    for (const auto& [x, y] : std::vector<std::pair<double, double>>{{0.3, -0.3},
+                                                                     {0.3, -0.15},
+                                                                     {0.3, 0.0},
+                                                                     {0.5, -0.45},
+                                                                     {0.6, -0.45},
+                                                                     {0.5, 0.45},
+                                                                     {0.6, 0.45},
+                                                                     {0.85, 0.0}}) {
       t.push_back({Eigen::Vector3d(x, y, z), "top", 0.0});
     }
   } else {
@@ -59,9 +65,13 @@ void WarnNotVisible(const TestTouch& t, Reporter& reporter) {
 
 void WarnIkFailed(const TestTouch& t, Reporter& reporter) {
   char line[160];
-  std::snprintf(line, sizeof line,
+  std::snprintf(line,
+                sizeof line,
                 "evaluation: test at (%.3f, %.3f) %s yaw %.1f deg dropped: IK failed for a method's command",
-                t.world.x(), t.world.y(), t.grasp.c_str(), t.yaw * 180 / M_PI);
+                t.world.x(),
+                t.world.y(),
+                t.grasp.c_str(),
+                t.yaw * 180 / M_PI);
   reporter.Warning(line);
 }
 
@@ -86,7 +96,8 @@ void AddTest(const TestTouch& t, const Eigen::Vector3d hand[4], HandEyeEvaluatio
 
 }  // namespace
 
-HandEyeEvaluationOptions ReadHandEyeEvaluation(const nlohmann::json& json, const std::string& file,
+HandEyeEvaluationOptions ReadHandEyeEvaluation(const nlohmann::json& json,
+                                               const std::string& file,
                                                const std::filesystem::path& dir) {
   JsonObject obj(json, file, "evaluation");
   HandEyeEvaluationOptions o;
@@ -103,8 +114,10 @@ HandEyeEvaluationOptions ReadHandEyeEvaluation(const nlohmann::json& json, const
   return o;
 }
 
-HandEyeEvaluation EvaluateHandEye(const CameraArmDataset& data, const RobotModel& nominal,
-                                  const RobotModel& calibrated, const HandEyeEvaluationOptions& options,
+HandEyeEvaluation EvaluateHandEye(const CameraArmDataset& data,
+                                  const RobotModel& nominal,
+                                  const RobotModel& calibrated,
+                                  const HandEyeEvaluationOptions& options,
                                   Reporter& reporter) {
   const HandEyeScenario scenario = HandEyeScenario::FromJson(ReadJsonFile(options.scenario), options.scenario.string());
   HandEyeSystem system(nominal, scenario);  // the same true robot, rebuilt from its seed

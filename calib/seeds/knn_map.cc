@@ -1,9 +1,8 @@
 #include "calib/seeds/knn_map.h"
 
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
-
-#include <Eigen/Geometry>
 #include <nanoflann.hpp>
 
 #include "datasets/io/json_reader.h"
@@ -69,7 +68,9 @@ KnnMap::KnnMap(std::vector<MapSample> samples, KnnMapOptions options)
 KnnMap::~KnnMap() = default;
 KnnMap::KnnMap(KnnMap&&) noexcept = default;
 
-bool KnnMap::Correct(const Eigen::Vector3d& sensed, const Eigen::Matrix3d& orientation, Eigen::Vector3d* corrected,
+bool KnnMap::Correct(const Eigen::Vector3d& sensed,
+                     const Eigen::Matrix3d& orientation,
+                     Eigen::Vector3d* corrected,
                      std::vector<int>* neighbours) const {
   // The k nearest over every group within the orientation window.
   std::vector<std::pair<double, int>> found;  // (squared distance, sample)

@@ -6,12 +6,11 @@
 // wrist orientation.
 #pragma once
 
+#include <Eigen/Core>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
-#include <nlohmann/json.hpp>
 
 namespace calib {
 
@@ -24,8 +23,8 @@ struct KnnMapOptions {
 };
 
 struct MapSample {
-  Eigen::Vector3d sensed = Eigen::Vector3d::Zero();  // x_sensed (perception, base frame)
-  Eigen::Vector3d arm = Eigen::Vector3d::Zero();     // x_arm (arm FK of the placement)
+  Eigen::Vector3d sensed = Eigen::Vector3d::Zero();           // x_sensed (perception, base frame)
+  Eigen::Vector3d arm = Eigen::Vector3d::Zero();              // x_arm (arm FK of the placement)
   Eigen::Matrix3d orientation = Eigen::Matrix3d::Identity();  // wrist orientation of the placement
 };
 

@@ -4,8 +4,8 @@
 #include <map>
 #include <sstream>
 
-#include "datasets/io/json_reader.h"
 #include "calib/engine/metrics.h"
+#include "datasets/io/json_reader.h"
 
 namespace calib {
 namespace {
@@ -28,8 +28,7 @@ std::string PlusMinus(const std::vector<double>& x, const char* fmt) {
   return buf;
 }
 
-std::vector<double> TrialValues(const nlohmann::json& result, const char* phase,
-                                const std::vector<std::string>& keys) {
+std::vector<double> TrialValues(const nlohmann::json& result, const char* phase, const std::vector<std::string>& keys) {
   std::vector<double> v;
   for (const nlohmann::json& t : result.at("trials")) {
     const nlohmann::json* node = &t.at(phase);
@@ -77,16 +76,25 @@ std::string HandEyeTable(const std::vector<Run>& hand_eye) {
   for (const Run& r : hand_eye) {
     const nlohmann::json& e = r.result.at("evaluation");
     char buf[256];
-    std::snprintf(buf, sizeof buf, "| %s | %s | %d | %.2f | %.2f | %.2f | %.2f | ", r.name.c_str(),
-                  e.at("protocol").get<std::string>().c_str(), e.at("tests").get<int>(),
-                  100 * e.at("uncalibrated_m").get<double>(), 100 * e.at("knn_m").get<double>(),
-                  100 * e.at("parametric_m").get<double>(), 100 * e.at("hybrid_m").get<double>());
+    std::snprintf(buf,
+                  sizeof buf,
+                  "| %s | %s | %d | %.2f | %.2f | %.2f | %.2f | ",
+                  r.name.c_str(),
+                  e.at("protocol").get<std::string>().c_str(),
+                  e.at("tests").get<int>(),
+                  100 * e.at("uncalibrated_m").get<double>(),
+                  100 * e.at("knn_m").get<double>(),
+                  100 * e.at("parametric_m").get<double>(),
+                  100 * e.at("hybrid_m").get<double>());
     out << buf;
     const nlohmann::json& ref = e.at("seed_reference");
     if (ref.is_null()) {
       out << "(no such experiment in the seed) |\n";
     } else {
-      std::snprintf(buf, sizeof buf, "%.1f -> %.1f |\n", 100 * ref.at("uncalibrated_m").get<double>(),
+      std::snprintf(buf,
+                    sizeof buf,
+                    "%.1f -> %.1f |\n",
+                    100 * ref.at("uncalibrated_m").get<double>(),
                     100 * ref.at("knn_m").get<double>());
       out << buf;
     }
@@ -109,12 +117,10 @@ std::string ErrorTable(const std::vector<Run>& runs) {
     if (truth) {
       out << PlusMinus(TrialValues(r.result, "before", {"held_out", "mean_m"}), "%.4f") << " | "
           << PlusMinus(TrialValues(r.result, "after", {"held_out", "mean_m"}), "%.4f") << " | "
-          << PlusMinus(TrialValues(r.result, "before", {"parameter_error", "length_rms_m"}), "%.4f")
-          << " → " << PlusMinus(TrialValues(r.result, "after", {"parameter_error", "length_rms_m"}), "%.4f")
-          << " | "
-          << PlusMinus(TrialValues(r.result, "before", {"parameter_error", "angle_rms_rad"}), "%.4f")
-          << " → " << PlusMinus(TrialValues(r.result, "after", {"parameter_error", "angle_rms_rad"}), "%.4f")
-          << " |\n";
+          << PlusMinus(TrialValues(r.result, "before", {"parameter_error", "length_rms_m"}), "%.4f") << " → "
+          << PlusMinus(TrialValues(r.result, "after", {"parameter_error", "length_rms_m"}), "%.4f") << " | "
+          << PlusMinus(TrialValues(r.result, "before", {"parameter_error", "angle_rms_rad"}), "%.4f") << " → "
+          << PlusMinus(TrialValues(r.result, "after", {"parameter_error", "angle_rms_rad"}), "%.4f") << " |\n";
     } else {
       out << "- | - | - | - |\n";
     }
@@ -124,11 +130,17 @@ std::string ErrorTable(const std::vector<Run>& runs) {
 
 // The row of DH value `c` of `joint`, link `index` of Table I; `sign` -1 on a
 // reversed link.
-std::string DhRow(const std::string& joint, const char* c, int index, double sign, const nlohmann::json& p,
+std::string DhRow(const std::string& joint,
+                  const char* c,
+                  int index,
+                  double sign,
+                  const nlohmann::json& p,
                   const std::vector<Run>& runs) {
   std::ostringstream out;
   const std::string name = joint + "." + c;
-  const std::string label = std::string(c[0] == 'o' ? "o" : c[0] == 'a' && c[1] == 'l' ? "α" : std::string(1, c[0])) +
+  const std::string label = std::string(c[0] == 'o'                  ? "o"
+                                        : c[0] == 'a' && c[1] == 'l' ? "α"
+                                                                     : std::string(1, c[0])) +
                             "_" + std::to_string(index);
   char buf[64];
   std::snprintf(buf, sizeof buf, "%.4f", sign * p.at("nominal").get<double>());

@@ -6,7 +6,8 @@
 namespace calib {
 namespace {
 
-std::vector<CameraArmSample> ReadSamples(const std::filesystem::path& file, const RobotModel& model,
+std::vector<CameraArmSample> ReadSamples(const std::filesystem::path& file,
+                                         const RobotModel& model,
                                          const std::vector<int>& required) {
   const CsvTable table = ReadCsv(file);
   std::vector<std::string> data = {"camera_x", "camera_y", "camera_z"};
@@ -20,7 +21,9 @@ std::vector<CameraArmSample> ReadSamples(const std::filesystem::path& file, cons
     CameraArmSample s;
     s.q = rows.q[r];
     s.weight = rows.weight[r];
-    s.p_camera = Eigen::Vector3d(table.NumberIn(r, x, -100, 100, "m"), table.NumberIn(r, y, -100, 100, "m"), table.NumberIn(r, z, -100, 100, "m"));
+    s.p_camera = Eigen::Vector3d(table.NumberIn(r, x, -100, 100, "m"),
+                                 table.NumberIn(r, y, -100, 100, "m"),
+                                 table.NumberIn(r, z, -100, 100, "m"));
     if (!(s.p_camera.z() > 0)) table.Fail(r, z, "the cube must be in front of the sensor (camera_z > 0)");
     if (has_grasp) {
       s.grasp = table.rows[r][table.Column("grasp")];
@@ -70,8 +73,10 @@ CameraArmDataset LoadCameraArmDataset(const std::filesystem::path& file, const R
   return ds;
 }
 
-void WriteCameraArmSamples(const std::filesystem::path& file, const RobotModel& model,
-                           const std::vector<CameraArmSample>& samples, const std::string& comment) {
+void WriteCameraArmSamples(const std::filesystem::path& file,
+                           const RobotModel& model,
+                           const std::vector<CameraArmSample>& samples,
+                           const std::string& comment) {
   std::vector<std::string> header = JointHeader(model);
   for (const char* c : {"camera_x", "camera_y", "camera_z", "grasp", "yaw_rad", "weight"}) header.push_back(c);
   std::vector<std::vector<std::string>> rows;
@@ -87,8 +92,11 @@ void WriteCameraArmSamples(const std::filesystem::path& file, const RobotModel& 
   WriteCsv(file, header, rows, comment);
 }
 
-void WriteCameraArmSubset(const CameraArmDataset& ds, const RobotModel& model, const std::vector<int>& indices,
-                          const std::filesystem::path& dir, const std::string& description) {
+void WriteCameraArmSubset(const CameraArmDataset& ds,
+                          const RobotModel& model,
+                          const std::vector<int>& indices,
+                          const std::filesystem::path& dir,
+                          const std::string& description) {
   WriteCameraArmSamples(dir / "samples.csv", model, Pick(ds.samples, indices), description);
   nlohmann::json meta = {{"kind", "camera_arm"},
                          {"hand_frame", ds.hand_frame},
@@ -111,15 +119,17 @@ Dataset LoadCameraArm(const DatasetSpec& spec, const RobotModel& model, Reporter
   std::vector<PointSample> samples;
   for (const CameraArmSample& s : ds->samples) {
     const bool stereo = ds->has_stereo && !spec.sigma_m;
-    samples.push_back({s.q, s.p_camera, s.weight,
-                       stereo ? NoiseModel::FromCovariance(ds->stereo.Covariance(s.p_camera)) : noise});
+    samples.push_back(
+        {s.q, s.p_camera, s.weight, stereo ? NoiseModel::FromCovariance(ds->stereo.Covariance(s.p_camera)) : noise});
   }
   Dataset d;
   d.builder = MakeCameraArmBuilder(model, ds->camera_frame, ds->hand_frame, std::move(samples), spec.loss);
   d.metadata = ds->common.metadata;
   d.truth = LoadTruth(ds->common, model);
   for (const CameraArmSample& s : ds->held_out) d.held_out.push_back(s.q);
-  d.write_subset = [ds](const RobotModel& m, const std::vector<int>& indices, const std::filesystem::path& dir,
+  d.write_subset = [ds](const RobotModel& m,
+                        const std::vector<int>& indices,
+                        const std::filesystem::path& dir,
                         const std::string& description) { WriteCameraArmSubset(*ds, m, indices, dir, description); };
   return d;
 }

@@ -4,11 +4,10 @@
 // centre measured in the camera frame. Format: docs/formats.md.
 #pragma once
 
+#include <Eigen/Core>
 #include <filesystem>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "datasets/io/sample_io.h"
 #include "models/robot_model.h"
@@ -17,10 +16,10 @@
 namespace calib {
 
 struct CameraArmSample {
-  std::vector<double> q;  // every model variable [rad] (arm and neck)
+  std::vector<double> q;                               // every model variable [rad] (arm and neck)
   Eigen::Vector3d p_camera = Eigen::Vector3d::Zero();  // cube centre in the camera frame [m]
-  std::string grasp = "top";  // wrist orientation class: top (top-down) or side
-  double yaw_rad = 0;         // wrist yaw within the class
+  std::string grasp = "top";                           // wrist orientation class: top (top-down) or side
+  double yaw_rad = 0;                                  // wrist yaw within the class
   double weight = 1.0;
 };
 

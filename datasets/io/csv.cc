@@ -6,8 +6,8 @@
 #include <set>
 #include <sstream>
 
-#include "datasets/io/json_reader.h"
 #include "datasets/io/input_files.h"
+#include "datasets/io/json_reader.h"
 
 namespace calib {
 namespace {
@@ -38,8 +38,7 @@ int CsvTable::Column(const std::string& name) const {
 }
 
 void CsvTable::Fail(size_t r, int c, const std::string& message) const {
-  throw InputError(file + ": line " + std::to_string(lines[r]) + ", column '" + header[c] +
-                   "': " + message);
+  throw InputError(file + ": line " + std::to_string(lines[r]) + ", column '" + header[c] + "': " + message);
 }
 
 double CsvTable::Number(size_t r, int c) const {
@@ -54,8 +53,8 @@ double CsvTable::NumberIn(size_t r, int c, double min_value, double max_value, c
   const double x = Number(r, c);
   if (!(x >= min_value && x <= max_value)) {
     char msg[160];
-    std::snprintf(msg, sizeof msg, "expected a number in [%g, %g] %s, got '%s'", min_value, max_value, unit,
-                  rows[r][c].c_str());
+    std::snprintf(
+        msg, sizeof msg, "expected a number in [%g, %g] %s, got '%s'", min_value, max_value, unit, rows[r][c].c_str());
     Fail(r, c, msg);
   }
   return x;
@@ -114,8 +113,7 @@ CsvTable ReadCsv(const std::filesystem::path& file) {
     }
     if (cells.size() != table.header.size()) {
       throw InputError(table.file + ": line " + std::to_string(number) + ": expected " +
-                       std::to_string(table.header.size()) + " columns, got " +
-                       std::to_string(cells.size()));
+                       std::to_string(table.header.size()) + " columns, got " + std::to_string(cells.size()));
     }
     table.rows.push_back(std::move(cells));
     table.lines.push_back(number);

@@ -1,8 +1,8 @@
 #include "datasets/io/json_reader.h"
 
 #include <algorithm>
-#include <cstdio>
 #include <cmath>
+#include <cstdio>
 #include <fstream>
 #include <functional>
 #include <sstream>
@@ -64,7 +64,7 @@ class JsonPathTracker {
     std::string name;  // this container's name in its parent
     int count;         // array: elements read so far
     std::set<std::string> keys;
-    std::string key;   // object: the key being read
+    std::string key;  // object: the key being read
   };
   std::string ChildName() const {
     if (frames_.empty()) return "";
@@ -107,8 +107,8 @@ std::string Describe(const nlohmann::json& value) {
 JsonObject::JsonObject(const nlohmann::json& value, std::string file, std::string path)
     : value_(value), file_(std::move(file)), path_(std::move(path)) {
   if (!value_.is_object()) {
-    throw InputError(file_ + ": " + (path_.empty() ? "top level" : path_) +
-                     ": expected an object, got " + Describe(value_));
+    throw InputError(file_ + ": " + (path_.empty() ? "top level" : path_) + ": expected an object, got " +
+                     Describe(value_));
   }
 }
 
@@ -138,9 +138,7 @@ double JsonObject::Number(const std::string& key) {
   return x;
 }
 
-double JsonObject::Number(const std::string& key, double fallback) {
-  return Has(key) ? Number(key) : fallback;
-}
+double JsonObject::Number(const std::string& key, double fallback) { return Has(key) ? Number(key) : fallback; }
 
 namespace {
 
@@ -156,13 +154,14 @@ double JsonObject::NumberIn(const std::string& key, double min_value, double max
   const nlohmann::json& v = Raw(key);
   const double x = Number(key);
   if (!(x >= min_value && x <= max_value)) {
-    Fail(key, "expected a number in [" + Bound(min_value, "") + ", " + Bound(max_value, unit) + "], got " + Describe(v));
+    Fail(key,
+         "expected a number in [" + Bound(min_value, "") + ", " + Bound(max_value, unit) + "], got " + Describe(v));
   }
   return x;
 }
 
-double JsonObject::NumberIn(const std::string& key, double fallback, double min_value, double max_value,
-                            const std::string& unit) {
+double JsonObject::NumberIn(
+    const std::string& key, double fallback, double min_value, double max_value, const std::string& unit) {
   return Has(key) ? NumberIn(key, min_value, max_value, unit) : fallback;
 }
 
@@ -193,8 +192,9 @@ int JsonObject::Int(const std::string& key, int min_value, int max_value) {
     in_range = x >= min_value && x <= max_value;
   }
   if (!in_range) {
-    Fail(key, "expected an integer in [" + std::to_string(min_value) + ", " + std::to_string(max_value) + "], got " +
-                  Describe(v));
+    Fail(key,
+         "expected an integer in [" + std::to_string(min_value) + ", " + std::to_string(max_value) + "], got " +
+             Describe(v));
   }
   return static_cast<int>(x);
 }
@@ -234,8 +234,7 @@ std::string JsonObject::Choice(const std::string& key,
 
 std::vector<double> JsonObject::Numbers(const std::string& key, int size) {
   const nlohmann::json& v = Raw(key);
-  const std::string expected =
-      size < 0 ? "an array of numbers" : "an array of " + std::to_string(size) + " numbers";
+  const std::string expected = size < 0 ? "an array of numbers" : "an array of " + std::to_string(size) + " numbers";
   if (!v.is_array() || (size >= 0 && static_cast<int>(v.size()) != size)) {
     Fail(key, "expected " + expected + ", got " + Describe(v));
   }

@@ -4,12 +4,11 @@
 #pragma once
 
 #include <filesystem>
+#include <nlohmann/json.hpp>
 #include <set>
 #include <stdexcept>
 #include <string>
 #include <vector>
-
-#include <nlohmann/json.hpp>
 
 #include "models/base/errors.h"
 
@@ -33,8 +32,7 @@ class JsonObject {
   double Number(const std::string& key, double fallback);
   // A finite number in [min_value, max_value]; `unit` ("m", "rad") goes into errors.
   double NumberIn(const std::string& key, double min_value, double max_value, const std::string& unit);
-  double NumberIn(const std::string& key, double fallback, double min_value, double max_value,
-                  const std::string& unit);
+  double NumberIn(const std::string& key, double fallback, double min_value, double max_value, const std::string& unit);
   // A finite number in (0, max_value].
   double Positive(const std::string& key, double max_value, const std::string& unit);
   double Positive(const std::string& key, double fallback, double max_value, const std::string& unit);
@@ -45,9 +43,7 @@ class JsonObject {
   std::string String(const std::string& key);
   std::string String(const std::string& key, const std::string& fallback);
   // One of `choices`.
-  std::string Choice(const std::string& key,
-                     const std::string& fallback,
-                     const std::vector<std::string>& choices);
+  std::string Choice(const std::string& key, const std::string& fallback, const std::vector<std::string>& choices);
   std::vector<double> Numbers(const std::string& key, int size);  // size -1: any
   std::vector<std::string> Strings(const std::string& key);
   JsonObject Object(const std::string& key);

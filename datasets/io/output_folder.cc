@@ -11,10 +11,9 @@
 #include <cstring>
 #include <ctime>
 #include <fstream>
+#include <nlohmann/json.hpp>
 #include <set>
 #include <sstream>
-
-#include <nlohmann/json.hpp>
 
 #include "calib_version.h"
 #include "datasets/io/input_files.h"
@@ -67,9 +66,8 @@ std::string BootId() {
 }
 
 nlohmann::json WriterIdentity() {
-  return {{"pid", static_cast<long long>(getpid())},
-          {"start_ticks", ProcessStartTicks(getpid())},
-          {"boot_id", BootId()}};
+  return {
+      {"pid", static_cast<long long>(getpid())}, {"start_ticks", ProcessStartTicks(getpid())}, {"boot_id", BootId()}};
 }
 
 // Whether the process that wrote a temporary may still be running: its pid is
@@ -155,8 +153,8 @@ std::vector<std::string> UnaccountedEntries(const fs::path& dir, std::string* co
   }
   for (const std::string& d : dirs) {
     const std::string prefix = d + "/";
-    const bool used = std::any_of(listed.begin(), listed.end(),
-                                  [&](const std::string& f) { return f.compare(0, prefix.size(), prefix) == 0; });
+    const bool used = std::any_of(
+        listed.begin(), listed.end(), [&](const std::string& f) { return f.compare(0, prefix.size(), prefix) == 0; });
     if (!used) extra.push_back(d + "/");
   }
   return extra;
@@ -184,9 +182,10 @@ void CheckProtectedPlace(const fs::path& target, const std::string& what) {
   }
   for (const fs::path& input : InputsRead()) {
     if (IsWithin(input, target)) {
-      throw InputError(target.string() + (input == target ? ": is an input of this command"
-                                                          : ": contains an input of this command (" +
-                                                                input.string() + ")") + hint);
+      throw InputError(target.string() +
+                       (input == target ? ": is an input of this command"
+                                        : ": contains an input of this command (" + input.string() + ")") +
+                       hint);
     }
   }
 }
@@ -217,8 +216,8 @@ std::vector<std::string> RemoveDeadTemporaries(const fs::path& target) {
     const bool ours = (partial.is_object() && partial.value("target", std::string()) == target.filename().string()) ||
                       output.is_object();
     if (!ours) continue;
-    const nlohmann::json writer = partial.is_object() ? partial.value("writer", nlohmann::json())
-                                                      : output.value("writer", nlohmann::json());
+    const nlohmann::json writer =
+        partial.is_object() ? partial.value("writer", nlohmann::json()) : output.value("writer", nlohmann::json());
     if (WriterMayBeAlive(pid, writer)) continue;
     fs::remove_all(e.path(), ec);
     if (!ec) removed.push_back(e.path().string());
@@ -236,10 +235,11 @@ fs::path MakeTemporary(const fs::path& target) {
     throw InputError(tmp.string() + ": cannot create a temporary folder beside the output" +
                      (ec ? ": " + ec.message() : std::string(" (it exists)")));
   }
-  WriteJson(tmp / kPartialMarker, {{"program", "calib"},
-                                   {"version", CALIB_VERSION},
-                                   {"target", target.filename().string()},
-                                   {"writer", WriterIdentity()}});
+  WriteJson(tmp / kPartialMarker,
+            {{"program", "calib"},
+             {"version", CALIB_VERSION},
+             {"target", target.filename().string()},
+             {"writer", WriterIdentity()}});
   return tmp;
 }
 
@@ -308,9 +308,8 @@ void OutputFolder::Check() const {
   }
   if (extra.empty()) return;
   if (!command.empty()) {
-    throw InputError(target_.string() + ": is an earlier output of calib, but holds " +
-                     std::to_string(extra.size()) + " file(s) calib did not write (" + FirstEntries(extra) +
-                     "); move them away or" + hint.substr(1));
+    throw InputError(target_.string() + ": is an earlier output of calib, but holds " + std::to_string(extra.size()) +
+                     " file(s) calib did not write (" + FirstEntries(extra) + "); move them away or" + hint.substr(1));
   }
   throw InputError(target_.string() + ": is a folder that calib did not write (it holds " + FirstEntries(extra) +
                    "); nothing in it was touched" + hint);
@@ -318,7 +317,8 @@ void OutputFolder::Check() const {
 
 void OutputFolder::Write(const std::function<void(const fs::path& dir)>& write) {
   Check();
-  for (const std::string& r : RemoveDeadTemporaries(target_)) notes_.push_back("removed " + r + " left by a killed run");
+  for (const std::string& r : RemoveDeadTemporaries(target_))
+    notes_.push_back("removed " + r + " left by a killed run");
   const fs::path tmp = MakeTemporary(target_);
   try {
     write(tmp);
@@ -327,13 +327,14 @@ void OutputFolder::Write(const std::function<void(const fs::path& dir)>& write) 
     std::vector<std::string> files;
     ListTree(tmp, &files, nullptr);
     files.erase(std::remove(files.begin(), files.end(), std::string(kPartialMarker)), files.end());
-    WriteJson(tmp / kOutputMarker, {{"program", "calib"},
-                                    {"version", CALIB_VERSION},
-                                    {"command", command_},
-                                    {"dataset", dataset_},
-                                    {"written_utc", UtcNow()},
-                                    {"writer", WriterIdentity()},
-                                    {"files", files}});
+    WriteJson(tmp / kOutputMarker,
+              {{"program", "calib"},
+               {"version", CALIB_VERSION},
+               {"command", command_},
+               {"dataset", dataset_},
+               {"written_utc", UtcNow()},
+               {"writer", WriterIdentity()},
+               {"files", files}});
     fs::remove(tmp / kPartialMarker);
     Commit(tmp);
   } catch (...) {
@@ -359,8 +360,10 @@ void OutputFolder::Commit(const fs::path& tmp) {
   if (RemoveMarkedOutput(tmp)) {
     notes_.push_back("replaced the earlier output in " + target_.string());
   } else {
-    notes_.push_back("replaced the earlier output in " + target_.string() + "; files that appeared in it meanwhile "
-                     "were kept in " + tmp.string());
+    notes_.push_back("replaced the earlier output in " + target_.string() +
+                     "; files that appeared in it meanwhile "
+                     "were kept in " +
+                     tmp.string());
   }
 }
 
@@ -385,7 +388,8 @@ void OutputFile::Check() const {
 
 void OutputFile::Write(const std::function<void(const fs::path& file)>& write) {
   Check();
-  for (const std::string& r : RemoveDeadTemporaries(target_)) notes_.push_back("removed " + r + " left by a killed run");
+  for (const std::string& r : RemoveDeadTemporaries(target_))
+    notes_.push_back("removed " + r + " left by a killed run");
   const fs::path tmp = MakeTemporary(target_);
   try {
     const fs::path file = tmp / target_.filename();

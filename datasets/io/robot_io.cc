@@ -1,8 +1,7 @@
 #include "datasets/io/robot_io.h"
 
-#include <cmath>
-
 #include <Eigen/LU>
+#include <cmath>
 
 #include "datasets/io/json_reader.h"
 #include "models/transform.h"
@@ -76,8 +75,7 @@ Joint ReadJoint(JsonObject obj) {
   return j;
 }
 
-int JointByName(const RobotModel& model, JsonObject& obj, const std::string& key,
-                const std::string& name) {
+int JointByName(const RobotModel& model, JsonObject& obj, const std::string& key, const std::string& name) {
   const int j = model.JointIndex(name);
   if (j < 0) obj.Fail(key, "unknown joint '" + name + "'");
   return j;
@@ -159,8 +157,11 @@ nlohmann::json RobotModelToJson(const RobotModel& model) {
   if (!model.description.empty()) out["description"] = model.description;
   out["joints"] = nlohmann::json::array();
   for (const Joint& j : model.joints) {
-    nlohmann::json jj = {{"name", j.name}, {"a", j.dh[kDhA]}, {"d", j.dh[kDhD]},
-                         {"alpha", j.dh[kDhAlpha]}, {"offset", j.dh[kDhOffset]},
+    nlohmann::json jj = {{"name", j.name},
+                         {"a", j.dh[kDhA]},
+                         {"d", j.dh[kDhD]},
+                         {"alpha", j.dh[kDhAlpha]},
+                         {"offset", j.dh[kDhOffset]},
                          {"limits", {j.lower, j.upper}}};
     if (j.variable != j.name) jj["variable"] = j.variable;
     out["joints"].push_back(jj);
@@ -175,10 +176,9 @@ nlohmann::json RobotModelToJson(const RobotModel& model) {
   }
   out["frames"] = nlohmann::json::array();
   for (const Frame& f : model.frames) {
-    out["frames"].push_back(
-        {{"name", f.name},
-         {"parent", f.parent_joint < 0 ? std::string("root") : model.joints[f.parent_joint].name},
-         {"transform", WriteTransform(f.T_parent_frame())}});
+    out["frames"].push_back({{"name", f.name},
+                             {"parent", f.parent_joint < 0 ? std::string("root") : model.joints[f.parent_joint].name},
+                             {"transform", WriteTransform(f.T_parent_frame())}});
   }
   out["skin"] = nlohmann::json::array();
   for (const SkinPatch& p : model.skin) {

@@ -30,8 +30,8 @@ JointRows ReadJointRows(const CsvTable& table,
     }
     var_of_col[c] = model.VariableIndex(name);
     if (var_of_col[c] < 0) {
-      throw InputError(table.file + ": unknown column '" + name + "' (not a joint variable of robot '" +
-                       model.name + "')");
+      throw InputError(table.file + ": unknown column '" + name + "' (not a joint variable of robot '" + model.name +
+                       "')");
     }
   }
   if (table.rows.empty()) throw InputError(table.file + ": no samples");
@@ -45,8 +45,13 @@ JointRows ReadJointRows(const CsvTable& table,
       const Variable& var = model.variables[v];
       if (x < var.lower || x > var.upper) {
         char msg[200];
-        std::snprintf(msg, sizeof msg, "%.6g rad is outside the joint limits [%.6g, %.6g] rad%s", x,
-                      var.lower, var.upper, std::abs(x) > 2 * M_PI ? " (angles must be in radians)" : "");
+        std::snprintf(msg,
+                      sizeof msg,
+                      "%.6g rad is outside the joint limits [%.6g, %.6g] rad%s",
+                      x,
+                      var.lower,
+                      var.upper,
+                      std::abs(x) > 2 * M_PI ? " (angles must be in radians)" : "");
         table.Fail(r, static_cast<int>(c), msg);
       }
       q[v] = x;
@@ -133,7 +138,9 @@ void WriteDatasetCommon(const DatasetCommon& c, const std::filesystem::path& dir
   if (!c.held_out_file.empty()) (*meta)["held_out"] = rel(c.held_out_file);
 }
 
-void WriteSubsetMetadata(const DatasetCommon& common, const std::filesystem::path& dir, nlohmann::json meta,
+void WriteSubsetMetadata(const DatasetCommon& common,
+                         const std::filesystem::path& dir,
+                         nlohmann::json meta,
                          const std::string& description) {
   WriteDatasetCommon(common, dir, &meta);
   meta["description"] = description;

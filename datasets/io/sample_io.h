@@ -5,15 +5,14 @@
 
 #include <filesystem>
 #include <memory>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
 #include <vector>
 
-#include <nlohmann/json.hpp>
-
-#include "datasets/io/json_reader.h"
-#include "datasets/io/csv.h"
 #include "datasets/dataset.h"
+#include "datasets/io/csv.h"
+#include "datasets/io/json_reader.h"
 #include "models/base/reporter.h"
 #include "models/robot_model.h"
 #include "problems/noise_model.h"
@@ -42,8 +41,8 @@ struct DatasetCommon {
   std::filesystem::path file;        // the metadata file
   std::filesystem::path robot_file;  // informational (may be empty)
   std::filesystem::path samples_file;
-  std::filesystem::path held_out_file;  // may be empty
-  std::filesystem::path truth_file;     // may be empty
+  std::filesystem::path held_out_file;     // may be empty
+  std::filesystem::path truth_file;        // may be empty
   std::optional<double> position_sigma_m;  // stated noise per axis [m]
   nlohmann::json metadata;
 };
@@ -59,8 +58,10 @@ void WriteDatasetCommon(const DatasetCommon& common, const std::filesystem::path
 // dir/dataset.json of a subset: the kind's own keys in `meta`, the common keys
 // of the original (truth and held-out set referenced where they are), and
 // `description`.
-void WriteSubsetMetadata(const DatasetCommon& common, const std::filesystem::path& dir,
-                         nlohmann::json meta, const std::string& description);
+void WriteSubsetMetadata(const DatasetCommon& common,
+                         const std::filesystem::path& dir,
+                         nlohmann::json meta,
+                         const std::string& description);
 
 // The noise of a dataset's points: the job's sigma_m, else the dataset's
 // position_sigma_m, else unstated (with a warning: residuals in metres,

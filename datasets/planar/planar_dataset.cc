@@ -30,8 +30,10 @@ std::vector<Plane> ReadPlanes(JsonObject& meta, const std::string& key) {
   return planes;
 }
 
-std::vector<PlanarTouch> ReadTouches(const std::filesystem::path& file, const RobotModel& model,
-                                     const std::vector<int>& required, const std::vector<Plane>& planes) {
+std::vector<PlanarTouch> ReadTouches(const std::filesystem::path& file,
+                                     const RobotModel& model,
+                                     const std::vector<int>& required,
+                                     const std::vector<Plane>& planes) {
   const CsvTable table = ReadCsv(file);
   std::vector<std::string> data;
   for (const char* c : {"plane", "distance_m"}) {
@@ -100,8 +102,11 @@ nlohmann::json PlanesJson(const std::vector<Plane>& planes) {
   return out;
 }
 
-void WritePlanarSamples(const std::filesystem::path& file, const RobotModel& model, const std::vector<Plane>& planes,
-                        const std::vector<PlanarTouch>& samples, const std::string& comment) {
+void WritePlanarSamples(const std::filesystem::path& file,
+                        const RobotModel& model,
+                        const std::vector<Plane>& planes,
+                        const std::vector<PlanarTouch>& samples,
+                        const std::string& comment) {
   std::vector<std::string> header = JointHeader(model);
   for (const char* c : {"plane", "distance_m", "weight"}) header.push_back(c);
   std::vector<std::vector<std::string>> rows;
@@ -116,8 +121,11 @@ void WritePlanarSamples(const std::filesystem::path& file, const RobotModel& mod
   WriteCsv(file, header, rows, comment);
 }
 
-void WritePlanarSubset(const PlanarDataset& ds, const RobotModel& model, const std::vector<int>& indices,
-                       const std::filesystem::path& dir, const std::string& description) {
+void WritePlanarSubset(const PlanarDataset& ds,
+                       const RobotModel& model,
+                       const std::vector<int>& indices,
+                       const std::filesystem::path& dir,
+                       const std::string& description) {
   WritePlanarSamples(dir / "samples.csv", model, ds.planes, Pick(ds.samples, indices), description);
   nlohmann::json meta = {{"kind", "planar"},
                          {"frame", ds.frame},
@@ -139,8 +147,8 @@ Dataset LoadPlanar(const DatasetSpec& spec, const RobotModel& model, Reporter& r
   std::vector<PlaneSample> samples;
   for (const PlanarTouch& t : ds->samples) samples.push_back({t.q, t.plane, t.distance_m, t.weight, noise});
   Dataset d;
-  d.builder = std::make_shared<PlanarBuilder>(FramePath(model, ds->reference_frame, ds->frame), ds->planes,
-                                              std::move(samples), spec.loss);
+  d.builder = std::make_shared<PlanarBuilder>(
+      FramePath(model, ds->reference_frame, ds->frame), ds->planes, std::move(samples), spec.loss);
   d.metadata = ds->common.metadata;
   d.truth = LoadTruth(ds->common, model);
   for (const Plane& p : ds->plane_truth) {
@@ -148,7 +156,9 @@ Dataset LoadPlanar(const DatasetSpec& spec, const RobotModel& model, Reporter& r
     d.own_truth.push_back({p.offset_m});
   }
   for (const PlanarTouch& t : ds->held_out) d.held_out.push_back(t.q);
-  d.write_subset = [ds](const RobotModel& m, const std::vector<int>& indices, const std::filesystem::path& dir,
+  d.write_subset = [ds](const RobotModel& m,
+                        const std::vector<int>& indices,
+                        const std::filesystem::path& dir,
                         const std::string& description) { WritePlanarSubset(*ds, m, indices, dir, description); };
   return d;
 }

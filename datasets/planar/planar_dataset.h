@@ -5,12 +5,11 @@
 // records the true planes. Format: docs/formats.md.
 #pragma once
 
+#include <Eigen/Core>
 #include <filesystem>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
-#include <nlohmann/json.hpp>
 
 #include "datasets/io/sample_io.h"
 #include "models/robot_model.h"
@@ -40,10 +39,16 @@ struct PlanarDataset {
 PlanarDataset LoadPlanarDataset(const std::filesystem::path& file, const RobotModel& model);
 
 nlohmann::json PlanesJson(const std::vector<Plane>& planes);
-void WritePlanarSamples(const std::filesystem::path& file, const RobotModel& model, const std::vector<Plane>& planes,
-                        const std::vector<PlanarTouch>& samples, const std::string& comment);
+void WritePlanarSamples(const std::filesystem::path& file,
+                        const RobotModel& model,
+                        const std::vector<Plane>& planes,
+                        const std::vector<PlanarTouch>& samples,
+                        const std::string& comment);
 // dir/dataset.json and samples.csv of the touches at `indices`.
-void WritePlanarSubset(const PlanarDataset& ds, const RobotModel& model, const std::vector<int>& indices,
-                       const std::filesystem::path& dir, const std::string& description);
+void WritePlanarSubset(const PlanarDataset& ds,
+                       const RobotModel& model,
+                       const std::vector<int>& indices,
+                       const std::filesystem::path& dir,
+                       const std::string& description);
 
 }  // namespace calib

@@ -1,9 +1,8 @@
 #include "datasets/planar/planar_simulator.h"
 
+#include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
-
-#include <Eigen/Geometry>
 
 #include "datasets/io/robot_io.h"
 #include "models/base/errors.h"
@@ -63,8 +62,12 @@ std::vector<double> RandomAngles(const RobotModel& model, const KinematicPath& p
 // Moves the path's second variable (a shoulder) until the true probe lies
 // `target` off plane k: scan for a sign change, then bisect. False when none
 // is found on the free side of the other planes.
-bool TouchPlane(const RobotModel& truth, const KinematicPath& path, const std::vector<Plane>& planes, int k,
-                double target, std::vector<double>* q) {
+bool TouchPlane(const RobotModel& truth,
+                const KinematicPath& path,
+                const std::vector<Plane>& planes,
+                int k,
+                double target,
+                std::vector<double>* q) {
   const int v = path.Variables().at(std::min<size_t>(1, path.Variables().size() - 1));
   const double lo = truth.variables[v].lower + 0.05, hi = truth.variables[v].upper - 0.05;
   auto f = [&](double x) {
@@ -192,8 +195,8 @@ PlanarSimulation SimulatePlanar(const RobotModel& nominal, const PlanarScenario&
     t.q = q;
     t.plane = k;
     for (int v : path->Variables()) t.q[v] += s.encoder_sigma_rad * gauss(rng);
-    const double e = s.planes[k].normal.dot(path->Evaluate(sim.truth, t.q.data()).topRightCorner<3, 1>()) -
-                     s.planes[k].offset_m;
+    const double e =
+        s.planes[k].normal.dot(path->Evaluate(sim.truth, t.q.data()).topRightCorner<3, 1>()) - s.planes[k].offset_m;
     sum_sq += e * e;
     sim.samples.push_back(t);
     if (sim.samples.size() % 50 == 0) {
@@ -210,28 +213,36 @@ PlanarSimulation SimulatePlanar(const RobotModel& nominal, const PlanarScenario&
   return sim;
 }
 
-void WritePlanarSimulation(const std::filesystem::path& dir, const std::filesystem::path& final_dir,
-                           const std::filesystem::path& robot_file, const RobotModel& nominal,
-                           const PlanarScenario& s, const PlanarSimulation& sim) {
+void WritePlanarSimulation(const std::filesystem::path& dir,
+                           const std::filesystem::path& final_dir,
+                           const std::filesystem::path& robot_file,
+                           const RobotModel& nominal,
+                           const PlanarScenario& s,
+                           const PlanarSimulation& sim) {
   namespace fs = std::filesystem;
   SaveRobotModel(sim.truth, dir / "truth.json");
-  WritePlanarSamples(dir / "samples.csv", nominal, sim.planes, sim.samples,
+  WritePlanarSamples(dir / "samples.csv",
+                     nominal,
+                     sim.planes,
+                     sim.samples,
                      "plane touches: joint angles in rad (measured), signed distance from the plane [m]");
-  WritePlanarSamples(dir / "held_out.csv", nominal, sim.planes, sim.held_out,
+  WritePlanarSamples(dir / "held_out.csv",
+                     nominal,
+                     sim.planes,
+                     sim.held_out,
                      "held-out configurations (true angles; plane and distance unused)");
-  const nlohmann::json meta = {
-      {"kind", "planar"},
-      {"description", "Simulated plane touches of " + nominal.name},
-      {"robot", fs::relative(fs::absolute(robot_file), fs::absolute(final_dir)).string()},
-      {"frame", s.frame},
-      {"reference_frame", s.reference_frame},
-      {"planes", PlanesJson(sim.planes)},
-      {"plane_truth", PlanesJson(s.planes)},
-      {"samples", "samples.csv"},
-      {"held_out", "held_out.csv"},
-      {"truth", "truth.json"},
-      {"position_sigma_m", sim.position_sigma_m},
-      {"simulation", {{"scenario", s.ToJson()}, {"attempts", sim.attempts}}}};
+  const nlohmann::json meta = {{"kind", "planar"},
+                               {"description", "Simulated plane touches of " + nominal.name},
+                               {"robot", fs::relative(fs::absolute(robot_file), fs::absolute(final_dir)).string()},
+                               {"frame", s.frame},
+                               {"reference_frame", s.reference_frame},
+                               {"planes", PlanesJson(sim.planes)},
+                               {"plane_truth", PlanesJson(s.planes)},
+                               {"samples", "samples.csv"},
+                               {"held_out", "held_out.csv"},
+                               {"truth", "truth.json"},
+                               {"position_sigma_m", sim.position_sigma_m},
+                               {"simulation", {{"scenario", s.ToJson()}, {"attempts", sim.attempts}}}};
   WriteTextFile(dir / "dataset.json", meta.dump(1) + "\n");
 }
 
@@ -253,10 +264,12 @@ SimulatedData RunPlanar(const RobotModel& nominal, const ScenarioOptions& option
 }
 
 const bool kRegistered = RegisterScenario(
-    "planar", {"a probe touching planes (a table and two walls of a corner) on a robot with a frame the planes are "
-               "given in; options: frame, reference_frame, planes, touch, frame_translation_m, frame_rotation_rad, "
-               "length_perturbation_m, angle_perturbation_rad, plane_guess_error_m, encoder_sigma_rad, probe_sigma_m",
-               "models/robots/ur5_probe.json", RunPlanar});
+    "planar",
+    {"a probe touching planes (a table and two walls of a corner) on a robot with a frame the planes are "
+     "given in; options: frame, reference_frame, planes, touch, frame_translation_m, frame_rotation_rad, "
+     "length_perturbation_m, angle_perturbation_rad, plane_guess_error_m, encoder_sigma_rad, probe_sigma_m",
+     "models/robots/ur5_probe.json",
+     RunPlanar});
 
 }  // namespace
 }  // namespace calib

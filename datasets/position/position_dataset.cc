@@ -17,7 +17,9 @@ std::vector<PositionSample> ReadSamples(const std::filesystem::path& file,
     PositionSample s;
     s.q = rows.q[r];
     s.weight = rows.weight[r];
-    s.p = Eigen::Vector3d(table.NumberIn(r, x, -100, 100, "m"), table.NumberIn(r, y, -100, 100, "m"), table.NumberIn(r, z, -100, 100, "m"));
+    s.p = Eigen::Vector3d(table.NumberIn(r, x, -100, 100, "m"),
+                          table.NumberIn(r, y, -100, 100, "m"),
+                          table.NumberIn(r, z, -100, 100, "m"));
     samples.push_back(std::move(s));
   }
   return samples;
@@ -69,12 +71,11 @@ void WritePositionSubset(const PositionDataset& ds,
                          const std::filesystem::path& dir,
                          const std::string& description) {
   WritePositionSamples(dir / "samples.csv", model, Pick(ds.samples, indices), description);
-  WriteSubsetMetadata(ds.common, dir,
-                      {{"kind", "position"},
-                       {"frame", ds.frame},
-                       {"reference_frame", ds.reference_frame},
-                       {"samples", "samples.csv"}},
-                      description);
+  WriteSubsetMetadata(
+      ds.common,
+      dir,
+      {{"kind", "position"}, {"frame", ds.frame}, {"reference_frame", ds.reference_frame}, {"samples", "samples.csv"}},
+      description);
 }
 
 namespace {
@@ -89,7 +90,9 @@ Dataset LoadPosition(const DatasetSpec& spec, const RobotModel& model, Reporter&
   d.metadata = ds->common.metadata;
   d.truth = LoadTruth(ds->common, model);
   for (const PositionSample& s : ds->held_out) d.held_out.push_back(s.q);
-  d.write_subset = [ds](const RobotModel& m, const std::vector<int>& indices, const std::filesystem::path& dir,
+  d.write_subset = [ds](const RobotModel& m,
+                        const std::vector<int>& indices,
+                        const std::filesystem::path& dir,
                         const std::string& description) { WritePositionSubset(*ds, m, indices, dir, description); };
   return d;
 }

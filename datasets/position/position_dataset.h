@@ -4,11 +4,10 @@
 // analytic test cases of the identifiability analysis are built from it.
 #pragma once
 
+#include <Eigen/Core>
 #include <filesystem>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "datasets/io/sample_io.h"
 #include "models/robot_model.h"
@@ -16,15 +15,15 @@
 namespace calib {
 
 struct PositionSample {
-  std::vector<double> q;  // every model variable [rad]
+  std::vector<double> q;                        // every model variable [rad]
   Eigen::Vector3d p = Eigen::Vector3d::Zero();  // measured position [m]
   double weight = 1.0;
 };
 
 struct PositionDataset {
   DatasetCommon common;
-  std::string frame;                    // the measured frame
-  std::string reference_frame = "root"; // the frame it is measured in
+  std::string frame;                     // the measured frame
+  std::string reference_frame = "root";  // the frame it is measured in
   std::vector<PositionSample> samples;
   std::vector<PositionSample> held_out;
 };

@@ -1,8 +1,7 @@
 #include "datasets/simulators/hand_eye_simulator.h"
 
-#include <cmath>
-
 #include <Eigen/Geometry>
+#include <cmath>
 
 #include "datasets/io/json_reader.h"
 #include "datasets/io/robot_io.h"
@@ -13,9 +12,12 @@ namespace calib {
 nlohmann::json HandEyeScenario::ToJson() const {
   return {{"seed", seed},
           {"truth_perturbation",
-           {{"arm_length_m", arm_length_m}, {"arm_angle_rad", arm_angle_rad},
-            {"neck_length_m", neck_length_m}, {"neck_angle_rad", neck_angle_rad},
-            {"camera_translation_m", camera_translation_m}, {"camera_rotation_rad", camera_rotation_rad}}},
+           {{"arm_length_m", arm_length_m},
+            {"arm_angle_rad", arm_angle_rad},
+            {"neck_length_m", neck_length_m},
+            {"neck_angle_rad", neck_angle_rad},
+            {"camera_translation_m", camera_translation_m},
+            {"camera_rotation_rad", camera_rotation_rad}}},
           {"non_geometric", {{"compliance_factor", compliance_factor}, {"stretch_factor", stretch_factor}}},
           {"encoder_sigma_rad", encoder_sigma_rad},
           {"stereo", StereoJson(stereo)},
@@ -61,7 +63,7 @@ Eigen::Matrix3d GraspOrientation(const std::string& grasp, double yaw) {
   if (grasp == "top") {
     R << -1, 0, 0, 0, 1, 0, 0, 0, -1;  // hand z down, x towards the robot
   } else {
-    R << 0, 0, 1, 0, -1, 0, 1, 0, 0;   // hand z forward (approach), x up
+    R << 0, 0, 1, 0, -1, 0, 1, 0, 0;  // hand z forward (approach), x up
   }
   return Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix() * R;
 }
@@ -123,8 +125,8 @@ HandEyeSystem::HandEyeSystem(const RobotModel& nominal, const HandEyeScenario& s
   Eigen::Matrix4d T = camera.T_parent_frame();
   for (int i = 0; i < 3; ++i) T(i, 3) += scenario_.camera_translation_m * u(rng_);
   const Eigen::Vector3d axis = Eigen::Vector3d(u(rng_), u(rng_), u(rng_)).normalized();
-  T.topLeftCorner<3, 3>() = Eigen::AngleAxisd(scenario_.camera_rotation_rad, axis).toRotationMatrix() *
-                            T.topLeftCorner<3, 3>();
+  T.topLeftCorner<3, 3>() =
+      Eigen::AngleAxisd(scenario_.camera_rotation_rad, axis).toRotationMatrix() * T.topLeftCorner<3, 3>();
   camera.SetTransform(T);
   errors_ = WamJointErrors(scenario_.compliance_factor, scenario_.stretch_factor);
 
@@ -148,7 +150,9 @@ std::vector<double> HandEyeSystem::ArmRest(const Eigen::Vector3d& target) const 
   return r;
 }
 
-bool HandEyeSystem::Touch(const RobotModel& model, const Eigen::Vector3d& command, const Eigen::Matrix3d& R,
+bool HandEyeSystem::Touch(const RobotModel& model,
+                          const Eigen::Vector3d& command,
+                          const Eigen::Matrix3d& R,
                           Eigen::Vector3d* hand) const {
   const IkResult ik = SolvePose(model, hand_path_, command, R, ArmRest(command), arm_vars_, IkOptions());
   if (!ik.success) return false;
@@ -215,27 +219,28 @@ void WriteHandEyeDataset(const std::filesystem::path& dir,
     samples.push_back(p.sample);
     top += p.sample.grasp == "top";
   }
-  WriteCameraArmSamples(dir / "samples.csv", system.nominal(), samples,
+  WriteCameraArmSamples(dir / "samples.csv",
+                        system.nominal(),
+                        samples,
                         "cube placements: encoder angles [rad] of arm and neck, cube centre in the camera frame [m]");
   SaveRobotModel(system.truth(), dir / "truth.json");
   nlohmann::json scenario = system.scenario().ToJson();
   scenario["joint_errors"] = system.joint_errors().ToJson();
   WriteTextFile(dir / "scenario.json", scenario.dump(1) + "\n");
-  const nlohmann::json meta = {
-      {"kind", "camera_arm"},
-      {"description", "Simulated cube placements of seed 002 on " + system.nominal().name},
-      {"robot", fs::relative(fs::absolute(robot_file), fs::absolute(final_dir)).string()},
-      {"hand_frame", "hand"},
-      {"camera_frame", "camera"},
-      {"samples", "samples.csv"},
-      {"truth", "truth.json"},
-      {"stereo", StereoJson(system.scenario().stereo)},
-      {"simulation",
-       {{"scenario", "scenario.json"},
-        {"placements", placements.size()},
-        {"attempts", attempts},
-        {"top_down", top},
-        {"side", static_cast<int>(placements.size()) - top}}}};
+  const nlohmann::json meta = {{"kind", "camera_arm"},
+                               {"description", "Simulated cube placements of seed 002 on " + system.nominal().name},
+                               {"robot", fs::relative(fs::absolute(robot_file), fs::absolute(final_dir)).string()},
+                               {"hand_frame", "hand"},
+                               {"camera_frame", "camera"},
+                               {"samples", "samples.csv"},
+                               {"truth", "truth.json"},
+                               {"stereo", StereoJson(system.scenario().stereo)},
+                               {"simulation",
+                                {{"scenario", "scenario.json"},
+                                 {"placements", placements.size()},
+                                 {"attempts", attempts},
+                                 {"top_down", top},
+                                 {"side", static_cast<int>(placements.size()) - top}}}};
   WriteTextFile(dir / "dataset.json", meta.dump(1) + "\n");
 }
 
@@ -247,7 +252,9 @@ std::vector<HandEyeSystem::Placement> HandEyeSystem::CollectCalibration(int* att
     const char* grasp;
     double yaw;
   };
-  for (const Orientation& o : {Orientation{"top", 0.0}, Orientation{"side", 0.0}, Orientation{"side", M_PI / 2},
+  for (const Orientation& o : {Orientation{"top", 0.0},
+                               Orientation{"side", 0.0},
+                               Orientation{"side", M_PI / 2},
                                Orientation{"side", -M_PI / 2}}) {
     for (double x : scenario_.grid_x) {
       for (double y : scenario_.grid_y) {

@@ -9,14 +9,13 @@
 // between the real hand and the real object.
 #pragma once
 
+#include <Eigen/Core>
 #include <cstdint>
 #include <filesystem>
+#include <nlohmann/json.hpp>
 #include <random>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
-#include <nlohmann/json.hpp>
 
 #include "datasets/camera_arm/camera_arm_dataset.h"
 #include "datasets/simulators/inverse_kinematics.h"
@@ -29,18 +28,18 @@ namespace calib {
 
 struct HandEyeScenario {
   uint64_t seed = 2;
-  double arm_length_m = 0.003;               // truth: arm a, d += U[-x, x]
-  double arm_angle_rad = 0.4 * M_PI / 180;   // truth: arm alpha, offset += U[-x, x]
+  double arm_length_m = 0.003;              // truth: arm a, d += U[-x, x]
+  double arm_angle_rad = 0.4 * M_PI / 180;  // truth: arm alpha, offset += U[-x, x]
   double neck_length_m = 0.003;
   double neck_angle_rad = 0.6 * M_PI / 180;
-  double camera_translation_m = 0.01;        // truth: camera frame moved by U[-x, x] per axis
+  double camera_translation_m = 0.01;             // truth: camera frame moved by U[-x, x] per axis
   double camera_rotation_rad = 4.0 * M_PI / 180;  // and turned by this about a random axis
-  double compliance_factor = 2.0;            // WamJointErrors scales (0: geometric errors only)
+  double compliance_factor = 2.0;                 // WamJointErrors scales (0: geometric errors only)
   double stretch_factor = 1.0;
-  double encoder_sigma_rad = 0.0005;         // recorded arm and neck angles
+  double encoder_sigma_rad = 0.0005;  // recorded arm and neck angles
   StereoCamera stereo;
-  double table_z = -0.25;                    // table top in the root frame [m]
-  double cube_half_m = 0.063;                // the 0.126 m cube
+  double table_z = -0.25;      // table top in the root frame [m]
+  double cube_half_m = 0.063;  // the 0.126 m cube
   // Calibration grid (seed: 0.25 m left-right, 0.2 m front-back).
   std::vector<double> grid_x = {0.4, 0.6, 0.8};
   std::vector<double> grid_y = {-0.375, -0.125, 0.125, 0.375};
@@ -70,17 +69,17 @@ class HandEyeSystem {
   const HandEyeScenario& scenario() const { return scenario_; }
 
   struct Placement {
-    CameraArmSample sample;          // recorded: encoder angles, camera measurement
-    Eigen::Vector3d world;           // where the cube really is
-    Eigen::Vector3d x_arm, x_sensed; // as the nominal models compute them
+    CameraArmSample sample;           // recorded: encoder angles, camera measurement
+    Eigen::Vector3d world;            // where the cube really is
+    Eigen::Vector3d x_arm, x_sensed;  // as the nominal models compute them
   };
   // Places the cube at `target` with orientation `R` (IK on the nominal arm),
   // then senses it. False when the target is not reachable.
   bool Place(const Eigen::Vector3d& target, const std::string& grasp, double yaw, Placement* out);
 
   struct Sensing {
-    std::vector<double> q;        // neck angles (all variables; arm at rest)
-    Eigen::Vector3d p_camera;     // measured, camera frame
+    std::vector<double> q;     // neck angles (all variables; arm at rest)
+    Eigen::Vector3d p_camera;  // measured, camera frame
   };
   // Points the camera at `look_at` (nominal neck), senses, re-points at the
   // sensed position and senses again (seed III.A step 3).
@@ -89,7 +88,9 @@ class HandEyeSystem {
   Eigen::Vector3d SensedPosition(const RobotModel& model, const Sensing& s) const;
   // The hand's real position after commanding IK_model(command, R): the arm's
   // joints follow the encoders through the true robot's joint errors.
-  bool Touch(const RobotModel& model, const Eigen::Vector3d& command, const Eigen::Matrix3d& R,
+  bool Touch(const RobotModel& model,
+             const Eigen::Vector3d& command,
+             const Eigen::Matrix3d& R,
              Eigen::Vector3d* hand) const;
 
   // The seed's calibration data: the grid at top-down and three side yaws.

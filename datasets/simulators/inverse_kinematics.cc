@@ -1,8 +1,8 @@
 #include "datasets/simulators/inverse_kinematics.h"
 
-#include <cmath>
-
 #include <ceres/ceres.h>
+
+#include <cmath>
 
 namespace calib {
 namespace {
@@ -62,7 +62,9 @@ void Solve(const IkResidual& functor, const RobotModel& model, const IkOptions& 
   SolveBoundedLeastSquares(functor, functor.NumResiduals(), lower, upper, options.max_iterations, 1e-16, x);
 }
 
-IkResidual MakeFunctor(const RobotModel& model, const KinematicPath& path, const std::vector<double>& rest,
+IkResidual MakeFunctor(const RobotModel& model,
+                       const KinematicPath& path,
+                       const std::vector<double>& rest,
                        const std::vector<int>& variables) {
   IkResidual f;
   f.path = path;
@@ -139,7 +141,8 @@ IkResult SolveGaze(const RobotModel& model,
   const Eigen::Matrix4d m = path.Evaluate(model, r.q.data());
   const Eigen::Vector3d c = m.topLeftCorner<3, 3>().transpose() * (target - m.topRightCorner<3, 1>());
   r.orientation_error_rad = std::atan2(std::hypot(c.x(), c.y()), c.z());
-  r.success = c.z() > 0 && std::abs(c.x() / c.z()) < options.gaze_tolerance && std::abs(c.y() / c.z()) < options.gaze_tolerance;
+  r.success =
+      c.z() > 0 && std::abs(c.x() / c.z()) < options.gaze_tolerance && std::abs(c.y() / c.z()) < options.gaze_tolerance;
   return r;
 }
 

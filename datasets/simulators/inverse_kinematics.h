@@ -5,10 +5,10 @@
 // Solved with Ceres on whatever model the caller holds (nominal or true).
 #pragma once
 
-#include <vector>
-
 #include <ceres/ceres.h>
+
 #include <Eigen/Core>
+#include <vector>
 
 #include "models/kinematic_path.h"
 #include "models/robot_model.h"
@@ -19,8 +19,12 @@ namespace calib {
 // dense QR: the solve every IK here (and the self-touch solver) runs.
 // Function and gradient tolerance `tolerance`, parameter tolerance 10x that.
 template <typename Functor>
-void SolveBoundedLeastSquares(Functor functor, int num_residuals, const std::vector<double>& lower,
-                              const std::vector<double>& upper, int max_iterations, double tolerance,
+void SolveBoundedLeastSquares(Functor functor,
+                              int num_residuals,
+                              const std::vector<double>& lower,
+                              const std::vector<double>& upper,
+                              int max_iterations,
+                              double tolerance,
                               std::vector<double>* x) {
   ceres::Problem problem;
   auto* cost = new ceres::DynamicAutoDiffCostFunction<Functor, 8>(new Functor(std::move(functor)));
@@ -45,9 +49,9 @@ void SolveBoundedLeastSquares(Functor functor, int num_residuals, const std::vec
 struct IkOptions {
   double position_tolerance_m = 1e-6;
   double orientation_tolerance_rad = 1e-5;
-  double gaze_tolerance = 1e-6;       // |x/z|, |y/z| of the target in the camera frame
-  double rest_weight = 1e-2;          // pull towards the rest posture [1/rad, vs 1/mm for position]
-  double limit_margin_rad = 0.02;     // solutions keep this far from the limits
+  double gaze_tolerance = 1e-6;    // |x/z|, |y/z| of the target in the camera frame
+  double rest_weight = 1e-2;       // pull towards the rest posture [1/rad, vs 1/mm for position]
+  double limit_margin_rad = 0.02;  // solutions keep this far from the limits
   int max_iterations = 200;
 };
 

@@ -37,7 +37,8 @@ std::vector<double> JointErrorModel::GravityTorques(const RobotModel& robot, con
   }
   Attachment pay;
   robot.FrameAttachment(payload_frame, &pay);
-  const Eigen::Vector3d p_payload = KinematicPath(robot, Attachment(), pay).Evaluate(robot, q.data()).topRightCorner<3, 1>();
+  const Eigen::Vector3d p_payload =
+      KinematicPath(robot, Attachment(), pay).Evaluate(robot, q.data()).topRightCorner<3, 1>();
   std::vector<double> tau(n, 0.0);
   for (int k = 1; k <= n; ++k) {
     // Joint k turns about z of frame k-1 through its origin.
@@ -76,8 +77,10 @@ JointErrorModel WamJointErrors(double compliance_factor, double stretch_factor) 
   m.link_mass_kg = {0.0, 3.9, 1.8, 2.4, 0.4, 0.5, 0.1};
   m.payload_kg = 1.3;  // BH-280 hand and the foam cube
   // Cable-driven shoulder and elbow are the softest.
-  for (double c : {8e-4, 8e-4, 1.2e-3, 1.2e-3, 2e-3, 2e-3, 2e-3}) m.compliance_rad_per_nm.push_back(compliance_factor * c);
-  for (double s : {0.004, -0.005, 0.006, 0.005, -0.003, 0.004, 0.002}) m.transmission_scale.push_back(stretch_factor * s);
+  for (double c : {8e-4, 8e-4, 1.2e-3, 1.2e-3, 2e-3, 2e-3, 2e-3})
+    m.compliance_rad_per_nm.push_back(compliance_factor * c);
+  for (double s : {0.004, -0.005, 0.006, 0.005, -0.003, 0.004, 0.002})
+    m.transmission_scale.push_back(stretch_factor * s);
   return m;
 }
 

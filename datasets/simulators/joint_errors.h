@@ -8,11 +8,10 @@
 // and a payload (hand and cube) at the hand frame.
 #pragma once
 
-#include <string>
-#include <vector>
-
 #include <Eigen/Core>
 #include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
 
 #include "models/robot_model.h"
 
@@ -21,7 +20,7 @@ namespace calib {
 struct JointErrorModel {
   std::string chain = "arm";
   std::string payload_frame = "hand";
-  std::vector<double> link_mass_kg;           // per joint of the chain, at the frame after it
+  std::vector<double> link_mass_kg;  // per joint of the chain, at the frame after it
   double payload_kg = 0;
   std::vector<double> compliance_rad_per_nm;  // per joint
   std::vector<double> transmission_scale;     // per joint (cable stretch), e.g. 0.004

@@ -1,15 +1,15 @@
 #include "datasets/simulators/self_touch_simulator.h"
 
+#include <ceres/ceres.h>
+
 #include <algorithm>
 #include <cmath>
-
-#include <ceres/ceres.h>
 #include <nlohmann/json.hpp>
 
 #include "datasets/io/json_reader.h"
-#include "models/base/interrupt.h"
 #include "datasets/io/robot_io.h"
 #include "datasets/simulators/inverse_kinematics.h"
+#include "models/base/interrupt.h"
 
 namespace calib {
 namespace {
@@ -67,8 +67,9 @@ bool SelfTouchOptions::IsValid(const RobotModel& model, std::string* error) cons
       !(encoder_sigma_rad >= 0 && encoder_sigma_rad <= 5 * M_PI / 180) ||
       !(activation_radius_m > 0 && activation_radius_m <= 0.1) || !(contact_offset_m >= 0) ||
       !(limit_margin_rad >= 0 && limit_margin_rad <= 0.5)) {
-    *error = "length_perturbation_m must lie in [0, 0.1] m, angle_perturbation in [0, 0.5] rad (28.6 deg), "
-             "encoder_sigma in [0, 5] deg, activation_radius_m in (0, 0.1] m, contact_offset_m >= 0";
+    *error =
+        "length_perturbation_m must lie in [0, 0.1] m, angle_perturbation in [0, 0.5] rad (28.6 deg), "
+        "encoder_sigma in [0, 5] deg, activation_radius_m in (0, 0.1] m, contact_offset_m >= 0";
     return false;
   }
   if (contact_offset_m >= activation_radius_m) {
@@ -101,10 +102,7 @@ bool SelfTouchOptions::IsValid(const RobotModel& model, std::string* error) cons
   return true;
 }
 
-RobotModel PerturbRobot(const RobotModel& nominal,
-                        double length_m,
-                        double angle_rad,
-                        std::mt19937_64* rng) {
+RobotModel PerturbRobot(const RobotModel& nominal, double length_m, double angle_rad, std::mt19937_64* rng) {
   RobotModel truth = nominal;
   truth.name = nominal.name + "_truth";
   for (Joint& j : truth.joints) {
@@ -149,8 +147,8 @@ SelfTouchSolution SolveSelfTouch(const RobotModel& robot,
   sol.position_error_m = (m.topRightCorner<3, 1>() - contact).norm();
   const double c = std::clamp(-m.block<3, 1>(0, 2).dot(normal), -1.0, 1.0);
   sol.normal_angle_rad = std::acos(c);
-  sol.success = sol.position_error_m < options.position_tolerance_m &&
-                sol.normal_angle_rad < options.max_normal_angle_rad;
+  sol.success =
+      sol.position_error_m < options.position_tolerance_m && sol.normal_angle_rad < options.max_normal_angle_rad;
   return sol;
 }
 
@@ -198,8 +196,10 @@ Eigen::Vector3d DrawContact(const Taxel& target, const SelfTouchOptions& options
 }
 
 // Recorded angles: the solution plus encoder noise, redrawn until within the limits.
-std::vector<double> NoisyAngles(const RobotModel& truth, const std::vector<double>& q,
-                                std::normal_distribution<double>* encoder, std::mt19937_64* rng) {
+std::vector<double> NoisyAngles(const RobotModel& truth,
+                                const std::vector<double>& q,
+                                std::normal_distribution<double>* encoder,
+                                std::mt19937_64* rng) {
   std::vector<double> out = q;
   for (size_t v = 0; v < q.size(); ++v) {
     double noisy;
@@ -213,8 +213,7 @@ std::vector<double> NoisyAngles(const RobotModel& truth, const std::vector<doubl
 
 }  // namespace
 
-SelfTouchSimulation SimulateSelfTouch(const RobotModel& nominal, const SelfTouchOptions& options,
-                                      Reporter& reporter) {
+SelfTouchSimulation SimulateSelfTouch(const RobotModel& nominal, const SelfTouchOptions& options, Reporter& reporter) {
   std::mt19937_64 rng(options.seed);
   SelfTouchSimulation sim;
   sim.truth = PerturbRobot(nominal, options.length_perturbation_m, options.angle_perturbation_rad, &rng);
@@ -233,8 +232,8 @@ SelfTouchSimulation SimulateSelfTouch(const RobotModel& nominal, const SelfTouch
     for (size_t k = 0; k < setup.ik_variables.size(); ++k) {
       q_start[setup.ik_variables[k]] = Uniform(&rng, setup.lower[k], setup.upper[k]);
     }
-    const SelfTouchSolution sol = SolveSelfTouch(truth, setup.path, contact, target.normal, q_start,
-                                                 setup.ik_variables, setup.lower, setup.upper, options);
+    const SelfTouchSolution sol = SolveSelfTouch(
+        truth, setup.path, contact, target.normal, q_start, setup.ik_variables, setup.lower, setup.upper, options);
     if (!sol.success) continue;  // failed attempts are discarded, as in the seed
     SkinTouchSample s;
     for (const Taxel* t : setup.taxels) {
@@ -286,9 +285,10 @@ void WriteSelfTouchDataset(const std::filesystem::path& dir,
       {"simulation",
        {{"seed", o.seed},
         {"truth_perturbation", {{"length_m", o.length_perturbation_m}, {"angle_rad", o.angle_perturbation_rad}}},
-        {"noise", {{"encoder_sigma_rad", o.encoder_sigma_rad},
-                   {"activation_radius_m", o.activation_radius_m},
-                   {"contact_offset_m", o.contact_offset_m}}},
+        {"noise",
+         {{"encoder_sigma_rad", o.encoder_sigma_rad},
+          {"activation_radius_m", o.activation_radius_m},
+          {"contact_offset_m", o.contact_offset_m}}},
         {"fixed_variables", o.fixed_variables},
         {"limit_margin_rad", o.limit_margin_rad},
         {"max_normal_angle_rad", o.max_normal_angle_rad},

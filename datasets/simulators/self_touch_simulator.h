@@ -4,6 +4,7 @@
 // of the activated taxels rather than the contact point).
 #pragma once
 
+#include <Eigen/Core>
 #include <cstdint>
 #include <filesystem>
 #include <map>
@@ -11,43 +12,37 @@
 #include <string>
 #include <vector>
 
-#include <Eigen/Core>
-
 #include "datasets/skin_touch/skin_touch_dataset.h"
-#include "models/kinematic_path.h"
 #include "models/base/reporter.h"
+#include "models/kinematic_path.h"
 #include "models/robot_model.h"
 
 namespace calib {
 
 struct SelfTouchOptions {
   static constexpr int kMaxSamples = 100000;
-  int num_samples = 300;            // successful touches kept for the fit
-  int num_held_out = 200;           // further touches kept for evaluation only
-  uint64_t seed = 1;                // every random draw follows from it
-  double length_perturbation_m = 0.002;        // truth: a, d += U[-x, x]
-  double angle_perturbation_rad = M_PI / 180;  // truth: alpha, offset += U[-x, x]
-  double encoder_sigma_rad = 0.1 * M_PI / 180; // Gaussian noise on recorded angles
-  double activation_radius_m = 0.008;  // taxels within this distance of the contact fire
-  double contact_offset_m = 0.004;     // contact point: a taxel + U(disc of this radius)
-  double limit_margin_rad = M_PI / 180;  // touches keep this far from the joint limits
-  double max_normal_angle_rad = M_PI / 3;  // angle(z_tip, -n) above this: not a touch
-  double position_tolerance_m = 1e-6;    // solver contact tolerance (eps of eq. 2)
+  int num_samples = 300;                        // successful touches kept for the fit
+  int num_held_out = 200;                       // further touches kept for evaluation only
+  uint64_t seed = 1;                            // every random draw follows from it
+  double length_perturbation_m = 0.002;         // truth: a, d += U[-x, x]
+  double angle_perturbation_rad = M_PI / 180;   // truth: alpha, offset += U[-x, x]
+  double encoder_sigma_rad = 0.1 * M_PI / 180;  // Gaussian noise on recorded angles
+  double activation_radius_m = 0.008;           // taxels within this distance of the contact fire
+  double contact_offset_m = 0.004;              // contact point: a taxel + U(disc of this radius)
+  double limit_margin_rad = M_PI / 180;         // touches keep this far from the joint limits
+  double max_normal_angle_rad = M_PI / 3;       // angle(z_tip, -n) above this: not a touch
+  double position_tolerance_m = 1e-6;           // solver contact tolerance (eps of eq. 2)
   std::string touched_link = "l_wrist_prosup";
   std::string touching_frame = "r_index_tip";
   // Variables held at a value during the touch (the seed holds the torso).
-  std::map<std::string, double> fixed_variables = {
-      {"torso_pitch", 0.0}, {"torso_roll", 0.0}, {"torso_yaw", 0.0}};
+  std::map<std::string, double> fixed_variables = {{"torso_pitch", 0.0}, {"torso_roll", 0.0}, {"torso_yaw", 0.0}};
   int max_attempts_per_sample = 20;
   bool IsValid(const RobotModel& model, std::string* error) const;
 };
 
 // Nominal model with each joint's a, d and alpha, offset moved uniformly within
 // the stated amounts.
-RobotModel PerturbRobot(const RobotModel& nominal,
-                        double length_m,
-                        double angle_rad,
-                        std::mt19937_64* rng);
+RobotModel PerturbRobot(const RobotModel& nominal, double length_m, double angle_rad, std::mt19937_64* rng);
 
 // The seed's self-touch solver (eq. 2) on `path` (touched link -> fingertip):
 // bring the fingertip onto `contact` with its z axis as close as possible to
@@ -55,9 +50,9 @@ RobotModel PerturbRobot(const RobotModel& nominal,
 // orientation + position stage, then a position-only polish.
 struct SelfTouchSolution {
   bool success = false;
-  std::vector<double> q;          // all model variables
+  std::vector<double> q;  // all model variables
   double position_error_m = 0;
-  double normal_angle_rad = 0;    // angle between z_tip and -normal
+  double normal_angle_rad = 0;  // angle between z_tip and -normal
 };
 SelfTouchSolution SolveSelfTouch(const RobotModel& robot,
                                  const KinematicPath& path,
@@ -75,7 +70,7 @@ struct SelfTouchSimulation {
   std::vector<SkinTouchSample> held_out;  // true angles of further touches
   int attempts = 0;
   int successes = 0;
-  double position_sigma_m = 0;  // RMS per axis of p_e(truth, q_measured) - p_s
+  double position_sigma_m = 0;       // RMS per axis of p_e(truth, q_measured) - p_s
   double mean_normal_angle_rad = 0;  // mean angle between z_tip and -normal of the kept touches
 };
 
@@ -91,7 +86,8 @@ void WriteSelfTouchDataset(const std::filesystem::path& dir,
                            const SelfTouchSimulation& sim);
 
 // Progress every 25 touches through `reporter`.
-SelfTouchSimulation SimulateSelfTouch(const RobotModel& nominal, const SelfTouchOptions& options,
+SelfTouchSimulation SimulateSelfTouch(const RobotModel& nominal,
+                                      const SelfTouchOptions& options,
                                       Reporter& reporter = SilentReporter());
 
 }  // namespace calib

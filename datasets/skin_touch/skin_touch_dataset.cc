@@ -5,8 +5,8 @@
 #include <cstdio>
 #include <sstream>
 
-#include "datasets/io/json_reader.h"
 #include "datasets/io/csv.h"
+#include "datasets/io/json_reader.h"
 #include "models/kinematic_path.h"
 #include "problems/skin_touch/skin_touch_builder.h"
 
@@ -55,8 +55,10 @@ std::vector<SkinTouchSample> ReadSamples(const std::filesystem::path& file,
         table.Fail(r, taxel_col, "unknown taxel id " + std::to_string(id));
       }
       if (model.skin[p].link != touched_joint) {
-        table.Fail(r, taxel_col, "taxel " + std::to_string(id) + " is on patch '" +
-                                     model.skin[p].name + "', not on the touched link");
+        table.Fail(
+            r,
+            taxel_col,
+            "taxel " + std::to_string(id) + " is on patch '" + model.skin[p].name + "', not on the touched link");
       }
     }
     s.p_s = MeanTaxelPosition(model, s.taxels);
@@ -101,8 +103,9 @@ SkinTouchDataset LoadSkinTouchDataset(const std::filesystem::path& file, const R
     const int tip_joint = to.chain < 0 ? -1 : model.chains[to.chain].joints[to.num_links - 1];
     const int joint = std::string(key) == "touched_chain" ? touched : tip_joint;
     if (std::find(joints.begin(), joints.end(), joint) == joints.end()) {
-      meta.Fail(key, "chain '" + chain + "' does not contain the " +
-                         (std::string(key) == "touched_chain" ? "touched link" : "touching frame's link"));
+      meta.Fail(key,
+                "chain '" + chain + "' does not contain the " +
+                    (std::string(key) == "touched_chain" ? "touched link" : "touching frame's link"));
     }
     ds.chains[key] = chain;
   }
@@ -161,7 +164,9 @@ Dataset LoadSkinTouch(const DatasetSpec& spec, const RobotModel& model, Reporter
   d.metadata = ds->common.metadata;
   d.truth = LoadTruth(ds->common, model);
   for (const SkinTouchSample& s : ds->held_out) d.held_out.push_back(s.q);
-  d.write_subset = [ds](const RobotModel& m, const std::vector<int>& indices, const std::filesystem::path& dir,
+  d.write_subset = [ds](const RobotModel& m,
+                        const std::vector<int>& indices,
+                        const std::filesystem::path& dir,
                         const std::string& description) { WriteSkinTouchSubset(*ds, m, indices, dir, description); };
   return d;
 }

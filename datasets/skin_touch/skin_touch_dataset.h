@@ -4,12 +4,11 @@
 // held-out configurations. Format: docs/formats.md.
 #pragma once
 
+#include <Eigen/Core>
 #include <filesystem>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
-#include <nlohmann/json.hpp>
 
 #include "datasets/io/sample_io.h"
 #include "models/robot_model.h"
@@ -17,18 +16,18 @@
 namespace calib {
 
 struct SkinTouchSample {
-  std::vector<double> q;       // every model variable [rad]; absent columns are 0
-  std::vector<int> taxels;     // activated taxel ids
+  std::vector<double> q;                          // every model variable [rad]; absent columns are 0
+  std::vector<int> taxels;                        // activated taxel ids
   Eigen::Vector3d p_s = Eigen::Vector3d::Zero();  // mean taxel position, touched link frame [m]
   double weight = 1.0;
-  int line = 0;                // CSV line, for messages
+  int line = 0;  // CSV line, for messages
 };
 
 struct SkinTouchDataset {
-  DatasetCommon common;       // metadata file, noise, truth, held-out file
-  std::string touched_link;   // joint whose frame holds the touched taxels
-  std::string touching_frame; // frame that touches (a fingertip)
-  nlohmann::json chains;      // optional touched_chain / touching_chain, for people
+  DatasetCommon common;        // metadata file, noise, truth, held-out file
+  std::string touched_link;    // joint whose frame holds the touched taxels
+  std::string touching_frame;  // frame that touches (a fingertip)
+  nlohmann::json chains;       // optional touched_chain / touching_chain, for people
   std::vector<SkinTouchSample> samples;
   std::vector<SkinTouchSample> held_out;
 };

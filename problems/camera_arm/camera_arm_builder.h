@@ -18,8 +18,10 @@
 namespace calib {
 
 // Throws InputError when the model lacks either frame.
-std::unique_ptr<PointPathBuilder> MakeCameraArmBuilder(const RobotModel& model, const std::string& camera_frame,
+std::unique_ptr<PointPathBuilder> MakeCameraArmBuilder(const RobotModel& model,
+                                                       const std::string& camera_frame,
                                                        const std::string& hand_frame,
-                                                       std::vector<PointSample> samples, LossOptions loss = {});
+                                                       std::vector<PointSample> samples,
+                                                       LossOptions loss = {});
 
 }  // namespace calib

@@ -1,18 +1,20 @@
 #include "problems/planar/planar_builder.h"
 
+#include <ceres/sphere_manifold.h>
+
 #include <algorithm>
 #include <cmath>
 #include <set>
-
-#include <ceres/sphere_manifold.h>
 
 #include "models/base/errors.h"
 #include "problems/planar/plane_residual.h"
 
 namespace calib {
 
-PlanarBuilder::PlanarBuilder(std::shared_ptr<const KinematicPath> path, std::vector<Plane> planes,
-                             std::vector<PlaneSample> samples, LossOptions loss)
+PlanarBuilder::PlanarBuilder(std::shared_ptr<const KinematicPath> path,
+                             std::vector<Plane> planes,
+                             std::vector<PlaneSample> samples,
+                             LossOptions loss)
     : path_(std::move(path)), planes_(std::move(planes)), samples_(std::move(samples)), loss_(std::move(loss)) {
   std::set<std::string> names;
   for (const Plane& p : planes_) {
@@ -65,7 +67,8 @@ ParameterValues PlanarBuilder::OwnInitialValues() const {
   return v;
 }
 
-void PlanarBuilder::AddResidualBlocks(const MutableBlocks& blocks, ceres::Problem* problem,
+void PlanarBuilder::AddResidualBlocks(const MutableBlocks& blocks,
+                                      ceres::Problem* problem,
                                       std::vector<ceres::ResidualBlockId>* ids) const {
   std::vector<double*> path_blocks;
   for (int b : path_->blocks()) path_blocks.push_back(blocks.model[b]);
@@ -127,7 +130,8 @@ std::unique_ptr<ProblemBuilder> PlanarBuilder::Subset(const std::vector<int>& in
   return std::make_unique<PlanarBuilder>(path_, planes_, std::move(picked), loss_);
 }
 
-std::unique_ptr<ProblemBuilder> PlanarBuilder::Resampled(const ConstBlocks& truth, double encoder_sigma_rad,
+std::unique_ptr<ProblemBuilder> PlanarBuilder::Resampled(const ConstBlocks& truth,
+                                                         double encoder_sigma_rad,
                                                          std::mt19937_64* rng) const {
   std::normal_distribution<double> unit(0.0, 1.0);
   std::vector<PlaneSample> noisy = samples_;

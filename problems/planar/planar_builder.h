@@ -7,11 +7,10 @@
 // it and rotation about its normal are left to other planes (or to nothing).
 #pragma once
 
+#include <Eigen/Core>
 #include <memory>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "models/kinematic_path.h"
 #include "problems/losses.h"
@@ -21,9 +20,9 @@
 namespace calib {
 
 struct Plane {
-  std::string name;                                 // prefix of the plane's parameter names
+  std::string name;                                   // prefix of the plane's parameter names
   Eigen::Vector3d normal = Eigen::Vector3d::UnitZ();  // initial unit normal, start frame of the path
-  double offset_m = 0;                              // initial offset: the plane is n . x = d
+  double offset_m = 0;                                // initial offset: the plane is n . x = d
 };
 
 struct PlaneSample {
@@ -38,14 +37,17 @@ class PlanarBuilder : public ProblemBuilder {
  public:
   // Throws InputError for a plane without a unit normal, duplicate plane
   // names, or a sample naming no plane.
-  PlanarBuilder(std::shared_ptr<const KinematicPath> path, std::vector<Plane> planes,
-                std::vector<PlaneSample> samples, LossOptions loss);
+  PlanarBuilder(std::shared_ptr<const KinematicPath> path,
+                std::vector<Plane> planes,
+                std::vector<PlaneSample> samples,
+                LossOptions loss);
 
   const std::string& kind() const override { return kind_; }
   int num_samples() const override { return static_cast<int>(samples_.size()); }
   std::vector<BlockInfo> OwnBlocks() const override;
   ParameterValues OwnInitialValues() const override;
-  void AddResidualBlocks(const MutableBlocks& blocks, ceres::Problem* problem,
+  void AddResidualBlocks(const MutableBlocks& blocks,
+                         ceres::Problem* problem,
                          std::vector<ceres::ResidualBlockId>* ids) const override;
   bool noise_stated() const override;
   double equivalent_sigma_m() const override;
@@ -56,7 +58,8 @@ class PlanarBuilder : public ProblemBuilder {
   std::vector<Eigen::Vector3d> PredictPoints(const ConstBlocks& values,
                                              const std::vector<std::vector<double>>& q) const override;
   std::unique_ptr<ProblemBuilder> Subset(const std::vector<int>& indices) const override;
-  std::unique_ptr<ProblemBuilder> Resampled(const ConstBlocks& truth, double encoder_sigma_rad,
+  std::unique_ptr<ProblemBuilder> Resampled(const ConstBlocks& truth,
+                                            double encoder_sigma_rad,
                                             std::mt19937_64* rng) const override;
   std::vector<PathJoint> path() const override;
 

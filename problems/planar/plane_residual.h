@@ -11,10 +11,10 @@
 // theta are data: the path's own, KinematicPath::Variables() order.
 #pragma once
 
+#include <ceres/dynamic_autodiff_cost_function.h>
+
 #include <memory>
 #include <vector>
-
-#include <ceres/dynamic_autodiff_cost_function.h>
 
 #include "models/kinematic_path.h"
 
@@ -23,7 +23,9 @@ namespace calib {
 struct PlaneResidual {
   static constexpr int kStride = 16;
 
-  PlaneResidual(std::shared_ptr<const KinematicPath> path, std::vector<double> q_local, double distance,
+  PlaneResidual(std::shared_ptr<const KinematicPath> path,
+                std::vector<double> q_local,
+                double distance,
                 double whitening)
       : path_(std::move(path)), q_(std::move(q_local)), distance_(distance), whitening_(whitening) {}
 
@@ -41,8 +43,10 @@ struct PlaneResidual {
   }
 
   // `q`: all model variables; the path's are kept.
-  static ceres::CostFunction* Create(std::shared_ptr<const KinematicPath> path, const std::vector<double>& q,
-                                     double distance, double whitening) {
+  static ceres::CostFunction* Create(std::shared_ptr<const KinematicPath> path,
+                                     const std::vector<double>& q,
+                                     double distance,
+                                     double whitening) {
     const std::vector<int> sizes = path->block_sizes();
     std::vector<double> q_local = path->LocalAngles(q);
     auto* cost = new ceres::DynamicAutoDiffCostFunction<PlaneResidual, kStride>(

@@ -8,7 +8,8 @@
 
 namespace calib {
 
-std::shared_ptr<const KinematicPath> FramePath(const RobotModel& model, const std::string& from,
+std::shared_ptr<const KinematicPath> FramePath(const RobotModel& model,
+                                               const std::string& from,
                                                const std::string& to) {
   Attachment a, b;
   if (!model.FrameAttachment(from, &a)) throw InputError("robot '" + model.name + "' has no frame '" + from + "'");
@@ -16,11 +17,14 @@ std::shared_ptr<const KinematicPath> FramePath(const RobotModel& model, const st
   return std::make_shared<KinematicPath>(model, a, b);
 }
 
-PointPathBuilder::PointPathBuilder(std::string kind, std::shared_ptr<const KinematicPath> path,
-                                   std::vector<PointSample> samples, LossOptions loss)
+PointPathBuilder::PointPathBuilder(std::string kind,
+                                   std::shared_ptr<const KinematicPath> path,
+                                   std::vector<PointSample> samples,
+                                   LossOptions loss)
     : kind_(std::move(kind)), path_(std::move(path)), samples_(std::move(samples)), loss_(std::move(loss)) {}
 
-void PointPathBuilder::AddResidualBlocks(const MutableBlocks& blocks, ceres::Problem* problem,
+void PointPathBuilder::AddResidualBlocks(const MutableBlocks& blocks,
+                                         ceres::Problem* problem,
                                          std::vector<ceres::ResidualBlockId>* ids) const {
   std::vector<double*> path_blocks;
   for (int b : path_->blocks()) path_blocks.push_back(blocks.model[b]);
@@ -76,7 +80,8 @@ std::unique_ptr<ProblemBuilder> PointPathBuilder::Subset(const std::vector<int>&
   return std::make_unique<PointPathBuilder>(kind_, path_, std::move(picked), loss_);
 }
 
-std::unique_ptr<ProblemBuilder> PointPathBuilder::Resampled(const ConstBlocks& truth, double encoder_sigma_rad,
+std::unique_ptr<ProblemBuilder> PointPathBuilder::Resampled(const ConstBlocks& truth,
+                                                            double encoder_sigma_rad,
                                                             std::mt19937_64* rng) const {
   std::normal_distribution<double> unit(0.0, 1.0);
   std::vector<PointSample> noisy = samples_;

@@ -3,11 +3,10 @@
 // camera_arm): one PointResidual per sample, whitened by the sample's noise.
 #pragma once
 
+#include <Eigen/Core>
 #include <memory>
 #include <string>
 #include <vector>
-
-#include <Eigen/Core>
 
 #include "models/kinematic_path.h"
 #include "problems/losses.h"
@@ -17,25 +16,27 @@
 namespace calib {
 
 struct PointSample {
-  std::vector<double> q;  // every model variable [rad]
+  std::vector<double> q;                             // every model variable [rad]
   Eigen::Vector3d target = Eigen::Vector3d::Zero();  // measured point in the path's start frame [m]
   double weight = 1.0;
-  NoiseModel noise;       // of the measured point [m]
+  NoiseModel noise;  // of the measured point [m]
 };
 
 // T_from_to between two frames ("root" is the root); throws InputError naming
 // a frame the model does not have.
-std::shared_ptr<const KinematicPath> FramePath(const RobotModel& model, const std::string& from,
-                                               const std::string& to);
+std::shared_ptr<const KinematicPath> FramePath(const RobotModel& model, const std::string& from, const std::string& to);
 
 class PointPathBuilder : public ProblemBuilder {
  public:
-  PointPathBuilder(std::string kind, std::shared_ptr<const KinematicPath> path, std::vector<PointSample> samples,
+  PointPathBuilder(std::string kind,
+                   std::shared_ptr<const KinematicPath> path,
+                   std::vector<PointSample> samples,
                    LossOptions loss);
 
   const std::string& kind() const override { return kind_; }
   int num_samples() const override { return static_cast<int>(samples_.size()); }
-  void AddResidualBlocks(const MutableBlocks& blocks, ceres::Problem* problem,
+  void AddResidualBlocks(const MutableBlocks& blocks,
+                         ceres::Problem* problem,
                          std::vector<ceres::ResidualBlockId>* ids) const override;
   bool noise_stated() const override;
   // The median over the samples of each one's equivalent sigma.
@@ -45,7 +46,8 @@ class PointPathBuilder : public ProblemBuilder {
   std::vector<Eigen::Vector3d> PredictPoints(const ConstBlocks& values,
                                              const std::vector<std::vector<double>>& q) const override;
   std::unique_ptr<ProblemBuilder> Subset(const std::vector<int>& indices) const override;
-  std::unique_ptr<ProblemBuilder> Resampled(const ConstBlocks& truth, double encoder_sigma_rad,
+  std::unique_ptr<ProblemBuilder> Resampled(const ConstBlocks& truth,
+                                            double encoder_sigma_rad,
                                             std::mt19937_64* rng) const override;
   std::vector<PathJoint> path() const override;
 

@@ -17,11 +17,11 @@
 // at exact contact.
 #pragma once
 
+#include <ceres/dynamic_autodiff_cost_function.h>
+
+#include <Eigen/Core>
 #include <memory>
 #include <vector>
-
-#include <ceres/dynamic_autodiff_cost_function.h>
-#include <Eigen/Core>
 
 #include "models/kinematic_path.h"
 

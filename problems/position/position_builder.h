@@ -12,8 +12,10 @@
 namespace calib {
 
 // Throws InputError when the model lacks either frame ("root" is the root).
-std::unique_ptr<PointPathBuilder> MakePositionBuilder(const RobotModel& model, const std::string& frame,
+std::unique_ptr<PointPathBuilder> MakePositionBuilder(const RobotModel& model,
+                                                      const std::string& frame,
                                                       const std::string& reference_frame,
-                                                      std::vector<PointSample> samples, LossOptions loss = {});
+                                                      std::vector<PointSample> samples,
+                                                      LossOptions loss = {});
 
 }  // namespace calib

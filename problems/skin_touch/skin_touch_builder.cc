@@ -4,7 +4,8 @@
 
 namespace calib {
 
-std::shared_ptr<const KinematicPath> SkinTouchPath(const RobotModel& model, const std::string& touched_link,
+std::shared_ptr<const KinematicPath> SkinTouchPath(const RobotModel& model,
+                                                   const std::string& touched_link,
                                                    const std::string& touching_frame) {
   const int touched = model.JointIndex(touched_link);
   if (touched < 0) throw InputError("robot '" + model.name + "' has no joint '" + touched_link + "'");
@@ -15,11 +16,13 @@ std::shared_ptr<const KinematicPath> SkinTouchPath(const RobotModel& model, cons
   return std::make_shared<KinematicPath>(model, model.JointAttachment(touched), to);
 }
 
-std::unique_ptr<PointPathBuilder> MakeSkinTouchBuilder(const RobotModel& model, const std::string& touched_link,
+std::unique_ptr<PointPathBuilder> MakeSkinTouchBuilder(const RobotModel& model,
+                                                       const std::string& touched_link,
                                                        const std::string& touching_frame,
-                                                       std::vector<PointSample> samples, LossOptions loss) {
-  return std::make_unique<PointPathBuilder>("skin_touch", SkinTouchPath(model, touched_link, touching_frame),
-                                            std::move(samples), std::move(loss));
+                                                       std::vector<PointSample> samples,
+                                                       LossOptions loss) {
+  return std::make_unique<PointPathBuilder>(
+      "skin_touch", SkinTouchPath(model, touched_link, touching_frame), std::move(samples), std::move(loss));
 }
 
 }  // namespace calib

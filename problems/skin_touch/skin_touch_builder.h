@@ -14,12 +14,15 @@ namespace calib {
 
 // Throws InputError when the model has no joint `touched_link` or no frame
 // `touching_frame`.
-std::unique_ptr<PointPathBuilder> MakeSkinTouchBuilder(const RobotModel& model, const std::string& touched_link,
+std::unique_ptr<PointPathBuilder> MakeSkinTouchBuilder(const RobotModel& model,
+                                                       const std::string& touched_link,
                                                        const std::string& touching_frame,
-                                                       std::vector<PointSample> samples, LossOptions loss = {});
+                                                       std::vector<PointSample> samples,
+                                                       LossOptions loss = {});
 
 // The path those residuals follow.
-std::shared_ptr<const KinematicPath> SkinTouchPath(const RobotModel& model, const std::string& touched_link,
+std::shared_ptr<const KinematicPath> SkinTouchPath(const RobotModel& model,
+                                                   const std::string& touched_link,
                                                    const std::string& touching_frame);
 
 }  // namespace calib

@@ -35,8 +35,9 @@ int main() {
     s.noise = NoiseModel::Isotropic(1e-5);
     samples.push_back(s);
   }
-  CalibrationProblem problem = MakeProblem(std::make_shared<RobotModel>(nominal),
-                                           {InMemoryDataset("tracker", MakePositionBuilder(nominal, "tip", "root", samples))});
+  CalibrationProblem problem =
+      MakeProblem(std::make_shared<RobotModel>(nominal),
+                  {InMemoryDataset("tracker", MakePositionBuilder(nominal, "tip", "root", samples))});
   for (const char* name : {"j1.a", "j2.a"}) {
     const Coordinate c = MatchParameters(problem.layout, name).at(0);
     problem.parameters.free[c.block][c.index] = true;
@@ -44,7 +45,9 @@ int main() {
   const AnalyzedRun run = RunAndAnalyze(problem, SilentReporter());
   const double a2 = run.run.trials.at(run.run.best).final[1][kDhA];
   const std::vector<std::string> kinds = RegisteredKinds();
-  std::printf("j2.a %.6f (truth 0.205), rank %d, %zu dataset kinds registered\n", a2,
-              run.at_solution.identifiability.rank, kinds.size());
+  std::printf("j2.a %.6f (truth 0.205), rank %d, %zu dataset kinds registered\n",
+              a2,
+              run.at_solution.identifiability.rank,
+              kinds.size());
   return std::abs(a2 - 0.205) < 1e-6 && kinds.size() >= 4 ? 0 : 1;
 }
