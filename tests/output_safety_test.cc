@@ -92,7 +92,7 @@ TEST_F(OutputSafetyTest, CurrentFolderIsRefused) {
 }
 
 TEST_F(OutputSafetyTest, TheDatasetsFolderIsRefused) {
-  for (const std::string& out_dir : {"j/data", "j/data/", "./j/data/."}) {
+  for (const char* out_dir : {"j/data", "j/data/", "./j/data/."}) {
     const Output out = Run(out_dir);
     EXPECT_EQ(out.code, 2) << out.text;
     EXPECT_NE(out.text.find("contains an input of this command"), std::string::npos) << out.text;
@@ -205,7 +205,7 @@ TEST_F(OutputSafetyTest, ALongOutputNameFits) {
 }
 
 TEST_F(OutputSafetyTest, DevicesFoldersAndFifosAreRefusedAsInputs) {
-  for (const std::string& job : {"/dev/zero", "/dev/urandom", "j"}) {
+  for (const char* job : {"/dev/zero", "/dev/urandom", "j"}) {
     const Output out = Run("out", job);
     EXPECT_EQ(out.code, 2) << job << ": " << out.text;
     EXPECT_NE(out.text.find("expected a regular file"), std::string::npos) << out.text;
