@@ -8,6 +8,7 @@
 #include <filesystem>
 #include <functional>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -18,8 +19,8 @@ namespace calib {
 
 struct ScenarioOptions {
   uint64_t seed = 1;
-  int samples = -1;   // -1: the scenario's default
-  int held_out = -1;  // -1: the scenario's default
+  std::optional<int> samples;   // unset: the scenario's default
+  std::optional<int> held_out;  // unset: the scenario's default
   // The scenario's own options (calib simulate --options FILE.json), read
   // strictly by the scenario; `options_file` names them in errors.
   nlohmann::json options = nlohmann::json::object();

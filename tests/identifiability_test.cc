@@ -468,6 +468,23 @@ TEST(Identifiability, ARunMakesOneRankDecision) {
   EXPECT_EQ(run.at_solution.identifiability.dependents.at(0).name, run.auto_fixed[0]);
 }
 
+TEST(Identifiability, TheRankCannotFlipBetweenTheStartAndTheSolution) {
+  // Seed 2's neck and camera: at the CAD values 8 directions are singular and
+  // auto_fix holds 8 values; at the solution two of them sit just above the
+  // tolerance. The job's one decision holds: rank 42 of 50 everywhere (it once
+  // said 44 at the solution, with 8 values fixed).
+  const CalibrationProblem problem = LoadJob(Source("examples/seed2/exp1.json"), SilentReporter());
+  const AnalyzedRun run = RunAndAnalyze(problem, SilentReporter(), false);
+  ASSERT_GE(run.run.best, 0);
+  const Identifiability& at = run.at_solution.identifiability;
+  EXPECT_EQ(at.rank, run.before.rank);
+  EXPECT_EQ(static_cast<size_t>(at.rank) + run.auto_fixed.size(), at.columns.size());
+  EXPECT_EQ(at.unidentifiable.size(), run.auto_fixed.size());
+  std::vector<std::string> dependent;
+  for (const DependentParameter& d : at.dependents) dependent.push_back(d.name);
+  EXPECT_EQ(dependent, run.auto_fixed);
+}
+
 TEST(Identifiability, IndicesOfARankDeficientSetAreZeroByRank) {
   // O1 and O5 of a set below full rank are 0, even when round-off leaves the
   // smallest singular value above 0.

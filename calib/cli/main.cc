@@ -132,6 +132,71 @@ class StderrReporter : public calib::Reporter {
   void Warning(const std::string& text) override { std::fprintf(stderr, "%s\n", text.c_str()); }
 };
 
+// The seed-002 evaluation block, checked before the fit.
+std::optional<calib::HandEyeEvaluationOptions> ReadEvaluation(const calib::CalibrationProblem& job) {
+  if (job.evaluation.is_null()) return std::nullopt;
+  calib::HandEyeEvaluationOptions options =
+      calib::ReadHandEyeEvaluation(job.evaluation, job.file.string(), job.file.parent_path());
+  if (job.datasets.at(0).spec.kind != "camera_arm") {
+    throw calib::InputError(job.file.string() + ": evaluation: needs a camera_arm dataset first in \"datasets\"");
+  }
+  return options;
+}
+
+// Seed 002's test touches after the fit: the result goes into result.json
+// ("evaluation") and the maps into their own files.
+void Evaluate(const calib::CalibrationProblem& job,
+              const calib::ParameterValues& solution,
+              const calib::HandEyeEvaluationOptions& options,
+              calib::Reporter& reporter,
+              nlohmann::json* extra,
+              std::vector<std::pair<std::string, nlohmann::json>>* files) {
+  const calib::CameraArmDataset placements = calib::LoadCameraArmDataset(job.datasets[0].spec.path, *job.model);
+  const calib::HandEyeEvaluation e =
+      calib::EvaluateHandEye(placements, *job.model, calib::ModelWithValues(job, solution), options, reporter);
+  (*extra)["evaluation"] = calib::ToJson(e);
+  *files = {{"knn_map.json", e.knn_map}, {"hybrid_map.json", e.hybrid_map}};
+  std::printf(
+      "%s: mean touch error over %d tests (%d dropped): uncalibrated %.4f m, kNN map %.4f m, "
+      "parametric %.4f m, hybrid %.4f m\n",
+      options.protocol.c_str(),
+      e.tests,
+      e.failures,
+      e.uncalibrated_m,
+      e.knn_m,
+      e.parametric_m,
+      e.hybrid_m);
+}
+
+void PrintRunSummary(const calib::CalibrationProblem& job,
+                     const calib::AnalyzedRun& analyzed,
+                     const std::filesystem::path& out) {
+  const calib::RunResult& result = analyzed.run;
+  const calib::TrialResult& best = result.trials[result.best];
+  std::printf("%s: mean error %.5f m -> %.5f m over %d samples",
+              job.name.c_str(),
+              best.before.all.mean_m,
+              best.after.all.mean_m,
+              best.after.all.count);
+  if (best.after.has_held_out) {
+    std::printf("; held-out vs truth %.5f m -> %.5f m", best.before.held_out.mean_m, best.after.held_out.mean_m);
+  }
+  const calib::Identifiability& id = analyzed.at_solution.identifiability;
+  const std::string fixed = analyzed.auto_fixed.empty()
+                                ? std::string()
+                                : ", " + std::to_string(analyzed.auto_fixed.size()) + " dependent values fixed";
+  std::printf(
+      " (best of %zu starts, %d iterations, %.3f s)\nidentifiability: rank %d of %zu free parameters%s\n"
+      "wrote %s/{result.json,robot.json,identifiability.json,report.md,report.html}\n",
+      result.trials.size(),
+      best.iterations,
+      best.time_s,
+      id.rank,
+      id.columns.size(),
+      fixed.c_str(),
+      out.c_str());
+}
+
 int RunJob(const std::vector<std::string>& args) {
   if (args.size() != 1 || FLAGS_out.empty()) {
     std::fprintf(stderr, "usage: calib run JOB.json --out DIR [--quiet]\n");
@@ -139,14 +204,7 @@ int RunJob(const std::vector<std::string>& args) {
   }
   StderrReporter reporter;
   const calib::CalibrationProblem job = calib::LoadJob(args[0], reporter);
-  // The seed-002 evaluation block is checked now, not after the fit.
-  std::optional<calib::HandEyeEvaluationOptions> evaluation;
-  if (!job.evaluation.is_null()) {
-    evaluation = calib::ReadHandEyeEvaluation(job.evaluation, job.file.string(), job.file.parent_path());
-    if (job.datasets.at(0).spec.kind != "camera_arm") {
-      throw calib::InputError(job.file.string() + ": evaluation: needs a camera_arm dataset first in \"datasets\"");
-    }
-  }
+  const std::optional<calib::HandEyeEvaluationOptions> evaluation = ReadEvaluation(job);
   reporter.Progress("job '" + job.name + "': robot " + job.model->name + ", " +
                     std::to_string(job.parameters.NumFree()) + " free parameters, " +
                     std::to_string(job.perturbation.trials) + " start(s)");
@@ -161,50 +219,12 @@ int RunJob(const std::vector<std::string>& args) {
   }
   nlohmann::json extra = nlohmann::json::object();
   std::vector<std::pair<std::string, nlohmann::json>> files;
-  if (evaluation) {
-    const calib::HandEyeEvaluationOptions& options = *evaluation;
-    const calib::CameraArmDataset placements = calib::LoadCameraArmDataset(job.datasets[0].spec.path, *job.model);
-    const calib::HandEyeEvaluation e = calib::EvaluateHandEye(
-        placements, *job.model, calib::ModelWithValues(job, result.trials[result.best].final), options, reporter);
-    extra["evaluation"] = calib::ToJson(e);
-    files = {{"knn_map.json", e.knn_map}, {"hybrid_map.json", e.hybrid_map}};
-    std::printf(
-        "%s: mean touch error over %d tests (%d dropped): uncalibrated %.4f m, kNN map %.4f m, "
-        "parametric %.4f m, hybrid %.4f m\n",
-        options.protocol.c_str(),
-        e.tests,
-        e.failures,
-        e.uncalibrated_m,
-        e.knn_m,
-        e.parametric_m,
-        e.hybrid_m);
-  }
+  if (evaluation) Evaluate(job, result.trials[result.best].final, *evaluation, reporter, &extra, &files);
   out.Write([&](const std::filesystem::path& dir) {
     calib::WriteRunOutputs(job, analyzed, dir, FLAGS_python, extra, files);
   });
   PrintNotes(out.notes());
-  const calib::TrialResult& best = result.trials[result.best];
-  std::printf("%s: mean error %.5f m -> %.5f m over %d samples",
-              job.name.c_str(),
-              best.before.all.mean_m,
-              best.after.all.mean_m,
-              best.after.all.count);
-  if (best.after.has_held_out) {
-    std::printf("; held-out vs truth %.5f m -> %.5f m", best.before.held_out.mean_m, best.after.held_out.mean_m);
-  }
-  const calib::Identifiability& id = analyzed.at_solution.identifiability;
-  std::printf(
-      " (best of %zu starts, %d iterations, %.3f s)\nidentifiability: rank %d of %zu free parameters%s\n"
-      "wrote %s/{result.json,robot.json,identifiability.json,report.md,report.html}\n",
-      result.trials.size(),
-      best.iterations,
-      best.time_s,
-      id.rank,
-      id.columns.size(),
-      analyzed.auto_fixed.empty()
-          ? ""
-          : (", " + std::to_string(analyzed.auto_fixed.size()) + " dependent values fixed").c_str(),
-      out.path().c_str());
+  PrintRunSummary(job, analyzed, out.path());
   return 0;
 }
 

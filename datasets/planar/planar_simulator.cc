@@ -103,8 +103,8 @@ bool TouchPlane(const RobotModel& truth,
 PlanarScenario PlanarScenario::FromOptions(const ScenarioOptions& o) {
   PlanarScenario s;
   s.seed = o.seed;
-  if (o.samples >= 0) s.samples = o.samples;
-  if (o.held_out >= 0) s.held_out = o.held_out;
+  if (o.samples) s.samples = *o.samples;
+  if (o.held_out) s.held_out = *o.held_out;
   JsonObject j(o.options, o.options_file, "");
   s.frame = j.String("frame", s.frame);
   s.reference_frame = j.String("reference_frame", s.reference_frame);
