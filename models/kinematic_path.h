@@ -53,30 +53,39 @@ class KinematicPath {
     return EvaluateSteps<T>(values, q_local, true);
   }
 
+  // The transform of step `s` alone: values as for Evaluate, q the path's
+  // own variables (local) or all model variables.
+  template <typename T>
+  Matrix4<T> StepTransform(const PathStep& s, T const* const* values, const T* q, bool local) const {
+    if (s.kind == PathStep::kFixed) return s.fixed.template cast<T>();
+    if (s.kind == PathStep::kLink) {
+      return LinkTransform<T>(s, values[local_[s.block]], q[local ? s.local_variable : s.variable]);
+    }
+    return FrameTransform<T>(s, values[local_[s.block]], values[local_[s.block + 1]]);
+  }
+  // A link step with its DH values `p` and joint angle `q`.
+  template <typename T>
+  static Matrix4<T> LinkTransform(const PathStep& s, const T* p, const T& q) {
+    const T theta = q + p[kDhOffset];
+    if (s.reversed) return ReversedDhMatrix<T>(-p[kDhA], -p[kDhD], -p[kDhAlpha], -theta);
+    return DhMatrix<T>(p[kDhA], p[kDhD], p[kDhAlpha], theta);
+  }
+  // A frame step with its translation `t` and unit quaternion `r` (x, y, z, w).
+  template <typename T>
+  static Matrix4<T> FrameTransform(const PathStep& s, const T* t, const T* r) {
+    Matrix4<T> f = Matrix4<T>::Identity();
+    f.template topLeftCorner<3, 3>() = Eigen::Quaternion<T>(r[3], r[0], r[1], r[2]).toRotationMatrix();
+    f.template topRightCorner<3, 1>() << t[0], t[1], t[2];
+    return s.reversed ? RigidInverse<T>(f) : f;
+  }
+  // Position of model block `block` in blocks(), or -1.
+  int LocalBlock(int block) const { return block < static_cast<int>(local_.size()) ? local_[block] : -1; }
+
  private:
   template <typename T>
   Matrix4<T> EvaluateSteps(T const* const* values, const T* q, bool local) const {
     Matrix4<T> m = Matrix4<T>::Identity();
-    for (const PathStep& s : steps_) {
-      if (s.kind == PathStep::kFixed) {
-        m = m * s.fixed.template cast<T>();
-      } else if (s.kind == PathStep::kLink) {
-        const T* p = values[local_[s.block]];
-        const T theta = q[local ? s.local_variable : s.variable] + p[kDhOffset];
-        if (s.reversed) {
-          m = m * ReversedDhMatrix<T>(-p[kDhA], -p[kDhD], -p[kDhAlpha], -theta);
-        } else {
-          m = m * DhMatrix<T>(p[kDhA], p[kDhD], p[kDhAlpha], theta);
-        }
-      } else {
-        const T* t = values[local_[s.block]];
-        const T* r = values[local_[s.block + 1]];
-        Matrix4<T> f = Matrix4<T>::Identity();
-        f.template topLeftCorner<3, 3>() = Eigen::Quaternion<T>(r[3], r[0], r[1], r[2]).toRotationMatrix();
-        f.template topRightCorner<3, 1>() << t[0], t[1], t[2];
-        m = m * (s.reversed ? RigidInverse<T>(f) : f);
-      }
-    }
+    for (const PathStep& s : steps_) m = m * StepTransform<T>(s, values, q, local);
     return m;
   }
 

@@ -34,6 +34,16 @@ struct PathJoint {
   bool reversed = false;
 };
 
+// How residuals are differentiated.
+struct ResidualOptions {
+  // The kind's own derivatives (default) or central numeric differences of the
+  // same equation: what tools without autodiff get, a baseline of calib bench.
+  bool numeric_derivatives = false;
+  // The whole chain through autodiff jets of every parameter (the reference
+  // the fast derivatives are checked and benchmarked against).
+  bool chain_autodiff = false;
+};
+
 class ProblemBuilder {
  public:
   virtual ~ProblemBuilder() = default;
@@ -48,7 +58,8 @@ class ProblemBuilder {
   // pointed-to values must outlive it. Appends the ids to `ids`.
   virtual void AddResidualBlocks(const MutableBlocks& blocks,
                                  ceres::Problem* problem,
-                                 std::vector<ceres::ResidualBlockId>* ids) const = 0;
+                                 std::vector<ceres::ResidualBlockId>* ids,
+                                 const ResidualOptions& options) const = 0;
 
   // Whether every sample's noise was stated (else residuals are in metres and
   // covariances get scaled by the fitted variance); an equivalent per-axis

@@ -47,3 +47,4 @@ set_tests_properties(Layering.TheCheckFindsAViolation PROPERTIES WILL_FAIL TRUE)
 add_test(NAME Install.DownstreamProjectFindsAndUsesTheLibraries
          COMMAND ${CMAKE_COMMAND} -DBUILD=${CMAKE_BINARY_DIR} -DSOURCE=${CMAKE_SOURCE_DIR}
                  -DWORK=${CMAKE_BINARY_DIR}/downstream -P ${CMAKE_SOURCE_DIR}/tests/downstream/run.cmake)
+calib_test(path_jacobian_test)

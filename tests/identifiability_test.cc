@@ -403,7 +403,7 @@ TEST(Identifiability, SeedProblemHasOneUnseenCombinationOnTheLastLink) {
 
 // The whitened measurement residuals at `values`.
 Eigen::VectorXd Residuals(const CalibrationProblem& problem, ParameterValues values) {
-  const Assembly a = Assemble(problem, problem.parameters, &values, {false});
+  const Assembly a = Assemble(problem, problem.parameters, &values, AssemblyOptions::DataAlone());
   ceres::Problem::EvaluateOptions options;
   options.residual_blocks = a.measurements;
   double cost = 0;

@@ -178,7 +178,7 @@ IdentificationJacobian ComputeIdentificationJacobian(const CalibrationProblem& p
                                                      const ParameterSet& set) {
   IdentificationJacobian out;
   ParameterValues values = at;
-  const Assembly a = Assemble(p, set, &values, {/*constraints=*/false});
+  const Assembly a = Assemble(p, set, &values, AssemblyOptions::DataAlone());
   for (size_t i = 0; i < a.measurements.size(); ++i) {
     const int rows = a.problem->GetCostFunctionForResidualBlock(a.measurements[i])->num_residuals();
     out.sample_of_row.insert(out.sample_of_row.end(), rows, static_cast<int>(i));

@@ -12,7 +12,7 @@ Assembly Assemble(const CalibrationProblem& p,
   for (size_t d = 0; d < p.datasets.size(); ++d) {
     const size_t before = a.measurements.size();
     p.datasets[d].builder->AddResidualBlocks(
-        DatasetView(p, static_cast<int>(d), values), a.problem.get(), &a.measurements);
+        DatasetView(p, static_cast<int>(d), values), a.problem.get(), &a.measurements, options.residuals);
     a.dataset_of.insert(a.dataset_of.end(), a.measurements.size() - before, static_cast<int>(d));
   }
   for (int b = 0; b < p.layout.size(); ++b) {

@@ -25,6 +25,13 @@ struct Assembly {
 
 struct AssemblyOptions {
   bool constraints = true;  // priors and bounds (false: the data alone)
+  ResidualOptions residuals;
+  // The measurements alone, without priors and bounds.
+  static AssemblyOptions DataAlone() {
+    AssemblyOptions o;
+    o.constraints = false;
+    return o;
+  }
 };
 
 // `values` must outlive the assembly: its blocks are the parameter blocks.

@@ -199,7 +199,7 @@ Metrics Evaluate(const CalibrationProblem& p,
 RunResult Observe(const CalibrationProblem& p) {
   RunResult result;
   ParameterValues scratch = p.initial;
-  const Assembly a = Assemble(p, ParameterSet(p.layout), &scratch, {false});
+  const Assembly a = Assemble(p, ParameterSet(p.layout), &scratch, AssemblyOptions::DataAlone());
   result.num_residuals = a.problem->NumResiduals();
   result.observed = a.observed;
   return result;

@@ -69,7 +69,8 @@ ParameterValues PlanarBuilder::OwnInitialValues() const {
 
 void PlanarBuilder::AddResidualBlocks(const MutableBlocks& blocks,
                                       ceres::Problem* problem,
-                                      std::vector<ceres::ResidualBlockId>* ids) const {
+                                      std::vector<ceres::ResidualBlockId>* ids,
+                                      const ResidualOptions& options) const {
   std::vector<double*> path_blocks;
   for (int b : path_->blocks()) path_blocks.push_back(blocks.model[b]);
   ceres::LossFunction* loss = MakeLoss(loss_);  // shared by the dataset's blocks; the problem owns it
@@ -79,7 +80,11 @@ void PlanarBuilder::AddResidualBlocks(const MutableBlocks& blocks,
     all.push_back(blocks.own[2 * s.plane]);
     all.push_back(blocks.own[2 * s.plane + 1]);
     const double whitening = s.noise.SqrtInformation(s.weight)(0, 0);
-    ids->push_back(problem->AddResidualBlock(PlaneResidual::Create(path_, s.q, s.distance_m, whitening), loss, all));
+    ceres::CostFunction* cost = options.numeric_derivatives
+                                    ? PlaneResidual::CreateNumeric(path_, s.q, s.distance_m, whitening)
+                                : options.chain_autodiff ? PlaneResidual::Create(path_, s.q, s.distance_m, whitening)
+                                                         : new PlaneCost(path_, s.q, s.distance_m, whitening);
+    ids->push_back(problem->AddResidualBlock(cost, loss, all));
   }
 }
 

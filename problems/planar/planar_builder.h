@@ -48,7 +48,8 @@ class PlanarBuilder : public ProblemBuilder {
   ParameterValues OwnInitialValues() const override;
   void AddResidualBlocks(const MutableBlocks& blocks,
                          ceres::Problem* problem,
-                         std::vector<ceres::ResidualBlockId>* ids) const override;
+                         std::vector<ceres::ResidualBlockId>* ids,
+                         const ResidualOptions& options) const override;
   bool noise_stated() const override;
   double equivalent_sigma_m() const override;
   Eigen::MatrixXd ResidualToMetres(int sample) const override;

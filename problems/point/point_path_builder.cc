@@ -25,7 +25,8 @@ PointPathBuilder::PointPathBuilder(std::string kind,
 
 void PointPathBuilder::AddResidualBlocks(const MutableBlocks& blocks,
                                          ceres::Problem* problem,
-                                         std::vector<ceres::ResidualBlockId>* ids) const {
+                                         std::vector<ceres::ResidualBlockId>* ids,
+                                         const ResidualOptions& options) const {
   std::vector<double*> path_blocks;
   for (int b : path_->blocks()) path_blocks.push_back(blocks.model[b]);
   // One loss object shared by the dataset's blocks; the problem owns it.
@@ -33,8 +34,11 @@ void PointPathBuilder::AddResidualBlocks(const MutableBlocks& blocks,
   for (size_t i = 0; i < samples_.size(); ++i) {
     const PointSample& s = samples_[i];
     const Eigen::Matrix3d whitening = ResidualToMetres(static_cast<int>(i)).inverse();
-    ids->push_back(
-        problem->AddResidualBlock(PointResidual::Create(path_, s.q, s.target, whitening), loss, path_blocks));
+    ceres::CostFunction* cost = options.numeric_derivatives
+                                    ? PointResidual::CreateNumeric(path_, s.q, s.target, whitening)
+                                : options.chain_autodiff ? PointResidual::Create(path_, s.q, s.target, whitening)
+                                                         : new PointCost(path_, s.q, s.target, whitening);
+    ids->push_back(problem->AddResidualBlock(cost, loss, path_blocks));
   }
 }
 

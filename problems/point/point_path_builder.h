@@ -37,7 +37,8 @@ class PointPathBuilder : public ProblemBuilder {
   int num_samples() const override { return static_cast<int>(samples_.size()); }
   void AddResidualBlocks(const MutableBlocks& blocks,
                          ceres::Problem* problem,
-                         std::vector<ceres::ResidualBlockId>* ids) const override;
+                         std::vector<ceres::ResidualBlockId>* ids,
+                         const ResidualOptions& options) const override;
   bool noise_stated() const override;
   // The median over the samples of each one's equivalent sigma.
   double equivalent_sigma_m() const override;

@@ -18,14 +18,53 @@
 #pragma once
 
 #include <ceres/dynamic_autodiff_cost_function.h>
+#include <ceres/dynamic_numeric_diff_cost_function.h>
 
 #include <Eigen/Core>
 #include <memory>
 #include <vector>
 
 #include "models/kinematic_path.h"
+#include "problems/point/path_jacobian.h"
 
 namespace calib {
+
+// The residual as Ceres evaluates it: value and Jacobians by the chain rule
+// across the path (problems/point/path_jacobian.h), jets only inside each
+// step. PointResidual below is the same equation as a plain functor, for
+// autodiff and numeric-difference references.
+class PointCost : public ceres::CostFunction {
+ public:
+  // `q`: all model variables; the path's are kept.
+  PointCost(std::shared_ptr<const KinematicPath> path,
+            const std::vector<double>& q,
+            const Eigen::Vector3d& p_s,
+            const Eigen::Matrix3d& whitening)
+      : path_(std::move(path)), q_(path_->LocalAngles(q)), p_s_(p_s), whitening_(whitening) {
+    set_num_residuals(3);
+    for (int size : path_->block_sizes()) mutable_parameter_block_sizes()->push_back(size);
+  }
+
+  bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override {
+    const Eigen::Vector3d p = PathPointJacobians(*path_, parameters, q_.data(), jacobians);
+    Eigen::Map<Eigen::Vector3d> r(residuals);
+    r = whitening_ * (p - p_s_);
+    if (jacobians == nullptr) return true;
+    const std::vector<int>& sizes = path_->block_sizes();
+    for (size_t b = 0; b < sizes.size(); ++b) {
+      if (jacobians[b] == nullptr) continue;
+      Eigen::Map<Eigen::Matrix<double, 3, Eigen::Dynamic, Eigen::RowMajor>> J(jacobians[b], 3, sizes[b]);
+      J = (whitening_ * J).eval();
+    }
+    return true;
+  }
+
+ private:
+  std::shared_ptr<const KinematicPath> path_;
+  std::vector<double> q_;
+  Eigen::Vector3d p_s_;
+  Eigen::Matrix3d whitening_;
+};
 
 struct PointResidual {
   // Derivative passes of 16 parameters: at most 4 passes for a 14-joint path.
@@ -49,7 +88,8 @@ struct PointResidual {
     return true;
   }
 
-  // `q`: all model variables; the path's are kept.
+  // Autodiff over the whole chain (the reference the tests hold PointCost
+  // to). `q`: all model variables; the path's are kept.
   static ceres::CostFunction* Create(std::shared_ptr<const KinematicPath> path,
                                      const std::vector<double>& q,
                                      const Eigen::Vector3d& p_s,
@@ -57,6 +97,21 @@ struct PointResidual {
     const std::vector<int> sizes = path->block_sizes();
     std::vector<double> q_local = path->LocalAngles(q);
     auto* cost = new ceres::DynamicAutoDiffCostFunction<PointResidual, kStride>(
+        new PointResidual(std::move(path), std::move(q_local), p_s, whitening));
+    for (int size : sizes) cost->AddParameterBlock(size);
+    cost->SetNumResiduals(3);
+    return cost;
+  }
+
+  // Central numeric differences of the same functor: what users of tools
+  // without autodiff get (a baseline of calib bench).
+  static ceres::CostFunction* CreateNumeric(std::shared_ptr<const KinematicPath> path,
+                                            const std::vector<double>& q,
+                                            const Eigen::Vector3d& p_s,
+                                            const Eigen::Matrix3d& whitening) {
+    const std::vector<int> sizes = path->block_sizes();
+    std::vector<double> q_local = path->LocalAngles(q);
+    auto* cost = new ceres::DynamicNumericDiffCostFunction<PointResidual, ceres::CENTRAL>(
         new PointResidual(std::move(path), std::move(q_local), p_s, whitening));
     for (int size : sizes) cost->AddParameterBlock(size);
     cost->SetNumResiduals(3);

@@ -1,0 +1,187 @@
+// The chain-rule residuals (PointCost, PlaneCost) against autodiff of the
+// whole chain and against numeric differences, on paths with reversed links,
+// frames at both ends and inverse frame steps, at zero and random angles and
+// at perturbed parameter values.
+#include <ceres/gradient_checker.h>
+#include <gtest/gtest.h>
+
+#include <memory>
+#include <random>
+
+#include "datasets/io/robot_io.h"
+#include "problems/planar/plane_residual.h"
+#include "problems/point/point_path_builder.h"
+#include "problems/point/point_residual.h"
+#include "problems/skin_touch/skin_touch_builder.h"
+#include "tests/test_util.h"
+
+namespace calib {
+namespace {
+
+using test::Source;
+
+struct Case {
+  std::string robot, name;
+  std::shared_ptr<const KinematicPath> path;
+  RobotModel model;
+};
+
+std::vector<Case> Paths() {
+  std::vector<Case> cases;
+  RobotModel icub = LoadRobotModel(Source("models/robots/icub_v1.json"));
+  cases.push_back({"icub_v1",
+                   "self-touch chain (reversed arm, fingertip frame)",
+                   SkinTouchPath(icub, "l_wrist_prosup", "r_index_tip"),
+                   icub});
+  RobotModel arms = LoadRobotModel(Source("models/robots/arms_robot.json"));
+  cases.push_back({"arms_robot",
+                   "camera -> hand (inverse camera frame, reversed neck, arm, hand frame)",
+                   FramePath(arms, "camera", "hand"),
+                   arms});
+  RobotModel ur5 = LoadRobotModel(Source("models/robots/ur5_probe.json"));
+  cases.push_back(
+      {"ur5_probe", "world -> probe (inverse world frame, arm, probe frame)", FramePath(ur5, "world", "probe"), ur5});
+  return cases;
+}
+
+// Block values of the path, moved off the CAD values (exact zeros and right
+// angles hide errors), quaternions kept unit.
+std::vector<std::vector<double>> PerturbedValues(const Case& c, std::mt19937_64* rng) {
+  std::uniform_real_distribution<double> u(-0.05, 0.05);
+  std::vector<std::vector<double>> values = c.path->BlockValues(c.model);
+  for (size_t k = 0; k < values.size(); ++k) {
+    for (double& x : values[k]) x += u(*rng);
+    if (values[k].size() == 4 && c.model.Block(c.path->blocks()[k]).kind == ParameterBlock::kRotation) {
+      Eigen::Map<Eigen::Vector4d>(values[k].data()).normalize();
+    }
+  }
+  return values;
+}
+
+// Max |J_a - J_b| over every block, and the scale of J_a.
+void Compare(ceres::CostFunction& a,
+             ceres::CostFunction& b,
+             const std::vector<std::vector<double>>& values,
+             double* worst,
+             double* scale,
+             double* residual_gap) {
+  const int m = a.num_residuals();
+  std::vector<const double*> params;
+  for (const auto& v : values) params.push_back(v.data());
+  std::vector<std::vector<double>> ja(values.size()), jb(values.size());
+  std::vector<double*> pa, pb;
+  for (size_t k = 0; k < values.size(); ++k) {
+    ja[k].assign(m * a.parameter_block_sizes()[k], 0.0);
+    jb[k].assign(m * a.parameter_block_sizes()[k], 0.0);
+    pa.push_back(ja[k].data());
+    pb.push_back(jb[k].data());
+  }
+  std::vector<double> ra(m), rb(m);
+  ASSERT_TRUE(a.Evaluate(params.data(), ra.data(), pa.data()));
+  ASSERT_TRUE(b.Evaluate(params.data(), rb.data(), pb.data()));
+  *worst = *scale = *residual_gap = 0;
+  for (int i = 0; i < m; ++i) *residual_gap = std::max(*residual_gap, std::abs(ra[i] - rb[i]));
+  for (size_t k = 0; k < values.size(); ++k) {
+    for (size_t i = 0; i < ja[k].size(); ++i) {
+      *scale = std::max(*scale, std::abs(ja[k][i]));
+      *worst = std::max(*worst, std::abs(ja[k][i] - jb[k][i]));
+    }
+  }
+}
+
+TEST(PathJacobian, PointCostEqualsAutodiffOfTheWholeChain) {
+  std::mt19937_64 rng(7);
+  std::uniform_real_distribution<double> angle(-1.5, 1.5);
+  for (const Case& c : Paths()) {
+    for (int trial = 0; trial < 20; ++trial) {
+      std::vector<double> q(c.model.variables.size());
+      for (double& x : q) x = trial == 0 ? 0.0 : angle(rng);
+      const std::vector<std::vector<double>> values =
+          trial == 0 ? c.path->BlockValues(c.model) : PerturbedValues(c, &rng);
+      Eigen::Matrix3d W;
+      W << 900, 10, -5, 0, 800, 20, 0, 0, 1000;  // a full square-root information
+      const Eigen::Vector3d target(0.1, -0.2, 0.05);
+      PointCost fast(c.path, q, target, W);
+      std::unique_ptr<ceres::CostFunction> reference(PointResidual::Create(c.path, q, target, W));
+      double worst, scale, gap;
+      Compare(fast, *reference, values, &worst, &scale, &gap);
+      EXPECT_GT(scale, 1.0) << c.name;
+      EXPECT_LT(worst, 1e-12 * scale) << c.name << ", trial " << trial;
+      EXPECT_LT(gap, 1e-10) << c.name << ", trial " << trial;
+    }
+  }
+}
+
+TEST(PathJacobian, PointCostMatchesNumericDifferences) {
+  std::mt19937_64 rng(8);
+  std::uniform_real_distribution<double> angle(-1.5, 1.5);
+  for (const Case& c : Paths()) {
+    std::vector<double> q(c.model.variables.size());
+    for (double& x : q) x = angle(rng);
+    const std::vector<std::vector<double>> values = PerturbedValues(c, &rng);
+    PointCost cost(c.path, q, Eigen::Vector3d::Zero(), Eigen::Matrix3d::Identity() * 1000);
+    std::vector<const double*> params;
+    for (const auto& v : values) params.push_back(v.data());
+    ceres::GradientChecker checker(
+        &cost, static_cast<const std::vector<const ceres::Manifold*>*>(nullptr), ceres::NumericDiffOptions());
+    ceres::GradientChecker::ProbeResults results;
+    checker.Probe(params.data(), 1e-7, &results);
+    double scale = 0, worst = 0;
+    for (size_t b = 0; b < results.jacobians.size(); ++b) {
+      scale = std::max(scale, results.jacobians[b].cwiseAbs().maxCoeff());
+      worst = std::max(worst, (results.jacobians[b] - results.numeric_jacobians[b]).cwiseAbs().maxCoeff());
+    }
+    EXPECT_LT(worst, 1e-6 * scale) << c.name << ": " << results.error_log;
+  }
+}
+
+TEST(PathJacobian, PlaneCostEqualsAutodiffOfTheWholeChain) {
+  std::mt19937_64 rng(9);
+  std::uniform_real_distribution<double> angle(-1.5, 1.5);
+  for (const Case& c : Paths()) {
+    for (int trial = 0; trial < 10; ++trial) {
+      std::vector<double> q(c.model.variables.size());
+      for (double& x : q) x = angle(rng);
+      std::vector<std::vector<double>> values = PerturbedValues(c, &rng);
+      values.push_back({0.48, -0.6, 0.64});  // unit normal
+      values.push_back({0.07});
+      PlaneCost fast(c.path, q, 0.002, 2e4);
+      std::unique_ptr<ceres::CostFunction> reference(PlaneResidual::Create(c.path, q, 0.002, 2e4));
+      double worst, scale, gap;
+      Compare(fast, *reference, values, &worst, &scale, &gap);
+      EXPECT_GT(scale, 1.0) << c.name;
+      EXPECT_LT(worst, 1e-12 * scale) << c.name << ", trial " << trial;
+      EXPECT_LT(gap, 1e-9) << c.name;
+    }
+  }
+}
+
+TEST(PathJacobian, BlocksNotAskedForAreLeftAlone) {
+  // Ceres passes null for constant blocks; the others must still be right.
+  const Case c = Paths()[0];
+  std::vector<double> q(c.model.variables.size(), 0.3);
+  const std::vector<std::vector<double>> values = c.path->BlockValues(c.model);
+  PointCost fast(c.path, q, Eigen::Vector3d::Zero(), Eigen::Matrix3d::Identity());
+  std::unique_ptr<ceres::CostFunction> reference(
+      PointResidual::Create(c.path, q, Eigen::Vector3d::Zero(), Eigen::Matrix3d::Identity()));
+  std::vector<const double*> params;
+  for (const auto& v : values) params.push_back(v.data());
+  std::vector<std::vector<double>> ja(values.size()), jb(values.size());
+  std::vector<double*> pa, pb;
+  for (size_t k = 0; k < values.size(); ++k) {
+    ja[k].assign(3 * values[k].size(), -7.0);
+    jb[k].assign(3 * values[k].size(), 0.0);
+    pa.push_back(k % 2 ? nullptr : ja[k].data());
+    pb.push_back(jb[k].data());
+  }
+  double ra[3], rb[3];
+  ASSERT_TRUE(fast.Evaluate(params.data(), ra, pa.data()));
+  ASSERT_TRUE(reference->Evaluate(params.data(), rb, pb.data()));
+  for (size_t k = 0; k < values.size(); k += 2) {
+    for (size_t i = 0; i < ja[k].size(); ++i) EXPECT_NEAR(ja[k][i], jb[k][i], 1e-12);
+  }
+  for (size_t k = 1; k < values.size(); k += 2) EXPECT_EQ(ja[k][0], -7.0);  // untouched
+}
+
+}  // namespace
+}  // namespace calib
