@@ -48,3 +48,4 @@ add_test(NAME Install.DownstreamProjectFindsAndUsesTheLibraries
          COMMAND ${CMAKE_COMMAND} -DBUILD=${CMAKE_BINARY_DIR} -DSOURCE=${CMAKE_SOURCE_DIR}
                  -DWORK=${CMAKE_BINARY_DIR}/downstream -P ${CMAKE_SOURCE_DIR}/tests/downstream/run.cmake)
 calib_test(path_jacobian_test)
+calib_test(analytic_dh_test)
