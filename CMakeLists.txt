@@ -36,10 +36,6 @@ find_package(gflags REQUIRED)
 # are skipped with a message when it is absent.
 set(CALIB_SHARED_DIR "${CMAKE_SOURCE_DIR}/../shared" CACHE PATH "Shared reference folder")
 
-# The report's plotting script, embedded so that the binary needs no data files.
-file(READ ${CMAKE_SOURCE_DIR}/calib/report/report_plots.py CALIB_PLOT_SCRIPT)
-configure_file(calib/report/report_plots_script.h.in ${CMAKE_BINARY_DIR}/generated/calib/report_plots_script.h @ONLY)
-set_property(DIRECTORY APPEND PROPERTY CMAKE_CONFIGURE_DEPENDS calib/report/report_plots.py)
 # The version recorded in every output's marker file.
 file(WRITE ${CMAKE_BINARY_DIR}/generated/calib_version.h.tmp
      "#pragma once\n#define CALIB_VERSION \"${PROJECT_VERSION}\"\n")
@@ -109,6 +105,7 @@ target_link_libraries(calib_analysis PUBLIC calib_engine)
 
 add_library(calib_report STATIC
   calib/report/report.cc
+  calib/report/svg.cc
   calib/report/output.cc)
 target_link_libraries(calib_report PUBLIC calib_analysis)
 

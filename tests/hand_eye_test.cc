@@ -27,7 +27,7 @@ nlohmann::json RunExperiment(const std::filesystem::path& dir, const std::string
       "solver": {"max_iterations": 3000},
       "evaluation": {"protocol": ")" +
                 protocol + R"(", "scenario": "data/scenario.json"}})");
-  const Output out = Calib("run --quiet --python /nonexistent " + (dir / (protocol + ".json")).string() + " --out " +
+  const Output out = Calib("run --quiet " + (dir / (protocol + ".json")).string() + " --out " +
                            (dir / protocol).string());
   EXPECT_EQ(out.code, 0) << out.text;
   nlohmann::json r;

@@ -1,6 +1,6 @@
 // The HTML report renders in headless Chromium (Debian's chromium package) with
 // no network: its tables are there and every plot image decodes. Skipped, with
-// a message, where chromium or matplotlib is not installed; CI installs both.
+// a message, where chromium is not installed; CI installs it.
 #include <gtest/gtest.h>
 
 #include <fstream>
@@ -34,8 +34,6 @@ Output RenderDom(const std::filesystem::path& html, const std::filesystem::path&
 
 TEST(HtmlReport, RunAndAnalyzeReportsShowTablesAndPlots) {
   if (RunShell("command -v chromium").code != 0) GTEST_SKIP() << "chromium is not installed";
-  if (RunShell("/usr/bin/python3 -c 'import matplotlib'").code != 0)
-    GTEST_SKIP() << "python3-matplotlib is not installed";
   const auto dir = ScratchDir("html");
   const Output sim = Calib("simulate --quiet --samples 60 --held_out 20 --seed 8 --robot " +
                            Source("models/robots/icub_v1.json") + " --out " + (dir / "data").string());
@@ -66,25 +64,24 @@ TEST(HtmlReport, RunAndAnalyzeReportsShowTablesAndPlots) {
   }
 }
 
-TEST(HtmlReport, WithoutMatplotlibTheReportIsWrittenWithANote) {
-  const auto dir = ScratchDir("noplots");
-  ASSERT_EQ(Calib("simulate --quiet --samples 40 --held_out 10 --seed 9 --robot " +
-                  Source("models/robots/icub_v1.json") + " --out " + (dir / "data").string())
-                .code,
-            0);
+TEST(HtmlReport, MarkdownReportShowsItsSvgPlots) {
+  // report.md links the plots as images; they are SVG files drawn in process.
+  const auto dir = ScratchDir("md");
   test::WriteFile(dir / "job.json", R"({"robot": ")" + Source("models/robots/icub_v1.json") + R"(",
-      "datasets": [{"kind": "skin_touch", "path": "data/dataset.json"}],
+      "datasets": [{"kind": "skin_touch", "path": ")" + Source("datasets/data/icub_selftouch/dataset.json") + R"("}],
       "parameters": {"free": ["r_elbow"]}})");
-  const Output r = Calib("run --quiet --python /nonexistent/python3 " + (dir / "job.json").string() + " --out " +
-                         (dir / "out").string());
+  const Output r = Calib("run --quiet " + (dir / "job.json").string() + " --out " + (dir / "out").string());
   ASSERT_EQ(r.code, 0) << r.text;
-  std::ifstream in(dir / "out" / "report.html");
-  std::stringstream html;
-  html << in.rdbuf();
-  EXPECT_NE(html.str().find("No plots: /nonexistent/python3 could not be started"), std::string::npos);
-  EXPECT_EQ(html.str().find("<img"), std::string::npos);
-  EXPECT_NE(html.str().find("<table>"), std::string::npos);
-  EXPECT_FALSE(std::filesystem::exists(dir / "out" / "plots"));
+  std::ifstream in(dir / "out" / "report.md");
+  std::stringstream md;
+  md << in.rdbuf();
+  for (const char* plot : {"errors.svg", "singular_values.svg", "correlation.svg"}) {
+    EXPECT_NE(md.str().find(std::string("(plots/") + plot + ")"), std::string::npos) << plot;
+    std::ifstream file(dir / "out" / "plots" / plot);
+    std::string first;
+    std::getline(file, first);
+    EXPECT_EQ(first.rfind("<svg xmlns=\"http://www.w3.org/2000/svg\"", 0), 0u) << plot << ": " << first;
+  }
 }
 
 TEST(HtmlReport, TheBrowserProbeSeesABrokenImage) {

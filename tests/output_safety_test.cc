@@ -77,7 +77,7 @@ class OutputSafetyTest : public ::testing::Test {
   // `calib run` of the scratch job in the scratch folder, without plots.
   Output Run(const std::string& out, const std::string& job = "j/job.json") const {
     return test::RunShell("cd " + dir_.string() + " && " + CALIB_BINARY +
-                          " run --quiet --python /nonexistent/python3 " + job + " --out '" + out + "'");
+                          " run --quiet " + job + " --out '" + out + "'");
   }
 
   fs::path dir_;
@@ -234,9 +234,6 @@ class SignalTest : public OutputSafetyTest {
     fs::remove(hold);
     std::vector<std::string> args = {"run", "--quiet", "j/job.json", "--out", "out"};
     args.insert(args.end(), extra.begin(), extra.end());
-    if (std::find(extra.begin(), extra.end(), "--python") == extra.end()) {
-      args.insert(args.end(), {"--python", "/nonexistent/python3"});
-    }
     const pid_t pid = test::StartCalib(
         args, {"CALIB_TEST_HOLD_AT=" + stage, "CALIB_TEST_HOLD_FILE=" + hold.string()}, dir_, dir_ / "log.txt");
     EXPECT_TRUE(test::WaitForFile(hold, 60)) << "never reached " << stage;
@@ -272,34 +269,12 @@ TEST_F(SignalTest, SighupWhileWritingLeavesNoTemporary) {
 }
 
 TEST_F(SignalTest, CtrlCWhileThePlotsAreDrawnIsNotLost) {
-  // The plotting subprocess is a slow stand-in that announces itself and sleeps;
-  // SIGINT goes to the whole process group, as from a terminal.
-  WriteFile(dir_ / "slow_python.sh", "#!/bin/sh\necho > \"$CALIB_TEST_HOLD_FILE\"\nsleep 30\n");
-  fs::permissions(dir_ / "slow_python.sh", fs::perms::owner_all);
+  // SIGINT to the whole process group, as from a terminal, while the report's
+  // plots are drawn (once a Python subprocess that ignored it; now drawn in
+  // process, and the stop is still honoured).
   MakeEarlierOutput();
-  EXPECT_EQ(RunAndSignal("child", SIGINT, {"--python", (dir_ / "slow_python.sh").string()}), 130) << log_;
+  EXPECT_EQ(RunAndSignal("plots", SIGINT), 130) << log_;
   EXPECT_NE(log_.find("interrupted by SIGINT while drawing the plots"), std::string::npos) << log_;
-  ExpectUntouched();
-}
-
-TEST_F(SignalTest, SigtermToTheProgramAloneStopsThePlottingChildToo) {
-  WriteFile(dir_ / "slow_python.sh", "#!/bin/sh\necho $$ > \"$CALIB_TEST_HOLD_FILE\"\nexec sleep 30\n");
-  fs::permissions(dir_ / "slow_python.sh", fs::perms::owner_all);
-  MakeEarlierOutput();
-  const fs::path hold = dir_ / "hold.txt";
-  const pid_t pid =
-      test::StartCalib({"run", "--quiet", "j/job.json", "--out", "out", "--python", (dir_ / "slow_python.sh").string()},
-                       {"CALIB_TEST_HOLD_FILE=" + hold.string()},
-                       dir_,
-                       dir_ / "log.txt");
-  ASSERT_TRUE(test::WaitForFile(hold, 60));
-  std::this_thread::sleep_for(std::chrono::milliseconds(100));
-  const pid_t child = std::stoi(ReadText(hold));
-  kill(pid, SIGTERM);  // not the group: only the program
-  EXPECT_EQ(test::WaitExit(pid), 143) << ReadText(dir_ / "log.txt");
-  EXPECT_NE(kill(child, 0), 0) << "the plotting child is still running";
-  fs::remove(hold);
-  fs::remove(dir_ / "log.txt");
   ExpectUntouched();
 }
 
@@ -496,7 +471,7 @@ TEST_F(OutputSafetyTest, FewerResidualsThanParametersAreReported) {
   EXPECT_NE(run.text.find("give 3 residuals for 58 free parameters"), std::string::npos) << run.text;
   EXPECT_FALSE(fs::exists(dir_ / "out"));
   const Output analyze = test::RunShell("cd " + dir_.string() + " && " + CALIB_BINARY +
-                                        " analyze --quiet --python /nonexistent/python3 one.json --out an");
+                                        " analyze --quiet one.json --out an");
   ASSERT_EQ(analyze.code, 0) << analyze.text;
   EXPECT_NE(analyze.text.find("only 3 residuals for 58 free parameters"), std::string::npos) << analyze.text;
   nlohmann::json id = nlohmann::json::parse(ReadText(dir_ / "an" / "identifiability.json"));

@@ -241,12 +241,12 @@ TEST(Planar, LoaderErrorsNameTheFileAndField) {
 
 TEST(Planar, ExampleJobsRunEndToEnd) {
   const auto dir = ScratchDir("examples");
-  const Output table = test::Calib("run --quiet --python /nonexistent " + Source("examples/planar/table.json") +
+  const Output table = test::Calib("run --quiet " + Source("examples/planar/table.json") +
                                    " --out " + (dir / "table").string());
   ASSERT_EQ(table.code, 0) << table.text;
   EXPECT_NE(table.text.find("world.tx is not seen at all"), std::string::npos) << table.text;
   EXPECT_NE(table.text.find("rank 3 of 6"), std::string::npos) << table.text;
-  const Output corner = test::Calib("run --quiet --python /nonexistent " + Source("examples/planar/corner.json") +
+  const Output corner = test::Calib("run --quiet " + Source("examples/planar/corner.json") +
                                     " --out " + (dir / "corner").string());
   ASSERT_EQ(corner.code, 0) << corner.text;
   EXPECT_NE(corner.text.find("rank 6 of 6"), std::string::npos) << corner.text;

@@ -41,9 +41,7 @@ DEFINE_string(out,
               "Output folder: a new or empty folder, or an earlier output of calib (replaced only once the new one is "
               "complete).");
 DEFINE_bool(quiet, false, "No progress on stderr.");
-DEFINE_string(python,
-              "",
-              "Python interpreter for the report plots (needs matplotlib); empty: /usr/bin/python3, then python3.");
+DEFINE_bool(plots, true, "run, analyze: draw the report's plots (SVG, in plots/ and inlined in report.html).");
 // simulate
 DEFINE_string(
     scenario,
@@ -221,7 +219,7 @@ int RunJob(const std::vector<std::string>& args) {
   std::vector<std::pair<std::string, nlohmann::json>> files;
   if (evaluation) Evaluate(job, result.trials[result.best].final, *evaluation, reporter, &extra, &files);
   out.Write([&](const std::filesystem::path& dir) {
-    calib::WriteRunOutputs(job, analyzed, dir, FLAGS_python, extra, files);
+    calib::WriteRunOutputs(job, analyzed, dir, extra, files, FLAGS_plots);
   });
   PrintNotes(out.notes());
   PrintRunSummary(job, analyzed, out.path());
@@ -237,7 +235,7 @@ int Analyze(const std::vector<std::string>& args) {
   const calib::CalibrationProblem job = calib::LoadJob(args[0], reporter);
   calib::OutputFolder out(FLAGS_out, "analyze");
   const calib::Analysis analysis = calib::AnalyzeAt(job, job.initial, job.parameters);
-  out.Write([&](const std::filesystem::path& dir) { calib::WriteAnalysisOutputs(job, analysis, dir, FLAGS_python); });
+  out.Write([&](const std::filesystem::path& dir) { calib::WriteAnalysisOutputs(job, analysis, dir, FLAGS_plots); });
   PrintNotes(out.notes());
   const calib::Identifiability& id = analysis.identifiability;
   if (id.num_residuals < static_cast<int>(id.columns.size())) {
@@ -517,7 +515,7 @@ const std::map<std::string, Command>& Commands() {
         "dependent values), solve from every start, analyse the solution, write "
         "DIR/result.json, DIR/robot.json, DIR/identifiability.json and DIR/report.md. Exits "
         "non-zero, writing nothing, on bad input or when no start converges.",
-        {"out", "quiet", "python"},
+        {"out", "quiet", "plots"},
         RunJob}},
       {"analyze",
        {"calib analyze JOB.json --out DIR [--quiet]",
@@ -525,7 +523,7 @@ const std::map<std::string, Command>& Commands() {
         "before any fit: singular values, rank, indices O1-O5, the combinations the data cannot "
         "see, a base parameter set and the covariance of the identifiable part. Writes "
         "DIR/identifiability.json and DIR/report.md.",
-        {"out", "quiet", "python"},
+        {"out", "quiet", "plots"},
         Analyze}},
       {"simulate",
        {"calib simulate --out DIR [--robot FILE] [options]",

@@ -237,7 +237,7 @@ void AddRankSummary(Report* r, const Identifiability& id, const ReportPlots& plo
             {"O5", Fmt("%.4g", a.O5), Fmt("%.4g", b.O5), "1/Σ(1/σi)"}});
   r->Paragraph("σ are the singular values of the whitened, column-scaled identification Jacobian (not of JᵀJ).");
   for (const std::string& f : plots.files) {
-    if (f == "plots/singular_values.png") r->Image("plot-singular-values", f, "singular value spectrum");
+    if (f == "plots/singular_values.svg") r->Image("plot-singular-values", f, "singular value spectrum");
   }
 }
 
@@ -293,7 +293,7 @@ void AddCovarianceSummary(Report* r, const CovarianceReport& cov, const ReportPl
       ". Predicted end-effector position std over the samples: mean " + Fmt("%.2e", cov.position_std_mean_m) +
       " m, max " + Fmt("%.2e", cov.position_std_max_m) + " m.");
   for (const std::string& f : plots.files) {
-    if (f == "plots/correlation.png") r->Image("plot-correlation", f, "correlation matrix");
+    if (f == "plots/correlation.svg") r->Image("plot-correlation", f, "correlation matrix");
   }
 }
 
@@ -349,7 +349,7 @@ void AddErrorSection(Report* r, const TrialResult& best, const ReportPlots& plot
   }
   r->Table({"set", "mean", "rms", "median", "max"}, rows);
   for (const std::string& f : plots.files) {
-    if (f == "plots/errors.png") r->Image("plot-errors", f, "per-sample error histogram before and after");
+    if (f == "plots/errors.svg") r->Image("plot-errors", f, "per-sample error histogram before and after");
   }
 }
 
@@ -465,7 +465,7 @@ Report AnalysisReport(const CalibrationProblem& job, const Analysis& analysis, c
   if (m.has_held_out) rows.push_back(StatsRow("held-out vs truth", m.held_out));
   r.Table({"set", "mean", "rms", "median", "max"}, rows);
   for (const std::string& f : plots.files) {
-    if (f == "plots/errors.png") r.Image("plot-errors", f, "per-sample error histogram at the initial values");
+    if (f == "plots/errors.svg") r.Image("plot-errors", f, "per-sample error histogram at the initial values");
   }
   r.Heading(1, "Parameters");
   const std::map<std::string, double> std_by_name = StdByName(analysis.covariance);
@@ -484,9 +484,9 @@ Report AnalysisReport(const CalibrationProblem& job, const Analysis& analysis, c
 void WriteRunOutputs(const CalibrationProblem& job,
                      const AnalyzedRun& run,
                      const std::filesystem::path& dir,
-                     const std::string& python,
                      const nlohmann::json& extra,
-                     const std::vector<std::pair<std::string, nlohmann::json>>& files) {
+                     const std::vector<std::pair<std::string, nlohmann::json>>& files,
+                     bool plots_wanted) {
   nlohmann::json result = ResultJson(job, run);
   result.update(extra);
   WriteTextFile(dir / "result.json", result.dump(1) + "\n");
@@ -502,7 +502,8 @@ void WriteRunOutputs(const CalibrationProblem& job,
   const nlohmann::json errors = {{{"label", "before"}, {"values", Millimetres(AllSampleErrors(job, best.initial))}},
                                  {{"label", "after"}, {"values", Millimetres(AllSampleErrors(job, best.final))}}};
   const ReportPlots plots =
-      DrawReportPlots(PlotData(run.at_solution.identifiability, run.at_solution.covariance, errors), dir, python);
+      plots_wanted ? DrawReportPlots(PlotData(run.at_solution.identifiability, run.at_solution.covariance, errors), dir)
+                   : ReportPlots{{}, "Plots not drawn (--noplots)."};
   const Report report = RunReport(job, run, plots);
   WriteTextFile(dir / "report.md", report.Markdown());
   WriteTextFile(dir / "report.html", report.Html(dir));
@@ -511,13 +512,14 @@ void WriteRunOutputs(const CalibrationProblem& job,
 void WriteAnalysisOutputs(const CalibrationProblem& job,
                           const Analysis& analysis,
                           const std::filesystem::path& dir,
-                          const std::string& python) {
+                          bool plots_wanted) {
   WriteTextFile(dir / "identifiability.json",
                 IdentifiabilityJson(analysis.identifiability, analysis.covariance, {}).dump(1) + "\n");
   const nlohmann::json errors = {
       {{"label", "at the initial values"}, {"values", Millimetres(AllSampleErrors(job, job.initial))}}};
-  const ReportPlots plots =
-      DrawReportPlots(PlotData(analysis.identifiability, analysis.covariance, errors), dir, python);
+  const ReportPlots plots = plots_wanted
+                                ? DrawReportPlots(PlotData(analysis.identifiability, analysis.covariance, errors), dir)
+                                : ReportPlots{{}, "Plots not drawn (--noplots)."};
   const Report report = AnalysisReport(job, analysis, plots);
   WriteTextFile(dir / "report.md", report.Markdown());
   WriteTextFile(dir / "report.html", report.Html(dir));

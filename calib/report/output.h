@@ -18,19 +18,18 @@ nlohmann::json ResultJson(const CalibrationProblem& problem, const AnalyzedRun& 
 Report RunReport(const CalibrationProblem& problem, const AnalyzedRun& run, const ReportPlots& plots);
 Report AnalysisReport(const CalibrationProblem& problem, const Analysis& analysis, const ReportPlots& plots);
 // dir/result.json, robot.json, identifiability.json, report.md, report.html, plots/.
-// `python`: interpreter for the plots (empty: the default search).
 // `extra`: merged into result.json (e.g. "evaluation"); `files`: more files
 // (name, JSON) written next to it (e.g. the kNN maps).
 void WriteRunOutputs(const CalibrationProblem& problem,
                      const AnalyzedRun& run,
                      const std::filesystem::path& dir,
-                     const std::string& python = "",
                      const nlohmann::json& extra = nlohmann::json::object(),
-                     const std::vector<std::pair<std::string, nlohmann::json>>& files = {});
+                     const std::vector<std::pair<std::string, nlohmann::json>>& files = {},
+                     bool plots = true);
 // `calib analyze`: dir/identifiability.json, report.md, report.html, plots/ at the job's initial values.
 void WriteAnalysisOutputs(const CalibrationProblem& problem,
                           const Analysis& analysis,
                           const std::filesystem::path& dir,
-                          const std::string& python = "");
+                          bool plots = true);
 
 }  // namespace calib

@@ -1,18 +1,9 @@
 #include "calib/report/report.h"
 
-#include <fcntl.h>
-#include <signal.h>
-#include <spawn.h>
-#include <sys/wait.h>
-#include <unistd.h>
-
-#include <cerrno>
-#include <cstdlib>
-#include <cstring>
 #include <fstream>
 #include <sstream>
 
-#include "calib/report_plots_script.h"
+#include "calib/report/svg.h"
 #include "datasets/io/json_reader.h"
 #include "models/base/interrupt.h"
 
@@ -170,7 +161,9 @@ std::string Report::Html(const std::filesystem::path& dir) const {
         h << "</ul>\n";
         break;
       case Block::kImage:
-        h << "<img id=\"" << Escape(b.id) << "\" alt=\"" << Escape(b.text) << "\" src=\"data:image/png;base64,"
+        h << "<img id=\"" << Escape(b.id) << "\" alt=\"" << Escape(b.text) << "\" src=\"data:"
+          << (b.file.size() > 4 && b.file.substr(b.file.size() - 4) == ".svg" ? "image/svg+xml" : "image/png")
+          << ";base64,"
           << Base64(ReadFile(dir / b.file)) << "\">\n";
         break;
     }
@@ -199,83 +192,34 @@ std::string Base64(const std::string& bytes) {
   return out;
 }
 
-namespace {
-
-// Runs `argv` (argv[0] searched on PATH when it has no '/'), stdout to
-// /dev/null and stderr into `stderr_file`, and waits. A pending stop signal
-// terminates the child and throws Interrupted. Returns "" on exit 0, else why not.
-std::string RunProgram(const std::vector<std::string>& argv, const std::filesystem::path& stderr_file) {
-  posix_spawn_file_actions_t actions;
-  posix_spawn_file_actions_init(&actions);
-  posix_spawn_file_actions_addopen(&actions, STDOUT_FILENO, "/dev/null", O_WRONLY, 0);
-  posix_spawn_file_actions_addopen(&actions, STDERR_FILENO, stderr_file.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
-  std::vector<char*> args;
-  for (const std::string& a : argv) args.push_back(const_cast<char*>(a.c_str()));
-  args.push_back(nullptr);
-  pid_t child = -1;
-  const int spawn_error = posix_spawnp(&child, args[0], &actions, nullptr, args.data(), environ);
-  posix_spawn_file_actions_destroy(&actions);
-  if (spawn_error != 0) return argv[0] + " could not be started (" + std::strerror(spawn_error) + ")";
-  int status = 0;
-  while (true) {
-    const pid_t r = waitpid(child, &status, WNOHANG);
-    if (r == child) break;
-    if (r < 0 && errno != EINTR) return std::string("waiting for ") + argv[0] + " failed: " + std::strerror(errno);
-    if (PendingSignal() != 0) {
-      kill(child, SIGTERM);
-      while (waitpid(child, &status, 0) < 0 && errno == EINTR) {
-      }
-      ThrowIfInterrupted("drawing the plots");
-    }
-    usleep(5000);
-  }
-  ThrowIfInterrupted("drawing the plots");  // e.g. Ctrl-C reached the child too
-  if (WIFSIGNALED(status)) return argv[0] + " was killed by signal " + std::to_string(WTERMSIG(status));
-  if (WEXITSTATUS(status) == 0) return "";
-  if (WEXITSTATUS(status) == 3) return argv[0] + " has no matplotlib (Debian package python3-matplotlib)";
-  std::string err = ReadFile(stderr_file);
-  if (err.size() > 300) err = "..." + err.substr(err.size() - 300);
-  return "the plotting script failed under " + argv[0] + " (exit " + std::to_string(WEXITSTATUS(status)) + ")" +
-         (err.empty() ? std::string(" with no message") : ": " + err);
-}
-
-}  // namespace
-
-ReportPlots DrawReportPlots(const nlohmann::json& data, const std::filesystem::path& dir, const std::string& python) {
+ReportPlots DrawReportPlots(const nlohmann::json& data, const std::filesystem::path& dir) {
   namespace fs = std::filesystem;
+  TestHoldPoint("plots");
   ReportPlots plots;
   const fs::path plot_dir = dir / "plots";
   fs::create_directories(plot_dir);
-  // The script's inputs live inside the output being written (ours), not in /tmp.
-  const fs::path work = dir / ".plot-work";
-  fs::create_directories(work);
-  WriteTextFile(work / "report_plots.py", kReportPlotsScript);
-  WriteTextFile(work / "data.json", data.dump());
-  // Debian's matplotlib belongs to /usr/bin/python3; another python3 on PATH may lack it.
-  const std::vector<std::string> interpreters =
-      python.empty() ? std::vector<std::string>{"/usr/bin/python3", "python3"} : std::vector<std::string>{python};
-  std::string failures;
-  bool drawn = false;
-  for (const std::string& interpreter : interpreters) {
-    TestHoldPoint("plots");
-    const std::string why =
-        RunProgram({interpreter, (work / "report_plots.py").string(), (work / "data.json").string(), plot_dir.string()},
-                   work / "stderr.txt");
-    if (why.empty()) {
-      drawn = true;
-      break;
-    }
-    failures += (failures.empty() ? "" : "; ") + why;
+  auto write = [&](const char* name, const std::string& text) {
+    ThrowIfInterrupted("drawing the plots");
+    WriteTextFile(plot_dir / name, text);
+    plots.files.push_back(std::string("plots/") + name);
+  };
+  if (data.contains("errors") && !data["errors"].empty()) {
+    std::vector<svg::Series> series;
+    for (const auto& e : data["errors"]) series.push_back({e["label"], e["values"].get<std::vector<double>>()});
+    write("errors.svg", svg::Histogram("End-effector error per sample", "per-sample Euclidean error [mm]", series));
   }
-  if (!drawn) {
-    plots.note = "No plots: " + failures + ".";
-    fs::remove_all(plot_dir);
-  } else {
-    for (const char* name : {"errors.png", "singular_values.png", "correlation.png"}) {
-      if (fs::exists(plot_dir / name)) plots.files.push_back(std::string("plots/") + name);
-    }
+  if (data.contains("singular_values") && !data["singular_values"].empty()) {
+    const std::vector<double> s = data["singular_values"];
+    const int rank = data.value("rank", 0);
+    write("singular_values.svg",
+          svg::LogBars("Singular value spectrum: rank " + std::to_string(rank) + " of " + std::to_string(s.size()),
+                       "index i", "singular value (scaled Jacobian)", s, rank, data.value("tolerance", 0.0),
+                       "rank tolerance"));
   }
-  fs::remove_all(work);
+  if (data.contains("correlation") && !data["correlation"]["names"].empty()) {
+    write("correlation.svg", svg::Heatmap("Correlation of the identifiable parameters", data["correlation"]["names"],
+                                          data["correlation"]["matrix"]));
+  }
   return plots;
 }
 

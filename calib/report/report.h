@@ -1,7 +1,6 @@
 // The reports people read: one document model rendered both as Markdown
 // (report.md) and as a self-contained HTML page (report.html, images inlined
-// as data URIs), and the plots drawn by matplotlib (calib/report_plots.py,
-// embedded in the binary) when python3-matplotlib is installed.
+// as data URIs), and its plots, drawn as SVG by calib/report/svg.h.
 #pragma once
 
 #include <filesystem>
@@ -39,17 +38,14 @@ class Report {
 };
 
 struct ReportPlots {
-  std::vector<std::string> files;  // written PNGs, relative to the report folder
+  std::vector<std::string> files;  // written SVGs, relative to the report folder
   std::string note;                // why there are no plots, when there are none
 };
 
-// Runs the plotting script on `data` (see report_plots.py) with `python`
-// (empty: /usr/bin/python3, whose matplotlib Debian installs, then python3 on
-// PATH) and writes PNGs into dir/plots. Without python3 + matplotlib it
-// returns no files and a note.
-ReportPlots DrawReportPlots(const nlohmann::json& data,
-                            const std::filesystem::path& dir,
-                            const std::string& python = "");
+// Draws the plots of `data` as SVG into dir/plots: "errors" [{label, values
+// [mm]}] -> errors.svg, "singular_values", "tolerance", "rank" ->
+// singular_values.svg, "correlation" {names, matrix} -> correlation.svg.
+ReportPlots DrawReportPlots(const nlohmann::json& data, const std::filesystem::path& dir);
 
 std::string Base64(const std::string& bytes);
 
