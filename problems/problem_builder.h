@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "problems/losses.h"
 #include "problems/parameter_layout.h"
 
 namespace calib {
@@ -42,6 +43,8 @@ struct ResidualOptions {
   // The whole chain through autodiff jets of every parameter (the reference
   // the fast derivatives are checked and benchmarked against).
   bool chain_autodiff = false;
+  // A loss for every block instead of the dataset's own (a bench setting).
+  const LossOptions* loss = nullptr;
 };
 
 class ProblemBuilder {

@@ -58,6 +58,7 @@ struct CalibrationProblem {
   AnalysisOptions analysis;
   bool auto_fix = false;      // fix the dependent values before solving
   nlohmann::json evaluation;  // seed-002 "evaluation" block (null when absent), read by calib/seeds
+  nlohmann::json bench;       // "bench" block (null when absent), read by calib bench
 };
 
 // The problem of `model` and `datasets`, nothing free yet: the layout with

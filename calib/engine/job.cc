@@ -208,7 +208,8 @@ CalibrationProblem LoadJob(const std::filesystem::path& file, Reporter& reporter
                  "solver",
                  "analysis",
                  "identifiability",
-                 "evaluation"});
+                 "evaluation",
+                 "bench"});
   const std::filesystem::path robot_file = dir / top.String("robot");
   const std::shared_ptr<const RobotModel> model = ReadRobot(top, robot_file);
   SolverOptions solver;
@@ -224,6 +225,7 @@ CalibrationProblem LoadJob(const std::filesystem::path& file, Reporter& reporter
   if (top.Has("perturbation")) ReadPerturbation(top.Object("perturbation"), &problem.perturbation);
   if (top.Has("analysis")) problem.analysis = ReadAnalysis(top.Object("analysis"), problem);
   if (top.Has("evaluation")) problem.evaluation = top.Raw("evaluation");
+  if (top.Has("bench")) problem.bench = top.Raw("bench");
   if (top.Has("identifiability")) {
     JsonObject ident = top.Object("identifiability");
     problem.auto_fix = ident.Bool("auto_fix", false);

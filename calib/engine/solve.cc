@@ -102,17 +102,7 @@ TrialResult RunTrial(const CalibrationProblem& p,
                      const ParameterSet& set,
                      const PerCoordinate<bool>& observed,
                      Reporter& reporter) {
-  ParameterValues values = p.initial;
-  if (p.perturbation.fraction > 0) {
-    std::mt19937_64 rng(p.perturbation.seed * 1000003ULL + static_cast<uint64_t>(trial));
-    PerturbFree(p.layout, set, observed, p.perturbation.fraction, &rng, &values);
-  }
-  for (int b = 0; b < p.layout.size(); ++b) {
-    if (!p.layout[b].euclidean) continue;  // no bounds on rotations and directions
-    for (size_t c = 0; c < values[b].size(); ++c) {
-      values[b][c] = std::clamp(values[b][c], set.lower[b][c], set.upper[b][c]);
-    }
-  }
+  ParameterValues values = StartValues(p, set, observed, trial);
   TrialResult r;
   r.initial = values;
   r.before = Evaluate(p, values, set, observed);
@@ -152,6 +142,22 @@ TrialResult RunTrial(const CalibrationProblem& p,
 }
 
 }  // namespace
+
+ParameterValues StartValues(const CalibrationProblem& p, const ParameterSet& set, const PerCoordinate<bool>& observed,
+                            int trial) {
+  ParameterValues values = p.initial;
+  if (p.perturbation.fraction > 0) {
+    std::mt19937_64 rng(p.perturbation.seed * 1000003ULL + static_cast<uint64_t>(trial));
+    PerturbFree(p.layout, set, observed, p.perturbation.fraction, &rng, &values);
+  }
+  for (int b = 0; b < p.layout.size(); ++b) {
+    if (!p.layout[b].euclidean) continue;  // no bounds on rotations and directions
+    for (size_t c = 0; c < values[b].size(); ++c) {
+      values[b][c] = std::clamp(values[b][c], set.lower[b][c], set.upper[b][c]);
+    }
+  }
+  return values;
+}
 
 ceres::Solver::Options ToCeresOptions(const SolverOptions& s) {
   ceres::Solver::Options o;

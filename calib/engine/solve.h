@@ -45,6 +45,12 @@ struct RunResult {
 // The solver options as Ceres options (silent; no callbacks).
 ceres::Solver::Options ToCeresOptions(const SolverOptions& options);
 
+// The values start `trial` begins from: the initial values, perturbed by the
+// seed's eq. (4) for trial's own draw when the problem asks for it, clamped
+// into the bounds.
+ParameterValues StartValues(const CalibrationProblem& problem, const ParameterSet& set,
+                            const PerCoordinate<bool>& observed, int trial);
+
 // Number of measurement residuals and the coordinates some residual reads.
 RunResult Observe(const CalibrationProblem& problem);
 

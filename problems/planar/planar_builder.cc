@@ -73,7 +73,7 @@ void PlanarBuilder::AddResidualBlocks(const MutableBlocks& blocks,
                                       const ResidualOptions& options) const {
   std::vector<double*> path_blocks;
   for (int b : path_->blocks()) path_blocks.push_back(blocks.model[b]);
-  ceres::LossFunction* loss = MakeLoss(loss_);  // shared by the dataset's blocks; the problem owns it
+  ceres::LossFunction* loss = MakeLoss(options.loss ? *options.loss : loss_);  // shared by the dataset's blocks; the problem owns it
   for (size_t i = 0; i < samples_.size(); ++i) {
     const PlaneSample& s = samples_[i];
     std::vector<double*> all = path_blocks;

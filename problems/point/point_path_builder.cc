@@ -30,7 +30,7 @@ void PointPathBuilder::AddResidualBlocks(const MutableBlocks& blocks,
   std::vector<double*> path_blocks;
   for (int b : path_->blocks()) path_blocks.push_back(blocks.model[b]);
   // One loss object shared by the dataset's blocks; the problem owns it.
-  ceres::LossFunction* loss = MakeLoss(loss_);
+  ceres::LossFunction* loss = MakeLoss(options.loss ? *options.loss : loss_);
   for (size_t i = 0; i < samples_.size(); ++i) {
     const PointSample& s = samples_[i];
     const Eigen::Matrix3d whitening = ResidualToMetres(static_cast<int>(i)).inverse();
