@@ -100,10 +100,12 @@ target_link_libraries(calib_engine PUBLIC "$<BUILD_INTERFACE:$<LINK_LIBRARY:WHOL
 add_library(calib_analysis STATIC
   calib/analysis/analysis.cc
   calib/analysis/monte_carlo.cc
-  calib/analysis/pose_selection.cc)
+  calib/analysis/pose_selection.cc
+  calib/analysis/settings_bench.cc)
 target_link_libraries(calib_analysis PUBLIC calib_engine)
 
 add_library(calib_report STATIC
+  calib/report/bench_report.cc
   calib/report/report.cc
   calib/report/svg.cc
   calib/report/output.cc)

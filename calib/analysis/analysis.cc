@@ -625,10 +625,15 @@ void WarnRankDeficient(const CalibrationProblem& p, const Identifiability& befor
 
 }  // namespace
 
+ParameterSet SolvedSet(const CalibrationProblem& p, const Identifiability& before, std::vector<std::string>* fixed) {
+  if (!p.auto_fix || before.rank == static_cast<int>(before.columns.size())) return p.parameters;
+  for (int d : before.dependent) fixed->push_back(before.columns[d].name);
+  return FixDependent(p.parameters, before);
+}
+
 AnalyzedRun RunAndAnalyze(const CalibrationProblem& p, Reporter& reporter, bool warn) {
   RequireEnoughResiduals(p, p.parameters);
   AnalyzedRun out;
-  out.solved_set = p.parameters;
   const Identifiability before =
       AnalyzeIdentifiability(ComputeIdentificationJacobian(p, p.initial, p.parameters), p.parameters, p.analysis);
   out.before = before;
@@ -638,10 +643,7 @@ AnalyzedRun RunAndAnalyze(const CalibrationProblem& p, Reporter& reporter, bool 
   } else if (before.rank == n) {
     reporter.Progress("identifiability: " + std::to_string(n) + " free parameters, full rank");
   }
-  if (before.rank < n && p.auto_fix) {
-    out.solved_set = FixDependent(p.parameters, before);
-    for (int d : before.dependent) out.auto_fixed.push_back(before.columns[d].name);
-  }
+  out.solved_set = SolvedSet(p, before, &out.auto_fixed);
   out.run = Run(p, out.solved_set, reporter);
   if (out.run.best < 0) return out;
   const ParameterValues& solution = out.run.trials[out.run.best].final;

@@ -142,6 +142,13 @@ struct Analysis {
 };
 Analysis AnalyzeAt(const CalibrationProblem& problem, const ParameterValues& at, const ParameterSet& set);
 
+// The free set a job solves: its own, or with identifiability.auto_fix and
+// a rank-deficient `before` (at the initial values), with the dependent values
+// fixed (their names into `auto_fixed`).
+ParameterSet SolvedSet(const CalibrationProblem& problem,
+                       const Identifiability& before,
+                       std::vector<std::string>* auto_fixed);
+
 // `calib run`: the identifiability of the job's free set at the initial values
 // (a loud warning when rank-deficient; with auto_fix the dependent values are
 // fixed), the solve, and the analysis again at the solution.

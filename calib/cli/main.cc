@@ -20,8 +20,10 @@
 #include <vector>
 
 #include "calib/analysis/pose_selection.h"
+#include "calib/analysis/settings_bench.h"
 #include "calib/engine/job.h"
 #include "calib/engine/solve.h"
+#include "calib/report/bench_report.h"
 #include "calib/report/output.h"
 #include "calib/seeds/correction.h"
 #include "calib/seeds/hand_eye_evaluation.h"
@@ -76,6 +78,10 @@ DEFINE_int32(count, 30, "Number of samples to choose.");
 DEFINE_string(criterion,
               "O1",
               "Observability index to maximise: O1 (D-optimal), O3 (E-optimal), O4 (noise amplification).");
+
+// bench
+DEFINE_string(settings, "", "bench: a JSON file of settings to time (replaces the job's \"bench\" block).");
+DEFINE_int32(repeats, 0, "bench: timed solves per setting (0: the bench block's, default 5).");
 
 namespace {
 
@@ -496,6 +502,47 @@ int Correct(const std::vector<std::string>& args) {
   return 0;
 }
 
+int Bench(const std::vector<std::string>& args) {
+  if (args.size() != 1 || FLAGS_out.empty()) {
+    std::fprintf(stderr, "usage: calib bench JOB.json --out DIR [--settings FILE.json] [--repeats N] [--quiet]\n");
+    return 2;
+  }
+  RequireRange("repeats", FLAGS_repeats, 0, 1000, "");
+  StderrReporter reporter;
+  const calib::CalibrationProblem job = calib::LoadJob(args[0], reporter);
+  calib::BenchOptions options =
+      FLAGS_settings.empty()
+          ? calib::ReadBenchOptions(job, job.bench, args[0], "bench")
+          : calib::ReadBenchOptions(job, calib::ReadJsonFile(FLAGS_settings), FLAGS_settings, "");
+  if (FLAGS_repeats > 0) options.repeats = FLAGS_repeats;
+  reporter.Progress("job '" + job.name + "': " + std::to_string(options.settings.size()) + " settings, " +
+                    std::to_string(options.warmup) + " warm-up and " + std::to_string(options.repeats) +
+                    " timed solves each");
+  calib::OutputFolder out(FLAGS_out, "bench");
+  const calib::BenchReport bench = calib::RunSettingsBench(job, options, reporter);
+  out.Write([&](const std::filesystem::path& dir) { calib::WriteBenchOutputs(bench, dir, FLAGS_plots); });
+  PrintNotes(out.notes());
+  const calib::BenchResult& ref = bench.results[0];
+  std::printf("%s: reference (%s, %s) median %.3f ms, %d iterations, %s\n",
+              job.name.c_str(),
+              ref.setting.linear_solver.c_str(),
+              ref.setting.trust_region.c_str(),
+              ref.median_s * 1e3,
+              ref.iterations,
+              ref.termination.c_str());
+  if (bench.fastest_agreeing >= 0) {
+    const calib::BenchResult& f = bench.results[bench.fastest_agreeing];
+    std::printf("fastest agreeing setting: %s, median %.3f ms (%.2fx the reference)\n",
+                f.setting.name.c_str(),
+                f.median_s * 1e3,
+                ref.median_s / f.median_s);
+  } else {
+    std::printf("no setting agrees with the reference (it did not converge: %s)\n", ref.message.c_str());
+  }
+  std::printf("wrote %s/{bench.json,bench.md,bench.html}\n", out.path().c_str());
+  return bench.fastest_agreeing >= 0 ? 0 : 1;
+}
+
 int Tables(const std::vector<std::string>& args) {
   if (args.empty()) {
     std::fprintf(stderr, "usage: calib tables RUN_DIR...\n");
@@ -570,6 +617,17 @@ const std::map<std::string, Command>& Commands() {
         "subsets, after greedy and after exchange.",
         {"out", "quiet", "count", "criterion"},
         SelectPosesCommand}},
+      {"bench",
+       {"calib bench JOB.json --out DIR [--settings FILE.json] [--repeats N] [--quiet]",
+        "Time the job's solve under a matrix of solver settings: linear solver and its dense or sparse "
+        "backend, trust region (Levenberg-Marquardt, dogleg traditional and subspace), Jacobi scaling, "
+        "threads, loss, and derivatives (the engine's chain rule, autodiff of the whole chain, numeric "
+        "central differences). Each setting: warm-up, then repeats; median and min-max time, iterations, "
+        "final cost and whether it agrees with the reference (the job's own settings). The matrix comes "
+        "from the job's \"bench\" block or --settings (docs/formats.md). Writes DIR/bench.json, bench.md, "
+        "bench.html and plots/bench.svg, and names the fastest setting that agrees.",
+        {"out", "quiet", "plots", "settings", "repeats"},
+        Bench}},
       {"tables",
        {"calib tables RUN_DIR...",
         "Print the seed's Table II (end-effector error before/after, mean ± std over "

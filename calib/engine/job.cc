@@ -7,6 +7,17 @@
 #include "datasets/io/robot_io.h"
 
 namespace calib {
+
+LossOptions ReadLoss(JsonObject obj) {
+  LossOptions loss;
+  loss.type = obj.Choice("type", "none", {"none", "huber", "cauchy", "soft_l1", "sum_of_norms"});
+  loss.scale = obj.Positive("scale", loss.type == "sum_of_norms" ? 1e-3 : 1.0, 1e6, "");
+  std::string error;
+  if (!loss.IsValid(&error)) obj.Fail("scale", error);
+  obj.Finish();
+  return loss;
+}
+
 namespace {
 
 std::vector<Coordinate> Match(JsonObject& obj,
@@ -34,16 +45,6 @@ void NoManifold(JsonObject& obj, const std::string& key, const std::vector<Coord
                    "plain values only");
     }
   }
-}
-
-LossOptions ReadLoss(JsonObject obj) {
-  LossOptions loss;
-  loss.type = obj.Choice("type", "none", {"none", "huber", "cauchy", "soft_l1", "sum_of_norms"});
-  loss.scale = obj.Positive("scale", loss.type == "sum_of_norms" ? 1e-3 : 1.0, 1e6, "");
-  std::string error;
-  if (!loss.IsValid(&error)) obj.Fail("scale", error);
-  obj.Finish();
-  return loss;
 }
 
 SolverOptions ReadSolver(JsonObject obj) {

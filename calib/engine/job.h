@@ -11,6 +11,12 @@
 
 namespace calib {
 
+class JsonObject;
+
+// A "loss" object: {"type": none | huber | cauchy | soft_l1 | sum_of_norms,
+// "scale": s}; throws InputError naming the file and key.
+LossOptions ReadLoss(JsonObject obj);
+
 // Loads the robot and every dataset (progress through `reporter`). The
 // "evaluation" block is kept as it is: calib/seeds checks it.
 CalibrationProblem LoadJob(const std::filesystem::path& file, Reporter& reporter);
