@@ -70,6 +70,14 @@ class KinematicPath {
     if (s.reversed) return ReversedDhMatrix<T>(-p[kDhA], -p[kDhD], -p[kDhAlpha], -theta);
     return DhMatrix<T>(p[kDhA], p[kDhD], p[kDhAlpha], theta);
   }
+  // The same from the sines and cosines of theta = q + offset and of alpha
+  // (only a and d are read from `p`).
+  template <typename T>
+  static Matrix4<T> LinkTransformTrig(const PathStep& s, const T* p, const T& st, const T& ct, const T& sa,
+                                      const T& ca) {
+    if (s.reversed) return ReversedDhMatrixTrig<T>(-p[kDhA], -p[kDhD], -st, ct, -sa, ca);
+    return DhMatrixTrig<T>(p[kDhA], p[kDhD], st, ct, sa, ca);
+  }
   // A frame step with its translation `t` and unit quaternion `r` (x, y, z, w).
   template <typename T>
   static Matrix4<T> FrameTransform(const PathStep& s, const T* t, const T* r) {

@@ -3,22 +3,36 @@
 // Conventions: T_a_b maps points in frame b into frame a; angles in radians.
 #pragma once
 
+#include <ceres/jet.h>
+
 #include <Eigen/Core>
 #include <cmath>
 
 namespace calib {
+
+// sin and cos of one angle together: one libm call for a double, and for a
+// jet one instead of the four that separate sin() and cos() of a jet make.
+inline void SinCos(double x, double* s, double* c) {
+  *s = std::sin(x);
+  *c = std::cos(x);  // the compiler fuses the pair into one sincos
+}
+template <typename T, int N>
+void SinCos(const ceres::Jet<T, N>& x, ceres::Jet<T, N>* s, ceres::Jet<T, N>* c) {
+  T sa, ca;
+  SinCos(x.a, &sa, &ca);
+  *s = ceres::Jet<T, N>(sa, ca * x.v);
+  *c = ceres::Jet<T, N>(ca, -sa * x.v);
+}
 
 template <typename T>
 using Matrix4 = Eigen::Matrix<T, 4, 4>;
 template <typename T>
 using Vector3 = Eigen::Matrix<T, 3, 1>;
 
-// Standard (distal) DH link: A = Rz(theta) Tz(d) Tx(a) Rx(alpha), the seed's dDH.
+// Standard (distal) DH link: A = Rz(theta) Tz(d) Tx(a) Rx(alpha), the seed's dDH,
+// from the sines and cosines of theta and alpha.
 template <typename T>
-Matrix4<T> DhMatrix(const T& a, const T& d, const T& alpha, const T& theta) {
-  using std::cos;
-  using std::sin;
-  const T ct = cos(theta), st = sin(theta), ca = cos(alpha), sa = sin(alpha);
+Matrix4<T> DhMatrixTrig(const T& a, const T& d, const T& st, const T& ct, const T& sa, const T& ca) {
   Matrix4<T> m;
   m << ct, -st * ca, st * sa, a * ct,  //
       st, ct * ca, -ct * sa, a * st,   //
@@ -26,22 +40,32 @@ Matrix4<T> DhMatrix(const T& a, const T& d, const T& alpha, const T& theta) {
       T(0), T(0), T(0), T(1);
   return m;
 }
+template <typename T>
+Matrix4<T> DhMatrix(const T& a, const T& d, const T& alpha, const T& theta) {
+  T ct, st, ca, sa;
+  SinCos(theta, &st, &ct);
+  SinCos(alpha, &sa, &ca);
+  return DhMatrixTrig<T>(a, d, st, ct, sa, ca);
+}
 
 // The seed's rDH matrix (seed 000, after eq. 1): the inverse of a standard link
 // written in the reversed parameters (a^, d^, alpha^, theta^) = -(a, d, alpha,
 // theta). Equal to Tx(a^) Rx(alpha^) Rz(theta^) Tz(d^) (Craig's modified DH).
 template <typename T>
-Matrix4<T> ReversedDhMatrix(const T& a_hat, const T& d_hat, const T& alpha_hat, const T& theta_hat) {
-  using std::cos;
-  using std::sin;
-  const T ct = cos(theta_hat), st = sin(theta_hat);
-  const T ca = cos(alpha_hat), sa = sin(alpha_hat);
+Matrix4<T> ReversedDhMatrixTrig(const T& a_hat, const T& d_hat, const T& st, const T& ct, const T& sa, const T& ca) {
   Matrix4<T> m;
   m << ct, -st, T(0), a_hat,               //
       st * ca, ct * ca, -sa, -d_hat * sa,  //
       st * sa, ct * sa, ca, d_hat * ca,    //
       T(0), T(0), T(0), T(1);
   return m;
+}
+template <typename T>
+Matrix4<T> ReversedDhMatrix(const T& a_hat, const T& d_hat, const T& alpha_hat, const T& theta_hat) {
+  T ct, st, ca, sa;
+  SinCos(theta_hat, &st, &ct);
+  SinCos(alpha_hat, &sa, &ca);
+  return ReversedDhMatrixTrig<T>(a_hat, d_hat, st, ct, sa, ca);
 }
 
 // Fixed transform from a translation and roll-pitch-yaw angles:

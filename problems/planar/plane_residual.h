@@ -29,7 +29,7 @@ namespace calib {
 class PlaneCost : public ceres::CostFunction {
  public:
   PlaneCost(std::shared_ptr<const KinematicPath> path, const std::vector<double>& q, double distance, double whitening)
-      : path_(std::move(path)), q_(path_->LocalAngles(q)), distance_(distance), whitening_(whitening) {
+      : path_(std::move(path)), angles_(path_->LocalAngles(q)), distance_(distance), whitening_(whitening) {
     set_num_residuals(1);
     for (int size : path_->block_sizes()) mutable_parameter_block_sizes()->push_back(size);
     mutable_parameter_block_sizes()->push_back(3);
@@ -51,7 +51,7 @@ class PlaneCost : public ceres::CostFunction {
         pointers[b] = point_jacobians[b].data();
       }
     }
-    const Eigen::Vector3d p = PathPointJacobians(*path_, parameters, q_.data(), jacobians ? pointers.data() : nullptr);
+    const Eigen::Vector3d p = PathPointJacobians(*path_, parameters, angles_, jacobians ? pointers.data() : nullptr);
     const Eigen::Map<const Eigen::Vector3d> n(parameters[k]);
     residuals[0] = whitening_ * (n.dot(p) - parameters[k + 1][0] - distance_);
     if (jacobians == nullptr) return true;
@@ -70,7 +70,7 @@ class PlaneCost : public ceres::CostFunction {
 
  private:
   std::shared_ptr<const KinematicPath> path_;
-  std::vector<double> q_;
+  PathAngles angles_;  // the sample's joint angles with their sines and cosines
   double distance_;
   double whitening_;
 };

@@ -2,10 +2,27 @@
 
 #include <ceres/jet.h>
 
+#include <cmath>
+#include <limits>
 #include <vector>
 
 namespace calib {
 namespace {
+
+// sin and cos of the last value seen (NaN: none yet; a NaN value never matches).
+struct TrigMemo {
+  double x = std::numeric_limits<double>::quiet_NaN(), s = 0, c = 1;
+  void At(double value) {
+    if (value == x) return;
+    x = value;
+    SinCos(value, &s, &c);
+  }
+};
+
+// Per step of the path being evaluated: the memo of its offset and twist.
+struct LinkTrig {
+  TrigMemo offset, alpha;
+};
 
 // One step evaluated once with jets over its own N values: its double
 // transform (the jets' values) into *M, and d(M(x) u)/dx into *J.
@@ -23,15 +40,21 @@ void JetStep(const Matrix4<ceres::Jet<double, N>>& A, const Eigen::Vector3d& u, 
 
 }  // namespace
 
-Eigen::Vector3d PathPointJacobians(const KinematicPath& path, const double* const* values, const double* q_local,
+PathAngles::PathAngles(std::vector<double> q_local) : q(std::move(q_local)), sin_q(q.size()), cos_q(q.size()) {
+  for (size_t i = 0; i < q.size(); ++i) SinCos(q[i], &sin_q[i], &cos_q[i]);
+}
+
+Eigen::Vector3d PathPointJacobians(const KinematicPath& path, const double* const* values, const PathAngles& angles,
                                    double* const* jacobians) {
   const std::vector<PathStep>& steps = path.steps();
   const size_t n = steps.size();
   // Scratch per thread: residuals are evaluated concurrently with num_threads > 1.
   thread_local std::vector<Eigen::Matrix3d> rotation;  // of each step
   thread_local std::vector<Eigen::Matrix<double, 3, 7>> local;  // d(M_k u_{k+1})/dx_k
+  thread_local std::vector<LinkTrig> trig;  // memo per step index (keyed by value, so any path may use it)
   rotation.resize(n);
   local.resize(n);
+  if (trig.size() < n) trig.resize(n);
   // Backwards: u_k = M_k u_{k+1}, the end point in the frame before step k;
   // a step with values is evaluated once, with jets, giving M_k and its
   // local derivative together.
@@ -39,22 +62,35 @@ Eigen::Vector3d PathPointJacobians(const KinematicPath& path, const double* cons
   for (size_t k = n; k-- > 0;) {
     const PathStep& s = steps[k];
     Eigen::Matrix4d M;
-    bool wanted = false;
-    if (jacobians && s.kind == PathStep::kLink) {
+    bool have_m = false;  // M set by the step's own branch
+    if (s.kind == PathStep::kLink) {
       const int b = path.LocalBlock(s.block);
-      wanted = jacobians[b] != nullptr;
-      if (wanted) {
+      const double* p = values[b];
+      LinkTrig& t = trig[k];
+      t.offset.At(p[kDhOffset]);
+      t.alpha.At(p[kDhAlpha]);
+      const double sq = angles.sin_q[s.local_variable], cq = angles.cos_q[s.local_variable];
+      const double st = sq * t.offset.c + cq * t.offset.s, ct = cq * t.offset.c - sq * t.offset.s;
+      if (jacobians && jacobians[b] != nullptr) {
+        // Jets over (a, d, alpha, offset); d theta / d offset = 1.
         using Jet = ceres::Jet<double, 4>;
-        Jet p[4];
-        for (int i = 0; i < 4; ++i) p[i] = Jet(values[b][i], i);
+        const Jet pj[2] = {Jet(p[kDhA], kDhA), Jet(p[kDhD], kDhD)};
+        Jet sj(st), cj(ct), saj(t.alpha.s), caj(t.alpha.c);
+        sj.v[kDhOffset] = ct;
+        cj.v[kDhOffset] = -st;
+        saj.v[kDhAlpha] = t.alpha.c;
+        caj.v[kDhAlpha] = -t.alpha.s;
         Eigen::Matrix<double, 3, 4> J;
-        JetStep<4>(KinematicPath::LinkTransform<Jet>(s, p, Jet(q_local[s.local_variable])), u, &M, &J);
+        JetStep<4>(KinematicPath::LinkTransformTrig<Jet>(s, pj, sj, cj, saj, caj), u, &M, &J);
         local[k].leftCols<4>() = J;
+      } else {
+        M = KinematicPath::LinkTransformTrig<double>(s, p, st, ct, t.alpha.s, t.alpha.c);
       }
+      have_m = true;
     } else if (jacobians && s.kind == PathStep::kFrame) {
       const int bt = path.LocalBlock(s.block), br = path.LocalBlock(s.block + 1);
-      wanted = jacobians[bt] != nullptr || jacobians[br] != nullptr;
-      if (wanted) {
+      have_m = jacobians[bt] != nullptr || jacobians[br] != nullptr;
+      if (have_m) {
         using Jet = ceres::Jet<double, 7>;
         Jet t[3], r[4];
         for (int i = 0; i < 3; ++i) t[i] = Jet(values[bt][i], i);
@@ -64,7 +100,7 @@ Eigen::Vector3d PathPointJacobians(const KinematicPath& path, const double* cons
         local[k] = J;
       }
     }
-    if (!wanted) M = path.StepTransform<double>(s, values, q_local, true);
+    if (!have_m) M = path.StepTransform<double>(s, values, angles.q.data(), true);
     rotation[k] = M.topLeftCorner<3, 3>();
     u = rotation[k] * u + M.topRightCorner<3, 1>();
   }

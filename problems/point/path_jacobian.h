@@ -3,23 +3,36 @@
 // precision transforms of every step, the end point carried backwards through
 // them (u_k = M_k u_{k+1}), the rotation of the steps before carried forwards,
 // and only each step's own transform differentiated, with jets over that
-// step's values (4 for a DH link, 7 for a frame's translation and quaternion).
+// step's values (4 for a DH link, 7 for a frame's translation and quaternion;
+// a link's sines and cosines enter as jets made from their known derivatives).
 // The cost grows with the path's length, not with length times parameters
 // as it does when the whole chain is pushed through jets of every parameter.
 #pragma once
 
 #include <Eigen/Core>
+#include <vector>
 
 #include "models/kinematic_path.h"
 
 namespace calib {
 
-// values[k]: the data of path.blocks()[k]; q_local: the path's own angles.
-// jacobians[k]: 3 x block_sizes()[k], row-major, or null when not wanted
-// (jacobians itself may be null: the point only). Returns the point.
+// A sample's joint angles (the path's own, KinematicPath::Variables() order)
+// with their sines and cosines, computed once with the sample: a link's
+// sin(q + offset) is then sin q cos(offset) + cos q sin(offset), and the
+// trigonometry of the offsets and twists, the same for every sample, is
+// computed once per value (a per-thread memo keyed by the value itself).
+struct PathAngles {
+  PathAngles() = default;
+  explicit PathAngles(std::vector<double> q_local);
+  std::vector<double> q, sin_q, cos_q;
+};
+
+// values[k]: the data of path.blocks()[k]. jacobians[k]: 3 x
+// block_sizes()[k], row-major, or null when not wanted (jacobians itself may
+// be null: the point only). Returns the point.
 Eigen::Vector3d PathPointJacobians(const KinematicPath& path,
                                    const double* const* values,
-                                   const double* q_local,
+                                   const PathAngles& angles,
                                    double* const* jacobians);
 
 }  // namespace calib

@@ -40,13 +40,13 @@ class PointCost : public ceres::CostFunction {
             const std::vector<double>& q,
             const Eigen::Vector3d& p_s,
             const Eigen::Matrix3d& whitening)
-      : path_(std::move(path)), q_(path_->LocalAngles(q)), p_s_(p_s), whitening_(whitening) {
+      : path_(std::move(path)), angles_(path_->LocalAngles(q)), p_s_(p_s), whitening_(whitening) {
     set_num_residuals(3);
     for (int size : path_->block_sizes()) mutable_parameter_block_sizes()->push_back(size);
   }
 
   bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override {
-    const Eigen::Vector3d p = PathPointJacobians(*path_, parameters, q_.data(), jacobians);
+    const Eigen::Vector3d p = PathPointJacobians(*path_, parameters, angles_, jacobians);
     Eigen::Map<Eigen::Vector3d> r(residuals);
     r = whitening_ * (p - p_s_);
     if (jacobians == nullptr) return true;
@@ -61,7 +61,7 @@ class PointCost : public ceres::CostFunction {
 
  private:
   std::shared_ptr<const KinematicPath> path_;
-  std::vector<double> q_;
+  PathAngles angles_;  // the sample's joint angles with their sines and cosines
   Eigen::Vector3d p_s_;
   Eigen::Matrix3d whitening_;
 };
