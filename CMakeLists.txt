@@ -89,6 +89,7 @@ target_link_libraries(calib_datasets PUBLIC calib_problems nlohmann_json::nlohma
 add_library(calib_engine STATIC
   calib/engine/analysis_options.cc
   calib/engine/assembly.cc
+  calib/engine/bench_settings.cc
   calib/engine/calibration_problem.cc
   calib/engine/job.cc
   calib/engine/metrics.cc

@@ -49,3 +49,4 @@ add_test(NAME Install.DownstreamProjectFindsAndUsesTheLibraries
                  -DWORK=${CMAKE_BINARY_DIR}/downstream -P ${CMAKE_SOURCE_DIR}/tests/downstream/run.cmake)
 calib_test(path_jacobian_test)
 calib_test(analytic_dh_test)
+calib_test(bench_test)

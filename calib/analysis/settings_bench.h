@@ -7,50 +7,15 @@
 // job's own settings).
 #pragma once
 
-#include <optional>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
-#include <nlohmann/json.hpp>
-
+#include "calib/engine/bench_settings.h"
 #include "calib/engine/calibration_problem.h"
 #include "models/base/reporter.h"
 
 namespace calib {
-
-struct BenchSetting {
-  std::string name;                   // what differs from the reference ("reference" for it)
-  std::string linear_solver;          // as SolverOptions::linear_solver
-  std::string backend;                // eigen | lapack (dense), suite_sparse | eigen_sparse (sparse), "" (cgnr)
-  std::string trust_region;           // levenberg_marquardt | dogleg_traditional | dogleg_subspace
-  bool jacobi_scaling = true;
-  int threads = 1;
-  std::optional<LossOptions> loss;    // every dataset's loss; none: each dataset's own
-  std::string derivatives;            // chain_rule | chain_autodiff | numeric
-};
-
-// The reference setting: the problem's own solver options, chain-rule
-// derivatives, each dataset's own loss.
-BenchSetting ReferenceSetting(const CalibrationProblem& problem);
-
-struct BenchOptions {
-  int repeats = 5;
-  int warmup = 1;
-  double cost_tolerance = 1e-9;        // relative difference of the final cost to the reference's
-  std::vector<BenchSetting> settings;  // settings[0] is the reference
-};
-
-// The settings to time, from a "bench" block (null: the defaults): the job's
-// own, or a settings file given on the command line, which replaces it;
-// `file` and `path` ("bench" in a job, "" for a file of its own) name it in
-// errors. "combine": "one_at_a_time" (the
-// default) varies each listed dimension alone around the reference;
-// "product" takes every combination of the listed values (dimensions not
-// listed stay at the reference). Throws InputError naming the file and key.
-BenchOptions ReadBenchOptions(const CalibrationProblem& problem,
-                              const nlohmann::json& block,
-                              const std::string& file,
-                              const std::string& path);
 
 struct BenchResult {
   BenchSetting setting;
@@ -69,6 +34,10 @@ struct BenchResult {
   bool comparable = true;               // false when the setting changes the cost function (a loss)
   double cost_relative_difference = 0;  // |cost - cost_ref| / cost_ref
   double parameter_max_difference = 0;  // max |x - x_ref| over the free coordinates (m, rad)
+  // max |x - x_ref| / sigma over the identifiable free coordinates, sigma their
+  // standard deviation at the reference's solution (-1 when unknown: no
+  // covariance there).
+  double parameter_max_difference_sigma = -1;
   bool agrees = false;                  // converged, comparable, cost within the tolerance
   std::string error;                    // why the setting could not run (Ceres refused it)
 };
@@ -87,7 +56,6 @@ struct BenchReport {
 // `reporter`. Interrupted by a stop signal between solves.
 BenchReport RunSettingsBench(const CalibrationProblem& problem, const BenchOptions& options, Reporter& reporter);
 
-nlohmann::json ToJson(const BenchSetting& setting);
 nlohmann::json ToJson(const BenchReport& report);
 
 }  // namespace calib

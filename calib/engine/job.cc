@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <cstdio>
 
+#include "calib/engine/bench_settings.h"
 #include "datasets/io/json_reader.h"
 #include "datasets/io/robot_io.h"
 
@@ -226,7 +227,10 @@ CalibrationProblem LoadJob(const std::filesystem::path& file, Reporter& reporter
   if (top.Has("perturbation")) ReadPerturbation(top.Object("perturbation"), &problem.perturbation);
   if (top.Has("analysis")) problem.analysis = ReadAnalysis(top.Object("analysis"), problem);
   if (top.Has("evaluation")) problem.evaluation = top.Raw("evaluation");
-  if (top.Has("bench")) problem.bench = top.Raw("bench");
+  if (top.Has("bench")) {
+    problem.bench = top.Raw("bench");
+    ReadBenchOptions(problem, problem.bench, file.string(), "bench");  // errors now, for every command
+  }
   if (top.Has("identifiability")) {
     JsonObject ident = top.Object("identifiability");
     problem.auto_fix = ident.Bool("auto_fix", false);

@@ -28,16 +28,18 @@ std::string Agreement(const BenchResult& r, int k) {
 Report BenchReportDocument(const BenchReport& b, const std::string& chart) {
   Report report("Solver settings: " + b.job);
   char line[400];
-  std::snprintf(line,
-                sizeof line,
-                "%d residuals, %d free parameters. Each setting solved %d times after %d warm-up solve(s) from the "
-                "job's first start; times are Ceres' total time per solve. A setting agrees when it converges to "
-                "the reference's final cost within a relative %.1e.",
-                b.num_residuals,
-                b.num_parameters,
-                b.repeats,
-                b.warmup,
-                b.cost_tolerance);
+  std::snprintf(
+      line,
+      sizeof line,
+      "%d residuals, %d free parameters. Each setting solved %d times after %d warm-up solve(s) from the "
+      "job's first start; times are Ceres' total time per solve. A setting agrees when it converges to "
+      "the reference's final cost within a relative %.1e; parameter differences are in standard deviations of the "
+      "identifiable parameters at the reference's solution.",
+      b.num_residuals,
+      b.num_parameters,
+      b.repeats,
+      b.warmup,
+      b.cost_tolerance);
   report.Paragraph(line);
   if (!b.auto_fixed.empty()) {
     std::string fixed;
@@ -64,7 +66,7 @@ Report BenchReportDocument(const BenchReport& b, const std::string& chart) {
   for (size_t k = 0; k < b.results.size(); ++k) {
     const BenchResult& r = b.results[k];
     if (!r.error.empty()) {
-      rows.push_back({r.setting.name, "not run", "", "", "", "", "", "", r.error});
+      rows.push_back({r.setting.name, "not run", "", "", "", "", "", "", r.error, "", ""});
       continue;
     }
     rows.push_back({r.setting.name,
@@ -75,8 +77,9 @@ Report BenchReportDocument(const BenchReport& b, const std::string& chart) {
                     Ms(r.linear_solver_s),
                     std::to_string(r.iterations),
                     Format("%.9e", r.final_cost),
-                    Agreement(r, static_cast<int>(k)) + Format(" (cost %.1e", r.cost_relative_difference) +
-                        Format(", x %.1e)", r.parameter_max_difference)});
+                    Agreement(r, static_cast<int>(k)),
+                    Format("%.1e", r.cost_relative_difference),
+                    r.parameter_max_difference_sigma >= 0 ? Format("%.2g", r.parameter_max_difference_sigma) : "–"});
   }
   report.Heading(2, "Settings");
   report.Table({"setting",
@@ -87,7 +90,9 @@ Report BenchReportDocument(const BenchReport& b, const std::string& chart) {
                 "linear solver [ms]",
                 "iterations",
                 "final cost",
-                "agrees (relative cost difference, max parameter difference)"},
+                "agrees",
+                "relative cost difference",
+                "max parameter difference [σ]"},
                rows);
   if (!chart.empty()) report.Image("bench", chart, "median and min-max solve time per setting");
   return report;
@@ -101,16 +106,15 @@ void WriteBenchOutputs(const BenchReport& b, const std::filesystem::path& dir, b
     for (size_t k = 0; k < b.results.size(); ++k) {
       const BenchResult& r = b.results[k];
       if (!r.error.empty()) continue;
-      bars.push_back({r.setting.name, r.median_s * 1e3, r.min_s * 1e3, r.max_s * 1e3,
-                      static_cast<int>(k) == b.fastest_agreeing});
+      bars.push_back(
+          {r.setting.name, r.median_s * 1e3, r.min_s * 1e3, r.max_s * 1e3, static_cast<int>(k) == b.fastest_agreeing});
     }
     std::filesystem::create_directory(dir / "plots");
     chart = "plots/bench.svg";
-    WriteTextFile(dir / chart,
-                  svg::RangeBars("Solve time per setting (median, min–max; fastest agreeing marked)",
-                                 "time per solve [ms]",
-                                 bars,
-                                 true));
+    WriteTextFile(
+        dir / chart,
+        svg::RangeBars(
+            "Solve time per setting (median, min–max; fastest agreeing marked)", "time per solve [ms]", bars, true));
   }
   const Report report = BenchReportDocument(b, chart);
   WriteTextFile(dir / "bench.md", report.Markdown());

@@ -1,0 +1,51 @@
+// The settings `calib bench` times a job's solve under, and how a "bench"
+// block (in the job, or a file of its own) names them. Read when a job is
+// loaded, so that a mistake in the block is an error for every command.
+#pragma once
+
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "calib/engine/calibration_problem.h"
+
+namespace calib {
+
+struct BenchSetting {
+  std::string name;           // what differs from the reference ("reference" for it)
+  std::string linear_solver;  // as SolverOptions::linear_solver
+  std::string backend;        // eigen | lapack (dense), suite_sparse | eigen_sparse (sparse), "" (cgnr)
+  std::string trust_region;   // levenberg_marquardt | dogleg_traditional | dogleg_subspace
+  bool jacobi_scaling = true;
+  int threads = 1;
+  std::optional<LossOptions> loss;  // every dataset's loss; none: each dataset's own
+  std::string derivatives;          // chain_rule | chain_autodiff | numeric
+};
+
+// The reference setting: the problem's own solver options, chain-rule
+// derivatives, each dataset's own loss.
+BenchSetting ReferenceSetting(const CalibrationProblem& problem);
+
+struct BenchOptions {
+  int repeats = 5;
+  int warmup = 1;
+  double cost_tolerance = 1e-9;        // relative difference of the final cost to the reference's
+  std::vector<BenchSetting> settings;  // settings[0] is the reference
+};
+
+// The settings to time, from a "bench" block (null: the defaults): the job's
+// own, or a settings file given on the command line, which replaces it;
+// `file` and `path` ("bench" in a job, "" for a file of its own) name it in
+// errors. "combine": "one_at_a_time" (the
+// default) varies each listed dimension alone around the reference;
+// "product" takes every combination of the listed values (dimensions not
+// listed stay at the reference). Throws InputError naming the file and key.
+BenchOptions ReadBenchOptions(const CalibrationProblem& problem,
+                              const nlohmann::json& block,
+                              const std::string& file,
+                              const std::string& path);
+
+nlohmann::json ToJson(const BenchSetting& setting);
+
+}  // namespace calib
