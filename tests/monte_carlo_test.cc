@@ -70,5 +70,24 @@ TEST(MonteCarlo, UnmodelledEncoderNoiseMakesTheBoundOptimistic) {
   EXPECT_GT(r.whitened_cost, 1.2);
 }
 
+TEST(MonteCarlo, ThreadsShareTheDrawsWithoutChangingTheResult) {
+  // Every draw has its own noise stream: one thread or two, the same study.
+  const CalibrationProblem job = LoadJob(test::Source("examples/seed1/exp1.json"), SilentReporter());
+  MonteCarloOptions o;
+  o.draws = 12;
+  o.seed = 3;
+  const MonteCarloResult one = RunMonteCarlo(job, o, SilentReporter());
+  o.threads = 2;
+  const MonteCarloResult two = RunMonteCarlo(job, o, SilentReporter());
+  ASSERT_EQ(one.converged, 12);
+  ASSERT_EQ(two.converged, one.converged);
+  EXPECT_EQ(two.nees, one.nees);
+  EXPECT_EQ(two.whitened_cost, one.whitened_cost);
+  ASSERT_EQ(two.parameters.size(), one.parameters.size());
+  for (size_t j = 0; j < one.parameters.size(); ++j) {
+    EXPECT_EQ(two.parameters[j].sample_std, one.parameters[j].sample_std) << one.parameters[j].name;
+  }
+}
+
 }  // namespace
 }  // namespace calib

@@ -2,11 +2,15 @@
 
 #include <ceres/ceres.h>
 
+#include <algorithm>
+#include <atomic>
 #include <cmath>
 #include <cstdio>
+#include <mutex>
 #include <random>
 #include <sstream>
 #include <stdexcept>
+#include <thread>
 
 #include "calib/analysis/analysis.h"
 #include "calib/engine/assembly.h"
@@ -18,6 +22,10 @@ namespace calib {
 bool MonteCarloOptions::IsValid(std::string* error) const {
   if (draws < 10) {
     *error = "draws must be >= 10 (the bands assume many draws; use >= 200)";
+    return false;
+  }
+  if (threads < 1 || threads > 256) {
+    *error = "threads must be in [1, 256]";
     return false;
   }
   if (!(encoder_sigma_rad >= 0)) {
@@ -177,25 +185,50 @@ MonteCarloResult RunMonteCarlo(const CalibrationProblem& problem,
   r.draws = options.draws;
   r.num_parameters = n;
   for (int d : id.dependent) r.fixed.push_back(id.columns[d].name);
-  std::mt19937_64 rng(options.seed);
-  std::vector<Eigen::VectorXd> errors;
-  double nees_sum = 0, cost_sum = 0;
   const ceres::Solver::Options solver = ToCeresOptions(problem.solver);
   const std::vector<double> t = CoordinateValues(problem.layout, truth, truth);
-  for (int k = 0; k < options.draws; ++k) {
-    ThrowIfInterrupted("the Monte Carlo study");
+
+  // Draw k has its own random stream (seeded by the study's seed and k), so
+  // the results do not depend on how many threads share the draws.
+  struct Draw {
+    bool converged = false;
     ParameterValues values;
     double final_cost = 0;
-    if (!SolveDraw(problem, set, truth, solver, options.encoder_sigma_rad, &rng, &values, &final_cost)) continue;
+  };
+  std::vector<Draw> draws(options.draws);
+  std::atomic<int> next{0}, done{0};
+  std::mutex progress;
+  auto work = [&] {
+    for (int k; (k = next.fetch_add(1)) < options.draws;) {
+      if (PendingSignal() != 0) return;
+      std::mt19937_64 rng(options.seed * 1000003ULL + static_cast<uint64_t>(k));
+      Draw& d = draws[k];
+      d.converged = SolveDraw(problem, set, truth, solver, options.encoder_sigma_rad, &rng, &d.values, &d.final_cost);
+      const int finished = ++done;
+      if (finished % 50 == 0) {
+        std::lock_guard<std::mutex> lock(progress);
+        reporter.Progress("  " + std::to_string(finished) + "/" + std::to_string(options.draws) + " draws");
+      }
+    }
+  };
+  const int threads = std::max(1, std::min(options.threads, options.draws));
+  std::vector<std::thread> pool;
+  for (int i = 1; i < threads; ++i) pool.emplace_back(work);
+  work();
+  for (std::thread& th : pool) th.join();
+  ThrowIfInterrupted("the Monte Carlo study");
+
+  std::vector<Eigen::VectorXd> errors;
+  double nees_sum = 0, cost_sum = 0;
+  for (const Draw& d : draws) {
+    if (!d.converged) continue;
     ++r.converged;
     Eigen::VectorXd e(n);
-    const std::vector<double> x = CoordinateValues(problem.layout, values, truth);
+    const std::vector<double> x = CoordinateValues(problem.layout, d.values, truth);
     for (int j = 0; j < n; ++j) e[j] = x[jac.columns[j].index] - t[jac.columns[j].index];
     errors.push_back(e);
     nees_sum += e.dot(P_inv * e);
-    cost_sum += 2.0 * final_cost / (m - n);
-    if ((k + 1) % 50 == 0)
-      reporter.Progress("  " + std::to_string(k + 1) + "/" + std::to_string(options.draws) + " draws");
+    cost_sum += 2.0 * d.final_cost / (m - n);
   }
   const int K = r.converged;
   if (K < 10) throw InputError("monte carlo: only " + std::to_string(K) + " draws converged");

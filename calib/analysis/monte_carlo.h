@@ -18,6 +18,7 @@ struct MonteCarloOptions {
   int draws = 200;  // K
   uint64_t seed = 1;
   double encoder_sigma_rad = 0;  // > 0: also perturb the recorded angles (errors in variables)
+  int threads = 1;               // draws solved concurrently (each draw's noise has its own seed)
   bool IsValid(std::string* error) const;
 };
 
