@@ -148,8 +148,9 @@ TEST(SettingsBench, RoutesToTheSameMinimumAgreeAndALossDoesNotCount) {
                           {"derivatives", {"chain_rule", "numeric"}},
                           {"repeats", 1},
                           {"warmup", 0}};
-  const BenchOptions o = ReadBenchOptions(Exp1(), block, "s.json", "");
+  BenchOptions o = ReadBenchOptions(Exp1(), block, "s.json", "");
   ASSERT_EQ(o.settings.size(), 5u);  // reference, cholesky, dogleg, huber, numeric
+  o.combine_winners = false;         // (tested below)
   const BenchReport r = RunSettingsBench(Exp1(), o, SilentReporter());
   ASSERT_EQ(r.results.size(), 5u);
   EXPECT_EQ(r.num_residuals, 900);
@@ -184,6 +185,59 @@ TEST(SettingsBench, RoutesToTheSameMinimumAgreeAndALossDoesNotCount) {
   const nlohmann::json j = ToJson(r);
   EXPECT_EQ(j["results"].size(), 5u);
   EXPECT_EQ(j["fastest"]["name"], r.results[r.fastest_agreeing].setting.name);
+}
+
+// The extra setting after one-at-a-time: each solver dimension at its
+// fastest agreeing value. Which values win depends on the machine; what
+// must hold is that each is the reference's or that of a faster agreeing
+// setting that varied that dimension alone.
+TEST(SettingsBench, FastestOfEachCombinesTheWinnersOfEachDimension) {
+  const nlohmann::json block = {{"linear_solver", {"dense_qr", "dense_normal_cholesky"}},
+                                {"dense_backend", {"eigen"}},
+                                {"trust_region", {"levenberg_marquardt", "dogleg_traditional"}},
+                                {"threads", {1, 2}},
+                                {"derivatives", {"chain_rule"}},
+                                {"jacobi_scaling", {true}},
+                                {"repeats", 3},
+                                {"warmup", 1}};
+  const BenchOptions o = ReadBenchOptions(Exp1(), block, "s.json", "");
+  ASSERT_TRUE(o.combine_winners);
+  const size_t n = o.settings.size();
+  const BenchReport r = RunSettingsBench(Exp1(), o, SilentReporter());
+  ASSERT_GE(r.results.size(), n);
+  ASSERT_LE(r.results.size(), n + 1);
+  const BenchResult& ref = r.results[0];
+  ASSERT_TRUE(ref.agrees);
+  // The fastest agreeing setting that differs from the reference in the
+  // dimension `d` alone (0 linear solver, 1 trust region, 2 threads).
+  auto winner_of = [&](int d) {
+    const BenchResult* best = &ref;
+    for (size_t k = 1; k < n; ++k) {
+      const BenchSetting& s = r.results[k].setting;
+      const bool diff[3] = {s.linear_solver != ref.setting.linear_solver || s.backend != ref.setting.backend,
+                            s.trust_region != ref.setting.trust_region,
+                            s.threads != ref.setting.threads};
+      const bool only_d = diff[d] && diff[(d + 1) % 3] == false && diff[(d + 2) % 3] == false && !s.loss &&
+                          s.derivatives == ref.setting.derivatives && s.jacobi_scaling == ref.setting.jacobi_scaling;
+      if (only_d && r.results[k].agrees && r.results[k].median_s < best->median_s) best = &r.results[k];
+    }
+    return best->setting;
+  };
+  const BenchSetting solver = winner_of(0), region = winner_of(1), threads = winner_of(2);
+  const int changed = (solver.linear_solver != ref.setting.linear_solver) +
+                      (region.trust_region != ref.setting.trust_region) + (threads.threads != ref.setting.threads);
+  if (changed < 2) {
+    EXPECT_EQ(r.results.size(), n) << "one winner or none: that setting was timed already";
+    return;
+  }
+  ASSERT_EQ(r.results.size(), n + 1);
+  const BenchSetting& c = r.results[n].setting;
+  EXPECT_EQ(c.name.rfind("fastest of each: ", 0), 0u) << c.name;
+  EXPECT_EQ(c.linear_solver, solver.linear_solver);
+  EXPECT_EQ(c.trust_region, region.trust_region);
+  EXPECT_EQ(c.threads, threads.threads);
+  EXPECT_EQ(c.derivatives, "chain_rule");
+  EXPECT_TRUE(r.results[n].agrees) << r.results[n].cost_relative_difference;
 }
 
 TEST(SettingsBench, SchurEliminationOfThePlanesReachesTheReference) {

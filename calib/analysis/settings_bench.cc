@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <functional>
 #include <map>
 
 #include "calib/analysis/analysis.h"
@@ -92,6 +93,49 @@ std::vector<double> CoordinateSigmas(const CalibrationProblem& p,
   return sigma;
 }
 
+bool SameSolverSetting(const BenchSetting& a, const BenchSetting& b) {
+  return a.linear_solver == b.linear_solver && a.backend == b.backend && a.trust_region == b.trust_region &&
+         a.jacobi_scaling == b.jacobi_scaling && a.threads == b.threads && a.derivatives == b.derivatives &&
+         a.loss.has_value() == b.loss.has_value() && (!a.loss || SameLoss(*a.loss, *b.loss));
+}
+
+// The reference with each solver dimension (linear solver and backend, trust
+// region, Jacobi scaling, threads) set to its fastest agreeing value among
+// the settings that differ from the reference in that dimension alone.
+BenchSetting CombineWinners(const std::vector<BenchResult>& results) {
+  const BenchResult& ref = results[0];
+  BenchSetting out = ref.setting;
+  if (!ref.agrees) return out;
+  const std::vector<std::function<bool(const BenchSetting&)>> same = {
+      [&](const BenchSetting& s) {
+        return s.linear_solver == ref.setting.linear_solver && s.backend == ref.setting.backend;
+      },
+      [&](const BenchSetting& s) { return s.trust_region == ref.setting.trust_region; },
+      [&](const BenchSetting& s) { return s.jacobi_scaling == ref.setting.jacobi_scaling; },
+      [&](const BenchSetting& s) { return s.threads == ref.setting.threads; }};
+  const std::vector<std::function<void(const BenchSetting&, BenchSetting*)>> take = {
+      [](const BenchSetting& w, BenchSetting* o) {
+        o->linear_solver = w.linear_solver;
+        o->backend = w.backend;
+      },
+      [](const BenchSetting& w, BenchSetting* o) { o->trust_region = w.trust_region; },
+      [](const BenchSetting& w, BenchSetting* o) { o->jacobi_scaling = w.jacobi_scaling; },
+      [](const BenchSetting& w, BenchSetting* o) { o->threads = w.threads; }};
+  for (size_t d = 0; d < same.size(); ++d) {
+    const BenchResult* best = &ref;
+    for (const BenchResult& r : results) {
+      if (!r.agrees || r.setting.loss || r.setting.derivatives != ref.setting.derivatives) continue;
+      bool only_d = !same[d](r.setting);
+      for (size_t e = 0; e < same.size(); ++e) only_d = only_d && (e == d || same[e](r.setting));
+      if (only_d && r.median_s < best->median_s) best = &r;
+    }
+    take[d](best->setting, &out);
+  }
+  out.name = "fastest of each: " + DescribeSetting(out, ref.setting);
+  if (DescribeSetting(out, ref.setting) == "reference") out.name = "reference";
+  return out;
+}
+
 }  // namespace
 
 BenchReport RunSettingsBench(const CalibrationProblem& p, const BenchOptions& options, Reporter& reporter) {
@@ -113,12 +157,13 @@ BenchReport RunSettingsBench(const CalibrationProblem& p, const BenchOptions& op
   ParameterValues reference_values;
   std::vector<double> sigma;  // per coordinate at the reference's solution; 0: unknown
   const int n = static_cast<int>(options.settings.size());
-  for (int k = 0; k < n; ++k) {
+  // Times setting k (of n shown in the progress line) into report.results.
+  auto time_setting = [&](const BenchSetting& setting, int k, const std::string& of) {
     BenchResult r;
-    r.setting = options.settings[k];
+    r.setting = setting;
     const BenchSetting& s = r.setting;
     char head[240];
-    std::snprintf(head, sizeof head, "bench [%d/%d] %s", k + 1, n, s.name.c_str());
+    std::snprintf(head, sizeof head, "bench [%d/%s] %s", k + 1, of.c_str(), s.name.c_str());
     r.comparable = true;
     if (s.loss) {
       for (const Dataset& d : p.datasets) r.comparable = r.comparable && SameLoss(d.spec.loss, *s.loss);
@@ -201,8 +246,15 @@ BenchReport RunSettingsBench(const CalibrationProblem& p, const BenchOptions& op
       reporter.Progress(std::string(head) + ": not run: " + r.error);
     }
     report.results.push_back(std::move(r));
+  };
+  for (int k = 0; k < n; ++k) time_setting(options.settings[k], k, std::to_string(n));
+  if (options.combine_winners && !report.results.empty()) {
+    const BenchSetting combined = CombineWinners(report.results);
+    bool timed = false;
+    for (const BenchResult& r : report.results) timed = timed || SameSolverSetting(r.setting, combined);
+    if (!timed) time_setting(combined, n, std::to_string(n) + "+1");
   }
-  for (int k = 0; k < n; ++k) {
+  for (int k = 0; k < static_cast<int>(report.results.size()); ++k) {
     const BenchResult& r = report.results[k];
     if (r.agrees && (report.fastest_agreeing < 0 || r.median_s < report.results[report.fastest_agreeing].median_s)) {
       report.fastest_agreeing = k;

@@ -106,7 +106,9 @@ void PutFirst(const T& reference, std::vector<T>* values) {
   values->insert(values->begin(), reference);
 }
 
-std::string Describe(const BenchSetting& s, const BenchSetting& ref) {
+}  // namespace
+
+std::string DescribeSetting(const BenchSetting& s, const BenchSetting& ref) {
   std::string name;
   auto add = [&](const std::string& part) { name += (name.empty() ? "" : ", ") + part; };
   if (s.linear_solver != ref.linear_solver || s.backend != ref.backend) {
@@ -119,8 +121,6 @@ std::string Describe(const BenchSetting& s, const BenchSetting& ref) {
   if (s.derivatives != ref.derivatives) add(s.derivatives + " derivatives");
   return name.empty() ? "reference" : name;
 }
-
-}  // namespace
 
 BenchSetting ReferenceSetting(const CalibrationProblem& p) {
   BenchSetting s;
@@ -229,6 +229,7 @@ BenchOptions ReadBenchOptions(const CalibrationProblem& p,
     if (!has_threads) all.threads = {ref.threads};
     if (!has_loss) all.loss = {std::nullopt};
     if (!has_derivatives) all.derivatives = {ref.derivatives};
+    options.combine_winners = false;  // the product has tried every combination asked for
     for (const auto& lin : all.linear)
       for (const std::string& tr : all.trust_region)
         for (bool jacobi : all.jacobi)
@@ -243,10 +244,11 @@ BenchOptions ReadBenchOptions(const CalibrationProblem& p,
                 s.threads = threads;
                 s.loss = loss;
                 s.derivatives = der;
-                if (Describe(s, ref) != "reference") options.settings.push_back(s);  // the reference is first already
+                if (DescribeSetting(s, ref) != "reference")
+                  options.settings.push_back(s);  // the reference is first already
               }
   }
-  for (BenchSetting& s : options.settings) s.name = Describe(s, ref);
+  for (BenchSetting& s : options.settings) s.name = DescribeSetting(s, ref);
   return options;
 }
 

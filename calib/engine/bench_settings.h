@@ -32,6 +32,11 @@ struct BenchOptions {
   int warmup = 1;
   double cost_tolerance = 1e-9;        // relative difference of the final cost to the reference's
   std::vector<BenchSetting> settings;  // settings[0] is the reference
+  // After the settings: the fastest agreeing value of each dimension
+  // (linear solver with its backend, trust region, Jacobi scaling, threads)
+  // combined into one more setting, when that combination was not timed yet
+  // (one_at_a_time; a product has tried its combinations).
+  bool combine_winners = true;
 };
 
 // The settings to time, from a "bench" block (null: the defaults): the job's
@@ -47,5 +52,7 @@ BenchOptions ReadBenchOptions(const CalibrationProblem& problem,
                               const std::string& path);
 
 nlohmann::json ToJson(const BenchSetting& setting);
+// What differs from the reference ("reference" when nothing does).
+std::string DescribeSetting(const BenchSetting& setting, const BenchSetting& reference);
 
 }  // namespace calib

@@ -19,6 +19,8 @@ class Report {
   void List(const std::vector<std::string>& items);
   // `file` relative to the report's folder; it must exist when rendering HTML.
   void Image(const std::string& id, const std::string& file, const std::string& alt);
+  // Another document's blocks after this one's (its title is dropped).
+  void Append(const Report& other) { blocks_.insert(blocks_.end(), other.blocks_.begin(), other.blocks_.end()); }
 
   std::string Markdown() const;
   // Inlines images from `dir`; the page needs no network and no other file.

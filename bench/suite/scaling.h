@@ -1,0 +1,35 @@
+// Scaling study: how solve time and peak memory grow with the number of
+// samples (300 -> 100 000) and of parameters (one arm -> both arms -> upper
+// body with the torso). Simulated iCub position data (a tracker seeing the
+// fingertips) at random configurations of a perturbed true robot; each case
+// runs in a process of its own so that its peak resident memory is its own.
+#pragma once
+
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+namespace calib::bench {
+
+struct ScalingResult {
+  std::string set;  // right_arm | both_arms | upper_body
+  int samples = 0, residuals = 0, parameters = 0;
+  double build_s = 0;  // the residual blocks and the ceres::Problem
+  double solve_s = 0;  // Ceres' total time
+  double jacobian_s = 0, linear_solver_s = 0;
+  int iterations = 0, jacobian_evaluations = 0;
+  double initial_cost = 0, final_cost = 0;
+  std::string termination;
+  double rms_error_before_m = 0, rms_error_after_m = 0;  // tip positions vs the simulated truth
+  long peak_rss_kb = 0;                                  // of the case's process (filled by the parent)
+  double process_s = 0;                                  // the case's process, wall time (filled by the parent)
+};
+
+const std::vector<std::string>& ScalingSets();
+
+// One case in this process (the child's work).
+ScalingResult RunScalingCase(const std::string& set, int samples, const std::string& source_dir);
+nlohmann::json ToJson(const ScalingResult& r);
+ScalingResult ScalingResultFromJson(const nlohmann::json& j);
+
+}  // namespace calib::bench
