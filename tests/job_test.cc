@@ -88,6 +88,12 @@ TEST(Job, WrongTypeNamesFieldAndValue) {
   EXPECT_NE(e.find("solver.max_iterations: expected an integer in [1, 1000000], got string"), std::string::npos) << e;
 }
 
+TEST(Job, DoglegWithAnIterativeLinearSolverIsAnError) {
+  const std::string e =
+      LoadError(JobText(R"(, "solver": {"linear_solver": "cgnr", "trust_region_strategy": "dogleg"})"));
+  EXPECT_NE(e.find("solver.trust_region_strategy: dogleg needs a factorizing linear solver"), std::string::npos) << e;
+}
+
 TEST(Job, PatternMatchingNothingIsAnError) {
   const std::string e = LoadError(JobText("", R"({"free": ["r_elbo.a"]})"));
   EXPECT_NE(e.find("parameters.free: 'r_elbo.a' matches no parameter"), std::string::npos) << e;

@@ -32,6 +32,7 @@
 #include "calib/analysis/monte_carlo.h"
 #include "calib/analysis/settings_bench.h"
 #include "calib/engine/job.h"
+#include "calib/engine/solve.h"
 #include "calib/report/bench_report.h"
 #include "calib/report/report.h"
 #include "calib/report/svg.h"
@@ -518,35 +519,77 @@ void WholeRun(Suite& suite, const fs::path& dir, calib::Reporter& reporter) {
 }
 
 // ---------------------------------------------------------------- tracker
+// The laser-tracker scenario from the identity registration (the tracker
+// stands 3 m away, the model does not know where), over several simulated
+// setups: which trust region reaches the minimum (variance factor below
+// kSuspectVarianceFactor), in how many iterations.
 void Tracker(Suite& suite, const fs::path& dir, calib::Reporter& reporter) {
-  const std::string job = "examples/tracker/ur5_tracker.json";
-  if (!fs::exists(kSource + "/" + job)) {
-    suite.notes.push_back("tracker: " + job + " not found");
-    return;
-  }
-  calib::CalibrationProblem p = LoadExample(job);
-  calib::BenchOptions o = calib::ReadBenchOptions(
-      p, json{{"trust_region", {"levenberg_marquardt", "dogleg_traditional", "dogleg_subspace"}}}, job, "bench");
-  if (FLAGS_quick) o.repeats = 1;
-  const calib::BenchReport r = calib::RunSettingsBench(p, o, reporter);
-  fs::create_directories(dir / "tracker");
-  calib::WriteBenchOutputs(r, dir / "tracker", true);
-  suite.sections["tracker"] = calib::ToJson(r);
+  const std::vector<int> seeds = FLAGS_quick ? std::vector<int>{1, 3} : std::vector<int>{1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12};
+  const std::vector<std::string> regions = {"levenberg_marquardt", "dogleg_traditional", "dogleg_subspace"};
+  json example = calib::ReadJsonFile(kSource + "/examples/tracker/ur5_tracker.json");
+  std::map<std::string, std::vector<double>> iterations, times;
+  std::map<std::string, int> reached;
   std::vector<std::vector<std::string>> rows;
-  for (const calib::BenchResult& b : r.results) {
-    rows.push_back({b.setting.name,
-                    b.setting.trust_region,
-                    Range(b.times_s, 1e3, "%.1f"),
-                    std::to_string(b.iterations),
-                    b.termination,
-                    Fmt("%.10g", b.final_cost),
-                    b.agrees ? "yes" : "no"});
+  json cases = json::array();
+  for (int seed : seeds) {
+    reporter.Progress("tracker setup " + std::to_string(seed));
+    const fs::path data = dir / "tracker" / ("seed_" + std::to_string(seed));
+    const calib::bench::ProcessResult sim = calib::bench::RunProcess(
+        {CALIB_BINARY, "simulate", "--scenario", "tracker", "--robot", kSource + "/models/robots/ur5_tracker.json",
+         "--options", kSource + "/examples/tracker/scenario.json", "--seed", std::to_string(seed), "--out",
+         data.string(), "--quiet"});
+    if (sim.exit_code != 0) throw std::runtime_error("calib simulate --scenario tracker failed");
+    json job = example;
+    job["robot"] = kSource + "/models/robots/ur5_tracker.json";
+    job["datasets"][0]["path"] = (data / "dataset.json").string();
+    calib::WriteTextFile(data / "job.json", job.dump(1) + "\n");
+    const calib::CalibrationProblem p = calib::LoadJob(data / "job.json", calib::SilentReporter());
+    calib::BenchOptions o = calib::ReadBenchOptions(
+        p, json{{"combine", "product"}, {"trust_region", regions}, {"repeats", FLAGS_quick ? 1 : 3}}, "tracker", "bench");
+    const calib::BenchReport r = calib::RunSettingsBench(p, o, calib::SilentReporter());
+    std::map<std::string, std::string> cell;  // by trust region (the job's own comes first in the results)
+    json c = {{"seed", seed}};
+    for (const calib::BenchResult& b : r.results) {
+      const int dof = r.num_residuals - r.num_parameters;
+      const double vf = dof > 0 ? 2 * b.final_cost / dof : 0;
+      const bool ok = b.converged && vf < calib::kSuspectVarianceFactor;
+      const std::string& tr = b.setting.trust_region;
+      reached[tr] += ok;
+      if (ok) {
+        iterations[tr].push_back(b.iterations);
+        times[tr].push_back(b.median_s);
+      }
+      cell[tr] = std::to_string(b.iterations) + " it, " + (ok ? "minimum" : b.converged ? "local minimum" : b.termination) +
+                 " (vf " + Fmt("%.3g", vf) + ")";
+      c[tr] = {{"iterations", b.iterations}, {"termination", b.termination}, {"variance_factor", vf},
+               {"reached_minimum", ok}, {"median_s", b.median_s}};
+    }
+    std::vector<std::string> row = {std::to_string(seed)};
+    for (const std::string& tr : regions) row.push_back(cell[tr]);
+    rows.push_back(row);
+    cases.push_back(c);
   }
-  suite.report.Heading(1, "Simulated laser-tracker job: trust region");
-  suite.report.Paragraph(job + " (calib bench: settings in tracker/bench.md); max_iterations " +
-                         std::to_string(p.solver.max_iterations) + ".");
-  suite.report.Table(
-      {"setting", "trust region", "median (min–max) [ms]", "iterations", "termination", "final cost", "agrees"}, rows);
+  std::vector<std::vector<std::string>> summary;
+  for (const std::string& tr : regions) {
+    summary.push_back({tr, std::to_string(reached[tr]) + " of " + std::to_string(seeds.size()),
+                       iterations[tr].empty() ? "-" : Fmt("%.0f", Median(iterations[tr])),
+                       Range(times[tr], 1e3, "%.2f")});
+  }
+  suite.sections["tracker"] = {{"cases", cases}};
+  suite.report.Heading(1, "Simulated laser tracker from an unknown registration: trust region");
+  suite.report.Paragraph(
+      "calib simulate --scenario tracker (UR5, tracker 3 m away at a random bearing, the model's tracker frame at the "
+      "identity, reflector offset 1 cm off, σ 15 µm + 6 µm/m, 150 poses in a box in front of the robot; "
+      "examples/tracker/scenario.json) for each seed; the job examples/tracker/ur5_tracker.json solved with each trust "
+      "region (max_iterations 1000). Reached the minimum: converged with a variance factor below " +
+      Fmt("%.0f", calib::kSuspectVarianceFactor) + " (the others end in a local minimum with residuals thousands of σ).");
+  suite.report.Table({"trust region", "reached the minimum", "median iterations (when reached)", "median (min–max) time [ms]"}, summary);
+  suite.report.Table({"seed", "levenberg_marquardt", "dogleg_traditional", "dogleg_subspace"}, rows);
+  suite.targets.push_back({"tracker from the identity registration: dogleg reaches the minimum at least as often as LM",
+                           "(solver defaults)",
+                           "LM " + std::to_string(reached["levenberg_marquardt"]) + ", dogleg " +
+                               std::to_string(reached["dogleg_traditional"]) + " of " + std::to_string(seeds.size()),
+                           reached["dogleg_traditional"] >= reached["levenberg_marquardt"]});
 }
 
 void WriteSuite(Suite& suite, const fs::path& dir) {

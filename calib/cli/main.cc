@@ -48,16 +48,18 @@ DEFINE_bool(plots, true, "run, analyze: draw the report's plots (SVG, in plots/ 
 DEFINE_string(
     scenario,
     "self_touch",
-    "Simulation scenario: self_touch (seed 000), hand_eye (seed 002: cube placements) or planar (plane touches).");
+    "Simulation scenario: self_touch (seed 000), hand_eye (seed 002: cube placements), planar (plane touches) or "
+    "tracker (a laser tracker measuring a reflector on the flange).");
 DEFINE_double(compliance_factor, 2.0, "hand_eye: size of the gravity compliance of the true arm (0: none).");
 DEFINE_double(stretch_factor, 1.0, "hand_eye: size of the cable stretch of the true arm (0: none).");
 DEFINE_string(robot,
               "",
               "simulate: the nominal robot model (default per scenario: models/robots/icub_v1.json for self_touch, "
-              "arms_robot.json for hand_eye, ur5_probe.json for planar); correct: the calibrated robot.json of a run.");
+              "arms_robot.json for hand_eye, ur5_probe.json for planar, ur5_tracker.json for tracker); correct: the "
+              "calibrated robot.json of a run.");
 DEFINE_string(options,
               "",
-              "simulate: JSON file of a registered scenario's own options (e.g. planar; see docs/formats.md).");
+              "simulate: JSON file of a registered scenario's own options (planar, tracker; see docs/formats.md).");
 DEFINE_int32(samples, 300, "Successful self-touches kept for calibration.");
 DEFINE_int32(held_out, 200, "Further self-touches kept for held-out evaluation.");
 DEFINE_uint64(seed, 1, "Random seed of the simulation (truth, touches, noise).");
@@ -216,9 +218,18 @@ int RunJob(const std::vector<std::string>& args) {
   const calib::AnalyzedRun analyzed = calib::RunAndAnalyze(job, reporter);
   const calib::RunResult& result = analyzed.run;
   if (result.best < 0) {
-    std::fprintf(stderr, "error: %s: no start converged (", args[0].c_str());
-    for (const auto& t : result.trials) std::fprintf(stderr, " %s: %s;", t.termination.c_str(), t.message.c_str());
-    std::fprintf(stderr, " ); raise solver.max_iterations or check the data. Nothing written.\n");
+    std::fprintf(stderr, "error: %s: no start converged. Nothing written.\n", args[0].c_str());
+    for (size_t k = 0; k < result.trials.size(); ++k) {
+      const calib::TrialResult& t = result.trials[k];
+      std::fprintf(stderr,
+                   "  start %zu: %s after %d iterations (%s)%s%s\n",
+                   k + 1,
+                   t.termination.c_str(),
+                   t.iterations,
+                   t.message.c_str(),
+                   t.diagnosis.empty() ? "" : ": ",
+                   t.diagnosis.c_str());
+    }
     return 1;
   }
   nlohmann::json extra = nlohmann::json::object();

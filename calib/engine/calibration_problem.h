@@ -24,8 +24,12 @@ namespace calib {
 struct SolverOptions {
   std::string linear_solver = "dense_qr";  // dense_qr | dense_normal_cholesky | sparse_normal_cholesky | dense_schur |
                                            // sparse_schur | iterative_schur | cgnr
-  std::string trust_region_strategy = "levenberg_marquardt";  // or dogleg
-  int max_iterations = 200;
+  // levenberg_marquardt or dogleg (traditional). Neither wins everywhere
+  // (bench_suite): dogleg reaches the minimum more often from a far start (a
+  // sensor's registration at the identity), LM takes ~10x fewer iterations on
+  // the camera-arm problem; a suspect end says to try the other.
+  std::string trust_region_strategy = "levenberg_marquardt";
+  int max_iterations = 1000;  // iterations cost milliseconds; a far start may need hundreds
   double function_tolerance = 1e-10;   // |delta cost| / cost
   double gradient_tolerance = 1e-12;   // max-norm of the projected gradient
   double parameter_tolerance = 1e-10;  // |delta x| / (|x| + tol)

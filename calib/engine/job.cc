@@ -61,6 +61,11 @@ SolverOptions ReadSolver(JsonObject obj) {
                                 "cgnr"});
   s.trust_region_strategy =
       obj.Choice("trust_region_strategy", s.trust_region_strategy, {"levenberg_marquardt", "dogleg"});
+  if (s.trust_region_strategy == "dogleg" && (s.linear_solver == "cgnr" || s.linear_solver == "iterative_schur")) {
+    obj.Fail("trust_region_strategy",
+             "dogleg needs a factorizing linear solver; with linear_solver " + s.linear_solver +
+                 " use levenberg_marquardt (Ceres supports iterative solvers only there)");
+  }
   s.max_iterations = obj.Int("max_iterations", s.max_iterations, 1, 1000000);
   s.function_tolerance = obj.NumberIn("function_tolerance", s.function_tolerance, 0, 1, "");
   s.gradient_tolerance = obj.NumberIn("gradient_tolerance", s.gradient_tolerance, 0, 1, "");

@@ -127,6 +127,11 @@ TrialResult RunTrial(const CalibrationProblem& p,
   r.termination = ceres::TerminationTypeToString(summary.termination_type);
   r.message = summary.message;
   r.time_s = summary.total_time_in_seconds;
+  const int dof = summary.num_residuals_reduced - summary.num_effective_parameters_reduced;
+  r.variance_factor = dof > 0 ? 2 * summary.final_cost / dof : 0;
+  bool stated = true;
+  for (const Dataset& d : p.datasets) stated = stated && d.builder->noise_stated();
+  r.diagnosis = DiagnoseTrial(p.solver, summary, stated, r.variance_factor);
   char line[300];
   std::snprintf(line,
                 sizeof line,
@@ -138,10 +143,70 @@ TrialResult RunTrial(const CalibrationProblem& p,
                 r.time_s,
                 r.message.c_str());
   reporter.Progress(line);
+  if (!r.diagnosis.empty()) reporter.Warning("  [start " + std::to_string(trial + 1) + "] " + r.diagnosis);
   return r;
 }
 
+// Relative fall of the cost over the last `n` iterations of the summary.
+double RecentFall(const ceres::Solver::Summary& s, int n) {
+  const int last = static_cast<int>(s.iterations.size()) - 1;
+  if (last < 1) return 0;
+  const double now = s.iterations[last].cost, then = s.iterations[std::max(0, last - n)].cost;
+  return now > 0 ? (then - now) / now : 0;
+}
+
 }  // namespace
+
+std::string DiagnoseTrial(const SolverOptions& solver,
+                          const ceres::Solver::Summary& summary,
+                          bool noise_stated,
+                          double variance_factor) {
+  char text[900];
+  const int iterations = static_cast<int>(summary.iterations.size()) - 1;
+  const bool lm = solver.trust_region_strategy == "levenberg_marquardt";
+  if (summary.termination_type == ceres::FAILURE || summary.termination_type == ceres::USER_FAILURE) {
+    std::snprintf(text, sizeof text,
+                  "the solver could not go on (%s): a residual or Jacobian was not finite or the linear "
+                  "solver failed; check the data for NaN or outliers of metres, and the initial values "
+                  "(a configuration at a singularity, a frame far off)",
+                  summary.message.c_str());
+    return text;
+  }
+  if (summary.termination_type == ceres::NO_CONVERGENCE && iterations >= solver.max_iterations) {
+    const double fall = RecentFall(summary, 10);
+    if (fall > 1e-6) {
+      std::snprintf(text, sizeof text,
+                    "stopped at solver.max_iterations = %d with the cost still falling (%.2g %% over the last "
+                    "10 iterations): raise solver.max_iterations (e.g. to %d)%s; `calib bench JOB --out DIR` "
+                    "times both",
+                    solver.max_iterations, 100 * fall, 4 * solver.max_iterations,
+                    lm ? " or try solver.trust_region_strategy \"dogleg\", which can take fewer iterations "
+                         "along narrow valleys (a registration, a tool offset nearly aligned with it)"
+                       : " or try solver.trust_region_strategy \"levenberg_marquardt\"");
+    } else {
+      std::snprintf(text, sizeof text,
+                    "stopped at solver.max_iterations = %d with the cost no longer falling: the free "
+                    "parameters are probably not identifiable (see identifiability.auto_fix), or the "
+                    "tolerances are tighter than the data allow (solver.function_tolerance %.1g)",
+                    solver.max_iterations, solver.function_tolerance);
+    }
+    return text;
+  }
+  if (summary.termination_type == ceres::NO_CONVERGENCE) {
+    return "stopped before converging: " + summary.message;
+  }
+  if (noise_stated && variance_factor > kSuspectVarianceFactor) {
+    std::snprintf(text, sizeof text,
+                  "converged, but the residuals are %.1fx the stated noise (variance factor %.3g): a local "
+                  "minimum from a start far off (a sensor's registration at the identity: try "
+                  "solver.trust_region_strategy \"%s\", give a closer initial pose, or several starts with "
+                  "perturbation.trials), a stated noise too small, or a model misfit (unmodelled effects: "
+                  "compliance, backlash)",
+                  std::sqrt(variance_factor), variance_factor, lm ? "dogleg" : "levenberg_marquardt");
+    return text;
+  }
+  return "";
+}
 
 ParameterValues StartValues(const CalibrationProblem& p, const ParameterSet& set, const PerCoordinate<bool>& observed,
                             int trial) {

@@ -33,6 +33,12 @@ struct TrialResult {
   std::string termination;  // Ceres termination type
   std::string message;
   double time_s = 0;
+  // 2 cost / (residuals - free parameters): ~1 when the residuals match the
+  // stated noise (0 when there are no degrees of freedom left).
+  double variance_factor = 0;
+  // Why the start ended as it did and what to change, in words (see
+  // DiagnoseTrial); empty when nothing looks wrong.
+  std::string diagnosis;
 };
 
 struct RunResult {
@@ -50,6 +56,20 @@ ceres::Solver::Options ToCeresOptions(const SolverOptions& options);
 // into the bounds.
 ParameterValues StartValues(const CalibrationProblem& problem, const ParameterSet& set,
                             const PerCoordinate<bool>& observed, int trial);
+
+// Above this variance factor with the noise stated, a converged start is
+// called suspect (residuals more than ~3x the stated noise).
+constexpr double kSuspectVarianceFactor = 10.0;
+
+// Why a start ended as it did and what to change, from Ceres' summary: the
+// iteration budget used up while the cost still falls (raise it, or dogleg),
+// an evaluation that failed (NaN in the data or the start), or convergence
+// to residuals far above the stated noise (a local minimum from a far start,
+// a noise statement too small, a model misfit). Empty when nothing looks wrong.
+std::string DiagnoseTrial(const SolverOptions& solver,
+                          const ceres::Solver::Summary& summary,
+                          bool noise_stated,
+                          double variance_factor);
 
 // Number of measurement residuals and the coordinates some residual reads.
 RunResult Observe(const CalibrationProblem& problem);

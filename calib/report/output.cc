@@ -136,6 +136,8 @@ nlohmann::json TrialsJson(const CalibrationProblem& job, const AnalyzedRun& anal
                       {"iterations", r.iterations},
                       {"termination", r.termination},
                       {"converged", r.converged},
+                      {"variance_factor", r.variance_factor},
+                      {"diagnosis", r.diagnosis},
                       {"time_s", r.time_s}});
   }
   return trials;
@@ -146,6 +148,8 @@ nlohmann::json SolverJson(const CalibrationProblem& job, const RunResult& result
   return {{"iterations", best.iterations},
           {"termination", best.termination},
           {"message", best.message},
+          {"variance_factor", best.variance_factor},
+          {"diagnosis", best.diagnosis},
           {"time_s", best.time_s},
           {"initial_cost", best.initial_cost},
           {"final_cost", best.final_cost},
@@ -442,6 +446,7 @@ Report RunReport(const CalibrationProblem& job, const AnalyzedRun& analyzed, con
               std::to_string(result.trials.size()) + " start(s); best start " + std::to_string(result.best + 1) + ": " +
               best.termination + " after " + std::to_string(best.iterations) + " iterations in " +
               Fmt("%.3f", best.time_s) + " s.");
+  if (!best.diagnosis.empty()) r.Paragraph("Solver: " + best.diagnosis + ".", true);
   AddPlotNote(&r, plots);
   AddErrorSection(&r, best, plots);
   AddStartsSection(&r, result);

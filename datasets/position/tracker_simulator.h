@@ -1,0 +1,61 @@
+// Simulated laser-tracker data: a reflector (SMR) on a robot's flange, its
+// position measured by a tracker a few metres away whose pose in the robot's
+// base (the registration) is only roughly known, at configurations drawn
+// within the joint limits over a workspace box. The true robot differs from
+// the nominal one in its DH values, the reflector offset and the tracker's
+// pose; the noise is what trackers state, sigma = noise_m + noise_per_m *
+// range. Registered as the "tracker" scenario of `calib simulate`; the
+// dataset is of kind "position" (the reflector in the tracker frame).
+#pragma once
+
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "datasets/position/position_dataset.h"
+#include "datasets/scenario.h"
+#include "models/base/reporter.h"
+#include "models/robot_model.h"
+
+namespace calib {
+
+struct TrackerScenario {
+  uint64_t seed = 1;
+  int samples = 150;                        // measured poses
+  int held_out = 100;                       // configurations for the held-out reflector error
+  std::string frame = "reflector";          // the measured frame (on the flange)
+  std::string reference_frame = "tracker";  // the tracker's frame, attached to the root
+  double noise_m = 15e-6;                   // tracker noise: sigma = noise_m + noise_per_m * range
+  double noise_per_m = 6e-6;
+  // > 0: the true tracker stands this far from the base (horizontally) at a
+  // random bearing and height in [0.3, 1.5] m, facing it: its nominal pose
+  // says nothing (the registration is unknown). 0: the nominal pose is a
+  // rough guess, the truth off it by the two values below.
+  double tracker_distance_m = 0;
+  double registration_translation_m = 0.05;   // truth: the tracker frame moved by U[-x, x] per axis
+  double registration_rotation_rad = 0.05;    // and turned by this about a random axis
+  double reflector_offset_m = 0.01;           // truth: the reflector moved by U[-x, x] per axis
+  double length_perturbation_m = 5e-4;        // truth: every a, d += U[-x, x]
+  double angle_perturbation_rad = 1e-3;       // truth: every alpha, offset += U[-x, x]
+  double encoder_sigma_rad = 0;               // Gaussian noise on recorded angles
+  // Reflector positions kept inside this box of the root frame [m] (the
+  // tracker's line of sight, off the floor).
+  std::vector<double> workspace_min = {-0.8, -0.8, 0.05}, workspace_max = {0.8, 0.8, 1.0};
+  // Reads the scenario's options (every key optional, unknown keys are errors).
+  static TrackerScenario FromOptions(const ScenarioOptions& options);
+  nlohmann::json ToJson() const;
+};
+
+struct TrackerSimulation {
+  RobotModel truth;
+  std::vector<PositionSample> samples;   // measured angles, noisy positions in the tracker frame
+  std::vector<PositionSample> held_out;  // true angles and positions
+  int attempts = 0;
+  double position_sigma_m = 0;  // RMS of the stated per-measurement sigma
+  double mean_range_m = 0;      // tracker to reflector
+};
+
+TrackerSimulation SimulateTracker(const RobotModel& nominal, const TrackerScenario& scenario, Reporter& reporter);
+
+}  // namespace calib
