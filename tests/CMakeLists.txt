@@ -33,6 +33,7 @@ calib_test(joint_errors_test)
 calib_test(hand_eye_test)
 calib_test(output_safety_test)
 calib_test(planar_test)
+calib_test(tracker_test)
 
 # The dependency direction of the includes (models <- problems <- datasets <-
 # engine <- analysis <- report, seeds <- cli), and a negative control.
@@ -50,3 +51,8 @@ add_test(NAME Install.DownstreamProjectFindsAndUsesTheLibraries
 calib_test(path_jacobian_test)
 calib_test(analytic_dh_test)
 calib_test(bench_test)
+
+# The bench suite's quick mode (bench/suite): correctness of what it compares.
+calib_test(bench_suite_test)
+target_compile_definitions(bench_suite_test PRIVATE CALIB_BENCH_SUITE="$<TARGET_FILE:bench_suite>")
+add_dependencies(bench_suite_test bench_suite)

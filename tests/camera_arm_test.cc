@@ -108,8 +108,8 @@ TEST(CameraArm, HeadCameraPlacementsRecoverTheGeometricTruth) {
 TEST(CameraArm, StereoNoiseIsWhitenedToTheRightScale) {
   const auto dir = Placements("camera", 0.2, "head_noisy");
   const AnalyzedRun run = Calibrate(dir, R"(["camera", "neck_*", "wam_*"])");
-  ASSERT_GE(run.run.best, 0) << run.run.trials[0].termination << " after " << run.run.trials[0].iterations
-                             << ": " << run.run.trials[0].message;
+  ASSERT_GE(run.run.best, 0) << run.run.trials[0].termination << " after " << run.run.trials[0].iterations << ": "
+                             << run.run.trials[0].message;
   ASSERT_TRUE(run.at_solution.covariance.ok);
   // 2 cost / (m - n) is about 1 when the stereo covariance describes the noise.
   EXPECT_NEAR(run.at_solution.covariance.variance_factor, 1.0, 0.35);

@@ -524,7 +524,8 @@ void WholeRun(Suite& suite, const fs::path& dir, calib::Reporter& reporter) {
 // setups: which trust region reaches the minimum (variance factor below
 // kSuspectVarianceFactor), in how many iterations.
 void Tracker(Suite& suite, const fs::path& dir, calib::Reporter& reporter) {
-  const std::vector<int> seeds = FLAGS_quick ? std::vector<int>{1, 3} : std::vector<int>{1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12};
+  const std::vector<int> seeds =
+      FLAGS_quick ? std::vector<int>{1, 3} : std::vector<int>{1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12};
   const std::vector<std::string> regions = {"levenberg_marquardt", "dogleg_traditional", "dogleg_subspace"};
   json example = calib::ReadJsonFile(kSource + "/examples/tracker/ur5_tracker.json");
   std::map<std::string, std::vector<double>> iterations, times;
@@ -534,10 +535,19 @@ void Tracker(Suite& suite, const fs::path& dir, calib::Reporter& reporter) {
   for (int seed : seeds) {
     reporter.Progress("tracker setup " + std::to_string(seed));
     const fs::path data = dir / "tracker" / ("seed_" + std::to_string(seed));
-    const calib::bench::ProcessResult sim = calib::bench::RunProcess(
-        {CALIB_BINARY, "simulate", "--scenario", "tracker", "--robot", kSource + "/models/robots/ur5_tracker.json",
-         "--options", kSource + "/examples/tracker/scenario.json", "--seed", std::to_string(seed), "--out",
-         data.string(), "--quiet"});
+    const calib::bench::ProcessResult sim = calib::bench::RunProcess({CALIB_BINARY,
+                                                                      "simulate",
+                                                                      "--scenario",
+                                                                      "tracker",
+                                                                      "--robot",
+                                                                      kSource + "/models/robots/ur5_tracker.json",
+                                                                      "--options",
+                                                                      kSource + "/examples/tracker/scenario.json",
+                                                                      "--seed",
+                                                                      std::to_string(seed),
+                                                                      "--out",
+                                                                      data.string(),
+                                                                      "--quiet"});
     if (sim.exit_code != 0) throw std::runtime_error("calib simulate --scenario tracker failed");
     json job = example;
     job["robot"] = kSource + "/models/robots/ur5_tracker.json";
@@ -545,7 +555,10 @@ void Tracker(Suite& suite, const fs::path& dir, calib::Reporter& reporter) {
     calib::WriteTextFile(data / "job.json", job.dump(1) + "\n");
     const calib::CalibrationProblem p = calib::LoadJob(data / "job.json", calib::SilentReporter());
     calib::BenchOptions o = calib::ReadBenchOptions(
-        p, json{{"combine", "product"}, {"trust_region", regions}, {"repeats", FLAGS_quick ? 1 : 3}}, "tracker", "bench");
+        p,
+        json{{"combine", "product"}, {"trust_region", regions}, {"repeats", FLAGS_quick ? 1 : 3}},
+        "tracker",
+        "bench");
     const calib::BenchReport r = calib::RunSettingsBench(p, o, calib::SilentReporter());
     std::map<std::string, std::string> cell;  // by trust region (the job's own comes first in the results)
     json c = {{"seed", seed}};
@@ -559,10 +572,16 @@ void Tracker(Suite& suite, const fs::path& dir, calib::Reporter& reporter) {
         iterations[tr].push_back(b.iterations);
         times[tr].push_back(b.median_s);
       }
-      cell[tr] = std::to_string(b.iterations) + " it, " + (ok ? "minimum" : b.converged ? "local minimum" : b.termination) +
+      cell[tr] = std::to_string(b.iterations) + " it, " +
+                 (ok            ? "minimum"
+                  : b.converged ? "local minimum"
+                                : b.termination) +
                  " (vf " + Fmt("%.3g", vf) + ")";
-      c[tr] = {{"iterations", b.iterations}, {"termination", b.termination}, {"variance_factor", vf},
-               {"reached_minimum", ok}, {"median_s", b.median_s}};
+      c[tr] = {{"iterations", b.iterations},
+               {"termination", b.termination},
+               {"variance_factor", vf},
+               {"reached_minimum", ok},
+               {"median_s", b.median_s}};
     }
     std::vector<std::string> row = {std::to_string(seed)};
     for (const std::string& tr : regions) row.push_back(cell[tr]);
@@ -571,7 +590,8 @@ void Tracker(Suite& suite, const fs::path& dir, calib::Reporter& reporter) {
   }
   std::vector<std::vector<std::string>> summary;
   for (const std::string& tr : regions) {
-    summary.push_back({tr, std::to_string(reached[tr]) + " of " + std::to_string(seeds.size()),
+    summary.push_back({tr,
+                       std::to_string(reached[tr]) + " of " + std::to_string(seeds.size()),
                        iterations[tr].empty() ? "-" : Fmt("%.0f", Median(iterations[tr])),
                        Range(times[tr], 1e3, "%.2f")});
   }
@@ -582,8 +602,11 @@ void Tracker(Suite& suite, const fs::path& dir, calib::Reporter& reporter) {
       "identity, reflector offset 1 cm off, σ 15 µm + 6 µm/m, 150 poses in a box in front of the robot; "
       "examples/tracker/scenario.json) for each seed; the job examples/tracker/ur5_tracker.json solved with each trust "
       "region (max_iterations 1000). Reached the minimum: converged with a variance factor below " +
-      Fmt("%.0f", calib::kSuspectVarianceFactor) + " (the others end in a local minimum with residuals thousands of σ).");
-  suite.report.Table({"trust region", "reached the minimum", "median iterations (when reached)", "median (min–max) time [ms]"}, summary);
+      Fmt("%.0f", calib::kSuspectVarianceFactor) +
+      " (the others end in a local minimum with residuals thousands of σ).");
+  suite.report.Table(
+      {"trust region", "reached the minimum", "median iterations (when reached)", "median (min–max) time [ms]"},
+      summary);
   suite.report.Table({"seed", "levenberg_marquardt", "dogleg_traditional", "dogleg_subspace"}, rows);
   suite.targets.push_back({"tracker from the identity registration: dogleg reaches the minimum at least as often as LM",
                            "(solver defaults)",

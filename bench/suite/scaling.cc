@@ -11,7 +11,6 @@
 #include "calib/engine/solve.h"
 #include "datasets/dataset.h"
 #include "datasets/io/robot_io.h"
-#include "datasets/simulators/self_touch_simulator.h"
 #include "problems/position/position_builder.h"
 
 namespace calib::bench {
@@ -80,7 +79,18 @@ ScalingResult RunScalingCase(const std::string& set, int samples, const std::str
   const SetDefinition def = Definition(set);
   auto nominal = std::make_shared<RobotModel>(LoadRobotModel(source_dir + "/models/robots/icub_v1.json"));
   std::mt19937_64 rng(2026);
-  const RobotModel truth = PerturbRobot(*nominal, 0.002, M_PI / 180, &rng);
+  // The truth differs in the set's own joints only, so that the free
+  // parameters can describe it (the torso of the one- and two-arm sets stays
+  // nominal, as does every fixed joint).
+  RobotModel truth = *nominal;
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  for (const std::string& name : def.joints) {
+    Joint& j = truth.joints.at(truth.JointIndex(name));
+    j.dh[kDhA] += 0.002 * u(rng);
+    j.dh[kDhD] += 0.002 * u(rng);
+    j.dh[kDhAlpha] += M_PI / 180 * u(rng);
+    j.dh[kDhOffset] += M_PI / 180 * u(rng);
+  }
   const double sigma = 1e-4;  // a tracker's 0.1 mm
   std::normal_distribution<double> noise(0.0, sigma);
   auto random_q = [&] {

@@ -1,7 +1,8 @@
 // Scaling study: how solve time and peak memory grow with the number of
 // samples (300 -> 100 000) and of parameters (one arm -> both arms -> upper
 // body with the torso). Simulated iCub position data (a tracker seeing the
-// fingertips) at random configurations of a perturbed true robot; each case
+// fingertips) at random configurations of a true robot whose set's joints
+// differ from nominal by up to 2 mm and 1 degree per DH value; each case
 // runs in a process of its own so that its peak resident memory is its own.
 #pragma once
 

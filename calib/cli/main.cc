@@ -235,9 +235,8 @@ int RunJob(const std::vector<std::string>& args) {
   nlohmann::json extra = nlohmann::json::object();
   std::vector<std::pair<std::string, nlohmann::json>> files;
   if (evaluation) Evaluate(job, result.trials[result.best].final, *evaluation, reporter, &extra, &files);
-  out.Write([&](const std::filesystem::path& dir) {
-    calib::WriteRunOutputs(job, analyzed, dir, extra, files, FLAGS_plots);
-  });
+  out.Write(
+      [&](const std::filesystem::path& dir) { calib::WriteRunOutputs(job, analyzed, dir, extra, files, FLAGS_plots); });
   PrintNotes(out.notes());
   PrintRunSummary(job, analyzed, out.path());
   return 0;
@@ -522,9 +521,8 @@ int Bench(const std::vector<std::string>& args) {
   StderrReporter reporter;
   const calib::CalibrationProblem job = calib::LoadJob(args[0], reporter);
   calib::BenchOptions options =
-      FLAGS_settings.empty()
-          ? calib::ReadBenchOptions(job, job.bench, args[0], "bench")
-          : calib::ReadBenchOptions(job, calib::ReadJsonFile(FLAGS_settings), FLAGS_settings, "");
+      FLAGS_settings.empty() ? calib::ReadBenchOptions(job, job.bench, args[0], "bench")
+                             : calib::ReadBenchOptions(job, calib::ReadJsonFile(FLAGS_settings), FLAGS_settings, "");
   if (FLAGS_repeats > 0) options.repeats = FLAGS_repeats;
   reporter.Progress("job '" + job.name + "': " + std::to_string(options.settings.size()) + " settings, " +
                     std::to_string(options.warmup) + " warm-up and " + std::to_string(options.repeats) +

@@ -165,7 +165,8 @@ std::string DiagnoseTrial(const SolverOptions& solver,
   const int iterations = static_cast<int>(summary.iterations.size()) - 1;
   const bool lm = solver.trust_region_strategy == "levenberg_marquardt";
   if (summary.termination_type == ceres::FAILURE || summary.termination_type == ceres::USER_FAILURE) {
-    std::snprintf(text, sizeof text,
+    std::snprintf(text,
+                  sizeof text,
                   "the solver could not go on (%s): a residual or Jacobian was not finite or the linear "
                   "solver failed; check the data for NaN or outliers of metres, and the initial values "
                   "(a configuration at a singularity, a frame far off)",
@@ -175,20 +176,25 @@ std::string DiagnoseTrial(const SolverOptions& solver,
   if (summary.termination_type == ceres::NO_CONVERGENCE && iterations >= solver.max_iterations) {
     const double fall = RecentFall(summary, 10);
     if (fall > 1e-6) {
-      std::snprintf(text, sizeof text,
+      std::snprintf(text,
+                    sizeof text,
                     "stopped at solver.max_iterations = %d with the cost still falling (%.2g %% over the last "
                     "10 iterations): raise solver.max_iterations (e.g. to %d)%s; `calib bench JOB --out DIR` "
                     "times both",
-                    solver.max_iterations, 100 * fall, 4 * solver.max_iterations,
+                    solver.max_iterations,
+                    100 * fall,
+                    4 * solver.max_iterations,
                     lm ? " or try solver.trust_region_strategy \"dogleg\", which can take fewer iterations "
                          "along narrow valleys (a registration, a tool offset nearly aligned with it)"
                        : " or try solver.trust_region_strategy \"levenberg_marquardt\"");
     } else {
-      std::snprintf(text, sizeof text,
+      std::snprintf(text,
+                    sizeof text,
                     "stopped at solver.max_iterations = %d with the cost no longer falling: the free "
                     "parameters are probably not identifiable (see identifiability.auto_fix), or the "
                     "tolerances are tighter than the data allow (solver.function_tolerance %.1g)",
-                    solver.max_iterations, solver.function_tolerance);
+                    solver.max_iterations,
+                    solver.function_tolerance);
     }
     return text;
   }
@@ -196,19 +202,24 @@ std::string DiagnoseTrial(const SolverOptions& solver,
     return "stopped before converging: " + summary.message;
   }
   if (noise_stated && variance_factor > kSuspectVarianceFactor) {
-    std::snprintf(text, sizeof text,
+    std::snprintf(text,
+                  sizeof text,
                   "converged, but the residuals are %.1fx the stated noise (variance factor %.3g): a local "
                   "minimum from a start far off (a sensor's registration at the identity: try "
                   "solver.trust_region_strategy \"%s\", give a closer initial pose, or several starts with "
                   "perturbation.trials), a stated noise too small, or a model misfit (unmodelled effects: "
                   "compliance, backlash)",
-                  std::sqrt(variance_factor), variance_factor, lm ? "dogleg" : "levenberg_marquardt");
+                  std::sqrt(variance_factor),
+                  variance_factor,
+                  lm ? "dogleg" : "levenberg_marquardt");
     return text;
   }
   return "";
 }
 
-ParameterValues StartValues(const CalibrationProblem& p, const ParameterSet& set, const PerCoordinate<bool>& observed,
+ParameterValues StartValues(const CalibrationProblem& p,
+                            const ParameterSet& set,
+                            const PerCoordinate<bool>& observed,
                             int trial) {
   ParameterValues values = p.initial;
   if (p.perturbation.fraction > 0) {

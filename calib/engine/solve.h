@@ -54,8 +54,10 @@ ceres::Solver::Options ToCeresOptions(const SolverOptions& options);
 // The values start `trial` begins from: the initial values, perturbed by the
 // seed's eq. (4) for trial's own draw when the problem asks for it, clamped
 // into the bounds.
-ParameterValues StartValues(const CalibrationProblem& problem, const ParameterSet& set,
-                            const PerCoordinate<bool>& observed, int trial);
+ParameterValues StartValues(const CalibrationProblem& problem,
+                            const ParameterSet& set,
+                            const PerCoordinate<bool>& observed,
+                            int trial);
 
 // Above this variance factor with the noise stated, a converged start is
 // called suspect (residuals more than ~3x the stated noise).

@@ -39,7 +39,8 @@ RobotModel TrueRobot(const RobotModel& nominal, const TrackerScenario& s, std::m
     const double bearing = std::uniform_real_distribution<double>(0, 2 * M_PI)(*rng);
     const double height = std::uniform_real_distribution<double>(0.3, 1.5)(*rng);
     Eigen::Matrix4d T = Eigen::Matrix4d::Identity();
-    T.topRightCorner<3, 1>() << s.tracker_distance_m * std::cos(bearing), s.tracker_distance_m * std::sin(bearing), height;
+    T.topRightCorner<3, 1>() << s.tracker_distance_m * std::cos(bearing), s.tracker_distance_m * std::sin(bearing),
+        height;
     T.topLeftCorner<3, 3>() = Eigen::AngleAxisd(bearing + M_PI, Eigen::Vector3d::UnitZ()).toRotationMatrix();
     truth.frames[truth.FrameIndex(s.reference_frame)].SetTransform(T);
   }
@@ -86,7 +87,8 @@ TrackerScenario TrackerScenario::FromOptions(const ScenarioOptions& o) {
   s.workspace_min = BoxCorner(j, "workspace_min", s.workspace_min);
   s.workspace_max = BoxCorner(j, "workspace_max", s.workspace_max);
   for (int i = 0; i < 3; ++i) {
-    if (!(s.workspace_min[i] < s.workspace_max[i])) j.Fail("workspace_max", "expected above workspace_min on every axis");
+    if (!(s.workspace_min[i] < s.workspace_max[i]))
+      j.Fail("workspace_max", "expected above workspace_min on every axis");
   }
   j.Finish();
   if (s.noise_m + s.noise_per_m <= 0) throw InputError(o.options_file + ": noise_m and noise_per_m are both 0");
@@ -166,7 +168,8 @@ TrackerSimulation SimulateTracker(const RobotModel& nominal, const TrackerScenar
     sum_sq += sigma.back() * sigma.back();
     sum_range += range;
     if (sim.samples.size() >= 500 && (&m - sim.samples.data() + 1) % 500 == 0) {
-      reporter.Progress("  " + std::to_string(&m - sim.samples.data() + 1) + "/" + std::to_string(s.samples) + " poses");
+      reporter.Progress("  " + std::to_string(&m - sim.samples.data() + 1) + "/" + std::to_string(s.samples) +
+                        " poses");
     }
   }
   sim.position_sigma_m = std::sqrt(sum_sq / s.samples);
@@ -195,19 +198,22 @@ void WriteTracker(const std::filesystem::path& dir,
                        sim.samples,
                        "laser-tracker measurements: joint angles [rad] (recorded), reflector position in the tracker "
                        "frame [m], weight (sigma / sigma_i)^2");
-  WritePositionSamples(dir / "held_out.csv", nominal, sim.held_out, "held-out configurations (true angles and positions)");
-  const nlohmann::json meta = {
-      {"kind", "position"},
-      {"description", "Simulated laser-tracker measurements of " + nominal.name},
-      {"robot", fs::relative(fs::absolute(robot_file), fs::absolute(final_dir)).string()},
-      {"frame", s.frame},
-      {"reference_frame", s.reference_frame},
-      {"samples", "samples.csv"},
-      {"held_out", "held_out.csv"},
-      {"truth", "truth.json"},
-      {"position_sigma_m", sim.position_sigma_m},
-      {"simulation", {{"scenario", "tracker"}, {"options", s.ToJson()}, {"attempts", sim.attempts},
-                      {"mean_range_m", sim.mean_range_m}}}};
+  WritePositionSamples(
+      dir / "held_out.csv", nominal, sim.held_out, "held-out configurations (true angles and positions)");
+  const nlohmann::json meta = {{"kind", "position"},
+                               {"description", "Simulated laser-tracker measurements of " + nominal.name},
+                               {"robot", fs::relative(fs::absolute(robot_file), fs::absolute(final_dir)).string()},
+                               {"frame", s.frame},
+                               {"reference_frame", s.reference_frame},
+                               {"samples", "samples.csv"},
+                               {"held_out", "held_out.csv"},
+                               {"truth", "truth.json"},
+                               {"position_sigma_m", sim.position_sigma_m},
+                               {"simulation",
+                                {{"scenario", "tracker"},
+                                 {"options", s.ToJson()},
+                                 {"attempts", sim.attempts},
+                                 {"mean_range_m", sim.mean_range_m}}}};
   WriteTextFile(dir / "dataset.json", meta.dump(1) + "\n");
 }
 
@@ -216,9 +222,13 @@ SimulatedData RunTracker(const RobotModel& nominal, const ScenarioOptions& optio
   auto sim = std::make_shared<TrackerSimulation>(SimulateTracker(nominal, s, reporter));
   SimulatedData out;
   char line[300];
-  std::snprintf(line, sizeof line,
+  std::snprintf(line,
+                sizeof line,
                 "%zu tracker measurements (%d configurations drawn), %zu held-out; mean range %.2f m, sigma %.1f um",
-                sim->samples.size(), sim->attempts, sim->held_out.size(), sim->mean_range_m,
+                sim->samples.size(),
+                sim->attempts,
+                sim->held_out.size(),
+                sim->mean_range_m,
                 sim->position_sigma_m * 1e6);
   out.summary = line;
   const std::filesystem::path robot = options.robot_file;

@@ -33,12 +33,12 @@ struct TrackerScenario {
   // says nothing (the registration is unknown). 0: the nominal pose is a
   // rough guess, the truth off it by the two values below.
   double tracker_distance_m = 0;
-  double registration_translation_m = 0.05;   // truth: the tracker frame moved by U[-x, x] per axis
-  double registration_rotation_rad = 0.05;    // and turned by this about a random axis
-  double reflector_offset_m = 0.01;           // truth: the reflector moved by U[-x, x] per axis
-  double length_perturbation_m = 5e-4;        // truth: every a, d += U[-x, x]
-  double angle_perturbation_rad = 1e-3;       // truth: every alpha, offset += U[-x, x]
-  double encoder_sigma_rad = 0;               // Gaussian noise on recorded angles
+  double registration_translation_m = 0.05;  // truth: the tracker frame moved by U[-x, x] per axis
+  double registration_rotation_rad = 0.05;   // and turned by this about a random axis
+  double reflector_offset_m = 0.01;          // truth: the reflector moved by U[-x, x] per axis
+  double length_perturbation_m = 5e-4;       // truth: every a, d += U[-x, x]
+  double angle_perturbation_rad = 1e-3;      // truth: every alpha, offset += U[-x, x]
+  double encoder_sigma_rad = 0;              // Gaussian noise on recorded angles
   // Reflector positions kept inside this box of the root frame [m] (the
   // tracker's line of sight, off the floor).
   std::vector<double> workspace_min = {-0.8, -0.8, 0.05}, workspace_max = {0.8, 0.8, 1.0};
