@@ -432,7 +432,8 @@ void Scaling(Suite& suite, const fs::path& dir, calib::Reporter& reporter) {
   suite.report.Heading(1, "Scaling: samples and parameters");
   suite.report.Paragraph(
       "Simulated iCub position data (fingertips seen by a tracker, σ 0.1 mm) at random configurations of a true robot "
-      "perturbed by 2 mm / 1°; one arm (r_index_tip), both arms, upper body (arms and torso). Each case in a process "
+      "whose free joints differ from nominal by up to 2 mm / 1° per DH value; one arm (r_index_tip, 7 joints), both "
+      "arms (both index tips, 14), upper body (arms and torso, 18). Each case in a process "
       "of its own (peak resident memory from wait4); DENSE_NORMAL_CHOLESKY, LM. Time per sample and Jacobian "
       "evaluation: Ceres' total time / Jacobian evaluations / samples. Log-log slope of time per evaluation against "
       "samples (from 3000 on): " +
