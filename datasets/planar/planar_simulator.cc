@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "datasets/io/robot_io.h"
+#include "datasets/simulators/truth_perturbation.h"
 #include "models/base/errors.h"
 #include "models/base/interrupt.h"
 #include "problems/point/point_path_builder.h"
@@ -40,12 +41,7 @@ void PerturbTruth(const PlanarScenario& s, std::mt19937_64* rng, RobotModel* tru
     j.dh[kDhAlpha] += s.angle_perturbation_rad * u(*rng);
     j.dh[kDhOffset] += s.angle_perturbation_rad * u(*rng);
   }
-  Frame& f = truth->frames[truth->FrameIndex(s.reference_frame)];
-  Eigen::Matrix4d T = f.T_parent_frame();
-  for (int i = 0; i < 3; ++i) T(i, 3) += s.frame_translation_m * u(*rng);
-  const Eigen::Vector3d axis = Eigen::Vector3d(u(*rng), u(*rng), u(*rng)).normalized();
-  T.topLeftCorner<3, 3>() = Eigen::AngleAxisd(s.frame_rotation_rad, axis).toRotationMatrix() * T.topLeftCorner<3, 3>();
-  f.SetTransform(T);
+  PerturbFrame(s.reference_frame, s.frame_translation_m, s.frame_rotation_rad, rng, truth);
 }
 
 // Random angles of the path's variables within the limits (others 0).

@@ -6,24 +6,13 @@
 
 #include "datasets/io/json_reader.h"
 #include "datasets/io/robot_io.h"
+#include "datasets/simulators/truth_perturbation.h"
 #include "models/base/errors.h"
 #include "models/base/interrupt.h"
 #include "problems/point/point_path_builder.h"
 
 namespace calib {
 namespace {
-
-// Moves frame `name` of `model` by U[-t, t] per axis and turns it by `angle`
-// about a random axis.
-void PerturbFrame(const std::string& name, double t, double angle, std::mt19937_64* rng, RobotModel* model) {
-  std::uniform_real_distribution<double> u(-1.0, 1.0);
-  Frame& f = model->frames[model->FrameIndex(name)];
-  Eigen::Matrix4d T = f.T_parent_frame();
-  for (int i = 0; i < 3; ++i) T(i, 3) += t * u(*rng);
-  const Eigen::Vector3d axis = Eigen::Vector3d(u(*rng), u(*rng), u(*rng)).normalized();
-  T.topLeftCorner<3, 3>() = Eigen::AngleAxisd(angle, axis).toRotationMatrix() * T.topLeftCorner<3, 3>();
-  f.SetTransform(T);
-}
 
 RobotModel TrueRobot(const RobotModel& nominal, const TrackerScenario& s, std::mt19937_64* rng) {
   RobotModel truth = nominal;
