@@ -29,6 +29,9 @@ struct BlockInfo {
   // The manifold with the listed tangent coordinates held (Euclidean blocks:
   // unset, a SubsetManifold is used when some are held). The caller owns it.
   std::function<ceres::Manifold*(const std::vector<int>& fixed)> manifold;
+  // Free unless a job fixes it (an unknown contact point: holding it at its
+  // guess would make the data lie); other blocks are fixed unless freed.
+  bool free_by_default = false;
   int TangentSize() const { return static_cast<int>(coordinates.size()); }
 };
 

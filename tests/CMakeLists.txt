@@ -34,6 +34,7 @@ calib_test(hand_eye_test)
 calib_test(output_safety_test)
 calib_test(planar_test)
 calib_test(tracker_test)
+calib_test(closed_loop_test)
 
 # The dependency direction of the includes (models <- problems <- datasets <-
 # engine <- analysis <- report, seeds <- cli), and a negative control.

@@ -29,7 +29,7 @@ std::vector<Coordinate> Coordinates(const ParameterLayout& layout) {
 ParameterSet::ParameterSet(const ParameterLayout& layout) {
   for (int b = 0; b < layout.size(); ++b) {
     const size_t n = layout[b].TangentSize();
-    free.emplace_back(n, false);
+    free.emplace_back(n, layout[b].free_by_default);
     lower.emplace_back(n, -std::numeric_limits<double>::infinity());
     upper.emplace_back(n, std::numeric_limits<double>::infinity());
     prior.emplace_back(n);

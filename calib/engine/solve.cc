@@ -214,6 +214,18 @@ std::string DiagnoseTrial(const SolverOptions& solver,
                   lm ? "dogleg" : "levenberg_marquardt");
     return text;
   }
+  const int dof = summary.num_residuals_reduced - summary.num_effective_parameters_reduced;
+  if (noise_stated && dof >= 50 && variance_factor < kOverfitVarianceFactor) {
+    std::snprintf(text,
+                  sizeof text,
+                  "converged with residuals below the stated noise (variance factor %.3g, expected 1 +- %.2f): "
+                  "the free parameters fit part of the noise, so weakly identifiable directions drift (see "
+                  "identifiability: weakly identifiable); add data that constrain them, priors, or fix them, "
+                  "or check that the stated noise is not too large",
+                  variance_factor,
+                  std::sqrt(2.0 / dof));
+    return text;
+  }
   return "";
 }
 

@@ -62,12 +62,16 @@ ParameterValues StartValues(const CalibrationProblem& problem,
 // Above this variance factor with the noise stated, a converged start is
 // called suspect (residuals more than ~3x the stated noise).
 constexpr double kSuspectVarianceFactor = 10.0;
+// Below this (with 50 or more degrees of freedom, so that chance is out) the
+// parameters fit the noise: weakly identifiable directions drift.
+constexpr double kOverfitVarianceFactor = 0.25;
 
 // Why a start ended as it did and what to change, from Ceres' summary: the
 // iteration budget used up while the cost still falls (raise it, or dogleg),
 // an evaluation that failed (NaN in the data or the start), or convergence
 // to residuals far above the stated noise (a local minimum from a far start,
-// a noise statement too small, a model misfit). Empty when nothing looks wrong.
+// a noise statement too small, a model misfit) or far below it (the free
+// parameters fit the noise). Empty when nothing looks wrong.
 std::string DiagnoseTrial(const SolverOptions& solver,
                           const ceres::Solver::Summary& summary,
                           bool noise_stated,

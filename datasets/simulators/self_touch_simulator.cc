@@ -9,6 +9,7 @@
 #include "datasets/io/json_reader.h"
 #include "datasets/io/robot_io.h"
 #include "datasets/simulators/inverse_kinematics.h"
+#include "models/base/errors.h"
 #include "models/base/interrupt.h"
 
 namespace calib {
@@ -297,6 +298,86 @@ void WriteSelfTouchDataset(const std::filesystem::path& dir,
         {"success_rate", rate},
         {"mean_normal_angle_rad", sim.mean_normal_angle_rad}}}};
   WriteTextFile(dir / "dataset.json", meta.dump(1) + "\n");
+}
+
+bool ClosedLoopOptions::IsValid(std::string* error) const {
+  if (groups < 1 || groups > 10000 || configurations < 1 || configurations > 1000 ||
+      max_attempts_per_configuration < 1) {
+    *error = "groups must lie in [1, 10000] and configurations in [1, 1000]";
+    return false;
+  }
+  if (!(contact_sigma_m >= 0 && contact_sigma_m <= 0.05)) {
+    *error = "contact_sigma_m must lie in [0, 0.05] m";
+    return false;
+  }
+  return true;
+}
+
+ClosedLoopSimulation SimulateClosedLoop(const RobotModel& nominal,
+                                        const SelfTouchOptions& touch,
+                                        const ClosedLoopOptions& loop,
+                                        Reporter& reporter) {
+  std::mt19937_64 rng(touch.seed);
+  ClosedLoopSimulation sim;
+  sim.truth = PerturbRobot(nominal, touch.length_perturbation_m, touch.angle_perturbation_rad, &rng);
+  const RobotModel& truth = sim.truth;
+  const TouchSetup setup = MakeSetup(truth, touch);
+  std::normal_distribution<double> encoder(0.0, touch.encoder_sigma_rad), unit(0.0, 1.0);
+  auto random_start = [&] {
+    std::vector<double> q = setup.q_base;
+    for (size_t k = 0; k < setup.ik_variables.size(); ++k) {
+      q[setup.ik_variables[k]] = Uniform(&rng, setup.lower[k], setup.upper[k]);
+    }
+    return q;
+  };
+  double sum_sq = 0;
+  int recorded = 0;
+  const int max_group_attempts = 20 * loop.groups;
+  for (int tries = 0; static_cast<int>(sim.groups.size()) < loop.groups; ++tries) {
+    if (tries >= max_group_attempts) {
+      throw InputError("closed-loop scenario: only " + std::to_string(sim.groups.size()) + " of " +
+                       std::to_string(loop.groups) + " contacts could be held in " +
+                       std::to_string(loop.configurations) + " configurations each");
+    }
+    ThrowIfInterrupted("simulating closed-loop contacts");
+    const Taxel& target = *setup.taxels[std::uniform_int_distribution<size_t>(0, setup.taxels.size() - 1)(rng)];
+    ClosedLoopGroup g;
+    g.taxel = target.id;
+    g.contact = DrawContact(target, touch, &rng);
+    std::vector<int> activated;
+    for (const Taxel* t : setup.taxels) {
+      if ((t->position - g.contact).norm() < touch.activation_radius_m) activated.push_back(t->id);
+    }
+    g.taxel_mean = MeanTaxelPosition(truth, activated);
+    const int budget = loop.configurations * loop.max_attempts_per_configuration;
+    for (int a = 0; a < budget && static_cast<int>(g.q.size()) < loop.configurations; ++a) {
+      ++sim.attempts;
+      const Eigen::Vector3d held = g.contact + loop.contact_sigma_m * Eigen::Vector3d(unit(rng), unit(rng), unit(rng));
+      const SelfTouchSolution sol = SolveSelfTouch(
+          truth, setup.path, held, target.normal, random_start(), setup.ik_variables, setup.lower, setup.upper, touch);
+      if (!sol.success) continue;
+      std::vector<double> q = NoisyAngles(truth, sol.q, &encoder, &rng);
+      sum_sq += (setup.path.Evaluate(truth, q.data()).topRightCorner<3, 1>() - g.contact).squaredNorm();
+      ++recorded;
+      g.q.push_back(std::move(q));
+    }
+    if (static_cast<int>(g.q.size()) < loop.configurations) continue;  // a contact the arms cannot hold so often
+    sim.groups.push_back(std::move(g));
+    reporter.Progress("  contact " + std::to_string(sim.groups.size()) + "/" + std::to_string(loop.groups) +
+                      " held in " + std::to_string(loop.configurations) + " configurations");
+  }
+  if (recorded > 0) sim.position_sigma_m = std::sqrt(sum_sq / (3.0 * recorded));
+  // Held-out configurations: further self-touches, true angles.
+  while (static_cast<int>(sim.held_out.size()) < touch.num_held_out) {
+    ThrowIfInterrupted("simulating closed-loop contacts");
+    ++sim.attempts;
+    const Taxel& target = *setup.taxels[std::uniform_int_distribution<size_t>(0, setup.taxels.size() - 1)(rng)];
+    const Eigen::Vector3d contact = DrawContact(target, touch, &rng);
+    const SelfTouchSolution sol = SolveSelfTouch(
+        truth, setup.path, contact, target.normal, random_start(), setup.ik_variables, setup.lower, setup.upper, touch);
+    if (sol.success) sim.held_out.push_back(sol.q);
+  }
+  return sim;
 }
 
 }  // namespace calib

@@ -90,4 +90,36 @@ SelfTouchSimulation SimulateSelfTouch(const RobotModel& nominal,
                                       const SelfTouchOptions& options,
                                       Reporter& reporter = SilentReporter());
 
+// Closed-loop contacts (seed 000, section IV): a contact drawn as for a
+// self-touch, then held while the redundant arms move — the self-touch solver
+// from `configurations` random starts brings the fingertip to the same point
+// (plus Gaussian contact_sigma_m per axis: how well a contact is held).
+struct ClosedLoopOptions {
+  int groups = 30;
+  int configurations = 10;        // per group
+  double contact_sigma_m = 5e-4;  // the fingertip's scatter about the held contact
+  int max_attempts_per_configuration = 20;
+  bool IsValid(std::string* error) const;
+};
+
+struct ClosedLoopGroup {
+  int taxel = -1;                                        // id of the taxel touched
+  Eigen::Vector3d contact = Eigen::Vector3d::Zero();     // true contact, touched link's frame [m]
+  Eigen::Vector3d taxel_mean = Eigen::Vector3d::Zero();  // mean of the activated taxels (what the skin says)
+  std::vector<std::vector<double>> q;                    // recorded angles (encoder noise)
+};
+
+struct ClosedLoopSimulation {
+  RobotModel truth;  // the same truth as SimulateSelfTouch with the same seed
+  std::vector<ClosedLoopGroup> groups;
+  std::vector<std::vector<double>> held_out;  // true angles of further self-touches
+  int attempts = 0;
+  double position_sigma_m = 0;  // RMS per axis of p_e(truth, q_recorded) - contact
+};
+
+ClosedLoopSimulation SimulateClosedLoop(const RobotModel& nominal,
+                                        const SelfTouchOptions& touch,
+                                        const ClosedLoopOptions& loop,
+                                        Reporter& reporter = SilentReporter());
+
 }  // namespace calib
