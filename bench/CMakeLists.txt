@@ -45,3 +45,9 @@ if(IPOPT_FOUND)
 else()
   message(STATUS "IPOPT not found (coinor-libipopt-dev): bench/ipopt_peer is not built")
 endif()
+
+# Open loop against closed loop on one simulated iCub (issue 10).
+add_executable(closed_loop_study closed_loop_study.cc)
+target_link_libraries(closed_loop_study PRIVATE calib_analysis gflags)
+target_compile_options(closed_loop_study PRIVATE ${CALIB_WARNINGS})
+target_compile_definitions(closed_loop_study PRIVATE CALIB_SOURCE_DIR="${CMAKE_SOURCE_DIR}")
