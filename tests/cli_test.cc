@@ -1,6 +1,8 @@
 // The `calib` command line as a user meets it: help, bad input, failed solves
 // (non-zero exit, nothing written) and a complete simulate -> run round trip.
 #include <gtest/gtest.h>
+
+#include <cmath>
 #include <unistd.h>
 
 #include <cstdio>
@@ -136,6 +138,22 @@ TEST_F(CliTest, RunWritesResultRobotAndReport) {
   for (const char* k : {"iterations", "termination", "time_s"}) EXPECT_TRUE(r["solver"].contains(k)) << k;
   EXPECT_LT(r["metrics"]["after"]["held_out"]["mean_m"].get<double>(),
             0.2 * r["metrics"]["before"]["held_out"]["mean_m"].get<double>());
+  // Each estimate's std, truth-equivalent and z-score, and their summary.
+  int with_z = 0, beyond = 0;
+  double sum_sq = 0;
+  for (const nlohmann::json& p : r["parameters"]) {
+    if (!p.contains("z_score")) continue;
+    ++with_z;
+    const double z = p["z_score"];
+    EXPECT_NEAR(z, (p["final"].get<double>() - p["truth_equivalent"].get<double>()) / p["std"].get<double>(), 1e-9);
+    sum_sq += z * z;
+    beyond += std::abs(z) > 3;
+  }
+  ASSERT_GT(with_z, 0);
+  const nlohmann::json& check = r["metrics"]["truth_check"];
+  EXPECT_EQ(check["count"], with_z);
+  EXPECT_NEAR(check["z_rms"].get<double>(), std::sqrt(sum_sq / with_z), 1e-9);
+  EXPECT_EQ(check["beyond_3_sigma"], beyond);
   // The calibrated model loads as a robot model and reproduces the reported error.
   const RobotModel calibrated = LoadRobotModel(dir / "out" / "robot.json");
   DatasetSpec spec;

@@ -74,7 +74,7 @@ std::map<std::string, double> StdByName(const CovarianceReport& cov) {
 // rms when the model can represent the truth and the noise is as stated.
 struct TruthCheck {
   double z_sum = 0, z_max = 0;
-  int count = 0;
+  int count = 0, beyond_3 = 0;
 };
 
 nlohmann::json ParametersJson(const CalibrationProblem& job, const AnalyzedRun& analyzed, TruthCheck* check) {
@@ -104,6 +104,8 @@ nlohmann::json ParametersJson(const CalibrationProblem& job, const AnalyzedRun& 
       p["truth_equivalent"] = eq->second;
       if (sd != std_by_name.end() && sd->second > 0) {
         const double z = (table.final[k] - eq->second) / sd->second;
+        p["z_score"] = z;
+        check->beyond_3 += std::abs(z) > 3;
         check->z_sum += z * z;
         check->z_max = std::max(check->z_max, std::abs(z));
         ++check->count;
@@ -204,7 +206,10 @@ nlohmann::json ResultJson(const CalibrationProblem& job, const AnalyzedRun& anal
   out["metrics"] = {{"before", MetricsJson(job, best.before)}, {"after", MetricsJson(job, best.after)}};
   if (check.count > 0) {
     out["metrics"]["truth_check"] = {
-        {"count", check.count}, {"z_rms", std::sqrt(check.z_sum / check.count)}, {"z_max_abs", check.z_max}};
+        {"count", check.count},
+        {"z_rms", std::sqrt(check.z_sum / check.count)},
+        {"z_max_abs", check.z_max},
+        {"beyond_3_sigma", check.beyond_3}};
   }
   out["trials"] = TrialsJson(job, analyzed);
   out["best_trial"] = result.best;
