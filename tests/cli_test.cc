@@ -154,6 +154,28 @@ TEST_F(CliTest, RunWritesResultRobotAndReport) {
   EXPECT_EQ(check["count"], with_z);
   EXPECT_NEAR(check["z_rms"].get<double>(), std::sqrt(sum_sq / with_z), 1e-9);
   EXPECT_EQ(check["beyond_3_sigma"], beyond);
+  // residuals.csv: one row per sample; its errors and whitened norms agree with
+  // result.json (the mean error, and sum |W r|^2 = 2 x the final cost: no loss, no priors).
+  {
+    std::ifstream csv(dir / "out" / "residuals.csv");
+    std::string line;
+    int rows = 0;
+    double mean_after = 0, chi2 = 0;
+    while (std::getline(csv, line)) {
+      if (line.empty() || line[0] == '#' || line.rfind("dataset,", 0) == 0) continue;
+      std::stringstream cells(line);
+      std::vector<std::string> c;
+      for (std::string x; std::getline(cells, x, ',');) c.push_back(x);
+      ASSERT_EQ(c.size(), 6u) << line;
+      EXPECT_EQ(c[1], std::to_string(rows));
+      mean_after += std::stod(c[3]);
+      chi2 += std::stod(c[4]) * std::stod(c[4]);
+      ++rows;
+    }
+    ASSERT_EQ(rows, r["metrics"]["after"]["count"].get<int>());
+    EXPECT_NEAR(mean_after / rows, r["metrics"]["after"]["mean_m"].get<double>(), 1e-8);
+    EXPECT_NEAR(chi2, 2 * r["solver"]["final_cost"].get<double>(), 1e-4 * chi2);
+  }
   // The calibrated model loads as a robot model and reproduces the reported error.
   const RobotModel calibrated = LoadRobotModel(dir / "out" / "robot.json");
   DatasetSpec spec;

@@ -193,7 +193,7 @@ void PrintRunSummary(const calib::CalibrationProblem& job,
                                 : ", " + std::to_string(analyzed.auto_fixed.size()) + " dependent values fixed";
   std::printf(
       " (best of %zu starts, %d iterations, %.3f s)\nidentifiability: rank %d of %zu free parameters%s\n"
-      "wrote %s/{result.json,robot.json,identifiability.json,report.md,report.html}\n",
+      "wrote %s/{result.json,robot.json,identifiability.json,residuals.csv,report.md,report.html}\n",
       result.trials.size(),
       best.iterations,
       best.time_s,

@@ -260,6 +260,33 @@ ceres::Solver::Options ToCeresOptions(const SolverOptions& s) {
   return o;
 }
 
+std::vector<SampleResidual> PerSampleResiduals(const CalibrationProblem& p,
+                                               const ParameterValues& before,
+                                               const ParameterValues& after) {
+  std::vector<SampleResidual> out;
+  for (size_t d = 0; d < p.datasets.size(); ++d) {
+    const ProblemBuilder& b = *p.datasets[d].builder;
+    const std::vector<double> e0 = b.SampleErrors(DatasetView(p, static_cast<int>(d), before));
+    const std::vector<double> e1 = b.SampleErrors(DatasetView(p, static_cast<int>(d), after));
+    for (size_t i = 0; i < e0.size(); ++i) out.push_back({static_cast<int>(d), static_cast<int>(i), e0[i], e1[i], 0, 0});
+  }
+  // Whitened residuals of the measurement blocks (no loss), in the same order.
+  ParameterValues values = after;
+  const Assembly a = Assemble(p, p.parameters, &values, AssemblyOptions::DataAlone());
+  for (size_t k = 0; k < a.measurements.size() && k < out.size(); ++k) {
+    const ceres::CostFunction* cost = a.problem->GetCostFunctionForResidualBlock(a.measurements[k]);
+    std::vector<double*> blocks;
+    a.problem->GetParameterBlocksForResidualBlock(a.measurements[k], &blocks);
+    std::vector<double> r(cost->num_residuals());
+    cost->Evaluate(blocks.data(), r.data(), nullptr);
+    double sum = 0;
+    for (double x : r) sum += x * x;
+    out[k].whitened = std::sqrt(sum);
+    out[k].dimension = cost->num_residuals();
+  }
+  return out;
+}
+
 std::vector<double> AllSampleErrors(const CalibrationProblem& p, const ParameterValues& values) {
   std::vector<double> all;
   for (size_t d = 0; d < p.datasets.size(); ++d) {

@@ -96,6 +96,18 @@ Metrics Evaluate(const CalibrationProblem& problem,
                  const ParameterSet& set,
                  const PerCoordinate<bool>& observed);
 
+// One sample's error under two sets of values (before and after a fit).
+struct SampleResidual {
+  int dataset = 0, sample = 0;      // sample index within its dataset
+  double before_m = 0, after_m = 0;  // the kind's error (a point's distance, a plane's |distance|)
+  double whitened = 0;               // |W r| after: in units of the stated noise (sqrt(chi^2_k))
+  int dimension = 0;                 // residuals of the sample (3 for a point, 1 for a plane)
+};
+// Every dataset's samples, in dataset and sample order.
+std::vector<SampleResidual> PerSampleResiduals(const CalibrationProblem& problem,
+                                               const ParameterValues& before,
+                                               const ParameterValues& after);
+
 // Every dataset's per-sample errors under `values`, one list [m].
 std::vector<double> AllSampleErrors(const CalibrationProblem& problem, const ParameterValues& values);
 

@@ -8,6 +8,7 @@
 #include <map>
 #include <sstream>
 
+#include "datasets/io/csv.h"
 #include "datasets/io/json_reader.h"
 #include "datasets/io/robot_io.h"
 
@@ -441,7 +442,32 @@ void AddParameterSection(Report* r, const CalibrationProblem& job, const Analyze
 
 }  // namespace
 
-Report RunReport(const CalibrationProblem& job, const AnalyzedRun& analyzed, const ReportPlots& plots) {
+// The samples farthest from the fit, in units of their stated noise.
+void AddWorstSamples(Report* r, const CalibrationProblem& job, const std::vector<SampleResidual>& residuals) {
+  if (residuals.empty()) return;
+  std::vector<size_t> order(residuals.size());
+  for (size_t i = 0; i < order.size(); ++i) order[i] = i;
+  std::sort(order.begin(), order.end(), [&](size_t a, size_t b) { return residuals[a].whitened > residuals[b].whitened; });
+  r->Heading(1, "Worst samples");
+  std::vector<std::vector<std::string>> rows;
+  for (size_t k = 0; k < std::min<size_t>(10, order.size()); ++k) {
+    const SampleResidual& s = residuals[order[k]];
+    rows.push_back({job.datasets[s.dataset].spec.name,
+                    std::to_string(s.sample),
+                    Fmt("%.5f", s.before_m),
+                    Fmt("%.5f", s.after_m),
+                    Fmt("%.2f", s.whitened)});
+  }
+  r->Table({"dataset", "sample", "error before [m]", "error after [m]", "whitened norm after"}, rows);
+  r->Paragraph(
+      "Whitened norm |W r|: the sample's residual in units of its stated noise (for a point, |r|² follows χ² with 3 "
+      "degrees of freedom: above 3.4 for 1 sample in 100, above 4.0 for 1 in 1000). Every sample: residuals.csv.");
+}
+
+Report RunReport(const CalibrationProblem& job,
+                 const AnalyzedRun& analyzed,
+                 const ReportPlots& plots,
+                 const std::vector<SampleResidual>& residuals) {
   const RunResult& result = analyzed.run;
   const TrialResult& best = result.trials[result.best];
   Report r("Calibration report: " + job.name);
@@ -455,6 +481,7 @@ Report RunReport(const CalibrationProblem& job, const AnalyzedRun& analyzed, con
   AddPlotNote(&r, plots);
   AddErrorSection(&r, best, plots);
   AddStartsSection(&r, result);
+  AddWorstSamples(&r, job, residuals);
   AddParameterSection(&r, job, analyzed);
   AddIdentifiabilitySection(
       &r, analyzed.at_solution.identifiability, analyzed.at_solution.covariance, analyzed.auto_fixed, plots);
@@ -514,7 +541,22 @@ void WriteRunOutputs(const CalibrationProblem& job,
   const ReportPlots plots =
       plots_wanted ? DrawReportPlots(PlotData(run.at_solution.identifiability, run.at_solution.covariance, errors), dir)
                    : ReportPlots{{}, "Plots not drawn (--noplots)."};
-  const Report report = RunReport(job, run, plots);
+  const std::vector<SampleResidual> residuals = PerSampleResiduals(job, best.initial, best.final);
+  std::vector<std::vector<std::string>> rows;
+  for (const SampleResidual& s : residuals) {
+    rows.push_back({job.datasets[s.dataset].spec.name,
+                    std::to_string(s.sample),
+                    Fmt("%.9f", s.before_m),
+                    Fmt("%.9f", s.after_m),
+                    Fmt("%.6f", s.whitened),
+                    std::to_string(s.dimension)});
+  }
+  WriteCsv(dir / "residuals.csv",
+           {"dataset", "sample", "error_before_m", "error_after_m", "whitened_norm", "dimension"},
+           rows,
+           "per sample (dataset order, sample index within it): the kind's error [m] before and after the fit, "
+           "and |W r| after (units of the stated noise)");
+  const Report report = RunReport(job, run, plots, residuals);
   WriteTextFile(dir / "report.md", report.Markdown());
   WriteTextFile(dir / "report.html", report.Html(dir));
 }

@@ -15,7 +15,11 @@ namespace calib {
 
 nlohmann::json ResultJson(const CalibrationProblem& problem, const AnalyzedRun& run);
 // The report of a run (report.md and report.html) and of `calib analyze`.
-Report RunReport(const CalibrationProblem& problem, const AnalyzedRun& run, const ReportPlots& plots);
+// `residuals`: PerSampleResiduals of the best start (its worst samples are listed).
+Report RunReport(const CalibrationProblem& problem,
+                 const AnalyzedRun& run,
+                 const ReportPlots& plots,
+                 const std::vector<SampleResidual>& residuals);
 Report AnalysisReport(const CalibrationProblem& problem, const Analysis& analysis, const ReportPlots& plots);
 // dir/result.json, robot.json, identifiability.json, report.md, report.html, plots/.
 // `extra`: merged into result.json (e.g. "evaluation"); `files`: more files
