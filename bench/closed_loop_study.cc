@@ -31,9 +31,18 @@ namespace {
 
 using namespace calib;
 
-const std::vector<std::string> kChain = {"l_wrist_prosup", "l_elbow",        "l_shoulder_yaw", "l_shoulder_roll",
-                                         "l_shoulder_pitch", "r_shoulder_pitch", "r_shoulder_roll", "r_shoulder_yaw",
-                                         "r_elbow",          "r_wrist_prosup", "r_wrist_pitch",  "r_wrist_yaw"};
+const std::vector<std::string> kChain = {"l_wrist_prosup",
+                                         "l_elbow",
+                                         "l_shoulder_yaw",
+                                         "l_shoulder_roll",
+                                         "l_shoulder_pitch",
+                                         "r_shoulder_pitch",
+                                         "r_shoulder_roll",
+                                         "r_shoulder_yaw",
+                                         "r_elbow",
+                                         "r_wrist_prosup",
+                                         "r_wrist_pitch",
+                                         "r_wrist_yaw"};
 
 // Both bundled datasets, loaded once through a job.
 const CalibrationProblem& Both() {
@@ -43,7 +52,9 @@ const CalibrationProblem& Both() {
         {"robot", src + "/models/robots/icub_v1.json"},
         {"datasets",
          {{{"name", "open"}, {"kind", "skin_touch"}, {"path", src + "/datasets/data/icub_selftouch/dataset.json"}},
-          {{"name", "closed"}, {"kind", "closed_loop"}, {"path", src + "/datasets/data/icub_closed_loop/dataset.json"}}}},
+          {{"name", "closed"},
+           {"kind", "closed_loop"},
+           {"path", src + "/datasets/data/icub_closed_loop/dataset.json"}}}},
         {"parameters", {{"free", kChain}}}};
     const std::filesystem::path file = std::filesystem::temp_directory_path() / "closed_loop_study_job.json";
     std::ofstream(file) << job.dump();
@@ -118,7 +129,9 @@ void Report(const Case& c) {
   double weakest = 0;
   if (id.rank > 0 && id.singular_values.size() > 0) weakest = id.singular_values[id.rank - 1] / id.singular_values[0];
   if (run.run.best < 0) {
-    std::printf("| %s | %d | %d | – | – | – | – | no start converged | – | – | – | – |\n", c.name.c_str(), samples,
+    std::printf("| %s | %d | %d | – | – | – | – | no start converged | – | – | – | – |\n",
+                c.name.c_str(),
+                samples,
                 p.parameters.NumFree());
     return;
   }

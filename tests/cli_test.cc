@@ -1,10 +1,9 @@
 // The `calib` command line as a user meets it: help, bad input, failed solves
 // (non-zero exit, nothing written) and a complete simulate -> run round trip.
 #include <gtest/gtest.h>
-
-#include <cmath>
 #include <unistd.h>
 
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>

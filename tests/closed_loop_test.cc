@@ -10,6 +10,7 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <nlohmann/json.hpp>
 #include <random>
 #include <sstream>
 
@@ -306,6 +307,44 @@ TEST(ClosedLoopPhysics, OpenAndClosedTogetherRecoverTheTruth) {
   EXPECT_GT(t.before.held_out.mean_m, 0.008);
   EXPECT_LT(t.after.held_out.mean_m, 0.0012);
   ASSERT_EQ(t.after.per_dataset.size(), 2u);
+}
+
+}  // namespace
+}  // namespace calib
+
+namespace calib {
+namespace {
+
+// `calib evaluate`: the model calibrated on the open-loop data (Exp 1) scores
+// better on the closed-loop data of the same robot than the nominal model;
+// the contacts are fitted with the model held; bad input exits 2.
+TEST(EvaluateCommand, ACalibratedModelScoresBetterOnNewDataThanTheNominal) {
+  const auto dir = ScratchDir("evaluate");
+  ASSERT_EQ(test::Calib("run --quiet " + Source("examples/seed1/exp1.json") + " --out " + (dir / "exp1").string()).code,
+            0);
+  const std::string data = Source("datasets/data/icub_closed_loop/dataset.json");
+  const test::Output calibrated = test::Calib("evaluate --quiet " + (dir / "exp1" / "robot.json").string() + " " +
+                                              data + " --out " + (dir / "a").string());
+  ASSERT_EQ(calibrated.code, 0) << calibrated.text;
+  const test::Output nominal = test::Calib("evaluate --quiet " + Source("models/robots/icub_v1.json") + " " + data +
+                                           " --out " + (dir / "b").string());
+  ASSERT_EQ(nominal.code, 0) << nominal.text;
+  const nlohmann::json a = nlohmann::json::parse(ReadText(dir / "a" / "evaluation.json"));
+  const nlohmann::json b = nlohmann::json::parse(ReadText(dir / "b" / "evaluation.json"));
+  EXPECT_EQ(a["own_values_fitted"], 90);  // 30 contacts
+  EXPECT_EQ(a["metrics"]["count"], 300);
+  EXPECT_LT(a["metrics"]["mean_m"].get<double>(), 0.5 * b["metrics"]["mean_m"].get<double>());
+  EXPECT_LT(a["metrics"]["held_out"]["mean_m"].get<double>(), 0.2 * b["metrics"]["held_out"]["mean_m"].get<double>());
+  EXPECT_LT(a["variance_factor"].get<double>(), 2.0);
+  EXPECT_GT(b["variance_factor"].get<double>(), 10.0);
+  EXPECT_TRUE(std::filesystem::exists(dir / "a" / "residuals.csv"));
+  // A dataset file without a kind.
+  WriteFile(dir / "nokind.json", R"({"samples": "x.csv"})");
+  const test::Output bad = test::Calib("evaluate " + Source("models/robots/icub_v1.json") + " " +
+                                       (dir / "nokind.json").string() + " --out " + (dir / "c").string());
+  EXPECT_EQ(bad.code, 2) << bad.text;
+  EXPECT_NE(bad.text.find("nokind.json: kind"), std::string::npos) << bad.text;
+  EXPECT_FALSE(std::filesystem::exists(dir / "c"));
 }
 
 }  // namespace

@@ -552,6 +552,49 @@ int Bench(const std::vector<std::string>& args) {
   return bench.fastest_agreeing >= 0 ? 0 : 1;
 }
 
+// `calib evaluate MODEL.json DATASET.json...`: a calibrated model scored on
+// new measurements (each dataset's kind from its own file).
+int EvaluateCommand(const std::vector<std::string>& args) {
+  if (args.size() < 2 || FLAGS_out.empty()) {
+    std::fprintf(stderr, "usage: calib evaluate MODEL.json DATASET.json [DATASET.json...] --out DIR [--quiet]\n");
+    return 2;
+  }
+  StderrReporter reporter;
+  auto model = std::make_shared<calib::RobotModel>(calib::LoadRobotModel(args[0]));
+  std::vector<calib::Dataset> datasets;
+  for (size_t i = 1; i < args.size(); ++i) {
+    calib::DatasetSpec spec;
+    spec.path = args[i];
+    spec.name = std::filesystem::path(args[i]).parent_path().filename().string();
+    if (spec.name.empty()) spec.name = "dataset_" + std::to_string(i);
+    const nlohmann::json meta = calib::ReadJsonFile(spec.path);
+    if (!meta.is_object() || !meta.contains("kind") || !meta["kind"].is_string()) {
+      throw calib::InputError(args[i] + ": kind: expected the dataset's kind (a string)");
+    }
+    spec.kind = meta["kind"];
+    reporter.Progress("loading dataset '" + spec.name + "' (" + args[i] + ")");
+    datasets.push_back(calib::LoadDataset(spec, *model, reporter));
+  }
+  calib::CalibrationProblem p = calib::MakeProblem(model, std::move(datasets));
+  p.name = "evaluate";
+  p.file = args[0];
+  calib::OutputFolder out(FLAGS_out, "evaluate");
+  const calib::ModelEvaluation e = calib::EvaluateModel(p, reporter);
+  out.Write([&](const std::filesystem::path& dir) { calib::WriteEvaluationOutputs(p, e, args[0], dir); });
+  PrintNotes(out.notes());
+  std::printf("%s on %d samples: mean error %.5f m, rms %.5f m, max %.5f m",
+              model->name.c_str(),
+              e.metrics.all.count,
+              e.metrics.all.mean_m,
+              e.metrics.all.rms_m,
+              e.metrics.all.max_m);
+  if (e.metrics.has_held_out) std::printf("; held-out vs truth %.5f m", e.metrics.held_out.mean_m);
+  std::printf("; variance factor %.3f\nwrote %s/{evaluation.json,residuals.csv,report.md}\n",
+              e.variance_factor,
+              out.path().c_str());
+  return 0;
+}
+
 int Tables(const std::vector<std::string>& args) {
   if (args.empty()) {
     std::fprintf(stderr, "usage: calib tables RUN_DIR...\n");
@@ -637,6 +680,14 @@ const std::map<std::string, Command>& Commands() {
         "bench.html and plots/bench.svg, and names the fastest setting that agrees.",
         {"out", "quiet", "plots", "settings", "repeats"},
         Bench}},
+      {"evaluate",
+       {"calib evaluate MODEL.json DATASET.json [DATASET.json...] --out DIR [--quiet]",
+        "Score a (calibrated) robot model, e.g. a run's robot.json, on measurements it was not fitted to: "
+        "each dataset's kind from its own file, the model held; a dataset's own unknowns (a closed loop's "
+        "contact points) are fitted first. Writes DIR/evaluation.json (error statistics per dataset, held-out "
+        "error against a simulated truth, variance factor), DIR/residuals.csv and DIR/report.md.",
+        {"out", "quiet"},
+        EvaluateCommand}},
       {"tables",
        {"calib tables RUN_DIR...",
         "Print the seed's Table II (end-effector error before/after, mean ± std over "

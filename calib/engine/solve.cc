@@ -268,7 +268,8 @@ std::vector<SampleResidual> PerSampleResiduals(const CalibrationProblem& p,
     const ProblemBuilder& b = *p.datasets[d].builder;
     const std::vector<double> e0 = b.SampleErrors(DatasetView(p, static_cast<int>(d), before));
     const std::vector<double> e1 = b.SampleErrors(DatasetView(p, static_cast<int>(d), after));
-    for (size_t i = 0; i < e0.size(); ++i) out.push_back({static_cast<int>(d), static_cast<int>(i), e0[i], e1[i], 0, 0});
+    for (size_t i = 0; i < e0.size(); ++i)
+      out.push_back({static_cast<int>(d), static_cast<int>(i), e0[i], e1[i], 0, 0});
   }
   // Whitened residuals of the measurement blocks (no loss), in the same order.
   ParameterValues values = after;
@@ -285,6 +286,34 @@ std::vector<SampleResidual> PerSampleResiduals(const CalibrationProblem& p,
     out[k].dimension = cost->num_residuals();
   }
   return out;
+}
+
+ModelEvaluation EvaluateModel(const CalibrationProblem& p, Reporter& reporter) {
+  ModelEvaluation e;
+  const RunResult observed = Observe(p);
+  ParameterValues values = p.initial;
+  e.own_fitted = p.parameters.NumFree();
+  if (e.own_fitted > 0) {
+    reporter.Progress("fitting the datasets' own unknowns (" + std::to_string(e.own_fitted) +
+                      " values), the robot held");
+    const RunResult r = Run(p, p.parameters, reporter);
+    if (r.best < 0) {
+      throw InputError(WhereOf(p) +
+                       ": the datasets' own unknowns did not converge with the model held: " + r.trials[0].message);
+    }
+    values = r.trials[r.best].final;
+  }
+  e.metrics = Evaluate(p, values, p.parameters, observed.observed);
+  e.residuals = PerSampleResiduals(p, p.initial, values);
+  double chi2 = 0;
+  int m = 0;
+  for (const SampleResidual& s : e.residuals) {
+    chi2 += s.whitened * s.whitened;
+    m += s.dimension;
+  }
+  e.variance_factor = m > e.own_fitted ? chi2 / (m - e.own_fitted) : 0;
+  for (const Dataset& d : p.datasets) e.noise_stated = e.noise_stated && d.builder->noise_stated();
+  return e;
 }
 
 std::vector<double> AllSampleErrors(const CalibrationProblem& p, const ParameterValues& values) {

@@ -98,7 +98,7 @@ Metrics Evaluate(const CalibrationProblem& problem,
 
 // One sample's error under two sets of values (before and after a fit).
 struct SampleResidual {
-  int dataset = 0, sample = 0;      // sample index within its dataset
+  int dataset = 0, sample = 0;       // sample index within its dataset
   double before_m = 0, after_m = 0;  // the kind's error (a point's distance, a plane's |distance|)
   double whitened = 0;               // |W r| after: in units of the stated noise (sqrt(chi^2_k))
   int dimension = 0;                 // residuals of the sample (3 for a point, 1 for a plane)
@@ -107,6 +107,19 @@ struct SampleResidual {
 std::vector<SampleResidual> PerSampleResiduals(const CalibrationProblem& problem,
                                                const ParameterValues& before,
                                                const ParameterValues& after);
+
+// A (calibrated) model scored on measurements it was not fitted to (`calib
+// evaluate`): the robot held; the datasets' own unknowns that are free (a
+// closed loop's contact points) re-estimated first, since no model predicts
+// them. Throws InputError when that solve does not converge.
+struct ModelEvaluation {
+  Metrics metrics;                        // the samples' errors (and held-out vs a truth)
+  std::vector<SampleResidual> residuals;  // before: the datasets' own initial values; after: fitted
+  int own_fitted = 0;                     // own values re-estimated
+  double variance_factor = 0;             // sum |W r|^2 / (residuals - own_fitted)
+  bool noise_stated = true;
+};
+ModelEvaluation EvaluateModel(const CalibrationProblem& problem, Reporter& reporter);
 
 // Every dataset's per-sample errors under `values`, one list [m].
 std::vector<double> AllSampleErrors(const CalibrationProblem& problem, const ParameterValues& values);

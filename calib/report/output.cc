@@ -206,11 +206,10 @@ nlohmann::json ResultJson(const CalibrationProblem& job, const AnalyzedRun& anal
   out["parameters"] = ParametersJson(job, analyzed, &check);
   out["metrics"] = {{"before", MetricsJson(job, best.before)}, {"after", MetricsJson(job, best.after)}};
   if (check.count > 0) {
-    out["metrics"]["truth_check"] = {
-        {"count", check.count},
-        {"z_rms", std::sqrt(check.z_sum / check.count)},
-        {"z_max_abs", check.z_max},
-        {"beyond_3_sigma", check.beyond_3}};
+    out["metrics"]["truth_check"] = {{"count", check.count},
+                                     {"z_rms", std::sqrt(check.z_sum / check.count)},
+                                     {"z_max_abs", check.z_max},
+                                     {"beyond_3_sigma", check.beyond_3}};
   }
   out["trials"] = TrialsJson(job, analyzed);
   out["best_trial"] = result.best;
@@ -447,7 +446,8 @@ void AddWorstSamples(Report* r, const CalibrationProblem& job, const std::vector
   if (residuals.empty()) return;
   std::vector<size_t> order(residuals.size());
   for (size_t i = 0; i < order.size(); ++i) order[i] = i;
-  std::sort(order.begin(), order.end(), [&](size_t a, size_t b) { return residuals[a].whitened > residuals[b].whitened; });
+  std::sort(
+      order.begin(), order.end(), [&](size_t a, size_t b) { return residuals[a].whitened > residuals[b].whitened; });
   r->Heading(1, "Worst samples");
   std::vector<std::vector<std::string>> rows;
   for (size_t k = 0; k < std::min<size_t>(10, order.size()); ++k) {
@@ -518,6 +518,25 @@ Report AnalysisReport(const CalibrationProblem& job, const Analysis& analysis, c
   return r;
 }
 
+void WriteResidualsCsv(const CalibrationProblem& job,
+                       const std::vector<SampleResidual>& residuals,
+                       const std::filesystem::path& file) {
+  std::vector<std::vector<std::string>> rows;
+  for (const SampleResidual& s : residuals) {
+    rows.push_back({job.datasets[s.dataset].spec.name,
+                    std::to_string(s.sample),
+                    Fmt("%.9f", s.before_m),
+                    Fmt("%.9f", s.after_m),
+                    Fmt("%.6f", s.whitened),
+                    std::to_string(s.dimension)});
+  }
+  WriteCsv(file,
+           {"dataset", "sample", "error_before_m", "error_after_m", "whitened_norm", "dimension"},
+           rows,
+           "per sample (dataset order, sample index within it): the kind's error [m] before and after the fit, "
+           "and |W r| after (units of the stated noise)");
+}
+
 void WriteRunOutputs(const CalibrationProblem& job,
                      const AnalyzedRun& run,
                      const std::filesystem::path& dir,
@@ -542,20 +561,7 @@ void WriteRunOutputs(const CalibrationProblem& job,
       plots_wanted ? DrawReportPlots(PlotData(run.at_solution.identifiability, run.at_solution.covariance, errors), dir)
                    : ReportPlots{{}, "Plots not drawn (--noplots)."};
   const std::vector<SampleResidual> residuals = PerSampleResiduals(job, best.initial, best.final);
-  std::vector<std::vector<std::string>> rows;
-  for (const SampleResidual& s : residuals) {
-    rows.push_back({job.datasets[s.dataset].spec.name,
-                    std::to_string(s.sample),
-                    Fmt("%.9f", s.before_m),
-                    Fmt("%.9f", s.after_m),
-                    Fmt("%.6f", s.whitened),
-                    std::to_string(s.dimension)});
-  }
-  WriteCsv(dir / "residuals.csv",
-           {"dataset", "sample", "error_before_m", "error_after_m", "whitened_norm", "dimension"},
-           rows,
-           "per sample (dataset order, sample index within it): the kind's error [m] before and after the fit, "
-           "and |W r| after (units of the stated noise)");
+  WriteResidualsCsv(job, residuals, dir / "residuals.csv");
   const Report report = RunReport(job, run, plots, residuals);
   WriteTextFile(dir / "report.md", report.Markdown());
   WriteTextFile(dir / "report.html", report.Html(dir));
@@ -575,6 +581,47 @@ void WriteAnalysisOutputs(const CalibrationProblem& job,
   const Report report = AnalysisReport(job, analysis, plots);
   WriteTextFile(dir / "report.md", report.Markdown());
   WriteTextFile(dir / "report.html", report.Html(dir));
+}
+
+void WriteEvaluationOutputs(const CalibrationProblem& job,
+                            const ModelEvaluation& e,
+                            const std::filesystem::path& model_file,
+                            const std::filesystem::path& dir) {
+  nlohmann::json datasets = nlohmann::json::array();
+  for (const Dataset& d : job.datasets) {
+    datasets.push_back({{"name", d.spec.name},
+                        {"kind", d.spec.kind},
+                        {"path", d.spec.path.string()},
+                        {"samples", d.builder->num_samples()}});
+  }
+  const nlohmann::json out = {{"model", model_file.string()},
+                              {"robot", job.model->name},
+                              {"datasets", datasets},
+                              {"own_values_fitted", e.own_fitted},
+                              {"metrics", MetricsJson(job, e.metrics)},
+                              {"variance_factor", e.variance_factor},
+                              {"noise_stated", e.noise_stated}};
+  WriteTextFile(dir / "evaluation.json", out.dump(1) + "\n");
+  WriteResidualsCsv(job, e.residuals, dir / "residuals.csv");
+  Report r("Evaluation: " + job.model->name);
+  r.Paragraph("Model " + model_file.string() + " (robot " + job.model->name + ") scored on " +
+              std::to_string(e.metrics.all.count) + " samples it was not fitted to" +
+              (e.own_fitted ? "; the datasets' own unknowns (" + std::to_string(e.own_fitted) +
+                                  " values, e.g. contact points) fitted with the model held"
+                            : "") +
+              ".");
+  std::vector<std::vector<std::string>> rows = {StatsRow("all samples", e.metrics.all)};
+  for (size_t d = 0; d < job.datasets.size(); ++d)
+    rows.push_back(StatsRow(job.datasets[d].spec.name, e.metrics.per_dataset[d]));
+  if (e.metrics.has_held_out) rows.push_back(StatsRow("held-out vs truth", e.metrics.held_out));
+  r.Heading(1, "Error [m]");
+  r.Table({"", "mean", "rms", "median", "max"}, rows);
+  r.Paragraph(std::string(e.noise_stated
+                              ? "Variance factor (≈ 1 when the model explains the data to their stated noise): "
+                              : "Noise not stated; mean squared whitened residual: ") +
+              Fmt("%.3f", e.variance_factor) + ".");
+  AddWorstSamples(&r, job, e.residuals);
+  WriteTextFile(dir / "report.md", r.Markdown());
 }
 
 }  // namespace calib

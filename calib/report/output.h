@@ -36,4 +36,10 @@ void WriteAnalysisOutputs(const CalibrationProblem& problem,
                           const std::filesystem::path& dir,
                           bool plots = true);
 
+// `calib evaluate`: dir/evaluation.json, residuals.csv and report.md.
+void WriteEvaluationOutputs(const CalibrationProblem& problem,
+                            const ModelEvaluation& evaluation,
+                            const std::filesystem::path& model_file,
+                            const std::filesystem::path& dir);
+
 }  // namespace calib
