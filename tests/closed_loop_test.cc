@@ -307,6 +307,17 @@ TEST(ClosedLoopPhysics, OpenAndClosedTogetherRecoverTheTruth) {
   EXPECT_GT(t.before.held_out.mean_m, 0.008);
   EXPECT_LT(t.after.held_out.mean_m, 0.0012);
   ASSERT_EQ(t.after.per_dataset.size(), 2u);
+  // What each dataset adds: without the closed loops their 90 contact values
+  // are unseen (the robot's 47 identifiable values remain); without the skin
+  // touches the touched link's a and d are lost into the contacts (the gauge).
+  const Identifiability& id = run.at_solution.identifiability;
+  const std::vector<DatasetContribution> cs = DatasetContributions(p, t.final, p.parameters, id);
+  ASSERT_EQ(cs.size(), 2u);
+  EXPECT_EQ(cs[0].name, "closed");
+  EXPECT_EQ(cs[0].rank_without, static_cast<int>(id.base.size()) - 90);
+  EXPECT_EQ(cs[1].name, "open");
+  EXPECT_EQ(cs[1].rank_without, static_cast<int>(id.base.size()) - 2);
+  EXPECT_FALSE(std::isfinite(cs[1].volume_ratio));
 }
 
 }  // namespace
@@ -345,6 +356,36 @@ TEST(EvaluateCommand, ACalibratedModelScoresBetterOnNewDataThanTheNominal) {
   EXPECT_EQ(bad.code, 2) << bad.text;
   EXPECT_NE(bad.text.find("nokind.json: kind"), std::string::npos) << bad.text;
   EXPECT_FALSE(std::filesystem::exists(dir / "c"));
+}
+
+}  // namespace
+}  // namespace calib
+
+namespace calib {
+namespace {
+
+// An analytic case of what a dataset adds: the same data given twice. Without
+// either copy J^T J halves, so every standard deviation grows by sqrt(2) and
+// the confidence volume by sqrt(2)^n.
+TEST(DatasetContributions, TheSameDataTwiceGiveSqrtTwoPerParameter) {
+  const auto dir = ScratchDir("twice");
+  const std::string data = Source("datasets/data/icub_selftouch/dataset.json");
+  WriteFile(dir / "job.json",
+            R"({"robot": ")" + Source("models/robots/icub_v1.json") +
+                R"(", "datasets": [{"name": "a", "kind": "skin_touch", "path": ")" + data +
+                R"("}, {"name": "b", "kind": "skin_touch", "path": ")" + data +
+                R"("}], "parameters": {"free": ["r_elbow", "r_wrist_pitch", "l_elbow"]}})");
+  const CalibrationProblem p = LoadJob(dir / "job.json", SilentReporter());
+  const Analysis a = AnalyzeAt(p, p.initial, p.parameters);
+  const std::vector<DatasetContribution> cs = DatasetContributions(p, p.initial, p.parameters, a.identifiability);
+  ASSERT_EQ(cs.size(), 2u);
+  const int n = static_cast<int>(a.identifiability.base.size());
+  ASSERT_EQ(n, 12);
+  for (const DatasetContribution& c : cs) {
+    EXPECT_EQ(c.rank_without, n);
+    EXPECT_NEAR(c.volume_ratio_per_parameter, std::sqrt(2.0), 1e-9);
+    EXPECT_NEAR(std::log(c.volume_ratio), 0.5 * n * std::log(2.0), 1e-7);
+  }
 }
 
 }  // namespace

@@ -659,4 +659,62 @@ AnalyzedRun RunAndAnalyze(const CalibrationProblem& p, Reporter& reporter, bool 
   return out;
 }
 
+std::vector<DatasetContribution> DatasetContributions(const CalibrationProblem& p,
+                                                      const ParameterValues& at,
+                                                      const ParameterSet& set,
+                                                      const Identifiability& full) {
+  std::vector<DatasetContribution> out;
+  if (p.datasets.size() < 2 || full.base.empty()) return out;
+  const IdentificationJacobian jac = ComputeIdentificationJacobian(p, at, set);
+  // The base columns, scaled as in the full analysis (same columns, same order).
+  const int nb = static_cast<int>(full.base.size());
+  Eigen::MatrixXd Jb(jac.J.rows(), nb);
+  for (int k = 0; k < nb; ++k) {
+    const FreeColumn& c = full.columns[full.base[k]];
+    int col = -1;
+    for (size_t j = 0; j < jac.columns.size(); ++j) {
+      if (jac.columns[j].name == c.name) col = static_cast<int>(j);
+    }
+    if (col < 0) return out;  // another free set: nothing comparable
+    Jb.col(k) = jac.J.col(col) * c.scale;
+  }
+  std::vector<int> first(p.datasets.size() + 1, 0);
+  for (size_t d = 0; d < p.datasets.size(); ++d) first[d + 1] = first[d] + p.datasets[d].builder->num_samples();
+  auto log_det = [&](const Eigen::MatrixXd& A, Eigen::VectorXd* sv) {
+    Eigen::BDCSVD<Eigen::MatrixXd> svd(A);
+    *sv = svd.singularValues();
+    double sum = 0;
+    for (int i = 0; i < sv->size(); ++i) sum += std::log((*sv)[i]);
+    return sum;  // log sqrt det(A^T A)
+  };
+  Eigen::VectorXd sv_all;
+  const double all = log_det(Jb, &sv_all);
+  for (size_t d = 0; d < p.datasets.size(); ++d) {
+    DatasetContribution c;
+    c.name = p.datasets[d].spec.name;
+    c.samples = p.datasets[d].builder->num_samples();
+    std::vector<int> rows;
+    for (int r = 0; r < Jb.rows(); ++r) {
+      const int s = jac.sample_of_row[r];
+      if (s < first[d] || s >= first[d + 1]) rows.push_back(r);
+    }
+    Eigen::MatrixXd without(static_cast<Eigen::Index>(rows.size()), nb);
+    for (size_t i = 0; i < rows.size(); ++i) without.row(static_cast<Eigen::Index>(i)) = Jb.row(rows[i]);
+    Eigen::VectorXd sv;
+    const double rest = rows.size() >= static_cast<size_t>(nb) ? log_det(without, &sv) : 0;
+    if (rows.size() < static_cast<size_t>(nb)) sv = Eigen::VectorXd::Zero(nb);
+    for (int i = 0; i < sv.size(); ++i) c.rank_without += sv[i] > full.absolute_tolerance;
+    const int poses = jac.num_samples - c.samples;
+    c.O1_without = ComputeIndices(sv, poses, c.rank_without).O1;
+    if (c.rank_without < nb) {
+      c.volume_ratio = c.volume_ratio_per_parameter = std::numeric_limits<double>::infinity();
+    } else {
+      c.volume_ratio = std::exp(all - rest);
+      c.volume_ratio_per_parameter = std::exp((all - rest) / nb);
+    }
+    out.push_back(c);
+  }
+  return out;
+}
+
 }  // namespace calib

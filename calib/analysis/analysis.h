@@ -149,6 +149,24 @@ ParameterSet SolvedSet(const CalibrationProblem& problem,
                        const Identifiability& before,
                        std::vector<std::string>* auto_fixed);
 
+// What each dataset adds to a job of several: the identification Jacobian at
+// `at` without that dataset's rows, scaled as in `full` and over full's base
+// (identifiable) set: the rank left, O1 there, and how much larger the
+// confidence region of the base set grows without it (the ratio of volumes,
+// det(J^T J)^-1/2; infinite when the rank falls).
+struct DatasetContribution {
+  std::string name;
+  int samples = 0;
+  int rank_without = 0;                   // of the base set's columns
+  double O1_without = 0;                  // over the base set (0 below full rank)
+  double volume_ratio = 0;                // confidence-region volume without / with; inf below full rank
+  double volume_ratio_per_parameter = 0;  // its n-th root: the typical std growth per base parameter
+};
+std::vector<DatasetContribution> DatasetContributions(const CalibrationProblem& problem,
+                                                      const ParameterValues& at,
+                                                      const ParameterSet& set,
+                                                      const Identifiability& full);
+
 // `calib run`: the identifiability of the job's free set at the initial values
 // (a loud warning when rank-deficient; with auto_fix the dependent values are
 // fixed), the solve, and the analysis again at the solution.

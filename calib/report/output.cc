@@ -211,6 +211,18 @@ nlohmann::json ResultJson(const CalibrationProblem& job, const AnalyzedRun& anal
                                      {"z_max_abs", check.z_max},
                                      {"beyond_3_sigma", check.beyond_3}};
   }
+  nlohmann::json contributions = nlohmann::json::array();
+  for (const DatasetContribution& c :
+       DatasetContributions(job, best.final, job.parameters, analyzed.at_solution.identifiability)) {
+    auto finite = [](double x) { return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json("inf"); };
+    contributions.push_back({{"name", c.name},
+                             {"samples", c.samples},
+                             {"rank_without", c.rank_without},
+                             {"O1_without", c.O1_without},
+                             {"volume_ratio", finite(c.volume_ratio)},
+                             {"volume_ratio_per_parameter", finite(c.volume_ratio_per_parameter)}});
+  }
+  if (!contributions.empty()) out["dataset_contributions"] = contributions;
   out["trials"] = TrialsJson(job, analyzed);
   out["best_trial"] = result.best;
   out["solver"] = SolverJson(job, result);
@@ -441,6 +453,38 @@ void AddParameterSection(Report* r, const CalibrationProblem& job, const Analyze
 
 }  // namespace
 
+// Several datasets: what each adds to the identifiable set's information.
+void AddContributions(Report* r, const CalibrationProblem& job, const AnalyzedRun& analyzed) {
+  const Identifiability& id = analyzed.at_solution.identifiability;
+  const std::vector<DatasetContribution> cs =
+      DatasetContributions(job, analyzed.run.trials[analyzed.run.best].final, job.parameters, id);
+  if (cs.empty()) return;
+  r->Heading(1, "What each dataset adds");
+  std::vector<std::vector<std::string>> rows;
+  for (const DatasetContribution& c : cs) {
+    const std::string ratio = std::isfinite(c.volume_ratio) ? Fmt("%.3g", c.volume_ratio) : "∞ (rank falls)";
+    const std::string per =
+        std::isfinite(c.volume_ratio_per_parameter) ? Fmt("%.3f", c.volume_ratio_per_parameter) : "∞";
+    rows.push_back({c.name,
+                    std::to_string(c.samples),
+                    std::to_string(c.rank_without) + " of " + std::to_string(id.base.size()),
+                    Fmt("%.4g", c.O1_without),
+                    ratio,
+                    per});
+  }
+  r->Table({"dataset",
+            "samples",
+            "rank without it",
+            "O1 without it",
+            "confidence volume without / with",
+            "per parameter (n-th root)"},
+           rows);
+  r->Paragraph("Over the identifiable set of all datasets together (O1 " + Fmt("%.4g", id.observability_base.O1) +
+               "), at the solution, with the same column scaling. A volume ratio of V means the identifiable "
+               "parameters' joint confidence region is V times larger without the dataset; its n-th root is the "
+               "typical growth of one standard deviation.");
+}
+
 // The samples farthest from the fit, in units of their stated noise.
 void AddWorstSamples(Report* r, const CalibrationProblem& job, const std::vector<SampleResidual>& residuals) {
   if (residuals.empty()) return;
@@ -485,6 +529,7 @@ Report RunReport(const CalibrationProblem& job,
   AddParameterSection(&r, job, analyzed);
   AddIdentifiabilitySection(
       &r, analyzed.at_solution.identifiability, analyzed.at_solution.covariance, analyzed.auto_fixed, plots);
+  AddContributions(&r, job, analyzed);
   return r;
 }
 
