@@ -35,6 +35,7 @@ calib_test(output_safety_test)
 calib_test(planar_test)
 calib_test(tracker_test)
 calib_test(closed_loop_test)
+calib_test(outlier_test)
 
 # The dependency direction of the includes (models <- problems <- datasets <-
 # engine <- analysis <- report, seeds <- cli), and a negative control.

@@ -68,6 +68,10 @@ DEFINE_double(angle_perturbation_deg, 1.0, "Truth: each alpha, offset moved by U
 DEFINE_double(encoder_sigma_deg, 0.1, "Gaussian encoder noise on recorded joint angles [deg].");
 DEFINE_double(activation_radius_m, 0.008, "Taxels within this distance of the contact fire [m].");
 DEFINE_double(contact_offset_m, 0.004, "Contact point: a taxel plus a uniform offset in a disc of this radius [m].");
+DEFINE_double(outlier_fraction,
+              0.0,
+              "self_touch: fraction of calibration samples with a wrong contact (the taxels around another taxel "
+              "2-6 cm away); their indices go into dataset.json's simulation.outliers.");
 DEFINE_string(touched_link, "l_wrist_prosup", "Joint whose frame carries the touched skin.");
 DEFINE_string(touching_frame, "r_index_tip", "Frame that touches (fingertip).");
 // correct
@@ -340,6 +344,7 @@ void CheckScenarioFlags() {
                                                            "encoder_sigma_deg",
                                                            "activation_radius_m",
                                                            "contact_offset_m",
+                                                           "outlier_fraction",
                                                            "touched_link",
                                                            "touching_frame"}},
                                                          {"hand_eye", {"compliance_factor", "stretch_factor"}}};
@@ -368,6 +373,7 @@ calib::SelfTouchOptions SelfTouchOptionsFromFlags() {
   RequireRange("encoder_sigma_deg", FLAGS_encoder_sigma_deg, 0, 5, "deg");
   RequireRange("activation_radius_m", FLAGS_activation_radius_m, 1e-6, 0.1, "m");
   RequireRange("contact_offset_m", FLAGS_contact_offset_m, 0, 0.1, "m");
+  RequireRange("outlier_fraction", FLAGS_outlier_fraction, 0, 0.5, "");
   calib::SelfTouchOptions o;
   o.num_samples = FLAGS_samples;
   o.num_held_out = FLAGS_held_out;
@@ -377,6 +383,7 @@ calib::SelfTouchOptions SelfTouchOptionsFromFlags() {
   o.encoder_sigma_rad = FLAGS_encoder_sigma_deg * M_PI / 180;
   o.activation_radius_m = FLAGS_activation_radius_m;
   o.contact_offset_m = FLAGS_contact_offset_m;
+  o.outlier_fraction = FLAGS_outlier_fraction;
   o.touched_link = FLAGS_touched_link;
   o.touching_frame = FLAGS_touching_frame;
   return o;
@@ -643,6 +650,7 @@ const std::map<std::string, Command>& Commands() {
          "encoder_sigma_deg",
          "activation_radius_m",
          "contact_offset_m",
+         "outlier_fraction",
          "touched_link",
          "touching_frame",
          "compliance_factor",

@@ -8,6 +8,7 @@
 #include <map>
 #include <sstream>
 
+#include "calib/analysis/monte_carlo.h"
 #include "datasets/io/csv.h"
 #include "datasets/io/json_reader.h"
 #include "datasets/io/robot_io.h"
@@ -197,6 +198,91 @@ nlohmann::json IdentifiabilitySummaryJson(const AnalyzedRun& analyzed) {
 
 }  // namespace
 
+namespace {
+
+// |W r| above which a sample of `dimension` residuals is judged an outlier:
+// the 1-in-1000 level of sqrt(chi^2_dimension) under the stated noise.
+double OutlierThreshold(int dimension) {
+  static const double kChi2_999[] = {0, 10.828, 13.816, 16.266, 18.467, 20.515, 22.458};
+  if (dimension >= 1 && dimension <= 6) return std::sqrt(kChi2_999[dimension]);
+  return std::sqrt(ChiSquareQuantile(dimension, 0.999));
+}
+
+struct OutlierList {
+  std::vector<size_t> judged;  // indices into the residuals, largest first
+  // Simulated data name their wrong samples (dataset metadata simulation.outliers).
+  bool known = false;
+  int known_count = 0, found = 0;
+};
+
+OutlierList JudgeOutliers(const CalibrationProblem& job, const std::vector<SampleResidual>& residuals) {
+  OutlierList out;
+  for (size_t i = 0; i < residuals.size(); ++i) {
+    if (residuals[i].dimension > 0 && residuals[i].whitened > OutlierThreshold(residuals[i].dimension)) {
+      out.judged.push_back(i);
+    }
+  }
+  std::sort(out.judged.begin(), out.judged.end(), [&](size_t a, size_t b) {
+    return residuals[a].whitened > residuals[b].whitened;
+  });
+  for (size_t d = 0; d < job.datasets.size(); ++d) {
+    const nlohmann::json& m = job.datasets[d].metadata;
+    if (!m.contains("simulation") || !m["simulation"].is_object() || !m["simulation"].contains("outliers")) continue;
+    out.known = true;
+    for (const nlohmann::json& k : m["simulation"]["outliers"]) {
+      ++out.known_count;
+      for (size_t i : out.judged) out.found += residuals[i].dataset == static_cast<int>(d) && residuals[i].sample == k;
+    }
+  }
+  return out;
+}
+
+nlohmann::json OutliersJson(const CalibrationProblem& job, const std::vector<SampleResidual>& residuals) {
+  const OutlierList o = JudgeOutliers(job, residuals);
+  nlohmann::json samples = nlohmann::json::array();
+  for (size_t i : o.judged) {
+    const SampleResidual& s = residuals[i];
+    samples.push_back({{"dataset", job.datasets[s.dataset].spec.name},
+                       {"sample", s.sample},
+                       {"whitened_norm", s.whitened},
+                       {"threshold", OutlierThreshold(s.dimension)}});
+  }
+  nlohmann::json out = {{"rule", "whitened norm above the 0.999 quantile of sqrt(chi^2) with the sample's dimension"},
+                        {"count", o.judged.size()},
+                        {"samples", samples}};
+  if (o.known)
+    out["simulated"] = {
+        {"outliers", o.known_count}, {"found", o.found}, {"false_alarms", static_cast<int>(o.judged.size()) - o.found}};
+  return out;
+}
+
+void AddOutliers(Report* r, const CalibrationProblem& job, const std::vector<SampleResidual>& residuals) {
+  const OutlierList o = JudgeOutliers(job, residuals);
+  r->Heading(1, "Samples judged outliers");
+  std::string text = std::to_string(o.judged.size()) + " of " + std::to_string(residuals.size()) +
+                     " samples lie beyond the 1-in-1000 level of their stated noise after the fit (|W r| above " +
+                     Fmt("%.2f", OutlierThreshold(3)) + " for a point, " + Fmt("%.2f", OutlierThreshold(1)) +
+                     " for a plane): under the stated noise about " + Fmt("%.1f", 0.001 * residuals.size()) +
+                     " would by chance.";
+  if (o.known) {
+    text += " The simulation made " + std::to_string(o.known_count) + " wrong samples: " + std::to_string(o.found) +
+            " are among these, " + std::to_string(static_cast<int>(o.judged.size()) - o.found) + " are not.";
+  }
+  r->Paragraph(text + " A robust loss (solver.loss huber or cauchy) keeps them from pulling the fit.");
+  std::vector<std::vector<std::string>> rows;
+  for (size_t k = 0; k < std::min<size_t>(20, o.judged.size()); ++k) {
+    const SampleResidual& s = residuals[o.judged[k]];
+    rows.push_back({job.datasets[s.dataset].spec.name,
+                    std::to_string(s.sample),
+                    Fmt("%.5f", s.after_m),
+                    Fmt("%.2f", s.whitened),
+                    "|W r| " + Fmt("%.1f", s.whitened / OutlierThreshold(s.dimension)) + "x the 0.999 level"});
+  }
+  if (!rows.empty()) r->Table({"dataset", "sample", "error after [m]", "whitened norm", "why"}, rows);
+}
+
+}  // namespace
+
 nlohmann::json ResultJson(const CalibrationProblem& job, const AnalyzedRun& analyzed) {
   const RunResult& result = analyzed.run;
   const TrialResult& best = result.trials[result.best];
@@ -223,6 +309,7 @@ nlohmann::json ResultJson(const CalibrationProblem& job, const AnalyzedRun& anal
                              {"volume_ratio_per_parameter", finite(c.volume_ratio_per_parameter)}});
   }
   if (!contributions.empty()) out["dataset_contributions"] = contributions;
+  out["outliers"] = OutliersJson(job, PerSampleResiduals(job, best.initial, best.final));
   out["trials"] = TrialsJson(job, analyzed);
   out["best_trial"] = result.best;
   out["solver"] = SolverJson(job, result);
@@ -526,6 +613,7 @@ Report RunReport(const CalibrationProblem& job,
   AddErrorSection(&r, best, plots);
   AddStartsSection(&r, result);
   AddWorstSamples(&r, job, residuals);
+  AddOutliers(&r, job, residuals);
   AddParameterSection(&r, job, analyzed);
   AddIdentifiabilitySection(
       &r, analyzed.at_solution.identifiability, analyzed.at_solution.covariance, analyzed.auto_fixed, plots);

@@ -73,6 +73,10 @@ bool SelfTouchOptions::IsValid(const RobotModel& model, std::string* error) cons
         "encoder_sigma in [0, 5] deg, activation_radius_m in (0, 0.1] m, contact_offset_m >= 0";
     return false;
   }
+  if (!(outlier_fraction >= 0 && outlier_fraction <= 0.5)) {
+    *error = "outlier_fraction must lie in [0, 0.5]";
+    return false;
+  }
   if (contact_offset_m >= activation_radius_m) {
     *error = "contact_offset_m must be smaller than activation_radius_m (a touch activates its taxel)";
     return false;
@@ -223,6 +227,7 @@ SelfTouchSimulation SimulateSelfTouch(const RobotModel& nominal, const SelfTouch
   const int wanted = options.num_samples + options.num_held_out;
   const int max_attempts = options.max_attempts_per_sample * wanted;
   std::normal_distribution<double> encoder(0.0, options.encoder_sigma_rad);
+  std::mt19937_64 outlier_rng(options.seed * 7919 + 17);  // its own stream: inliers as without outliers
   double sum_sq = 0;
   while (sim.successes < wanted && sim.attempts < max_attempts) {
     ThrowIfInterrupted("simulating self-touches");
@@ -244,6 +249,26 @@ SelfTouchSimulation SimulateSelfTouch(const RobotModel& nominal, const SelfTouch
     s.q = sol.q;
     if (sim.successes < options.num_samples) {
       s.q = NoisyAngles(truth, sol.q, &encoder, &rng);
+      if (options.outlier_fraction > 0 && Uniform(&outlier_rng, 0, 1) < options.outlier_fraction) {
+        // A wrong contact: the taxels around another taxel 2-6 cm away fired.
+        std::vector<const Taxel*> near;
+        for (const Taxel* t : setup.taxels) {
+          const double d = (t->position - contact).norm();
+          if (d > 0.02 && d < 0.06) near.push_back(t);
+        }
+        if (!near.empty()) {
+          const Taxel& wrong = *near[std::uniform_int_distribution<size_t>(0, near.size() - 1)(outlier_rng)];
+          s.taxels.clear();
+          for (const Taxel* t : setup.taxels) {
+            if ((t->position - wrong.position).norm() < options.activation_radius_m) s.taxels.push_back(t->id);
+          }
+          s.p_s = MeanTaxelPosition(truth, s.taxels);
+          sim.outliers.push_back(static_cast<int>(sim.samples.size()));
+          sim.samples.push_back(s);
+          ++sim.successes;
+          continue;
+        }
+      }
       sum_sq += (setup.path.Evaluate(truth, s.q.data()).topRightCorner<3, 1>() - s.p_s).squaredNorm();
       sim.samples.push_back(s);
     } else {
@@ -255,7 +280,8 @@ SelfTouchSimulation SimulateSelfTouch(const RobotModel& nominal, const SelfTouch
       reporter.Progress("  " + std::to_string(sim.successes) + "/" + std::to_string(wanted) + " self-touches");
     }
   }
-  if (!sim.samples.empty()) sim.position_sigma_m = std::sqrt(sum_sq / (3.0 * sim.samples.size()));
+  const size_t inliers = sim.samples.size() - sim.outliers.size();
+  if (inliers > 0) sim.position_sigma_m = std::sqrt(sum_sq / (3.0 * inliers));
   return sim;
 }
 
@@ -297,7 +323,12 @@ void WriteSelfTouchDataset(const std::filesystem::path& dir,
         {"successes", sim.successes},
         {"success_rate", rate},
         {"mean_normal_angle_rad", sim.mean_normal_angle_rad}}}};
-  WriteTextFile(dir / "dataset.json", meta.dump(1) + "\n");
+  nlohmann::json out = meta;
+  if (o.outlier_fraction > 0) {
+    out["simulation"]["outlier_fraction"] = o.outlier_fraction;
+    out["simulation"]["outliers"] = sim.outliers;  // sample indices of the wrong contacts
+  }
+  WriteTextFile(dir / "dataset.json", out.dump(1) + "\n");
 }
 
 bool ClosedLoopOptions::IsValid(std::string* error) const {

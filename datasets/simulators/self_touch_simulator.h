@@ -37,6 +37,11 @@ struct SelfTouchOptions {
   // Variables held at a value during the touch (the seed holds the torso).
   std::map<std::string, double> fixed_variables = {{"torso_pitch", 0.0}, {"torso_roll", 0.0}, {"torso_yaw", 0.0}};
   int max_attempts_per_sample = 20;
+  // Wrong contacts among the calibration samples (real skin data has them):
+  // this fraction records the taxels around another taxel 2-6 cm from the
+  // true contact (a neighbouring patch fired). Drawn from a stream of its
+  // own, so the other samples are those of outlier_fraction 0.
+  double outlier_fraction = 0;
   bool IsValid(const RobotModel& model, std::string* error) const;
 };
 
@@ -70,8 +75,9 @@ struct SelfTouchSimulation {
   std::vector<SkinTouchSample> held_out;  // true angles of further touches
   int attempts = 0;
   int successes = 0;
-  double position_sigma_m = 0;       // RMS per axis of p_e(truth, q_measured) - p_s
+  double position_sigma_m = 0;       // RMS per axis of p_e(truth, q_measured) - p_s, inliers
   double mean_normal_angle_rad = 0;  // mean angle between z_tip and -normal of the kept touches
+  std::vector<int> outliers;         // indices into samples of the wrong contacts
 };
 
 // Progress (done, wanted) is reported through `progress` when not null.

@@ -1,0 +1,70 @@
+// Wrong contacts (outliers) in self-touch data: the simulator injects a stated
+// fraction without changing the other samples; with a robust loss the fit
+// reaches the clean data's accuracy, and the run lists the wrong samples
+// (every injected one found, no false alarm here) while least squares is
+// pulled off by them.
+#include <gtest/gtest.h>
+
+#include <nlohmann/json.hpp>
+
+#include "tests/test_util.h"
+
+namespace calib {
+namespace {
+
+using test::Calib;
+using test::ReadText;
+using test::ScratchDir;
+using test::Source;
+using test::WriteFile;
+
+nlohmann::json RunWith(const std::filesystem::path& dir,
+                       const std::string& data,
+                       const std::string& loss,
+                       const std::string& name) {
+  WriteFile(dir / (name + ".json"),
+            R"({"robot": ")" + Source("models/robots/icub_v1.json") +
+                R"(", "datasets": [{"kind": "skin_touch", "path": ")" + data +
+                R"("}], "parameters": {"free": ["l_wrist_prosup", "l_elbow", "l_shoulder_yaw", "l_shoulder_roll",
+      "l_shoulder_pitch", "r_shoulder_pitch", "r_shoulder_roll", "r_shoulder_yaw", "r_elbow", "r_wrist_prosup",
+      "r_wrist_pitch", "r_wrist_yaw"]}, "identifiability": {"auto_fix": true}, "solver": {"loss": )" +
+                loss + "}}");
+  const test::Output out =
+      Calib("run --quiet " + (dir / (name + ".json")).string() + " --out " + (dir / name).string());
+  EXPECT_EQ(out.code, 0) << out.text;
+  return nlohmann::json::parse(ReadText(dir / name / "result.json"));
+}
+
+TEST(Outliers, ARobustLossReachesTheCleanFloorAndTheRunListsThem) {
+  const auto dir = ScratchDir("outliers");
+  for (const char* f : {"0", "0.15"}) {
+    const test::Output sim = Calib("simulate --quiet --robot " + Source("models/robots/icub_v1.json") +
+                                   " --seed 4 --samples 200 --held_out 100 --outlier_fraction " + f + " --out " +
+                                   (dir / (std::string("data_") + f)).string());
+    ASSERT_EQ(sim.code, 0) << sim.text;
+  }
+  // The inliers are the clean data's samples: the same rows where no outlier was put.
+  const nlohmann::json meta = nlohmann::json::parse(ReadText(dir / "data_0.15" / "dataset.json"));
+  const int injected = static_cast<int>(meta["simulation"]["outliers"].size());
+  ASSERT_GT(injected, 15);
+  ASSERT_LT(injected, 50);
+  const std::string clean = (dir / "data_0" / "dataset.json").string();
+  const std::string dirty = (dir / "data_0.15" / "dataset.json").string();
+  const double floor = RunWith(dir, clean, R"({"type": "none"})", "clean")["metrics"]["after"]["held_out"]["mean_m"];
+  const nlohmann::json ls = RunWith(dir, dirty, R"({"type": "none"})", "ls");
+  const nlohmann::json robust = RunWith(dir, dirty, R"({"type": "cauchy", "scale": 2})", "robust");
+  const double ls_error = ls["metrics"]["after"]["held_out"]["mean_m"];
+  const double robust_error = robust["metrics"]["after"]["held_out"]["mean_m"];
+  EXPECT_GT(ls_error, 2 * floor) << "least squares is pulled off by the wrong contacts";
+  EXPECT_LT(robust_error, 1.3 * floor) << "the robust fit reaches the clean data's accuracy";
+  const nlohmann::json& o = robust["outliers"];
+  EXPECT_EQ(o["simulated"]["outliers"], injected);
+  EXPECT_EQ(o["simulated"]["found"], injected);
+  EXPECT_LE(o["simulated"]["false_alarms"].get<int>(), 1);
+  EXPECT_NE(ReadText(dir / "robust" / "report.md").find("Samples judged outliers"), std::string::npos);
+  // On clean data hardly anything is judged an outlier.
+  EXPECT_LE(RunWith(dir, clean, R"({"type": "none"})", "clean2")["outliers"]["count"].get<int>(), 1);
+}
+
+}  // namespace
+}  // namespace calib
