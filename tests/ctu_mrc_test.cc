@@ -9,8 +9,14 @@
 #include <fstream>
 #include <sstream>
 
+#include "calib/analysis/analysis.h"
+#include "calib/engine/calibration_problem.h"
+#include "calib/engine/parameters.h"
+#include "calib/engine/solve.h"
+#include "datasets/dataset.h"
 #include "datasets/io/robot_io.h"
 #include "models/kinematic_path.h"
+#include "problems/closed_loop/closed_loop_builder.h"
 
 namespace calib {
 namespace {
@@ -82,6 +88,69 @@ TEST(CtuMrc, IcubModelReproducesPalmTargets) {
   EXPECT_NEAR(meeting, 5464, 2);
   EXPECT_LT(Median(errors), 1e-5);
   EXPECT_LT(*std::max_element(closure.begin(), closure.end()), 1e-5);
+}
+
+// The palm-to-palm rows as a closed-loop dataset (one contact held: the
+// right palm on the left palm): with the model held, the contact point is
+// found at the left palm's origin and every loop closes; the analysis names
+// what an unknown contact hides (the touched link's a and d with the contact).
+TEST(CtuMrc, PalmToPalmRowsAreAClosedLoopThatTheModelCloses) {
+  if (!std::filesystem::exists(kLog)) GTEST_SKIP() << "external dataset not found: " << kLog;
+  auto m = std::make_shared<RobotModel>(LoadRobotModel(std::string(CALIB_SOURCE_DIR) + "/models/robots/icub_v1.json"));
+  const auto path = std::make_shared<KinematicPath>(
+      *m, m->JointAttachment(m->JointIndex("l_wrist_yaw")), m->JointAttachment(m->JointIndex("r_wrist_yaw")));
+  std::vector<ContactSample> samples;
+  for (const Row& r : ReadLog(*m)) {
+    if (path->Evaluate(*m, r.q.data()).topRightCorner<3, 1>().norm() >= 1e-5) continue;
+    ContactSample s;
+    s.q = r.q;
+    s.noise = NoiseModel::Isotropic(1e-3);
+    samples.push_back(s);
+  }
+  ASSERT_NEAR(static_cast<int>(samples.size()), 5464, 2);
+  ContactGroup palms;
+  palms.name = "palms";
+  palms.point = Eigen::Vector3d(0.01, -0.02, 0.015);  // a start 2.7 cm off
+  std::vector<Dataset> datasets;
+  datasets.push_back(InMemoryDataset(
+      "ctu_palms",
+      std::make_shared<ClosedLoopBuilder>(path, std::vector<ContactGroup>{palms}, samples, LossOptions())));
+  CalibrationProblem p = MakeProblem(m, std::move(datasets));
+  ASSERT_EQ(p.parameters.NumFree(), 3);  // the contact, free by default
+  const RunResult r = calib::Run(p, p.parameters, SilentReporter());
+  ASSERT_GE(r.best, 0);
+  const TrialResult& t = r.trials[r.best];
+  EXPECT_LT(t.after.all.max_m, 1e-5);
+  EXPECT_LT(Eigen::Map<const Eigen::Vector3d>(t.final.back().data()).norm(), 1e-5);
+  // Both arms free with the contact: a and d of the touched link (left wrist
+  // yaw) move with the contact unseen.
+  for (const char* j : {"l_shoulder_pitch",
+                        "l_shoulder_roll",
+                        "l_shoulder_yaw",
+                        "l_elbow",
+                        "l_wrist_prosup",
+                        "l_wrist_pitch",
+                        "l_wrist_yaw",
+                        "r_shoulder_pitch",
+                        "r_shoulder_roll",
+                        "r_shoulder_yaw",
+                        "r_elbow",
+                        "r_wrist_prosup",
+                        "r_wrist_pitch",
+                        "r_wrist_yaw"}) {
+    for (const Coordinate& c : MatchParameters(p.layout, j)) p.parameters.free[c.block][c.index] = true;
+  }
+  const Analysis a = AnalyzeAt(p, p.initial, p.parameters);
+  int touched_with_contact = 0;
+  for (const Combination& c : a.identifiability.unidentifiable) {
+    bool touched = false, contact = false;
+    for (const Term& term : c.terms) {
+      touched |= term.name == "l_wrist_yaw.a" || term.name == "l_wrist_yaw.d";
+      contact |= term.name.rfind("palms.", 0) == 0;
+    }
+    touched_with_contact += touched && contact;
+  }
+  EXPECT_EQ(touched_with_contact, 2) << a.identifiability.unidentifiable.size() << " combinations";
 }
 
 }  // namespace
