@@ -15,6 +15,7 @@
 #include <sstream>
 
 #include "calib/analysis/analysis.h"
+#include "calib/analysis/monte_carlo.h"
 #include "calib/engine/job.h"
 #include "calib/engine/solve.h"
 #include "datasets/closed_loop/closed_loop_dataset.h"
@@ -386,6 +387,28 @@ TEST(DatasetContributions, TheSameDataTwiceGiveSqrtTwoPerParameter) {
     EXPECT_NEAR(c.volume_ratio_per_parameter, std::sqrt(2.0), 1e-9);
     EXPECT_NEAR(std::log(c.volume_ratio), 0.5 * n * std::log(2.0), 1e-7);
   }
+}
+
+}  // namespace
+}  // namespace calib
+
+namespace calib {
+namespace {
+
+// Monte Carlo against the Cramer-Rao bound on open + closed loop together
+// (the closed loops resampled through their offsets): the covariance of the
+// 137 identifiable values, contacts included, tells the truth.
+TEST(ClosedLoopMonteCarlo, OpenAndClosedMatchTheCramerRaoBound) {
+  const CalibrationProblem job = LoadJob(Source("examples/closed_loop/mix.json"), SilentReporter());
+  MonteCarloOptions o;
+  o.draws = 60;
+  o.seed = 3;
+  o.threads = 2;
+  const MonteCarloResult r = RunMonteCarlo(job, o, SilentReporter());
+  EXPECT_EQ(r.converged, 60);
+  EXPECT_EQ(r.num_parameters, 137);
+  EXPECT_GE(r.nees, r.nees_band_lo);
+  EXPECT_LE(r.nees, r.nees_band_hi);
 }
 
 }  // namespace
