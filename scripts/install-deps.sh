@@ -2,12 +2,13 @@
 # Installs the Debian 12 packages the engine needs (as root, or through sudo).
 # Already-installed packages are left alone, so this is quick on a ready machine.
 # python3 runs the layering check, numpy/scipy the Python peer of the bench,
-# coinor-libipopt-dev the optional IPOPT bench target; chromium renders
+# coinor-libipopt-dev the optional IPOPT bench target (found through pkgconf's
+# pkg-config); chromium renders
 # report.html in a test.
 set -euo pipefail
 packages=(build-essential cmake libceres-dev libeigen3-dev libsuitesparse-dev libgflags-dev
           libgoogle-glog-dev nlohmann-json3-dev libgtest-dev libbenchmark-dev python3
-          python3-numpy python3-scipy coinor-libipopt-dev chromium libnanoflann-dev)
+          python3-numpy python3-scipy coinor-libipopt-dev pkgconf chromium libnanoflann-dev)
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

@@ -283,7 +283,10 @@ void AddOutliers(Report* r, const CalibrationProblem& job, const std::vector<Sam
 
 }  // namespace
 
-nlohmann::json ResultJson(const CalibrationProblem& job, const AnalyzedRun& analyzed) {
+nlohmann::json ResultJson(const CalibrationProblem& job,
+                          const AnalyzedRun& analyzed,
+                          const std::vector<SampleResidual>& residuals,
+                          const std::vector<DatasetContribution>& contributions_in) {
   const RunResult& result = analyzed.run;
   const TrialResult& best = result.trials[result.best];
   nlohmann::json out;
@@ -298,8 +301,7 @@ nlohmann::json ResultJson(const CalibrationProblem& job, const AnalyzedRun& anal
                                      {"beyond_3_sigma", check.beyond_3}};
   }
   nlohmann::json contributions = nlohmann::json::array();
-  for (const DatasetContribution& c :
-       DatasetContributions(job, best.final, job.parameters, analyzed.at_solution.identifiability)) {
+  for (const DatasetContribution& c : contributions_in) {
     auto finite = [](double x) { return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json("inf"); };
     contributions.push_back({{"name", c.name},
                              {"samples", c.samples},
@@ -309,7 +311,7 @@ nlohmann::json ResultJson(const CalibrationProblem& job, const AnalyzedRun& anal
                              {"volume_ratio_per_parameter", finite(c.volume_ratio_per_parameter)}});
   }
   if (!contributions.empty()) out["dataset_contributions"] = contributions;
-  out["outliers"] = OutliersJson(job, PerSampleResiduals(job, best.initial, best.final));
+  out["outliers"] = OutliersJson(job, residuals);
   out["trials"] = TrialsJson(job, analyzed);
   out["best_trial"] = result.best;
   out["solver"] = SolverJson(job, result);
@@ -541,10 +543,7 @@ void AddParameterSection(Report* r, const CalibrationProblem& job, const Analyze
 }  // namespace
 
 // Several datasets: what each adds to the identifiable set's information.
-void AddContributions(Report* r, const CalibrationProblem& job, const AnalyzedRun& analyzed) {
-  const Identifiability& id = analyzed.at_solution.identifiability;
-  const std::vector<DatasetContribution> cs =
-      DatasetContributions(job, analyzed.run.trials[analyzed.run.best].final, job.parameters, id);
+void AddContributions(Report* r, const Identifiability& id, const std::vector<DatasetContribution>& cs) {
   if (cs.empty()) return;
   r->Heading(1, "What each dataset adds");
   std::vector<std::vector<std::string>> rows;
@@ -598,7 +597,8 @@ void AddWorstSamples(Report* r, const CalibrationProblem& job, const std::vector
 Report RunReport(const CalibrationProblem& job,
                  const AnalyzedRun& analyzed,
                  const ReportPlots& plots,
-                 const std::vector<SampleResidual>& residuals) {
+                 const std::vector<SampleResidual>& residuals,
+                 const std::vector<DatasetContribution>& contributions) {
   const RunResult& result = analyzed.run;
   const TrialResult& best = result.trials[result.best];
   Report r("Calibration report: " + job.name);
@@ -617,7 +617,7 @@ Report RunReport(const CalibrationProblem& job,
   AddParameterSection(&r, job, analyzed);
   AddIdentifiabilitySection(
       &r, analyzed.at_solution.identifiability, analyzed.at_solution.covariance, analyzed.auto_fixed, plots);
-  AddContributions(&r, job, analyzed);
+  AddContributions(&r, analyzed.at_solution.identifiability, contributions);
   return r;
 }
 
@@ -676,26 +676,34 @@ void WriteRunOutputs(const CalibrationProblem& job,
                      const nlohmann::json& extra,
                      const std::vector<std::pair<std::string, nlohmann::json>>& files,
                      bool plots_wanted) {
-  nlohmann::json result = ResultJson(job, run);
+  const TrialResult& best = run.run.trials[run.run.best];
+  // Per-sample residuals and each dataset's contribution, once for every file.
+  const std::vector<SampleResidual> residuals = PerSampleResiduals(job, best.initial, best.final);
+  const std::vector<DatasetContribution> contributions =
+      DatasetContributions(job, best.final, job.parameters, run.at_solution.identifiability);
+  nlohmann::json result = ResultJson(job, run, residuals, contributions);
   result.update(extra);
   WriteTextFile(dir / "result.json", result.dump(1) + "\n");
   for (const auto& [name, json] : files) WriteTextFile(dir / name, json.dump(1) + "\n");
   WriteTextFile(
       dir / "identifiability.json",
       IdentifiabilityJson(run.at_solution.identifiability, run.at_solution.covariance, run.auto_fixed).dump(1) + "\n");
-  const TrialResult& best = run.run.trials[run.run.best];
   RobotModel calibrated = ModelWithValues(job, best.final);
   calibrated.description =
       "Calibrated by job '" + job.name + "' from " + job.model->name + ". " + job.model->description;
   SaveRobotModel(calibrated, dir / "robot.json");
-  const nlohmann::json errors = {{{"label", "before"}, {"values", Millimetres(AllSampleErrors(job, best.initial))}},
-                                 {{"label", "after"}, {"values", Millimetres(AllSampleErrors(job, best.final))}}};
+  std::vector<double> before, after;
+  for (const SampleResidual& s : residuals) {
+    before.push_back(s.before_m);
+    after.push_back(s.after_m);
+  }
+  const nlohmann::json errors = {{{"label", "before"}, {"values", Millimetres(before)}},
+                                 {{"label", "after"}, {"values", Millimetres(after)}}};
   const ReportPlots plots =
       plots_wanted ? DrawReportPlots(PlotData(run.at_solution.identifiability, run.at_solution.covariance, errors), dir)
                    : ReportPlots{{}, "Plots not drawn (--noplots)."};
-  const std::vector<SampleResidual> residuals = PerSampleResiduals(job, best.initial, best.final);
   WriteResidualsCsv(job, residuals, dir / "residuals.csv");
-  const Report report = RunReport(job, run, plots, residuals);
+  const Report report = RunReport(job, run, plots, residuals, contributions);
   WriteTextFile(dir / "report.md", report.Markdown());
   WriteTextFile(dir / "report.html", report.Html(dir));
 }

@@ -13,13 +13,19 @@
 
 namespace calib {
 
-nlohmann::json ResultJson(const CalibrationProblem& problem, const AnalyzedRun& run);
+// `residuals`: PerSampleResiduals of the best start; `contributions`:
+// DatasetContributions at its solution (computed once by WriteRunOutputs).
+nlohmann::json ResultJson(const CalibrationProblem& problem,
+                          const AnalyzedRun& run,
+                          const std::vector<SampleResidual>& residuals,
+                          const std::vector<DatasetContribution>& contributions);
 // The report of a run (report.md and report.html) and of `calib analyze`.
 // `residuals`: PerSampleResiduals of the best start (its worst samples are listed).
 Report RunReport(const CalibrationProblem& problem,
                  const AnalyzedRun& run,
                  const ReportPlots& plots,
-                 const std::vector<SampleResidual>& residuals);
+                 const std::vector<SampleResidual>& residuals,
+                 const std::vector<DatasetContribution>& contributions);
 Report AnalysisReport(const CalibrationProblem& problem, const Analysis& analysis, const ReportPlots& plots);
 // dir/result.json, robot.json, identifiability.json, report.md, report.html, plots/.
 // `extra`: merged into result.json (e.g. "evaluation"); `files`: more files
