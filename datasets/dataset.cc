@@ -42,6 +42,11 @@ Dataset LoadDataset(const DatasetSpec& spec, const RobotModel& model, Reporter& 
                      "' (known kinds: " + known + ")");
   }
   Dataset d = it->second(spec, model, reporter);
+  if ((spec.joint_corrections || spec.encoder_sigma_rad) && !d.reads_encoder_noise) {
+    throw InputError(spec.path.string() + ": dataset '" + spec.name + "': kind '" + spec.kind +
+                     "' does not model errors in the joint angles (joint_corrections and encoder_sigma_rad "
+                     "apply to skin_touch)");
+  }
   d.spec = spec;
   return d;
 }

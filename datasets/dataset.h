@@ -28,6 +28,10 @@ struct DatasetSpec {
   std::filesystem::path path;     // dataset metadata file
   std::optional<double> sigma_m;  // noise stated by the job [m]; overrides the dataset's
   LossOptions loss;               // robust loss for this dataset's blocks
+  // Errors in variables: every sample's recorded angles corrected by
+  // unknowns of its own with the encoder noise as their prior.
+  bool joint_corrections = false;
+  std::optional<double> encoder_sigma_rad;  // stated by the job; overrides the dataset's
 };
 
 struct Dataset {
@@ -37,6 +41,7 @@ struct Dataset {
   std::shared_ptr<const RobotModel> truth;             // simulated true robot, or null
   ParameterValues own_truth;                           // true values of the builder's own blocks, if known
   std::vector<std::vector<double>> held_out;           // configurations (all variables) to compare with the truth
+  bool reads_encoder_noise = false;                    // the kind uses encoder_sigma_rad / joint_corrections
   // Writes the samples at `indices` as a dataset of this kind into `dir`
   // (unset for data made in memory).
   std::function<void(const RobotModel& model,

@@ -23,6 +23,7 @@ class NoiseModel {
   // scales the information: L / sqrt(w).
   Eigen::MatrixXd SqrtCovariance(double weight = 1.0) const;
   Eigen::MatrixXd SqrtInformation(double weight = 1.0) const;
+  Eigen::MatrixXd Covariance() const { return sqrt_covariance_ * sqrt_covariance_.transpose(); }
   // sqrt(trace(Sigma) / dim): one number for reports.
   double EquivalentSigma() const;
 

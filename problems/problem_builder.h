@@ -24,6 +24,9 @@ template <typename P>
 struct BlockView {
   std::vector<P> model;
   std::vector<P> own;
+  // Per sample, its block of NuisanceSize() values (set by the assembly when
+  // the builder has them; empty otherwise).
+  std::vector<P> nuisance;
 };
 using MutableBlocks = BlockView<double*>;
 using ConstBlocks = BlockView<const double*>;
@@ -56,6 +59,14 @@ class ProblemBuilder {
   // Parameter blocks of the builder's own, and their initial values.
   virtual std::vector<BlockInfo> OwnBlocks() const { return {}; }
   virtual ParameterValues OwnInitialValues() const { return {}; }
+
+  // Per-sample unknowns that no report lists (errors in a sample's recorded
+  // joint angles): when > 0, every sample's residual block reads a block of
+  // this many values of its own, starting at zero, with its prior inside the
+  // block. They touch one sample each, like the points of bundle adjustment:
+  // Schur solvers eliminate them, and the analysis projects them out of each
+  // sample's rows.
+  virtual int NuisanceSize() const { return 0; }
 
   // Adds one residual block per sample, in sample order, to `problem`; the
   // pointed-to values must outlive it. Appends the ids to `ids`.
@@ -91,6 +102,9 @@ class ProblemBuilder {
   // The same poses with synthetic measurements: what `truth` predicts plus
   // noise drawn from each sample's noise model, then (when > 0) Gaussian noise
   // of `encoder_sigma_rad` on every recorded joint angle. For Monte Carlo.
+  // A null `rng`: exactly what `truth` predicts at the recorded angles, no
+  // noise at all (where the estimator lands without noise: the reference of
+  // the truth check).
   virtual std::unique_ptr<ProblemBuilder> Resampled(const ConstBlocks& truth,
                                                     double encoder_sigma_rad,
                                                     std::mt19937_64* rng) const = 0;

@@ -399,7 +399,19 @@ namespace {
 // (the closed loops resampled through their offsets): the covariance of the
 // 137 identifiable values, contacts included, tells the truth.
 TEST(ClosedLoopMonteCarlo, OpenAndClosedMatchTheCramerRaoBound) {
-  const CalibrationProblem job = LoadJob(Source("examples/closed_loop/mix.json"), SilentReporter());
+  // The closed loops state one total sigma (contact scatter and encoders);
+  // the skin touches get theirs too (their position_sigma_m, as sigma_m),
+  // so that draws of point noise alone are the whole noise.
+  const nlohmann::json open =
+      nlohmann::json::parse(test::ReadText(Source("datasets/data/icub_selftouch/dataset.json")));
+  nlohmann::json mix = nlohmann::json::parse(test::ReadText(Source("examples/closed_loop/mix.json")));
+  mix["robot"] = Source("models/robots/icub_v1.json");
+  mix["datasets"][0]["path"] = Source("datasets/data/icub_selftouch/dataset.json");
+  mix["datasets"][0]["sigma_m"] = open["position_sigma_m"];
+  mix["datasets"][1]["path"] = Source("datasets/data/icub_closed_loop/dataset.json");
+  const std::filesystem::path file = test::ScratchDir("closed_loop_mc") / "mix.json";
+  test::WriteFile(file, mix.dump());
+  const CalibrationProblem job = LoadJob(file, SilentReporter());
   MonteCarloOptions o;
   o.draws = 60;
   o.seed = 3;

@@ -303,7 +303,8 @@ TEST(Identifiability, BaseEstimatesLandOnTheirTruthEquivalents) {
   ASSERT_EQ(run.auto_fixed, std::vector<std::string>{"j2.d"});
   const ParameterValues& solution = run.run.trials[run.run.best].final;
   const Identifiability& id = run.at_solution.identifiability;
-  const std::vector<double> eq = TruthEquivalent(problem.layout, id, *TruthValues(problem), solution, problem.initial);
+  const std::vector<double> eq = TruthEquivalent(problem, problem.parameters, id, *TruthValues(problem), solution);
+  ASSERT_EQ(eq.size(), id.base.size());
   const std::vector<double> values = CoordinateValues(problem.layout, solution, problem.initial);
   for (size_t k = 0; k < id.base.size(); ++k) {
     const FreeColumn& b = id.columns[id.base[k]];

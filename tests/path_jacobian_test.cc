@@ -135,6 +135,52 @@ TEST(PathJacobian, PointCostMatchesNumericDifferences) {
   }
 }
 
+TEST(PathJacobian, CorrectedPointCostMatchesNumericDifferencesAndThePlainCost) {
+  // Errors in variables: the angle-correction block's derivative (from the
+  // offsets' columns) against numeric differences, on every path kind; and
+  // the residual at a correction delta is the plain residual at q + delta
+  // with the prior rows delta / sigma below it.
+  std::mt19937_64 rng(10);
+  std::uniform_real_distribution<double> angle(-1.5, 1.5), small(-0.01, 0.01);
+  for (const Case& c : Paths()) {
+    std::vector<double> q(c.model.variables.size());
+    for (double& x : q) x = angle(rng);
+    std::vector<std::vector<double>> values = PerturbedValues(c, &rng);
+    const std::vector<int>& vars = c.path->Variables();
+    std::vector<double> delta(vars.size());
+    for (double& d : delta) d = small(rng);
+    values.push_back(delta);
+    Eigen::Matrix3d W;
+    W << 900, 10, -5, 0, 800, 20, 0, 0, 1000;
+    const double sigma = 0.002;
+    const Eigen::Vector3d target(0.1, -0.2, 0.05);
+    CorrectedPointCost cost(c.path, q, target, W, sigma);
+    ASSERT_EQ(cost.num_residuals(), 3 + static_cast<int>(vars.size()));
+    std::vector<const double*> params;
+    for (const auto& v : values) params.push_back(v.data());
+    ceres::GradientChecker checker(
+        &cost, static_cast<const std::vector<const ceres::Manifold*>*>(nullptr), ceres::NumericDiffOptions());
+    ceres::GradientChecker::ProbeResults results;
+    checker.Probe(params.data(), 1e-7, &results);
+    double scale = 0, worst = 0;
+    for (size_t b = 0; b < results.jacobians.size(); ++b) {
+      scale = std::max(scale, results.jacobians[b].cwiseAbs().maxCoeff());
+      worst = std::max(worst, (results.jacobians[b] - results.numeric_jacobians[b]).cwiseAbs().maxCoeff());
+    }
+    EXPECT_GT(results.jacobians.back().cwiseAbs().maxCoeff(), 1.0) << c.name;
+    EXPECT_LT(worst, 1e-6 * scale) << c.name << ": " << results.error_log;
+
+    std::vector<double> moved = q;
+    for (size_t j = 0; j < vars.size(); ++j) moved[vars[j]] += delta[j];
+    PointCost plain(c.path, moved, target, W);
+    std::vector<double> r(cost.num_residuals()), r_plain(3);
+    ASSERT_TRUE(cost.Evaluate(params.data(), r.data(), nullptr));
+    ASSERT_TRUE(plain.Evaluate(params.data(), r_plain.data(), nullptr));
+    for (int i = 0; i < 3; ++i) EXPECT_NEAR(r[i], r_plain[i], 1e-9) << c.name;
+    for (size_t j = 0; j < vars.size(); ++j) EXPECT_NEAR(r[3 + j], delta[j] / sigma, 1e-12) << c.name;
+  }
+}
+
 TEST(PathJacobian, PlaneCostEqualsAutodiffOfTheWholeChain) {
   std::mt19937_64 rng(9);
   std::uniform_real_distribution<double> angle(-1.5, 1.5);

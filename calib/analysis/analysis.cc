@@ -10,6 +10,7 @@
 #include <cstdio>
 #include <limits>
 #include <sstream>
+#include <unordered_set>
 
 #include "calib/engine/assembly.h"
 #include "models/base/errors.h"
@@ -173,21 +174,96 @@ nlohmann::json IndicesJson(const ObservabilityIndices& o) {
 
 }  // namespace
 
+namespace {
+
+// Rows of the residual blocks `ids` (in that order) with each block's
+// nuisance columns projected out (EliminationProjector): the Jacobian of the
+// free values, the residuals, the block of each row, and per block its
+// projector (empty: none). The evaluated CRS matrix lists the `main_columns`
+// free values first, then the nuisance blocks in the order of `nuisance_of`.
+struct ReducedRows {
+  Eigen::MatrixXd J;
+  Eigen::VectorXd r;
+  std::vector<int> block_of_row;
+  std::vector<Eigen::MatrixXd> projector;
+};
+
+ReducedRows Reduce(const ceres::Problem& problem,
+                   const std::vector<ceres::ResidualBlockId>& ids,
+                   const std::vector<double*>& nuisance_of,
+                   const std::vector<int>& nuisance_size,
+                   const ceres::CRSMatrix& crs,
+                   const std::vector<double>& residuals,
+                   int main_columns) {
+  ReducedRows out;
+  std::vector<Eigen::MatrixXd> blocks;
+  std::vector<Eigen::VectorXd> rs;
+  int row = 0, nuisance_column = main_columns, total = 0;
+  for (size_t i = 0; i < ids.size(); ++i) {
+    const int rows = problem.GetCostFunctionForResidualBlock(ids[i])->num_residuals();
+    const int k = i < nuisance_of.size() && nuisance_of[i] ? nuisance_size[i] : 0;
+    Eigen::MatrixXd J = Eigen::MatrixXd::Zero(rows, main_columns), N = Eigen::MatrixXd::Zero(rows, k);
+    for (int rr = 0; rr < rows; ++rr) {
+      for (int e = crs.rows[row + rr]; e < crs.rows[row + rr + 1]; ++e) {
+        const int c = crs.cols[e];
+        if (c < main_columns) {
+          J(rr, c) = crs.values[e];
+        } else {
+          N(rr, c - nuisance_column) = crs.values[e];
+        }
+      }
+    }
+    Eigen::VectorXd ri = Eigen::Map<const Eigen::VectorXd>(residuals.data() + row, rows);
+    Eigen::MatrixXd P;
+    if (k > 0) {
+      P = EliminationProjector(N);
+      J = P * J;
+      ri = P * ri;
+      nuisance_column += k;
+    }
+    out.block_of_row.insert(out.block_of_row.end(), J.rows(), static_cast<int>(i));
+    total += static_cast<int>(J.rows());
+    blocks.push_back(std::move(J));
+    rs.push_back(std::move(ri));
+    out.projector.push_back(std::move(P));
+    row += rows;
+  }
+  out.J.resize(total, main_columns);
+  out.r.resize(total);
+  for (size_t i = 0, at = 0; i < blocks.size(); at += blocks[i].rows(), ++i) {
+    out.J.middleRows(at, blocks[i].rows()) = blocks[i];
+    out.r.segment(at, rs[i].size()) = rs[i];
+  }
+  return out;
+}
+
+// The free values' blocks of `a` (non-constant, layout order) as
+// evaluation blocks, then the nuisance blocks; returns the free columns.
+int EvaluationBlocks(const CalibrationProblem& p,
+                     ParameterValues* values,
+                     const Assembly& a,
+                     ceres::Problem::EvaluateOptions* options) {
+  int main_columns = 0;
+  for (int b = 0; b < p.layout.size(); ++b) {
+    double* block = (*values)[b].data();
+    if (!a.problem->HasParameterBlock(block) || a.problem->IsParameterBlockConstant(block)) continue;
+    options->parameter_blocks.push_back(block);
+    main_columns += a.problem->ParameterBlockTangentSize(block);
+  }
+  for (double* block : a.nuisance_of) {
+    if (block) options->parameter_blocks.push_back(block);
+  }
+  return main_columns;
+}
+
+}  // namespace
+
 IdentificationJacobian ComputeIdentificationJacobian(const CalibrationProblem& p,
                                                      const ParameterValues& at,
                                                      const ParameterSet& set) {
   IdentificationJacobian out;
   ParameterValues values = at;
   const Assembly a = Assemble(p, set, &values, AssemblyOptions::DataAlone());
-  for (size_t i = 0; i < a.measurements.size(); ++i) {
-    const int rows = a.problem->GetCostFunctionForResidualBlock(a.measurements[i])->num_residuals();
-    out.sample_of_row.insert(out.sample_of_row.end(), rows, static_cast<int>(i));
-  }
-  for (size_t d = 0; d < p.datasets.size(); ++d) {
-    for (int i = 0; i < p.datasets[d].builder->num_samples(); ++i) {
-      out.sample_to_metres.push_back(p.datasets[d].builder->ResidualToMetres(i));
-    }
-  }
   out.num_samples = static_cast<int>(a.measurements.size());
   ceres::Problem::EvaluateOptions options;
   const std::vector<Coordinate> coords = Coordinates(p.layout);
@@ -210,15 +286,33 @@ IdentificationJacobian ComputeIdentificationJacobian(const CalibrationProblem& p
                      ": no free parameter is read by any dataset (the free values lie off every "
                      "measured path): nothing to analyse");
   }
+  options.parameter_blocks.clear();
+  const int main_columns = EvaluationBlocks(p, &values, a, &options);
+  CHECK_EQ(main_columns, static_cast<int>(out.columns.size())) << "Jacobian columns are not the free values";
   options.residual_blocks = a.measurements;
   options.apply_loss_function = false;
   ceres::CRSMatrix crs;
-  a.problem->Evaluate(options, &out.cost, nullptr, nullptr, &crs);
-  CHECK_EQ(crs.num_cols, static_cast<int>(out.columns.size())) << "Jacobian columns are not the free values";
-  out.J = Eigen::MatrixXd::Zero(crs.num_rows, crs.num_cols);
-  for (int r = 0; r < crs.num_rows; ++r) {
-    for (int k = crs.rows[r]; k < crs.rows[r + 1]; ++k) out.J(r, crs.cols[k]) = crs.values[k];
+  std::vector<double> residuals;
+  a.problem->Evaluate(options, &out.cost, &residuals, nullptr, &crs);
+  ReducedRows reduced =
+      Reduce(*a.problem, a.measurements, a.nuisance_of, a.nuisance_size, crs, residuals, main_columns);
+  out.J = std::move(reduced.J);
+  out.sample_of_row = std::move(reduced.block_of_row);
+  for (size_t d = 0; d < p.datasets.size(); ++d) {
+    for (int i = 0; i < p.datasets[d].builder->num_samples(); ++i) {
+      out.sample_to_metres.push_back(p.datasets[d].builder->ResidualToMetres(i));
+    }
   }
+  // A sample whose nuisance was projected out: its point rows come first, and
+  // the reduced rows reach metres through the projector's point columns.
+  for (size_t i = 0; i < reduced.projector.size() && i < out.sample_to_metres.size(); ++i) {
+    const Eigen::MatrixXd& P = reduced.projector[i];
+    if (P.size() == 0) continue;
+    const int d = static_cast<int>(out.sample_to_metres[i].cols());
+    out.sample_to_metres[i] = out.sample_to_metres[i] * P.leftCols(d).inverse();
+  }
+  // The cost the per-sample unknowns' best values leave (to first order).
+  out.cost = 0.5 * reduced.r.squaredNorm();
   return out;
 }
 
@@ -406,21 +500,30 @@ Identifiability AnalyzeIdentifiability(const IdentificationJacobian& jac,
   return id;
 }
 
-std::vector<double> TruthEquivalent(const ParameterLayout& layout,
+std::vector<double> TruthEquivalent(const CalibrationProblem& problem,
+                                    const ParameterSet& set,
                                     const Identifiability& id,
                                     const ParameterValues& truth,
-                                    const ParameterValues& at,
-                                    const ParameterValues& reference) {
-  const std::vector<double> t = CoordinateValues(layout, truth, reference), a = CoordinateValues(layout, at, reference);
-  std::vector<double> out;
-  for (size_t k = 0; k < id.base.size(); ++k) {
-    double v = t[id.columns[id.base[k]].index];
-    for (size_t i = 0; i < id.dependent.size(); ++i) {
-      const int d = id.columns[id.dependent[i]].index;
-      v += id.beta(k, i) * (t[d] - a[d]);
-    }
-    out.push_back(v);
+                                    const ParameterValues& at) {
+  CalibrationProblem noise_free = problem;
+  for (size_t d = 0; d < problem.datasets.size(); ++d) {
+    noise_free.datasets[d].builder =
+        problem.datasets[d].builder->Resampled(DatasetView(problem, static_cast<int>(d), truth), 0.0, nullptr);
   }
+  ParameterValues values = at;
+  const Assembly assembly = Assemble(noise_free, FixDependent(set, id), &values);
+  ceres::Solver::Options options = ToCeresOptions(problem.solver);
+  // Noise-free residuals fall to round-off: stop on the step, not the cost.
+  options.function_tolerance = 1e-16;
+  options.gradient_tolerance = 1e-16;
+  options.parameter_tolerance = 1e-13;
+  options.max_num_iterations = 200;
+  ceres::Solver::Summary summary;
+  ceres::Solve(options, assembly.problem.get(), &summary);
+  if (summary.termination_type != ceres::CONVERGENCE) return {};
+  const std::vector<double> v = CoordinateValues(problem.layout, values, problem.initial);
+  std::vector<double> out;
+  for (int b : id.base) out.push_back(v[id.columns[b].index]);
   return out;
 }
 
@@ -450,6 +553,34 @@ bool TangentCovariance(
   ParameterValues values = at;
   const Assembly assembly = Assemble(p, set, &values);
   ceres::Problem& problem = *assembly.problem;
+  if (!assembly.nuisance_values.empty()) {
+    // ceres::Covariance would invert the per-sample unknowns too (thousands
+    // of them, densely): invert the information with them projected out,
+    // priors and losses included, by an SVD as ceres' DENSE_SVD does.
+    ceres::Problem::EvaluateOptions options;
+    const int main_columns = EvaluationBlocks(p, &values, assembly, &options);
+    if (main_columns != n) return false;
+    std::vector<ceres::ResidualBlockId> ids = assembly.measurements, all;
+    problem.GetResidualBlocks(&all);
+    const std::unordered_set<ceres::ResidualBlockId> measured(assembly.measurements.begin(),
+                                                              assembly.measurements.end());
+    for (ceres::ResidualBlockId id : all) {
+      if (measured.count(id) == 0) ids.push_back(id);  // priors: after the measurements
+    }
+    options.residual_blocks = ids;
+    options.apply_loss_function = true;
+    ceres::CRSMatrix crs;
+    std::vector<double> residuals;
+    double cost = 0;
+    problem.Evaluate(options, &cost, &residuals, nullptr, &crs);
+    const ReducedRows reduced =
+        Reduce(problem, ids, assembly.nuisance_of, assembly.nuisance_size, crs, residuals, main_columns);
+    const Eigen::JacobiSVD<Eigen::MatrixXd> svd(reduced.J, Eigen::ComputeThinV);
+    const Eigen::VectorXd s = svd.singularValues();
+    if (s.size() < n || !(s[n - 1] > 1e-10 * s[0])) return false;
+    *out = svd.matrixV() * s.cwiseInverse().cwiseAbs2().asDiagonal() * svd.matrixV().transpose();
+    return true;
+  }
   std::vector<const double*> blocks;
   for (int b = 0; b < p.layout.size(); ++b) {
     const double* block = values[b].data();

@@ -120,16 +120,22 @@ CovarianceReport ComputeCovariance(const CalibrationProblem& problem,
                                    const ParameterSet& set,
                                    const std::vector<std::string>& held);
 
-// What the data can determine of each base parameter when the dependent
-// values sit at their values in `at` while the truth has its own: to first
-// order, b_truth + sum_d beta(b, d) (d_truth - d_at). Base estimates should
-// scatter around these, not around b_truth. Values in the convention of
-// CoordinateValues(., reference).
-std::vector<double> TruthEquivalent(const ParameterLayout& layout,
+// What the data can determine of each base parameter of `id` when the
+// dependent values sit at their values in `at` while the truth has its own:
+// the estimate the same problem reaches on noise-free data (every
+// measurement replaced by what `truth` predicts at its recorded
+// configuration), solved from `at` with the dependent values held there.
+// Base estimates scatter around these, not around the truth. To first order
+// b_truth + sum_d beta(b, d) (d_truth - d_at); the solve stays exact when a
+// dependent value drifted far (the seed-1 Exp 1 offsets: 0.07 rad, where the
+// first order is off by 0.03 rad, 20 standard deviations). Values in the
+// convention of CoordinateValues(., problem.initial), id.base order; empty
+// when the noise-free solve does not converge.
+std::vector<double> TruthEquivalent(const CalibrationProblem& problem,
+                                    const ParameterSet& set,
                                     const Identifiability& id,
                                     const ParameterValues& truth,
-                                    const ParameterValues& at,
-                                    const ParameterValues& reference);
+                                    const ParameterValues& at);
 
 // `set` with the dependent values of `id` fixed.
 ParameterSet FixDependent(const ParameterSet& set, const Identifiability& id);

@@ -136,6 +136,8 @@ void SetBands(int K, int n, MonteCarloResult* r) {
   r->coverage_band_hi = 0.95 + c95;
   r->nees_band_lo = ChiSquareQuantile(static_cast<double>(K) * n, 0.025) / K;
   r->nees_band_hi = ChiSquareQuantile(static_cast<double>(K) * n, 0.975) / K;
+  r->nees_spread_band_lo = ChiSquareQuantile(static_cast<double>(K - 1) * n, 0.025) / K;
+  r->nees_spread_band_hi = ChiSquareQuantile(static_cast<double>(K - 1) * n, 0.975) / K;
 }
 
 // Per parameter, the draws' errors against the bound P; needs the bands set.
@@ -234,6 +236,12 @@ MonteCarloResult RunMonteCarlo(const CalibrationProblem& problem,
   if (K < 10) throw InputError("monte carlo: only " + std::to_string(K) + " draws converged");
   SetBands(K, n, &r);
   r.nees = nees_sum / K;
+  // The NEES split: the mean error's share (K draws of an unbiased
+  // estimator leave about n / K) and the scatter about the mean.
+  Eigen::VectorXd mean = Eigen::VectorXd::Zero(n);
+  for (const Eigen::VectorXd& e : errors) mean += e / K;
+  r.nees_bias = mean.dot(P_inv * mean);
+  r.nees_spread = r.nees - r.nees_bias;
   r.whitened_cost = cost_sum / K;
   AddParameterStats(jac, P, errors, &r);
   return r;
@@ -275,6 +283,7 @@ std::string MonteCarloTable(const MonteCarloResult& r) {
                 "chance); mean %.3f\n"
                 "bias band ±%.3f σ; mean coverage %.3f (band per parameter [%.3f, %.3f])\n"
                 "NEES %.2f, band [%.2f, %.2f] (chi^2 of K*n = %d*%d, divided by K)\n"
+                "  = mean error %.2f (about n/K = %.2f without a bias) + scatter about it %.2f, band [%.2f, %.2f]\n"
                 "whitened cost 2·cost/(m - n): %.3f (1 expected)\n",
                 r.ratios_in_band,
                 r.num_parameters,
@@ -291,6 +300,11 @@ std::string MonteCarloTable(const MonteCarloResult& r) {
                 r.nees_band_hi,
                 r.converged,
                 r.num_parameters,
+                r.nees_bias,
+                static_cast<double>(r.num_parameters) / std::max(1, r.converged),
+                r.nees_spread,
+                r.nees_spread_band_lo,
+                r.nees_spread_band_hi,
                 r.whitened_cost);
   out << buf;
   return out.str();

@@ -42,7 +42,14 @@ struct MonteCarloResult {
   double coverage_band_lo = 0, coverage_band_hi = 0;
   double nees = 0;                            // mean over draws of e^T P^-1 e
   double nees_band_lo = 0, nees_band_hi = 0;  // chi^2_{K n} 2.5 % / 97.5 % quantiles / K
-  double whitened_cost = 0;                   // mean 2 cost / (m - n)
+  // nees = nees_bias + nees_spread: the mean error m^T P^-1 m (about n / K
+  // without a bias) and the scatter about it, whose band is that of
+  // chi^2_{(K-1) n} / K. A NEES above its band with the spread inside says
+  // the covariance is right and the estimator biased (a nonlinear model at
+  // its noise: the bias falls with the noise squared).
+  double nees_bias = 0, nees_spread = 0;
+  double nees_spread_band_lo = 0, nees_spread_band_hi = 0;
+  double whitened_cost = 0;  // mean 2 cost / (m - n)
   int ratios_in_band = 0;
 };
 

@@ -6,6 +6,7 @@
 
 #include <ceres/problem.h>
 
+#include <Eigen/Core>
 #include <memory>
 #include <vector>
 
@@ -21,7 +22,19 @@ struct Assembly {
   std::vector<int> dataset_of;
   // Coordinates of the blocks some residual reads.
   PerCoordinate<bool> observed;
+  // The per-sample unknowns of builders that have them (NuisanceSize), zero
+  // at the start, and per measurement its block (null: none) and size.
+  std::vector<std::vector<double>> nuisance_values;
+  std::vector<double*> nuisance_of;
+  std::vector<int> nuisance_size;
 };
+
+// The rows of a residual block with its nuisance columns N (rows x k, full
+// column rank) eliminated: a (rows - k) x rows matrix P with orthonormal
+// rows spanning the complement of N's columns, so that |P r|^2 =
+// min_delta |r + N delta|^2 and (P J)^T (P J) is the information of the
+// other parameters once delta is marginalised (the Schur complement).
+Eigen::MatrixXd EliminationProjector(const Eigen::MatrixXd& N);
 
 struct AssemblyOptions {
   bool constraints = true;  // priors and bounds (false: the data alone)

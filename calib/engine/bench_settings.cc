@@ -53,6 +53,16 @@ bool HasEliminableBlocks(const CalibrationProblem& p) {
   return false;
 }
 
+// Per-sample unknowns (errors in the joint angles): thousands of columns,
+// for Schur elimination or sparse factorisation only; their residuals have
+// one derivative code (the chain rule).
+bool HasNuisance(const CalibrationProblem& p) {
+  for (const Dataset& d : p.datasets) {
+    if (d.builder->NuisanceSize() > 0) return true;
+  }
+  return false;
+}
+
 std::vector<std::string> ChoiceList(JsonObject& obj, const std::string& key, const std::vector<std::string>& choices) {
   const std::vector<std::string> values = obj.Strings(key);
   if (values.empty()) obj.Fail(key, "expected at least one value");
@@ -143,14 +153,16 @@ BenchOptions ReadBenchOptions(const CalibrationProblem& p,
   Dimensions all, listed;  // all: the one-at-a-time defaults; listed: what the block names
   std::vector<std::string> dense = kDenseBackends, sparse = kSparseBackends;
   std::string combine = "one_at_a_time";
-  std::vector<std::string> solvers = {"dense_qr", "dense_normal_cholesky", "sparse_normal_cholesky", "cgnr"};
-  if (HasEliminableBlocks(p)) {
+  const bool nuisance = HasNuisance(p);
+  std::vector<std::string> solvers = {"sparse_normal_cholesky", "cgnr"};
+  if (!nuisance) solvers.insert(solvers.begin(), {"dense_qr", "dense_normal_cholesky"});
+  if (HasEliminableBlocks(p) || nuisance) {
     for (const char* s : {"dense_schur", "sparse_schur", "iterative_schur"}) solvers.push_back(s);
   }
   all.trust_region = kTrustRegions;
   all.jacobi = {true, false};
   all.threads = {1, 2};
-  all.derivatives = kDerivatives;
+  all.derivatives = nuisance ? std::vector<std::string>{"chain_rule"} : kDerivatives;
   all.loss = {std::nullopt};
   {
     LossOptions huber;

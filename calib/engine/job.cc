@@ -167,6 +167,15 @@ std::vector<DatasetSpec> ReadDatasetSpecs(JsonObject& top,
     spec.name = d.String("name", spec.path.parent_path().filename().string());
     if (d.Has("sigma_m")) spec.sigma_m = d.Positive("sigma_m", 1, "m");
     spec.loss = d.Has("loss") ? ReadLoss(d.Object("loss")) : solver.loss;
+    spec.joint_corrections = d.Bool("joint_corrections", false);
+    if (spec.joint_corrections &&
+        (solver.linear_solver == "dense_qr" || solver.linear_solver == "dense_normal_cholesky")) {
+      d.Fail("joint_corrections",
+             "every sample gets unknowns of its own: solve with a Schur solver (solver.linear_solver "
+             "sparse_schur, dense_schur or iterative_schur) or sparse_normal_cholesky, not " +
+                 solver.linear_solver);
+    }
+    if (d.Has("encoder_sigma_rad")) spec.encoder_sigma_rad = d.Positive("encoder_sigma_rad", 0.1, "rad");
     d.Finish();
     for (const DatasetSpec& other : specs) {
       if (other.name == spec.name) d.Fail("name", "two datasets are named '" + spec.name + "'");

@@ -278,12 +278,22 @@ std::vector<SampleResidual> PerSampleResiduals(const CalibrationProblem& p,
     const ceres::CostFunction* cost = a.problem->GetCostFunctionForResidualBlock(a.measurements[k]);
     std::vector<double*> blocks;
     a.problem->GetParameterBlocksForResidualBlock(a.measurements[k], &blocks);
-    std::vector<double> r(cost->num_residuals());
-    cost->Evaluate(blocks.data(), r.data(), nullptr);
-    double sum = 0;
-    for (double x : r) sum += x * x;
-    out[k].whitened = std::sqrt(sum);
-    out[k].dimension = cost->num_residuals();
+    const int rows = cost->num_residuals();
+    Eigen::VectorXd r(rows);
+    const int nk = a.nuisance_of[k] ? a.nuisance_size[k] : 0;
+    if (nk > 0) {
+      // Per-sample unknowns (the last block): the residual their best values
+      // leave, to first order, P r with N projected out.
+      std::vector<double*> jac(blocks.size(), nullptr);
+      Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor> N(rows, nk);
+      jac.back() = N.data();
+      cost->Evaluate(blocks.data(), r.data(), jac.data());
+      r = EliminationProjector(N) * r;
+    } else {
+      cost->Evaluate(blocks.data(), r.data(), nullptr);
+    }
+    out[k].whitened = r.norm();
+    out[k].dimension = static_cast<int>(r.size());
   }
   return out;
 }

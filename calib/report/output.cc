@@ -44,8 +44,8 @@ std::map<std::string, double> TruthEquivalentByName(const CalibrationProblem& pr
   if (!truth) return out;
   const Identifiability& id = run.at_solution.identifiability;
   const std::vector<double> v =
-      TruthEquivalent(problem.layout, id, *truth, run.run.trials[run.run.best].final, problem.initial);
-  for (size_t k = 0; k < id.base.size(); ++k) out[id.columns[id.base[k]].name] = v[k];
+      TruthEquivalent(problem, problem.parameters, id, *truth, run.run.trials[run.run.best].final);
+  for (size_t k = 0; k < v.size(); ++k) out[id.columns[id.base[k]].name] = v[k];
   return out;
 }
 
@@ -79,10 +79,12 @@ struct TruthCheck {
   int count = 0, beyond_3 = 0;
 };
 
-nlohmann::json ParametersJson(const CalibrationProblem& job, const AnalyzedRun& analyzed, TruthCheck* check) {
+nlohmann::json ParametersJson(const CalibrationProblem& job,
+                              const AnalyzedRun& analyzed,
+                              const std::map<std::string, double>& truth_eq,
+                              TruthCheck* check) {
   const RunResult& result = analyzed.run;
   const std::map<std::string, double> std_by_name = StdByName(analyzed.at_solution.covariance);
-  const std::map<std::string, double> truth_eq = TruthEquivalentByName(job, analyzed);
   const bool truth = TruthValues(job).has_value();
   nlohmann::json params = nlohmann::json::array();
   const CoordinateTable table(job, result.trials[result.best]);
@@ -283,16 +285,23 @@ void AddOutliers(Report* r, const CalibrationProblem& job, const std::vector<Sam
 
 }  // namespace
 
-nlohmann::json ResultJson(const CalibrationProblem& job,
-                          const AnalyzedRun& analyzed,
-                          const std::vector<SampleResidual>& residuals,
-                          const std::vector<DatasetContribution>& contributions_in) {
+RunFindings ComputeFindings(const CalibrationProblem& job, const AnalyzedRun& run) {
+  const TrialResult& best = run.run.trials[run.run.best];
+  RunFindings f;
+  f.residuals = PerSampleResiduals(job, best.initial, best.final);
+  f.contributions = DatasetContributions(job, best.final, job.parameters, run.at_solution.identifiability);
+  f.truth_equivalent = TruthEquivalentByName(job, run);
+  return f;
+}
+
+nlohmann::json ResultJson(const CalibrationProblem& job, const AnalyzedRun& analyzed, const RunFindings& findings) {
+  const std::vector<SampleResidual>& residuals = findings.residuals;
   const RunResult& result = analyzed.run;
   const TrialResult& best = result.trials[result.best];
   nlohmann::json out;
   out["job"] = {{"name", job.name}, {"file", job.file.string()}, {"robot", job.robot_file.string()}};
   TruthCheck check;
-  out["parameters"] = ParametersJson(job, analyzed, &check);
+  out["parameters"] = ParametersJson(job, analyzed, findings.truth_equivalent, &check);
   out["metrics"] = {{"before", MetricsJson(job, best.before)}, {"after", MetricsJson(job, best.after)}};
   if (check.count > 0) {
     out["metrics"]["truth_check"] = {{"count", check.count},
@@ -301,7 +310,7 @@ nlohmann::json ResultJson(const CalibrationProblem& job,
                                      {"beyond_3_sigma", check.beyond_3}};
   }
   nlohmann::json contributions = nlohmann::json::array();
-  for (const DatasetContribution& c : contributions_in) {
+  for (const DatasetContribution& c : findings.contributions) {
     auto finite = [](double x) { return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json("inf"); };
     contributions.push_back({{"name", c.name},
                              {"samples", c.samples},
@@ -482,10 +491,10 @@ void AddStartsSection(Report* r, const RunResult& result) {
 // only when a dataset has a truth.
 std::vector<std::vector<std::string>> ParameterRows(const CalibrationProblem& job,
                                                     const AnalyzedRun& analyzed,
+                                                    const std::map<std::string, double>& truth_eq,
                                                     bool truth) {
   const RunResult& result = analyzed.run;
   const std::map<std::string, double> std_by_name = StdByName(analyzed.at_solution.covariance);
-  const std::map<std::string, double> truth_eq = TruthEquivalentByName(job, analyzed);
   std::vector<std::vector<std::string>> rows;
   const CoordinateTable table(job, result.trials[result.best]);
   for (size_t k = 0; k < table.coords.size(); ++k) {
@@ -516,10 +525,13 @@ std::vector<std::vector<std::string>> ParameterRows(const CalibrationProblem& jo
   return rows;
 }
 
-void AddParameterSection(Report* r, const CalibrationProblem& job, const AnalyzedRun& analyzed) {
+void AddParameterSection(Report* r,
+                         const CalibrationProblem& job,
+                         const AnalyzedRun& analyzed,
+                         const std::map<std::string, double>& truth_eq) {
   const bool truth = TruthValues(job).has_value();
   r->Heading(1, "Parameters (free and read by a dataset)");
-  const std::vector<std::vector<std::string>> rows = ParameterRows(job, analyzed, truth);
+  const std::vector<std::vector<std::string>> rows = ParameterRows(job, analyzed, truth_eq, truth);
   std::vector<std::string> header = {"name", "nominal", "initial", "estimate ± std", "change from nominal"};
   if (truth) {
     header.push_back("truth");
@@ -535,8 +547,10 @@ void AddParameterSection(Report* r, const CalibrationProblem& job, const Analyze
   if (truth) {
     r->Paragraph(
         "The truth-equivalent of a base parameter is what the data can determine of it while the dependent "
-        "values sit where they are: truth + Σ β·(dependent truth − dependent value), to first order. "
-        "Estimates should scatter around it by their std.");
+        "values sit where they are: the estimate the same job reaches on noise-free data (each measurement "
+        "replaced by what the truth predicts at its recorded joint angles), the dependent values held (to "
+        "first order truth + Σ β·(dependent truth − dependent value)). Estimates should scatter around it "
+        "by their std; a value marked – had no noise-free solution.");
   }
 }
 
@@ -597,8 +611,7 @@ void AddWorstSamples(Report* r, const CalibrationProblem& job, const std::vector
 Report RunReport(const CalibrationProblem& job,
                  const AnalyzedRun& analyzed,
                  const ReportPlots& plots,
-                 const std::vector<SampleResidual>& residuals,
-                 const std::vector<DatasetContribution>& contributions) {
+                 const RunFindings& findings) {
   const RunResult& result = analyzed.run;
   const TrialResult& best = result.trials[result.best];
   Report r("Calibration report: " + job.name);
@@ -612,12 +625,12 @@ Report RunReport(const CalibrationProblem& job,
   AddPlotNote(&r, plots);
   AddErrorSection(&r, best, plots);
   AddStartsSection(&r, result);
-  AddWorstSamples(&r, job, residuals);
-  AddOutliers(&r, job, residuals);
-  AddParameterSection(&r, job, analyzed);
+  AddWorstSamples(&r, job, findings.residuals);
+  AddOutliers(&r, job, findings.residuals);
+  AddParameterSection(&r, job, analyzed, findings.truth_equivalent);
   AddIdentifiabilitySection(
       &r, analyzed.at_solution.identifiability, analyzed.at_solution.covariance, analyzed.auto_fixed, plots);
-  AddContributions(&r, analyzed.at_solution.identifiability, contributions);
+  AddContributions(&r, analyzed.at_solution.identifiability, findings.contributions);
   return r;
 }
 
@@ -677,11 +690,9 @@ void WriteRunOutputs(const CalibrationProblem& job,
                      const std::vector<std::pair<std::string, nlohmann::json>>& files,
                      bool plots_wanted) {
   const TrialResult& best = run.run.trials[run.run.best];
-  // Per-sample residuals and each dataset's contribution, once for every file.
-  const std::vector<SampleResidual> residuals = PerSampleResiduals(job, best.initial, best.final);
-  const std::vector<DatasetContribution> contributions =
-      DatasetContributions(job, best.final, job.parameters, run.at_solution.identifiability);
-  nlohmann::json result = ResultJson(job, run, residuals, contributions);
+  const RunFindings findings = ComputeFindings(job, run);
+  const std::vector<SampleResidual>& residuals = findings.residuals;
+  nlohmann::json result = ResultJson(job, run, findings);
   result.update(extra);
   WriteTextFile(dir / "result.json", result.dump(1) + "\n");
   for (const auto& [name, json] : files) WriteTextFile(dir / name, json.dump(1) + "\n");
@@ -703,7 +714,7 @@ void WriteRunOutputs(const CalibrationProblem& job,
       plots_wanted ? DrawReportPlots(PlotData(run.at_solution.identifiability, run.at_solution.covariance, errors), dir)
                    : ReportPlots{{}, "Plots not drawn (--noplots)."};
   WriteResidualsCsv(job, residuals, dir / "residuals.csv");
-  const Report report = RunReport(job, run, plots, residuals, contributions);
+  const Report report = RunReport(job, run, plots, findings);
   WriteTextFile(dir / "report.md", report.Markdown());
   WriteTextFile(dir / "report.html", report.Html(dir));
 }

@@ -5,7 +5,10 @@
 #pragma once
 
 #include <filesystem>
+#include <map>
 #include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
 
 #include "calib/analysis/analysis.h"
 #include "calib/engine/solve.h"
@@ -13,19 +16,23 @@
 
 namespace calib {
 
-// `residuals`: PerSampleResiduals of the best start; `contributions`:
-// DatasetContributions at its solution (computed once by WriteRunOutputs).
-nlohmann::json ResultJson(const CalibrationProblem& problem,
-                          const AnalyzedRun& run,
-                          const std::vector<SampleResidual>& residuals,
-                          const std::vector<DatasetContribution>& contributions);
+// What result.json, residuals.csv, the plots and the report of a run share,
+// computed once: the best start's per-sample residuals, each dataset's
+// contribution at its solution and, on simulated data, each base
+// parameter's truth-equivalent value (TruthEquivalent), by name.
+struct RunFindings {
+  std::vector<SampleResidual> residuals;
+  std::vector<DatasetContribution> contributions;
+  std::map<std::string, double> truth_equivalent;
+};
+RunFindings ComputeFindings(const CalibrationProblem& problem, const AnalyzedRun& run);
+
+nlohmann::json ResultJson(const CalibrationProblem& problem, const AnalyzedRun& run, const RunFindings& findings);
 // The report of a run (report.md and report.html) and of `calib analyze`.
-// `residuals`: PerSampleResiduals of the best start (its worst samples are listed).
 Report RunReport(const CalibrationProblem& problem,
                  const AnalyzedRun& run,
                  const ReportPlots& plots,
-                 const std::vector<SampleResidual>& residuals,
-                 const std::vector<DatasetContribution>& contributions);
+                 const RunFindings& findings);
 Report AnalysisReport(const CalibrationProblem& problem, const Analysis& analysis, const ReportPlots& plots);
 // dir/result.json, robot.json, identifiability.json, report.md, report.html, plots/.
 // `extra`: merged into result.json (e.g. "evaluation"); `files`: more files

@@ -120,7 +120,7 @@ Dataset LoadCameraArm(const DatasetSpec& spec, const RobotModel& model, Reporter
   for (const CameraArmSample& s : ds->samples) {
     const bool stereo = ds->has_stereo && !spec.sigma_m;
     samples.push_back(
-        {s.q, s.p_camera, s.weight, stereo ? NoiseModel::FromCovariance(ds->stereo.Covariance(s.p_camera)) : noise});
+        {s.q, s.p_camera, s.weight, stereo ? NoiseModel::FromCovariance(ds->stereo.Covariance(s.p_camera)) : noise, std::nullopt});
   }
   Dataset d;
   d.builder = MakeCameraArmBuilder(model, ds->camera_frame, ds->hand_frame, std::move(samples), spec.loss);

@@ -84,7 +84,7 @@ Dataset LoadPosition(const DatasetSpec& spec, const RobotModel& model, Reporter&
   auto ds = std::make_shared<const PositionDataset>(LoadPositionDataset(spec.path, model));
   const NoiseModel noise = ChooseNoise(spec, ds->common, reporter);
   std::vector<PointSample> samples;
-  for (const PositionSample& s : ds->samples) samples.push_back({s.q, s.p, s.weight, noise});
+  for (const PositionSample& s : ds->samples) samples.push_back({s.q, s.p, s.weight, noise, std::nullopt});
   Dataset d;
   d.builder = MakePositionBuilder(model, ds->frame, ds->reference_frame, std::move(samples), spec.loss);
   d.metadata = ds->common.metadata;

@@ -228,7 +228,7 @@ SelfTouchSimulation SimulateSelfTouch(const RobotModel& nominal, const SelfTouch
   const int max_attempts = options.max_attempts_per_sample * wanted;
   std::normal_distribution<double> encoder(0.0, options.encoder_sigma_rad);
   std::mt19937_64 outlier_rng(options.seed * 7919 + 17);  // its own stream: inliers as without outliers
-  double sum_sq = 0;
+  double sum_sq = 0, normal_sq = 0, tangent_sq = 0;
   while (sim.successes < wanted && sim.attempts < max_attempts) {
     ThrowIfInterrupted("simulating self-touches");
     ++sim.attempts;
@@ -270,6 +270,12 @@ SelfTouchSimulation SimulateSelfTouch(const RobotModel& nominal, const SelfTouch
         }
       }
       sum_sq += (setup.path.Evaluate(truth, s.q.data()).topRightCorner<3, 1>() - s.p_s).squaredNorm();
+      // The skin's own error, split along and across it (its estimate on the surface).
+      const SkinContact estimate = EstimateContact(truth, s.taxels, true);
+      const Eigen::Vector3d e = estimate.point - contact;
+      const double across = e.dot(estimate.normal);
+      normal_sq += across * across;
+      tangent_sq += (e - across * estimate.normal).squaredNorm();
       sim.samples.push_back(s);
     } else {
       sim.held_out.push_back(s);
@@ -281,7 +287,11 @@ SelfTouchSimulation SimulateSelfTouch(const RobotModel& nominal, const SelfTouch
     }
   }
   const size_t inliers = sim.samples.size() - sim.outliers.size();
-  if (inliers > 0) sim.position_sigma_m = std::sqrt(sum_sq / (3.0 * inliers));
+  if (inliers > 0) {
+    sim.position_sigma_m = std::sqrt(sum_sq / (3.0 * inliers));
+    sim.tangent_sigma_m = std::sqrt(tangent_sq / (2.0 * inliers));
+    sim.normal_sigma_m = std::sqrt(normal_sq / inliers);
+  }
   return sim;
 }
 
@@ -324,6 +334,14 @@ void WriteSelfTouchDataset(const std::filesystem::path& dir,
         {"success_rate", rate},
         {"mean_normal_angle_rad", sim.mean_normal_angle_rad}}}};
   nlohmann::json out = meta;
+  // The noise as its sources, measured on the inliers (the loader prefers it
+  // to the total position_sigma_m): the skin's along and across it, and the
+  // encoders'.
+  if (sim.tangent_sigma_m > 0 && sim.normal_sigma_m > 0) {
+    out["taxel_noise"] = {
+        {"tangent_sigma_m", sim.tangent_sigma_m}, {"normal_sigma_m", sim.normal_sigma_m}, {"surface_correction", true}};
+  }
+  if (o.encoder_sigma_rad > 0) out["encoder_sigma_rad"] = o.encoder_sigma_rad;
   if (o.outlier_fraction > 0) {
     out["simulation"]["outlier_fraction"] = o.outlier_fraction;
     out["simulation"]["outliers"] = sim.outliers;  // sample indices of the wrong contacts

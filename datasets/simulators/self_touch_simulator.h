@@ -76,6 +76,9 @@ struct SelfTouchSimulation {
   int attempts = 0;
   int successes = 0;
   double position_sigma_m = 0;       // RMS per axis of p_e(truth, q_measured) - p_s, inliers
+  // The skin's own error (its estimate on the surface minus the contact),
+  // RMS per tangent axis and along the normal, inliers.
+  double tangent_sigma_m = 0, normal_sigma_m = 0;
   double mean_normal_angle_rad = 0;  // mean angle between z_tip and -normal of the kept touches
   std::vector<int> outliers;         // indices into samples of the wrong contacts
 };

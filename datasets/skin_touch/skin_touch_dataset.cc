@@ -38,7 +38,8 @@ std::vector<int> ParseTaxelIds(const CsvTable& table, size_t r, int c) {
 std::vector<SkinTouchSample> ReadSamples(const std::filesystem::path& file,
                                          const RobotModel& model,
                                          const std::vector<int>& required_variables,
-                                         int touched_joint) {
+                                         int touched_joint,
+                                         bool on_surface) {
   const CsvTable table = ReadCsv(file);
   const JointRows rows = ReadJointRows(table, model, required_variables, {"taxels"});
   const int taxel_col = table.Column("taxels");
@@ -61,13 +62,48 @@ std::vector<SkinTouchSample> ReadSamples(const std::filesystem::path& file,
             "taxel " + std::to_string(id) + " is on patch '" + model.skin[p].name + "', not on the touched link");
       }
     }
-    s.p_s = MeanTaxelPosition(model, s.taxels);
+    const SkinContact c = EstimateContact(model, s.taxels, on_surface);
+    s.p_s = c.point;
+    s.normal = c.normal;
     samples.push_back(std::move(s));
   }
   return samples;
 }
 
 }  // namespace
+
+SkinContact EstimateContact(const RobotModel& model, const std::vector<int>& taxels, bool on_surface) {
+  SkinContact c;
+  std::vector<const Taxel*> fired;
+  Eigen::Vector3d normal_sum = Eigen::Vector3d::Zero();
+  for (int id : taxels) {
+    int p = -1, t = -1;
+    model.FindTaxel(id, &p, &t);
+    fired.push_back(&model.skin[p].taxels[t]);
+    c.point += fired.back()->position;
+    normal_sum += fired.back()->normal;
+  }
+  c.point /= static_cast<double>(fired.size());
+  if (normal_sum.norm() > 1e-9) c.normal = normal_sum.normalized();
+  if (!on_surface) return c;
+  // Height along the mean normal of each taxel's tangent plane above the mean.
+  double height = 0;
+  int planes = 0;
+  for (const Taxel* t : fired) {
+    const double cos_angle = t->normal.dot(c.normal);
+    if (cos_angle < 0.5) continue;  // a plane at more than 60 degrees says little
+    height += t->normal.dot(t->position - c.point) / cos_angle;
+    ++planes;
+  }
+  if (planes > 0) c.point += 0.5 * (height / planes) * c.normal;
+  return c;
+}
+
+Eigen::Matrix3d TaxelCovariance(const TaxelNoise& noise, const Eigen::Vector3d& normal) {
+  const Eigen::Matrix3d nn = normal * normal.transpose();
+  return noise.tangent_sigma_m * noise.tangent_sigma_m * (Eigen::Matrix3d::Identity() - nn) +
+         noise.normal_sigma_m * noise.normal_sigma_m * nn;
+}
 
 Eigen::Vector3d MeanTaxelPosition(const RobotModel& model, const std::vector<int>& taxels) {
   Eigen::Vector3d sum = Eigen::Vector3d::Zero();
@@ -109,11 +145,22 @@ SkinTouchDataset LoadSkinTouchDataset(const std::filesystem::path& file, const R
     }
     ds.chains[key] = chain;
   }
+  if (meta.Has("taxel_noise")) {
+    JsonObject n = meta.Object("taxel_noise");
+    TaxelNoise noise;
+    noise.tangent_sigma_m = n.Positive("tangent_sigma_m", 0.1, "m");
+    noise.normal_sigma_m = n.Positive("normal_sigma_m", 0.1, "m");
+    noise.surface_correction = n.Bool("surface_correction", true);
+    n.Finish();
+    ds.taxel_noise = noise;
+  }
+  if (meta.Has("encoder_sigma_rad")) ds.encoder_sigma_rad = meta.Positive("encoder_sigma_rad", 0.1, "rad");
   meta.Finish();
   const KinematicPath path(model, model.JointAttachment(touched), to);
-  ds.samples = ReadSamples(ds.common.samples_file, model, path.Variables(), touched);
+  const bool on_surface = ds.taxel_noise && ds.taxel_noise->surface_correction;
+  ds.samples = ReadSamples(ds.common.samples_file, model, path.Variables(), touched, on_surface);
   if (!ds.common.held_out_file.empty()) {
-    ds.held_out = ReadSamples(ds.common.held_out_file, model, path.Variables(), touched);
+    ds.held_out = ReadSamples(ds.common.held_out_file, model, path.Variables(), touched, on_surface);
   }
   return ds;
 }
@@ -129,6 +176,12 @@ void WriteSkinTouchSubset(const SkinTouchDataset& ds,
                          {"touching_frame", ds.touching_frame},
                          {"samples", "samples.csv"}};
   meta.update(ds.chains);
+  if (ds.taxel_noise) {
+    meta["taxel_noise"] = {{"tangent_sigma_m", ds.taxel_noise->tangent_sigma_m},
+                           {"normal_sigma_m", ds.taxel_noise->normal_sigma_m},
+                           {"surface_correction", ds.taxel_noise->surface_correction}};
+  }
+  if (ds.encoder_sigma_rad) meta["encoder_sigma_rad"] = *ds.encoder_sigma_rad;
   WriteSubsetMetadata(ds.common, dir, meta, description);
 }
 
@@ -156,11 +209,41 @@ namespace {
 
 Dataset LoadSkinTouch(const DatasetSpec& spec, const RobotModel& model, Reporter& reporter) {
   auto ds = std::make_shared<const SkinTouchDataset>(LoadSkinTouchDataset(spec.path, model));
-  const NoiseModel noise = ChooseNoise(spec, ds->common, reporter);
+  // The skin's own noise, per sample along its normal, unless the job states
+  // one sigma (or the dataset only its total, position_sigma_m).
+  const bool per_sample = ds->taxel_noise && !spec.sigma_m;
+  const NoiseModel noise = per_sample ? NoiseModel() : ChooseNoise(spec, ds->common, reporter);
   std::vector<PointSample> samples;
-  for (const SkinTouchSample& s : ds->samples) samples.push_back({s.q, s.p_s, s.weight, noise});
+  for (const SkinTouchSample& s : ds->samples) {
+    samples.push_back({s.q,
+                       s.p_s,
+                       s.weight,
+                       per_sample ? NoiseModel::FromCovariance(TaxelCovariance(*ds->taxel_noise, s.normal)) : noise,
+                       std::nullopt});
+  }
+  const std::optional<double> encoder = spec.encoder_sigma_rad ? spec.encoder_sigma_rad : ds->encoder_sigma_rad;
+  if (spec.joint_corrections && !encoder) {
+    throw InputError(spec.path.string() +
+                     ": joint_corrections need the encoder noise: encoder_sigma_rad in the dataset or in the job's "
+                     "dataset entry");
+  }
+  const std::shared_ptr<const KinematicPath> path = SkinTouchPath(model, ds->touched_link, ds->touching_frame);
+  if (per_sample && encoder) {
+    // The encoders' share of each point's error, to first order at the
+    // nominal model, unless the angles get corrections of their own.
+    const std::vector<std::vector<double>> values = path->BlockValues(model);
+    std::vector<const double*> pointers;
+    for (const std::vector<double>& v : values) pointers.push_back(v.data());
+    if (!spec.joint_corrections) AddEncoderNoise(*path, pointers, *encoder, &samples);
+  }
   Dataset d;
-  d.builder = MakeSkinTouchBuilder(model, ds->touched_link, ds->touching_frame, std::move(samples), spec.loss);
+  d.reads_encoder_noise = true;
+  d.builder = MakeSkinTouchBuilder(model,
+                                   ds->touched_link,
+                                   ds->touching_frame,
+                                   std::move(samples),
+                                   spec.loss,
+                                   spec.joint_corrections ? *encoder : 0.0);
   d.metadata = ds->common.metadata;
   d.truth = LoadTruth(ds->common, model);
   for (const SkinTouchSample& s : ds->held_out) d.held_out.push_back(s.q);

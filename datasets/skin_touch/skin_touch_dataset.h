@@ -7,6 +7,7 @@
 #include <Eigen/Core>
 #include <filesystem>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -16,18 +17,30 @@
 namespace calib {
 
 struct SkinTouchSample {
-  std::vector<double> q;                          // every model variable [rad]; absent columns are 0
-  std::vector<int> taxels;                        // activated taxel ids
-  Eigen::Vector3d p_s = Eigen::Vector3d::Zero();  // mean taxel position, touched link frame [m]
+  std::vector<double> q;                              // every model variable [rad]; absent columns are 0
+  std::vector<int> taxels;                            // activated taxel ids
+  Eigen::Vector3d p_s = Eigen::Vector3d::Zero();      // the skin's contact estimate, touched link frame [m]
+  Eigen::Vector3d normal = Eigen::Vector3d::UnitZ();  // mean outward normal of the activated taxels
   double weight = 1.0;
   int line = 0;  // CSV line, for messages
 };
 
+// How well the skin locates a contact (dataset.json "taxel_noise"): the error
+// of its estimate along the skin (per tangent axis) and along the normal,
+// and whether the mean of the activated taxels is moved onto the skin first.
+struct TaxelNoise {
+  double tangent_sigma_m = 0;
+  double normal_sigma_m = 0;
+  bool surface_correction = true;
+};
+
 struct SkinTouchDataset {
-  DatasetCommon common;        // metadata file, noise, truth, held-out file
-  std::string touched_link;    // joint whose frame holds the touched taxels
-  std::string touching_frame;  // frame that touches (a fingertip)
-  nlohmann::json chains;       // optional touched_chain / touching_chain, for people
+  DatasetCommon common;  // metadata file, noise, truth, held-out file
+  std::optional<TaxelNoise> taxel_noise;
+  std::optional<double> encoder_sigma_rad;  // noise of the recorded angles
+  std::string touched_link;                 // joint whose frame holds the touched taxels
+  std::string touching_frame;               // frame that touches (a fingertip)
+  nlohmann::json chains;                    // optional touched_chain / touching_chain, for people
   std::vector<SkinTouchSample> samples;
   std::vector<SkinTouchSample> held_out;
 };
@@ -39,6 +52,22 @@ SkinTouchDataset LoadSkinTouchDataset(const std::filesystem::path& file, const R
 
 // p_s of a set of taxels: the mean of their positions (seed 000, II.C.1).
 Eigen::Vector3d MeanTaxelPosition(const RobotModel& model, const std::vector<int>& taxels);
+
+// The skin's estimate of a contact from its activated taxels: the mean of
+// their positions and their mean normal; with `on_surface`, the mean moved
+// along that normal onto the skin. The mean of points on a curved skin lies
+// inside it by about the curvature times the spread squared over 2, and the
+// taxels' tangent planes pass above the mean by as much outside it, so the
+// skin lies halfway between (to second order, on a sphere or a cylinder).
+struct SkinContact {
+  Eigen::Vector3d point = Eigen::Vector3d::Zero();
+  Eigen::Vector3d normal = Eigen::Vector3d::UnitZ();
+};
+SkinContact EstimateContact(const RobotModel& model, const std::vector<int>& taxels, bool on_surface);
+
+// The covariance of that estimate: tangent_sigma^2 along the skin,
+// normal_sigma^2 along `normal`.
+Eigen::Matrix3d TaxelCovariance(const TaxelNoise& noise, const Eigen::Vector3d& normal);
 
 // Writes a dataset made of `indices` of ds.samples into `dir` (dataset.json and
 // samples.csv; truth and held-out set are referenced where they are).

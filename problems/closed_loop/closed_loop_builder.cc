@@ -154,8 +154,10 @@ std::unique_ptr<ProblemBuilder> ClosedLoopBuilder::Resampled(const ConstBlocks& 
   std::vector<ContactSample> noisy = samples_;
   for (size_t i = 0; i < noisy.size(); ++i) {
     const Eigen::MatrixXd S = ResidualToMetres(static_cast<int>(i));
+    noisy[i].offset = Touching(truth, samples_[i].q) - Contact(truth, samples_[i].group);
+    if (rng == nullptr) continue;
     const Eigen::Vector3d white(unit(*rng), unit(*rng), unit(*rng));
-    noisy[i].offset = Touching(truth, samples_[i].q) - Contact(truth, samples_[i].group) + S * white;
+    noisy[i].offset += S * white;
     if (encoder_sigma_rad > 0) {
       for (double& q : noisy[i].q) q += encoder_sigma_rad * unit(*rng);
     }

@@ -141,7 +141,9 @@ std::unique_ptr<ProblemBuilder> PlanarBuilder::Resampled(const ConstBlocks& trut
   std::normal_distribution<double> unit(0.0, 1.0);
   std::vector<PlaneSample> noisy = samples_;
   for (size_t i = 0; i < noisy.size(); ++i) {
-    noisy[i].distance_m = SignedDistance(truth, samples_[i]) + ResidualToMetres(static_cast<int>(i))(0, 0) * unit(*rng);
+    noisy[i].distance_m = SignedDistance(truth, samples_[i]);
+    if (rng == nullptr) continue;
+    noisy[i].distance_m += ResidualToMetres(static_cast<int>(i))(0, 0) * unit(*rng);
     if (encoder_sigma_rad > 0) {
       for (double& q : noisy[i].q) q += encoder_sigma_rad * unit(*rng);
     }

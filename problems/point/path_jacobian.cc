@@ -27,7 +27,9 @@ struct LinkTrig {
 // One step evaluated once with jets over its own N values: its double
 // transform (the jets' values) into *M, and d(M(x) u)/dx into *J.
 template <int N>
-void JetStep(const Matrix4<ceres::Jet<double, N>>& A, const Eigen::Vector3d& u, Eigen::Matrix4d* M,
+void JetStep(const Matrix4<ceres::Jet<double, N>>& A,
+             const Eigen::Vector3d& u,
+             Eigen::Matrix4d* M,
              Eigen::Matrix<double, 3, N>* J) {
   using Jet = ceres::Jet<double, N>;
   for (int i = 0; i < 3; ++i) {
@@ -44,12 +46,15 @@ PathAngles::PathAngles(std::vector<double> q_local) : q(std::move(q_local)), sin
   for (size_t i = 0; i < q.size(); ++i) SinCos(q[i], &sin_q[i], &cos_q[i]);
 }
 
-Eigen::Vector3d PathPointJacobians(const KinematicPath& path, const double* const* values, const PathAngles& angles,
-                                   double* const* jacobians) {
+Eigen::Vector3d PathPointJacobians(const KinematicPath& path,
+                                   const double* const* values,
+                                   const PathAngles& angles,
+                                   double* const* jacobians,
+                                   double* angle_jacobian) {
   const std::vector<PathStep>& steps = path.steps();
   const size_t n = steps.size();
   // Scratch per thread: residuals are evaluated concurrently with num_threads > 1.
-  thread_local std::vector<Eigen::Matrix3d> rotation;  // of each step
+  thread_local std::vector<Eigen::Matrix3d> rotation;           // of each step
   thread_local std::vector<Eigen::Matrix<double, 3, 7>> local;  // d(M_k u_{k+1})/dx_k
   thread_local std::vector<LinkTrig> trig;  // memo per step index (keyed by value, so any path may use it)
   rotation.resize(n);
@@ -71,7 +76,7 @@ Eigen::Vector3d PathPointJacobians(const KinematicPath& path, const double* cons
       t.alpha.At(p[kDhAlpha]);
       const double sq = angles.sin_q[s.local_variable], cq = angles.cos_q[s.local_variable];
       const double st = sq * t.offset.c + cq * t.offset.s, ct = cq * t.offset.c - sq * t.offset.s;
-      if (jacobians && jacobians[b] != nullptr) {
+      if ((jacobians && jacobians[b] != nullptr) || angle_jacobian) {
         // Jets over (a, d, alpha, offset); d theta / d offset = 1.
         using Jet = ceres::Jet<double, 4>;
         const Jet pj[2] = {Jet(p[kDhA], kDhA), Jet(p[kDhD], kDhD)};
@@ -104,11 +109,14 @@ Eigen::Vector3d PathPointJacobians(const KinematicPath& path, const double* cons
     rotation[k] = M.topLeftCorner<3, 3>();
     u = rotation[k] * u + M.topRightCorner<3, 1>();
   }
-  if (jacobians == nullptr) return u;
+  if (jacobians == nullptr && angle_jacobian == nullptr) return u;
   const std::vector<int>& sizes = path.block_sizes();
-  for (size_t b = 0; b < sizes.size(); ++b) {
+  for (size_t b = 0; jacobians && b < sizes.size(); ++b) {
     if (jacobians[b]) Eigen::Map<Eigen::MatrixXd>(jacobians[b], 3, sizes[b]).setZero();
   }
+  const int num_angles = static_cast<int>(path.Variables().size());
+  using AngleMap = Eigen::Map<Eigen::Matrix<double, 3, Eigen::Dynamic, Eigen::RowMajor>>;
+  if (angle_jacobian) AngleMap(angle_jacobian, 3, num_angles).setZero();
   // Forwards: the rotation of the steps before k turns each local derivative
   // into the start frame.
   Eigen::Matrix3d R = Eigen::Matrix3d::Identity();
@@ -116,10 +124,14 @@ Eigen::Vector3d PathPointJacobians(const KinematicPath& path, const double* cons
     const PathStep& s = steps[k];
     if (s.kind == PathStep::kLink) {
       const int b = path.LocalBlock(s.block);
-      if (jacobians[b]) {
+      if (jacobians && jacobians[b]) {
         Eigen::Map<Eigen::Matrix<double, 3, 4, Eigen::RowMajor>>(jacobians[b]) += R * local[k].leftCols<4>();
       }
-    } else if (s.kind == PathStep::kFrame) {
+      // theta = q + offset: the angle's derivative is the offset's.
+      if (angle_jacobian) {
+        AngleMap(angle_jacobian, 3, num_angles).col(s.local_variable) += R * local[k].col(kDhOffset);
+      }
+    } else if (jacobians && s.kind == PathStep::kFrame) {
       const int bt = path.LocalBlock(s.block), br = path.LocalBlock(s.block + 1);
       if (jacobians[bt]) {
         Eigen::Map<Eigen::Matrix<double, 3, 3, Eigen::RowMajor>>(jacobians[bt]) += R * local[k].leftCols<3>();

@@ -29,10 +29,13 @@ struct PathAngles {
 
 // values[k]: the data of path.blocks()[k]. jacobians[k]: 3 x
 // block_sizes()[k], row-major, or null when not wanted (jacobians itself may
-// be null: the point only). Returns the point.
+// be null: the point only). angle_jacobian, when not null: 3 x
+// Variables().size(), row-major, the derivative with respect to the path's
+// joint angles (errors in the recorded angles). Returns the point.
 Eigen::Vector3d PathPointJacobians(const KinematicPath& path,
                                    const double* const* values,
                                    const PathAngles& angles,
-                                   double* const* jacobians);
+                                   double* const* jacobians,
+                                   double* angle_jacobian = nullptr);
 
 }  // namespace calib

@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "models/base/errors.h"
+#include "problems/point/path_jacobian.h"
 #include "problems/point/point_residual.h"
 
 namespace calib {
@@ -17,11 +18,34 @@ std::shared_ptr<const KinematicPath> FramePath(const RobotModel& model,
   return std::make_shared<KinematicPath>(model, a, b);
 }
 
+void AddEncoderNoise(const KinematicPath& path,
+                     const std::vector<const double*>& values,
+                     double sigma_rad,
+                     std::vector<PointSample>* samples) {
+  const int k = static_cast<int>(path.Variables().size());
+  Eigen::Matrix<double, 3, Eigen::Dynamic, Eigen::RowMajor> J(3, k);
+  for (PointSample& s : *samples) {
+    if (!s.noise.stated()) continue;
+    PathPointJacobians(path, values.data(), PathAngles(path.LocalAngles(s.q)), nullptr, J.data());
+    if (!s.point_noise) s.point_noise = s.noise;
+    s.noise = NoiseModel::FromCovariance(s.noise.Covariance() + sigma_rad * sigma_rad * J * J.transpose());
+  }
+}
+
 PointPathBuilder::PointPathBuilder(std::string kind,
                                    std::shared_ptr<const KinematicPath> path,
                                    std::vector<PointSample> samples,
-                                   LossOptions loss)
-    : kind_(std::move(kind)), path_(std::move(path)), samples_(std::move(samples)), loss_(std::move(loss)) {}
+                                   LossOptions loss,
+                                   double correction_sigma_rad)
+    : kind_(std::move(kind)),
+      path_(std::move(path)),
+      samples_(std::move(samples)),
+      loss_(std::move(loss)),
+      correction_sigma_rad_(correction_sigma_rad) {}
+
+int PointPathBuilder::NuisanceSize() const {
+  return correction_sigma_rad_ > 0 ? static_cast<int>(path_->Variables().size()) : 0;
+}
 
 void PointPathBuilder::AddResidualBlocks(const MutableBlocks& blocks,
                                          ceres::Problem* problem,
@@ -34,6 +58,13 @@ void PointPathBuilder::AddResidualBlocks(const MutableBlocks& blocks,
   for (size_t i = 0; i < samples_.size(); ++i) {
     const PointSample& s = samples_[i];
     const Eigen::Matrix3d whitening = ResidualToMetres(static_cast<int>(i)).inverse();
+    if (correction_sigma_rad_ > 0) {
+      std::vector<double*> with_correction = path_blocks;
+      with_correction.push_back(blocks.nuisance.at(i));
+      ids->push_back(problem->AddResidualBlock(
+          new CorrectedPointCost(path_, s.q, s.target, whitening, correction_sigma_rad_), loss, with_correction));
+      continue;
+    }
     ceres::CostFunction* cost = options.numeric_derivatives
                                     ? PointResidual::CreateNumeric(path_, s.q, s.target, whitening)
                                 : options.chain_autodiff ? PointResidual::Create(path_, s.q, s.target, whitening)
@@ -81,7 +112,7 @@ std::vector<Eigen::Vector3d> PointPathBuilder::PredictPoints(const ConstBlocks& 
 std::unique_ptr<ProblemBuilder> PointPathBuilder::Subset(const std::vector<int>& indices) const {
   std::vector<PointSample> picked;
   for (int i : indices) picked.push_back(samples_.at(i));
-  return std::make_unique<PointPathBuilder>(kind_, path_, std::move(picked), loss_);
+  return std::make_unique<PointPathBuilder>(kind_, path_, std::move(picked), loss_, correction_sigma_rad_);
 }
 
 std::unique_ptr<ProblemBuilder> PointPathBuilder::Resampled(const ConstBlocks& truth,
@@ -90,14 +121,18 @@ std::unique_ptr<ProblemBuilder> PointPathBuilder::Resampled(const ConstBlocks& t
   std::normal_distribution<double> unit(0.0, 1.0);
   std::vector<PointSample> noisy = samples_;
   for (size_t i = 0; i < noisy.size(); ++i) {
-    const Eigen::MatrixXd s = ResidualToMetres(static_cast<int>(i));
+    const PointSample& p = samples_[i];
+    const Eigen::MatrixXd s =
+        p.point_noise ? p.point_noise->SqrtCovariance(p.weight) : ResidualToMetres(static_cast<int>(i));
+    noisy[i].target = Predict(truth, samples_[i].q);
+    if (rng == nullptr) continue;
     const Eigen::Vector3d white(unit(*rng), unit(*rng), unit(*rng));
-    noisy[i].target = Predict(truth, samples_[i].q) + s * white;
+    noisy[i].target += s * white;
     if (encoder_sigma_rad > 0) {
       for (double& q : noisy[i].q) q += encoder_sigma_rad * unit(*rng);
     }
   }
-  return std::make_unique<PointPathBuilder>(kind_, path_, std::move(noisy), loss_);
+  return std::make_unique<PointPathBuilder>(kind_, path_, std::move(noisy), loss_, correction_sigma_rad_);
 }
 
 std::vector<PathJoint> PointPathBuilder::path() const {

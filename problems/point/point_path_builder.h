@@ -5,6 +5,7 @@
 
 #include <Eigen/Core>
 #include <memory>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -19,19 +20,35 @@ struct PointSample {
   std::vector<double> q;                             // every model variable [rad]
   Eigen::Vector3d target = Eigen::Vector3d::Zero();  // measured point in the path's start frame [m]
   double weight = 1.0;
-  NoiseModel noise;  // of the measured point [m]
+  NoiseModel noise;  // of the measured point [m]: what whitens its residual
+  // The point's own noise when `noise` also holds the encoders' share
+  // (AddEncoderNoise): what Monte Carlo draws before perturbing the angles.
+  std::optional<NoiseModel> point_noise;
 };
 
 // T_from_to between two frames ("root" is the root); throws InputError naming
 // a frame the model does not have.
 std::shared_ptr<const KinematicPath> FramePath(const RobotModel& model, const std::string& from, const std::string& to);
 
+// Encoder noise of `sigma_rad` on every recorded angle added to each
+// sample's noise, to first order: Sigma + sigma^2 J_q J_q^T with J_q, the
+// point's derivative with respect to the path's angles, at the block values
+// `values` (path.blocks() order). Samples whose noise is unstated stay so.
+void AddEncoderNoise(const KinematicPath& path,
+                     const std::vector<const double*>& values,
+                     double sigma_rad,
+                     std::vector<PointSample>* samples);
+
 class PointPathBuilder : public ProblemBuilder {
  public:
+  // `correction_sigma_rad` > 0: errors in variables, every sample's recorded
+  // angles corrected by a block of its own with this encoder prior
+  // (CorrectedPointCost); 0: the angles are taken as recorded.
   PointPathBuilder(std::string kind,
                    std::shared_ptr<const KinematicPath> path,
                    std::vector<PointSample> samples,
-                   LossOptions loss);
+                   LossOptions loss,
+                   double correction_sigma_rad = 0);
 
   const std::string& kind() const override { return kind_; }
   int num_samples() const override { return static_cast<int>(samples_.size()); }
@@ -39,6 +56,7 @@ class PointPathBuilder : public ProblemBuilder {
                          ceres::Problem* problem,
                          std::vector<ceres::ResidualBlockId>* ids,
                          const ResidualOptions& options) const override;
+  int NuisanceSize() const override;
   bool noise_stated() const override;
   // The median over the samples of each one's equivalent sigma.
   double equivalent_sigma_m() const override;
@@ -62,6 +80,7 @@ class PointPathBuilder : public ProblemBuilder {
   std::shared_ptr<const KinematicPath> path_;
   std::vector<PointSample> samples_;
   LossOptions loss_;
+  double correction_sigma_rad_ = 0;
 };
 
 }  // namespace calib

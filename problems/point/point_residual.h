@@ -66,6 +66,77 @@ class PointCost : public ceres::CostFunction {
   Eigen::Matrix3d whitening_;
 };
 
+// Errors in variables: the same point residual with the sample's recorded
+// joint angles corrected by a block of its own, delta (the path's angles,
+// Variables() order, [rad]), and the encoder prior on the correction:
+//
+//   r = [ W (p_e(Phi, theta + delta) - p_s) ;  delta / sigma_q ]   [3 + k]
+//
+// Parameter blocks: the path's, then delta. The angle derivative comes from
+// the same chain-rule pass (d p / d theta_j = d p / d offset_j).
+class CorrectedPointCost : public ceres::CostFunction {
+ public:
+  CorrectedPointCost(std::shared_ptr<const KinematicPath> path,
+                     const std::vector<double>& q,
+                     const Eigen::Vector3d& p_s,
+                     const Eigen::Matrix3d& whitening,
+                     double sigma_q_rad)
+      : path_(std::move(path)),
+        q_(path_->LocalAngles(q)),
+        p_s_(p_s),
+        whitening_(whitening),
+        sigma_q_(sigma_q_rad),
+        num_blocks_(static_cast<int>(path_->block_sizes().size())) {
+    const int k = static_cast<int>(q_.size());
+    set_num_residuals(3 + k);
+    for (int size : path_->block_sizes()) mutable_parameter_block_sizes()->push_back(size);
+    mutable_parameter_block_sizes()->push_back(k);
+  }
+
+  bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override {
+    const int k = static_cast<int>(q_.size());
+    const double* delta = parameters[num_blocks_];
+    std::vector<double> q = q_;
+    for (int j = 0; j < k; ++j) q[j] += delta[j];
+    const PathAngles angles(std::move(q));
+    thread_local std::vector<double> angle_jacobian;
+    angle_jacobian.resize(3 * static_cast<size_t>(k));
+    const bool want_angles = jacobians != nullptr && jacobians[num_blocks_] != nullptr;
+    const Eigen::Vector3d p =
+        PathPointJacobians(*path_, parameters, angles, jacobians, want_angles ? angle_jacobian.data() : nullptr);
+    Eigen::Map<Eigen::Vector3d> point_rows(residuals);
+    point_rows = whitening_ * (p - p_s_);
+    for (int j = 0; j < k; ++j) residuals[3 + j] = delta[j] / sigma_q_;
+    if (jacobians == nullptr) return true;
+    const std::vector<int>& sizes = path_->block_sizes();
+    using RowMajor = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, Eigen::RowMajor>;
+    for (int b = 0; b < num_blocks_; ++b) {
+      if (jacobians[b] == nullptr) continue;
+      // PathPointJacobians filled the top 3 rows as a 3 x size block; spread
+      // them over 3 + k rows (the prior rows do not depend on the path).
+      Eigen::Map<RowMajor> top(jacobians[b], 3, sizes[b]);
+      const RowMajor J = whitening_ * top;
+      Eigen::Map<RowMajor> out(jacobians[b], 3 + k, sizes[b]);
+      out.setZero();
+      out.topRows(3) = J;
+    }
+    if (want_angles) {
+      Eigen::Map<RowMajor> out(jacobians[num_blocks_], 3 + k, k);
+      out.topRows(3) = whitening_ * Eigen::Map<RowMajor>(angle_jacobian.data(), 3, k);
+      out.bottomRows(k) = Eigen::MatrixXd::Identity(k, k) / sigma_q_;
+    }
+    return true;
+  }
+
+ private:
+  std::shared_ptr<const KinematicPath> path_;
+  std::vector<double> q_;  // recorded angles, the path's own
+  Eigen::Vector3d p_s_;
+  Eigen::Matrix3d whitening_;
+  double sigma_q_;
+  int num_blocks_;
+};
+
 struct PointResidual {
   // Derivative passes of 16 parameters: at most 4 passes for a 14-joint path.
   static constexpr int kStride = 16;

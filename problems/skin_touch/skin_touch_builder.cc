@@ -20,9 +20,13 @@ std::unique_ptr<PointPathBuilder> MakeSkinTouchBuilder(const RobotModel& model,
                                                        const std::string& touched_link,
                                                        const std::string& touching_frame,
                                                        std::vector<PointSample> samples,
-                                                       LossOptions loss) {
-  return std::make_unique<PointPathBuilder>(
-      "skin_touch", SkinTouchPath(model, touched_link, touching_frame), std::move(samples), std::move(loss));
+                                                       LossOptions loss,
+                                                       double correction_sigma_rad) {
+  return std::make_unique<PointPathBuilder>("skin_touch",
+                                            SkinTouchPath(model, touched_link, touching_frame),
+                                            std::move(samples),
+                                            std::move(loss),
+                                            correction_sigma_rad);
 }
 
 }  // namespace calib

@@ -13,12 +13,14 @@
 namespace calib {
 
 // Throws InputError when the model has no joint `touched_link` or no frame
-// `touching_frame`.
+// `touching_frame`. `correction_sigma_rad` > 0: errors in the recorded angles
+// as unknowns of each sample (PointPathBuilder).
 std::unique_ptr<PointPathBuilder> MakeSkinTouchBuilder(const RobotModel& model,
                                                        const std::string& touched_link,
                                                        const std::string& touching_frame,
                                                        std::vector<PointSample> samples,
-                                                       LossOptions loss = {});
+                                                       LossOptions loss = {},
+                                                       double correction_sigma_rad = 0);
 
 // The path those residuals follow.
 std::shared_ptr<const KinematicPath> SkinTouchPath(const RobotModel& model,

@@ -1,0 +1,211 @@
+// Errors in the joint angles and covariance that tells the truth: the
+// truth-equivalent of a base parameter is where noise-free data lead; the
+// skin's contact estimate on a curved skin; per-sample angle corrections
+// projected out of the analysis equal the encoder noise propagated into each
+// point's covariance; the bundled Exp 1 with corrections meets the issue's
+// covariance target; and the mistakes a job can make with them.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <nlohmann/json.hpp>
+
+#include "calib/analysis/analysis.h"
+#include "calib/engine/job.h"
+#include "datasets/skin_touch/skin_touch_dataset.h"
+#include "models/base/errors.h"
+#include "models/base/reporter.h"
+#include "tests/test_util.h"
+
+namespace calib {
+namespace {
+
+using test::Calib;
+using test::ReadText;
+using test::ScratchDir;
+using test::Source;
+using test::WriteFile;
+
+const char* kFree = R"(["l_wrist_prosup", "l_elbow", "l_shoulder_yaw", "l_shoulder_roll", "l_shoulder_pitch",
+  "r_shoulder_pitch", "r_shoulder_roll", "r_shoulder_yaw", "r_elbow", "r_wrist_prosup", "r_wrist_pitch",
+  "r_wrist_yaw"])";
+
+std::string Job(const std::string& data, const std::string& entry_extra, const std::string& solver) {
+  return R"({"robot": ")" + Source("models/robots/icub_v1.json") +
+         R"(", "datasets": [{"kind": "skin_touch", "path": ")" + data + "\"" + entry_extra +
+         R"(}], "parameters": {"free": )" + kFree + R"(}, "identifiability": {"auto_fix": true}, "solver": )" + solver +
+         "}";
+}
+
+TEST(TruthEquivalent, NoiseFreeDataLandOnIt) {
+  // No encoder noise, contacts exactly on a taxel that alone fires: the data
+  // are the truth's own predictions (to the touch solver's 1e-6 m). The
+  // dependent value stays at its CAD value while the truth's differs, so
+  // the others move far (an offset by 0.07 rad); the estimate must be the
+  // truth-equivalent, as the first-order formula was not (0.03 rad off).
+  const auto dir = ScratchDir("eiv_noise_free");
+  const test::Output sim = Calib("simulate --quiet --robot " + Source("models/robots/icub_v1.json") +
+                                 " --samples 150 --held_out 10 --encoder_sigma_deg 0 --contact_offset_m 0"
+                                 " --activation_radius_m 0.001 --out " +
+                                 (dir / "data").string());
+  ASSERT_EQ(sim.code, 0) << sim.text;
+  WriteFile(dir / "job.json", Job((dir / "data" / "dataset.json").string(), "", R"({"loss": {"type": "none"}})"));
+  const test::Output run = Calib("run --quiet " + (dir / "job.json").string() + " --out " + (dir / "out").string());
+  ASSERT_EQ(run.code, 0) << run.text;
+  const nlohmann::json r = nlohmann::json::parse(ReadText(dir / "out" / "result.json"));
+  int checked = 0;
+  double farthest = 0;
+  for (const nlohmann::json& p : r["parameters"]) {
+    if (!p.contains("truth_equivalent")) continue;
+    ++checked;
+    const double eq = p["truth_equivalent"], est = p["final"], truth = p["truth"];
+    farthest = std::max(farthest, std::abs(eq - truth));
+    EXPECT_NEAR(est, eq, 1e-6) << p["name"];
+  }
+  EXPECT_EQ(checked, 47);
+  EXPECT_GT(farthest, 0.01) << "the dependent value's error moved some base parameter far from its truth";
+}
+
+RobotModel CylinderSkin(double radius, double pitch) {
+  // Taxels on a cylinder about z (outward normals), in rings `pitch` apart.
+  RobotModel m;
+  SkinPatch patch;
+  patch.name = "cylinder";
+  patch.link = 0;
+  int id = 0;
+  for (int ring = -3; ring <= 3; ++ring) {
+    for (int k = -6; k <= 6; ++k) {
+      const double phi = k * pitch / radius;
+      Taxel t;
+      t.id = id++;
+      t.normal = Eigen::Vector3d(std::cos(phi), std::sin(phi), 0);
+      t.position = radius * t.normal + Eigen::Vector3d(0, 0, ring * pitch);
+      patch.taxels.push_back(t);
+    }
+  }
+  m.skin.push_back(patch);
+  return m;
+}
+
+TEST(SkinContact, TheEstimateOnTheSurfaceLiesOnACurvedSkin) {
+  // A 3 cm cylinder, 4 mm taxel pitch: the mean of the taxels within 8 mm of
+  // a taxel lies inside the skin by ~r phi^2 / 2; moved halfway to their
+  // tangent planes it lies on the skin to second order.
+  const double radius = 0.03, pitch = 0.004;
+  const RobotModel m = CylinderSkin(radius, pitch);
+  const Eigen::Vector3d contact = m.skin[0].taxels[3 * 13 + 6].position;  // middle ring, phi = 0
+  std::vector<int> fired;
+  for (const Taxel& t : m.skin[0].taxels) {
+    if ((t.position - contact).norm() < 0.008) fired.push_back(t.id);
+  }
+  ASSERT_GT(fired.size(), 10u);
+  const SkinContact mean = EstimateContact(m, fired, false);
+  const SkinContact on = EstimateContact(m, fired, true);
+  const double inside = radius - mean.point.head<2>().norm();
+  const double after = radius - on.point.head<2>().norm();
+  EXPECT_GT(inside, 1e-4) << "the plain mean lies inside the curved skin";
+  EXPECT_LT(std::abs(after), 0.05 * inside) << "the estimate on the surface lies on it";
+  EXPECT_NEAR(on.normal.dot(Eigen::Vector3d::UnitX()), 1.0, 1e-12);
+  // Along and across the skin: the covariance has the stated sigmas there.
+  TaxelNoise n;
+  n.tangent_sigma_m = 0.002;
+  n.normal_sigma_m = 0.0001;
+  const Eigen::Matrix3d C = TaxelCovariance(n, on.normal);
+  EXPECT_NEAR(C(0, 0), 1e-8, 1e-20);
+  EXPECT_NEAR(C(1, 1), 4e-6, 1e-18);
+  EXPECT_NEAR(C(2, 2), 4e-6, 1e-18);
+}
+
+TEST(JointCorrections, ProjectedOutTheyEqualTheEncoderNoisePropagatedIntoEachPoint) {
+  // Woodbury: eliminating each sample's corrections (prior sigma_q) leaves
+  // the information J^T (Sigma + sigma_q^2 J_q J_q^T)^-1 J, the same as the
+  // propagated noise; at the CAD values (where the propagation linearises)
+  // the two analyses agree to round-off.
+  const CalibrationProblem propagated = LoadJob(Source("examples/seed1/exp1.json"), SilentReporter());
+  const CalibrationProblem corrected = LoadJob(Source("examples/seed1/exp1_eiv.json"), SilentReporter());
+  ASSERT_EQ(propagated.datasets[0].builder->NuisanceSize(), 0);
+  ASSERT_GT(corrected.datasets[0].builder->NuisanceSize(), 10);  // the path's angles
+  const Identifiability id = AnalyzeAt(propagated, propagated.initial, propagated.parameters).identifiability;
+  const ParameterSet set = FixDependent(propagated.parameters, id);
+  const Analysis a = AnalyzeAt(propagated, propagated.initial, set);
+  const Analysis b = AnalyzeAt(corrected, corrected.initial, set);
+  ASSERT_TRUE(a.covariance.ok) << a.covariance.message;
+  ASSERT_TRUE(b.covariance.ok) << b.covariance.message;
+  ASSERT_EQ(a.covariance.std.size(), 47);
+  ASSERT_EQ(b.covariance.std.size(), 47);
+  for (int i = 0; i < 47; ++i) {
+    EXPECT_NEAR(b.covariance.std[i] / a.covariance.std[i], 1.0, 1e-6) << a.covariance.parameters[i];
+  }
+  EXPECT_EQ(a.identifiability.rank, b.identifiability.rank);
+  EXPECT_NEAR(b.identifiability.observability.O1 / a.identifiability.observability.O1, 1.0, 1e-6);
+  EXPECT_NEAR(b.covariance.position_std_mean_m / a.covariance.position_std_mean_m, 1.0, 1e-6);
+}
+
+TEST(JointCorrections, TheBundledExp1MeetsTheCovarianceTarget) {
+  // The issue's target on the bundled seed-1 data, auto_fix on: estimates
+  // within rms 1.3 sigma of their truth-equivalents, at most 2 of 47 beyond 3.
+  const auto dir = ScratchDir("eiv_exp1");
+  const test::Output run =
+      Calib("run --quiet " + Source("examples/seed1/exp1_eiv.json") + " --out " + (dir / "out").string());
+  ASSERT_EQ(run.code, 0) << run.text;
+  const nlohmann::json r = nlohmann::json::parse(ReadText(dir / "out" / "result.json"));
+  const nlohmann::json& t = r["metrics"]["truth_check"];
+  EXPECT_EQ(t["count"], 47);
+  EXPECT_LE(t["z_rms"].get<double>(), 1.3);
+  EXPECT_LE(t["beyond_3_sigma"].get<int>(), 2);
+  // Corrected angles fit the skin's noise alone: the variance factor near 1.
+  EXPECT_NEAR(r["solver"]["variance_factor"].get<double>(), 1.0, 0.2);
+}
+
+TEST(JointCorrections, MistakesAreNamed) {
+  const auto dir = ScratchDir("eiv_mistakes");
+  const std::string data = Source("datasets/data/icub_selftouch/dataset.json");
+  struct Case {
+    std::string entry, solver, wanted;
+  };
+  const std::vector<Case> cases = {
+      {R"(, "joint_corrections": true)", R"({"linear_solver": "dense_qr"})", "joint_corrections"},
+      {R"(, "joint_corrections": true, "encoder_sigma_rad": -1)",
+       R"({"linear_solver": "sparse_schur"})",
+       "encoder_sigma_rad"},
+      {R"(, "joint_corrections": "yes")", R"({"linear_solver": "sparse_schur"})", "joint_corrections"},
+  };
+  for (size_t i = 0; i < cases.size(); ++i) {
+    const auto file = dir / ("job" + std::to_string(i) + ".json");
+    WriteFile(file, Job(data, cases[i].entry, cases[i].solver));
+    const test::Output out = Calib("run --quiet " + file.string() + " --out " + (dir / "out").string());
+    EXPECT_NE(out.code, 0) << cases[i].entry;
+    EXPECT_NE(out.text.find(cases[i].wanted), std::string::npos) << out.text;
+    EXPECT_NE(out.text.find(file.string()), std::string::npos) << out.text;
+    EXPECT_FALSE(std::filesystem::exists(dir / "out"));
+  }
+  // A kind that does not model angle errors says so.
+  const auto planar = dir / "planar.json";
+  WriteFile(planar,
+            R"({"robot": ")" + Source("models/robots/ur5_probe.json") +
+                R"(", "datasets": [{"kind": "planar", "path": ")" + Source("examples/planar/data_table/dataset.json") +
+                R"(", "joint_corrections": true}], "parameters": {"free": ["shoulder_lift"]},
+                "solver": {"linear_solver": "sparse_schur"}})");
+  const test::Output out = Calib("run --quiet " + planar.string() + " --out " + (dir / "out").string());
+  EXPECT_NE(out.code, 0);
+  EXPECT_NE(out.text.find("does not model errors in the joint angles"), std::string::npos) << out.text;
+  // Without an encoder sigma anywhere.
+  const auto bare = dir / "bare";
+  std::filesystem::create_directories(bare);
+  nlohmann::json meta = nlohmann::json::parse(ReadText(data));
+  meta.erase("encoder_sigma_rad");
+  meta["samples"] = Source("datasets/data/icub_selftouch/samples.csv");
+  meta.erase("held_out");
+  meta.erase("truth");
+  meta.erase("robot");
+  WriteFile(bare / "dataset.json", meta.dump());
+  const auto job = dir / "bare.json";
+  WriteFile(
+      job,
+      Job((bare / "dataset.json").string(), R"(, "joint_corrections": true)", R"({"linear_solver": "sparse_schur"})"));
+  const test::Output no_sigma = Calib("run --quiet " + job.string() + " --out " + (dir / "out").string());
+  EXPECT_NE(no_sigma.code, 0);
+  EXPECT_NE(no_sigma.text.find("encoder_sigma_rad"), std::string::npos) << no_sigma.text;
+}
+
+}  // namespace
+}  // namespace calib
