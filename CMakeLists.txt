@@ -102,7 +102,8 @@ add_library(calib_analysis STATIC
   calib/analysis/analysis.cc
   calib/analysis/monte_carlo.cc
   calib/analysis/pose_selection.cc
-  calib/analysis/settings_bench.cc)
+  calib/analysis/settings_bench.cc
+  calib/analysis/validation.cc)
 target_link_libraries(calib_analysis PUBLIC calib_engine)
 
 add_library(calib_report STATIC

@@ -97,7 +97,8 @@ class ProblemBuilder {
     return {};
   }
 
-  // The same kind with the samples at `indices` (in that order).
+  // The same kind with the samples at `indices` (in that order) and the same
+  // own blocks, so that a problem's layout stays valid for it.
   virtual std::unique_ptr<ProblemBuilder> Subset(const std::vector<int>& indices) const = 0;
   // The same poses with synthetic measurements: what `truth` predicts plus
   // noise drawn from each sample's noise model, then (when > 0) Gaussian noise

@@ -21,6 +21,7 @@
 
 #include "calib/analysis/pose_selection.h"
 #include "calib/analysis/settings_bench.h"
+#include "calib/analysis/validation.h"
 #include "calib/engine/job.h"
 #include "calib/engine/solve.h"
 #include "calib/report/bench_report.h"
@@ -239,8 +240,24 @@ int RunJob(const std::vector<std::string>& args) {
   nlohmann::json extra = nlohmann::json::object();
   std::vector<std::pair<std::string, nlohmann::json>> files;
   if (evaluation) Evaluate(job, result.trials[result.best].final, *evaluation, reporter, &extra, &files);
-  out.Write(
-      [&](const std::filesystem::path& dir) { calib::WriteRunOutputs(job, analyzed, dir, extra, files, FLAGS_plots); });
+  std::optional<calib::ValidationResult> validation;
+  if (job.validation.enabled()) {
+    validation = calib::Validate(job, job.validation, reporter);
+    for (const calib::HeldOutStats& h : validation->datasets) {
+      char line[200];
+      std::snprintf(line,
+                    sizeof line,
+                    "  held out '%s': %d samples, rms %.3f mm (covariance predicts %.3f mm)",
+                    h.dataset.c_str(),
+                    h.samples,
+                    1e3 * h.rms_m,
+                    1e3 * h.predicted_rms_m);
+      reporter.Progress(line);
+    }
+  }
+  out.Write([&](const std::filesystem::path& dir) {
+    calib::WriteRunOutputs(job, analyzed, dir, extra, files, FLAGS_plots, validation ? &*validation : nullptr);
+  });
   PrintNotes(out.notes());
   PrintRunSummary(job, analyzed, out.path());
   return 0;

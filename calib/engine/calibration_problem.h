@@ -6,6 +6,7 @@
 // each dataset's own blocks (a plane per planar dataset, ...).
 #pragma once
 
+#include <cstdint>
 #include <filesystem>
 #include <memory>
 #include <nlohmann/json.hpp>
@@ -29,7 +30,7 @@ struct SolverOptions {
   // sensor's registration at the identity), LM takes ~10x fewer iterations on
   // the camera-arm problem; a suspect end says to try the other.
   std::string trust_region_strategy = "levenberg_marquardt";
-  int max_iterations = 1000;  // iterations cost milliseconds; a far start may need hundreds
+  int max_iterations = 1000;           // iterations cost milliseconds; a far start may need hundreds
   double function_tolerance = 1e-10;   // |delta cost| / cost
   double gradient_tolerance = 1e-12;   // max-norm of the projected gradient
   double parameter_tolerance = 1e-10;  // |delta x| / (|x| + tol)
@@ -43,6 +44,15 @@ struct Perturbation {
   double fraction = 0.0;  // p: 0.1 for 10 %, 0.3 for 30 %
   int trials = 1;         // starts; each draws its own perturbation
   uint64_t seed = 1;
+};
+
+// The job's `split` or `cross_validation` (calib/analysis/validation.h).
+struct ValidationOptions {
+  std::string method;     // "split" or "cross_validation"; empty: none
+  double fraction = 0.2;  // split: share of each dataset held back, in (0, 1)
+  int folds = 5;          // cross_validation: k >= 2
+  uint64_t seed = 1;
+  bool enabled() const { return !method.empty(); }
 };
 
 struct CalibrationProblem {
@@ -60,7 +70,8 @@ struct CalibrationProblem {
   Perturbation perturbation;
   SolverOptions solver;
   AnalysisOptions analysis;
-  bool auto_fix = false;      // fix the dependent values before solving
+  bool auto_fix = false;  // fix the dependent values before solving
+  ValidationOptions validation;
   nlohmann::json evaluation;  // seed-002 "evaluation" block (null when absent), read by calib/seeds
   nlohmann::json bench;       // "bench" block (null when absent), read by calib bench
 };

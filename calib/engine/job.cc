@@ -201,6 +201,29 @@ std::vector<Dataset> LoadDatasets(const std::vector<DatasetSpec>& specs, const R
   return datasets;
 }
 
+// `split` {fraction, seed} or `cross_validation` {folds, seed}: one of them.
+ValidationOptions ReadValidation(JsonObject& top) {
+  ValidationOptions o;
+  if (top.Has("split") && top.Has("cross_validation")) {
+    top.Fail("cross_validation", "a job validates by a split or by cross-validation, not both");
+  }
+  if (top.Has("split")) {
+    JsonObject s = top.Object("split");
+    o.method = "split";
+    o.fraction = s.NumberIn("fraction", 0.2, 0, 1, "");
+    if (!(o.fraction > 0 && o.fraction < 1)) s.Fail("fraction", "expected a share in (0, 1), e.g. 0.2 for 20 %");
+    o.seed = static_cast<uint64_t>(s.Int("seed", 1, 0, 2147483647));
+    s.Finish();
+  } else if (top.Has("cross_validation")) {
+    JsonObject c = top.Object("cross_validation");
+    o.method = "cross_validation";
+    o.folds = c.Int("folds", 5, 2, 100);
+    o.seed = static_cast<uint64_t>(c.Int("seed", 1, 0, 2147483647));
+    c.Finish();
+  }
+  return o;
+}
+
 void ReadPerturbation(JsonObject p, Perturbation* perturbation) {
   perturbation->fraction = p.NumberIn("fraction", 0.0, 0, 1, "");
   if (perturbation->fraction >= 1) p.Fail("fraction", "expected a fraction in [0, 1), e.g. 0.1 for 10 %");
@@ -225,13 +248,17 @@ CalibrationProblem LoadJob(const std::filesystem::path& file, Reporter& reporter
                  "analysis",
                  "identifiability",
                  "evaluation",
-                 "bench"});
+                 "bench",
+                 "split",
+                 "cross_validation"});
   const std::filesystem::path robot_file = dir / top.String("robot");
   const std::shared_ptr<const RobotModel> model = ReadRobot(top, robot_file);
   SolverOptions solver;
   if (top.Has("solver")) solver = ReadSolver(top.Object("solver"));
   const std::vector<DatasetSpec> specs = ReadDatasetSpecs(top, dir, solver);
+  const ValidationOptions validation = ReadValidation(top);
   CalibrationProblem problem = MakeProblem(model, LoadDatasets(specs, *model, reporter));
+  problem.validation = validation;
   problem.file = file;
   problem.robot_file = robot_file;
   problem.name = top.String("name", file.stem().string());

@@ -285,14 +285,81 @@ void AddOutliers(Report* r, const CalibrationProblem& job, const std::vector<Sam
 
 }  // namespace
 
-RunFindings ComputeFindings(const CalibrationProblem& job, const AnalyzedRun& run) {
+RunFindings ComputeFindings(const CalibrationProblem& job, const AnalyzedRun& run, const ValidationResult* validation) {
   const TrialResult& best = run.run.trials[run.run.best];
   RunFindings f;
   f.residuals = PerSampleResiduals(job, best.initial, best.final);
   f.contributions = DatasetContributions(job, best.final, job.parameters, run.at_solution.identifiability);
   f.truth_equivalent = TruthEquivalentByName(job, run);
+  if (validation) f.validation = *validation;
   return f;
 }
+
+namespace {
+
+nlohmann::json HeldOutJson(const HeldOutStats& h) {
+  nlohmann::json j = {{"dataset", h.dataset},
+                      {"samples", h.samples},
+                      {"rms_m", h.rms_m},
+                      {"mean_m", h.mean_m},
+                      {"predicted_samples", h.predicted_samples},
+                      {"own_refitted", h.own_refitted}};
+  j["predicted_rms_m"] = std::isfinite(h.predicted_rms_m) ? nlohmann::json(h.predicted_rms_m) : nlohmann::json();
+  return j;
+}
+
+nlohmann::json ValidationJson(const ValidationResult& v) {
+  nlohmann::json j = {{"method", v.options.method}, {"seed", v.options.seed}, {"fits", v.fits}};
+  if (v.options.method == "split") {
+    j["fraction"] = v.options.fraction;
+  } else {
+    j["folds"] = v.options.folds;
+  }
+  j["datasets"] = nlohmann::json::array();
+  for (const HeldOutStats& h : v.datasets) j["datasets"].push_back(HeldOutJson(h));
+  j["all"] = HeldOutJson(v.all);
+  return j;
+}
+
+void AddValidation(Report* r, const ValidationResult& v) {
+  r->Heading(1, "Held-out validation");
+  const std::string how =
+      v.options.method == "split"
+          ? "A split held back " + Fmt("%.0f", 100 * v.options.fraction) + " % of every dataset's samples (seed " +
+                std::to_string(v.options.seed) + ") and refitted on the rest"
+          : std::to_string(v.options.folds) + "-fold cross-validation (seed " + std::to_string(v.options.seed) +
+                "): every sample predicted by the refit that did not see it";
+  r->Paragraph(how +
+               "; the calibrated model above is fit to every sample. Predicted: the refit's covariance carried to "
+               "the held-out samples, sqrt(mean [tr Σ + tr(J C Jᵀ)]) (3σ̂² + the parameters' share for a point); a "
+               "measured error far above it says the model does not carry to new configurations (a misfit, or "
+               "noise larger than stated).");
+  std::vector<std::vector<std::string>> rows;
+  auto row = [&](const HeldOutStats& h) {
+    rows.push_back({h.dataset,
+                    std::to_string(h.samples),
+                    Fmt("%.3f", 1e3 * h.rms_m),
+                    std::isfinite(h.predicted_rms_m) ? Fmt("%.3f", 1e3 * h.predicted_rms_m) : "–",
+                    std::isfinite(h.predicted_rms_m) ? Fmt("%.2f", h.rms_m / h.predicted_rms_m) : "–",
+                    Fmt("%.3f", 1e3 * h.mean_m),
+                    h.own_refitted > 0 ? std::to_string(h.own_refitted) : "0"});
+  };
+  for (const HeldOutStats& h : v.datasets) row(h);
+  if (v.datasets.size() > 1) row(v.all);
+  r->Table({"dataset",
+            "held-out samples",
+            "rms [mm]",
+            "predicted rms [mm]",
+            "measured / predicted",
+            "mean [mm]",
+            "own values refitted"},
+           rows);
+  r->Paragraph(
+      "Own values refitted: a dataset's own unknowns (a contact point, a plane) that no refit sample read, fitted "
+      "on the held-out samples with the robot held; the samples that read them have no prediction.");
+}
+
+}  // namespace
 
 nlohmann::json ResultJson(const CalibrationProblem& job, const AnalyzedRun& analyzed, const RunFindings& findings) {
   const std::vector<SampleResidual>& residuals = findings.residuals;
@@ -321,6 +388,7 @@ nlohmann::json ResultJson(const CalibrationProblem& job, const AnalyzedRun& anal
   }
   if (!contributions.empty()) out["dataset_contributions"] = contributions;
   out["outliers"] = OutliersJson(job, residuals);
+  if (findings.validation) out["validation"] = ValidationJson(*findings.validation);
   out["trials"] = TrialsJson(job, analyzed);
   out["best_trial"] = result.best;
   out["solver"] = SolverJson(job, result);
@@ -631,6 +699,7 @@ Report RunReport(const CalibrationProblem& job,
   AddIdentifiabilitySection(
       &r, analyzed.at_solution.identifiability, analyzed.at_solution.covariance, analyzed.auto_fixed, plots);
   AddContributions(&r, analyzed.at_solution.identifiability, findings.contributions);
+  if (findings.validation) AddValidation(&r, *findings.validation);
   return r;
 }
 
@@ -688,9 +757,10 @@ void WriteRunOutputs(const CalibrationProblem& job,
                      const std::filesystem::path& dir,
                      const nlohmann::json& extra,
                      const std::vector<std::pair<std::string, nlohmann::json>>& files,
-                     bool plots_wanted) {
+                     bool plots_wanted,
+                     const ValidationResult* validation) {
   const TrialResult& best = run.run.trials[run.run.best];
-  const RunFindings findings = ComputeFindings(job, run);
+  const RunFindings findings = ComputeFindings(job, run, validation);
   const std::vector<SampleResidual>& residuals = findings.residuals;
   nlohmann::json result = ResultJson(job, run, findings);
   result.update(extra);

@@ -6,11 +6,13 @@
 
 #include <filesystem>
 #include <map>
+#include <optional>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
 
 #include "calib/analysis/analysis.h"
+#include "calib/analysis/validation.h"
 #include "calib/engine/solve.h"
 #include "calib/report/report.h"
 
@@ -24,8 +26,11 @@ struct RunFindings {
   std::vector<SampleResidual> residuals;
   std::vector<DatasetContribution> contributions;
   std::map<std::string, double> truth_equivalent;
+  std::optional<ValidationResult> validation;  // the job's split / cross-validation, when it has one
 };
-RunFindings ComputeFindings(const CalibrationProblem& problem, const AnalyzedRun& run);
+RunFindings ComputeFindings(const CalibrationProblem& problem,
+                            const AnalyzedRun& run,
+                            const ValidationResult* validation = nullptr);
 
 nlohmann::json ResultJson(const CalibrationProblem& problem, const AnalyzedRun& run, const RunFindings& findings);
 // The report of a run (report.md and report.html) and of `calib analyze`.
@@ -42,7 +47,8 @@ void WriteRunOutputs(const CalibrationProblem& problem,
                      const std::filesystem::path& dir,
                      const nlohmann::json& extra = nlohmann::json::object(),
                      const std::vector<std::pair<std::string, nlohmann::json>>& files = {},
-                     bool plots = true);
+                     bool plots = true,
+                     const ValidationResult* validation = nullptr);
 // `calib analyze`: dir/identifiability.json, report.md, report.html, plots/ at the job's initial values.
 void WriteAnalysisOutputs(const CalibrationProblem& problem,
                           const Analysis& analysis,

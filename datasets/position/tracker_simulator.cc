@@ -2,6 +2,7 @@
 
 #include <Eigen/Geometry>
 #include <cmath>
+#include <filesystem>
 #include <random>
 
 #include "datasets/io/json_reader.h"
@@ -18,7 +19,19 @@ RobotModel TrueRobot(const RobotModel& nominal, const TrackerScenario& s, std::m
   RobotModel truth = nominal;
   truth.name = nominal.name + "_truth";
   std::uniform_real_distribution<double> u(-1.0, 1.0);
+  if (!s.truth_file.empty()) {
+    const RobotModel given = LoadRobotModel(s.truth_file);
+    bool same = given.joints.size() == nominal.joints.size() && given.frames.size() == nominal.frames.size();
+    for (size_t k = 0; same && k < nominal.joints.size(); ++k) same = given.joints[k].name == nominal.joints[k].name;
+    for (size_t k = 0; same && k < nominal.frames.size(); ++k) same = given.frames[k].name == nominal.frames[k].name;
+    if (!same) {
+      throw InputError(s.truth_file + ": truth: the robot '" + given.name +
+                       "' does not have the nominal robot's joints and frames (in the same order)");
+    }
+    truth = given;
+  }
   for (Joint& j : truth.joints) {
+    if (!s.truth_file.empty()) break;
     j.dh[kDhA] += s.length_perturbation_m * u(*rng);
     j.dh[kDhD] += s.length_perturbation_m * u(*rng);
     j.dh[kDhAlpha] += s.angle_perturbation_rad * u(*rng);
@@ -64,6 +77,9 @@ TrackerScenario TrackerScenario::FromOptions(const ScenarioOptions& o) {
   JsonObject j(o.options, o.options_file, "");
   s.frame = j.String("frame", s.frame);
   s.reference_frame = j.String("reference_frame", s.reference_frame);
+  if (j.Has("truth")) {
+    s.truth_file = (std::filesystem::path(o.options_file).parent_path() / j.String("truth")).string();
+  }
   s.noise_m = j.NumberIn("noise_m", s.noise_m, 0, 0.01, "m");
   s.noise_per_m = j.NumberIn("noise_per_m", s.noise_per_m, 0, 0.001, "m/m");
   s.tracker_distance_m = j.NumberIn("tracker_distance_m", s.tracker_distance_m, 0, 50, "m");
@@ -88,20 +104,22 @@ TrackerScenario TrackerScenario::FromOptions(const ScenarioOptions& o) {
 }
 
 nlohmann::json TrackerScenario::ToJson() const {
-  return {{"seed", seed},
-          {"frame", frame},
-          {"reference_frame", reference_frame},
-          {"noise_m", noise_m},
-          {"noise_per_m", noise_per_m},
-          {"tracker_distance_m", tracker_distance_m},
-          {"registration_translation_m", registration_translation_m},
-          {"registration_rotation_rad", registration_rotation_rad},
-          {"reflector_offset_m", reflector_offset_m},
-          {"length_perturbation_m", length_perturbation_m},
-          {"angle_perturbation_rad", angle_perturbation_rad},
-          {"encoder_sigma_rad", encoder_sigma_rad},
-          {"workspace_min", workspace_min},
-          {"workspace_max", workspace_max}};
+  nlohmann::json out = {{"seed", seed},
+                        {"frame", frame},
+                        {"reference_frame", reference_frame},
+                        {"noise_m", noise_m},
+                        {"noise_per_m", noise_per_m},
+                        {"tracker_distance_m", tracker_distance_m},
+                        {"registration_translation_m", registration_translation_m},
+                        {"registration_rotation_rad", registration_rotation_rad},
+                        {"reflector_offset_m", reflector_offset_m},
+                        {"length_perturbation_m", length_perturbation_m},
+                        {"angle_perturbation_rad", angle_perturbation_rad},
+                        {"encoder_sigma_rad", encoder_sigma_rad},
+                        {"workspace_min", workspace_min},
+                        {"workspace_max", workspace_max}};
+  if (!truth_file.empty()) out["truth"] = truth_file;
+  return out;
 }
 
 TrackerSimulation SimulateTracker(const RobotModel& nominal, const TrackerScenario& s, Reporter& reporter) {

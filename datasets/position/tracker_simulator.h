@@ -26,6 +26,11 @@ struct TrackerScenario {
   int held_out = 100;                       // configurations for the held-out reflector error
   std::string frame = "reflector";          // the measured frame (on the flange)
   std::string reference_frame = "tracker";  // the tracker's frame, attached to the root
+  // A true robot to measure instead of drawing one (e.g. another
+  // simulation's truth.json, so that datasets of several kinds share one
+  // truth): its DH values and other frames are kept, the tracker's and the
+  // reflector's drawn as below. Empty: every DH value perturbed.
+  std::string truth_file;
   double noise_m = 15e-6;                   // tracker noise: sigma = noise_m + noise_per_m * range
   double noise_per_m = 6e-6;
   // > 0: the true tracker stands this far from the base (horizontally) at a

@@ -12,7 +12,8 @@ namespace calib {
 ClosedLoopBuilder::ClosedLoopBuilder(std::shared_ptr<const KinematicPath> path,
                                      std::vector<ContactGroup> groups,
                                      std::vector<ContactSample> samples,
-                                     LossOptions loss)
+                                     LossOptions loss,
+                                     bool every_group_sampled)
     : path_(std::move(path)), groups_(std::move(groups)), samples_(std::move(samples)), loss_(std::move(loss)) {
   std::set<std::string> names;
   for (const ContactGroup& g : groups_) {
@@ -28,7 +29,8 @@ ClosedLoopBuilder::ClosedLoopBuilder(std::shared_ptr<const KinematicPath> path,
   }
   int own = 0;
   for (size_t g = 0; g < groups_.size(); ++g) {
-    if (count[g] == 0) throw InputError("contact group '" + groups_[g].name + "' has no samples");
+    if (count[g] == 0 && every_group_sampled)
+      throw InputError("contact group '" + groups_[g].name + "' has no samples");
     own_of_group_.push_back(groups_[g].known ? -1 : own++);
   }
 }
@@ -131,20 +133,11 @@ std::vector<Eigen::Vector3d> ClosedLoopBuilder::PredictPoints(const ConstBlocks&
 }
 
 std::unique_ptr<ProblemBuilder> ClosedLoopBuilder::Subset(const std::vector<int>& indices) const {
-  // Groups keep their order; a group left without samples is dropped.
-  std::vector<int> new_index(groups_.size(), -1);
-  std::vector<ContactGroup> groups;
+  // Every group stays (the problem's layout holds their contact blocks); a
+  // group left without samples is read by no residual and stays out of the solve.
   std::vector<ContactSample> picked;
   for (int i : indices) picked.push_back(samples_.at(i));
-  std::vector<bool> used(groups_.size(), false);
-  for (const ContactSample& s : picked) used[s.group] = true;
-  for (size_t g = 0; g < groups_.size(); ++g) {
-    if (!used[g]) continue;
-    new_index[g] = static_cast<int>(groups.size());
-    groups.push_back(groups_[g]);
-  }
-  for (ContactSample& s : picked) s.group = new_index[s.group];
-  return std::make_unique<ClosedLoopBuilder>(path_, std::move(groups), std::move(picked), loss_);
+  return std::make_unique<ClosedLoopBuilder>(path_, groups_, std::move(picked), loss_, false);
 }
 
 std::unique_ptr<ProblemBuilder> ClosedLoopBuilder::Resampled(const ConstBlocks& truth,

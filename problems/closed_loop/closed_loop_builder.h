@@ -41,10 +41,13 @@ class ClosedLoopBuilder : public ProblemBuilder {
  public:
   // Throws InputError for duplicate group names, a group without samples, or
   // a sample naming no group.
+  // `every_group_sampled`: a group without samples is an error (a dataset);
+  // false for subsets, whose groups stay while their samples go.
   ClosedLoopBuilder(std::shared_ptr<const KinematicPath> path,
                     std::vector<ContactGroup> groups,
                     std::vector<ContactSample> samples,
-                    LossOptions loss);
+                    LossOptions loss,
+                    bool every_group_sampled = true);
 
   const std::string& kind() const override { return kind_; }
   int num_samples() const override { return static_cast<int>(samples_.size()); }
