@@ -303,7 +303,9 @@ TEST(Identifiability, BaseEstimatesLandOnTheirTruthEquivalents) {
   ASSERT_EQ(run.auto_fixed, std::vector<std::string>{"j2.d"});
   const ParameterValues& solution = run.run.trials[run.run.best].final;
   const Identifiability& id = run.at_solution.identifiability;
-  const std::vector<double> eq = TruthEquivalent(problem, problem.parameters, id, *TruthValues(problem), solution);
+  const TruthEquivalentResult te = TruthEquivalent(problem, problem.parameters, id, *TruthValues(problem), solution);
+  const std::vector<double>& eq = te.values;
+  EXPECT_LT(te.model_error_rms_m, 1e-9);  // the model holds the truth: only noise left
   ASSERT_EQ(eq.size(), id.base.size());
   const std::vector<double> values = CoordinateValues(problem.layout, solution, problem.initial);
   for (size_t k = 0; k < id.base.size(); ++k) {

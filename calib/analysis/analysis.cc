@@ -500,11 +500,11 @@ Identifiability AnalyzeIdentifiability(const IdentificationJacobian& jac,
   return id;
 }
 
-std::vector<double> TruthEquivalent(const CalibrationProblem& problem,
-                                    const ParameterSet& set,
-                                    const Identifiability& id,
-                                    const ParameterValues& truth,
-                                    const ParameterValues& at) {
+TruthEquivalentResult TruthEquivalent(const CalibrationProblem& problem,
+                                      const ParameterSet& set,
+                                      const Identifiability& id,
+                                      const ParameterValues& truth,
+                                      const ParameterValues& at) {
   CalibrationProblem noise_free = problem;
   for (size_t d = 0; d < problem.datasets.size(); ++d) {
     noise_free.datasets[d].builder =
@@ -522,8 +522,12 @@ std::vector<double> TruthEquivalent(const CalibrationProblem& problem,
   ceres::Solve(options, assembly.problem.get(), &summary);
   if (summary.termination_type != ceres::CONVERGENCE) return {};
   const std::vector<double> v = CoordinateValues(problem.layout, values, problem.initial);
-  std::vector<double> out;
-  for (int b : id.base) out.push_back(v[id.columns[b].index]);
+  TruthEquivalentResult out;
+  for (int b : id.base) out.values.push_back(v[id.columns[b].index]);
+  double sq = 0;
+  const std::vector<double> errors = AllSampleErrors(noise_free, values);
+  for (double e : errors) sq += e * e;
+  if (!errors.empty()) out.model_error_rms_m = std::sqrt(sq / errors.size());
   return out;
 }
 

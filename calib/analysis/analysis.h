@@ -130,12 +130,20 @@ CovarianceReport ComputeCovariance(const CalibrationProblem& problem,
 // dependent value drifted far (the seed-1 Exp 1 offsets: 0.07 rad, where the
 // first order is off by 0.03 rad, 20 standard deviations). Values in the
 // convention of CoordinateValues(., problem.initial), id.base order; empty
-// when the noise-free solve does not converge.
-std::vector<double> TruthEquivalent(const CalibrationProblem& problem,
-                                    const ParameterSet& set,
-                                    const Identifiability& id,
-                                    const ParameterValues& truth,
-                                    const ParameterValues& at);
+// when the noise-free solve does not converge. Values the job holds fixed
+// stay at `at`'s too: when the truth differs there (links the job does not
+// calibrate), the noise-free fit cannot reach zero, and the rms of its
+// errors, `model_error_rms_m`, is the model error the estimate carries on
+// top of its noise (a bias no covariance describes).
+struct TruthEquivalentResult {
+  std::vector<double> values;
+  double model_error_rms_m = 0;
+};
+TruthEquivalentResult TruthEquivalent(const CalibrationProblem& problem,
+                                      const ParameterSet& set,
+                                      const Identifiability& id,
+                                      const ParameterValues& truth,
+                                      const ParameterValues& at);
 
 // `set` with the dependent values of `id` fixed.
 ParameterSet FixDependent(const ParameterSet& set, const Identifiability& id);

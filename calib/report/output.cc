@@ -37,16 +37,15 @@ std::string Fmt(const char* format, double x) {
 }
 
 // The value each base parameter's estimate should scatter around (see
-// TruthEquivalent), by name; empty without a truth.
-std::map<std::string, double> TruthEquivalentByName(const CalibrationProblem& problem, const AnalyzedRun& run) {
-  std::map<std::string, double> out;
+// TruthEquivalent), by name, and the model error; nothing without a truth.
+void AddTruthEquivalents(const CalibrationProblem& problem, const AnalyzedRun& run, RunFindings* f) {
   const std::optional<ParameterValues> truth = TruthValues(problem);
-  if (!truth) return out;
+  if (!truth) return;
   const Identifiability& id = run.at_solution.identifiability;
-  const std::vector<double> v =
+  const TruthEquivalentResult te =
       TruthEquivalent(problem, problem.parameters, id, *truth, run.run.trials[run.run.best].final);
-  for (size_t k = 0; k < v.size(); ++k) out[id.columns[id.base[k]].name] = v[k];
-  return out;
+  for (size_t k = 0; k < te.values.size(); ++k) f->truth_equivalent[id.columns[id.base[k]].name] = te.values[k];
+  if (!te.values.empty()) f->model_error_rms_m = te.model_error_rms_m;
 }
 
 // Every coordinate's values in the convention of CoordinateValues(., nominal):
@@ -290,7 +289,7 @@ RunFindings ComputeFindings(const CalibrationProblem& job, const AnalyzedRun& ru
   RunFindings f;
   f.residuals = PerSampleResiduals(job, best.initial, best.final);
   f.contributions = DatasetContributions(job, best.final, job.parameters, run.at_solution.identifiability);
-  f.truth_equivalent = TruthEquivalentByName(job, run);
+  AddTruthEquivalents(job, run, &f);
   if (validation) f.validation = *validation;
   return f;
 }
@@ -375,6 +374,7 @@ nlohmann::json ResultJson(const CalibrationProblem& job, const AnalyzedRun& anal
                                      {"z_rms", std::sqrt(check.z_sum / check.count)},
                                      {"z_max_abs", check.z_max},
                                      {"beyond_3_sigma", check.beyond_3}};
+    if (findings.model_error_rms_m) out["metrics"]["truth_check"]["model_error_rms_m"] = *findings.model_error_rms_m;
   }
   nlohmann::json contributions = nlohmann::json::array();
   for (const DatasetContribution& c : findings.contributions) {
@@ -596,7 +596,8 @@ std::vector<std::vector<std::string>> ParameterRows(const CalibrationProblem& jo
 void AddParameterSection(Report* r,
                          const CalibrationProblem& job,
                          const AnalyzedRun& analyzed,
-                         const std::map<std::string, double>& truth_eq) {
+                         const RunFindings& findings) {
+  const std::map<std::string, double>& truth_eq = findings.truth_equivalent;
   const bool truth = TruthValues(job).has_value();
   r->Heading(1, "Parameters (free and read by a dataset)");
   const std::vector<std::vector<std::string>> rows = ParameterRows(job, analyzed, truth_eq, truth);
@@ -618,7 +619,11 @@ void AddParameterSection(Report* r,
         "values sit where they are: the estimate the same job reaches on noise-free data (each measurement "
         "replaced by what the truth predicts at its recorded joint angles), the dependent values held (to "
         "first order truth + Σ β·(dependent truth − dependent value)). Estimates should scatter around it "
-        "by their std; a value marked – had no noise-free solution.");
+        "by their std; a value marked – had no noise-free solution. Values the job holds fixed stay where "
+        "they are in that fit too, so a truth that differs there (links not calibrated) shows as the "
+        "noise-free fit's error, the model error the estimate carries on top of its noise" +
+        (findings.model_error_rms_m ? ": " + Fmt("%.4f", 1e3 * *findings.model_error_rms_m) + " mm rms here." : ".") +
+        " It is a bias, which no covariance describes.");
   }
 }
 
@@ -695,7 +700,7 @@ Report RunReport(const CalibrationProblem& job,
   AddStartsSection(&r, result);
   AddWorstSamples(&r, job, findings.residuals);
   AddOutliers(&r, job, findings.residuals);
-  AddParameterSection(&r, job, analyzed, findings.truth_equivalent);
+  AddParameterSection(&r, job, analyzed, findings);
   AddIdentifiabilitySection(
       &r, analyzed.at_solution.identifiability, analyzed.at_solution.covariance, analyzed.auto_fixed, plots);
   AddContributions(&r, analyzed.at_solution.identifiability, findings.contributions);

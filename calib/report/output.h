@@ -6,8 +6,8 @@
 
 #include <filesystem>
 #include <map>
-#include <optional>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -26,6 +26,7 @@ struct RunFindings {
   std::vector<SampleResidual> residuals;
   std::vector<DatasetContribution> contributions;
   std::map<std::string, double> truth_equivalent;
+  std::optional<double> model_error_rms_m;     // of the noise-free fit (TruthEquivalent)
   std::optional<ValidationResult> validation;  // the job's split / cross-validation, when it has one
 };
 RunFindings ComputeFindings(const CalibrationProblem& problem,
