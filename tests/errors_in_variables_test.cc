@@ -49,9 +49,8 @@ TEST(TruthEquivalent, NoiseFreeDataLandOnIt) {
                                  (dir / "data").string());
   ASSERT_EQ(sim.code, 0) << sim.text;
   WriteFile(dir / "job.json", Job((dir / "data" / "dataset.json").string(), "", R"({"loss": {"type": "none"}})"));
-  const test::Output run = Calib("run --quiet " + (dir / "job.json").string() + " --out " + (dir / "out").string());
-  ASSERT_EQ(run.code, 0) << run.text;
-  const nlohmann::json r = nlohmann::json::parse(ReadText(dir / "out" / "result.json"));
+  const nlohmann::json r = test::RunJobResult(dir / "job.json", dir / "out");
+  ASSERT_TRUE(r.contains("parameters"));
   int checked = 0;
   double farthest = 0;
   for (const nlohmann::json& p : r["parameters"]) {
@@ -144,10 +143,8 @@ TEST(JointCorrections, TheBundledExp1MeetsTheCovarianceTarget) {
   // The issue's target on the bundled seed-1 data, auto_fix on: estimates
   // within rms 1.3 sigma of their truth-equivalents, at most 2 of 47 beyond 3.
   const auto dir = ScratchDir("eiv_exp1");
-  const test::Output run =
-      Calib("run --quiet " + Source("examples/seed1/exp1_eiv.json") + " --out " + (dir / "out").string());
-  ASSERT_EQ(run.code, 0) << run.text;
-  const nlohmann::json r = nlohmann::json::parse(ReadText(dir / "out" / "result.json"));
+  const nlohmann::json r = test::RunJobResult(Source("examples/seed1/exp1_eiv.json"), dir / "out");
+  ASSERT_TRUE(r.contains("metrics"));
   const nlohmann::json& t = r["metrics"]["truth_check"];
   EXPECT_EQ(t["count"], 47);
   EXPECT_LE(t["z_rms"].get<double>(), 1.3);

@@ -89,6 +89,24 @@ void Compare(ceres::CostFunction& a,
   }
 }
 
+// GradientChecker's probe of `cost` at `params`: the largest |J| and the
+// largest gap to central numeric differences, over every block.
+ceres::GradientChecker::ProbeResults ProbeAgainstNumeric(ceres::CostFunction& cost,
+                                                         const std::vector<const double*>& params,
+                                                         double* scale,
+                                                         double* worst) {
+  ceres::GradientChecker checker(
+      &cost, static_cast<const std::vector<const ceres::Manifold*>*>(nullptr), ceres::NumericDiffOptions());
+  ceres::GradientChecker::ProbeResults results;
+  checker.Probe(params.data(), 1e-7, &results);
+  *scale = *worst = 0;
+  for (size_t b = 0; b < results.jacobians.size(); ++b) {
+    *scale = std::max(*scale, results.jacobians[b].cwiseAbs().maxCoeff());
+    *worst = std::max(*worst, (results.jacobians[b] - results.numeric_jacobians[b]).cwiseAbs().maxCoeff());
+  }
+  return results;
+}
+
 TEST(PathJacobian, PointCostEqualsAutodiffOfTheWholeChain) {
   std::mt19937_64 rng(7);
   std::uniform_real_distribution<double> angle(-1.5, 1.5);
@@ -122,15 +140,8 @@ TEST(PathJacobian, PointCostMatchesNumericDifferences) {
     PointCost cost(c.path, q, Eigen::Vector3d::Zero(), Eigen::Matrix3d::Identity() * 1000);
     std::vector<const double*> params;
     for (const auto& v : values) params.push_back(v.data());
-    ceres::GradientChecker checker(
-        &cost, static_cast<const std::vector<const ceres::Manifold*>*>(nullptr), ceres::NumericDiffOptions());
-    ceres::GradientChecker::ProbeResults results;
-    checker.Probe(params.data(), 1e-7, &results);
     double scale = 0, worst = 0;
-    for (size_t b = 0; b < results.jacobians.size(); ++b) {
-      scale = std::max(scale, results.jacobians[b].cwiseAbs().maxCoeff());
-      worst = std::max(worst, (results.jacobians[b] - results.numeric_jacobians[b]).cwiseAbs().maxCoeff());
-    }
+    const ceres::GradientChecker::ProbeResults results = ProbeAgainstNumeric(cost, params, &scale, &worst);
     EXPECT_LT(worst, 1e-6 * scale) << c.name << ": " << results.error_log;
   }
 }
@@ -158,15 +169,8 @@ TEST(PathJacobian, CorrectedPointCostMatchesNumericDifferencesAndThePlainCost) {
     ASSERT_EQ(cost.num_residuals(), 3 + static_cast<int>(vars.size()));
     std::vector<const double*> params;
     for (const auto& v : values) params.push_back(v.data());
-    ceres::GradientChecker checker(
-        &cost, static_cast<const std::vector<const ceres::Manifold*>*>(nullptr), ceres::NumericDiffOptions());
-    ceres::GradientChecker::ProbeResults results;
-    checker.Probe(params.data(), 1e-7, &results);
     double scale = 0, worst = 0;
-    for (size_t b = 0; b < results.jacobians.size(); ++b) {
-      scale = std::max(scale, results.jacobians[b].cwiseAbs().maxCoeff());
-      worst = std::max(worst, (results.jacobians[b] - results.numeric_jacobians[b]).cwiseAbs().maxCoeff());
-    }
+    const ceres::GradientChecker::ProbeResults results = ProbeAgainstNumeric(cost, params, &scale, &worst);
     EXPECT_GT(results.jacobians.back().cwiseAbs().maxCoeff(), 1.0) << c.name;
     EXPECT_LT(worst, 1e-6 * scale) << c.name << ": " << results.error_log;
 

@@ -13,6 +13,7 @@
 #include <filesystem>
 #include <fstream>
 #include <iterator>
+#include <nlohmann/json.hpp>
 #include <string>
 #include <thread>
 #include <vector>
@@ -56,6 +57,14 @@ inline Output RunShell(const std::string& command) {
 
 // The calib binary with arguments.
 inline Output Calib(const std::string& args) { return RunShell(std::string(CALIB_BINARY) + " " + args); }
+
+// `calib run --quiet JOB --out OUT`, which must succeed; its result.json.
+inline nlohmann::json RunJobResult(const std::filesystem::path& job, const std::filesystem::path& out) {
+  const Output o = Calib("run --quiet " + job.string() + " --out " + out.string());
+  EXPECT_EQ(o.code, 0) << o.text;
+  if (o.code != 0) return nlohmann::json::object();
+  return nlohmann::json::parse(ReadText(out / "result.json"));
+}
 
 // Starts calib in `cwd` in a process group of its own (as a shell job is),
 // with `env` ("NAME=value") added and stdout + stderr into `log`; for the

@@ -29,10 +29,7 @@ nlohmann::json Exp1With(const std::string& validation) {
 
 nlohmann::json RunJob(const std::filesystem::path& dir, const std::string& name, const nlohmann::json& job) {
   WriteFile(dir / (name + ".json"), job.dump());
-  const test::Output out =
-      Calib("run --quiet " + (dir / (name + ".json")).string() + " --out " + (dir / name).string());
-  EXPECT_EQ(out.code, 0) << out.text;
-  return nlohmann::json::parse(ReadText(dir / name / "result.json"));
+  return test::RunJobResult(dir / (name + ".json"), dir / name);
 }
 
 TEST(Validation, CrossValidationScoresEverySampleOnceAndMatchesItsPrediction) {
@@ -96,10 +93,8 @@ TEST(Fusion, TrackerAndPlanesOnOneUr5) {
   // truth, each dataset adds what the other cannot see, and the
   // cross-validated error is the predicted one.
   const auto dir = ScratchDir("fusion_ur5");
-  const test::Output out =
-      Calib("run --quiet " + Source("examples/fusion/ur5.json") + " --out " + (dir / "out").string());
-  ASSERT_EQ(out.code, 0) << out.text;
-  const nlohmann::json r = nlohmann::json::parse(ReadText(dir / "out" / "result.json"));
+  const nlohmann::json r = test::RunJobResult(Source("examples/fusion/ur5.json"), dir / "out");
+  ASSERT_TRUE(r.contains("metrics"));
   const nlohmann::json& t = r["metrics"]["truth_check"];
   EXPECT_EQ(t["count"], 34);
   EXPECT_LT(t["z_rms"].get<double>(), 1.3);
@@ -119,18 +114,14 @@ TEST(Fusion, TrackerAndPlanesOnOneUr5) {
 
 TEST(Fusion, SkinTouchesAndClosedLoopsOnOneIcub) {
   const auto dir = ScratchDir("fusion_icub");
-  const test::Output out =
-      Calib("run --quiet " + Source("examples/fusion/icub.json") + " --out " + (dir / "out").string());
-  ASSERT_EQ(out.code, 0) << out.text;
-  const nlohmann::json r = nlohmann::json::parse(ReadText(dir / "out" / "result.json"));
+  const nlohmann::json r = test::RunJobResult(Source("examples/fusion/icub.json"), dir / "out");
+  ASSERT_TRUE(r.contains("metrics"));
   EXPECT_EQ(r["metrics"]["truth_check"]["count"], 137);  // 47 DH values and 30 contacts
   EXPECT_LT(r["metrics"]["truth_check"]["z_rms"].get<double>(), 1.5);
   // Together closer to the truth on held-out touches than the open loop
   // alone (the same touches, the same corrections).
-  const test::Output alone =
-      Calib("run --quiet " + Source("examples/seed1/exp1_eiv.json") + " --out " + (dir / "alone").string());
-  ASSERT_EQ(alone.code, 0) << alone.text;
-  const nlohmann::json a = nlohmann::json::parse(ReadText(dir / "alone" / "result.json"));
+  const nlohmann::json a = test::RunJobResult(Source("examples/seed1/exp1_eiv.json"), dir / "alone");
+  ASSERT_TRUE(a.contains("metrics"));
   EXPECT_LT(r["metrics"]["after"]["held_out"]["rms_m"].get<double>(),
             a["metrics"]["after"]["held_out"]["rms_m"].get<double>());
   for (const nlohmann::json& d : r["validation"]["datasets"]) {

@@ -125,7 +125,10 @@ void ReadParameters(JsonObject obj, CalibrationProblem* problem) {
     priors.Finish();
   }
   obj.Finish();
-  if (set.NumFree() == 0) obj.Fail("free", "no parameter is free: nothing to calibrate");
+  if (set.NumFree() == 0)
+    obj.Fail("free",
+             "no parameter is free: nothing to calibrate (to score a model on these data: calib "
+             "evaluate MODEL.json DATASET.json --out DIR)");
 }
 
 AnalysisOptions ReadAnalysis(JsonObject obj, const CalibrationProblem& problem) {
