@@ -196,43 +196,47 @@ ReducedRows Reduce(const ceres::Problem& problem,
                    const std::vector<double>& residuals,
                    int main_columns) {
   ReducedRows out;
-  std::vector<Eigen::MatrixXd> blocks;
-  std::vector<Eigen::VectorXd> rs;
-  int row = 0, nuisance_column = main_columns, total = 0;
+  auto k_of = [&](size_t i) { return i < nuisance_of.size() && nuisance_of[i] ? nuisance_size[i] : 0; };
+  std::vector<int> rows_of(ids.size());
+  int total = 0;
   for (size_t i = 0; i < ids.size(); ++i) {
-    const int rows = problem.GetCostFunctionForResidualBlock(ids[i])->num_residuals();
-    const int k = i < nuisance_of.size() && nuisance_of[i] ? nuisance_size[i] : 0;
-    Eigen::MatrixXd J = Eigen::MatrixXd::Zero(rows, main_columns), N = Eigen::MatrixXd::Zero(rows, k);
-    for (int rr = 0; rr < rows; ++rr) {
-      for (int e = crs.rows[row + rr]; e < crs.rows[row + rr + 1]; ++e) {
-        const int c = crs.cols[e];
-        if (c < main_columns) {
-          J(rr, c) = crs.values[e];
-        } else {
-          N(rr, c - nuisance_column) = crs.values[e];
+    rows_of[i] = problem.GetCostFunctionForResidualBlock(ids[i])->num_residuals();
+    total += rows_of[i] - k_of(i);
+  }
+  // Written in place; only a block with nuisance columns goes through a
+  // small dense copy of its own rows.
+  out.J = Eigen::MatrixXd::Zero(total, main_columns);
+  out.r.resize(total);
+  out.projector.resize(ids.size());
+  int row = 0, at = 0, nuisance_column = main_columns;
+  for (size_t i = 0; i < ids.size(); ++i) {
+    const int rows = rows_of[i], k = k_of(i);
+    if (k == 0) {
+      for (int rr = 0; rr < rows; ++rr) {
+        for (int e = crs.rows[row + rr]; e < crs.rows[row + rr + 1]; ++e) out.J(at + rr, crs.cols[e]) = crs.values[e];
+        out.r[at + rr] = residuals[row + rr];
+      }
+    } else {
+      Eigen::MatrixXd J = Eigen::MatrixXd::Zero(rows, main_columns), N = Eigen::MatrixXd::Zero(rows, k);
+      for (int rr = 0; rr < rows; ++rr) {
+        for (int e = crs.rows[row + rr]; e < crs.rows[row + rr + 1]; ++e) {
+          const int c = crs.cols[e];
+          if (c < main_columns) {
+            J(rr, c) = crs.values[e];
+          } else {
+            N(rr, c - nuisance_column) = crs.values[e];
+          }
         }
       }
-    }
-    Eigen::VectorXd ri = Eigen::Map<const Eigen::VectorXd>(residuals.data() + row, rows);
-    Eigen::MatrixXd P;
-    if (k > 0) {
-      P = EliminationProjector(N);
-      J = P * J;
-      ri = P * ri;
+      const Eigen::MatrixXd P = EliminationProjector(N);
+      out.J.middleRows(at, rows - k) = P * J;
+      out.r.segment(at, rows - k) = P * Eigen::Map<const Eigen::VectorXd>(residuals.data() + row, rows);
+      out.projector[i] = P;
       nuisance_column += k;
     }
-    out.block_of_row.insert(out.block_of_row.end(), J.rows(), static_cast<int>(i));
-    total += static_cast<int>(J.rows());
-    blocks.push_back(std::move(J));
-    rs.push_back(std::move(ri));
-    out.projector.push_back(std::move(P));
+    out.block_of_row.insert(out.block_of_row.end(), rows - k, static_cast<int>(i));
+    at += rows - k;
     row += rows;
-  }
-  out.J.resize(total, main_columns);
-  out.r.resize(total);
-  for (size_t i = 0, at = 0; i < blocks.size(); at += blocks[i].rows(), ++i) {
-    out.J.middleRows(at, blocks[i].rows()) = blocks[i];
-    out.r.segment(at, rs[i].size()) = rs[i];
   }
   return out;
 }
