@@ -133,6 +133,11 @@ endforeach()
 add_executable(calib calib/cli/main.cc)
 target_link_libraries(calib PRIVATE calib_report calib_seeds gflags)
 target_compile_options(calib PRIVATE ${CALIB_WARNINGS})
+# Where `calib simulate` finds its default robots (models/robots/*.json): the
+# source tree of this build, then the installed share/calib.
+include(GNUInstallDirs)
+target_compile_definitions(calib PRIVATE CALIB_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
+                                         CALIB_DATA_DIR="${CMAKE_INSTALL_FULL_DATADIR}/calib")
 
 # Installed tree: the libraries (calib::models ... calib::seeds), their headers
 # under include/calib/ (same paths as in the source tree), the CLI, and
@@ -145,6 +150,7 @@ foreach(dir models problems datasets calib)
   install(DIRECTORY ${dir} DESTINATION include/calib FILES_MATCHING PATTERN "*.h")
 endforeach()
 install(FILES ${CMAKE_BINARY_DIR}/generated/calib_version.h DESTINATION include/calib)
+install(DIRECTORY models/robots DESTINATION ${CMAKE_INSTALL_DATADIR}/calib/models FILES_MATCHING PATTERN "*.json")
 install(EXPORT calibTargets NAMESPACE calib:: DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/calib)
 configure_package_config_file(cmake/calibConfig.cmake.in ${CMAKE_BINARY_DIR}/calibConfig.cmake
                               INSTALL_DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/calib)

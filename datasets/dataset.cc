@@ -43,7 +43,9 @@ Dataset LoadDataset(const DatasetSpec& spec, const RobotModel& model, Reporter& 
   }
   Dataset d = it->second(spec, model, reporter);
   if ((spec.joint_corrections || spec.encoder_sigma_rad) && !d.reads_encoder_noise) {
-    throw InputError(spec.path.string() + ": dataset '" + spec.name + "': kind '" + spec.kind +
+    const std::string key = spec.joint_corrections ? "joint_corrections" : "encoder_sigma_rad";
+    throw InputError((spec.entry.empty() ? spec.path.string() : spec.entry + "." + key) + ": dataset '" + spec.name +
+                     "': kind '" + spec.kind +
                      "' does not model errors in the joint angles (joint_corrections and encoder_sigma_rad "
                      "apply to skin_touch)");
   }

@@ -32,6 +32,7 @@ struct DatasetSpec {
   // unknowns of its own with the encoder noise as their prior.
   bool joint_corrections = false;
   std::optional<double> encoder_sigma_rad;  // stated by the job; overrides the dataset's
+  std::string entry;                        // where the job gives it ("job.json: datasets[0]"), for errors
 };
 
 struct Dataset {

@@ -16,16 +16,23 @@ int IndexByName(const std::vector<Item>& items, const std::string& name) {
   return -1;
 }
 
+// Errors start with the field in robot.json's terms ("joints[5].name: ..."),
+// the format the model is read from and written in.
+std::string Field(const char* list, size_t i, const char* key) {
+  return std::string(list) + "[" + std::to_string(i) + "]" + (key[0] ? "." : "") + key + ": ";
+}
+
 template <typename Item>
-bool UniqueNames(const std::vector<Item>& items, const char* what, std::string* error) {
+bool UniqueNames(const std::vector<Item>& items, const char* list, const char* what, std::string* error) {
   std::set<std::string> seen;
-  for (const Item& item : items) {
+  for (size_t i = 0; i < items.size(); ++i) {
+    const Item& item = items[i];
     if (item.name.empty()) {
-      *error = std::string(what) + " with an empty name";
+      *error = Field(list, i, "name") + what + " with an empty name";
       return false;
     }
     if (!seen.insert(item.name).second) {
-      *error = std::string("duplicate ") + what + " name '" + item.name + "'";
+      *error = Field(list, i, "name") + "duplicate " + what + " name '" + item.name + "'";
       return false;
     }
   }
@@ -145,7 +152,7 @@ bool DeriveVariables(RobotModel* model, std::string* error) {
   for (size_t j = 0; j < model->joints.size(); ++j) {
     const Joint& joint = model->joints[j];
     if (!(joint.lower < joint.upper)) {
-      *error = "joint '" + joint.name + "': limits must satisfy lower < upper";
+      *error = Field("joints", j, "limits") + "joint '" + joint.name + "': limits must satisfy lower < upper";
       return false;
     }
     int v = model->VariableIndex(joint.variable);
@@ -153,8 +160,8 @@ bool DeriveVariables(RobotModel* model, std::string* error) {
       model->variables.push_back({joint.variable, joint.lower, joint.upper});
       v = static_cast<int>(model->variables.size()) - 1;
     } else if (model->variables[v].lower != joint.lower || model->variables[v].upper != joint.upper) {
-      *error =
-          "joint '" + joint.name + "': limits differ from another joint driven by variable '" + joint.variable + "'";
+      *error = Field("joints", j, "limits") + "joint '" + joint.name +
+               "': limits differ from another joint driven by variable '" + joint.variable + "'";
       return false;
     }
     model->joint_variable[j] = v;
@@ -171,7 +178,7 @@ bool CheckChains(const RobotModel& model, std::string* error) {
   for (size_t c = 0; c < chains.size(); ++c) {
     const Chain& chain = chains[c];
     if (chain.joints.empty()) {
-      *error = "chain '" + chain.name + "' has no joints";
+      *error = Field("chains", c, "joints") + "chain '" + chain.name + "' has no joints";
       return false;
     }
     for (size_t k = 0; k < chain.joints.size(); ++k) {
@@ -181,19 +188,24 @@ bool CheckChains(const RobotModel& model, std::string* error) {
         first_pos[j] = static_cast<int>(k);
         continue;
       }
+      if (first_chain[j] == static_cast<int>(c)) {
+        *error = Field("chains", c, "joints") + "joint '" + joints[j].name + "' is listed twice in chain '" +
+                 chain.name + "' (positions " + std::to_string(first_pos[j]) + " and " + std::to_string(k) + ")";
+        return false;
+      }
       const Chain& other = chains[first_chain[j]];
       bool same = first_pos[j] == static_cast<int>(k) && other.T_root_base == chain.T_root_base;
       for (size_t i = 0; same && i < k; ++i) same = other.joints[i] == chain.joints[i];
       if (!same) {
-        *error = "joint '" + joints[j].name + "' appears in chains '" + other.name + "' and '" + chain.name +
-                 "' with different links or bases before it";
+        *error = Field("chains", c, "joints") + "joint '" + joints[j].name + "' appears in chains '" + other.name +
+                 "' and '" + chain.name + "' with different links or bases before it";
         return false;
       }
     }
   }
   for (size_t j = 0; j < joints.size(); ++j) {
     if (first_chain[j] < 0) {
-      *error = "joint '" + joints[j].name + "' is in no chain";
+      *error = Field("joints", j, "name") + "joint '" + joints[j].name + "' is in no chain";
       return false;
     }
   }
@@ -201,11 +213,12 @@ bool CheckChains(const RobotModel& model, std::string* error) {
 }
 
 bool CheckFrames(const std::vector<Frame>& frames, std::string* error) {
-  for (const Frame& f : frames) {
+  for (size_t i = 0; i < frames.size(); ++i) {
+    const Frame& f = frames[i];
     const double norm = std::sqrt(f.rotation[0] * f.rotation[0] + f.rotation[1] * f.rotation[1] +
                                   f.rotation[2] * f.rotation[2] + f.rotation[3] * f.rotation[3]);
     if (std::abs(norm - 1.0) > 1e-9) {
-      *error = "frame '" + f.name + "': rotation is not a unit quaternion";
+      *error = Field("frames", i, "transform") + "frame '" + f.name + "': rotation is not a unit quaternion";
       return false;
     }
   }
@@ -216,14 +229,19 @@ bool CheckFrames(const std::vector<Frame>& frames, std::string* error) {
 // names its taxel by id alone.
 bool CheckSkin(const std::vector<SkinPatch>& skin, std::string* error) {
   std::set<int> taxel_ids;
-  for (const SkinPatch& patch : skin) {
-    for (const Taxel& t : patch.taxels) {
+  for (size_t p = 0; p < skin.size(); ++p) {
+    const SkinPatch& patch = skin[p];
+    for (size_t i = 0; i < patch.taxels.size(); ++i) {
+      const Taxel& t = patch.taxels[i];
+      const std::string where = "skin[" + std::to_string(p) + "].taxels[" + std::to_string(i) + "]";
       if (!taxel_ids.insert(t.id).second) {
-        *error = "skin patch '" + patch.name + "': taxel id " + std::to_string(t.id) + " is used twice in the model";
+        *error = where + ".id: skin patch '" + patch.name + "': taxel id " + std::to_string(t.id) +
+                 " is used twice in the model";
         return false;
       }
       if (std::abs(t.normal.norm() - 1.0) > 1e-6) {
-        *error = "skin patch '" + patch.name + "': taxel " + std::to_string(t.id) + " normal is not a unit vector";
+        *error = where + ".normal: skin patch '" + patch.name + "': taxel " + std::to_string(t.id) +
+                 " normal is not a unit vector";
         return false;
       }
     }
@@ -234,8 +252,8 @@ bool CheckSkin(const std::vector<SkinPatch>& skin, std::string* error) {
 }  // namespace
 
 bool RobotModel::Finalize(std::string* error) {
-  if (!UniqueNames(joints, "joint", error) || !UniqueNames(chains, "chain", error) ||
-      !UniqueNames(frames, "frame", error) || !UniqueNames(skin, "skin patch", error)) {
+  if (!UniqueNames(joints, "joints", "joint", error) || !UniqueNames(chains, "chains", "chain", error) ||
+      !UniqueNames(frames, "frames", "frame", error) || !UniqueNames(skin, "skin", "skin patch", error)) {
     return false;
   }
   return DeriveVariables(this, error) && CheckChains(*this, error) && CheckFrames(frames, error) &&

@@ -36,6 +36,7 @@ calib_test(planar_test)
 calib_test(tracker_test)
 calib_test(closed_loop_test)
 calib_test(outlier_test)
+calib_test(bad_inputs_test)
 
 # The dependency direction of the includes (models <- problems <- datasets <-
 # engine <- analysis <- report, seeds <- cli), and a negative control.

@@ -210,7 +210,7 @@ void PrintRunSummary(const calib::CalibrationProblem& job,
 
 int RunJob(const std::vector<std::string>& args) {
   if (args.size() != 1 || FLAGS_out.empty()) {
-    std::fprintf(stderr, "usage: calib run JOB.json --out DIR [--quiet]\n");
+    std::fprintf(stderr, "error: arguments missing or not expected\nusage: calib run JOB.json --out DIR [--quiet]\n");
     return 2;
   }
   StderrReporter reporter;
@@ -265,7 +265,8 @@ int RunJob(const std::vector<std::string>& args) {
 
 int Analyze(const std::vector<std::string>& args) {
   if (args.size() != 1 || FLAGS_out.empty()) {
-    std::fprintf(stderr, "usage: calib analyze JOB.json --out DIR [--quiet]\n");
+    std::fprintf(stderr,
+                 "error: arguments missing or not expected\nusage: calib analyze JOB.json --out DIR [--quiet]\n");
     return 2;
   }
   StderrReporter reporter;
@@ -295,9 +296,21 @@ int Analyze(const std::vector<std::string>& args) {
   return 0;
 }
 
+// A robot the program ships (`relative` to the source tree's root), wherever
+// calib is run from: the source tree it was built from, then the installed copy.
+std::string BundledRobot(const std::filesystem::path& relative) {
+  for (const char* root_dir : {CALIB_SOURCE_DIR, CALIB_DATA_DIR}) {
+    const std::filesystem::path root(root_dir);
+    std::error_code ec;
+    if (std::filesystem::is_regular_file(root / relative, ec)) return (root / relative).string();
+  }
+  throw calib::InputError("the default robot " + relative.string() + " is in neither " + CALIB_SOURCE_DIR + " nor " +
+                          CALIB_DATA_DIR + ": give one with --robot FILE");
+}
+
 // Seed 002: cube placements by the WAM arm, sensed by the stereo head.
 int SimulateHandEye() {
-  const std::string robot = FLAGS_robot.empty() ? "models/robots/arms_robot.json" : FLAGS_robot;
+  const std::string robot = FLAGS_robot.empty() ? BundledRobot("models/robots/arms_robot.json") : FLAGS_robot;
   RequireRange("compliance_factor", FLAGS_compliance_factor, 0, 100, "");
   RequireRange("stretch_factor", FLAGS_stretch_factor, 0, 100, "");
   const calib::RobotModel nominal = calib::LoadRobotModel(robot);
@@ -340,7 +353,7 @@ int SimulateRegistered(const calib::Scenario& scenario) {
     o.options = calib::ReadJsonFile(FLAGS_options);
     o.options_file = FLAGS_options;
   }
-  o.robot_file = FLAGS_robot.empty() ? scenario.default_robot : std::filesystem::path(FLAGS_robot);
+  o.robot_file = FLAGS_robot.empty() ? BundledRobot(scenario.default_robot) : FLAGS_robot;
   const calib::RobotModel nominal = calib::LoadRobotModel(o.robot_file);
   calib::OutputFolder out(FLAGS_out, "simulate", /*dataset=*/true);
   reporter.Progress("simulating scenario '" + FLAGS_scenario + "' on " + nominal.name);
@@ -409,11 +422,14 @@ calib::SelfTouchOptions SelfTouchOptionsFromFlags() {
 // Seed 000: self-touches on the iCub.
 int SimulateSelfTouch() {
   const calib::SelfTouchOptions o = SelfTouchOptionsFromFlags();
-  const std::string robot = FLAGS_robot.empty() ? "models/robots/icub_v1.json" : FLAGS_robot;
+  const std::string robot = FLAGS_robot.empty() ? BundledRobot("models/robots/icub_v1.json") : FLAGS_robot;
   const calib::RobotModel nominal = calib::LoadRobotModel(robot);
   calib::OutputFolder out(FLAGS_out, "simulate", /*dataset=*/true);
   std::string error;
-  if (!o.IsValid(nominal, &error)) throw calib::InputError("simulate: " + error);
+  if (!o.IsValid(nominal, &error)) {
+    throw calib::InputError(robot + ": does not fit the self_touch scenario: " + error +
+                            " (choose --touched_link and --touching_frame, or another --robot)");
+  }
   StderrReporter reporter;
   reporter.Progress("simulating " + std::to_string(o.num_samples) + " + " + std::to_string(o.num_held_out) +
                     " self-touches on a perturbed " + nominal.name);
@@ -441,7 +457,9 @@ int SimulateSelfTouch() {
 
 int Simulate(const std::vector<std::string>& args) {
   if (!args.empty() || FLAGS_out.empty()) {
-    std::fprintf(stderr, "usage: calib simulate --out DIR [--scenario NAME] [--robot FILE] [options]\n");
+    std::fprintf(stderr,
+                 "error: arguments missing or not expected\nusage: calib simulate --out DIR [--scenario NAME] [--robot "
+                 "FILE] [options]\n");
     return 2;
   }
   CheckScenarioFlags();
@@ -452,7 +470,9 @@ int Simulate(const std::vector<std::string>& args) {
 
 int SelectPosesCommand(const std::vector<std::string>& args) {
   if (args.size() != 1 || FLAGS_out.empty()) {
-    std::fprintf(stderr, "usage: calib select-poses JOB.json --count N --criterion O1|O3|O4 --out DIR\n");
+    std::fprintf(stderr,
+                 "error: arguments missing or not expected\nusage: calib select-poses JOB.json --count N --criterion "
+                 "O1|O3|O4 --out DIR\n");
     return 2;
   }
   RequireRange("count", FLAGS_count, 1, 1000000, "");
@@ -512,7 +532,8 @@ int SelectPosesCommand(const std::vector<std::string>& args) {
 int Correct(const std::vector<std::string>& args) {
   if (!args.empty() || FLAGS_out.empty() || FLAGS_points.empty()) {
     std::fprintf(stderr,
-                 "usage: calib correct --points FILE.csv --out OUT.csv [--map MAP.json] [--robot ROBOT.json] "
+                 "error: arguments missing or not expected\nusage: calib correct --points FILE.csv --out OUT.csv "
+                 "[--map MAP.json] [--robot ROBOT.json] "
                  "[--overwrite]\n");
     return 2;
   }
@@ -538,7 +559,9 @@ int Correct(const std::vector<std::string>& args) {
 
 int Bench(const std::vector<std::string>& args) {
   if (args.size() != 1 || FLAGS_out.empty()) {
-    std::fprintf(stderr, "usage: calib bench JOB.json --out DIR [--settings FILE.json] [--repeats N] [--quiet]\n");
+    std::fprintf(stderr,
+                 "error: arguments missing or not expected\nusage: calib bench JOB.json --out DIR [--settings "
+                 "FILE.json] [--repeats N] [--quiet]\n");
     return 2;
   }
   RequireRange("repeats", FLAGS_repeats, 0, 1000, "");
@@ -580,7 +603,9 @@ int Bench(const std::vector<std::string>& args) {
 // new measurements (each dataset's kind from its own file).
 int EvaluateCommand(const std::vector<std::string>& args) {
   if (args.size() < 2 || FLAGS_out.empty()) {
-    std::fprintf(stderr, "usage: calib evaluate MODEL.json DATASET.json [DATASET.json...] --out DIR [--quiet]\n");
+    std::fprintf(stderr,
+                 "error: arguments missing or not expected\nusage: calib evaluate MODEL.json DATASET.json "
+                 "[DATASET.json...] --out DIR [--quiet]\n");
     return 2;
   }
   StderrReporter reporter;
@@ -621,7 +646,7 @@ int EvaluateCommand(const std::vector<std::string>& args) {
 
 int Tables(const std::vector<std::string>& args) {
   if (args.empty()) {
-    std::fprintf(stderr, "usage: calib tables RUN_DIR...\n");
+    std::fprintf(stderr, "error: arguments missing or not expected\nusage: calib tables RUN_DIR...\n");
     return 2;
   }
   std::vector<std::filesystem::path> dirs(args.begin(), args.end());

@@ -134,15 +134,25 @@ void ReadParameters(JsonObject obj, CalibrationProblem* problem) {
 AnalysisOptions ReadAnalysis(JsonObject obj, const CalibrationProblem& problem) {
   AnalysisOptions a;
   a.scaling = obj.Choice("scaling", a.scaling, {"column_norm", "prior_sigma"});
-  a.rank_tolerance = obj.Number("rank_tolerance", a.rank_tolerance);
-  a.weak_threshold = obj.Number("weak_threshold", a.weak_threshold);
-  a.coefficient_cutoff = obj.Number("coefficient_cutoff", a.coefficient_cutoff);
+  // Each is checked on its own so that the message names the key at fault.
+  const auto fraction = [&obj](const char* key, double fallback, bool zero_allowed) {
+    const double x = obj.Number(key, fallback);
+    if (!((zero_allowed ? x >= 0 : x > 0) && x < 1)) {
+      obj.Fail(key,
+               std::string("expected a number in ") + (zero_allowed ? "[0" : "(0") + ", 1), got " +
+                   Describe(obj.value().at(key)));
+    }
+    return x;
+  };
+  a.rank_tolerance = fraction("rank_tolerance", a.rank_tolerance, false);
+  a.weak_threshold = fraction("weak_threshold", a.weak_threshold, false);
+  a.coefficient_cutoff = fraction("coefficient_cutoff", a.coefficient_cutoff, true);
   if (obj.Has("prefer")) {
     a.prefer = obj.Strings("prefer");
     for (const std::string& p : a.prefer) Match(obj, "prefer", problem, p);
   }
   std::string error;
-  if (!a.IsValid(&error)) obj.Fail("rank_tolerance", error);
+  if (!a.IsValid(&error)) obj.Fail("scaling", error);
   obj.Finish();
   return a;
 }
@@ -166,6 +176,12 @@ std::vector<DatasetSpec> ReadDatasetSpecs(JsonObject& top,
   for (JsonObject& d : entries) {
     DatasetSpec spec;
     spec.kind = d.String("kind");
+    const std::vector<std::string> kinds = RegisteredKinds();
+    if (std::find(kinds.begin(), kinds.end(), spec.kind) == kinds.end()) {
+      std::string known;
+      for (const std::string& k : kinds) known += (known.empty() ? "" : ", ") + k;
+      d.Fail("kind", "unknown kind '" + spec.kind + "' (known kinds: " + known + ")");
+    }
     spec.path = dir / d.String("path");
     spec.name = d.String("name", spec.path.parent_path().filename().string());
     if (d.Has("sigma_m")) spec.sigma_m = d.Positive("sigma_m", 1, "m");
@@ -180,6 +196,7 @@ std::vector<DatasetSpec> ReadDatasetSpecs(JsonObject& top,
     }
     if (d.Has("encoder_sigma_rad")) spec.encoder_sigma_rad = d.Positive("encoder_sigma_rad", 0.1, "rad");
     d.Finish();
+    spec.entry = d.Where("").substr(0, d.Where("").size() - 1);
     for (const DatasetSpec& other : specs) {
       if (other.name == spec.name) d.Fail("name", "two datasets are named '" + spec.name + "'");
     }

@@ -27,7 +27,8 @@ std::vector<CameraArmSample> ReadSamples(const std::filesystem::path& file,
     if (!(s.p_camera.z() > 0)) table.Fail(r, z, "the cube must be in front of the sensor (camera_z > 0)");
     if (has_grasp) {
       s.grasp = table.rows[r][table.Column("grasp")];
-      if (s.grasp != "top" && s.grasp != "side") table.Fail(r, table.Column("grasp"), "expected top or side");
+      if (s.grasp != "top" && s.grasp != "side")
+        table.Fail(r, table.Column("grasp"), "expected top or side, got \"" + s.grasp + "\"");
     }
     if (has_yaw) s.yaw_rad = table.NumberIn(r, table.Column("yaw_rad"), -2 * M_PI, 2 * M_PI, "rad");
     samples.push_back(std::move(s));
@@ -119,8 +120,11 @@ Dataset LoadCameraArm(const DatasetSpec& spec, const RobotModel& model, Reporter
   std::vector<PointSample> samples;
   for (const CameraArmSample& s : ds->samples) {
     const bool stereo = ds->has_stereo && !spec.sigma_m;
-    samples.push_back(
-        {s.q, s.p_camera, s.weight, stereo ? NoiseModel::FromCovariance(ds->stereo.Covariance(s.p_camera)) : noise, std::nullopt});
+    samples.push_back({s.q,
+                       s.p_camera,
+                       s.weight,
+                       stereo ? NoiseModel::FromCovariance(ds->stereo.Covariance(s.p_camera)) : noise,
+                       std::nullopt});
   }
   Dataset d;
   d.builder = MakeCameraArmBuilder(model, ds->camera_frame, ds->hand_frame, std::move(samples), spec.loss);

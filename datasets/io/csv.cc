@@ -53,8 +53,14 @@ double CsvTable::NumberIn(size_t r, int c, double min_value, double max_value, c
   const double x = Number(r, c);
   if (!(x >= min_value && x <= max_value)) {
     char msg[160];
-    std::snprintf(
-        msg, sizeof msg, "expected a number in [%g, %g] %s, got '%s'", min_value, max_value, unit, rows[r][c].c_str());
+    std::snprintf(msg,
+                  sizeof msg,
+                  "expected a number in [%g, %g]%s%s, got '%s'",
+                  min_value,
+                  max_value,
+                  unit[0] ? " " : "",
+                  unit,
+                  rows[r][c].c_str());
     Fail(r, c, msg);
   }
   return x;

@@ -13,17 +13,25 @@ namespace calib {
 
 namespace {
 
+constexpr int kMaxJsonDepth = 64;
+
 // Tracks where the parser is ("solver.loss.type", "datasets[1]") so that a
 // key given twice, or a number too large, can be named.
 class JsonPathTracker {
  public:
   explicit JsonPathTracker(std::string file) : file_(std::move(file)) {}
 
-  bool operator()(int /*depth*/, nlohmann::json::parse_event_t event, nlohmann::json& parsed) {
+  bool operator()(int depth, nlohmann::json::parse_event_t event, nlohmann::json& parsed) {
     using E = nlohmann::json::parse_event_t;
     switch (event) {
       case E::object_start:
       case E::array_start:
+        // No file of ours nests deeper than a few levels; a hostile one could
+        // nest deep enough to exhaust the stack of code that walks the tree.
+        if (depth >= kMaxJsonDepth) {
+          throw InputError(file_ + ": nested deeper than " + std::to_string(kMaxJsonDepth) +
+                           " levels (not a file of this program's formats)");
+        }
         frames_.push_back({event == E::array_start, ChildName(), 0, {}, ""});
         break;
       case E::key: {
@@ -85,7 +93,12 @@ nlohmann::json ParseJsonText(const std::string& text, const std::string& file) {
   try {
     return nlohmann::json::parse(text, std::ref(tracker));
   } catch (const nlohmann::json::parse_error& e) {
-    throw InputError(file + ": malformed JSON: " + e.what());
+    // "[json.exception.parse_error.101] parse error at line 3, column 1: ..."
+    // without the library's tag.
+    std::string what = e.what();
+    const size_t bracket = what.find("] ");
+    if (what.rfind("[json.exception", 0) == 0 && bracket != std::string::npos) what = what.substr(bracket + 2);
+    throw InputError(file + ": malformed JSON: " + what);
   } catch (const nlohmann::json::out_of_range& e) {
     std::string what = e.what();
     const size_t bracket = what.find("] ");

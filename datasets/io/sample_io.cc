@@ -58,8 +58,9 @@ JointRows ReadJointRows(const CsvTable& table,
     }
     double w = 1.0;
     if (weight_col >= 0) {
-      w = table.NumberIn(r, weight_col, 0, 1e6, "");
-      if (!(w > 0)) table.Fail(r, weight_col, "weight must be positive");
+      w = table.Number(r, weight_col);
+      if (!(w > 0 && w <= 1e6))
+        table.Fail(r, weight_col, "expected a weight in (0, 1e6], got '" + table.rows[r][weight_col] + "'");
     }
     out.q.push_back(std::move(q));
     out.weight.push_back(w);
