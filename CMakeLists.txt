@@ -27,6 +27,18 @@ if(CALIB_SANITIZE)
   add_link_options(-fsanitize=${CALIB_SANITIZE})
 endif()
 
+# Fuzzing variant: -DCALIB_FUZZ=ON with clang (-DCMAKE_CXX_COMPILER=clang++),
+# usually together with CALIB_SANITIZE=address,undefined: every library is
+# instrumented for libFuzzer's coverage and tests/fuzz builds the targets
+# (tests/fuzz/run_fuzzers.sh does all of it).
+option(CALIB_FUZZ "Build the libFuzzer targets of tests/fuzz (clang only)" OFF)
+if(CALIB_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "CALIB_FUZZ needs clang (libFuzzer): -DCMAKE_CXX_COMPILER=clang++")
+  endif()
+  add_compile_options(-fsanitize=fuzzer-no-link)
+endif()
+
 find_package(Ceres 2.1 REQUIRED)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(nlohmann_json 3 REQUIRED)
@@ -93,6 +105,7 @@ add_library(calib_engine STATIC
   calib/engine/calibration_problem.cc
   calib/engine/job.cc
   calib/engine/metrics.cc
+  calib/engine/parallel_evaluation.cc
   calib/engine/parameters.cc
   calib/engine/solve.cc)
 target_link_libraries(calib_engine PUBLIC "$<BUILD_INTERFACE:$<LINK_LIBRARY:WHOLE_ARCHIVE,calib_datasets>>"
@@ -159,7 +172,11 @@ install(FILES ${CMAKE_BINARY_DIR}/calibConfig.cmake ${CMAKE_BINARY_DIR}/calibCon
         DESTINATION ${CMAKE_INSTALL_LIBDIR}/cmake/calib)
 
 include(CTest)
-if(BUILD_TESTING)
-  add_subdirectory(tests)
+if(CALIB_FUZZ)
+  add_subdirectory(tests/fuzz)
+else()
+  if(BUILD_TESTING)
+    add_subdirectory(tests)
+  endif()
+  add_subdirectory(bench)
 endif()
-add_subdirectory(bench)

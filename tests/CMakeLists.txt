@@ -37,6 +37,7 @@ calib_test(tracker_test)
 calib_test(closed_loop_test)
 calib_test(outlier_test)
 calib_test(bad_inputs_test)
+calib_test(determinism_test)
 
 # The dependency direction of the includes (models <- problems <- datasets <-
 # engine <- analysis <- report, seeds <- cli), and a negative control.

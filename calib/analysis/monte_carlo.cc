@@ -119,7 +119,9 @@ bool SolveDraw(const CalibrationProblem& problem,
         DatasetView(problem, static_cast<int>(d), truth), encoder_sigma_rad, rng);
   }
   *values = truth;
-  const Assembly assembly = Assemble(noisy, set, values);
+  AssemblyOptions one_thread;  // the study shares its threads among the draws
+  one_thread.threads = 1;
+  const Assembly assembly = Assemble(noisy, set, values, one_thread);
   ceres::Solver::Summary summary;
   ceres::Solve(solver, assembly.problem.get(), &summary);
   *final_cost = summary.final_cost;

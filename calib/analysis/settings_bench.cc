@@ -67,6 +67,7 @@ Solved SolveOnce(const CalibrationProblem& p,
   assembly_options.residuals.numeric_derivatives = s.derivatives == "numeric";
   assembly_options.residuals.chain_autodiff = s.derivatives == "chain_autodiff";
   if (s.loss) assembly_options.residuals.loss = &*s.loss;
+  assembly_options.threads = s.threads;
   Assembly assembly = Assemble(p, set, &out.values, assembly_options);
   const ceres::Solver::Options options = CeresOptions(p, s);
   std::string why;

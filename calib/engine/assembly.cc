@@ -1,6 +1,8 @@
 #include "calib/engine/assembly.h"
 
 #include <Eigen/QR>
+#include <stdexcept>
+#include <unordered_map>
 
 namespace calib {
 
@@ -11,13 +13,51 @@ Eigen::MatrixXd EliminationProjector(const Eigen::MatrixXd& N) {
   return Q.rightCols(rows - k).transpose();
 }
 
+namespace {
+
+// Moves the builders' residual blocks into a problem whose cost functions
+// answer from a cache filled on `threads` threads (same blocks, losses,
+// manifolds and constant blocks; the builders' problem keeps owning them).
+void Parallelize(int threads, Assembly* a) {
+  a->staging = std::move(a->problem);
+  a->evaluation = std::make_unique<ParallelEvaluation>(threads);
+  ceres::Problem::Options o;
+  o.evaluation_callback = a->evaluation.get();
+  o.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
+  a->problem = std::make_unique<ceres::Problem>(o);
+  std::vector<double*> parameter_blocks;
+  a->staging->GetParameterBlocks(&parameter_blocks);
+  for (double* block : parameter_blocks) {
+    // Builders add blocks and residuals only; manifolds, bounds and constant
+    // blocks come after, from the parameter set, on the final problem.
+    if (a->staging->HasManifold(block) || a->staging->IsParameterBlockConstant(block)) {
+      throw std::logic_error("Assemble: a builder set a manifold or a constant block; move it to ParameterSet::Apply");
+    }
+    a->problem->AddParameterBlock(block, a->staging->ParameterBlockSize(block));
+  }
+  std::vector<ceres::ResidualBlockId> ids;
+  a->staging->GetResidualBlocks(&ids);
+  std::unordered_map<ceres::ResidualBlockId, ceres::ResidualBlockId> moved;
+  for (ceres::ResidualBlockId id : ids) {
+    std::vector<double*> blocks;
+    a->staging->GetParameterBlocksForResidualBlock(id, &blocks);
+    auto* cost = new CachedCost(a->staging->GetCostFunctionForResidualBlock(id), blocks);
+    a->evaluation->Add(cost);
+    moved[id] = a->problem->AddResidualBlock(
+        cost, const_cast<ceres::LossFunction*>(a->staging->GetLossFunctionForResidualBlock(id)), blocks);
+  }
+  for (ceres::ResidualBlockId& id : a->measurements) id = moved.at(id);
+}
+
+}  // namespace
+
 Assembly Assemble(const CalibrationProblem& p,
                   const ParameterSet& set,
                   ParameterValues* values,
                   const AssemblyOptions& options) {
   Assembly a;
-  ceres::Problem::Options problem_options;
-  a.problem = std::make_unique<ceres::Problem>(problem_options);
+  const int threads = options.threads > 0 ? options.threads : p.solver.num_threads;
+  a.problem = std::make_unique<ceres::Problem>();
   // Every builder's per-sample unknowns first, so that the storage does not
   // move once the problem points into it.
   std::vector<size_t> first_nuisance;
@@ -42,10 +82,12 @@ Assembly Assemble(const CalibrationProblem& p,
       a.nuisance_size.push_back(k);
     }
   }
+  if (threads > 1) Parallelize(threads, &a);
   for (int b = 0; b < p.layout.size(); ++b) {
     a.observed.emplace_back(p.layout[b].TangentSize(), a.problem->HasParameterBlock((*values)[b].data()));
   }
   set.Apply(p.layout, values, a.problem.get(), options.constraints);
+  if (a.evaluation) a.evaluation->MatchConstantBlocks(*a.problem);
   return a;
 }
 

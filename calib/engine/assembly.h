@@ -11,10 +11,16 @@
 #include <vector>
 
 #include "calib/engine/calibration_problem.h"
+#include "calib/engine/parallel_evaluation.h"
 
 namespace calib {
 
 struct Assembly {
+  // With evaluation threads: the builders' problem (it owns the cost
+  // functions, losses and manifolds) and the cache that fills in parallel;
+  // declared before `problem`, which refers to both and so goes first.
+  std::unique_ptr<ceres::Problem> staging;
+  std::unique_ptr<ParallelEvaluation> evaluation;
   std::unique_ptr<ceres::Problem> problem;
   // The measurement residual blocks, dataset after dataset, in sample order
   // (priors are not among them), and the dataset of each.
@@ -39,6 +45,9 @@ Eigen::MatrixXd EliminationProjector(const Eigen::MatrixXd& N);
 struct AssemblyOptions {
   bool constraints = true;  // priors and bounds (false: the data alone)
   ResidualOptions residuals;
+  // Threads evaluating the residual blocks (calib/engine/parallel_evaluation.h);
+  // 0: the problem's solver.num_threads. Results do not depend on it.
+  int threads = 0;
   // The measurements alone, without priors and bounds.
   static AssemblyOptions DataAlone() {
     AssemblyOptions o;

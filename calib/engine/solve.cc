@@ -255,7 +255,11 @@ ceres::Solver::Options ToCeresOptions(const SolverOptions& s) {
   o.function_tolerance = s.function_tolerance;
   o.gradient_tolerance = s.gradient_tolerance;
   o.parameter_tolerance = s.parameter_tolerance;
-  o.num_threads = s.num_threads;
+  // Ceres evaluates single-threaded: the assembly's own parallel evaluation
+  // uses s.num_threads with results that do not depend on the thread count
+  // (calib/engine/parallel_evaluation.h); Ceres' threads would change the
+  // cost's last bits from run to run, and its Schur elimination's sums too.
+  o.num_threads = 1;
   o.logging_type = ceres::SILENT;
   return o;
 }

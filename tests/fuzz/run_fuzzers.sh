@@ -1,0 +1,62 @@
+#!/usr/bin/env bash
+# Builds the libFuzzer targets (clang, AddressSanitizer + UBSan) and runs each
+# for a set time, seeded from the examples, the bundled models and the
+# bad-input corpus. Usage: tests/fuzz/run_fuzzers.sh [SECONDS_PER_TARGET] [BUILD_DIR]
+# Writes BUILD_DIR/fuzz/<target>/{seeds,corpus,findings,log.txt} and prints a
+# table: executions, corpus size, findings. Exit 1 when a target found a crash
+# (its input is in findings/; turn it into a case of tests/bad_inputs).
+set -euo pipefail
+seconds=${1:-60}
+src=$(cd "$(dirname "$0")/../.." && pwd)
+build=${2:-$src/build-fuzz}
+command -v clang++ > /dev/null || { echo "run_fuzzers: clang++ not found (apt-get install clang libclang-rt-14-dev)"; exit 2; }
+cmake -S "$src" -B "$build" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_COMPILER=clang++ \
+      -DCALIB_FUZZ=ON -DCALIB_SANITIZE=address,undefined -DBUILD_TESTING=OFF > "$build.cmake.log" 2>&1 \
+  || { cat "$build.cmake.log"; exit 2; }
+cmake --build "$build" -j2 --target fuzz_job fuzz_robot fuzz_dataset
+
+work=$build/fuzz
+mkdir -p "$work"
+seed() {  # seed TARGET FILE [PREFIX_BYTE]
+  local dir=$work/$1/seeds name
+  mkdir -p "$dir"
+  name=$(echo "$2" | sed "s|$src/||; s|/|_|g")
+  if [ $# -ge 3 ]; then { printf "\\x$(printf %02x "$3")"; cat "$2"; } > "$dir/$name.$3"; else cp "$2" "$dir/$name"; fi
+}
+# Jobs: the examples and the corpus's; robots: the bundled models and the
+# corpus's; datasets: every kind's valid metadata and CSV, and the corpus's.
+for f in "$src"/examples/*/*.json "$src"/tests/bad_inputs/*/job.json "$src"/tests/bad_inputs/common/job.json; do
+  [ -f "$f" ] && grep -q '"datasets"' "$f" 2> /dev/null && seed fuzz_job "$f"
+done
+for f in "$src"/models/robots/*.json "$src"/tests/bad_inputs/*/robot.json "$src"/tests/bad_inputs/common/robot.json; do
+  [ -f "$f" ] && seed fuzz_robot "$f"
+done
+kinds=(position skin closed planar camera)
+for i in "${!kinds[@]}"; do
+  k=${kinds[$i]}
+  seed fuzz_dataset "$src/tests/bad_inputs/common/$k.json" $((2 * i + 1))
+  seed fuzz_dataset "$src/tests/bad_inputs/common/$k.csv" $((2 * i))
+done
+for f in "$src"/tests/bad_inputs/csv_*/samples.csv; do seed fuzz_dataset "$f" 0; done
+
+status=0
+printf "%-14s %12s %10s %8s %9s\n" target executions exec/s corpus findings
+for t in fuzz_job fuzz_robot fuzz_dataset; do
+  dir=$work/$t
+  mkdir -p "$dir/corpus" "$dir/findings"
+  set +e
+  (cd "$dir" && ASAN_OPTIONS=detect_leaks=0 "$build/tests/fuzz/$t" -max_total_time="$seconds" -print_final_stats=1 \
+      -max_len=65536 -timeout=20 -rss_limit_mb=4096 -artifact_prefix="$dir/findings/" \
+      "$dir/corpus" "$dir/seeds" > "$dir/log.txt" 2>&1)
+  rc=$?
+  set -e
+  execs=$(grep -o 'stat::number_of_executed_units: *[0-9]*' "$dir/log.txt" | grep -o '[0-9]*$' || echo 0)
+  rate=$(grep -o 'stat::average_exec_per_sec: *[0-9]*' "$dir/log.txt" | grep -o '[0-9]*$' || echo 0)
+  findings=$(find "$dir/findings" -type f | wc -l)
+  printf "%-14s %12s %10s %8s %9s\n" "$t" "$execs" "$rate" "$(ls "$dir/corpus" | wc -l)" "$findings"
+  if [ "$rc" -ne 0 ] || [ "$findings" -ne 0 ]; then
+    status=1
+    grep -m5 -E "ERROR|SUMMARY|terminate|Assertion" "$dir/log.txt" || true
+  fi
+done
+exit $status
