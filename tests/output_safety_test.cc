@@ -76,8 +76,8 @@ class OutputSafetyTest : public ::testing::Test {
 
   // `calib run` of the scratch job in the scratch folder, without plots.
   Output Run(const std::string& out, const std::string& job = "j/job.json") const {
-    return test::RunShell("cd " + dir_.string() + " && " + CALIB_BINARY +
-                          " run --quiet " + job + " --out '" + out + "'");
+    return test::RunShell("cd " + dir_.string() + " && " + CALIB_BINARY + " run --quiet " + job + " --out '" + out +
+                          "'");
   }
 
   fs::path dir_;
@@ -253,6 +253,31 @@ class SignalTest : public OutputSafetyTest {
 
   std::string log_;
 };
+
+// Two runs into one --out at one time: the one that starts writing second
+// stops with a message naming the other, which ends with a complete output.
+TEST_F(SignalTest, TwoRunsIntoOneOutputEndWithOneCompleteOutputAndAMessage) {
+  MakeEarlierOutput();
+  const fs::path hold = dir_ / "hold.txt";
+  fs::remove(hold);
+  const pid_t first = test::StartCalib({"run", "--quiet", "j/job.json", "--out", "out"},
+                                       {"CALIB_TEST_HOLD_AT=write", "CALIB_TEST_HOLD_FILE=" + hold.string()},
+                                       dir_,
+                                       dir_ / "log.txt");
+  ASSERT_TRUE(test::WaitForFile(hold, 60)) << "the first run never reached its write";
+  const Output second = Run("out");
+  EXPECT_EQ(second.code, 1) << second.text;
+  EXPECT_NE(second.text.find("another calib (pid " + std::to_string(first) + ") is writing this output now"),
+            std::string::npos)
+      << second.text;
+  fs::remove(hold);  // lets the first go on
+  EXPECT_EQ(test::WaitExit(first), 0) << ReadText(dir_ / "log.txt");
+  fs::remove(dir_ / "log.txt");
+  const nlohmann::json result = nlohmann::json::parse(ReadText(dir_ / "out/result.json"));
+  EXPECT_TRUE(result.contains("parameters"));
+  EXPECT_TRUE(Temporaries(dir_).empty());
+  EXPECT_EQ(ReadText(dir_ / "sentinel.txt"), "irreplaceable measurements\n");
+}
 
 TEST_F(SignalTest, SigtermDuringTheSolveKeepsTheEarlierOutput) {
   MakeEarlierOutput();
@@ -470,8 +495,8 @@ TEST_F(OutputSafetyTest, FewerResidualsThanParametersAreReported) {
   EXPECT_EQ(run.code, 2) << run.text;
   EXPECT_NE(run.text.find("give 3 residuals for 58 free parameters"), std::string::npos) << run.text;
   EXPECT_FALSE(fs::exists(dir_ / "out"));
-  const Output analyze = test::RunShell("cd " + dir_.string() + " && " + CALIB_BINARY +
-                                        " analyze --quiet one.json --out an");
+  const Output analyze =
+      test::RunShell("cd " + dir_.string() + " && " + CALIB_BINARY + " analyze --quiet one.json --out an");
   ASSERT_EQ(analyze.code, 0) << analyze.text;
   EXPECT_NE(analyze.text.find("only 3 residuals for 58 free parameters"), std::string::npos) << analyze.text;
   nlohmann::json id = nlohmann::json::parse(ReadText(dir_ / "an" / "identifiability.json"));

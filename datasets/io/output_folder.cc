@@ -3,6 +3,7 @@
 #include <fcntl.h>
 #include <signal.h>
 #include <stdio.h>
+#include <sys/file.h>
 #include <unistd.h>
 
 #include <algorithm>
@@ -192,7 +193,7 @@ void CheckProtectedPlace(const fs::path& target, const std::string& what) {
 
 // Temporaries .calib-tmp-PID-TAG beside `target` whose writer is gone and
 // which carry one of our markers; returns what was removed.
-std::vector<std::string> RemoveDeadTemporaries(const fs::path& target) {
+std::vector<std::string> RemoveDeadTemporaries(const fs::path& target, std::vector<long>* live = nullptr) {
   std::vector<std::string> removed;
   const fs::path parent = target.parent_path();
   const std::string tag = Tag(target.filename().string());
@@ -218,7 +219,10 @@ std::vector<std::string> RemoveDeadTemporaries(const fs::path& target) {
     if (!ours) continue;
     const nlohmann::json writer =
         partial.is_object() ? partial.value("writer", nlohmann::json()) : output.value("writer", nlohmann::json());
-    if (WriterMayBeAlive(pid, writer)) continue;
+    if (WriterMayBeAlive(pid, writer)) {
+      if (live && pid != ::getpid()) live->push_back(pid);
+      continue;
+    }
     fs::remove_all(e.path(), ec);
     if (!ec) removed.push_back(e.path().string());
   }
@@ -241,6 +245,32 @@ fs::path MakeTemporary(const fs::path& target) {
              {"target", target.filename().string()},
              {"writer", WriterIdentity()}});
   return tmp;
+}
+
+// Our temporary for `target`, unless another live calib is writing there: the
+// look and the making are one step under a lock on the parent folder, so of
+// runs into one place at one time exactly one writes and the others say why.
+fs::path ClaimTemporary(const fs::path& target, std::vector<std::string>* notes) {
+  std::error_code ec;
+  fs::create_directories(target.parent_path(), ec);
+  if (ec) throw InputError(target.parent_path().string() + ": cannot create the folder: " + ec.message());
+  const int fd = ::open(target.parent_path().c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);
+  if (fd < 0) throw std::runtime_error(target.parent_path().string() + ": cannot open: " + std::strerror(errno));
+  struct Unlock {
+    int fd;
+    ~Unlock() { ::close(fd); }  // closing releases the lock
+  } unlock{fd};
+  while (::flock(fd, LOCK_EX) != 0 && errno == EINTR) {
+  }
+  std::vector<long> live;
+  for (const std::string& r : RemoveDeadTemporaries(target, &live))
+    notes->push_back("removed " + r + " left by a killed run");
+  if (!live.empty()) {
+    throw std::runtime_error(target.string() + ": another calib (pid " + std::to_string(live.front()) +
+                             ") is writing this output now; nothing was written by this run (the other run's "
+                             "output will be complete); run again when it has finished, or choose another output");
+  }
+  return MakeTemporary(target);
 }
 
 std::string UtcNow() {
@@ -317,9 +347,7 @@ void OutputFolder::Check() const {
 
 void OutputFolder::Write(const std::function<void(const fs::path& dir)>& write) {
   Check();
-  for (const std::string& r : RemoveDeadTemporaries(target_))
-    notes_.push_back("removed " + r + " left by a killed run");
-  const fs::path tmp = MakeTemporary(target_);
+  const fs::path tmp = ClaimTemporary(target_, &notes_);
   try {
     write(tmp);
     TestHoldPoint("write");
@@ -388,9 +416,7 @@ void OutputFile::Check() const {
 
 void OutputFile::Write(const std::function<void(const fs::path& file)>& write) {
   Check();
-  for (const std::string& r : RemoveDeadTemporaries(target_))
-    notes_.push_back("removed " + r + " left by a killed run");
-  const fs::path tmp = MakeTemporary(target_);
+  const fs::path tmp = ClaimTemporary(target_, &notes_);
   try {
     const fs::path file = tmp / target_.filename();
     write(file);

@@ -54,8 +54,11 @@ bool CommitInProgress() { return g_commit_in_progress.load(); }
 void TestHoldPoint(const char* stage) {
   const char* at = std::getenv("CALIB_TEST_HOLD_AT");
   if (at == nullptr || std::strcmp(at, stage) != 0) return;
-  if (const char* file = std::getenv("CALIB_TEST_HOLD_FILE")) std::ofstream(file) << getpid() << "\n";
+  const char* file = std::getenv("CALIB_TEST_HOLD_FILE");
+  if (file) std::ofstream(file) << getpid() << "\n";
+  // Until a signal, the test removing the file, or a minute.
   for (int i = 0; i < 6000 && PendingSignal() == 0; ++i) {
+    if (file && i % 5 == 0 && !std::ifstream(file)) break;
     std::this_thread::sleep_for(std::chrono::milliseconds(10));
   }
 }
