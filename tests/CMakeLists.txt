@@ -38,6 +38,7 @@ calib_test(closed_loop_test)
 calib_test(outlier_test)
 calib_test(bad_inputs_test)
 calib_test(determinism_test)
+calib_test(numerical_faults_test)
 
 # The dependency direction of the includes (models <- problems <- datasets <-
 # engine <- analysis <- report, seeds <- cli), and a negative control.

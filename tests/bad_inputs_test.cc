@@ -12,6 +12,7 @@
 #include <filesystem>
 #include <map>
 #include <nlohmann/json.hpp>
+#include <regex>
 #include <set>
 #include <string>
 #include <vector>
@@ -115,6 +116,10 @@ void RunCase(const Case& c, const fs::path& scratch) {
                           "[json.exception"}) {
     EXPECT_EQ(o.text.find(raw), std::string::npos) << "a raw '" << raw << "' line:\n" << o.text;
   }
+  // glog's own lines (Ceres' "E20261217 18:13:05 ... file.cc:71] ...").
+  EXPECT_FALSE(std::regex_search(o.text, std::regex("(^|\n)[IWEF][0-9]{8} [0-9:.]+ +[0-9]+ [a-z_]+\\.cc:[0-9]+\\]")))
+      << "a raw log line:\n"
+      << o.text;
   if (c.exit != 0) {
     EXPECT_NE(o.text.find("error: "), std::string::npos) << o.text;
   }

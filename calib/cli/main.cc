@@ -870,6 +870,11 @@ int RunCommand(const std::string& name, const Command& command, int argc, char**
 int main(int argc, char** argv) {
   google::InitGoogleLogging(argv[0]);
   FLAGS_logtostderr = true;
+  // Ceres' own log lines ("Error in evaluating the ResidualBlock", "Terminating:
+  // ...") are not the program's messages: what they say comes back in the
+  // solver summary, which the run reports in its own words. Only a fatal check
+  // prints; GLOG_minloglevel=0 in the environment shows them all.
+  if (std::getenv("GLOG_minloglevel") == nullptr) FLAGS_minloglevel = google::GLOG_FATAL;
   InstallStopHandlers();
   if (argc < 2 || !std::strcmp(argv[1], "--help") || !std::strcmp(argv[1], "-h") || !std::strcmp(argv[1], "help")) {
     PrintUsage();

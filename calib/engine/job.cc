@@ -246,7 +246,7 @@ ValidationOptions ReadValidation(JsonObject& top) {
 
 void ReadPerturbation(JsonObject p, Perturbation* perturbation) {
   perturbation->fraction = p.NumberIn("fraction", 0.0, 0, 1, "");
-  if (perturbation->fraction >= 1) p.Fail("fraction", "expected a fraction in [0, 1), e.g. 0.1 for 10 %");
+  if (perturbation->fraction > 1) p.Fail("fraction", "expected a fraction in [0, 1], e.g. 0.1 for 10 %");
   perturbation->trials = p.Int("trials", 1, 1, 1000);
   perturbation->seed = static_cast<uint64_t>(p.Int("seed", 1, 0, 2147483647));
   p.Finish();
