@@ -130,7 +130,8 @@ void RunCase(const Case& c, const fs::path& scratch) {
   if (c.exit == 0 && !out_arg.empty() && !out_existed) {
     EXPECT_TRUE(fs::exists(work / out_arg)) << o.text;
     for (auto it = after.begin(); it != after.end();) {
-      it = it->first.rfind(out_arg + "/", 0) == 0 ? after.erase(it) : std::next(it);
+      const bool written = it->first == out_arg || it->first.rfind(out_arg + "/", 0) == 0;
+      it = written ? after.erase(it) : std::next(it);
     }
   }
   if (c.exit != 0 && !out_arg.empty() && !out_existed) {

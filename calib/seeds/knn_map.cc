@@ -136,7 +136,10 @@ KnnMap KnnMap::FromJson(const nlohmann::json& json, const std::string& file) {
     if (!R.is_array() || R.size() != 3) s.Fail("orientation", "expected a 3x3 rotation matrix");
     for (int r = 0; r < 3; ++r) {
       if (!R[r].is_array() || R[r].size() != 3) s.Fail("orientation", "expected a 3x3 rotation matrix");
-      for (int c = 0; c < 3; ++c) m.orientation(r, c) = R[r][c].get<double>();
+      for (int c = 0; c < 3; ++c) {
+        if (!R[r][c].is_number()) s.Fail("orientation", "expected a 3x3 rotation matrix of numbers");
+        m.orientation(r, c) = R[r][c].get<double>();
+      }
     }
     if (!(m.orientation.transpose() * m.orientation).isIdentity(1e-6)) s.Fail("orientation", "not a rotation matrix");
     s.Finish();
