@@ -21,9 +21,13 @@ set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 # uses Eigen exactly as Ceres does (same headers, default alignment and
 # vectorisation flags: no -march, no EIGEN_* overrides).
 set(CALIB_SANITIZE "" CACHE STRING "Sanitizers to build with, e.g. address,undefined (empty: none)")
+# Off only to see the mismatch for oneself (the free errors of issue 11).
+option(CALIB_SANITIZE_EIGEN_LIKE_CERES "With CALIB_SANITIZE: keep Eigen's heap allocation as in libceres" ON)
 if(CALIB_SANITIZE)
   add_compile_options(-fsanitize=${CALIB_SANITIZE} -fno-omit-frame-pointer -fno-sanitize-recover=all -O1 -g -UNDEBUG)
-  add_compile_definitions(EIGEN_MALLOC_ALREADY_ALIGNED=1)
+  if(CALIB_SANITIZE_EIGEN_LIKE_CERES)
+    add_compile_definitions(EIGEN_MALLOC_ALREADY_ALIGNED=1)
+  endif()
   add_link_options(-fsanitize=${CALIB_SANITIZE})
 endif()
 

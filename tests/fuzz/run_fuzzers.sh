@@ -37,7 +37,7 @@ for i in "${!kinds[@]}"; do
   seed fuzz_dataset "$src/tests/bad_inputs/common/$k.json" $((2 * i + 1))
   seed fuzz_dataset "$src/tests/bad_inputs/common/$k.csv" $((2 * i))
 done
-for f in "$src"/tests/bad_inputs/csv_*/samples.csv; do seed fuzz_dataset "$f" 0; done
+for f in "$src"/tests/bad_inputs/csv_*/samples.csv; do [ -f "$f" ] && seed fuzz_dataset "$f" 0; done
 
 status=0
 printf "%-14s %12s %10s %8s %9s\n" target executions exec/s corpus findings
