@@ -49,10 +49,13 @@ add_test(NAME Layering.TheCheckFindsAViolation
          COMMAND ${Python3_EXECUTABLE} ${CMAKE_SOURCE_DIR}/tests/check_layering.py ${CMAKE_SOURCE_DIR}/tests/data/layering_bad)
 set_tests_properties(Layering.TheCheckFindsAViolation PROPERTIES WILL_FAIL TRUE)
 
-# find_package(calib) from an installed tree, as a user's project does.
-add_test(NAME Install.DownstreamProjectFindsAndUsesTheLibraries
-         COMMAND ${CMAKE_COMMAND} -DBUILD=${CMAKE_BINARY_DIR} -DSOURCE=${CMAKE_SOURCE_DIR}
-                 -DWORK=${CMAKE_BINARY_DIR}/downstream -P ${CMAKE_SOURCE_DIR}/tests/downstream/run.cmake)
+# find_package(calib) from an installed tree, as a user's project does (not
+# in a sanitizer build: its libraries need the sanitizer's flags downstream too).
+if(NOT CALIB_SANITIZE)
+  add_test(NAME Install.DownstreamProjectFindsAndUsesTheLibraries
+           COMMAND ${CMAKE_COMMAND} -DBUILD=${CMAKE_BINARY_DIR} -DSOURCE=${CMAKE_SOURCE_DIR}
+                   -DWORK=${CMAKE_BINARY_DIR}/downstream -P ${CMAKE_SOURCE_DIR}/tests/downstream/run.cmake)
+endif()
 calib_test(path_jacobian_test)
 calib_test(analytic_dh_test)
 calib_test(bench_test)

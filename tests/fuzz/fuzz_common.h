@@ -21,7 +21,7 @@ inline const std::filesystem::path& WorkDir() {
     std::filesystem::create_directories(d);
     std::filesystem::copy(std::filesystem::path(CALIB_SOURCE_DIR) / "tests/bad_inputs/common",
                           d,
-                          std::filesystem::copy_options::overwrite_existing);
+                          std::filesystem::copy_options::recursive | std::filesystem::copy_options::overwrite_existing);
     return d;
   }();
   return dir;

@@ -45,7 +45,7 @@ for t in fuzz_job fuzz_robot fuzz_dataset; do
   dir=$work/$t
   mkdir -p "$dir/corpus" "$dir/findings"
   set +e
-  (cd "$dir" && ASAN_OPTIONS=detect_leaks=0 "$build/tests/fuzz/$t" -max_total_time="$seconds" -print_final_stats=1 \
+  (cd "$dir" && ASAN_OPTIONS=detect_leaks=0 "$build/bin/$t" -max_total_time="$seconds" -print_final_stats=1 \
       -max_len=65536 -timeout=20 -rss_limit_mb=4096 -artifact_prefix="$dir/findings/" \
       "$dir/corpus" "$dir/seeds" > "$dir/log.txt" 2>&1)
   rc=$?
