@@ -6,22 +6,31 @@
 #include <unistd.h>
 
 #include <cstdint>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <string>
 
 namespace calib::fuzz {
 
+// The scratch folder of this process (made by WorkDir, removed at exit).
+inline std::filesystem::path WorkDirPath() {
+  const std::filesystem::path shm("/dev/shm");
+  const std::filesystem::path base = std::filesystem::is_directory(shm) ? shm : std::filesystem::temp_directory_path();
+  return base / ("calib_fuzz_" + std::to_string(::getpid()));
+}
+
 inline const std::filesystem::path& WorkDir() {
   static const std::filesystem::path dir = [] {
-    const std::filesystem::path shm("/dev/shm");
-    const std::filesystem::path base =
-        std::filesystem::is_directory(shm) ? shm : std::filesystem::temp_directory_path();
-    const std::filesystem::path d = base / ("calib_fuzz_" + std::to_string(::getpid()));
+    const std::filesystem::path d = WorkDirPath();
     std::filesystem::create_directories(d);
     std::filesystem::copy(std::filesystem::path(CALIB_SOURCE_DIR) / "tests/bad_inputs/common",
                           d,
                           std::filesystem::copy_options::recursive | std::filesystem::copy_options::overwrite_existing);
+    std::atexit([] {
+      std::error_code ec;
+      std::filesystem::remove_all(WorkDirPath(), ec);  // ours: made above
+    });
     return d;
   }();
   return dir;
