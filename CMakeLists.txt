@@ -20,6 +20,18 @@ set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 # checks that every such block is really 16-byte aligned. The normal build
 # uses Eigen exactly as Ceres does (same headers, default alignment and
 # vectorisation flags: no -march, no EIGEN_* overrides).
+# Eigen's heap layout and alignment must be the same in our code and in
+# libceres (Debian's, built for generic x86-64 with Eigen's defaults): an
+# -march/-mavx or an EIGEN_* define in the flags would change it on one side
+# only, so they are refused rather than left to corrupt memory at run time.
+foreach(flags_var CMAKE_CXX_FLAGS CMAKE_CXX_FLAGS_${CMAKE_BUILD_TYPE})
+  string(TOUPPER "${flags_var}" flags_var)
+  if("${${flags_var}}" MATCHES "(-march=|-mavx|-mfma|EIGEN_)")
+    message(FATAL_ERROR "${flags_var} has '${CMAKE_MATCH_1}': Eigen would be laid out differently from libceres' "
+                        "(see the comment above CALIB_SANITIZE in CMakeLists.txt)")
+  endif()
+endforeach()
+
 set(CALIB_SANITIZE "" CACHE STRING "Sanitizers to build with, e.g. address,undefined (empty: none)")
 # Off only to see the mismatch for oneself (the free errors of issue 11).
 option(CALIB_SANITIZE_EIGEN_LIKE_CERES "With CALIB_SANITIZE: keep Eigen's heap allocation as in libceres" ON)
