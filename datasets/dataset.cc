@@ -33,14 +33,16 @@ std::vector<std::string> RegisteredKinds() {
   return kinds;
 }
 
+void CheckKnownKind(const std::string& kind, const std::string& where) {
+  if (Registry().count(kind)) return;
+  std::string known;
+  for (const std::string& k : RegisteredKinds()) known += (known.empty() ? "" : ", ") + k;
+  throw InputError(where + ": unknown kind '" + kind + "' (known kinds: " + known + ")");
+}
+
 Dataset LoadDataset(const DatasetSpec& spec, const RobotModel& model, Reporter& reporter) {
+  CheckKnownKind(spec.kind, spec.path.string() + ": dataset '" + spec.name + "'");
   auto it = Registry().find(spec.kind);
-  if (it == Registry().end()) {
-    std::string known;
-    for (const std::string& k : RegisteredKinds()) known += (known.empty() ? "" : ", ") + k;
-    throw InputError(spec.path.string() + ": dataset '" + spec.name + "': unknown kind '" + spec.kind +
-                     "' (known kinds: " + known + ")");
-  }
   Dataset d = it->second(spec, model, reporter);
   if ((spec.joint_corrections || spec.encoder_sigma_rad) && !d.reads_encoder_noise) {
     const std::string key = spec.joint_corrections ? "joint_corrections" : "encoder_sigma_rad";

@@ -64,5 +64,7 @@ bool RegisterDatasetKind(const std::string& kind, DatasetLoader loader);
 // (naming the known ones) or bad data.
 Dataset LoadDataset(const DatasetSpec& spec, const RobotModel& model, Reporter& reporter);
 std::vector<std::string> RegisteredKinds();
+// InputError naming `where` ("job.json: datasets[0].kind") unless `kind` is registered.
+void CheckKnownKind(const std::string& kind, const std::string& where);
 
 }  // namespace calib

@@ -53,15 +53,6 @@ std::vector<Case> LoadCases() {
   return cases;
 }
 
-// Every regular file under `dir` with its contents.
-std::map<std::string, std::string> Snapshot(const fs::path& dir) {
-  std::map<std::string, std::string> files;
-  for (const fs::directory_entry& e : fs::recursive_directory_iterator(dir)) {
-    if (e.is_regular_file()) files[fs::relative(e.path(), dir).string()] = test::ReadText(e.path());
-  }
-  return files;
-}
-
 std::string Quoted(const std::string& s) {
   std::string q = "'";
   for (char ch : s) q += ch == '\'' ? std::string("'\\''") : std::string(1, ch);
@@ -97,7 +88,7 @@ void RunCase(const Case& c, const fs::path& scratch) {
   }
   const std::string out_arg = OutArgument(c.args);
   const bool out_existed = !out_arg.empty() && fs::exists(work / out_arg);
-  const std::map<std::string, std::string> before = Snapshot(work);
+  const std::map<std::string, std::string> before = test::Snapshot(work);
 
   std::string command = "cd " + Quoted(work.string()) + " && " + CALIB_BINARY;
   for (const std::string& a : c.args) command += " " + Quoted(a);
@@ -126,7 +117,7 @@ void RunCase(const Case& c, const fs::path& scratch) {
   EXPECT_FALSE(HasTemporary(work)) << "a temporary folder was left behind";
 
   // Inputs are never touched; a failed command writes nothing.
-  std::map<std::string, std::string> after = Snapshot(work);
+  std::map<std::string, std::string> after = test::Snapshot(work);
   if (c.exit == 0 && !out_arg.empty() && !out_existed) {
     EXPECT_TRUE(fs::exists(work / out_arg)) << o.text;
     for (auto it = after.begin(); it != after.end();) {
@@ -147,9 +138,9 @@ TEST(BadInputs, EveryCaseEndsAsItsCaseFileStates) {
   const std::vector<Case> cases = LoadCases();
   const fs::path scratch = test::ScratchDir("corpus");
   fs::copy(CorpusDir() / "common", scratch / "common", fs::copy_options::recursive);
-  const std::map<std::string, std::string> common = Snapshot(scratch / "common");
+  const std::map<std::string, std::string> common = test::Snapshot(scratch / "common");
   for (const Case& c : cases) RunCase(c, scratch);
-  EXPECT_EQ(Snapshot(scratch / "common"), common) << "a case changed the shared valid files";
+  EXPECT_EQ(test::Snapshot(scratch / "common"), common) << "a case changed the shared valid files";
 }
 
 // The corpus covers what the issue lists: at least 60 failing cases, each kind

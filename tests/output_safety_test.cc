@@ -25,17 +25,9 @@ namespace fs = std::filesystem;
 using test::Calib;
 using test::Output;
 using test::ReadText;
+using test::Snapshot;
 using test::Source;
 using test::WriteFile;
-
-// Every file below `dir`, by relative path, with its bytes.
-std::map<std::string, std::string> Snapshot(const fs::path& dir) {
-  std::map<std::string, std::string> files;
-  for (const auto& e : fs::recursive_directory_iterator(dir)) {
-    if (e.is_regular_file()) files[e.path().lexically_relative(dir).string()] = ReadText(e.path());
-  }
-  return files;
-}
 
 std::vector<std::string> Temporaries(const fs::path& dir) {
   std::vector<std::string> out;

@@ -208,10 +208,15 @@ void PrintRunSummary(const calib::CalibrationProblem& job,
       out.c_str());
 }
 
+// Arguments a command cannot run with: the message, the usage, exit 2.
+int UsageError(const char* usage) {
+  std::fprintf(stderr, "error: arguments missing or not expected\nusage: %s\n", usage);
+  return 2;
+}
+
 int RunJob(const std::vector<std::string>& args) {
   if (args.size() != 1 || FLAGS_out.empty()) {
-    std::fprintf(stderr, "error: arguments missing or not expected\nusage: calib run JOB.json --out DIR [--quiet]\n");
-    return 2;
+    return UsageError("calib run JOB.json --out DIR [--quiet]");
   }
   StderrReporter reporter;
   const calib::CalibrationProblem job = calib::LoadJob(args[0], reporter);
@@ -265,9 +270,7 @@ int RunJob(const std::vector<std::string>& args) {
 
 int Analyze(const std::vector<std::string>& args) {
   if (args.size() != 1 || FLAGS_out.empty()) {
-    std::fprintf(stderr,
-                 "error: arguments missing or not expected\nusage: calib analyze JOB.json --out DIR [--quiet]\n");
-    return 2;
+    return UsageError("calib analyze JOB.json --out DIR [--quiet]");
   }
   StderrReporter reporter;
   const calib::CalibrationProblem job = calib::LoadJob(args[0], reporter);
@@ -457,10 +460,7 @@ int SimulateSelfTouch() {
 
 int Simulate(const std::vector<std::string>& args) {
   if (!args.empty() || FLAGS_out.empty()) {
-    std::fprintf(stderr,
-                 "error: arguments missing or not expected\nusage: calib simulate --out DIR [--scenario NAME] [--robot "
-                 "FILE] [options]\n");
-    return 2;
+    return UsageError("calib simulate --out DIR [--scenario NAME] [--robot FILE] [options]");
   }
   CheckScenarioFlags();
   if (FLAGS_scenario == "self_touch") return SimulateSelfTouch();
@@ -470,10 +470,7 @@ int Simulate(const std::vector<std::string>& args) {
 
 int SelectPosesCommand(const std::vector<std::string>& args) {
   if (args.size() != 1 || FLAGS_out.empty()) {
-    std::fprintf(stderr,
-                 "error: arguments missing or not expected\nusage: calib select-poses JOB.json --count N --criterion "
-                 "O1|O3|O4 --out DIR\n");
-    return 2;
+    return UsageError("calib select-poses JOB.json --count N --criterion O1|O3|O4 --out DIR");
   }
   RequireRange("count", FLAGS_count, 1, 1000000, "");
   StderrReporter reporter;
@@ -531,11 +528,8 @@ int SelectPosesCommand(const std::vector<std::string>& args) {
 
 int Correct(const std::vector<std::string>& args) {
   if (!args.empty() || FLAGS_out.empty() || FLAGS_points.empty()) {
-    std::fprintf(stderr,
-                 "error: arguments missing or not expected\nusage: calib correct --points FILE.csv --out OUT.csv "
-                 "[--map MAP.json] [--robot ROBOT.json] "
-                 "[--overwrite]\n");
-    return 2;
+    return UsageError(
+        "calib correct --points FILE.csv --out OUT.csv [--map MAP.json] [--robot ROBOT.json] [--overwrite]");
   }
   calib::CheckInputFile(FLAGS_points);
   calib::CorrectionInputs in;
@@ -559,10 +553,7 @@ int Correct(const std::vector<std::string>& args) {
 
 int Bench(const std::vector<std::string>& args) {
   if (args.size() != 1 || FLAGS_out.empty()) {
-    std::fprintf(stderr,
-                 "error: arguments missing or not expected\nusage: calib bench JOB.json --out DIR [--settings "
-                 "FILE.json] [--repeats N] [--quiet]\n");
-    return 2;
+    return UsageError("calib bench JOB.json --out DIR [--settings FILE.json] [--repeats N] [--quiet]");
   }
   RequireRange("repeats", FLAGS_repeats, 0, 1000, "");
   StderrReporter reporter;
@@ -603,10 +594,7 @@ int Bench(const std::vector<std::string>& args) {
 // new measurements (each dataset's kind from its own file).
 int EvaluateCommand(const std::vector<std::string>& args) {
   if (args.size() < 2 || FLAGS_out.empty()) {
-    std::fprintf(stderr,
-                 "error: arguments missing or not expected\nusage: calib evaluate MODEL.json DATASET.json "
-                 "[DATASET.json...] --out DIR [--quiet]\n");
-    return 2;
+    return UsageError("calib evaluate MODEL.json DATASET.json [DATASET.json...] --out DIR [--quiet]");
   }
   StderrReporter reporter;
   auto model = std::make_shared<calib::RobotModel>(calib::LoadRobotModel(args[0]));
@@ -646,8 +634,7 @@ int EvaluateCommand(const std::vector<std::string>& args) {
 
 int Tables(const std::vector<std::string>& args) {
   if (args.empty()) {
-    std::fprintf(stderr, "error: arguments missing or not expected\nusage: calib tables RUN_DIR...\n");
-    return 2;
+    return UsageError("calib tables RUN_DIR...");
   }
   std::vector<std::filesystem::path> dirs(args.begin(), args.end());
   std::printf("%s", calib::SeedTables(dirs).c_str());

@@ -151,8 +151,6 @@ AnalysisOptions ReadAnalysis(JsonObject obj, const CalibrationProblem& problem) 
     a.prefer = obj.Strings("prefer");
     for (const std::string& p : a.prefer) Match(obj, "prefer", problem, p);
   }
-  std::string error;
-  if (!a.IsValid(&error)) obj.Fail("scaling", error);
   obj.Finish();
   return a;
 }
@@ -176,12 +174,7 @@ std::vector<DatasetSpec> ReadDatasetSpecs(JsonObject& top,
   for (JsonObject& d : entries) {
     DatasetSpec spec;
     spec.kind = d.String("kind");
-    const std::vector<std::string> kinds = RegisteredKinds();
-    if (std::find(kinds.begin(), kinds.end(), spec.kind) == kinds.end()) {
-      std::string known;
-      for (const std::string& k : kinds) known += (known.empty() ? "" : ", ") + k;
-      d.Fail("kind", "unknown kind '" + spec.kind + "' (known kinds: " + known + ")");
-    }
+    CheckKnownKind(spec.kind, d.Where("kind"));
     spec.path = dir / d.String("path");
     spec.name = d.String("name", spec.path.parent_path().filename().string());
     if (d.Has("sigma_m")) spec.sigma_m = d.Positive("sigma_m", 1, "m");
@@ -196,7 +189,7 @@ std::vector<DatasetSpec> ReadDatasetSpecs(JsonObject& top,
     }
     if (d.Has("encoder_sigma_rad")) spec.encoder_sigma_rad = d.Positive("encoder_sigma_rad", 0.1, "rad");
     d.Finish();
-    spec.entry = d.Where("").substr(0, d.Where("").size() - 1);
+    spec.entry = d.Location();
     for (const DatasetSpec& other : specs) {
       if (other.name == spec.name) d.Fail("name", "two datasets are named '" + spec.name + "'");
     }

@@ -17,7 +17,13 @@ CachedCost::CachedCost(const ceres::CostFunction* inner, std::vector<double*> bl
   for (int32_t size : inner->parameter_block_sizes()) {
     jacobians_.emplace_back(static_cast<size_t>(size) * inner->num_residuals());
   }
-  wanted_.assign(blocks_.size(), true);
+  SetJacobiansWanted(std::vector<bool>(blocks_.size(), true));
+}
+
+void CachedCost::SetJacobiansWanted(std::vector<bool> wanted) {
+  wanted_ = std::move(wanted);
+  wanted_jacobians_.clear();
+  for (size_t b = 0; b < blocks_.size(); ++b) wanted_jacobians_.push_back(wanted_[b] ? jacobians_[b].data() : nullptr);
 }
 
 void CachedCost::Refresh(bool jacobians) {
@@ -27,9 +33,7 @@ void CachedCost::Refresh(bool jacobians) {
     std::memcpy(at, blocks_[b], sizes[b] * sizeof(double));
     at += sizes[b];
   }
-  std::vector<double*> jac(blocks_.size());
-  for (size_t b = 0; b < blocks_.size(); ++b) jac[b] = wanted_[b] ? jacobians_[b].data() : nullptr;
-  ok_ = inner_->Evaluate(blocks_.data(), residuals_.data(), jacobians ? jac.data() : nullptr);
+  ok_ = inner_->Evaluate(blocks_.data(), residuals_.data(), jacobians ? wanted_jacobians_.data() : nullptr);
   has_jacobians_ = jacobians;
   valid_ = true;
 }

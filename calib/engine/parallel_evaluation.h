@@ -34,7 +34,7 @@ class CachedCost : public ceres::CostFunction {
   CachedCost(const ceres::CostFunction* inner, std::vector<double*> blocks);
 
   // The blocks Ceres asks Jacobians for (those not held constant); all by default.
-  void SetJacobiansWanted(std::vector<bool> wanted) { wanted_ = std::move(wanted); }
+  void SetJacobiansWanted(std::vector<bool> wanted);
   const std::vector<double*>& blocks() const { return blocks_; }
   void Refresh(bool jacobians);
   bool Evaluate(double const* const* parameters, double* residuals, double** jacobians) const override;
@@ -53,6 +53,7 @@ class CachedCost : public ceres::CostFunction {
   std::vector<double> at_;  // the parameter values of the cache, blocks concatenated
   std::vector<double> residuals_;
   std::vector<std::vector<double>> jacobians_;  // per block, row-major rows x size
+  std::vector<double*> wanted_jacobians_;       // into jacobians_ where wanted_, else null
 };
 
 class ParallelEvaluation : public ceres::EvaluationCallback {

@@ -55,6 +55,8 @@ class JsonObject {
 
   [[noreturn]] void Fail(const std::string& key, const std::string& message) const;
   std::string Where(const std::string& key) const;
+  // This object itself: "job.json: datasets[0]" ("job.json: top level").
+  std::string Location() const { return file_ + ": " + (path_.empty() ? "top level" : path_); }
   const std::string& file() const { return file_; }
   const nlohmann::json& value() const { return value_; }
   std::vector<std::string> Keys() const;

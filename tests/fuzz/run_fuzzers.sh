@@ -10,9 +10,10 @@ seconds=${1:-60}
 src=$(cd "$(dirname "$0")/../.." && pwd)
 build=${2:-$src/build-fuzz}
 command -v clang++ > /dev/null || { echo "run_fuzzers: clang++ not found (apt-get install clang libclang-rt-14-dev)"; exit 2; }
+mkdir -p "$build"
 cmake -S "$src" -B "$build" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_COMPILER=clang++ \
-      -DCALIB_FUZZ=ON -DCALIB_SANITIZE=address,undefined -DBUILD_TESTING=OFF > "$build.cmake.log" 2>&1 \
-  || { cat "$build.cmake.log"; exit 2; }
+      -DCALIB_FUZZ=ON -DCALIB_SANITIZE=address,undefined -DBUILD_TESTING=OFF > "$build/configure.log" 2>&1 \
+  || { cat "$build/configure.log"; exit 2; }
 cmake --build "$build" -j2 --target fuzz_job fuzz_robot fuzz_dataset
 
 work=$build/fuzz
