@@ -1,8 +1,7 @@
-// The same job and seed give the same results: byte for byte (timings aside)
-// from run to run with the same thread count, for a run, an analysis, a
-// simulation and a Monte Carlo study; and to round-off between 1 and 2 threads
-// (calib/engine/parallel_evaluation.h says why not bit for bit), within the
-// tolerance stated here and in README.md.
+// The same job and seed give the same results byte for byte (timings aside),
+// from run to run, whatever the output folder is called, and on 1 and 2
+// threads: for a run (dense and eliminating solvers), an analysis, a
+// simulation and a Monte Carlo study.
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -53,57 +52,56 @@ nlohmann::json ResultOf(const fs::path& dir) {
   return WithoutTimes(nlohmann::json::parse(test::ReadText(dir / "result.json")));
 }
 
-// The stated tolerance between 1 and 2 threads: estimates, costs and errors
-// within 1e-9 relative (+1e-15 absolute); the statistics of the noise-free
-// re-solve against the truth (truth_equivalent, z-scores, truth_check), which
-// drifts along a rank-deficient direction by round-off, within 1e-6 σ.
-void ExpectClose(const nlohmann::json& a, const nlohmann::json& b, const std::string& path, int* compared) {
-  ASSERT_EQ(a.type(), b.type()) << path;
-  if (a.is_object()) {
-    for (auto it = a.begin(); it != a.end(); ++it) {
-      ASSERT_TRUE(b.contains(it.key())) << path << "." << it.key();
-      ExpectClose(it.value(), b.at(it.key()), path + "." + it.key(), compared);
-    }
-  } else if (a.is_array()) {
-    ASSERT_EQ(a.size(), b.size()) << path;
-    for (size_t i = 0; i < a.size(); ++i) ExpectClose(a[i], b[i], path + "[" + std::to_string(i) + "]", compared);
-  } else if (a.is_number_float()) {
-    const double x = a.get<double>(), y = b.get<double>();
-    const bool truth_statistic = path.find("truth_equivalent") != std::string::npos ||
-                                 path.find("z_score") != std::string::npos ||
-                                 path.find("truth_check") != std::string::npos;
-    const double tolerance =
-        truth_statistic ? 1e-6 * std::max(1.0, std::abs(x)) : 1e-9 * std::max(std::abs(x), std::abs(y)) + 1e-15;
-    EXPECT_LE(std::abs(x - y), tolerance) << path << ": " << x << " vs " << y;
-    ++*compared;
-  } else if (path.size() < 8 || path.compare(path.size() - 8, 8, ".message") != 0) {
-    EXPECT_EQ(a, b) << path;  // Ceres' message prints the last step's relative cost change
+// The job's outputs that must not change: result.json without times and the
+// job file's name, and the other files byte for byte.
+void ExpectSameOutputs(const fs::path& a, const fs::path& b) {
+  for (const char* file : {"robot.json", "residuals.csv", "identifiability.json"}) {
+    EXPECT_EQ(test::ReadText(a / file), test::ReadText(b / file)) << file;
   }
+  nlohmann::json ra = ResultOf(a), rb = ResultOf(b);
+  ra["solver"].erase("num_threads");
+  rb["solver"].erase("num_threads");
+  EXPECT_EQ(ra.dump(1), rb.dump(1));
+  EXPECT_GT(ra.dump().size(), 20000u);  // a whole result, not an error's
 }
 
+// Output folders with names of different lengths: the heap then lays the
+// parameter blocks out differently, and an order taken from their addresses
+// (as Ceres' Problem::GetParameterBlocks and ceres::Covariance have) changed
+// the last bits of the noise-free re-solve and of the covariance.
 TEST(Determinism, ARunRepeatedGivesTheSameBytes) {
   const fs::path dir = test::ScratchDir("run");
   const fs::path job = SeedJob(dir, 2);
   test::RunJobResult(job, dir / "first");
-  test::RunJobResult(job, dir / "second");
-  for (const char* file : {"robot.json", "residuals.csv", "identifiability.json"}) {
-    EXPECT_EQ(test::ReadText(dir / "first" / file), test::ReadText(dir / "second" / file)) << file;
-  }
-  EXPECT_EQ(ResultOf(dir / "first").dump(), ResultOf(dir / "second").dump());
+  test::RunJobResult(job, dir / "second_with_a_much_longer_name_than_the_first");
+  test::RunJobResult(job, dir / "3");
+  ExpectSameOutputs(dir / "first", dir / "second_with_a_much_longer_name_than_the_first");
+  ExpectSameOutputs(dir / "first", dir / "3");
 }
 
-TEST(Determinism, OneAndTwoThreadsAgreeWithinTheStatedTolerance) {
+// The cache hands Ceres the same numbers whatever the partition, and the
+// problem's columns are in the same order: 1 and 2 threads give the same bytes.
+TEST(Determinism, OneAndTwoThreadsGiveTheSameBytes) {
   const fs::path dir = test::ScratchDir("threads");
   test::RunJobResult(SeedJob(dir, 1), dir / "one");
   test::RunJobResult(SeedJob(dir, 2), dir / "two");
-  nlohmann::json one = ResultOf(dir / "one"), two = ResultOf(dir / "two");
-  one["solver"].erase("num_threads");
-  two["solver"].erase("num_threads");
-  int compared = 0;
-  ExpectClose(one, two, "result", &compared);
-  EXPECT_GT(compared, 500);  // the whole file was compared, not a corner of it
-  // The per-sample table agrees in every printed digit.
-  EXPECT_EQ(test::ReadText(dir / "one/residuals.csv"), test::ReadText(dir / "two/residuals.csv"));
+  ExpectSameOutputs(dir / "one", dir / "two");
+}
+
+// The same with per-sample joint corrections, eliminated by SPARSE_SCHUR.
+TEST(Determinism, AnEliminatingSolverGivesTheSameBytesOnOneAndTwoThreads) {
+  const fs::path dir = test::ScratchDir("schur");
+  nlohmann::json job = nlohmann::json::parse(test::ReadText(test::Source("examples/seed1/exp1_eiv.json")));
+  job["robot"] = test::Source("examples/seed1/") + job["robot"].get<std::string>();
+  for (auto& d : job["datasets"]) d["path"] = test::Source("examples/seed1/") + d["path"].get<std::string>();
+  ASSERT_EQ(job["solver"]["linear_solver"], "sparse_schur");
+  for (int threads : {1, 2}) {
+    job["solver"]["num_threads"] = threads;
+    test::WriteFile(dir / ("eiv" + std::to_string(threads) + ".json"), job.dump(1));
+  }
+  test::RunJobResult(dir / "eiv1.json", dir / "one");
+  test::RunJobResult(dir / "eiv2.json", dir / "two_threads_and_a_longer_name");
+  ExpectSameOutputs(dir / "one", dir / "two_threads_and_a_longer_name");
 }
 
 TEST(Determinism, AnAnalysisRepeatedGivesTheSameBytes) {
@@ -144,11 +142,11 @@ TEST(Determinism, AMonteCarloStudyDoesNotDependOnItsThreads) {
   EXPECT_EQ(a.whitened_cost, b.whitened_cost);
   o.threads = 1;
   const MonteCarloResult c = RunMonteCarlo(job, o, SilentReporter());
-  EXPECT_NEAR(a.nees, c.nees, 1e-9 * a.nees);
-  EXPECT_NEAR(a.whitened_cost, c.whitened_cost, 1e-9);
+  EXPECT_EQ(a.nees, c.nees);
+  EXPECT_EQ(a.whitened_cost, c.whitened_cost);
   ASSERT_EQ(a.parameters.size(), c.parameters.size());
   for (size_t i = 0; i < a.parameters.size(); ++i) {
-    EXPECT_NEAR(a.parameters[i].variance_ratio, c.parameters[i].variance_ratio, 1e-9) << i;
+    EXPECT_EQ(a.parameters[i].variance_ratio, c.parameters[i].variance_ratio) << i;
   }
 }
 

@@ -555,57 +555,41 @@ bool AnyObservedFree(const CalibrationProblem& p, const ParameterSet& set) {
 }
 
 // The n x n covariance of the free values in tangent space, before any
-// variance factor; false when ceres cannot invert (a dependent value is free).
+// variance factor: the inverse of the information J^T J (per-sample unknowns
+// projected out, priors and losses included) by an SVD of J, as ceres'
+// DENSE_SVD covariance does, with its limit on the condition (1e-20 on the
+// ratio of squared singular values); false beyond it (a dependent value is
+// free). Computed here rather than by ceres::Covariance, which would invert
+// the per-sample unknowns too (thousands of them, densely) and orders the
+// Jacobian's columns by the blocks' addresses, so that its last bits changed
+// from run to run; here the columns are in layout order.
 bool TangentCovariance(
     const CalibrationProblem& p, const ParameterValues& at, const ParameterSet& set, int n, Eigen::MatrixXd* out) {
   ParameterValues values = at;
   const Assembly assembly = Assemble(p, set, &values);
   ceres::Problem& problem = *assembly.problem;
-  if (!assembly.nuisance_values.empty()) {
-    // ceres::Covariance would invert the per-sample unknowns too (thousands
-    // of them, densely): invert the information with them projected out,
-    // priors and losses included, by an SVD as ceres' DENSE_SVD does.
-    ceres::Problem::EvaluateOptions options;
-    const int main_columns = EvaluationBlocks(p, &values, assembly, &options);
-    if (main_columns != n) return false;
-    std::vector<ceres::ResidualBlockId> ids = assembly.measurements, all;
-    problem.GetResidualBlocks(&all);
-    const std::unordered_set<ceres::ResidualBlockId> measured(assembly.measurements.begin(),
-                                                              assembly.measurements.end());
-    for (ceres::ResidualBlockId id : all) {
-      if (measured.count(id) == 0) ids.push_back(id);  // priors: after the measurements
-    }
-    options.residual_blocks = ids;
-    options.apply_loss_function = true;
-    ceres::CRSMatrix crs;
-    std::vector<double> residuals;
-    double cost = 0;
-    problem.Evaluate(options, &cost, &residuals, nullptr, &crs);
-    const ReducedRows reduced =
-        Reduce(problem, ids, assembly.nuisance_of, assembly.nuisance_size, crs, residuals, main_columns);
-    const Eigen::JacobiSVD<Eigen::MatrixXd> svd(reduced.J, Eigen::ComputeThinV);
-    const Eigen::VectorXd s = svd.singularValues();
-    if (s.size() < n || !(s[n - 1] > 1e-10 * s[0])) return false;
-    *out = svd.matrixV() * s.cwiseInverse().cwiseAbs2().asDiagonal() * svd.matrixV().transpose();
-    return true;
+  ceres::Problem::EvaluateOptions options;
+  const int main_columns = EvaluationBlocks(p, &values, assembly, &options);
+  if (main_columns != n || n == 0) return false;
+  std::vector<ceres::ResidualBlockId> ids = assembly.measurements, all;
+  problem.GetResidualBlocks(&all);
+  const std::unordered_set<ceres::ResidualBlockId> measured(assembly.measurements.begin(), assembly.measurements.end());
+  for (ceres::ResidualBlockId id : all) {
+    if (measured.count(id) == 0) ids.push_back(id);  // priors: after the measurements
   }
-  std::vector<const double*> blocks;
-  for (int b = 0; b < p.layout.size(); ++b) {
-    const double* block = values[b].data();
-    if (problem.HasParameterBlock(block) && !problem.IsParameterBlockConstant(block)) blocks.push_back(block);
-  }
-  ceres::Covariance::Options options;
-  options.algorithm_type = ceres::DENSE_SVD;
-  options.min_reciprocal_condition_number = 1e-20;
+  options.residual_blocks = ids;
   options.apply_loss_function = true;
-  ceres::Covariance covariance(options);
-  if (blocks.empty() || !covariance.Compute(blocks, &problem)) return false;
-  out->resize(n, n);
-  std::vector<double> dense(static_cast<size_t>(n) * n);
-  covariance.GetCovarianceMatrixInTangentSpace(blocks, dense.data());
-  for (int r = 0; r < n; ++r) {
-    for (int c = 0; c < n; ++c) (*out)(r, c) = dense[static_cast<size_t>(r) * n + c];
-  }
+  ceres::CRSMatrix crs;
+  std::vector<double> residuals;
+  double cost = 0;
+  problem.Evaluate(options, &cost, &residuals, nullptr, &crs);
+  const ReducedRows reduced =
+      Reduce(problem, ids, assembly.nuisance_of, assembly.nuisance_size, crs, residuals, main_columns);
+  if (reduced.J.rows() < n) return false;
+  const Eigen::BDCSVD<Eigen::MatrixXd> svd(reduced.J, Eigen::ComputeThinV);
+  const Eigen::VectorXd s = svd.singularValues();
+  if (!(s[n - 1] > 1e-10 * s[0])) return false;
+  *out = svd.matrixV() * s.cwiseInverse().cwiseAbs2().asDiagonal() * svd.matrixV().transpose();
   return true;
 }
 
@@ -659,7 +643,7 @@ CovarianceReport ComputeCovariance(const CalibrationProblem& p,
   rep.variance_factor = m > n ? 2.0 * jac.cost / (m - n) : 1.0;
   rep.scaled = !stated;
   if (!TangentCovariance(p, at, set, n, &rep.covariance)) {
-    rep.message = "ceres::Covariance failed: the free parameters are not identifiable (fix the dependent ones)";
+    rep.message = "the covariance is singular: the free parameters are not identifiable (fix the dependent ones)";
     return rep;
   }
   if (rep.scaled) rep.covariance *= rep.variance_factor;

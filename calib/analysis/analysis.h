@@ -113,7 +113,8 @@ struct CovarianceReport {
 };
 
 // Covariance of the free values of `set` (which must be identifiable: fix the
-// dependent ones first) with ceres::Covariance at `at`; `held` names the values
+// dependent ones first) at `at`, the inverse of the information by an SVD of
+// the Jacobian (columns in layout order); `held` names the values
 // that were fixed for it.
 CovarianceReport ComputeCovariance(const CalibrationProblem& problem,
                                    const ParameterValues& at,

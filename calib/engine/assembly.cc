@@ -3,6 +3,7 @@
 #include <Eigen/QR>
 #include <stdexcept>
 #include <unordered_map>
+#include <unordered_set>
 
 namespace calib {
 
@@ -15,19 +16,46 @@ Eigen::MatrixXd EliminationProjector(const Eigen::MatrixXd& N) {
 
 namespace {
 
+// The builders' parameter blocks in an order that does not depend on where
+// the blocks sit in memory: as the residual blocks (in the order they were
+// added) first use them, then those no residual reads, in `known` order.
+// Problem::GetParameterBlocks lists them by address (Ceres keeps a
+// std::map<double*, ...>), and the columns of the Jacobian follow the order
+// they are added in: by address, the last bits of a solve changed with the
+// lengths of the file names given to the program.
+std::vector<double*> ParameterBlocksInUseOrder(const ceres::Problem& problem, const std::vector<double*>& known) {
+  std::vector<double*> order;
+  std::unordered_set<double*> seen;
+  std::vector<ceres::ResidualBlockId> ids;
+  problem.GetResidualBlocks(&ids);
+  std::vector<double*> blocks;
+  for (ceres::ResidualBlockId id : ids) {
+    problem.GetParameterBlocksForResidualBlock(id, &blocks);
+    for (double* block : blocks) {
+      if (seen.insert(block).second) order.push_back(block);
+    }
+  }
+  for (double* block : known) {
+    if (problem.HasParameterBlock(block) && seen.insert(block).second) order.push_back(block);
+  }
+  if (static_cast<int>(order.size()) != problem.NumParameterBlocks()) {
+    throw std::logic_error(
+        "Assemble: a builder added a parameter block that is neither read nor a model or nuisance block");
+  }
+  return order;
+}
+
 // Moves the builders' residual blocks into a problem whose cost functions
 // answer from a cache filled on `threads` threads (same blocks, losses,
 // manifolds and constant blocks; the builders' problem keeps owning them).
-void Parallelize(int threads, Assembly* a) {
+void Parallelize(int threads, const std::vector<double*>& known, Assembly* a) {
   a->staging = std::move(a->problem);
   a->evaluation = std::make_unique<ParallelEvaluation>(threads);
   ceres::Problem::Options o;
   o.evaluation_callback = a->evaluation.get();
   o.loss_function_ownership = ceres::DO_NOT_TAKE_OWNERSHIP;
   a->problem = std::make_unique<ceres::Problem>(o);
-  std::vector<double*> parameter_blocks;
-  a->staging->GetParameterBlocks(&parameter_blocks);
-  for (double* block : parameter_blocks) {
+  for (double* block : ParameterBlocksInUseOrder(*a->staging, known)) {
     // Builders add blocks and residuals only; manifolds, bounds and constant
     // blocks come after, from the parameter set, on the final problem.
     if (a->staging->HasManifold(block) || a->staging->IsParameterBlockConstant(block)) {
@@ -82,7 +110,12 @@ Assembly Assemble(const CalibrationProblem& p,
       a.nuisance_size.push_back(k);
     }
   }
-  if (threads > 1) Parallelize(threads, &a);
+  if (threads > 1) {
+    std::vector<double*> known;
+    for (std::vector<double>& block : *values) known.push_back(block.data());
+    for (std::vector<double>& block : a.nuisance_values) known.push_back(block.data());
+    Parallelize(threads, known, &a);
+  }
   for (int b = 0; b < p.layout.size(); ++b) {
     a.observed.emplace_back(p.layout[b].TangentSize(), a.problem->HasParameterBlock((*values)[b].data()));
   }

@@ -7,11 +7,9 @@
 // cache is filled before each evaluation (ceres::EvaluationCallback) by
 // `threads` threads over fixed contiguous ranges of blocks, each block written
 // to its own storage, so Ceres sees the same numbers whatever the partition.
-// Runs with the same thread count are byte-identical. Runs with 1 and with N
-// threads agree to round-off, not bit for bit: with the same residuals and
-// Jacobians, bit for bit, Ceres' own step changes in the last bits once the
-// process has a second thread (seen with an idle one), so the outputs differ
-// by ~1e-13 relative (tests/determinism_test.cc states and checks the bound).
+// Runs are byte-identical whatever the thread count, provided the problem's
+// columns come in a fixed order (calib/engine/assembly.cc adds the blocks in
+// the order the residuals use them, not by address).
 #pragma once
 
 #include <ceres/ceres.h>
