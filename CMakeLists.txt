@@ -59,6 +59,8 @@ find_package(Ceres 2.1 REQUIRED)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(nlohmann_json 3 REQUIRED)
 find_package(gflags REQUIRED)
+# URDF robot models (datasets/io/urdf_io.h): Debian's liburdfdom-dev.
+find_package(urdfdom REQUIRED)
 
 # Where the shared reference data (../shared/external) lives; tests that use it
 # are skipped with a message when it is absent.
@@ -111,8 +113,9 @@ add_library(calib_datasets STATIC
   datasets/io/csv.cc
   datasets/io/robot_io.cc
   datasets/io/sample_io.cc
+  datasets/io/urdf_io.cc
   ${CALIB_KIND_DATASETS})
-target_link_libraries(calib_datasets PUBLIC calib_problems nlohmann_json::nlohmann_json)
+target_link_libraries(calib_datasets PUBLIC calib_problems nlohmann_json::nlohmann_json urdfdom::urdfdom_model)
 
 add_library(calib_engine STATIC
   calib/engine/analysis_options.cc

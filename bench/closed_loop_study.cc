@@ -88,7 +88,7 @@ double Reach(const RobotModel& m) {
   double sum = 0;
   for (const std::string& j : kChain) {
     const Joint& joint = m.joints[m.JointIndex(j)];
-    sum += std::hypot(joint.dh[kDhA], joint.dh[kDhD]);
+    sum += std::hypot(joint.p[kDhA], joint.p[kDhD]);
   }
   return sum;
 }

@@ -62,9 +62,15 @@ void KinematicPath::AddLink(const RobotModel& model, int joint, bool reversed) {
   s.block = model.JointBlock(joint);
   s.variable = model.joint_variable[joint];
   s.reversed = reversed;
-  auto it = std::find(variables_.begin(), variables_.end(), s.variable);
-  s.local_variable = static_cast<int>(it - variables_.begin());
-  if (it == variables_.end()) variables_.push_back(s.variable);
+  const Joint& j = model.joints[joint];
+  s.convention = j.convention;
+  s.type = j.type;
+  s.axis = j.axis;
+  if (s.variable >= 0) {
+    auto it = std::find(variables_.begin(), variables_.end(), s.variable);
+    s.local_variable = static_cast<int>(it - variables_.begin());
+    if (it == variables_.end()) variables_.push_back(s.variable);
+  }
   UseBlock(model, s.block);
   steps_.push_back(s);
 }

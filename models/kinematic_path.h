@@ -18,10 +18,13 @@ namespace calib {
 
 struct PathStep {
   enum Kind { kFixed, kLink, kFrame } kind = kFixed;
-  int block = -1;           // kLink: DH block; kFrame: translation block (rotation is block + 1)
-  int variable = -1;        // kLink: index into RobotModel::variables
-  int local_variable = -1;  // kLink: index into Variables()
-  bool reversed = false;    // kLink: rDH; kFrame: inverse transform
+  int block = -1;                           // kLink: joint block; kFrame: translation block (rotation is block + 1)
+  int variable = -1;                        // kLink: index into RobotModel::variables (-1: a fixed joint)
+  int local_variable = -1;                  // kLink: index into Variables() (-1: a fixed joint)
+  bool reversed = false;                    // kLink: inverse link (rDH for DH); kFrame: inverse transform
+  Convention convention = Convention::kDh;  // kLink
+  JointType type = JointType::kRevolute;    // kLink
+  Eigen::Vector3d axis = Eigen::Vector3d::UnitZ();      // kLink, kOrigin
   Eigen::Matrix4d fixed = Eigen::Matrix4d::Identity();  // kFixed
 };
 
@@ -59,22 +62,46 @@ class KinematicPath {
   Matrix4<T> StepTransform(const PathStep& s, T const* const* values, const T* q, bool local) const {
     if (s.kind == PathStep::kFixed) return s.fixed.template cast<T>();
     if (s.kind == PathStep::kLink) {
-      return LinkTransform<T>(s, values[local_[s.block]], q[local ? s.local_variable : s.variable]);
+      const int v = local ? s.local_variable : s.variable;
+      return LinkTransform<T>(s, values[local_[s.block]], v < 0 ? T(0) : q[v]);
     }
     return FrameTransform<T>(s, values[local_[s.block]], values[local_[s.block + 1]]);
   }
-  // A link step with its DH values `p` and joint angle `q`.
+  // A link step with its block `p` and joint variable `q` (ignored for a
+  // fixed joint).
   template <typename T>
   static Matrix4<T> LinkTransform(const PathStep& s, const T* p, const T& q) {
-    const T theta = q + p[kDhOffset];
-    if (s.reversed) return ReversedDhMatrix<T>(-p[kDhA], -p[kDhD], -p[kDhAlpha], -theta);
-    return DhMatrix<T>(p[kDhA], p[kDhD], p[kDhAlpha], theta);
+    const bool prismatic = s.type == JointType::kPrismatic, fixed = s.type == JointType::kFixed;
+    Matrix4<T> m;
+    if (s.convention == Convention::kOrigin) {
+      m = XyzRpyMatrix<T>(p + kOriginX, p + kOriginRoll);
+      if (!fixed) {
+        const T x = q + p[kOriginOffset];
+        if (prismatic) {
+          Matrix4<T> slide = Matrix4<T>::Identity();
+          for (int i = 0; i < 3; ++i) slide(i, 3) = x * s.axis[i];
+          m = m * slide;
+        } else {
+          m = m * AxisRotation<T>(s.axis, x);
+        }
+      }
+    } else {
+      const T theta = prismatic ? p[kDhOffset] : q + p[kDhOffset];
+      const T d = prismatic ? p[kDhD] + q : p[kDhD];
+      if (s.convention == Convention::kDh) {
+        if (s.reversed) return ReversedDhMatrix<T>(-p[kDhA], -d, -p[kDhAlpha], -theta);
+        return DhMatrix<T>(p[kDhA], d, p[kDhAlpha], theta);
+      }
+      m = s.convention == Convention::kModifiedDh ? ModifiedDhMatrix<T>(p[kDhA], d, p[kDhAlpha], theta)
+                                                  : HayatiMatrix<T>(p[kDhA], d, p[kDhAlpha], theta, p[kDhBeta]);
+    }
+    return s.reversed ? RigidInverse<T>(m) : m;
   }
-  // The same from the sines and cosines of theta = q + offset and of alpha
-  // (only a and d are read from `p`).
+  // A revolute standard-DH link from the sines and cosines of theta = q +
+  // offset and of alpha (only a and d are read from `p`).
   template <typename T>
-  static Matrix4<T> LinkTransformTrig(const PathStep& s, const T* p, const T& st, const T& ct, const T& sa,
-                                      const T& ca) {
+  static Matrix4<T> LinkTransformTrig(
+      const PathStep& s, const T* p, const T& st, const T& ct, const T& sa, const T& ca) {
     if (s.reversed) return ReversedDhMatrixTrig<T>(-p[kDhA], -p[kDhD], -st, ct, -sa, ca);
     return DhMatrixTrig<T>(p[kDhA], p[kDhD], st, ct, sa, ca);
   }

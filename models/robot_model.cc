@@ -99,15 +99,73 @@ void Frame::SetTransform(const Eigen::Matrix4d& T) {
   translation = {T(0, 3), T(1, 3), T(2, 3)};
 }
 
+const char* ConventionName(Convention c) {
+  switch (c) {
+    case Convention::kDh:
+      return "dh";
+    case Convention::kModifiedDh:
+      return "mdh";
+    case Convention::kHayati:
+      return "hayati";
+    case Convention::kOrigin:
+      return "origin";
+  }
+  return "?";
+}
+
+bool ConventionFromName(const std::string& name, Convention* c) {
+  for (Convention x : {Convention::kDh, Convention::kModifiedDh, Convention::kHayati, Convention::kOrigin}) {
+    if (name == ConventionName(x)) {
+      *c = x;
+      return true;
+    }
+  }
+  return false;
+}
+
+const char* JointTypeName(JointType t) {
+  return t == JointType::kRevolute ? "revolute" : t == JointType::kPrismatic ? "prismatic" : "fixed";
+}
+
+int Joint::Size() const {
+  switch (convention) {
+    case Convention::kDh:
+    case Convention::kModifiedDh:
+      return kDhSize;
+    case Convention::kHayati:
+      return kDhSize + 1;
+    case Convention::kOrigin:
+      return type == JointType::kFixed ? 6 : 7;
+  }
+  return 0;
+}
+
+const char* Joint::CoordinateName(int c) const {
+  static const char* kDhNames[5] = {"a", "d", "alpha", "offset", "beta"};
+  static const char* kOriginNames[7] = {"x", "y", "z", "roll", "pitch", "yaw", "offset"};
+  return convention == Convention::kOrigin ? kOriginNames[c] : kDhNames[c];
+}
+
+bool Joint::IsLength(int c) const {
+  if (convention == Convention::kOrigin) return c < 3 || (c == kOriginOffset && type == JointType::kPrismatic);
+  return c == kDhA || c == kDhD;
+}
+
+int Joint::VariableCoordinate() const {
+  if (type == JointType::kFixed) return -1;
+  if (convention == Convention::kOrigin) return kOriginOffset;
+  return type == JointType::kPrismatic ? kDhD : kDhOffset;
+}
+
 ParameterBlock RobotModel::Block(int b) const {
   const int J = static_cast<int>(joints.size());
-  if (b < J) return {ParameterBlock::kDh, b};
+  if (b < J) return {ParameterBlock::kJoint, b};
   return {(b - J) % 2 == 0 ? ParameterBlock::kTranslation : ParameterBlock::kRotation, (b - J) / 2};
 }
 
 double* RobotModel::BlockData(int b) {
   const ParameterBlock k = Block(b);
-  if (k.kind == ParameterBlock::kDh) return joints[k.owner].dh.data();
+  if (k.kind == ParameterBlock::kJoint) return joints[k.owner].p.data();
   return k.kind == ParameterBlock::kTranslation ? frames[k.owner].translation.data() : frames[k.owner].rotation.data();
 }
 
@@ -115,16 +173,20 @@ const double* RobotModel::BlockData(int b) const { return const_cast<RobotModel*
 
 int RobotModel::BlockSize(int b) const {
   const ParameterBlock k = Block(b);
-  return k.kind == ParameterBlock::kDh ? kDhSize : k.kind == ParameterBlock::kTranslation ? 3 : 4;
+  if (k.kind == ParameterBlock::kJoint) return joints[k.owner].Size();
+  return k.kind == ParameterBlock::kTranslation ? 3 : 4;
 }
 
-int RobotModel::TangentSize(int b) const { return Block(b).kind == ParameterBlock::kDh ? kDhSize : 3; }
+int RobotModel::TangentSize(int b) const {
+  const ParameterBlock k = Block(b);
+  return k.kind == ParameterBlock::kJoint ? joints[k.owner].Size() : 3;
+}
 
 std::string RobotModel::CoordinateName(int b, int c) const {
   static const char* kTranslationNames[3] = {"tx", "ty", "tz"};
   static const char* kRotationNames[3] = {"rx", "ry", "rz"};
   const ParameterBlock k = Block(b);
-  if (k.kind == ParameterBlock::kDh) return joints[k.owner].name + "." + kDhNames[c];
+  if (k.kind == ParameterBlock::kJoint) return joints[k.owner].name + "." + joints[k.owner].CoordinateName(c);
   return frames[k.owner].name + "." +
          (k.kind == ParameterBlock::kTranslation ? kTranslationNames[c] : kRotationNames[c]);
 }
@@ -151,6 +213,25 @@ bool DeriveVariables(RobotModel* model, std::string* error) {
   model->joint_variable.assign(model->joints.size(), -1);
   for (size_t j = 0; j < model->joints.size(); ++j) {
     const Joint& joint = model->joints[j];
+    if (joint.convention == Convention::kOrigin && std::abs(joint.axis.norm() - 1.0) > 1e-9) {
+      *error = Field("joints", j, "axis") + "joint '" + joint.name + "': the axis is not a unit vector";
+      return false;
+    }
+    if (joint.type == JointType::kFixed) {
+      if (!joint.variable.empty()) {
+        *error = Field("joints", j, "variable") + "joint '" + joint.name + "' is fixed: it has no variable";
+        return false;
+      }
+      continue;
+    }
+    if (joint.variable.empty()) {
+      *error = Field("joints", j, "variable") + "joint '" + joint.name + "' has an empty variable name";
+      return false;
+    }
+    if (joint.type == JointType::kPrismatic && joint.convention == Convention::kHayati) {
+      *error = Field("joints", j, "type") + "joint '" + joint.name + "': a Hayati joint is revolute";
+      return false;
+    }
     if (!(joint.lower < joint.upper)) {
       *error = Field("joints", j, "limits") + "joint '" + joint.name + "': limits must satisfy lower < upper";
       return false;

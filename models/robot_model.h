@@ -1,4 +1,4 @@
-// What a robot is: DH joints, chains sharing a root and joints, fixed frames
+// What a robot is: joints (DH, modified DH, Hayati or URDF origins), chains sharing a root and joints, fixed frames
 // (tools, fingertips) and skin patches. Pure data plus look-ups; loading and
 // saving live in datasets/io/robot_io.h, kinematics in models/kinematic_path.h.
 // The model carries its nominal values; a calibration works on copies of the
@@ -12,19 +12,61 @@
 
 namespace calib {
 
-// Order of the four DH parameters of a joint inside its parameter block.
-enum DhIndex { kDhA = 0, kDhD = 1, kDhAlpha = 2, kDhOffset = 3 };
-inline constexpr int kDhSize = 4;
-inline constexpr const char* kDhNames[kDhSize] = {"a", "d", "alpha", "offset"};
+// How a joint's parameter block describes its link, and what moves it.
+//   kDh        standard (distal) DH: A = Rz(theta) Tz(d) Tx(a) Rx(alpha)
+//   kModifiedDh Craig's modified DH: A = Rx(alpha) Tx(a) Rz(theta) Tz(d), with
+//              a and alpha those of the link before the joint
+//   kHayati    DH with Hayati's beta: A = Rz(theta) Tz(d) Tx(a) Rx(alpha) Ry(beta),
+//              well-conditioned where consecutive axes are (nearly) parallel:
+//              there d is left fixed and beta takes the axis' tilt that DH
+//              could only express through a far-off common normal
+//   kOrigin    a URDF joint: A = T(xyz) R(rpy) M(axis, q + offset), R = Rz(yaw)
+//              Ry(pitch) Rx(roll), M a rotation about or a translation along
+//              the unit axis; over-complete (6 + 1 values), the identifiability
+//              analysis picks the base set
+// Revolute joints turn theta (or the axis) by q + offset; prismatic ones slide
+// d (or along the axis) by q + offset; fixed ones have no variable.
+enum class Convention { kDh, kModifiedDh, kHayati, kOrigin };
+enum class JointType { kRevolute, kPrismatic, kFixed };
 
-// One standard-DH revolute link. theta = q(variable) + offset.
+// Block layout of the DH family (kDh, kModifiedDh, kHayati); kHayati adds beta.
+enum DhIndex { kDhA = 0, kDhD = 1, kDhAlpha = 2, kDhOffset = 3, kDhBeta = 4 };
+inline constexpr int kDhSize = 4;
+// Block layout of kOrigin.
+enum OriginIndex { kOriginX = 0, kOriginRoll = 3, kOriginOffset = 6 };
+inline constexpr int kMaxJointSize = 7;
+
+const char* ConventionName(Convention c);  // "dh", "mdh", "hayati", "origin"
+bool ConventionFromName(const std::string& name, Convention* c);
+const char* JointTypeName(JointType t);  // "revolute", "prismatic", "fixed"
+
+// One link and the joint that moves it.
 struct Joint {
-  std::string name;                               // also the parameter-block name: "<name>.a" etc.
-  std::string variable;                           // joint-angle variable (encoder) driving the link
-  std::array<double, kDhSize> dh = {0, 0, 0, 0};  // a [m], d [m], alpha, offset [rad]
-  double lower = 0;                               // limits of the variable [rad]
+  std::string name;      // also the parameter-block name: "<name>.a" etc.
+  std::string variable;  // joint variable (encoder) driving it; empty for a fixed joint
+  Convention convention = Convention::kDh;
+  JointType type = JointType::kRevolute;
+  // The parameter block, Size() values: [a, d, alpha, offset (, beta)] [m, rad]
+  // for the DH family, [x, y, z, roll, pitch, yaw (, offset)] for kOrigin.
+  std::array<double, kMaxJointSize> p = {0, 0, 0, 0, 0, 0, 0};
+  Eigen::Vector3d axis = Eigen::Vector3d::UnitZ();  // kOrigin: unit axis in the joint frame
+  double lower = 0;                                 // limits of the variable [rad or m]
   double upper = 0;
+
+  int Size() const;
+  const char* CoordinateName(int c) const;
+  bool IsLength(int c) const;
+  // The coordinate the variable adds to (the derivative by q is the
+  // derivative by it), or -1 for a fixed joint.
+  int VariableCoordinate() const;
 };
+
+// Adds draw(length) to each length of the joint's block and draw(angle) to
+// each angle, in block order: how the simulators make a true robot.
+template <typename Draw>
+void PerturbJoint(double length, double angle, Draw&& draw, Joint* j) {
+  for (int c = 0; c < j->Size(); ++c) j->p[c] += draw(j->IsLength(c) ? length : angle);
+}
 
 // A serial chain: T_root_base, then its joints in order from the root.
 struct Chain {
@@ -50,10 +92,10 @@ struct Frame {
 // (RobotModel block order), then any blocks a calibration adds.
 using ParameterValues = std::vector<std::vector<double>>;
 
-// The model's parameter blocks: one DH block per joint (blocks 0..J-1), then a
+// The model's parameter blocks: one block per joint (blocks 0..J-1), then a
 // translation and a rotation block per frame.
 struct ParameterBlock {
-  enum Kind { kDh, kTranslation, kRotation } kind = kDh;
+  enum Kind { kJoint, kTranslation, kRotation } kind = kJoint;
   int owner = -1;  // joint or frame index
 };
 

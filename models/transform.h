@@ -68,6 +68,54 @@ Matrix4<T> ReversedDhMatrix(const T& a_hat, const T& d_hat, const T& alpha_hat, 
   return ReversedDhMatrixTrig<T>(a_hat, d_hat, st, ct, sa, ca);
 }
 
+// Craig's modified DH link: A = Rx(alpha) Tx(a) Rz(theta) Tz(d), a and alpha
+// those of the link before the joint.
+template <typename T>
+Matrix4<T> ModifiedDhMatrix(const T& a, const T& d, const T& alpha, const T& theta) {
+  T ct, st, ca, sa;
+  SinCos(theta, &st, &ct);
+  SinCos(alpha, &sa, &ca);
+  Matrix4<T> m;
+  m << ct, -st, T(0), a,               //
+      st * ca, ct * ca, -sa, -d * sa,  //
+      st * sa, ct * sa, ca, d * ca,    //
+      T(0), T(0), T(0), T(1);
+  return m;
+}
+
+// Hayati's link: the standard DH link followed by Ry(beta),
+// A = Rz(theta) Tz(d) Tx(a) Rx(alpha) Ry(beta).
+template <typename T>
+Matrix4<T> HayatiMatrix(const T& a, const T& d, const T& alpha, const T& theta, const T& beta) {
+  T cb, sb;
+  SinCos(beta, &sb, &cb);
+  Matrix4<T> ry = Matrix4<T>::Identity();
+  ry(0, 0) = cb;
+  ry(0, 2) = sb;
+  ry(2, 0) = -sb;
+  ry(2, 2) = cb;
+  return DhMatrix<T>(a, d, alpha, theta) * ry;
+}
+
+// Rotation by `angle` about the unit axis `u` (Rodrigues), as a transform.
+template <typename T>
+Matrix4<T> AxisRotation(const Eigen::Vector3d& u, const T& angle) {
+  T s, c;
+  SinCos(angle, &s, &c);
+  const T v = T(1) - c;
+  Matrix4<T> m = Matrix4<T>::Identity();
+  m(0, 0) = c + u[0] * u[0] * v;
+  m(0, 1) = u[0] * u[1] * v - u[2] * s;
+  m(0, 2) = u[0] * u[2] * v + u[1] * s;
+  m(1, 0) = u[1] * u[0] * v + u[2] * s;
+  m(1, 1) = c + u[1] * u[1] * v;
+  m(1, 2) = u[1] * u[2] * v - u[0] * s;
+  m(2, 0) = u[2] * u[0] * v - u[1] * s;
+  m(2, 1) = u[2] * u[1] * v + u[0] * s;
+  m(2, 2) = c + u[2] * u[2] * v;
+  return m;
+}
+
 // Fixed transform from a translation and roll-pitch-yaw angles:
 // R = Rz(yaw) Ry(pitch) Rx(roll) (URDF convention).
 template <typename T>

@@ -11,11 +11,12 @@ ParameterLayout::ParameterLayout(const RobotModel& model) {
     info.size = model.BlockSize(b);
     for (int c = 0; c < model.TangentSize(b); ++c) {
       info.coordinates.push_back(model.CoordinateName(b, c));
-      const bool length = k.kind == ParameterBlock::kTranslation || (k.kind == ParameterBlock::kDh && c < 2);
+      const bool length = k.kind == ParameterBlock::kTranslation ||
+                          (k.kind == ParameterBlock::kJoint && model.joints[k.owner].IsLength(c));
       info.units.push_back(length ? Unit::kMetre : Unit::kRadian);
     }
     switch (k.kind) {
-      case ParameterBlock::kDh:
+      case ParameterBlock::kJoint:
         info.name = model.joints[k.owner].name;
         break;
       case ParameterBlock::kTranslation:

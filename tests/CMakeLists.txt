@@ -57,6 +57,7 @@ if(NOT CALIB_SANITIZE)
                    -DWORK=${CMAKE_BINARY_DIR}/downstream -P ${CMAKE_SOURCE_DIR}/tests/downstream/run.cmake)
 endif()
 calib_test(path_jacobian_test)
+calib_test(urdf_test)
 calib_test(analytic_dh_test)
 calib_test(bench_test)
 

@@ -25,7 +25,7 @@ TEST(AnalyticDh, EqualsAutodiffOnTheSelfTouchChain) {
     for (double& x : q) x = angle(rng);
     std::vector<std::vector<double>> values = path->BlockValues(icub);
     for (size_t k = 0; k < values.size(); ++k) {
-      if (icub.Block(path->blocks()[k]).kind == ParameterBlock::kDh) {
+      if (icub.Block(path->blocks()[k]).kind == ParameterBlock::kJoint) {
         for (double& x : values[k]) x += change(rng);
       }
     }
@@ -36,7 +36,7 @@ TEST(AnalyticDh, EqualsAutodiffOnTheSelfTouchChain) {
     std::vector<std::vector<double>> ja(values.size()), jb(values.size());
     std::vector<double*> pa, pb;
     for (size_t k = 0; k < values.size(); ++k) {
-      const bool link = icub.Block(path->blocks()[k]).kind == ParameterBlock::kDh;
+      const bool link = icub.Block(path->blocks()[k]).kind == ParameterBlock::kJoint;
       ja[k].assign(3 * values[k].size(), 0.0);
       jb[k].assign(3 * values[k].size(), 0.0);
       pa.push_back(link ? ja[k].data() : nullptr);

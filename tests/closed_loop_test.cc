@@ -54,7 +54,7 @@ TEST(ContactCost, JacobianEqualsDifferencesAndAutodiff) {
     for (double& x : q) x = trial == 0 ? 0.0 : angle(rng);
     std::vector<std::vector<double>> values = path->BlockValues(Icub());
     for (size_t k = 0; k < values.size(); ++k) {
-      if (values[k].size() == 4 && Icub().Block(path->blocks()[k]).kind == ParameterBlock::kDh) {
+      if (values[k].size() == 4 && Icub().Block(path->blocks()[k]).kind == ParameterBlock::kJoint) {
         for (double& x : values[k]) x += u(rng);
       }
     }
@@ -229,9 +229,9 @@ TEST(ClosedLoopPhysics, TheTouchedLinkIsTheGaugeOfUnknownContacts) {
   const ClosedLoopSimulation sim = SimulateClosedLoop(Icub(), touch, loop);
   RobotModel gauge = sim.truth;
   const int j = gauge.JointIndex("l_wrist_prosup");
-  gauge.joints[j].dh = Icub().joints[j].dh;
-  ASSERT_GT((Eigen::Map<const Eigen::Vector4d>(sim.truth.joints[j].dh.data()) -
-             Eigen::Map<const Eigen::Vector4d>(Icub().joints[j].dh.data()))
+  gauge.joints[j].p = Icub().joints[j].p;
+  ASSERT_GT((Eigen::Map<const Eigen::Vector4d>(sim.truth.joints[j].p.data()) -
+             Eigen::Map<const Eigen::Vector4d>(Icub().joints[j].p.data()))
                 .norm(),
             1e-4);
   auto fit = [&](const RobotModel& robot) {

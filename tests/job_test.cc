@@ -64,7 +64,7 @@ TEST(Job, LoadsDocumentedKeys) {
   const int elbow = job.model->JointIndex("r_elbow");
   EXPECT_DOUBLE_EQ(job.parameters.upper[elbow][kDhA], 0.03);
   EXPECT_TRUE(job.parameters.prior[elbow][kDhD].active);
-  EXPECT_DOUBLE_EQ(job.parameters.prior[elbow][kDhD].mean, job.model->joints[elbow].dh[kDhD]);
+  EXPECT_DOUBLE_EQ(job.parameters.prior[elbow][kDhD].mean, job.model->joints[elbow].p[kDhD]);
 }
 
 TEST(Job, UnknownKeyIsAnError) {

@@ -37,6 +37,44 @@ TEST(Transform, DhMatchesItsDefinition) {
   EXPECT_LT((DhMatrix(a, d, alpha, theta) - e.matrix()).cwiseAbs().maxCoeff(), 1e-15);
 }
 
+// The other conventions against their definitions, from Eigen's elementary
+// transforms, at random values.
+TEST(Transform, EveryConventionMatchesItsDefinition) {
+  using Eigen::AngleAxisd;
+  using Eigen::Translation3d;
+  using Eigen::Vector3d;
+  std::mt19937_64 rng(11);
+  std::uniform_real_distribution<double> len(-0.3, 0.3), ang(-M_PI, M_PI);
+  for (int i = 0; i < 200; ++i) {
+    const double a = len(rng), d = len(rng), alpha = ang(rng), theta = ang(rng), beta = ang(rng);
+    const Eigen::Affine3d mdh = AngleAxisd(alpha, Vector3d::UnitX()) * Translation3d(a, 0, 0) *
+                                AngleAxisd(theta, Vector3d::UnitZ()) * Translation3d(0, 0, d);
+    EXPECT_LT((ModifiedDhMatrix(a, d, alpha, theta) - mdh.matrix()).cwiseAbs().maxCoeff(), 1e-15);
+    const Eigen::Affine3d hayati = AngleAxisd(theta, Vector3d::UnitZ()) * Translation3d(0, 0, d) *
+                                   Translation3d(a, 0, 0) * AngleAxisd(alpha, Vector3d::UnitX()) *
+                                   AngleAxisd(beta, Vector3d::UnitY());
+    EXPECT_LT((HayatiMatrix(a, d, alpha, theta, beta) - hayati.matrix()).cwiseAbs().maxCoeff(), 1e-15);
+    // A URDF origin: T(xyz) Rz(yaw) Ry(pitch) Rx(roll), then the joint about its axis.
+    const double xyz[3] = {len(rng), len(rng), len(rng)}, rpy[3] = {ang(rng), ang(rng) / 2, ang(rng)};
+    const Vector3d axis = Vector3d(len(rng), len(rng), len(rng)).normalized();
+    const Eigen::Affine3d origin = Translation3d(xyz[0], xyz[1], xyz[2]) * AngleAxisd(rpy[2], Vector3d::UnitZ()) *
+                                   AngleAxisd(rpy[1], Vector3d::UnitY()) * AngleAxisd(rpy[0], Vector3d::UnitX());
+    const Eigen::Affine3d revolute = origin * AngleAxisd(theta, axis);
+    EXPECT_LT((XyzRpyMatrix(xyz, rpy) * AxisRotation(axis, theta) - revolute.matrix()).cwiseAbs().maxCoeff(), 1e-14);
+    PathStep s;
+    s.kind = PathStep::kLink;
+    s.convention = Convention::kOrigin;
+    s.type = JointType::kPrismatic;
+    s.axis = axis;
+    const double p[7] = {xyz[0], xyz[1], xyz[2], rpy[0], rpy[1], rpy[2], 0.01};
+    const Eigen::Affine3d prismatic = origin * Translation3d((d + 0.01) * axis);
+    EXPECT_LT((KinematicPath::LinkTransform<double>(s, p, d) - prismatic.matrix()).cwiseAbs().maxCoeff(), 1e-15);
+    s.reversed = true;
+    EXPECT_LT((KinematicPath::LinkTransform<double>(s, p, d) - prismatic.inverse().matrix()).cwiseAbs().maxCoeff(),
+              1e-14);
+  }
+}
+
 Eigen::Matrix4d ForwardFk(const RobotModel& m, const Attachment& a, const std::vector<double>& q) {
   return KinematicPath(m, Attachment(), a).Evaluate(m, q.data());
 }

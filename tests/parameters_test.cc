@@ -43,7 +43,7 @@ TEST(Parameters, PerturbationFollowsSeedEquation4) {
   int moved = 0;
   for (size_t j = 0; j < nominal.joints.size(); ++j) {
     for (int c = 0; c < kDhSize; ++c) {
-      const double x0 = nominal.joints[j].dh[c], x = values[j][c];
+      const double x0 = nominal.joints[j].p[c], x = values[j][c];
       if (!set.free[j][c] || x0 == 0.0) {
         EXPECT_EQ(x, x0) << nominal.CoordinateName(j, c);  // fixed or zero: untouched
         continue;

@@ -26,6 +26,38 @@ struct Case {
   RobotModel model;
 };
 
+// A robot with a joint of every convention and type, in two branches, so that
+// paths run some of them reversed.
+RobotModel MixedConventions() {
+  const nlohmann::json robot = nlohmann::json::parse(R"({
+    "name": "mixed",
+    "joints": [
+      {"name": "j1", "a": 0.05, "d": 0.3, "alpha": 1.2, "offset": 0.1, "limits": [-3, 3]},
+      {"name": "j2", "convention": "mdh", "a": 0.2, "d": 0.04, "alpha": -0.7, "offset": 0.2, "limits": [-3, 3]},
+      {"name": "j3", "convention": "hayati", "a": 0.3, "d": 0.01, "alpha": 0.3, "offset": -0.1, "beta": 0.05,
+       "limits": [-3, 3]},
+      {"name": "j4", "convention": "origin", "xyz": [0.1, -0.05, 0.2], "rpy": [0.3, -0.2, 0.5],
+       "axis": [0.2, 0.3, 0.9], "offset": 0.05, "limits": [-3, 3]},
+      {"name": "j5", "convention": "origin", "type": "prismatic", "xyz": [0.02, 0.03, 0.1], "rpy": [-0.4, 0.1, 0.2],
+       "axis": [1, 0, 0.2], "offset": 0.01, "limits": [-0.2, 0.2]},
+      {"name": "j6", "convention": "origin", "type": "fixed", "xyz": [0.01, 0.02, 0.07], "rpy": [0.1, 0.2, -0.3]},
+      {"name": "j7", "convention": "origin", "xyz": [0, 0.1, 0], "rpy": [0, 0, 0.4], "axis": [0, 1, 0],
+       "limits": [-2, 2]},
+      {"name": "k2", "convention": "mdh", "a": 0.1, "d": -0.03, "alpha": 0.9, "offset": -0.2, "limits": [-3, 3]},
+      {"name": "k3", "convention": "hayati", "a": 0.2, "d": 0.02, "alpha": -0.2, "offset": 0.1, "beta": -0.04,
+       "limits": [-3, 3]},
+      {"name": "k4", "type": "prismatic", "a": 0.1, "d": 0.2, "alpha": 0.4, "offset": 0.3, "limits": [-0.1, 0.3]},
+      {"name": "k5", "convention": "origin", "xyz": [0.03, 0.01, 0.1], "rpy": [0.2, 0.1, -0.1],
+       "axis": [0.1, 0.9, 0.3], "offset": -0.02, "limits": [-3, 3]}
+    ],
+    "chains": [{"name": "arm", "joints": ["j1", "j2", "j3", "j4", "j5", "j6", "j7"]},
+               {"name": "side", "joints": ["j1", "k2", "k3", "k4", "k5"]}],
+    "frames": [{"name": "tip", "parent": "j7", "transform": {"xyz": [0.01, 0, 0.05], "rpy": [0.1, 0, 0]}},
+               {"name": "side", "parent": "k5", "transform": {"xyz": [0, 0.02, 0.03], "rpy": [0, 0.2, 0]}}]
+  })");
+  return RobotModelFromJson(robot, "mixed.json");
+}
+
 std::vector<Case> Paths() {
   std::vector<Case> cases;
   RobotModel icub = LoadRobotModel(Source("models/robots/icub_v1.json"));
@@ -41,6 +73,15 @@ std::vector<Case> Paths() {
   RobotModel ur5 = LoadRobotModel(Source("models/robots/ur5_probe.json"));
   cases.push_back(
       {"ur5_probe", "world -> probe (inverse world frame, arm, probe frame)", FramePath(ur5, "world", "probe"), ur5});
+  RobotModel urdf = LoadRobotModel(Source("models/robots/ur5.urdf"));
+  cases.push_back(
+      {"ur5.urdf", "root -> tool0 (URDF origins, two fixed frames)", FramePath(urdf, "root", "tool0"), urdf});
+  RobotModel mixed = MixedConventions();
+  cases.push_back({"mixed", "root -> tip (every convention and joint type)", FramePath(mixed, "root", "tip"), mixed});
+  cases.push_back({"mixed",
+                   "side -> tip (the other branch reversed: origin, prismatic DH, Hayati, modified DH)",
+                   FramePath(mixed, "side", "tip"),
+                   mixed});
   return cases;
 }
 

@@ -66,7 +66,7 @@ FloorSolve SolveWithFloor(const CalibrationProblem& problem, int repeats, int th
   const KinematicPath& path = builder->kinematic_path();
   std::vector<bool> free_block;
   for (int b : path.blocks()) {
-    const bool link = problem.model->Block(b).kind == ParameterBlock::kDh;
+    const bool link = problem.model->Block(b).kind == ParameterBlock::kJoint;
     const auto& f = problem.parameters.free[b];
     const bool all = std::all_of(f.begin(), f.end(), [](bool x) { return x; });
     const bool none = std::none_of(f.begin(), f.end(), [](bool x) { return x; });
@@ -121,7 +121,7 @@ FloorResult MeasureJacobianFloor(const CalibrationProblem& problem, int passes) 
   std::vector<std::vector<double>> jac(values.size());
   std::vector<double*> wanted;
   for (size_t k = 0; k < values.size(); ++k) {
-    const bool link = problem.model->Block(path.blocks()[k]).kind == ParameterBlock::kDh;
+    const bool link = problem.model->Block(path.blocks()[k]).kind == ParameterBlock::kJoint;
     jac[k].assign(3 * values[k].size(), 0.0);
     wanted.push_back(link ? jac[k].data() : nullptr);
   }

@@ -86,10 +86,7 @@ ScalingResult RunScalingCase(const std::string& set, int samples, const std::str
   std::uniform_real_distribution<double> u(-1.0, 1.0);
   for (const std::string& name : def.joints) {
     Joint& j = truth.joints.at(truth.JointIndex(name));
-    j.dh[kDhA] += 0.002 * u(rng);
-    j.dh[kDhD] += 0.002 * u(rng);
-    j.dh[kDhAlpha] += M_PI / 180 * u(rng);
-    j.dh[kDhOffset] += M_PI / 180 * u(rng);
+    PerturbJoint(0.002, M_PI / 180, [&](double x) { return x * u(rng); }, &j);
   }
   const double sigma = 1e-4;  // a tracker's 0.1 mm
   std::normal_distribution<double> noise(0.0, sigma);

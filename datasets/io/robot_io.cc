@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "datasets/io/json_reader.h"
+#include "datasets/io/urdf_io.h"
 #include "models/transform.h"
 
 namespace calib {
@@ -51,28 +52,101 @@ nlohmann::json WriteTransform(const Eigen::Matrix4d& m) {
   return {{"xyz", {m(0, 3), m(1, 3), m(2, 3)}}, {"rotation", rot}};
 }
 
+// A joint: "convention" dh (default) | mdh | hayati with a, d, alpha, offset
+// (hayati: beta too), or origin (a URDF joint) with xyz, rpy, axis and
+// offset; "type" revolute (default) | prismatic | fixed; "limits" of the
+// variable [rad, or m for a prismatic joint], none for a fixed joint.
 Joint ReadJoint(JsonObject obj) {
   Joint j;
   j.name = obj.String("name");
-  j.variable = obj.String("variable", j.name);
-  j.dh[kDhA] = obj.NumberIn("a", -100, 100, "m");
-  j.dh[kDhD] = obj.NumberIn("d", -100, 100, "m");
-  j.dh[kDhAlpha] = obj.Number("alpha");
-  j.dh[kDhOffset] = obj.Number("offset");
-  for (const char* angle : {"alpha", "offset"}) {
-    if (std::abs(j.dh[angle[0] == 'a' ? kDhAlpha : kDhOffset]) > kTwoPi) {
-      obj.Fail(angle, "larger than 2*pi: angles are in radians");
+  const std::string convention = obj.String("convention", "dh");
+  if (!ConventionFromName(convention, &j.convention)) {
+    obj.Fail("convention", "unknown convention '" + convention + "' (dh, mdh, hayati or origin)");
+  }
+  const std::string type = obj.String("type", "revolute");
+  if (type == "revolute") {
+    j.type = JointType::kRevolute;
+  } else if (type == "prismatic") {
+    j.type = JointType::kPrismatic;
+  } else if (type == "fixed") {
+    j.type = JointType::kFixed;
+  } else {
+    obj.Fail("type", "unknown joint type '" + type + "' (revolute, prismatic or fixed)");
+  }
+  const bool fixed = j.type == JointType::kFixed;
+  j.variable = fixed ? "" : obj.String("variable", j.name);
+  if (fixed && obj.Has("variable")) obj.Fail("variable", "a fixed joint has no variable");
+  auto angle = [&](const char* key, double* out) {
+    *out = obj.Number(key);
+    if (std::abs(*out) > kTwoPi) obj.Fail(key, "larger than 2*pi: angles are in radians");
+  };
+  const bool prismatic = j.type == JointType::kPrismatic;
+  if (j.convention == Convention::kOrigin) {
+    const std::vector<double> xyz = obj.Numbers("xyz", 3);
+    const std::vector<double> rpy = obj.Numbers("rpy", 3);
+    for (int i = 0; i < 3; ++i) {
+      if (std::abs(xyz[i]) > 100) obj.Fail("xyz", "beyond 100 m: lengths are in metres");
+      if (std::abs(rpy[i]) > kTwoPi) obj.Fail("rpy", "larger than 2*pi: angles are in radians");
+      j.p[kOriginX + i] = xyz[i];
+      j.p[kOriginRoll + i] = rpy[i];
     }
+    if (!fixed) {
+      const std::vector<double> axis = obj.Numbers("axis", 3);
+      j.axis = Eigen::Vector3d(axis[0], axis[1], axis[2]);
+      if (!(j.axis.norm() > 1e-9)) obj.Fail("axis", "a zero axis");
+      j.axis.normalize();
+      if (prismatic) {
+        j.p[kOriginOffset] = obj.NumberIn("offset", 0.0, -100, 100, "m");
+      } else {
+        if (obj.Has("offset")) angle("offset", &j.p[kOriginOffset]);
+      }
+    }
+  } else {
+    j.p[kDhA] = obj.NumberIn("a", -100, 100, "m");
+    j.p[kDhD] = obj.NumberIn("d", -100, 100, "m");
+    angle("alpha", &j.p[kDhAlpha]);
+    angle("offset", &j.p[kDhOffset]);
+    if (j.convention == Convention::kHayati) angle("beta", &j.p[kDhBeta]);
   }
-  const std::vector<double> limits = obj.Numbers("limits", 2);
-  if (!(limits[0] < limits[1])) obj.Fail("limits", "expected [lower, upper] with lower < upper");
-  if (std::abs(limits[0]) > kTwoPi || std::abs(limits[1]) > kTwoPi) {
-    obj.Fail("limits", "larger than 2*pi: limits are in radians");
+  if (!fixed) {
+    const std::vector<double> limits = obj.Numbers("limits", 2);
+    if (!(limits[0] < limits[1])) obj.Fail("limits", "expected [lower, upper] with lower < upper");
+    const double bound = prismatic ? 100 : kTwoPi;
+    if (std::abs(limits[0]) > bound || std::abs(limits[1]) > bound) {
+      obj.Fail("limits",
+               prismatic ? "beyond 100 m: a prismatic joint's limits are in metres"
+                         : "larger than 2*pi: limits are in radians");
+    }
+    j.lower = limits[0];
+    j.upper = limits[1];
   }
-  j.lower = limits[0];
-  j.upper = limits[1];
   obj.Finish();
   return j;
+}
+
+nlohmann::json WriteJoint(const Joint& j) {
+  nlohmann::json out = {{"name", j.name}};
+  if (j.convention != Convention::kDh) out["convention"] = ConventionName(j.convention);
+  if (j.type != JointType::kRevolute) out["type"] = JointTypeName(j.type);
+  if (j.convention == Convention::kOrigin) {
+    out["xyz"] = {j.p[kOriginX], j.p[kOriginX + 1], j.p[kOriginX + 2]};
+    out["rpy"] = {j.p[kOriginRoll], j.p[kOriginRoll + 1], j.p[kOriginRoll + 2]};
+    if (j.type != JointType::kFixed) {
+      out["axis"] = {j.axis.x(), j.axis.y(), j.axis.z()};
+      out["offset"] = j.p[kOriginOffset];
+    }
+  } else {
+    out["a"] = j.p[kDhA];
+    out["d"] = j.p[kDhD];
+    out["alpha"] = j.p[kDhAlpha];
+    out["offset"] = j.p[kDhOffset];
+    if (j.convention == Convention::kHayati) out["beta"] = j.p[kDhBeta];
+  }
+  if (j.type != JointType::kFixed) {
+    out["limits"] = {j.lower, j.upper};
+    if (j.variable != j.name) out["variable"] = j.variable;
+  }
+  return out;
 }
 
 int JointByName(const RobotModel& model, JsonObject& obj, const std::string& key, const std::string& name) {
@@ -148,6 +222,7 @@ RobotModel RobotModelFromJson(const nlohmann::json& json, const std::string& fil
 }
 
 RobotModel LoadRobotModel(const std::filesystem::path& file) {
+  if (IsUrdfPath(file)) return LoadUrdf(file);
   return RobotModelFromJson(ReadJsonFile(file), file.string());
 }
 
@@ -156,16 +231,7 @@ nlohmann::json RobotModelToJson(const RobotModel& model) {
   out["name"] = model.name;
   if (!model.description.empty()) out["description"] = model.description;
   out["joints"] = nlohmann::json::array();
-  for (const Joint& j : model.joints) {
-    nlohmann::json jj = {{"name", j.name},
-                         {"a", j.dh[kDhA]},
-                         {"d", j.dh[kDhD]},
-                         {"alpha", j.dh[kDhAlpha]},
-                         {"offset", j.dh[kDhOffset]},
-                         {"limits", {j.lower, j.upper}}};
-    if (j.variable != j.name) jj["variable"] = j.variable;
-    out["joints"].push_back(jj);
-  }
+  for (const Joint& j : model.joints) out["joints"].push_back(WriteJoint(j));
   out["chains"] = nlohmann::json::array();
   for (const Chain& c : model.chains) {
     nlohmann::json names = nlohmann::json::array();

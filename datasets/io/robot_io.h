@@ -9,6 +9,7 @@
 
 namespace calib {
 
+// A .urdf file is read as URDF (datasets/io/urdf_io.h), anything else as robot.json.
 RobotModel LoadRobotModel(const std::filesystem::path& file);
 RobotModel RobotModelFromJson(const nlohmann::json& json, const std::string& file);
 nlohmann::json RobotModelToJson(const RobotModel& model);

@@ -36,10 +36,7 @@ bool OnFreeSide(const std::vector<Plane>& planes, const Eigen::Vector3d& p, int 
 void PerturbTruth(const PlanarScenario& s, std::mt19937_64* rng, RobotModel* truth) {
   std::uniform_real_distribution<double> u(-1.0, 1.0);
   for (Joint& j : truth->joints) {
-    j.dh[kDhA] += s.length_perturbation_m * u(*rng);
-    j.dh[kDhD] += s.length_perturbation_m * u(*rng);
-    j.dh[kDhAlpha] += s.angle_perturbation_rad * u(*rng);
-    j.dh[kDhOffset] += s.angle_perturbation_rad * u(*rng);
+    PerturbJoint(s.length_perturbation_m, s.angle_perturbation_rad, [&](double x) { return x * u(*rng); }, &j);
   }
   PerturbFrame(s.reference_frame, s.frame_translation_m, s.frame_rotation_rad, rng, truth);
 }

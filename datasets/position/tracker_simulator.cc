@@ -32,10 +32,7 @@ RobotModel TrueRobot(const RobotModel& nominal, const TrackerScenario& s, std::m
   }
   for (Joint& j : truth.joints) {
     if (!s.truth_file.empty()) break;
-    j.dh[kDhA] += s.length_perturbation_m * u(*rng);
-    j.dh[kDhD] += s.length_perturbation_m * u(*rng);
-    j.dh[kDhAlpha] += s.angle_perturbation_rad * u(*rng);
-    j.dh[kDhOffset] += s.angle_perturbation_rad * u(*rng);
+    PerturbJoint(s.length_perturbation_m, s.angle_perturbation_rad, [&](double x) { return x * u(*rng); }, &j);
   }
   if (s.tracker_distance_m > 0) {
     const double bearing = std::uniform_real_distribution<double>(0, 2 * M_PI)(*rng);

@@ -116,10 +116,7 @@ HandEyeSystem::HandEyeSystem(const RobotModel& nominal, const HandEyeScenario& s
     const bool neck = j.name.rfind("neck", 0) == 0;
     const double len = neck ? scenario_.neck_length_m : scenario_.arm_length_m;
     const double ang = neck ? scenario_.neck_angle_rad : scenario_.arm_angle_rad;
-    j.dh[kDhA] += len * u(rng_);
-    j.dh[kDhD] += len * u(rng_);
-    j.dh[kDhAlpha] += ang * u(rng_);
-    j.dh[kDhOffset] += ang * u(rng_);
+    PerturbJoint(len, ang, [&](double x) { return x * u(rng_); }, &j);
   }
   Frame& camera = truth_.frames[truth_.FrameIndex("camera")];
   Eigen::Matrix4d T = camera.T_parent_frame();

@@ -111,10 +111,7 @@ RobotModel PerturbRobot(const RobotModel& nominal, double length_m, double angle
   RobotModel truth = nominal;
   truth.name = nominal.name + "_truth";
   for (Joint& j : truth.joints) {
-    j.dh[kDhA] += Uniform(rng, -length_m, length_m);
-    j.dh[kDhD] += Uniform(rng, -length_m, length_m);
-    j.dh[kDhAlpha] += Uniform(rng, -angle_rad, angle_rad);
-    j.dh[kDhOffset] += Uniform(rng, -angle_rad, angle_rad);
+    PerturbJoint(length_m, angle_rad, [&](double x) { return Uniform(rng, -x, x); }, &j);
   }
   return truth;
 }

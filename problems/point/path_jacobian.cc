@@ -40,6 +40,52 @@ void JetStep(const Matrix4<ceres::Jet<double, N>>& A,
   M->row(3) << 0, 0, 0, 1;
 }
 
+// Any other link (modified DH, Hayati, URDF origin, prismatic or fixed
+// joints): jets over its N values.
+template <int N>
+void GenericLinkStep(const PathStep& s,
+                     const double* p,
+                     double q,
+                     const Eigen::Vector3d& u,
+                     Eigen::Matrix4d* M,
+                     Eigen::Matrix<double, 3, 7>* local) {
+  using Jet = ceres::Jet<double, N>;
+  Jet pj[N];
+  for (int i = 0; i < N; ++i) pj[i] = Jet(p[i], i);
+  Eigen::Matrix<double, 3, N> J;
+  JetStep<N>(KinematicPath::LinkTransform<Jet>(s, pj, Jet(q)), u, M, &J);
+  local->leftCols<N>() = J;
+}
+
+void GenericLink(const PathStep& s,
+                 int size,
+                 const double* p,
+                 double q,
+                 const Eigen::Vector3d& u,
+                 Eigen::Matrix4d* M,
+                 Eigen::Matrix<double, 3, 7>* local) {
+  switch (size) {
+    case 4:
+      return GenericLinkStep<4>(s, p, q, u, M, local);
+    case 5:
+      return GenericLinkStep<5>(s, p, q, u, M, local);
+    case 6:
+      return GenericLinkStep<6>(s, p, q, u, M, local);
+    default:
+      return GenericLinkStep<7>(s, p, q, u, M, local);
+  }
+}
+
+// The block coordinate the step's variable adds to.
+int VariableColumn(const PathStep& s) {
+  if (s.convention == Convention::kOrigin) return kOriginOffset;
+  return s.type == JointType::kPrismatic ? kDhD : kDhOffset;
+}
+
+bool FastDhLink(const PathStep& s) {
+  return s.convention == Convention::kDh && s.type == JointType::kRevolute && s.local_variable >= 0;
+}
+
 }  // namespace
 
 PathAngles::PathAngles(std::vector<double> q_local) : q(std::move(q_local)), sin_q(q.size()), cos_q(q.size()) {
@@ -68,7 +114,14 @@ Eigen::Vector3d PathPointJacobians(const KinematicPath& path,
     const PathStep& s = steps[k];
     Eigen::Matrix4d M;
     bool have_m = false;  // M set by the step's own branch
-    if (s.kind == PathStep::kLink) {
+    if (s.kind == PathStep::kLink && !FastDhLink(s)) {
+      const int b = path.LocalBlock(s.block);
+      have_m = (jacobians && jacobians[b] != nullptr) || (angle_jacobian && s.local_variable >= 0);
+      if (have_m) {
+        const double q = s.local_variable >= 0 ? angles.q[s.local_variable] : 0.0;
+        GenericLink(s, path.block_sizes()[b], values[b], q, u, &M, &local[k]);
+      }
+    } else if (s.kind == PathStep::kLink) {
       const int b = path.LocalBlock(s.block);
       const double* p = values[b];
       LinkTrig& t = trig[k];
@@ -125,11 +178,13 @@ Eigen::Vector3d PathPointJacobians(const KinematicPath& path,
     if (s.kind == PathStep::kLink) {
       const int b = path.LocalBlock(s.block);
       if (jacobians && jacobians[b]) {
-        Eigen::Map<Eigen::Matrix<double, 3, 4, Eigen::RowMajor>>(jacobians[b]) += R * local[k].leftCols<4>();
+        const int size = sizes[b];
+        Eigen::Map<Eigen::Matrix<double, 3, Eigen::Dynamic, Eigen::RowMajor>>(jacobians[b], 3, size) +=
+            R * local[k].leftCols(size);
       }
-      // theta = q + offset: the angle's derivative is the offset's.
-      if (angle_jacobian) {
-        AngleMap(angle_jacobian, 3, num_angles).col(s.local_variable) += R * local[k].col(kDhOffset);
+      // theta = q + offset (d = d + q, ...): the variable's derivative is its coordinate's.
+      if (angle_jacobian && s.local_variable >= 0) {
+        AngleMap(angle_jacobian, 3, num_angles).col(s.local_variable) += R * local[k].col(VariableColumn(s));
       }
     } else if (jacobians && s.kind == PathStep::kFrame) {
       const int bt = path.LocalBlock(s.block), br = path.LocalBlock(s.block + 1);

@@ -24,7 +24,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   for (size_t j = 0; j < model.joints.size(); ++j) {
     const calib::Joint& a = model.joints[j];
     const calib::Joint& b = again.joints[j];
-    if (a.name != b.name || a.dh != b.dh || a.lower != b.lower || a.upper != b.upper) std::abort();
+    if (a.name != b.name || a.p != b.p || a.convention != b.convention || a.type != b.type || a.axis != b.axis || a.lower != b.lower || a.upper != b.upper) std::abort();
   }
   return 0;
 }

@@ -1,0 +1,393 @@
+#include "datasets/io/urdf_io.h"
+
+#include <console_bridge/console.h>
+#include <urdf_parser/urdf_parser.h>
+
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <cctype>
+#include <cmath>
+#include <cstdio>
+#include <cstring>
+#include <map>
+
+#include "datasets/io/input_files.h"
+#include "models/base/errors.h"
+#include "models/transform.h"
+
+namespace calib {
+namespace {
+
+// urdfdom reports through console_bridge; its lines become the message.
+class CapturedLog : public console_bridge::OutputHandler {
+ public:
+  CapturedLog() { console_bridge::useOutputHandler(this); }
+  ~CapturedLog() override { console_bridge::restorePreviousOutputHandler(); }
+  void log(const std::string& text, console_bridge::LogLevel level, const char*, int) override {
+    if (level < console_bridge::CONSOLE_BRIDGE_LOG_ERROR || text.empty()) return;
+    if (!errors.empty()) errors += "; ";
+    errors += text;
+  }
+  std::string errors;
+};
+
+urdf::ModelInterfaceSharedPtr Parse(const std::string& xml, const std::string& file) {
+  urdf::ModelInterfaceSharedPtr urdf;
+  std::string errors;
+  {
+    CapturedLog log;
+    urdf = urdf::parseURDF(xml);
+    errors = log.errors;
+  }
+  if (!urdf) {
+    throw InputError(file + ": not a valid URDF" + (errors.empty() ? std::string() : " (urdfdom: " + errors + ")"));
+  }
+  if (!urdf->getRoot()) throw InputError(file + ": the URDF has no root link");
+  return urdf;
+}
+
+bool Movable(const urdf::Joint& j) {
+  return j.type == urdf::Joint::REVOLUTE || j.type == urdf::Joint::CONTINUOUS || j.type == urdf::Joint::PRISMATIC;
+}
+
+Eigen::Matrix4d PoseMatrix(const urdf::Pose& pose) {
+  Eigen::Matrix4d m = Eigen::Matrix4d::Identity();
+  m.topLeftCorner<3, 3>() =
+      Eigen::Quaterniond(pose.rotation.w, pose.rotation.x, pose.rotation.y, pose.rotation.z).toRotationMatrix();
+  m.topRightCorner<3, 1>() << pose.position.x, pose.position.y, pose.position.z;
+  return m;
+}
+
+class TreeWalk {
+ public:
+  TreeWalk(const urdf::ModelInterface& urdf, std::string file) : urdf_(urdf), file_(std::move(file)) {}
+
+  RobotModel Run() {
+    model_.name = urdf_.getName().empty() ? "robot" : urdf_.getName();
+    model_.description = "read from " + std::filesystem::path(file_).filename().string();
+    Visit(*urdf_.getRoot(), -1, Eigen::Matrix4d::Identity(), {});
+    if (model_.joints.empty()) throw InputError(file_ + ": the URDF has no revolute, continuous or prismatic joint");
+    std::string error;
+    if (!model_.Finalize(&error)) throw InputError(file_ + ": " + error);
+    return model_;
+  }
+
+ private:
+  bool MovableBelow(const urdf::Link& link) {
+    for (const urdf::JointSharedPtr& j : link.child_joints) {
+      if (Movable(*j)) return true;
+      const urdf::LinkConstSharedPtr child = urdf_.getLink(j->child_link_name);
+      if (child && MovableBelow(*child)) return true;
+    }
+    return false;
+  }
+
+  std::string Where(const urdf::Joint& j) const { return file_ + ": joint '" + j.name + "'"; }
+
+  Joint ReadJoint(const urdf::Joint& u) {
+    Joint j;
+    j.name = u.name;
+    j.convention = Convention::kOrigin;
+    const urdf::Pose& pose = u.parent_to_joint_origin_transform;
+    double r, p, y;
+    pose.rotation.getRPY(r, p, y);
+    j.p = {pose.position.x, pose.position.y, pose.position.z, r, p, y, 0.0};
+    if (!Movable(u)) {
+      j.type = JointType::kFixed;
+      return j;
+    }
+    j.type = u.type == urdf::Joint::PRISMATIC ? JointType::kPrismatic : JointType::kRevolute;
+    j.variable = u.name;
+    j.axis = Eigen::Vector3d(u.axis.x, u.axis.y, u.axis.z);
+    if (!(j.axis.norm() > 1e-9)) throw InputError(Where(u) + ": a zero axis");
+    j.axis.normalize();
+    const urdf::Joint* limited = &u;
+    if (u.mimic) {
+      if (std::abs(u.mimic->multiplier - 1.0) > 1e-12) {
+        throw InputError(Where(u) + ": mimic multiplier " + std::to_string(u.mimic->multiplier) +
+                         " (only 1 is supported: the joints then share one variable)");
+      }
+      const urdf::JointConstSharedPtr leader = urdf_.getJoint(u.mimic->joint_name);
+      if (!leader || !Movable(*leader)) {
+        throw InputError(Where(u) + ": mimics '" + u.mimic->joint_name + "', which is not a movable joint");
+      }
+      j.variable = leader->name;
+      j.p[kOriginOffset] = u.mimic->offset;
+      limited = leader.get();
+    }
+    if (limited->type == urdf::Joint::CONTINUOUS) {
+      j.lower = -M_PI;
+      j.upper = M_PI;
+    } else if (!limited->limits || !(limited->limits->lower < limited->limits->upper)) {
+      throw InputError(Where(*limited) + ": needs <limit lower=\"...\" upper=\"...\"/> with lower < upper");
+    } else {
+      j.lower = limited->limits->lower;
+      j.upper = limited->limits->upper;
+    }
+    return j;
+  }
+
+  // `owner`: the model joint whose frame `link` is fixed to (-1: the root);
+  // `T_owner_link` its pose there; `chain` the model joints from the root.
+  void Visit(const urdf::Link& link, int owner, const Eigen::Matrix4d& T_owner_link, std::vector<int> chain) {
+    bool last = owner >= 0;  // the branch's last movable joint: no model joint below
+    for (const urdf::JointSharedPtr& u : link.child_joints) {
+      if (u->type == urdf::Joint::FLOATING || u->type == urdf::Joint::PLANAR) {
+        throw InputError(Where(*u) + ": floating and planar joints are not supported");
+      }
+      if (u->type == urdf::Joint::UNKNOWN) throw InputError(Where(*u) + ": unknown joint type");
+      const urdf::LinkConstSharedPtr child = urdf_.getLink(u->child_link_name);
+      if (!child) throw InputError(Where(*u) + ": unknown child link '" + u->child_link_name + "'");
+      if (Movable(*u) || MovableBelow(*child)) {
+        last = false;
+        model_.joints.push_back(ReadJoint(*u));
+        const int index = static_cast<int>(model_.joints.size()) - 1;
+        std::vector<int> longer = chain;
+        longer.push_back(index);
+        Visit(*child, index, Eigen::Matrix4d::Identity(), longer);
+      } else {
+        Frame f;
+        f.name = child->name;
+        f.parent_joint = owner;
+        const Eigen::Matrix4d T = T_owner_link * PoseMatrix(u->parent_to_joint_origin_transform);
+        f.SetTransform(T);
+        model_.frames.push_back(f);
+        Visit(*child, owner, T, chain);
+      }
+    }
+    if (last && T_owner_link == Eigen::Matrix4d::Identity()) {
+      Chain c;
+      c.name = link.name;
+      c.joints = chain;
+      model_.chains.push_back(c);
+    }
+  }
+
+  const urdf::ModelInterface& urdf_;
+  std::string file_;
+  RobotModel model_;
+};
+
+// ---- Writing origins back into the text --------------------------------
+
+std::string Number(double x) {
+  if (x == 0) return "0";
+  char buf[32];
+  std::snprintf(buf, sizeof buf, "%.17g", x);
+  return buf;
+}
+
+std::string Triple(const Eigen::Vector3d& v) { return Number(v[0]) + " " + Number(v[1]) + " " + Number(v[2]); }
+
+// A tag of the text: [begin, end) spans "<...>".
+struct Tag {
+  size_t begin = 0, end = 0;
+  std::string name;
+  bool closing = false, self_closing = false;
+};
+
+// The tags of an XML text in order, comments, CDATA, processing instructions
+// and declarations skipped; false on a truncated text.
+bool ScanTags(const std::string& xml, std::vector<Tag>* tags) {
+  size_t i = 0;
+  while ((i = xml.find('<', i)) != std::string::npos) {
+    auto skip = [&](const char* open, const char* close) {
+      if (xml.compare(i, std::strlen(open), open) != 0) return false;
+      const size_t e = xml.find(close, i + std::strlen(open));
+      i = e == std::string::npos ? std::string::npos : e + std::strlen(close);
+      return true;
+    };
+    if (skip("<!--", "-->") || skip("<![CDATA[", "]]>") || skip("<?", "?>") || skip("<!", ">")) {
+      if (i == std::string::npos) return false;
+      continue;
+    }
+    Tag t;
+    t.begin = i;
+    size_t k = i + 1;
+    if (k < xml.size() && xml[k] == '/') {
+      t.closing = true;
+      ++k;
+    }
+    const size_t name_end = xml.find_first_of(" \t\r\n/>", k);
+    if (name_end == std::string::npos) return false;
+    t.name = xml.substr(k, name_end - k);
+    // The end of the tag, past quoted attribute values.
+    char quote = 0;
+    size_t e = name_end;
+    for (; e < xml.size(); ++e) {
+      if (quote) {
+        if (xml[e] == quote) quote = 0;
+      } else if (xml[e] == '"' || xml[e] == '\'') {
+        quote = xml[e];
+      } else if (xml[e] == '>') {
+        break;
+      }
+    }
+    if (e >= xml.size()) return false;
+    t.end = e + 1;
+    t.self_closing = xml[e - 1] == '/';
+    tags->push_back(t);
+    i = t.end;
+  }
+  return true;
+}
+
+// Where the value of attribute `key` lies inside a tag's text, or false.
+bool FindAttribute(const std::string& tag, const std::string& key, size_t* begin, size_t* end) {
+  auto space = [&](size_t k) { return k < tag.size() && std::isspace(static_cast<unsigned char>(tag[k])); };
+  for (size_t at = tag.find(key); at != std::string::npos; at = tag.find(key, at + 1)) {
+    if (!space(at - 1)) continue;
+    size_t k = at + key.size();
+    while (space(k)) ++k;
+    if (k >= tag.size() || tag[k] != '=') continue;
+    ++k;
+    while (space(k)) ++k;
+    if (k >= tag.size() || (tag[k] != '"' && tag[k] != '\'')) continue;
+    const size_t close = tag.find(tag[k], k + 1);
+    if (close == std::string::npos) return false;
+    *begin = k + 1;
+    *end = close;
+    return true;
+  }
+  return false;
+}
+
+std::string AttributeOf(const std::string& tag, const std::string& key) {
+  size_t b = 0, e = 0;
+  return FindAttribute(tag, key, &b, &e) ? tag.substr(b, e - b) : std::string();
+}
+
+// The tag's text with attribute `key` set to `value` (added when missing).
+std::string SetAttribute(const std::string& tag, const std::string& key, const std::string& value) {
+  size_t b = 0, e = 0;
+  if (FindAttribute(tag, key, &b, &e)) return tag.substr(0, b) + value + tag.substr(e);
+  size_t insert = tag.size() - (tag.size() >= 2 && tag[tag.size() - 2] == '/' ? 2 : 1);
+  while (insert > 0 && std::isspace(static_cast<unsigned char>(tag[insert - 1]))) --insert;
+  return tag.substr(0, insert) + " " + key + "=\"" + value + "\"" + tag.substr(insert);
+}
+
+struct Origin {
+  Eigen::Vector3d xyz, rpy;
+};
+
+// The new origin of every URDF joint, from the model.
+std::map<std::string, Origin> Origins(const urdf::ModelInterface& urdf,
+                                      const std::string& file,
+                                      const RobotModel& model) {
+  std::map<std::string, Origin> out;
+  auto origin_of = [](const Eigen::Matrix4d& T) {
+    return Origin{T.topRightCorner<3, 1>(), RollPitchYaw(T.topLeftCorner<3, 3>())};
+  };
+  for (const auto& [name, u] : urdf.joints_) {
+    const int j = model.JointIndex(name);
+    if (j >= 0) {
+      const Joint& joint = model.joints[j];
+      if (joint.convention != Convention::kOrigin || (joint.type == JointType::kFixed) != !Movable(*u)) {
+        throw InputError(file + ": joint '" + name + "' is " + (Movable(*u) ? "movable" : "fixed") +
+                         " in the URDF but a " + JointTypeName(joint.type) + " joint of convention " +
+                         ConventionName(joint.convention) + " in the model");
+      }
+      Eigen::Matrix4d T = XyzRpyMatrix<double>(joint.p.data() + kOriginX, joint.p.data() + kOriginRoll);
+      if (joint.type != JointType::kFixed) {
+        // A mimic joint's own offset stays in its <mimic> tag.
+        const double fold = joint.p[kOriginOffset] - (u->mimic ? u->mimic->offset : 0.0);
+        if (joint.type == JointType::kRevolute) {
+          T = T * AxisRotation<double>(joint.axis, fold);
+        } else {
+          T.topRightCorner<3, 1>() += T.topLeftCorner<3, 3>() * joint.axis * fold;
+        }
+      }
+      out[name] = origin_of(T);
+      continue;
+    }
+    const int f = model.FrameIndex(u->child_link_name);
+    if (f < 0) {
+      throw InputError(file + ": joint '" + name + "' (to link '" + u->child_link_name +
+                       "') is neither a joint nor a frame of the model");
+    }
+    // The parent link: a frame itself, or the frame of the joint it hangs on.
+    const int parent = model.FrameIndex(u->parent_link_name);
+    const Eigen::Matrix4d T_parent = parent >= 0 ? model.frames[parent].T_parent_frame() : Eigen::Matrix4d::Identity();
+    out[name] = origin_of(RigidInverse<double>(T_parent) * model.frames[f].T_parent_frame());
+  }
+  return out;
+}
+
+}  // namespace
+
+bool IsUrdfPath(const std::filesystem::path& file) {
+  std::string ext = file.extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
+  return ext == ".urdf";
+}
+
+RobotModel RobotModelFromUrdf(const std::string& xml, const std::string& file) {
+  const urdf::ModelInterfaceSharedPtr urdf = Parse(xml, file);
+  return TreeWalk(*urdf, file).Run();
+}
+
+RobotModel LoadUrdf(const std::filesystem::path& file) {
+  return RobotModelFromUrdf(ReadInputFile(file), file.string());
+}
+
+Eigen::Vector3d RollPitchYaw(const Eigen::Matrix3d& R) {
+  const double pitch = std::atan2(-R(2, 0), std::hypot(R(0, 0), R(1, 0)));
+  if (std::hypot(R(0, 0), R(1, 0)) > 1e-12) {
+    return Eigen::Vector3d(std::atan2(R(2, 1), R(2, 2)), pitch, std::atan2(R(1, 0), R(0, 0)));
+  }
+  return Eigen::Vector3d(std::atan2(-R(1, 2), R(1, 1)), pitch, 0.0);  // gimbal lock: yaw taken as 0
+}
+
+std::string CalibratedUrdf(const std::string& xml, const std::string& file, const RobotModel& model) {
+  const urdf::ModelInterfaceSharedPtr urdf = Parse(xml, file);
+  const std::map<std::string, Origin> origins = Origins(*urdf, file, model);
+  std::vector<Tag> tags;
+  if (!ScanTags(xml, &tags)) throw InputError(file + ": the URDF text ends inside a tag or comment");
+  // Edits as (begin, end, text), applied from the back.
+  struct Edit {
+    size_t begin, end;
+    std::string text;
+  };
+  std::vector<Edit> edits;
+  int depth = 0;
+  for (size_t i = 0; i < tags.size(); ++i) {
+    const Tag& t = tags[i];
+    if (t.closing) {
+      --depth;
+      continue;
+    }
+    if (depth == 1 && t.name == "joint") {
+      const std::string name = AttributeOf(xml.substr(t.begin, t.end - t.begin), "name");
+      const auto it = origins.find(name);
+      if (it != origins.end()) {
+        const std::string xyz = Triple(it->second.xyz), rpy = Triple(it->second.rpy);
+        bool found = false;
+        int inner = 0;
+        for (size_t k = i + 1; !t.self_closing && k < tags.size(); ++k) {
+          const Tag& c = tags[k];
+          if (c.closing) {
+            if (inner-- == 0) break;
+            continue;
+          }
+          if (inner == 0 && c.name == "origin") {
+            std::string text = xml.substr(c.begin, c.end - c.begin);
+            text = SetAttribute(SetAttribute(text, "xyz", xyz), "rpy", rpy);
+            edits.push_back({c.begin, c.end, text});
+            found = true;
+            break;
+          }
+          if (!c.self_closing) ++inner;
+        }
+        if (!found && !t.self_closing) {
+          edits.push_back({t.end, t.end, "<origin xyz=\"" + xyz + "\" rpy=\"" + rpy + "\"/>"});
+        }
+      }
+    }
+    if (!t.self_closing) ++depth;
+  }
+  std::string out = xml;
+  for (auto e = edits.rbegin(); e != edits.rend(); ++e) out.replace(e->begin, e->end - e->begin, e->text);
+  return out;
+}
+
+}  // namespace calib

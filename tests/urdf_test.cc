@@ -1,0 +1,270 @@
+// URDF in and out: the tree read into joints, frames and chains; forward
+// kinematics against urdfdom's own poses and against the published DH model;
+// a calibrated model written back into the text, read again, with the same
+// kinematics to 1e-12 and nothing else of the text changed; bad URDFs named.
+#include <gtest/gtest.h>
+#include <urdf_parser/urdf_parser.h>
+
+#include <Eigen/Geometry>
+#include <random>
+#include <sstream>
+
+#include "datasets/io/robot_io.h"
+#include "datasets/io/urdf_io.h"
+#include "models/base/errors.h"
+#include "models/kinematic_path.h"
+#include "problems/point/point_path_builder.h"
+#include "tests/test_util.h"
+
+namespace calib {
+namespace {
+
+using test::Source;
+
+std::string Ur5Text() { return test::ReadText(Source("models/robots/ur5.urdf")); }
+
+std::vector<double> RandomAngles(const RobotModel& m, std::mt19937_64* rng) {
+  std::vector<double> q;
+  for (const Variable& v : m.variables) q.push_back(std::uniform_real_distribution<double>(v.lower, v.upper)(*rng));
+  return q;
+}
+
+Eigen::Matrix4d Fk(const RobotModel& m, const std::string& frame, const std::vector<double>& q) {
+  return FramePath(m, "root", frame)->Evaluate(m, q.data());
+}
+
+TEST(Urdf, TheTreeBecomesJointsFramesAndAChain) {
+  const RobotModel m = LoadRobotModel(Source("models/robots/ur5.urdf"));
+  EXPECT_EQ(m.name, "ur5");
+  ASSERT_EQ(m.joints.size(), 6u);
+  for (const Joint& j : m.joints) {
+    EXPECT_EQ(j.convention, Convention::kOrigin) << j.name;
+    EXPECT_EQ(j.type, JointType::kRevolute) << j.name;
+    EXPECT_EQ(j.variable, j.name);
+    EXPECT_EQ(j.Size(), 7);
+  }
+  EXPECT_EQ(m.joints[2].name, "elbow_joint");
+  EXPECT_DOUBLE_EQ(m.joints[2].p[kOriginX], -0.425);
+  EXPECT_DOUBLE_EQ(m.joints[2].lower, -M_PI);
+  ASSERT_EQ(m.chains.size(), 1u);
+  EXPECT_EQ(m.chains[0].name, "wrist_3_link");
+  ASSERT_EQ(m.frames.size(), 2u);
+  EXPECT_EQ(m.frames[0].name, "flange");
+  EXPECT_EQ(m.frames[1].name, "tool0");
+  EXPECT_EQ(m.frames[1].parent_joint, m.JointIndex("wrist_3_joint"));
+  EXPECT_EQ(m.CoordinateName(m.JointBlock(0), 3), "shoulder_pan_joint.roll");
+  EXPECT_EQ(m.CoordinateName(m.JointBlock(0), 6), "shoulder_pan_joint.offset");
+}
+
+// Forward kinematics composed directly from urdfdom's parsed poses
+// (quaternions, its own axis), link by link.
+Eigen::Matrix4d UrdfdomFk(const urdf::ModelInterface& u,
+                          const std::string& tip,
+                          const std::map<std::string, double>& q) {
+  std::vector<urdf::JointConstSharedPtr> joints;
+  for (urdf::LinkConstSharedPtr l = u.getLink(tip); l->parent_joint; l = u.getLink(l->parent_joint->parent_link_name)) {
+    joints.insert(joints.begin(), l->parent_joint);
+  }
+  Eigen::Affine3d T = Eigen::Affine3d::Identity();
+  for (const urdf::JointConstSharedPtr& j : joints) {
+    const urdf::Pose& o = j->parent_to_joint_origin_transform;
+    T = T * Eigen::Translation3d(o.position.x, o.position.y, o.position.z) *
+        Eigen::Quaterniond(o.rotation.w, o.rotation.x, o.rotation.y, o.rotation.z);
+    if (j->type == urdf::Joint::REVOLUTE) {
+      T = T * Eigen::AngleAxisd(q.at(j->name), Eigen::Vector3d(j->axis.x, j->axis.y, j->axis.z).normalized());
+    }
+  }
+  return T.matrix();
+}
+
+TEST(Urdf, KinematicsMatchUrdfdomsPosesAndThePublishedDh) {
+  const RobotModel m = LoadRobotModel(Source("models/robots/ur5.urdf"));
+  const RobotModel dh = LoadRobotModel(Source("models/robots/ur5_tracker.json"));
+  const urdf::ModelInterfaceSharedPtr u = urdf::parseURDF(Ur5Text());
+  ASSERT_TRUE(u);
+  std::mt19937_64 rng(5);
+  for (int i = 0; i < 50; ++i) {
+    const std::vector<double> q = RandomAngles(m, &rng);
+    std::map<std::string, double> named;
+    for (size_t v = 0; v < q.size(); ++v) named[m.variables[v].name] = q[v];
+    const Eigen::Matrix4d T = Fk(m, "tool0", q);
+    EXPECT_LT((T - UrdfdomFk(*u, "tool0", named)).cwiseAbs().maxCoeff(), 1e-12);
+    // The DH chain's end frame is the flange of the URDF.
+    const Eigen::Matrix4d T_dh = KinematicPath(dh, Attachment(), dh.JointAttachment(5)).Evaluate(dh, q.data());
+    EXPECT_LT((Fk(m, "flange", q) - T_dh).cwiseAbs().maxCoeff(), 1e-12);
+  }
+}
+
+// A calibrated model: every origin value and offset moved, the frames too.
+RobotModel Calibrated(RobotModel m, std::mt19937_64* rng) {
+  std::uniform_real_distribution<double> u(-1.0, 1.0);
+  for (Joint& j : m.joints)
+    PerturbJoint(
+        0.002, 0.01, [&](double x) { return x * u(*rng); }, &j);
+  for (Frame& f : m.frames) {
+    Eigen::Matrix4d T = f.T_parent_frame();
+    T.topRightCorner<3, 1>() += 0.003 * Eigen::Vector3d(u(*rng), u(*rng), u(*rng));
+    T.topLeftCorner<3, 3>() =
+        T.topLeftCorner<3, 3>() * Eigen::AngleAxisd(0.02, Eigen::Vector3d(u(*rng), u(*rng), 1).normalized()).matrix();
+    f.SetTransform(T);
+  }
+  return m;
+}
+
+TEST(Urdf, ACalibratedModelWrittenBackReadsAsTheSameKinematics) {
+  const std::string text = Ur5Text();
+  const RobotModel nominal = RobotModelFromUrdf(text, "ur5.urdf");
+  std::mt19937_64 rng(9);
+  const RobotModel calibrated = Calibrated(nominal, &rng);
+  const std::string written = CalibratedUrdf(text, "ur5.urdf", calibrated);
+  const RobotModel back = RobotModelFromUrdf(written, "written.urdf");
+  ASSERT_EQ(back.joints.size(), calibrated.joints.size());
+  double worst = 0;
+  for (int i = 0; i < 100; ++i) {
+    const std::vector<double> q = RandomAngles(nominal, &rng);
+    for (const char* frame : {"flange", "tool0"}) {
+      worst = std::max(worst, (Fk(back, frame, q) - Fk(calibrated, frame, q)).cwiseAbs().maxCoeff());
+    }
+  }
+  EXPECT_LT(worst, 1e-12);
+  // The offsets went into the origins: the URDF has no offset to carry.
+  for (const Joint& j : back.joints) EXPECT_EQ(j.p[kOriginOffset], 0.0) << j.name;
+  // Far from the nominal robot: the check above is not a check of nothing.
+  EXPECT_GT((Fk(back, "tool0", std::vector<double>(6, 0.3)) - Fk(nominal, "tool0", std::vector<double>(6, 0.3)))
+                .cwiseAbs()
+                .maxCoeff(),
+            1e-3);
+}
+
+TEST(Urdf, OnlyTheOriginsOfTheTextChange) {
+  std::string text = Ur5Text();
+  // Things a real URDF has that must come through untouched.
+  text.insert(text.find("  <link name=\"base_link\"/>"),
+              "  <!-- <joint name=\"shoulder_pan_joint\"><origin xyz=\"9 9 9\"/></joint> -->\n"
+              "  <transmission name=\"t1\"><joint name=\"elbow_joint\"><origin xyz='7 7 7'/></joint></transmission>\n");
+  const RobotModel nominal = RobotModelFromUrdf(text, "ur5.urdf");
+  std::mt19937_64 rng(2);
+  const std::string written = CalibratedUrdf(text, "ur5.urdf", Calibrated(nominal, &rng));
+  std::istringstream a(text), b(written);
+  std::string la, lb;
+  int changed = 0, lines = 0;
+  while (std::getline(a, la) && std::getline(b, lb)) {
+    ++lines;
+    if (la == lb) continue;
+    ++changed;
+    EXPECT_NE(la.find("<origin "), std::string::npos) << "changed: " << la;
+    EXPECT_EQ(la.find("<!--"), std::string::npos) << la;
+    EXPECT_EQ(la.find("transmission"), std::string::npos) << la;
+  }
+  EXPECT_FALSE(std::getline(b, lb)) << "the written text is longer";
+  EXPECT_EQ(changed, 8);  // six joints, the flange and tool0
+  EXPECT_GT(lines, 50);
+}
+
+TEST(Urdf, ARoundTripThroughRobotJsonKeepsTheKinematics) {
+  const RobotModel m = LoadRobotModel(Source("models/robots/ur5.urdf"));
+  const RobotModel back = RobotModelFromJson(RobotModelToJson(m), "ur5.json");
+  std::mt19937_64 rng(4);
+  for (int i = 0; i < 20; ++i) {
+    const std::vector<double> q = RandomAngles(m, &rng);
+    EXPECT_LT((Fk(back, "tool0", q) - Fk(m, "tool0", q)).cwiseAbs().maxCoeff(), 1e-15);
+  }
+}
+
+TEST(Urdf, PrismaticFixedAndMimicJointsAndRefusals) {
+  const std::string robot = R"(<robot name="r">
+    <link name="a"/><link name="b"/><link name="c"/><link name="d"/><link name="tip"/>
+    <joint name="fixed_base" type="fixed"><parent link="a"/><child link="b"/>
+      <origin xyz="0 0 0.5" rpy="0 0 0.3"/></joint>
+    <joint name="slide" type="prismatic"><parent link="b"/><child link="c"/>
+      <axis xyz="1 0 0"/><limit lower="-0.2" upper="0.4" effort="1" velocity="1"/></joint>
+    <joint name="turn" type="continuous"><parent link="c"/><child link="d"/>
+      <origin xyz="0.1 0 0"/><axis xyz="0 1 0"/></joint>
+    <joint name="tip_joint" type="fixed"><parent link="d"/><child link="tip"/><origin xyz="0 0 0.2"/></joint>
+  </robot>)";
+  const RobotModel m = RobotModelFromUrdf(robot, "r.urdf");
+  ASSERT_EQ(m.joints.size(), 3u);
+  EXPECT_EQ(m.joints[0].type, JointType::kFixed);
+  EXPECT_EQ(m.joints[0].Size(), 6);
+  EXPECT_EQ(m.joints[1].type, JointType::kPrismatic);
+  EXPECT_TRUE(m.joints[1].IsLength(kOriginOffset));
+  EXPECT_DOUBLE_EQ(m.joints[1].upper, 0.4);
+  EXPECT_DOUBLE_EQ(m.joints[2].lower, -M_PI);  // continuous
+  ASSERT_EQ(m.variables.size(), 2u);
+  const std::vector<double> q = {0.1, M_PI / 2};
+  // z 0.5, turned 0.3 about z, slide 0.1 along x, 0.1 further, then a quarter
+  // turn about y takes the tip's 0.2 along z to +x.
+  const Eigen::Vector3d expect =
+      Eigen::Vector3d(0, 0, 0.5) + Eigen::AngleAxisd(0.3, Eigen::Vector3d::UnitZ()) * Eigen::Vector3d(0.4, 0, 0);
+  EXPECT_LT((Fk(m, "tip", q).topRightCorner<3, 1>() - expect).norm(), 1e-12);
+
+  auto refused = [](const std::string& xml) {
+    try {
+      RobotModelFromUrdf(xml, "bad.urdf");
+    } catch (const InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string("accepted");
+  };
+  EXPECT_NE(refused("<robot name='x'><link name='a'/>").find("bad.urdf: not a valid URDF"), std::string::npos);
+  EXPECT_NE(refused("<robot name='x'><link name='a'/><link name='b'/><joint name='f' type='floating'><parent "
+                    "link='a'/><child link='b'/></joint></robot>")
+                .find("joint 'f': floating and planar joints are not supported"),
+            std::string::npos);
+  EXPECT_NE(refused("<robot name='x'><link name='a'/><link name='b'/><link name='c'/><joint name='j' "
+                    "type='revolute'><parent link='a'/><child link='b'/><limit lower='-1' upper='1' effort='1' "
+                    "velocity='1'/></joint><joint name='m' type='revolute'><parent link='b'/><child link='c'/><limit "
+                    "lower='-1' upper='1' effort='1' velocity='1'/><mimic joint='j' multiplier='2'/></joint></robot>")
+                .find("joint 'm': mimic multiplier 2"),
+            std::string::npos);
+  EXPECT_NE(refused("<robot name='x'><link name='a'/><link name='b'/><joint name='f' type='fixed'><parent "
+                    "link='a'/><child link='b'/></joint></robot>")
+                .find("has no revolute, continuous or prismatic joint"),
+            std::string::npos);
+}
+
+TEST(Urdf, AMimicJointSharesItsLeadersVariable) {
+  const std::string robot = R"(<robot name="g">
+    <link name="a"/><link name="b"/><link name="c"/>
+    <joint name="j" type="revolute"><parent link="a"/><child link="b"/><axis xyz="0 0 1"/>
+      <limit lower="-1" upper="1" effort="1" velocity="1"/></joint>
+    <joint name="m" type="revolute"><parent link="b"/><child link="c"/><origin xyz="0.1 0 0"/><axis xyz="0 0 1"/>
+      <limit lower="-2" upper="2" effort="1" velocity="1"/><mimic joint="j" multiplier="1" offset="0.25"/></joint>
+  </robot>)";
+  const RobotModel m = RobotModelFromUrdf(robot, "g.urdf");
+  ASSERT_EQ(m.variables.size(), 1u);
+  EXPECT_EQ(m.joints[1].variable, "j");
+  EXPECT_DOUBLE_EQ(m.joints[1].p[kOriginOffset], 0.25);
+  // Written back, the mimic offset stays in its tag and the origin keeps its rotation.
+  const RobotModel back = RobotModelFromUrdf(CalibratedUrdf(robot, "g.urdf", m), "g2.urdf");
+  const std::vector<double> q = {0.4};
+  const KinematicPath path(m, Attachment(), m.JointAttachment(1));
+  EXPECT_LT((path.Evaluate(back, q.data()) - path.Evaluate(m, q.data())).cwiseAbs().maxCoeff(), 1e-14);
+}
+
+TEST(Urdf, WritingIntoAnotherRobotsUrdfIsRefused) {
+  const RobotModel dh = LoadRobotModel(Source("models/robots/ur5_tracker.json"));
+  try {
+    CalibratedUrdf(Ur5Text(), "ur5.urdf", dh);
+    FAIL() << "accepted";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("ur5.urdf: joint "), std::string::npos) << e.what();
+  }
+}
+
+TEST(Urdf, RollPitchYawInvertsTheUrdfRotation) {
+  std::mt19937_64 rng(1);
+  std::uniform_real_distribution<double> u(-M_PI, M_PI);
+  const double zero[3] = {0, 0, 0};
+  for (int i = 0; i < 500; ++i) {
+    double rpy[3] = {u(rng), u(rng) / 2, u(rng)};
+    if (i == 0) rpy[1] = M_PI / 2;  // gimbal lock
+    const Eigen::Matrix3d R = XyzRpyMatrix<double>(zero, rpy).topLeftCorner<3, 3>();
+    const Eigen::Vector3d back = RollPitchYaw(R);
+    const Eigen::Matrix3d R2 = XyzRpyMatrix<double>(zero, back.data()).topLeftCorner<3, 3>();
+    EXPECT_LT((R - R2).cwiseAbs().maxCoeff(), 1e-14) << i;
+  }
+}
+
+}  // namespace
+}  // namespace calib
