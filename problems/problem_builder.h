@@ -110,6 +110,17 @@ class ProblemBuilder {
                                                     double encoder_sigma_rad,
                                                     std::mt19937_64* rng) const = 0;
 
+  // Initial values the data themselves give, written into `blocks` before
+  // solving where the model block is free (`free_model_blocks`, RobotModel
+  // block order): a tracker's registration fitted to the nominal model's
+  // predictions. Returns a line for the log, empty when nothing was set.
+  virtual std::string GuessInitialValues(const MutableBlocks& blocks,
+                                         const std::vector<bool>& free_model_blocks) const {
+    (void)blocks;
+    (void)free_model_blocks;
+    return {};
+  }
+
   // Joints whose DH values the residuals read, in path order.
   virtual std::vector<PathJoint> path() const { return {}; }
 };

@@ -54,7 +54,8 @@ TEST(FrameCalibration, FixedExternalSensorPoseIsRecovered) {
   WritePositionSamples(dir / "samples.csv", truth, samples, "tracker test");
   WriteFile(dir / "dataset.json", R"({"kind": "position", "frame": "reflector", "reference_frame": "tracker",
       "samples": "samples.csv", "position_sigma_m": 1e-4, "truth": "truth.json"})");
-  WriteFile(dir / "job.json", R"({"robot": "robot.json",
+  // From the rough nominal tracker pose, not the registration the data give.
+  WriteFile(dir / "job.json", R"({"robot": "robot.json", "initial_guess": false,
       "datasets": [{"kind": "position", "path": "dataset.json"}],
       "parameters": {"free": ["tracker", "j2.a", "j3"]},
       "identifiability": {"auto_fix": true},

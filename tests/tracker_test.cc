@@ -92,11 +92,29 @@ TEST(TrackerScenario, NoiseIsWhatTrackersStateAndWeighted) {
   EXPECT_LT(sim.mean_range_m, 4.0);
 }
 
-// The bundled example: from the identity registration, dogleg reaches the
-// noise floor; LM from the same start ends in a local minimum that the
+// The bundled example. The registration guessed from the nominal model
+// (Umeyama) takes the start from metres to millimetres, and both trust
+// regions reach the noise floor from there. From the identity registration
+// itself, dogleg reaches the floor; LM ends in a local minimum that the
 // diagnosis names.
 TEST(TrackerExample, DoglegReachesTheNoiseFloorAndLmsLocalMinimumIsCalledOne) {
-  const CalibrationProblem job = LoadJob(Source("examples/tracker/ur5_tracker.json"), SilentReporter());
+  const CalibrationProblem guessed = LoadJob(Source("examples/tracker/ur5_tracker.json"), SilentReporter());
+  ASSERT_EQ(guessed.initial_guesses.size(), 1u);
+  EXPECT_NE(guessed.initial_guesses[0].find("frame 'tracker' registered to the nominal model"), std::string::npos);
+  for (const char* strategy : {"dogleg", "levenberg_marquardt"}) {
+    CalibrationProblem p = guessed;
+    p.solver.trust_region_strategy = strategy;
+    const AnalyzedRun run = RunAndAnalyze(p, SilentReporter(), false);
+    ASSERT_GE(run.run.best, 0) << strategy;
+    const TrialResult& t = run.run.trials[run.run.best];
+    EXPECT_LT(t.before.held_out.mean_m, 0.05) << strategy;
+    EXPECT_LT(t.after.held_out.mean_m, 3 * 33e-6) << strategy;
+    EXPECT_TRUE(t.diagnosis.empty()) << strategy << ": " << t.diagnosis;
+  }
+  // The identity start: the model's own values.
+  CalibrationProblem job = guessed;
+  const ParameterValues nominal = job.model->Values();
+  for (size_t b = 0; b < nominal.size(); ++b) job.initial[b] = nominal[b];
   ASSERT_EQ(job.solver.trust_region_strategy, "dogleg");
   const AnalyzedRun run = RunAndAnalyze(job, SilentReporter(), false);
   ASSERT_GE(run.run.best, 0);

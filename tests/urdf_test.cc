@@ -252,6 +252,54 @@ TEST(Urdf, WritingIntoAnotherRobotsUrdfIsRefused) {
   }
 }
 
+// The laser-tracker workflow from a URDF: the scenario adds the reflector and
+// the tracker (3 m away, its pose unknown: identity in the model), the job
+// lists them under "frames", the registration is guessed from the nominal
+// model, and the run writes the calibrated URDF, whose kinematics are those of
+// the run's robot.json.
+TEST(Urdf, ATrackerCalibrationFromAUrdfEndsInACalibratedUrdf) {
+  const std::filesystem::path dir = test::ScratchDir("tracker");
+  test::WriteFile(dir / "scenario.json",
+                  R"({"tracker_distance_m": 3.0, "workspace_min": [0.2, -0.3, 0.2], "workspace_max": [0.6, 0.3, 0.6],
+                      "reflector_xyz": [0.03, 0.02, 0.05]})");
+  const test::Output sim =
+      test::Calib("simulate --scenario tracker --robot " + Source("models/robots/ur5.urdf") + " --options " +
+                  (dir / "scenario.json").string() + " --seed 3 --out " + (dir / "sim").string());
+  ASSERT_EQ(sim.code, 0) << sim.text;
+  EXPECT_NE(sim.text.find("the robot has no frame 'tracker': added on root"), std::string::npos) << sim.text;
+  const nlohmann::json meta = nlohmann::json::parse(test::ReadText(dir / "sim/dataset.json"));
+  ASSERT_EQ(meta["setup_frames"].size(), 2u);
+  const nlohmann::json job = {
+      {"robot", Source("models/robots/ur5.urdf")},
+      {"frames", meta["setup_frames"]},
+      {"datasets", {{{"name", "tracker"}, {"kind", "position"}, {"path", (dir / "sim/dataset.json").string()}}}},
+      {"parameters", {{"free", {"*_joint", "tracker", "reflector.tx", "reflector.ty", "reflector.tz"}}}},
+      {"identifiability", {{"auto_fix", true}}}};
+  test::WriteFile(dir / "job.json", job.dump(1));
+  const nlohmann::json result = test::RunJobResult(dir / "job.json", dir / "out");
+  ASSERT_TRUE(result.contains("initial_guesses")) << result.dump().substr(0, 500);
+  EXPECT_NE(result["initial_guesses"][0].get<std::string>().find("frame 'tracker' registered"), std::string::npos);
+  // Position-only data of a 6R arm with the registration: 27 identifiable values.
+  const nlohmann::json ident = nlohmann::json::parse(test::ReadText(dir / "out/identifiability.json"));
+  EXPECT_EQ(ident["rank"], 27);
+  // The held-out reflector error reaches the tracker's noise (35 um at 3 m).
+  const double before = result["trials"][0]["before"]["held_out"]["mean_m"].get<double>();
+  const double after = result["trials"][0]["after"]["held_out"]["mean_m"].get<double>();
+  EXPECT_GT(before, 1e-3);
+  EXPECT_LT(after, 3.5e-5);
+  // robot.urdf plus the job's frames is robot.json.
+  const RobotModel from_json = LoadRobotModel(dir / "out/robot.json");
+  const RobotModel from_urdf = LoadRobotModel(dir / "out/robot.urdf");
+  std::mt19937_64 rng(6);
+  for (int i = 0; i < 20; ++i) {
+    const std::vector<double> q = RandomAngles(from_urdf, &rng);
+    EXPECT_LT((Fk(from_urdf, "tool0", q) - Fk(from_json, "tool0", q)).cwiseAbs().maxCoeff(), 1e-12);
+  }
+  const std::string table = test::ReadText(dir / "out/joint_table.csv");
+  EXPECT_EQ(table.rfind("element,convention,parameter,unit,nominal,calibrated,change\n", 0), 0u);
+  EXPECT_NE(table.find("elbow_joint,origin,x,mm,-425.000000,"), std::string::npos) << table.substr(0, 800);
+}
+
 TEST(Urdf, RollPitchYawInvertsTheUrdfRotation) {
   std::mt19937_64 rng(1);
   std::uniform_real_distribution<double> u(-M_PI, M_PI);

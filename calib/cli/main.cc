@@ -34,6 +34,7 @@
 #include "datasets/io/json_reader.h"
 #include "datasets/io/output_folder.h"
 #include "datasets/io/robot_io.h"
+#include "datasets/io/urdf_io.h"
 #include "datasets/scenario.h"
 #include "datasets/simulators/hand_eye_simulator.h"
 #include "datasets/simulators/self_touch_simulator.h"
@@ -198,14 +199,15 @@ void PrintRunSummary(const calib::CalibrationProblem& job,
                                 : ", " + std::to_string(analyzed.auto_fixed.size()) + " dependent values fixed";
   std::printf(
       " (best of %zu starts, %d iterations, %.3f s)\nidentifiability: rank %d of %zu free parameters%s\n"
-      "wrote %s/{result.json,robot.json,identifiability.json,residuals.csv,report.md,report.html}\n",
+      "wrote %s/{result.json,robot.json%s,joint_table.csv,identifiability.json,residuals.csv,report.md,report.html}\n",
       result.trials.size(),
       best.iterations,
       best.time_s,
       id.rank,
       id.columns.size(),
       fixed.c_str(),
-      out.c_str());
+      out.c_str(),
+      calib::IsUrdfPath(job.robot_file) ? ",robot.urdf" : "");
 }
 
 // Arguments a command cannot run with: the message, the usage, exit 2.

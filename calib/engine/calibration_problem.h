@@ -65,6 +65,8 @@ struct CalibrationProblem {
   ParameterLayout layout;      // model blocks, then each dataset's own
   std::vector<int> own_first;  // per dataset: its first own block in `layout`
   ParameterValues initial;     // every block's initial (nominal) value
+  // What the datasets guessed into `initial` (ProblemBuilder::GuessInitialValues), per line.
+  std::vector<std::string> initial_guesses;
   ParameterSet parameters;     // what is free, bounds, priors
   std::vector<std::string> free_patterns;
   Perturbation perturbation;

@@ -155,12 +155,21 @@ AnalysisOptions ReadAnalysis(JsonObject obj, const CalibrationProblem& problem) 
   return a;
 }
 
-std::shared_ptr<const RobotModel> ReadRobot(const JsonObject& top, const std::filesystem::path& robot_file) {
+// The robot, with the job's own frames (the measurement setup: a tracker, a
+// reflector, a fixture that the robot file does not have) added.
+std::shared_ptr<const RobotModel> ReadRobot(JsonObject& top, const std::filesystem::path& robot_file) {
+  RobotModel model;
   try {
-    return std::make_shared<const RobotModel>(LoadRobotModel(robot_file));
+    model = LoadRobotModel(robot_file);
   } catch (const InputError& e) {
     top.Fail("robot", e.what());
   }
+  if (top.Has("frames")) {
+    AddFrames(top, "frames", &model);
+    std::string error;
+    if (!model.Finalize(&error)) top.Fail("frames", error);
+  }
+  return std::make_shared<const RobotModel>(std::move(model));
 }
 
 // Every entry is read and checked before any dataset is loaded, so that a
@@ -245,6 +254,22 @@ void ReadPerturbation(JsonObject p, Perturbation* perturbation) {
   p.Finish();
 }
 
+// Initial values the data give (a tracker's registration), where free.
+void GuessInitialValues(CalibrationProblem* p, Reporter& reporter) {
+  const int blocks = p->model->NumBlocks();
+  std::vector<bool> free(blocks, false);
+  for (int b = 0; b < blocks; ++b) {
+    for (bool f : p->parameters.free[b]) free[b] = free[b] || f;
+  }
+  for (size_t d = 0; d < p->datasets.size(); ++d) {
+    const std::string line =
+        p->datasets[d].builder->GuessInitialValues(DatasetView(*p, static_cast<int>(d), &p->initial), free);
+    if (line.empty()) continue;
+    p->initial_guesses.push_back(p->datasets[d].spec.name + ": " + line);
+    reporter.Progress(p->initial_guesses.back());
+  }
+}
+
 }  // namespace
 
 CalibrationProblem LoadJob(const std::filesystem::path& file, Reporter& reporter) {
@@ -254,6 +279,8 @@ CalibrationProblem LoadJob(const std::filesystem::path& file, Reporter& reporter
   top.CheckKeys({"name",
                  "description",
                  "robot",
+                 "frames",
+                 "initial_guess",
                  "datasets",
                  "parameters",
                  "perturbation",
@@ -278,6 +305,7 @@ CalibrationProblem LoadJob(const std::filesystem::path& file, Reporter& reporter
   problem.description = top.String("description", "");
   problem.solver = solver;
   ReadParameters(top.Object("parameters"), &problem);
+  if (top.Bool("initial_guess", true)) GuessInitialValues(&problem, reporter);
   if (top.Has("perturbation")) ReadPerturbation(top.Object("perturbation"), &problem.perturbation);
   if (top.Has("analysis")) problem.analysis = ReadAnalysis(top.Object("analysis"), problem);
   if (top.Has("evaluation")) problem.evaluation = top.Raw("evaluation");

@@ -10,8 +10,10 @@
 
 #include "calib/analysis/monte_carlo.h"
 #include "datasets/io/csv.h"
+#include "datasets/io/input_files.h"
 #include "datasets/io/json_reader.h"
 #include "datasets/io/robot_io.h"
+#include "datasets/io/urdf_io.h"
 
 namespace calib {
 namespace {
@@ -366,6 +368,7 @@ nlohmann::json ResultJson(const CalibrationProblem& job, const AnalyzedRun& anal
   const TrialResult& best = result.trials[result.best];
   nlohmann::json out;
   out["job"] = {{"name", job.name}, {"file", job.file.string()}, {"robot", job.robot_file.string()}};
+  if (!job.initial_guesses.empty()) out["initial_guesses"] = job.initial_guesses;
   TruthCheck check;
   out["parameters"] = ParametersJson(job, analyzed, findings.truth_equivalent, &check);
   out["metrics"] = {{"before", MetricsJson(job, best.before)}, {"after", MetricsJson(job, best.after)}};
@@ -778,6 +781,11 @@ void WriteRunOutputs(const CalibrationProblem& job,
   calibrated.description =
       "Calibrated by job '" + job.name + "' from " + job.model->name + ". " + job.model->description;
   SaveRobotModel(calibrated, dir / "robot.json");
+  WriteTextFile(dir / "joint_table.csv", JointTableCsv(*job.model, calibrated));
+  if (IsUrdfPath(job.robot_file)) {
+    WriteTextFile(dir / "robot.urdf",
+                  CalibratedUrdf(ReadInputFile(job.robot_file), job.robot_file.string(), calibrated));
+  }
   std::vector<double> before, after;
   for (const SampleResidual& s : residuals) {
     before.push_back(s.before_m);

@@ -2,6 +2,7 @@
 
 #include <Eigen/LU>
 #include <cmath>
+#include <cstdio>
 
 #include "datasets/io/json_reader.h"
 #include "datasets/io/urdf_io.h"
@@ -162,6 +163,19 @@ Eigen::Vector3d ReadVector(JsonObject& obj, const std::string& key) {
 
 }  // namespace
 
+void AddFrames(JsonObject& owner, const std::string& key, RobotModel* model) {
+  for (JsonObject f : owner.Objects(key)) {
+    Frame frame;
+    frame.name = f.String("name");
+    if (model->FrameIndex(frame.name) >= 0) f.Fail("name", "the robot already has a frame '" + frame.name + "'");
+    const std::string parent = f.String("parent");
+    frame.parent_joint = parent == "root" ? -1 : JointByName(*model, f, "parent", parent);
+    if (f.Has("transform")) frame.SetTransform(ReadTransform(f.Object("transform")));
+    f.Finish();
+    model->frames.push_back(frame);
+  }
+}
+
 RobotModel RobotModelFromJson(const nlohmann::json& json, const std::string& file) {
   JsonObject top(json, file, "");
   RobotModel model;
@@ -186,17 +200,7 @@ RobotModel RobotModelFromJson(const nlohmann::json& json, const std::string& fil
     c.Finish();
     model.chains.push_back(chain);
   }
-  if (top.Has("frames")) {
-    for (JsonObject f : top.Objects("frames")) {
-      Frame frame;
-      frame.name = f.String("name");
-      const std::string parent = f.String("parent");
-      frame.parent_joint = parent == "root" ? -1 : JointByName(model, f, "parent", parent);
-      frame.SetTransform(ReadTransform(f.Object("transform")));
-      f.Finish();
-      model.frames.push_back(frame);
-    }
-  }
+  if (top.Has("frames")) AddFrames(top, "frames", &model);
   if (top.Has("skin")) {
     for (JsonObject p : top.Objects("skin")) {
       SkinPatch patch;
@@ -255,6 +259,45 @@ nlohmann::json RobotModelToJson(const RobotModel& model) {
                         {"normal", {t.normal.x(), t.normal.y(), t.normal.z()}}});
     }
     out["skin"].push_back({{"name", p.name}, {"link", model.joints[p.link].name}, {"taxels", taxels}});
+  }
+  return out;
+}
+
+std::string JointTableCsv(const RobotModel& nominal, const RobotModel& calibrated) {
+  std::string out = "element,convention,parameter,unit,nominal,calibrated,change\n";
+  auto row = [&](const std::string& element,
+                 const char* convention,
+                 const std::string& parameter,
+                 bool length,
+                 double x0,
+                 double x1) {
+    const double scale = length ? 1000.0 : 180.0 / M_PI;
+    char line[256];
+    std::snprintf(line,
+                  sizeof line,
+                  "%s,%s,%s,%s,%.6f,%.6f,%.6f\n",
+                  element.c_str(),
+                  convention,
+                  parameter.c_str(),
+                  length ? "mm" : "deg",
+                  x0 * scale,
+                  x1 * scale,
+                  (x1 - x0) * scale);
+    out += line;
+  };
+  for (size_t j = 0; j < nominal.joints.size(); ++j) {
+    const Joint& a = nominal.joints[j];
+    const Joint& b = calibrated.joints[j];
+    for (int c = 0; c < a.Size(); ++c) {
+      row(a.name, ConventionName(a.convention), a.CoordinateName(c), a.IsLength(c), a.p[c], b.p[c]);
+    }
+  }
+  for (size_t f = 0; f < nominal.frames.size(); ++f) {
+    const Eigen::Matrix4d A = nominal.frames[f].T_parent_frame(), B = calibrated.frames[f].T_parent_frame();
+    const Eigen::Vector3d ra = RollPitchYaw(A.topLeftCorner<3, 3>()), rb = RollPitchYaw(B.topLeftCorner<3, 3>());
+    const char* names[6] = {"x", "y", "z", "roll", "pitch", "yaw"};
+    for (int c = 0; c < 3; ++c) row(nominal.frames[f].name, "frame", names[c], true, A(c, 3), B(c, 3));
+    for (int c = 0; c < 3; ++c) row(nominal.frames[f].name, "frame", names[3 + c], false, ra[c], rb[c]);
   }
   return out;
 }

@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <nlohmann/json.hpp>
 
+#include "datasets/io/json_reader.h"
 #include "models/robot_model.h"
 
 namespace calib {
@@ -12,6 +13,15 @@ namespace calib {
 // A .urdf file is read as URDF (datasets/io/urdf_io.h), anything else as robot.json.
 RobotModel LoadRobotModel(const std::filesystem::path& file);
 RobotModel RobotModelFromJson(const nlohmann::json& json, const std::string& file);
+// Appends the frames listed under `key` of `owner` ({"name", "parent": a joint
+// or "root", "transform": {"xyz", "rpy" | "rotation"}}, the transform
+// optional: the identity) to `model`; the caller finalizes it.
+void AddFrames(JsonObject& owner, const std::string& key, RobotModel* model);
+// The model's values as a table to type into a controller, lengths in mm and
+// angles in degrees: "element,convention,parameter,unit,nominal,calibrated,
+// change", one row per joint value and per frame translation and
+// roll-pitch-yaw; `calibrated` has `nominal`'s joints and frames.
+std::string JointTableCsv(const RobotModel& nominal, const RobotModel& calibrated);
 nlohmann::json RobotModelToJson(const RobotModel& model);
 void SaveRobotModel(const RobotModel& model, const std::filesystem::path& file);
 

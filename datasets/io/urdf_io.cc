@@ -8,6 +8,7 @@
 #include <cctype>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <map>
 
@@ -170,10 +171,14 @@ class TreeWalk {
 
 // ---- Writing origins back into the text --------------------------------
 
+// The shortest text that reads back as exactly `x`.
 std::string Number(double x) {
   if (x == 0) return "0";
   char buf[32];
-  std::snprintf(buf, sizeof buf, "%.17g", x);
+  for (int digits = 15; digits <= 17; ++digits) {
+    std::snprintf(buf, sizeof buf, "%.*g", digits, x);
+    if (std::strtod(buf, nullptr) == x) break;
+  }
   return buf;
 }
 

@@ -36,10 +36,16 @@ PositionDataset LoadPositionDataset(const std::filesystem::path& file, const Rob
   ds.reference_frame = meta.String("reference_frame", "root");
   Attachment from, to;
   if (!model.FrameAttachment(ds.reference_frame, &from)) {
-    meta.Fail("reference_frame", "robot '" + model.name + "' has no frame '" + ds.reference_frame + "'");
+    meta.Fail("reference_frame",
+              "robot '" + model.name + "' has no frame '" + ds.reference_frame + "'" +
+                  (meta.Has("setup_frames") ? " (list setup_frames under the job's \"frames\")" : ""));
   }
+  // The frames a simulation had to add to the robot, for the job's "frames".
+  const bool setup = meta.Has("setup_frames");
   if (!model.FrameAttachment(ds.frame, &to)) {
-    meta.Fail("frame", "robot '" + model.name + "' has no frame '" + ds.frame + "'");
+    meta.Fail("frame",
+              "robot '" + model.name + "' has no frame '" + ds.frame + "'" +
+                  (setup ? " (list setup_frames under the job's \"frames\")" : ""));
   }
   meta.Finish();
   const KinematicPath path(model, from, to);

@@ -32,7 +32,8 @@ RobotModel TrueRobot(const RobotModel& nominal, const TrackerScenario& s, std::m
   }
   for (Joint& j : truth.joints) {
     if (!s.truth_file.empty()) break;
-    PerturbJoint(s.length_perturbation_m, s.angle_perturbation_rad, [&](double x) { return x * u(*rng); }, &j);
+    PerturbJoint(
+        s.length_perturbation_m, s.angle_perturbation_rad, [&](double x) { return x * u(*rng); }, &j);
   }
   if (s.tracker_distance_m > 0) {
     const double bearing = std::uniform_real_distribution<double>(0, 2 * M_PI)(*rng);
@@ -74,6 +75,8 @@ TrackerScenario TrackerScenario::FromOptions(const ScenarioOptions& o) {
   JsonObject j(o.options, o.options_file, "");
   s.frame = j.String("frame", s.frame);
   s.reference_frame = j.String("reference_frame", s.reference_frame);
+  s.reflector_parent = j.String("reflector_parent", s.reflector_parent);
+  s.reflector_xyz = BoxCorner(j, "reflector_xyz", s.reflector_xyz);
   if (j.Has("truth")) {
     s.truth_file = (std::filesystem::path(o.options_file).parent_path() / j.String("truth")).string();
   }
@@ -104,6 +107,7 @@ nlohmann::json TrackerScenario::ToJson() const {
   nlohmann::json out = {{"seed", seed},
                         {"frame", frame},
                         {"reference_frame", reference_frame},
+                        {"reflector_xyz", reflector_xyz},
                         {"noise_m", noise_m},
                         {"noise_per_m", noise_per_m},
                         {"tracker_distance_m", tracker_distance_m},
@@ -117,6 +121,46 @@ nlohmann::json TrackerScenario::ToJson() const {
                         {"workspace_max", workspace_max}};
   if (!truth_file.empty()) out["truth"] = truth_file;
   return out;
+}
+
+RobotModel WithTrackerFrames(const RobotModel& nominal, const TrackerScenario& s, nlohmann::json* added) {
+  RobotModel m = nominal;
+  *added = nlohmann::json::array();
+  if (m.FrameIndex(s.frame) < 0) {
+    int parent = -1;
+    if (!s.reflector_parent.empty()) {
+      parent = m.JointIndex(s.reflector_parent);
+      if (parent < 0) {
+        throw InputError("tracker scenario: reflector_parent: robot '" + m.name + "' has no joint '" +
+                         s.reflector_parent + "'");
+      }
+    } else {
+      size_t longest = 0;
+      for (const Chain& c : m.chains) {
+        if (c.joints.size() > longest) {
+          longest = c.joints.size();
+          parent = c.joints.back();
+        }
+      }
+    }
+    Frame f;
+    f.name = s.frame;
+    f.parent_joint = parent;
+    f.translation = {s.reflector_xyz[0], s.reflector_xyz[1], s.reflector_xyz[2]};
+    m.frames.push_back(f);
+    added->push_back({{"name", f.name},
+                      {"parent", parent < 0 ? std::string("root") : m.joints[parent].name},
+                      {"transform", {{"xyz", s.reflector_xyz}}}});
+  }
+  if (m.FrameIndex(s.reference_frame) < 0) {
+    Frame f;
+    f.name = s.reference_frame;
+    m.frames.push_back(f);
+    added->push_back({{"name", f.name}, {"parent", "root"}});
+  }
+  std::string error;
+  if (!m.Finalize(&error)) throw InputError("tracker scenario: " + error);
+  return m;
 }
 
 TrackerSimulation SimulateTracker(const RobotModel& nominal, const TrackerScenario& s, Reporter& reporter) {
@@ -194,7 +238,8 @@ void WriteTracker(const std::filesystem::path& dir,
                   const std::filesystem::path& robot_file,
                   const RobotModel& nominal,
                   const TrackerScenario& s,
-                  const TrackerSimulation& sim) {
+                  const TrackerSimulation& sim,
+                  const nlohmann::json& added) {
   namespace fs = std::filesystem;
   SaveRobotModel(sim.truth, dir / "truth.json");
   WritePositionSamples(dir / "samples.csv",
@@ -204,25 +249,33 @@ void WriteTracker(const std::filesystem::path& dir,
                        "frame [m], weight (sigma / sigma_i)^2");
   WritePositionSamples(
       dir / "held_out.csv", nominal, sim.held_out, "held-out configurations (true angles and positions)");
-  const nlohmann::json meta = {{"kind", "position"},
-                               {"description", "Simulated laser-tracker measurements of " + nominal.name},
-                               {"robot", fs::relative(fs::absolute(robot_file), fs::absolute(final_dir)).string()},
-                               {"frame", s.frame},
-                               {"reference_frame", s.reference_frame},
-                               {"samples", "samples.csv"},
-                               {"held_out", "held_out.csv"},
-                               {"truth", "truth.json"},
-                               {"position_sigma_m", sim.position_sigma_m},
-                               {"simulation",
-                                {{"scenario", "tracker"},
-                                 {"options", s.ToJson()},
-                                 {"attempts", sim.attempts},
-                                 {"mean_range_m", sim.mean_range_m}}}};
+  nlohmann::json meta = {{"kind", "position"},
+                         {"description", "Simulated laser-tracker measurements of " + nominal.name},
+                         {"robot", fs::relative(fs::absolute(robot_file), fs::absolute(final_dir)).string()},
+                         {"frame", s.frame},
+                         {"reference_frame", s.reference_frame},
+                         {"samples", "samples.csv"},
+                         {"held_out", "held_out.csv"},
+                         {"truth", "truth.json"},
+                         {"position_sigma_m", sim.position_sigma_m},
+                         {"simulation",
+                          {{"scenario", "tracker"},
+                           {"options", s.ToJson()},
+                           {"attempts", sim.attempts},
+                           {"mean_range_m", sim.mean_range_m}}}};
+  if (!added.empty()) meta["setup_frames"] = added;
   WriteTextFile(dir / "dataset.json", meta.dump(1) + "\n");
 }
 
-SimulatedData RunTracker(const RobotModel& nominal, const ScenarioOptions& options, Reporter& reporter) {
+SimulatedData RunTracker(const RobotModel& robot, const ScenarioOptions& options, Reporter& reporter) {
   const TrackerScenario s = TrackerScenario::FromOptions(options);
+  nlohmann::json added;
+  const RobotModel nominal = WithTrackerFrames(robot, s, &added);
+  for (const nlohmann::json& f : added) {
+    reporter.Progress("the robot has no frame '" + f["name"].get<std::string>() + "': added on " +
+                      f["parent"].get<std::string>() +
+                      " (a job lists it under \"frames\": see setup_frames in dataset.json)");
+  }
   auto sim = std::make_shared<TrackerSimulation>(SimulateTracker(nominal, s, reporter));
   SimulatedData out;
   char line[300];
@@ -235,10 +288,11 @@ SimulatedData RunTracker(const RobotModel& nominal, const ScenarioOptions& optio
                 sim->mean_range_m,
                 sim->position_sigma_m * 1e6);
   out.summary = line;
-  const std::filesystem::path robot = options.robot_file;
+  const std::filesystem::path robot_path = options.robot_file;
   auto model = std::make_shared<RobotModel>(nominal);
-  out.write = [sim, s, robot, model](const std::filesystem::path& dir, const std::filesystem::path& final_dir) {
-    WriteTracker(dir, final_dir, robot, *model, s, *sim);
+  out.write = [sim, s, robot_file = robot_path, model, added](const std::filesystem::path& dir,
+                                                              const std::filesystem::path& final_dir) {
+    WriteTracker(dir, final_dir, robot_file, *model, s, *sim, added);
   };
   return out;
 }
@@ -246,7 +300,8 @@ SimulatedData RunTracker(const RobotModel& nominal, const ScenarioOptions& optio
 const bool kRegistered = RegisterScenario(
     "tracker",
     {"a laser tracker a few metres away measuring a reflector on the flange, its registration and the "
-     "reflector offset unknown; options: frame, reference_frame, noise_m, noise_per_m, tracker_distance_m, "
+     "reflector offset unknown; options: frame, reference_frame, reflector_parent, reflector_xyz, noise_m, "
+     "noise_per_m, tracker_distance_m, "
      "registration_translation_m, registration_rotation_rad, reflector_offset_m, length_perturbation_m, "
      "angle_perturbation_rad, encoder_sigma_rad, workspace_min, workspace_max",
      "models/robots/ur5_tracker.json",

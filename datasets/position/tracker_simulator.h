@@ -26,12 +26,18 @@ struct TrackerScenario {
   int held_out = 100;                       // configurations for the held-out reflector error
   std::string frame = "reflector";          // the measured frame (on the flange)
   std::string reference_frame = "tracker";  // the tracker's frame, attached to the root
+  // When the robot has no `frame`: it is added on this joint (empty: the last
+  // joint of the robot's longest chain) at this offset [m]; a missing
+  // `reference_frame` is added at the root (identity). A job then lists both
+  // under "frames" (dataset.json's setup_frames says how).
+  std::string reflector_parent;
+  std::vector<double> reflector_xyz = {0.0, 0.0, 0.05};
   // A true robot to measure instead of drawing one (e.g. another
   // simulation's truth.json, so that datasets of several kinds share one
   // truth): its DH values and other frames are kept, the tracker's and the
   // reflector's drawn as below. Empty: every DH value perturbed.
   std::string truth_file;
-  double noise_m = 15e-6;                   // tracker noise: sigma = noise_m + noise_per_m * range
+  double noise_m = 15e-6;  // tracker noise: sigma = noise_m + noise_per_m * range
   double noise_per_m = 6e-6;
   // > 0: the true tracker stands this far from the base (horizontally) at a
   // random bearing and height in [0.3, 1.5] m, facing it: its nominal pose
@@ -62,5 +68,9 @@ struct TrackerSimulation {
 };
 
 TrackerSimulation SimulateTracker(const RobotModel& nominal, const TrackerScenario& scenario, Reporter& reporter);
+
+// `nominal` with the frames the scenario measures added where it lacks them,
+// and those frames as a job's "frames" entries.
+RobotModel WithTrackerFrames(const RobotModel& nominal, const TrackerScenario& s, nlohmann::json* added);
 
 }  // namespace calib

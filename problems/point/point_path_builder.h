@@ -75,7 +75,7 @@ class PointPathBuilder : public ProblemBuilder {
   const std::vector<PointSample>& samples() const { return samples_; }
   const KinematicPath& kinematic_path() const { return *path_; }
 
- private:
+ protected:
   std::string kind_;
   std::shared_ptr<const KinematicPath> path_;
   std::vector<PointSample> samples_;
