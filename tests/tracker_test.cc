@@ -133,6 +133,30 @@ TEST(TrackerExample, DoglegReachesTheNoiseFloorAndLmsLocalMinimumIsCalledOne) {
   EXPECT_NE(b.diagnosis.find("\"dogleg\""), std::string::npos) << b.diagnosis;
 }
 
+// The same workflow from a URDF (examples/tracker/ur5_urdf.json): every
+// joint origin free, the registration guessed, the held-out reflector error
+// at the level the covariance predicts, and the calibrated URDF written.
+TEST(TrackerExample, TheUrdfJobEndsInACalibratedUrdf) {
+  const std::filesystem::path dir = test::ScratchDir("urdf");
+  const nlohmann::json result = test::RunJobResult(Source("examples/tracker/ur5_urdf.json"), dir / "out");
+  ASSERT_TRUE(result.contains("initial_guesses"));
+  const nlohmann::json& t = result["trials"][result["best_trial"].get<int>()];
+  EXPECT_NEAR(t["variance_factor"].get<double>(), 1.0, 0.25);
+  const double held_out = t["after"]["held_out"]["rms_m"].get<double>();
+  EXPECT_GT(t["before"]["held_out"]["rms_m"].get<double>(), 5e-3);  // millimetres after the registration guess
+  const nlohmann::json ident = nlohmann::json::parse(test::ReadText(dir / "out/identifiability.json"));
+  EXPECT_EQ(ident["rank"], 27);
+  EXPECT_EQ(ident["num_parameters"], 51);  // 6 x 7 origin values, the tracker's 6, the reflector's 3
+  // The covariance's predicted position error and the measured one agree
+  // within a factor of 2 (calib plan validates the prediction more closely).
+  const double predicted = ident["covariance"]["position_std_m"]["mean"].get<double>();
+  EXPECT_LT(held_out, 2 * predicted);
+  EXPECT_GT(held_out, 0.5 * predicted);
+  const RobotModel urdf = LoadRobotModel(dir / "out/robot.urdf");
+  EXPECT_EQ(urdf.joints.size(), 6u);
+  EXPECT_NE(test::ReadText(dir / "out/robot.urdf").find("<robot name=\"ur5\">"), std::string::npos);
+}
+
 ceres::Solver::Summary FakeSummary(ceres::TerminationType type, const std::vector<double>& costs) {
   ceres::Solver::Summary s;
   s.termination_type = type;
