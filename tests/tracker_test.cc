@@ -134,8 +134,10 @@ TEST(TrackerExample, DoglegReachesTheNoiseFloorAndLmsLocalMinimumIsCalledOne) {
 }
 
 // The same workflow from a URDF (examples/tracker/ur5_urdf.json): every
-// joint origin free, the registration guessed, the held-out reflector error
-// at the level the covariance predicts, and the calibrated URDF written.
+// joint origin free, the registration guessed, the calibrated URDF written.
+// The true robot gives way to gravity (joint compliance), which no kinematic
+// model holds: the held-out error stays well above what the covariance
+// predicts from the noise (without compliance they agree: Urdf.* checks it).
 TEST(TrackerExample, TheUrdfJobEndsInACalibratedUrdf) {
   const std::filesystem::path dir = test::ScratchDir("urdf");
   const nlohmann::json result = test::RunJobResult(Source("examples/tracker/ur5_urdf.json"), dir / "out");
@@ -147,11 +149,9 @@ TEST(TrackerExample, TheUrdfJobEndsInACalibratedUrdf) {
   const nlohmann::json ident = nlohmann::json::parse(test::ReadText(dir / "out/identifiability.json"));
   EXPECT_EQ(ident["rank"], 27);
   EXPECT_EQ(ident["num_parameters"], 51);  // 6 x 7 origin values, the tracker's 6, the reflector's 3
-  // The covariance's predicted position error and the measured one agree
-  // within a factor of 2 (calib plan validates the prediction more closely).
   const double predicted = ident["covariance"]["position_std_m"]["mean"].get<double>();
-  EXPECT_LT(held_out, 2 * predicted);
-  EXPECT_GT(held_out, 0.5 * predicted);
+  EXPECT_LT(held_out, 1e-4);
+  EXPECT_GT(held_out, 2 * predicted);
   const RobotModel urdf = LoadRobotModel(dir / "out/robot.urdf");
   EXPECT_EQ(urdf.joints.size(), 6u);
   EXPECT_NE(test::ReadText(dir / "out/robot.urdf").find("<robot name=\"ur5\">"), std::string::npos);

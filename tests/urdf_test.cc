@@ -287,6 +287,12 @@ TEST(Urdf, ATrackerCalibrationFromAUrdfEndsInACalibratedUrdf) {
   const double after = result["trials"][0]["after"]["held_out"]["mean_m"].get<double>();
   EXPECT_GT(before, 1e-3);
   EXPECT_LT(after, 3.5e-5);
+  // No compliance here: the held-out error is what the covariance predicts
+  // from the noise, within a factor of 2.
+  const double predicted = ident["covariance"]["position_std_m"]["mean"].get<double>();
+  const double held_out_rms = result["trials"][0]["after"]["held_out"]["rms_m"].get<double>();
+  EXPECT_LT(held_out_rms, 2 * predicted);
+  EXPECT_GT(held_out_rms, 0.5 * predicted);
   // robot.urdf plus the job's frames is robot.json.
   const RobotModel from_json = LoadRobotModel(dir / "out/robot.json");
   const RobotModel from_urdf = LoadRobotModel(dir / "out/robot.urdf");

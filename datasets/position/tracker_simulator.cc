@@ -49,6 +49,28 @@ RobotModel TrueRobot(const RobotModel& nominal, const TrackerScenario& s, std::m
   return truth;
 }
 
+// The angles the compliant true robot sits at when commanded to `q`: each
+// joint turned by compliance * its gravity torque, tau_j = -m g dz/dq_j of the
+// reflector's height (central differences), the same for every convention.
+std::vector<double> Deflected(const KinematicPath& root_to_reflector,
+                              const RobotModel& truth,
+                              const TrackerScenario& s,
+                              const std::vector<double>& q) {
+  if (s.compliance_rad_per_nm <= 0 || s.payload_kg <= 0) return q;
+  constexpr double kGravity = 9.81, kStep = 1e-6;
+  std::vector<double> out = q, probe = q;
+  for (int v : root_to_reflector.Variables()) {
+    probe[v] = q[v] + kStep;
+    const double up = root_to_reflector.Evaluate(truth, probe.data())(2, 3);
+    probe[v] = q[v] - kStep;
+    const double down = root_to_reflector.Evaluate(truth, probe.data())(2, 3);
+    probe[v] = q[v];
+    const double torque = -s.payload_kg * kGravity * (up - down) / (2 * kStep);
+    out[v] = q[v] + s.compliance_rad_per_nm * torque;
+  }
+  return out;
+}
+
 bool InWorkspace(const TrackerScenario& s, const Eigen::Vector3d& p_root) {
   for (int i = 0; i < 3; ++i) {
     if (p_root[i] < s.workspace_min[i] || p_root[i] > s.workspace_max[i]) return false;
@@ -89,6 +111,8 @@ TrackerScenario TrackerScenario::FromOptions(const ScenarioOptions& o) {
   s.length_perturbation_m = j.NumberIn("length_perturbation_m", s.length_perturbation_m, 0, 0.1, "m");
   s.angle_perturbation_rad = j.NumberIn("angle_perturbation_rad", s.angle_perturbation_rad, 0, 0.5, "rad");
   s.encoder_sigma_rad = j.NumberIn("encoder_sigma_rad", s.encoder_sigma_rad, 0, 0.1, "rad");
+  s.compliance_rad_per_nm = j.NumberIn("compliance_rad_per_nm", s.compliance_rad_per_nm, 0, 0.01, "rad/(N m)");
+  s.payload_kg = j.NumberIn("payload_kg", s.payload_kg, 0, 1000, "kg");
   s.workspace_min = BoxCorner(j, "workspace_min", s.workspace_min);
   s.workspace_max = BoxCorner(j, "workspace_max", s.workspace_max);
   for (int i = 0; i < 3; ++i) {
@@ -117,6 +141,8 @@ nlohmann::json TrackerScenario::ToJson() const {
                         {"length_perturbation_m", length_perturbation_m},
                         {"angle_perturbation_rad", angle_perturbation_rad},
                         {"encoder_sigma_rad", encoder_sigma_rad},
+                        {"compliance_rad_per_nm", compliance_rad_per_nm},
+                        {"payload_kg", payload_kg},
                         {"workspace_min", workspace_min},
                         {"workspace_max", workspace_max}};
   if (!truth_file.empty()) out["truth"] = truth_file;
@@ -199,8 +225,9 @@ TrackerSimulation SimulateTracker(const RobotModel& nominal, const TrackerScenar
                          "' inside the workspace box: widen workspace_min / workspace_max");
       }
       out->q = random_q();
-      if (!InWorkspace(s, root_to_reflector->Evaluate(sim.truth, out->q.data()).topRightCorner<3, 1>())) continue;
-      out->p = tracker_to_reflector->Evaluate(sim.truth, out->q.data()).topRightCorner<3, 1>();
+      const std::vector<double> q = Deflected(*root_to_reflector, sim.truth, s, out->q);
+      if (!InWorkspace(s, root_to_reflector->Evaluate(sim.truth, q.data()).topRightCorner<3, 1>())) continue;
+      out->p = tracker_to_reflector->Evaluate(sim.truth, q.data()).topRightCorner<3, 1>();
       return;
     }
   };
@@ -303,7 +330,7 @@ const bool kRegistered = RegisterScenario(
      "reflector offset unknown; options: frame, reference_frame, reflector_parent, reflector_xyz, noise_m, "
      "noise_per_m, tracker_distance_m, "
      "registration_translation_m, registration_rotation_rad, reflector_offset_m, length_perturbation_m, "
-     "angle_perturbation_rad, encoder_sigma_rad, workspace_min, workspace_max",
+     "angle_perturbation_rad, encoder_sigma_rad, compliance_rad_per_nm, payload_kg, workspace_min, workspace_max",
      "models/robots/ur5_tracker.json",
      RunTracker});
 

@@ -50,6 +50,12 @@ struct TrackerScenario {
   double length_perturbation_m = 5e-4;       // truth: every a, d += U[-x, x]
   double angle_perturbation_rad = 1e-3;      // truth: every alpha, offset += U[-x, x]
   double encoder_sigma_rad = 0;              // Gaussian noise on recorded angles
+  // Joint compliance, a non-geometric error no kinematic model holds: every
+  // joint of the true robot gives way to the gravity torque of `payload_kg`
+  // at the reflector, dq_j = compliance * tau_j with tau_j = -m g dz/dq_j
+  // [rad / N m]; 0: none.
+  double compliance_rad_per_nm = 0;
+  double payload_kg = 2.0;
   // Reflector positions kept inside this box of the root frame [m] (the
   // tracker's line of sight, off the floor).
   std::vector<double> workspace_min = {-0.8, -0.8, 0.05}, workspace_max = {0.8, 0.8, 1.0};
