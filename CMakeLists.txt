@@ -132,6 +132,7 @@ target_link_libraries(calib_engine PUBLIC "$<BUILD_INTERFACE:$<LINK_LIBRARY:WHOL
 
 add_library(calib_analysis STATIC
   calib/analysis/analysis.cc
+  calib/analysis/compensation.cc
   calib/analysis/monte_carlo.cc
   calib/analysis/pose_selection.cc
   calib/analysis/settings_bench.cc

@@ -58,6 +58,7 @@ if(NOT CALIB_SANITIZE)
 endif()
 calib_test(path_jacobian_test)
 calib_test(urdf_test)
+calib_test(compensation_test)
 calib_test(analytic_dh_test)
 calib_test(bench_test)
 

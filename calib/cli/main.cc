@@ -19,6 +19,7 @@
 #include <string>
 #include <vector>
 
+#include "calib/analysis/compensation.h"
 #include "calib/analysis/pose_selection.h"
 #include "calib/analysis/settings_bench.h"
 #include "calib/analysis/validation.h"
@@ -78,6 +79,11 @@ DEFINE_string(touched_link, "l_wrist_prosup", "Joint whose frame carries the tou
 DEFINE_string(touching_frame, "r_index_tip", "Frame that touches (fingertip).");
 // correct
 DEFINE_string(points, "", "CSV of points to correct (see calib correct --help).");
+DEFINE_string(targets, "", "correct: CSV of joint targets taught with the nominal model, or of wanted x, y, z.");
+DEFINE_string(nominal,
+              "",
+              "correct --targets: the nominal robot model (robot.json or URDF) the targets were taught with.");
+DEFINE_string(frame, "", "correct --targets: the frame that must reach the targets (the tool, the flange).");
 DEFINE_string(map, "", "kNN map written by a seed-002 run (knn_map.json or hybrid_map.json).");
 DEFINE_string(camera_frame, "camera", "Frame the camera measurements are in.");
 DEFINE_bool(overwrite, false, "correct: replace an existing --out file (never one of the inputs).");
@@ -528,7 +534,43 @@ int SelectPosesCommand(const std::vector<std::string>& args) {
   return 0;
 }
 
+// `calib correct --targets`: compensated joint targets through the calibrated model.
+int CompensateTargets() {
+  if (FLAGS_out.empty() || FLAGS_robot.empty() || FLAGS_nominal.empty() || FLAGS_frame.empty() ||
+      !FLAGS_points.empty() || !FLAGS_map.empty()) {
+    return UsageError(
+        "calib correct --targets FILE.csv --robot CALIBRATED --nominal NOMINAL --frame FRAME --out OUT.csv "
+        "[--overwrite]");
+  }
+  calib::CheckInputFile(FLAGS_targets);
+  const calib::RobotModel calibrated = calib::LoadRobotModel(FLAGS_robot);
+  const calib::RobotModel nominal = calib::LoadRobotModel(FLAGS_nominal);
+  calib::OutputFile out(FLAGS_out, FLAGS_overwrite);
+  calib::CompensationSummary s;
+  out.Write([&](const std::filesystem::path& file) {
+    s = calib::CompensateTargets(nominal, calibrated, FLAGS_frame, FLAGS_targets, file);
+  });
+  PrintNotes(out.notes());
+  if (s.failed > 0) {
+    std::fprintf(stderr,
+                 "WARNING: %d target(s) not reached (ok = 0 in the output; CSV lines %s): beyond a joint limit or "
+                 "out of reach of the calibrated robot\n",
+                 s.failed,
+                 s.failed_lines.c_str());
+  }
+  std::printf("compensated %d targets of frame '%s' (%d not reached); largest residual %.2e m",
+              s.targets,
+              FLAGS_frame.c_str(),
+              s.failed,
+              s.max_residual_m);
+  if (s.mean_uncompensated_m > 0)
+    std::printf("; uncompensated, the robot would miss by %.3e m on average", s.mean_uncompensated_m);
+  std::printf("; wrote %s\n", out.path().c_str());
+  return 0;
+}
+
 int Correct(const std::vector<std::string>& args) {
+  if (args.empty() && !FLAGS_targets.empty()) return CompensateTargets();
   if (!args.empty() || FLAGS_out.empty() || FLAGS_points.empty()) {
     return UsageError(
         "calib correct --points FILE.csv --out OUT.csv [--map MAP.json] [--robot ROBOT.json] [--overwrite]");
@@ -696,8 +738,14 @@ const std::map<std::string, Command>& Commands() {
         "camera_z) into root-frame positions; both give the hybrid (use hybrid_map.json). Columns "
         "grasp (top | side) and yaw_rad give the wrist orientation. Writes the input columns plus "
         "corrected_x, corrected_y, corrected_z. An existing OUT.csv is replaced only with --overwrite, "
-        "and never when it is one of the inputs.",
-        {"out", "points", "map", "robot", "camera_frame", "overwrite"},
+        "and never when it is one of the inputs. With --targets FILE.csv --robot CALIBRATED --nominal NOMINAL "
+        "--frame FRAME: compensated joint targets, what to command so that the real robot puts FRAME where "
+        "the nominal model would (joint columns, taught with the nominal model: position and orientation) "
+        "or at x, y, z (root frame, position only; joint columns then give the posture to stay near), by "
+        "inverse kinematics through the calibrated model; adds <joint>_compensated, "
+        "uncompensated_error_m, residual_m (the predicted residual), orientation_residual_rad and ok "
+        "(0: not reached within the limits, also listed in a warning).",
+        {"out", "points", "map", "robot", "camera_frame", "overwrite", "targets", "nominal", "frame"},
         Correct}},
       {"select-poses",
        {"calib select-poses JOB.json --count N --criterion O1|O3|O4 --out DIR",

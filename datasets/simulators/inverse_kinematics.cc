@@ -17,7 +17,7 @@ namespace {
 //         converge; |c| is never 0 for a target away from the lens,
 //   then w_rest (x - x_rest) for the redundancy.
 struct IkResidual {
-  enum Mode { kPose, kGaze } mode = kPose;
+  enum Mode { kPose, kPosition, kGaze } mode = kPose;
   KinematicPath path;
   std::vector<std::vector<double>> values;
   std::vector<double> rest;
@@ -27,12 +27,15 @@ struct IkResidual {
   double w_task = 1e3, w_rest = 0;
 
   int NumResiduals() const { return (mode == kPose ? 12 : 3) + static_cast<int>(variables.size()); }
+  // position: 1e3 (p(x) - p*) alone [per mm], the orientation left free.
 
   template <typename T>
   bool operator()(T const* const* x, T* r) const {
     const Matrix4<T> m = path.EvaluateAtAngles<T>(values, rest, variables, x[0]);
     int n = 0;
-    if (mode == kPose) {
+    if (mode == kPosition) {
+      for (int i = 0; i < 3; ++i) r[n++] = T(w_task) * (m(i, 3) - T(point[i]));
+    } else if (mode == kPose) {
       for (int i = 0; i < 3; ++i) r[n++] = T(w_task) * (m(i, 3) - T(point[i]));
       for (int i = 0; i < 3; ++i) {
         for (int j = 0; j < 3; ++j) r[n++] = T(w_task / std::sqrt(2.0)) * (m(i, j) - T(orientation(i, j)));
@@ -124,6 +127,22 @@ IkResult SolvePose(const RobotModel& model,
                 r.orientation_error_rad < options.orientation_tolerance_rad;
     if (r.success) break;
   }
+  return r;
+}
+
+IkResult SolvePosition(const RobotModel& model,
+                       const KinematicPath& path,
+                       const Eigen::Vector3d& position,
+                       const std::vector<double>& rest,
+                       const std::vector<int>& variables,
+                       const IkOptions& options) {
+  IkResidual f = MakeFunctor(model, path, rest, variables);
+  f.mode = IkResidual::kPosition;
+  f.point = position;
+  IkResult r;
+  r.q = TwoStage(f, model, options);
+  r.position_error_m = (path.Evaluate(model, r.q.data()).topRightCorner<3, 1>() - position).norm();
+  r.success = r.position_error_m < options.position_tolerance_m;
   return r;
 }
 

@@ -72,6 +72,15 @@ IkResult SolvePose(const RobotModel& model,
                    const std::vector<int>& variables,
                    const IkOptions& options);
 
+// The same for the position alone (the orientation left to the redundancy,
+// resolved towards `rest`).
+IkResult SolvePosition(const RobotModel& model,
+                       const KinematicPath& path,
+                       const Eigen::Vector3d& position,
+                       const std::vector<double>& rest,
+                       const std::vector<int>& variables,
+                       const IkOptions& options);
+
 // Moves `variables` so that `target` (root frame) lies on the optical axis
 // (z) of path's end frame (root -> camera), in front of it.
 IkResult SolveGaze(const RobotModel& model,

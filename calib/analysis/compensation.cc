@@ -1,0 +1,122 @@
+#include "calib/analysis/compensation.h"
+
+#include <Eigen/Geometry>
+#include <algorithm>
+#include <cmath>
+
+#include "datasets/io/csv.h"
+#include "datasets/io/sample_io.h"
+#include "datasets/simulators/inverse_kinematics.h"
+#include "models/base/errors.h"
+#include "models/kinematic_path.h"
+
+namespace calib {
+namespace {
+
+// The two models must be the same robot: joints, variables and frame.
+void CheckSameRobot(const RobotModel& nominal, const RobotModel& calibrated, const std::string& frame) {
+  bool same =
+      nominal.variables.size() == calibrated.variables.size() && nominal.joints.size() == calibrated.joints.size();
+  for (size_t v = 0; same && v < nominal.variables.size(); ++v) {
+    same = nominal.variables[v].name == calibrated.variables[v].name;
+  }
+  if (!same) {
+    throw InputError("correct: the calibrated robot '" + calibrated.name +
+                     "' does not have the joints of the nominal '" + nominal.name + "'");
+  }
+  Attachment a;
+  for (const RobotModel* m : {&nominal, &calibrated}) {
+    if (!m->FrameAttachment(frame, &a)) {
+      throw InputError("correct: --frame: robot '" + m->name + "' has no frame '" + frame + "'");
+    }
+  }
+}
+
+}  // namespace
+
+CompensationSummary CompensateTargets(const RobotModel& nominal,
+                                      const RobotModel& calibrated,
+                                      const std::string& frame,
+                                      const std::filesystem::path& targets,
+                                      const std::filesystem::path& out) {
+  CheckSameRobot(nominal, calibrated, frame);
+  Attachment tip;
+  nominal.FrameAttachment(frame, &tip);
+  const KinematicPath path(nominal, Attachment(), tip);
+  const std::vector<int>& vars = path.Variables();
+  const CsvTable table = ReadCsv(targets);
+  if (table.rows.empty()) throw InputError(table.file + ": no targets");
+  const bool positions = table.Column("x") >= 0 || table.Column("y") >= 0 || table.Column("z") >= 0;
+  bool joints = true;
+  for (int v : vars) joints = joints && table.Column(nominal.variables[v].name) >= 0;
+  if (!positions && !joints) {
+    throw InputError(table.file + ": expected the joint columns of the path to '" + frame +
+                     "' (targets taught with the nominal model) or x, y, z (wanted positions, root frame)");
+  }
+  std::vector<std::string> data;
+  if (positions) {
+    for (const char* c : {"x", "y", "z"}) {
+      if (table.Column(c) < 0) throw InputError(table.file + ": missing column '" + std::string(c) + "'");
+      data.push_back(c);
+    }
+  }
+  const JointRows rows = ReadJointRows(table, nominal, joints ? vars : std::vector<int>{}, data);
+  IkOptions ik;
+  ik.limit_margin_rad = 0;
+  std::vector<std::string> header = table.header;
+  for (int v : vars) header.push_back(nominal.variables[v].name + "_compensated");
+  for (const char* c : {"uncompensated_error_m", "residual_m"}) header.push_back(c);
+  if (!positions) header.push_back("orientation_residual_rad");
+  header.push_back("ok");
+  std::vector<std::vector<std::string>> lines;
+  CompensationSummary summary;
+  double uncompensated_sum = 0;
+  int uncompensated_count = 0;
+  for (size_t r = 0; r < table.rows.size(); ++r) {
+    std::vector<double> start = rows.q[r];
+    if (!joints) {
+      for (int v : vars) start[v] = 0.5 * (nominal.variables[v].lower + nominal.variables[v].upper);
+    }
+    const Eigen::Matrix4d wanted_nominal = path.Evaluate(nominal, start.data());
+    Eigen::Vector3d position = wanted_nominal.topRightCorner<3, 1>();
+    if (positions) {
+      for (int i = 0; i < 3; ++i) position[i] = table.NumberIn(r, table.Column(data[i]), -100, 100, "m");
+    }
+    IkResult result =
+        positions ? SolvePosition(calibrated, path, position, start, vars, ik)
+                  : SolvePose(calibrated, path, position, wanted_nominal.topLeftCorner<3, 3>(), start, vars, ik);
+    bool inside = true;
+    for (int v : vars) {
+      inside = inside && result.q[v] >= calibrated.variables[v].lower - 1e-12 &&
+               result.q[v] <= calibrated.variables[v].upper + 1e-12;
+    }
+    const bool ok = result.success && inside;
+    std::vector<std::string> line = table.rows[r];
+    for (int v : vars) line.push_back(FormatNumber(result.q[v], "%.9f"));
+    if (joints) {
+      const double miss = (path.Evaluate(calibrated, start.data()).topRightCorner<3, 1>() - position).norm();
+      line.push_back(FormatNumber(miss, "%.9f"));
+      uncompensated_sum += miss;
+      ++uncompensated_count;
+    } else {
+      line.push_back("");
+    }
+    line.push_back(FormatNumber(result.position_error_m, "%.3e"));
+    if (!positions) line.push_back(FormatNumber(result.orientation_error_rad, "%.3e"));
+    line.push_back(ok ? "1" : "0");
+    lines.push_back(std::move(line));
+    ++summary.targets;
+    if (!ok) {
+      ++summary.failed;
+      if (summary.failed <= 20) {
+        summary.failed_lines += (summary.failed > 1 ? ", " : "") + std::to_string(rows.line[r]);
+      }
+    }
+    summary.max_residual_m = std::max(summary.max_residual_m, result.position_error_m);
+  }
+  if (uncompensated_count > 0) summary.mean_uncompensated_m = uncompensated_sum / uncompensated_count;
+  WriteCsv(out, header, lines, "compensated joint targets by calib correct");
+  return summary;
+}
+
+}  // namespace calib
