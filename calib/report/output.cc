@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <map>
 #include <sstream>
 
@@ -525,17 +526,50 @@ std::vector<double> Millimetres(std::vector<double> v) {
   return v;
 }
 
-std::vector<std::string> StatsRow(const std::string& name, const ErrorStats& s) {
-  return {name, Fmt("%.5f", s.mean_m), Fmt("%.5f", s.rms_m), Fmt("%.5f", s.median_m), Fmt("%.5f", s.max_m)};
+}  // namespace
+
+DisplayUnit LengthUnit(double largest_m) {
+  if (largest_m < 1e-3) return {"µm", 1e6, "%.2f"};
+  if (largest_m < 1.0) return {"mm", 1e3, "%.4f"};
+  return {"m", 1.0, "%.6f"};
+}
+
+DisplayUnit AngleUnit(double largest_rad) {
+  if (largest_rad < 0.01) return {"mrad", 1e3, "%.4f"};
+  return {"deg", 180.0 / M_PI, "%.4f"};
+}
+
+namespace {
+
+std::string In(const DisplayUnit& u, double x) { return Fmt(u.format, x * u.scale); }
+
+std::vector<std::string> StatsRow(const std::string& name, const ErrorStats& s, const DisplayUnit& u) {
+  return {name, In(u, s.mean_m), In(u, s.rms_m), In(u, s.median_m), In(u, s.max_m)};
+}
+
+// One unit for a table of error statistics: the one that fits the smallest
+// mean shown (the after-calibration figures are what people read).
+DisplayUnit ErrorUnit(const std::vector<const ErrorStats*>& stats) {
+  double smallest = std::numeric_limits<double>::infinity();
+  for (const ErrorStats* s : stats) {
+    if (s->count > 0) smallest = std::min(smallest, std::max(s->mean_m, 1e-12));
+  }
+  return LengthUnit(std::isfinite(smallest) ? smallest : 1.0);
 }
 
 void AddErrorSection(Report* r, const TrialResult& best, const ReportPlots& plots) {
-  r->Heading(1, "End-effector error [m]");
-  std::vector<std::vector<std::string>> rows = {StatsRow("samples, before", best.before.all),
-                                                StatsRow("samples, after", best.after.all)};
+  std::vector<const ErrorStats*> all = {&best.before.all, &best.after.all};
   if (best.after.has_held_out) {
-    rows.push_back(StatsRow("held-out vs truth, before", best.before.held_out));
-    rows.push_back(StatsRow("held-out vs truth, after", best.after.held_out));
+    all.push_back(&best.before.held_out);
+    all.push_back(&best.after.held_out);
+  }
+  const DisplayUnit u = ErrorUnit(all);
+  r->Heading(1, std::string("End-effector error [") + u.name + "]");
+  std::vector<std::vector<std::string>> rows = {StatsRow("samples, before", best.before.all, u),
+                                                StatsRow("samples, after", best.after.all, u)};
+  if (best.after.has_held_out) {
+    rows.push_back(StatsRow("held-out vs truth, before", best.before.held_out, u));
+    rows.push_back(StatsRow("held-out vs truth, after", best.after.held_out, u));
   }
   r->Table({"set", "mean", "rms", "median", "max"}, rows);
   for (const std::string& f : plots.files) {
@@ -558,42 +592,101 @@ void AddStartsSection(Report* r, const RunResult& result) {
   r->Table({"start", "before mean [m]", "after mean [m]", "termination", "iterations"}, rows);
 }
 
-// One row per value that is free and read by a dataset; the truth columns
-// only when a dataset has a truth.
-std::vector<std::vector<std::string>> ParameterRows(const CalibrationProblem& job,
-                                                    const AnalyzedRun& analyzed,
-                                                    const std::map<std::string, double>& truth_eq,
-                                                    bool truth) {
+// Limits past which an estimate is flagged as implausible: a change from
+// nominal beyond physical sense, or beyond this many prior sigmas.
+constexpr double kImplausibleLengthM = 0.1;
+constexpr double kImplausibleAngleRad = 0.5;
+constexpr double kImplausiblePriorSigmas = 5.0;
+
+// The direction (unseen first, then weak) that weighs most on `name`, in words.
+std::string WeakDirectionOf(const Identifiability& id, const std::string& name) {
+  const Combination* best = nullptr;
+  double weight = 0.3;  // a direction in which the value hardly moves explains nothing
+  for (const std::vector<Combination>* list : {&id.unidentifiable, &id.weakly_identifiable}) {
+    for (const Combination& c : *list) {
+      for (const Term& t : c.terms) {
+        if (t.name == name && std::abs(t.coefficient) > weight) {
+          weight = std::abs(t.coefficient);
+          best = &c;
+        }
+      }
+    }
+    if (best) break;
+  }
+  return best ? best->words : std::string();
+}
+
+struct ParameterTables {
+  std::vector<std::vector<std::string>> lengths, angles;
+  DisplayUnit length_unit{"m", 1, "%.6f"}, angle_unit{"rad", 1, "%.5f"};
+  std::vector<std::string> implausible;  // one line per flagged estimate
+};
+
+// Rows per value that is free and read by a dataset, lengths and angles
+// apart, each table in the unit that fits its changes and stds; the truth
+// columns only when a dataset has a truth.
+ParameterTables ParameterRows(const CalibrationProblem& job,
+                              const AnalyzedRun& analyzed,
+                              const std::map<std::string, double>& truth_eq,
+                              bool truth) {
   const RunResult& result = analyzed.run;
   const std::map<std::string, double> std_by_name = StdByName(analyzed.at_solution.covariance);
-  std::vector<std::vector<std::string>> rows;
+  ParameterTables out;
   const CoordinateTable table(job, result.trials[result.best]);
+  std::vector<size_t> shown;
+  double largest_length = 0, largest_angle = 0;
   for (size_t k = 0; k < table.coords.size(); ++k) {
     const Coordinate& c = table.coords[k];
     if (!job.parameters.free[c.block][c.index] || !result.observed[c.block][c.index]) continue;
-    std::string estimate = Fmt("%.5f", table.final[k]);
+    shown.push_back(k);
+    double m = std::abs(table.final[k] - table.nominal[k]);
+    auto sd = std_by_name.find(c.name);
+    if (sd != std_by_name.end()) m = std::max(m, sd->second);
+    (c.length ? largest_length : largest_angle) = std::max(c.length ? largest_length : largest_angle, m);
+  }
+  out.length_unit = LengthUnit(std::max(largest_length, 1e-9));
+  out.angle_unit = AngleUnit(std::max(largest_angle, 1e-9));
+  for (size_t k : shown) {
+    const Coordinate& c = table.coords[k];
+    const DisplayUnit& u = c.length ? out.length_unit : out.angle_unit;
+    std::string estimate = In(u, table.final[k]);
     auto sd = std_by_name.find(c.name);
     if (sd != std_by_name.end()) {
-      estimate += " ± " + Fmt("%.5f", sd->second);
+      estimate += " ± " + In(u, sd->second);
     } else {
       estimate += analyzed.solved_set.free[c.block][c.index] ? " (not identifiable)" : " (fixed: dependent)";
     }
-    std::vector<std::string> row = {c.name,
-                                    Fmt("%.5f", table.nominal[k]),
-                                    Fmt("%.5f", table.initial[k]),
+    const double change = table.final[k] - table.nominal[k];
+    const Prior& prior = job.parameters.prior[c.block][c.index];
+    std::string flag;
+    if (std::abs(change) > (c.length ? kImplausibleLengthM : kImplausibleAngleRad)) {
+      flag = "moved " + In(u, std::abs(change)) + " " + u.name + " from nominal";
+    } else if (prior.active && prior.sigma > 0 &&
+               std::abs(table.final[k] - prior.mean) > kImplausiblePriorSigmas * prior.sigma) {
+      flag = Fmt("%.1f", std::abs(table.final[k] - prior.mean) / prior.sigma) + " prior σ from its prior mean";
+    }
+    if (!flag.empty()) {
+      const std::string weak = WeakDirectionOf(analyzed.at_solution.identifiability, c.name);
+      out.implausible.push_back(c.name + " " + flag +
+                                (weak.empty() ? ": no weak direction explains it; check the data and the model"
+                                              : "; it drifted along a direction the data hardly see: " + weak));
+    }
+    std::vector<std::string> row = {c.name + (flag.empty() ? "" : " ⚠"),
+                                    In(u, table.nominal[k]),
+                                    In(u, table.initial[k]),
                                     estimate,
-                                    Fmt("%+.5f", table.final[k] - table.nominal[k])};
+                                    (change >= 0 ? "+" : "") + In(u, change)};
     if (truth) {
-      row.push_back(Fmt("%.5f", table.truth[k]));
+      row.push_back(In(u, table.truth[k]));
       auto eq = truth_eq.find(c.name);
-      row.push_back(eq == truth_eq.end() ? std::string("-") : Fmt("%.5f", eq->second));
+      row.push_back(eq == truth_eq.end() ? std::string("-") : In(u, eq->second));
       row.push_back(eq == truth_eq.end() || sd == std_by_name.end()
                         ? std::string("-")
                         : Fmt("%+.2f", (table.final[k] - eq->second) / sd->second));
     }
-    rows.push_back(row);
+    (c.length ? out.lengths : out.angles).push_back(row);
   }
-  return rows;
+  return out;
 }
 
 void AddParameterSection(Report* r,
@@ -603,19 +696,38 @@ void AddParameterSection(Report* r,
   const std::map<std::string, double>& truth_eq = findings.truth_equivalent;
   const bool truth = TruthValues(job).has_value();
   r->Heading(1, "Parameters (free and read by a dataset)");
-  const std::vector<std::vector<std::string>> rows = ParameterRows(job, analyzed, truth_eq, truth);
-  std::vector<std::string> header = {"name", "nominal", "initial", "estimate ± std", "change from nominal"};
-  if (truth) {
-    header.push_back("truth");
-    header.push_back("truth-equivalent");
-    header.push_back("(estimate − truth-eq.)/std");
+  const ParameterTables tables = ParameterRows(job, analyzed, truth_eq, truth);
+  auto header = [&](const DisplayUnit& u) {
+    const std::string unit = std::string(" [") + u.name + "]";
+    std::vector<std::string> h = {
+        "name", "nominal" + unit, "initial" + unit, "estimate ± std" + unit, "change from nominal" + unit};
+    if (truth) {
+      h.push_back("truth" + unit);
+      h.push_back("truth-equivalent" + unit);
+      h.push_back("(estimate − truth-eq.)/std");
+    }
+    return h;
+  };
+  if (!tables.lengths.empty()) {
+    r->Heading(2, std::string("Lengths [") + tables.length_unit.name + "]");
+    r->Table(header(tables.length_unit), tables.lengths);
   }
-  r->Table(header, rows);
+  if (!tables.angles.empty()) {
+    r->Heading(2, std::string("Angles [") + tables.angle_unit.name + "]");
+    r->Table(header(tables.angle_unit), tables.angles);
+  }
+  if (!tables.implausible.empty()) {
+    std::string text = "Implausible estimates (⚠: moved more than " + Fmt("%.2g", kImplausibleLengthM) + " m or " +
+                       Fmt("%.2g", kImplausibleAngleRad) + " rad from nominal, or more than " +
+                       Fmt("%.0f", kImplausiblePriorSigmas) + " prior σ): ";
+    for (size_t i = 0; i < tables.implausible.size(); ++i) text += (i ? "; " : "") + tables.implausible[i];
+    r->Paragraph(text + ". Hold such values (fixed, a prior or a bound) or add data that sees them.", true);
+  }
   r->Paragraph(
-      "Lengths in m, angles in rad; frame rotations (rx, ry, rz) as the rotation vector relative to the "
-      "nominal rotation. Standard deviations are those of the identifiable set (dependent values "
-      "held fixed); values marked not identifiable moved along combinations the data cannot see and mean "
-      "nothing on their own.");
+      "Each table in the unit that fits its changes and standard deviations; frame rotations (rx, ry, rz) "
+      "as the rotation vector relative to the nominal rotation. Standard deviations are those of the "
+      "identifiable set (dependent values held fixed); values marked not identifiable moved along "
+      "combinations the data cannot see and mean nothing on their own.");
   if (truth) {
     r->Paragraph(
         "The truth-equivalent of a base parameter is what the data can determine of it while the dependent "
@@ -684,10 +796,54 @@ void AddWorstSamples(Report* r, const CalibrationProblem& job, const std::vector
       "degrees of freedom: above 3.4 for 1 sample in 100, above 4.0 for 1 in 1000). Every sample: residuals.csv.");
 }
 
+// A variance factor far from 1 with the noise stated: the model does not
+// explain the data to their noise, and why that usually is.
+std::string MisfitNote(const CovarianceReport& cov) {
+  if (!cov.ok || cov.scaled) return {};
+  const double vf = cov.variance_factor;
+  if (vf > 2.0) {
+    return "Model misfit: variance factor " + Fmt("%.2f", vf) + ", the residuals are " + Fmt("%.1f", std::sqrt(vf)) +
+           "× the stated noise. Likely causes: errors the model does not have (joint compliance under gravity, "
+           "cable stretch, backlash, thermal drift: seed 002's arm shows them), the noise stated too small, "
+           "outliers (a robust loss lists them), or a frame or sample that belongs to another set-up. Standard "
+           "deviations computed from the stated noise are then too small by about that factor.";
+  }
+  if (vf < 0.5) {
+    return "Variance factor " + Fmt("%.2f", vf) + ": the residuals are smaller than the stated noise (" +
+           Fmt("%.2f", std::sqrt(vf)) +
+           "×): the noise is probably stated too large, or the model has so many free values that it fits the "
+           "noise; standard deviations are then too large.";
+  }
+  return {};
+}
+
+// The seed-002 evaluation (result.json "evaluation"): the touch error of each
+// way of correcting the hand-eye error, and the seed's own figures.
+void AddEvaluationTable(Report* r, const nlohmann::json& e) {
+  r->Heading(1, "Hand-eye evaluation (seed 002 protocol)");
+  const std::vector<std::pair<const char*, const char*>> methods = {
+      {"uncalibrated", "uncalibrated_m"}, {"kNN map", "knn_m"}, {"parametric", "parametric_m"}, {"hybrid", "hybrid_m"}};
+  double smallest = 1.0;
+  for (const auto& [label, key] : methods) {
+    if (e.contains(key) && e[key].is_number()) smallest = std::min(smallest, e[key].get<double>());
+  }
+  const DisplayUnit u = LengthUnit(smallest);
+  std::vector<std::vector<std::string>> rows;
+  for (const auto& [label, key] : methods) {
+    if (e.contains(key) && e[key].is_number()) rows.push_back({label, In(u, e[key].get<double>())});
+  }
+  r->Table({"method", std::string("mean touch error [") + u.name + "]"}, rows);
+  std::string text = "Over " + std::to_string(e.value("tests", 0)) + " test placements (" +
+                     std::to_string(e.value("failures", 0)) + " dropped), protocol " + e.value("protocol", "?") + ".";
+  if (e.contains("seed_reference")) text += " The seed reports: " + e["seed_reference"].dump() + ".";
+  r->Paragraph(text);
+}
+
 Report RunReport(const CalibrationProblem& job,
                  const AnalyzedRun& analyzed,
                  const ReportPlots& plots,
-                 const RunFindings& findings) {
+                 const RunFindings& findings,
+                 const nlohmann::json& extra) {
   const RunResult& result = analyzed.run;
   const TrialResult& best = result.trials[result.best];
   Report r("Calibration report: " + job.name);
@@ -698,8 +854,11 @@ Report RunReport(const CalibrationProblem& job,
               best.termination + " after " + std::to_string(best.iterations) + " iterations in " +
               Fmt("%.3f", best.time_s) + " s.");
   if (!best.diagnosis.empty()) r.Paragraph("Solver: " + best.diagnosis + ".", true);
+  const std::string misfit = MisfitNote(analyzed.at_solution.covariance);
+  if (!misfit.empty()) r.Paragraph(misfit, true);
   AddPlotNote(&r, plots);
   AddErrorSection(&r, best, plots);
+  if (extra.contains("evaluation")) AddEvaluationTable(&r, extra["evaluation"]);
   AddStartsSection(&r, result);
   AddWorstSamples(&r, job, findings.residuals);
   AddOutliers(&r, job, findings.residuals);
@@ -717,12 +876,13 @@ Report AnalysisReport(const CalibrationProblem& job, const Analysis& analysis, c
   r.Paragraph("At the job's initial (nominal) values of robot " + job.model->name +
               ", before any fit; standard deviations follow from the stated measurement noise.");
   AddPlotNote(&r, plots);
-  r.Heading(1, "End-effector error at the initial values [m]");
   PerCoordinate<bool> all;
   for (int b = 0; b < job.layout.size(); ++b) all.emplace_back(job.layout[b].TangentSize(), true);
   const Metrics m = Evaluate(job, job.initial, job.parameters, all);
-  std::vector<std::vector<std::string>> rows = {StatsRow("samples", m.all)};
-  if (m.has_held_out) rows.push_back(StatsRow("held-out vs truth", m.held_out));
+  const DisplayUnit u = ErrorUnit({&m.all, &m.held_out});
+  r.Heading(1, std::string("End-effector error at the initial values [") + u.name + "]");
+  std::vector<std::vector<std::string>> rows = {StatsRow("samples", m.all, u)};
+  if (m.has_held_out) rows.push_back(StatsRow("held-out vs truth", m.held_out, u));
   r.Table({"set", "mean", "rms", "median", "max"}, rows);
   for (const std::string& f : plots.files) {
     if (f == "plots/errors.svg") r.Image("plot-errors", f, "per-sample error histogram at the initial values");
@@ -797,7 +957,7 @@ void WriteRunOutputs(const CalibrationProblem& job,
       plots_wanted ? DrawReportPlots(PlotData(run.at_solution.identifiability, run.at_solution.covariance, errors), dir)
                    : ReportPlots{{}, "Plots not drawn (--noplots)."};
   WriteResidualsCsv(job, residuals, dir / "residuals.csv");
-  const Report report = RunReport(job, run, plots, findings);
+  const Report report = RunReport(job, run, plots, findings, extra);
   WriteTextFile(dir / "report.md", report.Markdown());
   WriteTextFile(dir / "report.html", report.Html(dir));
 }
@@ -845,11 +1005,12 @@ void WriteEvaluationOutputs(const CalibrationProblem& job,
                                   " values, e.g. contact points) fitted with the model held"
                             : "") +
               ".");
-  std::vector<std::vector<std::string>> rows = {StatsRow("all samples", e.metrics.all)};
+  const DisplayUnit u = ErrorUnit({&e.metrics.all, &e.metrics.held_out});
+  std::vector<std::vector<std::string>> rows = {StatsRow("all samples", e.metrics.all, u)};
   for (size_t d = 0; d < job.datasets.size(); ++d)
-    rows.push_back(StatsRow(job.datasets[d].spec.name, e.metrics.per_dataset[d]));
-  if (e.metrics.has_held_out) rows.push_back(StatsRow("held-out vs truth", e.metrics.held_out));
-  r.Heading(1, "Error [m]");
+    rows.push_back(StatsRow(job.datasets[d].spec.name, e.metrics.per_dataset[d], u));
+  if (e.metrics.has_held_out) rows.push_back(StatsRow("held-out vs truth", e.metrics.held_out, u));
+  r.Heading(1, std::string("Error [") + u.name + "]");
   r.Table({"", "mean", "rms", "median", "max"}, rows);
   r.Paragraph(std::string(e.noise_stated
                               ? "Variance factor (≈ 1 when the model explains the data to their stated noise): "

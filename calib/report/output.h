@@ -18,6 +18,17 @@
 
 namespace calib {
 
+// A unit for a table of values, chosen from the largest magnitude it shows:
+// lengths in µm below 1 mm, mm below 1 m, else m; angles in mrad below
+// 0.01 rad, else degrees.
+struct DisplayUnit {
+  const char* name;
+  double scale;        // value in the unit = scale * value in m or rad
+  const char* format;  // printf format of a value in the unit
+};
+DisplayUnit LengthUnit(double largest_m);
+DisplayUnit AngleUnit(double largest_rad);
+
 // What result.json, residuals.csv, the plots and the report of a run share,
 // computed once: the best start's per-sample residuals, each dataset's
 // contribution at its solution and, on simulated data, each base
@@ -35,10 +46,13 @@ RunFindings ComputeFindings(const CalibrationProblem& problem,
 
 nlohmann::json ResultJson(const CalibrationProblem& problem, const AnalyzedRun& run, const RunFindings& findings);
 // The report of a run (report.md and report.html) and of `calib analyze`.
+// `extra`: what the caller adds to result.json (a seed-002 "evaluation" gets
+// its table).
 Report RunReport(const CalibrationProblem& problem,
                  const AnalyzedRun& run,
                  const ReportPlots& plots,
-                 const RunFindings& findings);
+                 const RunFindings& findings,
+                 const nlohmann::json& extra = nlohmann::json::object());
 Report AnalysisReport(const CalibrationProblem& problem, const Analysis& analysis, const ReportPlots& plots);
 // dir/result.json, robot.json, identifiability.json, report.md, report.html, plots/.
 // `extra`: merged into result.json (e.g. "evaluation"); `files`: more files
