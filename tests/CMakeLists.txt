@@ -60,6 +60,7 @@ calib_test(path_jacobian_test)
 calib_test(urdf_test)
 calib_test(compensation_test)
 calib_test(report_content_test)
+calib_test(conventions_test)
 calib_test(analytic_dh_test)
 calib_test(bench_test)
 

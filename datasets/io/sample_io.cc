@@ -117,12 +117,29 @@ NoiseModel ChooseNoise(const DatasetSpec& spec, const DatasetCommon& common, Rep
 std::shared_ptr<const RobotModel> LoadTruth(const DatasetCommon& common, const RobotModel& model) {
   if (common.truth_file.empty()) return nullptr;
   auto truth = std::make_shared<RobotModel>(LoadRobotModel(common.truth_file));
-  // The truth must describe the same robot: the same joints in the same order.
+  // The truth must describe the same robot, block for block: the same joints
+  // (names, conventions, types) and frames in the same order; a truth of
+  // another structure would be compared value by value with unrelated values.
+  const std::string where = common.truth_file.string() + ": the truth robot '" + truth->name + "' ";
   bool same = model.joints.size() == truth->joints.size() && model.chains.size() == truth->chains.size();
   for (size_t j = 0; same && j < model.joints.size(); ++j) same = model.joints[j].name == truth->joints[j].name;
-  if (!same) {
-    throw InputError(common.truth_file.string() + ": the truth robot '" + truth->name +
-                     "' does not have the same joints as the job's robot '" + model.name + "'");
+  if (!same) throw InputError(where + "does not have the same joints as the job's robot '" + model.name + "'");
+  for (size_t j = 0; j < model.joints.size(); ++j) {
+    const Joint &a = model.joints[j], &b = truth->joints[j];
+    if (a.convention != b.convention || a.type != b.type) {
+      throw InputError(where + "has joint '" + a.name + "' as a " + JointTypeName(b.type) + " " +
+                       ConventionName(b.convention) + " joint, the job's robot as a " + JointTypeName(a.type) + " " +
+                       ConventionName(a.convention) +
+                       " one: the truth compares only with a model of its own structure (leave the truth out of "
+                       "the dataset to calibrate another)");
+    }
+  }
+  std::string frames_model, frames_truth;
+  for (const Frame& f : model.frames) frames_model += (frames_model.empty() ? "" : ", ") + f.name;
+  for (const Frame& f : truth->frames) frames_truth += (frames_truth.empty() ? "" : ", ") + f.name;
+  if (frames_model != frames_truth) {
+    throw InputError(where + "has the frames [" + frames_truth + "], the job's robot [" + frames_model +
+                     "]: they must be the same, in the same order (a job's \"frames\" come after the robot's own)");
   }
   return truth;
 }
