@@ -1,0 +1,1 @@
+<robot name='u'><link name='a'>
