@@ -14,7 +14,7 @@ mkdir -p "$build"
 cmake -S "$src" -B "$build" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_COMPILER=clang++ \
       -DCALIB_FUZZ=ON -DCALIB_SANITIZE=address,undefined -DBUILD_TESTING=OFF > "$build/configure.log" 2>&1 \
   || { cat "$build/configure.log"; exit 2; }
-cmake --build "$build" -j2 --target fuzz_job fuzz_robot fuzz_dataset
+cmake --build "$build" -j2 --target fuzz_job fuzz_robot fuzz_dataset fuzz_urdf
 
 work=$build/fuzz
 mkdir -p "$work"
@@ -25,12 +25,16 @@ seed() {  # seed TARGET FILE [PREFIX_BYTE]
   if [ $# -ge 3 ]; then { printf "\\x$(printf %02x "$3")"; cat "$2"; } > "$dir/$name.$3"; else cp "$2" "$dir/$name"; fi
 }
 # Jobs: the examples and the corpus's; robots: the bundled models and the
-# corpus's; datasets: every kind's valid metadata and CSV, and the corpus's.
+# corpus's; URDF: the bundled ones and the corpus's; datasets: every kind's valid
+# metadata and CSV, and the corpus's.
 for f in "$src"/examples/*/*.json "$src"/tests/bad_inputs/*/job.json "$src"/tests/bad_inputs/common/job.json; do
   [ -f "$f" ] && grep -q '"datasets"' "$f" 2> /dev/null && seed fuzz_job "$f"
 done
 for f in "$src"/models/robots/*.json "$src"/tests/bad_inputs/*/robot.json "$src"/tests/bad_inputs/common/robot.json; do
   [ -f "$f" ] && seed fuzz_robot "$f"
+done
+for f in "$src"/models/robots/*.urdf "$src"/tests/bad_inputs/*/robot.urdf; do
+  [ -f "$f" ] && seed fuzz_urdf "$f"
 done
 kinds=(position skin closed planar camera)
 for i in "${!kinds[@]}"; do
@@ -42,7 +46,7 @@ for f in "$src"/tests/bad_inputs/csv_*/samples.csv; do [ -f "$f" ] && seed fuzz_
 
 status=0
 printf "%-14s %12s %10s %8s %9s\n" target executions exec/s corpus findings
-for t in fuzz_job fuzz_robot fuzz_dataset; do
+for t in fuzz_job fuzz_robot fuzz_dataset fuzz_urdf; do
   dir=$work/$t
   mkdir -p "$dir/corpus" "$dir/findings"
   set +e
