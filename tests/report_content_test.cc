@@ -24,7 +24,9 @@ TEST(ReportContent, UnitsFitTheirTables) {
 // variance factor of 26.3 without comment.
 TEST(ReportContent, TheSeed2ReportFlagsItsDriftAndItsMisfitAndShowsTheEvaluation) {
   const std::filesystem::path dir = test::ScratchDir("seed2");
-  test::RunJobResult(Source("examples/seed2/exp1.json"), dir / "out");
+  const nlohmann::json result = test::RunJobResult(Source("examples/seed2/exp1.json"), dir / "out");
+  ASSERT_TRUE(result.contains("implausible_estimates"));
+  EXPECT_NE(result["implausible_estimates"].dump().find("neck_pan2.d moved 1."), std::string::npos);
   const std::string md = test::ReadText(dir / "out/report.md");
   EXPECT_NE(md.find("Model misfit: variance factor 26."), std::string::npos);
   EXPECT_NE(md.find("neck_pan2.d ⚠"), std::string::npos);
@@ -44,7 +46,8 @@ TEST(ReportContent, TheSeed2ReportFlagsItsDriftAndItsMisfitAndShowsTheEvaluation
 // unit of their changes.
 TEST(ReportContent, AFitToTheNoiseIsNotCalledAMisfit) {
   const std::filesystem::path dir = test::ScratchDir("tracker");
-  test::RunJobResult(Source("examples/tracker/ur5_urdf.json"), dir / "out");
+  const nlohmann::json result = test::RunJobResult(Source("examples/tracker/ur5_urdf.json"), dir / "out");
+  EXPECT_FALSE(result.contains("implausible_estimates"));
   const std::string md = test::ReadText(dir / "out/report.md");
   EXPECT_EQ(md.find("misfit"), std::string::npos);
   EXPECT_EQ(md.find("⚠"), std::string::npos);

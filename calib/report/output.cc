@@ -66,6 +66,50 @@ struct CoordinateTable {
   }
 };
 
+// Limits past which an estimate is flagged as implausible: a change from
+// nominal beyond physical sense, or beyond this many prior sigmas.
+constexpr double kImplausibleLengthM = 0.1;
+constexpr double kImplausibleAngleRad = 0.5;
+constexpr double kImplausiblePriorSigmas = 5.0;
+
+// The direction (unseen first, then weak) that weighs most on `name`, in words.
+std::string WeakDirectionOf(const Identifiability& id, const std::string& name) {
+  const Combination* best = nullptr;
+  double weight = 0.3;  // a direction in which the value hardly moves explains nothing
+  for (const std::vector<Combination>* list : {&id.unidentifiable, &id.weakly_identifiable}) {
+    for (const Combination& c : *list) {
+      for (const Term& t : c.terms) {
+        if (t.name == name && std::abs(t.coefficient) > weight) {
+          weight = std::abs(t.coefficient);
+          best = &c;
+        }
+      }
+    }
+    if (best) break;
+  }
+  return best ? best->words : std::string();
+}
+
+// Why the estimate of coordinate `k` is implausible, with the direction that
+// let it drift; empty when it is not.
+std::string ImplausibleNote(
+    const CalibrationProblem& job, const Identifiability& id, const Coordinate& c, double nominal, double estimate) {
+  const double change = estimate - nominal;
+  const Prior& prior = job.parameters.prior[c.block][c.index];
+  std::string flag;
+  if (std::abs(change) > (c.length ? kImplausibleLengthM : kImplausibleAngleRad)) {
+    flag = "moved " + Fmt("%.4g", std::abs(change)) + (c.length ? " m" : " rad") + " from nominal";
+  } else if (prior.active && prior.sigma > 0 &&
+             std::abs(estimate - prior.mean) > kImplausiblePriorSigmas * prior.sigma) {
+    flag = Fmt("%.1f", std::abs(estimate - prior.mean) / prior.sigma) + " prior σ from its prior mean";
+  }
+  if (flag.empty()) return flag;
+  const std::string weak = WeakDirectionOf(id, c.name);
+  return c.name + " " + flag +
+         (weak.empty() ? ": no weak direction explains it; check the data and the model"
+                       : "; it drifted along a direction the data hardly see: " + weak);
+}
+
 // Standard deviation of each covariance parameter by name.
 std::map<std::string, double> StdByName(const CovarianceReport& cov) {
   std::map<std::string, double> out;
@@ -392,6 +436,18 @@ nlohmann::json ResultJson(const CalibrationProblem& job, const AnalyzedRun& anal
   }
   if (!contributions.empty()) out["dataset_contributions"] = contributions;
   out["outliers"] = OutliersJson(job, residuals);
+  {
+    const CoordinateTable table(job, best);
+    nlohmann::json implausible = nlohmann::json::array();
+    for (size_t k = 0; k < table.coords.size(); ++k) {
+      const Coordinate& c = table.coords[k];
+      if (!job.parameters.free[c.block][c.index] || !analyzed.run.observed[c.block][c.index]) continue;
+      const std::string note =
+          ImplausibleNote(job, analyzed.at_solution.identifiability, c, table.nominal[k], table.final[k]);
+      if (!note.empty()) implausible.push_back(note);
+    }
+    if (!implausible.empty()) out["implausible_estimates"] = implausible;
+  }
   if (findings.validation) out["validation"] = ValidationJson(*findings.validation);
   out["trials"] = TrialsJson(job, analyzed);
   out["best_trial"] = result.best;
@@ -592,30 +648,6 @@ void AddStartsSection(Report* r, const RunResult& result) {
   r->Table({"start", "before mean [m]", "after mean [m]", "termination", "iterations"}, rows);
 }
 
-// Limits past which an estimate is flagged as implausible: a change from
-// nominal beyond physical sense, or beyond this many prior sigmas.
-constexpr double kImplausibleLengthM = 0.1;
-constexpr double kImplausibleAngleRad = 0.5;
-constexpr double kImplausiblePriorSigmas = 5.0;
-
-// The direction (unseen first, then weak) that weighs most on `name`, in words.
-std::string WeakDirectionOf(const Identifiability& id, const std::string& name) {
-  const Combination* best = nullptr;
-  double weight = 0.3;  // a direction in which the value hardly moves explains nothing
-  for (const std::vector<Combination>* list : {&id.unidentifiable, &id.weakly_identifiable}) {
-    for (const Combination& c : *list) {
-      for (const Term& t : c.terms) {
-        if (t.name == name && std::abs(t.coefficient) > weight) {
-          weight = std::abs(t.coefficient);
-          best = &c;
-        }
-      }
-    }
-    if (best) break;
-  }
-  return best ? best->words : std::string();
-}
-
 struct ParameterTables {
   std::vector<std::vector<std::string>> lengths, angles;
   DisplayUnit length_unit{"m", 1, "%.6f"}, angle_unit{"rad", 1, "%.5f"};
@@ -657,20 +689,9 @@ ParameterTables ParameterRows(const CalibrationProblem& job,
       estimate += analyzed.solved_set.free[c.block][c.index] ? " (not identifiable)" : " (fixed: dependent)";
     }
     const double change = table.final[k] - table.nominal[k];
-    const Prior& prior = job.parameters.prior[c.block][c.index];
-    std::string flag;
-    if (std::abs(change) > (c.length ? kImplausibleLengthM : kImplausibleAngleRad)) {
-      flag = "moved " + In(u, std::abs(change)) + " " + u.name + " from nominal";
-    } else if (prior.active && prior.sigma > 0 &&
-               std::abs(table.final[k] - prior.mean) > kImplausiblePriorSigmas * prior.sigma) {
-      flag = Fmt("%.1f", std::abs(table.final[k] - prior.mean) / prior.sigma) + " prior σ from its prior mean";
-    }
-    if (!flag.empty()) {
-      const std::string weak = WeakDirectionOf(analyzed.at_solution.identifiability, c.name);
-      out.implausible.push_back(c.name + " " + flag +
-                                (weak.empty() ? ": no weak direction explains it; check the data and the model"
-                                              : "; it drifted along a direction the data hardly see: " + weak));
-    }
+    const std::string flag =
+        ImplausibleNote(job, analyzed.at_solution.identifiability, c, table.nominal[k], table.final[k]);
+    if (!flag.empty()) out.implausible.push_back(flag);
     std::vector<std::string> row = {c.name + (flag.empty() ? "" : " ⚠"),
                                     In(u, table.nominal[k]),
                                     In(u, table.initial[k]),
