@@ -306,6 +306,17 @@ TEST(Urdf, ATrackerCalibrationFromAUrdfEndsInACalibratedUrdf) {
   EXPECT_NE(table.find("elbow_joint,origin,x,mm,-425.000000,"), std::string::npos) << table.substr(0, 800);
 }
 
+// Found by fuzz_urdf: urdfdom reads a declaration that ends in "?." (TinyXML
+// stops at '>'); writing back must read the text the same way, not refuse it.
+TEST(Urdf, WhatUrdfdomReadsWritesBack) {
+  std::string text = Ur5Text();
+  text.replace(0, text.find('\n'), "<?xml version=\"1.0\"?.");
+  const RobotModel m = RobotModelFromUrdf(text, "odd.urdf");
+  const RobotModel back = RobotModelFromUrdf(CalibratedUrdf(text, "odd.urdf", m), "back.urdf");
+  const std::vector<double> q(6, 0.4);
+  EXPECT_LT((Fk(back, "tool0", q) - Fk(m, "tool0", q)).cwiseAbs().maxCoeff(), 1e-12);
+}
+
 TEST(Urdf, RollPitchYawInvertsTheUrdfRotation) {
   std::mt19937_64 rng(1);
   std::uniform_real_distribution<double> u(-M_PI, M_PI);

@@ -202,7 +202,9 @@ bool ScanTags(const std::string& xml, std::vector<Tag>* tags) {
       i = e == std::string::npos ? std::string::npos : e + std::strlen(close);
       return true;
     };
-    if (skip("<!--", "-->") || skip("<![CDATA[", "]]>") || skip("<?", "?>") || skip("<!", ">")) {
+    // A declaration or processing instruction ends at its first '>' (as
+    // TinyXML, which urdfdom parses with, reads "<?xml ...?." too).
+    if (skip("<!--", "-->") || skip("<![CDATA[", "]]>") || skip("<?", ">") || skip("<!", ">")) {
       if (i == std::string::npos) return false;
       continue;
     }
