@@ -133,6 +133,16 @@ Matrix4<T> XyzRpyMatrix(const T* xyz, const T* rpy) {
   return m;
 }
 
+// Roll, pitch and yaw of a rotation, the inverse of XyzRpyMatrix's rotation
+// (URDF: R = Rz(yaw) Ry(pitch) Rx(roll)); at gimbal lock yaw is taken as 0.
+inline Eigen::Matrix<double, 3, 1> RollPitchYaw(const Eigen::Matrix<double, 3, 3>& R) {
+  const double pitch = std::atan2(-R(2, 0), std::hypot(R(0, 0), R(1, 0)));
+  if (std::hypot(R(0, 0), R(1, 0)) > 1e-12) {
+    return Eigen::Matrix<double, 3, 1>(std::atan2(R(2, 1), R(2, 2)), pitch, std::atan2(R(1, 0), R(0, 0)));
+  }
+  return Eigen::Matrix<double, 3, 1>(std::atan2(-R(1, 2), R(1, 1)), pitch, 0.0);  // gimbal lock: yaw taken as 0
+}
+
 // Inverse of a rigid transform without a general matrix inverse.
 template <typename T>
 Matrix4<T> RigidInverse(const Matrix4<T>& m) {

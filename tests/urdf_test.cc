@@ -13,6 +13,7 @@
 #include "datasets/io/urdf_io.h"
 #include "models/base/errors.h"
 #include "models/kinematic_path.h"
+#include "models/transform.h"
 #include "problems/point/point_path_builder.h"
 #include "tests/test_util.h"
 

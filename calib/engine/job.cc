@@ -29,7 +29,8 @@ std::vector<Coordinate> Match(JsonObject& obj,
   if (matches.empty()) {
     obj.Fail(key,
              "'" + pattern + "' matches no parameter of robot '" + p.model->name +
-                 "' or its datasets (names are <joint>.<a|d|alpha|offset>, <frame>.<tx|ty|tz|rx|ry|rz> "
+                 "' or its datasets (names are <joint>.<a|d|alpha|offset> (DH; beta for Hayati; "
+                 "x|y|z|roll|pitch|yaw|offset for URDF origins), <frame>.<tx|ty|tz|rx|ry|rz> "
                  "and those of the datasets' own blocks)");
   }
   return matches;

@@ -337,14 +337,6 @@ RobotModel LoadUrdf(const std::filesystem::path& file) {
   return RobotModelFromUrdf(ReadInputFile(file), file.string());
 }
 
-Eigen::Vector3d RollPitchYaw(const Eigen::Matrix3d& R) {
-  const double pitch = std::atan2(-R(2, 0), std::hypot(R(0, 0), R(1, 0)));
-  if (std::hypot(R(0, 0), R(1, 0)) > 1e-12) {
-    return Eigen::Vector3d(std::atan2(R(2, 1), R(2, 2)), pitch, std::atan2(R(1, 0), R(0, 0)));
-  }
-  return Eigen::Vector3d(std::atan2(-R(1, 2), R(1, 1)), pitch, 0.0);  // gimbal lock: yaw taken as 0
-}
-
 std::string CalibratedUrdf(const std::string& xml, const std::string& file, const RobotModel& model) {
   const urdf::ModelInterfaceSharedPtr urdf = Parse(xml, file);
   const std::map<std::string, Origin> origins = Origins(*urdf, file, model);

@@ -37,7 +37,4 @@ bool IsUrdfPath(const std::filesystem::path& file);
 // when the text does not fit the model (a joint or frame it does not have).
 std::string CalibratedUrdf(const std::string& xml, const std::string& file, const RobotModel& model);
 
-// Roll, pitch and yaw (URDF: R = Rz(yaw) Ry(pitch) Rx(roll)) of a rotation.
-Eigen::Vector3d RollPitchYaw(const Eigen::Matrix3d& R);
-
 }  // namespace calib

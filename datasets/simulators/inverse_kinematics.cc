@@ -68,8 +68,12 @@ void Solve(const IkResidual& functor, const RobotModel& model, const IkOptions& 
 IkResidual MakeFunctor(const RobotModel& model,
                        const KinematicPath& path,
                        const std::vector<double>& rest,
-                       const std::vector<int>& variables) {
+                       const std::vector<int>& variables,
+                       IkResidual::Mode mode,
+                       const Eigen::Vector3d& point) {
   IkResidual f;
+  f.mode = mode;
+  f.point = point;
   f.path = path;
   f.values = path.BlockValues(model);
   f.rest = rest;
@@ -100,9 +104,7 @@ IkResult SolvePose(const RobotModel& model,
                    const std::vector<double>& rest,
                    const std::vector<int>& variables,
                    const IkOptions& options) {
-  IkResidual f = MakeFunctor(model, path, rest, variables);
-  f.mode = IkResidual::kPose;
-  f.point = position;
+  IkResidual f = MakeFunctor(model, path, rest, variables, IkResidual::kPose, position);
   f.orientation = orientation;
   IkResult r;
   // A start can sit on the symmetric saddle half a turn away about the last
@@ -136,11 +138,8 @@ IkResult SolvePosition(const RobotModel& model,
                        const std::vector<double>& rest,
                        const std::vector<int>& variables,
                        const IkOptions& options) {
-  IkResidual f = MakeFunctor(model, path, rest, variables);
-  f.mode = IkResidual::kPosition;
-  f.point = position;
   IkResult r;
-  r.q = TwoStage(f, model, options);
+  r.q = TwoStage(MakeFunctor(model, path, rest, variables, IkResidual::kPosition, position), model, options);
   r.position_error_m = (path.Evaluate(model, r.q.data()).topRightCorner<3, 1>() - position).norm();
   r.success = r.position_error_m < options.position_tolerance_m;
   return r;
@@ -152,11 +151,8 @@ IkResult SolveGaze(const RobotModel& model,
                    const std::vector<double>& rest,
                    const std::vector<int>& variables,
                    const IkOptions& options) {
-  IkResidual f = MakeFunctor(model, path, rest, variables);
-  f.mode = IkResidual::kGaze;
-  f.point = target;
   IkResult r;
-  r.q = TwoStage(f, model, options);
+  r.q = TwoStage(MakeFunctor(model, path, rest, variables, IkResidual::kGaze, target), model, options);
   const Eigen::Matrix4d m = path.Evaluate(model, r.q.data());
   const Eigen::Vector3d c = m.topLeftCorner<3, 3>().transpose() * (target - m.topRightCorner<3, 1>());
   r.orientation_error_rad = std::atan2(std::hypot(c.x(), c.y()), c.z());
