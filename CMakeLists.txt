@@ -134,6 +134,7 @@ add_library(calib_analysis STATIC
   calib/analysis/analysis.cc
   calib/analysis/compensation.cc
   calib/analysis/monte_carlo.cc
+  calib/analysis/plan.cc
   calib/analysis/pose_selection.cc
   calib/analysis/settings_bench.cc
   calib/analysis/validation.cc)
@@ -141,6 +142,7 @@ target_link_libraries(calib_analysis PUBLIC calib_engine)
 
 add_library(calib_report STATIC
   calib/report/bench_report.cc
+  calib/report/plan_report.cc
   calib/report/report.cc
   calib/report/svg.cc
   calib/report/output.cc)

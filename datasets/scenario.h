@@ -25,6 +25,7 @@ struct ScenarioOptions {
   // strictly by the scenario; `options_file` names them in errors.
   nlohmann::json options = nlohmann::json::object();
   std::string options_file = "--options";
+  std::string options_path;          // where in that file they are ("" when they are the whole file)
   std::filesystem::path robot_file;  // recorded in the dataset
 };
 

@@ -158,7 +158,8 @@ TEST(BadInputs, TheCorpusCoversEveryKindOfInput) {
   }
   EXPECT_GE(failing, 60);
   EXPECT_GE(valid, 5);
-  for (const char* p : {"job", "robot", "csv", "dataset", "skin", "closed", "planar", "camera", "simulate", "cli"}) {
+  for (const char* p :
+       {"job", "robot", "csv", "dataset", "skin", "closed", "planar", "camera", "simulate", "plan", "correct", "cli"}) {
     EXPECT_TRUE(prefixes.count(p)) << "no case for " << p;
   }
 }

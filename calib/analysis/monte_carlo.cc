@@ -103,6 +103,26 @@ ParameterValues CheckedTruth(const CalibrationProblem& problem, const MonteCarlo
   return *truth_values;
 }
 
+// The sum of squared distances between what `values` and `truth` predict at
+// every dataset's held-out configurations; their number into `points`.
+double HeldOutSquaredError(const CalibrationProblem& problem,
+                           const ParameterValues& values,
+                           const ParameterValues& truth,
+                           int* points) {
+  double sq = 0;
+  *points = 0;
+  for (size_t d = 0; d < problem.datasets.size(); ++d) {
+    const Dataset& ds = problem.datasets[d];
+    if (ds.held_out.empty()) continue;
+    const int k = static_cast<int>(d);
+    const std::vector<Eigen::Vector3d> a = ds.builder->PredictPoints(DatasetView(problem, k, values), ds.held_out);
+    const std::vector<Eigen::Vector3d> t = ds.builder->PredictPoints(DatasetView(problem, k, truth), ds.held_out);
+    for (size_t i = 0; i < a.size() && i < t.size(); ++i) sq += (a[i] - t[i]).squaredNorm();
+    *points += static_cast<int>(std::min(a.size(), t.size()));
+  }
+  return sq;
+}
+
 // Fresh measurements of the same poses; the solve starts at the truth. False
 // when it does not converge.
 bool SolveDraw(const CalibrationProblem& problem,
@@ -223,10 +243,11 @@ MonteCarloResult RunMonteCarlo(const CalibrationProblem& problem,
   ThrowIfInterrupted("the Monte Carlo study");
 
   std::vector<Eigen::VectorXd> errors;
-  double nees_sum = 0, cost_sum = 0;
+  double nees_sum = 0, cost_sum = 0, held_out_sq = 0;
   for (const Draw& d : draws) {
     if (!d.converged) continue;
     ++r.converged;
+    held_out_sq += HeldOutSquaredError(problem, d.values, truth, &r.held_out_points);
     Eigen::VectorXd e(n);
     const std::vector<double> x = CoordinateValues(problem.layout, d.values, truth);
     for (int j = 0; j < n; ++j) e[j] = x[jac.columns[j].index] - t[jac.columns[j].index];
@@ -245,6 +266,7 @@ MonteCarloResult RunMonteCarlo(const CalibrationProblem& problem,
   r.nees_bias = mean.dot(P_inv * mean);
   r.nees_spread = r.nees - r.nees_bias;
   r.whitened_cost = cost_sum / K;
+  if (r.held_out_points > 0) r.held_out_rms_m = std::sqrt(held_out_sq / (K * r.held_out_points));
   AddParameterStats(jac, P, errors, &r);
   return r;
 }

@@ -6,6 +6,7 @@
 
 #include <Eigen/Core>
 #include <cstdint>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -50,6 +51,12 @@ struct MonteCarloResult {
   double nees_bias = 0, nees_spread = 0;
   double nees_spread_band_lo = 0, nees_spread_band_hi = 0;
   double whitened_cost = 0;  // mean 2 cost / (m - n)
+  // The error of what each draw's estimate predicts at the datasets' held-out
+  // configurations against the truth, rms over draws and configurations [m]
+  // (NaN without held-out configurations): the accuracy a calibration from
+  // these poses reaches, which the covariance predicts (calib plan).
+  double held_out_rms_m = std::numeric_limits<double>::quiet_NaN();
+  int held_out_points = 0;  // per draw
   int ratios_in_band = 0;
 };
 

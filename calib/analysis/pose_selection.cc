@@ -208,6 +208,7 @@ PoseSelection SelectPoses(const std::vector<Eigen::MatrixXd>& blocks, const Pose
     std::vector<int> pick = all;
     std::shuffle(pick.begin(), pick.end(), rng);
     pick.resize(o.count);
+    out.random_choices.push_back(pick);
     out.index_random += PoseIndex(Information(blocks, pick, n), o.criterion, o.count) / o.random_subsets;
   }
   std::vector<int> chosen;

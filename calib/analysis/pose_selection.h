@@ -22,12 +22,13 @@ struct PoseSelectionOptions {
 };
 
 struct PoseSelection {
-  std::vector<int> indices;  // chosen samples (dataset order), sorted
-  int num_parameters = 0;    // identifiable parameters the index is computed on
-  double index_all = 0;      // the criterion on every sample
-  double index_random = 0;   // mean over random subsets of N
-  double index_greedy = 0;   // after greedy addition
-  double index_after = 0;    // after exchange
+  std::vector<int> indices;                      // chosen samples (dataset order), sorted
+  int num_parameters = 0;                        // identifiable parameters the index is computed on
+  double index_all = 0;                          // the criterion on every sample
+  double index_random = 0;                       // mean over random subsets of N
+  std::vector<std::vector<int>> random_choices;  // those subsets
+  double index_greedy = 0;                       // after greedy addition
+  double index_after = 0;                        // after exchange
   int exchanges = 0;
   int passes = 0;
 };

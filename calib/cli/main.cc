@@ -20,6 +20,7 @@
 #include <vector>
 
 #include "calib/analysis/compensation.h"
+#include "calib/analysis/plan.h"
 #include "calib/analysis/pose_selection.h"
 #include "calib/analysis/settings_bench.h"
 #include "calib/analysis/validation.h"
@@ -27,6 +28,7 @@
 #include "calib/engine/solve.h"
 #include "calib/report/bench_report.h"
 #include "calib/report/output.h"
+#include "calib/report/plan_report.h"
 #include "calib/seeds/correction.h"
 #include "calib/seeds/hand_eye_evaluation.h"
 #include "calib/seeds/seed_tables.h"
@@ -534,6 +536,42 @@ int SelectPosesCommand(const std::vector<std::string>& args) {
   return 0;
 }
 
+int PlanCommand(const std::vector<std::string>& args) {
+  if (args.size() != 1 || FLAGS_out.empty()) return UsageError("calib plan PLAN.json --out DIR [--quiet]");
+  StderrReporter reporter;
+  calib::PlanOptions options;
+  std::vector<std::vector<double>> candidates;
+  const calib::CalibrationProblem problem = calib::LoadPlan(args[0], reporter, &options, &candidates);
+  calib::OutputFolder out(FLAGS_out, "plan");
+  const calib::Plan plan = calib::MakePlan(problem, options, candidates, reporter);
+  out.Write([&](const std::filesystem::path& dir) { calib::WritePlanOutputs(plan, args[0], dir, FLAGS_plots); });
+  PrintNotes(out.notes());
+  std::printf("%s: %d free values, %d identifiable; %d candidates, %d test configurations\n",
+              problem.name.c_str(),
+              plan.free_parameters,
+              plan.base_parameters,
+              options.candidates,
+              options.test_configurations);
+  std::printf("  poses  predicted rms [mm]  random [mm]  Monte Carlo [mm]\n");
+  for (const calib::PlanRow& r : plan.rows) {
+    std::printf("  %5d  %18.4f  %11.4f  %16.4f\n",
+                r.poses,
+                1e3 * r.predicted_rms_m,
+                1e3 * r.random_predicted_rms_m,
+                1e3 * r.monte_carlo_rms_m);
+  }
+  std::printf("  all %d candidates: %.4f mm\n", options.candidates, 1e3 * plan.predicted_all_rms_m);
+  const int recommended = calib::RecommendedPoses(plan);
+  const std::string wanted = options.target_rms_m > 0 ? "the target" : "within twice that";
+  if (recommended > 0) {
+    std::printf("  fewest poses listed that predict %s: %d\n", wanted.c_str(), recommended);
+  } else {
+    std::printf("  no number of poses listed predicts %s: plan more\n", wanted.c_str());
+  }
+  std::printf("wrote %s/{plan.json,plan.csv,plan.md,plan.html,plan.svg,poses/}\n", out.path().c_str());
+  return 0;
+}
+
 // `calib correct --targets`: compensated joint targets through the calibrated model.
 int CompensateTargets() {
   if (FLAGS_out.empty() || FLAGS_robot.empty() || FLAGS_nominal.empty() || FLAGS_frame.empty() ||
@@ -756,6 +794,18 @@ const std::map<std::string, Command>& Commands() {
         "subsets, after greedy and after exchange.",
         {"out", "quiet", "count", "criterion"},
         SelectPosesCommand}},
+      {"plan",
+       {"calib plan PLAN.json --out DIR [--quiet]",
+        "How many poses, and which, before touching the robot: candidate configurations within the joint "
+        "limits and the plan's workspace box (simulated measurements of the plan's tracker scenario), the "
+        "identifiable parameters of the plan's free set, for each of the plan's numbers of poses a greedy and "
+        "exchange selection on an observability index, and the predicted accuracy of the calibrated model "
+        "(the identifiable parameters' covariance propagated to the measured frame over test configurations), "
+        "beside random choices and checked by a Monte Carlo study. A plan file is a job file with a \"plan\" "
+        "block instead of \"datasets\" (docs/formats.md). Writes DIR/plan.json, plan.csv, plan.md, plan.html, "
+        "plan.svg and poses/poses_N.csv (joint targets, rad).",
+        {"out", "quiet", "plots"},
+        PlanCommand}},
       {"bench",
        {"calib bench JOB.json --out DIR [--settings FILE.json] [--repeats N] [--quiet]",
         "Time the job's solve under a matrix of solver settings: linear solver and its dense or sparse "

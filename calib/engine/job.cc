@@ -273,7 +273,7 @@ void GuessInitialValues(CalibrationProblem* p, Reporter& reporter) {
 
 }  // namespace
 
-CalibrationProblem LoadJob(const std::filesystem::path& file, Reporter& reporter) {
+CalibrationProblem LoadJob(const std::filesystem::path& file, Reporter& reporter, const JobDatasets& source) {
   const nlohmann::json json = ReadJsonFile(file);
   JsonObject top(json, file.string(), "");
   const std::filesystem::path dir = file.parent_path();
@@ -282,7 +282,7 @@ CalibrationProblem LoadJob(const std::filesystem::path& file, Reporter& reporter
                  "robot",
                  "frames",
                  "initial_guess",
-                 "datasets",
+                 source.key,
                  "parameters",
                  "perturbation",
                  "solver",
@@ -296,9 +296,11 @@ CalibrationProblem LoadJob(const std::filesystem::path& file, Reporter& reporter
   const std::shared_ptr<const RobotModel> model = ReadRobot(top, robot_file);
   SolverOptions solver;
   if (top.Has("solver")) solver = ReadSolver(top.Object("solver"));
-  const std::vector<DatasetSpec> specs = ReadDatasetSpecs(top, dir, solver);
+  std::vector<DatasetSpec> specs;
+  if (!source.make) specs = ReadDatasetSpecs(top, dir, solver);
   const ValidationOptions validation = ReadValidation(top);
-  CalibrationProblem problem = MakeProblem(model, LoadDatasets(specs, *model, reporter));
+  CalibrationProblem problem =
+      MakeProblem(model, source.make ? source.make(top, *model, reporter) : LoadDatasets(specs, *model, reporter));
   problem.validation = validation;
   problem.file = file;
   problem.robot_file = robot_file;

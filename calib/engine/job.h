@@ -5,6 +5,9 @@
 #pragma once
 
 #include <filesystem>
+#include <functional>
+#include <string>
+#include <vector>
 
 #include "calib/engine/calibration_problem.h"
 #include "models/base/reporter.h"
@@ -17,8 +20,17 @@ class JsonObject;
 // "scale": s}; throws InputError naming the file and key.
 LossOptions ReadLoss(JsonObject obj);
 
+// Where a job's datasets come from: by default its "datasets" entries, loaded
+// from their files. A study that makes its data in memory (calib plan
+// simulates candidate poses) names its own key instead and makes the datasets
+// from that key's value, for the job's robot (frames added).
+struct JobDatasets {
+  std::string key = "datasets";
+  std::function<std::vector<Dataset>(JsonObject& top, const RobotModel& model, Reporter& reporter)> make;
+};
+
 // Loads the robot and every dataset (progress through `reporter`). The
 // "evaluation" block is kept as it is: calib/seeds checks it.
-CalibrationProblem LoadJob(const std::filesystem::path& file, Reporter& reporter);
+CalibrationProblem LoadJob(const std::filesystem::path& file, Reporter& reporter, const JobDatasets& datasets = {});
 
 }  // namespace calib

@@ -11,6 +11,7 @@
 #include "models/base/errors.h"
 #include "models/base/interrupt.h"
 #include "problems/point/point_path_builder.h"
+#include "problems/position/position_builder.h"
 
 namespace calib {
 namespace {
@@ -94,7 +95,7 @@ TrackerScenario TrackerScenario::FromOptions(const ScenarioOptions& o) {
   s.seed = o.seed;
   if (o.samples) s.samples = *o.samples;
   if (o.held_out) s.held_out = *o.held_out;
-  JsonObject j(o.options, o.options_file, "");
+  JsonObject j(o.options, o.options_file, o.options_path);
   s.frame = j.String("frame", s.frame);
   s.reference_frame = j.String("reference_frame", s.reference_frame);
   s.reflector_parent = j.String("reflector_parent", s.reflector_parent);
@@ -256,6 +257,24 @@ TrackerSimulation SimulateTracker(const RobotModel& nominal, const TrackerScenar
   sim.held_out.resize(s.held_out);
   for (PositionSample& m : sim.held_out) draw(&m);
   return sim;
+}
+
+Dataset TrackerDataset(const RobotModel& nominal,
+                       const TrackerScenario& s,
+                       const TrackerSimulation& sim,
+                       const std::string& name) {
+  const NoiseModel noise = NoiseModel::Isotropic(sim.position_sigma_m);
+  std::vector<PointSample> samples;
+  for (const PositionSample& m : sim.samples) samples.push_back({m.q, m.p, m.weight, noise, std::nullopt});
+  Dataset d = InMemoryDataset(name, MakePositionBuilder(nominal, s.frame, s.reference_frame, std::move(samples)));
+  d.truth = std::make_shared<const RobotModel>(sim.truth);
+  for (const PositionSample& m : sim.held_out) d.held_out.push_back(m.q);
+  d.metadata = {{"kind", "position"},
+                {"frame", s.frame},
+                {"reference_frame", s.reference_frame},
+                {"position_sigma_m", sim.position_sigma_m},
+                {"simulation", {{"scenario", "tracker"}, {"options", s.ToJson()}, {"mean_range_m", sim.mean_range_m}}}};
+  return d;
 }
 
 namespace {

@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "datasets/dataset.h"
 #include "datasets/position/position_dataset.h"
 #include "datasets/scenario.h"
 #include "models/base/reporter.h"
@@ -74,6 +75,15 @@ struct TrackerSimulation {
 };
 
 TrackerSimulation SimulateTracker(const RobotModel& nominal, const TrackerScenario& scenario, Reporter& reporter);
+
+// The simulation as an in-memory "position" dataset named `name` of the
+// robot `nominal` (which has the scenario's frames): the measurements
+// weighted by their own sigma, the noise stated, the simulated truth and the
+// held-out configurations (calib plan's candidates, studies and tests).
+Dataset TrackerDataset(const RobotModel& nominal,
+                       const TrackerScenario& scenario,
+                       const TrackerSimulation& simulation,
+                       const std::string& name);
 
 // `nominal` with the frames the scenario measures added where it lacks them,
 // and those frames as a job's "frames" entries.

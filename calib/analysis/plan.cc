@@ -1,0 +1,271 @@
+#include "calib/analysis/plan.h"
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <map>
+#include <numeric>
+
+#include "calib/analysis/analysis.h"
+#include "calib/analysis/monte_carlo.h"
+#include "calib/analysis/pose_selection.h"
+#include "calib/engine/job.h"
+#include "datasets/io/json_reader.h"
+#include "models/base/errors.h"
+#include "models/base/interrupt.h"
+
+namespace calib {
+namespace {
+
+PlanOptions ReadPlanOptions(JsonObject plan, const std::filesystem::path& file) {
+  PlanOptions o;
+  plan.Choice("scenario", "tracker", {"tracker"});
+  o.candidates = plan.Int("candidates", o.candidates, 10, 100000);
+  o.test_configurations = plan.Int("test_configurations", o.test_configurations, 1, 100000);
+  if (plan.Has("pose_counts")) {
+    const std::vector<double> counts = plan.Numbers("pose_counts", -1);
+    if (counts.empty()) plan.Fail("pose_counts", "expected at least one number of poses");
+    o.pose_counts.clear();
+    for (double c : counts) {
+      if (!(c == std::floor(c) && c >= 1 && c < o.candidates)) {
+        plan.Fail(
+            "pose_counts",
+            "expected whole numbers of poses between 1 and candidates - 1 (" + std::to_string(o.candidates - 1) + ")");
+      }
+      if (!o.pose_counts.empty() && c <= o.pose_counts.back()) plan.Fail("pose_counts", "expected ascending numbers");
+      o.pose_counts.push_back(static_cast<int>(c));
+    }
+  }
+  for (int c : o.pose_counts) {
+    if (c >= o.candidates) {
+      plan.Fail("candidates", "fewer candidates than the largest of pose_counts (" + std::to_string(c) + ")");
+    }
+  }
+  o.criterion = plan.Choice("criterion", o.criterion, {"O1", "O3", "O4"});
+  if (plan.Has("target_rms_m")) o.target_rms_m = plan.Positive("target_rms_m", 1, "m");
+  o.random_subsets = plan.Int("random_subsets", o.random_subsets, 0, 1000);
+  o.draws = plan.Int("monte_carlo_draws", o.draws, 0, 100000);
+  if (o.draws > 0 && o.draws < 10) plan.Fail("monte_carlo_draws", "expected 0 (no check) or at least 10 draws");
+  o.seed = static_cast<uint64_t>(plan.Int("seed", 1, 0, 2147483647));
+  ScenarioOptions so;
+  so.seed = o.seed;
+  so.samples = o.candidates + o.test_configurations;
+  so.held_out = 0;
+  so.options_file = file.string();
+  so.options_path = plan.Where("options").substr(file.string().size() + 2);
+  if (plan.Has("options")) so.options = plan.Raw("options");
+  if (!so.options.is_object()) plan.Fail("options", "expected an object of tracker-scenario options");
+  o.scenario = TrackerScenario::FromOptions(so);
+  if (o.scenario.encoder_sigma_rad > 0) {
+    plan.Fail("options",
+              "encoder_sigma_rad: a plan's covariance holds the measurement noise only; plan without encoder noise");
+  }
+  plan.Finish();
+  return o;
+}
+
+// The rms and the largest of sqrt(tr(J_i C J_i^T)) over the test
+// configurations, C the covariance `cov` of the columns it names.
+void Propagate(const IdentificationJacobian& test, const CovarianceReport& cov, double* rms, double* max) {
+  std::map<std::string, int> index;
+  for (size_t k = 0; k < cov.parameters.size(); ++k) index[cov.parameters[k]] = static_cast<int>(k);
+  std::vector<int> column_to_cov;
+  for (const FreeColumn& c : test.columns) {
+    const auto it = index.find(c.name);
+    if (it == index.end()) throw InputError("plan: the covariance lacks " + c.name);
+    column_to_cov.push_back(it->second);
+  }
+  const int m = static_cast<int>(test.J.rows());
+  double sum = 0, worst = 0;
+  int configurations = 0;
+  for (int r0 = 0; r0 < m;) {
+    int r1 = r0;
+    while (r1 < m && test.sample_of_row[r1] == test.sample_of_row[r0]) ++r1;
+    const Eigen::MatrixXd rows = test.J.middleRows(r0, r1 - r0);
+    Eigen::MatrixXd R = Eigen::MatrixXd::Zero(rows.rows(), cov.covariance.rows());
+    for (int c = 0; c < rows.cols(); ++c) R.col(column_to_cov[c]) = rows.col(c);
+    const Eigen::MatrixXd Jm = test.sample_to_metres[test.sample_of_row[r0]] * R;
+    const double variance = std::max(0.0, (Jm * cov.covariance * Jm.transpose()).trace());
+    sum += variance;
+    worst = std::max(worst, variance);
+    ++configurations;
+    r0 = r1;
+  }
+  *rms = std::sqrt(sum / std::max(1, configurations));
+  *max = std::sqrt(worst);
+}
+
+double Median(std::vector<double> v) {
+  if (v.empty()) return PlanRow::kNaN;
+  std::sort(v.begin(), v.end());
+  const size_t h = v.size() / 2;
+  return v.size() % 2 ? v[h] : 0.5 * (v[h - 1] + v[h]);
+}
+
+std::vector<int> Range(int first, int count) {
+  std::vector<int> v(count);
+  std::iota(v.begin(), v.end(), first);
+  return v;
+}
+
+}  // namespace
+
+CalibrationProblem LoadPlan(const std::filesystem::path& file,
+                            Reporter& reporter,
+                            PlanOptions* options,
+                            std::vector<std::vector<double>>* candidates) {
+  // Job keys that have no meaning for a plan are refused by name, not ignored.
+  const nlohmann::json json = ReadJsonFile(file);
+  if (json.is_object()) {
+    for (const char* key : {"datasets", "split", "cross_validation", "perturbation", "evaluation", "bench"}) {
+      if (!json.contains(key)) continue;
+      throw InputError(file.string() + ": " + key +
+                       (std::string(key) == "datasets"
+                            ? ": a plan simulates its candidate poses: give a \"plan\" block instead of datasets "
+                              "(calib select-poses chooses among the samples of a measured dataset)"
+                            : ": does not apply to a plan (calib plan reads robot, frames, parameters, "
+                              "identifiability, analysis, solver, initial_guess and plan)"));
+    }
+  }
+  JobDatasets source;
+  source.key = "plan";
+  source.make = [&](JsonObject& top, const RobotModel& model, Reporter& rep) {
+    *options = ReadPlanOptions(top.Object("plan"), file);
+    const TrackerScenario& s = options->scenario;
+    rep.Progress("simulating " + std::to_string(options->candidates) + " candidate and " +
+                 std::to_string(options->test_configurations) + " test configurations (frame '" + s.frame +
+                 "' measured in '" + s.reference_frame + "')");
+    TrackerSimulation sim;
+    try {
+      sim = SimulateTracker(model, s, rep);
+    } catch (const InputError& e) {
+      top.Fail("plan", e.what());
+    }
+    // The test configurations are the last samples (their Jacobians come
+    // from the same kind of problem) and the held-out set of the Monte Carlo
+    // check (true angles: no encoder noise in a plan).
+    candidates->clear();
+    for (int i = 0; i < static_cast<int>(sim.samples.size()); ++i) {
+      if (i < options->candidates) {
+        candidates->push_back(sim.samples[i].q);
+      } else {
+        sim.held_out.push_back(sim.samples[i]);
+      }
+    }
+    return std::vector<Dataset>{TrackerDataset(model, s, sim, "candidates")};
+  };
+  return LoadJob(file, reporter, source);
+}
+
+Plan MakePlan(const CalibrationProblem& problem,
+              const PlanOptions& o,
+              const std::vector<std::vector<double>>& candidate_configurations,
+              Reporter& reporter) {
+  const int C = o.candidates, T = o.test_configurations;
+  if (problem.datasets.size() != 1 || problem.datasets[0].builder->num_samples() != C + T ||
+      static_cast<int>(candidate_configurations.size()) != C) {
+    throw InputError(WhereOf(problem) + ": plan: expected one dataset of " + std::to_string(C + T) + " samples");
+  }
+  Plan plan;
+  plan.options = o;
+  plan.robot = problem.model->name;
+  plan.frame = o.scenario.frame;
+  plan.reference_frame = o.scenario.reference_frame;
+  plan.sigma_m = problem.datasets[0].builder->equivalent_sigma_m();
+  plan.mean_range_m = problem.datasets[0].metadata["simulation"].value("mean_range_m", 0.0);
+  for (const Variable& v : problem.model->variables) plan.variable_names.push_back(v.name);
+
+  const CalibrationProblem candidates = SubsetProblem(problem, Range(0, C));
+  const CalibrationProblem test = SubsetProblem(problem, Range(C, T));
+  const ParameterSet& free = problem.parameters;
+  const Identifiability id = AnalyzeIdentifiability(
+      ComputeIdentificationJacobian(candidates, candidates.initial, free), free, problem.analysis);
+  const ParameterSet base_set = FixDependent(free, id);
+  plan.free_parameters = static_cast<int>(id.columns.size());
+  plan.base_parameters = static_cast<int>(id.base.size());
+  for (int d : id.dependent) plan.dependent.push_back(id.columns[d].name);
+  reporter.Progress(std::to_string(plan.free_parameters) + " free values, " + std::to_string(plan.base_parameters) +
+                    " identifiable from all candidates (" + std::to_string(plan.dependent.size()) +
+                    " dependent ones held at nominal)");
+  int n = 0;
+  const std::vector<Eigen::MatrixXd> blocks = SampleBlocks(candidates, &n);
+  plan.candidate_configurations = candidate_configurations;
+  const IdentificationJacobian test_jacobian = ComputeIdentificationJacobian(test, test.initial, base_set);
+
+  // The predicted rms of the chosen candidates `indices` (NaN when they do not
+  // determine every base parameter).
+  auto predict = [&](const std::vector<int>& indices, double* max) {
+    *max = PlanRow::kNaN;
+    const CalibrationProblem sub = SubsetProblem(problem, indices);
+    const Identifiability sub_id =
+        AnalyzeIdentifiability(ComputeIdentificationJacobian(sub, sub.initial, base_set), base_set, problem.analysis);
+    if (sub_id.rank < plan.base_parameters) return PlanRow::kNaN;
+    const CovarianceReport cov = ComputeCovariance(sub, sub.initial, base_set, plan.dependent);
+    if (!cov.ok) return PlanRow::kNaN;
+    double rms = 0;
+    Propagate(test_jacobian, cov, &rms, max);
+    return rms;
+  };
+  double unused = 0;
+  plan.predicted_all_rms_m = predict(Range(0, C), &unused);
+
+  for (int count : o.pose_counts) {
+    ThrowIfInterrupted("planning the poses");
+    PoseSelectionOptions so;
+    so.count = count;
+    so.criterion = o.criterion;
+    so.random_subsets = o.random_subsets;
+    so.seed = o.seed;
+    const PoseSelection sel = SelectPoses(blocks, so);
+    plan.index_all = sel.index_all;
+    PlanRow row;
+    row.poses = count;
+    row.indices = sel.indices;
+    row.index = sel.index_after;
+    row.index_random = sel.index_random;
+    row.predicted_rms_m = predict(sel.indices, &row.predicted_max_m);
+    row.identifiable = std::isfinite(row.predicted_rms_m);
+    std::vector<double> random;
+    for (const std::vector<int>& pick : sel.random_choices) {
+      std::vector<int> sorted = pick;
+      std::sort(sorted.begin(), sorted.end());
+      double max = 0;
+      const double rms = predict(sorted, &max);
+      if (std::isfinite(rms)) random.push_back(rms);
+    }
+    row.random_identifiable = static_cast<int>(random.size());
+    row.random_predicted_rms_m = Median(random);
+    if (o.draws > 0 && !row.identifiable) {
+      row.monte_carlo_message = "not run: the poses do not determine every identifiable parameter";
+    } else if (o.draws > 0) {
+      MonteCarloOptions mo;
+      mo.draws = o.draws;
+      mo.seed = o.seed;
+      mo.threads = problem.solver.num_threads;
+      row.monte_carlo_draws = o.draws;
+      try {
+        const MonteCarloResult mc = RunMonteCarlo(SubsetProblem(problem, sel.indices), mo, SilentReporter());
+        row.monte_carlo_rms_m = mc.held_out_rms_m;
+        row.monte_carlo_converged = mc.converged;
+      } catch (const InputError& e) {
+        row.monte_carlo_message = e.what();
+      }
+    }
+    char line[300];
+    std::snprintf(line,
+                  sizeof line,
+                  "%4d poses: %s %.4g (random %.4g); predicted rms %.4g mm (random %.4g mm); Monte Carlo %.4g mm",
+                  count,
+                  o.criterion.c_str(),
+                  row.index,
+                  row.index_random,
+                  1e3 * row.predicted_rms_m,
+                  1e3 * row.random_predicted_rms_m,
+                  1e3 * row.monte_carlo_rms_m);
+    reporter.Progress(line);
+    plan.rows.push_back(row);
+  }
+  return plan;
+}
+
+}  // namespace calib
