@@ -332,5 +332,52 @@ TEST(Urdf, RollPitchYawInvertsTheUrdfRotation) {
   }
 }
 
+// urdfdom's getRPY snaps a pitch within 0.26 degrees of 90 degrees to 90
+// (up to 4.5 mrad off): the reader takes the angles from the rotation itself.
+// Found by the writer's check of its own output (a run's robot.urdf refused).
+TEST(Urdf, APitchNearNinetyDegreesIsReadExactly) {
+  std::string text = Ur5Text();
+  const std::string lift = "<origin xyz=\"0 0 0.089159\" rpy=\"1.5707963267948966 0 0\"/>";
+  ASSERT_NE(text.find(lift), std::string::npos);
+  text.replace(text.find(lift), lift.size(), "<origin xyz=\"0 0 0.089159\" rpy=\"0.3 1.5685 -0.2\"/>");
+  const RobotModel m = RobotModelFromUrdf(text, "pitch.urdf");
+  EXPECT_NEAR(m.joints[m.JointIndex("shoulder_lift_joint")].p[kOriginRoll + 1], 1.5685, 1e-12);
+  const urdf::ModelInterfaceSharedPtr u = urdf::parseURDF(text);
+  ASSERT_TRUE(u);
+  std::mt19937_64 rng(9);
+  for (int i = 0; i < 20; ++i) {
+    const std::vector<double> q = RandomAngles(m, &rng);
+    std::map<std::string, double> named;
+    for (size_t v = 0; v < q.size(); ++v) named[m.variables[v].name] = q[v];
+    EXPECT_LT((Fk(m, "tool0", q) - UrdfdomFk(*u, "tool0", named)).cwiseAbs().maxCoeff(), 1e-12);
+  }
+}
+
+// fuzz_urdf's second finding: markup the parser reads past ('<' before white
+// space, an unclosed quote in that text) stopped the writer. It is text for
+// both now; the checked writer reads its output back.
+TEST(Urdf, TextThatOpensNoElementIsKeptAndTheOutputChecked) {
+  std::string text = Ur5Text();
+  const std::string lift = "<origin xyz=\"0 0 0.089159\" rpy=\"1.5707963267948966 0 0\"/>";
+  text.replace(text.find(lift), lift.size(), "<   origin xyz=\"0 0 0.089159 rpy=\"1.5707963267948966 0 0\"/>");
+  RobotModel m = RobotModelFromUrdf(text, "odd.urdf");
+  std::mt19937_64 rng(4);
+  m = Calibrated(m, &rng);
+  std::string why;
+  const std::string written = CheckedCalibratedUrdf(text, "odd.urdf", m, &why);
+  ASSERT_FALSE(written.empty()) << why;
+  EXPECT_NE(written.find("<   origin xyz=\"0 0 0.089159 rpy="), std::string::npos);  // kept as it was
+  const RobotModel back = RobotModelFromUrdf(written, "back.urdf");
+  const std::vector<double> q(6, 0.4);
+  EXPECT_LT((Fk(back, "tool0", q) - Fk(m, "tool0", q)).cwiseAbs().maxCoeff(), 1e-12);
+}
+
+TEST(Urdf, TheCheckedWriterRefusesWithAReason) {
+  const RobotModel dh = LoadRobotModel(Source("models/robots/ur5_tracker.json"));
+  std::string why;
+  EXPECT_TRUE(CheckedCalibratedUrdf(Ur5Text(), "ur5.urdf", dh, &why).empty());
+  EXPECT_NE(why.find("ur5.urdf: joint "), std::string::npos) << why;
+}
+
 }  // namespace
 }  // namespace calib

@@ -215,7 +215,7 @@ void PrintRunSummary(const calib::CalibrationProblem& job,
       id.columns.size(),
       fixed.c_str(),
       out.c_str(),
-      calib::IsUrdfPath(job.robot_file) ? ",robot.urdf" : "");
+      std::filesystem::exists(out / "robot.urdf") ? ",robot.urdf" : "");
 }
 
 // Arguments a command cannot run with: the message, the usage, exit 2.
@@ -270,10 +270,13 @@ int RunJob(const std::vector<std::string>& args) {
       reporter.Progress(line);
     }
   }
+  std::vector<std::string> warnings;
   out.Write([&](const std::filesystem::path& dir) {
-    calib::WriteRunOutputs(job, analyzed, dir, extra, files, FLAGS_plots, validation ? &*validation : nullptr);
+    warnings =
+        calib::WriteRunOutputs(job, analyzed, dir, extra, files, FLAGS_plots, validation ? &*validation : nullptr);
   });
   PrintNotes(out.notes());
+  for (const std::string& w : warnings) reporter.Warning("warning: " + w);
   PrintRunSummary(job, analyzed, out.path());
   return 0;
 }

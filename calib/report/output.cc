@@ -880,6 +880,11 @@ Report RunReport(const CalibrationProblem& job,
   AddPlotNote(&r, plots);
   AddErrorSection(&r, best, plots);
   if (extra.contains("evaluation")) AddEvaluationTable(&r, extra["evaluation"]);
+  if (extra.contains("robot_urdf") && !extra["robot_urdf"].value("written", true)) {
+    r.Paragraph("robot.urdf was not written: " + extra["robot_urdf"].value("reason", std::string()) +
+                    ". robot.json and joint_table.csv hold the calibrated values.",
+                true);
+  }
   AddStartsSection(&r, result);
   AddWorstSamples(&r, job, findings.residuals);
   AddOutliers(&r, job, findings.residuals);
@@ -941,7 +946,7 @@ void WriteResidualsCsv(const CalibrationProblem& job,
            "and |W r| after (units of the stated noise)");
 }
 
-void WriteRunOutputs(const CalibrationProblem& job,
+std::vector<std::string> WriteRunOutputs(const CalibrationProblem& job,
                      const AnalyzedRun& run,
                      const std::filesystem::path& dir,
                      const nlohmann::json& extra,
@@ -951,22 +956,33 @@ void WriteRunOutputs(const CalibrationProblem& job,
   const TrialResult& best = run.run.trials[run.run.best];
   const RunFindings findings = ComputeFindings(job, run, validation);
   const std::vector<SampleResidual>& residuals = findings.residuals;
+  RobotModel calibrated = ModelWithValues(job, best.final);
+  calibrated.description =
+      "Calibrated by job '" + job.name + "' from " + job.model->name + ". " + job.model->description;
+  // The calibrated URDF, checked by reading it back; when it cannot be
+  // written the other outputs stay and say why.
+  std::vector<std::string> warnings;
+  nlohmann::json more = extra;
+  std::string urdf;
+  if (IsUrdfPath(job.robot_file)) {
+    std::string why;
+    urdf = CheckedCalibratedUrdf(ReadInputFile(job.robot_file), job.robot_file.string(), calibrated, &why);
+    more["robot_urdf"] = {{"written", !urdf.empty()}, {"file", urdf.empty() ? "" : "robot.urdf"}, {"reason", why}};
+    if (urdf.empty()) {
+      warnings.push_back("robot.urdf not written: " + why +
+                         " (robot.json and joint_table.csv hold the calibrated values)");
+    }
+  }
   nlohmann::json result = ResultJson(job, run, findings);
-  result.update(extra);
+  result.update(more);
   WriteTextFile(dir / "result.json", result.dump(1) + "\n");
   for (const auto& [name, json] : files) WriteTextFile(dir / name, json.dump(1) + "\n");
   WriteTextFile(
       dir / "identifiability.json",
       IdentifiabilityJson(run.at_solution.identifiability, run.at_solution.covariance, run.auto_fixed).dump(1) + "\n");
-  RobotModel calibrated = ModelWithValues(job, best.final);
-  calibrated.description =
-      "Calibrated by job '" + job.name + "' from " + job.model->name + ". " + job.model->description;
   SaveRobotModel(calibrated, dir / "robot.json");
   WriteTextFile(dir / "joint_table.csv", JointTableCsv(*job.model, calibrated));
-  if (IsUrdfPath(job.robot_file)) {
-    WriteTextFile(dir / "robot.urdf",
-                  CalibratedUrdf(ReadInputFile(job.robot_file), job.robot_file.string(), calibrated));
-  }
+  if (!urdf.empty()) WriteTextFile(dir / "robot.urdf", urdf);
   std::vector<double> before, after;
   for (const SampleResidual& s : residuals) {
     before.push_back(s.before_m);
@@ -978,9 +994,10 @@ void WriteRunOutputs(const CalibrationProblem& job,
       plots_wanted ? DrawReportPlots(PlotData(run.at_solution.identifiability, run.at_solution.covariance, errors), dir)
                    : ReportPlots{{}, "Plots not drawn (--noplots)."};
   WriteResidualsCsv(job, residuals, dir / "residuals.csv");
-  const Report report = RunReport(job, run, plots, findings, extra);
+  const Report report = RunReport(job, run, plots, findings, more);
   WriteTextFile(dir / "report.md", report.Markdown());
   WriteTextFile(dir / "report.html", report.Html(dir));
+  return warnings;
 }
 
 void WriteAnalysisOutputs(const CalibrationProblem& job,

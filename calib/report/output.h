@@ -56,8 +56,9 @@ Report RunReport(const CalibrationProblem& problem,
 Report AnalysisReport(const CalibrationProblem& problem, const Analysis& analysis, const ReportPlots& plots);
 // dir/result.json, robot.json, identifiability.json, report.md, report.html, plots/.
 // `extra`: merged into result.json (e.g. "evaluation"); `files`: more files
-// (name, JSON) written next to it (e.g. the kNN maps).
-void WriteRunOutputs(const CalibrationProblem& problem,
+// (name, JSON) written next to it (e.g. the kNN maps). Returns warnings for
+// the terminal (an output that could not be written, and why).
+std::vector<std::string> WriteRunOutputs(const CalibrationProblem& problem,
                      const AnalyzedRun& run,
                      const std::filesystem::path& dir,
                      const nlohmann::json& extra = nlohmann::json::object(),

@@ -15,6 +15,7 @@
 #include "datasets/io/input_files.h"
 #include "models/base/errors.h"
 #include "models/transform.h"
+#include "problems/point/point_path_builder.h"
 
 namespace calib {
 namespace {
@@ -90,9 +91,11 @@ class TreeWalk {
     j.name = u.name;
     j.convention = Convention::kOrigin;
     const urdf::Pose& pose = u.parent_to_joint_origin_transform;
-    double r, p, y;
-    pose.rotation.getRPY(r, p, y);
-    j.p = {pose.position.x, pose.position.y, pose.position.z, r, p, y, 0.0};
+    // Roll, pitch, yaw from the rotation matrix: urdfdom's own getRPY snaps
+    // a pitch within 0.26 degrees of +-90 degrees to exactly 90 (its 0.99999
+    // threshold), up to 4.5 mrad off.
+    const Eigen::Vector3d rpy = RollPitchYaw(PoseMatrix(pose).topLeftCorner<3, 3>());
+    j.p = {pose.position.x, pose.position.y, pose.position.z, rpy[0], rpy[1], rpy[2], 0.0};
     if (!Movable(u)) {
       j.type = JointType::kFixed;
       return j;
@@ -206,6 +209,12 @@ bool ScanTags(const std::string& xml, std::vector<Tag>* tags) {
     // TinyXML, which urdfdom parses with, reads "<?xml ...?." too).
     if (skip("<!--", "-->") || skip("<![CDATA[", "]]>") || skip("<?", ">") || skip("<!", ">")) {
       if (i == std::string::npos) return false;
+      continue;
+    }
+    // '<' before white space opens no element for TinyXML either (its text
+    // is skipped); the check of the written URDF guards the rest.
+    if (i + 1 < xml.size() && std::isspace(static_cast<unsigned char>(xml[i + 1]))) {
+      ++i;
       continue;
     }
     Tag t;
@@ -387,6 +396,53 @@ std::string CalibratedUrdf(const std::string& xml, const std::string& file, cons
   std::string out = xml;
   for (auto e = edits.rbegin(); e != edits.rend(); ++e) out.replace(e->begin, e->end - e->begin, e->text);
   return out;
+}
+
+std::string CheckedCalibratedUrdf(const std::string& xml,
+                                  const std::string& file,
+                                  const RobotModel& model,
+                                  std::string* why) {
+  std::string text;
+  RobotModel back;
+  try {
+    text = CalibratedUrdf(xml, file, model);
+    back = RobotModelFromUrdf(text, file + " (calibrated)");
+  } catch (const InputError& e) {
+    *why = e.what();
+    return {};
+  }
+  // Configurations of both models by variable name: a fixed pattern of
+  // fractions of each range (no random stream, the same every run).
+  const double fractions[] = {0.5, 0.13, 0.87, 0.31, 0.69};
+  for (double f : fractions) {
+    std::vector<double> q_model(model.variables.size(), 0.0), q_back(back.variables.size(), 0.0);
+    for (size_t v = 0; v < back.variables.size(); ++v) {
+      const int k = model.VariableIndex(back.variables[v].name);
+      if (k < 0) {
+        *why = file + ": the calibrated URDF read back has a joint variable '" + back.variables[v].name +
+               "' the model lacks";
+        return {};
+      }
+      const Variable& range = model.variables[k];
+      q_back[v] = q_model[k] = range.lower + f * (range.upper - range.lower);
+    }
+    for (const Frame& frame : back.frames) {
+      if (model.FrameIndex(frame.name) < 0) continue;
+      const Eigen::Matrix4d a = FramePath(back, "root", frame.name)->Evaluate(back, q_back.data());
+      const Eigen::Matrix4d b = FramePath(model, "root", frame.name)->Evaluate(model, q_model.data());
+      if (!((a - b).cwiseAbs().maxCoeff() <= 1e-9)) {
+        char line[200];
+        std::snprintf(line,
+                      sizeof line,
+                      ": the calibrated URDF read back puts frame '%s' %.3g off the calibrated model",
+                      frame.name.c_str(),
+                      (a - b).cwiseAbs().maxCoeff());
+        *why = file + line;
+        return {};
+      }
+    }
+  }
+  return text;
 }
 
 }  // namespace calib

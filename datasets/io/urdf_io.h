@@ -37,4 +37,14 @@ bool IsUrdfPath(const std::filesystem::path& file);
 // when the text does not fit the model (a joint or frame it does not have).
 std::string CalibratedUrdf(const std::string& xml, const std::string& file, const RobotModel& model);
 
+// CalibratedUrdf checked by reading its output back: every frame of the URDF
+// must sit where `model` puts it (1e-9 m, 1e-9 rad) at configurations within
+// the limits. Returns the text, or an empty string with the reason in `why`
+// (markup the parser tolerates but the writer cannot edit safely, a text that
+// does not fit the model): a run then keeps its other outputs and says so.
+std::string CheckedCalibratedUrdf(const std::string& xml,
+                                  const std::string& file,
+                                  const RobotModel& model,
+                                  std::string* why);
+
 }  // namespace calib

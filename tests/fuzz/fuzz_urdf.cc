@@ -1,6 +1,8 @@
-// libFuzzer target: a URDF robot. A URDF that loads must also write back
-// (CalibratedUrdf with its own model) and load again to the same forward
-// kinematics of every frame; a bad one must end in InputError.
+// libFuzzer target: a URDF robot. A URDF that loads must write back
+// (CheckedCalibratedUrdf with its own model) and load again to the same
+// forward kinematics of every frame, or be refused with a reason (markup the
+// parser tolerates that the writer cannot edit: a run then keeps its other
+// outputs and says why); a bad one must end in InputError.
 #include <cmath>
 #include <cstddef>
 #include <cstdint>
@@ -20,11 +22,17 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   } catch (const calib::InputError&) {
     return 0;
   }
+  std::string why;
+  const std::string written = calib::CheckedCalibratedUrdf(text, "robot.urdf", model, &why);
+  if (written.empty()) {
+    if (why.empty()) std::abort();  // a refusal names its reason
+    return 0;
+  }
   calib::RobotModel again;
   try {
-    again = calib::RobotModelFromUrdf(calib::CalibratedUrdf(text, "robot.urdf", model), "written.urdf");
+    again = calib::RobotModelFromUrdf(written, "written.urdf");
   } catch (const calib::InputError&) {
-    std::abort();  // what loaded must write back and load again
+    std::abort();  // what was written must load again
   }
   if (again.joints.size() != model.joints.size() || again.frames.size() != model.frames.size()) std::abort();
   std::vector<double> q;
