@@ -80,6 +80,7 @@ set(CALIB_WARNINGS -Wall -Wextra -Wshadow)
 add_library(calib_models STATIC
   models/base/interrupt.cc
   models/base/reporter.cc
+  models/dh_conversion.cc
   models/robot_model.cc
   models/kinematic_path.cc
   models/stereo_camera.cc)

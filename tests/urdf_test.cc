@@ -12,6 +12,7 @@
 #include "datasets/io/robot_io.h"
 #include "datasets/io/urdf_io.h"
 #include "models/base/errors.h"
+#include "models/dh_conversion.h"
 #include "models/kinematic_path.h"
 #include "models/transform.h"
 #include "problems/point/point_path_builder.h"
@@ -305,6 +306,28 @@ TEST(Urdf, ATrackerCalibrationFromAUrdfEndsInACalibratedUrdf) {
   const std::string table = test::ReadText(dir / "out/joint_table.csv");
   EXPECT_EQ(table.rfind("element,convention,parameter,unit,nominal,calibrated,change\n", 0), 0u);
   EXPECT_NE(table.find("elbow_joint,origin,x,mm,-425.000000,"), std::string::npos) << table.substr(0, 800);
+  // The same model as standard DH (a controller's table): the same kinematics
+  // for every frame, the published nominal lengths in mm.
+  // The axes 2-4, parallel in the URDF, are tilted now: DH puts their common
+  // normals hundreds of metres away, beyond what a robot file holds, so the
+  // table is written and robot_dh.json is not (the reason in result.json).
+  EXPECT_FALSE(std::filesystem::exists(dir / "out/robot_dh.json"));
+  EXPECT_NE(result["dh_table"]["robot_dh_json_not_written"].get<std::string>().find("joints[1].d"), std::string::npos);
+  ASSERT_EQ(result["dh_table"]["near_parallel"].size(), 2u);
+  const DhConversion converted = ConvertToDh(from_json);
+  ASSERT_TRUE(converted.ok) << converted.reason;
+  const RobotModel& from_dh = converted.model;
+  for (const Joint& j : from_dh.joints) EXPECT_EQ(j.convention, Convention::kDh);
+  for (int i = 0; i < 20; ++i) {
+    const std::vector<double> q = RandomAngles(from_json, &rng);
+    for (const char* frame : {"tool0", "reflector", "tracker"}) {
+      EXPECT_LT((Fk(from_dh, frame, q) - Fk(from_json, frame, q)).cwiseAbs().maxCoeff(), 1e-7) << frame;
+    }
+  }
+  const std::string dh = test::ReadText(dir / "out/dh_table.csv");
+  EXPECT_NE(dh.find("shoulder_pan_joint,dh,d,mm,89.159000,"), std::string::npos) << dh.substr(0, 800);
+  EXPECT_NE(dh.find("shoulder_lift_joint,dh,a,mm,425.000000,"), std::string::npos) << dh.substr(0, 800);
+  EXPECT_TRUE(result["dh_table"]["written"].get<bool>());
 }
 
 // Found by fuzz_urdf: urdfdom reads a declaration that ends in "?." (TinyXML

@@ -15,6 +15,7 @@
 #include "datasets/io/json_reader.h"
 #include "datasets/io/robot_io.h"
 #include "datasets/io/urdf_io.h"
+#include "models/dh_conversion.h"
 
 namespace calib {
 namespace {
@@ -880,6 +881,34 @@ Report RunReport(const CalibrationProblem& job,
   AddPlotNote(&r, plots);
   AddErrorSection(&r, best, plots);
   if (extra.contains("evaluation")) AddEvaluationTable(&r, extra["evaluation"]);
+  if (extra.contains("dh_table")) {
+    const nlohmann::json& dh = extra["dh_table"];
+    if (dh.value("written", false)) {
+      char line[600];
+      std::snprintf(line,
+                    sizeof line,
+                    "dh_table.csv: the calibrated model as standard DH in mm and degrees (base transform, a, d, alpha, "
+                    "theta offset per joint, the frames after the last DH frame), the same kinematics to %.1g m.",
+                    std::max(dh.value("check_error", 0.0), 1e-15));
+      const std::string not_written = dh.value("robot_dh_json_not_written", std::string());
+      r.Paragraph(line + (not_written.empty() ? std::string(" robot_dh.json holds it as a model.")
+                                              : " No robot_dh.json: " + not_written + "."));
+      for (const nlohmann::json& p : dh["near_parallel"]) {
+        std::snprintf(line,
+                      sizeof line,
+                      "The axes of %s and %s are %.3g deg from parallel: standard DH puts their common normal %.3g m "
+                      "away (large d values that cancel). Exact, but ill-conditioned: where the controller allows, "
+                      "prefer the URDF or Hayati's beta.",
+                      p["joints"][0].get<std::string>().c_str(),
+                      p["joints"][1].get<std::string>().c_str(),
+                      p["angle_rad"].get<double>() * 180 / M_PI,
+                      p["common_normal_distance_m"].get<double>());
+        r.Paragraph(line, true);
+      }
+    } else {
+      r.Paragraph("No standard DH table: " + dh.value("reason", std::string()) + ".");
+    }
+  }
   if (extra.contains("robot_urdf") && !extra["robot_urdf"].value("written", true)) {
     r.Paragraph("robot.urdf was not written: " + extra["robot_urdf"].value("reason", std::string()) +
                     ". robot.json and joint_table.csv hold the calibrated values.",
@@ -946,13 +975,61 @@ void WriteResidualsCsv(const CalibrationProblem& job,
            "and |W r| after (units of the stated noise)");
 }
 
+namespace {
+
+// The nominal and the calibrated model as standard DH (models/dh_conversion.h),
+// for models with a joint of another convention.
+struct DhTables {
+  bool wanted = false;
+  DhConversion nominal, calibrated;
+  std::string model_file_reason;  // why robot_dh.json is not written
+};
+
+DhTables ConvertedDh(const RobotModel& nominal, const RobotModel& calibrated) {
+  DhTables t;
+  for (const Joint& j : nominal.joints) t.wanted |= j.convention != Convention::kDh;
+  if (!t.wanted) return t;
+  t.nominal = ConvertToDh(nominal);
+  t.calibrated = ConvertToDh(calibrated);
+  // robot_dh.json only when a robot file can hold it (far-off common normals
+  // give d values beyond a robot file's range).
+  if (t.calibrated.ok) {
+    try {
+      RobotModelFromJson(RobotModelToJson(t.calibrated.model), "robot_dh.json");
+    } catch (const InputError& e) {
+      t.model_file_reason = e.what();
+    }
+  }
+  return t;
+}
+
+nlohmann::json DhTableJson(const DhTables& t) {
+  const bool written = t.nominal.ok && t.calibrated.ok;
+  nlohmann::json near = nlohmann::json::array();
+  for (const NearParallelAxes& p : t.calibrated.near_parallel) {
+    near.push_back(
+        {{"joints", {p.first, p.second}}, {"angle_rad", p.angle_rad}, {"common_normal_distance_m", p.distance_m}});
+  }
+  return {{"written", written},
+          {"files",
+           !written                      ? nlohmann::json::array()
+           : t.model_file_reason.empty() ? nlohmann::json({"dh_table.csv", "robot_dh.json"})
+                                         : nlohmann::json({"dh_table.csv"})},
+          {"robot_dh_json_not_written", t.model_file_reason},
+          {"reason", written ? "" : (t.calibrated.ok ? t.nominal.reason : t.calibrated.reason)},
+          {"check_error", t.calibrated.check_error},
+          {"near_parallel", near}};
+}
+
+}  // namespace
+
 std::vector<std::string> WriteRunOutputs(const CalibrationProblem& job,
-                     const AnalyzedRun& run,
-                     const std::filesystem::path& dir,
-                     const nlohmann::json& extra,
-                     const std::vector<std::pair<std::string, nlohmann::json>>& files,
-                     bool plots_wanted,
-                     const ValidationResult* validation) {
+                                         const AnalyzedRun& run,
+                                         const std::filesystem::path& dir,
+                                         const nlohmann::json& extra,
+                                         const std::vector<std::pair<std::string, nlohmann::json>>& files,
+                                         bool plots_wanted,
+                                         const ValidationResult* validation) {
   const TrialResult& best = run.run.trials[run.run.best];
   const RunFindings findings = ComputeFindings(job, run, validation);
   const std::vector<SampleResidual>& residuals = findings.residuals;
@@ -973,6 +1050,9 @@ std::vector<std::string> WriteRunOutputs(const CalibrationProblem& job,
                          " (robot.json and joint_table.csv hold the calibrated values)");
     }
   }
+  // Models not in standard DH are also written as a standard DH table.
+  const DhTables dh = ConvertedDh(*job.model, calibrated);
+  if (dh.wanted) more["dh_table"] = DhTableJson(dh);
   nlohmann::json result = ResultJson(job, run, findings);
   result.update(more);
   WriteTextFile(dir / "result.json", result.dump(1) + "\n");
@@ -983,6 +1063,10 @@ std::vector<std::string> WriteRunOutputs(const CalibrationProblem& job,
   SaveRobotModel(calibrated, dir / "robot.json");
   WriteTextFile(dir / "joint_table.csv", JointTableCsv(*job.model, calibrated));
   if (!urdf.empty()) WriteTextFile(dir / "robot.urdf", urdf);
+  if (dh.nominal.ok && dh.calibrated.ok) {
+    WriteTextFile(dir / "dh_table.csv", JointTableCsv(dh.nominal.model, dh.calibrated.model));
+    if (dh.model_file_reason.empty()) SaveRobotModel(dh.calibrated.model, dir / "robot_dh.json");
+  }
   std::vector<double> before, after;
   for (const SampleResidual& s : residuals) {
     before.push_back(s.before_m);

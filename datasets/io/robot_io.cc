@@ -272,6 +272,8 @@ std::string JointTableCsv(const RobotModel& nominal, const RobotModel& calibrate
                  double x0,
                  double x1) {
     const double scale = length ? 1000.0 : 180.0 / M_PI;
+    // An angle's change the short way round: 180 deg to -180 deg is no change.
+    const double change = length ? x1 - x0 : std::remainder(x1 - x0, 2 * M_PI);
     char line[256];
     std::snprintf(line,
                   sizeof line,
@@ -282,9 +284,22 @@ std::string JointTableCsv(const RobotModel& nominal, const RobotModel& calibrate
                   length ? "mm" : "deg",
                   x0 * scale,
                   x1 * scale,
-                  (x1 - x0) * scale);
+                  change * scale);
     out += line;
   };
+  const char* names[6] = {"x", "y", "z", "roll", "pitch", "yaw"};
+  auto transform =
+      [&](const std::string& element, const char* kind, const Eigen::Matrix4d& A, const Eigen::Matrix4d& B) {
+        const Eigen::Vector3d ra = RollPitchYaw(A.topLeftCorner<3, 3>()), rb = RollPitchYaw(B.topLeftCorner<3, 3>());
+        for (int c = 0; c < 3; ++c) row(element, kind, names[c], true, A(c, 3), B(c, 3));
+        for (int c = 0; c < 3; ++c) row(element, kind, names[3 + c], false, ra[c], rb[c]);
+      };
+  for (size_t c = 0; c < nominal.chains.size() && c < calibrated.chains.size(); ++c) {
+    const Eigen::Matrix4d& A = nominal.chains[c].T_root_base;
+    const Eigen::Matrix4d& B = calibrated.chains[c].T_root_base;
+    if (A != Eigen::Matrix4d::Identity() || B != Eigen::Matrix4d::Identity())
+      transform(nominal.chains[c].name, "base", A, B);
+  }
   for (size_t j = 0; j < nominal.joints.size(); ++j) {
     const Joint& a = nominal.joints[j];
     const Joint& b = calibrated.joints[j];
@@ -293,11 +308,8 @@ std::string JointTableCsv(const RobotModel& nominal, const RobotModel& calibrate
     }
   }
   for (size_t f = 0; f < nominal.frames.size(); ++f) {
-    const Eigen::Matrix4d A = nominal.frames[f].T_parent_frame(), B = calibrated.frames[f].T_parent_frame();
-    const Eigen::Vector3d ra = RollPitchYaw(A.topLeftCorner<3, 3>()), rb = RollPitchYaw(B.topLeftCorner<3, 3>());
-    const char* names[6] = {"x", "y", "z", "roll", "pitch", "yaw"};
-    for (int c = 0; c < 3; ++c) row(nominal.frames[f].name, "frame", names[c], true, A(c, 3), B(c, 3));
-    for (int c = 0; c < 3; ++c) row(nominal.frames[f].name, "frame", names[3 + c], false, ra[c], rb[c]);
+    transform(
+        nominal.frames[f].name, "frame", nominal.frames[f].T_parent_frame(), calibrated.frames[f].T_parent_frame());
   }
   return out;
 }

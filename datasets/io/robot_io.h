@@ -20,7 +20,8 @@ void AddFrames(JsonObject& owner, const std::string& key, RobotModel* model);
 // The model's values as a table to type into a controller, lengths in mm and
 // angles in degrees: "element,convention,parameter,unit,nominal,calibrated,
 // change", one row per joint value and per frame translation and
-// roll-pitch-yaw; `calibrated` has `nominal`'s joints and frames.
+// roll-pitch-yaw (and a chain's base transform where it is not the identity,
+// convention "base"); `calibrated` has `nominal`'s joints, chains and frames.
 std::string JointTableCsv(const RobotModel& nominal, const RobotModel& calibrated);
 nlohmann::json RobotModelToJson(const RobotModel& model);
 void SaveRobotModel(const RobotModel& model, const std::filesystem::path& file);

@@ -67,6 +67,7 @@ class TreeWalk {
   RobotModel Run() {
     model_.name = urdf_.getName().empty() ? "robot" : urdf_.getName();
     model_.description = "read from " + std::filesystem::path(file_).filename().string();
+    CheckTree();
     Visit(*urdf_.getRoot(), -1, Eigen::Matrix4d::Identity(), {});
     if (model_.joints.empty()) throw InputError(file_ + ": the URDF has no revolute, continuous or prismatic joint");
     std::string error;
@@ -75,6 +76,28 @@ class TreeWalk {
   }
 
  private:
+  // The walk below recurses: every link must be reached once from the root
+  // (urdfdom lets some cycles through, found by fuzz_urdf), at most
+  // kMaxDepth links deep.
+  void CheckTree() const {
+    constexpr int kMaxDepth = 1000;
+    std::map<std::string, int> depth_of;
+    std::vector<std::pair<urdf::LinkConstSharedPtr, int>> open = {{urdf_.getRoot(), 0}};
+    while (!open.empty()) {
+      const auto [link, depth] = open.back();
+      open.pop_back();
+      if (!depth_of.emplace(link->name, depth).second) {
+        throw InputError(file_ + ": link '" + link->name +
+                         "' is reached twice from the root (the links form a cycle or a link has two parents)");
+      }
+      if (depth > kMaxDepth) throw InputError(file_ + ": the tree is more than 1000 links deep");
+      for (const urdf::JointSharedPtr& j : link->child_joints) {
+        const urdf::LinkConstSharedPtr child = urdf_.getLink(j->child_link_name);
+        if (child) open.push_back({child, depth + 1});
+      }
+    }
+  }
+
   bool MovableBelow(const urdf::Link& link) {
     for (const urdf::JointSharedPtr& j : link.child_joints) {
       if (Movable(*j)) return true;
