@@ -205,9 +205,22 @@ void PrintRunSummary(const calib::CalibrationProblem& job,
   const std::string fixed = analyzed.auto_fixed.empty()
                                 ? std::string()
                                 : ", " + std::to_string(analyzed.auto_fixed.size()) + " dependent values fixed";
+  std::string files;
+  for (const char* f : {"result.json",
+                        "robot.json",
+                        "robot.urdf",
+                        "joint_table.csv",
+                        "dh_table.csv",
+                        "robot_dh.json",
+                        "identifiability.json",
+                        "residuals.csv",
+                        "report.md",
+                        "report.html"}) {
+    if (std::filesystem::exists(out / f)) files += (files.empty() ? "" : ",") + std::string(f);
+  }
   std::printf(
       " (best of %zu starts, %d iterations, %.3f s)\nidentifiability: rank %d of %zu free parameters%s\n"
-      "wrote %s/{result.json,robot.json%s,joint_table.csv,identifiability.json,residuals.csv,report.md,report.html}\n",
+      "wrote %s/{%s}\n",
       result.trials.size(),
       best.iterations,
       best.time_s,
@@ -215,7 +228,7 @@ void PrintRunSummary(const calib::CalibrationProblem& job,
       id.columns.size(),
       fixed.c_str(),
       out.c_str(),
-      std::filesystem::exists(out / "robot.urdf") ? ",robot.urdf" : "");
+      files.c_str());
 }
 
 // Arguments a command cannot run with: the message, the usage, exit 2.
