@@ -117,6 +117,20 @@ TEST(Plan, TargetAccuracyNamesTheFewestPoses) {
   EXPECT_EQ(RecommendedPoses(plan), 0);
 }
 
+TEST(Plan, AStandardDhModelIsPredictedWithinTwentyPercentToo) {
+  PlanOptions o;
+  std::vector<std::vector<double>> candidates;
+  const CalibrationProblem p = LoadPlan(Source("examples/tracker/plan_dh.json"), SilentReporter(), &o, &candidates);
+  const Plan plan = MakePlan(p, o, candidates, SilentReporter());
+  EXPECT_EQ(plan.base_parameters, 25);
+  ASSERT_EQ(plan.rows.size(), 3u);
+  for (const PlanRow& r : plan.rows) {
+    SCOPED_TRACE(r.poses);
+    ASSERT_TRUE(std::isfinite(r.monte_carlo_rms_m)) << r.monte_carlo_message;
+    EXPECT_NEAR(r.monte_carlo_rms_m / r.predicted_rms_m, 1.0, 0.2);
+  }
+}
+
 TEST(Plan, TheSamePlanFileGivesTheSameBytes) {
   std::string first;
   for (int k = 0; k < 2; ++k) {

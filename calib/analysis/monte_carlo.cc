@@ -132,7 +132,8 @@ bool SolveDraw(const CalibrationProblem& problem,
                double encoder_sigma_rad,
                std::mt19937_64* rng,
                ParameterValues* values,
-               double* final_cost) {
+               double* final_cost,
+               std::string* ending) {
   CalibrationProblem noisy = problem;
   for (size_t d = 0; d < problem.datasets.size(); ++d) {
     noisy.datasets[d].builder = problem.datasets[d].builder->Resampled(
@@ -145,6 +146,8 @@ bool SolveDraw(const CalibrationProblem& problem,
   ceres::Solver::Summary summary;
   ceres::Solve(solver, assembly.problem.get(), &summary);
   *final_cost = summary.final_cost;
+  *ending = std::string(ceres::TerminationTypeToString(summary.termination_type)) + " after " +
+            std::to_string(summary.iterations.size() - 1) + " iterations";
   return summary.termination_type == ceres::CONVERGENCE;
 }
 
@@ -218,6 +221,7 @@ MonteCarloResult RunMonteCarlo(const CalibrationProblem& problem,
     bool converged = false;
     ParameterValues values;
     double final_cost = 0;
+    std::string ending;  // how the solve ended
   };
   std::vector<Draw> draws(options.draws);
   std::atomic<int> next{0}, done{0};
@@ -227,7 +231,8 @@ MonteCarloResult RunMonteCarlo(const CalibrationProblem& problem,
       if (PendingSignal() != 0) return;
       std::mt19937_64 rng(options.seed * 1000003ULL + static_cast<uint64_t>(k));
       Draw& d = draws[k];
-      d.converged = SolveDraw(problem, set, truth, solver, options.encoder_sigma_rad, &rng, &d.values, &d.final_cost);
+      d.converged =
+          SolveDraw(problem, set, truth, solver, options.encoder_sigma_rad, &rng, &d.values, &d.final_cost, &d.ending);
       const int finished = ++done;
       if (finished % 50 == 0) {
         std::lock_guard<std::mutex> lock(progress);
@@ -256,7 +261,16 @@ MonteCarloResult RunMonteCarlo(const CalibrationProblem& problem,
     cost_sum += 2.0 * d.final_cost / (m - n);
   }
   const int K = r.converged;
-  if (K < 10) throw InputError("monte carlo: only " + std::to_string(K) + " draws converged");
+  if (K < 10) {
+    std::string example;
+    for (size_t k = 0; k < draws.size() && example.empty(); ++k) {
+      if (!draws[k].converged) example = "draw " + std::to_string(k + 1) + ": " + draws[k].ending;
+    }
+    throw InputError("monte carlo: only " + std::to_string(K) + " of " + std::to_string(options.draws) +
+                     " draws converged (" + example + ", " + problem.solver.trust_region_strategy +
+                     "; each draw starts at the truth: another solver.trust_region_strategy or more "
+                     "solver.max_iterations may do)");
+  }
   SetBands(K, n, &r);
   r.nees = nees_sum / K;
   // The NEES split: the mean error's share (K draws of an unbiased

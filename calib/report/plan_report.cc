@@ -163,7 +163,7 @@ Report PlanReport(const Plan& plan, const std::string& plan_file, bool with_plot
                         std::to_string(o.random_subsets) + ")",
                     std::isfinite(row.monte_carlo_rms_m)
                         ? Length(u, row.monte_carlo_rms_m) + " (" + std::to_string(row.monte_carlo_converged) + ")"
-                        : (row.monte_carlo_message.empty() ? "–" : row.monte_carlo_message),
+                        : (row.monte_carlo_message.empty() ? "–" : "not run (see below)"),
                     Ratio(row.monte_carlo_rms_m, row.predicted_rms_m),
                     PosesFile(row.poses)});
   }
@@ -198,6 +198,11 @@ Report PlanReport(const Plan& plan, const std::string& plan_file, bool with_plot
                     (worst <= 0.2 ? " (within 20 %: the covariance describes what these poses give)."
                                   : " (beyond 20 %: the linearisation does not hold for the smallest sets, or the "
                                     "simulated truth has errors no kinematic model holds)."));
+  }
+  for (const PlanRow& row : plan.rows) {
+    if (!row.monte_carlo_message.empty()) {
+      notes.push_back("Monte Carlo check of " + std::to_string(row.poses) + " poses: " + row.monte_carlo_message + ".");
+    }
   }
   if (s.compliance_rad_per_nm > 0) {
     notes.push_back(
