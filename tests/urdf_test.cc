@@ -328,6 +328,10 @@ TEST(Urdf, ATrackerCalibrationFromAUrdfEndsInACalibratedUrdf) {
   EXPECT_NE(dh.find("shoulder_pan_joint,dh,d,mm,89.159000,"), std::string::npos) << dh.substr(0, 800);
   EXPECT_NE(dh.find("shoulder_lift_joint,dh,a,mm,425.000000,"), std::string::npos) << dh.substr(0, 800);
   EXPECT_TRUE(result["dh_table"]["written"].get<bool>());
+  // The report says what the analysis made of the over-complete origins.
+  const std::string report = test::ReadText(dir / "out/report.md");
+  EXPECT_NE(report.find("Over-complete parameters: 6 joints are URDF origins"), std::string::npos);
+  EXPECT_NE(report.find("determine 27 combinations"), std::string::npos);
 }
 
 // Found by fuzz_urdf: urdfdom reads a declaration that ends in "?." (TinyXML

@@ -861,6 +861,35 @@ void AddEvaluationTable(Report* r, const nlohmann::json& e) {
   r->Paragraph(text);
 }
 
+namespace {
+
+// URDF origins are over-complete (six values and an offset per joint): what
+// the analysis made of them, in one paragraph near the top.
+std::string OverCompleteNote(const CalibrationProblem& job, const AnalyzedRun& analyzed) {
+  int origin_joints = 0;
+  for (const Joint& j : job.model->joints) origin_joints += j.convention == Convention::kOrigin;
+  const Identifiability& id = analyzed.before;
+  if (origin_joints == 0 || id.dependent.empty()) return {};
+  char line[700];
+  std::snprintf(line,
+                sizeof line,
+                "Over-complete parameters: %d joints are URDF origins (x, y, z, roll, pitch, yaw and an offset each), "
+                "%zu values free with the other frames' values, and these data determine %d combinations of them. The identifiability "
+                "analysis found the %zu they cannot see (listed under Not identifiable) and chose %zu identifiable "
+                "values (pivoted QR, preferences honoured)%s. A fit without this step would wander along the unseen "
+                "directions and report meaningless uncertainties.",
+                origin_joints,
+                id.columns.size(),
+                id.rank,
+                id.dependent.size(),
+                id.base.size(),
+                analyzed.auto_fixed.empty() ? "; set identifiability.auto_fix to hold the others"
+                                            : "; auto_fix held the others at their initial values");
+  return line;
+}
+
+}  // namespace
+
 Report RunReport(const CalibrationProblem& job,
                  const AnalyzedRun& analyzed,
                  const ReportPlots& plots,
@@ -876,6 +905,8 @@ Report RunReport(const CalibrationProblem& job,
               best.termination + " after " + std::to_string(best.iterations) + " iterations in " +
               Fmt("%.3f", best.time_s) + " s.");
   if (!best.diagnosis.empty()) r.Paragraph("Solver: " + best.diagnosis + ".", true);
+  const std::string overcomplete = OverCompleteNote(job, analyzed);
+  if (!overcomplete.empty()) r.Paragraph(overcomplete);
   const std::string misfit = MisfitNote(analyzed.at_solution.covariance);
   if (!misfit.empty()) r.Paragraph(misfit, true);
   AddPlotNote(&r, plots);

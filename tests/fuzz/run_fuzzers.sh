@@ -49,6 +49,7 @@ printf "%-14s %12s %10s %8s %9s\n" target executions exec/s corpus findings
 for t in fuzz_job fuzz_robot fuzz_dataset fuzz_urdf; do
   dir=$work/$t
   mkdir -p "$dir/corpus" "$dir/findings"
+  touch "$dir/.started"  # findings of earlier runs are not this run's
   set +e
   (cd "$dir" && ASAN_OPTIONS=detect_leaks=0 "$build/bin/$t" -max_total_time="$seconds" -print_final_stats=1 \
       -max_len=65536 -timeout=20 -rss_limit_mb=4096 -artifact_prefix="$dir/findings/" \
@@ -57,7 +58,7 @@ for t in fuzz_job fuzz_robot fuzz_dataset fuzz_urdf; do
   set -e
   execs=$(grep -o 'stat::number_of_executed_units: *[0-9]*' "$dir/log.txt" | grep -o '[0-9]*$' || echo 0)
   rate=$(grep -o 'stat::average_exec_per_sec: *[0-9]*' "$dir/log.txt" | grep -o '[0-9]*$' || echo 0)
-  findings=$(find "$dir/findings" -type f | wc -l)
+  findings=$(find "$dir/findings" -type f -newer "$dir/.started" | wc -l)
   printf "%-14s %12s %10s %8s %9s\n" "$t" "$execs" "$rate" "$(ls "$dir/corpus" | wc -l)" "$findings"
   if [ "$rc" -ne 0 ] || [ "$findings" -ne 0 ]; then
     status=1
