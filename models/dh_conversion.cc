@@ -245,10 +245,18 @@ DhConversion ConvertToDh(const RobotModel& model, double parallel_angle_rad) {
       out.check_error = std::max(out.check_error, (off - off.dot(a.direction) * a.direction).norm());
     }
   }
-  // Far-off common normals carry their cancelling d values' rounding.
+  // Far-off common normals carry their cancelling d values' rounding (about
+  // eps d / angle); beyond a micrometre the table is refused, not trusted.
   double tolerance = 1e-9;
-  for (const NearParallelAxes& p : out.near_parallel)
-    tolerance = std::max(tolerance, 1e-12 * p.distance_m / p.angle_rad);
+  for (const NearParallelAxes& p : out.near_parallel) {
+    tolerance = std::max(tolerance, 1e-13 * p.distance_m / p.angle_rad);
+  }
+  if (tolerance > 1e-6) {
+    out.reason =
+        "consecutive axes so nearly parallel that standard DH needs common normals too far off to be "
+        "checked to 1 um (use the model's own convention or Hayati's beta)";
+    return out;
+  }
   if (!(out.check_error <= tolerance)) {
     char line[160];
     std::snprintf(line, sizeof line, "the converted model is %.3g off the original (check)", out.check_error);

@@ -22,7 +22,7 @@ namespace calib {
 struct NearParallelAxes {
   std::string first, second;  // joint names
   double angle_rad = 0;       // between the axes
-  double distance_m = 0;      // how far off the common normal lies (|d| of the second)
+  double distance_m = 0;      // how far off the common normal lies (|d| of the first joint)
 };
 
 struct DhConversion {
@@ -30,7 +30,9 @@ struct DhConversion {
   std::string reason;  // why not (a branched model, a prismatic joint, skin)
   RobotModel model;    // every joint kDh revolute, the chain's T_root_base the base transform
   std::vector<NearParallelAxes> near_parallel;
-  double check_error = 0;  // largest FK difference of any frame over the check's configurations
+  // Largest difference of a frame's pose-matrix entry (m for positions) or
+  // of an axis over the check's configurations.
+  double check_error = 0;
 };
 
 // Near parallel: axes within `parallel_angle_rad` whose common normal lies

@@ -134,13 +134,18 @@ Matrix4<T> XyzRpyMatrix(const T* xyz, const T* rpy) {
 }
 
 // Roll, pitch and yaw of a rotation, the inverse of XyzRpyMatrix's rotation
-// (URDF: R = Rz(yaw) Ry(pitch) Rx(roll)); at gimbal lock yaw is taken as 0.
+// (URDF: R = Rz(yaw) Ry(pitch) Rx(roll)); exactly at gimbal lock yaw is taken as 0.
 inline Eigen::Matrix<double, 3, 1> RollPitchYaw(const Eigen::Matrix<double, 3, 3>& R) {
-  const double pitch = std::atan2(-R(2, 0), std::hypot(R(0, 0), R(1, 0)));
-  if (std::hypot(R(0, 0), R(1, 0)) > 1e-12) {
-    return Eigen::Matrix<double, 3, 1>(std::atan2(R(2, 1), R(2, 2)), pitch, std::atan2(R(1, 0), R(0, 0)));
-  }
-  return Eigen::Matrix<double, 3, 1>(std::atan2(-R(1, 2), R(1, 1)), pitch, 0.0);  // gimbal lock: yaw taken as 0
+  // Yaw from the first column, then roll from the rotation with that yaw
+  // taken out (Rz(-yaw) R = Ry(pitch) Rx(roll)): exact to rounding for every
+  // pitch, at and near +-90 degrees too, where roll and yaw from the small
+  // entries alone would lose digits.
+  const double c = std::hypot(R(0, 0), R(1, 0));
+  const double yaw = c > 0 ? std::atan2(R(1, 0), R(0, 0)) : 0.0;
+  const double pitch = std::atan2(-R(2, 0), c);
+  const double cy = std::cos(yaw), sy = std::sin(yaw);
+  const double roll = std::atan2(sy * R(0, 2) - cy * R(1, 2), cy * R(1, 1) - sy * R(0, 1));
+  return Eigen::Matrix<double, 3, 1>(roll, pitch, yaw);
 }
 
 // Inverse of a rigid transform without a general matrix inverse.

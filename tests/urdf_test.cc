@@ -351,7 +351,8 @@ TEST(Urdf, RollPitchYawInvertsTheUrdfRotation) {
   const double zero[3] = {0, 0, 0};
   for (int i = 0; i < 500; ++i) {
     double rpy[3] = {u(rng), u(rng) / 2, u(rng)};
-    if (i == 0) rpy[1] = M_PI / 2;  // gimbal lock
+    if (i == 0) rpy[1] = M_PI / 2;                                                                      // gimbal lock
+    if (i >= 1 && i <= 8) rpy[1] = (i % 2 ? 1 : -1) * (M_PI / 2 - std::pow(10.0, -3.0 * (i + 1) / 2));  // near it
     const Eigen::Matrix3d R = XyzRpyMatrix<double>(zero, rpy).topLeftCorner<3, 3>();
     const Eigen::Vector3d back = RollPitchYaw(R);
     const Eigen::Matrix3d R2 = XyzRpyMatrix<double>(zero, back.data()).topLeftCorner<3, 3>();
@@ -396,6 +397,27 @@ TEST(Urdf, TextThatOpensNoElementIsKeptAndTheOutputChecked) {
   EXPECT_NE(written.find("<   origin xyz=\"0 0 0.089159 rpy="), std::string::npos);  // kept as it was
   const RobotModel back = RobotModelFromUrdf(written, "back.urdf");
   const std::vector<double> q(6, 0.4);
+  EXPECT_LT((Fk(back, "tool0", q) - Fk(m, "tool0", q)).cwiseAbs().maxCoeff(), 1e-12);
+}
+
+// TinyXML reads '<' before anything but a name as an unknown node up to the
+// first '>': an <origin> inside it is not the joint's, and the writer must
+// neither edit it nor count it (it adds the joint's own origin instead).
+TEST(Urdf, AnOriginInsideAnUnknownNodeIsNotTheJoints) {
+  std::string text = Ur5Text();
+  const std::string lift = "<origin xyz=\"0 0 0.089159\" rpy=\"1.5707963267948966 0 0\"/>";
+  const std::string hidden = "< x " + lift + " >";
+  text.replace(text.find(lift), lift.size(), hidden);
+  RobotModel m = RobotModelFromUrdf(text, "hidden.urdf");
+  EXPECT_EQ(m.joints[m.JointIndex("shoulder_lift_joint")].p[kOriginX + 2], 0.0);  // urdfdom saw no origin
+  std::mt19937_64 rng(8);
+  m = Calibrated(m, &rng);
+  std::string why;
+  const std::string written = CheckedCalibratedUrdf(text, "hidden.urdf", m, &why);
+  ASSERT_FALSE(written.empty()) << why;
+  EXPECT_NE(written.find(hidden), std::string::npos);  // left as it was
+  const RobotModel back = RobotModelFromUrdf(written, "back.urdf");
+  const std::vector<double> q(6, -0.7);
   EXPECT_LT((Fk(back, "tool0", q) - Fk(m, "tool0", q)).cwiseAbs().maxCoeff(), 1e-12);
 }
 

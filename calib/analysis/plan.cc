@@ -52,7 +52,7 @@ PlanOptions ReadPlanOptions(JsonObject plan, const std::filesystem::path& file) 
   so.samples = o.candidates + o.test_configurations;
   so.held_out = 0;
   so.options_file = file.string();
-  so.options_path = plan.Where("options").substr(file.string().size() + 2);
+  so.options_path = plan.path().empty() ? "options" : plan.path() + ".options";
   if (plan.Has("options")) so.options = plan.Raw("options");
   if (!so.options.is_object()) plan.Fail("options", "expected an object of tracker-scenario options");
   o.scenario = TrackerScenario::FromOptions(so);
@@ -215,7 +215,7 @@ Plan MakePlan(const CalibrationProblem& problem,
     so.count = count;
     so.criterion = o.criterion;
     so.random_subsets = o.random_subsets;
-    so.seed = o.seed;
+    so.seed = o.seed * 1000003ULL + static_cast<uint64_t>(count);  // each row's random choices its own
     const PoseSelection sel = SelectPoses(blocks, so);
     plan.index_all = sel.index_all;
     PlanRow row;
@@ -240,7 +240,7 @@ Plan MakePlan(const CalibrationProblem& problem,
     } else if (o.draws > 0) {
       MonteCarloOptions mo;
       mo.draws = o.draws;
-      mo.seed = o.seed;
+      mo.seed = o.seed * 1000003ULL + static_cast<uint64_t>(count);
       mo.threads = problem.solver.num_threads;
       row.monte_carlo_draws = o.draws;
       try {

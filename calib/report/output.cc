@@ -867,14 +867,17 @@ namespace {
 // the analysis made of them, in one paragraph near the top.
 std::string OverCompleteNote(const CalibrationProblem& job, const AnalyzedRun& analyzed) {
   int origin_joints = 0;
-  for (const Joint& j : job.model->joints) origin_joints += j.convention == Convention::kOrigin;
+  for (const Joint& j : job.model->joints) {
+    origin_joints += j.convention == Convention::kOrigin && j.type != JointType::kFixed;
+  }
   const Identifiability& id = analyzed.before;
   if (origin_joints == 0 || id.dependent.empty()) return {};
   char line[700];
   std::snprintf(line,
                 sizeof line,
                 "Over-complete parameters: %d joints are URDF origins (x, y, z, roll, pitch, yaw and an offset each), "
-                "%zu values free with the other frames' values, and these data determine %d combinations of them. The identifiability "
+                "%zu values free with the other frames' values, and these data determine %d combinations of them. The "
+                "identifiability "
                 "analysis found the %zu they cannot see (listed under Not identifiable) and chose %zu identifiable "
                 "values (pivoted QR, preferences honoured)%s. A fit without this step would wander along the unseen "
                 "directions and report meaningless uncertainties.",
@@ -919,7 +922,8 @@ Report RunReport(const CalibrationProblem& job,
       std::snprintf(line,
                     sizeof line,
                     "dh_table.csv: the calibrated model as standard DH in mm and degrees (base transform, a, d, alpha, "
-                    "theta offset per joint, the frames after the last DH frame), the same kinematics to %.1g m.",
+                    "theta offset per joint, the frames after the last DH frame), the same kinematics to %.1g (m and "
+                    "rotation-matrix entries).",
                     std::max(dh.value("check_error", 0.0), 1e-15));
       const std::string not_written = dh.value("robot_dh_json_not_written", std::string());
       r.Paragraph(line + (not_written.empty() ? std::string(" robot_dh.json holds it as a model.")

@@ -70,7 +70,8 @@ nlohmann::json PlanJson(const Plan& plan, const std::string& plan_file) {
                     {"random_identifiable", r.random_identifiable},
                     {"monte_carlo_rms_m", Number(r.monte_carlo_rms_m)},
                     {"monte_carlo_draws", r.monte_carlo_draws},
-                    {"monte_carlo_converged", r.monte_carlo_converged},
+                    {"monte_carlo_converged",
+                     r.monte_carlo_message.empty() ? nlohmann::json(r.monte_carlo_converged) : nlohmann::json(nullptr)},
                     {"monte_carlo_message", r.monte_carlo_message},
                     {"poses_file", PosesFile(r.poses)},
                     {"candidates", r.indices}});
@@ -196,9 +197,13 @@ Report PlanReport(const Plan& plan, const std::string& plan_file, bool with_plot
     notes.push_back("Monte Carlo against the prediction: largest difference " + Text("%.1f", 100 * worst) + " % over " +
                     std::to_string(checked) + " rows" +
                     (worst <= 0.2 ? " (within 20 %: the covariance describes what these poses give)."
-                                  : " (beyond 20 %: the linearisation does not hold for the smallest sets, or the "
-                                    "simulated truth has errors no kinematic model holds)."));
+                                  : " (beyond 20 %: the linearisation does not hold for the smallest sets)."));
   }
+  notes.push_back(
+      "What the check covers: the measurement noise and the nonlinearity of the model, on a true robot "
+      "whose kinematic values differ from the nominal ones (the draws are its kinematics plus noise, the "
+      "values the data cannot separate held at its own). Errors no kinematic model holds (joint "
+      "compliance, backlash, a warm robot) come on top, on the robot as in a calibration run.");
   for (const PlanRow& row : plan.rows) {
     if (!row.monte_carlo_message.empty()) {
       notes.push_back("Monte Carlo check of " + std::to_string(row.poses) + " poses: " + row.monte_carlo_message + ".");
@@ -206,8 +211,8 @@ Report PlanReport(const Plan& plan, const std::string& plan_file, bool with_plot
   }
   if (s.compliance_rad_per_nm > 0) {
     notes.push_back(
-        "The simulated truth gives way to gravity (compliance_rad_per_nm): no kinematic model holds "
-        "that, so the Monte Carlo error lies above the prediction by that much.");
+        "compliance_rad_per_nm is set: the candidates' simulation bends the true robot, but the Monte "
+        "Carlo draws (its kinematics plus noise) do not; a run on such data ends above the prediction.");
   }
   if (!plan.dependent.empty()) {
     std::string names;
@@ -216,7 +221,7 @@ Report PlanReport(const Plan& plan, const std::string& plan_file, bool with_plot
     notes.push_back("Held at nominal (not separable from the others by position data): " + names + ".");
   }
   notes.push_back(
-      "Joint targets in poses/ are in radians, one column per model variable, in the order chosen "
+      "Joint targets in poses/ are in radians, one column per model variable, in candidate order "
       "(measure them in any order); give them to the robot with the nominal model.");
   r.List(notes);
   if (with_plot) r.Image("plan", "plan.svg", "predicted accuracy against the number of poses");

@@ -58,6 +58,7 @@ class JsonObject {
   // This object itself: "job.json: datasets[0]" ("job.json: top level").
   std::string Location() const { return file_ + ": " + (path_.empty() ? "top level" : path_); }
   const std::string& file() const { return file_; }
+  const std::string& path() const { return path_; }  // where this object is in the file ("" at the top)
   const nlohmann::json& value() const { return value_; }
   std::vector<std::string> Keys() const;
 

@@ -14,6 +14,7 @@
 
 #include "datasets/io/input_files.h"
 #include "models/base/errors.h"
+#include "models/kinematic_path.h"
 #include "models/transform.h"
 #include "problems/point/point_path_builder.h"
 
@@ -234,10 +235,15 @@ bool ScanTags(const std::string& xml, std::vector<Tag>* tags) {
       if (i == std::string::npos) return false;
       continue;
     }
-    // '<' before white space opens no element for TinyXML either (its text
-    // is skipped); the check of the written URDF guards the rest.
-    if (i + 1 < xml.size() && std::isspace(static_cast<unsigned char>(xml[i + 1]))) {
-      ++i;
+    // '<' before anything but a letter, '_', '/', '!' or '?' opens no
+    // element: TinyXML (2.6, which urdfdom parses with) reads it as an
+    // unknown node up to the first '>', quotes or not. The check of the
+    // written URDF guards the rest.
+    const char next = i + 1 < xml.size() ? xml[i + 1] : '\0';
+    if (!(std::isalpha(static_cast<unsigned char>(next)) || next == '_' || next == '/' || next == '!' || next == '?')) {
+      const size_t e = xml.find('>', i + 1);
+      if (e == std::string::npos) return false;
+      i = e + 1;
       continue;
     }
     Tag t;
@@ -448,6 +454,28 @@ std::string CheckedCalibratedUrdf(const std::string& xml,
       }
       const Variable& range = model.variables[k];
       q_back[v] = q_model[k] = range.lower + f * (range.upper - range.lower);
+    }
+    for (const Joint& joint : back.joints) {
+      const int j = model.JointIndex(joint.name);
+      if (j < 0) {
+        *why = file + ": the calibrated URDF read back has a joint '" + joint.name + "' the model lacks";
+        return {};
+      }
+      const int b = back.JointIndex(joint.name);
+      const Eigen::Matrix4d a =
+          KinematicPath(back, Attachment(), back.JointAttachment(b)).Evaluate(back, q_back.data());
+      const Eigen::Matrix4d m =
+          KinematicPath(model, Attachment(), model.JointAttachment(j)).Evaluate(model, q_model.data());
+      if (!((a - m).cwiseAbs().maxCoeff() <= 1e-9)) {
+        char line[200];
+        std::snprintf(line,
+                      sizeof line,
+                      ": the calibrated URDF read back puts joint '%s' %.3g off the calibrated model",
+                      joint.name.c_str(),
+                      (a - m).cwiseAbs().maxCoeff());
+        *why = file + line;
+        return {};
+      }
     }
     for (const Frame& frame : back.frames) {
       if (model.FrameIndex(frame.name) < 0) continue;
