@@ -131,6 +131,31 @@ TEST(Plan, AStandardDhModelIsPredictedWithinTwentyPercentToo) {
   }
 }
 
+// "accuracy": the O1 choice exchanged on the predicted accuracy itself. Its
+// objective, kept by Woodbury updates, is the predicted rms that the
+// covariance gives by another road (SVD of the subset's Jacobian,
+// propagation by name); it never does worse than O1 and its Monte Carlo agrees.
+TEST(Plan, TheAccuracyCriterionLowersThePredictionItOptimises) {
+  const Planned& e = Example();
+  PlanOptions o = e.options;
+  o.criterion = "accuracy";
+  o.pose_counts = {12, 30};
+  o.draws = 30;
+  const Plan plan = MakePlan(e.problem, o, e.candidates, SilentReporter());
+  ASSERT_EQ(plan.rows.size(), 2u);
+  for (const PlanRow& r : plan.rows) {
+    SCOPED_TRACE(r.poses);
+    const PlanRow* o1 = nullptr;
+    for (const PlanRow& x : e.plan.rows) o1 = x.poses == r.poses ? &x : o1;
+    ASSERT_NE(o1, nullptr);
+    EXPECT_NEAR(r.index / r.predicted_rms_m, 1.0, 1e-9);
+    EXPECT_LE(r.predicted_rms_m, o1->predicted_rms_m * (1 + 1e-12));
+    EXPECT_LT(r.predicted_rms_m, r.random_predicted_rms_m);
+    ASSERT_TRUE(std::isfinite(r.monte_carlo_rms_m)) << r.monte_carlo_message;
+    EXPECT_NEAR(r.monte_carlo_rms_m / r.predicted_rms_m, 1.0, 0.2);
+  }
+}
+
 TEST(Plan, TheSamePlanFileGivesTheSameBytes) {
   std::string first;
   for (int k = 0; k < 2; ++k) {

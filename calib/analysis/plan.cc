@@ -1,8 +1,10 @@
 #include "calib/analysis/plan.h"
 
+#include <Eigen/Cholesky>
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <limits>
 #include <map>
 #include <numeric>
 
@@ -41,7 +43,7 @@ PlanOptions ReadPlanOptions(JsonObject plan, const std::filesystem::path& file) 
       plan.Fail("candidates", "fewer candidates than the largest of pose_counts (" + std::to_string(c) + ")");
     }
   }
-  o.criterion = plan.Choice("criterion", o.criterion, {"O1", "O3", "O4"});
+  o.criterion = plan.Choice("criterion", o.criterion, {"O1", "O3", "O4", "accuracy"});
   if (plan.Has("target_rms_m")) o.target_rms_m = plan.Positive("target_rms_m", 1, "m");
   o.random_subsets = plan.Int("random_subsets", o.random_subsets, 0, 1000);
   o.draws = plan.Int("monte_carlo_draws", o.draws, 0, 100000);
@@ -106,6 +108,104 @@ std::vector<int> Range(int first, int count) {
   std::vector<int> v(count);
   std::iota(v.begin(), v.end(), first);
   return v;
+}
+
+// The mean over the test configurations of H_i^T H_i, H_i the measured
+// frame's position Jacobian [m] in the scaled base coordinates of the pose
+// blocks (base columns of `id`, pivot order): tr(M^-1 W) is then the mean
+// predicted squared error of a choice whose information is M.
+Eigen::MatrixXd TestWeight(const IdentificationJacobian& test, const Identifiability& id) {
+  const int n = static_cast<int>(id.base.size());
+  std::map<std::string, int> column;
+  for (size_t c = 0; c < test.columns.size(); ++c) column[test.columns[c].name] = static_cast<int>(c);
+  Eigen::MatrixXd W = Eigen::MatrixXd::Zero(n, n);
+  int configurations = 0;
+  const int m = static_cast<int>(test.J.rows());
+  for (int r0 = 0; r0 < m;) {
+    int r1 = r0;
+    while (r1 < m && test.sample_of_row[r1] == test.sample_of_row[r0]) ++r1;
+    const Eigen::MatrixXd Jm = test.sample_to_metres[test.sample_of_row[r0]] * test.J.middleRows(r0, r1 - r0);
+    Eigen::MatrixXd H(Jm.rows(), n);
+    for (int k = 0; k < n; ++k) {
+      const FreeColumn& c = id.columns[id.base[k]];
+      const auto it = column.find(c.name);
+      if (it == column.end()) throw InputError("plan: the test configurations do not read " + c.name);
+      H.col(k) = Jm.col(it->second) * c.scale;
+    }
+    W.noalias() += H.transpose() * H;
+    ++configurations;
+    r0 = r1;
+  }
+  return W / std::max(1, configurations);
+}
+
+// tr(M^-1 W) of the chosen blocks; infinite when M is singular.
+double MeanSquaredPrediction(const std::vector<Eigen::MatrixXd>& blocks,
+                             const std::vector<int>& chosen,
+                             const Eigen::MatrixXd& W) {
+  Eigen::MatrixXd M = Eigen::MatrixXd::Zero(W.rows(), W.cols());
+  for (int k : chosen) M.noalias() += blocks[k].transpose() * blocks[k];
+  const Eigen::LDLT<Eigen::MatrixXd> ldlt(M);
+  if (ldlt.info() != Eigen::Success || !(ldlt.vectorD().minCoeff() > 1e-14 * ldlt.vectorD().maxCoeff())) {
+    return std::numeric_limits<double>::infinity();
+  }
+  return (ldlt.solve(W)).trace();
+}
+
+// Exchange on the predicted accuracy (I-optimal: the mean predicted squared
+// error over the test configurations, tr(M^-1 W)): every chosen pose is
+// swapped for the candidate that lowers it most, by Woodbury updates, until a
+// pass changes nothing. Returns the final tr(M^-1 W).
+double AccuracyExchange(const std::vector<Eigen::MatrixXd>& blocks,
+                        const Eigen::MatrixXd& W,
+                        int max_passes,
+                        std::vector<int>* chosen) {
+  const int n = static_cast<int>(W.rows());
+  const Eigen::MatrixXd I = Eigen::MatrixXd::Identity(n, n);
+  std::vector<bool> used(blocks.size(), false);
+  for (int k : *chosen) used[k] = true;
+  Eigen::MatrixXd M = Eigen::MatrixXd::Zero(n, n);
+  for (int k : *chosen) M.noalias() += blocks[k].transpose() * blocks[k];
+  Eigen::MatrixXd Minv = M.ldlt().solve(I);
+  double f = (Minv * W).trace();
+  for (int pass = 0; pass < max_passes; ++pass) {
+    bool changed = false;
+    for (int& c : *chosen) {
+      ThrowIfInterrupted("planning the poses");
+      const Eigen::MatrixXd& Gc = blocks[c];
+      const Eigen::MatrixXd U = Minv * Gc.transpose();
+      const Eigen::MatrixXd A = Eigen::MatrixXd::Identity(Gc.rows(), Gc.rows()) - Gc * U;  // removing c: M - Gc^T Gc
+      const Eigen::LDLT<Eigen::MatrixXd> a(A);
+      if (a.info() != Eigen::Success || !(a.vectorD().minCoeff() > 1e-9)) continue;  // c is needed for full rank
+      const Eigen::MatrixXd P = Minv + U * a.solve(U.transpose());
+      const double f_without = (P * W).trace();
+      const Eigen::MatrixXd Q = P * W * P;
+      int best = -1;
+      double best_f = f * (1 - 1e-9);
+      for (size_t k = 0; k < blocks.size(); ++k) {
+        if (used[k]) continue;
+        const Eigen::MatrixXd& Gk = blocks[k];
+        const Eigen::MatrixXd B = Eigen::MatrixXd::Identity(Gk.rows(), Gk.rows()) + Gk * P * Gk.transpose();
+        const double f_k = f_without - B.ldlt().solve(Gk * Q * Gk.transpose()).trace();
+        if (f_k < best_f) {
+          best_f = f_k;
+          best = static_cast<int>(k);
+        }
+      }
+      if (best < 0) continue;
+      used[c] = false;
+      used[best] = true;
+      M.noalias() -= Gc.transpose() * Gc;
+      M.noalias() += blocks[best].transpose() * blocks[best];
+      c = best;
+      Minv = M.ldlt().solve(I);  // afresh: no drift from the updates
+      f = (Minv * W).trace();
+      changed = true;
+    }
+    if (!changed) break;
+  }
+  std::sort(chosen->begin(), chosen->end());
+  return f;
 }
 
 }  // namespace
@@ -191,6 +291,7 @@ Plan MakePlan(const CalibrationProblem& problem,
   const std::vector<Eigen::MatrixXd> blocks = SampleBlocks(candidates, &n);
   plan.candidate_configurations = candidate_configurations;
   const IdentificationJacobian test_jacobian = ComputeIdentificationJacobian(test, test.initial, base_set);
+  const Eigen::MatrixXd W = TestWeight(test_jacobian, id);
 
   // The predicted rms of the chosen candidates `indices` (NaN when they do not
   // determine every base parameter).
@@ -211,9 +312,10 @@ Plan MakePlan(const CalibrationProblem& problem,
 
   for (int count : o.pose_counts) {
     ThrowIfInterrupted("planning the poses");
+    const bool accuracy = o.criterion == "accuracy";
     PoseSelectionOptions so;
     so.count = count;
-    so.criterion = o.criterion;
+    so.criterion = accuracy ? "O1" : o.criterion;  // "accuracy" starts from the D-optimal choice
     so.random_subsets = o.random_subsets;
     so.seed = o.seed * 1000003ULL + static_cast<uint64_t>(count);  // each row's random choices its own
     const PoseSelection sel = SelectPoses(blocks, so);
@@ -223,7 +325,18 @@ Plan MakePlan(const CalibrationProblem& problem,
     row.indices = sel.indices;
     row.index = sel.index_after;
     row.index_random = sel.index_random;
-    row.predicted_rms_m = predict(sel.indices, &row.predicted_max_m);
+    if (accuracy) {
+      row.indices = sel.indices;
+      row.index = std::sqrt(AccuracyExchange(blocks, W, 10, &row.indices));
+      double sum = 0;
+      int finite = 0;
+      for (const std::vector<int>& pick : sel.random_choices) {
+        const double f = MeanSquaredPrediction(blocks, pick, W);
+        if (std::isfinite(f)) sum += std::sqrt(f), ++finite;
+      }
+      row.index_random = finite ? sum / finite : PlanRow::kNaN;
+    }
+    row.predicted_rms_m = predict(row.indices, &row.predicted_max_m);
     row.identifiable = std::isfinite(row.predicted_rms_m);
     std::vector<double> random;
     for (const std::vector<int>& pick : sel.random_choices) {
@@ -244,7 +357,7 @@ Plan MakePlan(const CalibrationProblem& problem,
       mo.threads = problem.solver.num_threads;
       row.monte_carlo_draws = o.draws;
       try {
-        const MonteCarloResult mc = RunMonteCarlo(SubsetProblem(problem, sel.indices), mo, SilentReporter());
+        const MonteCarloResult mc = RunMonteCarlo(SubsetProblem(problem, row.indices), mo, SilentReporter());
         row.monte_carlo_rms_m = mc.held_out_rms_m;
         row.monte_carlo_converged = mc.converged;
       } catch (const InputError& e) {

@@ -34,9 +34,12 @@ struct PlanOptions {
   int candidates = 500;
   int test_configurations = 200;
   std::vector<int> pose_counts = {15, 20, 30, 50, 80};  // ascending
-  std::string criterion = "O1";                         // O1 | O3 | O4 (calib/analysis/pose_selection.h)
-  int random_subsets = 20;                              // random choices of N scored beside the selection
-  int draws = 50;                                       // Monte Carlo draws per row; 0: no check
+  // O1 | O3 | O4 (calib/analysis/pose_selection.h), or "accuracy": the O1
+  // choice exchanged on the predicted accuracy itself (I-optimal: the mean
+  // predicted squared error over the test configurations).
+  std::string criterion = "O1";
+  int random_subsets = 20;  // random choices of N scored beside the selection
+  int draws = 50;           // Monte Carlo draws per row; 0: no check
   // The accuracy wanted [m]: the plan names the fewest poses that predict it
   // (0: the fewest within twice the error of every candidate measured).
   double target_rms_m = 0;
@@ -47,7 +50,7 @@ struct PlanRow {
   static constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
   int poses = 0;
   std::vector<int> indices;   // the chosen candidates, ascending
-  double index = 0;           // the criterion on the chosen poses
+  double index = 0;           // the criterion on the chosen poses ("accuracy": the predicted rms [m])
   double index_random = 0;    // its mean over random choices
   bool identifiable = false;  // the chosen poses determine every base parameter
   double predicted_rms_m = kNaN;

@@ -105,7 +105,7 @@ Report PlanReport(const Plan& plan, const std::string& plan_file, bool with_plot
   const PlanOptions& o = plan.options;
   const TrackerScenario& s = o.scenario;
   Report r("Pose plan: " + plan.robot);
-  char line[1200];
+  char line[1600];
   std::snprintf(line,
                 sizeof line,
                 "From %s: %d candidate configurations within the joint limits that put frame '%s' inside the "
@@ -139,7 +139,10 @@ Report PlanReport(const Plan& plan, const std::string& plan_file, bool with_plot
                 "the same number (%d each, median) stand beside it. The Monte Carlo column checks the prediction: "
                 "%d draws of fresh noise on the chosen poses of a simulated true robot, one calibration per draw, "
                 "the rms error at the test configurations against the truth.",
-                o.criterion.c_str(),
+                o.criterion == "accuracy"
+                    ? "O1, then exchange on the predicted accuracy itself (I-optimal: the mean predicted squared error "
+                      "over the test configurations)"
+                    : o.criterion.c_str(),
                 o.test_configurations,
                 o.random_subsets,
                 o.draws);
@@ -168,17 +171,21 @@ Report PlanReport(const Plan& plan, const std::string& plan_file, bool with_plot
                     Ratio(row.monte_carlo_rms_m, row.predicted_rms_m),
                     PosesFile(row.poses)});
   }
+  std::vector<std::string> header = {"poses",
+                                     o.criterion + " chosen",
+                                     o.criterion + " random (mean)",
+                                     "predicted rms [" + un + "]",
+                                     "predicted max [" + un + "]",
+                                     "random: predicted rms [" + un + "] (identifiable)",
+                                     "Monte Carlo rms [" + un + "] (converged)",
+                                     "Monte Carlo / predicted",
+                                     "joint targets"};
+  if (o.criterion == "accuracy") {  // its index is the predicted rms itself
+    header.erase(header.begin() + 1, header.begin() + 3);
+    for (std::vector<std::string>& row : rows) row.erase(row.begin() + 1, row.begin() + 3);
+  }
   r.Heading(2, "Predicted accuracy against the number of poses");
-  r.Table({"poses",
-           o.criterion + " chosen",
-           o.criterion + " random (mean)",
-           "predicted rms [" + un + "]",
-           "predicted max [" + un + "]",
-           "random: predicted rms [" + un + "] (identifiable)",
-           "Monte Carlo rms [" + un + "] (converged)",
-           "Monte Carlo / predicted",
-           "joint targets"},
-          rows);
+  r.Table(header, rows);
   std::vector<std::string> notes;
   notes.push_back("All " + std::to_string(o.candidates) + " candidates measured: predicted rms " +
                   Length(u, plan.predicted_all_rms_m) + " " + un + ".");
