@@ -111,7 +111,7 @@ class ProblemBuilder {
                                                     std::mt19937_64* rng) const = 0;
 
   // Initial values the data themselves give, written into `blocks` before
-  // solving where the model block is free (`free_model_blocks`, RobotModel
+  // solving where the model block is wholly free (`free_model_blocks`, RobotModel
   // block order): a tracker's registration fitted to the nominal model's
   // predictions. Returns a line for the log, empty when nothing was set.
   virtual std::string GuessInitialValues(const MutableBlocks& blocks,

@@ -5,6 +5,8 @@
 // both share: G = F_tracker(calibrated) F_tracker(truth)^-1 takes the true
 // robot's root into the calibrated one's. The reflector is the calibrated
 // point (a tool elsewhere on the flange is not seen by one reflector).
+#include "calib/analysis/compensation.h"
+
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
@@ -16,6 +18,7 @@
 #include "datasets/io/robot_io.h"
 #include "datasets/io/sample_io.h"
 #include "models/base/reporter.h"
+#include "models/dh_conversion.h"
 #include "models/kinematic_path.h"
 #include "problems/point/point_path_builder.h"
 #include "tests/test_util.h"
@@ -135,6 +138,36 @@ TEST(Compensation, WantedPositionsAreReachedOnTheTrueRobot) {
   }
   ASSERT_GE(reached, 8);
   EXPECT_LT(after / reached, 1e-4);
+}
+
+// The calibrated robot in another convention (the run's standard-DH version
+// of the URDF model): the same compensated joints, each model solved through
+// its own structure.
+TEST(Compensation, ACalibratedModelInAnotherConventionGivesTheSameJoints) {
+  const Fixture f = Prepare("conventions");
+  std::ostringstream csv;  // taught joint targets: a pose each, so one solution near the start
+  for (size_t v = 0; v < f.nominal.variables.size(); ++v) csv << (v ? "," : "") << f.nominal.variables[v].name;
+  csv << "\n";
+  for (size_t r = 0; r < 10; ++r) {
+    for (size_t v = 0; v < f.q[r].size(); ++v) csv << (v ? "," : "") << FormatNumber(f.q[r][v], "%.12f");
+    csv << "\n";
+  }
+  test::WriteFile(f.dir / "targets.csv", csv.str());
+  const DhConversion dh = ConvertToDh(f.calibrated);
+  ASSERT_TRUE(dh.ok) << dh.reason;
+  CompensateTargets(f.nominal, f.calibrated, "reflector", f.dir / "targets.csv", f.dir / "origin.csv");
+  CompensateTargets(f.nominal, dh.model, "reflector", f.dir / "targets.csv", f.dir / "dh.csv");
+  const CsvTable a = ReadCsv(f.dir / "origin.csv"), b = ReadCsv(f.dir / "dh.csv");
+  ASSERT_EQ(a.rows.size(), b.rows.size());
+  int compared = 0;
+  for (size_t r = 0; r < a.rows.size(); ++r) {
+    if (a.rows[r][a.Column("ok")] != "1") continue;
+    EXPECT_EQ(b.rows[r][b.Column("ok")], "1") << r;
+    const std::vector<double> qa = Compensated(f, a, r), qb = Compensated(f, b, r);
+    for (size_t v = 0; v < qa.size(); ++v) EXPECT_NEAR(qa[v], qb[v], 1e-6) << r << " " << v;
+    ++compared;
+  }
+  EXPECT_GE(compared, 6);
 }
 
 TEST(Compensation, MistakesAreNamed) {

@@ -40,10 +40,18 @@ CompensationSummary CompensateTargets(const RobotModel& nominal,
                                       const std::filesystem::path& targets,
                                       const std::filesystem::path& out) {
   CheckSameRobot(nominal, calibrated, frame);
-  Attachment tip;
+  // Each model through its own structure (conventions, axes, chain bases may
+  // differ: a URDF nominal and the run's robot_dh.json), over the same joints.
+  Attachment tip, calibrated_tip;
   nominal.FrameAttachment(frame, &tip);
+  calibrated.FrameAttachment(frame, &calibrated_tip);
   const KinematicPath path(nominal, Attachment(), tip);
+  const KinematicPath calibrated_path(calibrated, Attachment(), calibrated_tip);
   const std::vector<int>& vars = path.Variables();
+  if (calibrated_path.Variables() != vars) {
+    throw InputError("correct: --frame: the calibrated robot '" + calibrated.name + "' moves frame '" + frame +
+                     "' with other joints than the nominal '" + nominal.name + "'");
+  }
   const CsvTable table = ReadCsv(targets);
   if (table.rows.empty()) throw InputError(table.file + ": no targets");
   const bool positions = table.Column("x") >= 0 || table.Column("y") >= 0 || table.Column("z") >= 0;
@@ -83,8 +91,9 @@ CompensationSummary CompensateTargets(const RobotModel& nominal,
       for (int i = 0; i < 3; ++i) position[i] = table.NumberIn(r, table.Column(data[i]), -100, 100, "m");
     }
     IkResult result =
-        positions ? SolvePosition(calibrated, path, position, start, vars, ik)
-                  : SolvePose(calibrated, path, position, wanted_nominal.topLeftCorner<3, 3>(), start, vars, ik);
+        positions
+            ? SolvePosition(calibrated, calibrated_path, position, start, vars, ik)
+            : SolvePose(calibrated, calibrated_path, position, wanted_nominal.topLeftCorner<3, 3>(), start, vars, ik);
     bool inside = true;
     for (int v : vars) {
       inside = inside && result.q[v] >= calibrated.variables[v].lower - 1e-12 &&
@@ -94,7 +103,7 @@ CompensationSummary CompensateTargets(const RobotModel& nominal,
     std::vector<std::string> line = table.rows[r];
     for (int v : vars) line.push_back(FormatNumber(result.q[v], "%.9f"));
     if (joints) {
-      const double miss = (path.Evaluate(calibrated, start.data()).topRightCorner<3, 1>() - position).norm();
+      const double miss = (calibrated_path.Evaluate(calibrated, start.data()).topRightCorner<3, 1>() - position).norm();
       line.push_back(FormatNumber(miss, "%.9f"));
       uncompensated_sum += miss;
       ++uncompensated_count;

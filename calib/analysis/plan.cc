@@ -214,21 +214,16 @@ CalibrationProblem LoadPlan(const std::filesystem::path& file,
                             Reporter& reporter,
                             PlanOptions* options,
                             std::vector<std::vector<double>>* candidates) {
-  // Job keys that have no meaning for a plan are refused by name, not ignored.
-  const nlohmann::json json = ReadJsonFile(file);
-  if (json.is_object()) {
-    for (const char* key : {"datasets", "split", "cross_validation", "perturbation", "evaluation", "bench"}) {
-      if (!json.contains(key)) continue;
-      throw InputError(file.string() + ": " + key +
-                       (std::string(key) == "datasets"
-                            ? ": a plan simulates its candidate poses: give a \"plan\" block instead of datasets "
-                              "(calib select-poses chooses among the samples of a measured dataset)"
-                            : ": does not apply to a plan (calib plan reads robot, frames, parameters, "
-                              "identifiability, analysis, solver, initial_guess and plan)"));
-    }
-  }
   JobDatasets source;
   source.key = "plan";
+  source.refused.emplace_back("datasets",
+                              "a plan simulates its candidate poses: give a \"plan\" block instead of datasets "
+                              "(calib select-poses chooses among the samples of a measured dataset)");
+  for (const char* key : {"split", "cross_validation", "perturbation", "evaluation", "bench"}) {
+    source.refused.emplace_back(key,
+                                "does not apply to a plan (calib plan reads robot, frames, parameters, "
+                                "identifiability, analysis, solver, initial_guess and plan)");
+  }
   source.make = [&](JsonObject& top, const RobotModel& model, Reporter& rep) {
     *options = ReadPlanOptions(top.Object("plan"), file);
     const TrackerScenario& s = options->scenario;

@@ -258,9 +258,12 @@ void ReadPerturbation(JsonObject p, Perturbation* perturbation) {
 // Initial values the data give (a tracker's registration), where free.
 void GuessInitialValues(CalibrationProblem* p, Reporter& reporter) {
   const int blocks = p->model->NumBlocks();
+  // A block is guessed only when all of it is free: a value the job holds
+  // stays where the job put it.
   std::vector<bool> free(blocks, false);
   for (int b = 0; b < blocks; ++b) {
-    for (bool f : p->parameters.free[b]) free[b] = free[b] || f;
+    const std::vector<bool>& f = p->parameters.free[b];
+    free[b] = !f.empty() && std::all_of(f.begin(), f.end(), [](bool x) { return x; });
   }
   for (size_t d = 0; d < p->datasets.size(); ++d) {
     const std::string line =
@@ -276,6 +279,9 @@ void GuessInitialValues(CalibrationProblem* p, Reporter& reporter) {
 CalibrationProblem LoadJob(const std::filesystem::path& file, Reporter& reporter, const JobDatasets& source) {
   const nlohmann::json json = ReadJsonFile(file);
   JsonObject top(json, file.string(), "");
+  for (const auto& [key, why] : source.refused) {
+    if (top.Has(key)) top.Fail(key, why);
+  }
   const std::filesystem::path dir = file.parent_path();
   top.CheckKeys({"name",
                  "description",

@@ -7,6 +7,7 @@
 #include <filesystem>
 #include <functional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "calib/engine/calibration_problem.h"
@@ -26,6 +27,9 @@ LossOptions ReadLoss(JsonObject obj);
 // from that key's value, for the job's robot (frames added).
 struct JobDatasets {
   std::string key = "datasets";
+  // Job keys that have no meaning for this source, refused by name with the
+  // reason (checked in this order), not ignored.
+  std::vector<std::pair<std::string, std::string>> refused;
   std::function<std::vector<Dataset>(JsonObject& top, const RobotModel& model, Reporter& reporter)> make;
 };
 

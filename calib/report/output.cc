@@ -339,6 +339,13 @@ RunFindings ComputeFindings(const CalibrationProblem& job, const AnalyzedRun& ru
   f.contributions = DatasetContributions(job, best.final, job.parameters, run.at_solution.identifiability);
   AddTruthEquivalents(job, run, &f);
   if (validation) f.validation = *validation;
+  const CoordinateTable table(job, best);
+  for (size_t k = 0; k < table.coords.size(); ++k) {
+    const Coordinate& c = table.coords[k];
+    if (!job.parameters.free[c.block][c.index] || !run.run.observed[c.block][c.index]) continue;
+    const std::string note = ImplausibleNote(job, run.at_solution.identifiability, c, table.nominal[k], table.final[k]);
+    if (!note.empty()) f.implausible.emplace_back(c.name, note);
+  }
   return f;
 }
 
@@ -437,17 +444,10 @@ nlohmann::json ResultJson(const CalibrationProblem& job, const AnalyzedRun& anal
   }
   if (!contributions.empty()) out["dataset_contributions"] = contributions;
   out["outliers"] = OutliersJson(job, residuals);
-  {
-    const CoordinateTable table(job, best);
+  if (!findings.implausible.empty()) {
     nlohmann::json implausible = nlohmann::json::array();
-    for (size_t k = 0; k < table.coords.size(); ++k) {
-      const Coordinate& c = table.coords[k];
-      if (!job.parameters.free[c.block][c.index] || !analyzed.run.observed[c.block][c.index]) continue;
-      const std::string note =
-          ImplausibleNote(job, analyzed.at_solution.identifiability, c, table.nominal[k], table.final[k]);
-      if (!note.empty()) implausible.push_back(note);
-    }
-    if (!implausible.empty()) out["implausible_estimates"] = implausible;
+    for (const auto& [name, note] : findings.implausible) implausible.push_back(note);
+    out["implausible_estimates"] = implausible;
   }
   if (findings.validation) out["validation"] = ValidationJson(*findings.validation);
   out["trials"] = TrialsJson(job, analyzed);
@@ -660,8 +660,10 @@ struct ParameterTables {
 // columns only when a dataset has a truth.
 ParameterTables ParameterRows(const CalibrationProblem& job,
                               const AnalyzedRun& analyzed,
-                              const std::map<std::string, double>& truth_eq,
+                              const RunFindings& findings,
                               bool truth) {
+  const std::map<std::string, double>& truth_eq = findings.truth_equivalent;
+  const std::map<std::string, std::string> flags(findings.implausible.begin(), findings.implausible.end());
   const RunResult& result = analyzed.run;
   const std::map<std::string, double> std_by_name = StdByName(analyzed.at_solution.covariance);
   ParameterTables out;
@@ -690,8 +692,8 @@ ParameterTables ParameterRows(const CalibrationProblem& job,
       estimate += analyzed.solved_set.free[c.block][c.index] ? " (not identifiable)" : " (fixed: dependent)";
     }
     const double change = table.final[k] - table.nominal[k];
-    const std::string flag =
-        ImplausibleNote(job, analyzed.at_solution.identifiability, c, table.nominal[k], table.final[k]);
+    const auto flagged = flags.find(c.name);
+    const std::string flag = flagged == flags.end() ? std::string() : flagged->second;
     if (!flag.empty()) out.implausible.push_back(flag);
     std::vector<std::string> row = {c.name + (flag.empty() ? "" : " ⚠"),
                                     In(u, table.nominal[k]),
@@ -715,10 +717,9 @@ void AddParameterSection(Report* r,
                          const CalibrationProblem& job,
                          const AnalyzedRun& analyzed,
                          const RunFindings& findings) {
-  const std::map<std::string, double>& truth_eq = findings.truth_equivalent;
   const bool truth = TruthValues(job).has_value();
   r->Heading(1, "Parameters (free and read by a dataset)");
-  const ParameterTables tables = ParameterRows(job, analyzed, truth_eq, truth);
+  const ParameterTables tables = ParameterRows(job, analyzed, findings, truth);
   auto header = [&](const DisplayUnit& u) {
     const std::string unit = std::string(" [") + u.name + "]";
     std::vector<std::string> h = {

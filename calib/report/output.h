@@ -39,6 +39,8 @@ struct RunFindings {
   std::map<std::string, double> truth_equivalent;
   std::optional<double> model_error_rms_m;     // of the noise-free fit (TruthEquivalent)
   std::optional<ValidationResult> validation;  // the job's split / cross-validation, when it has one
+  // Estimates flagged as implausible, (coordinate name, why), in coordinate order.
+  std::vector<std::pair<std::string, std::string>> implausible;
 };
 RunFindings ComputeFindings(const CalibrationProblem& problem,
                             const AnalyzedRun& run,
@@ -59,12 +61,12 @@ Report AnalysisReport(const CalibrationProblem& problem, const Analysis& analysi
 // (name, JSON) written next to it (e.g. the kNN maps). Returns warnings for
 // the terminal (an output that could not be written, and why).
 std::vector<std::string> WriteRunOutputs(const CalibrationProblem& problem,
-                     const AnalyzedRun& run,
-                     const std::filesystem::path& dir,
-                     const nlohmann::json& extra = nlohmann::json::object(),
-                     const std::vector<std::pair<std::string, nlohmann::json>>& files = {},
-                     bool plots = true,
-                     const ValidationResult* validation = nullptr);
+                                         const AnalyzedRun& run,
+                                         const std::filesystem::path& dir,
+                                         const nlohmann::json& extra = nlohmann::json::object(),
+                                         const std::vector<std::pair<std::string, nlohmann::json>>& files = {},
+                                         bool plots = true,
+                                         const ValidationResult* validation = nullptr);
 // `calib analyze`: dir/identifiability.json, report.md, report.html, plots/ at the job's initial values.
 void WriteAnalysisOutputs(const CalibrationProblem& problem,
                           const Analysis& analysis,

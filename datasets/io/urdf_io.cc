@@ -455,42 +455,37 @@ std::string CheckedCalibratedUrdf(const std::string& xml,
       const Variable& range = model.variables[k];
       q_back[v] = q_model[k] = range.lower + f * (range.upper - range.lower);
     }
+    // False, with the reason in `why`, when `kind` `name` sits elsewhere in the two.
+    auto same = [&](const char* kind, const std::string& name, const Eigen::Matrix4d& a, const Eigen::Matrix4d& b) {
+      const double off = (a - b).cwiseAbs().maxCoeff();
+      if (off <= 1e-9) return true;
+      char line[200];
+      std::snprintf(line,
+                    sizeof line,
+                    ": the calibrated URDF read back puts %s '%s' %.3g off the calibrated model",
+                    kind,
+                    name.c_str(),
+                    off);
+      *why = file + line;
+      return false;
+    };
     for (const Joint& joint : back.joints) {
       const int j = model.JointIndex(joint.name);
       if (j < 0) {
         *why = file + ": the calibrated URDF read back has a joint '" + joint.name + "' the model lacks";
         return {};
       }
-      const int b = back.JointIndex(joint.name);
-      const Eigen::Matrix4d a =
-          KinematicPath(back, Attachment(), back.JointAttachment(b)).Evaluate(back, q_back.data());
+      const Eigen::Matrix4d a = KinematicPath(back, Attachment(), back.JointAttachment(back.JointIndex(joint.name)))
+                                    .Evaluate(back, q_back.data());
       const Eigen::Matrix4d m =
           KinematicPath(model, Attachment(), model.JointAttachment(j)).Evaluate(model, q_model.data());
-      if (!((a - m).cwiseAbs().maxCoeff() <= 1e-9)) {
-        char line[200];
-        std::snprintf(line,
-                      sizeof line,
-                      ": the calibrated URDF read back puts joint '%s' %.3g off the calibrated model",
-                      joint.name.c_str(),
-                      (a - m).cwiseAbs().maxCoeff());
-        *why = file + line;
-        return {};
-      }
+      if (!same("joint", joint.name, a, m)) return {};
     }
     for (const Frame& frame : back.frames) {
       if (model.FrameIndex(frame.name) < 0) continue;
       const Eigen::Matrix4d a = FramePath(back, "root", frame.name)->Evaluate(back, q_back.data());
       const Eigen::Matrix4d b = FramePath(model, "root", frame.name)->Evaluate(model, q_model.data());
-      if (!((a - b).cwiseAbs().maxCoeff() <= 1e-9)) {
-        char line[200];
-        std::snprintf(line,
-                      sizeof line,
-                      ": the calibrated URDF read back puts frame '%s' %.3g off the calibrated model",
-                      frame.name.c_str(),
-                      (a - b).cwiseAbs().maxCoeff());
-        *why = file + line;
-        return {};
-      }
+      if (!same("frame", frame.name, a, b)) return {};
     }
   }
   return text;
