@@ -152,9 +152,13 @@ DhConversion ConvertToDh(const RobotModel& model, double parallel_angle_rad) {
         c_i = o;
         c_next = next.point + (o - next.point).dot(u) * u;
       } else {
-        const double d1 = z.dot(r), e = u.dot(r), denom = 1 - b * b;
-        c_i = o + ((b * e - d1) / denom) * z;
-        c_next = next.point + ((e - b * d1) / denom) * u;
+        // The feet of the common normal, with |w|^2 for 1 - b^2 and the
+        // numerators b e - d1 = -(u x w).r, e - b d1 = (w x z).r (e = u.r,
+        // d1 = z.r): free of the cancellation that nearly parallel axes
+        // (b -> 1) would put into the far-off feet.
+        const double denom = w.squaredNorm();
+        c_i = o - (u.cross(w).dot(r) / denom) * z;
+        c_next = next.point + (w.cross(z).dot(r) / denom) * u;
       }
       // x along the common normal: z x u where the axes are not parallel (a
       // then signed, so that axes that nearly meet keep the x of axes that

@@ -66,6 +66,7 @@ void KinematicPath::AddLink(const RobotModel& model, int joint, bool reversed) {
   s.convention = j.convention;
   s.type = j.type;
   s.axis = j.axis;
+  s.origin_rotation = j.origin_rotation;
   if (s.variable >= 0) {
     auto it = std::find(variables_.begin(), variables_.end(), s.variable);
     s.local_variable = static_cast<int>(it - variables_.begin());

@@ -25,6 +25,7 @@ struct PathStep {
   Convention convention = Convention::kDh;  // kLink
   JointType type = JointType::kRevolute;    // kLink
   Eigen::Vector3d axis = Eigen::Vector3d::UnitZ();      // kLink, kOrigin
+  Eigen::Matrix3d origin_rotation = Eigen::Matrix3d::Identity();  // kLink, kOrigin: R0
   Eigen::Matrix4d fixed = Eigen::Matrix4d::Identity();  // kFixed
 };
 
@@ -74,7 +75,7 @@ class KinematicPath {
     const bool prismatic = s.type == JointType::kPrismatic, fixed = s.type == JointType::kFixed;
     Matrix4<T> m;
     if (s.convention == Convention::kOrigin) {
-      m = XyzRpyMatrix<T>(p + kOriginX, p + kOriginRoll);
+      m = OriginChartMatrix<T>(p + kOriginX, s.origin_rotation, p + kOriginRotation);
       if (!fixed) {
         const T x = q + p[kOriginOffset];
         if (prismatic) {

@@ -5,6 +5,8 @@
 #include <cmath>
 #include <set>
 
+#include "models/transform.h"
+
 namespace calib {
 namespace {
 
@@ -142,7 +144,7 @@ int Joint::Size() const {
 
 const char* Joint::CoordinateName(int c) const {
   static const char* kDhNames[5] = {"a", "d", "alpha", "offset", "beta"};
-  static const char* kOriginNames[7] = {"x", "y", "z", "roll", "pitch", "yaw", "offset"};
+  static const char* kOriginNames[7] = {"x", "y", "z", "rx", "ry", "rz", "offset"};
   return convention == Convention::kOrigin ? kOriginNames[c] : kDhNames[c];
 }
 
@@ -155,6 +157,26 @@ int Joint::VariableCoordinate() const {
   if (type == JointType::kFixed) return -1;
   if (convention == Convention::kOrigin) return kOriginOffset;
   return type == JointType::kPrismatic ? kDhD : kDhOffset;
+}
+
+Eigen::Matrix4d Joint::OriginMatrix() const {
+  return OriginChartMatrix<double>(p.data() + kOriginX, origin_rotation, p.data() + kOriginRotation);
+}
+
+void Joint::Rechart(const Eigen::Matrix3d& new_reference) {
+  const Eigen::Matrix3d R = new_reference.transpose() * OriginMatrix().topLeftCorner<3, 3>();
+  const Eigen::AngleAxisd aa(R);
+  const Eigen::Vector3d r = aa.angle() * aa.axis();
+  for (int i = 0; i < 3; ++i) p[kOriginRotation + i] = r[i];
+  origin_rotation = new_reference;
+}
+
+void RechartOrigins(const RobotModel& reference, RobotModel* other) {
+  for (size_t j = 0; j < other->joints.size() && j < reference.joints.size(); ++j) {
+    Joint& o = other->joints[j];
+    const Joint& r = reference.joints[j];
+    if (o.convention == Convention::kOrigin && r.convention == Convention::kOrigin) o.Rechart(r.origin_rotation);
+  }
 }
 
 ParameterBlock RobotModel::Block(int b) const {

@@ -20,10 +20,14 @@ namespace calib {
 //              well-conditioned where consecutive axes are (nearly) parallel:
 //              there d is left fixed and beta takes the axis' tilt that DH
 //              could only express through a far-off common normal
-//   kOrigin    a URDF joint: A = T(xyz) R(rpy) M(axis, q + offset), R = Rz(yaw)
-//              Ry(pitch) Rx(roll), M a rotation about or a translation along
-//              the unit axis; over-complete (6 + 1 values), the identifiability
-//              analysis picks the base set
+//   kOrigin    a URDF joint: A = T(xyz) R0 Exp(r) M(axis, q + offset), R0 the
+//              origin's rotation as the robot file gives it (URDF rpy: Rz(yaw)
+//              Ry(pitch) Rx(roll)), r a rotation vector about the joint frame's
+//              own axes that the calibration moves, M a rotation about or a
+//              translation along the unit axis. The chart r is never singular
+//              (roll, pitch, yaw lose a direction at pitch = +-90 degrees, as
+//              in the ROS UR descriptions); over-complete (6 + 1 values), the
+//              identifiability analysis picks the base set
 // Revolute joints turn theta (or the axis) by q + offset; prismatic ones slide
 // d (or along the axis) by q + offset; fixed ones have no variable.
 enum class Convention { kDh, kModifiedDh, kHayati, kOrigin };
@@ -32,8 +36,8 @@ enum class JointType { kRevolute, kPrismatic, kFixed };
 // Block layout of the DH family (kDh, kModifiedDh, kHayati); kHayati adds beta.
 enum DhIndex { kDhA = 0, kDhD = 1, kDhAlpha = 2, kDhOffset = 3, kDhBeta = 4 };
 inline constexpr int kDhSize = 4;
-// Block layout of kOrigin.
-enum OriginIndex { kOriginX = 0, kOriginRoll = 3, kOriginOffset = 6 };
+// Block layout of kOrigin: translation, rotation vector, offset.
+enum OriginIndex { kOriginX = 0, kOriginRotation = 3, kOriginOffset = 6 };
 inline constexpr int kMaxJointSize = 7;
 
 const char* ConventionName(Convention c);  // "dh", "mdh", "hayati", "origin"
@@ -47,9 +51,12 @@ struct Joint {
   Convention convention = Convention::kDh;
   JointType type = JointType::kRevolute;
   // The parameter block, Size() values: [a, d, alpha, offset (, beta)] [m, rad]
-  // for the DH family, [x, y, z, roll, pitch, yaw (, offset)] for kOrigin.
+  // for the DH family, [x, y, z, rx, ry, rz (, offset)] for kOrigin.
   std::array<double, kMaxJointSize> p = {0, 0, 0, 0, 0, 0, 0};
   Eigen::Vector3d axis = Eigen::Vector3d::UnitZ();  // kOrigin: unit axis in the joint frame
+  // kOrigin: R0, the structure's reference rotation of the origin; the
+  // origin's rotation is R0 Exp(p[3..5]).
+  Eigen::Matrix3d origin_rotation = Eigen::Matrix3d::Identity();
   double lower = 0;                                 // limits of the variable [rad or m]
   double upper = 0;
 
@@ -59,7 +66,13 @@ struct Joint {
   // The coordinate the variable adds to (the derivative by q is the
   // derivative by it), or -1 for a fixed joint.
   int VariableCoordinate() const;
+  // kOrigin: the origin's transform T(xyz) R0 Exp(r), without the joint's motion.
+  Eigen::Matrix4d OriginMatrix() const;
+  // kOrigin: a new reference rotation R0' with the same origin: r becomes
+  // Log(R0'^T R0 Exp(r)) (the short way, |r| <= pi).
+  void Rechart(const Eigen::Matrix3d& new_reference);
 };
+
 
 // Adds draw(length) to each length of the joint's block and draw(angle) to
 // each angle, in block order: how the simulators make a true robot.
@@ -172,5 +185,11 @@ struct RobotModel {
   ParameterValues Values() const;
   void SetValues(const ParameterValues& values);
 };
+
+// `other` (a model of the same joints: a simulated truth, a calibrated
+// model) with each URDF-origin joint's rotation re-expressed in the chart of
+// the same joint of `reference`, so that their values compare coordinate by
+// coordinate. The kinematics are unchanged.
+void RechartOrigins(const RobotModel& reference, RobotModel* other);
 
 }  // namespace calib

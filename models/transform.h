@@ -4,6 +4,7 @@
 #pragma once
 
 #include <ceres/jet.h>
+#include <ceres/rotation.h>
 
 #include <Eigen/Core>
 #include <cmath>
@@ -130,6 +131,26 @@ Matrix4<T> XyzRpyMatrix(const T* xyz, const T* rpy) {
       sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr, xyz[1],   //
       -sp, cp * sr, cp * cr, xyz[2],                                     //
       T(0), T(0), T(0), T(1);
+  return m;
+}
+
+// Exp of a rotation vector r: a rotation by |r| about r/|r| (Rodrigues; at
+// |r|^2 below machine epsilon its first order, I + [r]x, which carries the
+// exact derivative at r = 0).
+template <typename T>
+Eigen::Matrix<T, 3, 3> RotationVectorMatrix(const T* r) {
+  Eigen::Matrix<T, 3, 3> R;
+  ceres::AngleAxisToRotationMatrix(r, ceres::ColumnMajorAdapter3x3(R.data()));
+  return R;
+}
+
+// A URDF origin in the engine's chart: T(xyz) R0 Exp(r), R0 fixed (the
+// robot file's rotation), r the rotation vector the calibration moves.
+template <typename T>
+Matrix4<T> OriginChartMatrix(const T* xyz, const Eigen::Matrix3d& R0, const T* r) {
+  Matrix4<T> m = Matrix4<T>::Identity();
+  m.template topLeftCorner<3, 3>() = R0.template cast<T>() * RotationVectorMatrix<T>(r);
+  m.template topRightCorner<3, 1>() << xyz[0], xyz[1], xyz[2];
   return m;
 }
 

@@ -61,13 +61,18 @@ TEST(Transform, EveryConventionMatchesItsDefinition) {
                                    AngleAxisd(rpy[1], Vector3d::UnitY()) * AngleAxisd(rpy[0], Vector3d::UnitX());
     const Eigen::Affine3d revolute = origin * AngleAxisd(theta, axis);
     EXPECT_LT((XyzRpyMatrix(xyz, rpy) * AxisRotation(axis, theta) - revolute.matrix()).cwiseAbs().maxCoeff(), 1e-14);
+    // The engine's chart of it: R0 (the file's rotation) times Exp(r), r a
+    // rotation vector about the origin frame's own axes.
     PathStep s;
     s.kind = PathStep::kLink;
     s.convention = Convention::kOrigin;
     s.type = JointType::kPrismatic;
     s.axis = axis;
-    const double p[7] = {xyz[0], xyz[1], xyz[2], rpy[0], rpy[1], rpy[2], 0.01};
-    const Eigen::Affine3d prismatic = origin * Translation3d((d + 0.01) * axis);
+    s.origin_rotation = origin.rotation();
+    const Vector3d r = Vector3d(len(rng), len(rng), len(rng));
+    const double p[7] = {xyz[0], xyz[1], xyz[2], r[0], r[1], r[2], 0.01};
+    const Eigen::Affine3d charted = origin * AngleAxisd(r.norm(), r.normalized());
+    const Eigen::Affine3d prismatic = charted * Translation3d((d + 0.01) * axis);
     EXPECT_LT((KinematicPath::LinkTransform<double>(s, p, d) - prismatic.matrix()).cwiseAbs().maxCoeff(), 1e-15);
     s.reversed = true;
     EXPECT_LT((KinematicPath::LinkTransform<double>(s, p, d) - prismatic.inverse().matrix()).cwiseAbs().maxCoeff(),

@@ -54,7 +54,7 @@ TEST(Urdf, TheTreeBecomesJointsFramesAndAChain) {
   EXPECT_EQ(m.frames[0].name, "flange");
   EXPECT_EQ(m.frames[1].name, "tool0");
   EXPECT_EQ(m.frames[1].parent_joint, m.JointIndex("wrist_3_joint"));
-  EXPECT_EQ(m.CoordinateName(m.JointBlock(0), 3), "shoulder_pan_joint.roll");
+  EXPECT_EQ(m.CoordinateName(m.JointBlock(0), 3), "shoulder_pan_joint.rx");
   EXPECT_EQ(m.CoordinateName(m.JointBlock(0), 6), "shoulder_pan_joint.offset");
 }
 
@@ -361,7 +361,8 @@ TEST(Urdf, RollPitchYawInvertsTheUrdfRotation) {
 }
 
 // urdfdom's getRPY snaps a pitch within 0.26 degrees of 90 degrees to 90
-// (up to 4.5 mrad off): the reader takes the angles from the rotation itself.
+// (up to 4.5 mrad off): the reader takes the rotation itself, and writes its
+// roll, pitch and yaw from the matrix.
 // Found by the writer's check of its own output (a run's robot.urdf refused).
 TEST(Urdf, APitchNearNinetyDegreesIsReadExactly) {
   std::string text = Ur5Text();
@@ -369,7 +370,8 @@ TEST(Urdf, APitchNearNinetyDegreesIsReadExactly) {
   ASSERT_NE(text.find(lift), std::string::npos);
   text.replace(text.find(lift), lift.size(), "<origin xyz=\"0 0 0.089159\" rpy=\"0.3 1.5685 -0.2\"/>");
   const RobotModel m = RobotModelFromUrdf(text, "pitch.urdf");
-  EXPECT_NEAR(m.joints[m.JointIndex("shoulder_lift_joint")].p[kOriginRoll + 1], 1.5685, 1e-12);
+  const Joint& lift_joint = m.joints[m.JointIndex("shoulder_lift_joint")];
+  EXPECT_NEAR(RollPitchYaw(lift_joint.OriginMatrix().topLeftCorner<3, 3>())[1], 1.5685, 1e-12);
   const urdf::ModelInterfaceSharedPtr u = urdf::parseURDF(text);
   ASSERT_TRUE(u);
   std::mt19937_64 rng(9);

@@ -30,7 +30,7 @@ std::vector<Coordinate> Match(JsonObject& obj,
     obj.Fail(key,
              "'" + pattern + "' matches no parameter of robot '" + p.model->name +
                  "' or its datasets (names are <joint>.<a|d|alpha|offset> (DH; beta for Hayati; "
-                 "x|y|z|roll|pitch|yaw|offset for URDF origins), <frame>.<tx|ty|tz|rx|ry|rz> "
+                 "x|y|z|rx|ry|rz|offset for URDF origins), <frame>.<tx|ty|tz|rx|ry|rz> "
                  "and those of the datasets' own blocks)");
   }
   return matches;

@@ -876,7 +876,7 @@ std::string OverCompleteNote(const CalibrationProblem& job, const AnalyzedRun& a
   char line[700];
   std::snprintf(line,
                 sizeof line,
-                "Over-complete parameters: %d joints are URDF origins (x, y, z, roll, pitch, yaw and an offset each), "
+                "Over-complete parameters: %d joints are URDF origins (x, y, z, a rotation vector rx, ry, rz after the URDF's rotation, and an offset each), "
                 "%zu values free with the other frames' values, and these data determine %d combinations of them. The "
                 "identifiability "
                 "analysis found the %zu they cannot see (listed under Not identifiable) and chose %zu identifiable "

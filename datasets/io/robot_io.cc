@@ -13,6 +13,10 @@ namespace {
 
 constexpr double kTwoPi = 2.0 * M_PI;
 
+// |x| <= 2 pi, round-off tolerant: the ROS descriptions write 2 pi as
+// 6.28318530718, 4e-13 above it.
+bool WithinTwoPi(double x) { return std::abs(x) <= kTwoPi + 1e-9; }
+
 // {"xyz": [..], "rpy": [..]} or {"xyz": [..], "rotation": [[..],[..],[..]]}.
 Eigen::Matrix4d ReadTransform(JsonObject obj) {
   Eigen::Matrix4d m = Eigen::Matrix4d::Identity();
@@ -79,7 +83,7 @@ Joint ReadJoint(JsonObject obj) {
   if (fixed && obj.Has("variable")) obj.Fail("variable", "a fixed joint has no variable");
   auto angle = [&](const char* key, double* out) {
     *out = obj.Number(key);
-    if (std::abs(*out) > kTwoPi) obj.Fail(key, "larger than 2*pi: angles are in radians");
+    if (!WithinTwoPi(*out)) obj.Fail(key, "larger than 2*pi: angles are in radians");
   };
   const bool prismatic = j.type == JointType::kPrismatic;
   if (j.convention == Convention::kOrigin) {
@@ -87,10 +91,12 @@ Joint ReadJoint(JsonObject obj) {
     const std::vector<double> rpy = obj.Numbers("rpy", 3);
     for (int i = 0; i < 3; ++i) {
       if (std::abs(xyz[i]) > 100) obj.Fail("xyz", "beyond 100 m: lengths are in metres");
-      if (std::abs(rpy[i]) > kTwoPi) obj.Fail("rpy", "larger than 2*pi: angles are in radians");
+      if (!WithinTwoPi(rpy[i])) obj.Fail("rpy", "larger than 2*pi: angles are in radians");
       j.p[kOriginX + i] = xyz[i];
-      j.p[kOriginRoll + i] = rpy[i];
     }
+    // The file's rotation is the chart's reference, the rotation vector 0.
+    const double zero[3] = {0, 0, 0};
+    j.origin_rotation = XyzRpyMatrix<double>(zero, rpy.data()).topLeftCorner<3, 3>();
     if (!fixed) {
       const std::vector<double> axis = obj.Numbers("axis", 3);
       j.axis = Eigen::Vector3d(axis[0], axis[1], axis[2]);
@@ -112,8 +118,9 @@ Joint ReadJoint(JsonObject obj) {
   if (!fixed) {
     const std::vector<double> limits = obj.Numbers("limits", 2);
     if (!(limits[0] < limits[1])) obj.Fail("limits", "expected [lower, upper] with lower < upper");
-    const double bound = prismatic ? 100 : kTwoPi;
-    if (std::abs(limits[0]) > bound || std::abs(limits[1]) > bound) {
+    const bool beyond = prismatic ? std::abs(limits[0]) > 100 || std::abs(limits[1]) > 100
+                                  : !WithinTwoPi(limits[0]) || !WithinTwoPi(limits[1]);
+    if (beyond) {
       obj.Fail("limits",
                prismatic ? "beyond 100 m: a prismatic joint's limits are in metres"
                          : "larger than 2*pi: limits are in radians");
@@ -130,8 +137,9 @@ nlohmann::json WriteJoint(const Joint& j) {
   if (j.convention != Convention::kDh) out["convention"] = ConventionName(j.convention);
   if (j.type != JointType::kRevolute) out["type"] = JointTypeName(j.type);
   if (j.convention == Convention::kOrigin) {
+    const Eigen::Vector3d rpy = RollPitchYaw(j.OriginMatrix().topLeftCorner<3, 3>());
     out["xyz"] = {j.p[kOriginX], j.p[kOriginX + 1], j.p[kOriginX + 2]};
-    out["rpy"] = {j.p[kOriginRoll], j.p[kOriginRoll + 1], j.p[kOriginRoll + 2]};
+    out["rpy"] = {rpy[0], rpy[1], rpy[2]};
     if (j.type != JointType::kFixed) {
       out["axis"] = {j.axis.x(), j.axis.y(), j.axis.z()};
       out["offset"] = j.p[kOriginOffset];

@@ -141,6 +141,7 @@ std::shared_ptr<const RobotModel> LoadTruth(const DatasetCommon& common, const R
     throw InputError(where + "has the frames [" + frames_truth + "], the job's robot [" + frames_model +
                      "]: they must be the same, in the same order (a job's \"frames\" come after the robot's own)");
   }
+  RechartOrigins(model, truth.get());  // its origin rotations in the job robot's chart
   return truth;
 }
 

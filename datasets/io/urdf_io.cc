@@ -115,11 +115,12 @@ class TreeWalk {
     j.name = u.name;
     j.convention = Convention::kOrigin;
     const urdf::Pose& pose = u.parent_to_joint_origin_transform;
-    // Roll, pitch, yaw from the rotation matrix: urdfdom's own getRPY snaps
-    // a pitch within 0.26 degrees of +-90 degrees to exactly 90 (its 0.99999
-    // threshold), up to 4.5 mrad off.
-    const Eigen::Vector3d rpy = RollPitchYaw(PoseMatrix(pose).topLeftCorner<3, 3>());
-    j.p = {pose.position.x, pose.position.y, pose.position.z, rpy[0], rpy[1], rpy[2], 0.0};
+    // The origin's rotation as urdfdom holds it (a quaternion of the rpy) is
+    // the chart's reference; the calibration moves a rotation vector after
+    // it. (urdfdom's own getRPY would snap a pitch within 0.26 degrees of
+    // +-90 degrees to exactly 90, up to 4.5 mrad off.)
+    j.p = {pose.position.x, pose.position.y, pose.position.z, 0.0, 0.0, 0.0, 0.0};
+    j.origin_rotation = PoseMatrix(pose).topLeftCorner<3, 3>();
     if (!Movable(u)) {
       j.type = JointType::kFixed;
       return j;
@@ -332,7 +333,7 @@ std::map<std::string, Origin> Origins(const urdf::ModelInterface& urdf,
                          " in the URDF but a " + JointTypeName(joint.type) + " joint of convention " +
                          ConventionName(joint.convention) + " in the model");
       }
-      Eigen::Matrix4d T = XyzRpyMatrix<double>(joint.p.data() + kOriginX, joint.p.data() + kOriginRoll);
+      Eigen::Matrix4d T = joint.OriginMatrix();
       if (joint.type != JointType::kFixed) {
         // A mimic joint's own offset stays in its <mimic> tag.
         const double fold = joint.p[kOriginOffset] - (u->mimic ? u->mimic->offset : 0.0);

@@ -30,6 +30,7 @@ RobotModel TrueRobot(const RobotModel& nominal, const TrackerScenario& s, std::m
                        "' does not have the nominal robot's joints and frames (in the same order)");
     }
     truth = given;
+    RechartOrigins(nominal, &truth);
   }
   for (Joint& j : truth.joints) {
     if (!s.truth_file.empty()) break;
