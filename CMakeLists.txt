@@ -94,6 +94,7 @@ add_library(calib_problems STATIC
   problems/losses.cc
   problems/noise_model.cc
   problems/parameter_layout.cc
+  problems/problem_builder.cc
   problems/rotation_manifold.cc
   ${CALIB_KIND_PROBLEMS})
 target_link_libraries(calib_problems PUBLIC calib_models Ceres::ceres)

@@ -19,7 +19,7 @@ Eigen::Matrix4d BaseOf(const RobotModel& model, const Attachment& a) {
 }  // namespace
 
 KinematicPath::KinematicPath(const RobotModel& model, const Attachment& from, const Attachment& to)
-    : local_(model.NumBlocks(), -1) {
+    : local_(model.NumBlocks(), -1), from_frame_(from.frame), to_frame_(to.frame) {
   const std::vector<int> up = RootPath(model, from);
   const std::vector<int> down = RootPath(model, to);
   const Eigen::Matrix4d base_from = BaseOf(model, from);

@@ -116,6 +116,10 @@ class KinematicPath {
   }
   // Position of model block `block` in blocks(), or -1.
   int LocalBlock(int block) const { return block < static_cast<int>(local_.size()) ? local_[block] : -1; }
+  // The model frames at the path's ends (a sensor, a measured point), -1
+  // where an end is the root or a joint's frame.
+  int from_frame() const { return from_frame_; }
+  int to_frame() const { return to_frame_; }
 
  private:
   template <typename T>
@@ -158,6 +162,7 @@ class KinematicPath {
   std::vector<int> variables_;
   std::vector<int> local_;  // model block -> position in blocks_ (or -1)
   std::vector<PathStep> steps_;
+  int from_frame_ = -1, to_frame_ = -1;
   void AddFixed(const Eigen::Matrix4d& m);
   void AddLink(const RobotModel& model, int joint, bool reversed);
   void AddFrame(const RobotModel& model, int frame, bool inverse);

@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "models/kinematic_path.h"
 #include "problems/losses.h"
 #include "problems/parameter_layout.h"
 
@@ -49,6 +50,9 @@ struct ResidualOptions {
   // A loss for every block instead of the dataset's own (a bench setting).
   const LossOptions* loss = nullptr;
 };
+
+// The frames at the ends of `path` (the SetupFrames of a kind with one path).
+std::vector<int> PathEndFrames(const KinematicPath& path);
 
 class ProblemBuilder {
  public:
@@ -123,6 +127,13 @@ class ProblemBuilder {
 
   // Joints whose DH values the residuals read, in path order.
   virtual std::vector<PathJoint> path() const { return {}; }
+
+  // Model frames that belong to the measurement set-up rather than to the
+  // robot: the frames at the ends of the measured path (a tracker and its
+  // reflector, a camera and the object in the hand, a probe tip). Where a
+  // robot value and a set-up value form a combination the data cannot see,
+  // the set-up value takes it (AnalysisOptions).
+  virtual std::vector<int> SetupFrames() const { return {}; }
 };
 
 }  // namespace calib

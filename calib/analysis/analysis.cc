@@ -92,12 +92,18 @@ std::string Words(const std::vector<Term>& terms, const std::vector<FreeColumn>&
   return w.str();
 }
 
-int Tier(const std::string& name, const std::vector<std::string>& prefer) {
+// The base set's order of preference: the job's `prefer` patterns first (in
+// their order), then the set-up values, then the robot's. A combination of a
+// robot value and a set-up value that the data cannot see is then held by
+// the robot value (at its nominal), and the set-up value (a reflector offset,
+// a tracker's pose) takes it: the robot's frames do not move where the data
+// cannot see them.
+int Tier(const FreeColumn& column, const std::vector<std::string>& prefer) {
   for (size_t i = 0; i < prefer.size(); ++i) {
     const std::string p = prefer[i].find('.') == std::string::npos ? prefer[i] + ".*" : prefer[i];
-    if (fnmatch(p.c_str(), name.c_str(), 0) == 0) return static_cast<int>(i);
+    if (fnmatch(p.c_str(), column.name.c_str(), 0) == 0) return static_cast<int>(i);
   }
-  return static_cast<int>(prefer.size());
+  return static_cast<int>(prefer.size()) + (column.setup ? 0 : 1);
 }
 
 // Column-pivoted Gram-Schmidt QR that picks `rank` columns, always from the
@@ -283,6 +289,7 @@ IdentificationJacobian ComputeIdentificationJacobian(const CalibrationProblem& p
     col.index = static_cast<int>(k);
     col.name = c.name;
     col.length = c.length;
+    col.setup = c.block < static_cast<int>(p.setup.size()) && p.setup[c.block];
     out.columns.push_back(col);
   }
   if (out.columns.empty()) {
@@ -411,7 +418,7 @@ void BaseAndDependents(const Eigen::MatrixXd& Js,
     id->base = *given;
   } else {
     std::vector<int> tier(n);
-    for (int j = 0; j < n; ++j) tier[j] = Tier(id->columns[j].name, options.prefer);
+    for (int j = 0; j < n; ++j) tier[j] = Tier(id->columns[j], options.prefer);
     id->base = PivotedBase(Js, id->rank, id->absolute_tolerance, tier);
   }
   std::vector<bool> in_base(n, false);

@@ -25,6 +25,7 @@ struct FreeColumn {
   int index = -1;  // position in Coordinates(model)
   std::string name;
   bool length = false;  // metres, else radians
+  bool setup = false;   // a value of the measurement set-up (CalibrationProblem::setup)
   double scale = 1;     // column scale D_j: J_scaled = J * D
 };
 

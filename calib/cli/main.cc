@@ -208,6 +208,7 @@ void PrintRunSummary(const calib::CalibrationProblem& job,
   std::string files;
   for (const char* f : {"result.json",
                         "robot.json",
+                        "nominal_robot.json",
                         "robot.urdf",
                         "joint_table.csv",
                         "dh_table.csv",

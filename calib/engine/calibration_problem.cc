@@ -32,7 +32,17 @@ CalibrationProblem MakeProblem(std::shared_ptr<const RobotModel> model, std::vec
   }
   p.datasets = std::move(datasets);
   p.parameters = ParameterSet(p.layout);
+  p.setup.assign(p.layout.size(), false);
+  for (int b = p.layout.num_model_blocks(); b < p.layout.size(); ++b) p.setup[b] = true;
+  for (const Dataset& d : p.datasets) {
+    for (int f : d.builder->SetupFrames()) MarkSetupFrame(&p, f);
+  }
   return p;
+}
+
+void MarkSetupFrame(CalibrationProblem* p, int frame) {
+  p->setup[p->model->TranslationBlock(frame)] = true;
+  p->setup[p->model->RotationBlock(frame)] = true;
 }
 
 namespace {

@@ -65,6 +65,13 @@ struct CalibrationProblem {
   ParameterLayout layout;      // model blocks, then each dataset's own
   std::vector<int> own_first;  // per dataset: its first own block in `layout`
   ParameterValues initial;     // every block's initial (nominal) value
+  // Per layout block: a value of the measurement set-up (the job's own
+  // frames, the frames at the ends of a dataset's measured path, the
+  // datasets' own blocks) rather than of the robot. Where the data cannot
+  // separate a robot value from a set-up value, the set-up value takes the
+  // combination, so that no frame of the robot moves where the data cannot
+  // see it (after the job's analysis.prefer).
+  std::vector<bool> setup;
   // What the datasets guessed into `initial` (ProblemBuilder::GuessInitialValues), per line.
   std::vector<std::string> initial_guesses;
   ParameterSet parameters;     // what is free, bounds, priors
@@ -86,6 +93,9 @@ CalibrationProblem MakeProblem(std::shared_ptr<const RobotModel> model, std::vec
 // The blocks dataset `d` reads, stored in `values`.
 ConstBlocks DatasetView(const CalibrationProblem& problem, int d, const ParameterValues& values);
 MutableBlocks DatasetView(const CalibrationProblem& problem, int d, ParameterValues* values);
+
+// Marks frame `name`'s blocks as set-up (see CalibrationProblem::setup).
+void MarkSetupFrame(CalibrationProblem* problem, int frame);
 
 // A copy of the model carrying `values` (to save robot.json, run IK).
 RobotModel ModelWithValues(const CalibrationProblem& problem, const ParameterValues& values);

@@ -158,13 +158,14 @@ AnalysisOptions ReadAnalysis(JsonObject obj, const CalibrationProblem& problem) 
 
 // The robot, with the job's own frames (the measurement setup: a tracker, a
 // reflector, a fixture that the robot file does not have) added.
-std::shared_ptr<const RobotModel> ReadRobot(JsonObject& top, const std::filesystem::path& robot_file) {
+std::shared_ptr<const RobotModel> ReadRobot(JsonObject& top, const std::filesystem::path& robot_file, int* own_frames) {
   RobotModel model;
   try {
     model = LoadRobotModel(robot_file);
   } catch (const InputError& e) {
     top.Fail("robot", e.what());
   }
+  *own_frames = static_cast<int>(model.frames.size());
   if (top.Has("frames")) {
     AddFrames(top, "frames", &model);
     std::string error;
@@ -299,7 +300,8 @@ CalibrationProblem LoadJob(const std::filesystem::path& file, Reporter& reporter
                  "split",
                  "cross_validation"});
   const std::filesystem::path robot_file = dir / top.String("robot");
-  const std::shared_ptr<const RobotModel> model = ReadRobot(top, robot_file);
+  int robot_frames = 0;  // the robot file's own; the job's come after them
+  const std::shared_ptr<const RobotModel> model = ReadRobot(top, robot_file, &robot_frames);
   SolverOptions solver;
   if (top.Has("solver")) solver = ReadSolver(top.Object("solver"));
   std::vector<DatasetSpec> specs;
@@ -308,6 +310,9 @@ CalibrationProblem LoadJob(const std::filesystem::path& file, Reporter& reporter
   CalibrationProblem problem =
       MakeProblem(model, source.make ? source.make(top, *model, reporter) : LoadDatasets(specs, *model, reporter));
   problem.validation = validation;
+  for (int f = robot_frames; f < static_cast<int>(model->frames.size()); ++f) {
+    MarkSetupFrame(&problem, f);
+  }
   problem.file = file;
   problem.robot_file = robot_file;
   problem.name = top.String("name", file.stem().string());

@@ -1097,6 +1097,13 @@ std::vector<std::string> WriteRunOutputs(const CalibrationProblem& job,
       dir / "identifiability.json",
       IdentifiabilityJson(run.at_solution.identifiability, run.at_solution.covariance, run.auto_fixed).dump(1) + "\n");
   SaveRobotModel(calibrated, dir / "robot.json");
+  // The model the fit started from, with the job's set-up frames (and the
+  // registration the data guessed): what `calib correct --nominal` and
+  // `calib evaluate` compare the calibrated one with.
+  RobotModel nominal = ModelWithValues(job, job.initial);
+  nominal.description = "Nominal model of job '" + job.name + "' (the robot with the job's frames, at the values the fit "
+                        "started from). " + job.model->description;
+  SaveRobotModel(nominal, dir / "nominal_robot.json");
   WriteTextFile(dir / "joint_table.csv", JointTableCsv(*job.model, calibrated));
   if (!urdf.empty()) WriteTextFile(dir / "robot.urdf", urdf);
   if (dh.nominal.ok && dh.calibrated.ok) {

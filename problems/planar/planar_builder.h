@@ -63,6 +63,7 @@ class PlanarBuilder : public ProblemBuilder {
                                             double encoder_sigma_rad,
                                             std::mt19937_64* rng) const override;
   std::vector<PathJoint> path() const override;
+  std::vector<int> SetupFrames() const override { return PathEndFrames(*path_); }
 
   const std::vector<Plane>& planes() const { return planes_; }
   const std::vector<PlaneSample>& samples() const { return samples_; }

@@ -69,6 +69,7 @@ class PointPathBuilder : public ProblemBuilder {
                                             double encoder_sigma_rad,
                                             std::mt19937_64* rng) const override;
   std::vector<PathJoint> path() const override;
+  std::vector<int> SetupFrames() const override { return PathEndFrames(*path_); }
 
   // End-of-path position in its start frame [m]; q: all model variables.
   Eigen::Vector3d Predict(const ConstBlocks& values, const std::vector<double>& q) const;

@@ -1,0 +1,77 @@
+<?xml version="1.0"?>
+<!-- Universal Robots UR10 (CB3), kinematics only, laid out as the ROS description ur_description
+     (ur10.urdf.xacro) lays it out: y-axis joints, origins at pitch = pi/2 on shoulder_lift_joint and
+     wrist_1_joint, pi/2 and 2 pi written to 10 or 11 digits, ee_link, tool0 and base frames. Values
+     from the published DH (d1 0.1273, a2 0.612, a3 0.5723, d4 0.163941, d5 0.1157, d6 0.0922 m) with
+     the description's shoulder offset 0.220941 m and elbow offset -0.1719 m (wrist_1_length
+     0.163941 + 0.1719 - 0.220941 = 0.1149 m). Written for calib's tests and examples; not a copy of the
+     ROS file (no meshes, inertias or transmissions). -->
+<robot name="ur10">
+  <link name="base_link"/>
+  <link name="shoulder_link"/>
+  <link name="upper_arm_link"/>
+  <link name="forearm_link"/>
+  <link name="wrist_1_link"/>
+  <link name="wrist_2_link"/>
+  <link name="wrist_3_link"/>
+  <link name="ee_link"/>
+  <link name="tool0"/>
+  <link name="base"/>
+  <joint name="shoulder_pan_joint" type="revolute">
+    <parent link="base_link"/>
+    <child link="shoulder_link"/>
+    <origin xyz="0.0 0.0 0.1273" rpy="0.0 0.0 0.0"/>
+    <axis xyz="0 0 1"/>
+    <limit lower="-6.28318530718" upper="6.28318530718" effort="150.0" velocity="3.15"/>
+  </joint>
+  <joint name="shoulder_lift_joint" type="revolute">
+    <parent link="shoulder_link"/>
+    <child link="upper_arm_link"/>
+    <origin xyz="0.0 0.220941 0.0" rpy="0.0 1.570796325 0.0"/>
+    <axis xyz="0 1 0"/>
+    <limit lower="-6.28318530718" upper="6.28318530718" effort="150.0" velocity="3.15"/>
+  </joint>
+  <joint name="elbow_joint" type="revolute">
+    <parent link="upper_arm_link"/>
+    <child link="forearm_link"/>
+    <origin xyz="0.0 -0.1719 0.612" rpy="0.0 0.0 0.0"/>
+    <axis xyz="0 1 0"/>
+    <limit lower="-3.14159265359" upper="3.14159265359" effort="150.0" velocity="3.15"/>
+  </joint>
+  <joint name="wrist_1_joint" type="revolute">
+    <parent link="forearm_link"/>
+    <child link="wrist_1_link"/>
+    <origin xyz="0.0 0.0 0.5723" rpy="0.0 1.570796325 0.0"/>
+    <axis xyz="0 1 0"/>
+    <limit lower="-6.28318530718" upper="6.28318530718" effort="150.0" velocity="3.15"/>
+  </joint>
+  <joint name="wrist_2_joint" type="revolute">
+    <parent link="wrist_1_link"/>
+    <child link="wrist_2_link"/>
+    <origin xyz="0.0 0.1149 0.0" rpy="0.0 0.0 0.0"/>
+    <axis xyz="0 0 1"/>
+    <limit lower="-6.28318530718" upper="6.28318530718" effort="150.0" velocity="3.15"/>
+  </joint>
+  <joint name="wrist_3_joint" type="revolute">
+    <parent link="wrist_2_link"/>
+    <child link="wrist_3_link"/>
+    <origin xyz="0.0 0.0 0.1157" rpy="0.0 0.0 0.0"/>
+    <axis xyz="0 1 0"/>
+    <limit lower="-6.28318530718" upper="6.28318530718" effort="150.0" velocity="3.15"/>
+  </joint>
+  <joint name="ee_fixed_joint" type="fixed">
+    <parent link="wrist_3_link"/>
+    <child link="ee_link"/>
+    <origin xyz="0.0 0.0922 0.0" rpy="0.0 0.0 1.570796325"/>
+  </joint>
+  <joint name="wrist_3_link-tool0_fixed_joint" type="fixed">
+    <parent link="wrist_3_link"/>
+    <child link="tool0"/>
+    <origin xyz="0 0.0922 0" rpy="-1.570796325 0 0"/>
+  </joint>
+  <joint name="base_link-base_fixed_joint" type="fixed">
+    <parent link="base_link"/>
+    <child link="base"/>
+    <origin xyz="0 0 0" rpy="0 0 -3.14159265359"/>
+  </joint>
+</robot>
