@@ -94,7 +94,6 @@ add_library(calib_problems STATIC
   problems/losses.cc
   problems/noise_model.cc
   problems/parameter_layout.cc
-  problems/problem_builder.cc
   problems/rotation_manifold.cc
   ${CALIB_KIND_PROBLEMS})
 target_link_libraries(calib_problems PUBLIC calib_models Ceres::ceres)
@@ -135,6 +134,7 @@ target_link_libraries(calib_engine PUBLIC "$<BUILD_INTERFACE:$<LINK_LIBRARY:WHOL
 add_library(calib_analysis STATIC
   calib/analysis/analysis.cc
   calib/analysis/compensation.cc
+  calib/analysis/frame_accuracy.cc
   calib/analysis/monte_carlo.cc
   calib/analysis/plan.cc
   calib/analysis/pose_selection.cc

@@ -47,6 +47,7 @@ const char* JointTypeName(JointType t);  // "revolute", "prismatic", "fixed"
 // One link and the joint that moves it.
 struct Joint {
   std::string name;      // also the parameter-block name: "<name>.a" etc.
+  std::string link;      // the link its frame is (a URDF's child link); may be empty
   std::string variable;  // joint variable (encoder) driving it; empty for a fixed joint
   Convention convention = Convention::kDh;
   JointType type = JointType::kRevolute;

@@ -51,9 +51,6 @@ struct ResidualOptions {
   const LossOptions* loss = nullptr;
 };
 
-// The frames at the ends of `path` (the SetupFrames of a kind with one path).
-std::vector<int> PathEndFrames(const KinematicPath& path);
-
 class ProblemBuilder {
  public:
   virtual ~ProblemBuilder() = default;
@@ -128,12 +125,14 @@ class ProblemBuilder {
   // Joints whose DH values the residuals read, in path order.
   virtual std::vector<PathJoint> path() const { return {}; }
 
-  // Model frames that belong to the measurement set-up rather than to the
-  // robot: the frames at the ends of the measured path (a tracker and its
-  // reflector, a camera and the object in the hand, a probe tip). Where a
-  // robot value and a set-up value form a combination the data cannot see,
-  // the set-up value takes it (AnalysisOptions).
-  virtual std::vector<int> SetupFrames() const { return {}; }
+  // The path the samples measure along, for kinds with one (null otherwise).
+  // The frames at its ends belong to the measurement set-up rather than to
+  // the robot (a tracker and its reflector, a camera and the object in the
+  // hand, a probe tip): where a robot value and a set-up value form a
+  // combination the data cannot see, the set-up value takes it.
+  virtual const KinematicPath* MeasuredPath() const { return nullptr; }
+  // Each sample's configuration (every model variable), in sample order.
+  virtual std::vector<std::vector<double>> Configurations() const = 0;
 };
 
 }  // namespace calib

@@ -91,6 +91,8 @@ class FaultyBuilder : public ProblemBuilder {
         std::shared_ptr<const ProblemBuilder>(inner_->Resampled(truth, sigma, rng)), fault_, watched_);
   }
   std::vector<PathJoint> path() const override { return inner_->path(); }
+  const KinematicPath* MeasuredPath() const override { return inner_->MeasuredPath(); }
+  std::vector<std::vector<double>> Configurations() const override { return inner_->Configurations(); }
 
  private:
   std::shared_ptr<const ProblemBuilder> inner_;

@@ -126,6 +126,14 @@ TEST(TrackerExample, DoglegReachesTheNoiseFloorAndLmsLocalMinimumIsCalledOne) {
 
   CalibrationProblem lm = job;
   lm.solver.trust_region_strategy = "levenberg_marquardt";
+  const AnalyzedRun good = RunAndAnalyze(lm, SilentReporter(), false);
+  ASSERT_GE(good.run.best, 0);
+  EXPECT_LT(good.run.trials[good.run.best].after.held_out.mean_m, 3 * 33e-6);
+  // The robot's values preferred in the base set over the set-up's (the
+  // default puts the reflector and tracker first, and LM then reaches the
+  // minimum from the identity too): the tracker's pose then carries less and
+  // LM stops in a local minimum.
+  lm.analysis.prefer = {"shoulder_*", "elbow", "wrist_*"};
   const AnalyzedRun bad = RunAndAnalyze(lm, SilentReporter(), false);
   const TrialResult& b = bad.run.trials[0];
   EXPECT_GT(b.variance_factor, 1e4);

@@ -284,13 +284,14 @@ int RunJob(const std::vector<std::string>& args) {
       reporter.Progress(line);
     }
   }
-  std::vector<std::string> warnings;
+  std::vector<std::string> warnings, frames;
   out.Write([&](const std::filesystem::path& dir) {
-    warnings =
-        calib::WriteRunOutputs(job, analyzed, dir, extra, files, FLAGS_plots, validation ? &*validation : nullptr);
+    warnings = calib::WriteRunOutputs(
+        job, analyzed, dir, extra, files, FLAGS_plots, validation ? &*validation : nullptr, &frames);
   });
   PrintNotes(out.notes());
   for (const std::string& w : warnings) reporter.Warning("warning: " + w);
+  for (const std::string& line : frames) std::printf("%s\n", line.c_str());
   PrintRunSummary(job, analyzed, out.path());
   return 0;
 }

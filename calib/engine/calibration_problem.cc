@@ -35,7 +35,11 @@ CalibrationProblem MakeProblem(std::shared_ptr<const RobotModel> model, std::vec
   p.setup.assign(p.layout.size(), false);
   for (int b = p.layout.num_model_blocks(); b < p.layout.size(); ++b) p.setup[b] = true;
   for (const Dataset& d : p.datasets) {
-    for (int f : d.builder->SetupFrames()) MarkSetupFrame(&p, f);
+    const KinematicPath* path = d.builder->MeasuredPath();
+    if (!path) continue;
+    for (int f : {path->from_frame(), path->to_frame()}) {
+      if (f >= 0) MarkSetupFrame(&p, f);
+    }
   }
   return p;
 }

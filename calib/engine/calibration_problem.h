@@ -55,6 +55,21 @@ struct ValidationOptions {
   bool enabled() const { return !method.empty(); }
 };
 
+// Where the user will command the robot (job key "workspace"): the
+// configurations over which a run states every frame's accuracy. Drawn
+// uniformly within the joint limits shrunk by `margin_rad` on each side,
+// keeping only those that put `frame` inside the box [box_min, box_max] of
+// the root frame (nominal model) when a frame is named; or read from `file`
+// (a CSV with one column per joint variable, e.g. a plan's poses).
+struct WorkspaceOptions {
+  int configurations = 200;
+  uint64_t seed = 1;
+  double margin_rad = 0;
+  std::string frame;
+  std::vector<double> box_min, box_max;
+  std::filesystem::path file;
+};
+
 struct CalibrationProblem {
   std::string name = "calibration";
   std::string description;
@@ -81,6 +96,7 @@ struct CalibrationProblem {
   AnalysisOptions analysis;
   bool auto_fix = false;  // fix the dependent values before solving
   ValidationOptions validation;
+  WorkspaceOptions workspace;
   nlohmann::json evaluation;  // seed-002 "evaluation" block (null when absent), read by calib/seeds
   nlohmann::json bench;       // "bench" block (null when absent), read by calib bench
 };

@@ -248,6 +248,38 @@ ValidationOptions ReadValidation(JsonObject& top) {
   return o;
 }
 
+// "workspace": where the robot will be commanded (WorkspaceOptions).
+WorkspaceOptions ReadWorkspace(JsonObject w, const std::filesystem::path& dir, const RobotModel& model) {
+  WorkspaceOptions o;
+  if (w.Has("file")) {
+    o.file = dir / w.String("file");
+    for (const char* key : {"configurations", "seed", "margin_rad", "frame", "min", "max"}) {
+      if (w.Has(key)) w.Fail(key, "a workspace is read from a file or drawn, not both");
+    }
+    w.Finish();
+    return o;
+  }
+  o.configurations = w.Int("configurations", o.configurations, 1, 100000);
+  o.seed = static_cast<uint64_t>(w.Int("seed", 1, 0, 2147483647));
+  o.margin_rad = w.NumberIn("margin_rad", 0.0, 0, 1, "rad");
+  if (w.Has("frame") || w.Has("min") || w.Has("max")) {
+    o.frame = w.String("frame");
+    if (model.FrameIndex(o.frame) < 0) {
+      w.Fail("frame", "robot '" + model.name + "' has no frame '" + o.frame + "' (a job's own frames count)");
+    }
+    o.box_min = w.Numbers("min", 3);
+    o.box_max = w.Numbers("max", 3);
+    for (int i = 0; i < 3; ++i) {
+      if (!(std::abs(o.box_min[i]) <= 100 && std::abs(o.box_max[i]) <= 100)) {
+        w.Fail("min", "expected three numbers within 100 m of the root");
+      }
+      if (!(o.box_min[i] < o.box_max[i])) w.Fail("max", "expected above min on every axis");
+    }
+  }
+  w.Finish();
+  return o;
+}
+
 void ReadPerturbation(JsonObject p, Perturbation* perturbation) {
   perturbation->fraction = p.NumberIn("fraction", 0.0, 0, 1, "");
   if (perturbation->fraction > 1) p.Fail("fraction", "expected a fraction in [0, 1], e.g. 0.1 for 10 %");
@@ -298,7 +330,8 @@ CalibrationProblem LoadJob(const std::filesystem::path& file, Reporter& reporter
                  "evaluation",
                  "bench",
                  "split",
-                 "cross_validation"});
+                 "cross_validation",
+                 "workspace"});
   const std::filesystem::path robot_file = dir / top.String("robot");
   int robot_frames = 0;  // the robot file's own; the job's come after them
   const std::shared_ptr<const RobotModel> model = ReadRobot(top, robot_file, &robot_frames);
@@ -310,6 +343,7 @@ CalibrationProblem LoadJob(const std::filesystem::path& file, Reporter& reporter
   CalibrationProblem problem =
       MakeProblem(model, source.make ? source.make(top, *model, reporter) : LoadDatasets(specs, *model, reporter));
   problem.validation = validation;
+  if (top.Has("workspace")) problem.workspace = ReadWorkspace(top.Object("workspace"), dir, *model);
   for (int f = robot_frames; f < static_cast<int>(model->frames.size()); ++f) {
     MarkSetupFrame(&problem, f);
   }

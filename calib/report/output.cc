@@ -339,6 +339,9 @@ RunFindings ComputeFindings(const CalibrationProblem& job, const AnalyzedRun& ru
   f.contributions = DatasetContributions(job, best.final, job.parameters, run.at_solution.identifiability);
   AddTruthEquivalents(job, run, &f);
   if (validation) f.validation = *validation;
+  std::string workspace_source;
+  const std::vector<std::vector<double>> workspace = WorkspaceConfigurations(job, &workspace_source);
+  f.frames = AnalyzeFrameAccuracy(job, run, workspace, workspace_source);
   const CoordinateTable table(job, best);
   for (size_t k = 0; k < table.coords.size(); ++k) {
     const Coordinate& c = table.coords[k];
@@ -450,6 +453,7 @@ nlohmann::json ResultJson(const CalibrationProblem& job, const AnalyzedRun& anal
     out["implausible_estimates"] = implausible;
   }
   if (findings.validation) out["validation"] = ValidationJson(*findings.validation);
+  out["frame_accuracy"] = FrameAccuracyJson(findings.frames);
   out["trials"] = TrialsJson(job, analyzed);
   out["best_trial"] = result.best;
   out["solver"] = SolverJson(job, result);
@@ -866,6 +870,62 @@ namespace {
 
 // URDF origins are over-complete (six values and an offset per joint): what
 // the analysis made of them, in one paragraph near the top.
+// Every frame's accuracy: what the data determine, what the covariance
+// predicts, and (simulated data) what it is against the truth.
+void AddFrameAccuracy(Report* r, const FrameAccuracyReport& fa) {
+  r->Heading(1, "Accuracy of every frame");
+  r->Paragraph("Poses in the frame of " + (fa.reference == "root" ? std::string("the robot's root") : "'" + fa.reference + "' (where the measurements are taken: the robot's base sits where the data put it)") +
+               ". Predicted: the covariance carried to each frame, 1σ rms over the configurations measured and over "
+               "the workspace (" + fa.workspace_source + "). A frame is determined when no combination the data "
+               "cannot see moves it; otherwise its calibrated pose is the nominal one plus a part these data cannot "
+               "see, and the prediction holds only for the part they do.");
+  const std::vector<std::string> warnings = UndeterminedFrameWarnings(fa);
+  if (!warnings.empty()) {
+    r->Paragraph(std::to_string(warnings.size()) + " frames moved by free values are not determined by these data:", true);
+    r->List(warnings);
+  }
+  double largest = 0;
+  bool truth = false;
+  for (const FrameAccuracy& f : fa.frames) {
+    largest = std::max({largest, f.workspace.position_std_m, f.measured.position_std_m});
+    truth |= f.workspace.has_truth || f.measured.has_truth;
+    if (f.workspace.has_truth) largest = std::max(largest, f.workspace.nominal_position_m);
+  }
+  const DisplayUnit lu = LengthUnit(largest);
+  const DisplayUnit au = AngleUnit(1e-3);
+  std::vector<std::string> header = {"frame",
+                                     "determined",
+                                     std::string("predicted σ measured [") + lu.name + ", " + au.name + "]",
+                                     std::string("predicted σ workspace [") + lu.name + ", " + au.name + "]"};
+  if (truth) {
+    header.push_back(std::string("vs truth, held-out: nominal → calibrated [") + lu.name + ", " + au.name + "]");
+    header.push_back(std::string("vs truth, workspace: nominal → calibrated [") + lu.name + ", " + au.name + "]");
+  }
+  std::vector<std::vector<std::string>> rows;
+  auto pair = [&](double p, double o) { return In(lu, p) + ", " + In(au, o); };
+  for (const FrameAccuracy& f : fa.frames) {
+    const std::string det = !f.moved ? "held (nothing free moves it)"
+                            : f.position_determined && f.orientation_determined ? "yes"
+                            : !f.position_determined && !f.orientation_determined ? "no"
+                            : !f.position_determined ? "orientation only" : "position only";
+    std::vector<std::string> row = {f.name + (f.setup ? " (set-up)" : ""),
+                                    det,
+                                    pair(f.measured.position_std_m, f.measured.orientation_std_rad),
+                                    pair(f.workspace.position_std_m, f.workspace.orientation_std_rad)};
+    if (truth) {
+      auto vs = [&](const RegionAccuracy& a) {
+        if (!a.has_truth) return std::string("–");
+        return pair(a.nominal_position_m, a.nominal_orientation_rad) + " → " +
+               pair(a.calibrated_position_m, a.calibrated_orientation_rad);
+      };
+      row.push_back(vs(f.measured));
+      row.push_back(vs(f.workspace));
+    }
+    rows.push_back(row);
+  }
+  r->Table(header, rows);
+}
+
 std::string OverCompleteNote(const CalibrationProblem& job, const AnalyzedRun& analyzed) {
   int origin_joints = 0;
   for (const Joint& j : job.model->joints) {
@@ -913,6 +973,7 @@ Report RunReport(const CalibrationProblem& job,
   if (!overcomplete.empty()) r.Paragraph(overcomplete);
   const std::string misfit = MisfitNote(analyzed.at_solution.covariance);
   if (!misfit.empty()) r.Paragraph(misfit, true);
+  AddFrameAccuracy(&r, findings.frames);
   AddPlotNote(&r, plots);
   AddErrorSection(&r, best, plots);
   if (extra.contains("evaluation")) AddEvaluationTable(&r, extra["evaluation"]);
@@ -1065,7 +1126,8 @@ std::vector<std::string> WriteRunOutputs(const CalibrationProblem& job,
                                          const nlohmann::json& extra,
                                          const std::vector<std::pair<std::string, nlohmann::json>>& files,
                                          bool plots_wanted,
-                                         const ValidationResult* validation) {
+                                         const ValidationResult* validation,
+                                         std::vector<std::string>* summary) {
   const TrialResult& best = run.run.trials[run.run.best];
   const RunFindings findings = ComputeFindings(job, run, validation);
   const std::vector<SampleResidual>& residuals = findings.residuals;
@@ -1089,6 +1151,9 @@ std::vector<std::string> WriteRunOutputs(const CalibrationProblem& job,
   // Models not in standard DH are also written as a standard DH table.
   const DhTables dh = ConvertedDh(*job.model, calibrated);
   if (dh.wanted) more["dh_table"] = DhTableJson(dh);
+  const std::string undetermined = UndeterminedFramesLine(findings.frames);
+  if (!undetermined.empty()) warnings.push_back(undetermined);
+  if (summary) *summary = FrameAccuracyLines(findings.frames);
   nlohmann::json result = ResultJson(job, run, findings);
   result.update(more);
   WriteTextFile(dir / "result.json", result.dump(1) + "\n");

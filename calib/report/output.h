@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "calib/analysis/analysis.h"
+#include "calib/analysis/frame_accuracy.h"
 #include "calib/analysis/validation.h"
 #include "calib/engine/solve.h"
 #include "calib/report/report.h"
@@ -41,6 +42,8 @@ struct RunFindings {
   std::optional<ValidationResult> validation;  // the job's split / cross-validation, when it has one
   // Estimates flagged as implausible, (coordinate name, why), in coordinate order.
   std::vector<std::pair<std::string, std::string>> implausible;
+  // Every frame's accuracy over the measured region and the job's workspace.
+  FrameAccuracyReport frames;
 };
 RunFindings ComputeFindings(const CalibrationProblem& problem,
                             const AnalyzedRun& run,
@@ -59,14 +62,17 @@ Report AnalysisReport(const CalibrationProblem& problem, const Analysis& analysi
 // dir/result.json, robot.json, identifiability.json, report.md, report.html, plots/.
 // `extra`: merged into result.json (e.g. "evaluation"); `files`: more files
 // (name, JSON) written next to it (e.g. the kNN maps). Returns warnings for
-// the terminal (an output that could not be written, and why).
+// the terminal (an output that could not be written, and why, and frames
+// the data do not determine); `summary`, when given, gets the console's
+// lines on every frame's accuracy.
 std::vector<std::string> WriteRunOutputs(const CalibrationProblem& problem,
                                          const AnalyzedRun& run,
                                          const std::filesystem::path& dir,
                                          const nlohmann::json& extra = nlohmann::json::object(),
                                          const std::vector<std::pair<std::string, nlohmann::json>>& files = {},
                                          bool plots = true,
-                                         const ValidationResult* validation = nullptr);
+                                         const ValidationResult* validation = nullptr,
+                                         std::vector<std::string>* summary = nullptr);
 // `calib analyze`: dir/identifiability.json, report.md, report.html, plots/ at the job's initial values.
 void WriteAnalysisOutputs(const CalibrationProblem& problem,
                           const Analysis& analysis,

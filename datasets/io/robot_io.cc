@@ -64,6 +64,7 @@ nlohmann::json WriteTransform(const Eigen::Matrix4d& m) {
 Joint ReadJoint(JsonObject obj) {
   Joint j;
   j.name = obj.String("name");
+  j.link = obj.String("link", "");
   const std::string convention = obj.String("convention", "dh");
   if (!ConventionFromName(convention, &j.convention)) {
     obj.Fail("convention", "unknown convention '" + convention + "' (dh, mdh, hayati or origin)");
@@ -134,6 +135,7 @@ Joint ReadJoint(JsonObject obj) {
 
 nlohmann::json WriteJoint(const Joint& j) {
   nlohmann::json out = {{"name", j.name}};
+  if (!j.link.empty()) out["link"] = j.link;
   if (j.convention != Convention::kDh) out["convention"] = ConventionName(j.convention);
   if (j.type != JointType::kRevolute) out["type"] = JointTypeName(j.type);
   if (j.convention == Convention::kOrigin) {

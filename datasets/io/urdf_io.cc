@@ -113,6 +113,7 @@ class TreeWalk {
   Joint ReadJoint(const urdf::Joint& u) {
     Joint j;
     j.name = u.name;
+    j.link = u.child_link_name;
     j.convention = Convention::kOrigin;
     const urdf::Pose& pose = u.parent_to_joint_origin_transform;
     // The origin's rotation as urdfdom holds it (a quaternion of the rpy) is

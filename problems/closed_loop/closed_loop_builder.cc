@@ -158,6 +158,12 @@ std::unique_ptr<ProblemBuilder> ClosedLoopBuilder::Resampled(const ConstBlocks& 
   return std::make_unique<ClosedLoopBuilder>(path_, groups_, std::move(noisy), loss_);
 }
 
+std::vector<std::vector<double>> ClosedLoopBuilder::Configurations() const {
+  std::vector<std::vector<double>> out;
+  for (const auto& s : samples_) out.push_back(s.q);
+  return out;
+}
+
 std::vector<PathJoint> ClosedLoopBuilder::path() const {
   std::vector<PathJoint> out;
   for (const PathStep& s : path_->steps()) {

@@ -72,7 +72,8 @@ class ClosedLoopBuilder : public ProblemBuilder {
                                             double encoder_sigma_rad,
                                             std::mt19937_64* rng) const override;
   std::vector<PathJoint> path() const override;
-  std::vector<int> SetupFrames() const override { return PathEndFrames(*path_); }
+  const KinematicPath* MeasuredPath() const override { return path_.get(); }
+  std::vector<std::vector<double>> Configurations() const override;
 
   const std::vector<ContactGroup>& groups() const { return groups_; }
   const std::vector<ContactSample>& samples() const { return samples_; }

@@ -151,6 +151,12 @@ std::unique_ptr<ProblemBuilder> PlanarBuilder::Resampled(const ConstBlocks& trut
   return std::make_unique<PlanarBuilder>(path_, planes_, std::move(noisy), loss_);
 }
 
+std::vector<std::vector<double>> PlanarBuilder::Configurations() const {
+  std::vector<std::vector<double>> out;
+  for (const auto& s : samples_) out.push_back(s.q);
+  return out;
+}
+
 std::vector<PathJoint> PlanarBuilder::path() const {
   std::vector<PathJoint> out;
   for (const PathStep& s : path_->steps()) {

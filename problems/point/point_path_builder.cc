@@ -135,6 +135,12 @@ std::unique_ptr<ProblemBuilder> PointPathBuilder::Resampled(const ConstBlocks& t
   return std::make_unique<PointPathBuilder>(kind_, path_, std::move(noisy), loss_, correction_sigma_rad_);
 }
 
+std::vector<std::vector<double>> PointPathBuilder::Configurations() const {
+  std::vector<std::vector<double>> out;
+  for (const auto& s : samples_) out.push_back(s.q);
+  return out;
+}
+
 std::vector<PathJoint> PointPathBuilder::path() const {
   std::vector<PathJoint> out;
   for (const PathStep& s : path_->steps()) {

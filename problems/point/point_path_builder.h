@@ -69,7 +69,8 @@ class PointPathBuilder : public ProblemBuilder {
                                             double encoder_sigma_rad,
                                             std::mt19937_64* rng) const override;
   std::vector<PathJoint> path() const override;
-  std::vector<int> SetupFrames() const override { return PathEndFrames(*path_); }
+  const KinematicPath* MeasuredPath() const override { return path_.get(); }
+  std::vector<std::vector<double>> Configurations() const override;
 
   // End-of-path position in its start frame [m]; q: all model variables.
   Eigen::Vector3d Predict(const ConstBlocks& values, const std::vector<double>& q) const;

@@ -1,0 +1,493 @@
+#include "calib/analysis/frame_accuracy.h"
+
+#include <ceres/jet.h>
+
+#include <Eigen/Geometry>
+#include <Eigen/SVD>
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <cstdio>
+#include <memory>
+#include <random>
+
+#include "calib/engine/parameters.h"
+#include "datasets/io/csv.h"
+#include "datasets/io/sample_io.h"
+#include "models/base/errors.h"
+#include "models/transform.h"
+#include "problems/point/point_path_builder.h"
+
+namespace calib {
+namespace {
+
+// d(M_k)/dx for the N values of a step's block, through jets.
+template <int N>
+void StepDerivatives(const KinematicPath& path,
+                     const PathStep& s,
+                     const double* x,
+                     const double* q,
+                     Eigen::Matrix4d* M,
+                     std::vector<Eigen::Matrix4d>* dM) {
+  using Jet = ceres::Jet<double, N>;
+  Matrix4<Jet> A;
+  if (s.kind == PathStep::kLink) {
+    Jet p[N];
+    for (int i = 0; i < N; ++i) p[i] = Jet(x[i], i);
+    A = KinematicPath::LinkTransform<Jet>(s, p, Jet(s.variable < 0 ? 0.0 : q[s.variable]));
+  } else {
+    (void)path;
+    Jet t[3], r[4];
+    for (int i = 0; i < 3; ++i) t[i] = Jet(x[i], i);
+    for (int i = 0; i < 4; ++i) r[i] = Jet(x[3 + i], 3 + i);
+    A = KinematicPath::FrameTransform<Jet>(s, t, r);
+  }
+  dM->assign(N, Eigen::Matrix4d::Zero());
+  for (int r = 0; r < 4; ++r) {
+    for (int c = 0; c < 4; ++c) {
+      (*M)(r, c) = A(r, c).a;
+      for (int i = 0; i < N; ++i) (*dM)[i](r, c) = A(r, c).v[i];
+    }
+  }
+}
+
+void Derivatives(const KinematicPath& path,
+                 const PathStep& s,
+                 int size,
+                 const double* x,
+                 const double* q,
+                 Eigen::Matrix4d* M,
+                 std::vector<Eigen::Matrix4d>* dM) {
+  switch (size) {
+    case 4:
+      return StepDerivatives<4>(path, s, x, q, M, dM);
+    case 5:
+      return StepDerivatives<5>(path, s, x, q, M, dM);
+    case 6:
+      return StepDerivatives<6>(path, s, x, q, M, dM);
+    default:
+      return StepDerivatives<7>(path, s, x, q, M, dM);
+  }
+}
+
+Eigen::Vector3d Vee(const Eigen::Matrix3d& A) {
+  return 0.5 * Eigen::Vector3d(A(2, 1) - A(1, 2), A(0, 2) - A(2, 0), A(1, 0) - A(0, 1));
+}
+
+std::string Format(const char* format, double x) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, format, x);
+  return buf;
+}
+
+double Rms(const std::vector<double>& v) {
+  if (v.empty()) return 0;
+  double s = 0;
+  for (double x : v) s += x * x;
+  return std::sqrt(s / v.size());
+}
+
+double RotationAngle(const Eigen::Matrix3d& A, const Eigen::Matrix3d& B) {
+  return Eigen::AngleAxisd(A.transpose() * B).angle();
+}
+
+struct Target {
+  std::string name, joint;
+  Attachment at;
+  bool setup = false;
+  bool point = false;
+};
+
+// Every joint's frame and every model frame but the reference itself.
+std::vector<Target> Targets(const CalibrationProblem& p, int reference) {
+  const RobotModel& m = *p.model;
+  std::vector<Target> out;
+  for (size_t j = 0; j < m.joints.size(); ++j) {
+    Target t;
+    t.joint = m.joints[j].name;
+    t.name = m.joints[j].link.empty() ? t.joint : m.joints[j].link;
+    t.at = m.JointAttachment(static_cast<int>(j));
+    out.push_back(t);
+  }
+  for (size_t f = 0; f < m.frames.size(); ++f) {
+    if (static_cast<int>(f) == reference) continue;
+    Target t;
+    t.name = m.frames[f].name;
+    t.joint = m.frames[f].parent_joint < 0 ? "" : m.joints[m.frames[f].parent_joint].name;
+    m.FrameAttachment(t.name, &t.at);
+    t.setup = p.setup[m.TranslationBlock(static_cast<int>(f))];
+    // A set-up frame whose rotation is not calibrated is used as a point
+    // (a reflector, a probe tip): its orientation is nobody's concern.
+    t.point = t.setup && !p.parameters.AnyFree(m.RotationBlock(static_cast<int>(f)));
+    out.push_back(t);
+  }
+  return out;
+}
+
+// The set-up frame at the root the first measuring dataset starts from, or -1.
+int ReferenceFrame(const CalibrationProblem& p) {
+  for (const Dataset& d : p.datasets) {
+    const KinematicPath* path = d.builder->MeasuredPath();
+    if (!path) continue;
+    const int f = path->from_frame();
+    if (f >= 0 && p.model->frames[f].parent_joint < 0 && p.setup[p.model->TranslationBlock(f)]) return f;
+    return -1;
+  }
+  return -1;
+}
+
+}  // namespace
+
+std::vector<std::vector<double>> WorkspaceConfigurations(const CalibrationProblem& p, std::string* source) {
+  const WorkspaceOptions& w = p.workspace;
+  const RobotModel& model = *p.model;
+  if (!w.file.empty()) {
+    const JointRows rows = ReadJointRows(ReadCsv(w.file), model, {}, {});
+    *source = std::to_string(rows.q.size()) + " configurations from " + w.file.string();
+    return rows.q;
+  }
+  std::mt19937_64 rng(w.seed);
+  std::shared_ptr<const KinematicPath> to_frame;
+  if (!w.frame.empty()) to_frame = FramePath(model, "root", w.frame);
+  std::vector<std::vector<double>> out;
+  long attempts = 0;
+  while (static_cast<int>(out.size()) < w.configurations) {
+    if (++attempts > 1000L * w.configurations) {
+      throw InputError(WhereOf(p) + ": workspace: too few configurations put frame '" + w.frame +
+                       "' inside the box: widen workspace.min / workspace.max");
+    }
+    std::vector<double> q(model.variables.size());
+    for (size_t v = 0; v < q.size(); ++v) {
+      const Variable& var = model.variables[v];
+      const double margin = std::min(w.margin_rad, 0.25 * (var.upper - var.lower));
+      q[v] = std::uniform_real_distribution<double>(var.lower + margin, var.upper - margin)(rng);
+    }
+    if (to_frame) {
+      const Eigen::Vector3d x = to_frame->Evaluate(p.initial, q.data()).topRightCorner<3, 1>();
+      bool inside = true;
+      for (int i = 0; i < 3; ++i) inside &= x[i] >= w.box_min[i] && x[i] <= w.box_max[i];
+      if (!inside) continue;
+    }
+    out.push_back(q);
+  }
+  char line[300];
+  std::snprintf(line,
+                sizeof line,
+                "%d configurations drawn uniformly within the joint limits%s (seed %llu)%s",
+                w.configurations,
+                w.margin_rad > 0 ? (" less " + Format("%.3g", w.margin_rad) + " rad").c_str() : "",
+                static_cast<unsigned long long>(w.seed),
+                w.frame.empty() ? "" : (", frame " + w.frame + " inside the box").c_str());
+  *source = line;
+  return out;
+}
+
+Eigen::MatrixXd PoseJacobian(const KinematicPath& path,
+                             const ParameterLayout& layout,
+                             const ParameterValues& values,
+                             const std::vector<double>& q,
+                             const std::vector<int>& offset,
+                             int columns,
+                             Eigen::Matrix4d* pose) {
+  const std::vector<PathStep>& steps = path.steps();
+  const size_t n = steps.size();
+  std::vector<Eigen::Matrix4d> M(n);
+  std::vector<std::vector<Eigen::Matrix4d>> dM(n);  // per ambient value of the step's block(s)
+  for (size_t k = 0; k < n; ++k) {
+    const PathStep& s = steps[k];
+    if (s.kind == PathStep::kFixed) {
+      M[k] = s.fixed;
+    } else if (s.kind == PathStep::kLink) {
+      Derivatives(path, s, layout[s.block].size, values[s.block].data(), q.data(), &M[k], &dM[k]);
+    } else {
+      double x[7];
+      for (int i = 0; i < 3; ++i) x[i] = values[s.block][i];
+      for (int i = 0; i < 4; ++i) x[3 + i] = values[s.block + 1][i];
+      Derivatives(path, s, 7, x, q.data(), &M[k], &dM[k]);
+    }
+  }
+  std::vector<Eigen::Matrix4d> suffix(n + 1, Eigen::Matrix4d::Identity());
+  for (size_t k = n; k-- > 0;) suffix[k] = M[k] * suffix[k + 1];
+  const Eigen::Matrix4d T = suffix[0];
+  *pose = T;
+  const Eigen::Matrix3d Rt = T.topLeftCorner<3, 3>().transpose();
+  Eigen::MatrixXd J = Eigen::MatrixXd::Zero(6, columns);
+  // One column of the pose's derivative from d(M_k) for a value of step k.
+  auto column = [&](const Eigen::Matrix4d& prefix, const Eigen::Matrix4d& d, size_t k) {
+    const Eigen::Matrix4d D = prefix * d * suffix[k + 1];
+    Eigen::Matrix<double, 6, 1> c;
+    c.head<3>() = D.topRightCorner<3, 1>();
+    c.tail<3>() = Vee(D.topLeftCorner<3, 3>() * Rt);
+    return c;
+  };
+  Eigen::Matrix4d prefix = Eigen::Matrix4d::Identity();
+  for (size_t k = 0; k < n; ++k) {
+    const PathStep& s = steps[k];
+    if (s.kind == PathStep::kLink) {
+      // Joint blocks are Euclidean: tangent = ambient.
+      for (size_t c = 0; c < dM[k].size(); ++c) J.col(offset[s.block] + c) += column(prefix, dM[k][c], k);
+    } else if (s.kind == PathStep::kFrame) {
+      for (int c = 0; c < 3; ++c) J.col(offset[s.block] + c) += column(prefix, dM[k][c], k);
+      // The rotation's tangent through its manifold: d/dt = sum_j d/dx_j dx_j/dt.
+      const std::unique_ptr<ceres::Manifold> manifold(layout[s.block + 1].manifold({}));
+      Eigen::Matrix<double, 4, 3, Eigen::RowMajor> plus;
+      manifold->PlusJacobian(values[s.block + 1].data(), plus.data());
+      for (int t = 0; t < 3; ++t) {
+        Eigen::Matrix4d d = Eigen::Matrix4d::Zero();
+        for (int j = 0; j < 4; ++j) d += dM[k][3 + j] * plus(j, t);
+        J.col(offset[s.block + 1] + t) += column(prefix, d, k);
+      }
+    }
+    prefix = prefix * M[k];
+  }
+  return J;
+}
+
+FrameAccuracyReport AnalyzeFrameAccuracy(const CalibrationProblem& p,
+                                         const AnalyzedRun& run,
+                                         const std::vector<std::vector<double>>& workspace,
+                                         const std::string& workspace_source) {
+  FrameAccuracyReport out;
+  out.workspace_source = workspace_source;
+  const RobotModel& model = *p.model;
+  const int reference = ReferenceFrame(p);
+  if (reference >= 0) out.reference = model.frames[reference].name;
+  Attachment ref_at;
+  if (reference >= 0) model.FrameAttachment(model.frames[reference].name, &ref_at);
+
+  // Tangent coordinates of the layout's model blocks, by name.
+  const std::vector<Coordinate> coords = Coordinates(p.layout);
+  std::vector<int> offset(p.layout.size(), 0);
+  for (int b = 1; b < p.layout.size(); ++b) offset[b] = offset[b - 1] + p.layout[b - 1].TangentSize();
+  const int columns = static_cast<int>(coords.size());
+  std::map<std::string, int> column_of;
+  for (int k = 0; k < columns; ++k) column_of[coords[k].name] = k;
+
+  const Identifiability& id = run.at_solution.identifiability;
+  const CovarianceReport& cov = run.at_solution.covariance;
+  const ParameterValues& solution = run.run.trials[run.run.best].final;
+  // The free columns of the analysis (physical units) and its unseen
+  // directions: +1 on a dependent value, -beta on the base (J v = 0).
+  const int nf = static_cast<int>(id.columns.size());
+  std::vector<int> free_column(nf);
+  for (int j = 0; j < nf; ++j) free_column[j] = column_of.at(id.columns[j].name);
+  Eigen::MatrixXd unseen = Eigen::MatrixXd::Zero(nf, id.dependent.size());
+  for (size_t d = 0; d < id.dependent.size(); ++d) {
+    unseen(id.dependent[d], d) = 1.0;
+    for (size_t k = 0; k < id.base.size(); ++k) unseen(id.base[k], d) = -id.beta(k, d);
+  }
+  Eigen::VectorXd scale(nf);
+  for (int j = 0; j < nf; ++j) scale[j] = id.columns[j].scale;
+  // The covariance's columns among the layout's.
+  std::vector<int> cov_column;
+  if (cov.ok) {
+    for (const std::string& name : cov.parameters) cov_column.push_back(column_of.at(name));
+  }
+
+  std::vector<std::vector<double>> measured;
+  std::vector<std::vector<double>> held_out;
+  for (const Dataset& d : p.datasets) {
+    for (const std::vector<double>& q : d.builder->Configurations()) measured.push_back(q);
+    held_out.insert(held_out.end(), d.held_out.begin(), d.held_out.end());
+  }
+  // At most 300 of them, evenly spread: the prediction's mean converges long before.
+  if (measured.size() > 300) {
+    std::vector<std::vector<double>> thin;
+    for (size_t i = 0; i < 300; ++i) thin.push_back(measured[i * measured.size() / 300]);
+    measured.swap(thin);
+  }
+  const std::optional<ParameterValues> truth = TruthValues(p);
+
+  for (const Target& target : Targets(p, reference)) {
+    FrameAccuracy f;
+    f.name = target.name;
+    f.joint = target.joint;
+    f.setup = target.setup;
+    f.point = target.point;
+    const KinematicPath path(model, reference >= 0 ? ref_at : Attachment(), target.at);
+    // Pose Jacobian over free columns (physical) at a configuration.
+    auto free_jacobian = [&](const std::vector<double>& q, Eigen::MatrixXd* full) {
+      Eigen::Matrix4d T;
+      *full = PoseJacobian(path, p.layout, solution, q, offset, columns, &T);
+      Eigen::MatrixXd Jf(6, nf);
+      for (int j = 0; j < nf; ++j) Jf.col(j) = full->col(free_column[j]);
+      return Jf;
+    };
+    // Determined: the unseen directions do not move it. Each direction's
+    // effect is taken per unit of its scaled norm (the analysis' units) and
+    // compared with the scaled Jacobian's, at every configuration.
+    double pos_all = 0, rot_all = 0;
+    const size_t nd = id.dependent.size();
+    std::vector<double> pos_scaled(nd, 0), rot_scaled(nd, 0);
+    std::vector<UnseenMotion> motions(nd);
+    for (size_t d = 0; d < nd; ++d) motions[d].words = id.unidentifiable[d].words;
+    std::vector<double> unseen_norm(nd);
+    for (size_t d = 0; d < nd; ++d) unseen_norm[d] = unseen.col(d).cwiseQuotient(scale).norm();
+    auto accumulate_region = [&](const std::vector<std::vector<double>>& qs, RegionAccuracy* region) {
+      region->configurations = static_cast<int>(qs.size());
+      std::vector<double> pos_std, rot_std;
+      for (const std::vector<double>& q : qs) {
+        Eigen::MatrixXd full;
+        const Eigen::MatrixXd Jf = free_jacobian(q, &full);
+        const Eigen::MatrixXd Js = Jf * scale.asDiagonal();
+        pos_all = std::max(pos_all, Js.topRows<3>().norm());
+        rot_all = std::max(rot_all, Js.bottomRows<3>().norm());
+        const Eigen::MatrixXd E = Jf * unseen;  // physical: per unit of the largest term
+        for (size_t d = 0; d < nd; ++d) {
+          const int c = static_cast<int>(d);
+          pos_scaled[d] = std::max(pos_scaled[d], E.col(c).head<3>().norm() / unseen_norm[d]);
+          rot_scaled[d] = std::max(rot_scaled[d], E.col(c).tail<3>().norm() / unseen_norm[d]);
+          motions[d].position_m = std::max(motions[d].position_m, E.col(c).head<3>().norm());
+          motions[d].orientation_rad = std::max(motions[d].orientation_rad, E.col(c).tail<3>().norm());
+        }
+        if (cov.ok) {
+          Eigen::MatrixXd Jc(6, cov_column.size());
+          for (size_t c = 0; c < cov_column.size(); ++c) Jc.col(c) = full.col(cov_column[c]);
+          const Eigen::MatrixXd P = Jc * cov.covariance * Jc.transpose();
+          pos_std.push_back(std::sqrt(std::max(0.0, P.topLeftCorner<3, 3>().trace())));
+          rot_std.push_back(std::sqrt(std::max(0.0, P.bottomRightCorner<3, 3>().trace())));
+        }
+      }
+      region->position_std_m = Rms(pos_std);
+      region->orientation_std_rad = Rms(rot_std);
+    };
+    accumulate_region(measured, &f.measured);
+    accumulate_region(workspace, &f.workspace);
+    f.moved = pos_all > 0 || rot_all > 0;
+    constexpr double kTolerance = 1e-6;
+    for (size_t d = 0; d < nd; ++d) {
+      const bool moves_position = pos_scaled[d] > kTolerance * pos_all;
+      const bool moves_orientation = rot_scaled[d] > kTolerance * rot_all;
+      f.position_determined &= !moves_position;
+      f.orientation_determined &= !moves_orientation || f.point;
+      if (moves_position || (moves_orientation && !f.point)) f.unseen.push_back(motions[d]);
+    }
+    // Against the truth: the pose in the reference frame under each model's values.
+    if (truth) {
+      auto compare = [&](const std::vector<std::vector<double>>& qs, RegionAccuracy* region) {
+        if (qs.empty()) return;
+        std::vector<double> np, nr, cp, cr;
+        for (const std::vector<double>& q : qs) {
+          const Eigen::Matrix4d Tt = path.Evaluate(*truth, q.data());
+          const Eigen::Matrix4d Tn = path.Evaluate(p.initial, q.data());
+          const Eigen::Matrix4d Tc = path.Evaluate(solution, q.data());
+          np.push_back((Tn.topRightCorner<3, 1>() - Tt.topRightCorner<3, 1>()).norm());
+          cp.push_back((Tc.topRightCorner<3, 1>() - Tt.topRightCorner<3, 1>()).norm());
+          nr.push_back(RotationAngle(Tn.topLeftCorner<3, 3>(), Tt.topLeftCorner<3, 3>()));
+          cr.push_back(RotationAngle(Tc.topLeftCorner<3, 3>(), Tt.topLeftCorner<3, 3>()));
+        }
+        region->has_truth = true;
+        region->truth_configurations = static_cast<int>(qs.size());
+        region->nominal_position_m = Rms(np);
+        region->calibrated_position_m = Rms(cp);
+        region->nominal_orientation_rad = Rms(nr);
+        region->calibrated_orientation_rad = Rms(cr);
+      };
+      compare(held_out, &f.measured);
+      compare(workspace, &f.workspace);
+    }
+    if (f.moved && (!f.position_determined || !f.orientation_determined)) ++out.undetermined;
+    out.frames.push_back(f);
+  }
+  return out;
+}
+
+nlohmann::json FrameAccuracyJson(const FrameAccuracyReport& r) {
+  auto region = [](const RegionAccuracy& a) {
+    nlohmann::json j = {{"configurations", a.configurations},
+                        {"predicted_position_std_m", a.position_std_m},
+                        {"predicted_orientation_std_rad", a.orientation_std_rad}};
+    if (a.has_truth) {
+      j["truth"] = {{"configurations", a.truth_configurations},
+                    {"nominal_position_rms_m", a.nominal_position_m},
+                    {"calibrated_position_rms_m", a.calibrated_position_m},
+                    {"nominal_orientation_rms_rad", a.nominal_orientation_rad},
+                    {"calibrated_orientation_rms_rad", a.calibrated_orientation_rad}};
+    }
+    return j;
+  };
+  nlohmann::json frames = nlohmann::json::array();
+  for (const FrameAccuracy& f : r.frames) {
+    nlohmann::json unseen = nlohmann::json::array();
+    for (const UnseenMotion& u : f.unseen) {
+      unseen.push_back({{"combination", u.words},
+                        {"position_m_per_unit", u.position_m},
+                        {"orientation_rad_per_unit", u.orientation_rad}});
+    }
+    frames.push_back({{"name", f.name},
+                      {"joint", f.joint},
+                      {"setup", f.setup},
+                      {"moved_by_free_values", f.moved},
+                      {"position_determined", f.position_determined},
+                      {"orientation_determined", f.orientation_determined},
+                      {"unseen", unseen},
+                      {"measured_region", region(f.measured)},
+                      {"workspace", region(f.workspace)}});
+  }
+  return {{"reference_frame", r.reference},
+          {"workspace", r.workspace_source},
+          {"undetermined_frames", r.undetermined},
+          {"frames", frames}};
+}
+
+std::string UndeterminedFramesLine(const FrameAccuracyReport& r) {
+  if (r.undetermined == 0) return "";
+  std::string names;
+  for (const FrameAccuracy& f : r.frames) {
+    if (!f.moved || (f.position_determined && f.orientation_determined)) continue;
+    names += (names.empty() ? "" : ", ") + f.name;
+    if (f.position_determined) names += " (orientation)";
+    if (f.orientation_determined) names += " (position)";
+  }
+  return std::to_string(r.undetermined) + " frame" + (r.undetermined == 1 ? " is" : "s are") +
+         " not determined by these data; their calibrated pose is the nominal one plus a part the data cannot see: " +
+         names + " (report: Accuracy of every frame)";
+}
+
+std::vector<std::string> FrameAccuracyLines(const FrameAccuracyReport& r) {
+  std::vector<std::string> out;
+  bool truth = false;
+  for (const FrameAccuracy& f : r.frames) truth |= f.measured.has_truth;
+  out.push_back("frame accuracy in '" + r.reference + "' (predicted 1 sigma over the workspace" +
+                (truth ? "; vs truth on held-out configurations, nominal -> calibrated" : "") + "):");
+  for (const FrameAccuracy& f : r.frames) {
+    if (!f.joint.empty() && f.name == f.joint) continue;  // a joint's frame without a link name: see the report
+    char line[400];
+    const char* det = !f.moved ? "held" : f.position_determined && f.orientation_determined ? "determined"
+                      : f.position_determined ? "position only" : f.orientation_determined ? "orientation only"
+                      : "not determined";
+    int k = std::snprintf(line, sizeof line, "  %-22s %-16s %8.4f mm", f.name.c_str(), det,
+                          1e3 * f.workspace.position_std_m);
+    if (k > 0 && k < static_cast<int>(sizeof line)) {
+      k += f.point ? std::snprintf(line + k, sizeof line - k, "  (a point)  ")
+                   : std::snprintf(line + k, sizeof line - k, " %8.4f mrad", 1e3 * f.workspace.orientation_std_rad);
+    }
+    if (f.measured.has_truth && k > 0 && k < static_cast<int>(sizeof line)) {
+      k += std::snprintf(line + k, sizeof line - k, "   truth %.4f -> %.4f mm", 1e3 * f.measured.nominal_position_m,
+                         1e3 * f.measured.calibrated_position_m);
+      if (!f.point && k > 0 && k < static_cast<int>(sizeof line)) {
+        std::snprintf(line + k, sizeof line - k, ", %.4f -> %.4f mrad", 1e3 * f.measured.nominal_orientation_rad,
+                      1e3 * f.measured.calibrated_orientation_rad);
+      }
+    }
+    out.push_back(line);
+  }
+  return out;
+}
+
+std::vector<std::string> UndeterminedFrameWarnings(const FrameAccuracyReport& r) {
+  std::vector<std::string> out;
+  for (const FrameAccuracy& f : r.frames) {
+    if (!f.moved || (f.position_determined && f.orientation_determined)) continue;
+    std::string what = !f.position_determined && !f.orientation_determined ? "position and orientation"
+                       : !f.position_determined                          ? "position"
+                                                                          : "orientation";
+    std::string line = f.name + ": these data do not determine its " + what +
+                       "; its calibrated pose is the nominal one plus a part they cannot see";
+    if (!f.unseen.empty()) line += " (" + f.unseen.front().words + (f.unseen.size() > 1 ? ", and others)" : ")");
+    out.push_back(line);
+  }
+  return out;
+}
+
+}  // namespace calib

@@ -1,0 +1,103 @@
+// The accuracy of every frame of a calibrated model, judged from outside the
+// fit: whether the data determine its pose (its pose Jacobian lies in the
+// row space of the measured one), the pose uncertainty the covariance
+// predicts over the configurations measured and over a workspace, which
+// combinations the data cannot see move it (its calibrated pose is then the
+// nominal one plus a part the data cannot see), and, on simulated data, its
+// actual error against the truth beside the nominal model's.
+#pragma once
+
+#include <Eigen/Core>
+#include <nlohmann/json.hpp>
+#include <string>
+#include <vector>
+
+#include "calib/analysis/analysis.h"
+#include "calib/engine/calibration_problem.h"
+#include "models/kinematic_path.h"
+
+namespace calib {
+
+// The pose of the end of `path` at configuration `q` (all model variables)
+// and its derivative by every tangent coordinate of the layout (column
+// offset[b] + c for coordinate c of block b; `columns` in all): rows 0-2 the
+// position in the path's start frame [m], rows 3-5 the rotation vector of a
+// small turn in the start frame [rad].
+Eigen::MatrixXd PoseJacobian(const KinematicPath& path,
+                             const ParameterLayout& layout,
+                             const ParameterValues& values,
+                             const std::vector<double>& q,
+                             const std::vector<int>& offset,
+                             int columns,
+                             Eigen::Matrix4d* pose);
+
+// Over a set of configurations: what the covariance predicts (rms over the
+// configurations of the 1-sigma position sqrt(trace C_p) and orientation
+// sqrt(trace C_r)) and, on simulated data, the rms error of the nominal and
+// the calibrated model against the truth there.
+struct RegionAccuracy {
+  int configurations = 0;
+  double position_std_m = 0;
+  double orientation_std_rad = 0;
+  bool has_truth = false;
+  int truth_configurations = 0;
+  double nominal_position_m = 0, nominal_orientation_rad = 0;
+  double calibrated_position_m = 0, calibrated_orientation_rad = 0;
+};
+
+// A combination the data cannot see that moves the frame: per unit of it
+// (1 m or 1 rad of its largest term) the frame moves by up to these.
+struct UnseenMotion {
+  std::string words;
+  double position_m = 0;
+  double orientation_rad = 0;
+};
+
+struct FrameAccuracy {
+  std::string name;   // the frame's name, or a joint's frame by its link (URDF) or joint name
+  std::string joint;  // the joint whose frame it is, or that it hangs on ("" for the root)
+  bool setup = false;  // a frame of the measurement set-up
+  bool point = false;  // a set-up frame used as a point (its rotation not calibrated): orientation not judged
+  bool moved = false;  // some free value moves it (else it keeps its nominal pose)
+  bool position_determined = true;
+  bool orientation_determined = true;
+  std::vector<UnseenMotion> unseen;
+  RegionAccuracy measured;   // the samples' configurations (truth: the held-out ones)
+  RegionAccuracy workspace;  // the workspace's configurations
+};
+
+struct FrameAccuracyReport {
+  // The frame the poses are compared in: a set-up frame at the root that
+  // the first dataset measures from (a tracker: the robot's base then sits
+  // where the data put it, as the instrument sees the cell), else "root".
+  std::string reference = "root";
+  std::string workspace_source;  // how the workspace's configurations were drawn
+  std::vector<FrameAccuracy> frames;
+  // Frames whose pose the data do not determine though free values move them.
+  int undetermined = 0;
+};
+
+// The configurations of the job's workspace (WorkspaceOptions), and a line
+// saying how they were made. Throws InputError for a box no draw reaches.
+std::vector<std::vector<double>> WorkspaceConfigurations(const CalibrationProblem& problem, std::string* source);
+
+// `workspace`: configurations (every model variable) over which the user
+// will command the robot. Relative tolerance of "determined": the unseen
+// part of a frame's scaled pose Jacobian below 1e-6 of the whole.
+FrameAccuracyReport AnalyzeFrameAccuracy(const CalibrationProblem& problem,
+                                         const AnalyzedRun& run,
+                                         const std::vector<std::vector<double>>& workspace,
+                                         const std::string& workspace_source);
+
+nlohmann::json FrameAccuracyJson(const FrameAccuracyReport& report);
+
+// One line per frame that is not determined (the report), and all of them
+// in one line (the console; empty when every frame is determined).
+std::vector<std::string> UndeterminedFrameWarnings(const FrameAccuracyReport& report);
+std::string UndeterminedFramesLine(const FrameAccuracyReport& report);
+// A line per frame for the console: determined or not, the predicted
+// workspace accuracy and, on simulated data, nominal and calibrated against
+// the truth.
+std::vector<std::string> FrameAccuracyLines(const FrameAccuracyReport& report);
+
+}  // namespace calib
