@@ -137,6 +137,7 @@ add_library(calib_analysis STATIC
   calib/analysis/frame_accuracy.cc
   calib/analysis/monte_carlo.cc
   calib/analysis/plan.cc
+  calib/analysis/plausibility.cc
   calib/analysis/pose_selection.cc
   calib/analysis/settings_bench.cc
   calib/analysis/validation.cc)

@@ -26,7 +26,7 @@ using test::Calib;
 using test::Output;
 
 std::string JobFor(const std::filesystem::path& data, const std::string& solver) {
-  return R"({"robot": ")" + Source("models/robots/icub_v1.json") + R"(",
+  return R"({"accept_implausible": true, "robot": ")" + Source("models/robots/icub_v1.json") + R"(",
     "datasets": [{"kind": "skin_touch", "path": ")" +
          (data / "dataset.json").string() + R"("}],
     "parameters": {"free": ["r_*", "l_shoulder_*", "l_elbow", "l_wrist_prosup"], "fixed": ["r_eye_*"]},
@@ -76,7 +76,7 @@ TEST_F(CliTest, NoFreeValueReadByAnyDatasetIsAClearError) {
   // The eyes are on no self-touch path: run and analyze say so, exit 2, no abort.
   const auto dir = ScratchDir("offpath");
   WriteFile(dir / "job.json",
-            R"({"robot": ")" + Source("models/robots/icub_v1.json") + R"(",
+            R"({"accept_implausible": true, "robot": ")" + Source("models/robots/icub_v1.json") + R"(",
     "datasets": [{"kind": "skin_touch", "path": ")" +
                 Source("datasets/data/icub_selftouch/dataset.json") + R"("}],
     "parameters": {"free": ["l_eye_tilt"]}})");

@@ -19,6 +19,7 @@ double VarianceFactor(const std::filesystem::path& dir, const std::string& name,
   const std::string robot_file = (dir / (name + ".json")).string();
   test::WriteFile(robot_file, robot.dump(1));
   const nlohmann::json job = {
+      {"accept_implausible", true},  // standard DH cannot hold the tilted parallel axes: a misfit, on purpose
       {"robot", robot_file},
       {"frames",
        {{{"name", "reflector"}, {"parent", "wrist_3_joint"}, {"transform", {{"xyz", {0.03, 0.02, 0.05}}}}},

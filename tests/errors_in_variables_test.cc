@@ -30,7 +30,7 @@ const char* kFree = R"(["l_wrist_prosup", "l_elbow", "l_shoulder_yaw", "l_should
   "r_wrist_yaw"])";
 
 std::string Job(const std::string& data, const std::string& entry_extra, const std::string& solver) {
-  return R"({"robot": ")" + Source("models/robots/icub_v1.json") +
+  return R"({"accept_implausible": true, "robot": ")" + Source("models/robots/icub_v1.json") +
          R"(", "datasets": [{"kind": "skin_touch", "path": ")" + data + "\"" + entry_extra +
          R"(}], "parameters": {"free": )" + kFree + R"(}, "identifiability": {"auto_fix": true}, "solver": )" + solver +
          "}";
@@ -178,7 +178,7 @@ TEST(JointCorrections, MistakesAreNamed) {
   // A kind that does not model angle errors says so.
   const auto planar = dir / "planar.json";
   WriteFile(planar,
-            R"({"robot": ")" + Source("models/robots/ur5_probe.json") +
+            R"({"accept_implausible": true, "robot": ")" + Source("models/robots/ur5_probe.json") +
                 R"(", "datasets": [{"kind": "planar", "path": ")" + Source("examples/planar/data_table/dataset.json") +
                 R"(", "joint_corrections": true}], "parameters": {"free": ["shoulder_lift"]},
                 "solver": {"linear_solver": "sparse_schur"}})");

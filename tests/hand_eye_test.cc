@@ -20,7 +20,7 @@ using test::WriteFile;
 
 nlohmann::json RunExperiment(const std::filesystem::path& dir, const std::string& protocol) {
   WriteFile(dir / (protocol + ".json"),
-            R"({"robot": ")" + Source("models/robots/arms_robot.json") + R"(",
+            R"({"accept_implausible": true, "robot": ")" + Source("models/robots/arms_robot.json") + R"(",
       "datasets": [{"kind": "camera_arm", "path": "data/dataset.json"}],
       "parameters": {"free": ["camera", "neck_*", "wam_*"]},
       "identifiability": {"auto_fix": true},
@@ -102,7 +102,7 @@ TEST(HandEye, CorrectAppliesTheSavedMap) {
 TEST(HandEye, BadEvaluationBlockIsRejectedBeforeTheFit) {
   const auto dir = ScratchDir("bad");
   WriteFile(dir / "job.json",
-            R"({"robot": ")" + Source("models/robots/arms_robot.json") + R"(",
+            R"({"accept_implausible": true, "robot": ")" + Source("models/robots/arms_robot.json") + R"(",
       "datasets": [{"kind": "camera_arm", "path": ")" +
                 Source("datasets/data/arms_cube/dataset.json") + R"("}],
       "parameters": {"free": ["camera"]},

@@ -38,7 +38,7 @@ TEST(HtmlReport, RunAndAnalyzeReportsShowTablesAndPlots) {
   const Output sim = Calib("simulate --quiet --samples 60 --held_out 20 --seed 8 --robot " +
                            Source("models/robots/icub_v1.json") + " --out " + (dir / "data").string());
   ASSERT_EQ(sim.code, 0) << sim.text;
-  test::WriteFile(dir / "job.json", R"({"robot": ")" + Source("models/robots/icub_v1.json") + R"(",
+  test::WriteFile(dir / "job.json", R"({"accept_implausible": true, "robot": ")" + Source("models/robots/icub_v1.json") + R"(",
       "datasets": [{"kind": "skin_touch", "path": "data/dataset.json"}],
       "parameters": {"free": ["r_elbow", "r_wrist_prosup", "l_elbow"]},
       "solver": {"max_iterations": 200}})");
@@ -67,7 +67,7 @@ TEST(HtmlReport, RunAndAnalyzeReportsShowTablesAndPlots) {
 TEST(HtmlReport, MarkdownReportShowsItsSvgPlots) {
   // report.md links the plots as images; they are SVG files drawn in process.
   const auto dir = ScratchDir("md");
-  test::WriteFile(dir / "job.json", R"({"robot": ")" + Source("models/robots/icub_v1.json") + R"(",
+  test::WriteFile(dir / "job.json", R"({"accept_implausible": true, "robot": ")" + Source("models/robots/icub_v1.json") + R"(",
       "datasets": [{"kind": "skin_touch", "path": ")" + Source("datasets/data/icub_selftouch/dataset.json") + R"("}],
       "parameters": {"free": ["r_elbow"]}})");
   const Output r = Calib("run --quiet " + (dir / "job.json").string() + " --out " + (dir / "out").string());

@@ -23,7 +23,7 @@ nlohmann::json RunWith(const std::filesystem::path& dir,
                        const std::string& loss,
                        const std::string& name) {
   WriteFile(dir / (name + ".json"),
-            R"({"robot": ")" + Source("models/robots/icub_v1.json") +
+            R"({"accept_implausible": true, "robot": ")" + Source("models/robots/icub_v1.json") +
                 R"(", "datasets": [{"kind": "skin_touch", "path": ")" + data +
                 R"("}], "parameters": {"free": ["l_wrist_prosup", "l_elbow", "l_shoulder_yaw", "l_shoulder_roll",
       "l_shoulder_pitch", "r_shoulder_pitch", "r_shoulder_roll", "r_shoulder_yaw", "r_elbow", "r_wrist_prosup",

@@ -48,7 +48,7 @@ class OutputSafetyTest : public ::testing::Test {
     for (const char* f : {"dataset.json", "samples.csv", "held_out.csv", "truth.json"}) {
       fs::copy_file(Source("datasets/data/icub_selftouch/") + f, dir_ / "j" / "data" / f);
     }
-    WriteFile(dir_ / "j" / "job.json", R"({"robot": ")" + Source("models/robots/icub_v1.json") + R"(",
+    WriteFile(dir_ / "j" / "job.json", R"({"accept_implausible": true, "robot": ")" + Source("models/robots/icub_v1.json") + R"(",
       "datasets": [{"kind": "skin_touch", "path": "data/dataset.json"}],
       "parameters": {"free": ["r_elbow"]}})");
     before_ = Snapshot(dir_);
@@ -202,7 +202,7 @@ TEST_F(OutputSafetyTest, DevicesFoldersAndFifosAreRefusedAsInputs) {
     EXPECT_EQ(out.code, 2) << job << ": " << out.text;
     EXPECT_NE(out.text.find("expected a regular file"), std::string::npos) << out.text;
   }
-  WriteFile(dir_ / "j" / "dev.json", R"({"robot": ")" + Source("models/robots/icub_v1.json") + R"(",
+  WriteFile(dir_ / "j" / "dev.json", R"({"accept_implausible": true, "robot": ")" + Source("models/robots/icub_v1.json") + R"(",
       "datasets": [{"kind": "skin_touch", "path": "/dev/zero"}], "parameters": {"free": ["r_elbow"]}})");
   const Output dev = Run("out", "j/dev.json");
   EXPECT_EQ(dev.code, 2) << dev.text;
@@ -444,14 +444,14 @@ TEST_F(OutputSafetyTest, HostileValuesInDataAndJobsAreRefusedByName) {
       fs::copy_file(dir_ / "j" / "data" / f, dir_ / "bad" / f, fs::copy_options::overwrite_existing);
     }
     WriteFile(dir_ / "bad" / "samples.csv", csv.substr(0, first_row) + c.row + csv.substr(end_row));
-    WriteFile(dir_ / "bad.json", R"({"robot": ")" + Source("models/robots/icub_v1.json") + R"(",
+    WriteFile(dir_ / "bad.json", R"({"accept_implausible": true, "robot": ")" + Source("models/robots/icub_v1.json") + R"(",
       "datasets": [{"kind": "skin_touch", "path": "bad/dataset.json"}], "parameters": {"free": ["r_elbow"]}})");
     const Output out = Run("out", "bad.json");
     EXPECT_EQ(out.code, 2) << c.row << ": " << out.text;
     EXPECT_NE(out.text.find("samples.csv: line "), std::string::npos) << out.text;
     EXPECT_NE(out.text.find(c.message), std::string::npos) << out.text;
   }
-  const std::string job_head = R"({"robot": ")" + Source("models/robots/icub_v1.json") +
+  const std::string job_head = R"({"accept_implausible": true, "robot": ")" + Source("models/robots/icub_v1.json") +
                                R"(", "datasets": [{"kind": "skin_touch", "path": "j/data/dataset.json"}], )";
   const std::vector<Case> jobs = {
       {R"("parameters": {"free": ["r_elbow"]}, "solver": {"max_iterations": 10, "max_iterations": 20}})",
@@ -480,7 +480,7 @@ TEST_F(OutputSafetyTest, FewerResidualsThanParametersAreReported) {
     fs::copy_file(dir_ / "j" / "data" / f, dir_ / "one" / f);
   }
   WriteFile(dir_ / "one" / "samples.csv", csv.substr(0, csv.find('\n', first_row) + 1));
-  WriteFile(dir_ / "one.json", R"({"robot": ")" + Source("models/robots/icub_v1.json") + R"(",
+  WriteFile(dir_ / "one.json", R"({"accept_implausible": true, "robot": ")" + Source("models/robots/icub_v1.json") + R"(",
       "datasets": [{"kind": "skin_touch", "path": "one/dataset.json"}],
       "parameters": {"free": ["r_*", "l_shoulder_*", "l_elbow", "l_wrist_prosup"], "fixed": ["r_eye_*"]}})");
   const Output run = Run("out", "one.json");

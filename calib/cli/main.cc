@@ -284,15 +284,22 @@ int RunJob(const std::vector<std::string>& args) {
       reporter.Progress(line);
     }
   }
-  std::vector<std::string> warnings, frames;
+  calib::RunOutputNotes notes;
   out.Write([&](const std::filesystem::path& dir) {
-    warnings = calib::WriteRunOutputs(
-        job, analyzed, dir, extra, files, FLAGS_plots, validation ? &*validation : nullptr, &frames);
+    notes = calib::WriteRunOutputs(job, analyzed, dir, extra, files, FLAGS_plots, validation ? &*validation : nullptr);
   });
   PrintNotes(out.notes());
-  for (const std::string& w : warnings) reporter.Warning("warning: " + w);
-  for (const std::string& line : frames) std::printf("%s\n", line.c_str());
+  for (const std::string& w : notes.warnings) reporter.Warning("warning: " + w);
+  for (const std::string& line : notes.frames) std::printf("%s\n", line.c_str());
   PrintRunSummary(job, analyzed, out.path());
+  if (!notes.plausibility.ok()) {
+    std::string text = notes.plausibility.accepted ? "implausible result, accepted by the job (accept_implausible):"
+                                                   : "error: implausible result (robot.urdf not written; the job's "
+                                                     "\"accept_implausible\": true accepts it):";
+    for (const std::string& r : notes.plausibility.reasons) text += "\n  - " + r;
+    reporter.Warning(text);
+    if (!notes.plausibility.accepted) return 1;
+  }
   return 0;
 }
 

@@ -95,6 +95,9 @@ struct CalibrationProblem {
   SolverOptions solver;
   AnalysisOptions analysis;
   bool auto_fix = false;  // fix the dependent values before solving
+  // An implausible result (calib/analysis/plausibility.h) still exits 0 and
+  // writes robot.urdf: the job's "accept_implausible".
+  bool accept_implausible = false;
   ValidationOptions validation;
   WorkspaceOptions workspace;
   nlohmann::json evaluation;  // seed-002 "evaluation" block (null when absent), read by calib/seeds

@@ -331,7 +331,8 @@ CalibrationProblem LoadJob(const std::filesystem::path& file, Reporter& reporter
                  "bench",
                  "split",
                  "cross_validation",
-                 "workspace"});
+                 "workspace",
+                 "accept_implausible"});
   const std::filesystem::path robot_file = dir / top.String("robot");
   int robot_frames = 0;  // the robot file's own; the job's come after them
   const std::shared_ptr<const RobotModel> model = ReadRobot(top, robot_file, &robot_frames);
@@ -343,6 +344,7 @@ CalibrationProblem LoadJob(const std::filesystem::path& file, Reporter& reporter
   CalibrationProblem problem =
       MakeProblem(model, source.make ? source.make(top, *model, reporter) : LoadDatasets(specs, *model, reporter));
   problem.validation = validation;
+  problem.accept_implausible = top.Bool("accept_implausible", false);
   if (top.Has("workspace")) problem.workspace = ReadWorkspace(top.Object("workspace"), dir, *model);
   for (int f = robot_frames; f < static_cast<int>(model->frames.size()); ++f) {
     MarkSetupFrame(&problem, f);

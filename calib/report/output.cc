@@ -349,6 +349,7 @@ RunFindings ComputeFindings(const CalibrationProblem& job, const AnalyzedRun& ru
     const std::string note = ImplausibleNote(job, run.at_solution.identifiability, c, table.nominal[k], table.final[k]);
     if (!note.empty()) f.implausible.emplace_back(c.name, note);
   }
+  f.plausibility = CheckPlausibility(job, run, f.implausible);
   return f;
 }
 
@@ -454,6 +455,10 @@ nlohmann::json ResultJson(const CalibrationProblem& job, const AnalyzedRun& anal
   }
   if (findings.validation) out["validation"] = ValidationJson(*findings.validation);
   out["frame_accuracy"] = FrameAccuracyJson(findings.frames);
+  out["plausibility"] = {{"ok", findings.plausibility.ok()},
+                         {"accepted", findings.plausibility.accepted},
+                         {"reasons", findings.plausibility.reasons},
+                         {"robot_reach_m", findings.plausibility.reach_m}};
   out["trials"] = TrialsJson(job, analyzed);
   out["best_trial"] = result.best;
   out["solver"] = SolverJson(job, result);
@@ -969,6 +974,14 @@ Report RunReport(const CalibrationProblem& job,
               best.termination + " after " + std::to_string(best.iterations) + " iterations in " +
               Fmt("%.3f", best.time_s) + " s.");
   if (!best.diagnosis.empty()) r.Paragraph("Solver: " + best.diagnosis + ".", true);
+  const PlausibilityCheck& plausible = findings.plausibility;
+  if (!plausible.ok()) {
+    r.Paragraph(std::string(plausible.accepted ? "Implausible, accepted by the job (\"accept_implausible\": true):"
+                                               : "Implausible: the run exits 1 and robot.urdf is not written (set "
+                                                 "\"accept_implausible\": true to accept it):"),
+                true);
+    r.List(plausible.reasons);
+  }
   const std::string overcomplete = OverCompleteNote(job, analyzed);
   if (!overcomplete.empty()) r.Paragraph(overcomplete);
   const std::string misfit = MisfitNote(analyzed.at_solution.covariance);
@@ -1120,14 +1133,13 @@ nlohmann::json DhTableJson(const DhTables& t) {
 
 }  // namespace
 
-std::vector<std::string> WriteRunOutputs(const CalibrationProblem& job,
+RunOutputNotes WriteRunOutputs(const CalibrationProblem& job,
                                          const AnalyzedRun& run,
                                          const std::filesystem::path& dir,
                                          const nlohmann::json& extra,
                                          const std::vector<std::pair<std::string, nlohmann::json>>& files,
                                          bool plots_wanted,
-                                         const ValidationResult* validation,
-                                         std::vector<std::string>* summary) {
+                                         const ValidationResult* validation) {
   const TrialResult& best = run.run.trials[run.run.best];
   const RunFindings findings = ComputeFindings(job, run, validation);
   const std::vector<SampleResidual>& residuals = findings.residuals;
@@ -1139,7 +1151,13 @@ std::vector<std::string> WriteRunOutputs(const CalibrationProblem& job,
   std::vector<std::string> warnings;
   nlohmann::json more = extra;
   std::string urdf;
-  if (IsUrdfPath(job.robot_file)) {
+  const PlausibilityCheck& plausible = findings.plausibility;
+  if (IsUrdfPath(job.robot_file) && !plausible.ok() && !plausible.accepted) {
+    more["robot_urdf"] = {{"written", false},
+                          {"file", ""},
+                          {"reason", "the result is implausible (see plausibility); \"accept_implausible\": true "
+                                     "writes it anyway"}};
+  } else if (IsUrdfPath(job.robot_file)) {
     std::string why;
     urdf = CheckedCalibratedUrdf(ReadInputFile(job.robot_file), job.robot_file.string(), calibrated, &why);
     more["robot_urdf"] = {{"written", !urdf.empty()}, {"file", urdf.empty() ? "" : "robot.urdf"}, {"reason", why}};
@@ -1153,7 +1171,6 @@ std::vector<std::string> WriteRunOutputs(const CalibrationProblem& job,
   if (dh.wanted) more["dh_table"] = DhTableJson(dh);
   const std::string undetermined = UndeterminedFramesLine(findings.frames);
   if (!undetermined.empty()) warnings.push_back(undetermined);
-  if (summary) *summary = FrameAccuracyLines(findings.frames);
   nlohmann::json result = ResultJson(job, run, findings);
   result.update(more);
   WriteTextFile(dir / "result.json", result.dump(1) + "\n");
@@ -1189,7 +1206,7 @@ std::vector<std::string> WriteRunOutputs(const CalibrationProblem& job,
   const Report report = RunReport(job, run, plots, findings, more);
   WriteTextFile(dir / "report.md", report.Markdown());
   WriteTextFile(dir / "report.html", report.Html(dir));
-  return warnings;
+  return {warnings, FrameAccuracyLines(findings.frames), plausible};
 }
 
 void WriteAnalysisOutputs(const CalibrationProblem& job,

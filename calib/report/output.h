@@ -13,6 +13,7 @@
 
 #include "calib/analysis/analysis.h"
 #include "calib/analysis/frame_accuracy.h"
+#include "calib/analysis/plausibility.h"
 #include "calib/analysis/validation.h"
 #include "calib/engine/solve.h"
 #include "calib/report/report.h"
@@ -44,6 +45,8 @@ struct RunFindings {
   std::vector<std::pair<std::string, std::string>> implausible;
   // Every frame's accuracy over the measured region and the job's workspace.
   FrameAccuracyReport frames;
+  // Whether the result may go on a robot (exit 1 and no robot.urdf if not, unless accepted).
+  PlausibilityCheck plausibility;
 };
 RunFindings ComputeFindings(const CalibrationProblem& problem,
                             const AnalyzedRun& run,
@@ -59,20 +62,26 @@ Report RunReport(const CalibrationProblem& problem,
                  const RunFindings& findings,
                  const nlohmann::json& extra = nlohmann::json::object());
 Report AnalysisReport(const CalibrationProblem& problem, const Analysis& analysis, const ReportPlots& plots);
-// dir/result.json, robot.json, identifiability.json, report.md, report.html, plots/.
-// `extra`: merged into result.json (e.g. "evaluation"); `files`: more files
-// (name, JSON) written next to it (e.g. the kNN maps). Returns warnings for
-// the terminal (an output that could not be written, and why, and frames
-// the data do not determine); `summary`, when given, gets the console's
-// lines on every frame's accuracy.
-std::vector<std::string> WriteRunOutputs(const CalibrationProblem& problem,
+// What the console shows of a run's outputs.
+struct RunOutputNotes {
+  // An output that could not be written, and why; frames the data do not determine.
+  std::vector<std::string> warnings;
+  std::vector<std::string> frames;  // a line per frame: its accuracy
+  PlausibilityCheck plausibility;   // not ok and not accepted: the run exits 1
+};
+
+// dir/result.json, robot.json, nominal_robot.json, identifiability.json,
+// report.md, report.html, plots/ (robot.urdf for a URDF robot when the
+// result is plausible or accepted). `extra`: merged into result.json (e.g.
+// "evaluation"); `files`: more files (name, JSON) written next to it (e.g.
+// the kNN maps).
+RunOutputNotes WriteRunOutputs(const CalibrationProblem& problem,
                                          const AnalyzedRun& run,
                                          const std::filesystem::path& dir,
                                          const nlohmann::json& extra = nlohmann::json::object(),
                                          const std::vector<std::pair<std::string, nlohmann::json>>& files = {},
                                          bool plots = true,
-                                         const ValidationResult* validation = nullptr,
-                                         std::vector<std::string>* summary = nullptr);
+                                         const ValidationResult* validation = nullptr);
 // `calib analyze`: dir/identifiability.json, report.md, report.html, plots/ at the job's initial values.
 void WriteAnalysisOutputs(const CalibrationProblem& problem,
                           const Analysis& analysis,
