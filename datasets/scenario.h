@@ -27,6 +27,10 @@ struct ScenarioOptions {
   std::string options_file = "--options";
   std::string options_path;          // where in that file they are ("" when they are the whole file)
   std::filesystem::path robot_file;  // recorded in the dataset
+  // The configurations to measure instead of drawing them (calib simulate
+  // --poses FILE.csv: one column per joint variable, e.g. a plan's poses);
+  // scenarios that cannot take them refuse it.
+  std::filesystem::path poses_file;
 };
 
 struct SimulatedData {

@@ -171,6 +171,33 @@ void Joint::Rechart(const Eigen::Matrix3d& new_reference) {
   origin_rotation = new_reference;
 }
 
+namespace {
+
+double LinkLength(const Joint& j) {
+  if (j.convention == Convention::kOrigin) {
+    return Eigen::Vector3d(j.p[kOriginX], j.p[kOriginX + 1], j.p[kOriginX + 2]).norm();
+  }
+  return std::abs(j.p[kDhA]) + std::abs(j.p[kDhD]);
+}
+
+}  // namespace
+
+double RobotReach(const RobotModel& model) {
+  double reach = 0;
+  for (const Chain& c : model.chains) {
+    double length = c.T_root_base.topRightCorner<3, 1>().norm();
+    for (int j : c.joints) length += LinkLength(model.joints[j]);
+    double frame = 0;
+    for (const Frame& f : model.frames) {
+      if (!c.joints.empty() && f.parent_joint == c.joints.back()) {
+        frame = std::max(frame, Eigen::Vector3d(f.translation[0], f.translation[1], f.translation[2]).norm());
+      }
+    }
+    reach = std::max(reach, length + frame);
+  }
+  return reach;
+}
+
 void RechartOrigins(const RobotModel& reference, RobotModel* other) {
   for (size_t j = 0; j < other->joints.size() && j < reference.joints.size(); ++j) {
     Joint& o = other->joints[j];

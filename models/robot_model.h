@@ -187,6 +187,11 @@ struct RobotModel {
   void SetValues(const ParameterValues& values);
 };
 
+// The longest chain's sum of link lengths (|a| + |d| per DH link, |xyz| per
+// URDF origin, the chain's base offset and its last link's frames'
+// offsets): an upper bound on how far the robot reaches from the root [m].
+double RobotReach(const RobotModel& model);
+
 // `other` (a model of the same joints: a simulated truth, a calibrated
 // model) with each URDF-origin joint's rotation re-expressed in the chart of
 // the same joint of `reference`, so that their values compare coordinate by

@@ -12,7 +12,10 @@
 #include "calib/analysis/monte_carlo.h"
 #include "calib/analysis/pose_selection.h"
 #include "calib/engine/job.h"
+#include "datasets/io/csv.h"
 #include "datasets/io/json_reader.h"
+#include "datasets/io/sample_io.h"
+#include "problems/point/point_path_builder.h"
 #include "models/base/errors.h"
 #include "models/base/interrupt.h"
 
@@ -22,7 +25,13 @@ namespace {
 PlanOptions ReadPlanOptions(JsonObject plan, const std::filesystem::path& file) {
   PlanOptions o;
   plan.Choice("scenario", "tracker", {"tracker"});
-  o.candidates = plan.Int("candidates", o.candidates, 10, 100000);
+  if (plan.Has("candidates_file")) {
+    if (plan.Has("candidates")) plan.Fail("candidates", "give candidates or candidates_file, not both");
+    o.candidates_file = file.parent_path() / plan.String("candidates_file");
+    o.candidates = 100000;  // the file's; pose_counts are checked against it once it is read
+  } else {
+    o.candidates = plan.Int("candidates", o.candidates, 10, 100000);
+  }
   o.test_configurations = plan.Int("test_configurations", o.test_configurations, 1, 100000);
   if (plan.Has("pose_counts")) {
     const std::vector<double> counts = plan.Numbers("pose_counts", -1);
@@ -51,7 +60,7 @@ PlanOptions ReadPlanOptions(JsonObject plan, const std::filesystem::path& file) 
   o.seed = static_cast<uint64_t>(plan.Int("seed", 1, 0, 2147483647));
   ScenarioOptions so;
   so.seed = o.seed;
-  so.samples = o.candidates + o.test_configurations;
+  so.samples = o.candidates_file.empty() ? o.candidates + o.test_configurations : 1;  // a file: its poses
   so.held_out = 0;
   so.options_file = file.string();
   so.options_path = plan.path().empty() ? "options" : plan.path() + ".options";
@@ -226,7 +235,18 @@ CalibrationProblem LoadPlan(const std::filesystem::path& file,
   }
   source.make = [&](JsonObject& top, const RobotModel& model, Reporter& rep) {
     *options = ReadPlanOptions(top.Object("plan"), file);
-    const TrackerScenario& s = options->scenario;
+    TrackerScenario& s = options->scenario;
+    if (!options->candidates_file.empty()) {
+      try {
+        s.poses = ReadJointRows(ReadCsv(options->candidates_file), model, FramePath(model, "root", s.frame)->Variables(), {}).q;
+      } catch (const InputError& e) {
+        top.Fail("plan", std::string("candidates_file: ") + e.what());
+      }
+      s.drop_unrunnable_poses = true;
+      s.held_out = options->test_configurations;
+      options->candidates_given = static_cast<int>(s.poses.size());
+      options->candidates = options->candidates_given;
+    }
     rep.Progress("simulating " + std::to_string(options->candidates) + " candidate and " +
                  std::to_string(options->test_configurations) + " test configurations (frame '" + s.frame +
                  "' measured in '" + s.reference_frame + "')");
@@ -239,11 +259,29 @@ CalibrationProblem LoadPlan(const std::filesystem::path& file,
     // The test configurations are the last samples (their Jacobians come
     // from the same kind of problem) and the held-out set of the Monte Carlo
     // check (true angles: no encoder noise in a plan).
+    if (!options->candidates_file.empty()) {
+      // The user's candidates as measured, then the drawn test configurations.
+      options->candidates_dropped = sim.dropped_poses;
+      options->candidates = static_cast<int>(sim.samples.size());
+      for (int c : options->pose_counts) {
+        if (c >= options->candidates) {
+          top.Fail("plan",
+                   "pose_counts: " + std::to_string(c) + " poses, but only " + std::to_string(options->candidates) +
+                       " of the " + std::to_string(options->candidates_given) + " candidates in " +
+                       options->candidates_file.string() + " are poses the cell allows");
+        }
+      }
+      // The drawn test configurations follow as samples (their Jacobians) and
+      // stay the Monte Carlo check's held-out set.
+      sim.samples.insert(sim.samples.end(), sim.held_out.begin(), sim.held_out.end());
+      rep.Progress(std::to_string(options->candidates) + " of the " + std::to_string(options->candidates_given) +
+                   " candidates of " + options->candidates_file.string() + " are poses the cell allows");
+    }
     candidates->clear();
     for (int i = 0; i < static_cast<int>(sim.samples.size()); ++i) {
       if (i < options->candidates) {
         candidates->push_back(sim.samples[i].q);
-      } else {
+      } else if (options->candidates_file.empty()) {
         sim.held_out.push_back(sim.samples[i]);
       }
     }

@@ -32,6 +32,12 @@ namespace calib {
 struct PlanOptions {
   TrackerScenario scenario;  // the candidates' and the Monte Carlo truth's simulation
   int candidates = 500;
+  // The user's own candidate configurations (a CSV, one column per joint
+  // variable) instead of drawn ones: those the cell does not allow (the
+  // scenario's limits margin, floor and line of sight) are left out.
+  std::filesystem::path candidates_file;
+  int candidates_given = 0;    // rows of candidates_file
+  int candidates_dropped = 0;  // of them, not allowed by the cell
   int test_configurations = 200;
   std::vector<int> pose_counts = {15, 20, 30, 50, 80};  // ascending
   // O1 | O3 | O4 (calib/analysis/pose_selection.h), or "accuracy": the O1

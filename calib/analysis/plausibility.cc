@@ -16,14 +16,6 @@ std::string Fmt(const char* format, double x) {
   return buf;
 }
 
-double LinkLength(const Joint& j) {
-  if (j.convention == Convention::kOrigin) {
-    return std::sqrt(j.p[kOriginX] * j.p[kOriginX] + j.p[kOriginX + 1] * j.p[kOriginX + 1] +
-                     j.p[kOriginX + 2] * j.p[kOriginX + 2]);
-  }
-  return std::abs(j.p[kDhA]) + std::abs(j.p[kDhD]);
-}
-
 // The set-up frames whose translation (at `values`) is beyond what a cell holds.
 void CheckSetupFrames(const CalibrationProblem& p,
                       const ParameterValues& values,
@@ -50,23 +42,6 @@ void CheckSetupFrames(const CalibrationProblem& p,
 }
 
 }  // namespace
-
-double RobotReach(const RobotModel& model) {
-  double reach = 0;
-  for (const Chain& c : model.chains) {
-    double length = c.T_root_base.topRightCorner<3, 1>().norm();
-    for (int j : c.joints) length += LinkLength(model.joints[j]);
-    double frame = 0;
-    for (const Frame& f : model.frames) {
-      if (!c.joints.empty() && f.parent_joint == c.joints.back()) {
-        frame = std::max(frame, std::sqrt(f.translation[0] * f.translation[0] + f.translation[1] * f.translation[1] +
-                                          f.translation[2] * f.translation[2]));
-      }
-    }
-    reach = std::max(reach, length + frame);
-  }
-  return reach;
-}
 
 PlausibilityCheck CheckPlausibility(const CalibrationProblem& p,
                                     const AnalyzedRun& run,

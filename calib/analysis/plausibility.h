@@ -23,11 +23,6 @@ struct PlausibilityCheck {
   bool ok() const { return reasons.empty(); }
 };
 
-// The longest chain's sum of link lengths (|a| + |d| per DH link, |xyz| per
-// URDF origin, the chain's base offset and its frames' offsets): an upper
-// bound on how far the robot reaches [m].
-double RobotReach(const RobotModel& model);
-
 // `implausible`: the estimates already judged implausible (coordinate name,
 // why), e.g. RunFindings::implausible.
 PlausibilityCheck CheckPlausibility(const CalibrationProblem& problem,

@@ -65,6 +65,10 @@ DEFINE_string(robot,
 DEFINE_string(options,
               "",
               "simulate: JSON file of a registered scenario's own options (planar, tracker; see docs/formats.md).");
+DEFINE_string(poses,
+              "",
+              "simulate --scenario tracker: a CSV of joint configurations to measure (one column per joint variable, "
+              "e.g. a plan's poses/poses_NNN.csv) instead of drawing --samples of them.");
 DEFINE_int32(samples, 300, "Successful self-touches kept for calibration.");
 DEFINE_int32(held_out, 200, "Further self-touches kept for held-out evaluation.");
 DEFINE_uint64(seed, 1, "Random seed of the simulation (truth, touches, noise).");
@@ -391,6 +395,10 @@ int SimulateRegistered(const calib::Scenario& scenario) {
     o.options = calib::ReadJsonFile(FLAGS_options);
     o.options_file = FLAGS_options;
   }
+  if (!FLAGS_poses.empty()) {
+    if (Given("samples")) throw calib::InputError("--poses: the poses file gives the samples; leave out --samples");
+    o.poses_file = FLAGS_poses;
+  }
   o.robot_file = FLAGS_robot.empty() ? BundledRobot(scenario.default_robot) : FLAGS_robot;
   const calib::RobotModel nominal = calib::LoadRobotModel(o.robot_file);
   calib::OutputFolder out(FLAGS_out, "simulate", /*dataset=*/true);
@@ -417,6 +425,7 @@ void CheckScenarioFlags() {
                                                            "touching_frame"}},
                                                          {"hand_eye", {"compliance_factor", "stretch_factor"}}};
   for (const std::string& name : calib::RegisteredScenarios()) own[name] = {"samples", "held_out", "options"};
+  if (own.count("tracker")) own["tracker"].push_back("poses");
   if (own.count(FLAGS_scenario) == 0) {
     std::string known;
     for (const auto& [name, flags] : own) known += (known.empty() ? "" : ", ") + name;
@@ -774,8 +783,10 @@ const std::map<std::string, Command>& Commands() {
         "Simulate a dataset from a true robot perturbed from the nominal one. --scenario "
         "self_touch (seed 000): the self-touch solver, noisy encoders and activated-taxel "
         "positions; hand_eye (seed 002): cube placements sensed by the stereo head; planar: a "
-        "probe touching planes (its own options in --options FILE.json). Writes DIR/dataset.json, "
-        "samples.csv, held_out.csv and truth.json.",
+        "probe touching planes; tracker: a laser tracker measuring a reflector on the flange (with "
+        "--poses FILE.csv, exactly those configurations, e.g. a plan's); closed_loop: contacts held "
+        "while the arms move (the registered scenarios take their own options in --options FILE.json). "
+        "Writes DIR/dataset.json, samples.csv, held_out.csv and truth.json.",
         {"out",
          "quiet",
          "scenario",
@@ -793,7 +804,8 @@ const std::map<std::string, Command>& Commands() {
          "touching_frame",
          "compliance_factor",
          "stretch_factor",
-         "options"},
+         "options",
+         "poses"},
         Simulate}},
       {"correct",
        {"calib correct --points FILE.csv --out OUT.csv [--map MAP.json] [--robot ROBOT.json] [--overwrite]",

@@ -84,6 +84,9 @@ nlohmann::json PlanJson(const Plan& plan, const std::string& plan_file) {
           {"reference_frame", plan.reference_frame},
           {"criterion", o.criterion},
           {"candidates", o.candidates},
+          {"candidates_file", o.candidates_file.empty() ? nlohmann::json(nullptr) : nlohmann::json(o.candidates_file.string())},
+          {"candidates_given", o.candidates_file.empty() ? nlohmann::json(nullptr) : nlohmann::json(o.candidates_given)},
+          {"candidates_dropped", o.candidates_dropped},
           {"test_configurations", o.test_configurations},
           {"random_subsets", o.random_subsets},
           {"seed", o.seed},
@@ -130,6 +133,23 @@ Report PlanReport(const Plan& plan, const std::string& plan_file, bool with_plot
                 plan.base_parameters,
                 plan.dependent.size());
   r.Paragraph(line);
+  std::snprintf(line,
+                sizeof line,
+                "Every candidate and test configuration is one the cell allows, on the simulated true robot: each "
+                "joint %.3g rad inside its limits, every joint frame and the reflector at or above the floor z = "
+                "%.3g m, the tracker within %.0f deg of the reflector's axis and its line of sight clear of the arm "
+                "(links as capsules of radius %.3g m between consecutive joint frames).",
+                s.joint_margin_rad,
+                s.floor_z_m,
+                s.reflector_cone_deg,
+                s.link_radius_m);
+  std::string cell = line;
+  if (!o.candidates_file.empty()) {
+    cell += " The candidates are the " + std::to_string(o.candidates_given) + " configurations of " +
+            o.candidates_file.string() + "; " + std::to_string(o.candidates_dropped) + " of them the cell does not "
+            "allow and are left out.";
+  }
+  r.Paragraph(cell);
   std::snprintf(line,
                 sizeof line,
                 "For each number of poses, the poses are chosen by greedy addition and exchange on %s; the "

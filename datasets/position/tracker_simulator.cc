@@ -1,11 +1,14 @@
 #include "datasets/position/tracker_simulator.h"
 
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <cmath>
 #include <filesystem>
 #include <random>
 
+#include "datasets/io/csv.h"
 #include "datasets/io/json_reader.h"
+#include "datasets/io/sample_io.h"
 #include "datasets/io/robot_io.h"
 #include "datasets/simulators/truth_perturbation.h"
 #include "models/base/errors.h"
@@ -38,7 +41,11 @@ RobotModel TrueRobot(const RobotModel& nominal, const TrackerScenario& s, std::m
         s.length_perturbation_m, s.angle_perturbation_rad, [&](double x) { return x * u(*rng); }, &j);
   }
   if (s.tracker_distance_m > 0) {
-    const double bearing = std::uniform_real_distribution<double>(0, 2 * M_PI)(*rng);
+    // Facing the work: within 45 degrees of the workspace box's direction, as
+    // a tracker is set up to see the reflector where the robot works.
+    const double towards = std::atan2(0.5 * (s.workspace_min[1] + s.workspace_max[1]),
+                                      0.5 * (s.workspace_min[0] + s.workspace_max[0]));
+    const double bearing = towards + std::uniform_real_distribution<double>(-M_PI / 4, M_PI / 4)(*rng);
     const double height = std::uniform_real_distribution<double>(0.3, 1.5)(*rng);
     Eigen::Matrix4d T = Eigen::Matrix4d::Identity();
     T.topRightCorner<3, 1>() << s.tracker_distance_m * std::cos(bearing), s.tracker_distance_m * std::sin(bearing),
@@ -72,6 +79,113 @@ std::vector<double> Deflected(const KinematicPath& root_to_reflector,
   }
   return out;
 }
+
+// The distance between segments [p0, p1] and [q0, q1] (closest points,
+// clamped to the segments).
+double SegmentDistance(const Eigen::Vector3d& p0,
+                       const Eigen::Vector3d& p1,
+                       const Eigen::Vector3d& q0,
+                       const Eigen::Vector3d& q1) {
+  const Eigen::Vector3d d1 = p1 - p0, d2 = q1 - q0, r = p0 - q0;
+  const double a = d1.squaredNorm(), e = d2.squaredNorm(), f = d2.dot(r);
+  double s = 0, t = 0;
+  if (a <= 1e-18 && e <= 1e-18) return r.norm();
+  if (a <= 1e-18) {
+    t = std::clamp(f / e, 0.0, 1.0);
+  } else {
+    const double c = d1.dot(r);
+    if (e <= 1e-18) {
+      s = std::clamp(-c / a, 0.0, 1.0);
+    } else {
+      const double b = d1.dot(d2), denom = a * e - b * b;
+      s = denom > 1e-18 ? std::clamp((b * f - c * e) / denom, 0.0, 1.0) : 0.0;
+      t = (b * s + f) / e;
+      if (t < 0) {
+        t = 0;
+        s = std::clamp(-c / a, 0.0, 1.0);
+      } else if (t > 1) {
+        t = 1;
+        s = std::clamp((b - c) / a, 0.0, 1.0);
+      }
+    }
+  }
+  return (p0 + s * d1 - (q0 + t * d2)).norm();
+}
+
+// The cell's checks of a configuration (TrackerScenario's limits margin,
+// floor and line of sight), with the paths they need made once.
+class CellChecks {
+ public:
+  CellChecks(const RobotModel& robot, const TrackerScenario& s) : s_(s) {
+    to_reflector_ = FramePath(robot, "root", s.frame);
+    to_tracker_ = FramePath(robot, "root", s.reference_frame);
+    Attachment a;
+    robot.FrameAttachment(s.frame, &a);
+    if (a.chain >= 0) {
+      for (int k = 0; k < a.num_links; ++k) {
+        Attachment link;
+        link.chain = a.chain;
+        link.num_links = k + 1;
+        links_.emplace_back(robot, Attachment(), link);
+      }
+    }
+    for (int v : to_reflector_->Variables()) variables_.push_back(v);
+    RobotModel arm = robot;
+    arm.frames.clear();
+    reach_ = RobotReach(arm);
+  }
+
+  bool Allows(const RobotModel& robot, const std::vector<double>& q, std::string* why) const {
+    for (int v : variables_) {
+      const Variable& var = robot.variables[v];
+      const double margin = std::min(s_.joint_margin_rad, 0.25 * (var.upper - var.lower));
+      if (q[v] < var.lower + margin || q[v] > var.upper - margin) {
+        *why = "joint " + var.name + " within " + std::to_string(s_.joint_margin_rad) + " rad of its limits";
+        return false;
+      }
+    }
+    std::vector<Eigen::Vector3d> points = {Eigen::Vector3d::Zero()};
+    for (const KinematicPath& link : links_) points.push_back(link.Evaluate(robot, q.data()).topRightCorner<3, 1>());
+    const Eigen::Matrix4d reflector = to_reflector_->Evaluate(robot, q.data());
+    const Eigen::Vector3d p = reflector.topRightCorner<3, 1>();
+    points.push_back(p);
+    for (size_t k = 1; k < points.size(); ++k) {
+      if (points[k].z() < s_.floor_z_m) {
+        *why = k + 1 < points.size() ? "a link frame below the floor" : "the reflector below the floor";
+        return false;
+      }
+    }
+    const Eigen::Vector3d tracker = to_tracker_->Evaluate(robot, q.data()).topRightCorner<3, 1>();
+    const Eigen::Vector3d sight = tracker - p;
+    const double range = sight.norm();
+    if (tracker.norm() <= reach_) return true;  // not a tracker placed in the cell: no line of sight to judge
+    if (range > 0 && s_.reflector_cone_deg < 180) {
+      const double cosine = reflector.block<3, 1>(0, 2).dot(sight) / range;
+      if (cosine < std::cos(s_.reflector_cone_deg * M_PI / 180)) {
+        *why = "the reflector turned away from the tracker";
+        return false;
+      }
+    }
+    const double r = s_.link_radius_m;
+    if (r > 0 && range > 2 * r) {
+      const Eigen::Vector3d near_end = p + sight / range * (2 * r);
+      for (size_t k = 0; k + 1 < points.size(); ++k) {
+        if (SegmentDistance(tracker, near_end, points[k], points[k + 1]) < r) {
+          *why = "the arm between the tracker and the reflector";
+          return false;
+        }
+      }
+    }
+    return true;
+  }
+
+ private:
+  const TrackerScenario& s_;
+  std::shared_ptr<const KinematicPath> to_reflector_, to_tracker_;
+  std::vector<KinematicPath> links_;
+  std::vector<int> variables_;
+  double reach_ = 0;
+};
 
 bool InWorkspace(const TrackerScenario& s, const Eigen::Vector3d& p_root) {
   for (int i = 0; i < 3; ++i) {
@@ -115,6 +229,10 @@ TrackerScenario TrackerScenario::FromOptions(const ScenarioOptions& o) {
   s.encoder_sigma_rad = j.NumberIn("encoder_sigma_rad", s.encoder_sigma_rad, 0, 0.1, "rad");
   s.compliance_rad_per_nm = j.NumberIn("compliance_rad_per_nm", s.compliance_rad_per_nm, 0, 0.01, "rad/(N m)");
   s.payload_kg = j.NumberIn("payload_kg", s.payload_kg, 0, 1000, "kg");
+  s.joint_margin_rad = j.NumberIn("joint_margin_rad", s.joint_margin_rad, 0, 1, "rad");
+  s.floor_z_m = j.NumberIn("floor_z_m", s.floor_z_m, -100, 10, "m");
+  s.reflector_cone_deg = j.NumberIn("reflector_cone_deg", s.reflector_cone_deg, 1, 180, "deg");
+  s.link_radius_m = j.NumberIn("link_radius_m", s.link_radius_m, 0, 0.5, "m");
   s.workspace_min = BoxCorner(j, "workspace_min", s.workspace_min);
   s.workspace_max = BoxCorner(j, "workspace_max", s.workspace_max);
   for (int i = 0; i < 3; ++i) {
@@ -146,7 +264,12 @@ nlohmann::json TrackerScenario::ToJson() const {
                         {"compliance_rad_per_nm", compliance_rad_per_nm},
                         {"payload_kg", payload_kg},
                         {"workspace_min", workspace_min},
-                        {"workspace_max", workspace_max}};
+                        {"workspace_max", workspace_max},
+                        {"joint_margin_rad", joint_margin_rad},
+                        {"floor_z_m", floor_z_m},
+                        {"reflector_cone_deg", reflector_cone_deg},
+                        {"link_radius_m", link_radius_m}};
+  if (!poses.empty()) out["poses"] = static_cast<int>(poses.size());
   if (!truth_file.empty()) out["truth"] = truth_file;
   return out;
 }
@@ -191,6 +314,10 @@ RobotModel WithTrackerFrames(const RobotModel& nominal, const TrackerScenario& s
   return m;
 }
 
+bool RunnablePose(const RobotModel& robot, const TrackerScenario& s, const std::vector<double>& q, std::string* why) {
+  return CellChecks(robot, s).Allows(robot, q, why);
+}
+
 TrackerSimulation SimulateTracker(const RobotModel& nominal, const TrackerScenario& s, Reporter& reporter) {
   for (const std::string& f : {s.frame, s.reference_frame}) {
     if (nominal.FrameIndex(f) < 0) {
@@ -218,26 +345,53 @@ TrackerSimulation SimulateTracker(const RobotModel& nominal, const TrackerScenar
     }
     return q;
   };
-  // A configuration whose true reflector lies in the workspace box.
+  // A configuration whose true reflector lies in the workspace box, that the
+  // cell allows (limits margin, floor, line of sight).
+  const CellChecks cell(sim.truth, s);
+  std::string why;
   auto draw = [&](PositionSample* out) {
     for (;;) {
       ThrowIfInterrupted("simulating tracker measurements");
       if (++sim.attempts > 1000 * (s.samples + s.held_out)) {
         throw InputError("tracker scenario: too few configurations put frame '" + s.frame +
-                         "' inside the workspace box: widen workspace_min / workspace_max");
+                         "' inside the workspace box where the cell allows them (limits margin, floor, line of "
+                         "sight): widen workspace_min / workspace_max or reflector_cone_deg");
       }
       out->q = random_q();
       const std::vector<double> q = Deflected(*root_to_reflector, sim.truth, s, out->q);
       if (!InWorkspace(s, root_to_reflector->Evaluate(sim.truth, q.data()).topRightCorner<3, 1>())) continue;
+      if (!cell.Allows(sim.truth, q, &why)) continue;
       out->p = tracker_to_reflector->Evaluate(sim.truth, q.data()).topRightCorner<3, 1>();
       return;
     }
   };
+  // The given poses are measured as they are (the plan or the user checked them).
+  auto measure = [&](const std::vector<double>& q_given, PositionSample* out) {
+    out->q = q_given;
+    const std::vector<double> q = Deflected(*root_to_reflector, sim.truth, s, out->q);
+    out->p = tracker_to_reflector->Evaluate(sim.truth, q.data()).topRightCorner<3, 1>();
+  };
+  std::vector<std::vector<double>> given;
+  for (const std::vector<double>& q : s.poses) {
+    if (s.drop_unrunnable_poses && !cell.Allows(sim.truth, Deflected(*root_to_reflector, sim.truth, s, q), &why)) {
+      ++sim.dropped_poses;
+      continue;
+    }
+    given.push_back(q);
+  }
+  if (!s.poses.empty() && given.empty()) {
+    throw InputError("tracker scenario: none of the " + std::to_string(s.poses.size()) +
+                     " given poses is one the cell allows (limits margin, floor, line of sight)");
+  }
   std::vector<double> sigma;
   double sum_sq = 0, sum_range = 0;
-  sim.samples.resize(s.samples);
+  sim.samples.resize(s.poses.empty() ? s.samples : static_cast<int>(given.size()));
   for (PositionSample& m : sim.samples) {
-    draw(&m);
+    if (s.poses.empty()) {
+      draw(&m);
+    } else {
+      measure(given[&m - sim.samples.data()], &m);
+    }
     const double range = m.p.norm();
     sigma.push_back(s.noise_m + s.noise_per_m * range);
     for (int i = 0; i < 3; ++i) m.p[i] += sigma.back() * gauss(rng);
@@ -245,12 +399,13 @@ TrackerSimulation SimulateTracker(const RobotModel& nominal, const TrackerScenar
     sum_sq += sigma.back() * sigma.back();
     sum_range += range;
     if (sim.samples.size() >= 500 && (&m - sim.samples.data() + 1) % 500 == 0) {
-      reporter.Progress("  " + std::to_string(&m - sim.samples.data() + 1) + "/" + std::to_string(s.samples) +
-                        " poses");
+      reporter.Progress("  " + std::to_string(&m - sim.samples.data() + 1) + "/" +
+                        std::to_string(sim.samples.size()) + " poses");
     }
   }
-  sim.position_sigma_m = std::sqrt(sum_sq / s.samples);
-  sim.mean_range_m = sum_range / s.samples;
+  const double n = static_cast<double>(sim.samples.size());
+  sim.position_sigma_m = std::sqrt(sum_sq / n);
+  sim.mean_range_m = sum_range / n;
   // Each measurement weighted by its own stated sigma: residual / sigma_i.
   for (size_t i = 0; i < sim.samples.size(); ++i) {
     sim.samples[i].weight = std::pow(sim.position_sigma_m / sigma[i], 2);
@@ -315,9 +470,14 @@ void WriteTracker(const std::filesystem::path& dir,
 }
 
 SimulatedData RunTracker(const RobotModel& robot, const ScenarioOptions& options, Reporter& reporter) {
-  const TrackerScenario s = TrackerScenario::FromOptions(options);
+  TrackerScenario s = TrackerScenario::FromOptions(options);
   nlohmann::json added;
   const RobotModel nominal = WithTrackerFrames(robot, s, &added);
+  if (!options.poses_file.empty()) {
+    s.poses = ReadJointRows(ReadCsv(options.poses_file), nominal, FramePath(nominal, "root", s.frame)->Variables(), {}).q;
+    reporter.Progress("measuring the " + std::to_string(s.poses.size()) + " configurations of " +
+                      options.poses_file.string());
+  }
   for (const nlohmann::json& f : added) {
     reporter.Progress("the robot has no frame '" + f["name"].get<std::string>() + "': added on " +
                       f["parent"].get<std::string>() +

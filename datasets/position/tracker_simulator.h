@@ -41,7 +41,8 @@ struct TrackerScenario {
   double noise_m = 15e-6;  // tracker noise: sigma = noise_m + noise_per_m * range
   double noise_per_m = 6e-6;
   // > 0: the true tracker stands this far from the base (horizontally) at a
-  // random bearing and height in [0.3, 1.5] m, facing it: its nominal pose
+  // bearing within 45 degrees of the workspace box's direction (facing the
+  // work) and a height in [0.3, 1.5] m, facing the base: its nominal pose
   // says nothing (the registration is unknown). 0: the nominal pose is a
   // rough guess, the truth off it by the two values below.
   double tracker_distance_m = 0;
@@ -57,9 +58,29 @@ struct TrackerScenario {
   // [rad / N m]; 0: none.
   double compliance_rad_per_nm = 0;
   double payload_kg = 2.0;
-  // Reflector positions kept inside this box of the root frame [m] (the
-  // tracker's line of sight, off the floor).
+  // Reflector positions kept inside this box of the root frame [m].
   std::vector<double> workspace_min = {-0.8, -0.8, 0.05}, workspace_max = {0.8, 0.8, 1.0};
+  // What a real cell allows (RunnablePose), checked on the true robot for
+  // every drawn configuration: each joint this far inside its limits [rad];
+  // every joint's frame and the reflector at or above the floor plane z =
+  // floor_z_m of the root frame (just under the base: the frames at the
+  // base's own level pass; -100: no floor); and, for a tracker that stands
+  // beyond the robot's reach (RobotReach: one placed in the cell; a model's
+  // abstract tracker at the base is not), the tracker sees the reflector:
+  // the direction to it within reflector_cone_deg of the reflector's z axis
+  // (the SMR's acceptance; 180: any) and the line of sight clear of the
+  // arm, its links taken as capsules of radius link_radius_m around the
+  // segments between consecutive joint frames (the line's last 2 radii
+  // before the reflector left out: the link carrying it).
+  double joint_margin_rad = 0.05;
+  double floor_z_m = -0.01;
+  double reflector_cone_deg = 30.0;
+  double link_radius_m = 0.05;
+  // Measured configurations given instead of drawn (ScenarioOptions::poses_file);
+  // with drop_unrunnable_poses those the cell does not allow are left out
+  // (a plan's own candidates), else every one is measured as given.
+  std::vector<std::vector<double>> poses;
+  bool drop_unrunnable_poses = false;
   // Reads the scenario's options (every key optional, unknown keys are errors).
   static TrackerScenario FromOptions(const ScenarioOptions& options);
   nlohmann::json ToJson() const;
@@ -70,11 +91,17 @@ struct TrackerSimulation {
   std::vector<PositionSample> samples;   // measured angles, noisy positions in the tracker frame
   std::vector<PositionSample> held_out;  // true angles and positions
   int attempts = 0;
+  int dropped_poses = 0;        // given poses the cell does not allow (drop_unrunnable_poses)
   double position_sigma_m = 0;  // RMS of the stated per-measurement sigma
   double mean_range_m = 0;      // tracker to reflector
 };
 
 TrackerSimulation SimulateTracker(const RobotModel& nominal, const TrackerScenario& scenario, Reporter& reporter);
+
+// Whether configuration `q` of `robot` (with the scenario's frames) is one
+// the cell allows (TrackerScenario: limits margin, floor, line of sight);
+// false with the reason in `why`.
+bool RunnablePose(const RobotModel& robot, const TrackerScenario& scenario, const std::vector<double>& q, std::string* why);
 
 // The simulation as an in-memory "position" dataset named `name` of the
 // robot `nominal` (which has the scenario's frames): the measurements
