@@ -544,7 +544,13 @@ TruthEquivalentResult TruthEquivalent(const CalibrationProblem& problem,
 
 ParameterSet FixDependent(const ParameterSet& set, const Identifiability& id) {
   ParameterSet out = set;
-  for (int d : id.dependent) out.free[id.columns[d].block][id.columns[d].coord] = false;
+  for (int d : id.dependent) {
+    const FreeColumn& c = id.columns[d];
+    // A value with a prior is decided by it where the data say nothing: it
+    // stays free (the information with the prior is full rank).
+    if (set.prior[c.block][c.coord].active) continue;
+    out.free[c.block][c.coord] = false;
+  }
   return out;
 }
 
@@ -744,11 +750,16 @@ void WarnRankDeficient(const CalibrationProblem& p, const Identifiability& befor
   std::string text = head;
   for (const Combination& c : before.unidentifiable) text += "\n  - " + c.words;
   text += "\n";
-  text += p.auto_fix ? "identifiability.auto_fix holds the dependent values at their initial values:"
-                     : "They will drift along what the data cannot see; their individual values mean nothing. Set "
-                       "\"identifiability\": {\"auto_fix\": true} to fix them (see identifiability.json).";
-  if (p.auto_fix) {
-    for (int d : before.dependent) text += " " + before.columns[d].name;
+  std::string held, by_prior;
+  for (int d : before.dependent) {
+    const FreeColumn& c = before.columns[d];
+    (p.parameters.prior[c.block][c.coord].active ? by_prior : held) += " " + c.name;
+  }
+  if (!by_prior.empty()) text += "their priors decide, where the data cannot:" + by_prior + "\n";
+  if (!held.empty()) {
+    text += p.auto_fix ? "identifiability.auto_fix holds the dependent values at their initial values:" + held
+                       : "They will drift along what the data cannot see; their individual values mean nothing. Set "
+                         "\"identifiability\": {\"auto_fix\": true} to fix them (see identifiability.json).";
   }
   reporter.Warning(text + "\n");
 }
@@ -757,7 +768,10 @@ void WarnRankDeficient(const CalibrationProblem& p, const Identifiability& befor
 
 ParameterSet SolvedSet(const CalibrationProblem& p, const Identifiability& before, std::vector<std::string>* fixed) {
   if (!p.auto_fix || before.rank == static_cast<int>(before.columns.size())) return p.parameters;
-  for (int d : before.dependent) fixed->push_back(before.columns[d].name);
+  for (int d : before.dependent) {
+    const FreeColumn& c = before.columns[d];
+    if (!p.parameters.prior[c.block][c.coord].active) fixed->push_back(c.name);
+  }
   return FixDependent(p.parameters, before);
 }
 
@@ -782,8 +796,11 @@ AnalyzedRun RunAndAnalyze(const CalibrationProblem& p, Reporter& reporter, bool 
   std::vector<std::string> held = out.auto_fixed;
   ParameterSet cov_set = out.solved_set;
   if (out.auto_fixed.empty()) {
-    for (const DependentParameter& d : out.at_solution.identifiability.dependents) held.push_back(d.name);
-    cov_set = FixDependent(p.parameters, out.at_solution.identifiability);
+    const Identifiability& id = out.at_solution.identifiability;
+    for (int d : id.dependent) {
+      if (!p.parameters.prior[id.columns[d].block][id.columns[d].coord].active) held.push_back(id.columns[d].name);
+    }
+    cov_set = FixDependent(p.parameters, id);
   }
   out.at_solution.covariance = ComputeCovariance(p, solution, cov_set, held);
   return out;

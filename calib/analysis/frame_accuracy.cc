@@ -389,6 +389,28 @@ FrameAccuracyReport AnalyzeFrameAccuracy(const CalibrationProblem& p,
     if (f.moved && (!f.position_determined || !f.orientation_determined)) ++out.undetermined;
     out.frames.push_back(f);
   }
+  // The frames the datasets measure: does their accuracy carry to the workspace?
+  std::vector<std::string> measured_frames;
+  for (const Dataset& d : p.datasets) {
+    const KinematicPath* path = d.builder->MeasuredPath();
+    if (path && path->to_frame() >= 0) measured_frames.push_back(model.frames[path->to_frame()].name);
+  }
+  for (const FrameAccuracy& f : out.frames) {
+    if (std::find(measured_frames.begin(), measured_frames.end(), f.name) == measured_frames.end()) continue;
+    const double near = f.measured.position_std_m, far = f.workspace.position_std_m;
+    if (!(near > 0) || !(far > kExtrapolation * near)) continue;
+    char line[400];
+    std::snprintf(line,
+                  sizeof line,
+                  "the data determine the model only near where they were taken: %s's predicted error is %.3g mm "
+                  "over the workspace against %.3g mm over the configurations measured (%.0fx); measure where the "
+                  "robot will work, or give the robot's tolerances as priors",
+                  f.name.c_str(),
+                  1e3 * far,
+                  1e3 * near,
+                  far / near);
+    out.extrapolation.push_back(line);
+  }
   return out;
 }
 
@@ -427,6 +449,7 @@ nlohmann::json FrameAccuracyJson(const FrameAccuracyReport& r) {
   return {{"reference_frame", r.reference},
           {"workspace", r.workspace_source},
           {"undetermined_frames", r.undetermined},
+          {"extrapolation", r.extrapolation},
           {"frames", frames}};
 }
 

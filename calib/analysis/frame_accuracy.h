@@ -75,7 +75,12 @@ struct FrameAccuracyReport {
   std::vector<FrameAccuracy> frames;
   // Frames whose pose the data do not determine though free values move them.
   int undetermined = 0;
+  // The measured frames whose predicted error over the workspace is more
+  // than kExtrapolation times that over the configurations measured: the
+  // data determine the model only near where they were taken (a sentence each).
+  std::vector<std::string> extrapolation;
 };
+inline constexpr double kExtrapolation = 3.0;
 
 // The configurations of the job's workspace (WorkspaceOptions), and a line
 // saying how they were made. Throws InputError for a box no draw reaches.

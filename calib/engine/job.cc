@@ -111,7 +111,21 @@ void ReadParameters(JsonObject obj, CalibrationProblem* problem) {
   }
   if (obj.Has("priors")) {
     JsonObject priors = obj.Object("priors");
+    // The manufacturer's tolerances: a prior at the nominal value on every
+    // value of the robot (its joints and its own frames' translations; not
+    // the set-up's), lengths with sigma length_m, angles with angle_rad.
+    // Patterns below override them.
+    for (const char* key : {"length_m", "angle_rad"}) {
+      if (!priors.Has(key)) continue;
+      const bool lengths = std::string(key) == "length_m";
+      const double sigma = priors.Positive(key, lengths ? 1.0 : 0.5, lengths ? "m" : "rad");
+      for (const Coordinate& c : Coordinates(pr.layout)) {
+        if (c.block >= pr.layout.num_model_blocks() || pr.setup[c.block] || c.on_manifold || c.length != lengths) continue;
+        set.prior[c.block][c.index] = {true, pr.initial[c.block][c.index], sigma};
+      }
+    }
     for (const std::string& p : priors.Keys()) {
+      if (p == "length_m" || p == "angle_rad") continue;
       JsonObject prior = priors.Object(p);
       const double sigma = prior.Positive("sigma", 100, "m or rad");
       const bool has_mean = prior.Has("mean");

@@ -3,6 +3,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <limits>
@@ -875,6 +876,11 @@ namespace {
 
 // URDF origins are over-complete (six values and an offset per joint): what
 // the analysis made of them, in one paragraph near the top.
+std::string Capitalized(std::string s) {
+  if (!s.empty()) s[0] = static_cast<char>(std::toupper(static_cast<unsigned char>(s[0])));
+  return s;
+}
+
 // Every frame's accuracy: what the data determine, what the covariance
 // predicts, and (simulated data) what it is against the truth.
 void AddFrameAccuracy(Report* r, const FrameAccuracyReport& fa) {
@@ -884,6 +890,7 @@ void AddFrameAccuracy(Report* r, const FrameAccuracyReport& fa) {
                "the workspace (" + fa.workspace_source + "). A frame is determined when no combination the data "
                "cannot see moves it; otherwise its calibrated pose is the nominal one plus a part these data cannot "
                "see, and the prediction holds only for the part they do.");
+  for (const std::string& e : fa.extrapolation) r->Paragraph(Capitalized(e) + ".", true);
   const std::vector<std::string> warnings = UndeterminedFrameWarnings(fa);
   if (!warnings.empty()) {
     r->Paragraph(std::to_string(warnings.size()) + " frames moved by free values are not determined by these data:", true);
@@ -1171,6 +1178,7 @@ RunOutputNotes WriteRunOutputs(const CalibrationProblem& job,
   if (dh.wanted) more["dh_table"] = DhTableJson(dh);
   const std::string undetermined = UndeterminedFramesLine(findings.frames);
   if (!undetermined.empty()) warnings.push_back(undetermined);
+  for (const std::string& e : findings.frames.extrapolation) warnings.push_back(e);
   nlohmann::json result = ResultJson(job, run, findings);
   result.update(more);
   WriteTextFile(dir / "result.json", result.dump(1) + "\n");
