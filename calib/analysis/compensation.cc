@@ -1,6 +1,7 @@
 #include "calib/analysis/compensation.h"
 
 #include <Eigen/Geometry>
+#include <Eigen/SVD>
 #include <algorithm>
 #include <cmath>
 
@@ -32,14 +33,39 @@ void CheckSameRobot(const RobotModel& nominal, const RobotModel& calibrated, con
   }
 }
 
+// sigma_min / sigma_max of the pose Jacobian by the path's variables at `q`
+// (central differences; orientation rows times `length` [m]).
+double Conditioning(const RobotModel& m,
+                    const KinematicPath& path,
+                    const std::vector<int>& vars,
+                    const std::vector<double>& q,
+                    double length) {
+  constexpr double kStep = 1e-6;
+  Eigen::MatrixXd J(6, vars.size());
+  std::vector<double> a = q, b = q;
+  for (size_t k = 0; k < vars.size(); ++k) {
+    a[vars[k]] = q[vars[k]] + kStep;
+    b[vars[k]] = q[vars[k]] - kStep;
+    const Eigen::Matrix4d Ta = path.Evaluate(m, a.data()), Tb = path.Evaluate(m, b.data());
+    J.block<3, 1>(0, k) = (Ta.topRightCorner<3, 1>() - Tb.topRightCorner<3, 1>()) / (2 * kStep);
+    const Eigen::AngleAxisd turn(Eigen::Matrix3d(Ta.topLeftCorner<3, 3>() * Tb.topLeftCorner<3, 3>().transpose()));
+    J.block<3, 1>(3, k) = length * turn.angle() * turn.axis() / (2 * kStep);
+    a[vars[k]] = b[vars[k]] = q[vars[k]];
+  }
+  const Eigen::VectorXd s = Eigen::JacobiSVD<Eigen::MatrixXd>(J).singularValues();
+  return s.size() > 0 && s[0] > 0 ? s[s.size() - 1] / s[0] : 0.0;
+}
+
 }  // namespace
 
 CompensationSummary CompensateTargets(const RobotModel& nominal,
                                       const RobotModel& calibrated,
                                       const std::string& frame,
                                       const std::filesystem::path& targets,
-                                      const std::filesystem::path& out) {
+                                      const std::filesystem::path& out,
+                                      const CompensationLimits& limits) {
   CheckSameRobot(nominal, calibrated, frame);
+  const double length = std::max(RobotReach(nominal), 0.1);
   // Each model through its own structure (conventions, axes, chain bases may
   // differ: a URDF nominal and the run's robot_dh.json), over the same joints.
   Attachment tip, calibrated_tip;
@@ -75,7 +101,7 @@ CompensationSummary CompensateTargets(const RobotModel& nominal,
   for (int v : vars) header.push_back(nominal.variables[v].name + "_compensated");
   for (const char* c : {"uncompensated_error_m", "residual_m"}) header.push_back(c);
   if (!positions) header.push_back("orientation_residual_rad");
-  header.push_back("ok");
+  for (const char* c : {"ok", "max_change_rad", "conditioning", "flag"}) header.push_back(c);
   std::vector<std::vector<std::string>> lines;
   CompensationSummary summary;
   double uncompensated_sum = 0;
@@ -113,6 +139,23 @@ CompensationSummary CompensateTargets(const RobotModel& nominal,
     line.push_back(FormatNumber(result.position_error_m, "%.3e"));
     if (!positions) line.push_back(FormatNumber(result.orientation_error_rad, "%.3e"));
     line.push_back(ok ? "1" : "0");
+    double change = 0;
+    for (int v : vars) change = std::max(change, std::abs(result.q[v] - start[v]));
+    line.push_back(joints ? FormatNumber(change, "%.6f") : "");
+    const double conditioning =
+        std::min(joints ? Conditioning(calibrated, calibrated_path, vars, start, length) : 1.0,
+                 Conditioning(calibrated, calibrated_path, vars, result.q, length));
+    line.push_back(FormatNumber(conditioning, "%.4f"));
+    std::string flag;
+    if (ok && joints && change > limits.max_change_rad) flag = "large_change";
+    if (ok && conditioning < limits.min_conditioning) flag += flag.empty() ? "near_singularity" : ";near_singularity";
+    line.push_back(flag);
+    if (!flag.empty()) {
+      ++summary.flagged;
+      if (summary.flagged <= 20) {
+        summary.flagged_lines += (summary.flagged > 1 ? ", " : "") + std::to_string(rows.line[r]);
+      }
+    }
     lines.push_back(std::move(line));
     ++summary.targets;
     if (!ok) {

@@ -16,6 +16,7 @@
 #include <iostream>
 #include <map>
 #include <optional>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -90,6 +91,10 @@ DEFINE_string(nominal,
               "",
               "correct --targets: the nominal robot model (robot.json or URDF) the targets were taught with.");
 DEFINE_string(frame, "", "correct --targets: the frame that must reach the targets (the tool, the flange).");
+DEFINE_string(register,
+              "",
+              "evaluate: set-up frames to fit again before judging the model, comma-separated names or patterns "
+              "as a job's free list (e.g. tracker: a tracker set up anew for a second campaign); the robot is held.");
 DEFINE_string(map, "", "kNN map written by a seed-002 run (knn_map.json or hybrid_map.json).");
 DEFINE_string(camera_frame, "camera", "Frame the camera measurements are in.");
 DEFINE_bool(overwrite, false, "correct: replace an existing --out file (never one of the inputs).");
@@ -632,6 +637,17 @@ int CompensateTargets() {
                  s.failed,
                  s.failed_lines.c_str());
   }
+  if (s.flagged > 0) {
+    const calib::CompensationLimits limits;
+    std::fprintf(stderr,
+                 "WARNING: %d target(s) reached but suspect (column flag; CSV lines %s): a joint moves by more than "
+                 "%.3g rad (large_change) or the pose is near a singularity, conditioning below %.3g "
+                 "(near_singularity), where a small error takes a large joint motion: check them before commanding\n",
+                 s.flagged,
+                 s.flagged_lines.c_str(),
+                 limits.max_change_rad,
+                 limits.min_conditioning);
+  }
   std::printf("compensated %d targets of frame '%s' (%d not reached); largest residual %.2e m",
               s.targets,
               FLAGS_frame.c_str(),
@@ -712,7 +728,7 @@ int Bench(const std::vector<std::string>& args) {
 // new measurements (each dataset's kind from its own file).
 int EvaluateCommand(const std::vector<std::string>& args) {
   if (args.size() < 2 || FLAGS_out.empty()) {
-    return UsageError("calib evaluate MODEL.json DATASET.json [DATASET.json...] --out DIR [--quiet]");
+    return UsageError("calib evaluate MODEL.json DATASET.json [DATASET.json...] --out DIR [--register FRAMES] [--quiet]");
   }
   StderrReporter reporter;
   auto model = std::make_shared<calib::RobotModel>(calib::LoadRobotModel(args[0]));
@@ -733,6 +749,29 @@ int EvaluateCommand(const std::vector<std::string>& args) {
   calib::CalibrationProblem p = calib::MakeProblem(model, std::move(datasets));
   p.name = "evaluate";
   p.file = args[0];
+  std::vector<std::string> registered;
+  if (!FLAGS_register.empty()) {
+    std::stringstream list(FLAGS_register);
+    for (std::string pattern; std::getline(list, pattern, ',');) {
+      const std::vector<calib::Coordinate> matches = calib::MatchParameters(p.layout, pattern);
+      if (matches.empty()) {
+        std::string frames;
+        for (const calib::Frame& f : model->frames) frames += (frames.empty() ? "" : ", ") + f.name;
+        throw calib::InputError("--register: '" + pattern + "' matches no frame of robot '" + model->name +
+                                "' (its frames: " + frames + ")");
+      }
+      for (const calib::Coordinate& c : matches) {
+        if (c.block < p.layout.num_model_blocks() && model->Block(c.block).kind == calib::ParameterBlock::kJoint) {
+          throw calib::InputError("--register: " + c.name +
+                                  " is a value of the robot; evaluate re-fits set-up frames only (the model is what "
+                                  "it judges)");
+        }
+        p.parameters.free[c.block][c.index] = true;
+        registered.push_back(c.name);
+      }
+    }
+    calib::GuessInitialValues(&p, reporter);
+  }
   calib::OutputFolder out(FLAGS_out, "evaluate");
   const calib::ModelEvaluation e = calib::EvaluateModel(p, reporter);
   out.Write([&](const std::filesystem::path& dir) { calib::WriteEvaluationOutputs(p, e, args[0], dir); });
@@ -744,6 +783,18 @@ int EvaluateCommand(const std::vector<std::string>& args) {
               e.metrics.all.rms_m,
               e.metrics.all.max_m);
   if (e.metrics.has_held_out) std::printf("; held-out vs truth %.5f m", e.metrics.held_out.mean_m);
+  if (!registered.empty()) std::printf("; %zu set-up values fitted again (--register)", registered.size());
+  if (registered.empty() && e.noise_stated && e.variance_factor > 100) {
+    std::string setup;
+    for (size_t f = 0; f < model->frames.size(); ++f) {
+      if (p.setup[model->TranslationBlock(static_cast<int>(f))]) setup += (setup.empty() ? "" : ",") + model->frames[f].name;
+    }
+    if (!setup.empty()) {
+      reporter.Warning("warning: the residuals are " + std::to_string(static_cast<long long>(std::sqrt(e.variance_factor))) +
+                       "x the stated noise: if the set-up moved since the fit (a tracker set up anew, a reflector "
+                       "remounted), --register " + setup + " fits it again before judging the model");
+    }
+  }
   std::printf("; variance factor %.3f\nwrote %s/{evaluation.json,residuals.csv,report.md}\n",
               e.variance_factor,
               out.path().c_str());
@@ -858,12 +909,14 @@ const std::map<std::string, Command>& Commands() {
         {"out", "quiet", "plots", "settings", "repeats"},
         Bench}},
       {"evaluate",
-       {"calib evaluate MODEL.json DATASET.json [DATASET.json...] --out DIR [--quiet]",
+       {"calib evaluate MODEL.json DATASET.json [DATASET.json...] --out DIR [--register FRAMES] [--quiet]",
         "Score a (calibrated) robot model, e.g. a run's robot.json, on measurements it was not fitted to: "
         "each dataset's kind from its own file, the model held; a dataset's own unknowns (a closed loop's "
         "contact points) are fitted first. Writes DIR/evaluation.json (error statistics per dataset, held-out "
-        "error against a simulated truth, variance factor), DIR/residuals.csv and DIR/report.md.",
-        {"out", "quiet"},
+        "error against a simulated truth, variance factor), DIR/residuals.csv and DIR/report.md. --register "
+        "tracker (names or patterns, comma-separated) fits those set-up frames again first, the robot held: data "
+        "of another campaign, the tracker set up anew.",
+        {"out", "quiet", "register"},
         EvaluateCommand}},
       {"tables",
        {"calib tables RUN_DIR...",

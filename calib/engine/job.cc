@@ -302,7 +302,8 @@ void ReadPerturbation(JsonObject p, Perturbation* perturbation) {
   p.Finish();
 }
 
-// Initial values the data give (a tracker's registration), where free.
+}  // namespace
+
 void GuessInitialValues(CalibrationProblem* p, Reporter& reporter) {
   const int blocks = p->model->NumBlocks();
   // A block is guessed only when all of it is free: a value the job holds
@@ -321,7 +322,6 @@ void GuessInitialValues(CalibrationProblem* p, Reporter& reporter) {
   }
 }
 
-}  // namespace
 
 CalibrationProblem LoadJob(const std::filesystem::path& file, Reporter& reporter, const JobDatasets& source) {
   const nlohmann::json json = ReadJsonFile(file);

@@ -37,4 +37,9 @@ struct JobDatasets {
 // "evaluation" block is kept as it is: calib/seeds checks it.
 CalibrationProblem LoadJob(const std::filesystem::path& file, Reporter& reporter, const JobDatasets& datasets = {});
 
+// Initial values the data give (a tracker's registration fitted to the
+// nominal model's predictions), written into problem->initial where a model
+// block is wholly free; each line also into problem->initial_guesses.
+void GuessInitialValues(CalibrationProblem* problem, Reporter& reporter);
+
 }  // namespace calib

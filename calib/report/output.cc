@@ -1244,10 +1244,16 @@ void WriteEvaluationOutputs(const CalibrationProblem& job,
                         {"path", d.spec.path.string()},
                         {"samples", d.builder->num_samples()}});
   }
+  std::vector<std::string> registered;
+  for (const Coordinate& c : Coordinates(job.layout)) {
+    if (c.block < job.layout.num_model_blocks() && job.parameters.free[c.block][c.index]) registered.push_back(c.name);
+  }
   const nlohmann::json out = {{"model", model_file.string()},
                               {"robot", job.model->name},
                               {"datasets", datasets},
                               {"own_values_fitted", e.own_fitted},
+                              {"registered", registered},
+                              {"initial_guesses", job.initial_guesses},
                               {"metrics", MetricsJson(job, e.metrics)},
                               {"variance_factor", e.variance_factor},
                               {"noise_stated", e.noise_stated}};
@@ -1256,8 +1262,11 @@ void WriteEvaluationOutputs(const CalibrationProblem& job,
   Report r("Evaluation: " + job.model->name);
   r.Paragraph("Model " + model_file.string() + " (robot " + job.model->name + ") scored on " +
               std::to_string(e.metrics.all.count) + " samples it was not fitted to" +
-              (e.own_fitted ? "; the datasets' own unknowns (" + std::to_string(e.own_fitted) +
-                                  " values, e.g. contact points) fitted with the model held"
+              (e.own_fitted ? "; " + std::to_string(e.own_fitted) +
+                                  " values fitted with the model held (the datasets' own unknowns, e.g. contact "
+                                  "points" +
+                                  (registered.empty() ? std::string() : ", and the set-up frames given to --register") +
+                                  ")"
                             : "") +
               ".");
   const DisplayUnit u = ErrorUnit({&e.metrics.all, &e.metrics.held_out});
