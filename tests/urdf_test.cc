@@ -305,15 +305,16 @@ TEST(Urdf, ATrackerCalibrationFromAUrdfEndsInACalibratedUrdf) {
   }
   const std::string table = test::ReadText(dir / "out/joint_table.csv");
   EXPECT_EQ(table.rfind("element,convention,parameter,unit,nominal,calibrated,change\n", 0), 0u);
-  EXPECT_NE(table.find("elbow_joint,origin,x,mm,-425.000000,"), std::string::npos) << table.substr(0, 800);
+  EXPECT_NE(table.find("elbow_joint,origin,x,mm,-425.000000000000,"), std::string::npos) << table.substr(0, 800);
   // The same model as standard DH (a controller's table): the same kinematics
   // for every frame, the published nominal lengths in mm.
   // The axes 2-4, parallel in the URDF, are tilted now: DH puts their common
-  // normals hundreds of metres away, beyond what a robot file holds, so the
-  // table is written and robot_dh.json is not (the reason in result.json).
-  EXPECT_FALSE(std::filesystem::exists(dir / "out/robot_dh.json"));
-  EXPECT_NE(result["dh_table"]["robot_dh_json_not_written"].get<std::string>().find("joints[1].d"), std::string::npos);
+  // normals far away (named in result.json); robot_dh.json holds them.
+  EXPECT_TRUE(std::filesystem::exists(dir / "out/robot_dh.json"));
   ASSERT_EQ(result["dh_table"]["near_parallel"].size(), 2u);
+  for (const nlohmann::json& p : result["dh_table"]["near_parallel"]) {
+    EXPECT_GT(p["common_normal_distance_m"].get<double>(), 1.0);
+  }
   const DhConversion converted = ConvertToDh(from_json);
   ASSERT_TRUE(converted.ok) << converted.reason;
   const RobotModel& from_dh = converted.model;
@@ -325,8 +326,8 @@ TEST(Urdf, ATrackerCalibrationFromAUrdfEndsInACalibratedUrdf) {
     }
   }
   const std::string dh = test::ReadText(dir / "out/dh_table.csv");
-  EXPECT_NE(dh.find("shoulder_pan_joint,dh,d,mm,89.159000,"), std::string::npos) << dh.substr(0, 800);
-  EXPECT_NE(dh.find("shoulder_lift_joint,dh,a,mm,425.000000,"), std::string::npos) << dh.substr(0, 800);
+  EXPECT_NE(dh.find("shoulder_pan_joint,dh,d,mm,89.159000000000,"), std::string::npos) << dh.substr(0, 800);
+  EXPECT_NE(dh.find("shoulder_lift_joint,dh,a,mm,425.000000000000,"), std::string::npos) << dh.substr(0, 800);
   EXPECT_TRUE(result["dh_table"]["written"].get<bool>());
   // The report says what the analysis made of the over-complete origins.
   const std::string report = test::ReadText(dir / "out/report.md");

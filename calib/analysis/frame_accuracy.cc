@@ -298,13 +298,18 @@ FrameAccuracyReport AnalyzeFrameAccuracy(const CalibrationProblem& p,
   }
   const std::optional<ParameterValues> truth = TruthValues(p);
 
-  for (const Target& target : Targets(p, reference)) {
-    FrameAccuracy f;
-    f.name = target.name;
-    f.joint = target.joint;
-    f.setup = target.setup;
-    f.point = target.point;
-    const KinematicPath path(model, reference >= 0 ? ref_at : Attachment(), target.at);
+  const size_t nd = id.dependent.size();
+  std::vector<double> unseen_norm(nd);
+  for (size_t d = 0; d < nd; ++d) unseen_norm[d] = unseen.col(d).cwiseQuotient(scale).norm();
+  std::vector<bool> by_prior(nd);
+  for (size_t d = 0; d < nd; ++d) {
+    const FreeColumn& c = id.columns[id.dependent[d]];
+    by_prior[d] = p.parameters.prior[c.block][c.coord].active;
+  }
+
+  // The frame at the end of `path` judged from the path's start; `moved`
+  // whether any free value moves it there.
+  auto judge = [&](const KinematicPath& path, bool point, FrameView* view, bool* moved) {
     // Pose Jacobian over free columns (physical) at a configuration.
     auto free_jacobian = [&](const std::vector<double>& q, Eigen::MatrixXd* full) {
       Eigen::Matrix4d T;
@@ -317,12 +322,9 @@ FrameAccuracyReport AnalyzeFrameAccuracy(const CalibrationProblem& p,
     // effect is taken per unit of its scaled norm (the analysis' units) and
     // compared with the scaled Jacobian's, at every configuration.
     double pos_all = 0, rot_all = 0;
-    const size_t nd = id.dependent.size();
     std::vector<double> pos_scaled(nd, 0), rot_scaled(nd, 0);
     std::vector<UnseenMotion> motions(nd);
     for (size_t d = 0; d < nd; ++d) motions[d].words = id.unidentifiable[d].words;
-    std::vector<double> unseen_norm(nd);
-    for (size_t d = 0; d < nd; ++d) unseen_norm[d] = unseen.col(d).cwiseQuotient(scale).norm();
     auto accumulate_region = [&](const std::vector<std::vector<double>>& qs, RegionAccuracy* region) {
       region->configurations = static_cast<int>(qs.size());
       std::vector<double> pos_std, rot_std;
@@ -351,18 +353,21 @@ FrameAccuracyReport AnalyzeFrameAccuracy(const CalibrationProblem& p,
       region->position_std_m = Rms(pos_std);
       region->orientation_std_rad = Rms(rot_std);
     };
-    accumulate_region(measured, &f.measured);
-    accumulate_region(workspace, &f.workspace);
-    f.moved = pos_all > 0 || rot_all > 0;
+    accumulate_region(measured, &view->measured);
+    accumulate_region(workspace, &view->workspace);
+    *moved = pos_all > 0 || rot_all > 0;
     constexpr double kTolerance = 1e-6;
     for (size_t d = 0; d < nd; ++d) {
       const bool moves_position = pos_scaled[d] > kTolerance * pos_all;
-      const bool moves_orientation = rot_scaled[d] > kTolerance * rot_all;
-      f.position_determined &= !moves_position;
-      f.orientation_determined &= !moves_orientation || f.point;
-      if (moves_position || (moves_orientation && !f.point)) f.unseen.push_back(motions[d]);
+      const bool moves_orientation = rot_scaled[d] > kTolerance * rot_all && !point;
+      view->position_determined &= !moves_position;
+      view->orientation_determined &= !moves_orientation;
+      if (moves_position || moves_orientation) {
+        view->unseen.push_back(motions[d]);
+        view->prediction_complete &= by_prior[d];
+      }
     }
-    // Against the truth: the pose in the reference frame under each model's values.
+    // Against the truth: the pose in the path's start frame under each model's values.
     if (truth) {
       auto compare = [&](const std::vector<std::vector<double>>& qs, RegionAccuracy* region) {
         if (qs.empty()) return;
@@ -383,8 +388,23 @@ FrameAccuracyReport AnalyzeFrameAccuracy(const CalibrationProblem& p,
         region->nominal_orientation_rad = Rms(nr);
         region->calibrated_orientation_rad = Rms(cr);
       };
-      compare(held_out, &f.measured);
-      compare(workspace, &f.workspace);
+      compare(held_out, &view->measured);
+      compare(workspace, &view->workspace);
+    }
+  };
+
+  for (const Target& target : Targets(p, reference)) {
+    FrameAccuracy f;
+    f.name = target.name;
+    f.joint = target.joint;
+    f.setup = target.setup;
+    f.point = target.point;
+    judge(KinematicPath(model, reference >= 0 ? ref_at : Attachment(), target.at), f.point, &f, &f.moved);
+    if (reference >= 0) {
+      bool moved_in_root = false;
+      judge(KinematicPath(model, Attachment(), target.at), f.point, &f.root, &moved_in_root);
+    } else {
+      f.root = f;
     }
     if (f.moved && (!f.position_determined || !f.orientation_determined)) ++out.undetermined;
     out.frames.push_back(f);
@@ -415,7 +435,7 @@ FrameAccuracyReport AnalyzeFrameAccuracy(const CalibrationProblem& p,
 }
 
 nlohmann::json FrameAccuracyJson(const FrameAccuracyReport& r) {
-  auto region = [](const RegionAccuracy& a) {
+  auto region_json = [](const RegionAccuracy& a) {
     nlohmann::json j = {{"configurations", a.configurations},
                         {"predicted_position_std_m", a.position_std_m},
                         {"predicted_orientation_std_rad", a.orientation_std_rad}};
@@ -428,23 +448,30 @@ nlohmann::json FrameAccuracyJson(const FrameAccuracyReport& r) {
     }
     return j;
   };
-  nlohmann::json frames = nlohmann::json::array();
-  for (const FrameAccuracy& f : r.frames) {
+  auto view_json = [&](const FrameView& v) {
     nlohmann::json unseen = nlohmann::json::array();
-    for (const UnseenMotion& u : f.unseen) {
+    for (const UnseenMotion& u : v.unseen) {
       unseen.push_back({{"combination", u.words},
                         {"position_m_per_unit", u.position_m},
                         {"orientation_rad_per_unit", u.orientation_rad}});
     }
-    frames.push_back({{"name", f.name},
-                      {"joint", f.joint},
-                      {"setup", f.setup},
-                      {"moved_by_free_values", f.moved},
-                      {"position_determined", f.position_determined},
-                      {"orientation_determined", f.orientation_determined},
-                      {"unseen", unseen},
-                      {"measured_region", region(f.measured)},
-                      {"workspace", region(f.workspace)}});
+    return nlohmann::json{{"position_determined", v.position_determined},
+                          {"orientation_determined", v.orientation_determined},
+                          {"unseen", unseen},
+                          {"prediction_complete", v.prediction_complete},
+                          {"measured_region", region_json(v.measured)},
+                          {"workspace", region_json(v.workspace)}};
+  };
+  nlohmann::json frames = nlohmann::json::array();
+  for (const FrameAccuracy& f : r.frames) {
+    nlohmann::json j = view_json(f);
+    j["name"] = f.name;
+    j["joint"] = f.joint;
+    j["setup"] = f.setup;
+    j["point"] = f.point;
+    j["moved_by_free_values"] = f.moved;
+    if (r.reference != "root") j["in_root_frame"] = view_json(f.root);
+    frames.push_back(j);
   }
   return {{"reference_frame", r.reference},
           {"workspace", r.workspace_source},

@@ -53,17 +53,29 @@ struct UnseenMotion {
   double orientation_rad = 0;
 };
 
-struct FrameAccuracy {
+// A frame's pose as seen from one frame of reference.
+struct FrameView {
+  bool position_determined = true;
+  bool orientation_determined = true;
+  std::vector<UnseenMotion> unseen;
+  // The covariance covers every unseen combination that moves the frame
+  // (each is decided by a prior): the prediction is then of the whole error;
+  // else of the part the data see, the rest being the nominal's.
+  bool prediction_complete = true;
+  RegionAccuracy measured;   // the samples' configurations (truth: the held-out ones)
+  RegionAccuracy workspace;  // the workspace's configurations
+};
+
+// In the report's reference frame (the members of FrameView), and in the
+// robot's root frame (`root`, where the robot is commanded; the same when
+// the reference is the root).
+struct FrameAccuracy : FrameView {
   std::string name;   // the frame's name, or a joint's frame by its link (URDF) or joint name
   std::string joint;  // the joint whose frame it is, or that it hangs on ("" for the root)
   bool setup = false;  // a frame of the measurement set-up
   bool point = false;  // a set-up frame used as a point (its rotation not calibrated): orientation not judged
   bool moved = false;  // some free value moves it (else it keeps its nominal pose)
-  bool position_determined = true;
-  bool orientation_determined = true;
-  std::vector<UnseenMotion> unseen;
-  RegionAccuracy measured;   // the samples' configurations (truth: the held-out ones)
-  RegionAccuracy workspace;  // the workspace's configurations
+  FrameView root;
 };
 
 struct FrameAccuracyReport {

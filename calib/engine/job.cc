@@ -1,6 +1,7 @@
 #include "calib/engine/job.h"
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 
 #include "calib/engine/bench_settings.h"
@@ -118,7 +119,9 @@ void ReadParameters(JsonObject obj, CalibrationProblem* problem) {
     for (const char* key : {"length_m", "angle_rad"}) {
       if (!priors.Has(key)) continue;
       const bool lengths = std::string(key) == "length_m";
-      const double sigma = priors.Positive(key, lengths ? 1.0 : 0.5, lengths ? "m" : "rad");
+      // A tolerance is a bound (the value anywhere within +-t of nominal): the
+      // prior is the uniform distribution's sigma, t / sqrt(3).
+      const double sigma = priors.Positive(key, lengths ? 1.0 : 0.5, lengths ? "m" : "rad") / std::sqrt(3.0);
       for (const Coordinate& c : Coordinates(pr.layout)) {
         if (c.block >= pr.layout.num_model_blocks() || pr.setup[c.block] || c.on_manifold || c.length != lengths) continue;
         set.prior[c.block][c.index] = {true, pr.initial[c.block][c.index], sigma};

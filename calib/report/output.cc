@@ -889,7 +889,12 @@ void AddFrameAccuracy(Report* r, const FrameAccuracyReport& fa) {
                ". Predicted: the covariance carried to each frame, 1σ rms over the configurations measured and over "
                "the workspace (" + fa.workspace_source + "). A frame is determined when no combination the data "
                "cannot see moves it; otherwise its calibrated pose is the nominal one plus a part these data cannot "
-               "see, and the prediction holds only for the part they do.");
+               "see, and the prediction holds only for the part they do (marked \"seen part\"; priors on the values "
+               "involved make it whole)." +
+               (fa.reference == "root" ? std::string()
+                                       : " The last column judges the same frames in the robot's root frame, where it is "
+                                         "commanded: the base's own pose there is one no measurement of '" +
+                                             fa.reference + "' sees."));
   for (const std::string& e : fa.extrapolation) r->Paragraph(Capitalized(e) + ".", true);
   const std::vector<std::string> warnings = UndeterminedFrameWarnings(fa);
   if (!warnings.empty()) {
@@ -909,9 +914,11 @@ void AddFrameAccuracy(Report* r, const FrameAccuracyReport& fa) {
                                      "determined",
                                      std::string("predicted σ measured [") + lu.name + ", " + au.name + "]",
                                      std::string("predicted σ workspace [") + lu.name + ", " + au.name + "]"};
+  const bool root_too = fa.reference != "root";
   if (truth) {
     header.push_back(std::string("vs truth, held-out: nominal → calibrated [") + lu.name + ", " + au.name + "]");
     header.push_back(std::string("vs truth, workspace: nominal → calibrated [") + lu.name + ", " + au.name + "]");
+    if (root_too) header.push_back(std::string("the same in the robot's root frame, workspace [") + lu.name + ", " + au.name + "]");
   }
   std::vector<std::vector<std::string>> rows;
   auto pair = [&](double p, double o) { return In(lu, p) + ", " + In(au, o); };
@@ -920,10 +927,11 @@ void AddFrameAccuracy(Report* r, const FrameAccuracyReport& fa) {
                             : f.position_determined && f.orientation_determined ? "yes"
                             : !f.position_determined && !f.orientation_determined ? "no"
                             : !f.position_determined ? "orientation only" : "position only";
+    const std::string partial = f.prediction_complete ? "" : " (seen part)";
     std::vector<std::string> row = {f.name + (f.setup ? " (set-up)" : ""),
                                     det,
-                                    pair(f.measured.position_std_m, f.measured.orientation_std_rad),
-                                    pair(f.workspace.position_std_m, f.workspace.orientation_std_rad)};
+                                    pair(f.measured.position_std_m, f.measured.orientation_std_rad) + partial,
+                                    pair(f.workspace.position_std_m, f.workspace.orientation_std_rad) + partial};
     if (truth) {
       auto vs = [&](const RegionAccuracy& a) {
         if (!a.has_truth) return std::string("–");
@@ -932,6 +940,7 @@ void AddFrameAccuracy(Report* r, const FrameAccuracyReport& fa) {
       };
       row.push_back(vs(f.measured));
       row.push_back(vs(f.workspace));
+      if (root_too) row.push_back(vs(f.root.workspace));
     }
     rows.push_back(row);
   }

@@ -110,8 +110,10 @@ Joint ReadJoint(JsonObject obj) {
       }
     }
   } else {
-    j.p[kDhA] = obj.NumberIn("a", -100, 100, "m");
-    j.p[kDhD] = obj.NumberIn("d", -100, 100, "m");
+    // Nearly parallel axes put a DH common normal hundreds of metres away
+    // (exactly, with d values that cancel): 10 km holds them.
+    j.p[kDhA] = obj.NumberIn("a", -1e4, 1e4, "m");
+    j.p[kDhD] = obj.NumberIn("d", -1e4, 1e4, "m");
     angle("alpha", &j.p[kDhAlpha]);
     angle("offset", &j.p[kDhOffset]);
     if (j.convention == Convention::kHayati) angle("beta", &j.p[kDhBeta]);
@@ -287,7 +289,7 @@ std::string JointTableCsv(const RobotModel& nominal, const RobotModel& calibrate
     char line[256];
     std::snprintf(line,
                   sizeof line,
-                  "%s,%s,%s,%s,%.6f,%.6f,%.6f\n",
+                  "%s,%s,%s,%s,%.12f,%.12f,%.12f\n",
                   element.c_str(),
                   convention,
                   parameter.c_str(),
