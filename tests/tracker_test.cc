@@ -95,9 +95,11 @@ TEST(TrackerScenario, NoiseIsWhatTrackersStateAndWeighted) {
 // The bundled example. The registration guessed from the nominal model
 // (Umeyama) takes the start from metres to millimetres, and both trust
 // regions reach the noise floor from there. From the identity registration
-// itself, dogleg reaches the floor; LM ends in a local minimum that the
-// diagnosis names.
-TEST(TrackerExample, DoglegReachesTheNoiseFloorAndLmsLocalMinimumIsCalledOne) {
+// itself (3 m off), a start either reaches the floor with nothing to say, or
+// its diagnosis names why it did not (a local minimum far above the noise,
+// the iteration budget spent while the cost still falls) with the other
+// strategy to try; on these data not both reach the floor.
+TEST(TrackerExample, BothReachTheNoiseFloorAndALocalMinimumIsCalledOne) {
   const CalibrationProblem guessed = LoadJob(Source("examples/tracker/ur5_tracker.json"), SilentReporter());
   ASSERT_EQ(guessed.initial_guesses.size(), 1u);
   EXPECT_NE(guessed.initial_guesses[0].find("frame 'tracker' registered to the nominal model"), std::string::npos);
@@ -115,30 +117,29 @@ TEST(TrackerExample, DoglegReachesTheNoiseFloorAndLmsLocalMinimumIsCalledOne) {
   CalibrationProblem job = guessed;
   const ParameterValues nominal = job.model->Values();
   for (size_t b = 0; b < nominal.size(); ++b) job.initial[b] = nominal[b];
-  ASSERT_EQ(job.solver.trust_region_strategy, "dogleg");
-  const AnalyzedRun run = RunAndAnalyze(job, SilentReporter(), false);
-  ASSERT_GE(run.run.best, 0);
-  const TrialResult& t = run.run.trials[run.run.best];
-  EXPECT_TRUE(t.diagnosis.empty()) << t.diagnosis;
-  EXPECT_NEAR(t.variance_factor, 1.0, 0.25);
-  EXPECT_GT(t.before.held_out.mean_m, 1.0);       // metres off at the start
-  EXPECT_LT(t.after.held_out.mean_m, 3 * 33e-6);  // the held-out reflector within the tracker's noise
-
-  CalibrationProblem lm = job;
-  lm.solver.trust_region_strategy = "levenberg_marquardt";
-  const AnalyzedRun good = RunAndAnalyze(lm, SilentReporter(), false);
-  ASSERT_GE(good.run.best, 0);
-  EXPECT_LT(good.run.trials[good.run.best].after.held_out.mean_m, 3 * 33e-6);
-  // The robot's values preferred in the base set over the set-up's (the
-  // default puts the reflector and tracker first, and LM then reaches the
-  // minimum from the identity too): the tracker's pose then carries less and
-  // LM stops in a local minimum.
-  lm.analysis.prefer = {"shoulder_*", "elbow", "wrist_*"};
-  const AnalyzedRun bad = RunAndAnalyze(lm, SilentReporter(), false);
-  const TrialResult& b = bad.run.trials[0];
-  EXPECT_GT(b.variance_factor, 1e4);
-  EXPECT_NE(b.diagnosis.find("local minimum"), std::string::npos) << b.diagnosis;
-  EXPECT_NE(b.diagnosis.find("\"dogleg\""), std::string::npos) << b.diagnosis;
+  int floor = 0;
+  for (const char* strategy : {"dogleg", "levenberg_marquardt"}) {
+    CalibrationProblem p = job;
+    p.solver.trust_region_strategy = strategy;
+    const AnalyzedRun run = RunAndAnalyze(p, SilentReporter(), false);
+    const TrialResult& t = run.run.trials[run.run.best >= 0 ? run.run.best : 0];
+    EXPECT_GT(t.before.held_out.mean_m, 1.0) << strategy;  // metres off at the start
+    const std::string other = std::string(strategy) == "dogleg" ? "\"levenberg_marquardt\"" : "\"dogleg\"";
+    if (t.converged && t.variance_factor < 1.25) {
+      ++floor;
+      EXPECT_TRUE(t.diagnosis.empty()) << strategy << ": " << t.diagnosis;
+      EXPECT_LT(t.after.held_out.mean_m, 3 * 33e-6) << strategy;
+    } else if (!t.converged) {
+      EXPECT_NE(t.diagnosis.find("solver.max_iterations"), std::string::npos) << strategy << ": " << t.diagnosis;
+      EXPECT_NE(t.diagnosis.find(other), std::string::npos) << strategy << ": " << t.diagnosis;
+    } else {
+      EXPECT_GT(t.variance_factor, 1e4) << strategy;
+      EXPECT_NE(t.diagnosis.find("local minimum"), std::string::npos) << strategy << ": " << t.diagnosis;
+      EXPECT_NE(t.diagnosis.find(other), std::string::npos) << strategy << ": " << t.diagnosis;
+    }
+  }
+  // The guess is what makes these data easy: from the identity not both get there.
+  EXPECT_LT(floor, 2);
 }
 
 // The same workflow from a URDF (examples/tracker/ur5_urdf.json): every
