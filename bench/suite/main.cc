@@ -553,6 +553,7 @@ void Tracker(Suite& suite, const fs::path& dir, calib::Reporter& reporter) {
     json job = example;
     job["robot"] = kSource + "/models/robots/ur5_tracker.json";
     job["datasets"][0]["path"] = (data / "dataset.json").string();
+    job["initial_guess"] = false;  // from the identity itself, not the registration the data guess
     calib::WriteTextFile(data / "job.json", job.dump(1) + "\n");
     const calib::CalibrationProblem p = calib::LoadJob(data / "job.json", calib::SilentReporter());
     calib::BenchOptions o = calib::ReadBenchOptions(
@@ -599,10 +600,11 @@ void Tracker(Suite& suite, const fs::path& dir, calib::Reporter& reporter) {
   suite.sections["tracker"] = {{"cases", cases}};
   suite.report.Heading(1, "Simulated laser tracker from an unknown registration: trust region");
   suite.report.Paragraph(
-      "calib simulate --scenario tracker (UR5, tracker 3 m away at a random bearing, the model's tracker frame at the "
+      "calib simulate --scenario tracker (UR5, tracker 3 m away facing the work, the model's tracker frame at the "
       "identity, reflector offset 1 cm off, σ 15 µm + 6 µm/m, 150 poses in a box in front of the robot; "
       "examples/tracker/scenario.json) for each seed; the job examples/tracker/ur5_tracker.json solved with each trust "
-      "region (max_iterations 1000). Reached the minimum: converged with a variance factor below " +
+      "region (max_iterations 1000) from the identity registration (\"initial_guess\": false; with the guess the "
+      "start is millimetres off). Reached the minimum: converged with a variance factor below " +
       Fmt("%.0f", calib::kSuspectVarianceFactor) +
       " (the others end in a local minimum with residuals thousands of σ).");
   suite.report.Table(
