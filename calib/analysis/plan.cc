@@ -323,6 +323,7 @@ Plan MakePlan(const CalibrationProblem& problem,
   int n = 0;
   const std::vector<Eigen::MatrixXd> blocks = SampleBlocks(candidates, &n);
   plan.candidate_configurations = candidate_configurations;
+  plan.test_configurations = test.datasets[0].builder->Configurations();
   const IdentificationJacobian test_jacobian = ComputeIdentificationJacobian(test, test.initial, base_set);
   const Eigen::MatrixXd W = TestWeight(test_jacobian, id);
 

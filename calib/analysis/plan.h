@@ -83,6 +83,7 @@ struct Plan {
   double predicted_all_rms_m = PlanRow::kNaN;  // every candidate measured
   double index_all = 0;
   std::vector<std::vector<double>> candidate_configurations;  // every model variable [rad]
+  std::vector<std::vector<double>> test_configurations;       // where the accuracy is predicted
   std::vector<std::string> variable_names;                    // the model's variables
   std::vector<PlanRow> rows;
 };

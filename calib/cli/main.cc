@@ -607,7 +607,7 @@ int PlanCommand(const std::vector<std::string>& args) {
   } else {
     std::printf("  no number of poses listed predicts %s: plan more\n", wanted.c_str());
   }
-  std::printf("wrote %s/{plan.json,plan.csv,plan.md,plan.html%s,poses/}\n",
+  std::printf("wrote %s/{plan.json,plan.csv,plan.md,plan.html%s,test_configurations.csv,poses/}\n",
               out.path().c_str(),
               std::filesystem::exists(out.path() / "plan.svg") ? ",plan.svg" : "");
   return 0;

@@ -301,6 +301,17 @@ void WritePlanOutputs(const Plan& plan, const std::string& plan_file, const std:
              "calib plan: " + std::to_string(r.poses) + " poses of " + plan.robot + " chosen by " +
                  plan.options.criterion + " (joint angles [rad])");
   }
+  std::vector<std::vector<std::string>> tests;
+  for (const std::vector<double>& q : plan.test_configurations) {
+    std::vector<std::string> row;
+    for (double x : q) row.push_back(Text("%.12g", x));
+    tests.push_back(row);
+  }
+  WriteCsv(dir / "test_configurations.csv",
+           plan.variable_names,
+           tests,
+           "calib plan: the test configurations the accuracy is predicted over (joint angles [rad]); a job's "
+           "\"workspace\": {\"file\": ...} states every frame's accuracy over them");
   if (plots) {
     svg::Line chosen{"chosen poses (predicted)", {}, {}}, random{"random poses (predicted, median)", {}, {}},
         mc{"chosen poses (Monte Carlo)", {}, {}};
