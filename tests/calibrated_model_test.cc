@@ -27,6 +27,7 @@
 #include "models/kinematic_path.h"
 #include "problems/point/point_path_builder.h"
 #include "tests/test_util.h"
+#include "tests/urdfdom_fk.h"
 
 namespace calib {
 namespace {
@@ -36,26 +37,9 @@ using test::Calib;
 using test::Output;
 using test::ReadText;
 using test::Source;
+using test::UrdfdomFk;
 using test::WriteFile;
 
-// Forward kinematics from urdfdom's own parse of a URDF text (quaternions and
-// axes as it holds them), root link to `tip`.
-Eigen::Matrix4d UrdfdomFk(const urdf::ModelInterface& u, const std::string& tip, const std::map<std::string, double>& q) {
-  std::vector<urdf::JointConstSharedPtr> joints;
-  for (urdf::LinkConstSharedPtr l = u.getLink(tip); l->parent_joint; l = u.getLink(l->parent_joint->parent_link_name)) {
-    joints.insert(joints.begin(), l->parent_joint);
-  }
-  Eigen::Affine3d T = Eigen::Affine3d::Identity();
-  for (const urdf::JointConstSharedPtr& j : joints) {
-    const urdf::Pose& o = j->parent_to_joint_origin_transform;
-    T = T * Eigen::Translation3d(o.position.x, o.position.y, o.position.z) *
-        Eigen::Quaterniond(o.rotation.w, o.rotation.x, o.rotation.y, o.rotation.z);
-    if (j->type == urdf::Joint::REVOLUTE || j->type == urdf::Joint::CONTINUOUS) {
-      T = T * Eigen::AngleAxisd(q.at(j->name), Eigen::Vector3d(j->axis.x, j->axis.y, j->axis.z).normalized());
-    }
-  }
-  return T.matrix();
-}
 
 Eigen::Matrix4d Fk(const RobotModel& m, const std::string& frame, const std::vector<double>& q) {
   Attachment a;

@@ -17,11 +17,13 @@
 #include "models/transform.h"
 #include "problems/point/point_path_builder.h"
 #include "tests/test_util.h"
+#include "tests/urdfdom_fk.h"
 
 namespace calib {
 namespace {
 
 using test::Source;
+using test::UrdfdomFk;
 
 std::string Ur5Text() { return test::ReadText(Source("models/robots/ur5.urdf")); }
 
@@ -58,26 +60,6 @@ TEST(Urdf, TheTreeBecomesJointsFramesAndAChain) {
   EXPECT_EQ(m.CoordinateName(m.JointBlock(0), 6), "shoulder_pan_joint.offset");
 }
 
-// Forward kinematics composed directly from urdfdom's parsed poses
-// (quaternions, its own axis), link by link.
-Eigen::Matrix4d UrdfdomFk(const urdf::ModelInterface& u,
-                          const std::string& tip,
-                          const std::map<std::string, double>& q) {
-  std::vector<urdf::JointConstSharedPtr> joints;
-  for (urdf::LinkConstSharedPtr l = u.getLink(tip); l->parent_joint; l = u.getLink(l->parent_joint->parent_link_name)) {
-    joints.insert(joints.begin(), l->parent_joint);
-  }
-  Eigen::Affine3d T = Eigen::Affine3d::Identity();
-  for (const urdf::JointConstSharedPtr& j : joints) {
-    const urdf::Pose& o = j->parent_to_joint_origin_transform;
-    T = T * Eigen::Translation3d(o.position.x, o.position.y, o.position.z) *
-        Eigen::Quaterniond(o.rotation.w, o.rotation.x, o.rotation.y, o.rotation.z);
-    if (j->type == urdf::Joint::REVOLUTE) {
-      T = T * Eigen::AngleAxisd(q.at(j->name), Eigen::Vector3d(j->axis.x, j->axis.y, j->axis.z).normalized());
-    }
-  }
-  return T.matrix();
-}
 
 TEST(Urdf, KinematicsMatchUrdfdomsPosesAndThePublishedDh) {
   const RobotModel m = LoadRobotModel(Source("models/robots/ur5.urdf"));
