@@ -279,9 +279,20 @@ FrameAccuracyReport AnalyzeFrameAccuracy(const CalibrationProblem& p,
   Eigen::VectorXd scale(nf);
   for (int j = 0; j < nf; ++j) scale[j] = id.columns[j].scale;
   // The covariance's columns among the layout's.
-  std::vector<int> cov_column;
+  // The covariance of the model's values only: the datasets' own blocks (a
+  // plane, a contact point) move no frame.
+  std::vector<int> cov_column, cov_index;
   if (cov.ok) {
-    for (const std::string& name : cov.parameters) cov_column.push_back(column_of.at(name));
+    for (size_t k = 0; k < cov.parameters.size(); ++k) {
+      const int c = column_of.at(cov.parameters[k]);
+      if (coords[c].block >= p.layout.num_model_blocks()) continue;
+      cov_column.push_back(c);
+      cov_index.push_back(static_cast<int>(k));
+    }
+  }
+  Eigen::MatrixXd model_covariance(cov_index.size(), cov_index.size());
+  for (size_t a = 0; a < cov_index.size(); ++a) {
+    for (size_t b = 0; b < cov_index.size(); ++b) model_covariance(a, b) = cov.covariance(cov_index[a], cov_index[b]);
   }
 
   std::vector<std::vector<double>> measured;
@@ -345,7 +356,7 @@ FrameAccuracyReport AnalyzeFrameAccuracy(const CalibrationProblem& p,
         if (cov.ok) {
           Eigen::MatrixXd Jc(6, cov_column.size());
           for (size_t c = 0; c < cov_column.size(); ++c) Jc.col(c) = full.col(cov_column[c]);
-          const Eigen::MatrixXd P = Jc * cov.covariance * Jc.transpose();
+          const Eigen::MatrixXd P = Jc * model_covariance * Jc.transpose();
           pos_std.push_back(std::sqrt(std::max(0.0, P.topLeftCorner<3, 3>().trace())));
           rot_std.push_back(std::sqrt(std::max(0.0, P.bottomRightCorner<3, 3>().trace())));
         }

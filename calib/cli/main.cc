@@ -91,6 +91,9 @@ DEFINE_string(nominal,
               "",
               "correct --targets: the nominal robot model (robot.json or URDF) the targets were taught with.");
 DEFINE_string(frame, "", "correct --targets: the frame that must reach the targets (the tool, the flange).");
+DEFINE_double(max_change_rad,
+              0.05,
+              "correct --targets: a compensation that moves a joint by more than this [rad] is flagged large_change.");
 DEFINE_string(register,
               "",
               "evaluate: set-up frames to fit again before judging the model, comma-separated names or patterns "
@@ -625,9 +628,12 @@ int CompensateTargets() {
   const calib::RobotModel calibrated = calib::LoadRobotModel(FLAGS_robot);
   const calib::RobotModel nominal = calib::LoadRobotModel(FLAGS_nominal);
   calib::OutputFile out(FLAGS_out, FLAGS_overwrite);
+  RequireRange("max_change_rad", FLAGS_max_change_rad, 1e-6, 3.2, "rad");
+  calib::CompensationLimits limits;
+  limits.max_change_rad = FLAGS_max_change_rad;
   calib::CompensationSummary s;
   out.Write([&](const std::filesystem::path& file) {
-    s = calib::CompensateTargets(nominal, calibrated, FLAGS_frame, FLAGS_targets, file);
+    s = calib::CompensateTargets(nominal, calibrated, FLAGS_frame, FLAGS_targets, file, limits);
   });
   PrintNotes(out.notes());
   if (s.failed > 0) {
@@ -638,7 +644,6 @@ int CompensateTargets() {
                  s.failed_lines.c_str());
   }
   if (s.flagged > 0) {
-    const calib::CompensationLimits limits;
     std::fprintf(stderr,
                  "WARNING: %d target(s) reached but suspect (column flag; CSV lines %s): a joint moves by more than "
                  "%.3g rad (large_change) or the pose is near a singularity, conditioning below %.3g "
@@ -871,9 +876,10 @@ const std::map<std::string, Command>& Commands() {
         "the nominal model would (joint columns, taught with the nominal model: position and orientation) "
         "or at x, y, z (root frame, position only; joint columns then give the posture to stay near), by "
         "inverse kinematics through the calibrated model; adds <joint>_compensated, "
-        "uncompensated_error_m, residual_m (the predicted residual), orientation_residual_rad and ok "
-        "(0: not reached within the limits, also listed in a warning).",
-        {"out", "points", "map", "robot", "camera_frame", "overwrite", "targets", "nominal", "frame"},
+        "uncompensated_error_m, residual_m (the predicted residual), orientation_residual_rad, ok "
+        "(0: not reached within the limits, also listed in a warning), max_change_rad, conditioning and flag "
+        "(large_change beyond --max_change_rad, default 0.05; near_singularity below 0.01), listed in a warning.",
+        {"out", "points", "map", "robot", "camera_frame", "overwrite", "targets", "nominal", "frame", "max_change_rad"},
         Correct}},
       {"select-poses",
        {"calib select-poses JOB.json --count N --criterion O1|O3|O4 --out DIR",
