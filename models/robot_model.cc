@@ -3,8 +3,10 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
+#include <random>
 #include <set>
 
+#include "models/kinematic_path.h"
 #include "models/transform.h"
 
 namespace calib {
@@ -171,29 +173,28 @@ void Joint::Rechart(const Eigen::Matrix3d& new_reference) {
   origin_rotation = new_reference;
 }
 
-namespace {
-
-double LinkLength(const Joint& j) {
-  if (j.convention == Convention::kOrigin) {
-    return Eigen::Vector3d(j.p[kOriginX], j.p[kOriginX + 1], j.p[kOriginX + 2]).norm();
-  }
-  return std::abs(j.p[kDhA]) + std::abs(j.p[kDhD]);
-}
-
-}  // namespace
-
 double RobotReach(const RobotModel& model) {
-  double reach = 0;
-  for (const Chain& c : model.chains) {
-    double length = c.T_root_base.topRightCorner<3, 1>().norm();
-    for (int j : c.joints) length += LinkLength(model.joints[j]);
-    double frame = 0;
-    for (const Frame& f : model.frames) {
-      if (!c.joints.empty() && f.parent_joint == c.joints.back()) {
-        frame = std::max(frame, Eigen::Vector3d(f.translation[0], f.translation[1], f.translation[2]).norm());
-      }
+  // Fixed draws: the same bound every run.
+  std::mt19937_64 rng(1);
+  std::vector<std::vector<double>> qs(256, std::vector<double>(model.variables.size(), 0.0));
+  for (std::vector<double>& q : qs) {
+    for (size_t v = 0; v < q.size(); ++v) {
+      q[v] = std::uniform_real_distribution<double>(model.variables[v].lower, model.variables[v].upper)(rng);
     }
-    reach = std::max(reach, length + frame);
+  }
+  std::vector<Attachment> ends;
+  for (size_t j = 0; j < model.joints.size(); ++j) ends.push_back(model.JointAttachment(static_cast<int>(j)));
+  for (const Frame& f : model.frames) {
+    Attachment a;
+    model.FrameAttachment(f.name, &a);
+    ends.push_back(a);
+  }
+  double reach = 0;
+  for (const Attachment& end : ends) {
+    const KinematicPath path(model, Attachment(), end);
+    for (const std::vector<double>& q : qs) {
+      reach = std::max(reach, path.Evaluate(model, q.data()).topRightCorner<3, 1>().norm());
+    }
   }
   return reach;
 }
@@ -385,6 +386,14 @@ bool RobotModel::Finalize(std::string* error) {
   if (!UniqueNames(joints, "joints", "joint", error) || !UniqueNames(chains, "chains", "chain", error) ||
       !UniqueNames(frames, "frames", "frame", error) || !UniqueNames(skin, "skin", "skin patch", error)) {
     return false;
+  }
+  // Joints and frames name parameters alike ("<name>.rx"): one name, one of them.
+  for (size_t f = 0; f < frames.size(); ++f) {
+    if (JointIndex(frames[f].name) >= 0) {
+      *error = Field("frames", f, "name") + "frame '" + frames[f].name +
+               "' has the name of a joint: their parameters would share names";
+      return false;
+    }
   }
   return DeriveVariables(this, error) && CheckChains(*this, error) && CheckFrames(frames, error) &&
          CheckSkin(skin, error);

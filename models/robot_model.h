@@ -187,9 +187,9 @@ struct RobotModel {
   void SetValues(const ParameterValues& values);
 };
 
-// The longest chain's sum of link lengths (|a| + |d| per DH link, |xyz| per
-// URDF origin, the chain's base offset and its last link's frames'
-// offsets): an upper bound on how far the robot reaches from the root [m].
+// How far the robot reaches from the root [m]: the largest distance of any
+// joint's frame or frame from the root over 256 configurations drawn within
+// the limits (fixed draws: the same every run).
 double RobotReach(const RobotModel& model);
 
 // `other` (a model of the same joints: a simulated truth, a calibrated

@@ -730,7 +730,10 @@ Analysis AnalyzeAt(const CalibrationProblem& p, const ParameterValues& at, const
   Analysis a;
   a.identifiability = AnalyzeIdentifiability(ComputeIdentificationJacobian(p, at, set), set, p.analysis);
   std::vector<std::string> held;
-  for (const DependentParameter& d : a.identifiability.dependents) held.push_back(d.name);
+  for (int d : a.identifiability.dependent) {
+    const FreeColumn& c = a.identifiability.columns[d];
+    if (!set.prior[c.block][c.coord].active) held.push_back(c.name);
+  }
   a.covariance = ComputeCovariance(p, at, FixDependent(set, a.identifiability), held);
   return a;
 }

@@ -34,12 +34,14 @@ void CheckSameRobot(const RobotModel& nominal, const RobotModel& calibrated, con
 }
 
 // sigma_min / sigma_max of the pose Jacobian by the path's variables at `q`
-// (central differences; orientation rows times `length` [m]).
+// (central differences; orientation rows times `length` [m]; the position
+// rows alone for a position target).
 double Conditioning(const RobotModel& m,
                     const KinematicPath& path,
                     const std::vector<int>& vars,
                     const std::vector<double>& q,
-                    double length) {
+                    double length,
+                    bool position_only) {
   constexpr double kStep = 1e-6;
   Eigen::MatrixXd J(6, vars.size());
   std::vector<double> a = q, b = q;
@@ -52,7 +54,8 @@ double Conditioning(const RobotModel& m,
     J.block<3, 1>(3, k) = length * turn.angle() * turn.axis() / (2 * kStep);
     a[vars[k]] = b[vars[k]] = q[vars[k]];
   }
-  const Eigen::VectorXd s = Eigen::JacobiSVD<Eigen::MatrixXd>(J).singularValues();
+  const Eigen::VectorXd s =
+      Eigen::JacobiSVD<Eigen::MatrixXd>(position_only ? Eigen::MatrixXd(J.topRows(3)) : J).singularValues();
   return s.size() > 0 && s[0] > 0 ? s[s.size() - 1] / s[0] : 0.0;
 }
 
@@ -143,8 +146,8 @@ CompensationSummary CompensateTargets(const RobotModel& nominal,
     for (int v : vars) change = std::max(change, std::abs(result.q[v] - start[v]));
     line.push_back(joints ? FormatNumber(change, "%.6f") : "");
     const double conditioning =
-        std::min(joints ? Conditioning(calibrated, calibrated_path, vars, start, length) : 1.0,
-                 Conditioning(calibrated, calibrated_path, vars, result.q, length));
+        std::min(joints ? Conditioning(calibrated, calibrated_path, vars, start, length, positions) : 1.0,
+                 Conditioning(calibrated, calibrated_path, vars, result.q, length, positions));
     line.push_back(FormatNumber(conditioning, "%.4f"));
     std::string flag;
     if (ok && joints && change > limits.max_change_rad) flag = "large_change";

@@ -138,50 +138,6 @@ int ReferenceFrame(const CalibrationProblem& p) {
 
 }  // namespace
 
-std::vector<std::vector<double>> WorkspaceConfigurations(const CalibrationProblem& p, std::string* source) {
-  const WorkspaceOptions& w = p.workspace;
-  const RobotModel& model = *p.model;
-  if (!w.file.empty()) {
-    const JointRows rows = ReadJointRows(ReadCsv(w.file), model, {}, {});
-    *source = std::to_string(rows.q.size()) + " configurations from " + w.file.string();
-    return rows.q;
-  }
-  std::mt19937_64 rng(w.seed);
-  std::shared_ptr<const KinematicPath> to_frame;
-  if (!w.frame.empty()) to_frame = FramePath(model, "root", w.frame);
-  std::vector<std::vector<double>> out;
-  long attempts = 0;
-  while (static_cast<int>(out.size()) < w.configurations) {
-    if (++attempts > 1000L * w.configurations) {
-      throw InputError(WhereOf(p) + ": workspace: too few configurations put frame '" + w.frame +
-                       "' inside the box: widen workspace.min / workspace.max");
-    }
-    std::vector<double> q(model.variables.size());
-    for (size_t v = 0; v < q.size(); ++v) {
-      const Variable& var = model.variables[v];
-      const double margin = std::min(w.margin_rad, 0.25 * (var.upper - var.lower));
-      q[v] = std::uniform_real_distribution<double>(var.lower + margin, var.upper - margin)(rng);
-    }
-    if (to_frame) {
-      const Eigen::Vector3d x = to_frame->Evaluate(p.initial, q.data()).topRightCorner<3, 1>();
-      bool inside = true;
-      for (int i = 0; i < 3; ++i) inside &= x[i] >= w.box_min[i] && x[i] <= w.box_max[i];
-      if (!inside) continue;
-    }
-    out.push_back(q);
-  }
-  char line[300];
-  std::snprintf(line,
-                sizeof line,
-                "%d configurations drawn uniformly within the joint limits%s (seed %llu)%s",
-                w.configurations,
-                w.margin_rad > 0 ? (" less " + Format("%.3g", w.margin_rad) + " rad").c_str() : "",
-                static_cast<unsigned long long>(w.seed),
-                w.frame.empty() ? "" : (", frame " + w.frame + " inside the box").c_str());
-  *source = line;
-  return out;
-}
-
 Eigen::MatrixXd PoseJacobian(const KinematicPath& path,
                              const ParameterLayout& layout,
                              const ParameterValues& values,
@@ -310,8 +266,18 @@ FrameAccuracyReport AnalyzeFrameAccuracy(const CalibrationProblem& p,
   const std::optional<ParameterValues> truth = TruthValues(p);
 
   const size_t nd = id.dependent.size();
-  std::vector<double> unseen_norm(nd);
-  for (size_t d = 0; d < nd; ++d) unseen_norm[d] = unseen.col(d).cwiseQuotient(scale).norm();
+  std::vector<double> unseen_norm(nd), largest_term(nd, 1.0);
+  for (size_t d = 0; d < nd; ++d) {
+    const Eigen::VectorXd scaled = unseen.col(d).cwiseQuotient(scale);
+    unseen_norm[d] = scaled.norm();
+    // The words' unit: the largest physical term among those the words keep.
+    const double big = scaled.cwiseAbs().maxCoeff();
+    double physical = 0;
+    for (int j = 0; j < nf; ++j) {
+      if (std::abs(scaled[j]) >= p.analysis.coefficient_cutoff * big) physical = std::max(physical, std::abs(unseen(j, d)));
+    }
+    if (physical > 0) largest_term[d] = physical;
+  }
   std::vector<bool> by_prior(nd);
   for (size_t d = 0; d < nd; ++d) {
     const FreeColumn& c = id.columns[id.dependent[d]];
@@ -350,8 +316,9 @@ FrameAccuracyReport AnalyzeFrameAccuracy(const CalibrationProblem& p,
           const int c = static_cast<int>(d);
           pos_scaled[d] = std::max(pos_scaled[d], E.col(c).head<3>().norm() / unseen_norm[d]);
           rot_scaled[d] = std::max(rot_scaled[d], E.col(c).tail<3>().norm() / unseen_norm[d]);
-          motions[d].position_m = std::max(motions[d].position_m, E.col(c).head<3>().norm());
-          motions[d].orientation_rad = std::max(motions[d].orientation_rad, E.col(c).tail<3>().norm());
+          motions[d].position_m = std::max(motions[d].position_m, E.col(c).head<3>().norm() / largest_term[d]);
+          motions[d].orientation_rad =
+              std::max(motions[d].orientation_rad, E.col(c).tail<3>().norm() / largest_term[d]);
         }
         if (cov.ok) {
           Eigen::MatrixXd Jc(6, cov_column.size());
@@ -361,6 +328,7 @@ FrameAccuracyReport AnalyzeFrameAccuracy(const CalibrationProblem& p,
           rot_std.push_back(std::sqrt(std::max(0.0, P.bottomRightCorner<3, 3>().trace())));
         }
       }
+      region->predicted = cov.ok;
       region->position_std_m = Rms(pos_std);
       region->orientation_std_rad = Rms(rot_std);
     };
@@ -429,7 +397,7 @@ FrameAccuracyReport AnalyzeFrameAccuracy(const CalibrationProblem& p,
   for (const FrameAccuracy& f : out.frames) {
     if (std::find(measured_frames.begin(), measured_frames.end(), f.name) == measured_frames.end()) continue;
     const double near = f.measured.position_std_m, far = f.workspace.position_std_m;
-    if (!(near > 0) || !(far > kExtrapolation * near)) continue;
+    if (!f.measured.predicted || !(near > 0) || !(far > kExtrapolation * near)) continue;
     char line[400];
     std::snprintf(line,
                   sizeof line,
@@ -447,9 +415,10 @@ FrameAccuracyReport AnalyzeFrameAccuracy(const CalibrationProblem& p,
 
 nlohmann::json FrameAccuracyJson(const FrameAccuracyReport& r) {
   auto region_json = [](const RegionAccuracy& a) {
-    nlohmann::json j = {{"configurations", a.configurations},
-                        {"predicted_position_std_m", a.position_std_m},
-                        {"predicted_orientation_std_rad", a.orientation_std_rad}};
+    nlohmann::json j = {
+        {"configurations", a.configurations},
+        {"predicted_position_std_m", a.predicted ? nlohmann::json(a.position_std_m) : nlohmann::json(nullptr)},
+        {"predicted_orientation_std_rad", a.predicted ? nlohmann::json(a.orientation_std_rad) : nlohmann::json(nullptr)}};
     if (a.has_truth) {
       j["truth"] = {{"configurations", a.truth_configurations},
                     {"nominal_position_rms_m", a.nominal_position_m},
@@ -517,11 +486,13 @@ std::vector<std::string> FrameAccuracyLines(const FrameAccuracyReport& r) {
     const char* det = !f.moved ? "held" : f.position_determined && f.orientation_determined ? "determined"
                       : f.position_determined ? "position only" : f.orientation_determined ? "orientation only"
                       : "not determined";
-    int k = std::snprintf(line, sizeof line, "  %-22s %-16s %8.4f mm", f.name.c_str(), det,
-                          1e3 * f.workspace.position_std_m);
+    int k = f.workspace.predicted ? std::snprintf(line, sizeof line, "  %-22s %-16s %8.4f mm", f.name.c_str(), det,
+                                                  1e3 * f.workspace.position_std_m)
+                                  : std::snprintf(line, sizeof line, "  %-22s %-16s      n/a   ", f.name.c_str(), det);
     if (k > 0 && k < static_cast<int>(sizeof line)) {
-      k += f.point ? std::snprintf(line + k, sizeof line - k, "  (a point)  ")
-                   : std::snprintf(line + k, sizeof line - k, " %8.4f mrad", 1e3 * f.workspace.orientation_std_rad);
+      k += f.point || !f.workspace.predicted
+               ? std::snprintf(line + k, sizeof line - k, "  %s  ", f.point ? "(a point)" : "   n/a   ")
+               : std::snprintf(line + k, sizeof line - k, " %8.4f mrad", 1e3 * f.workspace.orientation_std_rad);
     }
     if (f.measured.has_truth && k > 0 && k < static_cast<int>(sizeof line)) {
       k += std::snprintf(line + k, sizeof line - k, "   truth %.4f -> %.4f mm", 1e3 * f.measured.nominal_position_m,

@@ -37,6 +37,7 @@ Eigen::MatrixXd PoseJacobian(const KinematicPath& path,
 // the calibrated model against the truth there.
 struct RegionAccuracy {
   int configurations = 0;
+  bool predicted = false;  // the covariance exists (else no prediction: null in result.json)
   double position_std_m = 0;
   double orientation_std_rad = 0;
   bool has_truth = false;
@@ -46,7 +47,8 @@ struct RegionAccuracy {
 };
 
 // A combination the data cannot see that moves the frame: per unit of it
-// (1 m or 1 rad of its largest term) the frame moves by up to these.
+// (1 m or 1 rad of its largest term, as its words give it) the frame moves
+// by up to these.
 struct UnseenMotion {
   std::string words;
   double position_m = 0;
@@ -93,10 +95,6 @@ struct FrameAccuracyReport {
   std::vector<std::string> extrapolation;
 };
 inline constexpr double kExtrapolation = 3.0;
-
-// The configurations of the job's workspace (WorkspaceOptions), and a line
-// saying how they were made. Throws InputError for a box no draw reaches.
-std::vector<std::vector<double>> WorkspaceConfigurations(const CalibrationProblem& problem, std::string* source);
 
 // `workspace`: configurations (every model variable) over which the user
 // will command the robot. Relative tolerance of "determined": the unseen

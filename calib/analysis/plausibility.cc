@@ -7,7 +7,9 @@
 namespace calib {
 namespace {
 
-constexpr double kRootSetupLimitM = 10.0;  // a tracker or camera farther than this is not in the cell
+// A tracker or camera farther than this from the robot's base is not in its cell (laser trackers
+// measure to 40-80 m; a length in millimetres puts it kilometres away).
+constexpr double kRootSetupLimitM = 100.0;
 constexpr double kReachFactor = 3.0;       // a frame on a link farther out than this many reaches
 
 std::string Fmt(const char* format, double x) {
@@ -57,10 +59,9 @@ PlausibilityCheck CheckPlausibility(const CalibrationProblem& p,
   out.reach_m = RobotReach(robot);
   CheckSetupFrames(p, p.initial, "The job's", out.reach_m, &out.reasons);
   if (run.run.best >= 0) {
-    std::vector<std::string> calibrated;
-    CheckSetupFrames(p, run.run.trials[run.run.best].final, "The calibrated", out.reach_m, &calibrated);
-    for (const std::string& r : calibrated) {
-      if (out.reasons.empty()) out.reasons.push_back(r);  // the job's own already says it
+    // Only when the job's own values passed: else they say it already.
+    if (out.reasons.empty()) {
+      CheckSetupFrames(p, run.run.trials[run.run.best].final, "The calibrated", out.reach_m, &out.reasons);
     }
   }
   for (const auto& [name, note] : implausible) out.reasons.push_back("Implausible estimate: " + note);

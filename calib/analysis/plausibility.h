@@ -1,6 +1,6 @@
 // Whether a run's result may be put on a robot: set-up values a robot cell
 // cannot hold (a frame on the flange farther out than three times the
-// robot's reach, one at the root beyond 10 m: a length in millimetres where
+// robot's reach, one at the root beyond 100 m: a length in millimetres where
 // metres belong), estimates beyond physical sense, and residuals far from
 // the stated noise (a model misfit). Any of them makes `calib run` exit 1
 // with the reasons and withhold robot.urdf, unless the job says

@@ -1,5 +1,13 @@
 #include "calib/engine/calibration_problem.h"
 
+#include <algorithm>
+#include <cstdio>
+#include <random>
+
+#include "datasets/io/csv.h"
+#include "datasets/io/sample_io.h"
+#include "problems/point/point_path_builder.h"
+
 #include "models/base/errors.h"
 
 namespace calib {
@@ -93,5 +101,58 @@ std::optional<ParameterValues> TruthValues(const CalibrationProblem& p) {
 }
 
 std::string WhereOf(const CalibrationProblem& p) { return p.file.empty() ? p.name : p.file.string(); }
+
+std::vector<std::vector<double>> WorkspaceConfigurations(const CalibrationProblem& p, std::string* source) {
+  const WorkspaceOptions& w = p.workspace;
+  const RobotModel& model = *p.model;
+  if (!w.file.empty()) {
+    // Every joint a dataset measures along must be given (no silent zeros).
+    std::vector<int> required;
+    for (const Dataset& d : p.datasets) {
+      const KinematicPath* path = d.builder->MeasuredPath();
+      if (!path) continue;
+      for (int v : path->Variables()) {
+        if (std::find(required.begin(), required.end(), v) == required.end()) required.push_back(v);
+      }
+    }
+    const JointRows rows = ReadJointRows(ReadCsv(w.file), model, required, {});
+    *source = std::to_string(rows.q.size()) + " configurations from " + w.file.string();
+    return rows.q;
+  }
+  std::mt19937_64 rng(w.seed);
+  std::shared_ptr<const KinematicPath> to_frame;
+  if (!w.frame.empty()) to_frame = FramePath(model, "root", w.frame);
+  std::vector<std::vector<double>> out;
+  long attempts = 0;
+  while (static_cast<int>(out.size()) < w.configurations) {
+    if (++attempts > 1000L * w.configurations) {
+      throw InputError(WhereOf(p) + ": workspace: too few configurations put frame '" + w.frame +
+                       "' inside the box: widen workspace.min / workspace.max");
+    }
+    std::vector<double> q(model.variables.size());
+    for (size_t v = 0; v < q.size(); ++v) {
+      const Variable& var = model.variables[v];
+      const double margin = std::min(w.margin_rad, 0.25 * (var.upper - var.lower));
+      q[v] = std::uniform_real_distribution<double>(var.lower + margin, var.upper - margin)(rng);
+    }
+    if (to_frame) {
+      const Eigen::Vector3d x = to_frame->Evaluate(p.initial, q.data()).topRightCorner<3, 1>();
+      bool inside = true;
+      for (int i = 0; i < 3; ++i) inside &= x[i] >= w.box_min[i] && x[i] <= w.box_max[i];
+      if (!inside) continue;
+    }
+    out.push_back(q);
+  }
+  char line[300];
+  std::snprintf(line,
+                sizeof line,
+                "%d configurations drawn uniformly within the joint limits%s (seed %llu)%s",
+                w.configurations,
+                w.margin_rad > 0 ? (" less " + FormatNumber(w.margin_rad, "%.3g") + " rad").c_str() : "",
+                static_cast<unsigned long long>(w.seed),
+                w.frame.empty() ? "" : (", frame " + w.frame + " inside the box").c_str());
+  *source = line;
+  return out;
+}
 
 }  // namespace calib

@@ -100,6 +100,10 @@ struct CalibrationProblem {
   bool accept_implausible = false;
   ValidationOptions validation;
   WorkspaceOptions workspace;
+  // Its configurations, made when the job is read (so that a bad workspace
+  // is refused before the solve); empty: made when needed.
+  std::vector<std::vector<double>> workspace_configurations;
+  std::string workspace_source;
   nlohmann::json evaluation;  // seed-002 "evaluation" block (null when absent), read by calib/seeds
   nlohmann::json bench;       // "bench" block (null when absent), read by calib bench
 };
@@ -123,6 +127,12 @@ RobotModel ModelWithValues(const CalibrationProblem& problem, const ParameterVal
 // one: the true model's values, each dataset's own true values where known
 // (else their initial values).
 std::optional<ParameterValues> TruthValues(const CalibrationProblem& problem);
+
+// The configurations of the problem's workspace (WorkspaceOptions), and a
+// line saying how they were made. Throws InputError naming the file for a
+// workspace file that lacks a measured joint or holds one outside its limits,
+// and for a box no draw reaches.
+std::vector<std::vector<double>> WorkspaceConfigurations(const CalibrationProblem& problem, std::string* source);
 
 // A name for messages: the job file, or the problem's name.
 std::string WhereOf(const CalibrationProblem& problem);

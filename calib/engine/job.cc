@@ -374,6 +374,7 @@ CalibrationProblem LoadJob(const std::filesystem::path& file, Reporter& reporter
   ReadParameters(top.Object("parameters"), &problem);
   if (top.Bool("initial_guess", true)) GuessInitialValues(&problem, reporter);
   if (top.Has("perturbation")) ReadPerturbation(top.Object("perturbation"), &problem.perturbation);
+  problem.workspace_configurations = WorkspaceConfigurations(problem, &problem.workspace_source);
   if (top.Has("analysis")) problem.analysis = ReadAnalysis(top.Object("analysis"), problem);
   if (top.Has("evaluation")) problem.evaluation = top.Raw("evaluation");
   if (top.Has("bench")) {

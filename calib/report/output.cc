@@ -99,7 +99,10 @@ std::string ImplausibleNote(
   const double change = estimate - nominal;
   const Prior& prior = job.parameters.prior[c.block][c.index];
   std::string flag;
-  if (std::abs(change) > (c.length ? kImplausibleLengthM : kImplausibleAngleRad)) {
+  // A set-up value's nominal is a guess (a tracker's pose at the identity is
+  // metres off): it is judged by where it ends (CheckPlausibility), not by how far it moved.
+  const bool setup = c.block < static_cast<int>(job.setup.size()) && job.setup[c.block];
+  if (!setup && std::abs(change) > (c.length ? kImplausibleLengthM : kImplausibleAngleRad)) {
     flag = "moved " + Fmt("%.4g", std::abs(change)) + (c.length ? " m" : " rad") + " from nominal";
   } else if (prior.active && prior.sigma > 0 &&
              std::abs(estimate - prior.mean) > kImplausiblePriorSigmas * prior.sigma) {
@@ -340,8 +343,9 @@ RunFindings ComputeFindings(const CalibrationProblem& job, const AnalyzedRun& ru
   f.contributions = DatasetContributions(job, best.final, job.parameters, run.at_solution.identifiability);
   AddTruthEquivalents(job, run, &f);
   if (validation) f.validation = *validation;
-  std::string workspace_source;
-  const std::vector<std::vector<double>> workspace = WorkspaceConfigurations(job, &workspace_source);
+  std::string workspace_source = job.workspace_source;
+  std::vector<std::vector<double>> workspace = job.workspace_configurations;
+  if (workspace.empty()) workspace = WorkspaceConfigurations(job, &workspace_source);
   f.frames = AnalyzeFrameAccuracy(job, run, workspace, workspace_source);
   const CoordinateTable table(job, best);
   for (size_t k = 0; k < table.coords.size(); ++k) {
@@ -922,6 +926,9 @@ void AddFrameAccuracy(Report* r, const FrameAccuracyReport& fa) {
   }
   std::vector<std::vector<std::string>> rows;
   auto pair = [&](double p, double o) { return In(lu, p) + ", " + In(au, o); };
+  auto predicted = [&](const RegionAccuracy& a) {
+    return a.predicted ? pair(a.position_std_m, a.orientation_std_rad) : std::string("– (no covariance)");
+  };
   for (const FrameAccuracy& f : fa.frames) {
     const std::string det = !f.moved ? "held (nothing free moves it)"
                             : f.position_determined && f.orientation_determined ? "yes"
@@ -930,8 +937,8 @@ void AddFrameAccuracy(Report* r, const FrameAccuracyReport& fa) {
     const std::string partial = f.prediction_complete ? "" : " (seen part)";
     std::vector<std::string> row = {f.name + (f.setup ? " (set-up)" : ""),
                                     det,
-                                    pair(f.measured.position_std_m, f.measured.orientation_std_rad) + partial,
-                                    pair(f.workspace.position_std_m, f.workspace.orientation_std_rad) + partial};
+                                    predicted(f.measured) + partial,
+                                    predicted(f.workspace) + partial};
     if (truth) {
       auto vs = [&](const RegionAccuracy& a) {
         if (!a.has_truth) return std::string("–");

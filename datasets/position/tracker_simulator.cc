@@ -13,6 +13,7 @@
 #include "datasets/simulators/truth_perturbation.h"
 #include "models/base/errors.h"
 #include "models/base/interrupt.h"
+#include "models/transform.h"
 #include "problems/point/point_path_builder.h"
 #include "problems/position/position_builder.h"
 
@@ -43,9 +44,11 @@ RobotModel TrueRobot(const RobotModel& nominal, const TrackerScenario& s, std::m
   if (s.tracker_distance_m > 0) {
     // Facing the work: within 45 degrees of the workspace box's direction, as
     // a tracker is set up to see the reflector where the robot works.
-    const double towards = std::atan2(0.5 * (s.workspace_min[1] + s.workspace_max[1]),
-                                      0.5 * (s.workspace_min[0] + s.workspace_max[0]));
-    const double bearing = towards + std::uniform_real_distribution<double>(-M_PI / 4, M_PI / 4)(*rng);
+    // (A box centred on the base has no direction: any bearing.)
+    const double cx = 0.5 * (s.workspace_min[0] + s.workspace_max[0]), cy = 0.5 * (s.workspace_min[1] + s.workspace_max[1]);
+    const bool centred = std::hypot(cx, cy) < 1e-6;
+    const double spread = std::uniform_real_distribution<double>(-M_PI / 4, M_PI / 4)(*rng);
+    const double bearing = centred ? 4 * spread : std::atan2(cy, cx) + spread;
     const double height = std::uniform_real_distribution<double>(0.3, 1.5)(*rng);
     Eigen::Matrix4d T = Eigen::Matrix4d::Identity();
     T.topRightCorner<3, 1>() << s.tracker_distance_m * std::cos(bearing), s.tracker_distance_m * std::sin(bearing),
@@ -298,10 +301,22 @@ RobotModel WithTrackerFrames(const RobotModel& nominal, const TrackerScenario& s
     f.name = s.frame;
     f.parent_joint = parent;
     f.translation = {s.reflector_xyz[0], s.reflector_xyz[1], s.reflector_xyz[2]};
+    // The reflector faces along its joint's axis (a URDF joint may turn about
+    // any axis; DH joints turn about z): its z is what reflector_cone_deg
+    // measures from.
+    nlohmann::json transform = {{"xyz", s.reflector_xyz}};
+    if (parent >= 0 && m.joints[parent].convention == Convention::kOrigin) {
+      Eigen::Matrix4d T = f.T_parent_frame();
+      T.topLeftCorner<3, 3>() =
+          Eigen::Quaterniond::FromTwoVectors(Eigen::Vector3d::UnitZ(), m.joints[parent].axis).toRotationMatrix();
+      f.SetTransform(T);
+      const Eigen::Vector3d rpy = RollPitchYaw(T.topLeftCorner<3, 3>());
+      if (!rpy.isZero(0)) transform["rpy"] = {rpy[0], rpy[1], rpy[2]};
+    }
     m.frames.push_back(f);
     added->push_back({{"name", f.name},
                       {"parent", parent < 0 ? std::string("root") : m.joints[parent].name},
-                      {"transform", {{"xyz", s.reflector_xyz}}}});
+                      {"transform", transform}});
   }
   if (m.FrameIndex(s.reference_frame) < 0) {
     Frame f;
