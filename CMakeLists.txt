@@ -79,6 +79,7 @@ set(CALIB_WARNINGS -Wall -Wextra -Wshadow)
 
 add_library(calib_models STATIC
   models/base/interrupt.cc
+  models/base/plausible.cc
   models/base/reporter.cc
   models/dh_conversion.cc
   models/robot_model.cc

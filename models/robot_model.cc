@@ -6,6 +6,7 @@
 #include <random>
 #include <set>
 
+#include "models/base/plausible.h"
 #include "models/kinematic_path.h"
 #include "models/transform.h"
 
@@ -33,6 +34,11 @@ bool UniqueNames(const std::vector<Item>& items, const char* list, const char* w
     const Item& item = items[i];
     if (item.name.empty()) {
       *error = Field(list, i, "name") + what + " with an empty name";
+      return false;
+    }
+    const std::string problem = plausible::NameProblem(item.name);
+    if (!problem.empty()) {
+      *error = Field(list, i, "name") + "the " + what + " name holds " + problem;
       return false;
     }
     if (!seen.insert(item.name).second) {
@@ -276,6 +282,10 @@ bool DeriveVariables(RobotModel* model, std::string* error) {
     }
     if (joint.variable.empty()) {
       *error = Field("joints", j, "variable") + "joint '" + joint.name + "' has an empty variable name";
+      return false;
+    }
+    if (const std::string problem = plausible::NameProblem(joint.variable); !problem.empty()) {
+      *error = Field("joints", j, "variable") + "joint '" + joint.name + "': the variable name holds " + problem;
       return false;
     }
     if (joint.type == JointType::kPrismatic && joint.convention == Convention::kHayati) {

@@ -83,11 +83,25 @@ void RunCase(const Case& c, const fs::path& scratch) {
     const fs::path file = work / c.make["sparse"].get<std::string>();
     test::WriteFile(file, "");
     fs::resize_file(file, c.make["bytes"].get<std::uintmax_t>());
+  } else if (c.make.contains("nest")) {
+    // Deep XML: "@NEST@" in the file becomes `depth` nested elements.
+    const fs::path file = work / c.make["nest"].get<std::string>();
+    std::string text = test::ReadText(file);
+    const size_t at = text.find("@NEST@");
+    ASSERT_NE(at, std::string::npos) << file;
+    std::string deep;
+    const int depth = c.make["depth"].get<int>();
+    for (int i = 0; i < depth; ++i) deep += "<x>";
+    for (int i = 0; i < depth; ++i) deep += "</x>";
+    text.replace(at, 6, deep);
+    test::WriteFile(file, text);
   } else if (!c.make.is_null() && !c.make.empty()) {
     ADD_FAILURE() << "unknown make entry " << c.make.dump();
   }
   const std::string out_arg = OutArgument(c.args);
-  const bool out_existed = !out_arg.empty() && fs::exists(work / out_arg);
+  // (error_code forms: an --out beyond NAME_MAX or PATH_MAX is a case too)
+  std::error_code ec;
+  const bool out_existed = !out_arg.empty() && fs::exists(work / out_arg, ec);
   const std::map<std::string, std::string> before = test::Snapshot(work);
 
   std::string command = "cd " + Quoted(work.string()) + " && " + CALIB_BINARY;
@@ -104,7 +118,12 @@ void RunCase(const Case& c, const fs::path& scratch) {
                           "Segmentation",
                           "AddressSanitizer",
                           "runtime error:",
-                          "[json.exception"}) {
+                          "json.exception",
+                          "filesystem error",
+                          "basic_string",
+                          "std::",
+                          "map::at",
+                          "vector::_M"}) {
     EXPECT_EQ(o.text.find(raw), std::string::npos) << "a raw '" << raw << "' line:\n" << o.text;
   }
   // glog's own lines (Ceres' "E20261217 18:13:05 ... file.cc:71] ...").
@@ -119,14 +138,14 @@ void RunCase(const Case& c, const fs::path& scratch) {
   // Inputs are never touched; a failed command writes nothing.
   std::map<std::string, std::string> after = test::Snapshot(work);
   if (c.exit == 0 && !out_arg.empty() && !out_existed) {
-    EXPECT_TRUE(fs::exists(work / out_arg)) << o.text;
+    EXPECT_TRUE(fs::exists(work / out_arg, ec)) << o.text;
     for (auto it = after.begin(); it != after.end();) {
       const bool written = it->first == out_arg || it->first.rfind(out_arg + "/", 0) == 0;
       it = written ? after.erase(it) : std::next(it);
     }
   }
   if (c.exit != 0 && !out_arg.empty() && !out_existed) {
-    EXPECT_FALSE(fs::exists(work / out_arg)) << "a failed command left output in " << out_arg;
+    EXPECT_FALSE(fs::exists(work / out_arg, ec)) << "a failed command left output in " << out_arg;
   }
   EXPECT_EQ(after.size(), before.size()) << "files were added or removed";
   for (const auto& [file, text] : before) {

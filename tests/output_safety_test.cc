@@ -258,7 +258,7 @@ TEST_F(SignalTest, TwoRunsIntoOneOutputEndWithOneCompleteOutputAndAMessage) {
                                        dir_ / "log.txt");
   ASSERT_TRUE(test::WaitForFile(hold, 60)) << "the first run never reached its write";
   const Output second = Run("out");
-  EXPECT_EQ(second.code, 1) << second.text;
+  EXPECT_EQ(second.code, 2) << second.text;  // a refused output place
   EXPECT_NE(second.text.find("another calib (pid " + std::to_string(first) + ") is writing this output now"),
             std::string::npos)
       << second.text;
@@ -316,6 +316,54 @@ TEST_F(SignalTest, AKilledRunsTemporaryIsRemovedByTheNextRunAndNothingElse) {
   before_.erase("out/report.md");
   before_.erase("out/report.html");
   before_.erase("out/.calib-output.json");
+  ExpectUntouched();
+}
+
+// A kill at any instant of making the temporary (the folder made, its marker
+// not yet or half written) leaves a folder that the next run recognises by its
+// name and removes, as it removes a marked one.
+TEST_F(SignalTest, AKillWhileTheTemporaryIsMadeLeavesOneTheNextRunRemoves) {
+  MakeEarlierOutput();
+  for (const std::string marker : {"", "{\"program\": \"cal"}) {
+    SCOPED_TRACE(marker.empty() ? "no marker yet" : "half a marker");
+    EXPECT_EQ(RunAndSignal("temporary", SIGKILL), 128 + SIGKILL) << log_;
+    const std::vector<std::string> left = Temporaries(dir_);
+    ASSERT_EQ(left.size(), 1u);
+    EXPECT_TRUE(fs::is_empty(dir_ / left[0]));  // killed before the marker
+    if (!marker.empty()) WriteFile(dir_ / left[0] / ".calib-partial.json", marker);
+    const Output next = Run("out");
+    ASSERT_EQ(next.code, 0) << next.text;
+    EXPECT_NE(next.text.find("removed " + (dir_ / left[0]).string() + " left by a killed run"), std::string::npos)
+        << next.text;
+    EXPECT_TRUE(Temporaries(dir_).empty());
+  }
+  for (const char* f : {"out/result.json", "out/report.md", "out/report.html", "out/.calib-output.json"}) {
+    before_.erase(f);  // rewritten by the next runs (timings)
+  }
+  ExpectUntouched();
+}
+
+// A full disk: the message says so and names the output, not the temporary
+// (gone by then); exit 1 (a failure, not bad input); nothing is left. Needs a
+// small tmpfs, so root (CI runs as root); skipped otherwise.
+TEST_F(OutputSafetyTest, AFullDiskSaysSoAndLeavesNothing) {
+  const fs::path small = dir_ / "small";
+  fs::create_directories(small);
+  if (test::RunShell("mount -t tmpfs -o size=24k calib_test_full " + small.string()).code != 0) {
+    fs::remove(small);
+    GTEST_SKIP() << "cannot mount a small tmpfs here (needs root)";
+  }
+  const Output out = Run("small/out");
+  const std::vector<std::string> left = Temporaries(small);
+  const bool empty = fs::is_empty(small);
+  test::RunShell("umount " + small.string());
+  fs::remove(small);
+  EXPECT_EQ(out.code, 1) << out.text;
+  EXPECT_NE(out.text.find("No space left on device"), std::string::npos) << out.text;
+  EXPECT_NE(out.text.find((small / "out").string()), std::string::npos) << out.text;
+  EXPECT_EQ(out.text.find(".calib-tmp"), std::string::npos) << out.text;
+  EXPECT_TRUE(left.empty());
+  EXPECT_TRUE(empty);
   ExpectUntouched();
 }
 

@@ -554,7 +554,7 @@ void Tracker(Suite& suite, const fs::path& dir, calib::Reporter& reporter) {
     job["robot"] = kSource + "/models/robots/ur5_tracker.json";
     job["datasets"][0]["path"] = (data / "dataset.json").string();
     job["initial_guess"] = false;  // from the identity itself, not the registration the data guess
-    calib::WriteTextFile(data / "job.json", job.dump(1) + "\n");
+    calib::WriteJsonFile(data / "job.json", job);
     const calib::CalibrationProblem p = calib::LoadJob(data / "job.json", calib::SilentReporter());
     calib::BenchOptions o = calib::ReadBenchOptions(
         p,
@@ -642,7 +642,7 @@ void WriteSuite(Suite& suite, const fs::path& dir) {
                     {"targets", targets},
                     {"skipped", suite.notes},
                     {"sections", suite.sections}};
-  calib::WriteTextFile(dir / "suite.json", out.dump(1) + "\n");
+  calib::WriteJsonFile(dir / "suite.json", out);
   const std::string targets_md = head.Markdown();
   head.Append(suite.report);  // the targets first, then the sections in the order they ran
   calib::WriteTextFile(dir / "suite.md", head.Markdown());

@@ -77,6 +77,10 @@ CompensationSummary CompensateTargets(const RobotModel& nominal,
   const KinematicPath path(nominal, Attachment(), tip);
   const KinematicPath calibrated_path(calibrated, Attachment(), calibrated_tip);
   const std::vector<int>& vars = path.Variables();
+  if (vars.empty()) {
+    throw InputError("correct: --frame: no joint moves frame '" + frame + "' of robot '" + nominal.name +
+                     "': there is nothing to compensate (name the tool or flange)");
+  }
   if (calibrated_path.Variables() != vars) {
     throw InputError("correct: --frame: the calibrated robot '" + calibrated.name + "' moves frame '" + frame +
                      "' with other joints than the nominal '" + nominal.name + "'");
@@ -84,11 +88,14 @@ CompensationSummary CompensateTargets(const RobotModel& nominal,
   const CsvTable table = ReadCsv(targets);
   if (table.rows.empty()) throw InputError(table.file + ": no targets");
   const bool positions = table.Column("x") >= 0 || table.Column("y") >= 0 || table.Column("z") >= 0;
-  bool joints = true;
-  for (int v : vars) joints = joints && table.Column(nominal.variables[v].name) >= 0;
+  std::string missing;
+  for (int v : vars) {
+    if (table.Column(nominal.variables[v].name) < 0) missing += (missing.empty() ? "'" : ", '") + nominal.variables[v].name + "'";
+  }
+  const bool joints = missing.empty();
   if (!positions && !joints) {
-    throw InputError(table.file + ": expected the joint columns of the path to '" + frame +
-                     "' (targets taught with the nominal model) or x, y, z (wanted positions, root frame)");
+    throw InputError(table.file + ": missing joint column(s) " + missing + ": expected the joint columns of the path to '" +
+                     frame + "' (targets taught with the nominal model) or x, y, z (wanted positions, root frame)");
   }
   std::vector<std::string> data;
   if (positions) {

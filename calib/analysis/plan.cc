@@ -33,6 +33,11 @@ PlanOptions ReadPlanOptions(JsonObject plan, const std::filesystem::path& file) 
     o.candidates = plan.Int("candidates", o.candidates, 10, 100000);
   }
   o.test_configurations = plan.Int("test_configurations", o.test_configurations, 1, 100000);
+  if (o.candidates_file.empty() && o.candidates + o.test_configurations > 100000) {
+    plan.Fail("test_configurations",
+              "candidates (" + std::to_string(o.candidates) + ") and test_configurations (" +
+                  std::to_string(o.test_configurations) + ") are drawn together: at most 100000 in all");
+  }
   if (plan.Has("pose_counts")) {
     const std::vector<double> counts = plan.Numbers("pose_counts", -1);
     if (counts.empty()) plan.Fail("pose_counts", "expected at least one number of poses");

@@ -9,6 +9,8 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cerrno>
+#include <climits>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -34,6 +36,8 @@
 #include "calib/seeds/hand_eye_evaluation.h"
 #include "calib/seeds/seed_tables.h"
 #include "datasets/camera_arm/camera_arm_dataset.h"
+#include "datasets/dataset.h"
+#include "datasets/io/csv.h"
 #include "datasets/io/input_files.h"
 #include "datasets/io/json_reader.h"
 #include "datasets/io/output_folder.h"
@@ -43,6 +47,7 @@
 #include "datasets/simulators/hand_eye_simulator.h"
 #include "datasets/simulators/self_touch_simulator.h"
 #include "models/base/interrupt.h"
+#include "models/base/plausible.h"
 
 DEFINE_string(out,
               "",
@@ -245,14 +250,37 @@ void PrintRunSummary(const calib::CalibrationProblem& job,
 }
 
 // Arguments a command cannot run with: the message, the usage, exit 2.
-int UsageError(const char* usage) {
-  std::fprintf(stderr, "error: arguments missing or not expected\nusage: %s\n", usage);
+int UsageError(const std::string& problem, const char* usage) {
+  std::fprintf(stderr, "error: %s\nusage: %s\n", problem.c_str(), usage);
   return 2;
 }
 
+// What is wrong with a command's arguments (empty: nothing): the number of
+// files named (`what`, between `min` and `max`) and the flags it needs.
+std::string ArgumentProblem(const std::vector<std::string>& args,
+                            size_t min,
+                            size_t max,
+                            const char* what,
+                            std::initializer_list<std::pair<const char*, const std::string*>> required) {
+  std::string missing;
+  for (const auto& [flag, value] : required) {
+    if (value->empty()) missing += (missing.empty() ? "" : ", ") + std::string(flag);
+  }
+  if (!missing.empty()) return missing + (missing.find(',') == std::string::npos ? " is" : " are") + " missing";
+  if (args.size() < min || args.size() > max) {
+    std::string given;
+    for (const std::string& a : args) given += (given.empty() ? "'" : ", '") + a + "'";
+    const std::string count = min == max ? std::to_string(min) : max > 1000 ? std::to_string(min) + " or more"
+                                                                           : std::to_string(min) + " to " + std::to_string(max);
+    return "expected " + count + " " + what + ", got " + std::to_string(args.size()) +
+           (given.empty() ? std::string() : " (" + given + ")");
+  }
+  return "";
+}
+
 int RunJob(const std::vector<std::string>& args) {
-  if (args.size() != 1 || FLAGS_out.empty()) {
-    return UsageError("calib run JOB.json --out DIR [--quiet]");
+  if (const std::string problem = ArgumentProblem(args, 1, 1, "job file", {{"--out", &FLAGS_out}}); !problem.empty()) {
+    return UsageError(problem, "calib run JOB.json --out DIR [--quiet]");
   }
   StderrReporter reporter;
   const calib::CalibrationProblem job = calib::LoadJob(args[0], reporter);
@@ -316,8 +344,8 @@ int RunJob(const std::vector<std::string>& args) {
 }
 
 int Analyze(const std::vector<std::string>& args) {
-  if (args.size() != 1 || FLAGS_out.empty()) {
-    return UsageError("calib analyze JOB.json --out DIR [--quiet]");
+  if (const std::string problem = ArgumentProblem(args, 1, 1, "job file", {{"--out", &FLAGS_out}}); !problem.empty()) {
+    return UsageError(problem, "calib analyze JOB.json --out DIR [--quiet]");
   }
   StderrReporter reporter;
   const calib::CalibrationProblem job = calib::LoadJob(args[0], reporter);
@@ -359,6 +387,39 @@ std::string BundledRobot(const std::filesystem::path& relative) {
 }
 
 // Seed 002: cube placements by the WAM arm, sensed by the stereo head.
+// What simulate wrote, read back by the readers a job uses, before it is
+// moved into place: a dataset they refuse is not written (a writer keeps the
+// readers' rules: names, ranges, stated noise).
+void ReadBackDatasets(const std::filesystem::path& dir) {
+  namespace fs = std::filesystem;
+  std::vector<fs::path> files;
+  for (auto it = fs::recursive_directory_iterator(dir); it != fs::recursive_directory_iterator(); ++it) {
+    if (it.depth() > 1) it.disable_recursion_pending();
+    if (it->is_regular_file() && it->path().filename() == "dataset.json") files.push_back(it->path());
+  }
+  for (const fs::path& file : files) {
+    try {
+      const nlohmann::json meta = calib::ReadJsonFile(file);
+      if (!meta.is_object() || !meta.contains("robot") || !meta["robot"].is_string() || !meta.contains("kind")) continue;
+      calib::RobotModel model = calib::LoadRobotModel(file.parent_path() / meta["robot"].get<std::string>());
+      if (meta.contains("setup_frames")) {  // what a job adds under "frames"
+        calib::JsonObject frames(meta, file.string(), "");
+        calib::AddFrames(frames, "setup_frames", &model);
+        std::string error;
+        if (!model.Finalize(&error)) frames.Fail("setup_frames", error);
+      }
+      calib::DatasetSpec spec;
+      spec.name = "check";
+      spec.path = file;
+      spec.kind = meta["kind"].get<std::string>();
+      calib::LoadDataset(spec, model, calib::SilentReporter());
+    } catch (const calib::InputError& e) {
+      throw calib::InputError(std::string("the simulated dataset would not load (") + e.what() +
+                              "): nothing was written; change what the message names");
+    }
+  }
+}
+
 int SimulateHandEye() {
   const std::string robot = FLAGS_robot.empty() ? BundledRobot("models/robots/arms_robot.json") : FLAGS_robot;
   RequireRange("compliance_factor", FLAGS_compliance_factor, 0, 100, "");
@@ -378,6 +439,7 @@ int SimulateHandEye() {
   }
   out.Write([&](const std::filesystem::path& dir) {
     calib::WriteHandEyeDataset(dir, out.path(), robot, system, placements, attempts);
+    ReadBackDatasets(dir);
   });
   PrintNotes(out.notes());
   int top = 0;
@@ -412,7 +474,10 @@ int SimulateRegistered(const calib::Scenario& scenario) {
   calib::OutputFolder out(FLAGS_out, "simulate", /*dataset=*/true);
   reporter.Progress("simulating scenario '" + FLAGS_scenario + "' on " + nominal.name);
   const calib::SimulatedData data = scenario.run(nominal, o, reporter);
-  out.Write([&](const std::filesystem::path& dir) { data.write(dir, out.path()); });
+  out.Write([&](const std::filesystem::path& dir) {
+    data.write(dir, out.path());
+    ReadBackDatasets(dir);
+  });
   PrintNotes(out.notes());
   std::printf("%s; wrote %s\n", data.summary.c_str(), out.path().c_str());
   return 0;
@@ -499,7 +564,10 @@ int SimulateSelfTouch() {
     return 1;
   }
   out.Write(
-      [&](const std::filesystem::path& dir) { calib::WriteSelfTouchDataset(dir, out.path(), robot, nominal, o, sim); });
+      [&](const std::filesystem::path& dir) {
+        calib::WriteSelfTouchDataset(dir, out.path(), robot, nominal, o, sim);
+        ReadBackDatasets(dir);
+      });
   PrintNotes(out.notes());
   std::printf("%d self-touches in %d attempts (success rate %.1f %%); position sigma %.4f m; wrote %s\n",
               sim.successes,
@@ -511,8 +579,8 @@ int SimulateSelfTouch() {
 }
 
 int Simulate(const std::vector<std::string>& args) {
-  if (!args.empty() || FLAGS_out.empty()) {
-    return UsageError("calib simulate --out DIR [--scenario NAME] [--robot FILE] [options]");
+  if (const std::string problem = ArgumentProblem(args, 0, 0, "files", {{"--out", &FLAGS_out}}); !problem.empty()) {
+    return UsageError(problem, "calib simulate --out DIR [--scenario NAME] [--robot FILE] [options]");
   }
   CheckScenarioFlags();
   if (FLAGS_scenario == "self_touch") return SimulateSelfTouch();
@@ -521,8 +589,8 @@ int Simulate(const std::vector<std::string>& args) {
 }
 
 int SelectPosesCommand(const std::vector<std::string>& args) {
-  if (args.size() != 1 || FLAGS_out.empty()) {
-    return UsageError("calib select-poses JOB.json --count N --criterion O1|O3|O4 --out DIR");
+  if (const std::string problem = ArgumentProblem(args, 1, 1, "job file", {{"--out", &FLAGS_out}}); !problem.empty()) {
+    return UsageError(problem, "calib select-poses JOB.json --count N --criterion O1|O3|O4 --out DIR");
   }
   RequireRange("count", FLAGS_count, 1, 1000000, "");
   StderrReporter reporter;
@@ -571,7 +639,7 @@ int SelectPosesCommand(const std::vector<std::string>& args) {
                                      {"after_exchange", sel.index_after}}},
                                    {"exchanges", sel.exchanges},
                                    {"passes", sel.passes}};
-    calib::WriteTextFile(dir / "selection.json", report.dump(1) + "\n");
+    calib::WriteJsonFile(dir / "selection.json", report);
   });
   PrintNotes(out.notes());
   std::printf("%s\nwrote %s/{dataset.json,samples.csv,selection.json}\n", summary, out.path().c_str());
@@ -579,7 +647,9 @@ int SelectPosesCommand(const std::vector<std::string>& args) {
 }
 
 int PlanCommand(const std::vector<std::string>& args) {
-  if (args.size() != 1 || FLAGS_out.empty()) return UsageError("calib plan PLAN.json --out DIR [--quiet]");
+  if (const std::string problem = ArgumentProblem(args, 1, 1, "plan file", {{"--out", &FLAGS_out}}); !problem.empty()) {
+    return UsageError(problem, "calib plan PLAN.json --out DIR [--quiet]");
+  }
   StderrReporter reporter;
   calib::PlanOptions options;
   std::vector<std::vector<double>> candidates;
@@ -618,9 +688,14 @@ int PlanCommand(const std::vector<std::string>& args) {
 
 // `calib correct --targets`: compensated joint targets through the calibrated model.
 int CompensateTargets() {
-  if (FLAGS_out.empty() || FLAGS_robot.empty() || FLAGS_nominal.empty() || FLAGS_frame.empty() ||
-      !FLAGS_points.empty() || !FLAGS_map.empty()) {
-    return UsageError(
+  std::string problem = ArgumentProblem(
+      {}, 0, 0, "files", {{"--robot", &FLAGS_robot}, {"--nominal", &FLAGS_nominal}, {"--frame", &FLAGS_frame}, {"--out", &FLAGS_out}});
+  if (problem.empty() && (!FLAGS_points.empty() || !FLAGS_map.empty())) {
+    problem = std::string(!FLAGS_points.empty() ? "--points" : "--map") +
+              " does not go with --targets (--targets compensates joint targets; --points corrects measured points)";
+  }
+  if (!problem.empty()) {
+    return UsageError(problem,
         "calib correct --targets FILE.csv --robot CALIBRATED --nominal NOMINAL --frame FRAME --out OUT.csv "
         "[--overwrite]");
   }
@@ -666,8 +741,10 @@ int CompensateTargets() {
 
 int Correct(const std::vector<std::string>& args) {
   if (args.empty() && !FLAGS_targets.empty()) return CompensateTargets();
-  if (!args.empty() || FLAGS_out.empty() || FLAGS_points.empty()) {
-    return UsageError(
+  std::string problem = ArgumentProblem(args, 0, 0, "files", {{"--points (or --targets)", &FLAGS_points}, {"--out", &FLAGS_out}});
+  if (!FLAGS_targets.empty() && problem.empty()) problem = "--targets takes no further arguments";
+  if (!problem.empty()) {
+    return UsageError(problem,
         "calib correct --points FILE.csv --out OUT.csv [--map MAP.json] [--robot ROBOT.json] [--overwrite]");
   }
   calib::CheckInputFile(FLAGS_points);
@@ -691,8 +768,8 @@ int Correct(const std::vector<std::string>& args) {
 }
 
 int Bench(const std::vector<std::string>& args) {
-  if (args.size() != 1 || FLAGS_out.empty()) {
-    return UsageError("calib bench JOB.json --out DIR [--settings FILE.json] [--repeats N] [--quiet]");
+  if (const std::string problem = ArgumentProblem(args, 1, 1, "job file", {{"--out", &FLAGS_out}}); !problem.empty()) {
+    return UsageError(problem, "calib bench JOB.json --out DIR [--settings FILE.json] [--repeats N] [--quiet]");
   }
   RequireRange("repeats", FLAGS_repeats, 0, 1000, "");
   StderrReporter reporter;
@@ -732,8 +809,8 @@ int Bench(const std::vector<std::string>& args) {
 // `calib evaluate MODEL.json DATASET.json...`: a calibrated model scored on
 // new measurements (each dataset's kind from its own file).
 int EvaluateCommand(const std::vector<std::string>& args) {
-  if (args.size() < 2 || FLAGS_out.empty()) {
-    return UsageError("calib evaluate MODEL.json DATASET.json [DATASET.json...] --out DIR [--register FRAMES] [--quiet]");
+  if (const std::string problem = ArgumentProblem(args, 2, 100000, "files (the model, then datasets)", {{"--out", &FLAGS_out}}); !problem.empty()) {
+    return UsageError(problem, "calib evaluate MODEL.json DATASET.json [DATASET.json...] --out DIR [--register FRAMES] [--quiet]");
   }
   StderrReporter reporter;
   auto model = std::make_shared<calib::RobotModel>(calib::LoadRobotModel(args[0]));
@@ -741,8 +818,14 @@ int EvaluateCommand(const std::vector<std::string>& args) {
   for (size_t i = 1; i < args.size(); ++i) {
     calib::DatasetSpec spec;
     spec.path = args[i];
+    // Named after its folder; a name taken (a/data, b/data) or unusable gets
+    // the argument's position, so that every dataset stays an entry of its own.
     spec.name = std::filesystem::path(args[i]).parent_path().filename().string();
-    if (spec.name.empty()) spec.name = "dataset_" + std::to_string(i);
+    const bool taken = std::any_of(datasets.begin(), datasets.end(), [&](const calib::Dataset& d) { return d.spec.name == spec.name; });
+    if (spec.name.empty() || spec.name == "." || spec.name == ".." || !calib::plausible::NameProblem(spec.name).empty() ||
+        taken) {
+      spec.name = (taken ? spec.name + "_" : std::string("dataset_")) + std::to_string(i);
+    }
     const nlohmann::json meta = calib::ReadJsonFile(spec.path);
     if (!meta.is_object() || !meta.contains("kind") || !meta["kind"].is_string()) {
       throw calib::InputError(args[i] + ": kind: expected the dataset's kind (a string)");
@@ -807,8 +890,8 @@ int EvaluateCommand(const std::vector<std::string>& args) {
 }
 
 int Tables(const std::vector<std::string>& args) {
-  if (args.empty()) {
-    return UsageError("calib tables RUN_DIR...");
+  if (const std::string problem = ArgumentProblem(args, 1, 100000, "run folders", {}); !problem.empty()) {
+    return UsageError(problem, "calib tables RUN_DIR...");
   }
   std::vector<std::filesystem::path> dirs(args.begin(), args.end());
   std::printf("%s", calib::SeedTables(dirs).c_str());
@@ -1017,6 +1100,19 @@ std::vector<std::string> ParseFlags(const std::string& name, const Command& comm
         throw calib::InputError("--" + flag + ": missing value");
       }
     }
+    // Numbers as the readers take them everywhere: plain decimals, no blanks,
+    // no hex (gflags alone takes "0x10" and " 5").
+    const std::string type = gflags::GetCommandLineFlagInfoOrDie(flag.c_str()).type;
+    double number = 0;
+    long long integer = 0;
+    const bool bad_number = (type == "double" && !calib::ParseDecimal(value, &number)) ||
+                            ((type == "int32" || type == "int64" || type == "uint32" || type == "uint64") &&
+                             !calib::ParseInteger(value, LLONG_MIN, LLONG_MAX, &integer));
+    if (bad_number) {
+      throw calib::InputError("--" + flag + ": invalid value '" + value + "' (expected " +
+                              (type == "double" ? "a plain decimal number" : "a whole number in decimal digits") +
+                              ")");
+    }
     if (gflags::SetCommandLineOption(flag.c_str(), value.c_str()).empty()) {
       throw calib::InputError("--" + flag + ": invalid value '" + value + "' (expected " +
                               gflags::GetCommandLineFlagInfoOrDie(flag.c_str()).type + ")");
@@ -1045,6 +1141,17 @@ int RunCommand(const std::string& name, const Command& command, int argc, char**
   } catch (const calib::InputError& e) {
     std::fprintf(stderr, "error: %s\n", e.what());
     return 2;
+  } catch (const std::filesystem::filesystem_error& e) {
+    // The path and the system's reason, not the library's wording. A path the
+    // user named that cannot be (too long, missing, not a folder, not allowed)
+    // is bad input; anything else a failure.
+    const int code = e.code().value();
+    std::string where = e.path1().string();
+    if (!e.path2().empty()) where += " -> " + e.path2().string();
+    std::fprintf(stderr, "error: %s: %s\n", where.c_str(), e.code().message().c_str());
+    const bool named_badly =
+        code == ENAMETOOLONG || code == ENOENT || code == ENOTDIR || code == EACCES || code == ELOOP || code == EROFS;
+    return named_badly ? 2 : 1;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "error: %s\n", e.what());
     return 1;

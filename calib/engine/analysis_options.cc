@@ -12,6 +12,10 @@ bool AnalysisOptions::IsValid(std::string* error) const {
     *error = "rank_tolerance, weak_threshold and coefficient_cutoff must lie in (0, 1)";
     return false;
   }
+  if (!(weak_threshold > rank_tolerance)) {
+    *error = "weak_threshold must lie above rank_tolerance";
+    return false;
+  }
   return true;
 }
 

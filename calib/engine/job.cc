@@ -121,7 +121,7 @@ void ReadParameters(JsonObject obj, CalibrationProblem* problem) {
       const bool lengths = std::string(key) == "length_m";
       // A tolerance is a bound (the value anywhere within +-t of nominal): the
       // prior is the uniform distribution's sigma, t / sqrt(3).
-      const double sigma = priors.Positive(key, lengths ? 1.0 : 0.5, lengths ? "m" : "rad") / std::sqrt(3.0);
+      const double sigma = priors.Sigma(key, lengths ? 1.0 : 0.5, lengths ? "m" : "rad") / std::sqrt(3.0);
       for (const Coordinate& c : Coordinates(pr.layout)) {
         if (c.block >= pr.layout.num_model_blocks() || pr.setup[c.block] || c.on_manifold || c.length != lengths) continue;
         set.prior[c.block][c.index] = {true, pr.initial[c.block][c.index], sigma};
@@ -130,7 +130,7 @@ void ReadParameters(JsonObject obj, CalibrationProblem* problem) {
     for (const std::string& p : priors.Keys()) {
       if (p == "length_m" || p == "angle_rad") continue;
       JsonObject prior = priors.Object(p);
-      const double sigma = prior.Positive("sigma", 100, "m or rad");
+      const double sigma = prior.Sigma("sigma", 100, "m or rad");
       const bool has_mean = prior.Has("mean");
       const double mean = has_mean ? prior.NumberIn("mean", -100, 100, "m or rad") : 0.0;
       prior.Finish();
@@ -165,6 +165,12 @@ AnalysisOptions ReadAnalysis(JsonObject obj, const CalibrationProblem& problem) 
   a.rank_tolerance = fraction("rank_tolerance", a.rank_tolerance, false);
   a.weak_threshold = fraction("weak_threshold", a.weak_threshold, false);
   a.coefficient_cutoff = fraction("coefficient_cutoff", a.coefficient_cutoff, true);
+  if (!(a.weak_threshold > a.rank_tolerance)) {
+    obj.Fail(obj.Has("weak_threshold") ? "weak_threshold" : "rank_tolerance",
+             "weak_threshold (" + JsonText(a.weak_threshold) + ") must lie above rank_tolerance (" +
+                 JsonText(a.rank_tolerance) +
+                 "): a direction is weak between the two, unidentifiable below rank_tolerance");
+  }
   if (obj.Has("prefer")) {
     a.prefer = obj.Strings("prefer");
     for (const std::string& p : a.prefer) Match(obj, "prefer", problem, p);
@@ -205,7 +211,7 @@ std::vector<DatasetSpec> ReadDatasetSpecs(JsonObject& top,
     CheckKnownKind(spec.kind, d.Where("kind"));
     spec.path = dir / d.String("path");
     spec.name = d.String("name", spec.path.parent_path().filename().string());
-    if (d.Has("sigma_m")) spec.sigma_m = d.Positive("sigma_m", 1, "m");
+    if (d.Has("sigma_m")) spec.sigma_m = d.Sigma("sigma_m", 1, "m");
     spec.loss = d.Has("loss") ? ReadLoss(d.Object("loss")) : solver.loss;
     spec.joint_corrections = d.Bool("joint_corrections", false);
     if (spec.joint_corrections &&
@@ -215,7 +221,7 @@ std::vector<DatasetSpec> ReadDatasetSpecs(JsonObject& top,
              "sparse_schur, dense_schur or iterative_schur) or sparse_normal_cholesky, not " +
                  solver.linear_solver);
     }
-    if (d.Has("encoder_sigma_rad")) spec.encoder_sigma_rad = d.Positive("encoder_sigma_rad", 0.1, "rad");
+    if (d.Has("encoder_sigma_rad")) spec.encoder_sigma_rad = d.Sigma("encoder_sigma_rad", 0.1, "rad");
     d.Finish();
     spec.entry = d.Location();
     for (const DatasetSpec& other : specs) {

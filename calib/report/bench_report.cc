@@ -99,7 +99,7 @@ Report BenchReportDocument(const BenchReport& b, const std::string& chart) {
 }
 
 void WriteBenchOutputs(const BenchReport& b, const std::filesystem::path& dir, bool plots) {
-  WriteTextFile(dir / "bench.json", ToJson(b).dump(1) + "\n");
+  WriteJsonFile(dir / "bench.json", ToJson(b));
   std::string chart;
   if (plots) {
     std::vector<svg::RangeBar> bars;

@@ -872,7 +872,7 @@ void AddEvaluationTable(Report* r, const nlohmann::json& e) {
   r->Table({"method", std::string("mean touch error [") + u.name + "]"}, rows);
   std::string text = "Over " + std::to_string(e.value("tests", 0)) + " test placements (" +
                      std::to_string(e.value("failures", 0)) + " dropped), protocol " + e.value("protocol", "?") + ".";
-  if (e.contains("seed_reference")) text += " The seed reports: " + e["seed_reference"].dump() + ".";
+  if (e.contains("seed_reference")) text += " The seed reports: " + JsonText(e["seed_reference"]) + ".";
   r->Paragraph(text);
 }
 
@@ -1175,12 +1175,12 @@ RunOutputNotes WriteRunOutputs(const CalibrationProblem& job,
   nlohmann::json more = extra;
   std::string urdf;
   const PlausibilityCheck& plausible = findings.plausibility;
-  if (IsUrdfPath(job.robot_file) && !plausible.ok() && !plausible.accepted) {
+  if (IsUrdfFile(job.robot_file) && !plausible.ok() && !plausible.accepted) {
     more["robot_urdf"] = {{"written", false},
                           {"file", ""},
                           {"reason", "the result is implausible (see plausibility); \"accept_implausible\": true "
                                      "writes it anyway"}};
-  } else if (IsUrdfPath(job.robot_file)) {
+  } else if (IsUrdfFile(job.robot_file)) {
     std::string why;
     urdf = CheckedCalibratedUrdf(ReadInputFile(job.robot_file), job.robot_file.string(), calibrated, &why);
     more["robot_urdf"] = {{"written", !urdf.empty()}, {"file", urdf.empty() ? "" : "robot.urdf"}, {"reason", why}};
@@ -1197,11 +1197,11 @@ RunOutputNotes WriteRunOutputs(const CalibrationProblem& job,
   for (const std::string& e : findings.frames.extrapolation) warnings.push_back(e);
   nlohmann::json result = ResultJson(job, run, findings);
   result.update(more);
-  WriteTextFile(dir / "result.json", result.dump(1) + "\n");
-  for (const auto& [name, json] : files) WriteTextFile(dir / name, json.dump(1) + "\n");
-  WriteTextFile(
+  WriteJsonFile(dir / "result.json", result);
+  for (const auto& [name, json] : files) WriteJsonFile(dir / name, json);
+  WriteJsonFile(
       dir / "identifiability.json",
-      IdentifiabilityJson(run.at_solution.identifiability, run.at_solution.covariance, run.auto_fixed).dump(1) + "\n");
+      IdentifiabilityJson(run.at_solution.identifiability, run.at_solution.covariance, run.auto_fixed));
   SaveRobotModel(calibrated, dir / "robot.json");
   // The model the fit started from, with the job's set-up frames (and the
   // registration the data guessed): what `calib correct --nominal` and
@@ -1237,8 +1237,8 @@ void WriteAnalysisOutputs(const CalibrationProblem& job,
                           const Analysis& analysis,
                           const std::filesystem::path& dir,
                           bool plots_wanted) {
-  WriteTextFile(dir / "identifiability.json",
-                IdentifiabilityJson(analysis.identifiability, analysis.covariance, {}).dump(1) + "\n");
+  WriteJsonFile(dir / "identifiability.json",
+                IdentifiabilityJson(analysis.identifiability, analysis.covariance, {}));
   const nlohmann::json errors = {
       {{"label", "at the initial values"}, {"values", Millimetres(AllSampleErrors(job, job.initial))}}};
   const ReportPlots plots = plots_wanted
@@ -1273,7 +1273,7 @@ void WriteEvaluationOutputs(const CalibrationProblem& job,
                               {"metrics", MetricsJson(job, e.metrics)},
                               {"variance_factor", e.variance_factor},
                               {"noise_stated", e.noise_stated}};
-  WriteTextFile(dir / "evaluation.json", out.dump(1) + "\n");
+  WriteJsonFile(dir / "evaluation.json", out);
   WriteResidualsCsv(job, e.residuals, dir / "residuals.csv");
   Report r("Evaluation: " + job.model->name);
   r.Paragraph("Model " + model_file.string() + " (robot " + job.model->name + ") scored on " +

@@ -256,7 +256,7 @@ Report PlanReport(const Plan& plan, const std::string& plan_file, bool with_plot
 }
 
 void WritePlanOutputs(const Plan& plan, const std::string& plan_file, const std::filesystem::path& dir, bool plots) {
-  WriteTextFile(dir / "plan.json", PlanJson(plan, plan_file).dump(1) + "\n");
+  WriteJsonFile(dir / "plan.json", PlanJson(plan, plan_file));
   std::vector<std::vector<std::string>> table;
   auto cell = [](double x) { return Text("%.9g", x); };
   for (const PlanRow& r : plan.rows) {

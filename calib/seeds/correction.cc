@@ -37,6 +37,13 @@ int CorrectPoints(const CorrectionInputs& in, const std::filesystem::path& point
       if (table.Column(c) < 0)
         throw InputError(table.file + ": missing column '" + c + "' (sensed position, root frame)");
     }
+    for (const std::string& c : table.header) {
+      if (c != "x" && c != "y" && c != "z" && c != "grasp" && c != "yaw_rad") {
+        throw InputError(table.file + ": unknown column '" + c +
+                         "' (with --map alone: x, y, z, optional grasp and yaw_rad; joint angles and camera_x, "
+                         "camera_y, camera_z need --robot)");
+      }
+    }
     for (size_t r = 0; r < table.rows.size(); ++r) {
       positions[r] = Eigen::Vector3d(table.NumberIn(r, table.Column("x"), -100, 100, "m"),
                                      table.NumberIn(r, table.Column("y"), -100, 100, "m"),

@@ -2,6 +2,7 @@
 
 #include <cstdio>
 #include <map>
+#include <stdexcept>
 #include <sstream>
 
 #include "calib/engine/metrics.h"
@@ -38,16 +39,54 @@ std::vector<double> TrialValues(const nlohmann::json& result, const char* phase,
   return v;
 }
 
+// The library's words without its "[json.exception.type_error.302] " prefix.
+std::string Plain(const char* what) {
+  const std::string text = what;
+  const size_t close = text.rfind("] ");
+  return close == std::string::npos ? text : text.substr(close + 2);
+}
+
+// The parts of result.json the tables read, checked before any is used.
+void CheckRun(const nlohmann::json& r) {
+  auto fail = [](const std::string& what) { throw std::invalid_argument(what); };
+  if (!r.is_object()) fail("expected a JSON object");
+  if (!r.contains("job") || !r["job"].is_object() || !r["job"].contains("name") || !r["job"]["name"].is_string()) {
+    fail("no job.name");
+  }
+  if (!r.contains("trials") || !r["trials"].is_array() || r["trials"].empty()) fail("no trials");
+  for (size_t t = 0; t < r["trials"].size(); ++t) {
+    const nlohmann::json& trial = r["trials"][t];
+    for (const char* phase : {"before", "after"}) {
+      if (!trial.is_object() || !trial.contains(phase) || !trial[phase].is_object() ||
+          !trial[phase].contains("mean_m") || !trial[phase]["mean_m"].is_number()) {
+        fail("trials[" + std::to_string(t) + "]." + phase + ".mean_m is missing or not a number");
+      }
+    }
+    if (!trial.contains("final_parameters") || !trial["final_parameters"].is_object()) {
+      fail("trials[" + std::to_string(t) + "].final_parameters is missing");
+    }
+  }
+  if (r.contains("best_trial")) {
+    const nlohmann::json& b = r["best_trial"];
+    if (!b.is_number_integer() || b.get<long long>() < 0 ||
+        b.get<long long>() >= static_cast<long long>(r["trials"].size())) {
+      fail("best_trial " + JsonText(b) + " names no trial (there are " + std::to_string(r["trials"].size()) + ")");
+    }
+  }
+  if (!r.contains("parameters") || !r["parameters"].is_array()) fail("no parameters");
+  if (!r.contains("datasets") || !r["datasets"].is_array() || r["datasets"].empty()) fail("no datasets");
+}
+
 std::vector<Run> ReadRuns(const std::vector<std::filesystem::path>& run_dirs) {
   std::vector<Run> runs;
   for (const auto& dir : run_dirs) {
     const std::filesystem::path file = dir / "result.json";
     Run run{"", ReadJsonFile(file)};
     try {
-      run.name = run.result.at("job").at("name").get<std::string>();
-      run.result.at("trials").at(0).at("before").at("mean_m");
-    } catch (const nlohmann::json::exception& e) {
-      throw InputError(file.string() + ": not a calib run result (" + e.what() + ")");
+      CheckRun(run.result);
+      run.name = run.result["job"]["name"].get<std::string>();
+    } catch (const std::invalid_argument& e) {
+      throw InputError(file.string() + ": not a result.json of calib run, or damaged: " + e.what());
     }
     runs.push_back(std::move(run));
   }
@@ -169,6 +208,15 @@ std::string DhTable(const std::vector<Run>& runs) {
   const nlohmann::json& first = runs.front().result;
   std::map<std::string, const nlohmann::json*> params;
   for (const nlohmann::json& p : first.at("parameters")) params[p.at("name").get<std::string>()] = &p;
+  for (const nlohmann::json& link : first.at("datasets").at(0).at("chain")) {
+    const std::string joint = link.at("joint").get<std::string>();
+    for (const char* c : {"a", "d", "alpha", "offset"}) {
+      if (!params.count(joint + "." + c)) {
+        return "\nTable I: not shown: joint '" + joint + "' of run '" + runs.front().name +
+               "' is not in DH (no " + joint + "." + c + "); the table lists DH chains\n";
+      }
+    }
+  }
   out << "\nTable I: DH parameters along the chain of dataset '"
       << first.at("datasets").at(0).at("name").get<std::string>()
       << "', in the seed's convention (reversed links negated); estimates mean ± std over starts\n\n";
@@ -192,10 +240,22 @@ std::string DhTable(const std::vector<Run>& runs) {
   return out.str();
 }
 
+std::string Tables(std::vector<Run> runs);
+
 }  // namespace
 
 std::string SeedTables(const std::vector<std::filesystem::path>& run_dirs) {
   std::vector<Run> runs = ReadRuns(run_dirs);
+  try {
+    return Tables(runs);
+  } catch (const nlohmann::json::exception& e) {
+    throw InputError("calib tables: a result.json lacks what the tables read (" + Plain(e.what()) + ")");
+  }
+}
+
+namespace {
+
+std::string Tables(std::vector<Run> runs) {
   std::ostringstream out;
   const std::vector<Run> hand_eye = TakeHandEyeRuns(&runs);
   if (!hand_eye.empty()) {
@@ -208,4 +268,5 @@ std::string SeedTables(const std::vector<std::filesystem::path>& run_dirs) {
   return out.str();
 }
 
+}  // namespace
 }  // namespace calib

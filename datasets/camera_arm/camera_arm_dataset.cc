@@ -61,7 +61,7 @@ CameraArmDataset LoadCameraArmDataset(const std::filesystem::path& file, const R
     ds.has_stereo = true;
     ds.stereo.focal_px = st.Positive("focal_px", 1e6, "px");
     ds.stereo.baseline_m = st.Positive("baseline_m", 10, "m");
-    ds.stereo.pixel_sigma = st.Positive("pixel_sigma", 100, "px");
+    ds.stereo.pixel_sigma = st.Sigma("pixel_sigma", 100, "px");
     if (!(ds.stereo.focal_px > 0 && ds.stereo.baseline_m > 0 && ds.stereo.pixel_sigma > 0)) {
       st.Fail("pixel_sigma", "focal_px, baseline_m and pixel_sigma must be positive");
     }

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <cstdio>
 
+#include "models/base/plausible.h"
 #include "datasets/closed_loop/closed_loop_dataset.h"
 #include "datasets/io/json_reader.h"
 #include "datasets/io/robot_io.h"
@@ -91,7 +92,8 @@ void Write(const std::filesystem::path& dir,
   meta["samples"] = "samples.csv";
   meta["held_out"] = "held_out.csv";
   meta["truth"] = "truth.json";
-  meta["position_sigma_m"] = sim.position_sigma_m;
+  // Noise below what any instrument measures (a noise-free simulation) is not stated.
+  if (sim.position_sigma_m >= plausible::kMinSigma) meta["position_sigma_m"] = sim.position_sigma_m;
   meta["simulation"] = {{"scenario", "closed_loop"},
                         {"seed", s.touch.seed},
                         {"configurations", s.loop.configurations},
@@ -101,7 +103,7 @@ void Write(const std::filesystem::path& dir,
                          {{"length_m", s.touch.length_perturbation_m}, {"angle_rad", s.touch.angle_perturbation_rad}}},
                         {"encoder_sigma_rad", s.touch.encoder_sigma_rad},
                         {"attempts", sim.attempts}};
-  WriteTextFile(dir / "dataset.json", meta.dump(1) + "\n");
+  WriteJsonFile(dir / "dataset.json", meta);
 }
 
 SimulatedData Run(const RobotModel& nominal, const ScenarioOptions& options, Reporter& reporter) {

@@ -2,6 +2,8 @@
 
 #include <sys/stat.h>
 
+#include <cerrno>
+#include <cstring>
 #include <fstream>
 #include <mutex>
 #include <set>
@@ -32,7 +34,13 @@ std::string KindOf(const struct stat& st) {
 void CheckInputFile(const std::filesystem::path& file) {
   struct stat st;
   if (file.empty()) throw InputError("an input file name is empty");
-  if (::stat(file.c_str(), &st) != 0) throw InputError(file.string() + ": no such file");
+  const std::string name = file.string();
+  if (name.find('\0') != std::string::npos) {
+    throw InputError(name.substr(0, name.find('\0')) + "\\0...: the file name holds a NUL byte");
+  }
+  if (::stat(file.c_str(), &st) != 0) {
+    throw InputError(name + ": " + (errno == ENOENT ? std::string("no such file") : std::strerror(errno)));
+  }
   if (!S_ISREG(st.st_mode)) {
     throw InputError(file.string() + ": is " + KindOf(st) + ", expected a regular file");
   }

@@ -1,13 +1,16 @@
 #include "datasets/io/json_reader.h"
 
 #include <algorithm>
+#include <cerrno>
 #include <cmath>
 #include <cstdio>
+#include <cstring>
 #include <fstream>
 #include <functional>
 #include <sstream>
 
 #include "datasets/io/input_files.h"
+#include "models/base/plausible.h"
 
 namespace calib {
 
@@ -112,7 +115,7 @@ nlohmann::json ReadJsonFile(const std::filesystem::path& file) {
 }
 
 std::string Describe(const nlohmann::json& value) {
-  std::string text = value.dump();
+  std::string text = JsonText(value);
   if (text.size() > 60) text = text.substr(0, 57) + "...";
   return std::string(value.type_name()) + " " + text;
 }
@@ -191,6 +194,12 @@ double JsonObject::Positive(const std::string& key, double fallback, double max_
   return Has(key) ? Positive(key, max_value, unit) : fallback;
 }
 
+double JsonObject::Sigma(const std::string& key, double max_value, const std::string& unit) {
+  const double x = Positive(key, max_value, unit);
+  if (x < plausible::kMinSigma) Fail(key, plausible::SigmaRule() + " (got " + Describe(Raw(key)) + ")");
+  return x;
+}
+
 int JsonObject::Int(const std::string& key, int min_value, int max_value) {
   const nlohmann::json& v = Raw(key);
   bool in_range = false;
@@ -226,7 +235,10 @@ bool JsonObject::Bool(const std::string& key, bool fallback) {
 std::string JsonObject::String(const std::string& key) {
   const nlohmann::json& v = Raw(key);
   if (!v.is_string()) Fail(key, "expected a string, got " + Describe(v));
-  return v.get<std::string>();
+  const std::string& text = v.get_ref<const std::string&>();
+  // A name or a path never holds NUL; the system would cut it there.
+  if (text.find('\0') != std::string::npos) Fail(key, "holds a NUL byte (\\u0000)");
+  return text;
 }
 
 std::string JsonObject::String(const std::string& key, const std::string& fallback) {
@@ -314,13 +326,27 @@ void JsonObject::CheckKeys(const std::vector<std::string>& known) const {
 }
 
 void WriteTextFile(const std::filesystem::path& file, const std::string& text) {
-  const std::filesystem::path tmp = file.string() + ".tmp";
-  {
-    std::ofstream out(tmp);
-    out << text;
-    if (!out) throw InputError(file.string() + ": cannot write file");
+  // Written where it stands: every output goes into a temporary folder that
+  // is moved into place whole (datasets/io/output_folder.h). A failed write is
+  // not bad input: a full disk says so ("No space left on device").
+  std::FILE* out = std::fopen(file.c_str(), "wb");
+  if (!out) throw std::runtime_error(file.string() + ": cannot write file: " + std::strerror(errno));
+  const bool wrote = std::fwrite(text.data(), 1, text.size(), out) == text.size() && std::fflush(out) == 0;
+  const int error = errno;
+  const bool closed = std::fclose(out) == 0;
+  if (!wrote || !closed) {
+    throw std::runtime_error(file.string() + ": cannot write file: " + std::strerror(wrote ? errno : error));
   }
-  std::filesystem::rename(tmp, file);
 }
+
+}  // namespace calib
+
+namespace calib {
+
+void WriteJsonFile(const std::filesystem::path& file, const nlohmann::json& j) {
+  WriteTextFile(file, j.dump(1, ' ', false, nlohmann::json::error_handler_t::replace) + "\n");
+}
+
+std::string JsonText(const nlohmann::json& j) { return j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace); }
 
 }  // namespace calib

@@ -36,6 +36,8 @@ class JsonObject {
   // A finite number in (0, max_value].
   double Positive(const std::string& key, double max_value, const std::string& unit);
   double Positive(const std::string& key, double fallback, double max_value, const std::string& unit);
+  // A measurement noise: Positive, and at least plausible::kMinSigma.
+  double Sigma(const std::string& key, double max_value, const std::string& unit);
   // An integer in [min_value, max_value] (no overflow, no fraction).
   int Int(const std::string& key, int fallback, int min_value, int max_value);
   int Int(const std::string& key, int min_value, int max_value);
@@ -74,5 +76,10 @@ std::string Describe(const nlohmann::json& value);
 
 // Writes `text` to `file` via a temporary and a rename.
 void WriteTextFile(const std::filesystem::path& file, const std::string& text);
+// `j` indented by one, a line end after; a byte that is not UTF-8 (a path
+// in another encoding) is written as U+FFFD.
+void WriteJsonFile(const std::filesystem::path& file, const nlohmann::json& j);
+// `j` on one line, for messages, the same way.
+std::string JsonText(const nlohmann::json& j);
 
 }  // namespace calib

@@ -4,9 +4,11 @@
 #include <signal.h>
 #include <stdio.h>
 #include <sys/file.h>
+#include <sys/stat.h>
 #include <unistd.h>
 
 #include <algorithm>
+#include <climits>
 #include <cerrno>
 #include <cstdlib>
 #include <cstring>
@@ -18,6 +20,7 @@
 
 #include "calib_version.h"
 #include "datasets/io/input_files.h"
+#include "datasets/io/json_reader.h"
 #include "models/base/errors.h"
 #include "models/base/interrupt.h"
 
@@ -104,12 +107,7 @@ nlohmann::json ReadMarker(const fs::path& file) {
   return j;
 }
 
-void WriteJson(const fs::path& file, const nlohmann::json& j) {
-  std::ofstream out(file, std::ios::binary);
-  out << j.dump(1) << "\n";
-  out.close();
-  if (!out) throw std::runtime_error(file.string() + ": cannot write file");
-}
+void WriteJson(const fs::path& file, const nlohmann::json& j) { WriteJsonFile(file, j); }
 
 // Relative paths of the regular files (and links) below `dir`, and of its folders.
 void ListTree(const fs::path& dir, std::vector<std::string>* files, std::vector<std::string>* dirs) {
@@ -214,11 +212,20 @@ std::vector<std::string> RemoveDeadTemporaries(const fs::path& target, std::vect
     if (!e.is_directory() || e.is_symlink()) continue;
     const nlohmann::json partial = ReadMarker(e.path() / kPartialMarker);
     const nlohmann::json output = ReadMarker(e.path() / kOutputMarker);
+    // A run killed between making the folder and finishing its marker leaves
+    // it empty or with (part of) the marker only: its name says whose it is.
+    bool only_marker = true;
+    for (const fs::directory_entry& inside : fs::directory_iterator(e.path(), ec)) {
+      only_marker = only_marker && inside.path().filename() == kPartialMarker && inside.is_regular_file() &&
+                    !inside.is_symlink();
+    }
     const bool ours = (partial.is_object() && partial.value("target", std::string()) == target.filename().string()) ||
-                      output.is_object();
+                      output.is_object() || (!ec && only_marker);
     if (!ours) continue;
     const nlohmann::json writer =
-        partial.is_object() ? partial.value("writer", nlohmann::json()) : output.value("writer", nlohmann::json());
+        partial.is_object()  ? partial.value("writer", nlohmann::json())
+        : output.is_object() ? output.value("writer", nlohmann::json())
+                             : nlohmann::json();
     if (WriterMayBeAlive(pid, writer)) {
       if (live && pid != ::getpid()) live->push_back(pid);
       continue;
@@ -239,6 +246,9 @@ fs::path MakeTemporary(const fs::path& target) {
     throw InputError(tmp.string() + ": cannot create a temporary folder beside the output" +
                      (ec ? ": " + ec.message() : std::string(" (it exists)")));
   }
+  // A kill from here until the marker is complete leaves the folder empty or
+  // with part of the marker: RemoveDeadTemporaries knows it by its name.
+  TestHoldPoint("temporary");
   WriteJson(tmp / kPartialMarker,
             {{"program", "calib"},
              {"version", CALIB_VERSION},
@@ -266,7 +276,7 @@ fs::path ClaimTemporary(const fs::path& target, std::vector<std::string>* notes)
   for (const std::string& r : RemoveDeadTemporaries(target, &live))
     notes->push_back("removed " + r + " left by a killed run");
   if (!live.empty()) {
-    throw std::runtime_error(target.string() + ": another calib (pid " + std::to_string(live.front()) +
+    throw InputError(target.string() + ": another calib (pid " + std::to_string(live.front()) +
                              ") is writing this output now; nothing was written by this run (the other run's "
                              "output will be complete); run again when it has finished, or choose another output");
   }
@@ -300,6 +310,16 @@ bool RemoveMarkedOutput(const fs::path& dir) {
   return !fs::exists(dir, ec);
 }
 
+// A message about a file of the temporary `tmp`, about the output `target`
+// instead: the temporary is gone when the user reads it.
+std::string Untemporary(std::string message, const fs::path& tmp, const fs::path& target) {
+  const std::string from = tmp.string(), to = target.string();
+  for (size_t at = message.find(from); at != std::string::npos; at = message.find(from, at + to.size())) {
+    message.replace(at, from.size(), to);
+  }
+  return message;
+}
+
 // Holds a second signal back while an output is swapped into place.
 struct CommitGuard {
   CommitGuard() { SetCommitInProgress(true); }
@@ -310,6 +330,20 @@ struct CommitGuard {
 
 fs::path ResolveOutputPath(const fs::path& out) {
   if (out.empty()) throw InputError("the output name is empty");
+  const std::string text = out.string();
+  for (const fs::path& part : out) {
+    if (part.string().size() > NAME_MAX) {
+      throw InputError(text.substr(0, 40) + "...: a name in the output path is " + std::to_string(part.string().size()) +
+                       " bytes long; a file or folder name holds at most " + std::to_string(NAME_MAX));
+    }
+  }
+  // The temporary beside it (.calib-tmp-PID-TAG/NAME) must fit PATH_MAX too.
+  const size_t length = fs::absolute(out).string().size();
+  if (length + 32 >= PATH_MAX) {
+    throw InputError(text.substr(0, 40) + "...: the output path is " + std::to_string(length) +
+                     " bytes long (with the temporary beside it, more than the " + std::to_string(PATH_MAX) +
+                     " a path may have)");
+  }
   fs::path abs = fs::absolute(out).lexically_normal();
   while (!abs.has_filename() && abs != abs.root_path()) abs = abs.parent_path();
   if (abs == abs.root_path()) return abs;
@@ -365,10 +399,18 @@ void OutputFolder::Write(const std::function<void(const fs::path& dir)>& write) 
                {"files", files}});
     fs::remove(tmp / kPartialMarker);
     Commit(tmp);
-  } catch (...) {
+  } catch (const InputError& e) {
     std::error_code ec;
     fs::remove_all(tmp, ec);  // ours: made above, marked before anything went in
+    throw InputError(Untemporary(e.what(), tmp, target_));
+  } catch (const Interrupted&) {
+    std::error_code ec;
+    fs::remove_all(tmp, ec);
     throw;
+  } catch (const std::exception& e) {
+    std::error_code ec;
+    fs::remove_all(tmp, ec);
+    throw std::runtime_error(Untemporary(e.what(), tmp, target_));
   }
 }
 
@@ -381,12 +423,19 @@ void OutputFolder::Commit(const fs::path& tmp) {
     throw std::runtime_error(target_.string() + ": cannot move the output into place: " + std::strerror(errno));
   }
   // An older output (or an empty folder) is there: swap atomically, then
-  // remove it from where the temporary was.
+  // remove it from where the temporary was. An empty folder keeps its
+  // permissions (a shared folder's 1777 stays 1777).
+  struct stat before {};
+  const bool stated = ::lstat(target_.c_str(), &before) == 0;
+  std::error_code ec;
+  const bool was_empty = fs::is_empty(target_, ec) && !ec;
   if (renameat2(AT_FDCWD, tmp.c_str(), AT_FDCWD, target_.c_str(), RENAME_EXCHANGE) != 0) {
     throw std::runtime_error(target_.string() + ": cannot swap the new output into place: " + std::strerror(errno));
   }
+  if (was_empty && stated) ::chmod(target_.c_str(), before.st_mode & 07777);
   if (RemoveMarkedOutput(tmp)) {
-    notes_.push_back("replaced the earlier output in " + target_.string());
+    notes_.push_back(was_empty ? "wrote into the empty folder " + target_.string() + " (its permissions kept)"
+                               : "replaced the earlier output in " + target_.string());
   } else {
     notes_.push_back("replaced the earlier output in " + target_.string() +
                      "; files that appeared in it meanwhile "
@@ -425,10 +474,18 @@ void OutputFile::Write(const std::function<void(const fs::path& file)>& write) {
     CommitGuard guard;
     Check();
     fs::rename(file, target_);
-  } catch (...) {
+  } catch (const InputError& e) {
+    std::error_code ec;
+    fs::remove_all(tmp, ec);
+    throw InputError(Untemporary(e.what(), tmp / target_.filename(), target_));
+  } catch (const Interrupted&) {
     std::error_code ec;
     fs::remove_all(tmp, ec);
     throw;
+  } catch (const std::exception& e) {
+    std::error_code ec;
+    fs::remove_all(tmp, ec);
+    throw std::runtime_error(Untemporary(e.what(), tmp / target_.filename(), target_));
   }
   std::error_code ec;
   fs::remove_all(tmp, ec);

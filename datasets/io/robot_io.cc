@@ -6,28 +6,31 @@
 
 #include "datasets/io/json_reader.h"
 #include "datasets/io/urdf_io.h"
+#include "models/base/plausible.h"
 #include "models/transform.h"
 
 namespace calib {
 namespace {
 
-constexpr double kTwoPi = 2.0 * M_PI;
-
-// |x| <= 2 pi, round-off tolerant: the ROS descriptions write 2 pi as
-// 6.28318530718, 4e-13 above it.
-bool WithinTwoPi(double x) { return std::abs(x) <= kTwoPi + 1e-9; }
+bool WithinTwoPi(double x) { return plausible::Angle(x); }
 
 // {"xyz": [..], "rpy": [..]} or {"xyz": [..], "rotation": [[..],[..],[..]]}.
 Eigen::Matrix4d ReadTransform(JsonObject obj) {
   Eigen::Matrix4d m = Eigen::Matrix4d::Identity();
   if (obj.Has("xyz")) {
     const std::vector<double> xyz = obj.Numbers("xyz", 3);
+    for (double x : xyz) {
+      if (!plausible::Length(x)) obj.Fail("xyz", plausible::LengthRule());
+    }
     m.topRightCorner<3, 1>() << xyz[0], xyz[1], xyz[2];
   }
   const bool has_rpy = obj.Has("rpy"), has_rot = obj.Has("rotation");
   if (has_rpy && has_rot) obj.Fail("rotation", "give either rpy or rotation, not both");
   if (has_rpy) {
     const std::vector<double> rpy = obj.Numbers("rpy", 3);
+    for (double x : rpy) {
+      if (!plausible::Angle(x)) obj.Fail("rpy", plausible::AngleRule());
+    }
     const double zero[3] = {0, 0, 0};
     m.topLeftCorner<3, 3>() = XyzRpyMatrix<double>(zero, rpy.data()).topLeftCorner<3, 3>();
   } else if (has_rot) {
@@ -84,15 +87,15 @@ Joint ReadJoint(JsonObject obj) {
   if (fixed && obj.Has("variable")) obj.Fail("variable", "a fixed joint has no variable");
   auto angle = [&](const char* key, double* out) {
     *out = obj.Number(key);
-    if (!WithinTwoPi(*out)) obj.Fail(key, "larger than 2*pi: angles are in radians");
+    if (!WithinTwoPi(*out)) obj.Fail(key, plausible::AngleRule());
   };
   const bool prismatic = j.type == JointType::kPrismatic;
   if (j.convention == Convention::kOrigin) {
     const std::vector<double> xyz = obj.Numbers("xyz", 3);
     const std::vector<double> rpy = obj.Numbers("rpy", 3);
     for (int i = 0; i < 3; ++i) {
-      if (std::abs(xyz[i]) > 100) obj.Fail("xyz", "beyond 100 m: lengths are in metres");
-      if (!WithinTwoPi(rpy[i])) obj.Fail("rpy", "larger than 2*pi: angles are in radians");
+      if (!plausible::Length(xyz[i])) obj.Fail("xyz", plausible::LengthRule());
+      if (!WithinTwoPi(rpy[i])) obj.Fail("rpy", plausible::AngleRule());
       j.p[kOriginX + i] = xyz[i];
     }
     // The file's rotation is the chart's reference, the rotation vector 0.
@@ -104,7 +107,7 @@ Joint ReadJoint(JsonObject obj) {
       if (!(j.axis.norm() > 1e-9)) obj.Fail("axis", "a zero axis");
       j.axis.normalize();
       if (prismatic) {
-        j.p[kOriginOffset] = obj.NumberIn("offset", 0.0, -100, 100, "m");
+        j.p[kOriginOffset] = obj.NumberIn("offset", 0.0, -plausible::kLength_m, plausible::kLength_m, "m");
       } else {
         if (obj.Has("offset")) angle("offset", &j.p[kOriginOffset]);
       }
@@ -112,8 +115,8 @@ Joint ReadJoint(JsonObject obj) {
   } else {
     // Nearly parallel axes put a DH common normal hundreds of metres away
     // (exactly, with d values that cancel): 10 km holds them.
-    j.p[kDhA] = obj.NumberIn("a", -1e4, 1e4, "m");
-    j.p[kDhD] = obj.NumberIn("d", -1e4, 1e4, "m");
+    j.p[kDhA] = obj.NumberIn("a", -plausible::kDhLength_m, plausible::kDhLength_m, "m");
+    j.p[kDhD] = obj.NumberIn("d", -plausible::kDhLength_m, plausible::kDhLength_m, "m");
     angle("alpha", &j.p[kDhAlpha]);
     angle("offset", &j.p[kDhOffset]);
     if (j.convention == Convention::kHayati) angle("beta", &j.p[kDhBeta]);
@@ -121,7 +124,7 @@ Joint ReadJoint(JsonObject obj) {
   if (!fixed) {
     const std::vector<double> limits = obj.Numbers("limits", 2);
     if (!(limits[0] < limits[1])) obj.Fail("limits", "expected [lower, upper] with lower < upper");
-    const bool beyond = prismatic ? std::abs(limits[0]) > 100 || std::abs(limits[1]) > 100
+    const bool beyond = prismatic ? !plausible::Length(limits[0]) || !plausible::Length(limits[1])
                                   : !WithinTwoPi(limits[0]) || !WithinTwoPi(limits[1]);
     if (beyond) {
       obj.Fail("limits",
@@ -238,7 +241,7 @@ RobotModel RobotModelFromJson(const nlohmann::json& json, const std::string& fil
 }
 
 RobotModel LoadRobotModel(const std::filesystem::path& file) {
-  if (IsUrdfPath(file)) return LoadUrdf(file);
+  if (IsUrdfFile(file)) return LoadUrdf(file);
   return RobotModelFromJson(ReadJsonFile(file), file.string());
 }
 
@@ -327,7 +330,7 @@ std::string JointTableCsv(const RobotModel& nominal, const RobotModel& calibrate
 }
 
 void SaveRobotModel(const RobotModel& model, const std::filesystem::path& file) {
-  WriteTextFile(file, RobotModelToJson(model).dump(1) + "\n");
+  WriteJsonFile(file, RobotModelToJson(model));
 }
 
 }  // namespace calib

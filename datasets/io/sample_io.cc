@@ -94,7 +94,7 @@ DatasetCommon ReadDatasetCommon(JsonObject& meta, const std::string& expected_ki
   if (kind != expected_kind) meta.Fail("kind", "expected \"" + expected_kind + "\", got \"" + kind + "\"");
   if (meta.Has("robot")) c.robot_file = dir / meta.String("robot");
   c.samples_file = dir / meta.String("samples");
-  if (meta.Has("position_sigma_m")) c.position_sigma_m = meta.Positive("position_sigma_m", 1, "m");
+  if (meta.Has("position_sigma_m")) c.position_sigma_m = meta.Sigma("position_sigma_m", 1, "m");
   if (meta.Has("truth")) c.truth_file = dir / meta.String("truth");
   if (meta.Has("held_out")) {
     c.held_out_file = dir / meta.String("held_out");
@@ -163,7 +163,7 @@ void WriteSubsetMetadata(const DatasetCommon& common,
                          const std::string& description) {
   WriteDatasetCommon(common, dir, &meta);
   meta["description"] = description;
-  WriteTextFile(dir / "dataset.json", meta.dump(1) + "\n");
+  WriteJsonFile(dir / "dataset.json", meta);
 }
 
 }  // namespace calib

@@ -11,9 +11,11 @@
 #include <cstdlib>
 #include <cstring>
 #include <map>
+#include <sstream>
 
 #include "datasets/io/input_files.h"
 #include "models/base/errors.h"
+#include "models/base/plausible.h"
 #include "models/kinematic_path.h"
 #include "models/transform.h"
 #include "problems/point/point_path_builder.h"
@@ -33,21 +35,6 @@ class CapturedLog : public console_bridge::OutputHandler {
   }
   std::string errors;
 };
-
-urdf::ModelInterfaceSharedPtr Parse(const std::string& xml, const std::string& file) {
-  urdf::ModelInterfaceSharedPtr urdf;
-  std::string errors;
-  {
-    CapturedLog log;
-    urdf = urdf::parseURDF(xml);
-    errors = log.errors;
-  }
-  if (!urdf) {
-    throw InputError(file + ": not a valid URDF" + (errors.empty() ? std::string() : " (urdfdom: " + errors + ")"));
-  }
-  if (!urdf->getRoot()) throw InputError(file + ": the URDF has no root link");
-  return urdf;
-}
 
 bool Movable(const urdf::Joint& j) {
   return j.type == urdf::Joint::REVOLUTE || j.type == urdf::Joint::CONTINUOUS || j.type == urdf::Joint::PRISMATIC;
@@ -132,18 +119,43 @@ class TreeWalk {
     if (!(j.axis.norm() > 1e-9)) throw InputError(Where(u) + ": a zero axis");
     j.axis.normalize();
     const urdf::Joint* limited = &u;
-    if (u.mimic) {
-      if (std::abs(u.mimic->multiplier - 1.0) > 1e-12) {
-        throw InputError(Where(u) + ": mimic multiplier " + std::to_string(u.mimic->multiplier) +
+    const bool prismatic = j.type == JointType::kPrismatic;
+    // A mimic of a mimic follows its leader's leader: the variable is the
+    // first joint along that is no mimic, the offsets add up.
+    std::vector<std::string> followed = {u.name};
+    for (const urdf::Joint* follower = &u; follower->mimic;) {
+      const urdf::Joint& f = *follower;
+      if (std::abs(f.mimic->multiplier - 1.0) > 1e-12) {
+        throw InputError(Where(f) + ": mimic multiplier " + std::to_string(f.mimic->multiplier) +
                          " (only 1 is supported: the joints then share one variable)");
       }
-      const urdf::JointConstSharedPtr leader = urdf_.getJoint(u.mimic->joint_name);
-      if (!leader || !Movable(*leader)) {
-        throw InputError(Where(u) + ": mimics '" + u.mimic->joint_name + "', which is not a movable joint");
+      const bool offset_ok = prismatic ? plausible::Length(f.mimic->offset) : plausible::Angle(f.mimic->offset);
+      if (!offset_ok) {
+        throw InputError(Where(f) + ": <mimic offset>: " + (prismatic ? plausible::LengthRule() : plausible::AngleRule()));
       }
-      j.variable = leader->name;
-      j.p[kOriginOffset] = u.mimic->offset;
+      const urdf::JointConstSharedPtr leader = urdf_.getJoint(f.mimic->joint_name);
+      if (!leader || !Movable(*leader)) {
+        throw InputError(Where(f) + ": mimics '" + f.mimic->joint_name + "', which is not a movable joint");
+      }
+      if (std::find(followed.begin(), followed.end(), leader->name) != followed.end()) {
+        std::string cycle;
+        for (const std::string& n : followed) cycle += n + " -> ";
+        throw InputError(Where(u) + ": the mimic joints form a cycle (" + cycle + leader->name + ")");
+      }
+      if ((leader->type == urdf::Joint::PRISMATIC) != prismatic) {
+        throw InputError(Where(f) + ": mimics '" + leader->name + "', a joint of the other type (" +
+                         (prismatic ? "revolute" : "prismatic") + ")");
+      }
+      followed.push_back(leader->name);
+      j.p[kOriginOffset] += f.mimic->offset;
       limited = leader.get();
+      follower = leader.get();
+    }
+    j.variable = limited->name;
+    if (!(prismatic ? plausible::Length(j.p[kOriginOffset]) : plausible::Angle(j.p[kOriginOffset]))) {
+      throw InputError(Where(u) + ": the mimic offsets along " + followed.back() + " add up to " +
+                       std::to_string(j.p[kOriginOffset]) + ": " +
+                       (prismatic ? plausible::LengthRule() : plausible::AngleRule()));
     }
     if (limited->type == urdf::Joint::CONTINUOUS) {
       j.lower = -M_PI;
@@ -153,6 +165,13 @@ class TreeWalk {
     } else {
       j.lower = limited->limits->lower;
       j.upper = limited->limits->upper;
+      const bool ok = prismatic ? plausible::Length(j.lower) && plausible::Length(j.upper)
+                                : plausible::Angle(j.lower) && plausible::Angle(j.upper);
+      if (!ok) {
+        throw InputError(Where(*limited) + ": <limit lower upper>: " +
+                         (prismatic ? "beyond 100 m: a prismatic joint's limits are in metres"
+                                    : "larger than 2*pi: limits are in radians"));
+      }
     }
     return j;
   }
@@ -304,6 +323,65 @@ std::string AttributeOf(const std::string& tag, const std::string& key) {
   return FindAttribute(tag, key, &b, &e) ? tag.substr(b, e - b) : std::string();
 }
 
+// Before the parser sees it: the element nesting (TinyXML recurses once per
+// level: 45,000 levels overflow the stack; a URDF nests five) and the numbers
+// of every <origin> (urdfdom takes xyz="1e300" and turns rpy="1e300" into
+// some rotation), by the rules every robot file follows.
+void CheckText(const std::string& xml, const std::string& file) {
+  constexpr int kMaxNesting = 100;
+  std::vector<Tag> tags;
+  ScanTags(xml, &tags);  // a truncated text: what was scanned; the parser refuses the rest
+  std::vector<std::string> open;  // "joint 'j1'" per open element
+  for (const Tag& t : tags) {
+    if (t.closing) {
+      if (!open.empty()) open.pop_back();
+      continue;
+    }
+    const std::string text = xml.substr(t.begin, t.end - t.begin);
+    if (t.name == "origin") {
+      std::string where = open.size() >= 2 ? open[1] : "an element";
+      for (const char* key : {"xyz", "rpy"}) {
+        const std::string value = AttributeOf(text, key);
+        std::istringstream in(value);
+        std::string word;
+        while (in >> word) {
+          char* end = nullptr;
+          const double x = std::strtod(word.c_str(), &end);
+          if (end == word.c_str() || *end != '\0') break;  // urdfdom's own message
+          const bool length = key[0] == 'x';
+          if (length ? !plausible::Length(x) : !plausible::Angle(x)) {
+            throw InputError(file + ": " + where + ": <origin " + key + "=\"" + value +
+                             "\">: " + (length ? plausible::LengthRule() : plausible::AngleRule()));
+          }
+        }
+      }
+    }
+    if (t.self_closing) continue;
+    const std::string name = AttributeOf(text, "name");
+    open.push_back(t.name + (name.empty() ? std::string() : " '" + name + "'"));
+    if (static_cast<int>(open.size()) > kMaxNesting) {
+      throw InputError(file + ": the XML nests elements more than " + std::to_string(kMaxNesting) +
+                       " deep (a URDF nests about five): not a robot description");
+    }
+  }
+}
+
+urdf::ModelInterfaceSharedPtr Parse(const std::string& xml, const std::string& file) {
+  CheckText(xml, file);
+  urdf::ModelInterfaceSharedPtr urdf;
+  std::string errors;
+  {
+    CapturedLog log;
+    urdf = urdf::parseURDF(xml);
+    errors = log.errors;
+  }
+  if (!urdf) {
+    throw InputError(file + ": not a valid URDF" + (errors.empty() ? std::string() : " (urdfdom: " + errors + ")"));
+  }
+  if (!urdf->getRoot()) throw InputError(file + ": the URDF has no root link");
+  return urdf;
+}
+
 // The tag's text with attribute `key` set to `value` (added when missing).
 std::string SetAttribute(const std::string& tag, const std::string& key, const std::string& value) {
   size_t b = 0, e = 0;
@@ -362,10 +440,20 @@ std::map<std::string, Origin> Origins(const urdf::ModelInterface& urdf,
 
 }  // namespace
 
-bool IsUrdfPath(const std::filesystem::path& file) {
+bool IsUrdfFile(const std::filesystem::path& file) {
   std::string ext = file.extension().string();
   std::transform(ext.begin(), ext.end(), ext.begin(), [](unsigned char c) { return std::tolower(c); });
-  return ext == ".urdf";
+  if (ext == ".urdf") return true;
+  if (ext == ".json") return false;
+  CheckInputFile(file);  // a FIFO would block the peek below
+  std::FILE* in = std::fopen(file.c_str(), "rb");
+  if (!in) return false;  // the JSON reader says why
+  char head[64] = {};
+  const size_t n = std::fread(head, 1, sizeof head, in);
+  std::fclose(in);
+  size_t i = n >= 3 && std::memcmp(head, "\xEF\xBB\xBF", 3) == 0 ? 3 : 0;
+  while (i < n && std::isspace(static_cast<unsigned char>(head[i]))) ++i;
+  return i < n && head[i] == '<';
 }
 
 RobotModel RobotModelFromUrdf(const std::string& xml, const std::string& file) {

@@ -25,8 +25,10 @@ namespace calib {
 RobotModel RobotModelFromUrdf(const std::string& xml, const std::string& file);
 RobotModel LoadUrdf(const std::filesystem::path& file);
 
-// True when the path names a URDF file (by its extension, .urdf or .URDF).
-bool IsUrdfPath(const std::filesystem::path& file);
+// True when `file` is a URDF: named .urdf (any case), or named otherwise
+// (robot.xml) but not .json and starting, past blanks and a byte-order mark,
+// with '<'. A robot model is JSON otherwise.
+bool IsUrdfFile(const std::filesystem::path& file);
 
 // The URDF text `xml` (what `model` was read from) with the origins of its
 // joints set to `model`'s values: each joint's zero offset folded into its

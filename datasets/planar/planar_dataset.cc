@@ -2,33 +2,11 @@
 
 #include <cmath>
 
+#include "models/base/plausible.h"
 #include "problems/point/point_path_builder.h"
 
 namespace calib {
 namespace {
-
-std::vector<Plane> ReadPlanes(JsonObject& meta, const std::string& key) {
-  std::vector<Plane> planes;
-  for (JsonObject& p : meta.Objects(key)) {
-    Plane plane;
-    plane.name = p.String("name");
-    if (plane.name.empty() || plane.name.find('.') != std::string::npos) {
-      p.Fail("name", "a plane needs a name without '.' (it prefixes the plane's parameter names)");
-    }
-    const std::vector<double> n = p.Numbers("normal", 3);
-    const Eigen::Vector3d normal(n[0], n[1], n[2]);
-    if (!(normal.norm() > 1e-9)) p.Fail("normal", "expected a nonzero vector");
-    plane.normal = normal.normalized();
-    plane.offset_m = p.NumberIn("offset_m", -100, 100, "m");
-    p.Finish();
-    for (const Plane& other : planes) {
-      if (other.name == plane.name) p.Fail("name", "two planes are named '" + plane.name + "'");
-    }
-    planes.push_back(plane);
-  }
-  if (planes.empty()) meta.Fail(key, "expected at least one plane");
-  return planes;
-}
 
 std::vector<PlanarTouch> ReadTouches(const std::filesystem::path& file,
                                      const RobotModel& model,
@@ -65,6 +43,32 @@ std::vector<PlanarTouch> ReadTouches(const std::filesystem::path& file,
 }
 
 }  // namespace
+
+std::vector<Plane> ReadPlanes(JsonObject& meta, const std::string& key) {
+  std::vector<Plane> planes;
+  for (JsonObject& p : meta.Objects(key)) {
+    Plane plane;
+    plane.name = p.String("name");
+    if (plane.name.empty() || plane.name.find('.') != std::string::npos) {
+      p.Fail("name", "a plane needs a name without '.' (it prefixes the plane's parameter names)");
+    }
+    if (const std::string problem = plausible::NameProblem(plane.name); !problem.empty()) {
+      p.Fail("name", "the plane name holds " + problem);
+    }
+    const std::vector<double> n = p.Numbers("normal", 3);
+    const Eigen::Vector3d normal(n[0], n[1], n[2]);
+    if (!(normal.norm() > 1e-9)) p.Fail("normal", "expected a nonzero vector");
+    plane.normal = normal.normalized();
+    plane.offset_m = p.NumberIn("offset_m", -plausible::kLength_m, plausible::kLength_m, "m");
+    p.Finish();
+    for (const Plane& other : planes) {
+      if (other.name == plane.name) p.Fail("name", "two planes are named '" + plane.name + "'");
+    }
+    planes.push_back(plane);
+  }
+  if (planes.empty()) meta.Fail(key, "expected at least one plane");
+  return planes;
+}
 
 PlanarDataset LoadPlanarDataset(const std::filesystem::path& file, const RobotModel& model) {
   PlanarDataset ds;

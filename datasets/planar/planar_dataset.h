@@ -38,6 +38,10 @@ struct PlanarDataset {
 // one plane), optional distance_m [m] and weight.
 PlanarDataset LoadPlanarDataset(const std::filesystem::path& file, const RobotModel& model);
 
+// The planes listed under `key` of `meta` (at least one; names unique,
+// without '.', usable as CSV cells; offsets within 100 m).
+std::vector<Plane> ReadPlanes(JsonObject& meta, const std::string& key);
+
 nlohmann::json PlanesJson(const std::vector<Plane>& planes);
 void WritePlanarSamples(const std::filesystem::path& file,
                         const RobotModel& model,

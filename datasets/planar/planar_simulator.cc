@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "models/base/plausible.h"
 #include "datasets/io/robot_io.h"
 #include "datasets/simulators/truth_perturbation.h"
 #include "models/base/errors.h"
@@ -102,20 +103,7 @@ PlanarScenario PlanarScenario::FromOptions(const ScenarioOptions& o) {
   s.frame = j.String("frame", s.frame);
   s.reference_frame = j.String("reference_frame", s.reference_frame);
   s.planes = DefaultPlanes();
-  if (j.Has("planes")) {
-    s.planes.clear();
-    for (JsonObject& p : j.Objects("planes")) {
-      Plane plane;
-      plane.name = p.String("name");
-      const std::vector<double> n = p.Numbers("normal", 3);
-      plane.normal = Eigen::Vector3d(n[0], n[1], n[2]);
-      if (!(plane.normal.norm() > 1e-9)) p.Fail("normal", "expected a nonzero vector");
-      plane.normal.normalize();
-      plane.offset_m = p.NumberIn("offset_m", -10, 10, "m");
-      p.Finish();
-      s.planes.push_back(plane);
-    }
-  }
+  if (j.Has("planes")) s.planes = ReadPlanes(j, "planes");
   if (j.Has("touch")) s.touch = j.Strings("touch");
   for (const std::string& t : s.touch) {
     bool known = false;
@@ -131,7 +119,8 @@ PlanarScenario PlanarScenario::FromOptions(const ScenarioOptions& o) {
   s.probe_sigma_m = j.NumberIn("probe_sigma_m", s.probe_sigma_m, 0, 0.01, "m");
   j.Finish();
   if (s.samples < 1 || s.samples > 100000 || s.held_out < 0 || s.held_out > 100000) {
-    throw InputError("planar scenario: samples must lie in [1, 100000] and held_out in [0, 100000]");
+    throw InputError("planar scenario: --samples must lie in [1, 100000] and --held_out in [0, 100000] (got " +
+                     std::to_string(s.samples) + " and " + std::to_string(s.held_out) + ")");
   }
   return s;
 }
@@ -224,7 +213,7 @@ void WritePlanarSimulation(const std::filesystem::path& dir,
                      sim.planes,
                      sim.held_out,
                      "held-out configurations (true angles; plane and distance unused)");
-  const nlohmann::json meta = {{"kind", "planar"},
+  nlohmann::json meta = {{"kind", "planar"},
                                {"description", "Simulated plane touches of " + nominal.name},
                                {"robot", fs::relative(fs::absolute(robot_file), fs::absolute(final_dir)).string()},
                                {"frame", s.frame},
@@ -236,7 +225,9 @@ void WritePlanarSimulation(const std::filesystem::path& dir,
                                {"truth", "truth.json"},
                                {"position_sigma_m", sim.position_sigma_m},
                                {"simulation", {{"scenario", s.ToJson()}, {"attempts", sim.attempts}}}};
-  WriteTextFile(dir / "dataset.json", meta.dump(1) + "\n");
+  // Noise below what any instrument measures (a noise-free simulation) is not stated.
+  if (!(sim.position_sigma_m >= plausible::kMinSigma)) meta.erase("position_sigma_m");
+  WriteJsonFile(dir / "dataset.json", meta);
 }
 
 namespace {

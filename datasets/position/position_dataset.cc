@@ -27,6 +27,10 @@ std::vector<PositionSample> ReadSamples(const std::filesystem::path& file,
 
 }  // namespace
 
+constexpr const char* kSetupHint =
+    " (it is one of the dataset's setup_frames: a job lists them under \"frames\"; calib evaluate needs a robot "
+    "file that has them, such as a run's robot.json)";
+
 PositionDataset LoadPositionDataset(const std::filesystem::path& file, const RobotModel& model) {
   PositionDataset ds;
   const nlohmann::json json = ReadJsonFile(file);
@@ -38,14 +42,14 @@ PositionDataset LoadPositionDataset(const std::filesystem::path& file, const Rob
   if (!model.FrameAttachment(ds.reference_frame, &from)) {
     meta.Fail("reference_frame",
               "robot '" + model.name + "' has no frame '" + ds.reference_frame + "'" +
-                  (meta.Has("setup_frames") ? " (list setup_frames under the job's \"frames\")" : ""));
+                  (meta.Has("setup_frames") ? kSetupHint : ""));
   }
   // The frames a simulation had to add to the robot, for the job's "frames".
   const bool setup = meta.Has("setup_frames");
   if (!model.FrameAttachment(ds.frame, &to)) {
     meta.Fail("frame",
               "robot '" + model.name + "' has no frame '" + ds.frame + "'" +
-                  (setup ? " (list setup_frames under the job's \"frames\")" : ""));
+                  (setup ? kSetupHint : ""));
   }
   meta.Finish();
   const KinematicPath path(model, from, to);

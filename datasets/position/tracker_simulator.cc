@@ -6,6 +6,7 @@
 #include <filesystem>
 #include <random>
 
+#include "models/base/plausible.h"
 #include "datasets/io/csv.h"
 #include "datasets/io/json_reader.h"
 #include "datasets/io/sample_io.h"
@@ -244,8 +245,13 @@ TrackerScenario TrackerScenario::FromOptions(const ScenarioOptions& o) {
   }
   j.Finish();
   if (s.noise_m + s.noise_per_m <= 0) throw InputError(o.options_file + ": noise_m and noise_per_m are both 0");
+  if (s.noise_m + 0.1 * s.noise_per_m < plausible::kMinSigma) {
+    throw InputError(o.options_file + ": noise_m + noise_per_m x 0.1 m is " + std::to_string(s.noise_m + 0.1 * s.noise_per_m) +
+                     " m, " + plausible::SigmaRule());
+  }
   if (s.samples < 1 || s.samples > 100000 || s.held_out < 0 || s.held_out > 100000) {
-    throw InputError("tracker scenario: samples must lie in [1, 100000] and held_out in [0, 100000]");
+    throw InputError("tracker scenario: --samples must lie in [1, 100000] and --held_out in [0, 100000] (got " +
+                     std::to_string(s.samples) + " and " + std::to_string(s.held_out) + ")");
   }
   return s;
 }
@@ -481,7 +487,9 @@ void WriteTracker(const std::filesystem::path& dir,
                            {"attempts", sim.attempts},
                            {"mean_range_m", sim.mean_range_m}}}};
   if (!added.empty()) meta["setup_frames"] = added;
-  WriteTextFile(dir / "dataset.json", meta.dump(1) + "\n");
+  // Noise below what any instrument measures (a noise-free simulation) is not stated.
+  if (!(sim.position_sigma_m >= plausible::kMinSigma)) meta.erase("position_sigma_m");
+  WriteJsonFile(dir / "dataset.json", meta);
 }
 
 SimulatedData RunTracker(const RobotModel& robot, const ScenarioOptions& options, Reporter& reporter) {

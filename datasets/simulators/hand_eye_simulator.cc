@@ -47,7 +47,7 @@ HandEyeScenario HandEyeScenario::FromJson(const nlohmann::json& json, const std:
   JsonObject st = top.Object("stereo");
   s.stereo.focal_px = st.Positive("focal_px", 1e6, "px");
   s.stereo.baseline_m = st.Positive("baseline_m", 10, "m");
-  s.stereo.pixel_sigma = st.Positive("pixel_sigma", 100, "px");
+  s.stereo.pixel_sigma = st.Sigma("pixel_sigma", 100, "px");
   st.Finish();
   s.table_z = top.NumberIn("table_z", -10, 10, "m");
   s.cube_half_m = top.Positive("cube_half_m", 1, "m");
@@ -223,7 +223,7 @@ void WriteHandEyeDataset(const std::filesystem::path& dir,
   SaveRobotModel(system.truth(), dir / "truth.json");
   nlohmann::json scenario = system.scenario().ToJson();
   scenario["joint_errors"] = system.joint_errors().ToJson();
-  WriteTextFile(dir / "scenario.json", scenario.dump(1) + "\n");
+  WriteJsonFile(dir / "scenario.json", scenario);
   const nlohmann::json meta = {{"kind", "camera_arm"},
                                {"description", "Simulated cube placements of seed 002 on " + system.nominal().name},
                                {"robot", fs::relative(fs::absolute(robot_file), fs::absolute(final_dir)).string()},
@@ -238,7 +238,7 @@ void WriteHandEyeDataset(const std::filesystem::path& dir,
                                  {"attempts", attempts},
                                  {"top_down", top},
                                  {"side", static_cast<int>(placements.size()) - top}}}};
-  WriteTextFile(dir / "dataset.json", meta.dump(1) + "\n");
+  WriteJsonFile(dir / "dataset.json", meta);
 }
 
 std::vector<HandEyeSystem::Placement> HandEyeSystem::CollectCalibration(int* attempts) {

@@ -6,6 +6,7 @@
 #include <cmath>
 #include <nlohmann/json.hpp>
 
+#include "models/base/plausible.h"
 #include "datasets/io/json_reader.h"
 #include "datasets/io/robot_io.h"
 #include "datasets/simulators/inverse_kinematics.h"
@@ -343,7 +344,9 @@ void WriteSelfTouchDataset(const std::filesystem::path& dir,
     out["simulation"]["outlier_fraction"] = o.outlier_fraction;
     out["simulation"]["outliers"] = sim.outliers;  // sample indices of the wrong contacts
   }
-  WriteTextFile(dir / "dataset.json", out.dump(1) + "\n");
+  // Noise below what any instrument measures (a noise-free simulation) is not stated.
+  if (!(out["position_sigma_m"].get<double>() >= plausible::kMinSigma)) out.erase("position_sigma_m");
+  WriteJsonFile(dir / "dataset.json", out);
 }
 
 bool ClosedLoopOptions::IsValid(std::string* error) const {

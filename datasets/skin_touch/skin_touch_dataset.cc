@@ -148,13 +148,13 @@ SkinTouchDataset LoadSkinTouchDataset(const std::filesystem::path& file, const R
   if (meta.Has("taxel_noise")) {
     JsonObject n = meta.Object("taxel_noise");
     TaxelNoise noise;
-    noise.tangent_sigma_m = n.Positive("tangent_sigma_m", 0.1, "m");
-    noise.normal_sigma_m = n.Positive("normal_sigma_m", 0.1, "m");
+    noise.tangent_sigma_m = n.Sigma("tangent_sigma_m", 0.1, "m");
+    noise.normal_sigma_m = n.Sigma("normal_sigma_m", 0.1, "m");
     noise.surface_correction = n.Bool("surface_correction", true);
     n.Finish();
     ds.taxel_noise = noise;
   }
-  if (meta.Has("encoder_sigma_rad")) ds.encoder_sigma_rad = meta.Positive("encoder_sigma_rad", 0.1, "rad");
+  if (meta.Has("encoder_sigma_rad")) ds.encoder_sigma_rad = meta.Sigma("encoder_sigma_rad", 0.1, "rad");
   meta.Finish();
   const KinematicPath path(model, model.JointAttachment(touched), to);
   const bool on_surface = ds.taxel_noise && ds.taxel_noise->surface_correction;
