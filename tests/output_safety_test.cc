@@ -367,6 +367,23 @@ TEST_F(OutputSafetyTest, AFullDiskSaysSoAndLeavesNothing) {
   ExpectUntouched();
 }
 
+// An empty folder given as --out (a shared, sticky one: 1777) is written into
+// and keeps its permissions; it is not called an earlier output.
+TEST_F(OutputSafetyTest, AnEmptyFolderKeepsItsPermissions) {
+  fs::create_directories(dir_ / "shared");
+  ASSERT_EQ(::chmod((dir_ / "shared").c_str(), 01777), 0);
+  const Output out = Run("shared");
+  ASSERT_EQ(out.code, 0) << out.text;
+  struct stat st {};
+  ASSERT_EQ(::stat((dir_ / "shared").c_str(), &st), 0);
+  EXPECT_EQ(st.st_mode & 07777, 01777u);
+  EXPECT_NE(out.text.find("wrote into the empty folder"), std::string::npos) << out.text;
+  EXPECT_EQ(out.text.find("earlier output"), std::string::npos) << out.text;
+  EXPECT_TRUE(fs::exists(dir_ / "shared" / "result.json"));
+  fs::remove_all(dir_ / "shared");  // ours, for ExpectUntouched
+  ExpectUntouched();
+}
+
 // --- calib correct -------------------------------------------------------
 
 class CorrectTest : public OutputSafetyTest {

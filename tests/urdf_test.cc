@@ -226,6 +226,45 @@ TEST(Urdf, AMimicJointSharesItsLeadersVariable) {
   EXPECT_LT((path.Evaluate(back, q.data()) - path.Evaluate(m, q.data())).cwiseAbs().maxCoeff(), 1e-14);
 }
 
+// A mimic of a mimic follows the chain to the joint that has the variable
+// (once it got a variable of its own), the offsets adding up; cycles and a
+// joint mimicking itself are refused.
+TEST(Urdf, AMimicOfAMimicSharesTheFirstLeadersVariable) {
+  const std::string robot = R"(<robot name="g">
+    <link name="a"/><link name="b"/><link name="c"/><link name="d"/>
+    <joint name="j" type="revolute"><parent link="a"/><child link="b"/><axis xyz="0 0 1"/>
+      <limit lower="-1" upper="1" effort="1" velocity="1"/></joint>
+    <joint name="m1" type="revolute"><parent link="b"/><child link="c"/><origin xyz="0.1 0 0"/><axis xyz="0 0 1"/>
+      <limit lower="-2" upper="2" effort="1" velocity="1"/><mimic joint="j" offset="0.25"/></joint>
+    <joint name="m2" type="revolute"><parent link="c"/><child link="d"/><origin xyz="0.1 0 0"/><axis xyz="0 0 1"/>
+      <limit lower="-2" upper="2" effort="1" velocity="1"/><mimic joint="m1" offset="0.5"/></joint>
+  </robot>)";
+  const RobotModel m = RobotModelFromUrdf(robot, "g.urdf");
+  ASSERT_EQ(m.variables.size(), 1u);
+  EXPECT_EQ(m.joints[2].variable, "j");
+  EXPECT_DOUBLE_EQ(m.joints[2].p[kOriginOffset], 0.75);
+  // The third frame turns by q + 0.25 + (q + 0.75) about z after two 0.1 m steps.
+  const std::vector<double> q = {0.3};
+  const Eigen::Matrix4d T = KinematicPath(m, Attachment(), m.JointAttachment(2)).Evaluate(m, q.data());
+  EXPECT_NEAR(std::atan2(T(1, 0), T(0, 0)), 0.3 + 0.55 + 1.05, 1e-12);
+  auto refusal = [](const std::string& mimics) {
+    try {
+      RobotModelFromUrdf(R"(<robot name="g"><link name="a"/><link name="b"/><link name="c"/>
+        <joint name="j" type="revolute"><parent link="a"/><child link="b"/><axis xyz="0 0 1"/>
+          <limit lower="-1" upper="1" effort="1" velocity="1"/>)" + mimics.substr(0, mimics.find('|')) + R"(</joint>
+        <joint name="k" type="revolute"><parent link="b"/><child link="c"/><axis xyz="0 0 1"/>
+          <limit lower="-1" upper="1" effort="1" velocity="1"/>)" + mimics.substr(mimics.find('|') + 1) + R"(</joint>
+        </robot>)", "g.urdf");
+    } catch (const InputError& e) {
+      return std::string(e.what());
+    }
+    return std::string("accepted");
+  };
+  EXPECT_NE(refusal("<mimic joint='k'/>|<mimic joint='j'/>").find("the mimic joints form a cycle (j -> k -> j)"),
+            std::string::npos);
+  EXPECT_NE(refusal("|<mimic joint='k'/>").find("cycle (k -> k)"), std::string::npos);
+}
+
 TEST(Urdf, WritingIntoAnotherRobotsUrdfIsRefused) {
   const RobotModel dh = LoadRobotModel(Source("models/robots/ur5_tracker.json"));
   try {

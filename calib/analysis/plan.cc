@@ -20,8 +20,6 @@
 #include "models/base/interrupt.h"
 
 namespace calib {
-namespace {
-
 PlanOptions ReadPlanOptions(JsonObject plan, const std::filesystem::path& file) {
   PlanOptions o;
   plan.Choice("scenario", "tracker", {"tracker"});
@@ -79,6 +77,8 @@ PlanOptions ReadPlanOptions(JsonObject plan, const std::filesystem::path& file) 
   plan.Finish();
   return o;
 }
+
+namespace {
 
 // The rms and the largest of sqrt(tr(J_i C J_i^T)) over the test
 // configurations, C the covariance `cov` of the columns it names.

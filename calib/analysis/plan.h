@@ -88,6 +88,10 @@ struct Plan {
   std::vector<PlanRow> rows;
 };
 
+// The "plan" block of a plan file (`file` names it and anchors a
+// candidates_file); throws InputError naming the key.
+PlanOptions ReadPlanOptions(JsonObject plan, const std::filesystem::path& file);
+
 // Reads a plan file: a job file (robot, frames, parameters, identifiability,
 // analysis, solver) whose "plan" block replaces "datasets" (docs/formats.md);
 // the candidates and the test configurations are simulated on reading.

@@ -1,6 +1,6 @@
 # libFuzzer targets for the loaders (job, robot model, datasets of every kind),
 # built only in a clang build with -DCALIB_FUZZ=ON (see tests/fuzz/run_fuzzers.sh).
-foreach(target fuzz_job fuzz_robot fuzz_dataset fuzz_urdf)
+foreach(target fuzz_job fuzz_robot fuzz_dataset fuzz_urdf fuzz_options)
   add_executable(${target} ${target}.cc)
   target_link_libraries(${target} PRIVATE calib_engine)
   target_include_directories(${target} PRIVATE ${CMAKE_SOURCE_DIR})

@@ -14,7 +14,7 @@ mkdir -p "$build"
 cmake -S "$src" -B "$build" -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_COMPILER=clang++ \
       -DCALIB_FUZZ=ON -DCALIB_SANITIZE=address,undefined -DBUILD_TESTING=OFF > "$build/configure.log" 2>&1 \
   || { cat "$build/configure.log"; exit 2; }
-cmake --build "$build" -j2 --target fuzz_job fuzz_robot fuzz_dataset fuzz_urdf
+cmake --build "$build" -j2 --target fuzz_job fuzz_robot fuzz_dataset fuzz_urdf fuzz_options
 
 work=$build/fuzz
 mkdir -p "$work"
@@ -43,10 +43,38 @@ for i in "${!kinds[@]}"; do
   seed fuzz_dataset "$src/tests/bad_inputs/common/$k.csv" $((2 * i))
 done
 for f in "$src"/tests/bad_inputs/csv_*/samples.csv; do [ -f "$f" ] && seed fuzz_dataset "$f" 0; done
+# A URDF nested 9,000 elements deep (45,000 once overflowed the XML parser's
+# stack; 9,000 fits -max_len).
+mkdir -p "$work/fuzz_urdf/seeds"
+python3 -c "import sys; u=open(sys.argv[1]).read(); sys.stdout.write(u.replace('<link name=\"tool0\"/>', '<link name=\"tool0\"/>' + '<x>' * 9000 + '</x>' * 9000))" \
+  "$src/models/robots/ur5.urdf" > "$work/fuzz_urdf/seeds/deep_xml.urdf"
+# Options: 0 tracker scenario, 1 planar scenario, 2 a plan file's "plan"
+# block, 3 bench settings (the examples' and the corpus's).
+opt=$work/fuzz_options/seeds
+mkdir -p "$opt"
+n=0
+for f in "$src"/examples/*/*scenario*.json "$src"/tests/bad_inputs/simulate_*/o.json; do
+  [ -f "$f" ] && seed fuzz_options "$f" 0
+done
+for f in "$src"/tests/bad_inputs/simulate_planar_*/p.json; do [ -f "$f" ] && seed fuzz_options "$f" 1; done
+for f in "$src"/examples/tracker/plan_*.json "$src"/tests/bad_inputs/plan_*/plan.json; do
+  [ -f "$f" ] || continue
+  n=$((n + 1))
+  python3 -c "import json, sys; j=json.load(open(sys.argv[1])); sys.stdout.write(json.dumps(j.get('plan', {})))" "$f" \
+    > "$opt/plan_block_$n.json" 2> /dev/null || true
+  { printf '\x02'; cat "$opt/plan_block_$n.json"; } > "$opt/plan_block_$n.2" && rm "$opt/plan_block_$n.json"
+done
+for f in "$src"/tests/bad_inputs/bench_*/*.json "$src"/examples/tracker/ur5_tracker.json; do
+  [ -f "$f" ] || continue
+  n=$((n + 1))
+  python3 -c "import json, sys; j=json.load(open(sys.argv[1])); sys.stdout.write(json.dumps(j.get('bench', j)))" "$f" \
+    > "$opt/bench_$n.json" 2> /dev/null || true
+  { printf '\x03'; cat "$opt/bench_$n.json"; } > "$opt/bench_$n.3" && rm "$opt/bench_$n.json"
+done
 
 status=0
 printf "%-14s %12s %10s %8s %9s\n" target executions exec/s corpus findings
-for t in fuzz_job fuzz_robot fuzz_dataset fuzz_urdf; do
+for t in fuzz_job fuzz_robot fuzz_dataset fuzz_urdf fuzz_options; do
   dir=$work/$t
   mkdir -p "$dir/corpus" "$dir/findings"
   touch "$dir/.started"  # findings of earlier runs are not this run's
