@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cmath>
 
+#include "models/base/plausible.h"
 #include "datasets/io/csv.h"
 #include "datasets/io/sample_io.h"
 #include "datasets/simulators/inverse_kinematics.h"
@@ -124,7 +125,7 @@ CompensationSummary CompensateTargets(const RobotModel& nominal,
     const Eigen::Matrix4d wanted_nominal = path.Evaluate(nominal, start.data());
     Eigen::Vector3d position = wanted_nominal.topRightCorner<3, 1>();
     if (positions) {
-      for (int i = 0; i < 3; ++i) position[i] = table.NumberIn(r, table.Column(data[i]), -100, 100, "m");
+      for (int i = 0; i < 3; ++i) position[i] = table.NumberIn(r, table.Column(data[i]), -plausible::kLength_m, plausible::kLength_m, "m");
     }
     IkResult result =
         positions

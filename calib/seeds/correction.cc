@@ -1,5 +1,6 @@
 #include "calib/seeds/correction.h"
 
+#include "models/base/plausible.h"
 #include "datasets/io/csv.h"
 #include "datasets/io/json_reader.h"
 #include "datasets/io/sample_io.h"
@@ -26,9 +27,9 @@ int CorrectPoints(const CorrectionInputs& in, const std::filesystem::path& point
     }
     const JointRows rows = ReadJointRows(table, *in.robot, path.Variables(), data);
     for (size_t r = 0; r < table.rows.size(); ++r) {
-      const Eigen::Vector3d p(table.NumberIn(r, table.Column("camera_x"), -100, 100, "m"),
-                              table.NumberIn(r, table.Column("camera_y"), -100, 100, "m"),
-                              table.NumberIn(r, table.Column("camera_z"), -100, 100, "m"));
+      const Eigen::Vector3d p(table.NumberIn(r, table.Column("camera_x"), -plausible::kLength_m, plausible::kLength_m, "m"),
+                              table.NumberIn(r, table.Column("camera_y"), -plausible::kLength_m, plausible::kLength_m, "m"),
+                              table.NumberIn(r, table.Column("camera_z"), -plausible::kLength_m, plausible::kLength_m, "m"));
       const Eigen::Matrix4d T = path.Evaluate(*in.robot, rows.q[r].data());
       positions[r] = T.topLeftCorner<3, 3>() * p + T.topRightCorner<3, 1>();
     }
@@ -45,9 +46,9 @@ int CorrectPoints(const CorrectionInputs& in, const std::filesystem::path& point
       }
     }
     for (size_t r = 0; r < table.rows.size(); ++r) {
-      positions[r] = Eigen::Vector3d(table.NumberIn(r, table.Column("x"), -100, 100, "m"),
-                                     table.NumberIn(r, table.Column("y"), -100, 100, "m"),
-                                     table.NumberIn(r, table.Column("z"), -100, 100, "m"));
+      positions[r] = Eigen::Vector3d(table.NumberIn(r, table.Column("x"), -plausible::kLength_m, plausible::kLength_m, "m"),
+                                     table.NumberIn(r, table.Column("y"), -plausible::kLength_m, plausible::kLength_m, "m"),
+                                     table.NumberIn(r, table.Column("z"), -plausible::kLength_m, plausible::kLength_m, "m"));
     }
   }
   std::vector<std::string> header = table.header;

@@ -1,5 +1,6 @@
 #include "datasets/camera_arm/camera_arm_dataset.h"
 
+#include "models/base/plausible.h"
 #include "models/kinematic_path.h"
 #include "problems/camera_arm/camera_arm_builder.h"
 
@@ -21,9 +22,9 @@ std::vector<CameraArmSample> ReadSamples(const std::filesystem::path& file,
     CameraArmSample s;
     s.q = rows.q[r];
     s.weight = rows.weight[r];
-    s.p_camera = Eigen::Vector3d(table.NumberIn(r, x, -100, 100, "m"),
-                                 table.NumberIn(r, y, -100, 100, "m"),
-                                 table.NumberIn(r, z, -100, 100, "m"));
+    s.p_camera = Eigen::Vector3d(table.NumberIn(r, x, -plausible::kLength_m, plausible::kLength_m, "m"),
+                                 table.NumberIn(r, y, -plausible::kLength_m, plausible::kLength_m, "m"),
+                                 table.NumberIn(r, z, -plausible::kLength_m, plausible::kLength_m, "m"));
     if (!(s.p_camera.z() > 0)) table.Fail(r, z, "the cube must be in front of the sensor (camera_z > 0)");
     if (has_grasp) {
       s.grasp = table.rows[r][table.Column("grasp")];

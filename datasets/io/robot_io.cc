@@ -330,7 +330,16 @@ std::string JointTableCsv(const RobotModel& nominal, const RobotModel& calibrate
 }
 
 void SaveRobotModel(const RobotModel& model, const std::filesystem::path& file) {
-  WriteJsonFile(file, RobotModelToJson(model));
+  // Read back by the reader's rules before it is written: a value beyond
+  // them (a calibrated offset past 2 pi) stops here, named, not in the next
+  // command that reads the file.
+  const nlohmann::json json = RobotModelToJson(model);
+  try {
+    RobotModelFromJson(json, file.filename().string());
+  } catch (const InputError& e) {
+    throw std::runtime_error(std::string("not written, it would not read back: ") + e.what());
+  }
+  WriteJsonFile(file, json);
 }
 
 }  // namespace calib

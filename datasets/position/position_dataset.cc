@@ -1,5 +1,6 @@
 #include "datasets/position/position_dataset.h"
 
+#include "models/base/plausible.h"
 #include "models/kinematic_path.h"
 #include "problems/position/position_builder.h"
 
@@ -17,9 +18,9 @@ std::vector<PositionSample> ReadSamples(const std::filesystem::path& file,
     PositionSample s;
     s.q = rows.q[r];
     s.weight = rows.weight[r];
-    s.p = Eigen::Vector3d(table.NumberIn(r, x, -100, 100, "m"),
-                          table.NumberIn(r, y, -100, 100, "m"),
-                          table.NumberIn(r, z, -100, 100, "m"));
+    s.p = Eigen::Vector3d(table.NumberIn(r, x, -plausible::kLength_m, plausible::kLength_m, "m"),
+                          table.NumberIn(r, y, -plausible::kLength_m, plausible::kLength_m, "m"),
+                          table.NumberIn(r, z, -plausible::kLength_m, plausible::kLength_m, "m"));
     samples.push_back(std::move(s));
   }
   return samples;
