@@ -84,15 +84,17 @@ void RunCase(const Case& c, const fs::path& scratch) {
     test::WriteFile(file, "");
     fs::resize_file(file, c.make["bytes"].get<std::uintmax_t>());
   } else if (c.make.contains("nest")) {
-    // Deep XML: "@NEST@" in the file becomes `depth` nested elements.
+    // Deep XML: "@NEST@" in the file becomes `depth` nested elements named
+    // `element` (default x).
     const fs::path file = work / c.make["nest"].get<std::string>();
     std::string text = test::ReadText(file);
     const size_t at = text.find("@NEST@");
     ASSERT_NE(at, std::string::npos) << file;
     std::string deep;
     const int depth = c.make["depth"].get<int>();
-    for (int i = 0; i < depth; ++i) deep += "<x>";
-    for (int i = 0; i < depth; ++i) deep += "</x>";
+    const std::string element = c.make.value("element", std::string("x"));
+    for (int i = 0; i < depth; ++i) deep += "<" + element + ">";
+    for (int i = 0; i < depth; ++i) deep += "</" + element + ">";
     text.replace(at, 6, deep);
     test::WriteFile(file, text);
   } else if (!c.make.is_null() && !c.make.empty()) {

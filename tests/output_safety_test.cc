@@ -324,8 +324,12 @@ TEST_F(SignalTest, AKilledRunsTemporaryIsRemovedByTheNextRunAndNothingElse) {
 // name and removes, as it removes a marked one.
 TEST_F(SignalTest, AKillWhileTheTemporaryIsMadeLeavesOneTheNextRunRemoves) {
   MakeEarlierOutput();
-  for (const std::string marker : {"", "{\"program\": \"cal"}) {
-    SCOPED_TRACE(marker.empty() ? "no marker yet" : "half a marker");
+  // What the killed run left: nothing yet, or the first bytes of its marker
+  // (removed), or a file of that name with other bytes (kept: not calib's).
+  const std::vector<std::pair<std::string, bool>> leftovers = {
+      {"", true}, {"{\n \"program\": \"cal", true}, {"my notes\n", false}};
+  for (const auto& [marker, removed] : leftovers) {
+    SCOPED_TRACE("marker '" + marker + "'");
     EXPECT_EQ(RunAndSignal("temporary", SIGKILL), 128 + SIGKILL) << log_;
     const std::vector<std::string> left = Temporaries(dir_);
     ASSERT_EQ(left.size(), 1u);
@@ -333,9 +337,13 @@ TEST_F(SignalTest, AKillWhileTheTemporaryIsMadeLeavesOneTheNextRunRemoves) {
     if (!marker.empty()) WriteFile(dir_ / left[0] / ".calib-partial.json", marker);
     const Output next = Run("out");
     ASSERT_EQ(next.code, 0) << next.text;
-    EXPECT_NE(next.text.find("removed " + (dir_ / left[0]).string() + " left by a killed run"), std::string::npos)
-        << next.text;
-    EXPECT_TRUE(Temporaries(dir_).empty());
+    const bool said = next.text.find("removed " + (dir_ / left[0]).string() + " left by a killed run") != std::string::npos;
+    EXPECT_EQ(said, removed) << next.text;
+    EXPECT_EQ(Temporaries(dir_).empty(), removed);
+    if (!removed) {
+      EXPECT_EQ(ReadText(dir_ / left[0] / ".calib-partial.json"), marker);
+      fs::remove_all(dir_ / left[0]);  // made by this test
+    }
   }
   for (const char* f : {"out/result.json", "out/report.md", "out/report.html", "out/.calib-output.json"}) {
     before_.erase(f);  // rewritten by the next runs (timings)

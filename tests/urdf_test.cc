@@ -247,6 +247,14 @@ TEST(Urdf, AMimicOfAMimicSharesTheFirstLeadersVariable) {
   const std::vector<double> q = {0.3};
   const Eigen::Matrix4d T = KinematicPath(m, Attachment(), m.JointAttachment(2)).Evaluate(m, q.data());
   EXPECT_NEAR(std::atan2(T(1, 0), T(0, 0)), 0.3 + 0.55 + 1.05, 1e-12);
+  // Written back, each offset stays in its own <mimic> tag: the same kinematics.
+  std::string why;
+  const std::string written = CheckedCalibratedUrdf(robot, "g.urdf", m, &why);
+  ASSERT_FALSE(written.empty()) << why;
+  const RobotModel back = RobotModelFromUrdf(written, "g2.urdf");
+  EXPECT_LT((KinematicPath(back, Attachment(), back.JointAttachment(2)).Evaluate(back, q.data()) - T).cwiseAbs().maxCoeff(),
+            1e-14);
+  EXPECT_NE(written.find("<mimic joint=\"m1\" offset=\"0.5\"/>"), std::string::npos);
   auto refusal = [](const std::string& mimics) {
     try {
       RobotModelFromUrdf(R"(<robot name="g"><link name="a"/><link name="b"/><link name="c"/>

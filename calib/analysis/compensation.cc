@@ -5,11 +5,11 @@
 #include <algorithm>
 #include <cmath>
 
-#include "models/base/plausible.h"
 #include "datasets/io/csv.h"
 #include "datasets/io/sample_io.h"
 #include "datasets/simulators/inverse_kinematics.h"
 #include "models/base/errors.h"
+#include "models/base/plausible.h"
 #include "models/kinematic_path.h"
 
 namespace calib {

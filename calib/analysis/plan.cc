@@ -15,9 +15,9 @@
 #include "datasets/io/csv.h"
 #include "datasets/io/json_reader.h"
 #include "datasets/io/sample_io.h"
-#include "problems/point/point_path_builder.h"
 #include "models/base/errors.h"
 #include "models/base/interrupt.h"
+#include "problems/point/point_path_builder.h"
 
 namespace calib {
 PlanOptions ReadPlanOptions(JsonObject plan, const std::filesystem::path& file) {

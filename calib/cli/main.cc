@@ -820,12 +820,13 @@ int EvaluateCommand(const std::vector<std::string>& args) {
     spec.path = args[i];
     // Named after its folder; a name taken (a/data, b/data) or unusable gets
     // the argument's position, so that every dataset stays an entry of its own.
-    spec.name = std::filesystem::path(args[i]).parent_path().filename().string();
-    const bool taken = std::any_of(datasets.begin(), datasets.end(), [&](const calib::Dataset& d) { return d.spec.name == spec.name; });
-    if (spec.name.empty() || spec.name == "." || spec.name == ".." || !calib::plausible::NameProblem(spec.name).empty() ||
-        taken) {
-      spec.name = (taken ? spec.name + "_" : std::string("dataset_")) + std::to_string(i);
-    }
+    const auto taken = [&](const std::string& name) {
+      return std::any_of(datasets.begin(), datasets.end(), [&](const calib::Dataset& d) { return d.spec.name == name; });
+    };
+    std::string base = std::filesystem::path(args[i]).parent_path().filename().string();
+    if (base.empty() || base == "." || base == ".." || !calib::plausible::NameProblem(base).empty()) base = "dataset";
+    spec.name = base;
+    for (int k = 2; taken(spec.name); ++k) spec.name = base + "_" + std::to_string(k);
     const nlohmann::json meta = calib::ReadJsonFile(spec.path);
     if (!meta.is_object() || !meta.contains("kind") || !meta["kind"].is_string()) {
       throw calib::InputError(args[i] + ": kind: expected the dataset's kind (a string)");

@@ -7,6 +7,7 @@
 #include "calib/engine/bench_settings.h"
 #include "datasets/io/json_reader.h"
 #include "datasets/io/robot_io.h"
+#include "models/base/plausible.h"
 
 namespace calib {
 
@@ -122,6 +123,7 @@ void ReadParameters(JsonObject obj, CalibrationProblem* problem) {
       // A tolerance is a bound (the value anywhere within +-t of nominal): the
       // prior is the uniform distribution's sigma, t / sqrt(3).
       const double sigma = priors.Sigma(key, lengths ? 1.0 : 0.5, lengths ? "m" : "rad") / std::sqrt(3.0);
+      if (sigma < plausible::kMinSigma) priors.Fail(key, "a tolerance t gives sigma t/sqrt(3): " + plausible::SigmaRule());
       for (const Coordinate& c : Coordinates(pr.layout)) {
         if (c.block >= pr.layout.num_model_blocks() || pr.setup[c.block] || c.on_manifold || c.length != lengths) continue;
         set.prior[c.block][c.index] = {true, pr.initial[c.block][c.index], sigma};

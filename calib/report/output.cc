@@ -1189,6 +1189,18 @@ RunOutputNotes WriteRunOutputs(const CalibrationProblem& job,
                          " (robot.json and joint_table.csv hold the calibrated values)");
     }
   }
+  // robot.json and nominal_robot.json only when they read back (an accepted
+  // implausible result may put a set-up frame beyond 100 m); the rest stays.
+  RobotModel nominal = ModelWithValues(job, job.initial);
+  nominal.description = "Nominal model of job '" + job.name + "' (the robot with the job's frames, at the values the fit "
+                        "started from). " + job.model->description;
+  const std::string robot_problem = RobotFileProblem(calibrated, "robot.json");
+  const std::string nominal_problem = RobotFileProblem(nominal, "nominal_robot.json");
+  for (const std::string& p : {robot_problem, nominal_problem}) {
+    if (!p.empty()) warnings.push_back("not written, it would not read back: " + p + " (result.json holds the values)");
+  }
+  if (!robot_problem.empty()) more["robot_json_not_written"] = robot_problem;
+  if (!nominal_problem.empty()) more["nominal_robot_json_not_written"] = nominal_problem;
   // Models not in standard DH are also written as a standard DH table.
   const DhTables dh = ConvertedDh(*job.model, calibrated);
   if (dh.wanted) more["dh_table"] = DhTableJson(dh);
@@ -1202,14 +1214,11 @@ RunOutputNotes WriteRunOutputs(const CalibrationProblem& job,
   WriteJsonFile(
       dir / "identifiability.json",
       IdentifiabilityJson(run.at_solution.identifiability, run.at_solution.covariance, run.auto_fixed));
-  SaveRobotModel(calibrated, dir / "robot.json");
+  if (robot_problem.empty()) SaveRobotModel(calibrated, dir / "robot.json");
   // The model the fit started from, with the job's set-up frames (and the
   // registration the data guessed): what `calib correct --nominal` and
   // `calib evaluate` compare the calibrated one with.
-  RobotModel nominal = ModelWithValues(job, job.initial);
-  nominal.description = "Nominal model of job '" + job.name + "' (the robot with the job's frames, at the values the fit "
-                        "started from). " + job.model->description;
-  SaveRobotModel(nominal, dir / "nominal_robot.json");
+  if (nominal_problem.empty()) SaveRobotModel(nominal, dir / "nominal_robot.json");
   WriteTextFile(dir / "joint_table.csv", JointTableCsv(*job.model, calibrated));
   if (!urdf.empty()) WriteTextFile(dir / "robot.urdf", urdf);
   if (dh.nominal.ok && dh.calibrated.ok) {

@@ -1,10 +1,10 @@
 #include "calib/seeds/correction.h"
 
-#include "models/base/plausible.h"
 #include "datasets/io/csv.h"
 #include "datasets/io/json_reader.h"
 #include "datasets/io/sample_io.h"
 #include "datasets/simulators/hand_eye_simulator.h"
+#include "models/base/plausible.h"
 #include "models/kinematic_path.h"
 
 namespace calib {

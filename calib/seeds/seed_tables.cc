@@ -74,7 +74,28 @@ void CheckRun(const nlohmann::json& r) {
     }
   }
   if (!r.contains("parameters") || !r["parameters"].is_array()) fail("no parameters");
+  for (size_t p = 0; p < r["parameters"].size(); ++p) {
+    const nlohmann::json& q = r["parameters"][p];
+    if (!q.is_object() || !q.contains("name") || !q["name"].is_string()) {
+      fail("parameters[" + std::to_string(p) + "] has no name");
+    }
+    for (const char* key : {"nominal", "truth"}) {
+      if (q.contains(key) && !q[key].is_number()) fail("parameters[" + std::to_string(p) + "]." + key + " is not a number");
+    }
+    if (q.contains("free") && !q["free"].is_boolean()) fail("parameters[" + std::to_string(p) + "].free is not true or false");
+  }
   if (!r.contains("datasets") || !r["datasets"].is_array() || r["datasets"].empty()) fail("no datasets");
+  const nlohmann::json& d = r["datasets"][0];
+  if (!d.is_object() || !d.contains("name") || !d["name"].is_string()) fail("datasets[0] has no name");
+  if (d.contains("chain")) {
+    if (!d["chain"].is_array()) fail("datasets[0].chain is not a list");
+    for (const nlohmann::json& link : d["chain"]) {
+      if (!link.is_object() || !link.contains("joint") || !link["joint"].is_string() || !link.contains("reversed") ||
+          !link["reversed"].is_boolean()) {
+        fail("datasets[0].chain: a link without joint and reversed");
+      }
+    }
+  }
 }
 
 std::vector<Run> ReadRuns(const std::vector<std::filesystem::path>& run_dirs) {
@@ -249,7 +270,9 @@ std::string SeedTables(const std::vector<std::filesystem::path>& run_dirs) {
   try {
     return Tables(runs);
   } catch (const nlohmann::json::exception& e) {
-    throw InputError("calib tables: a result.json lacks what the tables read (" + Plain(e.what()) + ")");
+    std::string files;
+    for (const auto& dir : run_dirs) files += (files.empty() ? "" : ", ") + (dir / "result.json").string();
+    throw InputError("calib tables: " + files + ": a result.json lacks what the tables read (" + Plain(e.what()) + ")");
   }
 }
 

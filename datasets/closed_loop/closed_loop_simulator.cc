@@ -7,13 +7,13 @@
 #include <cmath>
 #include <cstdio>
 
-#include "models/base/plausible.h"
 #include "datasets/closed_loop/closed_loop_dataset.h"
 #include "datasets/io/json_reader.h"
 #include "datasets/io/robot_io.h"
 #include "datasets/scenario.h"
 #include "datasets/simulators/self_touch_simulator.h"
 #include "models/base/errors.h"
+#include "models/base/plausible.h"
 
 namespace calib {
 namespace {

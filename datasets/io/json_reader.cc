@@ -91,10 +91,35 @@ class JsonPathTracker {
 
 }  // namespace
 
+namespace {
+
+// No key or string of a JSON input holds NUL: a name or path would be cut
+// there by the system (what `where` leads to names it).
+void RefuseNul(const nlohmann::json& j, const std::string& file, const std::string& where) {
+  const auto fail = [&](const std::string& at) {
+    throw InputError(file + ": " + (at.empty() ? std::string("(top level)") : at) + ": holds a NUL byte (\\u0000)");
+  };
+  if (j.is_string()) {
+    if (j.get_ref<const std::string&>().find('\0') != std::string::npos) fail(where);
+  } else if (j.is_object()) {
+    for (auto it = j.begin(); it != j.end(); ++it) {
+      const std::string at = where.empty() ? it.key() : where + "." + it.key();
+      if (it.key().find('\0') != std::string::npos) fail(at);
+      RefuseNul(it.value(), file, at);
+    }
+  } else if (j.is_array()) {
+    for (size_t i = 0; i < j.size(); ++i) RefuseNul(j[i], file, where + "[" + std::to_string(i) + "]");
+  }
+}
+
+}  // namespace
+
 nlohmann::json ParseJsonText(const std::string& text, const std::string& file) {
   JsonPathTracker tracker(file);
   try {
-    return nlohmann::json::parse(text, std::ref(tracker));
+    nlohmann::json j = nlohmann::json::parse(text, std::ref(tracker));
+    RefuseNul(j, file, "");
+    return j;
   } catch (const nlohmann::json::parse_error& e) {
     // "[json.exception.parse_error.101] parse error at line 3, column 1: ..."
     // without the library's tag.
@@ -235,10 +260,7 @@ bool JsonObject::Bool(const std::string& key, bool fallback) {
 std::string JsonObject::String(const std::string& key) {
   const nlohmann::json& v = Raw(key);
   if (!v.is_string()) Fail(key, "expected a string, got " + Describe(v));
-  const std::string& text = v.get_ref<const std::string&>();
-  // A name or a path never holds NUL; the system would cut it there.
-  if (text.find('\0') != std::string::npos) Fail(key, "holds a NUL byte (\\u0000)");
-  return text;
+  return v.get<std::string>();
 }
 
 std::string JsonObject::String(const std::string& key, const std::string& fallback) {

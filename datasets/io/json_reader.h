@@ -71,10 +71,12 @@ class JsonObject {
   std::set<std::string> read_;
 };
 
-// A number from JSON that must be finite; the description goes into errors.
+// A JSON value as errors show it: its type and text (cut at 60 characters).
 std::string Describe(const nlohmann::json& value);
 
-// Writes `text` to `file` via a temporary and a rename.
+// Writes `text` to `file` where it stands (every output goes into a temporary
+// folder moved into place whole: datasets/io/output_folder.h); a failure
+// throws std::runtime_error with the system's reason.
 void WriteTextFile(const std::filesystem::path& file, const std::string& text);
 // `j` indented by one, a line end after; a byte that is not UTF-8 (a path
 // in another encoding) is written as U+FFFD.

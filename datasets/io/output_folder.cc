@@ -85,6 +85,27 @@ bool WriterMayBeAlive(pid_t pid, const nlohmann::json& writer) {
   return kill(pid, 0) == 0 || errno == EPERM;
 }
 
+// Whether process `pid` started after `folder` was last changed (its pid then
+// names another process than the folder's writer). The start is boot time
+// (btime of /proc/stat) plus the process's start ticks.
+bool StartedAfter(pid_t pid, const fs::path& folder) {
+  const unsigned long long ticks = ProcessStartTicks(pid);
+  struct stat st {};
+  if (ticks == 0 || ::stat(folder.c_str(), &st) != 0) return false;
+  std::istringstream proc(ReadSmallFile("/proc/stat"));
+  long long boot = -1;
+  for (std::string key; proc >> key;) {
+    if (key == "btime") {
+      proc >> boot;
+      break;
+    }
+  }
+  const long hz = ::sysconf(_SC_CLK_TCK);
+  if (boot < 0 || hz <= 0) return false;
+  const double started = static_cast<double>(boot) + static_cast<double>(ticks) / static_cast<double>(hz);
+  return started > static_cast<double>(st.st_mtime) + 2.0;  // btime is whole seconds
+}
+
 std::string Tag(const std::string& name) {
   uint64_t h = 1469598103934665603ULL;  // FNV-1a
   for (unsigned char c : name) h = (h ^ c) * 1099511628211ULL;
@@ -189,6 +210,22 @@ void CheckProtectedPlace(const fs::path& target, const std::string& what) {
   }
 }
 
+// A failure of the system, not of the user's input: the disk is full, a quota
+// or an I/O error.
+bool SystemFailure(int code) { return code == ENOSPC || code == EDQUOT || code == EIO || code == EROFS; }
+
+// The first bytes of the marker MakeTemporary writes for `target` (as
+// WriteJson lays it out: keys sorted, one per line), up to the writer's
+// identity, which only the writer knew.
+std::string MarkerPrefix(const fs::path& target) {
+  const std::string full = nlohmann::json({{"program", "calib"},
+                                           {"version", CALIB_VERSION},
+                                           {"target", target.filename().string()},
+                                           {"writer", nullptr}})
+                               .dump(1, ' ', false, nlohmann::json::error_handler_t::replace);
+  return full.substr(0, full.find("\"writer\""));
+}
+
 // Temporaries .calib-tmp-PID-TAG beside `target` whose writer is gone and
 // which carry one of our markers; returns what was removed.
 std::vector<std::string> RemoveDeadTemporaries(const fs::path& target, std::vector<long>* live = nullptr) {
@@ -216,9 +253,16 @@ std::vector<std::string> RemoveDeadTemporaries(const fs::path& target, std::vect
     // it empty or with (part of) the marker only: its name says whose it is.
     bool only_marker = true;
     for (const fs::directory_entry& inside : fs::directory_iterator(e.path(), ec)) {
-      only_marker = only_marker && inside.path().filename() == kPartialMarker && inside.is_regular_file() &&
-                    !inside.is_symlink();
+      bool ours_inside = inside.path().filename() == kPartialMarker && inside.is_regular_file() && !inside.is_symlink();
+      if (ours_inside) {
+        // Empty, or the first bytes of the marker this target's writer writes.
+        const std::string text = ReadSmallFile(inside.path()), prefix = MarkerPrefix(target);
+        ours_inside = text.size() <= prefix.size() ? prefix.compare(0, text.size(), text) == 0
+                                                   : text.compare(0, prefix.size(), prefix) == 0;
+      }
+      only_marker = only_marker && ours_inside;
     }
+    const bool unmarked = !partial.is_object() && !output.is_object();
     const bool ours = (partial.is_object() && partial.value("target", std::string()) == target.filename().string()) ||
                       output.is_object() || (!ec && only_marker);
     if (!ours) continue;
@@ -226,7 +270,10 @@ std::vector<std::string> RemoveDeadTemporaries(const fs::path& target, std::vect
         partial.is_object()  ? partial.value("writer", nlohmann::json())
         : output.is_object() ? output.value("writer", nlohmann::json())
                              : nlohmann::json();
-    if (WriterMayBeAlive(pid, writer)) {
+    // Without a marker there is no start time to compare: a process that
+    // started after the folder was made has only reused the pid.
+    const bool reused = unmarked && pid != ::getpid() && StartedAfter(pid, e.path());
+    if (!reused && WriterMayBeAlive(pid, writer)) {
       if (live && pid != ::getpid()) live->push_back(pid);
       continue;
     }
@@ -241,19 +288,33 @@ fs::path MakeTemporary(const fs::path& target) {
   const fs::path tmp = TemporaryFor(target);
   std::error_code ec;
   fs::create_directories(target.parent_path(), ec);
-  if (ec) throw InputError(target.parent_path().string() + ": cannot create the folder: " + ec.message());
+  if (ec) {
+    const std::string what = target.parent_path().string() + ": cannot create the folder: " + ec.message();
+    if (SystemFailure(ec.value())) throw std::runtime_error(what);
+    throw InputError(what);
+  }
   if (!fs::create_directory(tmp, ec) || ec) {
-    throw InputError(tmp.string() + ": cannot create a temporary folder beside the output" +
-                     (ec ? ": " + ec.message() : std::string(" (it exists)")));
+    const std::string what = target.string() + ": cannot create the temporary folder beside it" +
+                             (ec ? ": " + ec.message() : std::string(" (it exists)"));
+    if (ec && SystemFailure(ec.value())) throw std::runtime_error(what);
+    throw InputError(what);
   }
   // A kill from here until the marker is complete leaves the folder empty or
   // with part of the marker: RemoveDeadTemporaries knows it by its name.
   TestHoldPoint("temporary");
-  WriteJson(tmp / kPartialMarker,
-            {{"program", "calib"},
-             {"version", CALIB_VERSION},
-             {"target", target.filename().string()},
-             {"writer", WriterIdentity()}});
+  try {
+    WriteJson(tmp / kPartialMarker,
+              {{"program", "calib"},
+               {"version", CALIB_VERSION},
+               {"target", target.filename().string()},
+               {"writer", WriterIdentity()}});
+  } catch (const std::exception& e) {
+    fs::remove_all(tmp, ec);  // ours: made just above
+    const std::string what = e.what();
+    const size_t colon = what.rfind(": ");
+    throw std::runtime_error(target.string() + ": cannot start writing: " +
+                             (colon == std::string::npos ? what : what.substr(colon + 2)));
+  }
   return tmp;
 }
 
@@ -337,12 +398,13 @@ fs::path ResolveOutputPath(const fs::path& out) {
                        " bytes long; a file or folder name holds at most " + std::to_string(NAME_MAX));
     }
   }
-  // The temporary beside it (.calib-tmp-PID-TAG/NAME) must fit PATH_MAX too.
+  // The temporary beside it (.calib-tmp-PID-TAG, 30 bytes) and the files in
+  // an output (plots/..., poses/poses_NNN.csv: under 100) must fit PATH_MAX.
   const size_t length = fs::absolute(out).string().size();
-  if (length + 32 >= PATH_MAX) {
+  if (length + 130 >= PATH_MAX) {
     throw InputError(text.substr(0, 40) + "...: the output path is " + std::to_string(length) +
-                     " bytes long (with the temporary beside it, more than the " + std::to_string(PATH_MAX) +
-                     " a path may have)");
+                     " bytes long (with the temporary beside it and the files in it, more than the " +
+                     std::to_string(PATH_MAX) + " a path may have)");
   }
   fs::path abs = fs::absolute(out).lexically_normal();
   while (!abs.has_filename() && abs != abs.root_path()) abs = abs.parent_path();
@@ -407,6 +469,11 @@ void OutputFolder::Write(const std::function<void(const fs::path& dir)>& write) 
     std::error_code ec;
     fs::remove_all(tmp, ec);
     throw;
+  } catch (const fs::filesystem_error& e) {
+    // The path and the system's reason, not the library's wording.
+    std::error_code ec;
+    fs::remove_all(tmp, ec);
+    throw std::runtime_error(Untemporary(e.path1().string(), tmp, target_) + ": " + e.code().message());
   } catch (const std::exception& e) {
     std::error_code ec;
     fs::remove_all(tmp, ec);
@@ -432,9 +499,16 @@ void OutputFolder::Commit(const fs::path& tmp) {
   if (renameat2(AT_FDCWD, tmp.c_str(), AT_FDCWD, target_.c_str(), RENAME_EXCHANGE) != 0) {
     throw std::runtime_error(target_.string() + ": cannot swap the new output into place: " + std::strerror(errno));
   }
-  if (was_empty && stated) ::chmod(target_.c_str(), before.st_mode & 07777);
+  std::string kept = " (its owner and mode kept)";
+  if (was_empty && stated) {
+    // Owner first: a change of owner clears the set-id bits chmod then sets.
+    if ((::getuid() == 0 && ::lchown(target_.c_str(), before.st_uid, before.st_gid) != 0) ||
+        ::chmod(target_.c_str(), before.st_mode & 07777) != 0) {
+      kept = std::string(" (its owner and mode could not be kept: ") + std::strerror(errno) + ")";
+    }
+  }
   if (RemoveMarkedOutput(tmp)) {
-    notes_.push_back(was_empty ? "wrote into the empty folder " + target_.string() + " (its permissions kept)"
+    notes_.push_back(was_empty ? "wrote into the empty folder " + target_.string() + kept
                                : "replaced the earlier output in " + target_.string());
   } else {
     notes_.push_back("replaced the earlier output in " + target_.string() +
@@ -482,6 +556,11 @@ void OutputFile::Write(const std::function<void(const fs::path& file)>& write) {
     std::error_code ec;
     fs::remove_all(tmp, ec);
     throw;
+  } catch (const fs::filesystem_error& e) {
+    // The path and the system's reason, not the library's wording.
+    std::error_code ec;
+    fs::remove_all(tmp, ec);
+    throw std::runtime_error(Untemporary(e.path1().string(), tmp / target_.filename(), target_) + ": " + e.code().message());
   } catch (const std::exception& e) {
     std::error_code ec;
     fs::remove_all(tmp, ec);

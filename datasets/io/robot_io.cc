@@ -138,6 +138,10 @@ Joint ReadJoint(JsonObject obj) {
   return j;
 }
 
+// An angle past a whole turn (a calibrated offset that drifted) as the same
+// angle within one, which the reader takes; anything within one is kept as is.
+double WithinOneTurn(double x) { return plausible::Angle(x) ? x : std::remainder(x, 2 * M_PI); }
+
 nlohmann::json WriteJoint(const Joint& j) {
   nlohmann::json out = {{"name", j.name}};
   if (!j.link.empty()) out["link"] = j.link;
@@ -149,14 +153,14 @@ nlohmann::json WriteJoint(const Joint& j) {
     out["rpy"] = {rpy[0], rpy[1], rpy[2]};
     if (j.type != JointType::kFixed) {
       out["axis"] = {j.axis.x(), j.axis.y(), j.axis.z()};
-      out["offset"] = j.p[kOriginOffset];
+      out["offset"] = j.type == JointType::kPrismatic ? j.p[kOriginOffset] : WithinOneTurn(j.p[kOriginOffset]);
     }
   } else {
     out["a"] = j.p[kDhA];
     out["d"] = j.p[kDhD];
-    out["alpha"] = j.p[kDhAlpha];
-    out["offset"] = j.p[kDhOffset];
-    if (j.convention == Convention::kHayati) out["beta"] = j.p[kDhBeta];
+    out["alpha"] = WithinOneTurn(j.p[kDhAlpha]);
+    out["offset"] = j.type == JointType::kPrismatic ? j.p[kDhOffset] : WithinOneTurn(j.p[kDhOffset]);
+    if (j.convention == Convention::kHayati) out["beta"] = WithinOneTurn(j.p[kDhBeta]);
   }
   if (j.type != JointType::kFixed) {
     out["limits"] = {j.lower, j.upper};
@@ -329,17 +333,22 @@ std::string JointTableCsv(const RobotModel& nominal, const RobotModel& calibrate
   return out;
 }
 
+std::string RobotFileProblem(const RobotModel& model, const std::string& name) {
+  try {
+    RobotModelFromJson(RobotModelToJson(model), name);
+  } catch (const InputError& e) {
+    return e.what();
+  }
+  return "";
+}
+
 void SaveRobotModel(const RobotModel& model, const std::filesystem::path& file) {
   // Read back by the reader's rules before it is written: a value beyond
-  // them (a calibrated offset past 2 pi) stops here, named, not in the next
+  // them (a set-up frame past 100 m) stops here, named, not in the next
   // command that reads the file.
-  const nlohmann::json json = RobotModelToJson(model);
-  try {
-    RobotModelFromJson(json, file.filename().string());
-  } catch (const InputError& e) {
-    throw std::runtime_error(std::string("not written, it would not read back: ") + e.what());
-  }
-  WriteJsonFile(file, json);
+  const std::string problem = RobotFileProblem(model, file.filename().string());
+  if (!problem.empty()) throw std::runtime_error("not written, it would not read back: " + problem);
+  WriteJsonFile(file, RobotModelToJson(model));
 }
 
 }  // namespace calib

@@ -10,7 +10,12 @@
 
 namespace calib {
 
-// A .urdf file is read as URDF (datasets/io/urdf_io.h), anything else as robot.json.
+// Why `model` written as a robot file would not read back (a value beyond
+// the readers' rules, e.g. a set-up frame past 100 m), named as `name`; empty
+// when it would.
+std::string RobotFileProblem(const RobotModel& model, const std::string& name);
+
+// A URDF (IsUrdfFile, datasets/io/urdf_io.h) is read as URDF, anything else as robot.json.
 RobotModel LoadRobotModel(const std::filesystem::path& file);
 RobotModel RobotModelFromJson(const nlohmann::json& json, const std::string& file);
 // Appends the frames listed under `key` of `owner` ({"name", "parent": a joint
@@ -24,6 +29,11 @@ void AddFrames(JsonObject& owner, const std::string& key, RobotModel* model);
 // convention "base"); `calibrated` has `nominal`'s joints, chains and frames.
 std::string JointTableCsv(const RobotModel& nominal, const RobotModel& calibrated);
 nlohmann::json RobotModelToJson(const RobotModel& model);
+// Why `model` written as a robot file would not read back (a value beyond
+// the readers' rules, e.g. a set-up frame past 100 m), named as `name`; empty
+// when it would. An angle past a whole turn is written within one.
+std::string RobotFileProblem(const RobotModel& model, const std::string& name);
+// Writes `model`; throws (naming the value) when it would not read back.
 void SaveRobotModel(const RobotModel& model, const std::filesystem::path& file);
 
 }  // namespace calib

@@ -95,9 +95,25 @@ class TreeWalk {
     return false;
   }
 
-  std::string Where(const urdf::Joint& j) const { return file_ + ": joint '" + j.name + "'"; }
+  std::string Where(const urdf::Joint& j) const { return file_ + ": joint '" + Printable(j.name) + "'"; }
+
+  // A name as a message can show it: bytes that are not printable ASCII as '?'.
+  static std::string Printable(std::string name) {
+    for (char& c : name) {
+      const unsigned char u = static_cast<unsigned char>(c);
+      if (u < 0x20 || u >= 0x7F) c = '?';
+    }
+    return name;
+  }
+
+  // Names become CSV columns and parameter names (plausible::NameProblem).
+  void CheckName(const std::string& what, const std::string& name) const {
+    const std::string problem = plausible::NameProblem(name);
+    if (!problem.empty()) throw InputError(file_ + ": " + what + " '" + Printable(name) + "': its name holds " + problem);
+  }
 
   Joint ReadJoint(const urdf::Joint& u) {
+    CheckName("joint", u.name);
     Joint j;
     j.name = u.name;
     j.link = u.child_link_name;
@@ -195,6 +211,7 @@ class TreeWalk {
         longer.push_back(index);
         Visit(*child, index, Eigen::Matrix4d::Identity(), longer);
       } else {
+        CheckName("link", child->name);
         Frame f;
         f.name = child->name;
         f.parent_joint = owner;
@@ -260,8 +277,9 @@ bool ScanTags(const std::string& xml, std::vector<Tag>* tags) {
     // element: TinyXML (2.6, which urdfdom parses with) reads it as an
     // unknown node up to the first '>', quotes or not. The check of the
     // written URDF guards the rest.
-    const char next = i + 1 < xml.size() ? xml[i + 1] : '\0';
-    if (!(std::isalpha(static_cast<unsigned char>(next)) || next == '_' || next == '/' || next == '!' || next == '?')) {
+    // (TinyXML counts every byte from 0x80 up as a letter: "<é>" opens one.)
+    const unsigned char next = i + 1 < xml.size() ? static_cast<unsigned char>(xml[i + 1]) : 0;
+    if (!(std::isalpha(next) || next >= 0x80 || next == '_' || next == '/' || next == '!' || next == '?')) {
       const size_t e = xml.find('>', i + 1);
       if (e == std::string::npos) return false;
       i = e + 1;
@@ -414,8 +432,15 @@ std::map<std::string, Origin> Origins(const urdf::ModelInterface& urdf,
       }
       Eigen::Matrix4d T = joint.OriginMatrix();
       if (joint.type != JointType::kFixed) {
-        // A mimic joint's own offset stays in its <mimic> tag.
-        const double fold = joint.p[kOriginOffset] - (u->mimic ? u->mimic->offset : 0.0);
+        // A mimic joint's offsets (its own and its leaders', added up when it
+        // was read) stay in their <mimic> tags.
+        double mimic_offsets = 0;
+        size_t steps = 0;  // (a cycle is refused when read; bounded here all the same)
+        for (urdf::JointConstSharedPtr f = u; f && f->mimic && steps++ < urdf.joints_.size();
+             f = urdf.getJoint(f->mimic->joint_name)) {
+          mimic_offsets += f->mimic->offset;
+        }
+        const double fold = joint.p[kOriginOffset] - mimic_offsets;
         if (joint.type == JointType::kRevolute) {
           T = T * AxisRotation<double>(joint.axis, fold);
         } else {

@@ -4,11 +4,11 @@
 #include <algorithm>
 #include <cmath>
 
-#include "models/base/plausible.h"
 #include "datasets/io/robot_io.h"
 #include "datasets/simulators/truth_perturbation.h"
 #include "models/base/errors.h"
 #include "models/base/interrupt.h"
+#include "models/base/plausible.h"
 #include "problems/point/point_path_builder.h"
 
 namespace calib {

@@ -3,17 +3,18 @@
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <random>
 
-#include "models/base/plausible.h"
 #include "datasets/io/csv.h"
 #include "datasets/io/json_reader.h"
-#include "datasets/io/sample_io.h"
 #include "datasets/io/robot_io.h"
+#include "datasets/io/sample_io.h"
 #include "datasets/simulators/truth_perturbation.h"
 #include "models/base/errors.h"
 #include "models/base/interrupt.h"
+#include "models/base/plausible.h"
 #include "models/transform.h"
 #include "problems/point/point_path_builder.h"
 #include "problems/position/position_builder.h"
@@ -246,8 +247,9 @@ TrackerScenario TrackerScenario::FromOptions(const ScenarioOptions& o) {
   j.Finish();
   if (s.noise_m + s.noise_per_m <= 0) throw InputError(o.options_file + ": noise_m and noise_per_m are both 0");
   if (s.noise_m + 0.1 * s.noise_per_m < plausible::kMinSigma) {
-    throw InputError(o.options_file + ": noise_m + noise_per_m x 0.1 m is " + std::to_string(s.noise_m + 0.1 * s.noise_per_m) +
-                     " m, " + plausible::SigmaRule());
+    char value[32];
+    std::snprintf(value, sizeof value, "%g", s.noise_m + 0.1 * s.noise_per_m);
+    throw InputError(o.options_file + ": noise_m + noise_per_m x 0.1 m is " + value + " m, " + plausible::SigmaRule());
   }
   if (s.samples < 1 || s.samples > 100000 || s.held_out < 0 || s.held_out > 100000) {
     throw InputError("tracker scenario: --samples must lie in [1, 100000] and --held_out in [0, 100000] (got " +

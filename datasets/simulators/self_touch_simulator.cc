@@ -6,12 +6,12 @@
 #include <cmath>
 #include <nlohmann/json.hpp>
 
-#include "models/base/plausible.h"
 #include "datasets/io/json_reader.h"
 #include "datasets/io/robot_io.h"
 #include "datasets/simulators/inverse_kinematics.h"
 #include "models/base/errors.h"
 #include "models/base/interrupt.h"
+#include "models/base/plausible.h"
 
 namespace calib {
 namespace {
@@ -335,16 +335,16 @@ void WriteSelfTouchDataset(const std::filesystem::path& dir,
   // The noise as its sources, measured on the inliers (the loader prefers it
   // to the total position_sigma_m): the skin's along and across it, and the
   // encoders'.
-  if (sim.tangent_sigma_m > 0 && sim.normal_sigma_m > 0) {
+  // Noise below what any instrument measures (a noise-free simulation) is not stated.
+  if (sim.tangent_sigma_m >= plausible::kMinSigma && sim.normal_sigma_m >= plausible::kMinSigma) {
     out["taxel_noise"] = {
         {"tangent_sigma_m", sim.tangent_sigma_m}, {"normal_sigma_m", sim.normal_sigma_m}, {"surface_correction", true}};
   }
-  if (o.encoder_sigma_rad > 0) out["encoder_sigma_rad"] = o.encoder_sigma_rad;
+  if (o.encoder_sigma_rad >= plausible::kMinSigma) out["encoder_sigma_rad"] = o.encoder_sigma_rad;
   if (o.outlier_fraction > 0) {
     out["simulation"]["outlier_fraction"] = o.outlier_fraction;
     out["simulation"]["outliers"] = sim.outliers;  // sample indices of the wrong contacts
   }
-  // Noise below what any instrument measures (a noise-free simulation) is not stated.
   if (!(out["position_sigma_m"].get<double>() >= plausible::kMinSigma)) out.erase("position_sigma_m");
   WriteJsonFile(dir / "dataset.json", out);
 }

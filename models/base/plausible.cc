@@ -46,7 +46,7 @@ std::string NameProblem(const std::string& name) {
     if (n == 0) {
       char hex[8];
       std::snprintf(hex, sizeof hex, "0x%02X", c);
-      return "the byte " + std::string(hex) + " at position " + std::to_string(i) + " is not UTF-8";
+      return "the byte " + std::string(hex) + " at position " + std::to_string(i) + ", which is not UTF-8";
     }
     if (c < 0x20 || c == 0x7F) return "a control character (a tab, a line break) at position " + std::to_string(i);
     if (c == ',' || c == '"') {

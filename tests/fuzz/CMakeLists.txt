@@ -8,3 +8,5 @@ foreach(target fuzz_job fuzz_robot fuzz_dataset fuzz_urdf fuzz_options)
   target_compile_options(${target} PRIVATE ${CALIB_WARNINGS} -fsanitize=fuzzer)
   target_link_options(${target} PRIVATE -fsanitize=fuzzer)
 endforeach()
+# The plan's options are read by the analysis layer.
+target_link_libraries(fuzz_options PRIVATE calib_analysis)
