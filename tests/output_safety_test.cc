@@ -361,17 +361,21 @@ TEST_F(OutputSafetyTest, AFullDiskSaysSoAndLeavesNothing) {
     fs::remove(small);
     GTEST_SKIP() << "cannot mount a small tmpfs here (needs root)";
   }
-  const Output out = Run("small/out");
-  const std::vector<std::string> left = Temporaries(small);
-  const bool empty = fs::is_empty(small);
+  // Filled during the write (24 kB hold the marker, not the outputs), then
+  // full before the run starts (a filler file takes every block).
+  for (const bool full_before : {false, true}) {
+    SCOPED_TRACE(full_before ? "full before the run" : "filled while writing");
+    if (full_before) test::RunShell("cat /dev/zero > " + (small / "filler").string() + " 2> /dev/null");
+    const Output out = Run("small/out");
+    EXPECT_EQ(out.code, 1) << out.text;
+    EXPECT_NE(out.text.find("No space left on device"), std::string::npos) << out.text;
+    EXPECT_NE(out.text.find((small / "out").string()), std::string::npos) << out.text;
+    EXPECT_EQ(out.text.find(".calib-tmp"), std::string::npos) << out.text;
+    EXPECT_TRUE(Temporaries(small).empty());
+    EXPECT_FALSE(fs::exists(small / "out"));
+  }
   test::RunShell("umount " + small.string());
   fs::remove(small);
-  EXPECT_EQ(out.code, 1) << out.text;
-  EXPECT_NE(out.text.find("No space left on device"), std::string::npos) << out.text;
-  EXPECT_NE(out.text.find((small / "out").string()), std::string::npos) << out.text;
-  EXPECT_EQ(out.text.find(".calib-tmp"), std::string::npos) << out.text;
-  EXPECT_TRUE(left.empty());
-  EXPECT_TRUE(empty);
   ExpectUntouched();
 }
 
