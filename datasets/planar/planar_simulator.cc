@@ -119,8 +119,9 @@ PlanarScenario PlanarScenario::FromOptions(const ScenarioOptions& o) {
   s.probe_sigma_m = j.NumberIn("probe_sigma_m", s.probe_sigma_m, 0, 0.01, "m");
   j.Finish();
   if (s.samples < 1 || s.samples > 100000 || s.held_out < 0 || s.held_out > 100000) {
-    throw InputError("planar scenario: --samples must lie in [1, 100000] and --held_out in [0, 100000] (got " +
-                     std::to_string(s.samples) + " and " + std::to_string(s.held_out) + ")");
+    throw InputError(s.samples < 1 || s.samples > 100000
+                         ? "--samples: planar scenario: expected a number in [1, 100000], got " + std::to_string(s.samples)
+                         : "--held_out: planar scenario: expected a number in [0, 100000], got " + std::to_string(s.held_out));
   }
   return s;
 }

@@ -252,8 +252,9 @@ TrackerScenario TrackerScenario::FromOptions(const ScenarioOptions& o) {
     throw InputError(o.options_file + ": noise_m + noise_per_m x 0.1 m is " + value + " m, " + plausible::SigmaRule());
   }
   if (s.samples < 1 || s.samples > 100000 || s.held_out < 0 || s.held_out > 100000) {
-    throw InputError("tracker scenario: --samples must lie in [1, 100000] and --held_out in [0, 100000] (got " +
-                     std::to_string(s.samples) + " and " + std::to_string(s.held_out) + ")");
+    throw InputError(s.samples < 1 || s.samples > 100000
+                         ? "--samples: tracker scenario: expected a number in [1, 100000], got " + std::to_string(s.samples)
+                         : "--held_out: tracker scenario: expected a number in [0, 100000], got " + std::to_string(s.held_out));
   }
   return s;
 }
