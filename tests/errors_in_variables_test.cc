@@ -7,6 +7,8 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <map>
+#include <random>
 #include <nlohmann/json.hpp>
 
 #include "calib/analysis/analysis.h"
@@ -112,6 +114,73 @@ TEST(SkinContact, TheEstimateOnTheSurfaceLiesOnACurvedSkin) {
   EXPECT_NEAR(C(0, 0), 1e-8, 1e-20);
   EXPECT_NEAR(C(1, 1), 4e-6, 1e-18);
   EXPECT_NEAR(C(2, 2), 4e-6, 1e-18);
+}
+
+// The contact model against drawing contacts as the simulator does (a taxel
+// at random, a point in a disc around it in its tangent plane, every taxel
+// closer than the activation radius fires): for the touches that fire the same
+// taxels, the mean of the drawn contacts is ContactPosterior's mean (grid
+// integration) to Monte Carlo error, at a patch's end, where the taxels' mean
+// is pulled inwards by the cut activation, and inside it alike.
+TEST(SkinContact, TheContactModelMatchesDrawnContactsAtAPatchEndAndInside) {
+  const double radius = 0.03, pitch = 0.004, activation = 0.006, offset = 0.002;
+  const RobotModel m = CylinderSkin(radius, pitch);
+  const std::vector<Taxel>& taxels = m.skin[0].taxels;
+  struct Stats {
+    long n = 0;
+    Eigen::Vector3d sum = Eigen::Vector3d::Zero(), sum2 = Eigen::Vector3d::Zero();
+  };
+  std::map<std::vector<int>, Stats> by_set;
+  std::mt19937_64 rng(20261218);
+  std::uniform_int_distribution<int> pick(0, static_cast<int>(taxels.size()) - 1);
+  std::uniform_real_distribution<double> unit(0, 1);
+  for (int draw = 0; draw < 1500000; ++draw) {
+    const Taxel& t = taxels[pick(rng)];
+    const Eigen::Vector3d u = t.normal.unitOrthogonal(), w = t.normal.cross(u);
+    const double r = offset * std::sqrt(unit(rng)), phi = 2 * M_PI * unit(rng);
+    const Eigen::Vector3d c = t.position + r * (std::cos(phi) * u + std::sin(phi) * w);
+    std::vector<int> fired;
+    for (const Taxel& k : taxels) {
+      if ((k.position - c).norm() < activation) fired.push_back(k.id);
+    }
+    Stats& st = by_set[fired];
+    ++st.n;
+    st.sum += c;
+    st.sum2 += c.cwiseProduct(c);
+  }
+  // The most frequent set whose taxels include the top ring's middle one
+  // (ring +3, phi = 0: a patch end) and, inside, the middle ring's.
+  for (const int centre : {6 * 13 + 6, 3 * 13 + 6}) {
+    SCOPED_TRACE(centre == 3 * 13 + 6 ? "inside the patch" : "at the patch's end");
+    const std::vector<int>* best = nullptr;
+    long most = 0;
+    for (const auto& [set, st] : by_set) {
+      if (st.n > most && std::find(set.begin(), set.end(), centre) != set.end() && set.size() >= 3) {
+        most = st.n;
+        best = &set;
+      }
+    }
+    ASSERT_NE(best, nullptr);
+    const Stats& st = by_set[*best];
+    ASSERT_GT(st.n, 2000);
+    const Eigen::Vector3d drawn = st.sum / st.n;
+    const Eigen::Vector3d spread = (st.sum2 / st.n - drawn.cwiseProduct(drawn)).cwiseMax(0).cwiseSqrt();
+    Eigen::Vector3d mean;
+    Eigen::Matrix3d cov;
+    ASSERT_TRUE(ContactPosterior(m, 0, *best, activation, offset, &mean, &cov));
+    for (int i = 0; i < 3; ++i) {
+      EXPECT_NEAR(mean[i], drawn[i], 4 * spread[i] / std::sqrt(double(st.n)) + 2e-6) << "axis " << i;
+      EXPECT_NEAR(std::sqrt(cov(i, i)), spread[i], 0.05 * spread[i] + 2e-6) << "axis " << i;
+    }
+    if (centre == 6 * 13 + 6) {
+      EXPECT_LT(MeanTaxelPosition(m, *best).z() - drawn.z(), -5e-4)
+          << "at the end the taxels' mean lies inwards of the contacts (below the top ring)";
+    }
+  }
+  // Taxels no contact fires together (two far apart): outside the model.
+  Eigen::Vector3d mean;
+  Eigen::Matrix3d cov;
+  EXPECT_FALSE(ContactPosterior(m, 0, {0, 90}, activation, offset, &mean, &cov));
 }
 
 TEST(JointCorrections, ProjectedOutTheyEqualTheEncoderNoisePropagatedIntoEachPoint) {

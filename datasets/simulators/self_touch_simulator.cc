@@ -337,8 +337,13 @@ void WriteSelfTouchDataset(const std::filesystem::path& dir,
   // encoders'.
   // Noise below what any instrument measures (a noise-free simulation) is not stated.
   if (sim.tangent_sigma_m >= plausible::kMinSigma && sim.normal_sigma_m >= plausible::kMinSigma) {
-    out["taxel_noise"] = {
-        {"tangent_sigma_m", sim.tangent_sigma_m}, {"normal_sigma_m", sim.normal_sigma_m}, {"surface_correction", true}};
+    // With the contact model: how this skin fires (what the simulation drew),
+    // from which the loader predicts each touch's contact and its spread.
+    out["taxel_noise"] = {{"tangent_sigma_m", sim.tangent_sigma_m},
+                          {"normal_sigma_m", sim.normal_sigma_m},
+                          {"surface_correction", true},
+                          {"activation_radius_m", o.activation_radius_m},
+                          {"contact_offset_m", o.contact_offset_m}};
   }
   if (o.encoder_sigma_rad >= plausible::kMinSigma) out["encoder_sigma_rad"] = o.encoder_sigma_rad;
   if (o.outlier_fraction > 0) {

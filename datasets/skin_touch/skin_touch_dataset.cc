@@ -39,7 +39,10 @@ std::vector<SkinTouchSample> ReadSamples(const std::filesystem::path& file,
                                          const RobotModel& model,
                                          const std::vector<int>& required_variables,
                                          int touched_joint,
-                                         bool on_surface) {
+                                         const std::optional<TaxelNoise>& noise,
+                                         int* outside_model) {
+  const bool on_surface = noise && noise->surface_correction;
+  const bool contact_model = noise && noise->activation_radius_m && noise->contact_offset_m;
   const CsvTable table = ReadCsv(file);
   const JointRows rows = ReadJointRows(table, model, required_variables, {"taxels"});
   const int taxel_col = table.Column("taxels");
@@ -65,6 +68,19 @@ std::vector<SkinTouchSample> ReadSamples(const std::filesystem::path& file,
     const SkinContact c = EstimateContact(model, s.taxels, on_surface);
     s.p_s = c.point;
     s.normal = c.normal;
+    Eigen::Vector3d mean;
+    Eigen::Matrix3d covariance;
+    if (contact_model) {
+      if (ContactPosterior(
+              model, touched_joint, s.taxels, *noise->activation_radius_m, *noise->contact_offset_m, &mean, &covariance)) {
+        s.p_s = mean;
+        // Across the skin, the sensor's own stated noise on top (the grid's
+        // discs are planes: their spread along the normal is small).
+        s.covariance = covariance + noise->normal_sigma_m * noise->normal_sigma_m * c.normal * c.normal.transpose();
+      } else {
+        ++*outside_model;
+      }
+    }
     samples.push_back(std::move(s));
   }
   return samples;
@@ -115,6 +131,68 @@ Eigen::Vector3d MeanTaxelPosition(const RobotModel& model, const std::vector<int
   return sum / static_cast<double>(taxels.size());
 }
 
+bool ContactPosterior(const RobotModel& model,
+                      int touched_joint,
+                      const std::vector<int>& taxels,
+                      double activation_radius_m,
+                      double contact_offset_m,
+                      Eigen::Vector3d* mean,
+                      Eigen::Matrix3d* covariance) {
+  // The taxels that can fire: those of the touched link.
+  std::vector<const Taxel*> pool;
+  std::vector<int> ids;
+  for (const SkinPatch& p : model.skin) {
+    if (p.link != touched_joint) continue;
+    for (const Taxel& t : p.taxels) {
+      pool.push_back(&t);
+      ids.push_back(t.id);
+    }
+  }
+  std::vector<int> fired = taxels;
+  std::sort(fired.begin(), fired.end());
+  const Eigen::Vector3d centre = MeanTaxelPosition(model, taxels);
+  const double reach = activation_radius_m + contact_offset_m;
+  // Rings of equal area (radius ~ sqrt) and spokes, turned by half a spoke
+  // from ring to ring: every point stands for the same share of a disc.
+  constexpr int kRings = 16, kSpokes = 48;
+  Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+  Eigen::Matrix3d sum2 = Eigen::Matrix3d::Zero();
+  long count = 0;
+  std::vector<int> near, activated;
+  for (const Taxel* source : pool) {
+    // A contact fires every taxel of the set, so lies within the activation
+    // radius of their mean... give or take the disc: a coarse first cut.
+    if ((source->position - centre).norm() > reach) continue;
+    near.clear();
+    for (size_t k = 0; k < pool.size(); ++k) {
+      if ((pool[k]->position - source->position).norm() < reach) near.push_back(static_cast<int>(k));
+    }
+    const Eigen::Vector3d u = source->normal.unitOrthogonal();
+    const Eigen::Vector3d w = source->normal.cross(u);
+    for (int i = 0; i < kRings; ++i) {
+      const double r = contact_offset_m * std::sqrt((i + 0.5) / kRings);
+      for (int j = 0; j < kSpokes; ++j) {
+        const double phi = 2 * M_PI * (j + 0.5 * (i % 2) + 0.25) / kSpokes;
+        const Eigen::Vector3d c = source->position + r * (std::cos(phi) * u + std::sin(phi) * w);
+        activated.clear();
+        for (int k : near) {
+          if ((pool[k]->position - c).norm() < activation_radius_m) activated.push_back(ids[k]);
+        }
+        if (activated.size() != fired.size()) continue;
+        std::sort(activated.begin(), activated.end());
+        if (activated != fired) continue;
+        sum += c;
+        sum2 += c * c.transpose();
+        ++count;
+      }
+    }
+  }
+  if (count < 3) return false;
+  *mean = sum / static_cast<double>(count);
+  *covariance = sum2 / static_cast<double>(count) - *mean * mean->transpose();
+  return true;
+}
+
 SkinTouchDataset LoadSkinTouchDataset(const std::filesystem::path& file, const RobotModel& model) {
   SkinTouchDataset ds;
   const nlohmann::json json = ReadJsonFile(file);
@@ -151,16 +229,24 @@ SkinTouchDataset LoadSkinTouchDataset(const std::filesystem::path& file, const R
     noise.tangent_sigma_m = n.Sigma("tangent_sigma_m", 0.1, "m");
     noise.normal_sigma_m = n.Sigma("normal_sigma_m", 0.1, "m");
     noise.surface_correction = n.Bool("surface_correction", true);
+    if (n.Has("activation_radius_m") != n.Has("contact_offset_m")) {
+      n.Fail(n.Has("activation_radius_m") ? "contact_offset_m" : "activation_radius_m",
+             "the contact model needs both activation_radius_m and contact_offset_m");
+    }
+    if (n.Has("activation_radius_m")) {
+      noise.activation_radius_m = n.Positive("activation_radius_m", 0.1, "m");
+      noise.contact_offset_m = n.NumberIn("contact_offset_m", 0, *noise.activation_radius_m, "m");
+    }
     n.Finish();
     ds.taxel_noise = noise;
   }
   if (meta.Has("encoder_sigma_rad")) ds.encoder_sigma_rad = meta.Sigma("encoder_sigma_rad", 0.1, "rad");
   meta.Finish();
   const KinematicPath path(model, model.JointAttachment(touched), to);
-  const bool on_surface = ds.taxel_noise && ds.taxel_noise->surface_correction;
-  ds.samples = ReadSamples(ds.common.samples_file, model, path.Variables(), touched, on_surface);
+  ds.samples = ReadSamples(ds.common.samples_file, model, path.Variables(), touched, ds.taxel_noise, &ds.outside_contact_model);
   if (!ds.common.held_out_file.empty()) {
-    ds.held_out = ReadSamples(ds.common.held_out_file, model, path.Variables(), touched, on_surface);
+    int ignored = 0;  // held-out configurations use their angles only
+    ds.held_out = ReadSamples(ds.common.held_out_file, model, path.Variables(), touched, ds.taxel_noise, &ignored);
   }
   return ds;
 }
@@ -180,6 +266,10 @@ void WriteSkinTouchSubset(const SkinTouchDataset& ds,
     meta["taxel_noise"] = {{"tangent_sigma_m", ds.taxel_noise->tangent_sigma_m},
                            {"normal_sigma_m", ds.taxel_noise->normal_sigma_m},
                            {"surface_correction", ds.taxel_noise->surface_correction}};
+    if (ds.taxel_noise->activation_radius_m && ds.taxel_noise->contact_offset_m) {
+      meta["taxel_noise"]["activation_radius_m"] = *ds.taxel_noise->activation_radius_m;
+      meta["taxel_noise"]["contact_offset_m"] = *ds.taxel_noise->contact_offset_m;
+    }
   }
   if (ds.encoder_sigma_rad) meta["encoder_sigma_rad"] = *ds.encoder_sigma_rad;
   WriteSubsetMetadata(ds.common, dir, meta, description);
@@ -215,11 +305,20 @@ Dataset LoadSkinTouch(const DatasetSpec& spec, const RobotModel& model, Reporter
   const NoiseModel noise = per_sample ? NoiseModel() : ChooseNoise(spec, ds->common, reporter);
   std::vector<PointSample> samples;
   for (const SkinTouchSample& s : ds->samples) {
-    samples.push_back({s.q,
-                       s.p_s,
-                       s.weight,
-                       per_sample ? NoiseModel::FromCovariance(TaxelCovariance(*ds->taxel_noise, s.normal)) : noise,
-                       std::nullopt});
+    const Eigen::Matrix3d cov = s.covariance ? *s.covariance : per_sample ? TaxelCovariance(*ds->taxel_noise, s.normal)
+                                                                          : Eigen::Matrix3d::Zero();
+    samples.push_back({s.q, s.p_s, s.weight, per_sample ? NoiseModel::FromCovariance(cov) : noise, std::nullopt});
+  }
+  if (per_sample && ds->taxel_noise->activation_radius_m) {
+    reporter.Progress("dataset '" + spec.name + "': contacts from the skin's contact model (activation radius " +
+                      FormatNumber(*ds->taxel_noise->activation_radius_m * 1e3, "%.3g") + " mm, contact offset " +
+                      FormatNumber(*ds->taxel_noise->contact_offset_m * 1e3, "%.3g") + " mm)");
+    if (ds->outside_contact_model > 0) {
+      reporter.Warning("warning: " + spec.path.string() + ": " + std::to_string(ds->outside_contact_model) + " of " +
+                       std::to_string(ds->samples.size()) +
+                       " touches fire taxels that no contact of the skin's contact model fires (a wider activation, "
+                       "two contacts): they keep the taxels' mean and the stated taxel_noise");
+    }
   }
   const std::optional<double> encoder = spec.encoder_sigma_rad ? spec.encoder_sigma_rad : ds->encoder_sigma_rad;
   if (spec.joint_corrections && !encoder) {

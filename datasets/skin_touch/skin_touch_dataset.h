@@ -21,6 +21,7 @@ struct SkinTouchSample {
   std::vector<int> taxels;                            // activated taxel ids
   Eigen::Vector3d p_s = Eigen::Vector3d::Zero();      // the skin's contact estimate, touched link frame [m]
   Eigen::Vector3d normal = Eigen::Vector3d::UnitZ();  // mean outward normal of the activated taxels
+  std::optional<Eigen::Matrix3d> covariance;          // the contact model's, when the dataset states one
   double weight = 1.0;
   int line = 0;  // CSV line, for messages
 };
@@ -32,7 +33,29 @@ struct TaxelNoise {
   double tangent_sigma_m = 0;
   double normal_sigma_m = 0;
   bool surface_correction = true;
+  // How the skin fires (the contact model, with both): a contact is a point
+  // within contact_offset_m of a taxel in its tangent plane, and every taxel
+  // of the touched link closer than activation_radius_m fires. Then each
+  // sample's contact is the mean of the contacts that fire exactly its taxels
+  // (ContactPosterior), with their spread as its covariance: near a patch's
+  // end, where the activation is cut by the edge, the mean of the taxels is
+  // pulled inwards and this is not.
+  std::optional<double> activation_radius_m;
+  std::optional<double> contact_offset_m;
 };
+
+// The contacts that would fire exactly `taxels` under the contact model above
+// (taxels of `model`'s patches on joint `touched_joint`), integrated on a fixed
+// grid over each taxel's disc: their mean and covariance in the touched link's
+// frame. False when no contact of the grid fires exactly these taxels (a
+// contact the model does not describe).
+bool ContactPosterior(const RobotModel& model,
+                      int touched_joint,
+                      const std::vector<int>& taxels,
+                      double activation_radius_m,
+                      double contact_offset_m,
+                      Eigen::Vector3d* mean,
+                      Eigen::Matrix3d* covariance);
 
 struct SkinTouchDataset {
   DatasetCommon common;  // metadata file, noise, truth, held-out file
@@ -43,6 +66,7 @@ struct SkinTouchDataset {
   nlohmann::json chains;                    // optional touched_chain / touching_chain, for people
   std::vector<SkinTouchSample> samples;
   std::vector<SkinTouchSample> held_out;
+  int outside_contact_model = 0;  // samples whose taxels no contact of the contact model fires
 };
 
 // Loads and checks a dataset against `model`: required columns present, no
