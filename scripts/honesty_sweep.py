@@ -131,6 +131,12 @@ def main():
             job["robot"] = os.path.normpath(os.path.join(base, job["robot"]))
             for d in job["datasets"]:
                 d["path"] = os.path.abspath(os.path.join(sim, "dataset.json"))
+            # Files an evaluation block names (the hand-eye protocol's scenario):
+            # the seed's own when the simulation wrote one, else the job's.
+            for key, value in list(job.get("evaluation", {}).items()):
+                if isinstance(value, str) and value.endswith(".json"):
+                    own = os.path.join(sim, os.path.basename(value))
+                    job["evaluation"][key] = os.path.abspath(own if os.path.exists(own) else os.path.join(base, value))
             tag = os.path.splitext(os.path.basename(j))[0]
             job_file = os.path.join(a.work, f"{tag}_{s}.json")
             json.dump(job, open(job_file, "w"), indent=1)
