@@ -75,8 +75,11 @@ std::vector<SkinTouchSample> ReadSamples(const std::filesystem::path& file,
               model, touched_joint, s.taxels, *noise->activation_radius_m, *noise->contact_offset_m, &mean, &covariance)) {
         s.p_s = mean;
         // Across the skin, the sensor's own stated noise on top (the grid's
-        // discs are planes: their spread along the normal is small).
-        s.covariance = covariance + noise->normal_sigma_m * noise->normal_sigma_m * c.normal * c.normal.transpose();
+        // discs are planes: their spread along the normal is small), and a
+        // micrometre everywhere, so that a contact offset of 0 (a spread of
+        // 0 along the skin) still whitens.
+        s.covariance = covariance + noise->normal_sigma_m * noise->normal_sigma_m * c.normal * c.normal.transpose() +
+                       1e-12 * Eigen::Matrix3d::Identity();
       } else {
         ++*outside_model;
       }
