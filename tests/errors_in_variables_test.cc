@@ -7,6 +7,9 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <cstdio>
+#include <algorithm>
+#include <sstream>
 #include <map>
 #include <random>
 #include <nlohmann/json.hpp>
@@ -16,6 +19,7 @@
 #include "datasets/skin_touch/skin_touch_dataset.h"
 #include "models/base/errors.h"
 #include "models/base/reporter.h"
+#include "problems/skin_touch/skin_touch_builder.h"
 #include "tests/test_util.h"
 
 namespace calib {
@@ -186,23 +190,88 @@ TEST(SkinContact, TheContactModelMatchesDrawnContactsAtAPatchEndAndInside) {
 TEST(JointCorrections, ProjectedOutTheyEqualTheEncoderNoisePropagatedIntoEachPoint) {
   // Woodbury: eliminating each sample's corrections (prior sigma_q) leaves
   // the information J^T (Sigma + sigma_q^2 J_q J_q^T)^-1 J, the same as the
-  // propagated noise; at the CAD values (where the propagation linearises)
-  // the two analyses agree to round-off.
+  // propagated noise at the same angles. The analysis with corrections
+  // linearises at the corrected angles (the corrections at their best for the
+  // values analysed), so the propagated analysis of the same touches recorded
+  // at those angles must agree with it to round-off, and the one at the
+  // recorded angles must not.
   const CalibrationProblem propagated = LoadJob(Source("examples/seed1/exp1.json"), SilentReporter());
   const CalibrationProblem corrected = LoadJob(Source("examples/seed1/exp1_eiv.json"), SilentReporter());
   ASSERT_EQ(propagated.datasets[0].builder->NuisanceSize(), 0);
   ASSERT_GT(corrected.datasets[0].builder->NuisanceSize(), 10);  // the path's angles
   const Identifiability id = AnalyzeAt(propagated, propagated.initial, propagated.parameters).identifiability;
   const ParameterSet set = FixDependent(propagated.parameters, id);
-  const Analysis a = AnalyzeAt(propagated, propagated.initial, set);
   const Analysis b = AnalyzeAt(corrected, corrected.initial, set);
+  // The corrected angles: the recorded ones of the bundled CSV plus each
+  // sample's settled corrections, on the touch path's variables.
+  const IdentificationJacobian jb = ComputeIdentificationJacobian(corrected, corrected.initial, set);
+  const std::vector<int> vars = SkinTouchPath(*corrected.model, "l_wrist_prosup", "r_index_tip")->Variables();
+  const auto dir = ScratchDir("eiv_corrected_angles");
+  const std::string csv = ReadText(Source("datasets/data/icub_selftouch/samples.csv"));
+  std::istringstream in(csv);
+  std::string line, out;
+  std::vector<std::string> header;
+  size_t sample = 0;
+  double largest = 0;
+  while (std::getline(in, line)) {
+    if (line.empty() || line[0] == '#') continue;
+    std::vector<std::string> cells;
+    std::stringstream cs(line);
+    for (std::string c; std::getline(cs, c, ',');) cells.push_back(c);
+    if (header.empty()) {
+      header = cells;
+      out += line + "\n";
+      continue;
+    }
+    ASSERT_LT(sample, jb.nuisance.size());
+    ASSERT_EQ(jb.nuisance[sample].size(), vars.size());
+    for (size_t j = 0; j < vars.size(); ++j) {
+      const std::string& name = corrected.model->variables[vars[j]].name;
+      const size_t col = std::find(header.begin(), header.end(), name) - header.begin();
+      ASSERT_LT(col, cells.size()) << name;
+      char buf[40];
+      std::snprintf(buf, sizeof buf, "%.17g", std::stod(cells[col]) + jb.nuisance[sample][j]);
+      cells[col] = buf;
+      largest = std::max(largest, std::abs(jb.nuisance[sample][j]));
+    }
+    for (size_t c = 0; c < cells.size(); ++c) out += (c ? "," : "") + cells[c];
+    out += "\n";
+    ++sample;
+  }
+  ASSERT_EQ(sample, jb.nuisance.size());
+  EXPECT_GT(largest, 1e-3) << "the corrections at the CAD values are not small: the test sees the difference";
+  // At the CAD values the corrections absorb the model's error and take some
+  // angles past their limits: the same robot with wider limits (limits do
+  // not enter the analysis).
+  nlohmann::json robot = nlohmann::json::parse(ReadText(Source("models/robots/icub_v1.json")));
+  for (nlohmann::json& joint : robot["joints"]) {
+    if (joint.contains("limits")) joint["limits"] = {-6.0, 6.0};
+  }
+  WriteFile(dir / "robot.json", robot.dump(1));
+  nlohmann::json meta = nlohmann::json::parse(ReadText(Source("datasets/data/icub_selftouch/dataset.json")));
+  meta["samples"] = "samples.csv";
+  meta["robot"] = (dir / "robot.json").string();
+  meta.erase("held_out");
+  meta.erase("truth");
+  WriteFile(dir / "samples.csv", out);
+  WriteFile(dir / "dataset.json", meta.dump(1));
+  nlohmann::json job = nlohmann::json::parse(ReadText(Source("examples/seed1/exp1.json")));
+  job["robot"] = (dir / "robot.json").string();
+  job["datasets"][0]["path"] = (dir / "dataset.json").string();
+  WriteFile(dir / "job.json", job.dump(1));
+  const CalibrationProblem at_corrected = LoadJob(dir / "job.json", SilentReporter());
+  const Analysis a = AnalyzeAt(at_corrected, at_corrected.initial, set);
+  const Analysis recorded = AnalyzeAt(propagated, propagated.initial, set);
   ASSERT_TRUE(a.covariance.ok) << a.covariance.message;
   ASSERT_TRUE(b.covariance.ok) << b.covariance.message;
   ASSERT_EQ(a.covariance.std.size(), 47);
   ASSERT_EQ(b.covariance.std.size(), 47);
+  double off_recorded = 0;
   for (int i = 0; i < 47; ++i) {
     EXPECT_NEAR(b.covariance.std[i] / a.covariance.std[i], 1.0, 1e-6) << a.covariance.parameters[i];
+    off_recorded = std::max(off_recorded, std::abs(b.covariance.std[i] / recorded.covariance.std[i] - 1.0));
   }
+  EXPECT_GT(off_recorded, 1e-3) << "linearised at the recorded angles the two would agree";
   EXPECT_EQ(a.identifiability.rank, b.identifiability.rank);
   EXPECT_NEAR(b.identifiability.observability.O1 / a.identifiability.observability.O1, 1.0, 1e-6);
   EXPECT_NEAR(b.covariance.position_std_mean_m / a.covariance.position_std_mean_m, 1.0, 1e-6);

@@ -247,6 +247,38 @@ ReducedRows Reduce(const ceres::Problem& problem,
   return out;
 }
 
+// The per-sample unknowns (angle corrections) at their best for the values as
+// they stand, the others held: the analysis then linearises where a solve
+// ends, at the corrected angles, not at the recorded ones (the corrections
+// start at zero in every assembly). Each sample's corrections meet only its
+// own rows, so the system is block diagonal.
+void SettleNuisance(const Assembly& a) {
+  std::unordered_set<double*> nuisance;
+  for (double* b : a.nuisance_of) {
+    if (b) nuisance.insert(b);
+  }
+  if (nuisance.empty()) return;
+  ceres::Problem& problem = *a.problem;
+  std::vector<double*> blocks, held;
+  problem.GetParameterBlocks(&blocks);
+  for (double* b : blocks) {
+    if (nuisance.count(b) || problem.IsParameterBlockConstant(b)) continue;
+    problem.SetParameterBlockConstant(b);
+    held.push_back(b);
+  }
+  ceres::Solver::Options o;
+  o.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY;
+  o.logging_type = ceres::SILENT;
+  o.max_num_iterations = 100;
+  o.function_tolerance = 1e-15;
+  o.gradient_tolerance = 1e-15;
+  o.parameter_tolerance = 1e-15;
+  o.num_threads = 1;
+  ceres::Solver::Summary summary;
+  ceres::Solve(o, &problem, &summary);
+  for (double* b : held) problem.SetParameterBlockVariable(b);
+}
+
 // The free values' blocks of `a` (non-constant, layout order) as
 // evaluation blocks, then the nuisance blocks; returns the free columns.
 int EvaluationBlocks(const CalibrationProblem& p,
@@ -274,7 +306,12 @@ IdentificationJacobian ComputeIdentificationJacobian(const CalibrationProblem& p
   IdentificationJacobian out;
   ParameterValues values = at;
   const Assembly a = Assemble(p, set, &values, AssemblyOptions::DataAlone());
+  SettleNuisance(a);
   out.num_samples = static_cast<int>(a.measurements.size());
+  out.nuisance.resize(a.measurements.size());
+  for (size_t i = 0; i < a.measurements.size() && i < a.nuisance_of.size(); ++i) {
+    if (a.nuisance_of[i]) out.nuisance[i].assign(a.nuisance_of[i], a.nuisance_of[i] + a.nuisance_size[i]);
+  }
   ceres::Problem::EvaluateOptions options;
   const std::vector<Coordinate> coords = Coordinates(p.layout);
   for (size_t k = 0; k < coords.size(); ++k) {
@@ -580,6 +617,7 @@ bool TangentCovariance(
     const CalibrationProblem& p, const ParameterValues& at, const ParameterSet& set, int n, Eigen::MatrixXd* out) {
   ParameterValues values = at;
   const Assembly assembly = Assemble(p, set, &values);
+  SettleNuisance(assembly);
   ceres::Problem& problem = *assembly.problem;
   ceres::Problem::EvaluateOptions options;
   const int main_columns = EvaluationBlocks(p, &values, assembly, &options);

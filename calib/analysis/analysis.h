@@ -38,6 +38,9 @@ struct IdentificationJacobian {
   std::vector<int> sample_of_row;                 // global sample index of each row
   int num_samples = 0;
   double cost = 0;  // 1/2 |r|^2 of the measurement residuals at `at`
+  // Per sample, its own unknowns (joint corrections, in its path's variable
+  // order) where the Jacobian is taken: at their best for `at` (empty: none).
+  std::vector<std::vector<double>> nuisance;
 };
 
 // Throws InputError when no free value is read by any dataset.
