@@ -2,6 +2,8 @@
 
 #include <map>
 
+#include "datasets/io/json_reader.h"
+#include "datasets/io/robot_io.h"
 #include "models/base/errors.h"
 
 namespace calib {
@@ -53,6 +55,39 @@ Dataset LoadDataset(const DatasetSpec& spec, const RobotModel& model, Reporter& 
   }
   d.spec = spec;
   return d;
+}
+
+void ReadBackDatasets(const std::filesystem::path& dir) {
+  namespace fs = std::filesystem;
+  std::vector<fs::path> files;
+  for (auto it = fs::recursive_directory_iterator(dir); it != fs::recursive_directory_iterator(); ++it) {
+    if (it.depth() > 1) it.disable_recursion_pending();
+    if (it->is_regular_file() && it->path().filename() == "dataset.json") files.push_back(it->path());
+  }
+  for (const fs::path& file : files) {
+    try {
+      const nlohmann::json meta = ReadJsonFile(file);
+      if (!meta.is_object() || !meta.contains("robot") || !meta["robot"].is_string() || !meta.contains("kind") ||
+          !meta["kind"].is_string()) {
+        continue;
+      }
+      RobotModel model = LoadRobotModel(file.parent_path() / meta["robot"].get<std::string>());
+      if (meta.contains("setup_frames")) {  // what a job adds under "frames"
+        JsonObject frames(meta, file.string(), "");
+        AddFrames(frames, "setup_frames", &model);
+        std::string error;
+        if (!model.Finalize(&error)) frames.Fail("setup_frames", error);
+      }
+      DatasetSpec spec;
+      spec.name = "check";
+      spec.path = file;
+      spec.kind = meta["kind"].get<std::string>();
+      LoadDataset(spec, model, SilentReporter());
+    } catch (const InputError& e) {
+      throw InputError(std::string("the simulated dataset would not load (") + e.what() +
+                              "): nothing was written; change what the message names");
+    }
+  }
 }
 
 }  // namespace calib

@@ -67,4 +67,11 @@ std::vector<std::string> RegisteredKinds();
 // InputError naming `where` ("job.json: datasets[0].kind") unless `kind` is registered.
 void CheckKnownKind(const std::string& kind, const std::string& where);
 
+// What a simulation wrote into `dir` (its dataset.json and those one folder
+// down), read back by the readers a job uses, with the robot each names and
+// its setup_frames: InputError when they refuse it, so that a writer keeps
+// the readers' rules (names, ranges, stated noise) before its output moves
+// into place.
+void ReadBackDatasets(const std::filesystem::path& dir);
+
 }  // namespace calib

@@ -387,39 +387,6 @@ std::string BundledRobot(const std::filesystem::path& relative) {
 }
 
 // Seed 002: cube placements by the WAM arm, sensed by the stereo head.
-// What simulate wrote, read back by the readers a job uses, before it is
-// moved into place: a dataset they refuse is not written (a writer keeps the
-// readers' rules: names, ranges, stated noise).
-void ReadBackDatasets(const std::filesystem::path& dir) {
-  namespace fs = std::filesystem;
-  std::vector<fs::path> files;
-  for (auto it = fs::recursive_directory_iterator(dir); it != fs::recursive_directory_iterator(); ++it) {
-    if (it.depth() > 1) it.disable_recursion_pending();
-    if (it->is_regular_file() && it->path().filename() == "dataset.json") files.push_back(it->path());
-  }
-  for (const fs::path& file : files) {
-    try {
-      const nlohmann::json meta = calib::ReadJsonFile(file);
-      if (!meta.is_object() || !meta.contains("robot") || !meta["robot"].is_string() || !meta.contains("kind")) continue;
-      calib::RobotModel model = calib::LoadRobotModel(file.parent_path() / meta["robot"].get<std::string>());
-      if (meta.contains("setup_frames")) {  // what a job adds under "frames"
-        calib::JsonObject frames(meta, file.string(), "");
-        calib::AddFrames(frames, "setup_frames", &model);
-        std::string error;
-        if (!model.Finalize(&error)) frames.Fail("setup_frames", error);
-      }
-      calib::DatasetSpec spec;
-      spec.name = "check";
-      spec.path = file;
-      spec.kind = meta["kind"].get<std::string>();
-      calib::LoadDataset(spec, model, calib::SilentReporter());
-    } catch (const calib::InputError& e) {
-      throw calib::InputError(std::string("the simulated dataset would not load (") + e.what() +
-                              "): nothing was written; change what the message names");
-    }
-  }
-}
-
 int SimulateHandEye() {
   const std::string robot = FLAGS_robot.empty() ? BundledRobot("models/robots/arms_robot.json") : FLAGS_robot;
   RequireRange("compliance_factor", FLAGS_compliance_factor, 0, 100, "");
@@ -439,7 +406,7 @@ int SimulateHandEye() {
   }
   out.Write([&](const std::filesystem::path& dir) {
     calib::WriteHandEyeDataset(dir, out.path(), robot, system, placements, attempts);
-    ReadBackDatasets(dir);
+    calib::ReadBackDatasets(dir);
   });
   PrintNotes(out.notes());
   int top = 0;
@@ -476,7 +443,7 @@ int SimulateRegistered(const calib::Scenario& scenario) {
   const calib::SimulatedData data = scenario.run(nominal, o, reporter);
   out.Write([&](const std::filesystem::path& dir) {
     data.write(dir, out.path());
-    ReadBackDatasets(dir);
+    calib::ReadBackDatasets(dir);
   });
   PrintNotes(out.notes());
   std::printf("%s; wrote %s\n", data.summary.c_str(), out.path().c_str());
@@ -566,7 +533,7 @@ int SimulateSelfTouch() {
   out.Write(
       [&](const std::filesystem::path& dir) {
         calib::WriteSelfTouchDataset(dir, out.path(), robot, nominal, o, sim);
-        ReadBackDatasets(dir);
+        calib::ReadBackDatasets(dir);
       });
   PrintNotes(out.notes());
   std::printf("%d self-touches in %d attempts (success rate %.1f %%); position sigma %.4f m; wrote %s\n",

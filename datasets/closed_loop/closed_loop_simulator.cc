@@ -13,7 +13,6 @@
 #include "datasets/scenario.h"
 #include "datasets/simulators/self_touch_simulator.h"
 #include "models/base/errors.h"
-#include "models/base/plausible.h"
 
 namespace calib {
 namespace {
@@ -92,8 +91,7 @@ void Write(const std::filesystem::path& dir,
   meta["samples"] = "samples.csv";
   meta["held_out"] = "held_out.csv";
   meta["truth"] = "truth.json";
-  // Noise below what any instrument measures (a noise-free simulation) is not stated.
-  if (sim.position_sigma_m >= plausible::kMinSigma) meta["position_sigma_m"] = sim.position_sigma_m;
+  PutStatedSigma(&meta, "position_sigma_m", sim.position_sigma_m);
   meta["simulation"] = {{"scenario", "closed_loop"},
                         {"seed", s.touch.seed},
                         {"configurations", s.loop.configurations},

@@ -381,6 +381,26 @@ std::string Untemporary(std::string message, const fs::path& tmp, const fs::path
   return message;
 }
 
+// Called in a catch block of a write into the temporary `tmp`: removes it and
+// rethrows the exception as the same kind (bad input, a stop, a failure),
+// about `target` where it named `shown` (the temporary is gone when the user
+// reads it), a filesystem error as the path and the system's reason.
+[[noreturn]] void AbandonTemporary(const fs::path& tmp, const fs::path& shown, const fs::path& target) {
+  std::error_code ec;
+  fs::remove_all(tmp, ec);
+  try {
+    throw;
+  } catch (const InputError& e) {
+    throw InputError(Untemporary(e.what(), shown, target));
+  } catch (const Interrupted&) {
+    throw;
+  } catch (const fs::filesystem_error& e) {
+    throw std::runtime_error(Untemporary(e.path1().string(), shown, target) + ": " + e.code().message());
+  } catch (const std::exception& e) {
+    throw std::runtime_error(Untemporary(e.what(), shown, target));
+  }
+}
+
 // Holds a second signal back while an output is swapped into place.
 struct CommitGuard {
   CommitGuard() { SetCommitInProgress(true); }
@@ -461,23 +481,8 @@ void OutputFolder::Write(const std::function<void(const fs::path& dir)>& write) 
                {"files", files}});
     fs::remove(tmp / kPartialMarker);
     Commit(tmp);
-  } catch (const InputError& e) {
-    std::error_code ec;
-    fs::remove_all(tmp, ec);  // ours: made above, marked before anything went in
-    throw InputError(Untemporary(e.what(), tmp, target_));
-  } catch (const Interrupted&) {
-    std::error_code ec;
-    fs::remove_all(tmp, ec);
-    throw;
-  } catch (const fs::filesystem_error& e) {
-    // The path and the system's reason, not the library's wording.
-    std::error_code ec;
-    fs::remove_all(tmp, ec);
-    throw std::runtime_error(Untemporary(e.path1().string(), tmp, target_) + ": " + e.code().message());
-  } catch (const std::exception& e) {
-    std::error_code ec;
-    fs::remove_all(tmp, ec);
-    throw std::runtime_error(Untemporary(e.what(), tmp, target_));
+  } catch (...) {
+    AbandonTemporary(tmp, tmp, target_);  // ours: made above, marked before anything went in
   }
 }
 
@@ -548,23 +553,8 @@ void OutputFile::Write(const std::function<void(const fs::path& file)>& write) {
     CommitGuard guard;
     Check();
     fs::rename(file, target_);
-  } catch (const InputError& e) {
-    std::error_code ec;
-    fs::remove_all(tmp, ec);
-    throw InputError(Untemporary(e.what(), tmp / target_.filename(), target_));
-  } catch (const Interrupted&) {
-    std::error_code ec;
-    fs::remove_all(tmp, ec);
-    throw;
-  } catch (const fs::filesystem_error& e) {
-    // The path and the system's reason, not the library's wording.
-    std::error_code ec;
-    fs::remove_all(tmp, ec);
-    throw std::runtime_error(Untemporary(e.path1().string(), tmp / target_.filename(), target_) + ": " + e.code().message());
-  } catch (const std::exception& e) {
-    std::error_code ec;
-    fs::remove_all(tmp, ec);
-    throw std::runtime_error(Untemporary(e.what(), tmp / target_.filename(), target_));
+  } catch (...) {
+    AbandonTemporary(tmp, tmp / target_.filename(), target_);
   }
   std::error_code ec;
   fs::remove_all(tmp, ec);

@@ -12,8 +12,6 @@
 namespace calib {
 namespace {
 
-bool WithinTwoPi(double x) { return plausible::Angle(x); }
-
 // {"xyz": [..], "rpy": [..]} or {"xyz": [..], "rotation": [[..],[..],[..]]}.
 Eigen::Matrix4d ReadTransform(JsonObject obj) {
   Eigen::Matrix4d m = Eigen::Matrix4d::Identity();
@@ -87,7 +85,7 @@ Joint ReadJoint(JsonObject obj) {
   if (fixed && obj.Has("variable")) obj.Fail("variable", "a fixed joint has no variable");
   auto angle = [&](const char* key, double* out) {
     *out = obj.Number(key);
-    if (!WithinTwoPi(*out)) obj.Fail(key, plausible::AngleRule());
+    if (!plausible::Angle(*out)) obj.Fail(key, plausible::AngleRule());
   };
   const bool prismatic = j.type == JointType::kPrismatic;
   if (j.convention == Convention::kOrigin) {
@@ -95,7 +93,7 @@ Joint ReadJoint(JsonObject obj) {
     const std::vector<double> rpy = obj.Numbers("rpy", 3);
     for (int i = 0; i < 3; ++i) {
       if (!plausible::Length(xyz[i])) obj.Fail("xyz", plausible::LengthRule());
-      if (!WithinTwoPi(rpy[i])) obj.Fail("rpy", plausible::AngleRule());
+      if (!plausible::Angle(rpy[i])) obj.Fail("rpy", plausible::AngleRule());
       j.p[kOriginX + i] = xyz[i];
     }
     // The file's rotation is the chart's reference, the rotation vector 0.
@@ -125,7 +123,7 @@ Joint ReadJoint(JsonObject obj) {
     const std::vector<double> limits = obj.Numbers("limits", 2);
     if (!(limits[0] < limits[1])) obj.Fail("limits", "expected [lower, upper] with lower < upper");
     const bool beyond = prismatic ? !plausible::Length(limits[0]) || !plausible::Length(limits[1])
-                                  : !WithinTwoPi(limits[0]) || !WithinTwoPi(limits[1]);
+                                  : !plausible::Angle(limits[0]) || !plausible::Angle(limits[1]);
     if (beyond) {
       obj.Fail("limits",
                prismatic ? "beyond 100 m: a prismatic joint's limits are in metres"

@@ -5,6 +5,7 @@
 #include <cstdio>
 
 #include "datasets/io/robot_io.h"
+#include "models/base/plausible.h"
 
 namespace calib {
 
@@ -164,6 +165,14 @@ void WriteSubsetMetadata(const DatasetCommon& common,
   WriteDatasetCommon(common, dir, &meta);
   meta["description"] = description;
   WriteJsonFile(dir / "dataset.json", meta);
+}
+
+void PutStatedSigma(nlohmann::json* meta, const std::string& key, double sigma) {
+  if (sigma >= plausible::kMinSigma) {
+    (*meta)[key] = sigma;
+  } else {
+    meta->erase(key);
+  }
 }
 
 }  // namespace calib

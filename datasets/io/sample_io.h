@@ -36,6 +36,10 @@ JointRows ReadJointRows(const CsvTable& table,
 std::vector<std::string> JointHeader(const RobotModel& model);
 void AppendJointCells(const std::vector<double>& q, std::vector<std::string>* row);
 std::string FormatNumber(double x, const char* format = "%.10f");
+// Sets meta[key] = sigma when an instrument could state it (at least
+// plausible::kMinSigma, what the readers take); a noise-free simulation
+// states none, and an earlier meta[key] is removed.
+void PutStatedSigma(nlohmann::json* meta, const std::string& key, double sigma);
 
 struct DatasetCommon {
   std::filesystem::path file;        // the metadata file

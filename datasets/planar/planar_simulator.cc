@@ -8,7 +8,6 @@
 #include "datasets/simulators/truth_perturbation.h"
 #include "models/base/errors.h"
 #include "models/base/interrupt.h"
-#include "models/base/plausible.h"
 #include "problems/point/point_path_builder.h"
 
 namespace calib {
@@ -224,10 +223,8 @@ void WritePlanarSimulation(const std::filesystem::path& dir,
                                {"samples", "samples.csv"},
                                {"held_out", "held_out.csv"},
                                {"truth", "truth.json"},
-                               {"position_sigma_m", sim.position_sigma_m},
                                {"simulation", {{"scenario", s.ToJson()}, {"attempts", sim.attempts}}}};
-  // Noise below what any instrument measures (a noise-free simulation) is not stated.
-  if (!(sim.position_sigma_m >= plausible::kMinSigma)) meta.erase("position_sigma_m");
+  PutStatedSigma(&meta, "position_sigma_m", sim.position_sigma_m);
   WriteJsonFile(dir / "dataset.json", meta);
 }
 

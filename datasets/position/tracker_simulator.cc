@@ -483,15 +483,13 @@ void WriteTracker(const std::filesystem::path& dir,
                          {"samples", "samples.csv"},
                          {"held_out", "held_out.csv"},
                          {"truth", "truth.json"},
-                         {"position_sigma_m", sim.position_sigma_m},
                          {"simulation",
                           {{"scenario", "tracker"},
                            {"options", s.ToJson()},
                            {"attempts", sim.attempts},
                            {"mean_range_m", sim.mean_range_m}}}};
   if (!added.empty()) meta["setup_frames"] = added;
-  // Noise below what any instrument measures (a noise-free simulation) is not stated.
-  if (!(sim.position_sigma_m >= plausible::kMinSigma)) meta.erase("position_sigma_m");
+  PutStatedSigma(&meta, "position_sigma_m", sim.position_sigma_m);
   WriteJsonFile(dir / "dataset.json", meta);
 }
 

@@ -305,7 +305,7 @@ void WriteSelfTouchDataset(const std::filesystem::path& dir,
   WriteSkinTouchSamples(dir / "samples.csv", nominal, sim.samples, comment + " (measured)");
   WriteSkinTouchSamples(dir / "held_out.csv", nominal, sim.held_out, comment + " (true angles)");
   const double rate = sim.attempts ? static_cast<double>(sim.successes) / sim.attempts : 0.0;
-  const nlohmann::json meta = {
+  nlohmann::json out = {
       {"kind", "skin_touch"},
       {"description", "Simulated self-touch of " + nominal.name + " (seed 000 protocol)"},
       {"robot", fs::relative(fs::absolute(robot_file), fs::absolute(final_dir)).string()},
@@ -316,7 +316,6 @@ void WriteSelfTouchDataset(const std::filesystem::path& dir,
       {"samples", "samples.csv"},
       {"held_out", "held_out.csv"},
       {"truth", "truth.json"},
-      {"position_sigma_m", sim.position_sigma_m},
       {"simulation",
        {{"seed", o.seed},
         {"truth_perturbation", {{"length_m", o.length_perturbation_m}, {"angle_rad", o.angle_perturbation_rad}}},
@@ -331,11 +330,10 @@ void WriteSelfTouchDataset(const std::filesystem::path& dir,
         {"successes", sim.successes},
         {"success_rate", rate},
         {"mean_normal_angle_rad", sim.mean_normal_angle_rad}}}};
-  nlohmann::json out = meta;
   // The noise as its sources, measured on the inliers (the loader prefers it
   // to the total position_sigma_m): the skin's along and across it, and the
-  // encoders'.
-  // Noise below what any instrument measures (a noise-free simulation) is not stated.
+  // encoders'; noise below what any instrument measures (a noise-free
+  // simulation) is not stated.
   if (sim.tangent_sigma_m >= plausible::kMinSigma && sim.normal_sigma_m >= plausible::kMinSigma) {
     // With the contact model: how this skin fires (what the simulation drew),
     // from which the loader predicts each touch's contact and its spread.
@@ -345,12 +343,12 @@ void WriteSelfTouchDataset(const std::filesystem::path& dir,
                           {"activation_radius_m", o.activation_radius_m},
                           {"contact_offset_m", o.contact_offset_m}};
   }
-  if (o.encoder_sigma_rad >= plausible::kMinSigma) out["encoder_sigma_rad"] = o.encoder_sigma_rad;
+  PutStatedSigma(&out, "encoder_sigma_rad", o.encoder_sigma_rad);
   if (o.outlier_fraction > 0) {
     out["simulation"]["outlier_fraction"] = o.outlier_fraction;
     out["simulation"]["outliers"] = sim.outliers;  // sample indices of the wrong contacts
   }
-  if (!(out["position_sigma_m"].get<double>() >= plausible::kMinSigma)) out.erase("position_sigma_m");
+  PutStatedSigma(&out, "position_sigma_m", sim.position_sigma_m);
   WriteJsonFile(dir / "dataset.json", out);
 }
 

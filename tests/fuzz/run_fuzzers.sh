@@ -57,20 +57,21 @@ for f in "$src"/examples/*/*scenario*.json "$src"/tests/bad_inputs/simulate_*/o.
   [ -f "$f" ] && seed fuzz_options "$f" 0
 done
 for f in "$src"/tests/bad_inputs/simulate_planar_*/p.json; do [ -f "$f" ] && seed fuzz_options "$f" 1; done
-for f in "$src"/examples/tracker/plan_*.json "$src"/tests/bad_inputs/plan_*/plan.json; do
-  [ -f "$f" ] || continue
-  n=$((n + 1))
-  python3 -c "import json, sys; j=json.load(open(sys.argv[1])); sys.stdout.write(json.dumps(j.get('plan', {})))" "$f" \
-    > "$opt/plan_block_$n.json" 2> /dev/null || true
-  { printf '\x02'; cat "$opt/plan_block_$n.json"; } > "$opt/plan_block_$n.2" && rm "$opt/plan_block_$n.json"
-done
-for f in "$src"/tests/bad_inputs/bench_*/*.json "$src"/examples/tracker/ur5_tracker.json; do
-  [ -f "$f" ] || continue
-  n=$((n + 1))
-  python3 -c "import json, sys; j=json.load(open(sys.argv[1])); sys.stdout.write(json.dumps(j.get('bench', j)))" "$f" \
-    > "$opt/bench_$n.json" 2> /dev/null || true
-  { printf '\x03'; cat "$opt/bench_$n.json"; } > "$opt/bench_$n.3" && rm "$opt/bench_$n.json"
-done
+# seed_block BYTE NAME EXPR FILE...: EXPR of each JSON file j (a part of it)
+# as a seed of option kind BYTE.
+seed_block() {
+  local byte=$1 name=$2 expr=$3 f
+  shift 3
+  for f in "$@"; do
+    [ -f "$f" ] || continue
+    n=$((n + 1))
+    { printf "\\x$(printf %02x "$byte")"
+      python3 -c "import json, sys; j=json.load(open(sys.argv[1])); sys.stdout.write(json.dumps($expr))" "$f" 2> /dev/null || true
+    } > "$opt/${name}_$n.$byte"
+  done
+}
+seed_block 2 plan_block "j.get('plan', {})" "$src"/examples/tracker/plan_*.json "$src"/tests/bad_inputs/plan_*/plan.json
+seed_block 3 bench "j.get('bench', j)" "$src"/tests/bad_inputs/bench_*/*.json "$src"/examples/tracker/ur5_tracker.json
 
 status=0
 printf "%-14s %12s %10s %8s %9s\n" target executions exec/s corpus findings
