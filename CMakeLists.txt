@@ -137,6 +137,8 @@ add_library(calib_analysis STATIC
   calib/analysis/compensation.cc
   calib/analysis/frame_accuracy.cc
   calib/analysis/monte_carlo.cc
+  calib/analysis/bias_correction.cc
+  calib/analysis/simulator_draws.cc
   calib/analysis/plan.cc
   calib/analysis/plausibility.cc
   calib/analysis/pose_selection.cc
@@ -146,6 +148,7 @@ target_link_libraries(calib_analysis PUBLIC calib_engine)
 
 add_library(calib_report STATIC
   calib/report/bench_report.cc
+  calib/report/montecarlo_report.cc
   calib/report/plan_report.cc
   calib/report/report.cc
   calib/report/svg.cc

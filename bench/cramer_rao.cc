@@ -1,21 +1,41 @@
-// Monte Carlo study against the Cramér-Rao bound on a simulated problem: fixed
-// poses, true parameters, K noise draws, per identifiable parameter the sample
-// std over the predicted std, bias in sigma, coverage, and the NEES with its
-// chi^2 band. Default: the seed-1 problem (examples/seed1/exp1.json) with the
-// dependent value fixed, 200 draws of Gaussian position noise.
-//   build/bin/cramer_rao [--job FILE] [--draws K] [--seed S] [--threads N] [--encoder_sigma_deg X]
+// Monte Carlo validation of a job's covariance, two ways (--draw):
+//  model      (default) against the Cramér-Rao bound: fixed poses, the true
+//             parameters, K draws of the model's own noise; per identifiable
+//             parameter the sample std over the predicted std, bias in sigma,
+//             coverage, and the NEES with its chi^2 band. Checks the
+//             estimator and the covariance formula given the noise model.
+//             Default: the seed-1 problem (examples/seed1/exp1.json) with the
+//             dependent value fixed, 200 draws of Gaussian position noise.
+//  simulator  whole datasets drawn again from the simulator that made the
+//             job's dataset (seeds S .. S+K-1: truth, poses, the sensors' own
+//             errors), each calibrated as the job says; pooled rms z, count
+//             beyond 3 sigma, mean NEES, values biased across draws. Checks
+//             the noise model too (calib/analysis/simulator_draws.h). Several
+//             --job files (comma-separated) share the draws.
+//   build/bin/cramer_rao [--job FILE[,FILE...]] [--draw model|simulator] [--draws K] [--seed S] [--threads N]
+//                        [--encoder_sigma_deg X]
 #include <gflags/gflags.h>
 
 #include <chrono>
 #include <cstdio>
+#include <filesystem>
+#include <sstream>
+#include <string>
+#include <vector>
 
 #include "calib/analysis/monte_carlo.h"
+#include "calib/analysis/simulator_draws.h"
 #include "calib/engine/job.h"
 #include "models/base/errors.h"
 
-DEFINE_string(job, "examples/seed1/exp1.json", "Job whose first dataset (with a truth) fixes poses and noise.");
-DEFINE_int32(draws, 200, "Number of noise draws K.");
-DEFINE_uint64(seed, 1, "Seed of the noise draws.");
+DEFINE_string(job, "examples/seed1/exp1.json",
+              "Job whose first dataset (with a truth) fixes poses and noise; with --draw simulator, several "
+              "comma-separated jobs of the same simulated dataset.");
+DEFINE_string(draw, "model",
+              "model: the model's own noise on fixed poses (the Cramér-Rao check); simulator: whole datasets from "
+              "the dataset's simulator.");
+DEFINE_int32(draws, 200, "Number of draws K (noise draws, or simulated datasets).");
+DEFINE_uint64(seed, 1, "Seed of the noise draws; with --draw simulator the first simulation seed.");
 DEFINE_int32(threads, 2, "Draws solved concurrently (the result does not depend on it).");
 DEFINE_double(encoder_sigma_deg, 0.0, "Also perturb recorded joint angles (errors in variables) [deg].");
 
@@ -23,6 +43,32 @@ int main(int argc, char** argv) {
   gflags::SetUsageMessage("Monte Carlo validation of the covariance against the Cramér-Rao bound");
   gflags::ParseCommandLineFlags(&argc, &argv, true);
   try {
+    if (FLAGS_draw != "model" && FLAGS_draw != "simulator") {
+      throw calib::InputError("--draw: expected model or simulator, got '" + FLAGS_draw + "'");
+    }
+    if (FLAGS_draw == "simulator") {
+      if (FLAGS_encoder_sigma_deg != 0) {
+        throw calib::InputError("--encoder_sigma_deg: the simulator draws its own encoder noise");
+      }
+      std::vector<std::filesystem::path> jobs;
+      std::stringstream list(FLAGS_job);
+      for (std::string item; std::getline(list, item, ',');) jobs.emplace_back(item);
+      calib::SimulatorDrawOptions o;
+      o.draws = FLAGS_draws;
+      o.first_seed = FLAGS_seed;
+      o.threads = FLAGS_threads;
+      std::fprintf(stderr, "%s: %d simulated datasets\n", FLAGS_job.c_str(), o.draws);
+      struct : calib::Reporter {
+        void Progress(const std::string& line) override { std::fprintf(stderr, "%s\n", line.c_str()); }
+        void Warning(const std::string& text) override { std::fprintf(stderr, "%s\n", text.c_str()); }
+      } reporter;
+      const auto start = std::chrono::steady_clock::now();
+      const calib::SimulatorDrawResult r = calib::RunSimulatorDraws(jobs, o, reporter);
+      const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      std::fprintf(stderr, "%d draws in %.1f s on %d thread(s)\n", o.draws, seconds, o.threads);
+      std::printf("%s", calib::SimulatorDrawTable(r).c_str());
+      return 0;
+    }
     const calib::CalibrationProblem job = calib::LoadJob(FLAGS_job, calib::SilentReporter());
     calib::MonteCarloOptions o;
     o.draws = FLAGS_draws;

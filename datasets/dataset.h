@@ -43,6 +43,7 @@ struct Dataset {
   ParameterValues own_truth;                           // true values of the builder's own blocks, if known
   std::vector<std::vector<double>> held_out;           // configurations (all variables) to compare with the truth
   bool reads_encoder_noise = false;                    // the kind uses encoder_sigma_rad / joint_corrections
+  double encoder_sigma_rad = 0;                        // the recorded angles' stated noise (0: none stated)
   // Writes the samples at `indices` as a dataset of this kind into `dir`
   // (unset for data made in memory).
   std::function<void(const RobotModel& model,

@@ -2,6 +2,10 @@
 
 #include <map>
 
+#include "datasets/io/json_reader.h"
+#include "models/base/errors.h"
+#include "datasets/io/robot_io.h"
+
 namespace calib {
 namespace {
 
@@ -26,6 +30,54 @@ std::vector<std::string> RegisteredScenarios() {
   std::vector<std::string> names;
   for (const auto& [name, s] : Registry()) names.push_back(name);
   return names;
+}
+
+SimulatedData RunScenario(const std::string& name,
+                          const RobotModel& nominal,
+                          const ScenarioOptions& options,
+                          Reporter& reporter) {
+  const Scenario* scenario = FindScenario(name);
+  if (scenario == nullptr) throw InputError("no simulation scenario named '" + name + "'");
+  SimulatedData data = scenario->run(nominal, options, reporter);
+  nlohmann::json recipe = {{"scenario", name}, {"seed", options.seed}, {"options", options.options}};
+  if (options.samples) recipe["samples"] = *options.samples;
+  if (options.held_out) recipe["held_out"] = *options.held_out;
+  if (!options.poses_file.empty()) recipe["poses"] = options.poses_file.string();
+  auto write = data.write;
+  data.write = [write, recipe](const std::filesystem::path& dir, const std::filesystem::path& final_dir) {
+    write(dir, final_dir);
+    const std::filesystem::path file = dir / "dataset.json";
+    nlohmann::json meta = ReadJsonFile(file);
+    meta["simulation"]["recipe"] = recipe;
+    WriteJsonFile(file, meta);
+  };
+  return data;
+}
+
+SimulatedData RedrawSimulation(const std::filesystem::path& dataset_file, uint64_t seed, Reporter& reporter) {
+  const nlohmann::json meta = ReadJsonFile(dataset_file);
+  if (!meta.is_object() || !meta.contains("simulation") || !meta["simulation"].is_object() ||
+      !meta["simulation"].contains("recipe")) {
+    throw InputError(dataset_file.string() +
+                     ": simulation.recipe: the dataset does not say how it was simulated, so it cannot be drawn "
+                     "again (a measured dataset, or one from an older calib simulate: simulate it again)");
+  }
+  JsonObject recipe(meta["simulation"]["recipe"], dataset_file.string(), "simulation.recipe");
+  JsonObject top(meta, dataset_file.string(), "");
+  ScenarioOptions o;
+  const std::string name = recipe.String("scenario");
+  if (FindScenario(name) == nullptr) recipe.Fail("scenario", "no simulation scenario named '" + name + "'");
+  o.seed = seed;
+  recipe.Number("seed");  // the original draw's, replaced
+  if (recipe.Has("samples")) o.samples = recipe.Int("samples", 1, 1000000);
+  if (recipe.Has("held_out")) o.held_out = recipe.Int("held_out", 0, 1000000);
+  if (recipe.Has("poses")) o.poses_file = dataset_file.parent_path() / recipe.String("poses");
+  o.options = recipe.Raw("options");
+  o.options_file = dataset_file.string();
+  o.options_path = "simulation.recipe.options";
+  recipe.Finish();
+  o.robot_file = dataset_file.parent_path() / top.String("robot");
+  return RunScenario(name, LoadRobotModel(o.robot_file), o, reporter);
 }
 
 }  // namespace calib

@@ -52,4 +52,20 @@ bool RegisterScenario(const std::string& name, Scenario scenario);
 const Scenario* FindScenario(const std::string& name);
 std::vector<std::string> RegisteredScenarios();
 
+// Runs the registered scenario `name`; its dataset.json then records in
+// "simulation"."recipe" how to draw it again ({scenario, seed, samples,
+// held_out, options}: the scenario's options as given), which
+// RedrawSimulation reads. Throws InputError for an unknown scenario.
+SimulatedData RunScenario(const std::string& name,
+                          const RobotModel& nominal,
+                          const ScenarioOptions& options,
+                          Reporter& reporter);
+
+// Draws the dataset `dataset_file` (made by RunScenario) again with another
+// seed: a new truth, new configurations, new noise, from the same scenario,
+// options and nominal robot. Throws InputError naming the file when it does
+// not record its recipe (a measured dataset, or one simulated before recipes
+// were recorded), or the recipe's scenario is not registered.
+SimulatedData RedrawSimulation(const std::filesystem::path& dataset_file, uint64_t seed, Reporter& reporter);
+
 }  // namespace calib

@@ -1,6 +1,8 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
+# calib_test(name [SLOW]): SLOW labels the test "slow" (minutes of work on two
+# cores; part of the whole suite, `ctest -LE slow` leaves it out).
 function(calib_test name)
   add_executable(${name} ${name}.cc)
   target_link_libraries(${name} PRIVATE calib_report calib_seeds GTest::gtest_main)
@@ -10,7 +12,11 @@ function(calib_test name)
     CALIB_SOURCE_DIR="${CMAKE_SOURCE_DIR}"
     CALIB_SHARED_DIR="${CALIB_SHARED_DIR}"
     CALIB_BINARY="${CMAKE_BINARY_DIR}/bin/calib")
-  gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
+  if("SLOW" IN_LIST ARGN)
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS slow TIMEOUT 3000)
+  else()
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
+  endif()
 endfunction()
 
 calib_test(kinematics_test)
@@ -39,6 +45,7 @@ calib_test(outlier_test)
 calib_test(bad_inputs_test)
 calib_test(determinism_test)
 calib_test(numerical_faults_test)
+calib_test(honesty_test SLOW)
 
 # The dependency direction of the includes (models <- problems <- datasets <-
 # engine <- analysis <- report, seeds <- cli), and a negative control.
@@ -48,6 +55,10 @@ add_test(NAME Layering.IncludesFollowTheDependencyDirection
 add_test(NAME Layering.TheCheckFindsAViolation
          COMMAND ${Python3_EXECUTABLE} ${CMAKE_SOURCE_DIR}/tests/check_layering.py ${CMAKE_SOURCE_DIR}/tests/data/layering_bad)
 set_tests_properties(Layering.TheCheckFindsAViolation PROPERTIES WILL_FAIL TRUE)
+# The seed-1 figures README.md states are those of examples/seed1/exp1.json as shipped.
+add_test(NAME Readme.SeedOneFiguresAreThoseOfTheJobAsShipped
+         COMMAND ${Python3_EXECUTABLE} ${CMAKE_SOURCE_DIR}/scripts/readme_figures.py
+                 --calib ${CMAKE_BINARY_DIR}/bin/calib --check ${CMAKE_SOURCE_DIR}/README.md)
 
 # find_package(calib) from an installed tree, as a user's project does (not
 # in a sanitizer build: its libraries need the sanitizer's flags downstream too).

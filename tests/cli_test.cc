@@ -62,6 +62,50 @@ TEST_F(CliTest, HelpDocumentsCommandsAndFlags) {
   EXPECT_NE(sim.text.find("--encoder_sigma_deg"), std::string::npos);
 }
 
+// Whole datasets drawn again from the recipe the simulation recorded, each
+// calibrated by the job; a dataset without a recipe, or a bad --draw, is refused.
+TEST_F(CliTest, MonteCarloRedrawsTheSimulatedDatasetAndRefusesOneWithoutItsRecipe) {
+  const std::filesystem::path dir = ScratchDir("montecarlo");
+  const nlohmann::json meta = nlohmann::json::parse(test::ReadText(*data_ / "dataset.json"));
+  ASSERT_EQ(meta["simulation"]["recipe"]["scenario"], "self_touch");
+  EXPECT_EQ(meta["simulation"]["recipe"]["samples"], 80);
+  EXPECT_EQ(meta["simulation"]["recipe"]["seed"], 4);
+  WriteFile(dir / "job.json", JobFor(*data_, R"({"linear_solver": "dense_qr"})"));
+  std::filesystem::create_directories(dir / "tmp");  // where the draws go (TMPDIR)
+  const Output o = test::RunShell("TMPDIR=" + (dir / "tmp").string() + " " + CALIB_BINARY + " montecarlo " +
+                                  (dir / "job.json").string() + " --out " + (dir / "mc").string() +
+                                  " --draws 2 --seed 11 --threads 1 --quiet");
+  ASSERT_EQ(o.code, 0) << o.text;
+  const nlohmann::json r = nlohmann::json::parse(test::ReadText(dir / "mc" / "montecarlo.json"));
+  EXPECT_EQ(r["draw"], "simulator");
+  EXPECT_EQ(r["seeds"], nlohmann::json::parse("[11, 12]"));
+  ASSERT_EQ(r["jobs"].size(), 1u);
+  EXPECT_EQ(r["jobs"][0]["runs"], 2) << r.dump(1);
+  EXPECT_GT(r["jobs"][0]["values"].get<int>(), 2 * 30);
+  EXPECT_TRUE(std::isfinite(r["jobs"][0]["pooled_rms_z"].get<double>()));
+  EXPECT_NE(o.text.find("pooled rms z"), std::string::npos) << o.text;
+  // The draws were made in folders of their own, and none is left behind.
+  EXPECT_TRUE(std::filesystem::is_empty(dir / "tmp"));
+
+  WriteFile(dir / "bundled.json", JobFor(Source("datasets/data/icub_selftouch"), R"({"linear_solver": "dense_qr"})"));
+  const Output bundled =
+      Calib("montecarlo " + (dir / "bundled.json").string() + " --out " + (dir / "mc2").string() + " --draws 2");
+  EXPECT_EQ(bundled.code, 2) << bundled.text;
+  EXPECT_NE(bundled.text.find("simulation.recipe"), std::string::npos) << bundled.text;
+  EXPECT_FALSE(std::filesystem::exists(dir / "mc2"));
+  // No draw can be made (no temporary folder): a failed study, nothing written.
+  const Output failed = test::RunShell("TMPDIR=" + (dir / "missing").string() + " " + CALIB_BINARY + " montecarlo " +
+                                       (dir / "job.json").string() + " --out " + (dir / "mc4").string() +
+                                       " --draws 2 --quiet");
+  EXPECT_EQ(failed.code, 1) << failed.text;
+  EXPECT_NE(failed.text.find("0 of 2 draws gave a truth check"), std::string::npos) << failed.text;
+  EXPECT_FALSE(std::filesystem::exists(dir / "mc4"));
+  const Output bad = Calib("montecarlo " + (dir / "job.json").string() + " --out " + (dir / "mc3").string() +
+                           " --draw noise");
+  EXPECT_EQ(bad.code, 2);
+  EXPECT_NE(bad.text.find("--draw: expected simulator or model"), std::string::npos) << bad.text;
+}
+
 TEST_F(CliTest, CorrectHasNoDefaultRobot) {
   // The calibrated model must be given: no default robot (once the iCub's,
   // whatever robot the map was made from).

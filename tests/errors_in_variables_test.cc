@@ -291,6 +291,41 @@ TEST(JointCorrections, TheBundledExp1MeetsTheCovarianceTarget) {
   EXPECT_NEAR(r["solver"]["variance_factor"].get<double>(), 1.0, 0.2);
 }
 
+// With analysis.bias_correction_draws the run's estimate is the least-squares
+// one minus the parametric bootstrap's bias, exactly, and that bias is the
+// pull of noisy recorded angles on the link lengths (cramer_rao
+// --encoder_sigma_deg 0.1 shows it at the truth: l_shoulder_yaw.d -0.9 sigma).
+TEST(BiasCorrection, TheEstimateIsTheLeastSquaresOneMinusTheBootstrapBias) {
+  const CalibrationProblem job = LoadJob(Source("examples/seed1/exp1.json"), SilentReporter());
+  ASSERT_EQ(job.analysis.bias_correction_draws, 200);
+  CalibrationProblem plain = job;
+  plain.analysis.bias_correction_draws = 0;
+  const AnalyzedRun corrected = RunAndAnalyze(job, SilentReporter(), false);
+  const AnalyzedRun uncorrected = RunAndAnalyze(plain, SilentReporter(), false);
+  ASSERT_TRUE(corrected.bias.has_value());
+  EXPECT_FALSE(uncorrected.bias.has_value());
+  const BiasEstimate& b = *corrected.bias;
+  EXPECT_EQ(b.converged, 200);
+  ASSERT_EQ(b.parameters.size(), 47u);  // the identifiable set: r_wrist_yaw.alpha held
+  const std::vector<double> x1 =
+      CoordinateValues(job.layout, corrected.run.trials[corrected.run.best].final, job.initial);
+  std::vector<double> expected =
+      CoordinateValues(job.layout, uncorrected.run.trials[uncorrected.run.best].final, job.initial);
+  for (size_t j = 0; j < b.coordinates.size(); ++j) expected[b.coordinates[j]] -= b.bias[j];
+  for (size_t k = 0; k < x1.size(); ++k) EXPECT_NEAR(x1[k], expected[k], 1e-12) << k;
+  const CovarianceReport& cov = corrected.at_solution.covariance;
+  ASSERT_TRUE(cov.ok);
+  for (size_t j = 0; j < b.parameters.size(); ++j) {
+    if (b.parameters[j] != "l_shoulder_yaw.d") continue;
+    const auto at = std::find(cov.parameters.begin(), cov.parameters.end(), b.parameters[j]);
+    ASSERT_NE(at, cov.parameters.end());
+    const double sigma = cov.std[at - cov.parameters.begin()];
+    EXPECT_LT(b.bias[j], -0.4 * sigma) << "the arm is not pulled shorter";
+    EXPECT_GT(b.bias[j], -1.5 * sigma);
+    EXPECT_LT(b.standard_error[j], 0.1 * sigma);  // 200 draws: about sigma / sqrt(200)
+  }
+}
+
 TEST(JointCorrections, MistakesAreNamed) {
   const auto dir = ScratchDir("eiv_mistakes");
   const std::string data = Source("datasets/data/icub_selftouch/dataset.json");

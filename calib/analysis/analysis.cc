@@ -361,6 +361,7 @@ IdentificationJacobian ComputeIdentificationJacobian(const CalibrationProblem& p
   }
   // The cost the per-sample unknowns' best values leave (to first order).
   out.cost = 0.5 * reduced.r.squaredNorm();
+  out.r = std::move(reduced.r);
   return out;
 }
 
@@ -831,6 +832,17 @@ AnalyzedRun RunAndAnalyze(const CalibrationProblem& p, Reporter& reporter, bool 
   out.solved_set = SolvedSet(p, before, &out.auto_fixed);
   out.run = Run(p, out.solved_set, reporter);
   if (out.run.best < 0) return out;
+  if (p.analysis.bias_correction_draws > 0) {
+    TrialResult& best = out.run.trials[out.run.best];
+    const Identifiability id = AnalyzeIdentifiability(
+        ComputeIdentificationJacobian(p, best.final, out.solved_set), out.solved_set, p.analysis, nullptr);
+    reporter.Progress("bias correction: " + std::to_string(p.analysis.bias_correction_draws) +
+                      " datasets redrawn from the estimate");
+    out.bias = EstimateBias(p, best.final, FixDependent(out.solved_set, id), p.analysis.bias_correction_draws,
+                            /*seed=*/1, /*threads=*/std::max(1, p.solver.num_threads));
+    best.final = CorrectBias(p, best.final, *out.bias);
+    best.after = Evaluate(p, best.final, out.solved_set, out.run.observed);
+  }
   const ParameterValues& solution = out.run.trials[out.run.best].final;
   out.at_solution.identifiability = AnalyzeIdentifiability(
       ComputeIdentificationJacobian(p, solution, p.parameters), p.parameters, p.analysis, &before);

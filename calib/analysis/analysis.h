@@ -7,9 +7,11 @@
 
 #include <Eigen/Core>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 #include <vector>
 
+#include "calib/analysis/bias_correction.h"
 #include "calib/engine/analysis_options.h"
 #include "calib/engine/calibration_problem.h"
 #include "calib/engine/parameters.h"
@@ -33,6 +35,7 @@ struct FreeColumn {
 // with respect to the free values, evaluated at `at`.
 struct IdentificationJacobian {
   Eigen::MatrixXd J;  // rows: residuals (3 per sample); columns: free values
+  Eigen::VectorXd r;  // the whitened residuals at `at`, rows as J's
   std::vector<FreeColumn> columns;
   std::vector<Eigen::MatrixXd> sample_to_metres;  // per sample: whitened rows -> metres
   std::vector<int> sample_of_row;                 // global sample index of each row
@@ -195,6 +198,9 @@ struct AnalyzedRun {
   std::vector<std::string> auto_fixed;
   ParameterSet solved_set;  // the free set actually solved
   Analysis at_solution;     // over the job's free set
+  // With analysis.bias_correction_draws: the bias removed from the best
+  // start's estimate (its final values and errors are the corrected ones).
+  std::optional<BiasEstimate> bias;
 };
 // `warn`: report the rank-deficiency warning (always on in the CLI; studies
 // that run many subsets turn it off). Throws InputError when the data give

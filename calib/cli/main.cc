@@ -30,6 +30,7 @@
 #include "calib/engine/job.h"
 #include "calib/engine/solve.h"
 #include "calib/report/bench_report.h"
+#include "calib/report/montecarlo_report.h"
 #include "calib/report/output.h"
 #include "calib/report/plan_report.h"
 #include "calib/seeds/correction.h"
@@ -108,6 +109,11 @@ DEFINE_string(camera_frame, "camera", "Frame the camera measurements are in.");
 DEFINE_bool(overwrite, false, "correct: replace an existing --out file (never one of the inputs).");
 // select-poses
 DEFINE_int32(count, 30, "Number of samples to choose.");
+DEFINE_string(draw, "simulator",
+              "montecarlo: simulator (whole datasets drawn again from the dataset's simulator: is the noise model "
+              "right?) or model (the model's own noise on fixed poses: the Cramér-Rao check).");
+DEFINE_int32(draws, 20, "montecarlo: simulated datasets (or noise draws) K.");
+DEFINE_int32(threads, 2, "montecarlo: draws made concurrently (the result does not depend on it).");
 DEFINE_string(criterion,
               "O1",
               "Observability index to maximise: O1 (D-optimal), O3 (E-optimal), O4 (noise amplification).");
@@ -422,16 +428,20 @@ int SimulateHandEye() {
 
 // A scenario registered by the datasets library (planar, ...): generic flags
 // and its own options from --options FILE.json.
-int SimulateRegistered(const calib::Scenario& scenario) {
+// `counts`: the samples and held-out counts always from their flags (their
+// defaults too); else only when given.
+int SimulateRegistered(const std::string& name,
+                       const nlohmann::json& options,
+                       const std::string& options_file,
+                       bool counts) {
+  const calib::Scenario& scenario = *calib::FindScenario(name);
   StderrReporter reporter;
   calib::ScenarioOptions o;
   o.seed = FLAGS_seed;
-  if (Given("samples")) o.samples = FLAGS_samples;
-  if (Given("held_out")) o.held_out = FLAGS_held_out;
-  if (!FLAGS_options.empty()) {
-    o.options = calib::ReadJsonFile(FLAGS_options);
-    o.options_file = FLAGS_options;
-  }
+  if (counts || Given("samples")) o.samples = FLAGS_samples;
+  if (counts || Given("held_out")) o.held_out = FLAGS_held_out;
+  o.options = options;
+  o.options_file = options_file;
   if (!FLAGS_poses.empty()) {
     if (Given("samples")) throw calib::InputError("--poses: the poses file gives the samples; leave out --samples");
     o.poses_file = FLAGS_poses;
@@ -439,8 +449,8 @@ int SimulateRegistered(const calib::Scenario& scenario) {
   o.robot_file = FLAGS_robot.empty() ? BundledRobot(scenario.default_robot) : FLAGS_robot;
   const calib::RobotModel nominal = calib::LoadRobotModel(o.robot_file);
   calib::OutputFolder out(FLAGS_out, "simulate", /*dataset=*/true);
-  reporter.Progress("simulating scenario '" + FLAGS_scenario + "' on " + nominal.name);
-  const calib::SimulatedData data = scenario.run(nominal, o, reporter);
+  reporter.Progress("simulating scenario '" + name + "' on " + nominal.name);
+  const calib::SimulatedData data = calib::RunScenario(name, nominal, o, reporter);
   out.Write([&](const std::filesystem::path& dir) {
     data.write(dir, out.path());
     calib::ReadBackDatasets(dir);
@@ -464,7 +474,7 @@ void CheckScenarioFlags() {
                                                            "touched_link",
                                                            "touching_frame"}},
                                                          {"hand_eye", {"compliance_factor", "stretch_factor"}}};
-  for (const std::string& name : calib::RegisteredScenarios()) own[name] = {"samples", "held_out", "options"};
+  for (const std::string& name : calib::RegisteredScenarios()) own.emplace(name, std::vector<std::string>{"samples", "held_out", "options"});
   if (own.count("tracker")) own["tracker"].push_back("poses");
   if (own.count(FLAGS_scenario) == 0) {
     std::string known;
@@ -482,7 +492,9 @@ void CheckScenarioFlags() {
   }
 }
 
-calib::SelfTouchOptions SelfTouchOptionsFromFlags() {
+// Seed 000: self-touches on the iCub, the registered self_touch scenario with
+// its options from the flags.
+int SimulateSelfTouch() {
   RequireRange("samples", FLAGS_samples, 1, calib::SelfTouchOptions::kMaxSamples, "");
   RequireRange("held_out", FLAGS_held_out, 0, calib::SelfTouchOptions::kMaxSamples, "");
   RequireRange("length_perturbation_m", FLAGS_length_perturbation_m, 0, 0.1, "m");
@@ -491,58 +503,15 @@ calib::SelfTouchOptions SelfTouchOptionsFromFlags() {
   RequireRange("activation_radius_m", FLAGS_activation_radius_m, 1e-6, 0.1, "m");
   RequireRange("contact_offset_m", FLAGS_contact_offset_m, 0, 0.1, "m");
   RequireRange("outlier_fraction", FLAGS_outlier_fraction, 0, 0.5, "");
-  calib::SelfTouchOptions o;
-  o.num_samples = FLAGS_samples;
-  o.num_held_out = FLAGS_held_out;
-  o.seed = FLAGS_seed;
-  o.length_perturbation_m = FLAGS_length_perturbation_m;
-  o.angle_perturbation_rad = FLAGS_angle_perturbation_deg * M_PI / 180;
-  o.encoder_sigma_rad = FLAGS_encoder_sigma_deg * M_PI / 180;
-  o.activation_radius_m = FLAGS_activation_radius_m;
-  o.contact_offset_m = FLAGS_contact_offset_m;
-  o.outlier_fraction = FLAGS_outlier_fraction;
-  o.touched_link = FLAGS_touched_link;
-  o.touching_frame = FLAGS_touching_frame;
-  return o;
-}
-
-// Seed 000: self-touches on the iCub.
-int SimulateSelfTouch() {
-  const calib::SelfTouchOptions o = SelfTouchOptionsFromFlags();
-  const std::string robot = FLAGS_robot.empty() ? BundledRobot("models/robots/icub_v1.json") : FLAGS_robot;
-  const calib::RobotModel nominal = calib::LoadRobotModel(robot);
-  calib::OutputFolder out(FLAGS_out, "simulate", /*dataset=*/true);
-  std::string error;
-  if (!o.IsValid(nominal, &error)) {
-    throw calib::InputError(robot + ": does not fit the self_touch scenario: " + error +
-                            " (choose --touched_link and --touching_frame, or another --robot)");
-  }
-  StderrReporter reporter;
-  reporter.Progress("simulating " + std::to_string(o.num_samples) + " + " + std::to_string(o.num_held_out) +
-                    " self-touches on a perturbed " + nominal.name);
-  const calib::SelfTouchSimulation sim = calib::SimulateSelfTouch(nominal, o, reporter);
-  const double rate = sim.attempts ? static_cast<double>(sim.successes) / sim.attempts : 0.0;
-  if (static_cast<int>(sim.samples.size()) < o.num_samples || static_cast<int>(sim.held_out.size()) < o.num_held_out) {
-    std::fprintf(stderr,
-                 "error: only %d of %d self-touches succeeded in %d attempts; nothing written\n",
-                 sim.successes,
-                 o.num_samples + o.num_held_out,
-                 sim.attempts);
-    return 1;
-  }
-  out.Write(
-      [&](const std::filesystem::path& dir) {
-        calib::WriteSelfTouchDataset(dir, out.path(), robot, nominal, o, sim);
-        calib::ReadBackDatasets(dir);
-      });
-  PrintNotes(out.notes());
-  std::printf("%d self-touches in %d attempts (success rate %.1f %%); position sigma %.4f m; wrote %s\n",
-              sim.successes,
-              sim.attempts,
-              100 * rate,
-              sim.position_sigma_m,
-              out.path().c_str());
-  return 0;
+  nlohmann::json options = {{"touched_link", FLAGS_touched_link},
+                            {"touching_frame", FLAGS_touching_frame},
+                            {"length_perturbation_m", FLAGS_length_perturbation_m},
+                            {"angle_perturbation_rad", FLAGS_angle_perturbation_deg * M_PI / 180},
+                            {"encoder_sigma_rad", FLAGS_encoder_sigma_deg * M_PI / 180},
+                            {"activation_radius_m", FLAGS_activation_radius_m},
+                            {"contact_offset_m", FLAGS_contact_offset_m},
+                            {"outlier_fraction", FLAGS_outlier_fraction}};
+  return SimulateRegistered("self_touch", options, "the flags", /*counts=*/true);
 }
 
 int Simulate(const std::vector<std::string>& args) {
@@ -552,7 +521,70 @@ int Simulate(const std::vector<std::string>& args) {
   CheckScenarioFlags();
   if (FLAGS_scenario == "self_touch") return SimulateSelfTouch();
   if (FLAGS_scenario == "hand_eye") return SimulateHandEye();
-  return SimulateRegistered(*calib::FindScenario(FLAGS_scenario));
+  const nlohmann::json options = FLAGS_options.empty() ? nlohmann::json::object() : calib::ReadJsonFile(FLAGS_options);
+  return SimulateRegistered(FLAGS_scenario, options, FLAGS_options.empty() ? "--options" : FLAGS_options, false);
+}
+
+// Monte Carlo validation of jobs' covariance: whole datasets drawn again from
+// the simulator (default), or the model's own noise on fixed poses.
+int MonteCarloCommand(const std::vector<std::string>& args) {
+  const char* usage = "calib montecarlo JOB.json [JOB.json...] --out DIR [--draw simulator|model] [--draws K] "
+                      "[--seed S] [--threads N] [--quiet]";
+  if (const std::string problem = ArgumentProblem(args, 1, 100000, "job files", {{"--out", &FLAGS_out}});
+      !problem.empty()) {
+    return UsageError(problem, usage);
+  }
+  if (FLAGS_draw != "simulator" && FLAGS_draw != "model") {
+    return UsageError("--draw: expected simulator or model, got '" + FLAGS_draw + "'", usage);
+  }
+  RequireRange("draws", FLAGS_draws, 2, 100000, "");
+  RequireRange("threads", FLAGS_threads, 1, 256, "");
+  StderrReporter reporter;
+  nlohmann::json result;
+  std::string table;
+  if (FLAGS_draw == "model") {
+    if (args.size() != 1) return UsageError("--draw model validates one job, got " + std::to_string(args.size()), usage);
+    const calib::CalibrationProblem job = calib::LoadJob(args[0], reporter);
+    calib::OutputFolder out(FLAGS_out, "montecarlo");
+    calib::MonteCarloOptions o;
+    o.draws = FLAGS_draws;
+    o.seed = FLAGS_seed;
+    o.threads = FLAGS_threads;
+    for (const calib::Dataset& d : job.datasets) o.encoder_sigma_rad = std::max(o.encoder_sigma_rad, d.encoder_sigma_rad);
+    const calib::MonteCarloResult r = calib::RunMonteCarlo(job, o, reporter);
+    table = calib::MonteCarloTable(r);
+    result = calib::ToJson(r);
+    out.Write([&](const std::filesystem::path& dir) { calib::WriteMonteCarloOutputs(dir, result, table); });
+    PrintNotes(out.notes());
+    std::printf("%swrote %s/{montecarlo.json,montecarlo.md}\n", table.c_str(), out.path().c_str());
+    return 0;
+  }
+  std::vector<std::filesystem::path> jobs(args.begin(), args.end());
+  calib::OutputFolder out(FLAGS_out, "montecarlo");
+  calib::SimulatorDrawOptions o;
+  o.draws = FLAGS_draws;
+  o.first_seed = FLAGS_seed;
+  o.threads = FLAGS_threads;
+  reporter.Progress(std::to_string(o.draws) + " datasets drawn again from the simulator, seeds " +
+                    std::to_string(o.first_seed) + "-" + std::to_string(o.first_seed + o.draws - 1));
+  const calib::SimulatorDrawResult r = calib::RunSimulatorDraws(jobs, o, reporter);
+  table = calib::SimulatorDrawTable(r);
+  for (const calib::JobHonesty& h : r.jobs) {
+    if (h.runs < 2) {
+      std::fprintf(stderr,
+                   "%s\nerror: %s: %d of %d draws gave a truth check (see above); nothing written\n",
+                   table.c_str(),
+                   h.job.c_str(),
+                   h.runs,
+                   o.draws);
+      return 1;
+    }
+  }
+  result = calib::ToJson(r);
+  out.Write([&](const std::filesystem::path& dir) { calib::WriteMonteCarloOutputs(dir, result, table); });
+  PrintNotes(out.notes());
+  std::printf("%swrote %s/{montecarlo.json,montecarlo.md}\n", table.c_str(), out.path().c_str());
+  return 0;
 }
 
 int SelectPosesCommand(const std::vector<std::string>& args) {
@@ -932,6 +964,19 @@ const std::map<std::string, Command>& Commands() {
         "(large_change beyond --max_change_rad, default 0.05; near_singularity below 0.01), listed in a warning.",
         {"out", "points", "map", "robot", "camera_frame", "overwrite", "targets", "nominal", "frame", "max_change_rad"},
         Correct}},
+      {"montecarlo",
+       {"calib montecarlo JOB.json [JOB.json...] --out DIR [--draw simulator|model] [--draws K] [--seed S] "
+        "[--threads N] [--quiet]",
+        "Is the covariance the jobs report honest? --draw simulator (default): whole datasets drawn again from "
+        "the simulator that made the jobs' one dataset (seeds S .. S+K-1: a new truth, poses, the sensors' own "
+        "errors; the dataset.json records its simulation recipe), each calibrated as the job says; per job the "
+        "pooled rms z of every estimate against its truth-equivalent, the count beyond 3 sigma, the mean NEES "
+        "with its band and the values biased across draws. It checks the noise model itself. --draw model: "
+        "one job, the model's own noise on its fixed poses around the truth (the Cramer-Rao check: the "
+        "estimator and the covariance formula given the noise model; it cannot see a wrong noise model). "
+        "Writes DIR/montecarlo.json and montecarlo.md.",
+        {"out", "quiet", "draw", "draws", "seed", "threads"},
+        MonteCarloCommand}},
       {"select-poses",
        {"calib select-poses JOB.json --count N --criterion O1|O3|O4 --out DIR",
         "Choose N of the job's dataset samples that maximise an observability index of the "

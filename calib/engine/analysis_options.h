@@ -14,6 +14,9 @@ struct AnalysisOptions {
   double weak_threshold = 1e-2;      // sigma_i / sigma_1 below this: weakly identifiable
   double coefficient_cutoff = 0.01;  // terms below this fraction of the largest are dropped
   std::vector<std::string> prefer;   // patterns: base-set preference, first listed first
+  // > 0: the estimate corrected for its bias, estimated by this many datasets
+  // redrawn from it (calib/analysis/bias_correction.h); 0: none.
+  int bias_correction_draws = 0;
   bool IsValid(std::string* error) const;
 };
 

@@ -173,6 +173,11 @@ AnalysisOptions ReadAnalysis(JsonObject obj, const CalibrationProblem& problem) 
                  JsonText(a.rank_tolerance) +
                  "): a direction is weak between the two, unidentifiable below rank_tolerance");
   }
+  a.bias_correction_draws = obj.Int("bias_correction_draws", 0, 0, 100000);
+  if (a.bias_correction_draws > 0 && a.bias_correction_draws < 10) {
+    obj.Fail("bias_correction_draws", "expected 0 (no correction) or at least 10 draws, got " +
+                                          std::to_string(a.bias_correction_draws));
+  }
   if (obj.Has("prefer")) {
     a.prefer = obj.Strings("prefer");
     for (const std::string& p : a.prefer) Match(obj, "prefer", problem, p);
@@ -365,6 +370,11 @@ CalibrationProblem LoadJob(const std::filesystem::path& file, Reporter& reporter
   if (top.Has("solver")) solver = ReadSolver(top.Object("solver"));
   std::vector<DatasetSpec> specs;
   if (!source.make) specs = ReadDatasetSpecs(top, dir, solver);
+  for (const auto& [name, path] : source.replaced) {
+    auto it = std::find_if(specs.begin(), specs.end(), [&](const DatasetSpec& s) { return s.name == name; });
+    if (it == specs.end()) top.Fail("datasets", "no dataset named '" + name + "' to replace");
+    it->path = path;
+  }
   const ValidationOptions validation = ReadValidation(top);
   CalibrationProblem problem =
       MakeProblem(model, source.make ? source.make(top, *model, reporter) : LoadDatasets(specs, *model, reporter));

@@ -6,6 +6,7 @@
 
 #include <filesystem>
 #include <functional>
+#include <map>
 #include <string>
 #include <utility>
 #include <vector>
@@ -31,6 +32,9 @@ struct JobDatasets {
   // reason (checked in this order), not ignored.
   std::vector<std::pair<std::string, std::string>> refused;
   std::function<std::vector<Dataset>(JsonObject& top, const RobotModel& model, Reporter& reporter)> make;
+  // By dataset name: another file to load instead of the entry's "path" (a
+  // dataset drawn again from its simulator); a name the job lacks is an error.
+  std::map<std::string, std::filesystem::path> replaced;
 };
 
 // Loads the robot and every dataset (progress through `reporter`). The

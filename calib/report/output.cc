@@ -441,6 +441,18 @@ nlohmann::json ResultJson(const CalibrationProblem& job, const AnalyzedRun& anal
                                      {"beyond_3_sigma", check.beyond_3}};
     if (findings.model_error_rms_m) out["metrics"]["truth_check"]["model_error_rms_m"] = *findings.model_error_rms_m;
   }
+  if (analyzed.bias) {
+    const BiasEstimate& b = *analyzed.bias;
+    nlohmann::json values = nlohmann::json::array();
+    for (size_t k = 0; k < b.parameters.size(); ++k) {
+      values.push_back({{"name", b.parameters[k]}, {"bias", b.bias[k]}, {"standard_error", b.standard_error[k]}});
+    }
+    out["bias_correction"] = {{"method", "parametric bootstrap: datasets redrawn from the estimate, solved again"},
+                              {"draws", b.draws},
+                              {"converged", b.converged},
+                              {"seed", b.seed},
+                              {"values", values}};
+  }
   nlohmann::json contributions = nlohmann::json::array();
   for (const DatasetContribution& c : findings.contributions) {
     auto finite = [](double x) { return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json("inf"); };

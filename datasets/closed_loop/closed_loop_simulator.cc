@@ -28,7 +28,7 @@ Setup ReadSetup(const ScenarioOptions& o, const RobotModel& nominal) {
   s.touch.seed = o.seed;
   const int samples = o.samples.value_or(300);
   s.touch.num_held_out = o.held_out.value_or(200);
-  JsonObject j(o.options, o.options_file, "");
+  JsonObject j(o.options, o.options_file, o.options_path);
   s.loop.configurations = j.Int("configurations", s.loop.configurations, 1, 1000);
   s.loop.contact_sigma_m = j.NumberIn("contact_sigma_m", s.loop.contact_sigma_m, 0, 0.05, "m");
   s.known_contacts = j.Bool("known_contacts", false);

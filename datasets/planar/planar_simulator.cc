@@ -98,7 +98,7 @@ PlanarScenario PlanarScenario::FromOptions(const ScenarioOptions& o) {
   s.seed = o.seed;
   if (o.samples) s.samples = *o.samples;
   if (o.held_out) s.held_out = *o.held_out;
-  JsonObject j(o.options, o.options_file, "");
+  JsonObject j(o.options, o.options_file, o.options_path);
   s.frame = j.String("frame", s.frame);
   s.reference_frame = j.String("reference_frame", s.reference_frame);
   s.planes = DefaultPlanes();

@@ -340,6 +340,7 @@ Dataset LoadSkinTouch(const DatasetSpec& spec, const RobotModel& model, Reporter
   }
   Dataset d;
   d.reads_encoder_noise = true;
+  d.encoder_sigma_rad = encoder.value_or(0.0);
   d.builder = MakeSkinTouchBuilder(model,
                                    ds->touched_link,
                                    ds->touching_frame,

@@ -1,0 +1,94 @@
+// Is the reported covariance honest on datasets nobody tuned it on? Whole
+// self-touch datasets drawn from the simulator (truth, touches, skin
+// activation, encoders) with seeds this test chooses, each calibrated by the
+// seed-000 jobs as shipped (examples/seed1/exp1.json: per-sample skin noise,
+// propagated encoder noise, bias correction; exp1_eiv.json: joint
+// corrections), each estimate compared with its truth-equivalent by the std
+// the run reports. Labelled slow: twenty simulations of 500 self-touches.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <nlohmann/json.hpp>
+
+#include "calib/analysis/simulator_draws.h"
+#include "datasets/io/json_reader.h"
+#include "datasets/io/robot_io.h"
+#include "datasets/scenario.h"
+#include "tests/test_util.h"
+
+namespace calib {
+namespace {
+
+using test::ReadText;
+using test::ScratchDir;
+using test::Source;
+
+// Seeds no figure in the README or the code was tuned on.
+constexpr uint64_t kBaseSeed = 4242;
+constexpr uint64_t kFirstDrawSeed = 7001;
+constexpr int kDraws = 20;
+
+// The job as shipped, reading `dataset` instead of the bundled one.
+std::filesystem::path JobOn(const std::string& example, const std::filesystem::path& dataset,
+                            const std::filesystem::path& dir) {
+  nlohmann::json job = nlohmann::json::parse(ReadText(Source("examples/seed1/" + example)));
+  job["robot"] = Source("models/robots/icub_v1.json");
+  job["datasets"][0]["path"] = dataset.string();
+  const std::filesystem::path file = dir / example;
+  test::WriteFile(file, job.dump(1));
+  return file;
+}
+
+TEST(Honesty, SelfTouchCovarianceHoldsOnFreshSimulatedDatasets) {
+  const std::filesystem::path dir = ScratchDir("draws");
+  ScenarioOptions o;
+  o.seed = kBaseSeed;
+  o.robot_file = Source("models/robots/icub_v1.json");
+  const SimulatedData base = RunScenario("self_touch", LoadRobotModel(o.robot_file), o, SilentReporter());
+  std::filesystem::create_directories(dir / "base");
+  base.write(dir / "base", dir / "base");
+  const std::vector<std::filesystem::path> jobs = {JobOn("exp1.json", dir / "base" / "dataset.json", dir),
+                                                   JobOn("exp1_eiv.json", dir / "base" / "dataset.json", dir)};
+  SimulatorDrawOptions options;
+  options.draws = kDraws;
+  options.first_seed = kFirstDrawSeed;
+  options.threads = 2;
+  struct : Reporter {
+    void Progress(const std::string& line) override { std::fprintf(stderr, "%s\n", line.c_str()); }
+    void Warning(const std::string& text) override { std::fprintf(stderr, "%s\n", text.c_str()); }
+  } progress;
+  const SimulatorDrawResult r = RunSimulatorDraws(jobs, options, progress);
+  std::printf("%s", SimulatorDrawTable(r).c_str());
+  ASSERT_EQ(r.jobs.size(), 2u);
+  for (const JobHonesty& h : r.jobs) {
+    SCOPED_TRACE(h.job);
+    EXPECT_EQ(h.runs, kDraws);
+    EXPECT_EQ(h.values, h.runs * 47);  // the 47 identifiable values of the 48 (rank 47)
+    EXPECT_LE(h.pooled_rms_z, 1.2);
+    EXPECT_GE(h.pooled_rms_z, 0.8);  // not honest either: error bars far too wide
+    EXPECT_LE(h.beyond_3_sigma, 3 * h.gaussian_beyond_3_sigma);
+    // The base set's pivot may hold another value of the unseen combination
+    // from one draw to the next (r_wrist_yaw.d or .alpha): counts differ there.
+    for (const JobHonesty::Value& v : h.per_value) {
+      EXPECT_LE(std::abs(v.mean_z), 1.0) << v.name << " biased by " << v.mean_z << " sigma on average";
+    }
+  }
+}
+
+// A dataset that does not say how it was simulated cannot be drawn again.
+TEST(Honesty, ADatasetWithoutItsRecipeIsRefusedByName) {
+  const std::filesystem::path dir = ScratchDir("norecipe");
+  const std::filesystem::path job = JobOn("exp1.json", Source("datasets/data/icub_selftouch/dataset.json"), dir);
+  SimulatorDrawOptions options;
+  options.draws = 2;
+  try {
+    RunSimulatorDraws({job}, options, SilentReporter());
+    FAIL() << "a measured-style dataset was drawn again";
+  } catch (const InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("simulation.recipe"), std::string::npos) << e.what();
+    EXPECT_NE(std::string(e.what()).find("icub_selftouch/dataset.json"), std::string::npos) << e.what();
+  }
+}
+
+}  // namespace
+}  // namespace calib
