@@ -139,6 +139,7 @@ add_library(calib_analysis STATIC
   calib/analysis/monte_carlo.cc
   calib/analysis/bias_correction.cc
   calib/analysis/simulator_draws.cc
+  calib/analysis/region_bias.cc
   calib/analysis/plan.cc
   calib/analysis/plausibility.cc
   calib/analysis/pose_selection.cc

@@ -6,6 +6,7 @@
 // folder with its loader and touches nothing else.
 #pragma once
 
+#include <Eigen/Core>
 #include <filesystem>
 #include <functional>
 #include <memory>
@@ -35,6 +36,15 @@ struct DatasetSpec {
   std::string entry;                        // where the job gives it ("job.json: datasets[0]"), for errors
 };
 
+// Where on the sensor a sample was taken, for its residual by region: a name
+// ("l_forearm_lower 2/5": the patch and its stretch along its length) and
+// the local axes the residual is split along (along the patch, its normal).
+struct SampleRegion {
+  std::string name;
+  Eigen::Vector3d along = Eigen::Vector3d::UnitX();
+  Eigen::Vector3d normal = Eigen::Vector3d::UnitZ();
+};
+
 struct Dataset {
   DatasetSpec spec;
   std::shared_ptr<const ProblemBuilder> builder;
@@ -44,6 +54,7 @@ struct Dataset {
   std::vector<std::vector<double>> held_out;           // configurations (all variables) to compare with the truth
   bool reads_encoder_noise = false;                    // the kind uses encoder_sigma_rad / joint_corrections
   double encoder_sigma_rad = 0;                        // the recorded angles' stated noise (0: none stated)
+  std::vector<SampleRegion> sample_regions;            // per sample, when the kind knows its regions (else empty)
   // Writes the samples at `indices` as a dataset of this kind into `dir`
   // (unset for data made in memory).
   std::function<void(const RobotModel& model,

@@ -8,9 +8,12 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <map>
 #include <nlohmann/json.hpp>
 
+#include "calib/analysis/region_bias.h"
 #include "calib/analysis/simulator_draws.h"
+#include "calib/engine/job.h"
 #include "datasets/io/json_reader.h"
 #include "datasets/io/robot_io.h"
 #include "datasets/scenario.h"
@@ -73,6 +76,52 @@ TEST(Honesty, SelfTouchCovarianceHoldsOnFreshSimulatedDatasets) {
       EXPECT_LE(std::abs(v.mean_z), 1.0) << v.name << " biased by " << v.mean_z << " sigma on average";
     }
   }
+}
+
+// The skin's bias by region, against the truth: the taxels' mean is pulled
+// inwards at both ends of a patch (opposite signs along it); the contact
+// model's estimate is not biased in any region.
+TEST(Honesty, ThePatchEndBiasShowsByRegionAndTheContactModelRemovesIt) {
+  const std::filesystem::path dir = ScratchDir("regions");
+  ScenarioOptions o;
+  o.seed = 31;
+  o.samples = 2000;
+  o.held_out = 1;
+  o.options = {{"encoder_sigma_rad", 0.0}};  // the skin's error alone
+  o.robot_file = Source("models/robots/icub_v1.json");
+  const SimulatedData data = RunScenario("self_touch", LoadRobotModel(o.robot_file), o, SilentReporter());
+  std::filesystem::create_directories(dir / "model");
+  data.write(dir / "model", dir / "model");
+  // The same touches read as the taxels' mean: no activation radius stated.
+  std::filesystem::copy(dir / "model", dir / "mean", std::filesystem::copy_options::recursive);
+  nlohmann::json meta = ReadJsonFile(dir / "mean" / "dataset.json");
+  meta["taxel_noise"].erase("activation_radius_m");
+  meta["taxel_noise"].erase("contact_offset_m");
+  WriteJsonFile(dir / "mean" / "dataset.json", meta);
+  std::map<std::string, std::vector<RegionResidual>> by;
+  for (const char* variant : {"model", "mean"}) {
+    const CalibrationProblem job =
+        LoadJob(JobOn("exp1.json", dir / variant / "dataset.json", dir / variant), SilentReporter());
+    by[variant] = ResidualsByRegion(job, *TruthValues(job), job.parameters);
+    ASSERT_EQ(by[variant].size(), 10u);  // two patches, five stretches each
+    for (const RegionResidual& g : by[variant]) {
+      std::printf("%s %-22s %4d along %+6.0f +- %3.0f um, normal %+5.0f +- %3.0f um, |z| %.1f\n",
+                  variant, g.region.c_str(), g.samples, g.mean_m[0] * 1e6, g.standard_error_m[0] * 1e6,
+                  g.mean_m[2] * 1e6, g.standard_error_m[2] * 1e6, g.max_abs_z);
+    }
+  }
+  auto find = [](const std::vector<RegionResidual>& v, const std::string& name) {
+    for (const RegionResidual& g : v) {
+      if (g.region == name) return g;
+    }
+    ADD_FAILURE() << "no region " << name;
+    return RegionResidual{};
+  };
+  const RegionResidual first = find(by["mean"], "l_forearm_lower 1/5"), last = find(by["mean"], "l_forearm_lower 5/5");
+  EXPECT_GT(std::abs(first.mean_m[0]), 4 * first.standard_error_m[0]) << first.mean_m.transpose();
+  EXPECT_GT(std::abs(last.mean_m[0]), 4 * last.standard_error_m[0]) << last.mean_m.transpose();
+  EXPECT_LT(first.mean_m[0] * last.mean_m[0], 0) << "both ends pulled the same way, not inwards";
+  for (const RegionResidual& g : by["model"]) EXPECT_LT(g.max_abs_z, 4.0) << g.region << ": " << g.mean_m.transpose();
 }
 
 // A dataset that does not say how it was simulated cannot be drawn again.

@@ -49,9 +49,11 @@ TEST(HtmlReport, RunAndAnalyzeReportsShowTablesAndPlots) {
     ASSERT_TRUE(std::filesystem::exists(out / "report.html"));
     const Output dom = RenderDom(out / "report.html", dir / (std::string("profile_") + command));
     ASSERT_EQ(dom.code, 0) << dom.text.substr(0, 2000);
-    // Histogram, singular values, correlation: all three decode in the browser.
-    EXPECT_EQ(Attribute(dom.text, "data-images"), 3) << command;
-    EXPECT_EQ(Attribute(dom.text, "data-images-loaded"), 3) << command;
+    // Histogram, singular values, correlation (and after a fit the skin's
+    // residuals by region): all decode in the browser.
+    const int images = std::string(command) == "run" ? 4 : 3;
+    EXPECT_EQ(Attribute(dom.text, "data-images"), images) << command;
+    EXPECT_EQ(Attribute(dom.text, "data-images-loaded"), images) << command;
     EXPECT_GE(Attribute(dom.text, "data-tables"), 3) << command;
     EXPECT_NE(dom.text.find("Identifiability"), std::string::npos);
     EXPECT_NE(dom.text.find("r_elbow.offset"), std::string::npos);

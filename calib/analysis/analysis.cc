@@ -566,7 +566,9 @@ TruthEquivalentResult TruthEquivalent(const CalibrationProblem& problem,
   options.function_tolerance = 1e-16;
   options.gradient_tolerance = 1e-16;
   options.parameter_tolerance = 1e-13;
-  options.max_num_iterations = 200;
+  // From an estimate that drifted far along weakly seen directions (the
+  // seed-002 neck: a metre) the way back takes a few hundred steps.
+  options.max_num_iterations = 1000;
   ceres::Solver::Summary summary;
   ceres::Solve(options, assembly.problem.get(), &summary);
   if (summary.termination_type != ceres::CONVERGENCE) return {};

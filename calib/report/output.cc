@@ -11,6 +11,7 @@
 #include <sstream>
 
 #include "calib/analysis/monte_carlo.h"
+#include "calib/report/svg.h"
 #include "datasets/io/csv.h"
 #include "datasets/io/input_files.h"
 #include "datasets/io/json_reader.h"
@@ -355,8 +356,66 @@ RunFindings ComputeFindings(const CalibrationProblem& job, const AnalyzedRun& ru
     if (!note.empty()) f.implausible.emplace_back(c.name, note);
   }
   f.plausibility = CheckPlausibility(job, run, f.implausible);
+  f.regions = ResidualsByRegion(job, best.final, run.solved_set);
+  if (const std::optional<ParameterValues> truth = TruthValues(job)) {
+    f.regions_truth = ResidualsByRegion(job, *truth, run.solved_set);
+  }
   return f;
 }
+
+namespace {
+
+nlohmann::json RegionsJson(const std::vector<RegionResidual>& regions) {
+  nlohmann::json out = nlohmann::json::array();
+  for (const RegionResidual& g : regions) {
+    out.push_back({{"dataset", g.dataset},
+                   {"region", g.region},
+                   {"samples", g.samples},
+                   {"mean_m", {g.mean_m[0], g.mean_m[1], g.mean_m[2]}},
+                   {"standard_error_m", {g.standard_error_m[0], g.standard_error_m[1], g.standard_error_m[2]}},
+                   {"max_abs_z", g.max_abs_z}});
+  }
+  return out;
+}
+
+// The table and plot of the residuals by region; nothing without regions.
+void AddRegionSection(Report* r, const RunFindings& f, const ReportPlots& plots) {
+  if (f.regions.empty()) return;
+  r->Heading(2, "Residuals by region of the skin");
+  r->Paragraph(
+      "Each patch cut into five stretches along its length; per stretch the mean residual (modelled − measured) "
+      "along the patch, across it and along its normal, ± its standard error, in µm. A mean many standard "
+      "errors from zero is a bias the noise model does not carry (near a patch's end the activated taxels' mean "
+      "is pulled inwards) or a model error local to that part of the workspace." +
+      std::string(f.regions_truth.empty() ? ""
+                                          : " \"vs truth\": the true robot's residuals, the skin's own bias "
+                                            "whatever the fit did."));
+  std::map<std::string, const RegionResidual*> truth;
+  for (const RegionResidual& g : f.regions_truth) truth[g.dataset + "/" + g.region] = &g;
+  auto cell = [](const RegionResidual& g, int k) {
+    char buf[64];
+    std::snprintf(buf, sizeof buf, "%+.0f ± %.0f", g.mean_m[k] * 1e6, g.standard_error_m[k] * 1e6);
+    return std::string(buf);
+  };
+  std::vector<std::vector<std::string>> rows;
+  for (const RegionResidual& g : f.regions) {
+    std::vector<std::string> row = {g.dataset + ": " + g.region, std::to_string(g.samples), cell(g, 0), cell(g, 1),
+                                    cell(g, 2), Fmt("%.1f", g.max_abs_z)};
+    if (!f.regions_truth.empty()) {
+      auto t = truth.find(g.dataset + "/" + g.region);
+      row.push_back(t == truth.end() ? "–" : cell(*t->second, 0) + " / " + cell(*t->second, 2));
+    }
+    rows.push_back(row);
+  }
+  std::vector<std::string> header = {"region", "samples", "along", "across", "normal", "largest |z|"};
+  if (!f.regions_truth.empty()) header.push_back("vs truth: along / normal");
+  r->Table(header, rows);
+  for (const std::string& file : plots.files) {
+    if (file == "plots/region_bias.svg") r->Image("plot-region-bias", file, "mean residual by region of the skin");
+  }
+}
+
+}  // namespace
 
 namespace {
 
@@ -440,6 +499,12 @@ nlohmann::json ResultJson(const CalibrationProblem& job, const AnalyzedRun& anal
                                      {"z_max_abs", check.z_max},
                                      {"beyond_3_sigma", check.beyond_3}};
     if (findings.model_error_rms_m) out["metrics"]["truth_check"]["model_error_rms_m"] = *findings.model_error_rms_m;
+  }
+  if (!findings.regions.empty()) {
+    out["residuals_by_region"] = {{"components", {"along", "across", "normal"}},
+                                  {"sign", "modelled - measured, metres"},
+                                  {"after", RegionsJson(findings.regions)}};
+    if (!findings.regions_truth.empty()) out["residuals_by_region"]["truth"] = RegionsJson(findings.regions_truth);
   }
   if (analyzed.bias) {
     const BiasEstimate& b = *analyzed.bias;
@@ -1024,6 +1089,7 @@ Report RunReport(const CalibrationProblem& job,
   AddFrameAccuracy(&r, findings.frames);
   AddPlotNote(&r, plots);
   AddErrorSection(&r, best, plots);
+  AddRegionSection(&r, findings, plots);
   if (extra.contains("evaluation")) AddEvaluationTable(&r, extra["evaluation"]);
   if (extra.contains("dh_table")) {
     const nlohmann::json& dh = extra["dh_table"];
@@ -1244,9 +1310,22 @@ RunOutputNotes WriteRunOutputs(const CalibrationProblem& job,
   }
   const nlohmann::json errors = {{{"label", "before"}, {"values", Millimetres(before)}},
                                  {{"label", "after"}, {"values", Millimetres(after)}}};
-  const ReportPlots plots =
+  ReportPlots plots =
       plots_wanted ? DrawReportPlots(PlotData(run.at_solution.identifiability, run.at_solution.covariance, errors), dir)
                    : ReportPlots{{}, "Plots not drawn (--noplots)."};
+  if (plots_wanted && !findings.regions.empty() && !plots.files.empty()) {
+    std::vector<svg::RangeBar> bars;
+    for (const RegionResidual& g : findings.regions) {
+      const double m = g.mean_m.norm() * 1e3, se = g.standard_error_m.norm() * 1e3;
+      bars.push_back({g.dataset + ": " + g.region, m, std::max(0.0, m - 2 * se), m + 2 * se, g.max_abs_z > 3});
+    }
+    WriteTextFile(dir / "plots" / "region_bias.svg",
+                  svg::RangeBars("Mean residual by region (±2 standard errors; second colour: a component beyond 3)",
+                                 "|mean residual| [mm]",
+                                 bars,
+                                 false));
+    plots.files.push_back("plots/region_bias.svg");
+  }
   WriteResidualsCsv(job, residuals, dir / "residuals.csv");
   const Report report = RunReport(job, run, plots, findings, more);
   WriteTextFile(dir / "report.md", report.Markdown());

@@ -14,6 +14,7 @@
 #include "calib/analysis/analysis.h"
 #include "calib/analysis/frame_accuracy.h"
 #include "calib/analysis/plausibility.h"
+#include "calib/analysis/region_bias.h"
 #include "calib/analysis/validation.h"
 #include "calib/engine/solve.h"
 #include "calib/report/report.h"
@@ -47,6 +48,9 @@ struct RunFindings {
   FrameAccuracyReport frames;
   // Whether the result may go on a robot (exit 1 and no robot.urdf if not, unless accepted).
   PlausibilityCheck plausibility;
+  // Residuals by region of the sensor (the skin's patches), after the fit
+  // and, on simulated data, against the truth: the sensor's own bias.
+  std::vector<RegionResidual> regions, regions_truth;
 };
 RunFindings ComputeFindings(const CalibrationProblem& problem,
                             const AnalyzedRun& run,

@@ -57,6 +57,7 @@ CameraArmDataset LoadCameraArmDataset(const std::filesystem::path& file, const R
   if (!model.FrameAttachment(ds.hand_frame, &to)) {
     meta.Fail("hand_frame", "robot '" + model.name + "' has no frame '" + ds.hand_frame + "'");
   }
+  if (meta.Has("encoder_sigma_rad")) ds.encoder_sigma_rad = meta.Sigma("encoder_sigma_rad", 0.1, "rad");
   if (meta.Has("stereo")) {
     JsonObject st = meta.Object("stereo");
     ds.has_stereo = true;
@@ -105,6 +106,7 @@ void WriteCameraArmSubset(const CameraArmDataset& ds,
                          {"camera_frame", ds.camera_frame},
                          {"samples", "samples.csv"}};
   if (ds.has_stereo) meta["stereo"] = StereoJson(ds.stereo);
+  if (ds.encoder_sigma_rad) meta["encoder_sigma_rad"] = *ds.encoder_sigma_rad;
   WriteSubsetMetadata(ds.common, dir, meta, description);
 }
 
@@ -127,7 +129,22 @@ Dataset LoadCameraArm(const DatasetSpec& spec, const RobotModel& model, Reporter
                        stereo ? NoiseModel::FromCovariance(ds->stereo.Covariance(s.p_camera)) : noise,
                        std::nullopt});
   }
+  const std::optional<double> encoder = spec.encoder_sigma_rad ? spec.encoder_sigma_rad : ds->encoder_sigma_rad;
+  if (spec.joint_corrections) {
+    throw InputError(spec.entry + ": joint_corrections: the camera_arm kind propagates the encoders' noise into "
+                                  "each point instead (encoder_sigma_rad); leave joint_corrections out");
+  }
+  if (encoder && ds->has_stereo && !spec.sigma_m) {
+    // The encoders' share of each point's error, to first order at the nominal model.
+    const std::shared_ptr<const KinematicPath> path = FramePath(model, ds->camera_frame, ds->hand_frame);
+    const std::vector<std::vector<double>> values = path->BlockValues(model);
+    std::vector<const double*> pointers;
+    for (const std::vector<double>& v : values) pointers.push_back(v.data());
+    AddEncoderNoise(*path, pointers, *encoder, &samples);
+  }
   Dataset d;
+  d.reads_encoder_noise = true;
+  d.encoder_sigma_rad = encoder.value_or(0.0);
   d.builder = MakeCameraArmBuilder(model, ds->camera_frame, ds->hand_frame, std::move(samples), spec.loss);
   d.metadata = ds->common.metadata;
   d.truth = LoadTruth(ds->common, model);

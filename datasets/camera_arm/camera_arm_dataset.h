@@ -6,6 +6,7 @@
 
 #include <Eigen/Core>
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -29,6 +30,9 @@ struct CameraArmDataset {
   std::string camera_frame = "camera";  // the sensor frame the cube is measured in
   bool has_stereo = false;              // noise from a stereo model (else position_sigma_m)
   StereoCamera stereo;
+  // The recorded arm and neck angles' noise: its share of each point's error
+  // is propagated into the stereo covariance (first order, nominal model).
+  std::optional<double> encoder_sigma_rad;
   std::vector<CameraArmSample> samples;
   std::vector<CameraArmSample> held_out;
 };

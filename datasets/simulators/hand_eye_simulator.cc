@@ -5,6 +5,7 @@
 
 #include "datasets/io/json_reader.h"
 #include "datasets/io/robot_io.h"
+#include "datasets/io/sample_io.h"
 #include "models/base/interrupt.h"
 
 namespace calib {
@@ -224,8 +225,8 @@ void WriteHandEyeDataset(const std::filesystem::path& dir,
   nlohmann::json scenario = system.scenario().ToJson();
   scenario["joint_errors"] = system.joint_errors().ToJson();
   WriteJsonFile(dir / "scenario.json", scenario);
-  const nlohmann::json meta = {{"kind", "camera_arm"},
-                               {"description", "Simulated cube placements of seed 002 on " + system.nominal().name},
+  nlohmann::json meta = {{"kind", "camera_arm"},
+                         {"description", "Simulated cube placements of seed 002 on " + system.nominal().name},
                                {"robot", fs::relative(fs::absolute(robot_file), fs::absolute(final_dir)).string()},
                                {"hand_frame", "hand"},
                                {"camera_frame", "camera"},
@@ -238,6 +239,7 @@ void WriteHandEyeDataset(const std::filesystem::path& dir,
                                  {"attempts", attempts},
                                  {"top_down", top},
                                  {"side", static_cast<int>(placements.size()) - top}}}};
+  PutStatedSigma(&meta, "encoder_sigma_rad", system.scenario().encoder_sigma_rad);  // the arm's and neck's
   WriteJsonFile(dir / "dataset.json", meta);
 }
 

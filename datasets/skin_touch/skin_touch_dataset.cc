@@ -1,5 +1,6 @@
 #include "datasets/skin_touch/skin_touch_dataset.h"
 
+#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
@@ -300,6 +301,43 @@ void WriteSkinTouchSamples(const std::filesystem::path& file,
 
 namespace {
 
+// Each sample's region: the patch of its first taxel, cut into kStretches
+// along the patch's longest extent (the principal axis of its taxels).
+std::vector<SampleRegion> SkinRegions(const RobotModel& model, const std::vector<SkinTouchSample>& samples) {
+  constexpr int kStretches = 5;
+  struct Axis {
+    Eigen::Vector3d centre = Eigen::Vector3d::Zero(), along = Eigen::Vector3d::UnitX();
+    double lo = 0, hi = 0;
+  };
+  std::vector<Axis> axes(model.skin.size());
+  for (size_t p = 0; p < model.skin.size(); ++p) {
+    const std::vector<Taxel>& taxels = model.skin[p].taxels;
+    if (taxels.empty()) continue;
+    Axis& a = axes[p];
+    for (const Taxel& t : taxels) a.centre += t.position / static_cast<double>(taxels.size());
+    Eigen::Matrix3d scatter = Eigen::Matrix3d::Zero();
+    for (const Taxel& t : taxels) scatter += (t.position - a.centre) * (t.position - a.centre).transpose();
+    a.along = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(scatter).eigenvectors().col(2);
+    a.lo = a.hi = 0;
+    for (const Taxel& t : taxels) {
+      a.lo = std::min(a.lo, a.along.dot(t.position - a.centre));
+      a.hi = std::max(a.hi, a.along.dot(t.position - a.centre));
+    }
+  }
+  std::vector<SampleRegion> out;
+  for (const SkinTouchSample& s : samples) {
+    int p = -1, t = -1;
+    model.FindTaxel(s.taxels.at(0), &p, &t);
+    const Axis& a = axes[p];
+    const double u = a.hi > a.lo ? (a.along.dot(s.p_s - a.centre) - a.lo) / (a.hi - a.lo) : 0.5;
+    const int stretch = std::clamp(static_cast<int>(u * kStretches), 0, kStretches - 1);
+    out.push_back({model.skin[p].name + " " + std::to_string(stretch + 1) + "/" + std::to_string(kStretches),
+                   a.along,
+                   s.normal});
+  }
+  return out;
+}
+
 Dataset LoadSkinTouch(const DatasetSpec& spec, const RobotModel& model, Reporter& reporter) {
   auto ds = std::make_shared<const SkinTouchDataset>(LoadSkinTouchDataset(spec.path, model));
   // The skin's own noise, per sample along its normal, unless the job states
@@ -341,6 +379,7 @@ Dataset LoadSkinTouch(const DatasetSpec& spec, const RobotModel& model, Reporter
   Dataset d;
   d.reads_encoder_noise = true;
   d.encoder_sigma_rad = encoder.value_or(0.0);
+  d.sample_regions = SkinRegions(model, ds->samples);
   d.builder = MakeSkinTouchBuilder(model,
                                    ds->touched_link,
                                    ds->touching_frame,
