@@ -54,7 +54,7 @@ SimulatedData RunScenario(const std::string& name,
   return data;
 }
 
-SimulatedData RedrawSimulation(const std::filesystem::path& dataset_file, uint64_t seed, Reporter& reporter) {
+ScenarioOptions ReadRecipe(const std::filesystem::path& dataset_file, uint64_t seed, std::string* scenario) {
   const nlohmann::json meta = ReadJsonFile(dataset_file);
   if (!meta.is_object() || !meta.contains("simulation") || !meta["simulation"].is_object() ||
       !meta["simulation"].contains("recipe")) {
@@ -65,8 +65,8 @@ SimulatedData RedrawSimulation(const std::filesystem::path& dataset_file, uint64
   JsonObject recipe(meta["simulation"]["recipe"], dataset_file.string(), "simulation.recipe");
   JsonObject top(meta, dataset_file.string(), "");
   ScenarioOptions o;
-  const std::string name = recipe.String("scenario");
-  if (FindScenario(name) == nullptr) recipe.Fail("scenario", "no simulation scenario named '" + name + "'");
+  *scenario = recipe.String("scenario");
+  if (FindScenario(*scenario) == nullptr) recipe.Fail("scenario", "no simulation scenario named '" + *scenario + "'");
   o.seed = seed;
   recipe.Number("seed");  // the original draw's, replaced
   if (recipe.Has("samples")) o.samples = recipe.Int("samples", 1, 1000000);
@@ -77,6 +77,12 @@ SimulatedData RedrawSimulation(const std::filesystem::path& dataset_file, uint64
   o.options_path = "simulation.recipe.options";
   recipe.Finish();
   o.robot_file = dataset_file.parent_path() / top.String("robot");
+  return o;
+}
+
+SimulatedData RedrawSimulation(const std::filesystem::path& dataset_file, uint64_t seed, Reporter& reporter) {
+  std::string name;
+  const ScenarioOptions o = ReadRecipe(dataset_file, seed, &name);
   return RunScenario(name, LoadRobotModel(o.robot_file), o, reporter);
 }
 

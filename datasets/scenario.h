@@ -68,4 +68,8 @@ SimulatedData RunScenario(const std::string& name,
 // were recorded), or the recipe's scenario is not registered.
 SimulatedData RedrawSimulation(const std::filesystem::path& dataset_file, uint64_t seed, Reporter& reporter);
 
+// The recipe's scenario name and options with `seed`, checked as
+// RedrawSimulation does, without simulating anything.
+ScenarioOptions ReadRecipe(const std::filesystem::path& dataset_file, uint64_t seed, std::string* scenario);
+
 }  // namespace calib

@@ -15,7 +15,6 @@
 #include "calib/analysis/analysis.h"
 #include "calib/analysis/monte_carlo.h"
 #include "calib/engine/job.h"
-#include "datasets/io/json_reader.h"
 #include "datasets/scenario.h"
 #include "models/base/errors.h"
 #include "models/base/interrupt.h"
@@ -143,14 +142,7 @@ SimulatorDrawResult RunSimulatorDraws(const std::vector<std::filesystem::path>& 
     h.job = file.string();
     result.jobs.push_back(h);
   }
-  {
-    const nlohmann::json meta = ReadJsonFile(result.dataset);
-    if (meta.contains("simulation") && meta["simulation"].contains("recipe") &&
-        meta["simulation"]["recipe"].contains("scenario") && meta["simulation"]["recipe"]["scenario"].is_string()) {
-      result.scenario = meta["simulation"]["recipe"]["scenario"].get<std::string>();
-    }
-  }
-  RedrawSimulation(result.dataset, options.first_seed, SilentReporter());  // refuses a dataset without a recipe now
+  ReadRecipe(result.dataset, options.first_seed, &result.scenario);  // refuses a dataset without a recipe now
   for (int k = 0; k < options.draws; ++k) result.seeds.push_back(options.first_seed + k);
 
   std::vector<std::vector<Check>> checks(options.draws, std::vector<Check>(jobs.size()));

@@ -1074,6 +1074,26 @@ Report RunReport(const CalibrationProblem& job,
               best.termination + " after " + std::to_string(best.iterations) + " iterations in " +
               Fmt("%.3f", best.time_s) + " s.");
   if (!best.diagnosis.empty()) r.Paragraph("Solver: " + best.diagnosis + ".", true);
+  if (analyzed.bias) {
+    // The largest correction against the value's own std.
+    const BiasEstimate& b = *analyzed.bias;
+    const std::map<std::string, double> std_by_name = StdByName(analyzed.at_solution.covariance);
+    std::string largest;
+    double ratio = -1;
+    for (size_t k = 0; k < b.parameters.size(); ++k) {
+      auto sd = std_by_name.find(b.parameters[k]);
+      if (sd == std_by_name.end() || !(sd->second > 0)) continue;
+      if (std::abs(b.bias[k]) / sd->second > ratio) {
+        ratio = std::abs(b.bias[k]) / sd->second;
+        largest = b.parameters[k] + " by " + Fmt("%+.2f", -b.bias[k] / sd->second) + " σ";
+      }
+    }
+    r.Paragraph("Bias correction (analysis.bias_correction_draws): the least-squares estimate minus its bias, "
+                "estimated from " + std::to_string(b.converged) + " of " + std::to_string(b.draws) +
+                " datasets redrawn from it with the stated noise" +
+                (largest.empty() ? std::string(".") : "; the largest correction moved " + largest + ".") +
+                " Values, errors and covariance below are the corrected estimate's (result.json bias_correction).");
+  }
   const PlausibilityCheck& plausible = findings.plausibility;
   if (!plausible.ok()) {
     r.Paragraph(std::string(plausible.accepted ? "Implausible, accepted by the job (\"accept_implausible\": true):"
