@@ -74,12 +74,6 @@ Eigen::Vector3d Vee(const Eigen::Matrix3d& A) {
   return 0.5 * Eigen::Vector3d(A(2, 1) - A(1, 2), A(0, 2) - A(2, 0), A(1, 0) - A(0, 1));
 }
 
-std::string Format(const char* format, double x) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, format, x);
-  return buf;
-}
-
 double Rms(const std::vector<double>& v) {
   if (v.empty()) return 0;
   double s = 0;
