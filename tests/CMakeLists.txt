@@ -1,8 +1,9 @@
 find_package(GTest REQUIRED)
 include(GoogleTest)
 
-# calib_test(name [SLOW]): SLOW labels the test "slow" (minutes of work on two
-# cores; part of the whole suite, `ctest -LE slow` leaves it out).
+# calib_test(name [SLOW]): every test is labelled "fast" (under a minute) or,
+# with SLOW, "slow" (minutes of work on two cores); both are in the whole
+# suite, `ctest -L fast` runs the first alone.
 function(calib_test name)
   add_executable(${name} ${name}.cc)
   target_link_libraries(${name} PRIVATE calib_report calib_seeds GTest::gtest_main)
@@ -15,7 +16,7 @@ function(calib_test name)
   if("SLOW" IN_LIST ARGN)
     gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS slow TIMEOUT 3000)
   else()
-    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60)
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS fast)
   endif()
 endfunction()
 
@@ -55,10 +56,12 @@ add_test(NAME Layering.IncludesFollowTheDependencyDirection
 add_test(NAME Layering.TheCheckFindsAViolation
          COMMAND ${Python3_EXECUTABLE} ${CMAKE_SOURCE_DIR}/tests/check_layering.py ${CMAKE_SOURCE_DIR}/tests/data/layering_bad)
 set_tests_properties(Layering.TheCheckFindsAViolation PROPERTIES WILL_FAIL TRUE)
+set_tests_properties(Layering.IncludesFollowTheDependencyDirection Layering.TheCheckFindsAViolation PROPERTIES LABELS fast)
 # The seed-1 figures README.md states are those of examples/seed1/exp1.json as shipped.
 add_test(NAME Readme.SeedOneFiguresAreThoseOfTheJobAsShipped
          COMMAND ${Python3_EXECUTABLE} ${CMAKE_SOURCE_DIR}/scripts/readme_figures.py
                  --calib ${CMAKE_BINARY_DIR}/bin/calib --check ${CMAKE_SOURCE_DIR}/README.md)
+set_tests_properties(Readme.SeedOneFiguresAreThoseOfTheJobAsShipped PROPERTIES LABELS fast)
 
 # find_package(calib) from an installed tree, as a user's project does (not
 # in a sanitizer build: its libraries need the sanitizer's flags downstream too).
@@ -66,6 +69,7 @@ if(NOT CALIB_SANITIZE)
   add_test(NAME Install.DownstreamProjectFindsAndUsesTheLibraries
            COMMAND ${CMAKE_COMMAND} -DBUILD=${CMAKE_BINARY_DIR} -DSOURCE=${CMAKE_SOURCE_DIR}
                    -DWORK=${CMAKE_BINARY_DIR}/downstream -P ${CMAKE_SOURCE_DIR}/tests/downstream/run.cmake)
+  set_tests_properties(Install.DownstreamProjectFindsAndUsesTheLibraries PROPERTIES LABELS fast)
 endif()
 calib_test(path_jacobian_test)
 calib_test(urdf_test)

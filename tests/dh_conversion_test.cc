@@ -55,7 +55,7 @@ TEST(DhConversion, TheUr5UrdfGivesItsPublishedDh) {
   const DhConversion c = ConvertToDh(urdf);
   ASSERT_TRUE(c.ok) << c.reason;
   EXPECT_LT(FkDifference(urdf, c.model, 1), 1e-12);
-  // Published UR5 DH (REFERENCE.md): |a2| 425, |a3| 392.25, d1 89.159, d4 109.15, d5 94.65, d6 82.3 mm;
+  // Published UR5 DH (docs/reference.md §4): |a2| 425, |a3| 392.25, d1 89.159, d4 109.15, d5 94.65, d6 82.3 mm;
   // alpha1 = alpha4 = 90 deg, alpha5 = -90 deg (signs follow the chosen x axes).
   const double a[6] = {0, 0.425, 0.39225, 0, 0, 0}, d[6] = {0.089159, 0, 0, 0.10915, 0.09465, 0.0823};
   const double alpha[6] = {M_PI / 2, 0, 0, M_PI / 2, M_PI / 2, 0};

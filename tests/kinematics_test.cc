@@ -103,7 +103,7 @@ TEST(KinematicPath, FloatingBaseChainMatchesTwoForwardChains) {
 }
 
 TEST(KinematicPath, ForearmFrameHasElbowOnMinusY) {
-  // REFERENCE.md s2: in the frame after wrist prosup the forearm axis is y and
+  // docs/reference.md §2: in the frame after wrist prosup the forearm axis is y and
   // the elbow lies at y = -0.1373 m.
   RobotModel m = Icub();
   const int prosup = m.JointIndex("l_wrist_prosup");

@@ -174,7 +174,7 @@ nlohmann::json IndicesJson(const ObservabilityIndices& o) {
           {"O5",
            {{"value", o.O5},
             {"formula", "1 / (1/sigma_1 + ... + 1/sigma_L)"},
-            {"name", "Sun & Hollerbach 2008, A-type (formula as in REFERENCE.md, marked unverified there)"},
+            {"name", "Sun & Hollerbach 2008, A-type (formula as usually quoted: docs/reference.md §5)"},
             {"convention", convention}}}};
 }
 

@@ -1,4 +1,4 @@
-// Statistical validation against the Cramer-Rao bound (REFERENCE.md s7): fixed
+// Statistical validation against the Cramer-Rao bound (docs/reference.md §7): fixed
 // poses and true parameters, K draws of fresh measurement noise, one solve per
 // draw, and the sample statistics of the estimates against the bound
 // sigma^2 (J^T J)^-1 of the identifiable parameters.

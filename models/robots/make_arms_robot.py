@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
 """Writes arms_robot.json: the seed-002 system (JPL's DARPA ARM-S robot) as a
-robot model: a Barrett WAM 7-DOF arm (libbarrett wam7w DH, REFERENCE.md s3) with
+robot model: a Barrett WAM 7-DOF arm (libbarrett wam7w DH, docs/reference.md §3) with
 a hand whose grasp point holds the calibration cube, and a 4-DOF neck of two
 stacked pan-tilt units carrying a stereo head. Units m, rad.
 

@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Writes icub_v1.json: the iCub v1 upper body (iKin tables, REFERENCE.md s2),
+"""Writes icub_v1.json: the iCub v1 upper body (iKin tables, docs/reference.md §2),
 an index fingertip on each hand and the two left-forearm skin patches of seed 000
 (84 and 192 taxels) on a tapered cylinder around the forearm axis.
 
