@@ -110,16 +110,9 @@ std::filesystem::path MakeDrawFolder(uint64_t seed) {
                    (ec ? ": " + ec.message() : std::string()));
 }
 
-}  // namespace
-
-SimulatorDrawResult RunSimulatorDraws(const std::vector<std::filesystem::path>& jobs,
-                                      const SimulatorDrawOptions& options,
-                                      Reporter& reporter) {
-  std::string error;
-  if (!options.IsValid(&error)) throw InputError("simulator draws: " + error);
-  if (jobs.empty()) throw InputError("simulator draws: no job");
-  // Every job calibrates the same single simulated dataset.
-  SimulatorDrawResult result;
+// The jobs' one simulated dataset (every job must calibrate the same one),
+// into result->dataset; the dataset's name in the jobs.
+std::string CheckJobs(const std::vector<std::filesystem::path>& jobs, SimulatorDrawResult* result) {
   std::string dataset_name;
   for (const std::filesystem::path& file : jobs) {
     const CalibrationProblem job = LoadJob(file, SilentReporter());
@@ -128,60 +121,125 @@ SimulatorDrawResult RunSimulatorDraws(const std::vector<std::filesystem::path>& 
                        std::to_string(job.datasets.size()));
     }
     const std::filesystem::path path = std::filesystem::weakly_canonical(job.datasets[0].spec.path);
-    if (result.dataset.empty()) {
-      result.dataset = path;
+    if (result->dataset.empty()) {
+      result->dataset = path;
       dataset_name = job.datasets[0].spec.name;
-    } else if (path != result.dataset) {
+    } else if (path != result->dataset) {
       throw InputError(file.string() + ": datasets: every job must calibrate the same dataset (" +
-                       result.dataset.string() + "), not " + path.string());
+                       result->dataset.string() + "), not " + path.string());
     }
     if (job.datasets[0].spec.name != dataset_name) {
       throw InputError(file.string() + ": datasets: name the dataset '" + dataset_name + "' as the first job does");
     }
     JobHonesty h;
     h.job = file.string();
-    result.jobs.push_back(h);
+    result->jobs.push_back(h);
   }
+  return dataset_name;
+}
+
+// One draw: the simulation in a folder of its own (removed after), every job on it.
+std::vector<Check> Draw(const SimulatorDrawResult& result,
+                        const std::vector<std::filesystem::path>& jobs,
+                        const std::string& dataset_name,
+                        uint64_t seed) {
+  std::vector<Check> checks(jobs.size());
+  std::filesystem::path dir;
+  try {
+    const SimulatedData data = RedrawSimulation(result.dataset, seed, SilentReporter());
+    dir = MakeDrawFolder(seed);
+    data.write(dir, dir);
+    for (size_t j = 0; j < jobs.size(); ++j) checks[j] = CheckRun(jobs[j], dataset_name, dir / "dataset.json");
+  } catch (const std::exception& e) {  // bad input, a full disk: this draw fails, the study goes on
+    for (Check& c : checks) c.failure = e.what();
+  }
+  if (!dir.empty()) {
+    std::error_code ec;
+    std::filesystem::remove_all(dir, ec);
+  }
+  return checks;
+}
+
+std::string ProgressLine(int done, int draws, uint64_t seed, const std::vector<Check>& checks) {
+  std::string line = "  draw " + std::to_string(done) + "/" + std::to_string(draws) + " (seed " +
+                     std::to_string(seed) + "):";
+  for (size_t j = 0; j < checks.size(); ++j) {
+    const Check& c = checks[j];
+    double sq = 0;
+    for (const auto& [name, z] : c.z) sq += z * z;
+    char cell[120] = " failed";
+    if (c.ok) std::snprintf(cell, sizeof cell, " rms z %.2f, NEES %.1f of %d", std::sqrt(sq / c.z.size()), c.nees, c.dof);
+    line += (j ? ";" : "") + std::string(cell);
+  }
+  return line;
+}
+
+// One job's figures over its draws (`checks[k]` of seed `seeds[k]`).
+void Summarise(const std::vector<const Check*>& checks, const std::vector<uint64_t>& seeds, JobHonesty* h) {
+  std::map<std::string, int> index;
+  double sq = 0, nees = 0;
+  int dof = 0;
+  for (size_t k = 0; k < checks.size(); ++k) {
+    const Check& c = *checks[k];
+    if (!c.ok) {
+      h->failures.push_back("seed " + std::to_string(seeds[k]) + ": " + c.failure);
+      continue;
+    }
+    ++h->runs;
+    nees += c.nees;
+    dof += c.dof;
+    for (const auto& [name, z] : c.z) {
+      auto it = index.find(name);
+      if (it == index.end()) {
+        it = index.emplace(name, static_cast<int>(h->per_value.size())).first;
+        h->per_value.push_back({name});
+      }
+      JobHonesty::Value& v = h->per_value[it->second];
+      ++v.count;
+      v.mean_z += z;
+      v.rms_z += z * z;
+      sq += z * z;
+      ++h->values;
+      h->beyond_3_sigma += std::abs(z) > 3;
+    }
+  }
+  for (JobHonesty::Value& v : h->per_value) {
+    v.mean_z /= v.count;
+    v.rms_z = std::sqrt(v.rms_z / v.count);
+  }
+  if (h->values > 0) h->pooled_rms_z = std::sqrt(sq / h->values);
+  h->gaussian_beyond_3_sigma = 0.0027 * h->values;
+  if (h->runs > 0) {
+    h->mean_nees = nees / h->runs;
+    h->nees_dof = static_cast<double>(dof) / h->runs;
+    h->nees_band_lo = ChiSquareQuantile(dof, 0.025) / h->runs;
+    h->nees_band_hi = ChiSquareQuantile(dof, 0.975) / h->runs;
+  }
+}
+
+}  // namespace
+
+SimulatorDrawResult RunSimulatorDraws(const std::vector<std::filesystem::path>& jobs,
+                                      const SimulatorDrawOptions& options,
+                                      Reporter& reporter) {
+  std::string error;
+  if (!options.IsValid(&error)) throw InputError("simulator draws: " + error);
+  if (jobs.empty()) throw InputError("simulator draws: no job");
+  SimulatorDrawResult result;
+  const std::string dataset_name = CheckJobs(jobs, &result);
   ReadRecipe(result.dataset, options.first_seed, &result.scenario);  // refuses a dataset without a recipe now
   for (int k = 0; k < options.draws; ++k) result.seeds.push_back(options.first_seed + k);
-
-  std::vector<std::vector<Check>> checks(options.draws, std::vector<Check>(jobs.size()));
-  std::atomic<int> next{0}, done{0};
+  // Draw k has its own seed: the result does not depend on the threads.
+  std::vector<std::vector<Check>> checks(options.draws);
+  std::atomic<int> next{0};
+  int done = 0;
   std::mutex lock;
-  std::string first_error;
   auto work = [&] {
     for (int k; (k = next.fetch_add(1)) < options.draws;) {
       if (PendingSignal() != 0) return;
-      const uint64_t seed = result.seeds[k];
-      std::filesystem::path dir;
-      try {
-        const SimulatedData data = RedrawSimulation(result.dataset, seed, SilentReporter());
-        dir = MakeDrawFolder(seed);
-        data.write(dir, dir);
-        for (size_t j = 0; j < jobs.size(); ++j) checks[k][j] = CheckRun(jobs[j], dataset_name, dir / "dataset.json");
-      } catch (const std::exception& e) {  // bad input, a full disk: this draw fails, the study goes on
-        for (Check& c : checks[k]) c.failure = e.what();
-      }
-      if (!dir.empty()) {
-        std::error_code ec;
-        std::filesystem::remove_all(dir, ec);  // this draw's own folder
-      }
+      checks[k] = Draw(result, jobs, dataset_name, result.seeds[k]);
       std::lock_guard<std::mutex> guard(lock);
-      std::string line = "  draw " + std::to_string(++done) + "/" + std::to_string(options.draws) + " (seed " +
-                         std::to_string(seed) + "):";
-      for (size_t j = 0; j < jobs.size(); ++j) {
-        const Check& c = checks[k][j];
-        double sq = 0;
-        for (const auto& [name, z] : c.z) sq += z * z;
-        char cell[120];
-        if (c.ok) {
-          std::snprintf(cell, sizeof cell, " rms z %.2f, NEES %.1f of %d", std::sqrt(sq / c.z.size()), c.nees, c.dof);
-        } else {
-          std::snprintf(cell, sizeof cell, " failed");
-        }
-        line += (j ? ";" : "") + std::string(cell);
-      }
-      reporter.Progress(line);
+      reporter.Progress(ProgressLine(++done, options.draws, result.seeds[k], checks[k]));
     }
   };
   const int threads = std::max(1, std::min(options.threads, options.draws));
@@ -190,48 +248,10 @@ SimulatorDrawResult RunSimulatorDraws(const std::vector<std::filesystem::path>& 
   work();
   for (std::thread& t : pool) t.join();
   ThrowIfInterrupted("the simulator draws");
-
   for (size_t j = 0; j < jobs.size(); ++j) {
-    JobHonesty& h = result.jobs[j];
-    std::map<std::string, int> index;
-    double sq = 0, nees = 0;
-    int dof = 0;
-    for (int k = 0; k < options.draws; ++k) {
-      const Check& c = checks[k][j];
-      if (!c.ok) {
-        h.failures.push_back("seed " + std::to_string(result.seeds[k]) + ": " + c.failure);
-        continue;
-      }
-      ++h.runs;
-      nees += c.nees;
-      dof += c.dof;
-      for (const auto& [name, z] : c.z) {
-        auto it = index.find(name);
-        if (it == index.end()) {
-          it = index.emplace(name, static_cast<int>(h.per_value.size())).first;
-          h.per_value.push_back({name});
-        }
-        JobHonesty::Value& v = h.per_value[it->second];
-        ++v.count;
-        v.mean_z += z;
-        v.rms_z += z * z;
-        sq += z * z;
-        ++h.values;
-        h.beyond_3_sigma += std::abs(z) > 3;
-      }
-    }
-    for (JobHonesty::Value& v : h.per_value) {
-      v.mean_z /= v.count;
-      v.rms_z = std::sqrt(v.rms_z / v.count);
-    }
-    if (h.values > 0) h.pooled_rms_z = std::sqrt(sq / h.values);
-    h.gaussian_beyond_3_sigma = 0.0027 * h.values;
-    if (h.runs > 0) {
-      h.mean_nees = nees / h.runs;
-      h.nees_dof = static_cast<double>(dof) / h.runs;
-      h.nees_band_lo = ChiSquareQuantile(dof, 0.025) / h.runs;
-      h.nees_band_hi = ChiSquareQuantile(dof, 0.975) / h.runs;
-    }
+    std::vector<const Check*> of_job;
+    for (const std::vector<Check>& c : checks) of_job.push_back(&c[j]);
+    Summarise(of_job, result.seeds, &result.jobs[j]);
   }
   return result;
 }
