@@ -85,7 +85,9 @@ add_library(calib_models STATIC
   models/robot_model.cc
   models/kinematic_path.cc
   models/stereo_camera.cc)
-target_link_libraries(calib_models PUBLIC Eigen3::Eigen)
+# The models are templated on the scalar (double and ceres::Jet, ceres/rotation.h):
+# they link what they include.
+target_link_libraries(calib_models PUBLIC Eigen3::Eigen Ceres::ceres)
 
 # Measurement kinds live in folders of their own (problems/<kind>/ and
 # datasets/<kind>/); they are picked up by these globs, so that adding a kind
@@ -97,7 +99,7 @@ add_library(calib_problems STATIC
   problems/parameter_layout.cc
   problems/rotation_manifold.cc
   ${CALIB_KIND_PROBLEMS})
-target_link_libraries(calib_problems PUBLIC calib_models Ceres::ceres)
+target_link_libraries(calib_problems PUBLIC calib_models)
 
 # Dataset kinds register their loaders from static initialisers in their own
 # files (a new kind touches no central list). A static library drops object
