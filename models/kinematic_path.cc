@@ -2,6 +2,8 @@
 
 #include <algorithm>
 
+#include "models/base/errors.h"
+
 namespace calib {
 namespace {
 
@@ -111,6 +113,15 @@ Eigen::Matrix4d KinematicPath::Evaluate(const ParameterValues& values, const dou
   std::vector<const double*> v;
   for (int b : blocks_) v.push_back(values[b].data());
   return Evaluate<double>(v.data(), q);
+}
+
+std::shared_ptr<const KinematicPath> FramePath(const RobotModel& model,
+                                               const std::string& from,
+                                               const std::string& to) {
+  Attachment a, b;
+  if (!model.FrameAttachment(from, &a)) throw InputError("robot '" + model.name + "' has no frame '" + from + "'");
+  if (!model.FrameAttachment(to, &b)) throw InputError("robot '" + model.name + "' has no frame '" + to + "'");
+  return std::make_shared<KinematicPath>(model, a, b);
 }
 
 }  // namespace calib

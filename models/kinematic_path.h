@@ -9,6 +9,8 @@
 
 #include <Eigen/Core>
 #include <Eigen/Geometry>
+#include <memory>
+#include <string>
 #include <vector>
 
 #include "models/robot_model.h"
@@ -168,5 +170,9 @@ class KinematicPath {
   void AddFrame(const RobotModel& model, int frame, bool inverse);
   void UseBlock(const RobotModel& model, int block);
 };
+
+// T_from_to between two frames ("root" is the root); throws InputError naming
+// a frame the model does not have.
+std::shared_ptr<const KinematicPath> FramePath(const RobotModel& model, const std::string& from, const std::string& to);
 
 }  // namespace calib

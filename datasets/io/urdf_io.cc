@@ -18,7 +18,6 @@
 #include "models/base/plausible.h"
 #include "models/kinematic_path.h"
 #include "models/transform.h"
-#include "problems/point/point_path_builder.h"
 
 namespace calib {
 namespace {

@@ -9,15 +9,6 @@
 
 namespace calib {
 
-std::shared_ptr<const KinematicPath> FramePath(const RobotModel& model,
-                                               const std::string& from,
-                                               const std::string& to) {
-  Attachment a, b;
-  if (!model.FrameAttachment(from, &a)) throw InputError("robot '" + model.name + "' has no frame '" + from + "'");
-  if (!model.FrameAttachment(to, &b)) throw InputError("robot '" + model.name + "' has no frame '" + to + "'");
-  return std::make_shared<KinematicPath>(model, a, b);
-}
-
 void AddEncoderNoise(const KinematicPath& path,
                      const std::vector<const double*>& values,
                      double sigma_rad,

@@ -26,10 +26,6 @@ struct PointSample {
   std::optional<NoiseModel> point_noise;
 };
 
-// T_from_to between two frames ("root" is the root); throws InputError naming
-// a frame the model does not have.
-std::shared_ptr<const KinematicPath> FramePath(const RobotModel& model, const std::string& from, const std::string& to);
-
 // Encoder noise of `sigma_rad` on every recorded angle added to each
 // sample's noise, to first order: Sigma + sigma^2 J_q J_q^T with J_q, the
 // point's derivative with respect to the path's angles, at the block values
