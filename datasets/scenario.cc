@@ -42,7 +42,8 @@ SimulatedData RunScenario(const std::string& name,
   nlohmann::json recipe = {{"scenario", name}, {"seed", options.seed}, {"options", options.options}};
   if (options.samples) recipe["samples"] = *options.samples;
   if (options.held_out) recipe["held_out"] = *options.held_out;
-  if (!options.poses_file.empty()) recipe["poses"] = options.poses_file.string();
+  // Absolute: the recipe is read from the dataset's folder, not from where this ran.
+  if (!options.poses_file.empty()) recipe["poses"] = std::filesystem::absolute(options.poses_file).string();
   auto write = data.write;
   data.write = [write, recipe](const std::filesystem::path& dir, const std::filesystem::path& final_dir) {
     write(dir, final_dir);

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <atomic>
+#include <exception>
 #include <cmath>
 #include <memory>
 #include <random>
@@ -33,11 +34,13 @@ BiasEstimate EstimateBias(const CalibrationProblem& problem,
   const std::vector<double> x0 = CoordinateValues(problem.layout, estimate, estimate);
   ceres::Solver::Options solver = ToCeresOptions(problem.solver);
   std::vector<Eigen::VectorXd> shifts(draws);
-  std::vector<bool> converged(draws, false);
+  std::vector<char> converged(draws, 0);  // not vector<bool>: threads write neighbouring flags
+  std::vector<std::exception_ptr> failed(draws);
   std::atomic<int> next{0};
   auto work = [&] {
     for (int k; (k = next.fetch_add(1)) < draws;) {
       if (PendingSignal() != 0) return;
+      try {
       // Draw k has a stream of its own: the result does not depend on the threads.
       std::mt19937_64 rng(seed * 1000003ULL + static_cast<uint64_t>(k));
       CalibrationProblem redrawn = problem;
@@ -51,12 +54,15 @@ BiasEstimate EstimateBias(const CalibrationProblem& problem,
       const Assembly assembly = Assemble(redrawn, set, &values, one_thread);
       ceres::Solver::Summary summary;
       ceres::Solve(solver, assembly.problem.get(), &summary);
-      if (summary.termination_type != ceres::CONVERGENCE) continue;
+      if (summary.termination_type != ceres::CONVERGENCE) continue;  // counted below
       const std::vector<double> x = CoordinateValues(problem.layout, values, estimate);
       Eigen::VectorXd shift(n);
       for (int j = 0; j < n; ++j) shift[j] = x[out.coordinates[j]] - x0[out.coordinates[j]];
       shifts[k] = shift;
-      converged[k] = true;
+      converged[k] = 1;
+      } catch (...) {  // rethrown on the caller's thread
+        failed[k] = std::current_exception();
+      }
     }
   };
   std::vector<std::thread> pool;
@@ -64,6 +70,9 @@ BiasEstimate EstimateBias(const CalibrationProblem& problem,
   work();
   for (std::thread& t : pool) t.join();
   ThrowIfInterrupted("the bias correction");
+  for (const std::exception_ptr& e : failed) {
+    if (e) std::rethrow_exception(e);
+  }
   out.bias = Eigen::VectorXd::Zero(n);
   Eigen::VectorXd sq = Eigen::VectorXd::Zero(n);
   for (int k = 0; k < draws; ++k) {

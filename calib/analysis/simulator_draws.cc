@@ -86,6 +86,10 @@ Check CheckRun(const std::filesystem::path& job_file, const std::string& dataset
     for (size_t b = 0; b < rows.size(); ++b) C(a, b) = cov.covariance(rows[a], rows[b]) * unscale;
     out.z.emplace_back(cov.parameters[rows[a]], e[a] / cov.std[rows[a]]);  // by the std the run reports
   }
+  if (rows.empty()) {
+    out.failure = "no value of the covariance has a truth-equivalent";
+    return out;
+  }
   const Eigen::LDLT<Eigen::MatrixXd> ldlt(C);
   out.nees = e.dot(ldlt.solve(e));
   out.dof = static_cast<int>(rows.size());
@@ -279,11 +283,10 @@ std::string SimulatorDrawTable(const SimulatorDrawResult& r) {
       std::snprintf(cell, sizeof cell, "%s`%s` %+.2f", words.empty() ? "" : ", ", v->name.c_str(), v->mean_z);
       words += cell;
     }
-    char row[900];
+    char row[400];
     std::snprintf(row,
                   sizeof row,
-                  "| %s | %d of %zu | %.2f | %d of %d (%.1f) | %.1f ([%.1f, %.1f], dof %.0f) | %s | %s |\n",
-                  h.job.c_str(),
+                  " | %d of %zu | %.2f | %d of %d (%.1f) | %.1f ([%.1f, %.1f], dof %.0f) | ",
                   h.runs,
                   r.seeds.size(),
                   h.pooled_rms_z,
@@ -293,10 +296,8 @@ std::string SimulatorDrawTable(const SimulatorDrawResult& r) {
                   h.mean_nees,
                   h.nees_band_lo,
                   h.nees_band_hi,
-                  h.nees_dof,
-                  top,
-                  words.empty() ? "none" : words.c_str());
-    out << row;
+                  h.nees_dof);
+    out << "| " << h.job << row << top << " | " << (words.empty() ? "none" : words) << " |\n";
   }
   for (const JobHonesty& h : r.jobs) {
     for (const std::string& f : h.failures) out << "\n- " << h.job << ": " << f;

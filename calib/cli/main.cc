@@ -550,7 +550,15 @@ int MonteCarloCommand(const std::vector<std::string>& args) {
     o.draws = FLAGS_draws;
     o.seed = FLAGS_seed;
     o.threads = FLAGS_threads;
-    for (const calib::Dataset& d : job.datasets) o.encoder_sigma_rad = std::max(o.encoder_sigma_rad, d.encoder_sigma_rad);
+    // The study perturbs every dataset's angles alike: by the noise they all carry.
+    o.encoder_sigma_rad = job.datasets.at(0).encoder_sigma_rad;
+    for (const calib::Dataset& d : job.datasets) {
+      if (d.encoder_sigma_rad != o.encoder_sigma_rad) {
+        throw calib::InputError(args[0] + ": --draw model perturbs every dataset's angles by one encoder noise; "
+                                "the datasets '" + job.datasets[0].spec.name + "' and '" + d.spec.name +
+                                "' carry different ones (build/bin/cramer_rao --encoder_sigma_deg chooses one)");
+      }
+    }
     const calib::MonteCarloResult r = calib::RunMonteCarlo(job, o, reporter);
     table = calib::MonteCarloTable(r);
     result = calib::ToJson(r);

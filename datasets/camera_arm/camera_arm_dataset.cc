@@ -134,7 +134,8 @@ Dataset LoadCameraArm(const DatasetSpec& spec, const RobotModel& model, Reporter
     throw InputError(spec.entry + ": joint_corrections: the camera_arm kind propagates the encoders' noise into "
                                   "each point instead (encoder_sigma_rad); leave joint_corrections out");
   }
-  if (encoder && ds->has_stereo && !spec.sigma_m) {
+  const bool propagated = encoder && ds->has_stereo && !spec.sigma_m;
+  if (propagated) {
     // The encoders' share of each point's error, to first order at the nominal model.
     const std::shared_ptr<const KinematicPath> path = FramePath(model, ds->camera_frame, ds->hand_frame);
     const std::vector<std::vector<double>> values = path->BlockValues(model);
@@ -144,7 +145,7 @@ Dataset LoadCameraArm(const DatasetSpec& spec, const RobotModel& model, Reporter
   }
   Dataset d;
   d.reads_encoder_noise = true;
-  d.encoder_sigma_rad = encoder.value_or(0.0);
+  d.encoder_sigma_rad = propagated ? *encoder : 0.0;  // what the model carries, what a redraw perturbs
   d.builder = MakeCameraArmBuilder(model, ds->camera_frame, ds->hand_frame, std::move(samples), spec.loss);
   d.metadata = ds->common.metadata;
   d.truth = LoadTruth(ds->common, model);

@@ -378,7 +378,9 @@ Dataset LoadSkinTouch(const DatasetSpec& spec, const RobotModel& model, Reporter
   }
   Dataset d;
   d.reads_encoder_noise = true;
-  d.encoder_sigma_rad = encoder.value_or(0.0);
+  // The angles' noise the model carries (propagated into each point, or the
+  // corrections' prior): what a redraw of these data perturbs the angles by.
+  d.encoder_sigma_rad = encoder && (per_sample || spec.joint_corrections) ? *encoder : 0.0;
   d.sample_regions = SkinRegions(model, ds->samples);
   d.builder = MakeSkinTouchBuilder(model,
                                    ds->touched_link,
