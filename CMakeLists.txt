@@ -129,6 +129,7 @@ add_library(calib_engine STATIC
   calib/engine/job.cc
   calib/engine/metrics.cc
   calib/engine/parallel_evaluation.cc
+  calib/engine/concurrent.cc
   calib/engine/parameters.cc
   calib/engine/solve.cc)
 target_link_libraries(calib_engine PUBLIC "$<BUILD_INTERFACE:$<LINK_LIBRARY:WHOLE_ARCHIVE,calib_datasets>>"

@@ -39,9 +39,16 @@ DEFINE_uint64(seed, 1, "Seed of the noise draws; with --draw simulator the first
 DEFINE_int32(threads, 2, "Draws solved concurrently (the result does not depend on it).");
 DEFINE_double(encoder_sigma_deg, 0.0, "Also perturb recorded joint angles (errors in variables) [deg].");
 
+// Progress and warnings on stderr, the table on stdout.
+struct StderrReporter : calib::Reporter {
+  void Progress(const std::string& line) override { std::fprintf(stderr, "%s\n", line.c_str()); }
+  void Warning(const std::string& text) override { std::fprintf(stderr, "%s\n", text.c_str()); }
+};
+
 int main(int argc, char** argv) {
   gflags::SetUsageMessage("Monte Carlo validation of the covariance against the Cramér-Rao bound");
   gflags::ParseCommandLineFlags(&argc, &argv, true);
+  StderrReporter reporter;
   try {
     if (FLAGS_draw != "model" && FLAGS_draw != "simulator") {
       throw calib::InputError("--draw: expected model or simulator, got '" + FLAGS_draw + "'");
@@ -58,10 +65,6 @@ int main(int argc, char** argv) {
       o.first_seed = FLAGS_seed;
       o.threads = FLAGS_threads;
       std::fprintf(stderr, "%s: %d simulated datasets\n", FLAGS_job.c_str(), o.draws);
-      struct : calib::Reporter {
-        void Progress(const std::string& line) override { std::fprintf(stderr, "%s\n", line.c_str()); }
-        void Warning(const std::string& text) override { std::fprintf(stderr, "%s\n", text.c_str()); }
-      } reporter;
       const auto start = std::chrono::steady_clock::now();
       const calib::SimulatorDrawResult r = calib::RunSimulatorDraws(jobs, o, reporter);
       const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
@@ -77,10 +80,6 @@ int main(int argc, char** argv) {
     o.threads = FLAGS_threads;
     std::fprintf(
         stderr, "%s: %d draws%s\n", FLAGS_job.c_str(), o.draws, o.encoder_sigma_rad > 0 ? " with encoder noise" : "");
-    struct : calib::Reporter {
-      void Progress(const std::string& line) override { std::fprintf(stderr, "%s\n", line.c_str()); }
-      void Warning(const std::string& text) override { std::fprintf(stderr, "%s\n", text.c_str()); }
-    } reporter;
     const auto start = std::chrono::steady_clock::now();
     const calib::MonteCarloResult r = calib::RunMonteCarlo(job, o, reporter);
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

@@ -1,14 +1,12 @@
 #include "calib/analysis/bias_correction.h"
 
 #include <algorithm>
-#include <atomic>
-#include <exception>
 #include <cmath>
 #include <memory>
 #include <random>
-#include <thread>
 
 #include "calib/engine/assembly.h"
+#include "calib/engine/concurrent.h"
 #include "calib/engine/solve.h"
 #include "models/base/errors.h"
 #include "models/base/interrupt.h"
@@ -35,44 +33,28 @@ BiasEstimate EstimateBias(const CalibrationProblem& problem,
   ceres::Solver::Options solver = ToCeresOptions(problem.solver);
   std::vector<Eigen::VectorXd> shifts(draws);
   std::vector<char> converged(draws, 0);  // not vector<bool>: threads write neighbouring flags
-  std::vector<std::exception_ptr> failed(draws);
-  std::atomic<int> next{0};
-  auto work = [&] {
-    for (int k; (k = next.fetch_add(1)) < draws;) {
-      if (PendingSignal() != 0) return;
-      try {
-      // Draw k has a stream of its own: the result does not depend on the threads.
-      std::mt19937_64 rng(seed * 1000003ULL + static_cast<uint64_t>(k));
-      CalibrationProblem redrawn = problem;
-      for (size_t d = 0; d < problem.datasets.size(); ++d) {
-        redrawn.datasets[d].builder = problem.datasets[d].builder->Resampled(
-            DatasetView(problem, static_cast<int>(d), estimate), problem.datasets[d].encoder_sigma_rad, &rng);
-      }
-      ParameterValues values = estimate;
-      AssemblyOptions one_thread;
-      one_thread.threads = 1;
-      const Assembly assembly = Assemble(redrawn, set, &values, one_thread);
-      ceres::Solver::Summary summary;
-      ceres::Solve(solver, assembly.problem.get(), &summary);
-      if (summary.termination_type != ceres::CONVERGENCE) continue;  // counted below
-      const std::vector<double> x = CoordinateValues(problem.layout, values, estimate);
-      Eigen::VectorXd shift(n);
-      for (int j = 0; j < n; ++j) shift[j] = x[out.coordinates[j]] - x0[out.coordinates[j]];
-      shifts[k] = shift;
-      converged[k] = 1;
-      } catch (...) {  // rethrown on the caller's thread
-        failed[k] = std::current_exception();
-      }
+  ForEachIndex(draws, threads, [&](int k) {
+    // Draw k has a stream of its own: the result does not depend on the threads.
+    std::mt19937_64 rng(seed * 1000003ULL + static_cast<uint64_t>(k));
+    CalibrationProblem redrawn = problem;
+    for (size_t d = 0; d < problem.datasets.size(); ++d) {
+      redrawn.datasets[d].builder = problem.datasets[d].builder->Resampled(
+          DatasetView(problem, static_cast<int>(d), estimate), problem.datasets[d].encoder_sigma_rad, &rng);
     }
-  };
-  std::vector<std::thread> pool;
-  for (int i = 1; i < std::max(1, std::min(threads, draws)); ++i) pool.emplace_back(work);
-  work();
-  for (std::thread& t : pool) t.join();
+    ParameterValues values = estimate;
+    AssemblyOptions one_thread;
+    one_thread.threads = 1;
+    const Assembly assembly = Assemble(redrawn, set, &values, one_thread);
+    ceres::Solver::Summary summary;
+    ceres::Solve(solver, assembly.problem.get(), &summary);
+    if (summary.termination_type != ceres::CONVERGENCE) return;  // counted below
+    const std::vector<double> x = CoordinateValues(problem.layout, values, estimate);
+    Eigen::VectorXd shift(n);
+    for (int j = 0; j < n; ++j) shift[j] = x[out.coordinates[j]] - x0[out.coordinates[j]];
+    shifts[k] = shift;
+    converged[k] = 1;
+  });
   ThrowIfInterrupted("the bias correction");
-  for (const std::exception_ptr& e : failed) {
-    if (e) std::rethrow_exception(e);
-  }
   out.bias = Eigen::VectorXd::Zero(n);
   Eigen::VectorXd sq = Eigen::VectorXd::Zero(n);
   for (int k = 0; k < draws; ++k) {

@@ -10,10 +10,10 @@
 #include <random>
 #include <sstream>
 #include <stdexcept>
-#include <thread>
 
 #include "calib/analysis/analysis.h"
 #include "calib/engine/assembly.h"
+#include "calib/engine/concurrent.h"
 #include "models/base/errors.h"
 #include "models/base/interrupt.h"
 
@@ -224,27 +224,19 @@ MonteCarloResult RunMonteCarlo(const CalibrationProblem& problem,
     std::string ending;  // how the solve ended
   };
   std::vector<Draw> draws(options.draws);
-  std::atomic<int> next{0}, done{0};
+  std::atomic<int> done{0};
   std::mutex progress;
-  auto work = [&] {
-    for (int k; (k = next.fetch_add(1)) < options.draws;) {
-      if (PendingSignal() != 0) return;
-      std::mt19937_64 rng(options.seed * 1000003ULL + static_cast<uint64_t>(k));
-      Draw& d = draws[k];
-      d.converged =
-          SolveDraw(problem, set, truth, solver, options.encoder_sigma_rad, &rng, &d.values, &d.final_cost, &d.ending);
-      const int finished = ++done;
-      if (finished % 50 == 0) {
-        std::lock_guard<std::mutex> lock(progress);
-        reporter.Progress("  " + std::to_string(finished) + "/" + std::to_string(options.draws) + " draws");
-      }
+  ForEachIndex(options.draws, options.threads, [&](int k) {
+    std::mt19937_64 rng(options.seed * 1000003ULL + static_cast<uint64_t>(k));
+    Draw& d = draws[k];
+    d.converged =
+        SolveDraw(problem, set, truth, solver, options.encoder_sigma_rad, &rng, &d.values, &d.final_cost, &d.ending);
+    const int finished = ++done;
+    if (finished % 50 == 0) {
+      std::lock_guard<std::mutex> lock(progress);
+      reporter.Progress("  " + std::to_string(finished) + "/" + std::to_string(options.draws) + " draws");
     }
-  };
-  const int threads = std::max(1, std::min(options.threads, options.draws));
-  std::vector<std::thread> pool;
-  for (int i = 1; i < threads; ++i) pool.emplace_back(work);
-  work();
-  for (std::thread& th : pool) th.join();
+  });
   ThrowIfInterrupted("the Monte Carlo study");
 
   std::vector<Eigen::VectorXd> errors;

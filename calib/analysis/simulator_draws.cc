@@ -14,6 +14,7 @@
 
 #include "calib/analysis/analysis.h"
 #include "calib/analysis/monte_carlo.h"
+#include "calib/engine/concurrent.h"
 #include "calib/engine/job.h"
 #include "datasets/scenario.h"
 #include "models/base/errors.h"
@@ -235,22 +236,13 @@ SimulatorDrawResult RunSimulatorDraws(const std::vector<std::filesystem::path>& 
   for (int k = 0; k < options.draws; ++k) result.seeds.push_back(options.first_seed + k);
   // Draw k has its own seed: the result does not depend on the threads.
   std::vector<std::vector<Check>> checks(options.draws);
-  std::atomic<int> next{0};
   int done = 0;
   std::mutex lock;
-  auto work = [&] {
-    for (int k; (k = next.fetch_add(1)) < options.draws;) {
-      if (PendingSignal() != 0) return;
-      checks[k] = Draw(result, jobs, dataset_name, result.seeds[k]);
-      std::lock_guard<std::mutex> guard(lock);
-      reporter.Progress(ProgressLine(++done, options.draws, result.seeds[k], checks[k]));
-    }
-  };
-  const int threads = std::max(1, std::min(options.threads, options.draws));
-  std::vector<std::thread> pool;
-  for (int i = 1; i < threads; ++i) pool.emplace_back(work);
-  work();
-  for (std::thread& t : pool) t.join();
+  ForEachIndex(options.draws, options.threads, [&](int k) {
+    checks[k] = Draw(result, jobs, dataset_name, result.seeds[k]);
+    std::lock_guard<std::mutex> guard(lock);
+    reporter.Progress(ProgressLine(++done, options.draws, result.seeds[k], checks[k]));
+  });
   ThrowIfInterrupted("the simulator draws");
   for (size_t j = 0; j < jobs.size(); ++j) {
     std::vector<const Check*> of_job;
