@@ -70,6 +70,12 @@ int main(int argc, char** argv) {
       const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
       std::fprintf(stderr, "%d draws in %.1f s on %d thread(s)\n", o.draws, seconds, o.threads);
       std::printf("%s", calib::SimulatorDrawTable(r).c_str());
+      for (const calib::JobHonesty& h : r.jobs) {
+        if (h.runs < 2) {
+          std::fprintf(stderr, "error: %s: %d of %d draws gave a truth check\n", h.job.c_str(), h.runs, o.draws);
+          return 1;
+        }
+      }
       return 0;
     }
     const calib::CalibrationProblem job = calib::LoadJob(FLAGS_job, calib::SilentReporter());
