@@ -95,8 +95,10 @@ target_link_libraries(calib_models PUBLIC Eigen3::Eigen Ceres::ceres)
 file(GLOB CALIB_KIND_PROBLEMS CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/problems/*/*.cc)
 add_library(calib_problems STATIC
   problems/losses.cc
+  problems/path_jacobian.cc
   problems/noise_model.cc
   problems/parameter_layout.cc
+  problems/problem_builder.cc
   problems/rotation_manifold.cc
   ${CALIB_KIND_PROBLEMS})
 target_link_libraries(calib_problems PUBLIC calib_models)
@@ -106,6 +108,10 @@ target_link_libraries(calib_problems PUBLIC calib_models)
 # files nothing refers to, and with them the registration, so every consumer
 # links this library whole (LINK_LIBRARY:WHOLE_ARCHIVE, passed on through
 # calib_engine's public link).
+# Where one kind builds on another (USER:USED), stated here and checked by
+# tests/check_layering.py: the closed-loop simulator holds its contacts with
+# the self-touch solver on the skin.
+set(CALIB_KIND_USES "closed_loop:skin_touch")
 file(GLOB CALIB_KIND_DATASETS CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/datasets/*/*.cc)
 list(FILTER CALIB_KIND_DATASETS EXCLUDE REGEX "/datasets/(io|data)/")
 add_library(calib_datasets STATIC
@@ -127,17 +133,20 @@ add_library(calib_engine STATIC
   calib/engine/bench_settings.cc
   calib/engine/calibration_problem.cc
   calib/engine/job.cc
+  calib/engine/job_blocks.cc
   calib/engine/metrics.cc
   calib/engine/parallel_evaluation.cc
   calib/engine/concurrent.cc
   calib/engine/parameters.cc
-  calib/engine/solve.cc)
+  calib/engine/solve.cc
+  calib/engine/solver_options.cc)
 target_link_libraries(calib_engine PUBLIC "$<BUILD_INTERFACE:$<LINK_LIBRARY:WHOLE_ARCHIVE,calib_datasets>>"
                                            "$<INSTALL_INTERFACE:$<LINK_LIBRARY:WHOLE_ARCHIVE,calib::datasets>>")
 
 add_library(calib_analysis STATIC
   calib/analysis/analysis.cc
   calib/analysis/compensation.cc
+  calib/analysis/findings.cc
   calib/analysis/frame_accuracy.cc
   calib/analysis/monte_carlo.cc
   calib/analysis/bias_correction.cc
@@ -156,7 +165,9 @@ add_library(calib_report STATIC
   calib/report/plan_report.cc
   calib/report/report.cc
   calib/report/svg.cc
-  calib/report/output.cc)
+  calib/report/output.cc
+  calib/report/result_json.cc
+  calib/report/run_report.cc)
 target_link_libraries(calib_report PUBLIC calib_analysis)
 
 add_library(calib_seeds STATIC
@@ -176,7 +187,8 @@ foreach(lib ${CALIB_LIBRARIES})
   set_target_properties(${lib} PROPERTIES EXPORT_NAME ${export_name})  # calib::engine, ...
 endforeach()
 
-add_executable(calib calib/cli/main.cc)
+file(GLOB CALIB_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/calib/cli/*.cc)
+add_executable(calib ${CALIB_CLI_SOURCES})
 target_link_libraries(calib PRIVATE calib_report calib_seeds gflags)
 target_compile_options(calib PRIVATE ${CALIB_WARNINGS})
 # Where `calib simulate` finds its default robots (models/robots/*.json): the
@@ -193,7 +205,8 @@ include(CMakePackageConfigHelpers)
 install(TARGETS ${CALIB_LIBRARIES} calib EXPORT calibTargets
         ARCHIVE DESTINATION ${CMAKE_INSTALL_LIBDIR} RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
 foreach(dir models problems datasets calib)
-  install(DIRECTORY ${dir} DESTINATION include/calib FILES_MATCHING PATTERN "*.h")
+  # The CLI's own headers are not part of the library.
+  install(DIRECTORY ${dir} DESTINATION include/calib FILES_MATCHING PATTERN "*.h" PATTERN "cli" EXCLUDE)
 endforeach()
 install(FILES ${CMAKE_BINARY_DIR}/generated/calib_version.h DESTINATION include/calib)
 install(DIRECTORY models/robots DESTINATION ${CMAKE_INSTALL_DATADIR}/calib/models FILES_MATCHING PATTERN "*.json")

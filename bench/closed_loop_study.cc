@@ -24,25 +24,15 @@
 #include "calib/engine/job.h"
 #include "calib/engine/parameters.h"
 #include "calib/engine/solve.h"
+#include "datasets/skin_touch/self_touch_simulator.h"
 #include "models/base/errors.h"
-#include "problems/closed_loop/closed_loop_builder.h"
+#include "problems/closed_loop/closed_loop_kind.h"
 
 namespace {
 
 using namespace calib;
 
-const std::vector<std::string> kChain = {"l_wrist_prosup",
-                                         "l_elbow",
-                                         "l_shoulder_yaw",
-                                         "l_shoulder_roll",
-                                         "l_shoulder_pitch",
-                                         "r_shoulder_pitch",
-                                         "r_shoulder_roll",
-                                         "r_shoulder_yaw",
-                                         "r_elbow",
-                                         "r_wrist_prosup",
-                                         "r_wrist_pitch",
-                                         "r_wrist_yaw"};
+const std::vector<std::string>& kChain = IcubSelfTouchJoints();
 
 // Both bundled datasets, loaded once through a job.
 const CalibrationProblem& Both() {
@@ -74,10 +64,9 @@ Dataset Take(const Dataset& d, int count, bool known = false) {
   std::shared_ptr<ProblemBuilder> b = d.builder->Subset(first);
   if (known) {
     const auto* c = dynamic_cast<const ClosedLoopBuilder*>(b.get());
-    std::vector<ContactGroup> groups = c->groups();
+    std::vector<ContactGroup> groups = c->measurement().groups;
     for (ContactGroup& g : groups) g.known = true;
-    b = std::make_shared<ClosedLoopBuilder>(
-        std::make_shared<KinematicPath>(c->kinematic_path()), groups, c->samples(), LossOptions());
+    b = MakeClosedLoopBuilder(c->shared_path(), groups, c->samples(), LossOptions());
   }
   out.builder = b;
   out.own_truth.resize(std::min(out.own_truth.size(), b->OwnBlocks().size()));

@@ -1,7 +1,7 @@
 // Cost of one residual + Jacobian evaluation per sample on the seed-1 problem
 // (300 self-touches, 12 links, 48 DH values), in one run, interleaved: the
 // hand-derived analytic DH Jacobian (the floor, bench/analytic_dh.h), the
-// engine's chain-rule cost (PointCost), autodiff of the whole chain
+// engine's chain-rule cost (PathMeasurementCost), autodiff of the whole chain
 // (DynamicAutoDiffCostFunction, the engine before) and central numeric
 // differences. Prints a table and the ratios to the floor (bench/suite/floor.h;
 // bench_suite runs the same with everything else).

@@ -78,7 +78,7 @@ int main(int argc, char** argv) {
       for (const std::string& c : criteria) {
         calib::PoseSelectionOptions o;
         o.count = N;
-        o.criterion = c;
+        o.criterion = *calib::PoseCriterionNames().Find(c);
         const calib::PoseSelection sel = calib::SelectPoses(blocks, o);
         std::printf(" %.3f |", HeldOut(problem, sel.indices) * 1e3);
       }

@@ -19,8 +19,8 @@ const calib::CalibrationProblem& SeedJob() {
 
 void BM_Solve(benchmark::State& state, const char* linear_solver, const char* strategy, int trials) {
   calib::CalibrationProblem job = SeedJob();
-  job.solver.linear_solver = linear_solver;
-  job.solver.trust_region_strategy = strategy;
+  job.solver.linear_solver = *calib::LinearSolverNames().Find(linear_solver);
+  job.solver.trust_region_strategy = *calib::TrustRegionNames().Find(strategy);
   if (trials > 1) {
     job.perturbation.fraction = 0.1;
     job.perturbation.trials = trials;

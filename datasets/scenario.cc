@@ -39,6 +39,7 @@ SimulatedData RunScenario(const std::string& name,
   const Scenario* scenario = FindScenario(name);
   if (scenario == nullptr) throw InputError("no simulation scenario named '" + name + "'");
   SimulatedData data = scenario->run(nominal, options, reporter);
+  if (!scenario->records_recipe) return data;
   nlohmann::json recipe = {{"scenario", name}, {"seed", options.seed}, {"options", options.options}};
   if (options.samples) recipe["samples"] = *options.samples;
   if (options.held_out) recipe["held_out"] = *options.held_out;

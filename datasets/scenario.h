@@ -45,6 +45,10 @@ struct Scenario {
   std::filesystem::path default_robot;  // relative to the source tree's root
   // Throws InputError for options out of range or a robot that does not fit.
   std::function<SimulatedData(const RobotModel& nominal, const ScenarioOptions& options, Reporter& reporter)> run;
+  // Whether RunScenario records the recipe in dataset.json. false: hand_eye,
+  // whose dataset.json stays as it was before the scenario was registered
+  // (its scenario.json holds what rebuilds the true system).
+  bool records_recipe = true;
 };
 
 // Returns true so that it can initialise a static in the scenario's own file.
@@ -54,8 +58,9 @@ std::vector<std::string> RegisteredScenarios();
 
 // Runs the registered scenario `name`; its dataset.json then records in
 // "simulation"."recipe" how to draw it again ({scenario, seed, samples,
-// held_out, options}: the scenario's options as given), which
-// RedrawSimulation reads. Throws InputError for an unknown scenario.
+// held_out, options}: the scenario's options as given; not for a scenario
+// with records_recipe false), which RedrawSimulation reads. Throws
+// InputError for an unknown scenario.
 SimulatedData RunScenario(const std::string& name,
                           const RobotModel& nominal,
                           const ScenarioOptions& options,

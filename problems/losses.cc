@@ -4,11 +4,16 @@
 
 namespace calib {
 
+const NameTable<LossType>& LossTypeNames() {
+  static const NameTable<LossType> names = {{LossType::kNone, "none"},
+                                            {LossType::kHuber, "huber"},
+                                            {LossType::kCauchy, "cauchy"},
+                                            {LossType::kSoftL1, "soft_l1"},
+                                            {LossType::kSumOfNorms, "sum_of_norms"}};
+  return names;
+}
+
 bool LossOptions::IsValid(std::string* error) const {
-  if (type != "none" && type != "huber" && type != "cauchy" && type != "soft_l1" && type != "sum_of_norms") {
-    *error = "loss type must be one of none, huber, cauchy, soft_l1, sum_of_norms; got '" + type + "'";
-    return false;
-  }
   if (!(scale > 0) || !std::isfinite(scale)) {
     *error = "loss scale must be a positive number";
     return false;
@@ -17,10 +22,18 @@ bool LossOptions::IsValid(std::string* error) const {
 }
 
 ceres::LossFunction* MakeLoss(const LossOptions& options) {
-  if (options.type == "huber") return new ceres::HuberLoss(options.scale);
-  if (options.type == "cauchy") return new ceres::CauchyLoss(options.scale);
-  if (options.type == "soft_l1") return new ceres::SoftLOneLoss(options.scale);
-  if (options.type == "sum_of_norms") return new SumOfNormsLoss(options.scale);
+  switch (options.type) {
+    case LossType::kNone:
+      return nullptr;
+    case LossType::kHuber:
+      return new ceres::HuberLoss(options.scale);
+    case LossType::kCauchy:
+      return new ceres::CauchyLoss(options.scale);
+    case LossType::kSoftL1:
+      return new ceres::SoftLOneLoss(options.scale);
+    case LossType::kSumOfNorms:
+      return new SumOfNormsLoss(options.scale);
+  }
   return nullptr;
 }
 

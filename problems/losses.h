@@ -7,11 +7,16 @@
 #include <memory>
 #include <string>
 
+#include "models/base/name_table.h"
+
 namespace calib {
 
+enum class LossType { kNone, kHuber, kCauchy, kSoftL1, kSumOfNorms };
+// none | huber | cauchy | soft_l1 | sum_of_norms
+const NameTable<LossType>& LossTypeNames();
+
 struct LossOptions {
-  // none | huber | cauchy | soft_l1 | sum_of_norms
-  std::string type = "none";
+  LossType type = LossType::kNone;
   // Scale of the loss in whitened units (sigma). For sum_of_norms: the
   // smoothing epsilon that keeps the derivative finite at a zero residual.
   double scale = 1.0;

@@ -13,6 +13,7 @@
 #include <string>
 #include <vector>
 
+#include "models/base/name_table.h"
 #include "models/kinematic_path.h"
 #include "problems/losses.h"
 #include "problems/parameter_layout.h"
@@ -39,14 +40,17 @@ struct PathJoint {
   bool reversed = false;
 };
 
-// How residuals are differentiated.
+// How residuals are differentiated: the kind's own derivatives (the chain
+// rule across the path, default), the whole chain through autodiff jets of
+// every parameter (the reference the fast derivatives are checked and
+// benchmarked against), or central numeric differences of the same equation
+// (what tools without autodiff get, a baseline of calib bench).
+enum class Derivatives { kChainRule, kChainAutodiff, kNumeric };
+// chain_rule | chain_autodiff | numeric
+const NameTable<Derivatives>& DerivativesNames();
+
 struct ResidualOptions {
-  // The kind's own derivatives (default) or central numeric differences of the
-  // same equation: what tools without autodiff get, a baseline of calib bench.
-  bool numeric_derivatives = false;
-  // The whole chain through autodiff jets of every parameter (the reference
-  // the fast derivatives are checked and benchmarked against).
-  bool chain_autodiff = false;
+  Derivatives derivatives = Derivatives::kChainRule;
   // A loss for every block instead of the dataset's own (a bench setting).
   const LossOptions* loss = nullptr;
 };

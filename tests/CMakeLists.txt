@@ -51,12 +51,16 @@ calib_test(honesty_test SLOW)
 # The dependency direction of the includes (models <- problems <- datasets <-
 # engine <- analysis <- report, seeds <- cli), and a negative control.
 find_package(Python3 COMPONENTS Interpreter REQUIRED)
+string(REPLACE ";" "," CALIB_KIND_USES_ARG "${CALIB_KIND_USES}")
 add_test(NAME Layering.IncludesFollowTheDependencyDirection
-         COMMAND ${Python3_EXECUTABLE} ${CMAKE_SOURCE_DIR}/tests/check_layering.py ${CMAKE_SOURCE_DIR})
-add_test(NAME Layering.TheCheckFindsAViolation
-         COMMAND ${Python3_EXECUTABLE} ${CMAKE_SOURCE_DIR}/tests/check_layering.py ${CMAKE_SOURCE_DIR}/tests/data/layering_bad)
-set_tests_properties(Layering.TheCheckFindsAViolation PROPERTIES WILL_FAIL TRUE)
-set_tests_properties(Layering.IncludesFollowTheDependencyDirection Layering.TheCheckFindsAViolation PROPERTIES LABELS fast)
+         COMMAND ${Python3_EXECUTABLE} ${CMAKE_SOURCE_DIR}/tests/check_layering.py ${CMAKE_SOURCE_DIR}
+                 --kind-uses=${CALIB_KIND_USES_ARG})
+# Each rule once: a model including the engine, a kind another kind, a shared
+# simulator a kind, the engine a kind.
+add_test(NAME Layering.TheCheckFindsEveryViolation
+         COMMAND ${Python3_EXECUTABLE} ${CMAKE_SOURCE_DIR}/tests/check_layering.py
+                 ${CMAKE_SOURCE_DIR}/tests/data/layering_bad --expect-violations 4)
+set_tests_properties(Layering.IncludesFollowTheDependencyDirection Layering.TheCheckFindsEveryViolation PROPERTIES LABELS fast)
 # The seed-1 figures README.md states are those of examples/seed1/exp1.json as shipped.
 add_test(NAME Readme.SeedOneFiguresAreThoseOfTheJobAsShipped
          COMMAND ${Python3_EXECUTABLE} ${CMAKE_SOURCE_DIR}/scripts/readme_figures.py
@@ -89,3 +93,7 @@ target_compile_definitions(bench_suite_test PRIVATE CALIB_BENCH_SUITE="$<TARGET_
 add_dependencies(bench_suite_test bench_suite)
 calib_test(errors_in_variables_test)
 calib_test(validation_test)
+calib_test(noise_model_test)
+calib_test(json_reader_test)
+calib_test(assembly_test)
+calib_test(parallel_evaluation_test)

@@ -8,7 +8,7 @@
 
 #include "bench/analytic_dh.h"
 #include "datasets/io/robot_io.h"
-#include "problems/point/point_residual.h"
+#include "tests/path_costs.h"
 #include "problems/skin_touch/skin_touch_builder.h"
 #include "tests/test_util.h"
 
@@ -31,8 +31,8 @@ TEST(AnalyticDh, EqualsAutodiffOnTheSelfTouchChain) {
     }
     std::vector<const double*> params;
     for (const auto& v : values) params.push_back(v.data());
-    std::unique_ptr<ceres::CostFunction> reference(
-        PointResidual::Create(path, q, Eigen::Vector3d::Zero(), Eigen::Matrix3d::Identity()));
+    const auto reference =
+        test::PointCost(path, q, Eigen::Vector3d::Zero(), Eigen::Matrix3d::Identity(), Derivatives::kChainAutodiff);
     std::vector<std::vector<double>> ja(values.size()), jb(values.size());
     std::vector<double*> pa, pb;
     for (size_t k = 0; k < values.size(); ++k) {

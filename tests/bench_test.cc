@@ -44,9 +44,9 @@ TEST(BenchSettings, DefaultsVaryEachDimensionAroundTheJobsSettings) {
   ASSERT_FALSE(o.settings.empty());
   const BenchSetting& ref = o.settings[0];
   EXPECT_EQ(ref.name, "reference");
-  EXPECT_EQ(ref.linear_solver, "dense_qr");  // the job's own
-  EXPECT_EQ(ref.trust_region, "levenberg_marquardt");
-  EXPECT_EQ(ref.derivatives, "chain_rule");
+  EXPECT_EQ(ref.linear_solver, LinearSolver::kDenseQr);  // the job's own
+  EXPECT_EQ(ref.trust_region, TrustRegion::kLevenbergMarquardt);
+  EXPECT_EQ(ref.derivatives, Derivatives::kChainRule);
   EXPECT_FALSE(ref.loss.has_value());
   const std::set<std::string> names = Names(o);
   EXPECT_EQ(names.size(), o.settings.size()) << "names are unique";
@@ -55,7 +55,7 @@ TEST(BenchSettings, DefaultsVaryEachDimensionAroundTheJobsSettings) {
                         "sparse_normal_cholesky (suite_sparse)",
                         "sparse_normal_cholesky (eigen_sparse)",
                         "cgnr",
-                        "dogleg_traditional",
+                        "dogleg",
                         "dogleg_subspace",
                         "no jacobi scaling",
                         "2 threads",
@@ -67,7 +67,7 @@ TEST(BenchSettings, DefaultsVaryEachDimensionAroundTheJobsSettings) {
   // Each non-reference setting differs from the reference in one dimension.
   for (size_t k = 1; k < o.settings.size(); ++k) EXPECT_EQ(o.settings[k].name.find(", "), std::string::npos);
   // The self-touch problem has no blocks Schur elimination could remove.
-  for (const BenchSetting& s : o.settings) EXPECT_EQ(s.linear_solver.find("schur"), std::string::npos) << s.name;
+  for (const BenchSetting& s : o.settings) EXPECT_FALSE(IsSchur(s.linear_solver)) << s.name;
   EXPECT_EQ(o.repeats, 5);
   EXPECT_EQ(o.warmup, 1);
   EXPECT_DOUBLE_EQ(o.cost_tolerance, 1e-9);
@@ -124,6 +124,7 @@ TEST(BenchSettings, BadBlocksAreErrorsNamingTheFileAndKey) {
 }
 
 TEST(BenchSettings, AJobsBenchBlockIsCheckedWhenTheJobLoads) {
+  RegisterBenchJobBlock();  // as calib does: the block is the bench command's
   const auto dir = ScratchDir("job");
   nlohmann::json job = nlohmann::json::parse(ReadText(Source("examples/seed1/exp1.json")));
   job["robot"] = Source("models/robots/icub_v1.json");
@@ -236,7 +237,7 @@ TEST(SettingsBench, FastestOfEachCombinesTheWinnersOfEachDimension) {
   EXPECT_EQ(c.linear_solver, solver.linear_solver);
   EXPECT_EQ(c.trust_region, region.trust_region);
   EXPECT_EQ(c.threads, threads.threads);
-  EXPECT_EQ(c.derivatives, "chain_rule");
+  EXPECT_EQ(c.derivatives, Derivatives::kChainRule);
   EXPECT_TRUE(r.results[n].agrees) << r.results[n].cost_relative_difference;
 }
 

@@ -25,7 +25,7 @@
 #include "datasets/position/tracker_simulator.h"
 #include "datasets/simulators/inverse_kinematics.h"
 #include "models/kinematic_path.h"
-#include "problems/point/point_path_builder.h"
+#include "problems/point/point_kind.h"
 #include "tests/test_util.h"
 #include "tests/urdfdom_fk.h"
 

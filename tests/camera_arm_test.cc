@@ -10,7 +10,8 @@
 #include "datasets/camera_arm/camera_arm_dataset.h"
 #include "datasets/io/robot_io.h"
 #include "datasets/simulators/inverse_kinematics.h"
-#include "datasets/simulators/self_touch_simulator.h"
+#include "datasets/skin_touch/self_touch_simulator.h"
+#include "tests/job_fixture.h"
 #include "tests/test_util.h"
 
 namespace calib {
@@ -79,20 +80,23 @@ std::filesystem::path Placements(const std::string& sensor, double pixel_sigma, 
   return dir;
 }
 
-AnalyzedRun Calibrate(const std::filesystem::path& dir, const std::string& free) {
-  WriteFile(dir / "job.json",
-            R"({"robot": ")" + Source("models/robots/arms_robot.json") + R"(",
-      "datasets": [{"kind": "camera_arm", "path": "dataset.json"}],
-      "parameters": {"free": )" +
-                free + R"(},
-      "identifiability": {"auto_fix": true},
-      "solver": {"max_iterations": 20000, "trust_region_strategy": "levenberg_marquardt", "function_tolerance": 1e-14, "parameter_tolerance": 1e-14}})");
-  return RunAndAnalyze(LoadJob(dir / "job.json", SilentReporter()), SilentReporter(), false);
+AnalyzedRun Calibrate(const std::filesystem::path& dir, const std::vector<std::string>& free) {
+  const auto job = test::JobBuilder(Source("models/robots/arms_robot.json"))
+                       .Dataset("camera_arm", "dataset.json")
+                       .Free(free)
+                       .Set("identifiability", {{"auto_fix", true}})
+                       .Set("solver",
+                            {{"max_iterations", 20000},
+                             {"trust_region_strategy", "levenberg_marquardt"},
+                             {"function_tolerance", 1e-14},
+                             {"parameter_tolerance", 1e-14}})
+                       .Write(dir);
+  return RunAndAnalyze(LoadJob(job, SilentReporter()), SilentReporter(), false);
 }
 
 TEST(CameraArm, HeadCameraPlacementsRecoverTheGeometricTruth) {
   const auto dir = Placements("camera", 0, "head_exact");
-  const AnalyzedRun run = Calibrate(dir, R"(["camera", "neck_*", "wam_*"])");
+  const AnalyzedRun run = Calibrate(dir, {"camera", "neck_*", "wam_*"});
   ASSERT_GE(run.run.best, 0) << run.run.trials[0].termination << " after " << run.run.trials[0].iterations << ": "
                              << run.run.trials[0].message << " " << run.run.trials[0].diagnosis;
   const TrialResult& t = run.run.trials[run.run.best];
@@ -110,7 +114,7 @@ TEST(CameraArm, HeadCameraPlacementsRecoverTheGeometricTruth) {
 
 TEST(CameraArm, StereoNoiseIsWhitenedToTheRightScale) {
   const auto dir = Placements("camera", 0.2, "head_noisy");
-  const AnalyzedRun run = Calibrate(dir, R"(["camera", "neck_*", "wam_*"])");
+  const AnalyzedRun run = Calibrate(dir, {"camera", "neck_*", "wam_*"});
   ASSERT_GE(run.run.best, 0) << run.run.trials[0].termination << " after " << run.run.trials[0].iterations << ": "
                              << run.run.trials[0].message;
   ASSERT_TRUE(run.at_solution.covariance.ok);
@@ -121,7 +125,7 @@ TEST(CameraArm, StereoNoiseIsWhitenedToTheRightScale) {
 
 TEST(CameraArm, FixedExternalSensorWorksWithoutANeck) {
   const auto dir = Placements("tracker", 0, "tracker");
-  const AnalyzedRun run = Calibrate(dir, R"(["tracker", "wam_*"])");
+  const AnalyzedRun run = Calibrate(dir, {"tracker", "wam_*"});
   ASSERT_GE(run.run.best, 0);
   const TrialResult& t = run.run.trials[run.run.best];
   EXPECT_GT(t.before.held_out.mean_m, 0.005);

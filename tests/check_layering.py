@@ -5,10 +5,18 @@
 
 A folder may include its own layer and those below it, never one above. A
 measurement kind lives in a folder of its own (problems/<kind>/,
-datasets/<kind>/) and includes no other kind's folder (problems/point/, the
-point-at-the-end-of-a-path machinery several kinds share, is not a kind).
-Usage: check_layering.py SOURCE_DIR; prints each violation, exits 1 on any.
+datasets/<kind>/) and includes no other kind's folder, unless the build says
+it uses that kind (--kind-uses closed_loop:skin_touch, from CMakeLists.txt's
+CALIB_KIND_USES). What several kinds share (problems/ and datasets/ outside a
+kind's folder: problems/point/, the point-at-the-end-of-a-path kinds' common
+part, datasets/io/, datasets/simulators/) and the engine include no kind's
+folder at all.
+
+Usage: check_layering.py SOURCE_DIR [--kind-uses A:B,...] [--expect-violations N]
+prints each violation; exits 1 on any (with --expect-violations: unless there
+are exactly N, the negative control's count).
 """
+import argparse
 import pathlib
 import re
 import sys
@@ -46,7 +54,13 @@ def kind_of(path):
 
 
 def main():
-    root = pathlib.Path(sys.argv[1])
+    parser = argparse.ArgumentParser()
+    parser.add_argument("root")
+    parser.add_argument("--kind-uses", default="")
+    parser.add_argument("--expect-violations", type=int, default=None)
+    args = parser.parse_args()
+    uses = {tuple(pair.split(":")) for pair in args.kind_uses.split(",") if pair}
+    root = pathlib.Path(args.root)
     bad = []
     for f in sorted(root.glob("**/*")):
         if f.suffix not in (".h", ".cc") or "build" in f.relative_to(root).parts[0]:
@@ -67,11 +81,18 @@ def main():
             if target_layer not in ALLOWED[layer]:
                 bad.append(f"{rel}:{n}: {layer} includes {target} ({target_layer} is above it)")
             other = kind_of(target)
-            if kind and other and other[1] != kind[1]:
-                bad.append(f"{rel}:{n}: kind '{kind[1]}' includes another kind's {target}")
+            if other is None:
+                continue
+            if kind and other[1] != kind[1] and (kind[1], other[1]) not in uses:
+                bad.append(f"{rel}:{n}: kind '{kind[1]}' includes another kind's {target}"
+                           f" (declare it in CALIB_KIND_USES if it must)")
+            elif not kind and layer in ("problems", "datasets", "calib/engine"):
+                bad.append(f"{rel}:{n}: {layer} (shared by every kind) includes kind '{other[1]}' ({target})")
     for b in bad:
         print(b)
     print(f"layering: {len(bad)} violation(s)")
+    if args.expect_violations is not None:
+        return 0 if len(bad) == args.expect_violations else 1
     return 1 if bad else 0
 
 

@@ -13,6 +13,7 @@
 #include "datasets/dataset.h"
 #include "datasets/io/robot_io.h"
 #include "datasets/skin_touch/skin_touch_dataset.h"
+#include "tests/job_fixture.h"
 #include "tests/test_util.h"
 
 namespace calib {
@@ -20,19 +21,20 @@ namespace {
 
 using test::ScratchDir;
 using test::Source;
-using test::WriteFile;
 
 using test::Calib;
 using test::Output;
 
-std::string JobFor(const std::filesystem::path& data, const std::string& solver) {
-  return R"({"accept_implausible": true, "robot": ")" + Source("models/robots/icub_v1.json") + R"(",
-    "datasets": [{"kind": "skin_touch", "path": ")" +
-         (data / "dataset.json").string() + R"("}],
-    "parameters": {"free": ["r_*", "l_shoulder_*", "l_elbow", "l_wrist_prosup"], "fixed": ["r_eye_*"]},
-    "perturbation": {"fraction": 0.1, "trials": 2, "seed": 3},
-    "solver": )" +
-         solver + "}";
+// A job on the self-touch dataset in `data`, with `solver` as its solver block.
+test::JobBuilder JobFor(const std::filesystem::path& data, const nlohmann::json& solver) {
+  test::JobBuilder job(Source("models/robots/icub_v1.json"));
+  job.AcceptImplausible()
+      .Dataset("skin_touch", data / "dataset.json")
+      .Free({"r_*", "l_shoulder_*", "l_elbow", "l_wrist_prosup"})
+      .Fixed({"r_eye_*"})
+      .Set("perturbation", {{"fraction", 0.1}, {"trials", 2}, {"seed", 3}})
+      .Set("solver", solver);
+  return job;
 }
 
 class CliTest : public ::testing::Test {
@@ -70,7 +72,7 @@ TEST_F(CliTest, MonteCarloRedrawsTheSimulatedDatasetAndRefusesOneWithoutItsRecip
   ASSERT_EQ(meta["simulation"]["recipe"]["scenario"], "self_touch");
   EXPECT_EQ(meta["simulation"]["recipe"]["samples"], 80);
   EXPECT_EQ(meta["simulation"]["recipe"]["seed"], 4);
-  WriteFile(dir / "job.json", JobFor(*data_, R"({"linear_solver": "dense_qr"})"));
+  JobFor(*data_, {{"linear_solver", "dense_qr"}}).Write(dir);
   std::filesystem::create_directories(dir / "tmp");  // where the draws go (TMPDIR)
   const Output o = test::RunShell("TMPDIR=" + (dir / "tmp").string() + " " + CALIB_BINARY + " montecarlo " +
                                   (dir / "job.json").string() + " --out " + (dir / "mc").string() +
@@ -87,7 +89,7 @@ TEST_F(CliTest, MonteCarloRedrawsTheSimulatedDatasetAndRefusesOneWithoutItsRecip
   // The draws were made in folders of their own, and none is left behind.
   EXPECT_TRUE(std::filesystem::is_empty(dir / "tmp"));
 
-  WriteFile(dir / "bundled.json", JobFor(Source("datasets/data/icub_selftouch"), R"({"linear_solver": "dense_qr"})"));
+  JobFor(Source("datasets/data/icub_selftouch"), {{"linear_solver", "dense_qr"}}).Write(dir, "bundled.json");
   const Output bundled =
       Calib("montecarlo " + (dir / "bundled.json").string() + " --out " + (dir / "mc2").string() + " --draws 2");
   EXPECT_EQ(bundled.code, 2) << bundled.text;
@@ -119,11 +121,11 @@ TEST_F(CliTest, CorrectHasNoDefaultRobot) {
 TEST_F(CliTest, NoFreeValueReadByAnyDatasetIsAClearError) {
   // The eyes are on no self-touch path: run and analyze say so, exit 2, no abort.
   const auto dir = ScratchDir("offpath");
-  WriteFile(dir / "job.json",
-            R"({"accept_implausible": true, "robot": ")" + Source("models/robots/icub_v1.json") + R"(",
-    "datasets": [{"kind": "skin_touch", "path": ")" +
-                Source("datasets/data/icub_selftouch/dataset.json") + R"("}],
-    "parameters": {"free": ["l_eye_tilt"]}})");
+  test::JobBuilder(Source("models/robots/icub_v1.json"))
+      .AcceptImplausible()
+      .Dataset("skin_touch", Source("datasets/data/icub_selftouch/dataset.json"))
+      .Free({"l_eye_tilt"})
+      .Write(dir);
   for (const char* command : {"run", "analyze"}) {
     const Output out =
         Calib(std::string(command) + " --quiet " + (dir / "job.json").string() + " --out " + (dir / command).string());
@@ -142,7 +144,7 @@ TEST_F(CliTest, UnknownCommandAndFlagAreRejected) {
 
 TEST_F(CliTest, BadJobExitsNonZeroAndWritesNothing) {
   const auto dir = ScratchDir("bad");
-  WriteFile(dir / "job.json", R"({"robot": "r.json", "datasets": [], "parameters": {}, "typo": 1})");
+  test::JobBuilder("r.json").Set("parameters", nlohmann::json::object()).Set("typo", 1).Write(dir);
   const Output out = Calib("run " + (dir / "job.json").string() + " --out " + (dir / "out").string());
   EXPECT_EQ(out.code, 2);
   EXPECT_NE(out.text.find("job.json"), std::string::npos) << out.text;
@@ -151,7 +153,7 @@ TEST_F(CliTest, BadJobExitsNonZeroAndWritesNothing) {
 
 TEST_F(CliTest, NonConvergedSolveExitsNonZeroAndKeepsOldOutput) {
   const auto dir = ScratchDir("noconv");
-  WriteFile(dir / "job.json", JobFor(*data_, R"({"max_iterations": 1})"));
+  JobFor(*data_, {{"max_iterations", 1}}).Write(dir);
   // An earlier output of calib in the place: an analysis.
   ASSERT_EQ(Calib("analyze --quiet " + (dir / "job.json").string() + " --out " + (dir / "out").string()).code, 0);
   const std::string before = test::ReadText(dir / "out" / "identifiability.json");
@@ -164,7 +166,7 @@ TEST_F(CliTest, NonConvergedSolveExitsNonZeroAndKeepsOldOutput) {
 
 TEST_F(CliTest, RunWritesResultRobotAndReport) {
   const auto dir = ScratchDir("good");
-  WriteFile(dir / "job.json", JobFor(*data_, R"({"max_iterations": 300})"));
+  JobFor(*data_, {{"max_iterations", 300}}).Write(dir);
   const Output out = Calib("run --quiet " + (dir / "job.json").string() + " --out " + (dir / "out").string());
   ASSERT_EQ(out.code, 0) << out.text;
   nlohmann::json r;
@@ -244,7 +246,7 @@ TEST_F(CliTest, RunWritesResultRobotAndReport) {
 
 TEST_F(CliTest, RunWritesIdentifiabilityReport) {
   const auto dir = ScratchDir("ident");
-  WriteFile(dir / "job.json", JobFor(*data_, R"({"max_iterations": 300})"));
+  JobFor(*data_, {{"max_iterations", 300}}).Write(dir);
   const Output out = Calib("run " + (dir / "job.json").string() + " --out " + (dir / "out").string());
   ASSERT_EQ(out.code, 0) << out.text;
   // The seed-like chain is rank-deficient by one: the run warns loudly.
@@ -272,9 +274,7 @@ TEST_F(CliTest, RunWritesIdentifiabilityReport) {
 
 TEST_F(CliTest, AutoFixAndAnalyze) {
   const auto dir = ScratchDir("autofix");
-  std::string job = JobFor(*data_, R"({"max_iterations": 300})");
-  job.insert(job.rfind('}'), R"(, "identifiability": {"auto_fix": true})");
-  WriteFile(dir / "job.json", job);
+  JobFor(*data_, {{"max_iterations", 300}}).Set("identifiability", {{"auto_fix", true}}).Write(dir);
   const Output run = Calib("run --quiet " + (dir / "job.json").string() + " --out " + (dir / "run").string());
   ASSERT_EQ(run.code, 0) << run.text;
   nlohmann::json r;
@@ -289,7 +289,7 @@ TEST_F(CliTest, AutoFixAndAnalyze) {
 
 TEST_F(CliTest, SelectPosesWritesALoadableSubset) {
   const auto dir = ScratchDir("select");
-  WriteFile(dir / "job.json", JobFor(*data_, R"({"max_iterations": 300})"));
+  JobFor(*data_, {{"max_iterations", 300}}).Write(dir);
   const Output out = Calib("select-poses --quiet " + (dir / "job.json").string() + " --count 20 --criterion O1 --out " +
                            (dir / "sel").string());
   ASSERT_EQ(out.code, 0) << out.text;
@@ -298,8 +298,7 @@ TEST_F(CliTest, SelectPosesWritesALoadableSubset) {
   EXPECT_EQ(sel["indices"].size(), 20u);
   EXPECT_GT(sel["index"]["after_exchange"].get<double>(), sel["index"]["random_mean"].get<double>());
   // The subset is a dataset a job can use, with the truth and held-out set.
-  std::string job = JobFor(dir / "sel", R"({"max_iterations": 300})");
-  WriteFile(dir / "job2.json", job);
+  JobFor(dir / "sel", {{"max_iterations", 300}}).Write(dir, "job2.json");
   const Output run = Calib("run --quiet " + (dir / "job2.json").string() + " --out " + (dir / "run").string());
   ASSERT_EQ(run.code, 0) << run.text;
   nlohmann::json r;

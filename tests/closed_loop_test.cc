@@ -21,9 +21,10 @@
 #include "datasets/closed_loop/closed_loop_dataset.h"
 #include "datasets/dataset.h"
 #include "datasets/io/robot_io.h"
-#include "datasets/simulators/self_touch_simulator.h"
+#include "datasets/skin_touch/self_touch_simulator.h"
 #include "models/base/errors.h"
-#include "problems/closed_loop/contact_residual.h"
+#include "tests/job_fixture.h"
+#include "tests/path_costs.h"
 #include "tests/test_util.h"
 
 namespace calib {
@@ -60,8 +61,9 @@ TEST(ContactCost, JacobianEqualsDifferencesAndAutodiff) {
     }
     values.push_back({0.02, -0.05, 0.1});  // the contact
     const Eigen::Vector3d offset(1e-3, -2e-3, 5e-4);
-    ContactCost fast(path, q, offset, W);
-    std::unique_ptr<ceres::CostFunction> reference(ContactResidual::Create(path, q, offset, W));
+    const auto cost = test::ContactCost(path, q, offset, W);
+    ceres::CostFunction& fast = *cost;
+    const auto reference = test::ContactCost(path, q, offset, W, Derivatives::kChainAutodiff);
     std::vector<const double*> params;
     for (const auto& v : values) params.push_back(v.data());
     // Against numeric differences (Ceres' GradientChecker).
@@ -194,23 +196,22 @@ TEST(ClosedLoopSimulator, EveryConfigurationHoldsItsContact) {
   }
 }
 
-const char* kFree = R"(["l_elbow", "l_shoulder_yaw", "l_shoulder_roll", "l_shoulder_pitch", "r_shoulder_pitch",
-    "r_shoulder_roll", "r_shoulder_yaw", "r_elbow", "r_wrist_prosup", "r_wrist_pitch", "r_wrist_yaw"])";
+// The seed's chain but the touched link (l_wrist_prosup), whose values the contact points take.
+const std::vector<std::string> kFree(IcubSelfTouchJoints().begin() + 1, IcubSelfTouchJoints().end());
 
-CalibrationProblem BundledJob(const std::string& robot, const std::string& free, bool with_open) {
-  const auto dir = ScratchDir("cl_job");
-  std::string datasets = R"([{"name": "closed", "kind": "closed_loop", "path": ")" +
-                         Source("datasets/data/icub_closed_loop/dataset.json") + R"("}])";
-  if (with_open) {
-    datasets = R"([{"name": "closed", "kind": "closed_loop", "path": ")" +
-               Source("datasets/data/icub_closed_loop/dataset.json") +
-               R"("}, {"name": "open", "kind": "skin_touch", "path": ")" +
-               Source("datasets/data/icub_selftouch/dataset.json") + R"("}])";
-  }
-  WriteFile(dir / "job.json",
-            R"({"robot": ")" + robot + R"(", "datasets": )" + datasets + R"(, "parameters": {"free": )" + free +
-                R"(}, "identifiability": {"auto_fix": true}})");
-  return LoadJob(dir / "job.json", SilentReporter());
+// kFree and the touched link.
+std::vector<std::string> FreeWithTheTouchedLink() {
+  std::vector<std::string> free = kFree;
+  free.push_back("l_wrist_prosup");
+  return free;
+}
+
+CalibrationProblem BundledJob(const std::string& robot, const std::vector<std::string>& free, bool with_open) {
+  test::JobBuilder job(robot);
+  job.Dataset("closed_loop", Source("datasets/data/icub_closed_loop/dataset.json"), {{"name", "closed"}});
+  if (with_open) job.Dataset("skin_touch", Source("datasets/data/icub_selftouch/dataset.json"), {{"name", "open"}});
+  job.Free(free).Set("identifiability", {{"auto_fix", true}});
+  return LoadJob(job.Write(ScratchDir("cl_job")), SilentReporter());
 }
 
 // The touched link's DH values are the gauge of unknown contacts: with that
@@ -248,7 +249,7 @@ TEST(ClosedLoopPhysics, TheTouchedLinkIsTheGaugeOfUnknownContacts) {
       }
     }
     auto model = std::make_shared<RobotModel>(robot);
-    auto builder = std::make_shared<ClosedLoopBuilder>(
+    std::shared_ptr<const ProblemBuilder> builder = MakeClosedLoopBuilder(
         ClosedLoopPath(robot, "l_wrist_prosup", "", "r_index_tip"), groups, samples, LossOptions());
     std::vector<Dataset> datasets;
     datasets.push_back(InMemoryDataset("closed", builder));
@@ -280,8 +281,7 @@ TEST(ClosedLoopPhysics, ClosedLoopAloneFitsTheNoiseAndIsToldSo) {
 // Freeing the touched link with unknown contacts: the analysis names the
 // combinations of that link's values and every contact it cannot see.
 TEST(ClosedLoopPhysics, TheAnalysisNamesWhatUnknownContactsHide) {
-  const std::string free = std::string(kFree).substr(0, std::string(kFree).size() - 1) + R"(, "l_wrist_prosup"])";
-  const CalibrationProblem p = BundledJob(Source("models/robots/icub_v1.json"), free, false);
+  const CalibrationProblem p = BundledJob(Source("models/robots/icub_v1.json"), FreeWithTheTouchedLink(), false);
   const Analysis a = AnalyzeAt(p, p.initial, p.parameters);
   const Identifiability& id = a.identifiability;
   EXPECT_EQ(static_cast<int>(id.columns.size()), 48 + 90);
@@ -300,8 +300,7 @@ TEST(ClosedLoopPhysics, TheAnalysisNamesWhatUnknownContactsHide) {
 
 // Open and closed loop together, on the same true robot: the truth is found.
 TEST(ClosedLoopPhysics, OpenAndClosedTogetherRecoverTheTruth) {
-  const std::string free = std::string(kFree).substr(0, std::string(kFree).size() - 1) + R"(, "l_wrist_prosup"])";
-  const CalibrationProblem p = BundledJob(Source("models/robots/icub_v1.json"), free, true);
+  const CalibrationProblem p = BundledJob(Source("models/robots/icub_v1.json"), FreeWithTheTouchedLink(), true);
   const AnalyzedRun run = RunAndAnalyze(p, SilentReporter(), false);
   ASSERT_GE(run.run.best, 0);
   const TrialResult& t = run.run.trials[run.run.best];
@@ -371,12 +370,12 @@ namespace {
 TEST(DatasetContributions, TheSameDataTwiceGiveSqrtTwoPerParameter) {
   const auto dir = ScratchDir("twice");
   const std::string data = Source("datasets/data/icub_selftouch/dataset.json");
-  WriteFile(dir / "job.json",
-            R"({"robot": ")" + Source("models/robots/icub_v1.json") +
-                R"(", "datasets": [{"name": "a", "kind": "skin_touch", "path": ")" + data +
-                R"("}, {"name": "b", "kind": "skin_touch", "path": ")" + data +
-                R"("}], "parameters": {"free": ["r_elbow", "r_wrist_pitch", "l_elbow"]}})");
-  const CalibrationProblem p = LoadJob(dir / "job.json", SilentReporter());
+  const auto job = test::JobBuilder(Source("models/robots/icub_v1.json"))
+                       .Dataset("skin_touch", data, {{"name", "a"}})
+                       .Dataset("skin_touch", data, {{"name", "b"}})
+                       .Free({"r_elbow", "r_wrist_pitch", "l_elbow"})
+                       .Write(dir);
+  const CalibrationProblem p = LoadJob(job, SilentReporter());
   const Analysis a = AnalyzeAt(p, p.initial, p.parameters);
   const std::vector<DatasetContribution> cs = DatasetContributions(p, p.initial, p.parameters, a.identifiability);
   ASSERT_EQ(cs.size(), 2u);

@@ -20,7 +20,7 @@
 #include "models/base/reporter.h"
 #include "models/dh_conversion.h"
 #include "models/kinematic_path.h"
-#include "problems/point/point_path_builder.h"
+#include "problems/point/point_kind.h"
 #include "tests/test_util.h"
 
 namespace calib {

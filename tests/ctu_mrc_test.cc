@@ -16,7 +16,7 @@
 #include "datasets/dataset.h"
 #include "datasets/io/robot_io.h"
 #include "models/kinematic_path.h"
-#include "problems/closed_loop/closed_loop_builder.h"
+#include "problems/closed_loop/closed_loop_kind.h"
 
 namespace calib {
 namespace {
@@ -114,7 +114,7 @@ TEST(CtuMrc, PalmToPalmRowsAreAClosedLoopThatTheModelCloses) {
   std::vector<Dataset> datasets;
   datasets.push_back(InMemoryDataset(
       "ctu_palms",
-      std::make_shared<ClosedLoopBuilder>(path, std::vector<ContactGroup>{palms}, samples, LossOptions())));
+      MakeClosedLoopBuilder(path, std::vector<ContactGroup>{palms}, samples, LossOptions())));
   CalibrationProblem p = MakeProblem(m, std::move(datasets));
   ASSERT_EQ(p.parameters.NumFree(), 3);  // the contact, free by default
   const RunResult r = calib::Run(p, p.parameters, SilentReporter());

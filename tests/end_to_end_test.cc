@@ -4,7 +4,8 @@
 #include "calib/engine/job.h"
 #include "calib/engine/solve.h"
 #include "datasets/io/robot_io.h"
-#include "datasets/simulators/self_touch_simulator.h"
+#include "datasets/skin_touch/self_touch_simulator.h"
+#include "tests/job_fixture.h"
 #include "tests/test_util.h"
 
 namespace calib {
@@ -12,14 +13,15 @@ namespace {
 
 using test::ScratchDir;
 using test::Source;
-using test::WriteFile;
 
 // The seed's 12 joints plus the two torso-yaw links between the shoulders, so
 // that the model can represent the (fully perturbed) truth exactly.
-const char* kSeedChain =
-    R"(["l_torso_yaw", "r_torso_yaw", "l_wrist_prosup", "l_elbow", "l_shoulder_yaw", "l_shoulder_roll",
-    "l_shoulder_pitch", "r_shoulder_pitch", "r_shoulder_roll", "r_shoulder_yaw", "r_elbow",
-    "r_wrist_prosup", "r_wrist_pitch", "r_wrist_yaw"])";
+std::vector<std::string> SeedChain() {
+  std::vector<std::string> joints = {"l_torso_yaw", "r_torso_yaw"};
+  joints.insert(joints.end(), IcubSelfTouchJoints().begin(), IcubSelfTouchJoints().end());
+  return joints;
+}
+const std::vector<std::string> kSeedChain = SeedChain();
 
 std::filesystem::path Simulate(const SelfTouchOptions& o, const std::string& name) {
   const std::filesystem::path dir = ScratchDir(name);
@@ -31,19 +33,17 @@ std::filesystem::path Simulate(const SelfTouchOptions& o, const std::string& nam
   return dir;
 }
 
+// The seed chain calibrated from `robot` on the dataset in `data`, with the
+// top-level keys of `extra` added.
 RunResult RunJob(const std::filesystem::path& data,
                  const std::string& robot,
-                 const std::string& extra,
-                 const std::string& solver = R"({"max_iterations": 500})") {
+                 const nlohmann::json& extra = nlohmann::json::object(),
+                 const nlohmann::json& solver = {{"max_iterations", 500}}) {
+  nlohmann::json job =
+      test::JobBuilder(robot).Dataset("skin_touch", "dataset.json").Free(kSeedChain).Set("solver", solver).json();
+  job.update(extra);
   const std::filesystem::path file =
-      data / ("job" + std::to_string(std::hash<std::string>()(robot + extra + solver)) + ".json");
-  WriteFile(file,
-            R"({"robot": ")" + robot + R"(",
-      "datasets": [{"kind": "skin_touch", "path": "dataset.json"}],
-      "parameters": {"free": )" +
-                kSeedChain + R"(},
-      "solver": )" +
-                solver + extra + "}");
+      test::WriteJson(data / ("job" + std::to_string(std::hash<std::string>()(job.dump())) + ".json"), job);
   const CalibrationProblem problem = LoadJob(file, SilentReporter());
   return Run(problem, problem.parameters, SilentReporter());
 }
@@ -55,13 +55,13 @@ TEST(EndToEnd, PerturbedStartsReachTheNoiseFloorOnHeldOutTouches) {
   o.seed = 5;
   const auto data = Simulate(o, "noisy");
   // The floor: the same estimator started at the true parameters.
-  const RunResult floor = RunJob(data, (data / "truth.json").string(), "");
+  const RunResult floor = RunJob(data, (data / "truth.json").string());
   ASSERT_GE(floor.best, 0);
   const double floor_m = floor.trials[0].after.held_out.mean_m;
   EXPECT_LT(floor_m, 1.2e-3);  // below the per-sample noise (~1.2 mm per axis)
 
   const RunResult run = RunJob(
-      data, Source("models/robots/icub_v1.json"), R"(, "perturbation": {"fraction": 0.1, "trials": 3, "seed": 9})");
+      data, Source("models/robots/icub_v1.json"), {{"perturbation", {{"fraction", 0.1}, {"trials", 3}, {"seed", 9}}}});
   ASSERT_EQ(run.trials.size(), 3u);
   for (const TrialResult& t : run.trials) {
     EXPECT_TRUE(t.converged) << t.message;
@@ -80,7 +80,7 @@ TEST(EndToEnd, NoiseFreeDataIsFittedExactly) {
   o.contact_offset_m = 0;        // touch exactly at a taxel ...
   o.activation_radius_m = 1e-4;  // ... and only that taxel fires
   const auto data = Simulate(o, "exact");
-  const RunResult run = RunJob(data, Source("models/robots/icub_v1.json"), "");
+  const RunResult run = RunJob(data, Source("models/robots/icub_v1.json"));
   ASSERT_GE(run.best, 0);
   const TrialResult& t = run.trials[run.best];
   EXPECT_GT(t.before.held_out.mean_m, 5e-3);
@@ -94,9 +94,11 @@ TEST(EndToEnd, SumOfNormsLossOfTheSeedConvergesToo) {
   o.num_held_out = 60;
   o.seed = 5;
   const auto data = Simulate(o, "l1");
-  const RunResult l2 = RunJob(data, Source("models/robots/icub_v1.json"), "");
-  const RunResult l1 = RunJob(
-      data, Source("models/robots/icub_v1.json"), "", R"({"max_iterations": 500, "loss": {"type": "sum_of_norms"}})");
+  const RunResult l2 = RunJob(data, Source("models/robots/icub_v1.json"));
+  const RunResult l1 = RunJob(data,
+                              Source("models/robots/icub_v1.json"),
+                              nlohmann::json::object(),
+                              {{"max_iterations", 500}, {"loss", {{"type", "sum_of_norms"}}}});
   ASSERT_GE(l1.best, 0);
   ASSERT_GE(l2.best, 0);
   // Eq. (3) minimises the sum of distances, so its mean sample error is not

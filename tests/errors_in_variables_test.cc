@@ -16,10 +16,12 @@
 
 #include "calib/analysis/analysis.h"
 #include "calib/engine/job.h"
+#include "datasets/skin_touch/self_touch_simulator.h"
 #include "datasets/skin_touch/skin_touch_dataset.h"
 #include "models/base/errors.h"
 #include "models/base/reporter.h"
 #include "problems/skin_touch/skin_touch_builder.h"
+#include "tests/job_fixture.h"
 #include "tests/test_util.h"
 
 namespace calib {
@@ -31,15 +33,18 @@ using test::ScratchDir;
 using test::Source;
 using test::WriteFile;
 
-const char* kFree = R"(["l_wrist_prosup", "l_elbow", "l_shoulder_yaw", "l_shoulder_roll", "l_shoulder_pitch",
-  "r_shoulder_pitch", "r_shoulder_roll", "r_shoulder_yaw", "r_elbow", "r_wrist_prosup", "r_wrist_pitch",
-  "r_wrist_yaw"])";
+const std::vector<std::string>& kFree = IcubSelfTouchJoints();
 
-std::string Job(const std::string& data, const std::string& entry_extra, const std::string& solver) {
-  return R"({"accept_implausible": true, "robot": ")" + Source("models/robots/icub_v1.json") +
-         R"(", "datasets": [{"kind": "skin_touch", "path": ")" + data + "\"" + entry_extra +
-         R"(}], "parameters": {"free": )" + kFree + R"(}, "identifiability": {"auto_fix": true}, "solver": )" + solver +
-         "}";
+// The twelve joints of the seed on the self-touch dataset `data`, whose entry
+// gets the keys of `entry_extra`.
+nlohmann::json Job(const std::string& data, const nlohmann::json& entry_extra, const nlohmann::json& solver) {
+  return test::JobBuilder(Source("models/robots/icub_v1.json"))
+      .AcceptImplausible()
+      .Dataset("skin_touch", data, entry_extra)
+      .Free(kFree)
+      .Set("identifiability", {{"auto_fix", true}})
+      .Set("solver", solver)
+      .json();
 }
 
 TEST(TruthEquivalent, NoiseFreeDataLandOnIt) {
@@ -54,7 +59,9 @@ TEST(TruthEquivalent, NoiseFreeDataLandOnIt) {
                                  " --activation_radius_m 0.001 --out " +
                                  (dir / "data").string());
   ASSERT_EQ(sim.code, 0) << sim.text;
-  WriteFile(dir / "job.json", Job((dir / "data" / "dataset.json").string(), "", R"({"loss": {"type": "none"}})"));
+  test::WriteJson(
+      dir / "job.json",
+      Job((dir / "data" / "dataset.json").string(), nlohmann::json::object(), {{"loss", {{"type", "none"}}}}));
   const nlohmann::json r = test::RunJobResult(dir / "job.json", dir / "out");
   ASSERT_TRUE(r.contains("parameters"));
   int checked = 0;
@@ -330,18 +337,19 @@ TEST(JointCorrections, MistakesAreNamed) {
   const auto dir = ScratchDir("eiv_mistakes");
   const std::string data = Source("datasets/data/icub_selftouch/dataset.json");
   struct Case {
-    std::string entry, solver, wanted;
+    nlohmann::json entry, solver;
+    std::string wanted;
   };
   const std::vector<Case> cases = {
-      {R"(, "joint_corrections": true)", R"({"linear_solver": "dense_qr"})", "joint_corrections"},
-      {R"(, "joint_corrections": true, "encoder_sigma_rad": -1)",
-       R"({"linear_solver": "sparse_schur"})",
+      {{{"joint_corrections", true}}, {{"linear_solver", "dense_qr"}}, "joint_corrections"},
+      {{{"joint_corrections", true}, {"encoder_sigma_rad", -1}},
+       {{"linear_solver", "sparse_schur"}},
        "encoder_sigma_rad"},
-      {R"(, "joint_corrections": "yes")", R"({"linear_solver": "sparse_schur"})", "joint_corrections"},
+      {{{"joint_corrections", "yes"}}, {{"linear_solver", "sparse_schur"}}, "joint_corrections"},
   };
   for (size_t i = 0; i < cases.size(); ++i) {
     const auto file = dir / ("job" + std::to_string(i) + ".json");
-    WriteFile(file, Job(data, cases[i].entry, cases[i].solver));
+    test::WriteJson(file, Job(data, cases[i].entry, cases[i].solver));
     const test::Output out = Calib("run --quiet " + file.string() + " --out " + (dir / "out").string());
     EXPECT_NE(out.code, 0) << cases[i].entry;
     EXPECT_NE(out.text.find(cases[i].wanted), std::string::npos) << out.text;
@@ -350,11 +358,14 @@ TEST(JointCorrections, MistakesAreNamed) {
   }
   // A kind that does not model angle errors says so.
   const auto planar = dir / "planar.json";
-  WriteFile(planar,
-            R"({"accept_implausible": true, "robot": ")" + Source("models/robots/ur5_probe.json") +
-                R"(", "datasets": [{"kind": "planar", "path": ")" + Source("examples/planar/data_table/dataset.json") +
-                R"(", "joint_corrections": true}], "parameters": {"free": ["shoulder_lift"]},
-                "solver": {"linear_solver": "sparse_schur"}})");
+  test::WriteJson(
+      planar,
+      test::JobBuilder(Source("models/robots/ur5_probe.json"))
+          .AcceptImplausible()
+          .Dataset("planar", Source("examples/planar/data_table/dataset.json"), {{"joint_corrections", true}})
+          .Free({"shoulder_lift"})
+          .Set("solver", {{"linear_solver", "sparse_schur"}})
+          .json());
   const test::Output out = Calib("run --quiet " + planar.string() + " --out " + (dir / "out").string());
   EXPECT_NE(out.code, 0);
   EXPECT_NE(out.text.find("does not model errors in the joint angles"), std::string::npos) << out.text;
@@ -369,9 +380,8 @@ TEST(JointCorrections, MistakesAreNamed) {
   meta.erase("robot");
   WriteFile(bare / "dataset.json", meta.dump());
   const auto job = dir / "bare.json";
-  WriteFile(
-      job,
-      Job((bare / "dataset.json").string(), R"(, "joint_corrections": true)", R"({"linear_solver": "sparse_schur"})"));
+  test::WriteJson(
+      job, Job((bare / "dataset.json").string(), {{"joint_corrections", true}}, {{"linear_solver", "sparse_schur"}}));
   const test::Output no_sigma = Calib("run --quiet " + job.string() + " --out " + (dir / "out").string());
   EXPECT_NE(no_sigma.code, 0);
   EXPECT_NE(no_sigma.text.find("encoder_sigma_rad"), std::string::npos) << no_sigma.text;

@@ -11,6 +11,7 @@
 #include "datasets/io/robot_io.h"
 #include "datasets/position/position_dataset.h"
 #include "models/kinematic_path.h"
+#include "tests/job_fixture.h"
 #include "tests/test_util.h"
 
 namespace calib {
@@ -52,15 +53,23 @@ TEST(FrameCalibration, FixedExternalSensorPoseIsRecovered) {
     samples.push_back(p);
   }
   WritePositionSamples(dir / "samples.csv", truth, samples, "tracker test");
-  WriteFile(dir / "dataset.json", R"({"kind": "position", "frame": "reflector", "reference_frame": "tracker",
-      "samples": "samples.csv", "position_sigma_m": 1e-4, "truth": "truth.json"})");
   // From the rough nominal tracker pose, not the registration the data give.
-  WriteFile(dir / "job.json", R"({"robot": "robot.json", "initial_guess": false,
-      "datasets": [{"kind": "position", "path": "dataset.json"}],
-      "parameters": {"free": ["tracker", "j2.a", "j3"]},
-      "identifiability": {"auto_fix": true},
-      "solver": {"max_iterations": 200, "function_tolerance": 1e-14, "parameter_tolerance": 1e-14}})");
-  const CalibrationProblem job = LoadJob(dir / "job.json", SilentReporter());
+  const auto file =
+      test::JobBuilder("robot.json")
+          .Set("initial_guess", false)
+          .Dataset("position", "dataset.json")
+          .JsonFile("dataset.json",
+                    nlohmann::json{{"kind", "position"},
+                                   {"frame", "reflector"},
+                                   {"reference_frame", "tracker"},
+                                   {"samples", "samples.csv"},
+                                   {"position_sigma_m", 1e-4},
+                                   {"truth", "truth.json"}})
+          .Free({"tracker", "j2.a", "j3"})
+          .Set("identifiability", {{"auto_fix", true}})
+          .Set("solver", {{"max_iterations", 200}, {"function_tolerance", 1e-14}, {"parameter_tolerance", 1e-14}})
+          .Write(dir);
+  const CalibrationProblem job = LoadJob(file, SilentReporter());
   EXPECT_EQ(job.parameters.NumFree(), 6 + 1 + 4);
   const AnalyzedRun run = RunAndAnalyze(job, SilentReporter(), false);
   ASSERT_GE(run.run.best, 0);
@@ -89,12 +98,16 @@ TEST(FrameCalibration, BoundsOnRotationsAreRejected) {
   const auto dir = ScratchDir("reject");
   WriteFile(dir / "robot.json", Arm({1.5, 0.2, 0.3}, {0.1, -0.2, 2.8}, 0.25).dump());
   WriteFile(dir / "samples.csv", "j1,j2,j3,x,y,z\n0,0,0,1,1,1\n");
-  WriteFile(dir / "dataset.json", R"({"kind": "position", "frame": "reflector", "samples": "samples.csv"})");
-  WriteFile(dir / "job.json", R"({"robot": "robot.json",
-      "datasets": [{"kind": "position", "path": "dataset.json"}],
-      "parameters": {"free": ["tracker"], "bounds": {"tracker.rx": [-0.1, 0.1]}}})");
+  const auto file =
+      test::JobBuilder("robot.json")
+          .Dataset("position", "dataset.json")
+          .JsonFile("dataset.json",
+                    nlohmann::json{{"kind", "position"}, {"frame", "reflector"}, {"samples", "samples.csv"}})
+          .Free({"tracker"})
+          .Parameter("bounds", {{"tracker.rx", {-0.1, 0.1}}})
+          .Write(dir);
   try {
-    LoadJob(dir / "job.json", SilentReporter());
+    LoadJob(file, SilentReporter());
     FAIL() << "expected an error";
   } catch (const InputError& e) {
     EXPECT_NE(std::string(e.what()).find("tracker.rx is a rotation"), std::string::npos) << e.what();

@@ -7,6 +7,7 @@
 #include <fstream>
 #include <nlohmann/json.hpp>
 
+#include "tests/job_fixture.h"
 #include "tests/test_util.h"
 
 namespace calib {
@@ -19,14 +20,14 @@ using test::Source;
 using test::WriteFile;
 
 nlohmann::json RunExperiment(const std::filesystem::path& dir, const std::string& protocol) {
-  WriteFile(dir / (protocol + ".json"),
-            R"({"accept_implausible": true, "robot": ")" + Source("models/robots/arms_robot.json") + R"(",
-      "datasets": [{"kind": "camera_arm", "path": "data/dataset.json"}],
-      "parameters": {"free": ["camera", "neck_*", "wam_*"]},
-      "identifiability": {"auto_fix": true},
-      "solver": {"max_iterations": 3000},
-      "evaluation": {"protocol": ")" +
-                protocol + R"(", "scenario": "data/scenario.json"}})");
+  test::JobBuilder(Source("models/robots/arms_robot.json"))
+      .AcceptImplausible()
+      .Dataset("camera_arm", "data/dataset.json")
+      .Free({"camera", "neck_*", "wam_*"})
+      .Set("identifiability", {{"auto_fix", true}})
+      .Set("solver", {{"max_iterations", 3000}})
+      .Set("evaluation", {{"protocol", protocol}, {"scenario", "data/scenario.json"}})
+      .Write(dir, protocol + ".json");
   const Output out = Calib("run --quiet " + (dir / (protocol + ".json")).string() + " --out " +
                            (dir / protocol).string());
   EXPECT_EQ(out.code, 0) << out.text;
@@ -101,12 +102,12 @@ TEST(HandEye, CorrectAppliesTheSavedMap) {
 
 TEST(HandEye, BadEvaluationBlockIsRejectedBeforeTheFit) {
   const auto dir = ScratchDir("bad");
-  WriteFile(dir / "job.json",
-            R"({"accept_implausible": true, "robot": ")" + Source("models/robots/arms_robot.json") + R"(",
-      "datasets": [{"kind": "camera_arm", "path": ")" +
-                Source("datasets/data/arms_cube/dataset.json") + R"("}],
-      "parameters": {"free": ["camera"]},
-      "evaluation": {"protocol": "seed2_diagonal", "scenario": "s.json"}})");
+  test::JobBuilder(Source("models/robots/arms_robot.json"))
+      .AcceptImplausible()
+      .Dataset("camera_arm", Source("datasets/data/arms_cube/dataset.json"))
+      .Free({"camera"})
+      .Set("evaluation", {{"protocol", "seed2_diagonal"}, {"scenario", "s.json"}})
+      .Write(dir);
   const Output out = Calib("run " + (dir / "job.json").string() + " --out " + (dir / "out").string());
   EXPECT_EQ(out.code, 2);
   EXPECT_NE(out.text.find("evaluation.protocol"), std::string::npos) << out.text;

@@ -8,6 +8,7 @@
 #include <sstream>
 
 #include "calib/report/report.h"
+#include "tests/job_fixture.h"
 #include "tests/test_util.h"
 
 namespace calib {
@@ -38,10 +39,12 @@ TEST(HtmlReport, RunAndAnalyzeReportsShowTablesAndPlots) {
   const Output sim = Calib("simulate --quiet --samples 60 --held_out 20 --seed 8 --robot " +
                            Source("models/robots/icub_v1.json") + " --out " + (dir / "data").string());
   ASSERT_EQ(sim.code, 0) << sim.text;
-  test::WriteFile(dir / "job.json", R"({"accept_implausible": true, "robot": ")" + Source("models/robots/icub_v1.json") + R"(",
-      "datasets": [{"kind": "skin_touch", "path": "data/dataset.json"}],
-      "parameters": {"free": ["r_elbow", "r_wrist_prosup", "l_elbow"]},
-      "solver": {"max_iterations": 200}})");
+  test::JobBuilder(Source("models/robots/icub_v1.json"))
+      .AcceptImplausible()
+      .Dataset("skin_touch", "data/dataset.json")
+      .Free({"r_elbow", "r_wrist_prosup", "l_elbow"})
+      .Set("solver", {{"max_iterations", 200}})
+      .Write(dir);
   for (const char* command : {"run", "analyze"}) {
     const auto out = dir / command;
     const Output r = Calib(std::string(command) + " --quiet " + (dir / "job.json").string() + " --out " + out.string());
@@ -69,9 +72,11 @@ TEST(HtmlReport, RunAndAnalyzeReportsShowTablesAndPlots) {
 TEST(HtmlReport, MarkdownReportShowsItsSvgPlots) {
   // report.md links the plots as images; they are SVG files drawn in process.
   const auto dir = ScratchDir("md");
-  test::WriteFile(dir / "job.json", R"({"accept_implausible": true, "robot": ")" + Source("models/robots/icub_v1.json") + R"(",
-      "datasets": [{"kind": "skin_touch", "path": ")" + Source("datasets/data/icub_selftouch/dataset.json") + R"("}],
-      "parameters": {"free": ["r_elbow"]}})");
+  test::JobBuilder(Source("models/robots/icub_v1.json"))
+      .AcceptImplausible()
+      .Dataset("skin_touch", Source("datasets/data/icub_selftouch/dataset.json"))
+      .Free({"r_elbow"})
+      .Write(dir);
   const Output r = Calib("run --quiet " + (dir / "job.json").string() + " --out " + (dir / "out").string());
   ASSERT_EQ(r.code, 0) << r.text;
   std::ifstream in(dir / "out" / "report.md");

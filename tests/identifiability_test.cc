@@ -7,6 +7,7 @@
 #include "calib/analysis/analysis.h"
 #include "calib/engine/assembly.h"
 #include "calib/engine/job.h"
+#include "calib/seeds/hand_eye_evaluation.h"
 #include "datasets/io/robot_io.h"
 #include "models/base/errors.h"
 #include "models/kinematic_path.h"
@@ -322,7 +323,7 @@ TEST(Identifiability, PriorSigmaScalingNeedsEveryPrior) {
       ArmProblem({{0.3, 0.1, 0, 0}, {0.2, 0.05, 0, 0}}, Eigen::Vector3d::Zero(), {"j1.a", "j2.a"}, Sampled(20, 0));
   const Coordinate j1a = MatchParameters(problem.layout, "j1.a").at(0);
   problem.parameters.prior[j1a.block][j1a.index] = {true, problem.initial[j1a.block][j1a.index], 0.001};
-  problem.analysis.scaling = "prior_sigma";
+  problem.analysis.scaling = ColumnScaling::kPriorSigma;
   try {
     AnalyzeProblem(problem);
     FAIL() << "expected an error";
@@ -391,8 +392,8 @@ TEST(Identifiability, SeedProblemHasOneUnseenCombinationOnTheLastLink) {
     double change = 0;
     for (const PointSample& s : builder->samples()) {
       change = std::max(change,
-                        (builder->Predict(DatasetView(problem, 0, moved), s.q) -
-                         builder->Predict(DatasetView(problem, 0, problem.initial), s.q))
+                        (builder->EndPoint(DatasetView(problem, 0, moved), s.q) -
+                         builder->EndPoint(DatasetView(problem, 0, problem.initial), s.q))
                             .norm());
     }
     return change;
@@ -476,6 +477,7 @@ TEST(Identifiability, TheRankCannotFlipBetweenTheStartAndTheSolution) {
   // auto_fix holds 8 values; at the solution two of them sit just above the
   // tolerance. The job's one decision holds: rank 42 of 50 everywhere (it once
   // said 44 at the solution, with 8 values fixed).
+  RegisterHandEyeEvaluationJobBlock();  // the job's "evaluation" block, as calib registers it
   const CalibrationProblem problem = LoadJob(Source("examples/seed2/exp1.json"), SilentReporter());
   const AnalyzedRun run = RunAndAnalyze(problem, SilentReporter(), false);
   ASSERT_GE(run.run.best, 0);

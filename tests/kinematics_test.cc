@@ -10,7 +10,7 @@
 #include "datasets/io/robot_io.h"
 #include "models/kinematic_path.h"
 #include "models/transform.h"
-#include "problems/point/point_residual.h"
+#include "tests/path_costs.h"
 
 namespace calib {
 namespace {
@@ -136,8 +136,8 @@ TEST(PointResidual, AutodiffJacobianMatchesNumericDifferences) {
       const double x = trial == 0 ? 0.0 : std::uniform_real_distribution<double>(v.lower, v.upper)(rng);
       q.push_back(std::clamp(x, v.lower, v.upper));
     }
-    std::unique_ptr<ceres::CostFunction> cost(
-        PointResidual::Create(path, q, Eigen::Vector3d(0.01, -0.05, 0.03), Whitening()));
+    const auto cost =
+        test::PointCost(path, q, Eigen::Vector3d(0.01, -0.05, 0.03), Whitening(), Derivatives::kChainAutodiff);
     std::vector<const double*> blocks;
     for (int b : path->blocks()) blocks.push_back(m.BlockData(b));
     ceres::NumericDiffOptions numeric;

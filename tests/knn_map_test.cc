@@ -77,7 +77,7 @@ TEST(KnnMap, ConstantOffsetIsReproducedAndOrientationsAreKeptApart) {
     samples.push_back(side);
   }
   KnnMapOptions o;
-  o.weighting = "uniform";
+  o.weighting = KnnWeighting::kUniform;
   const KnnMap map(samples, o);
   Eigen::Vector3d c;
   ASSERT_TRUE(map.Correct(Eigen::Vector3d(0.23, 0.05, 0), Eigen::Matrix3d::Identity(), &c));

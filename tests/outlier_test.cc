@@ -7,6 +7,8 @@
 
 #include <nlohmann/json.hpp>
 
+#include "datasets/skin_touch/self_touch_simulator.h"
+#include "tests/job_fixture.h"
 #include "tests/test_util.h"
 
 namespace calib {
@@ -16,19 +18,18 @@ using test::Calib;
 using test::ReadText;
 using test::ScratchDir;
 using test::Source;
-using test::WriteFile;
 
 nlohmann::json RunWith(const std::filesystem::path& dir,
                        const std::string& data,
-                       const std::string& loss,
+                       const nlohmann::json& loss,
                        const std::string& name) {
-  WriteFile(dir / (name + ".json"),
-            R"({"accept_implausible": true, "robot": ")" + Source("models/robots/icub_v1.json") +
-                R"(", "datasets": [{"kind": "skin_touch", "path": ")" + data +
-                R"("}], "parameters": {"free": ["l_wrist_prosup", "l_elbow", "l_shoulder_yaw", "l_shoulder_roll",
-      "l_shoulder_pitch", "r_shoulder_pitch", "r_shoulder_roll", "r_shoulder_yaw", "r_elbow", "r_wrist_prosup",
-      "r_wrist_pitch", "r_wrist_yaw"]}, "identifiability": {"auto_fix": true}, "solver": {"loss": )" +
-                loss + "}}");
+  test::JobBuilder(Source("models/robots/icub_v1.json"))
+      .AcceptImplausible()
+      .Dataset("skin_touch", data)
+      .Free(IcubSelfTouchJoints())
+      .Set("identifiability", {{"auto_fix", true}})
+      .Set("solver", {{"loss", loss}})
+      .Write(dir, name + ".json");
   const test::Output out =
       Calib("run --quiet " + (dir / (name + ".json")).string() + " --out " + (dir / name).string());
   EXPECT_EQ(out.code, 0) << out.text;
@@ -50,9 +51,9 @@ TEST(Outliers, ARobustLossReachesTheCleanFloorAndTheRunListsThem) {
   ASSERT_LT(injected, 50);
   const std::string clean = (dir / "data_0" / "dataset.json").string();
   const std::string dirty = (dir / "data_0.15" / "dataset.json").string();
-  const double floor = RunWith(dir, clean, R"({"type": "none"})", "clean")["metrics"]["after"]["held_out"]["mean_m"];
-  const nlohmann::json ls = RunWith(dir, dirty, R"({"type": "none"})", "ls");
-  const nlohmann::json robust = RunWith(dir, dirty, R"({"type": "cauchy", "scale": 2})", "robust");
+  const double floor = RunWith(dir, clean, {{"type", "none"}}, "clean")["metrics"]["after"]["held_out"]["mean_m"];
+  const nlohmann::json ls = RunWith(dir, dirty, {{"type", "none"}}, "ls");
+  const nlohmann::json robust = RunWith(dir, dirty, {{"type", "cauchy"}, {"scale", 2}}, "robust");
   const double ls_error = ls["metrics"]["after"]["held_out"]["mean_m"];
   const double robust_error = robust["metrics"]["after"]["held_out"]["mean_m"];
   EXPECT_GT(ls_error, 2 * floor) << "least squares is pulled off by the wrong contacts";
@@ -63,7 +64,7 @@ TEST(Outliers, ARobustLossReachesTheCleanFloorAndTheRunListsThem) {
   EXPECT_LE(o["simulated"]["false_alarms"].get<int>(), 1);
   EXPECT_NE(ReadText(dir / "robust" / "report.md").find("Samples judged outliers"), std::string::npos);
   // On clean data hardly anything is judged an outlier.
-  EXPECT_LE(RunWith(dir, clean, R"({"type": "none"})", "clean2")["outliers"]["count"].get<int>(), 1);
+  EXPECT_LE(RunWith(dir, clean, {{"type", "none"}}, "clean2")["outliers"]["count"].get<int>(), 1);
 }
 
 }  // namespace

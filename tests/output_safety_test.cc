@@ -16,6 +16,7 @@
 #include <sstream>
 #include <string>
 
+#include "tests/job_fixture.h"
 #include "tests/test_util.h"
 
 namespace calib {
@@ -37,6 +38,13 @@ std::vector<std::string> Temporaries(const fs::path& dir) {
   return out;
 }
 
+// A job calibrating r_elbow on the self-touch dataset at `dataset`.
+test::JobBuilder Job(const std::string& dataset) {
+  test::JobBuilder job(Source("models/robots/icub_v1.json"));
+  job.AcceptImplausible().Dataset("skin_touch", dataset).Free({"r_elbow"});
+  return job;
+}
+
 class OutputSafetyTest : public ::testing::Test {
  protected:
   // scratch/sentinel.txt, scratch/j/job.json, scratch/j/data/* (a user's
@@ -48,9 +56,7 @@ class OutputSafetyTest : public ::testing::Test {
     for (const char* f : {"dataset.json", "samples.csv", "held_out.csv", "truth.json"}) {
       fs::copy_file(Source("datasets/data/icub_selftouch/") + f, dir_ / "j" / "data" / f);
     }
-    WriteFile(dir_ / "j" / "job.json", R"({"accept_implausible": true, "robot": ")" + Source("models/robots/icub_v1.json") + R"(",
-      "datasets": [{"kind": "skin_touch", "path": "data/dataset.json"}],
-      "parameters": {"free": ["r_elbow"]}})");
+    Job("data/dataset.json").Write(dir_ / "j");
     before_ = Snapshot(dir_);
   }
 
@@ -202,8 +208,7 @@ TEST_F(OutputSafetyTest, DevicesFoldersAndFifosAreRefusedAsInputs) {
     EXPECT_EQ(out.code, 2) << job << ": " << out.text;
     EXPECT_NE(out.text.find("expected a regular file"), std::string::npos) << out.text;
   }
-  WriteFile(dir_ / "j" / "dev.json", R"({"accept_implausible": true, "robot": ")" + Source("models/robots/icub_v1.json") + R"(",
-      "datasets": [{"kind": "skin_touch", "path": "/dev/zero"}], "parameters": {"free": ["r_elbow"]}})");
+  Job("/dev/zero").Write(dir_ / "j", "dev.json");
   const Output dev = Run("out", "j/dev.json");
   EXPECT_EQ(dev.code, 2) << dev.text;
   EXPECT_NE(dev.text.find("/dev/zero: is a character device"), std::string::npos) << dev.text;
@@ -521,8 +526,7 @@ TEST_F(OutputSafetyTest, HostileValuesInDataAndJobsAreRefusedByName) {
       fs::copy_file(dir_ / "j" / "data" / f, dir_ / "bad" / f, fs::copy_options::overwrite_existing);
     }
     WriteFile(dir_ / "bad" / "samples.csv", csv.substr(0, first_row) + c.row + csv.substr(end_row));
-    WriteFile(dir_ / "bad.json", R"({"accept_implausible": true, "robot": ")" + Source("models/robots/icub_v1.json") + R"(",
-      "datasets": [{"kind": "skin_touch", "path": "bad/dataset.json"}], "parameters": {"free": ["r_elbow"]}})");
+    Job("bad/dataset.json").Write(dir_, "bad.json");
     const Output out = Run("out", "bad.json");
     EXPECT_EQ(out.code, 2) << c.row << ": " << out.text;
     EXPECT_NE(out.text.find("samples.csv: line "), std::string::npos) << out.text;
@@ -557,9 +561,12 @@ TEST_F(OutputSafetyTest, FewerResidualsThanParametersAreReported) {
     fs::copy_file(dir_ / "j" / "data" / f, dir_ / "one" / f);
   }
   WriteFile(dir_ / "one" / "samples.csv", csv.substr(0, csv.find('\n', first_row) + 1));
-  WriteFile(dir_ / "one.json", R"({"accept_implausible": true, "robot": ")" + Source("models/robots/icub_v1.json") + R"(",
-      "datasets": [{"kind": "skin_touch", "path": "one/dataset.json"}],
-      "parameters": {"free": ["r_*", "l_shoulder_*", "l_elbow", "l_wrist_prosup"], "fixed": ["r_eye_*"]}})");
+  test::JobBuilder(Source("models/robots/icub_v1.json"))
+      .AcceptImplausible()
+      .Dataset("skin_touch", "one/dataset.json")
+      .Free({"r_*", "l_shoulder_*", "l_elbow", "l_wrist_prosup"})
+      .Fixed({"r_eye_*"})
+      .Write(dir_, "one.json");
   const Output run = Run("out", "one.json");
   EXPECT_EQ(run.code, 2) << run.text;
   EXPECT_NE(run.text.find("give 3 residuals for 58 free parameters"), std::string::npos) << run.text;

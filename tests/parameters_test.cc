@@ -158,9 +158,12 @@ TEST(Losses, SumOfNormsIsTheEuclideanNorm) {
     EXPECT_NEAR(mid[2], (hi[1] - lo[1]) / (2 * h), 1e-4 * std::abs(mid[2]));
   }
   std::string error;
-  const LossOptions tukey{"tukey", 1.0}, cauchy{"cauchy", 1.0};
-  EXPECT_FALSE(tukey.IsValid(&error));
+  // A loss is one of the named types (the job reader refuses others, naming them) with a positive scale.
+  EXPECT_FALSE(LossTypeNames().Find("tukey").has_value());
+  EXPECT_EQ(LossTypeNames().Find("cauchy"), LossType::kCauchy);
+  const LossOptions cauchy{LossType::kCauchy, 1.0}, flat{LossType::kCauchy, 0.0};
   EXPECT_TRUE(cauchy.IsValid(&error));
+  EXPECT_FALSE(flat.IsValid(&error));
 }
 
 }  // namespace

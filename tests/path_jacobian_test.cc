@@ -9,9 +9,8 @@
 #include <random>
 
 #include "datasets/io/robot_io.h"
-#include "problems/planar/plane_residual.h"
-#include "problems/point/point_path_builder.h"
-#include "problems/point/point_residual.h"
+#include "problems/point/point_kind.h"
+#include "tests/path_costs.h"
 #include "problems/skin_touch/skin_touch_builder.h"
 #include "tests/test_util.h"
 
@@ -160,10 +159,10 @@ TEST(PathJacobian, PointCostEqualsAutodiffOfTheWholeChain) {
       Eigen::Matrix3d W;
       W << 900, 10, -5, 0, 800, 20, 0, 0, 1000;  // a full square-root information
       const Eigen::Vector3d target(0.1, -0.2, 0.05);
-      PointCost fast(c.path, q, target, W);
-      std::unique_ptr<ceres::CostFunction> reference(PointResidual::Create(c.path, q, target, W));
+      const auto fast = test::PointCost(c.path, q, target, W);
+      const auto reference = test::PointCost(c.path, q, target, W, Derivatives::kChainAutodiff);
       double worst, scale, gap;
-      Compare(fast, *reference, values, &worst, &scale, &gap);
+      Compare(*fast, *reference, values, &worst, &scale, &gap);
       EXPECT_GT(scale, 1.0) << c.name;
       EXPECT_LT(worst, 1e-12 * scale) << c.name << ", trial " << trial;
       EXPECT_LT(gap, 1e-10) << c.name << ", trial " << trial;
@@ -178,11 +177,11 @@ TEST(PathJacobian, PointCostMatchesNumericDifferences) {
     std::vector<double> q(c.model.variables.size());
     for (double& x : q) x = angle(rng);
     const std::vector<std::vector<double>> values = PerturbedValues(c, &rng);
-    PointCost cost(c.path, q, Eigen::Vector3d::Zero(), Eigen::Matrix3d::Identity() * 1000);
+    const auto cost = test::PointCost(c.path, q, Eigen::Vector3d::Zero(), Eigen::Matrix3d::Identity() * 1000);
     std::vector<const double*> params;
     for (const auto& v : values) params.push_back(v.data());
     double scale = 0, worst = 0;
-    const ceres::GradientChecker::ProbeResults results = ProbeAgainstNumeric(cost, params, &scale, &worst);
+    const ceres::GradientChecker::ProbeResults results = ProbeAgainstNumeric(*cost, params, &scale, &worst);
     EXPECT_LT(worst, 1e-6 * scale) << c.name << ": " << results.error_log;
   }
 }
@@ -206,7 +205,8 @@ TEST(PathJacobian, CorrectedPointCostMatchesNumericDifferencesAndThePlainCost) {
     W << 900, 10, -5, 0, 800, 20, 0, 0, 1000;
     const double sigma = 0.002;
     const Eigen::Vector3d target(0.1, -0.2, 0.05);
-    CorrectedPointCost cost(c.path, q, target, W, sigma);
+    const auto corrected = test::PointCost(c.path, q, target, W, Derivatives::kChainRule, sigma);
+    ceres::CostFunction& cost = *corrected;
     ASSERT_EQ(cost.num_residuals(), 3 + static_cast<int>(vars.size()));
     std::vector<const double*> params;
     for (const auto& v : values) params.push_back(v.data());
@@ -217,10 +217,10 @@ TEST(PathJacobian, CorrectedPointCostMatchesNumericDifferencesAndThePlainCost) {
 
     std::vector<double> moved = q;
     for (size_t j = 0; j < vars.size(); ++j) moved[vars[j]] += delta[j];
-    PointCost plain(c.path, moved, target, W);
+    const auto plain = test::PointCost(c.path, moved, target, W);
     std::vector<double> r(cost.num_residuals()), r_plain(3);
     ASSERT_TRUE(cost.Evaluate(params.data(), r.data(), nullptr));
-    ASSERT_TRUE(plain.Evaluate(params.data(), r_plain.data(), nullptr));
+    ASSERT_TRUE(plain->Evaluate(params.data(), r_plain.data(), nullptr));
     for (int i = 0; i < 3; ++i) EXPECT_NEAR(r[i], r_plain[i], 1e-9) << c.name;
     for (size_t j = 0; j < vars.size(); ++j) EXPECT_NEAR(r[3 + j], delta[j] / sigma, 1e-12) << c.name;
   }
@@ -236,10 +236,10 @@ TEST(PathJacobian, PlaneCostEqualsAutodiffOfTheWholeChain) {
       std::vector<std::vector<double>> values = PerturbedValues(c, &rng);
       values.push_back({0.48, -0.6, 0.64});  // unit normal
       values.push_back({0.07});
-      PlaneCost fast(c.path, q, 0.002, 2e4);
-      std::unique_ptr<ceres::CostFunction> reference(PlaneResidual::Create(c.path, q, 0.002, 2e4));
+      const auto fast = test::PlaneCost(c.path, q, 0.002, 2e4);
+      const auto reference = test::PlaneCost(c.path, q, 0.002, 2e4, Derivatives::kChainAutodiff);
       double worst, scale, gap;
-      Compare(fast, *reference, values, &worst, &scale, &gap);
+      Compare(*fast, *reference, values, &worst, &scale, &gap);
       EXPECT_GT(scale, 1.0) << c.name;
       EXPECT_LT(worst, 1e-12 * scale) << c.name << ", trial " << trial;
       EXPECT_LT(gap, 1e-9) << c.name;
@@ -252,9 +252,9 @@ TEST(PathJacobian, BlocksNotAskedForAreLeftAlone) {
   const Case c = Paths()[0];
   std::vector<double> q(c.model.variables.size(), 0.3);
   const std::vector<std::vector<double>> values = c.path->BlockValues(c.model);
-  PointCost fast(c.path, q, Eigen::Vector3d::Zero(), Eigen::Matrix3d::Identity());
-  std::unique_ptr<ceres::CostFunction> reference(
-      PointResidual::Create(c.path, q, Eigen::Vector3d::Zero(), Eigen::Matrix3d::Identity()));
+  const auto fast = test::PointCost(c.path, q, Eigen::Vector3d::Zero(), Eigen::Matrix3d::Identity());
+  const auto reference =
+      test::PointCost(c.path, q, Eigen::Vector3d::Zero(), Eigen::Matrix3d::Identity(), Derivatives::kChainAutodiff);
   std::vector<const double*> params;
   for (const auto& v : values) params.push_back(v.data());
   std::vector<std::vector<double>> ja(values.size()), jb(values.size());
@@ -266,7 +266,7 @@ TEST(PathJacobian, BlocksNotAskedForAreLeftAlone) {
     pb.push_back(jb[k].data());
   }
   double ra[3], rb[3];
-  ASSERT_TRUE(fast.Evaluate(params.data(), ra, pa.data()));
+  ASSERT_TRUE(fast->Evaluate(params.data(), ra, pa.data()));
   ASSERT_TRUE(reference->Evaluate(params.data(), rb, pb.data()));
   for (size_t k = 0; k < values.size(); k += 2) {
     for (size_t i = 0; i < ja[k].size(); ++i) EXPECT_NEAR(ja[k][i], jb[k][i], 1e-12);

@@ -138,7 +138,7 @@ TEST(Plan, AStandardDhModelIsPredictedWithinTwentyPercentToo) {
 TEST(Plan, TheAccuracyCriterionLowersThePredictionItOptimises) {
   const Planned& e = Example();
   PlanOptions o = e.options;
-  o.criterion = "accuracy";
+  o.criterion = PoseCriterion::kAccuracy;
   o.pose_counts = {12, 30};
   o.draws = 30;
   const Plan plan = MakePlan(e.problem, o, e.candidates, SilentReporter());

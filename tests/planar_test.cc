@@ -15,8 +15,8 @@
 #include "datasets/io/robot_io.h"
 #include "datasets/planar/planar_simulator.h"
 #include "models/base/errors.h"
-#include "problems/planar/plane_residual.h"
-#include "problems/point/point_path_builder.h"
+#include "tests/path_costs.h"
+#include "problems/point/point_kind.h"
 #include "tests/test_util.h"
 
 namespace calib {
@@ -50,7 +50,7 @@ CalibrationProblem PlanarProblem(const std::vector<std::string>& touch,
     data.push_back({t.q, t.plane, t.distance_m, t.weight, NoiseModel::Isotropic(sim.position_sigma_m, 1)});
   }
   Dataset d = InMemoryDataset("planes",
-                              std::make_shared<PlanarBuilder>(
+                              MakePlanarBuilder(
                                   FramePath(nominal, "world", "probe"), sim.planes, std::move(data), LossOptions()));
   d.truth = std::make_shared<RobotModel>(sim.truth);
   for (const PlanarTouch& t : sim.held_out) d.held_out.push_back(t.q);
@@ -84,7 +84,7 @@ TEST(Planar, ResidualJacobianMatchesNumericDifferences) {
   for (int trial = 0; trial < 5; ++trial) {
     std::vector<double> q(m.variables.size());
     for (double& x : q) x = trial == 0 ? 0.0 : angle(rng);
-    std::unique_ptr<ceres::CostFunction> cost(PlaneResidual::Create(path, q, 0.001, 1.0 / 5e-5));
+    const auto cost = test::PlaneCost(path, q, 0.001, 1.0 / 5e-5, Derivatives::kChainAutodiff);
     std::vector<const double*> blocks;
     for (int b : path->blocks()) blocks.push_back(m.BlockData(b));
     blocks.push_back(normal.data());
@@ -163,7 +163,7 @@ TEST(Planar, PlanesAreEstimatedBlocksWithACovariance) {
     data.push_back({t.q, t.plane, t.distance_m, t.weight, NoiseModel::Isotropic(sim.position_sigma_m, 1)});
   }
   Dataset d = InMemoryDataset("fixture",
-                              std::make_shared<PlanarBuilder>(
+                              MakePlanarBuilder(
                                   FramePath(nominal, "world", "probe"), sim.planes, std::move(data), LossOptions()));
   CalibrationProblem problem = MakeProblem(std::make_shared<RobotModel>(nominal), {d});
   for (const char* plane : {"table", "front", "side"}) {

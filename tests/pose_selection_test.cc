@@ -92,7 +92,7 @@ TEST(PoseSelection, EveryCriterionBeatsRandomSubsetsOnTheSeedProblem) {
   for (const char* criterion : {"O1", "O3", "O4"}) {
     PoseSelectionOptions o;
     o.count = 40;
-    o.criterion = criterion;
+    o.criterion = *PoseCriterionNames().Find(criterion);
     o.max_exchange_passes = 2;
     const PoseSelection sel = SelectPoses(blocks, o);
     EXPECT_EQ(sel.indices.size(), 40u);
@@ -101,16 +101,17 @@ TEST(PoseSelection, EveryCriterionBeatsRandomSubsetsOnTheSeedProblem) {
     // The index recomputed from the chosen blocks is the one reported.
     Eigen::MatrixXd M = Eigen::MatrixXd::Zero(n, n);
     for (int k : sel.indices) M += blocks[k].transpose() * blocks[k];
-    EXPECT_NEAR(PoseIndex(M, criterion, 40), sel.index_after, 1e-9 * sel.index_after) << criterion;  // summation order
+    EXPECT_NEAR(PoseIndex(M, o.criterion, 40), sel.index_after, 1e-9 * sel.index_after) << criterion;  // summation order
   }
 }
 
 TEST(PoseSelection, BadCountsAndCriteriaAreRejected) {
   std::string error;
   PoseSelectionOptions o;
-  o.criterion = "O2";
+  EXPECT_FALSE(PoseCriterionNames().Find("O2").has_value());
+  o.criterion = PoseCriterion::kAccuracy;  // calib plan's, not an index select-poses computes
   EXPECT_FALSE(o.IsValid(100, &error));
-  o.criterion = "O1";
+  o.criterion = PoseCriterion::kO1;
   o.count = 100;
   EXPECT_FALSE(o.IsValid(100, &error));
   EXPECT_NE(error.find("--count"), std::string::npos);

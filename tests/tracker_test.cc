@@ -14,7 +14,7 @@
 #include "datasets/io/robot_io.h"
 #include "datasets/position/tracker_simulator.h"
 #include "models/base/errors.h"
-#include "problems/point/point_path_builder.h"
+#include "problems/point/point_kind.h"
 #include "tests/test_util.h"
 
 namespace calib {
@@ -105,7 +105,7 @@ TEST(TrackerExample, BothReachTheNoiseFloorAndALocalMinimumIsCalledOne) {
   EXPECT_NE(guessed.initial_guesses[0].find("frame 'tracker' registered to the nominal model"), std::string::npos);
   for (const char* strategy : {"dogleg", "levenberg_marquardt"}) {
     CalibrationProblem p = guessed;
-    p.solver.trust_region_strategy = strategy;
+    p.solver.trust_region_strategy = *TrustRegionNames().Find(strategy);
     const AnalyzedRun run = RunAndAnalyze(p, SilentReporter(), false);
     ASSERT_GE(run.run.best, 0) << strategy;
     const TrialResult& t = run.run.trials[run.run.best];
@@ -120,7 +120,7 @@ TEST(TrackerExample, BothReachTheNoiseFloorAndALocalMinimumIsCalledOne) {
   int floor = 0;
   for (const char* strategy : {"dogleg", "levenberg_marquardt"}) {
     CalibrationProblem p = job;
-    p.solver.trust_region_strategy = strategy;
+    p.solver.trust_region_strategy = *TrustRegionNames().Find(strategy);
     const AnalyzedRun run = RunAndAnalyze(p, SilentReporter(), false);
     const TrialResult& t = run.run.trials[run.run.best >= 0 ? run.run.best : 0];
     EXPECT_GT(t.before.held_out.mean_m, 1.0) << strategy;  // metres off at the start
@@ -199,7 +199,7 @@ TEST(DiagnoseTrial, NamesTheCauseAndWhatToChange) {
   EXPECT_NE(DiagnoseTrial(o, FakeSummary(ceres::CONVERGENCE, {2.0, 1.0}), true, 400).find("20.0x the stated noise"),
             std::string::npos);
   EXPECT_EQ(DiagnoseTrial(o, FakeSummary(ceres::CONVERGENCE, {2.0, 1.0}), false, 400), "");
-  o.trust_region_strategy = "dogleg";
+  o.trust_region_strategy = TrustRegion::kDoglegTraditional;
   EXPECT_NE(DiagnoseTrial(o, FakeSummary(ceres::CONVERGENCE, {2.0, 1.0}), true, 400).find("\"levenberg_marquardt\""),
             std::string::npos);
 }

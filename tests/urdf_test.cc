@@ -15,7 +15,7 @@
 #include "models/dh_conversion.h"
 #include "models/kinematic_path.h"
 #include "models/transform.h"
-#include "problems/point/point_path_builder.h"
+#include "problems/point/point_kind.h"
 #include "tests/test_util.h"
 #include "tests/urdfdom_fk.h"
 

@@ -11,8 +11,7 @@
 #include "bench/analytic_dh.h"
 #include "calib/engine/solve.h"
 #include "models/base/errors.h"
-#include "problems/point/point_path_builder.h"
-#include "problems/point/point_residual.h"
+#include "problems/point/point_kind.h"
 
 namespace calib::bench {
 namespace {
@@ -130,10 +129,11 @@ FloorResult MeasureJacobianFloor(const CalibrationProblem& problem, int passes) 
   for (const PointSample& s : samples) q_local.push_back(path.LocalAngles(s.q));
   const Eigen::Matrix3d W = Eigen::Matrix3d::Identity() * 833.0;
   std::vector<std::unique_ptr<ceres::CostFunction>> engine, autodiff, numeric;
+  const auto kind = std::make_shared<const PointKind>();
   for (const PointSample& s : samples) {
-    engine.emplace_back(new PointCost(shared, s.q, s.target, W));
-    autodiff.emplace_back(PointResidual::Create(shared, s.q, s.target, W));
-    numeric.emplace_back(PointResidual::CreateNumeric(shared, s.q, s.target, W));
+    engine.emplace_back(MakePathCost(SampleResidualData(kind, shared, s, W), Derivatives::kChainRule));
+    autodiff.emplace_back(MakePathCost(SampleResidualData(kind, shared, s, W), Derivatives::kChainAutodiff));
+    numeric.emplace_back(MakePathCost(SampleResidualData(kind, shared, s, W), Derivatives::kNumeric));
   }
   double sink = 0, residual[3];
   auto run = [&](std::vector<std::unique_ptr<ceres::CostFunction>>& costs) {

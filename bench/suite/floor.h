@@ -1,7 +1,7 @@
 // The Jacobian floor comparison: one residual + Jacobian evaluation per
 // sample of a point-path dataset, timed in one run, interleaved: the
 // hand-derived analytic DH Jacobian (the floor, bench/analytic_dh.h), the
-// engine's chain-rule cost (PointCost), autodiff of the whole chain
+// engine's chain-rule cost (PathMeasurementCost), autodiff of the whole chain
 // (DynamicAutoDiffCostFunction, the engine before) and central numeric
 // differences.
 #pragma once

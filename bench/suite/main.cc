@@ -39,6 +39,7 @@
 #include "datasets/io/json_reader.h"
 #include "datasets/io/output_folder.h"
 #include "models/base/errors.h"
+#include "models/base/format.h"
 
 DEFINE_string(out, "", "Output folder (created; an older suite output there is replaced, nothing else).");
 DEFINE_string(sections,
@@ -73,11 +74,7 @@ class ProgressReporter : public calib::Reporter {
   void Warning(const std::string& text) override { std::fprintf(stderr, "%s\n", text.c_str()); }
 };
 
-std::string Fmt(const char* format, double v) {
-  char s[64];
-  std::snprintf(s, sizeof s, format, v);
-  return s;
-}
+using calib::Fmt;
 
 double Median(std::vector<double> v) {
   if (v.empty()) return 0;
@@ -138,11 +135,12 @@ void Settings(Suite& suite, const fs::path& dir, calib::Reporter& reporter) {
       g_settings.fastest_agreeing >= 0 ? &g_settings.results[g_settings.fastest_agreeing] : nullptr;
   const calib::BenchResult* numeric = nullptr;
   for (const calib::BenchResult& r : g_settings.results) {
-    if (r.setting.derivatives == "numeric") numeric = &r;
+    if (r.setting.derivatives == calib::Derivatives::kNumeric) numeric = &r;
   }
   suite.report.Heading(1, "Solver settings on seed-1 Exp 1 (calib bench)");
-  suite.report.Paragraph("Full table: settings/bench.md. Reference (the job's own settings): " +
-                         ref.setting.linear_solver + ", " + ref.setting.trust_region + ", median " +
+  suite.report.Paragraph(std::string("Full table: settings/bench.md. Reference (the job's own settings): ") +
+                         calib::LinearSolverNames().Name(ref.setting.linear_solver) + ", " +
+                         calib::TrustRegionNames().Name(ref.setting.trust_region) + ", median " +
                          Fmt("%.3f", ref.median_s * 1e3) + " ms, " + std::to_string(ref.iterations) + " iterations.");
   std::vector<std::vector<std::string>> rows;
   for (const calib::BenchResult& r : g_settings.results) {
@@ -527,7 +525,7 @@ void WholeRun(Suite& suite, const fs::path& dir, calib::Reporter& reporter) {
 void Tracker(Suite& suite, const fs::path& dir, calib::Reporter& reporter) {
   const std::vector<int> seeds =
       FLAGS_quick ? std::vector<int>{1, 3} : std::vector<int>{1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12};
-  const std::vector<std::string> regions = {"levenberg_marquardt", "dogleg_traditional", "dogleg_subspace"};
+  const std::vector<std::string> regions = {"levenberg_marquardt", "dogleg", "dogleg_subspace"};
   json example = calib::ReadJsonFile(kSource + "/examples/tracker/ur5_tracker.json");
   std::map<std::string, std::vector<double>> iterations, times;
   std::map<std::string, int> reached;
@@ -568,7 +566,7 @@ void Tracker(Suite& suite, const fs::path& dir, calib::Reporter& reporter) {
       const int dof = r.num_residuals - r.num_parameters;
       const double vf = dof > 0 ? 2 * b.final_cost / dof : 0;
       const bool ok = b.converged && vf < calib::kSuspectVarianceFactor;
-      const std::string& tr = b.setting.trust_region;
+      const std::string tr = calib::TrustRegionNames().Name(b.setting.trust_region);
       reached[tr] += ok;
       if (ok) {
         iterations[tr].push_back(b.iterations);
@@ -610,12 +608,12 @@ void Tracker(Suite& suite, const fs::path& dir, calib::Reporter& reporter) {
   suite.report.Table(
       {"trust region", "reached the minimum", "median iterations (when reached)", "median (min–max) time [ms]"},
       summary);
-  suite.report.Table({"seed", "levenberg_marquardt", "dogleg_traditional", "dogleg_subspace"}, rows);
+  suite.report.Table({"seed", "levenberg_marquardt", "dogleg", "dogleg_subspace"}, rows);
   suite.targets.push_back({"tracker from the identity registration: dogleg reaches the minimum at least as often as LM",
                            "(solver defaults)",
                            "LM " + std::to_string(reached["levenberg_marquardt"]) + ", dogleg " +
-                               std::to_string(reached["dogleg_traditional"]) + " of " + std::to_string(seeds.size()),
-                           reached["dogleg_traditional"] >= reached["levenberg_marquardt"]});
+                               std::to_string(reached["dogleg"]) + " of " + std::to_string(seeds.size()),
+                           reached["dogleg"] >= reached["levenberg_marquardt"]});
 }
 
 void WriteSuite(Suite& suite, const fs::path& dir) {

@@ -1,7 +1,7 @@
 #include "bench/suite/peer.h"
 
 #include "models/base/errors.h"
-#include "problems/point/point_path_builder.h"
+#include "problems/point/point_kind.h"
 
 namespace calib::bench {
 namespace {

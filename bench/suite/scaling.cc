@@ -113,7 +113,7 @@ ScalingResult RunScalingCase(const std::string& set, int samples, const std::str
   for (const std::string& j : def.joints) {
     for (const Coordinate& c : MatchParameters(problem.layout, j)) problem.parameters.free[c.block][c.index] = true;
   }
-  problem.solver.linear_solver = "dense_normal_cholesky";
+  problem.solver.linear_solver = LinearSolver::kDenseNormalCholesky;
   std::vector<std::vector<double>> held_out(200);
   for (auto& q : held_out) q = random_q();
 

@@ -14,15 +14,10 @@
 
 #include "calib/engine/assembly.h"
 #include "models/base/errors.h"
+#include "models/base/format.h"
 
 namespace calib {
 namespace {
-
-std::string Fmt(const char* format, double x) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, format, x);
-  return buf;
-}
 
 const char* Unit(const FreeColumn& c) { return c.length ? "m" : "rad"; }
 
@@ -298,6 +293,51 @@ int EvaluationBlocks(const CalibrationProblem& p,
   return main_columns;
 }
 
+// The free values whose blocks the assembly's residuals read (its
+// non-constant blocks), in layout order.
+std::vector<FreeColumn> FreeColumnsRead(const CalibrationProblem& p,
+                                        const ParameterSet& set,
+                                        ParameterValues* values,
+                                        const Assembly& a) {
+  std::vector<FreeColumn> columns;
+  const std::vector<Coordinate> coords = Coordinates(p.layout);
+  for (size_t k = 0; k < coords.size(); ++k) {
+    const Coordinate& c = coords[k];
+    double* block = (*values)[c.block].data();
+    if (!a.problem->HasParameterBlock(block) || a.problem->IsParameterBlockConstant(block)) continue;
+    if (!set.free[c.block][c.index]) continue;
+    FreeColumn col;
+    col.block = c.block;
+    col.coord = c.index;
+    col.index = static_cast<int>(k);
+    col.name = c.name;
+    col.length = c.length;
+    col.setup = c.block < static_cast<int>(p.setup.size()) && p.setup[c.block];
+    columns.push_back(col);
+  }
+  return columns;
+}
+
+// Each sample's map from whitened residuals to metres. A sample whose
+// nuisance was projected out: its point rows come first, and the reduced
+// rows reach metres through the projector's point columns.
+std::vector<Eigen::MatrixXd> SampleToMetres(const CalibrationProblem& p,
+                                            const std::vector<Eigen::MatrixXd>& projector) {
+  std::vector<Eigen::MatrixXd> to_metres;
+  for (size_t d = 0; d < p.datasets.size(); ++d) {
+    for (int i = 0; i < p.datasets[d].builder->num_samples(); ++i) {
+      to_metres.push_back(p.datasets[d].builder->ResidualToMetres(i));
+    }
+  }
+  for (size_t i = 0; i < projector.size() && i < to_metres.size(); ++i) {
+    const Eigen::MatrixXd& P = projector[i];
+    if (P.size() == 0) continue;
+    const int d = static_cast<int>(to_metres[i].cols());
+    to_metres[i] = to_metres[i] * P.leftCols(d).inverse();
+  }
+  return to_metres;
+}
+
 }  // namespace
 
 IdentificationJacobian ComputeIdentificationJacobian(const CalibrationProblem& p,
@@ -312,29 +352,13 @@ IdentificationJacobian ComputeIdentificationJacobian(const CalibrationProblem& p
   for (size_t i = 0; i < a.measurements.size() && i < a.nuisance_of.size(); ++i) {
     if (a.nuisance_of[i]) out.nuisance[i].assign(a.nuisance_of[i], a.nuisance_of[i] + a.nuisance_size[i]);
   }
-  ceres::Problem::EvaluateOptions options;
-  const std::vector<Coordinate> coords = Coordinates(p.layout);
-  for (size_t k = 0; k < coords.size(); ++k) {
-    const Coordinate& c = coords[k];
-    double* block = values[c.block].data();
-    if (!a.problem->HasParameterBlock(block) || a.problem->IsParameterBlockConstant(block)) continue;
-    if (c.index == 0) options.parameter_blocks.push_back(block);
-    if (!set.free[c.block][c.index]) continue;
-    FreeColumn col;
-    col.block = c.block;
-    col.coord = c.index;
-    col.index = static_cast<int>(k);
-    col.name = c.name;
-    col.length = c.length;
-    col.setup = c.block < static_cast<int>(p.setup.size()) && p.setup[c.block];
-    out.columns.push_back(col);
-  }
+  out.columns = FreeColumnsRead(p, set, &values, a);
   if (out.columns.empty()) {
     throw InputError(WhereOf(p) +
                      ": no free parameter is read by any dataset (the free values lie off every "
                      "measured path): nothing to analyse");
   }
-  options.parameter_blocks.clear();
+  ceres::Problem::EvaluateOptions options;
   const int main_columns = EvaluationBlocks(p, &values, a, &options);
   CHECK_EQ(main_columns, static_cast<int>(out.columns.size())) << "Jacobian columns are not the free values";
   options.residual_blocks = a.measurements;
@@ -346,19 +370,7 @@ IdentificationJacobian ComputeIdentificationJacobian(const CalibrationProblem& p
       Reduce(*a.problem, a.measurements, a.nuisance_of, a.nuisance_size, crs, residuals, main_columns);
   out.J = std::move(reduced.J);
   out.sample_of_row = std::move(reduced.block_of_row);
-  for (size_t d = 0; d < p.datasets.size(); ++d) {
-    for (int i = 0; i < p.datasets[d].builder->num_samples(); ++i) {
-      out.sample_to_metres.push_back(p.datasets[d].builder->ResidualToMetres(i));
-    }
-  }
-  // A sample whose nuisance was projected out: its point rows come first, and
-  // the reduced rows reach metres through the projector's point columns.
-  for (size_t i = 0; i < reduced.projector.size() && i < out.sample_to_metres.size(); ++i) {
-    const Eigen::MatrixXd& P = reduced.projector[i];
-    if (P.size() == 0) continue;
-    const int d = static_cast<int>(out.sample_to_metres[i].cols());
-    out.sample_to_metres[i] = out.sample_to_metres[i] * P.leftCols(d).inverse();
-  }
+  out.sample_to_metres = SampleToMetres(p, reduced.projector);
   // The cost the per-sample unknowns' best values leave (to first order).
   out.cost = 0.5 * reduced.r.squaredNorm();
   out.r = std::move(reduced.r);
@@ -396,7 +408,7 @@ void ScaleColumns(const IdentificationJacobian& jac,
   std::vector<std::string> no_prior;
   for (size_t j = 0; j < id->columns.size(); ++j) {
     FreeColumn& c = id->columns[j];
-    if (options.scaling == "prior_sigma") {
+    if (options.scaling == ColumnScaling::kPriorSigma) {
       const Prior& p = set.prior[c.block][c.coord];
       if (!p.active) no_prior.push_back(c.name);
       c.scale = p.sigma;
@@ -519,7 +531,7 @@ Identifiability AnalyzeIdentifiability(const IdentificationJacobian& jac,
                                        const AnalysisOptions& options,
                                        const Identifiability* decision) {
   Identifiability id;
-  id.scaling = options.scaling;
+  id.scaling = ColumnScalingNames().Name(options.scaling);
   id.relative_tolerance = options.rank_tolerance;
   id.num_residuals = static_cast<int>(jac.J.rows());
   id.num_poses = jac.num_samples;

@@ -12,6 +12,67 @@
 #include "models/base/interrupt.h"
 
 namespace calib {
+namespace {
+
+// The free coordinates: their names, and their indices among the layout's.
+void ListFree(const CalibrationProblem& problem, const ParameterSet& set, BiasEstimate* out) {
+  const std::vector<Coordinate> coords = Coordinates(problem.layout);
+  for (size_t k = 0; k < coords.size(); ++k) {
+    if (!set.free[coords[k].block][coords[k].index]) continue;
+    out->parameters.push_back(coords[k].name);
+    out->coordinates.push_back(static_cast<int>(k));
+  }
+}
+
+// Every dataset drawn again about `estimate` from `rng`, solved from
+// `values`; false when the solve does not converge.
+bool SolveRedrawn(const CalibrationProblem& problem,
+                  const ParameterValues& estimate,
+                  const ParameterSet& set,
+                  const ceres::Solver::Options& solver,
+                  std::mt19937_64* rng,
+                  ParameterValues* values) {
+  CalibrationProblem redrawn = problem;
+  for (size_t d = 0; d < problem.datasets.size(); ++d) {
+    redrawn.datasets[d].builder = problem.datasets[d].builder->Resampled(
+        DatasetView(problem, static_cast<int>(d), estimate), problem.datasets[d].encoder_sigma_rad, rng);
+  }
+  AssemblyOptions one_thread;
+  one_thread.threads = 1;
+  const Assembly assembly = Assemble(redrawn, set, values, one_thread);
+  ceres::Solver::Summary summary;
+  ceres::Solve(solver, assembly.problem.get(), &summary);
+  return summary.termination_type == ceres::CONVERGENCE;
+}
+
+// The mean shift of the converged draws and its standard error; too few
+// converged draws are an error.
+void MeanShift(const CalibrationProblem& problem,
+               const std::vector<Eigen::VectorXd>& shifts,
+               const std::vector<char>& converged,
+               BiasEstimate* out) {
+  const int draws = static_cast<int>(shifts.size());
+  const int n = static_cast<int>(out->coordinates.size());
+  out->bias = Eigen::VectorXd::Zero(n);
+  Eigen::VectorXd sq = Eigen::VectorXd::Zero(n);
+  for (int k = 0; k < draws; ++k) {
+    if (!converged[k]) continue;
+    ++out->converged;
+    out->bias += shifts[k];
+    sq += shifts[k].cwiseProduct(shifts[k]);
+  }
+  if (out->converged * 2 < draws || out->converged < 2) {
+    throw InputError(problem.file.string() + ": analysis.bias_correction_draws: only " +
+                     std::to_string(out->converged) + " of " + std::to_string(draws) +
+                     " redrawn datasets converged (more solver.max_iterations may do)");
+  }
+  const double K = out->converged;
+  out->bias /= K;
+  const Eigen::VectorXd variance = (sq / K - out->bias.cwiseProduct(out->bias)) * (K / (K - 1));
+  out->standard_error = (variance.cwiseMax(0.0) / K).cwiseSqrt();
+}
+
+}  // namespace
 
 BiasEstimate EstimateBias(const CalibrationProblem& problem,
                           const ParameterValues& estimate,
@@ -22,32 +83,17 @@ BiasEstimate EstimateBias(const CalibrationProblem& problem,
   BiasEstimate out;
   out.draws = draws;
   out.seed = seed;
-  const std::vector<Coordinate> coords = Coordinates(problem.layout);
-  for (size_t k = 0; k < coords.size(); ++k) {
-    if (!set.free[coords[k].block][coords[k].index]) continue;
-    out.parameters.push_back(coords[k].name);
-    out.coordinates.push_back(static_cast<int>(k));
-  }
+  ListFree(problem, set, &out);
   const int n = static_cast<int>(out.coordinates.size());
   const std::vector<double> x0 = CoordinateValues(problem.layout, estimate, estimate);
-  ceres::Solver::Options solver = ToCeresOptions(problem.solver);
+  const ceres::Solver::Options solver = ToCeresOptions(problem.solver);
   std::vector<Eigen::VectorXd> shifts(draws);
   std::vector<char> converged(draws, 0);  // not vector<bool>: threads write neighbouring flags
   ForEachIndex(draws, threads, [&](int k) {
     // Draw k has a stream of its own: the result does not depend on the threads.
     std::mt19937_64 rng(seed * 1000003ULL + static_cast<uint64_t>(k));
-    CalibrationProblem redrawn = problem;
-    for (size_t d = 0; d < problem.datasets.size(); ++d) {
-      redrawn.datasets[d].builder = problem.datasets[d].builder->Resampled(
-          DatasetView(problem, static_cast<int>(d), estimate), problem.datasets[d].encoder_sigma_rad, &rng);
-    }
     ParameterValues values = estimate;
-    AssemblyOptions one_thread;
-    one_thread.threads = 1;
-    const Assembly assembly = Assemble(redrawn, set, &values, one_thread);
-    ceres::Solver::Summary summary;
-    ceres::Solve(solver, assembly.problem.get(), &summary);
-    if (summary.termination_type != ceres::CONVERGENCE) return;  // counted below
+    if (!SolveRedrawn(problem, estimate, set, solver, &rng, &values)) return;  // counted below
     const std::vector<double> x = CoordinateValues(problem.layout, values, estimate);
     Eigen::VectorXd shift(n);
     for (int j = 0; j < n; ++j) shift[j] = x[out.coordinates[j]] - x0[out.coordinates[j]];
@@ -55,23 +101,7 @@ BiasEstimate EstimateBias(const CalibrationProblem& problem,
     converged[k] = 1;
   });
   ThrowIfInterrupted("the bias correction");
-  out.bias = Eigen::VectorXd::Zero(n);
-  Eigen::VectorXd sq = Eigen::VectorXd::Zero(n);
-  for (int k = 0; k < draws; ++k) {
-    if (!converged[k]) continue;
-    ++out.converged;
-    out.bias += shifts[k];
-    sq += shifts[k].cwiseProduct(shifts[k]);
-  }
-  if (out.converged * 2 < draws || out.converged < 2) {
-    throw InputError(problem.file.string() + ": analysis.bias_correction_draws: only " +
-                     std::to_string(out.converged) + " of " + std::to_string(draws) +
-                     " redrawn datasets converged (more solver.max_iterations may do)");
-  }
-  const double K = out.converged;
-  out.bias /= K;
-  const Eigen::VectorXd variance = (sq / K - out.bias.cwiseProduct(out.bias)) * (K / (K - 1));
-  out.standard_error = (variance.cwiseMax(0.0) / K).cwiseSqrt();
+  MeanShift(problem, shifts, converged, &out);
   return out;
 }
 

@@ -60,6 +60,190 @@ double Conditioning(const RobotModel& m,
   return s.size() > 0 && s[0] > 0 ? s[s.size() - 1] / s[0] : 0.0;
 }
 
+// Both models move the frame, with the same joints.
+void CheckSameJoints(const RobotModel& nominal,
+                     const RobotModel& calibrated,
+                     const std::string& frame,
+                     const std::vector<int>& vars,
+                     const std::vector<int>& calibrated_vars) {
+  if (vars.empty()) {
+    throw InputError("correct: --frame: no joint moves frame '" + frame + "' of robot '" + nominal.name +
+                     "': there is nothing to compensate (name the tool or flange)");
+  }
+  if (calibrated_vars != vars) {
+    throw InputError("correct: --frame: the calibrated robot '" + calibrated.name + "' moves frame '" + frame +
+                     "' with other joints than the nominal '" + nominal.name + "'");
+  }
+}
+
+// The targets' CSV: joint targets of the path (`joints`), wanted positions
+// (`positions`: `data` names their x, y, z columns) or both.
+struct TargetTable {
+  CsvTable table;
+  bool positions = false;
+  bool joints = false;
+  std::vector<std::string> data;
+  JointRows rows;
+};
+
+TargetTable ReadTargets(const std::filesystem::path& targets,
+                        const RobotModel& nominal,
+                        const std::string& frame,
+                        const std::vector<int>& vars) {
+  TargetTable t;
+  t.table = ReadCsv(targets);
+  const CsvTable& table = t.table;
+  if (table.rows.empty()) throw InputError(table.file + ": no targets");
+  t.positions = table.Column("x") >= 0 || table.Column("y") >= 0 || table.Column("z") >= 0;
+  std::string missing;
+  for (int v : vars) {
+    if (table.Column(nominal.variables[v].name) < 0) {
+      missing += (missing.empty() ? "'" : ", '") + nominal.variables[v].name + "'";
+    }
+  }
+  t.joints = missing.empty();
+  if (!t.positions && !t.joints) {
+    throw InputError(table.file + ": missing joint column(s) " + missing +
+                     ": expected the joint columns of the path to '" + frame +
+                     "' (targets taught with the nominal model) or x, y, z (wanted positions, root frame)");
+  }
+  if (t.positions) {
+    for (const char* c : {"x", "y", "z"}) {
+      if (table.Column(c) < 0) throw InputError(table.file + ": missing column '" + std::string(c) + "'");
+      t.data.push_back(c);
+    }
+  }
+  t.rows = ReadJointRows(table, nominal, t.joints ? vars : std::vector<int>{}, t.data);
+  return t;
+}
+
+// The input columns, then what CompensateTargets adds (compensation.h).
+std::vector<std::string> OutputHeader(const TargetTable& t, const RobotModel& nominal, const std::vector<int>& vars) {
+  std::vector<std::string> header = t.table.header;
+  for (int v : vars) header.push_back(nominal.variables[v].name + "_compensated");
+  for (const char* c : {"uncompensated_error_m", "residual_m"}) header.push_back(c);
+  if (!t.positions) header.push_back("orientation_residual_rad");
+  for (const char* c : {"ok", "max_change_rad", "conditioning", "flag"}) header.push_back(c);
+  return header;
+}
+
+// What compensating every target shares. Each model goes through its own
+// path to the frame (conventions, axes, chain bases may differ: a URDF
+// nominal and the run's robot_dh.json), over the same joints `vars`.
+struct Compensation {
+  const RobotModel& nominal;
+  const RobotModel& calibrated;
+  const KinematicPath& path;
+  const KinematicPath& calibrated_path;
+  const std::vector<int>& vars;
+  const TargetTable& targets;
+  double length;  // [m] per rad of orientation in the conditioning
+  const CompensationLimits& limits;
+};
+
+// The summary, and the sum of the misses of the nominal joints for its mean.
+struct Tally {
+  CompensationSummary summary;
+  double uncompensated_sum = 0;
+  int uncompensated_count = 0;
+};
+
+// Row r's wanted pose (the nominal model at the taught joints, its position
+// replaced by a wanted one) solved through the calibrated model from
+// `start`: the taught joints, else the middle of the limits.
+IkResult SolveTarget(const Compensation& c, size_t r, std::vector<double>* start, Eigen::Vector3d* position) {
+  const TargetTable& t = c.targets;
+  *start = t.rows.q[r];
+  if (!t.joints) {
+    for (int v : c.vars) (*start)[v] = 0.5 * (c.nominal.variables[v].lower + c.nominal.variables[v].upper);
+  }
+  const Eigen::Matrix4d wanted_nominal = c.path.Evaluate(c.nominal, start->data());
+  *position = wanted_nominal.topRightCorner<3, 1>();
+  if (t.positions) {
+    for (int i = 0; i < 3; ++i) {
+      (*position)[i] = t.table.NumberIn(r, t.table.Column(t.data[i]), -plausible::kLength_m, plausible::kLength_m, "m");
+    }
+  }
+  IkOptions ik;
+  ik.limit_margin_rad = 0;
+  return t.positions ? SolvePosition(c.calibrated, c.calibrated_path, *position, *start, c.vars, ik)
+                     : SolvePose(c.calibrated,
+                                 c.calibrated_path,
+                                 *position,
+                                 wanted_nominal.topLeftCorner<3, 3>(),
+                                 *start,
+                                 c.vars,
+                                 ik);
+}
+
+bool InsideLimits(const RobotModel& m, const std::vector<int>& vars, const std::vector<double>& q) {
+  bool inside = true;
+  for (int v : vars) {
+    inside = inside && q[v] >= m.variables[v].lower - 1e-12 && q[v] <= m.variables[v].upper + 1e-12;
+  }
+  return inside;
+}
+
+// Why a reached compensation is suspect ("" when it is not).
+std::string Flag(const CompensationLimits& limits, bool ok, bool joints, double change, double conditioning) {
+  std::string flag;
+  if (ok && joints && change > limits.max_change_rad) flag = "large_change";
+  if (ok && conditioning < limits.min_conditioning) flag += flag.empty() ? "near_singularity" : ";near_singularity";
+  return flag;
+}
+
+// A target's outcome into the summary (the first 20 flagged and failed lines by number).
+void Count(int csv_line, bool ok, const std::string& flag, double residual_m, CompensationSummary* summary) {
+  if (!flag.empty()) {
+    ++summary->flagged;
+    if (summary->flagged <= 20) {
+      summary->flagged_lines += (summary->flagged > 1 ? ", " : "") + std::to_string(csv_line);
+    }
+  }
+  ++summary->targets;
+  if (!ok) {
+    ++summary->failed;
+    if (summary->failed <= 20) {
+      summary->failed_lines += (summary->failed > 1 ? ", " : "") + std::to_string(csv_line);
+    }
+  }
+  summary->max_residual_m = std::max(summary->max_residual_m, residual_m);
+}
+
+// Row r compensated: its output line; what it adds to the summary into `tally`.
+std::vector<std::string> CompensateRow(const Compensation& c, size_t r, Tally* tally) {
+  const bool joints = c.targets.joints, positions = c.targets.positions;
+  std::vector<double> start;
+  Eigen::Vector3d position;
+  const IkResult result = SolveTarget(c, r, &start, &position);
+  const bool ok = result.success && InsideLimits(c.calibrated, c.vars, result.q);
+  std::vector<std::string> line = c.targets.table.rows[r];
+  for (int v : c.vars) line.push_back(FormatNumber(result.q[v], "%.9f"));
+  if (joints) {
+    const double miss =
+        (c.calibrated_path.Evaluate(c.calibrated, start.data()).topRightCorner<3, 1>() - position).norm();
+    line.push_back(FormatNumber(miss, "%.9f"));
+    tally->uncompensated_sum += miss;
+    ++tally->uncompensated_count;
+  } else {
+    line.push_back("");
+  }
+  line.push_back(FormatNumber(result.position_error_m, "%.3e"));
+  if (!positions) line.push_back(FormatNumber(result.orientation_error_rad, "%.3e"));
+  line.push_back(ok ? "1" : "0");
+  double change = 0;
+  for (int v : c.vars) change = std::max(change, std::abs(result.q[v] - start[v]));
+  line.push_back(joints ? FormatNumber(change, "%.6f") : "");
+  const double conditioning =
+      std::min(joints ? Conditioning(c.calibrated, c.calibrated_path, c.vars, start, c.length, positions) : 1.0,
+               Conditioning(c.calibrated, c.calibrated_path, c.vars, result.q, c.length, positions));
+  line.push_back(FormatNumber(conditioning, "%.4f"));
+  const std::string flag = Flag(c.limits, ok, joints, change, conditioning);
+  line.push_back(flag);
+  Count(c.targets.rows.line[r], ok, flag, result.position_error_m, &tally->summary);
+  return line;
+}
+
 }  // namespace
 
 CompensationSummary CompensateTargets(const RobotModel& nominal,
@@ -70,116 +254,24 @@ CompensationSummary CompensateTargets(const RobotModel& nominal,
                                       const CompensationLimits& limits) {
   CheckSameRobot(nominal, calibrated, frame);
   const double length = std::max(RobotReach(nominal), 0.1);
-  // Each model through its own structure (conventions, axes, chain bases may
-  // differ: a URDF nominal and the run's robot_dh.json), over the same joints.
   Attachment tip, calibrated_tip;
   nominal.FrameAttachment(frame, &tip);
   calibrated.FrameAttachment(frame, &calibrated_tip);
   const KinematicPath path(nominal, Attachment(), tip);
   const KinematicPath calibrated_path(calibrated, Attachment(), calibrated_tip);
   const std::vector<int>& vars = path.Variables();
-  if (vars.empty()) {
-    throw InputError("correct: --frame: no joint moves frame '" + frame + "' of robot '" + nominal.name +
-                     "': there is nothing to compensate (name the tool or flange)");
-  }
-  if (calibrated_path.Variables() != vars) {
-    throw InputError("correct: --frame: the calibrated robot '" + calibrated.name + "' moves frame '" + frame +
-                     "' with other joints than the nominal '" + nominal.name + "'");
-  }
-  const CsvTable table = ReadCsv(targets);
-  if (table.rows.empty()) throw InputError(table.file + ": no targets");
-  const bool positions = table.Column("x") >= 0 || table.Column("y") >= 0 || table.Column("z") >= 0;
-  std::string missing;
-  for (int v : vars) {
-    if (table.Column(nominal.variables[v].name) < 0) missing += (missing.empty() ? "'" : ", '") + nominal.variables[v].name + "'";
-  }
-  const bool joints = missing.empty();
-  if (!positions && !joints) {
-    throw InputError(table.file + ": missing joint column(s) " + missing + ": expected the joint columns of the path to '" +
-                     frame + "' (targets taught with the nominal model) or x, y, z (wanted positions, root frame)");
-  }
-  std::vector<std::string> data;
-  if (positions) {
-    for (const char* c : {"x", "y", "z"}) {
-      if (table.Column(c) < 0) throw InputError(table.file + ": missing column '" + std::string(c) + "'");
-      data.push_back(c);
-    }
-  }
-  const JointRows rows = ReadJointRows(table, nominal, joints ? vars : std::vector<int>{}, data);
-  IkOptions ik;
-  ik.limit_margin_rad = 0;
-  std::vector<std::string> header = table.header;
-  for (int v : vars) header.push_back(nominal.variables[v].name + "_compensated");
-  for (const char* c : {"uncompensated_error_m", "residual_m"}) header.push_back(c);
-  if (!positions) header.push_back("orientation_residual_rad");
-  for (const char* c : {"ok", "max_change_rad", "conditioning", "flag"}) header.push_back(c);
+  CheckSameJoints(nominal, calibrated, frame, vars, calibrated_path.Variables());
+  const TargetTable table = ReadTargets(targets, nominal, frame, vars);
+  const std::vector<std::string> header = OutputHeader(table, nominal, vars);
+  const Compensation c{nominal, calibrated, path, calibrated_path, vars, table, length, limits};
+  Tally tally;
   std::vector<std::vector<std::string>> lines;
-  CompensationSummary summary;
-  double uncompensated_sum = 0;
-  int uncompensated_count = 0;
-  for (size_t r = 0; r < table.rows.size(); ++r) {
-    std::vector<double> start = rows.q[r];
-    if (!joints) {
-      for (int v : vars) start[v] = 0.5 * (nominal.variables[v].lower + nominal.variables[v].upper);
-    }
-    const Eigen::Matrix4d wanted_nominal = path.Evaluate(nominal, start.data());
-    Eigen::Vector3d position = wanted_nominal.topRightCorner<3, 1>();
-    if (positions) {
-      for (int i = 0; i < 3; ++i) position[i] = table.NumberIn(r, table.Column(data[i]), -plausible::kLength_m, plausible::kLength_m, "m");
-    }
-    IkResult result =
-        positions
-            ? SolvePosition(calibrated, calibrated_path, position, start, vars, ik)
-            : SolvePose(calibrated, calibrated_path, position, wanted_nominal.topLeftCorner<3, 3>(), start, vars, ik);
-    bool inside = true;
-    for (int v : vars) {
-      inside = inside && result.q[v] >= calibrated.variables[v].lower - 1e-12 &&
-               result.q[v] <= calibrated.variables[v].upper + 1e-12;
-    }
-    const bool ok = result.success && inside;
-    std::vector<std::string> line = table.rows[r];
-    for (int v : vars) line.push_back(FormatNumber(result.q[v], "%.9f"));
-    if (joints) {
-      const double miss = (calibrated_path.Evaluate(calibrated, start.data()).topRightCorner<3, 1>() - position).norm();
-      line.push_back(FormatNumber(miss, "%.9f"));
-      uncompensated_sum += miss;
-      ++uncompensated_count;
-    } else {
-      line.push_back("");
-    }
-    line.push_back(FormatNumber(result.position_error_m, "%.3e"));
-    if (!positions) line.push_back(FormatNumber(result.orientation_error_rad, "%.3e"));
-    line.push_back(ok ? "1" : "0");
-    double change = 0;
-    for (int v : vars) change = std::max(change, std::abs(result.q[v] - start[v]));
-    line.push_back(joints ? FormatNumber(change, "%.6f") : "");
-    const double conditioning =
-        std::min(joints ? Conditioning(calibrated, calibrated_path, vars, start, length, positions) : 1.0,
-                 Conditioning(calibrated, calibrated_path, vars, result.q, length, positions));
-    line.push_back(FormatNumber(conditioning, "%.4f"));
-    std::string flag;
-    if (ok && joints && change > limits.max_change_rad) flag = "large_change";
-    if (ok && conditioning < limits.min_conditioning) flag += flag.empty() ? "near_singularity" : ";near_singularity";
-    line.push_back(flag);
-    if (!flag.empty()) {
-      ++summary.flagged;
-      if (summary.flagged <= 20) {
-        summary.flagged_lines += (summary.flagged > 1 ? ", " : "") + std::to_string(rows.line[r]);
-      }
-    }
-    lines.push_back(std::move(line));
-    ++summary.targets;
-    if (!ok) {
-      ++summary.failed;
-      if (summary.failed <= 20) {
-        summary.failed_lines += (summary.failed > 1 ? ", " : "") + std::to_string(rows.line[r]);
-      }
-    }
-    summary.max_residual_m = std::max(summary.max_residual_m, result.position_error_m);
+  for (size_t r = 0; r < table.table.rows.size(); ++r) lines.push_back(CompensateRow(c, r, &tally));
+  if (tally.uncompensated_count > 0) {
+    tally.summary.mean_uncompensated_m = tally.uncompensated_sum / tally.uncompensated_count;
   }
-  if (uncompensated_count > 0) summary.mean_uncompensated_m = uncompensated_sum / uncompensated_count;
   WriteCsv(out, header, lines, "compensated joint targets by calib correct");
-  return summary;
+  return tally.summary;
 }
 
 }  // namespace calib

@@ -16,7 +16,7 @@
 #include "datasets/io/sample_io.h"
 #include "models/base/errors.h"
 #include "models/transform.h"
-#include "problems/point/point_path_builder.h"
+#include "models/kinematic_path.h"
 
 namespace calib {
 namespace {
@@ -51,7 +51,7 @@ void StepDerivatives(const KinematicPath& path,
   }
 }
 
-void Derivatives(const KinematicPath& path,
+void StepMatrixDerivatives(const KinematicPath& path,
                  const PathStep& s,
                  int size,
                  const double* x,
@@ -130,6 +130,309 @@ int ReferenceFrame(const CalibrationProblem& p) {
   return -1;
 }
 
+// The layout's tangent coordinates as pose Jacobian columns: block b's
+// coordinates start at offset[b].
+struct LayoutColumns {
+  std::vector<Coordinate> coords;
+  std::vector<int> offset;
+  int columns = 0;
+  std::map<std::string, int> column_of;  // by coordinate name
+};
+
+LayoutColumns ColumnsOf(const ParameterLayout& layout) {
+  LayoutColumns out;
+  out.coords = Coordinates(layout);
+  out.offset.assign(layout.size(), 0);
+  for (int b = 1; b < layout.size(); ++b) out.offset[b] = out.offset[b - 1] + layout[b - 1].TangentSize();
+  out.columns = static_cast<int>(out.coords.size());
+  for (int k = 0; k < out.columns; ++k) out.column_of[out.coords[k].name] = k;
+  return out;
+}
+
+// The free columns of the analysis (physical units) and its unseen
+// directions: +1 on a dependent value, -beta on the base (J v = 0).
+struct UnseenDirections {
+  std::vector<int> free_column;      // the layout column of each free column
+  Eigen::MatrixXd unseen;            // free columns x dependent values
+  Eigen::VectorXd scale;             // the analysis' column scales
+  std::vector<double> unseen_norm;   // each direction's norm in the analysis' units
+  std::vector<double> largest_term;  // the unit the direction's words are given in
+  std::vector<bool> by_prior;        // the dependent value has a prior
+};
+
+UnseenDirections UnseenDirectionsOf(const CalibrationProblem& p,
+                                    const Identifiability& id,
+                                    const std::map<std::string, int>& column_of) {
+  UnseenDirections u;
+  const int nf = static_cast<int>(id.columns.size());
+  const size_t nd = id.dependent.size();
+  u.free_column.resize(nf);
+  for (int j = 0; j < nf; ++j) u.free_column[j] = column_of.at(id.columns[j].name);
+  u.unseen = Eigen::MatrixXd::Zero(nf, nd);
+  for (size_t d = 0; d < nd; ++d) {
+    u.unseen(id.dependent[d], d) = 1.0;
+    for (size_t k = 0; k < id.base.size(); ++k) u.unseen(id.base[k], d) = -id.beta(k, d);
+  }
+  u.scale.resize(nf);
+  for (int j = 0; j < nf; ++j) u.scale[j] = id.columns[j].scale;
+  u.unseen_norm.resize(nd);
+  u.largest_term.assign(nd, 1.0);
+  for (size_t d = 0; d < nd; ++d) {
+    const Eigen::VectorXd scaled = u.unseen.col(d).cwiseQuotient(u.scale);
+    u.unseen_norm[d] = scaled.norm();
+    // The words' unit: the largest physical term among those the words keep.
+    const double big = scaled.cwiseAbs().maxCoeff();
+    double physical = 0;
+    for (int j = 0; j < nf; ++j) {
+      if (std::abs(scaled[j]) >= p.analysis.coefficient_cutoff * big) {
+        physical = std::max(physical, std::abs(u.unseen(j, d)));
+      }
+    }
+    if (physical > 0) u.largest_term[d] = physical;
+  }
+  u.by_prior.resize(nd);
+  for (size_t d = 0; d < nd; ++d) {
+    const FreeColumn& c = id.columns[id.dependent[d]];
+    u.by_prior[d] = p.parameters.prior[c.block][c.coord].active;
+  }
+  return u;
+}
+
+// The covariance of the model's values only: the datasets' own blocks (a
+// plane, a contact point) move no frame.
+struct ModelCovariance {
+  bool ok = false;
+  std::vector<int> column;  // the layout column of each row
+  Eigen::MatrixXd covariance;
+};
+
+ModelCovariance ModelCovarianceOf(const CalibrationProblem& p,
+                                  const CovarianceReport& cov,
+                                  const LayoutColumns& layout) {
+  ModelCovariance out;
+  out.ok = cov.ok;
+  std::vector<int> cov_index;
+  if (cov.ok) {
+    for (size_t k = 0; k < cov.parameters.size(); ++k) {
+      const int c = layout.column_of.at(cov.parameters[k]);
+      if (layout.coords[c].block >= p.layout.num_model_blocks()) continue;
+      out.column.push_back(c);
+      cov_index.push_back(static_cast<int>(k));
+    }
+  }
+  out.covariance.resize(cov_index.size(), cov_index.size());
+  for (size_t a = 0; a < cov_index.size(); ++a) {
+    for (size_t b = 0; b < cov_index.size(); ++b) out.covariance(a, b) = cov.covariance(cov_index[a], cov_index[b]);
+  }
+  return out;
+}
+
+// The samples' configurations (the prediction's) and the held-out ones (the
+// truth's comparison).
+struct SampleConfigurations {
+  std::vector<std::vector<double>> measured;
+  std::vector<std::vector<double>> held_out;
+};
+
+SampleConfigurations SampleConfigurationsOf(const CalibrationProblem& p) {
+  SampleConfigurations out;
+  for (const Dataset& d : p.datasets) {
+    for (const std::vector<double>& q : d.builder->Configurations()) out.measured.push_back(q);
+    out.held_out.insert(out.held_out.end(), d.held_out.begin(), d.held_out.end());
+  }
+  // At most 300 of them, evenly spread: the prediction's mean converges long before.
+  if (out.measured.size() > 300) {
+    std::vector<std::vector<double>> thin;
+    for (size_t i = 0; i < 300; ++i) thin.push_back(out.measured[i * out.measured.size() / 300]);
+    out.measured.swap(thin);
+  }
+  return out;
+}
+
+// What judging every frame shares.
+struct FrameJudge {
+  const CalibrationProblem& p;
+  const Identifiability& id;
+  const ParameterValues& solution;
+  const LayoutColumns& layout;
+  const UnseenDirections& unseen;
+  const ModelCovariance& cov;
+  const SampleConfigurations& samples;
+  const std::vector<std::vector<double>>& workspace;
+  const std::optional<ParameterValues>& truth;
+};
+
+// How far a frame's pose moves, the largest over the configurations judged:
+// its scaled pose Jacobian as a whole, and along each unseen direction per
+// unit of its scaled norm (the analysis' units) and per unit of its largest
+// term (`motions`, as the words give it).
+struct UnseenReach {
+  double pos_all = 0, rot_all = 0;
+  std::vector<double> pos_scaled, rot_scaled;
+  std::vector<UnseenMotion> motions;
+};
+
+// The pose Jacobian over the free columns (physical) at `q`; every column into `full`.
+Eigen::MatrixXd FreeJacobian(const FrameJudge& j,
+                             const KinematicPath& path,
+                             const std::vector<double>& q,
+                             Eigen::MatrixXd* full) {
+  Eigen::Matrix4d T;
+  *full = PoseJacobian(path, j.p.layout, j.solution, q, j.layout.offset, j.layout.columns, &T);
+  const int nf = static_cast<int>(j.unseen.free_column.size());
+  Eigen::MatrixXd Jf(6, nf);
+  for (int k = 0; k < nf; ++k) Jf.col(k) = full->col(j.unseen.free_column[k]);
+  return Jf;
+}
+
+void AddReach(const UnseenDirections& u, const Eigen::MatrixXd& Jf, UnseenReach* reach) {
+  const Eigen::MatrixXd Js = Jf * u.scale.asDiagonal();
+  reach->pos_all = std::max(reach->pos_all, Js.topRows<3>().norm());
+  reach->rot_all = std::max(reach->rot_all, Js.bottomRows<3>().norm());
+  const Eigen::MatrixXd E = Jf * u.unseen;  // physical: per unit of the largest term
+  for (size_t d = 0; d < u.unseen_norm.size(); ++d) {
+    const int c = static_cast<int>(d);
+    UnseenMotion& motion = reach->motions[d];
+    reach->pos_scaled[d] = std::max(reach->pos_scaled[d], E.col(c).head<3>().norm() / u.unseen_norm[d]);
+    reach->rot_scaled[d] = std::max(reach->rot_scaled[d], E.col(c).tail<3>().norm() / u.unseen_norm[d]);
+    motion.position_m = std::max(motion.position_m, E.col(c).head<3>().norm() / u.largest_term[d]);
+    motion.orientation_rad = std::max(motion.orientation_rad, E.col(c).tail<3>().norm() / u.largest_term[d]);
+  }
+}
+
+// The covariance's prediction over `qs` into `region`, the unseen
+// directions' reach there into `reach`.
+void AccumulateRegion(const FrameJudge& j,
+                      const KinematicPath& path,
+                      const std::vector<std::vector<double>>& qs,
+                      UnseenReach* reach,
+                      RegionAccuracy* region) {
+  region->configurations = static_cast<int>(qs.size());
+  std::vector<double> pos_std, rot_std;
+  for (const std::vector<double>& q : qs) {
+    Eigen::MatrixXd full;
+    const Eigen::MatrixXd Jf = FreeJacobian(j, path, q, &full);
+    AddReach(j.unseen, Jf, reach);
+    if (j.cov.ok) {
+      Eigen::MatrixXd Jc(6, j.cov.column.size());
+      for (size_t c = 0; c < j.cov.column.size(); ++c) Jc.col(c) = full.col(j.cov.column[c]);
+      const Eigen::MatrixXd P = Jc * j.cov.covariance * Jc.transpose();
+      pos_std.push_back(std::sqrt(std::max(0.0, P.topLeftCorner<3, 3>().trace())));
+      rot_std.push_back(std::sqrt(std::max(0.0, P.bottomRightCorner<3, 3>().trace())));
+    }
+  }
+  region->predicted = j.cov.ok;
+  region->position_std_m = Rms(pos_std);
+  region->orientation_std_rad = Rms(rot_std);
+}
+
+// Determined: no unseen direction moves the frame by more than a tolerance
+// of what its whole scaled Jacobian does (its orientation not judged for a point).
+void MarkUndetermined(const UnseenDirections& u, const UnseenReach& reach, bool point, FrameView* view) {
+  constexpr double kTolerance = 1e-6;
+  for (size_t d = 0; d < u.unseen_norm.size(); ++d) {
+    const bool moves_position = reach.pos_scaled[d] > kTolerance * reach.pos_all;
+    const bool moves_orientation = reach.rot_scaled[d] > kTolerance * reach.rot_all && !point;
+    view->position_determined &= !moves_position;
+    view->orientation_determined &= !moves_orientation;
+    if (moves_position || moves_orientation) {
+      view->unseen.push_back(reach.motions[d]);
+      view->prediction_complete &= u.by_prior[d];
+    }
+  }
+}
+
+// Against the truth: the pose in the path's start frame under each model's values.
+void CompareWithTruth(const FrameJudge& j,
+                      const KinematicPath& path,
+                      const std::vector<std::vector<double>>& qs,
+                      RegionAccuracy* region) {
+  if (qs.empty()) return;
+  std::vector<double> np, nr, cp, cr;
+  for (const std::vector<double>& q : qs) {
+    const Eigen::Matrix4d Tt = path.Evaluate(*j.truth, q.data());
+    const Eigen::Matrix4d Tn = path.Evaluate(j.p.initial, q.data());
+    const Eigen::Matrix4d Tc = path.Evaluate(j.solution, q.data());
+    np.push_back((Tn.topRightCorner<3, 1>() - Tt.topRightCorner<3, 1>()).norm());
+    cp.push_back((Tc.topRightCorner<3, 1>() - Tt.topRightCorner<3, 1>()).norm());
+    nr.push_back(RotationAngle(Tn.topLeftCorner<3, 3>(), Tt.topLeftCorner<3, 3>()));
+    cr.push_back(RotationAngle(Tc.topLeftCorner<3, 3>(), Tt.topLeftCorner<3, 3>()));
+  }
+  region->has_truth = true;
+  region->truth_configurations = static_cast<int>(qs.size());
+  region->nominal_position_m = Rms(np);
+  region->calibrated_position_m = Rms(cp);
+  region->nominal_orientation_rad = Rms(nr);
+  region->calibrated_orientation_rad = Rms(cr);
+}
+
+// The frame at the end of `path` judged from the path's start; `moved`
+// whether any free value moves it there.
+void JudgeView(const FrameJudge& j, const KinematicPath& path, bool point, FrameView* view, bool* moved) {
+  const size_t nd = j.id.dependent.size();
+  UnseenReach reach;
+  reach.pos_scaled.assign(nd, 0);
+  reach.rot_scaled.assign(nd, 0);
+  reach.motions.resize(nd);
+  for (size_t d = 0; d < nd; ++d) reach.motions[d].words = j.id.unidentifiable[d].words;
+  // The reach is over both regions: a frame is determined or not, not per region.
+  AccumulateRegion(j, path, j.samples.measured, &reach, &view->measured);
+  AccumulateRegion(j, path, j.workspace, &reach, &view->workspace);
+  *moved = reach.pos_all > 0 || reach.rot_all > 0;
+  MarkUndetermined(j.unseen, reach, point, view);
+  if (j.truth) {
+    CompareWithTruth(j, path, j.samples.held_out, &view->measured);
+    CompareWithTruth(j, path, j.workspace, &view->workspace);
+  }
+}
+
+// A target seen from the reference frame (`reference_at`; null: the root)
+// and from the root.
+FrameAccuracy JudgeTarget(const FrameJudge& j, const Target& target, const Attachment* reference_at) {
+  const RobotModel& model = *j.p.model;
+  FrameAccuracy f;
+  f.name = target.name;
+  f.joint = target.joint;
+  f.setup = target.setup;
+  f.point = target.point;
+  JudgeView(j, KinematicPath(model, reference_at ? *reference_at : Attachment(), target.at), f.point, &f, &f.moved);
+  if (reference_at) {
+    bool moved_in_root = false;
+    JudgeView(j, KinematicPath(model, Attachment(), target.at), f.point, &f.root, &moved_in_root);
+  } else {
+    f.root = f;
+  }
+  return f;
+}
+
+// The frames the datasets measure whose accuracy does not carry to the
+// workspace: a sentence each.
+std::vector<std::string> ExtrapolationWarnings(const CalibrationProblem& p, const std::vector<FrameAccuracy>& frames) {
+  std::vector<std::string> measured_frames;
+  for (const Dataset& d : p.datasets) {
+    const KinematicPath* path = d.builder->MeasuredPath();
+    if (path && path->to_frame() >= 0) measured_frames.push_back(p.model->frames[path->to_frame()].name);
+  }
+  std::vector<std::string> out;
+  for (const FrameAccuracy& f : frames) {
+    if (std::find(measured_frames.begin(), measured_frames.end(), f.name) == measured_frames.end()) continue;
+    const double near = f.measured.position_std_m, far = f.workspace.position_std_m;
+    if (!f.measured.predicted || !(near > 0) || !(far > kExtrapolation * near)) continue;
+    char line[400];
+    std::snprintf(line,
+                  sizeof line,
+                  "the data determine the model only near where they were taken: %s's predicted error is %.3g mm "
+                  "over the workspace against %.3g mm over the configurations measured (%.0fx); measure where the "
+                  "robot will work, or give the robot's tolerances as priors",
+                  f.name.c_str(),
+                  1e3 * far,
+                  1e3 * near,
+                  far / near);
+    out.push_back(line);
+  }
+  return out;
+}
+
 }  // namespace
 
 Eigen::MatrixXd PoseJacobian(const KinematicPath& path,
@@ -148,12 +451,12 @@ Eigen::MatrixXd PoseJacobian(const KinematicPath& path,
     if (s.kind == PathStep::kFixed) {
       M[k] = s.fixed;
     } else if (s.kind == PathStep::kLink) {
-      Derivatives(path, s, layout[s.block].size, values[s.block].data(), q.data(), &M[k], &dM[k]);
+      StepMatrixDerivatives(path, s, layout[s.block].size, values[s.block].data(), q.data(), &M[k], &dM[k]);
     } else {
       double x[7];
       for (int i = 0; i < 3; ++i) x[i] = values[s.block][i];
       for (int i = 0; i < 4; ++i) x[3 + i] = values[s.block + 1][i];
-      Derivatives(path, s, 7, x, q.data(), &M[k], &dM[k]);
+      StepMatrixDerivatives(path, s, 7, x, q.data(), &M[k], &dM[k]);
     }
   }
   std::vector<Eigen::Matrix4d> suffix(n + 1, Eigen::Matrix4d::Identity());
@@ -201,209 +504,25 @@ FrameAccuracyReport AnalyzeFrameAccuracy(const CalibrationProblem& p,
   out.workspace_source = workspace_source;
   const RobotModel& model = *p.model;
   const int reference = ReferenceFrame(p);
-  if (reference >= 0) out.reference = model.frames[reference].name;
   Attachment ref_at;
-  if (reference >= 0) model.FrameAttachment(model.frames[reference].name, &ref_at);
-
-  // Tangent coordinates of the layout's model blocks, by name.
-  const std::vector<Coordinate> coords = Coordinates(p.layout);
-  std::vector<int> offset(p.layout.size(), 0);
-  for (int b = 1; b < p.layout.size(); ++b) offset[b] = offset[b - 1] + p.layout[b - 1].TangentSize();
-  const int columns = static_cast<int>(coords.size());
-  std::map<std::string, int> column_of;
-  for (int k = 0; k < columns; ++k) column_of[coords[k].name] = k;
-
+  if (reference >= 0) {
+    out.reference = model.frames[reference].name;
+    model.FrameAttachment(model.frames[reference].name, &ref_at);
+  }
   const Identifiability& id = run.at_solution.identifiability;
-  const CovarianceReport& cov = run.at_solution.covariance;
-  const ParameterValues& solution = run.run.trials[run.run.best].final;
-  // The free columns of the analysis (physical units) and its unseen
-  // directions: +1 on a dependent value, -beta on the base (J v = 0).
-  const int nf = static_cast<int>(id.columns.size());
-  std::vector<int> free_column(nf);
-  for (int j = 0; j < nf; ++j) free_column[j] = column_of.at(id.columns[j].name);
-  Eigen::MatrixXd unseen = Eigen::MatrixXd::Zero(nf, id.dependent.size());
-  for (size_t d = 0; d < id.dependent.size(); ++d) {
-    unseen(id.dependent[d], d) = 1.0;
-    for (size_t k = 0; k < id.base.size(); ++k) unseen(id.base[k], d) = -id.beta(k, d);
-  }
-  Eigen::VectorXd scale(nf);
-  for (int j = 0; j < nf; ++j) scale[j] = id.columns[j].scale;
-  // The covariance's columns among the layout's.
-  // The covariance of the model's values only: the datasets' own blocks (a
-  // plane, a contact point) move no frame.
-  std::vector<int> cov_column, cov_index;
-  if (cov.ok) {
-    for (size_t k = 0; k < cov.parameters.size(); ++k) {
-      const int c = column_of.at(cov.parameters[k]);
-      if (coords[c].block >= p.layout.num_model_blocks()) continue;
-      cov_column.push_back(c);
-      cov_index.push_back(static_cast<int>(k));
-    }
-  }
-  Eigen::MatrixXd model_covariance(cov_index.size(), cov_index.size());
-  for (size_t a = 0; a < cov_index.size(); ++a) {
-    for (size_t b = 0; b < cov_index.size(); ++b) model_covariance(a, b) = cov.covariance(cov_index[a], cov_index[b]);
-  }
-
-  std::vector<std::vector<double>> measured;
-  std::vector<std::vector<double>> held_out;
-  for (const Dataset& d : p.datasets) {
-    for (const std::vector<double>& q : d.builder->Configurations()) measured.push_back(q);
-    held_out.insert(held_out.end(), d.held_out.begin(), d.held_out.end());
-  }
-  // At most 300 of them, evenly spread: the prediction's mean converges long before.
-  if (measured.size() > 300) {
-    std::vector<std::vector<double>> thin;
-    for (size_t i = 0; i < 300; ++i) thin.push_back(measured[i * measured.size() / 300]);
-    measured.swap(thin);
-  }
+  const LayoutColumns layout = ColumnsOf(p.layout);
+  const UnseenDirections unseen = UnseenDirectionsOf(p, id, layout.column_of);
+  const ModelCovariance cov = ModelCovarianceOf(p, run.at_solution.covariance, layout);
+  const SampleConfigurations samples = SampleConfigurationsOf(p);
   const std::optional<ParameterValues> truth = TruthValues(p);
-
-  const size_t nd = id.dependent.size();
-  std::vector<double> unseen_norm(nd), largest_term(nd, 1.0);
-  for (size_t d = 0; d < nd; ++d) {
-    const Eigen::VectorXd scaled = unseen.col(d).cwiseQuotient(scale);
-    unseen_norm[d] = scaled.norm();
-    // The words' unit: the largest physical term among those the words keep.
-    const double big = scaled.cwiseAbs().maxCoeff();
-    double physical = 0;
-    for (int j = 0; j < nf; ++j) {
-      if (std::abs(scaled[j]) >= p.analysis.coefficient_cutoff * big) physical = std::max(physical, std::abs(unseen(j, d)));
-    }
-    if (physical > 0) largest_term[d] = physical;
-  }
-  std::vector<bool> by_prior(nd);
-  for (size_t d = 0; d < nd; ++d) {
-    const FreeColumn& c = id.columns[id.dependent[d]];
-    by_prior[d] = p.parameters.prior[c.block][c.coord].active;
-  }
-
-  // The frame at the end of `path` judged from the path's start; `moved`
-  // whether any free value moves it there.
-  auto judge = [&](const KinematicPath& path, bool point, FrameView* view, bool* moved) {
-    // Pose Jacobian over free columns (physical) at a configuration.
-    auto free_jacobian = [&](const std::vector<double>& q, Eigen::MatrixXd* full) {
-      Eigen::Matrix4d T;
-      *full = PoseJacobian(path, p.layout, solution, q, offset, columns, &T);
-      Eigen::MatrixXd Jf(6, nf);
-      for (int j = 0; j < nf; ++j) Jf.col(j) = full->col(free_column[j]);
-      return Jf;
-    };
-    // Determined: the unseen directions do not move it. Each direction's
-    // effect is taken per unit of its scaled norm (the analysis' units) and
-    // compared with the scaled Jacobian's, at every configuration.
-    double pos_all = 0, rot_all = 0;
-    std::vector<double> pos_scaled(nd, 0), rot_scaled(nd, 0);
-    std::vector<UnseenMotion> motions(nd);
-    for (size_t d = 0; d < nd; ++d) motions[d].words = id.unidentifiable[d].words;
-    auto accumulate_region = [&](const std::vector<std::vector<double>>& qs, RegionAccuracy* region) {
-      region->configurations = static_cast<int>(qs.size());
-      std::vector<double> pos_std, rot_std;
-      for (const std::vector<double>& q : qs) {
-        Eigen::MatrixXd full;
-        const Eigen::MatrixXd Jf = free_jacobian(q, &full);
-        const Eigen::MatrixXd Js = Jf * scale.asDiagonal();
-        pos_all = std::max(pos_all, Js.topRows<3>().norm());
-        rot_all = std::max(rot_all, Js.bottomRows<3>().norm());
-        const Eigen::MatrixXd E = Jf * unseen;  // physical: per unit of the largest term
-        for (size_t d = 0; d < nd; ++d) {
-          const int c = static_cast<int>(d);
-          pos_scaled[d] = std::max(pos_scaled[d], E.col(c).head<3>().norm() / unseen_norm[d]);
-          rot_scaled[d] = std::max(rot_scaled[d], E.col(c).tail<3>().norm() / unseen_norm[d]);
-          motions[d].position_m = std::max(motions[d].position_m, E.col(c).head<3>().norm() / largest_term[d]);
-          motions[d].orientation_rad =
-              std::max(motions[d].orientation_rad, E.col(c).tail<3>().norm() / largest_term[d]);
-        }
-        if (cov.ok) {
-          Eigen::MatrixXd Jc(6, cov_column.size());
-          for (size_t c = 0; c < cov_column.size(); ++c) Jc.col(c) = full.col(cov_column[c]);
-          const Eigen::MatrixXd P = Jc * model_covariance * Jc.transpose();
-          pos_std.push_back(std::sqrt(std::max(0.0, P.topLeftCorner<3, 3>().trace())));
-          rot_std.push_back(std::sqrt(std::max(0.0, P.bottomRightCorner<3, 3>().trace())));
-        }
-      }
-      region->predicted = cov.ok;
-      region->position_std_m = Rms(pos_std);
-      region->orientation_std_rad = Rms(rot_std);
-    };
-    accumulate_region(measured, &view->measured);
-    accumulate_region(workspace, &view->workspace);
-    *moved = pos_all > 0 || rot_all > 0;
-    constexpr double kTolerance = 1e-6;
-    for (size_t d = 0; d < nd; ++d) {
-      const bool moves_position = pos_scaled[d] > kTolerance * pos_all;
-      const bool moves_orientation = rot_scaled[d] > kTolerance * rot_all && !point;
-      view->position_determined &= !moves_position;
-      view->orientation_determined &= !moves_orientation;
-      if (moves_position || moves_orientation) {
-        view->unseen.push_back(motions[d]);
-        view->prediction_complete &= by_prior[d];
-      }
-    }
-    // Against the truth: the pose in the path's start frame under each model's values.
-    if (truth) {
-      auto compare = [&](const std::vector<std::vector<double>>& qs, RegionAccuracy* region) {
-        if (qs.empty()) return;
-        std::vector<double> np, nr, cp, cr;
-        for (const std::vector<double>& q : qs) {
-          const Eigen::Matrix4d Tt = path.Evaluate(*truth, q.data());
-          const Eigen::Matrix4d Tn = path.Evaluate(p.initial, q.data());
-          const Eigen::Matrix4d Tc = path.Evaluate(solution, q.data());
-          np.push_back((Tn.topRightCorner<3, 1>() - Tt.topRightCorner<3, 1>()).norm());
-          cp.push_back((Tc.topRightCorner<3, 1>() - Tt.topRightCorner<3, 1>()).norm());
-          nr.push_back(RotationAngle(Tn.topLeftCorner<3, 3>(), Tt.topLeftCorner<3, 3>()));
-          cr.push_back(RotationAngle(Tc.topLeftCorner<3, 3>(), Tt.topLeftCorner<3, 3>()));
-        }
-        region->has_truth = true;
-        region->truth_configurations = static_cast<int>(qs.size());
-        region->nominal_position_m = Rms(np);
-        region->calibrated_position_m = Rms(cp);
-        region->nominal_orientation_rad = Rms(nr);
-        region->calibrated_orientation_rad = Rms(cr);
-      };
-      compare(held_out, &view->measured);
-      compare(workspace, &view->workspace);
-    }
-  };
-
+  const FrameJudge judge{p, id, run.run.trials[run.run.best].final, layout, unseen, cov, samples, workspace, truth};
   for (const Target& target : Targets(p, reference)) {
-    FrameAccuracy f;
-    f.name = target.name;
-    f.joint = target.joint;
-    f.setup = target.setup;
-    f.point = target.point;
-    judge(KinematicPath(model, reference >= 0 ? ref_at : Attachment(), target.at), f.point, &f, &f.moved);
-    if (reference >= 0) {
-      bool moved_in_root = false;
-      judge(KinematicPath(model, Attachment(), target.at), f.point, &f.root, &moved_in_root);
-    } else {
-      f.root = f;
-    }
+    FrameAccuracy f = JudgeTarget(judge, target, reference >= 0 ? &ref_at : nullptr);
     if (f.moved && (!f.position_determined || !f.orientation_determined)) ++out.undetermined;
-    out.frames.push_back(f);
+    out.frames.push_back(std::move(f));
   }
   // The frames the datasets measure: does their accuracy carry to the workspace?
-  std::vector<std::string> measured_frames;
-  for (const Dataset& d : p.datasets) {
-    const KinematicPath* path = d.builder->MeasuredPath();
-    if (path && path->to_frame() >= 0) measured_frames.push_back(model.frames[path->to_frame()].name);
-  }
-  for (const FrameAccuracy& f : out.frames) {
-    if (std::find(measured_frames.begin(), measured_frames.end(), f.name) == measured_frames.end()) continue;
-    const double near = f.measured.position_std_m, far = f.workspace.position_std_m;
-    if (!f.measured.predicted || !(near > 0) || !(far > kExtrapolation * near)) continue;
-    char line[400];
-    std::snprintf(line,
-                  sizeof line,
-                  "the data determine the model only near where they were taken: %s's predicted error is %.3g mm "
-                  "over the workspace against %.3g mm over the configurations measured (%.0fx); measure where the "
-                  "robot will work, or give the robot's tolerances as priors",
-                  f.name.c_str(),
-                  1e3 * far,
-                  1e3 * near,
-                  far / near);
-    out.extrapolation.push_back(line);
-  }
+  out.extrapolation = ExtrapolationWarnings(p, out.frames);
   return out;
 }
 

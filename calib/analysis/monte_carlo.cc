@@ -191,38 +191,22 @@ void AddParameterStats(const IdentificationJacobian& jac,
   }
 }
 
-}  // namespace
+// One draw's solve.
+struct Draw {
+  bool converged = false;
+  ParameterValues values;
+  double final_cost = 0;
+  std::string ending;  // how the solve ended
+};
 
-MonteCarloResult RunMonteCarlo(const CalibrationProblem& problem,
-                               const MonteCarloOptions& options,
-                               Reporter& reporter) {
-  const ParameterValues truth = CheckedTruth(problem, options);
-
-  // Dependent values are held at truth; the bound covers the base set.
-  const Identifiability id = AnalyzeIdentifiability(
-      ComputeIdentificationJacobian(problem, truth, problem.parameters), problem.parameters, problem.analysis);
-  const ParameterSet set = FixDependent(problem.parameters, id);
-  const IdentificationJacobian jac = ComputeIdentificationJacobian(problem, truth, set);
-  const int n = static_cast<int>(jac.columns.size());
-  const int m = static_cast<int>(jac.J.rows());
-  const Eigen::MatrixXd P = (jac.J.transpose() * jac.J).inverse();
-  const Eigen::MatrixXd P_inv = jac.J.transpose() * jac.J;
-
-  MonteCarloResult r;
-  r.draws = options.draws;
-  r.num_parameters = n;
-  for (int d : id.dependent) r.fixed.push_back(id.columns[d].name);
+// Draw k has its own random stream (seeded by the study's seed and k), so
+// the results do not depend on how many threads share the draws.
+std::vector<Draw> SolveDraws(const CalibrationProblem& problem,
+                             const ParameterSet& set,
+                             const ParameterValues& truth,
+                             const MonteCarloOptions& options,
+                             Reporter& reporter) {
   const ceres::Solver::Options solver = ToCeresOptions(problem.solver);
-  const std::vector<double> t = CoordinateValues(problem.layout, truth, truth);
-
-  // Draw k has its own random stream (seeded by the study's seed and k), so
-  // the results do not depend on how many threads share the draws.
-  struct Draw {
-    bool converged = false;
-    ParameterValues values;
-    double final_cost = 0;
-    std::string ending;  // how the solve ended
-  };
   std::vector<Draw> draws(options.draws);
   std::atomic<int> done{0};
   std::mutex progress;
@@ -238,55 +222,77 @@ MonteCarloResult RunMonteCarlo(const CalibrationProblem& problem,
     }
   });
   ThrowIfInterrupted("the Monte Carlo study");
+  return draws;
+}
 
+// The converged draws' errors against the truth over the columns of `jac`,
+// with their sums for the study's means.
+struct DrawErrors {
   std::vector<Eigen::VectorXd> errors;
   double nees_sum = 0, cost_sum = 0, held_out_sq = 0;
+};
+
+// Counts the converged draws and the held-out points into `r`.
+DrawErrors ErrorsOf(const CalibrationProblem& problem,
+                    const ParameterValues& truth,
+                    const IdentificationJacobian& jac,
+                    const Eigen::MatrixXd& P_inv,
+                    const std::vector<Draw>& draws,
+                    MonteCarloResult* r) {
+  const int n = static_cast<int>(jac.columns.size());
+  const int m = static_cast<int>(jac.J.rows());
+  const std::vector<double> t = CoordinateValues(problem.layout, truth, truth);
+  DrawErrors out;
   for (const Draw& d : draws) {
     if (!d.converged) continue;
-    ++r.converged;
-    held_out_sq += HeldOutSquaredError(problem, d.values, truth, &r.held_out_points);
+    ++r->converged;
+    out.held_out_sq += HeldOutSquaredError(problem, d.values, truth, &r->held_out_points);
     Eigen::VectorXd e(n);
     const std::vector<double> x = CoordinateValues(problem.layout, d.values, truth);
     for (int j = 0; j < n; ++j) e[j] = x[jac.columns[j].index] - t[jac.columns[j].index];
-    errors.push_back(e);
-    nees_sum += e.dot(P_inv * e);
-    cost_sum += 2.0 * d.final_cost / (m - n);
+    out.errors.push_back(e);
+    out.nees_sum += e.dot(P_inv * e);
+    out.cost_sum += 2.0 * d.final_cost / (m - n);
   }
-  const int K = r.converged;
-  if (K < 10) {
-    std::string example;
-    for (size_t k = 0; k < draws.size() && example.empty(); ++k) {
-      if (!draws[k].converged) example = "draw " + std::to_string(k + 1) + ": " + draws[k].ending;
-    }
-    throw InputError("monte carlo: only " + std::to_string(K) + " of " + std::to_string(options.draws) +
-                     " draws converged (" + example + ", " + problem.solver.trust_region_strategy +
-                     "; each draw starts at the truth: another solver.trust_region_strategy or more "
-                     "solver.max_iterations may do)");
-  }
-  SetBands(K, n, &r);
-  r.nees = nees_sum / K;
-  // The NEES split: the mean error's share (K draws of an unbiased
-  // estimator leave about n / K) and the scatter about the mean.
-  Eigen::VectorXd mean = Eigen::VectorXd::Zero(n);
-  for (const Eigen::VectorXd& e : errors) mean += e / K;
-  r.nees_bias = mean.dot(P_inv * mean);
-  r.nees_spread = r.nees - r.nees_bias;
-  r.whitened_cost = cost_sum / K;
-  if (r.held_out_points > 0) r.held_out_rms_m = std::sqrt(held_out_sq / (K * r.held_out_points));
-  AddParameterStats(jac, P, errors, &r);
-  return r;
+  return out;
 }
 
-std::string MonteCarloTable(const MonteCarloResult& r) {
+// The bands assume many converged draws: too few is an error, with the
+// first failure as an example.
+void RequireConverged(const CalibrationProblem& problem,
+                      const MonteCarloOptions& options,
+                      const std::vector<Draw>& draws,
+                      int K) {
+  if (K >= 10) return;
+  std::string example;
+  for (size_t k = 0; k < draws.size() && example.empty(); ++k) {
+    if (!draws[k].converged) example = "draw " + std::to_string(k + 1) + ": " + draws[k].ending;
+  }
+  throw InputError("monte carlo: only " + std::to_string(K) + " of " + std::to_string(options.draws) +
+                   " draws converged (" + example + ", " +
+                   TrustRegionNames().Name(problem.solver.trust_region_strategy) +
+                   "; each draw starts at the truth: another solver.trust_region_strategy or more "
+                   "solver.max_iterations may do)");
+}
+
+// The means over the K converged draws: NEES, split into the mean error's
+// share (K draws of an unbiased estimator leave about n / K) and the
+// scatter about the mean, whitened cost and held-out rms.
+void SetMeans(const DrawErrors& e, const Eigen::MatrixXd& P_inv, int n, MonteCarloResult* r) {
+  const int K = r->converged;
+  r->nees = e.nees_sum / K;
+  Eigen::VectorXd mean = Eigen::VectorXd::Zero(n);
+  for (const Eigen::VectorXd& error : e.errors) mean += error / K;
+  r->nees_bias = mean.dot(P_inv * mean);
+  r->nees_spread = r->nees - r->nees_bias;
+  r->whitened_cost = e.cost_sum / K;
+  if (r->held_out_points > 0) r->held_out_rms_m = std::sqrt(e.held_out_sq / (K * r->held_out_points));
+}
+
+// The table's rows, one per parameter.
+std::string ParameterRows(const MonteCarloResult& r) {
   std::ostringstream out;
   char buf[1024];
-  out << "Monte Carlo against the Cramér-Rao bound: " << r.converged << " of " << r.draws << " draws converged, "
-      << r.num_parameters << " identifiable parameters";
-  if (!r.fixed.empty()) {
-    out << " (held at truth:";
-    for (const std::string& f : r.fixed) out << " " << f;
-    out << ")";
-  }
   out << "\n\n| parameter | CRLB std | sample std | var ratio | bias [σ] | coverage ±1.96σ "
          "|\n|---|---|---|---|---|---|\n";
   for (const ParameterStats& s : r.parameters) {
@@ -302,11 +308,17 @@ std::string MonteCarloTable(const MonteCarloResult& r) {
                   s.coverage);
     out << buf;
   }
+  return out.str();
+}
+
+// The statistics over all parameters against their bands.
+std::string SummaryLines(const MonteCarloResult& r) {
   double mean_ratio = 0, mean_coverage = 0;
   for (const ParameterStats& s : r.parameters) {
     mean_ratio += s.variance_ratio / r.parameters.size();
     mean_coverage += s.coverage / r.parameters.size();
   }
+  char buf[1024];
   std::snprintf(buf,
                 sizeof buf,
                 "\nvariance ratios: %d of %d inside the band [%.3f, %.3f] (a 95 %% band: about %.1f outside by "
@@ -336,7 +348,48 @@ std::string MonteCarloTable(const MonteCarloResult& r) {
                 r.nees_spread_band_lo,
                 r.nees_spread_band_hi,
                 r.whitened_cost);
-  out << buf;
+  return buf;
+}
+
+}  // namespace
+
+MonteCarloResult RunMonteCarlo(const CalibrationProblem& problem,
+                               const MonteCarloOptions& options,
+                               Reporter& reporter) {
+  const ParameterValues truth = CheckedTruth(problem, options);
+
+  // Dependent values are held at truth; the bound covers the base set.
+  const Identifiability id = AnalyzeIdentifiability(
+      ComputeIdentificationJacobian(problem, truth, problem.parameters), problem.parameters, problem.analysis);
+  const ParameterSet set = FixDependent(problem.parameters, id);
+  const IdentificationJacobian jac = ComputeIdentificationJacobian(problem, truth, set);
+  const int n = static_cast<int>(jac.columns.size());
+  const Eigen::MatrixXd P = (jac.J.transpose() * jac.J).inverse();
+  const Eigen::MatrixXd P_inv = jac.J.transpose() * jac.J;
+
+  MonteCarloResult r;
+  r.draws = options.draws;
+  r.num_parameters = n;
+  for (int d : id.dependent) r.fixed.push_back(id.columns[d].name);
+  const std::vector<Draw> draws = SolveDraws(problem, set, truth, options, reporter);
+  const DrawErrors errors = ErrorsOf(problem, truth, jac, P_inv, draws, &r);
+  RequireConverged(problem, options, draws, r.converged);
+  SetBands(r.converged, n, &r);
+  SetMeans(errors, P_inv, n, &r);
+  AddParameterStats(jac, P, errors.errors, &r);
+  return r;
+}
+
+std::string MonteCarloTable(const MonteCarloResult& r) {
+  std::ostringstream out;
+  out << "Monte Carlo against the Cramér-Rao bound: " << r.converged << " of " << r.draws << " draws converged, "
+      << r.num_parameters << " identifiable parameters";
+  if (!r.fixed.empty()) {
+    out << " (held at truth:";
+    for (const std::string& f : r.fixed) out << " " << f;
+    out << ")";
+  }
+  out << ParameterRows(r) << SummaryLines(r);
   return out.str();
 }
 

@@ -17,7 +17,7 @@
 #include "datasets/io/sample_io.h"
 #include "models/base/errors.h"
 #include "models/base/interrupt.h"
-#include "problems/point/point_path_builder.h"
+#include "models/kinematic_path.h"
 
 namespace calib {
 PlanOptions ReadPlanOptions(JsonObject plan, const std::filesystem::path& file) {
@@ -55,7 +55,7 @@ PlanOptions ReadPlanOptions(JsonObject plan, const std::filesystem::path& file) 
       plan.Fail("candidates", "fewer candidates than the largest of pose_counts (" + std::to_string(c) + ")");
     }
   }
-  o.criterion = plan.Choice("criterion", o.criterion, {"O1", "O3", "O4", "accuracy"});
+  o.criterion = plan.Choice("criterion", o.criterion, PoseCriterionNames());
   if (plan.Has("target_rms_m")) o.target_rms_m = plan.Positive("target_rms_m", 1, "m");
   o.random_subsets = plan.Int("random_subsets", o.random_subsets, 0, 1000);
   o.draws = plan.Int("monte_carlo_draws", o.draws, 0, 100000);
@@ -222,6 +222,223 @@ double AccuracyExchange(const std::vector<Eigen::MatrixXd>& blocks,
   return f;
 }
 
+// The keys of a job that mean nothing in a plan, refused with the reason.
+std::vector<std::pair<std::string, std::string>> RefusedPlanKeys() {
+  std::vector<std::pair<std::string, std::string>> refused;
+  refused.emplace_back("datasets",
+                       "a plan simulates its candidate poses: give a \"plan\" block instead of datasets "
+                       "(calib select-poses chooses among the samples of a measured dataset)");
+  for (const char* key : {"split", "cross_validation", "perturbation", "evaluation", "bench"}) {
+    refused.emplace_back(key,
+                         "does not apply to a plan (calib plan reads robot, frames, parameters, "
+                         "identifiability, analysis, solver, initial_guess and plan)");
+  }
+  return refused;
+}
+
+// The user's candidates (candidates_file) as the scenario's poses, those the
+// cell does not allow to be dropped; the test configurations are drawn.
+void UseCandidatesFile(JsonObject& top, const RobotModel& model, PlanOptions* options) {
+  TrackerScenario& s = options->scenario;
+  try {
+    s.poses =
+        ReadJointRows(ReadCsv(options->candidates_file), model, FramePath(model, "root", s.frame)->Variables(), {}).q;
+  } catch (const InputError& e) {
+    top.Fail("plan", std::string("candidates_file: ") + e.what());
+  }
+  s.drop_unrunnable_poses = true;
+  s.held_out = options->test_configurations;
+  options->candidates_given = static_cast<int>(s.poses.size());
+  options->candidates = options->candidates_given;
+}
+
+TrackerSimulation SimulateCandidates(JsonObject& top,
+                                     const RobotModel& model,
+                                     const PlanOptions& options,
+                                     Reporter& rep) {
+  const TrackerScenario& s = options.scenario;
+  rep.Progress("simulating " + std::to_string(options.candidates) + " candidate and " +
+               std::to_string(options.test_configurations) + " test configurations (frame '" + s.frame +
+               "' measured in '" + s.reference_frame + "')");
+  TrackerSimulation sim;
+  try {
+    sim = SimulateTracker(model, s, rep);
+  } catch (const InputError& e) {
+    top.Fail("plan", e.what());
+  }
+  return sim;
+}
+
+// The user's candidates as measured (the pose counts must fit those the
+// cell allows), then the drawn test configurations.
+void AppendTestConfigurations(JsonObject& top, PlanOptions* options, TrackerSimulation* sim, Reporter& rep) {
+  options->candidates_dropped = sim->dropped_poses;
+  options->candidates = static_cast<int>(sim->samples.size());
+  for (int c : options->pose_counts) {
+    if (c >= options->candidates) {
+      top.Fail("plan",
+               "pose_counts: " + std::to_string(c) + " poses, but only " + std::to_string(options->candidates) +
+                   " of the " + std::to_string(options->candidates_given) + " candidates in " +
+                   options->candidates_file.string() + " are poses the cell allows");
+    }
+  }
+  // The drawn test configurations follow as samples (their Jacobians) and
+  // stay the Monte Carlo check's held-out set.
+  sim->samples.insert(sim->samples.end(), sim->held_out.begin(), sim->held_out.end());
+  rep.Progress(std::to_string(options->candidates) + " of the " + std::to_string(options->candidates_given) +
+               " candidates of " + options->candidates_file.string() + " are poses the cell allows");
+}
+
+// The candidates' configurations (the first samples); drawn test
+// configurations (the samples after them) also become the held-out set.
+std::vector<std::vector<double>> SplitCandidates(const PlanOptions& options, TrackerSimulation* sim) {
+  std::vector<std::vector<double>> candidates;
+  for (int i = 0; i < static_cast<int>(sim->samples.size()); ++i) {
+    if (i < options.candidates) {
+      candidates.push_back(sim->samples[i].q);
+    } else if (options.candidates_file.empty()) {
+      sim->held_out.push_back(sim->samples[i]);
+    }
+  }
+  return candidates;
+}
+
+// The problem must be what LoadPlan made of these options.
+void CheckPlanProblem(const CalibrationProblem& problem,
+                      int C,
+                      int T,
+                      const std::vector<std::vector<double>>& candidate_configurations) {
+  if (problem.datasets.size() != 1 || problem.datasets[0].builder->num_samples() != C + T ||
+      static_cast<int>(candidate_configurations.size()) != C) {
+    throw InputError(WhereOf(problem) + ": plan: expected one dataset of " + std::to_string(C + T) + " samples");
+  }
+}
+
+// What a plan says of the problem before any choice.
+Plan PlanHeading(const CalibrationProblem& problem, const PlanOptions& o) {
+  Plan plan;
+  plan.options = o;
+  plan.robot = problem.model->name;
+  plan.frame = o.scenario.frame;
+  plan.reference_frame = o.scenario.reference_frame;
+  plan.sigma_m = problem.datasets[0].builder->equivalent_sigma_m();
+  plan.mean_range_m = problem.datasets[0].metadata["simulation"].value("mean_range_m", 0.0);
+  for (const Variable& v : problem.model->variables) plan.variable_names.push_back(v.name);
+  return plan;
+}
+
+// What scoring a choice of candidates needs.
+struct PlanBasis {
+  const CalibrationProblem& problem;  // the candidates, then the test configurations
+  const ParameterSet& base_set;       // the free set, the values every candidate leaves dependent held
+  int base_parameters;
+  const std::vector<std::string>& dependent;
+  const std::vector<Eigen::MatrixXd>& blocks;  // each candidate's rows (SampleBlocks)
+  const IdentificationJacobian& test_jacobian;
+  const Eigen::MatrixXd& W;  // TestWeight
+};
+
+// The predicted rms of the chosen candidates `indices` (NaN when they do not
+// determine every base parameter).
+double Predict(const PlanBasis& b, const std::vector<int>& indices, double* max) {
+  *max = PlanRow::kNaN;
+  const CalibrationProblem sub = SubsetProblem(b.problem, indices);
+  const Identifiability sub_id = AnalyzeIdentifiability(
+      ComputeIdentificationJacobian(sub, sub.initial, b.base_set), b.base_set, b.problem.analysis);
+  if (sub_id.rank < b.base_parameters) return PlanRow::kNaN;
+  const CovarianceReport cov = ComputeCovariance(sub, sub.initial, b.base_set, b.dependent);
+  if (!cov.ok) return PlanRow::kNaN;
+  double rms = 0;
+  Propagate(b.test_jacobian, cov, &rms, max);
+  return rms;
+}
+
+// "accuracy": the selection exchanged on the predicted accuracy, and the
+// same measure over the random choices.
+void ExchangeOnAccuracy(const PlanBasis& b, const PoseSelection& sel, PlanRow* row) {
+  row->indices = sel.indices;
+  row->index = std::sqrt(AccuracyExchange(b.blocks, b.W, 10, &row->indices));
+  double sum = 0;
+  int finite = 0;
+  for (const std::vector<int>& pick : sel.random_choices) {
+    const double f = MeanSquaredPrediction(b.blocks, pick, b.W);
+    if (std::isfinite(f)) sum += std::sqrt(f), ++finite;
+  }
+  row->index_random = finite ? sum / finite : PlanRow::kNaN;
+}
+
+// The median predicted rms over the random choices that determine every base parameter.
+void PredictRandomChoices(const PlanBasis& b, const PoseSelection& sel, PlanRow* row) {
+  std::vector<double> random;
+  for (const std::vector<int>& pick : sel.random_choices) {
+    std::vector<int> sorted = pick;
+    std::sort(sorted.begin(), sorted.end());
+    double max = 0;
+    const double rms = Predict(b, sorted, &max);
+    if (std::isfinite(rms)) random.push_back(rms);
+  }
+  row->random_identifiable = static_cast<int>(random.size());
+  row->random_predicted_rms_m = Median(random);
+}
+
+// Fresh noise on the chosen poses, a solve per draw (o.draws > 0).
+void CheckByMonteCarlo(const CalibrationProblem& problem, const PlanOptions& o, int count, PlanRow* row) {
+  if (!row->identifiable) {
+    row->monte_carlo_message = "not run: the poses do not determine every identifiable parameter";
+    return;
+  }
+  MonteCarloOptions mo;
+  mo.draws = o.draws;
+  mo.seed = o.seed * 1000003ULL + static_cast<uint64_t>(count);
+  mo.threads = problem.solver.num_threads;
+  row->monte_carlo_draws = o.draws;
+  try {
+    const MonteCarloResult mc = RunMonteCarlo(SubsetProblem(problem, row->indices), mo, SilentReporter());
+    row->monte_carlo_rms_m = mc.held_out_rms_m;
+    row->monte_carlo_converged = mc.converged;
+  } catch (const InputError& e) {
+    row->monte_carlo_message = e.what();
+  }
+}
+
+// The plan's row for `count` poses; the criterion on every candidate into `index_all`.
+PlanRow PlanRowFor(const PlanBasis& b, const PlanOptions& o, int count, double* index_all) {
+  const bool accuracy = o.criterion == PoseCriterion::kAccuracy;
+  PoseSelectionOptions so;
+  so.count = count;
+  so.criterion = accuracy ? PoseCriterion::kO1 : o.criterion;  // "accuracy" starts from the D-optimal choice
+  so.random_subsets = o.random_subsets;
+  so.seed = o.seed * 1000003ULL + static_cast<uint64_t>(count);  // each row's random choices its own
+  const PoseSelection sel = SelectPoses(b.blocks, so);
+  *index_all = sel.index_all;
+  PlanRow row;
+  row.poses = count;
+  row.indices = sel.indices;
+  row.index = sel.index_after;
+  row.index_random = sel.index_random;
+  if (accuracy) ExchangeOnAccuracy(b, sel, &row);
+  row.predicted_rms_m = Predict(b, row.indices, &row.predicted_max_m);
+  row.identifiable = std::isfinite(row.predicted_rms_m);
+  PredictRandomChoices(b, sel, &row);
+  if (o.draws > 0) CheckByMonteCarlo(b.problem, o, count, &row);
+  return row;
+}
+
+std::string RowLine(const PlanOptions& o, const PlanRow& row) {
+  char line[300];
+  std::snprintf(line,
+                sizeof line,
+                "%4d poses: %s %.4g (random %.4g); predicted rms %.4g mm (random %.4g mm); Monte Carlo %.4g mm",
+                row.poses,
+                PoseCriterionNames().Name(o.criterion),
+                row.index,
+                row.index_random,
+                1e3 * row.predicted_rms_m,
+                1e3 * row.random_predicted_rms_m,
+                1e3 * row.monte_carlo_rms_m);
+  return line;
+}
+
 }  // namespace
 
 CalibrationProblem LoadPlan(const std::filesystem::path& file,
@@ -230,67 +447,17 @@ CalibrationProblem LoadPlan(const std::filesystem::path& file,
                             std::vector<std::vector<double>>* candidates) {
   JobDatasets source;
   source.key = "plan";
-  source.refused.emplace_back("datasets",
-                              "a plan simulates its candidate poses: give a \"plan\" block instead of datasets "
-                              "(calib select-poses chooses among the samples of a measured dataset)");
-  for (const char* key : {"split", "cross_validation", "perturbation", "evaluation", "bench"}) {
-    source.refused.emplace_back(key,
-                                "does not apply to a plan (calib plan reads robot, frames, parameters, "
-                                "identifiability, analysis, solver, initial_guess and plan)");
-  }
+  source.refused = RefusedPlanKeys();
   source.make = [&](JsonObject& top, const RobotModel& model, Reporter& rep) {
     *options = ReadPlanOptions(top.Object("plan"), file);
-    TrackerScenario& s = options->scenario;
-    if (!options->candidates_file.empty()) {
-      try {
-        s.poses = ReadJointRows(ReadCsv(options->candidates_file), model, FramePath(model, "root", s.frame)->Variables(), {}).q;
-      } catch (const InputError& e) {
-        top.Fail("plan", std::string("candidates_file: ") + e.what());
-      }
-      s.drop_unrunnable_poses = true;
-      s.held_out = options->test_configurations;
-      options->candidates_given = static_cast<int>(s.poses.size());
-      options->candidates = options->candidates_given;
-    }
-    rep.Progress("simulating " + std::to_string(options->candidates) + " candidate and " +
-                 std::to_string(options->test_configurations) + " test configurations (frame '" + s.frame +
-                 "' measured in '" + s.reference_frame + "')");
-    TrackerSimulation sim;
-    try {
-      sim = SimulateTracker(model, s, rep);
-    } catch (const InputError& e) {
-      top.Fail("plan", e.what());
-    }
+    if (!options->candidates_file.empty()) UseCandidatesFile(top, model, options);
+    TrackerSimulation sim = SimulateCandidates(top, model, *options, rep);
     // The test configurations are the last samples (their Jacobians come
     // from the same kind of problem) and the held-out set of the Monte Carlo
     // check (true angles: no encoder noise in a plan).
-    if (!options->candidates_file.empty()) {
-      // The user's candidates as measured, then the drawn test configurations.
-      options->candidates_dropped = sim.dropped_poses;
-      options->candidates = static_cast<int>(sim.samples.size());
-      for (int c : options->pose_counts) {
-        if (c >= options->candidates) {
-          top.Fail("plan",
-                   "pose_counts: " + std::to_string(c) + " poses, but only " + std::to_string(options->candidates) +
-                       " of the " + std::to_string(options->candidates_given) + " candidates in " +
-                       options->candidates_file.string() + " are poses the cell allows");
-        }
-      }
-      // The drawn test configurations follow as samples (their Jacobians) and
-      // stay the Monte Carlo check's held-out set.
-      sim.samples.insert(sim.samples.end(), sim.held_out.begin(), sim.held_out.end());
-      rep.Progress(std::to_string(options->candidates) + " of the " + std::to_string(options->candidates_given) +
-                   " candidates of " + options->candidates_file.string() + " are poses the cell allows");
-    }
-    candidates->clear();
-    for (int i = 0; i < static_cast<int>(sim.samples.size()); ++i) {
-      if (i < options->candidates) {
-        candidates->push_back(sim.samples[i].q);
-      } else if (options->candidates_file.empty()) {
-        sim.held_out.push_back(sim.samples[i]);
-      }
-    }
-    return std::vector<Dataset>{TrackerDataset(model, s, sim, "candidates")};
+    if (!options->candidates_file.empty()) AppendTestConfigurations(top, options, &sim, rep);
+    *candidates = SplitCandidates(*options, &sim);
+    return std::vector<Dataset>{TrackerDataset(model, options->scenario, sim, "candidates")};
   };
   return LoadJob(file, reporter, source);
 }
@@ -300,18 +467,8 @@ Plan MakePlan(const CalibrationProblem& problem,
               const std::vector<std::vector<double>>& candidate_configurations,
               Reporter& reporter) {
   const int C = o.candidates, T = o.test_configurations;
-  if (problem.datasets.size() != 1 || problem.datasets[0].builder->num_samples() != C + T ||
-      static_cast<int>(candidate_configurations.size()) != C) {
-    throw InputError(WhereOf(problem) + ": plan: expected one dataset of " + std::to_string(C + T) + " samples");
-  }
-  Plan plan;
-  plan.options = o;
-  plan.robot = problem.model->name;
-  plan.frame = o.scenario.frame;
-  plan.reference_frame = o.scenario.reference_frame;
-  plan.sigma_m = problem.datasets[0].builder->equivalent_sigma_m();
-  plan.mean_range_m = problem.datasets[0].metadata["simulation"].value("mean_range_m", 0.0);
-  for (const Variable& v : problem.model->variables) plan.variable_names.push_back(v.name);
+  CheckPlanProblem(problem, C, T, candidate_configurations);
+  Plan plan = PlanHeading(problem, o);
 
   const CalibrationProblem candidates = SubsetProblem(problem, Range(0, C));
   const CalibrationProblem test = SubsetProblem(problem, Range(C, T));
@@ -331,91 +488,15 @@ Plan MakePlan(const CalibrationProblem& problem,
   plan.test_configurations = test.datasets[0].builder->Configurations();
   const IdentificationJacobian test_jacobian = ComputeIdentificationJacobian(test, test.initial, base_set);
   const Eigen::MatrixXd W = TestWeight(test_jacobian, id);
+  const PlanBasis basis{problem, base_set, plan.base_parameters, plan.dependent, blocks, test_jacobian, W};
 
-  // The predicted rms of the chosen candidates `indices` (NaN when they do not
-  // determine every base parameter).
-  auto predict = [&](const std::vector<int>& indices, double* max) {
-    *max = PlanRow::kNaN;
-    const CalibrationProblem sub = SubsetProblem(problem, indices);
-    const Identifiability sub_id =
-        AnalyzeIdentifiability(ComputeIdentificationJacobian(sub, sub.initial, base_set), base_set, problem.analysis);
-    if (sub_id.rank < plan.base_parameters) return PlanRow::kNaN;
-    const CovarianceReport cov = ComputeCovariance(sub, sub.initial, base_set, plan.dependent);
-    if (!cov.ok) return PlanRow::kNaN;
-    double rms = 0;
-    Propagate(test_jacobian, cov, &rms, max);
-    return rms;
-  };
   double unused = 0;
-  plan.predicted_all_rms_m = predict(Range(0, C), &unused);
-
+  plan.predicted_all_rms_m = Predict(basis, Range(0, C), &unused);
   for (int count : o.pose_counts) {
     ThrowIfInterrupted("planning the poses");
-    const bool accuracy = o.criterion == "accuracy";
-    PoseSelectionOptions so;
-    so.count = count;
-    so.criterion = accuracy ? "O1" : o.criterion;  // "accuracy" starts from the D-optimal choice
-    so.random_subsets = o.random_subsets;
-    so.seed = o.seed * 1000003ULL + static_cast<uint64_t>(count);  // each row's random choices its own
-    const PoseSelection sel = SelectPoses(blocks, so);
-    plan.index_all = sel.index_all;
-    PlanRow row;
-    row.poses = count;
-    row.indices = sel.indices;
-    row.index = sel.index_after;
-    row.index_random = sel.index_random;
-    if (accuracy) {
-      row.indices = sel.indices;
-      row.index = std::sqrt(AccuracyExchange(blocks, W, 10, &row.indices));
-      double sum = 0;
-      int finite = 0;
-      for (const std::vector<int>& pick : sel.random_choices) {
-        const double f = MeanSquaredPrediction(blocks, pick, W);
-        if (std::isfinite(f)) sum += std::sqrt(f), ++finite;
-      }
-      row.index_random = finite ? sum / finite : PlanRow::kNaN;
-    }
-    row.predicted_rms_m = predict(row.indices, &row.predicted_max_m);
-    row.identifiable = std::isfinite(row.predicted_rms_m);
-    std::vector<double> random;
-    for (const std::vector<int>& pick : sel.random_choices) {
-      std::vector<int> sorted = pick;
-      std::sort(sorted.begin(), sorted.end());
-      double max = 0;
-      const double rms = predict(sorted, &max);
-      if (std::isfinite(rms)) random.push_back(rms);
-    }
-    row.random_identifiable = static_cast<int>(random.size());
-    row.random_predicted_rms_m = Median(random);
-    if (o.draws > 0 && !row.identifiable) {
-      row.monte_carlo_message = "not run: the poses do not determine every identifiable parameter";
-    } else if (o.draws > 0) {
-      MonteCarloOptions mo;
-      mo.draws = o.draws;
-      mo.seed = o.seed * 1000003ULL + static_cast<uint64_t>(count);
-      mo.threads = problem.solver.num_threads;
-      row.monte_carlo_draws = o.draws;
-      try {
-        const MonteCarloResult mc = RunMonteCarlo(SubsetProblem(problem, row.indices), mo, SilentReporter());
-        row.monte_carlo_rms_m = mc.held_out_rms_m;
-        row.monte_carlo_converged = mc.converged;
-      } catch (const InputError& e) {
-        row.monte_carlo_message = e.what();
-      }
-    }
-    char line[300];
-    std::snprintf(line,
-                  sizeof line,
-                  "%4d poses: %s %.4g (random %.4g); predicted rms %.4g mm (random %.4g mm); Monte Carlo %.4g mm",
-                  count,
-                  o.criterion.c_str(),
-                  row.index,
-                  row.index_random,
-                  1e3 * row.predicted_rms_m,
-                  1e3 * row.random_predicted_rms_m,
-                  1e3 * row.monte_carlo_rms_m);
-    reporter.Progress(line);
-    plan.rows.push_back(row);
+    PlanRow row = PlanRowFor(basis, o, count, &plan.index_all);
+    reporter.Progress(RowLine(o, row));
+    plan.rows.push_back(std::move(row));
   }
   return plan;
 }

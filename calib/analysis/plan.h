@@ -23,6 +23,7 @@
 #include <string>
 #include <vector>
 
+#include "calib/analysis/pose_selection.h"
 #include "calib/engine/calibration_problem.h"
 #include "datasets/position/tracker_simulator.h"
 #include "models/base/reporter.h"
@@ -43,7 +44,7 @@ struct PlanOptions {
   // O1 | O3 | O4 (calib/analysis/pose_selection.h), or "accuracy": the O1
   // choice exchanged on the predicted accuracy itself (I-optimal: the mean
   // predicted squared error over the test configurations).
-  std::string criterion = "O1";
+  PoseCriterion criterion = PoseCriterion::kO1;
   int random_subsets = 20;  // random choices of N scored beside the selection
   int draws = 50;           // Monte Carlo draws per row; 0: no check
   // The accuracy wanted [m]: the plan names the fewest poses that predict it

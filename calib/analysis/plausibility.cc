@@ -4,6 +4,8 @@
 #include <cmath>
 #include <cstdio>
 
+#include "models/base/format.h"
+
 namespace calib {
 namespace {
 
@@ -11,12 +13,6 @@ namespace {
 // measure to 40-80 m; a length in millimetres puts it kilometres away).
 constexpr double kRootSetupLimitM = 100.0;
 constexpr double kReachFactor = 3.0;       // a frame on a link farther out than this many reaches
-
-std::string Fmt(const char* format, double x) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, format, x);
-  return buf;
-}
 
 // The set-up frames whose translation (at `values`) is beyond what a cell holds.
 void CheckSetupFrames(const CalibrationProblem& p,

@@ -68,7 +68,7 @@ void GreedyD(const std::vector<Eigen::MatrixXd>& blocks,
 // evaluation of each candidate.
 void GreedyEigen(const std::vector<Eigen::MatrixXd>& blocks,
                  int count,
-                 const std::string& criterion,
+                 PoseCriterion criterion,
                  std::vector<int>* chosen,
                  std::vector<bool>* used) {
   const int n = static_cast<int>(blocks[0].cols());
@@ -105,12 +105,12 @@ void Exchange(const std::vector<Eigen::MatrixXd>& blocks,
     bool improved = false;
     for (int slot = 0; slot < N; ++slot) {
       Eigen::MatrixXd M = Information(blocks, *chosen, n);
-      const double current = o.criterion == "O1" ? LogDet(M) : PoseIndex(M, o.criterion, N);
+      const double current = o.criterion == PoseCriterion::kO1 ? LogDet(M) : PoseIndex(M, o.criterion, N);
       const Eigen::MatrixXd& Gi = blocks[(*chosen)[slot]];
       const Eigen::MatrixXd M_minus = M - Gi.transpose() * Gi;
       int best = -1;
       double best_value = current;
-      if (o.criterion == "O1") {
+      if (o.criterion == PoseCriterion::kO1) {
         const Eigen::LLT<Eigen::MatrixXd> llt(M_minus);
         if (llt.info() != Eigen::Success) continue;  // this pose is needed for full rank
         const Eigen::MatrixXd Minv_minus = llt.solve(Eigen::MatrixXd::Identity(n, n));
@@ -149,9 +149,17 @@ void Exchange(const std::vector<Eigen::MatrixXd>& blocks,
 
 }  // namespace
 
+const NameTable<PoseCriterion>& PoseCriterionNames() {
+  static const NameTable<PoseCriterion> names = {{PoseCriterion::kO1, "O1"},
+                                                 {PoseCriterion::kO3, "O3"},
+                                                 {PoseCriterion::kO4, "O4"},
+                                                 {PoseCriterion::kAccuracy, "accuracy"}};
+  return names;
+}
+
 bool PoseSelectionOptions::IsValid(int num_samples, std::string* error) const {
-  if (criterion != "O1" && criterion != "O3" && criterion != "O4") {
-    *error = "--criterion must be O1, O3 or O4, got '" + criterion + "'";
+  if (criterion == PoseCriterion::kAccuracy) {
+    *error = "--criterion must be O1, O3 or O4 (accuracy is calib plan's), got 'accuracy'";
     return false;
   }
   if (count < 1 || count >= num_samples) {
@@ -162,13 +170,13 @@ bool PoseSelectionOptions::IsValid(int num_samples, std::string* error) const {
   return true;
 }
 
-double PoseIndex(const Eigen::MatrixXd& M, const std::string& criterion, int n_poses) {
+double PoseIndex(const Eigen::MatrixXd& M, PoseCriterion criterion, int n_poses) {
   // sigma_i(J) = sqrt(lambda_i(J^T J)).
   const Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> eig(M, Eigen::EigenvaluesOnly);
   const Eigen::VectorXd lambda = eig.eigenvalues().cwiseMax(0.0);  // ascending
   const double lmin = lambda[0], lmax = lambda[lambda.size() - 1];
-  if (criterion == "O3") return std::sqrt(lmin);
-  if (criterion == "O4") return lmax > 0 ? lmin / std::sqrt(lmax) : 0.0;
+  if (criterion == PoseCriterion::kO3) return std::sqrt(lmin);
+  if (criterion == PoseCriterion::kO4) return lmax > 0 ? lmin / std::sqrt(lmax) : 0.0;
   if (lmin <= 0) return 0.0;
   return std::exp(0.5 * lambda.array().log().mean()) / std::sqrt(static_cast<double>(n_poses));
 }
@@ -214,7 +222,7 @@ PoseSelection SelectPoses(const std::vector<Eigen::MatrixXd>& blocks, const Pose
   std::vector<int> chosen;
   std::vector<bool> used(blocks.size(), false);
   const double eps = 1e-9 * M_all.trace() / n;
-  if (o.criterion == "O1") {
+  if (o.criterion == PoseCriterion::kO1) {
     GreedyD(blocks, o.count, eps, &chosen, &used);
   } else {
     // Eigenvalue criteria are flat until the information is full rank: start

@@ -9,12 +9,20 @@
 #include <vector>
 
 #include "calib/engine/calibration_problem.h"
+#include "models/base/name_table.h"
 
 namespace calib {
 
+// What a choice of poses maximises: an observability index of the
+// identifiable parameters, O1 (D-optimal), O3 (E-optimal), O4 (noise
+// amplification), or (planning only) the predicted accuracy itself.
+enum class PoseCriterion { kO1, kO3, kO4, kAccuracy };
+// O1 | O3 | O4 | accuracy
+const NameTable<PoseCriterion>& PoseCriterionNames();
+
 struct PoseSelectionOptions {
-  int count = 30;                // N
-  std::string criterion = "O1";  // O1 (D-optimal) | O3 (E-optimal) | O4 (noise amplification)
+  int count = 30;  // N
+  PoseCriterion criterion = PoseCriterion::kO1;  // an index: O1, O3 or O4
   int max_exchange_passes = 20;
   int random_subsets = 20;  // for the random baseline
   uint64_t seed = 1;
@@ -40,7 +48,7 @@ struct PoseSelection {
 std::vector<Eigen::MatrixXd> SampleBlocks(const CalibrationProblem& problem, int* num_parameters);
 
 // Observability index of the information matrix M = sum G_k^T G_k of `n_poses` poses.
-double PoseIndex(const Eigen::MatrixXd& M, const std::string& criterion, int n_poses);
+double PoseIndex(const Eigen::MatrixXd& M, PoseCriterion criterion, int n_poses);
 
 PoseSelection SelectPoses(const std::vector<Eigen::MatrixXd>& blocks, const PoseSelectionOptions& options);
 

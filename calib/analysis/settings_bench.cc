@@ -16,26 +16,23 @@
 
 namespace calib {
 namespace {
-bool IsDense(const std::string& s) { return s == "dense_qr" || s == "dense_normal_cholesky" || s == "dense_schur"; }
-bool IsSparse(const std::string& s) { return s == "sparse_normal_cholesky" || s == "sparse_schur"; }
-
 bool SameLoss(const LossOptions& a, const LossOptions& b) {
-  return a.type == b.type && (a.type == "none" || a.scale == b.scale);
+  return a.type == b.type && (a.type == LossType::kNone || a.scale == b.scale);
 }
 
 ceres::Solver::Options CeresOptions(const CalibrationProblem& p, const BenchSetting& s) {
   SolverOptions solver = p.solver;
   solver.linear_solver = s.linear_solver;
-  solver.trust_region_strategy = s.trust_region == "levenberg_marquardt" ? "levenberg_marquardt" : "dogleg";
+  solver.trust_region_strategy = s.trust_region;
   solver.num_threads = s.threads;
   ceres::Solver::Options o = ToCeresOptions(solver);
-  o.dogleg_type = s.trust_region == "dogleg_subspace" ? ceres::SUBSPACE_DOGLEG : ceres::TRADITIONAL_DOGLEG;
   o.jacobi_scaling = s.jacobi_scaling;
   if (IsDense(s.linear_solver)) {
-    o.dense_linear_algebra_library_type = s.backend == "lapack" ? ceres::LAPACK : ceres::EIGEN;
+    o.dense_linear_algebra_library_type = s.backend == Backend::kLapack ? ceres::LAPACK : ceres::EIGEN;
   }
   if (IsSparse(s.linear_solver)) {
-    o.sparse_linear_algebra_library_type = s.backend == "eigen_sparse" ? ceres::EIGEN_SPARSE : ceres::SUITE_SPARSE;
+    o.sparse_linear_algebra_library_type =
+        s.backend == Backend::kEigenSparse ? ceres::EIGEN_SPARSE : ceres::SUITE_SPARSE;
   }
   return o;
 }
@@ -64,8 +61,7 @@ Solved SolveOnce(const CalibrationProblem& p,
   Solved out;
   out.values = start;
   AssemblyOptions assembly_options;
-  assembly_options.residuals.numeric_derivatives = s.derivatives == "numeric";
-  assembly_options.residuals.chain_autodiff = s.derivatives == "chain_autodiff";
+  assembly_options.residuals.derivatives = s.derivatives;
   if (s.loss) assembly_options.residuals.loss = &*s.loss;
   assembly_options.threads = s.threads;
   Assembly assembly = Assemble(p, set, &out.values, assembly_options);
@@ -137,6 +133,147 @@ BenchSetting CombineWinners(const std::vector<BenchResult>& results) {
   return out;
 }
 
+// What timing every setting shares; the reference's solution is kept once
+// it is timed.
+struct BenchContext {
+  const CalibrationProblem& p;
+  const BenchOptions& options;
+  const ParameterSet& set;
+  const ParameterValues& start;
+  std::vector<Coordinate> coords;
+  ParameterValues reference_values;  // empty until the reference has run
+  std::vector<double> sigma;         // per coordinate at the reference's solution; 0: unknown
+};
+
+// The solves after the warm-up ones.
+std::vector<Solved> TimedRuns(const BenchContext& bench, const BenchSetting& s) {
+  std::vector<Solved> runs;
+  for (int i = 0; i < bench.options.warmup + bench.options.repeats; ++i) {
+    ThrowIfInterrupted("the settings bench");
+    Solved solved = SolveOnce(bench.p, bench.set, bench.start, s);
+    if (i >= bench.options.warmup) runs.push_back(std::move(solved));
+  }
+  return runs;
+}
+
+// The times of `runs` into `r`, with the split of the time and the outcome
+// of the run whose time is closest to the median; returns that run.
+const Solved& RecordTimes(const std::vector<Solved>& runs, BenchResult* r) {
+  for (const Solved& run : runs) r->times_s.push_back(run.summary.total_time_in_seconds);
+  r->median_s = Median(r->times_s);
+  r->min_s = *std::min_element(r->times_s.begin(), r->times_s.end());
+  r->max_s = *std::max_element(r->times_s.begin(), r->times_s.end());
+  const Solved* median_run = &runs[0];
+  for (const Solved& run : runs) {
+    if (std::abs(run.summary.total_time_in_seconds - r->median_s) <
+        std::abs(median_run->summary.total_time_in_seconds - r->median_s)) {
+      median_run = &run;
+    }
+  }
+  const ceres::Solver::Summary& sum = median_run->summary;
+  r->preprocessor_s = sum.preprocessor_time_in_seconds;
+  r->residual_s = sum.residual_evaluation_time_in_seconds;
+  r->jacobian_s = sum.jacobian_evaluation_time_in_seconds;
+  r->linear_solver_s = sum.linear_solver_time_in_seconds;
+  r->iterations = static_cast<int>(sum.iterations.size()) - 1;
+  r->jacobian_evaluations = sum.num_jacobian_evaluations;
+  r->initial_cost = sum.initial_cost;
+  r->final_cost = sum.final_cost;
+  r->termination = ceres::TerminationTypeToString(sum.termination_type);
+  r->message = sum.message;
+  r->converged = sum.termination_type == ceres::CONVERGENCE;
+  return *median_run;
+}
+
+// How far `values` lie from the reference's solution over the free
+// coordinates: in their units, and in sigmas where the reference has them.
+void CompareWithReference(const BenchContext& bench, const ParameterValues& values, BenchResult* r) {
+  const std::vector<double> x = CoordinateValues(bench.p.layout, values, bench.reference_values);
+  const std::vector<double> x_ref = CoordinateValues(bench.p.layout, bench.reference_values, bench.reference_values);
+  bool any_sigma = false;
+  double in_sigma = 0;
+  for (size_t c = 0; c < bench.coords.size(); ++c) {
+    if (!bench.set.free[bench.coords[c].block][bench.coords[c].index]) continue;
+    const double d = std::abs(x[c] - x_ref[c]);
+    r->parameter_max_difference = std::max(r->parameter_max_difference, d);
+    if (bench.sigma[c] > 0) {
+      any_sigma = true;
+      in_sigma = std::max(in_sigma, d / bench.sigma[c]);
+    }
+  }
+  if (any_sigma) r->parameter_max_difference_sigma = in_sigma;
+}
+
+// The progress line of a setting that ran, headed by `head`.
+std::string ResultLine(const char* head, const BenchResult& r) {
+  char line[400];
+  std::snprintf(line,
+                sizeof line,
+                "%s: median %.3f ms (%.3f-%.3f), %d iterations, cost %.9e, %s%s",
+                head,
+                r.median_s * 1e3,
+                r.min_s * 1e3,
+                r.max_s * 1e3,
+                r.iterations,
+                r.final_cost,
+                r.termination.c_str(),
+                !r.comparable ? " (another cost function)"
+                : r.agrees    ? ""
+                              : " (DISAGREES with the reference)");
+  return line;
+}
+
+// Times setting k (of `of`, as the progress line shows it) into `results`,
+// whose first is the reference (k == 0: this one).
+void TimeSetting(BenchContext* bench,
+                 const BenchSetting& setting,
+                 int k,
+                 const std::string& of,
+                 Reporter& reporter,
+                 std::vector<BenchResult>* results) {
+  BenchResult r;
+  r.setting = setting;
+  const BenchSetting& s = r.setting;
+  char head[240];
+  std::snprintf(head, sizeof head, "bench [%d/%s] %s", k + 1, of.c_str(), s.name.c_str());
+  r.comparable = true;
+  if (s.loss) {
+    for (const Dataset& d : bench->p.datasets) r.comparable = r.comparable && SameLoss(d.spec.loss, *s.loss);
+  }
+  try {
+    const std::vector<Solved> runs = TimedRuns(*bench, s);
+    const Solved& median_run = RecordTimes(runs, &r);
+    if (k == 0) {
+      bench->reference_values = median_run.values;
+      bench->sigma = CoordinateSigmas(bench->p, bench->set, bench->reference_values, bench->coords);
+    }
+    if (!bench->reference_values.empty()) CompareWithReference(*bench, median_run.values, &r);
+  } catch (const SettingRefused& e) {
+    r.error = e.what();
+  }
+  if (r.error.empty()) {
+    const BenchResult& ref = k == 0 ? r : (*results)[0];
+    r.cost_relative_difference =
+        std::abs(r.final_cost - ref.final_cost) / std::max(ref.final_cost, std::numeric_limits<double>::min());
+    r.agrees =
+        r.converged && ref.converged && r.comparable && r.cost_relative_difference <= bench->options.cost_tolerance;
+    reporter.Progress(ResultLine(head, r));
+  } else {
+    reporter.Progress(std::string(head) + ": not run: " + r.error);
+  }
+  results->push_back(std::move(r));
+}
+
+// The index of the fastest setting that agrees with the reference, or -1.
+int FastestAgreeing(const std::vector<BenchResult>& results) {
+  int fastest = -1;
+  for (int k = 0; k < static_cast<int>(results.size()); ++k) {
+    const BenchResult& r = results[k];
+    if (r.agrees && (fastest < 0 || r.median_s < results[fastest].median_s)) fastest = k;
+  }
+  return fastest;
+}
+
 }  // namespace
 
 BenchReport RunSettingsBench(const CalibrationProblem& p, const BenchOptions& options, Reporter& reporter) {
@@ -154,113 +291,16 @@ BenchReport RunSettingsBench(const CalibrationProblem& p, const BenchOptions& op
   report.num_parameters = set.NumFree();
   const ParameterValues start = StartValues(p, set, observed.observed, 0);
 
-  const std::vector<Coordinate> coords = Coordinates(p.layout);
-  ParameterValues reference_values;
-  std::vector<double> sigma;  // per coordinate at the reference's solution; 0: unknown
+  BenchContext bench{p, options, set, start, Coordinates(p.layout), {}, {}};
   const int n = static_cast<int>(options.settings.size());
-  // Times setting k (of n shown in the progress line) into report.results.
-  auto time_setting = [&](const BenchSetting& setting, int k, const std::string& of) {
-    BenchResult r;
-    r.setting = setting;
-    const BenchSetting& s = r.setting;
-    char head[240];
-    std::snprintf(head, sizeof head, "bench [%d/%s] %s", k + 1, of.c_str(), s.name.c_str());
-    r.comparable = true;
-    if (s.loss) {
-      for (const Dataset& d : p.datasets) r.comparable = r.comparable && SameLoss(d.spec.loss, *s.loss);
-    }
-    try {
-      std::vector<Solved> runs;
-      for (int i = 0; i < options.warmup + options.repeats; ++i) {
-        ThrowIfInterrupted("the settings bench");
-        Solved solved = SolveOnce(p, set, start, s);
-        if (i >= options.warmup) runs.push_back(std::move(solved));
-      }
-      for (const Solved& run : runs) r.times_s.push_back(run.summary.total_time_in_seconds);
-      r.median_s = Median(r.times_s);
-      r.min_s = *std::min_element(r.times_s.begin(), r.times_s.end());
-      r.max_s = *std::max_element(r.times_s.begin(), r.times_s.end());
-      // The run whose time is closest to the median, for the split of its time.
-      const Solved* median_run = &runs[0];
-      for (const Solved& run : runs) {
-        if (std::abs(run.summary.total_time_in_seconds - r.median_s) <
-            std::abs(median_run->summary.total_time_in_seconds - r.median_s)) {
-          median_run = &run;
-        }
-      }
-      const ceres::Solver::Summary& sum = median_run->summary;
-      r.preprocessor_s = sum.preprocessor_time_in_seconds;
-      r.residual_s = sum.residual_evaluation_time_in_seconds;
-      r.jacobian_s = sum.jacobian_evaluation_time_in_seconds;
-      r.linear_solver_s = sum.linear_solver_time_in_seconds;
-      r.iterations = static_cast<int>(sum.iterations.size()) - 1;
-      r.jacobian_evaluations = sum.num_jacobian_evaluations;
-      r.initial_cost = sum.initial_cost;
-      r.final_cost = sum.final_cost;
-      r.termination = ceres::TerminationTypeToString(sum.termination_type);
-      r.message = sum.message;
-      r.converged = sum.termination_type == ceres::CONVERGENCE;
-      if (k == 0) {
-        reference_values = median_run->values;
-        sigma = CoordinateSigmas(p, set, reference_values, coords);
-      }
-      if (!reference_values.empty()) {
-        const std::vector<double> x = CoordinateValues(p.layout, median_run->values, reference_values);
-        const std::vector<double> x_ref = CoordinateValues(p.layout, reference_values, reference_values);
-        bool any_sigma = false;
-        double in_sigma = 0;
-        for (size_t c = 0; c < coords.size(); ++c) {
-          if (!set.free[coords[c].block][coords[c].index]) continue;
-          const double d = std::abs(x[c] - x_ref[c]);
-          r.parameter_max_difference = std::max(r.parameter_max_difference, d);
-          if (sigma[c] > 0) {
-            any_sigma = true;
-            in_sigma = std::max(in_sigma, d / sigma[c]);
-          }
-        }
-        if (any_sigma) r.parameter_max_difference_sigma = in_sigma;
-      }
-    } catch (const SettingRefused& e) {
-      r.error = e.what();
-    }
-    if (r.error.empty()) {
-      const BenchResult& ref = k == 0 ? r : report.results[0];
-      r.cost_relative_difference =
-          std::abs(r.final_cost - ref.final_cost) / std::max(ref.final_cost, std::numeric_limits<double>::min());
-      r.agrees = r.converged && ref.converged && r.comparable && r.cost_relative_difference <= options.cost_tolerance;
-      char line[400];
-      std::snprintf(line,
-                    sizeof line,
-                    "%s: median %.3f ms (%.3f-%.3f), %d iterations, cost %.9e, %s%s",
-                    head,
-                    r.median_s * 1e3,
-                    r.min_s * 1e3,
-                    r.max_s * 1e3,
-                    r.iterations,
-                    r.final_cost,
-                    r.termination.c_str(),
-                    !r.comparable ? " (another cost function)"
-                    : r.agrees    ? ""
-                                  : " (DISAGREES with the reference)");
-      reporter.Progress(line);
-    } else {
-      reporter.Progress(std::string(head) + ": not run: " + r.error);
-    }
-    report.results.push_back(std::move(r));
-  };
-  for (int k = 0; k < n; ++k) time_setting(options.settings[k], k, std::to_string(n));
+  for (int k = 0; k < n; ++k) TimeSetting(&bench, options.settings[k], k, std::to_string(n), reporter, &report.results);
   if (options.combine_winners && !report.results.empty()) {
     const BenchSetting combined = CombineWinners(report.results);
     bool timed = false;
     for (const BenchResult& r : report.results) timed = timed || SameSolverSetting(r.setting, combined);
-    if (!timed) time_setting(combined, n, std::to_string(n) + "+1");
+    if (!timed) TimeSetting(&bench, combined, n, std::to_string(n) + "+1", reporter, &report.results);
   }
-  for (int k = 0; k < static_cast<int>(report.results.size()); ++k) {
-    const BenchResult& r = report.results[k];
-    if (r.agrees && (report.fastest_agreeing < 0 || r.median_s < report.results[report.fastest_agreeing].median_s)) {
-      report.fastest_agreeing = k;
-    }
-  }
+  report.fastest_agreeing = FastestAgreeing(report.results);
   return report;
 }
 

@@ -4,12 +4,17 @@
 #include <string>
 #include <vector>
 
+#include "models/base/name_table.h"
+
 namespace calib {
 
+// Column scaling of the whitened Jacobian: column_norm (1/|J_j|) or
+// prior_sigma (each parameter's prior sigma; every free value needs one).
+enum class ColumnScaling { kColumnNorm, kPriorSigma };
+const NameTable<ColumnScaling>& ColumnScalingNames();
+
 struct AnalysisOptions {
-  // Column scaling of the whitened Jacobian: "column_norm" (1/|J_j|) or
-  // "prior_sigma" (each parameter's prior sigma; every free value needs one).
-  std::string scaling = "column_norm";
+  ColumnScaling scaling = ColumnScaling::kColumnNorm;
   double rank_tolerance = 1e-8;      // sigma_i <= tol * sigma_1: not identifiable
   double weak_threshold = 1e-2;      // sigma_i / sigma_1 below this: weakly identifiable
   double coefficient_cutoff = 0.01;  // terms below this fraction of the largest are dropped

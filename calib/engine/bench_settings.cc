@@ -1,5 +1,9 @@
 #include "calib/engine/bench_settings.h"
 
+#include <mutex>
+
+#include "calib/engine/job_blocks.h"
+
 #include <algorithm>
 #include <cstdio>
 
@@ -9,38 +13,17 @@
 namespace calib {
 namespace {
 
-const std::vector<std::string> kLinearSolvers = {"dense_qr",
-                                                 "dense_normal_cholesky",
-                                                 "sparse_normal_cholesky",
-                                                 "dense_schur",
-                                                 "sparse_schur",
-                                                 "iterative_schur",
-                                                 "cgnr"};
-const std::vector<std::string> kTrustRegions = {"levenberg_marquardt", "dogleg_traditional", "dogleg_subspace"};
-const std::vector<std::string> kDerivatives = {"chain_rule", "chain_autodiff", "numeric"};
-const std::vector<std::string> kDenseBackends = {"eigen", "lapack"};
-const std::vector<std::string> kSparseBackends = {"suite_sparse", "eigen_sparse"};
-
-bool IsDense(const std::string& s) { return s == "dense_qr" || s == "dense_normal_cholesky" || s == "dense_schur"; }
-bool IsSparse(const std::string& s) { return s == "sparse_normal_cholesky" || s == "sparse_schur"; }
-
 // The backends a linear solver runs on (none for the iterative ones).
-std::vector<std::string> Backends(const std::string& solver,
-                                  const std::vector<std::string>& dense,
-                                  const std::vector<std::string>& sparse) {
+std::vector<Backend> Backends(LinearSolver solver, const std::vector<Backend>& dense, const std::vector<Backend>& sparse) {
   if (IsDense(solver)) return dense;
   if (IsSparse(solver)) return sparse;
-  return {""};
-}
-
-std::string DefaultBackend(const std::string& solver) {
-  return IsDense(solver) ? "eigen" : IsSparse(solver) ? "suite_sparse" : "";
+  return {Backend::kNone};
 }
 
 std::string LossName(const LossOptions& l) {
-  if (l.type == "none") return "none";
+  if (l.type == LossType::kNone) return "none";
   char s[80];
-  std::snprintf(s, sizeof s, "%s(%g)", l.type.c_str(), l.scale);
+  std::snprintf(s, sizeof s, "%s(%g)", LossTypeNames().Name(l.type), l.scale);
   return s;
 }
 
@@ -63,15 +46,28 @@ bool HasNuisance(const CalibrationProblem& p) {
   return false;
 }
 
-std::vector<std::string> ChoiceList(JsonObject& obj, const std::string& key, const std::vector<std::string>& choices) {
-  const std::vector<std::string> values = obj.Strings(key);
-  if (values.empty()) obj.Fail(key, "expected at least one value");
-  for (const std::string& v : values) {
-    if (std::find(choices.begin(), choices.end(), v) == choices.end()) {
-      std::string list;
-      for (const std::string& c : choices) list += (list.empty() ? "" : ", ") + c;
-      obj.Fail(key, "unknown value '" + v + "' (expected one of " + list + ")");
+// A non-empty array of names from `table` (or from `allowed`, a part of it).
+template <class E>
+std::vector<E> ChoiceList(JsonObject& obj,
+                          const std::string& key,
+                          const NameTable<E>& table,
+                          const std::vector<E>& allowed = {}) {
+  const std::vector<std::string> names = obj.Strings(key);
+  if (names.empty()) obj.Fail(key, "expected at least one value");
+  std::string list;
+  for (const std::string& n : table.Names()) {
+    const E v = *table.Find(n);
+    if (allowed.empty() || std::find(allowed.begin(), allowed.end(), v) != allowed.end()) {
+      list += (list.empty() ? "" : ", ") + n;
     }
+  }
+  std::vector<E> values;
+  for (const std::string& n : names) {
+    const std::optional<E> v = table.Find(n);
+    if (!v || (!allowed.empty() && std::find(allowed.begin(), allowed.end(), *v) == allowed.end())) {
+      obj.Fail(key, "unknown value '" + n + "' (expected one of " + list + ")");
+    }
+    values.push_back(*v);
   }
   return values;
 }
@@ -102,18 +98,150 @@ std::vector<int> ThreadList(JsonObject& obj, const std::string& key) {
 
 // Every value of each dimension; the reference's value first.
 struct Dimensions {
-  std::vector<std::pair<std::string, std::string>> linear;  // (solver, backend)
-  std::vector<std::string> trust_region;
+  std::vector<std::pair<LinearSolver, Backend>> linear;
+  std::vector<TrustRegion> trust_region;
   std::vector<bool> jacobi;
   std::vector<int> threads;
   std::vector<std::optional<LossOptions>> loss;
-  std::vector<std::string> derivatives;
+  std::vector<Derivatives> derivatives;
 };
+
+const std::vector<Backend> kDenseBackends = {Backend::kEigen, Backend::kLapack};
+const std::vector<Backend> kSparseBackends = {Backend::kSuiteSparse, Backend::kEigenSparse};
+const std::vector<TrustRegion> kTrustRegions = {
+    TrustRegion::kLevenbergMarquardt, TrustRegion::kDoglegTraditional, TrustRegion::kDoglegSubspace};
+const std::vector<Derivatives> kDerivatives = {Derivatives::kChainRule, Derivatives::kChainAutodiff, Derivatives::kNumeric};
 
 template <typename T>
 void PutFirst(const T& reference, std::vector<T>* values) {
   values->erase(std::remove(values->begin(), values->end(), reference), values->end());
   values->insert(values->begin(), reference);
+}
+
+// The values of each dimension, the defaults where the block lists none,
+// and which dimensions it lists.
+struct BenchDimensions {
+  Dimensions all;  // all.linear: from solvers and backends once the block is read
+  std::vector<LinearSolver> solvers;
+  std::vector<Backend> dense = kDenseBackends, sparse = kSparseBackends;
+  bool one_at_a_time = true;
+  bool has_linear = false, has_tr = false, has_jacobi = false, has_threads = false, has_loss = false,
+       has_derivatives = false;
+};
+
+// The one-at-a-time defaults. Per-sample unknowns rule out the dense
+// solvers and every derivative code but the chain rule; the Schur solvers
+// need blocks to eliminate.
+BenchDimensions DefaultDimensions(const CalibrationProblem& p) {
+  BenchDimensions d;
+  const bool nuisance = HasNuisance(p);
+  d.solvers = {LinearSolver::kSparseNormalCholesky, LinearSolver::kCgnr};
+  if (!nuisance) d.solvers.insert(d.solvers.begin(), {LinearSolver::kDenseQr, LinearSolver::kDenseNormalCholesky});
+  if (HasEliminableBlocks(p) || nuisance) {
+    for (LinearSolver s : {LinearSolver::kDenseSchur, LinearSolver::kSparseSchur, LinearSolver::kIterativeSchur}) {
+      d.solvers.push_back(s);
+    }
+  }
+  d.all.trust_region = kTrustRegions;
+  d.all.jacobi = {true, false};
+  d.all.threads = {1, 2};
+  d.all.derivatives = nuisance ? std::vector<Derivatives>{Derivatives::kChainRule} : kDerivatives;
+  d.all.loss = {std::nullopt};
+  LossOptions huber;
+  huber.type = LossType::kHuber;
+  d.all.loss.push_back(huber);
+  return d;
+}
+
+// A "bench" block over the defaults: the dimensions it lists into `d`, the
+// repeats, warm-up and tolerance into `options`.
+void ReadBenchBlock(JsonObject obj, BenchOptions* options, BenchDimensions* d) {
+  obj.CheckKeys({"combine",
+                 "repeats",
+                 "warmup",
+                 "cost_tolerance",
+                 "linear_solver",
+                 "dense_backend",
+                 "sparse_backend",
+                 "trust_region",
+                 "jacobi_scaling",
+                 "threads",
+                 "loss",
+                 "derivatives"});
+  d->one_at_a_time = obj.Choice("combine", "one_at_a_time", {"one_at_a_time", "product"}) == "one_at_a_time";
+  options->repeats = obj.Int("repeats", options->repeats, 1, 1000);
+  options->warmup = obj.Int("warmup", options->warmup, 0, 100);
+  options->cost_tolerance = obj.Positive("cost_tolerance", options->cost_tolerance, 1, "");
+  if ((d->has_linear = obj.Has("linear_solver"))) d->solvers = ChoiceList(obj, "linear_solver", LinearSolverNames());
+  if (obj.Has("dense_backend")) d->dense = ChoiceList(obj, "dense_backend", BackendNames(), kDenseBackends);
+  if (obj.Has("sparse_backend")) d->sparse = ChoiceList(obj, "sparse_backend", BackendNames(), kSparseBackends);
+  d->has_linear = d->has_linear || obj.Has("dense_backend") || obj.Has("sparse_backend");
+  Dimensions& all = d->all;
+  if ((d->has_tr = obj.Has("trust_region"))) all.trust_region = ChoiceList(obj, "trust_region", TrustRegionNames());
+  if ((d->has_jacobi = obj.Has("jacobi_scaling"))) all.jacobi = BoolList(obj, "jacobi_scaling");
+  if ((d->has_threads = obj.Has("threads"))) all.threads = ThreadList(obj, "threads");
+  if ((d->has_derivatives = obj.Has("derivatives"))) {
+    all.derivatives = ChoiceList(obj, "derivatives", DerivativesNames());
+  }
+  if ((d->has_loss = obj.Has("loss"))) {
+    all.loss = {std::nullopt};
+    for (JsonObject& l : obj.Objects("loss")) all.loss.push_back(ReadLoss(l));
+  }
+  obj.Finish();
+}
+
+// Each dimension varied alone around the reference (whose values go first
+// in `all`, so that the others are the variations).
+void AddOneAtATime(const BenchSetting& ref, Dimensions* all, std::vector<BenchSetting>* settings) {
+  PutFirst({ref.linear_solver, ref.backend}, &all->linear);
+  PutFirst(ref.trust_region, &all->trust_region);
+  PutFirst(ref.jacobi_scaling, &all->jacobi);
+  PutFirst(ref.threads, &all->threads);
+  PutFirst(ref.derivatives, &all->derivatives);
+  auto vary = [&](auto values, auto set) {
+    for (size_t k = 1; k < values.size(); ++k) {
+      BenchSetting s = ref;
+      set(&s, values[k]);
+      settings->push_back(s);
+    }
+  };
+  vary(all->linear, [](BenchSetting* s, const std::pair<LinearSolver, Backend>& v) {
+    s->linear_solver = v.first;
+    s->backend = v.second;
+  });
+  vary(all->trust_region, [](BenchSetting* s, TrustRegion v) { s->trust_region = v; });
+  vary(all->jacobi, [](BenchSetting* s, bool v) { s->jacobi_scaling = v; });
+  vary(all->threads, [](BenchSetting* s, int v) { s->threads = v; });
+  vary(all->loss, [](BenchSetting* s, const std::optional<LossOptions>& v) { s->loss = v; });
+  vary(all->derivatives, [](BenchSetting* s, Derivatives v) { s->derivatives = v; });
+}
+
+// Every combination of the listed values; the dimensions the block does not
+// list stay at the reference's value. The reference itself is first already.
+void AddProduct(const BenchSetting& ref, const BenchDimensions& d, std::vector<BenchSetting>* settings) {
+  Dimensions all = d.all;
+  if (!d.has_linear) all.linear = {{ref.linear_solver, ref.backend}};
+  if (!d.has_tr) all.trust_region = {ref.trust_region};
+  if (!d.has_jacobi) all.jacobi = {ref.jacobi_scaling};
+  if (!d.has_threads) all.threads = {ref.threads};
+  if (!d.has_loss) all.loss = {std::nullopt};
+  if (!d.has_derivatives) all.derivatives = {ref.derivatives};
+  for (const auto& lin : all.linear)
+    for (TrustRegion tr : all.trust_region)
+      for (bool jacobi : all.jacobi)
+        for (int threads : all.threads)
+          for (const auto& loss : all.loss)
+            for (Derivatives der : all.derivatives) {
+              BenchSetting s = ref;
+              s.linear_solver = lin.first;
+              s.backend = lin.second;
+              s.trust_region = tr;
+              s.jacobi_scaling = jacobi;
+              s.threads = threads;
+              s.loss = loss;
+              s.derivatives = der;
+              if (DescribeSetting(s, ref) != "reference") settings->push_back(s);
+            }
 }
 
 }  // namespace
@@ -122,13 +250,14 @@ std::string DescribeSetting(const BenchSetting& s, const BenchSetting& ref) {
   std::string name;
   auto add = [&](const std::string& part) { name += (name.empty() ? "" : ", ") + part; };
   if (s.linear_solver != ref.linear_solver || s.backend != ref.backend) {
-    add(s.linear_solver + (s.backend.empty() ? "" : " (" + s.backend + ")"));
+    const std::string backend = BackendNames().Name(s.backend);
+    add(LinearSolverNames().Name(s.linear_solver) + (backend.empty() ? "" : " (" + backend + ")"));
   }
-  if (s.trust_region != ref.trust_region) add(s.trust_region);
+  if (s.trust_region != ref.trust_region) add(TrustRegionNames().Name(s.trust_region));
   if (s.jacobi_scaling != ref.jacobi_scaling) add(s.jacobi_scaling ? "jacobi scaling" : "no jacobi scaling");
   if (s.threads != ref.threads) add(std::to_string(s.threads) + " threads");
   if (s.loss) add("loss " + LossName(*s.loss));
-  if (s.derivatives != ref.derivatives) add(s.derivatives + " derivatives");
+  if (s.derivatives != ref.derivatives) add(DerivativesNames().Name(s.derivatives) + std::string(" derivatives"));
   return name.empty() ? "reference" : name;
 }
 
@@ -137,11 +266,20 @@ BenchSetting ReferenceSetting(const CalibrationProblem& p) {
   s.name = "reference";
   s.linear_solver = p.solver.linear_solver;
   s.backend = DefaultBackend(s.linear_solver);
-  s.trust_region = p.solver.trust_region_strategy == "dogleg" ? "dogleg_traditional" : "levenberg_marquardt";
+  s.trust_region = p.solver.trust_region_strategy;
   s.jacobi_scaling = true;
   s.threads = p.solver.num_threads;
-  s.derivatives = "chain_rule";
+  s.derivatives = Derivatives::kChainRule;
   return s;
+}
+
+void RegisterBenchJobBlock() {
+  static std::once_flag once;
+  std::call_once(once, [] {
+    RegisterJobBlock("bench", [](const CalibrationProblem& problem, const nlohmann::json& block) {
+      ReadBenchOptions(problem, block, problem.file.string(), "bench");
+    });
+  });
 }
 
 BenchOptions ReadBenchOptions(const CalibrationProblem& p,
@@ -150,115 +288,17 @@ BenchOptions ReadBenchOptions(const CalibrationProblem& p,
                               const std::string& path) {
   const BenchSetting ref = ReferenceSetting(p);
   BenchOptions options;
-  Dimensions all, listed;  // all: the one-at-a-time defaults; listed: what the block names
-  std::vector<std::string> dense = kDenseBackends, sparse = kSparseBackends;
-  std::string combine = "one_at_a_time";
-  const bool nuisance = HasNuisance(p);
-  std::vector<std::string> solvers = {"sparse_normal_cholesky", "cgnr"};
-  if (!nuisance) solvers.insert(solvers.begin(), {"dense_qr", "dense_normal_cholesky"});
-  if (HasEliminableBlocks(p) || nuisance) {
-    for (const char* s : {"dense_schur", "sparse_schur", "iterative_schur"}) solvers.push_back(s);
+  BenchDimensions d = DefaultDimensions(p);
+  if (!block.is_null()) ReadBenchBlock(JsonObject(block, file, path), &options, &d);
+  for (LinearSolver s : d.solvers) {
+    for (Backend b : Backends(s, d.dense, d.sparse)) d.all.linear.push_back({s, b});
   }
-  all.trust_region = kTrustRegions;
-  all.jacobi = {true, false};
-  all.threads = {1, 2};
-  all.derivatives = nuisance ? std::vector<std::string>{"chain_rule"} : kDerivatives;
-  all.loss = {std::nullopt};
-  {
-    LossOptions huber;
-    huber.type = "huber";
-    all.loss.push_back(huber);
-  }
-  bool has_linear = false, has_tr = false, has_jacobi = false, has_threads = false, has_loss = false,
-       has_derivatives = false;
-  if (!block.is_null()) {
-    JsonObject obj(block, file, path);
-    obj.CheckKeys({"combine",
-                   "repeats",
-                   "warmup",
-                   "cost_tolerance",
-                   "linear_solver",
-                   "dense_backend",
-                   "sparse_backend",
-                   "trust_region",
-                   "jacobi_scaling",
-                   "threads",
-                   "loss",
-                   "derivatives"});
-    combine = obj.Choice("combine", combine, {"one_at_a_time", "product"});
-    options.repeats = obj.Int("repeats", options.repeats, 1, 1000);
-    options.warmup = obj.Int("warmup", options.warmup, 0, 100);
-    options.cost_tolerance = obj.Positive("cost_tolerance", options.cost_tolerance, 1, "");
-    if ((has_linear = obj.Has("linear_solver"))) solvers = ChoiceList(obj, "linear_solver", kLinearSolvers);
-    if (obj.Has("dense_backend")) dense = ChoiceList(obj, "dense_backend", kDenseBackends);
-    if (obj.Has("sparse_backend")) sparse = ChoiceList(obj, "sparse_backend", kSparseBackends);
-    has_linear = has_linear || obj.Has("dense_backend") || obj.Has("sparse_backend");
-    if ((has_tr = obj.Has("trust_region"))) all.trust_region = ChoiceList(obj, "trust_region", kTrustRegions);
-    if ((has_jacobi = obj.Has("jacobi_scaling"))) all.jacobi = BoolList(obj, "jacobi_scaling");
-    if ((has_threads = obj.Has("threads"))) all.threads = ThreadList(obj, "threads");
-    if ((has_derivatives = obj.Has("derivatives"))) all.derivatives = ChoiceList(obj, "derivatives", kDerivatives);
-    if ((has_loss = obj.Has("loss"))) {
-      all.loss = {std::nullopt};
-      for (JsonObject& l : obj.Objects("loss")) all.loss.push_back(ReadLoss(l));
-    }
-    obj.Finish();
-  }
-  for (const std::string& s : solvers) {
-    for (const std::string& b : Backends(s, dense, sparse)) all.linear.push_back({s, b});
-  }
-  if (combine == "one_at_a_time") {
-    // The reference's value first; the others are varied around it.
-    PutFirst({ref.linear_solver, ref.backend}, &all.linear);
-    PutFirst(ref.trust_region, &all.trust_region);
-    PutFirst(ref.jacobi_scaling, &all.jacobi);
-    PutFirst(ref.threads, &all.threads);
-    PutFirst(ref.derivatives, &all.derivatives);
-  }
-
   options.settings.push_back(ref);
-  if (combine == "one_at_a_time") {
-    auto vary = [&](auto values, auto set) {
-      for (size_t k = 1; k < values.size(); ++k) {
-        BenchSetting s = ref;
-        set(&s, values[k]);
-        options.settings.push_back(s);
-      }
-    };
-    vary(all.linear, [](BenchSetting* s, const std::pair<std::string, std::string>& v) {
-      s->linear_solver = v.first;
-      s->backend = v.second;
-    });
-    vary(all.trust_region, [](BenchSetting* s, const std::string& v) { s->trust_region = v; });
-    vary(all.jacobi, [](BenchSetting* s, bool v) { s->jacobi_scaling = v; });
-    vary(all.threads, [](BenchSetting* s, int v) { s->threads = v; });
-    vary(all.loss, [](BenchSetting* s, const std::optional<LossOptions>& v) { s->loss = v; });
-    vary(all.derivatives, [](BenchSetting* s, const std::string& v) { s->derivatives = v; });
+  if (d.one_at_a_time) {
+    AddOneAtATime(ref, &d.all, &options.settings);
   } else {
-    // Dimensions the block does not list stay at the reference's value.
-    if (!has_linear) all.linear = {{ref.linear_solver, ref.backend}};
-    if (!has_tr) all.trust_region = {ref.trust_region};
-    if (!has_jacobi) all.jacobi = {ref.jacobi_scaling};
-    if (!has_threads) all.threads = {ref.threads};
-    if (!has_loss) all.loss = {std::nullopt};
-    if (!has_derivatives) all.derivatives = {ref.derivatives};
     options.combine_winners = false;  // the product has tried every combination asked for
-    for (const auto& lin : all.linear)
-      for (const std::string& tr : all.trust_region)
-        for (bool jacobi : all.jacobi)
-          for (int threads : all.threads)
-            for (const auto& loss : all.loss)
-              for (const std::string& der : all.derivatives) {
-                BenchSetting s = ref;
-                s.linear_solver = lin.first;
-                s.backend = lin.second;
-                s.trust_region = tr;
-                s.jacobi_scaling = jacobi;
-                s.threads = threads;
-                s.loss = loss;
-                s.derivatives = der;
-                if (DescribeSetting(s, ref) != "reference")
-                  options.settings.push_back(s);  // the reference is first already
-              }
+    AddProduct(ref, d, &options.settings);
   }
   for (BenchSetting& s : options.settings) s.name = DescribeSetting(s, ref);
   return options;
@@ -266,13 +306,14 @@ BenchOptions ReadBenchOptions(const CalibrationProblem& p,
 
 nlohmann::json ToJson(const BenchSetting& s) {
   nlohmann::json j = {{"name", s.name},
-                      {"linear_solver", s.linear_solver},
-                      {"backend", s.backend},
-                      {"trust_region", s.trust_region},
+                      {"linear_solver", LinearSolverNames().Name(s.linear_solver)},
+                      {"backend", BackendNames().Name(s.backend)},
+                      {"trust_region", TrustRegionNames().Name(s.trust_region)},
                       {"jacobi_scaling", s.jacobi_scaling},
                       {"threads", s.threads},
-                      {"derivatives", s.derivatives}};
-  j["loss"] = s.loss ? nlohmann::json{{"type", s.loss->type}, {"scale", s.loss->scale}} : nlohmann::json("datasets'");
+                      {"derivatives", DerivativesNames().Name(s.derivatives)}};
+  j["loss"] = s.loss ? nlohmann::json{{"type", LossTypeNames().Name(s.loss->type)}, {"scale", s.loss->scale}}
+                     : nlohmann::json("datasets'");
   return j;
 }
 

@@ -13,14 +13,14 @@
 namespace calib {
 
 struct BenchSetting {
-  std::string name;           // what differs from the reference ("reference" for it)
-  std::string linear_solver;  // as SolverOptions::linear_solver
-  std::string backend;        // eigen | lapack (dense), suite_sparse | eigen_sparse (sparse), "" (cgnr)
-  std::string trust_region;   // levenberg_marquardt | dogleg_traditional | dogleg_subspace
+  std::string name;  // what differs from the reference ("reference" for it)
+  LinearSolver linear_solver = LinearSolver::kDenseQr;
+  Backend backend = Backend::kEigen;
+  TrustRegion trust_region = TrustRegion::kLevenbergMarquardt;
   bool jacobi_scaling = true;
   int threads = 1;
   std::optional<LossOptions> loss;  // every dataset's loss; none: each dataset's own
-  std::string derivatives;          // chain_rule | chain_autodiff | numeric
+  Derivatives derivatives = Derivatives::kChainRule;
 };
 
 // The reference setting: the problem's own solver options, chain-rule
@@ -50,6 +50,10 @@ BenchOptions ReadBenchOptions(const CalibrationProblem& problem,
                               const nlohmann::json& block,
                               const std::string& file,
                               const std::string& path);
+
+// Makes "bench" a block job files may hold (calib/engine/job_blocks.h),
+// checked by ReadBenchOptions when the job loads. Idempotent.
+void RegisterBenchJobBlock();
 
 nlohmann::json ToJson(const BenchSetting& setting);
 // What differs from the reference ("reference" when nothing does).

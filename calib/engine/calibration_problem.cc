@@ -6,18 +6,17 @@
 
 #include "datasets/io/csv.h"
 #include "datasets/io/sample_io.h"
-#include "problems/point/point_path_builder.h"
+#include "models/kinematic_path.h"
 
 #include "models/base/errors.h"
 
 namespace calib {
 
-bool SolverOptions::IsValid(std::string* error) const {
-  if (!(function_tolerance >= 0) || !(gradient_tolerance >= 0) || !(parameter_tolerance >= 0)) {
-    *error = "tolerances must be >= 0";
-    return false;
-  }
-  return loss.IsValid(error);
+const NameTable<ValidationMethod>& ValidationMethodNames() {
+  static const NameTable<ValidationMethod> names = {{ValidationMethod::kNone, ""},
+                                                    {ValidationMethod::kSplit, "split"},
+                                                    {ValidationMethod::kCrossValidation, "cross_validation"}};
+  return names;
 }
 
 CalibrationProblem MakeProblem(std::shared_ptr<const RobotModel> model, std::vector<Dataset> datasets) {

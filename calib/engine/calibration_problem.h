@@ -16,28 +16,12 @@
 
 #include "calib/engine/analysis_options.h"
 #include "calib/engine/parameters.h"
+#include "calib/engine/solver_options.h"
 #include "datasets/dataset.h"
 #include "models/robot_model.h"
 #include "problems/losses.h"
 
 namespace calib {
-
-struct SolverOptions {
-  std::string linear_solver = "dense_qr";  // dense_qr | dense_normal_cholesky | sparse_normal_cholesky | dense_schur |
-                                           // sparse_schur | iterative_schur | cgnr
-  // levenberg_marquardt or dogleg (traditional). Neither wins everywhere
-  // (bench_suite): dogleg reaches the minimum more often from a far start (a
-  // sensor's registration at the identity), LM takes ~10x fewer iterations on
-  // the camera-arm problem; a suspect end says to try the other.
-  std::string trust_region_strategy = "levenberg_marquardt";
-  int max_iterations = 1000;           // iterations cost milliseconds; a far start may need hundreds
-  double function_tolerance = 1e-10;   // |delta cost| / cost
-  double gradient_tolerance = 1e-12;   // max-norm of the projected gradient
-  double parameter_tolerance = 1e-10;  // |delta x| / (|x| + tol)
-  int num_threads = 1;
-  LossOptions loss;  // default loss for every dataset
-  bool IsValid(std::string* error) const;
-};
 
 // Seed eq. (4) perturbation of the initial values over several starts.
 struct Perturbation {
@@ -47,12 +31,16 @@ struct Perturbation {
 };
 
 // The job's `split` or `cross_validation` (calib/analysis/validation.h).
+enum class ValidationMethod { kNone, kSplit, kCrossValidation };
+// "", split, cross_validation: the job's key
+const NameTable<ValidationMethod>& ValidationMethodNames();
+
 struct ValidationOptions {
-  std::string method;     // "split" or "cross_validation"; empty: none
+  ValidationMethod method = ValidationMethod::kNone;
   double fraction = 0.2;  // split: share of each dataset held back, in (0, 1)
   int folds = 5;          // cross_validation: k >= 2
   uint64_t seed = 1;
-  bool enabled() const { return !method.empty(); }
+  bool enabled() const { return method != ValidationMethod::kNone; }
 };
 
 // Where the user will command the robot (job key "workspace"): the
@@ -104,8 +92,6 @@ struct CalibrationProblem {
   // is refused before the solve); empty: made when needed.
   std::vector<std::vector<double>> workspace_configurations;
   std::string workspace_source;
-  nlohmann::json evaluation;  // seed-002 "evaluation" block (null when absent), read by calib/seeds
-  nlohmann::json bench;       // "bench" block (null when absent), read by calib bench
 };
 
 // The problem of `model` and `datasets`, nothing free yet: the layout with

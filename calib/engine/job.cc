@@ -4,7 +4,7 @@
 #include <cmath>
 #include <cstdio>
 
-#include "calib/engine/bench_settings.h"
+#include "calib/engine/job_blocks.h"
 #include "datasets/io/json_reader.h"
 #include "datasets/io/robot_io.h"
 #include "models/base/plausible.h"
@@ -13,8 +13,8 @@ namespace calib {
 
 LossOptions ReadLoss(JsonObject obj) {
   LossOptions loss;
-  loss.type = obj.Choice("type", "none", {"none", "huber", "cauchy", "soft_l1", "sum_of_norms"});
-  loss.scale = obj.Positive("scale", loss.type == "sum_of_norms" ? 1e-3 : 1.0, 1e6, "");
+  loss.type = obj.Choice("type", LossType::kNone, LossTypeNames());
+  loss.scale = obj.Positive("scale", loss.type == LossType::kSumOfNorms ? 1e-3 : 1.0, 1e6, "");
   std::string error;
   if (!loss.IsValid(&error)) obj.Fail("scale", error);
   obj.Finish();
@@ -53,20 +53,12 @@ void NoManifold(JsonObject& obj, const std::string& key, const std::vector<Coord
 
 SolverOptions ReadSolver(JsonObject obj) {
   SolverOptions s;
-  s.linear_solver = obj.Choice("linear_solver",
-                               s.linear_solver,
-                               {"dense_qr",
-                                "dense_normal_cholesky",
-                                "sparse_normal_cholesky",
-                                "dense_schur",
-                                "sparse_schur",
-                                "iterative_schur",
-                                "cgnr"});
-  s.trust_region_strategy =
-      obj.Choice("trust_region_strategy", s.trust_region_strategy, {"levenberg_marquardt", "dogleg"});
-  if (s.trust_region_strategy == "dogleg" && (s.linear_solver == "cgnr" || s.linear_solver == "iterative_schur")) {
+  s.linear_solver = obj.Choice("linear_solver", s.linear_solver, LinearSolverNames());
+  s.trust_region_strategy = obj.Choice("trust_region_strategy", s.trust_region_strategy, TrustRegionNames());
+  if (s.trust_region_strategy != TrustRegion::kLevenbergMarquardt && !Factorizes(s.linear_solver)) {
     obj.Fail("trust_region_strategy",
-             "dogleg needs a factorizing linear solver; with linear_solver " + s.linear_solver +
+             std::string("dogleg needs a factorizing linear solver; with linear_solver ") +
+                 LinearSolverNames().Name(s.linear_solver) +
                  " use levenberg_marquardt (Ceres supports iterative solvers only there)");
   }
   s.max_iterations = obj.Int("max_iterations", s.max_iterations, 1, 1000000);
@@ -81,6 +73,67 @@ SolverOptions ReadSolver(JsonObject obj) {
   return s;
 }
 
+// "bounds": {pattern: [lower, upper]} on plain values, the nominal inside.
+void ReadBounds(JsonObject bounds, const CalibrationProblem& pr, ParameterSet* set) {
+  for (const std::string& p : bounds.Keys()) {
+    const std::vector<double> lu = bounds.Numbers(p, 2);
+    if (!(lu[0] < lu[1])) bounds.Fail(p, "expected [lower, upper] with lower < upper");
+    const std::vector<Coordinate> matches = Match(bounds, p, pr, p);
+    NoManifold(bounds, p, matches);
+    for (const Coordinate& c : matches) {
+      const double x = pr.initial[c.block][c.index];
+      if (x < lu[0] || x > lu[1]) {
+        bounds.Fail(p, "nominal value " + std::to_string(x) + " of " + c.name + " is outside the bounds");
+      }
+      set->lower[c.block][c.index] = lu[0];
+      set->upper[c.block][c.index] = lu[1];
+    }
+  }
+  bounds.Finish();
+}
+
+// The manufacturer's tolerances: a prior at the nominal value on every
+// value of the robot (its joints and its own frames' translations; not
+// the set-up's), lengths with sigma length_m, angles with angle_rad.
+// Patterns override them.
+void ReadTolerancePriors(JsonObject& priors, const CalibrationProblem& pr, ParameterSet* set) {
+  for (const char* key : {"length_m", "angle_rad"}) {
+    if (!priors.Has(key)) continue;
+    const bool lengths = std::string(key) == "length_m";
+    // A tolerance is a bound (the value anywhere within +-t of nominal): the
+    // prior is the uniform distribution's sigma, t / sqrt(3).
+    const double sigma = priors.Sigma(key, lengths ? 1.0 : 0.5, lengths ? "m" : "rad") / std::sqrt(3.0);
+    if (sigma < plausible::kMinSigma) {
+      priors.Fail(key, "a tolerance t gives sigma t/sqrt(3): " + plausible::SigmaRule());
+    }
+    for (const Coordinate& c : Coordinates(pr.layout)) {
+      if (c.block >= pr.layout.num_model_blocks() || pr.setup[c.block] || c.on_manifold || c.length != lengths) {
+        continue;
+      }
+      set->prior[c.block][c.index] = {true, pr.initial[c.block][c.index], sigma};
+    }
+  }
+}
+
+// "priors": the tolerances, then {pattern: {sigma, mean (the nominal when absent)}}.
+void ReadPriors(JsonObject priors, const CalibrationProblem& pr, ParameterSet* set) {
+  ReadTolerancePriors(priors, pr, set);
+  for (const std::string& p : priors.Keys()) {
+    if (p == "length_m" || p == "angle_rad") continue;
+    JsonObject prior = priors.Object(p);
+    const double sigma = prior.Sigma("sigma", 100, "m or rad");
+    const bool has_mean = prior.Has("mean");
+    const double mean = has_mean ? prior.NumberIn("mean", -100, 100, "m or rad") : 0.0;
+    prior.Finish();
+    const std::vector<Coordinate> matches = Match(priors, p, pr, p);
+    NoManifold(priors, p, matches);
+    for (const Coordinate& c : matches) {
+      set->prior[c.block][c.index] = {true, has_mean ? mean : pr.initial[c.block][c.index], sigma};
+    }
+  }
+  priors.Finish();
+}
+
 void ReadParameters(JsonObject obj, CalibrationProblem* problem) {
   const CalibrationProblem& pr = *problem;
   ParameterSet& set = problem->parameters;
@@ -93,57 +146,8 @@ void ReadParameters(JsonObject obj, CalibrationProblem* problem) {
       for (const Coordinate& c : Match(obj, "fixed", pr, p)) set.free[c.block][c.index] = false;
     }
   }
-  if (obj.Has("bounds")) {
-    JsonObject bounds = obj.Object("bounds");
-    for (const std::string& p : bounds.Keys()) {
-      const std::vector<double> lu = bounds.Numbers(p, 2);
-      if (!(lu[0] < lu[1])) bounds.Fail(p, "expected [lower, upper] with lower < upper");
-      const std::vector<Coordinate> matches = Match(bounds, p, pr, p);
-      NoManifold(bounds, p, matches);
-      for (const Coordinate& c : matches) {
-        const double x = pr.initial[c.block][c.index];
-        if (x < lu[0] || x > lu[1]) {
-          bounds.Fail(p, "nominal value " + std::to_string(x) + " of " + c.name + " is outside the bounds");
-        }
-        set.lower[c.block][c.index] = lu[0];
-        set.upper[c.block][c.index] = lu[1];
-      }
-    }
-    bounds.Finish();
-  }
-  if (obj.Has("priors")) {
-    JsonObject priors = obj.Object("priors");
-    // The manufacturer's tolerances: a prior at the nominal value on every
-    // value of the robot (its joints and its own frames' translations; not
-    // the set-up's), lengths with sigma length_m, angles with angle_rad.
-    // Patterns below override them.
-    for (const char* key : {"length_m", "angle_rad"}) {
-      if (!priors.Has(key)) continue;
-      const bool lengths = std::string(key) == "length_m";
-      // A tolerance is a bound (the value anywhere within +-t of nominal): the
-      // prior is the uniform distribution's sigma, t / sqrt(3).
-      const double sigma = priors.Sigma(key, lengths ? 1.0 : 0.5, lengths ? "m" : "rad") / std::sqrt(3.0);
-      if (sigma < plausible::kMinSigma) priors.Fail(key, "a tolerance t gives sigma t/sqrt(3): " + plausible::SigmaRule());
-      for (const Coordinate& c : Coordinates(pr.layout)) {
-        if (c.block >= pr.layout.num_model_blocks() || pr.setup[c.block] || c.on_manifold || c.length != lengths) continue;
-        set.prior[c.block][c.index] = {true, pr.initial[c.block][c.index], sigma};
-      }
-    }
-    for (const std::string& p : priors.Keys()) {
-      if (p == "length_m" || p == "angle_rad") continue;
-      JsonObject prior = priors.Object(p);
-      const double sigma = prior.Sigma("sigma", 100, "m or rad");
-      const bool has_mean = prior.Has("mean");
-      const double mean = has_mean ? prior.NumberIn("mean", -100, 100, "m or rad") : 0.0;
-      prior.Finish();
-      const std::vector<Coordinate> matches = Match(priors, p, pr, p);
-      NoManifold(priors, p, matches);
-      for (const Coordinate& c : matches) {
-        set.prior[c.block][c.index] = {true, has_mean ? mean : pr.initial[c.block][c.index], sigma};
-      }
-    }
-    priors.Finish();
-  }
+  if (obj.Has("bounds")) ReadBounds(obj.Object("bounds"), pr, &set);
+  if (obj.Has("priors")) ReadPriors(obj.Object("priors"), pr, &set);
   obj.Finish();
   if (set.NumFree() == 0)
     obj.Fail("free",
@@ -153,7 +157,7 @@ void ReadParameters(JsonObject obj, CalibrationProblem* problem) {
 
 AnalysisOptions ReadAnalysis(JsonObject obj, const CalibrationProblem& problem) {
   AnalysisOptions a;
-  a.scaling = obj.Choice("scaling", a.scaling, {"column_norm", "prior_sigma"});
+  a.scaling = obj.Choice("scaling", a.scaling, ColumnScalingNames());
   // Each is checked on its own so that the message names the key at fault.
   const auto fraction = [&obj](const char* key, double fallback, bool zero_allowed) {
     const double x = obj.Number(key, fallback);
@@ -222,11 +226,11 @@ std::vector<DatasetSpec> ReadDatasetSpecs(JsonObject& top,
     spec.loss = d.Has("loss") ? ReadLoss(d.Object("loss")) : solver.loss;
     spec.joint_corrections = d.Bool("joint_corrections", false);
     if (spec.joint_corrections &&
-        (solver.linear_solver == "dense_qr" || solver.linear_solver == "dense_normal_cholesky")) {
+        (solver.linear_solver == LinearSolver::kDenseQr || solver.linear_solver == LinearSolver::kDenseNormalCholesky)) {
       d.Fail("joint_corrections",
-             "every sample gets unknowns of its own: solve with a Schur solver (solver.linear_solver "
-             "sparse_schur, dense_schur or iterative_schur) or sparse_normal_cholesky, not " +
-                 solver.linear_solver);
+             std::string("every sample gets unknowns of its own: solve with a Schur solver (solver.linear_solver "
+                         "sparse_schur, dense_schur or iterative_schur) or sparse_normal_cholesky, not ") +
+                 LinearSolverNames().Name(solver.linear_solver));
     }
     if (d.Has("encoder_sigma_rad")) spec.encoder_sigma_rad = d.Sigma("encoder_sigma_rad", 0.1, "rad");
     d.Finish();
@@ -263,14 +267,14 @@ ValidationOptions ReadValidation(JsonObject& top) {
   }
   if (top.Has("split")) {
     JsonObject s = top.Object("split");
-    o.method = "split";
+    o.method = ValidationMethod::kSplit;
     o.fraction = s.NumberIn("fraction", 0.2, 0, 1, "");
     if (!(o.fraction > 0 && o.fraction < 1)) s.Fail("fraction", "expected a share in (0, 1), e.g. 0.2 for 20 %");
     o.seed = static_cast<uint64_t>(s.Int("seed", 1, 0, 2147483647));
     s.Finish();
   } else if (top.Has("cross_validation")) {
     JsonObject c = top.Object("cross_validation");
-    o.method = "cross_validation";
+    o.method = ValidationMethod::kCrossValidation;
     o.folds = c.Int("folds", 5, 2, 100);
     o.seed = static_cast<uint64_t>(c.Int("seed", 1, 0, 2147483647));
     c.Finish();
@@ -318,6 +322,48 @@ void ReadPerturbation(JsonObject p, Perturbation* perturbation) {
   p.Finish();
 }
 
+// The keys a job may have: its own, the datasets' (`source_key`), and the
+// blocks commands and protocols register.
+std::vector<std::string> JobKeys(const std::string& source_key) {
+  std::vector<std::string> keys = {"name",
+                                   "description",
+                                   "robot",
+                                   "frames",
+                                   "initial_guess",
+                                   source_key,
+                                   "parameters",
+                                   "perturbation",
+                                   "solver",
+                                   "analysis",
+                                   "identifiability",
+                                   "split",
+                                   "cross_validation",
+                                   "workspace",
+                                   "accept_implausible"};
+  for (const std::string& key : RegisteredJobBlocks()) keys.push_back(key);
+  return keys;
+}
+
+// Another file for each dataset named in `replaced`.
+void ReplaceDatasetPaths(JsonObject& top,
+                         const std::map<std::string, std::filesystem::path>& replaced,
+                         std::vector<DatasetSpec>* specs) {
+  for (const auto& [name, path] : replaced) {
+    auto it = std::find_if(specs->begin(), specs->end(), [&](const DatasetSpec& s) { return s.name == name; });
+    if (it == specs->end()) top.Fail("datasets", "no dataset named '" + name + "' to replace");
+    it->path = path;
+  }
+}
+
+// A command's or protocol's own blocks, checked by whoever registered them.
+void CheckRegisteredBlocks(JsonObject& top, const CalibrationProblem& problem) {
+  nlohmann::json blocks = nlohmann::json::object();
+  for (const std::string& key : RegisteredJobBlocks()) {
+    if (top.Has(key)) blocks[key] = top.Raw(key);
+  }
+  CheckJobBlocks(problem, blocks);
+}
+
 }  // namespace
 
 void GuessInitialValues(CalibrationProblem* p, Reporter& reporter) {
@@ -346,23 +392,7 @@ CalibrationProblem LoadJob(const std::filesystem::path& file, Reporter& reporter
     if (top.Has(key)) top.Fail(key, why);
   }
   const std::filesystem::path dir = file.parent_path();
-  top.CheckKeys({"name",
-                 "description",
-                 "robot",
-                 "frames",
-                 "initial_guess",
-                 source.key,
-                 "parameters",
-                 "perturbation",
-                 "solver",
-                 "analysis",
-                 "identifiability",
-                 "evaluation",
-                 "bench",
-                 "split",
-                 "cross_validation",
-                 "workspace",
-                 "accept_implausible"});
+  top.CheckKeys(JobKeys(source.key));
   const std::filesystem::path robot_file = dir / top.String("robot");
   int robot_frames = 0;  // the robot file's own; the job's come after them
   const std::shared_ptr<const RobotModel> model = ReadRobot(top, robot_file, &robot_frames);
@@ -370,11 +400,7 @@ CalibrationProblem LoadJob(const std::filesystem::path& file, Reporter& reporter
   if (top.Has("solver")) solver = ReadSolver(top.Object("solver"));
   std::vector<DatasetSpec> specs;
   if (!source.make) specs = ReadDatasetSpecs(top, dir, solver);
-  for (const auto& [name, path] : source.replaced) {
-    auto it = std::find_if(specs.begin(), specs.end(), [&](const DatasetSpec& s) { return s.name == name; });
-    if (it == specs.end()) top.Fail("datasets", "no dataset named '" + name + "' to replace");
-    it->path = path;
-  }
+  ReplaceDatasetPaths(top, source.replaced, &specs);
   const ValidationOptions validation = ReadValidation(top);
   CalibrationProblem problem =
       MakeProblem(model, source.make ? source.make(top, *model, reporter) : LoadDatasets(specs, *model, reporter));
@@ -394,16 +420,12 @@ CalibrationProblem LoadJob(const std::filesystem::path& file, Reporter& reporter
   if (top.Has("perturbation")) ReadPerturbation(top.Object("perturbation"), &problem.perturbation);
   problem.workspace_configurations = WorkspaceConfigurations(problem, &problem.workspace_source);
   if (top.Has("analysis")) problem.analysis = ReadAnalysis(top.Object("analysis"), problem);
-  if (top.Has("evaluation")) problem.evaluation = top.Raw("evaluation");
-  if (top.Has("bench")) {
-    problem.bench = top.Raw("bench");
-    ReadBenchOptions(problem, problem.bench, file.string(), "bench");  // errors now, for every command
-  }
   if (top.Has("identifiability")) {
     JsonObject ident = top.Object("identifiability");
     problem.auto_fix = ident.Bool("auto_fix", false);
     ident.Finish();
   }
+  CheckRegisteredBlocks(top, problem);
   top.Finish();
   return problem;
 }

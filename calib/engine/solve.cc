@@ -50,11 +50,6 @@ class StopOnSignal : public ceres::IterationCallback {
   }
 };
 
-std::string Upper(std::string s) {
-  for (char& c : s) c = static_cast<char>(std::toupper(static_cast<unsigned char>(c)));
-  return s;
-}
-
 void ParameterErrors(const CalibrationProblem& p,
                      const ParameterValues& values,
                      const ParameterValues& truth,
@@ -155,76 +150,95 @@ double RecentFall(const ceres::Solver::Summary& s, int n) {
   return now > 0 ? (then - now) / now : 0;
 }
 
+// Each diagnosis' sentence; `lm`: the trust region is Levenberg-Marquardt
+// (the other strategy is then the one to suggest).
+std::string CouldNotGoOn(const ceres::Solver::Summary& summary) {
+  char text[900];
+  std::snprintf(text,
+                sizeof text,
+                "the solver could not go on (%s): a residual or Jacobian was not finite or the linear "
+                "solver failed; check the data for NaN or outliers of metres, and the initial values "
+                "(a configuration at a singularity, a frame far off)",
+                summary.message.c_str());
+  return text;
+}
+
+std::string StoppedAtMaxIterations(const SolverOptions& solver, const ceres::Solver::Summary& summary, bool lm) {
+  char text[900];
+  const double fall = RecentFall(summary, 10);
+  if (fall > 1e-6) {
+    std::snprintf(text,
+                  sizeof text,
+                  "stopped at solver.max_iterations = %d with the cost still falling (%.2g %% over the last "
+                  "10 iterations): raise solver.max_iterations (e.g. to %d)%s; `calib bench JOB --out DIR` "
+                  "times both",
+                  solver.max_iterations,
+                  100 * fall,
+                  4 * solver.max_iterations,
+                  lm ? " or try solver.trust_region_strategy \"dogleg\", which can take fewer iterations "
+                       "along narrow valleys (a registration, a tool offset nearly aligned with it)"
+                     : " or try solver.trust_region_strategy \"levenberg_marquardt\"");
+  } else {
+    std::snprintf(text,
+                  sizeof text,
+                  "stopped at solver.max_iterations = %d with the cost no longer falling: the free "
+                  "parameters are probably not identifiable (see identifiability.auto_fix), or the "
+                  "tolerances are tighter than the data allow (solver.function_tolerance %.1g)",
+                  solver.max_iterations,
+                  solver.function_tolerance);
+  }
+  return text;
+}
+
+std::string ResidualsAboveNoise(double variance_factor, bool lm) {
+  char text[900];
+  std::snprintf(text,
+                sizeof text,
+                "converged, but the residuals are %.1fx the stated noise (variance factor %.3g): a local "
+                "minimum from a start far off (a sensor's registration at the identity: try "
+                "solver.trust_region_strategy \"%s\", give a closer initial pose, or several starts with "
+                "perturbation.trials), a stated noise too small, or a model misfit (unmodelled effects: "
+                "compliance, backlash)",
+                std::sqrt(variance_factor),
+                variance_factor,
+                lm ? "dogleg" : "levenberg_marquardt");
+  return text;
+}
+
+std::string ResidualsBelowNoise(double variance_factor, int dof) {
+  char text[900];
+  std::snprintf(text,
+                sizeof text,
+                "converged with residuals below the stated noise (variance factor %.3g, expected 1 +- %.2f): "
+                "the free parameters fit part of the noise, so weakly identifiable directions drift (see "
+                "identifiability: weakly identifiable); add data that constrain them, priors, or fix them, "
+                "or check that the stated noise is not too large",
+                variance_factor,
+                std::sqrt(2.0 / dof));
+  return text;
+}
+
 }  // namespace
 
 std::string DiagnoseTrial(const SolverOptions& solver,
                           const ceres::Solver::Summary& summary,
                           bool noise_stated,
                           double variance_factor) {
-  char text[900];
   const int iterations = static_cast<int>(summary.iterations.size()) - 1;
-  const bool lm = solver.trust_region_strategy == "levenberg_marquardt";
+  const bool lm = solver.trust_region_strategy == TrustRegion::kLevenbergMarquardt;
   if (summary.termination_type == ceres::FAILURE || summary.termination_type == ceres::USER_FAILURE) {
-    std::snprintf(text,
-                  sizeof text,
-                  "the solver could not go on (%s): a residual or Jacobian was not finite or the linear "
-                  "solver failed; check the data for NaN or outliers of metres, and the initial values "
-                  "(a configuration at a singularity, a frame far off)",
-                  summary.message.c_str());
-    return text;
+    return CouldNotGoOn(summary);
   }
   if (summary.termination_type == ceres::NO_CONVERGENCE && iterations >= solver.max_iterations) {
-    const double fall = RecentFall(summary, 10);
-    if (fall > 1e-6) {
-      std::snprintf(text,
-                    sizeof text,
-                    "stopped at solver.max_iterations = %d with the cost still falling (%.2g %% over the last "
-                    "10 iterations): raise solver.max_iterations (e.g. to %d)%s; `calib bench JOB --out DIR` "
-                    "times both",
-                    solver.max_iterations,
-                    100 * fall,
-                    4 * solver.max_iterations,
-                    lm ? " or try solver.trust_region_strategy \"dogleg\", which can take fewer iterations "
-                         "along narrow valleys (a registration, a tool offset nearly aligned with it)"
-                       : " or try solver.trust_region_strategy \"levenberg_marquardt\"");
-    } else {
-      std::snprintf(text,
-                    sizeof text,
-                    "stopped at solver.max_iterations = %d with the cost no longer falling: the free "
-                    "parameters are probably not identifiable (see identifiability.auto_fix), or the "
-                    "tolerances are tighter than the data allow (solver.function_tolerance %.1g)",
-                    solver.max_iterations,
-                    solver.function_tolerance);
-    }
-    return text;
+    return StoppedAtMaxIterations(solver, summary, lm);
   }
   if (summary.termination_type == ceres::NO_CONVERGENCE) {
     return "stopped before converging: " + summary.message;
   }
-  if (noise_stated && variance_factor > kSuspectVarianceFactor) {
-    std::snprintf(text,
-                  sizeof text,
-                  "converged, but the residuals are %.1fx the stated noise (variance factor %.3g): a local "
-                  "minimum from a start far off (a sensor's registration at the identity: try "
-                  "solver.trust_region_strategy \"%s\", give a closer initial pose, or several starts with "
-                  "perturbation.trials), a stated noise too small, or a model misfit (unmodelled effects: "
-                  "compliance, backlash)",
-                  std::sqrt(variance_factor),
-                  variance_factor,
-                  lm ? "dogleg" : "levenberg_marquardt");
-    return text;
-  }
+  if (noise_stated && variance_factor > kSuspectVarianceFactor) return ResidualsAboveNoise(variance_factor, lm);
   const int dof = summary.num_residuals_reduced - summary.num_effective_parameters_reduced;
   if (noise_stated && dof >= 50 && variance_factor < kOverfitVarianceFactor) {
-    std::snprintf(text,
-                  sizeof text,
-                  "converged with residuals below the stated noise (variance factor %.3g, expected 1 +- %.2f): "
-                  "the free parameters fit part of the noise, so weakly identifiable directions drift (see "
-                  "identifiability: weakly identifiable); add data that constrain them, priors, or fix them, "
-                  "or check that the stated noise is not too large",
-                  variance_factor,
-                  std::sqrt(2.0 / dof));
-    return text;
+    return ResidualsBelowNoise(variance_factor, dof);
   }
   return "";
 }
@@ -249,8 +263,19 @@ ParameterValues StartValues(const CalibrationProblem& p,
 
 ceres::Solver::Options ToCeresOptions(const SolverOptions& s) {
   ceres::Solver::Options o;
-  CHECK(ceres::StringToLinearSolverType(Upper(s.linear_solver), &o.linear_solver_type));
-  CHECK(ceres::StringToTrustRegionStrategyType(Upper(s.trust_region_strategy), &o.trust_region_strategy_type));
+  switch (s.linear_solver) {
+    case LinearSolver::kDenseQr: o.linear_solver_type = ceres::DENSE_QR; break;
+    case LinearSolver::kDenseNormalCholesky: o.linear_solver_type = ceres::DENSE_NORMAL_CHOLESKY; break;
+    case LinearSolver::kSparseNormalCholesky: o.linear_solver_type = ceres::SPARSE_NORMAL_CHOLESKY; break;
+    case LinearSolver::kDenseSchur: o.linear_solver_type = ceres::DENSE_SCHUR; break;
+    case LinearSolver::kSparseSchur: o.linear_solver_type = ceres::SPARSE_SCHUR; break;
+    case LinearSolver::kIterativeSchur: o.linear_solver_type = ceres::ITERATIVE_SCHUR; break;
+    case LinearSolver::kCgnr: o.linear_solver_type = ceres::CGNR; break;
+  }
+  o.trust_region_strategy_type =
+      s.trust_region_strategy == TrustRegion::kLevenbergMarquardt ? ceres::LEVENBERG_MARQUARDT : ceres::DOGLEG;
+  o.dogleg_type =
+      s.trust_region_strategy == TrustRegion::kDoglegSubspace ? ceres::SUBSPACE_DOGLEG : ceres::TRADITIONAL_DOGLEG;
   o.max_num_iterations = s.max_iterations;
   o.function_tolerance = s.function_tolerance;
   o.gradient_tolerance = s.gradient_tolerance;

@@ -4,17 +4,12 @@
 
 #include "calib/report/svg.h"
 #include "datasets/io/json_reader.h"
+#include "models/base/format.h"
 
 namespace calib {
 namespace {
 
-std::string Format(const char* format, double value) {
-  char s[64];
-  std::snprintf(s, sizeof s, format, value);
-  return s;
-}
-
-std::string Ms(double seconds) { return Format("%.3f", seconds * 1e3); }
+std::string Ms(double seconds) { return Fmt("%.3f", seconds * 1e3); }
 
 std::string Agreement(const BenchResult& r, int k) {
   if (k == 0) return r.converged ? "reference" : "reference (did not converge)";
@@ -25,8 +20,10 @@ std::string Agreement(const BenchResult& r, int k) {
 
 }  // namespace
 
-Report BenchReportDocument(const BenchReport& b, const std::string& chart) {
-  Report report("Solver settings: " + b.job);
+namespace {
+
+// What was timed and how, and which setting is fastest among those that agree.
+void AddBenchSummary(Report* report, const BenchReport& b) {
   char line[400];
   std::snprintf(
       line,
@@ -40,11 +37,11 @@ Report BenchReportDocument(const BenchReport& b, const std::string& chart) {
       b.repeats,
       b.warmup,
       b.cost_tolerance);
-  report.Paragraph(line);
+  report->Paragraph(line);
   if (!b.auto_fixed.empty()) {
     std::string fixed;
     for (const std::string& s : b.auto_fixed) fixed += " " + s;
-    report.Paragraph("Dependent values fixed (identifiability.auto_fix):" + fixed + ".");
+    report->Paragraph("Dependent values fixed (identifiability.auto_fix):" + fixed + ".");
   }
   const BenchResult& ref = b.results[0];
   if (b.fastest_agreeing >= 0) {
@@ -56,12 +53,17 @@ Report BenchReportDocument(const BenchReport& b, const std::string& chart) {
                   f.median_s * 1e3,
                   ref.median_s / f.median_s,
                   ref.median_s * 1e3);
-    report.Paragraph(line, true);
+    report->Paragraph(line, true);
   } else {
-    report.Paragraph("No setting converged to the reference's cost (the reference itself did not converge: " +
+    report->Paragraph("No setting converged to the reference's cost (the reference itself did not converge: " +
                          ref.termination + ", " + ref.message + ").",
                      true);
   }
+}
+
+// A row per setting: times, iterations, cost and agreement with the reference.
+std::vector<std::vector<std::string>> SettingRows(const BenchReport& b) {
+  const BenchResult& ref = b.results[0];
   std::vector<std::vector<std::string>> rows;
   for (size_t k = 0; k < b.results.size(); ++k) {
     const BenchResult& r = b.results[k];
@@ -72,15 +74,24 @@ Report BenchReportDocument(const BenchReport& b, const std::string& chart) {
     rows.push_back({r.setting.name,
                     Ms(r.median_s),
                     Ms(r.min_s) + "–" + Ms(r.max_s),
-                    Format("%.2f", r.median_s > 0 ? ref.median_s / r.median_s : 0),
+                    Fmt("%.2f", r.median_s > 0 ? ref.median_s / r.median_s : 0),
                     Ms(r.jacobian_s),
                     Ms(r.linear_solver_s),
                     std::to_string(r.iterations),
-                    Format("%.9e", r.final_cost),
+                    Fmt("%.9e", r.final_cost),
                     Agreement(r, static_cast<int>(k)),
-                    Format("%.1e", r.cost_relative_difference),
-                    r.parameter_max_difference_sigma >= 0 ? Format("%.2g", r.parameter_max_difference_sigma) : "–"});
+                    Fmt("%.1e", r.cost_relative_difference),
+                    r.parameter_max_difference_sigma >= 0 ? Fmt("%.2g", r.parameter_max_difference_sigma) : "–"});
   }
+  return rows;
+}
+
+}  // namespace
+
+Report BenchReportDocument(const BenchReport& b, const std::string& chart) {
+  Report report("Solver settings: " + b.job);
+  AddBenchSummary(&report, b);
+  const std::vector<std::vector<std::string>> rows = SettingRows(b);
   report.Heading(2, "Settings");
   report.Table({"setting",
                 "median [ms]",

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "calib/analysis/analysis.h"
+#include "calib/analysis/findings.h"
 #include "calib/analysis/frame_accuracy.h"
 #include "calib/analysis/plausibility.h"
 #include "calib/analysis/region_bias.h"
@@ -31,30 +32,6 @@ struct DisplayUnit {
 };
 DisplayUnit LengthUnit(double largest_m);
 DisplayUnit AngleUnit(double largest_rad);
-
-// What result.json, residuals.csv, the plots and the report of a run share,
-// computed once: the best start's per-sample residuals, each dataset's
-// contribution at its solution and, on simulated data, each base
-// parameter's truth-equivalent value (TruthEquivalent), by name.
-struct RunFindings {
-  std::vector<SampleResidual> residuals;
-  std::vector<DatasetContribution> contributions;
-  std::map<std::string, double> truth_equivalent;
-  std::optional<double> model_error_rms_m;     // of the noise-free fit (TruthEquivalent)
-  std::optional<ValidationResult> validation;  // the job's split / cross-validation, when it has one
-  // Estimates flagged as implausible, (coordinate name, why), in coordinate order.
-  std::vector<std::pair<std::string, std::string>> implausible;
-  // Every frame's accuracy over the measured region and the job's workspace.
-  FrameAccuracyReport frames;
-  // Whether the result may go on a robot (exit 1 and no robot.urdf if not, unless accepted).
-  PlausibilityCheck plausibility;
-  // Residuals by region of the sensor (the skin's patches), after the fit
-  // and, on simulated data, against the truth: the sensor's own bias.
-  std::vector<RegionResidual> regions, regions_truth;
-};
-RunFindings ComputeFindings(const CalibrationProblem& problem,
-                            const AnalyzedRun& run,
-                            const ValidationResult* validation = nullptr);
 
 nlohmann::json ResultJson(const CalibrationProblem& problem, const AnalyzedRun& run, const RunFindings& findings);
 // The report of a run (report.md and report.html) and of `calib analyze`.

@@ -82,7 +82,7 @@ nlohmann::json PlanJson(const Plan& plan, const std::string& plan_file) {
           {"robot", plan.robot},
           {"frame", plan.frame},
           {"reference_frame", plan.reference_frame},
-          {"criterion", o.criterion},
+          {"criterion", PoseCriterionNames().Name(o.criterion)},
           {"candidates", o.candidates},
           {"candidates_file", o.candidates_file.empty() ? nlohmann::json(nullptr) : nlohmann::json(o.candidates_file.string())},
           {"candidates_given", o.candidates_file.empty() ? nlohmann::json(nullptr) : nlohmann::json(o.candidates_given)},
@@ -104,10 +104,12 @@ nlohmann::json PlanJson(const Plan& plan, const std::string& plan_file) {
           {"rows", rows}};
 }
 
-Report PlanReport(const Plan& plan, const std::string& plan_file, bool with_plot) {
+namespace {
+
+// Where the candidates come from, what the cell allows, how poses are chosen.
+void AddPlanSetup(Report* r, const Plan& plan, const std::string& plan_file) {
   const PlanOptions& o = plan.options;
   const TrackerScenario& s = o.scenario;
-  Report r("Pose plan: " + plan.robot);
   char line[1600];
   std::snprintf(line,
                 sizeof line,
@@ -132,7 +134,7 @@ Report PlanReport(const Plan& plan, const std::string& plan_file, bool with_plot
                 plan.free_parameters,
                 plan.base_parameters,
                 plan.dependent.size());
-  r.Paragraph(line);
+  r->Paragraph(line);
   std::snprintf(line,
                 sizeof line,
                 "Every candidate and test configuration is one the cell allows, on the simulated true robot: each "
@@ -149,7 +151,7 @@ Report PlanReport(const Plan& plan, const std::string& plan_file, bool with_plot
             o.candidates_file.string() + "; " + std::to_string(o.candidates_dropped) + " of them the cell does not "
             "allow and are left out.";
   }
-  r.Paragraph(cell);
+  r->Paragraph(cell);
   std::snprintf(line,
                 sizeof line,
                 "For each number of poses, the poses are chosen by greedy addition and exchange on %s; the "
@@ -159,15 +161,20 @@ Report PlanReport(const Plan& plan, const std::string& plan_file, bool with_plot
                 "the same number (%d each, median) stand beside it. The Monte Carlo column checks the prediction: "
                 "%d draws of fresh noise on the chosen poses of a simulated true robot, one calibration per draw, "
                 "the rms error at the test configurations against the truth.",
-                o.criterion == "accuracy"
+                o.criterion == PoseCriterion::kAccuracy
                     ? "O1, then exchange on the predicted accuracy itself (I-optimal: the mean predicted squared error "
                       "over the test configurations)"
-                    : o.criterion.c_str(),
+                    : PoseCriterionNames().Name(o.criterion),
                 o.test_configurations,
                 o.random_subsets,
                 o.draws);
-  r.Paragraph(line);
+  r->Paragraph(line);
+}
 
+// The table of predicted accuracy against the number of poses, in a unit
+// chosen from its largest value (returned, for the notes).
+DisplayUnit AddPlanTable(Report* r, const Plan& plan) {
+  const PlanOptions& o = plan.options;
   double largest = plan.predicted_all_rms_m;
   for (const PlanRow& row : plan.rows) {
     for (double x : {row.predicted_rms_m, row.random_predicted_rms_m, row.monte_carlo_rms_m}) {
@@ -192,20 +199,28 @@ Report PlanReport(const Plan& plan, const std::string& plan_file, bool with_plot
                     PosesFile(row.poses)});
   }
   std::vector<std::string> header = {"poses",
-                                     o.criterion + " chosen",
-                                     o.criterion + " random (mean)",
+                                     PoseCriterionNames().Name(o.criterion) + std::string(" chosen"),
+                                     PoseCriterionNames().Name(o.criterion) + std::string(" random (mean)"),
                                      "predicted rms [" + un + "]",
                                      "predicted max [" + un + "]",
                                      "random: predicted rms [" + un + "] (identifiable)",
                                      "Monte Carlo rms [" + un + "] (converged)",
                                      "Monte Carlo / predicted",
                                      "joint targets"};
-  if (o.criterion == "accuracy") {  // its index is the predicted rms itself
+  if (o.criterion == PoseCriterion::kAccuracy) {  // its index is the predicted rms itself
     header.erase(header.begin() + 1, header.begin() + 3);
     for (std::vector<std::string>& row : rows) row.erase(row.begin() + 1, row.begin() + 3);
   }
-  r.Heading(2, "Predicted accuracy against the number of poses");
-  r.Table(header, rows);
+  r->Heading(2, "Predicted accuracy against the number of poses");
+  r->Table(header, rows);
+  return u;
+}
+
+// What the table means: the recommendation, the Monte Carlo check, what it covers.
+std::vector<std::string> PlanNotes(const Plan& plan, const DisplayUnit& u) {
+  const PlanOptions& o = plan.options;
+  const TrackerScenario& s = o.scenario;
+  const std::string un = u.name;
   std::vector<std::string> notes;
   notes.push_back("All " + std::to_string(o.candidates) + " candidates measured: predicted rms " +
                   Length(u, plan.predicted_all_rms_m) + " " + un + ".");
@@ -250,13 +265,24 @@ Report PlanReport(const Plan& plan, const std::string& plan_file, bool with_plot
   notes.push_back(
       "Joint targets in poses/ are in radians, one column per model variable, in candidate order "
       "(measure them in any order); give them to the robot with the nominal model.");
-  r.List(notes);
+  return notes;
+}
+
+}  // namespace
+
+Report PlanReport(const Plan& plan, const std::string& plan_file, bool with_plot) {
+  Report r("Pose plan: " + plan.robot);
+  AddPlanSetup(&r, plan, plan_file);
+  const DisplayUnit u = AddPlanTable(&r, plan);
+  r.List(PlanNotes(plan, u));
   if (with_plot) r.Image("plan", "plan.svg", "predicted accuracy against the number of poses");
   return r;
 }
 
-void WritePlanOutputs(const Plan& plan, const std::string& plan_file, const std::filesystem::path& dir, bool plots) {
-  WriteJsonFile(dir / "plan.json", PlanJson(plan, plan_file));
+namespace {
+
+// plan.csv: a row per number of poses, full precision.
+void WritePlanCsv(const Plan& plan, const std::filesystem::path& dir) {
   std::vector<std::vector<std::string>> table;
   auto cell = [](double x) { return Text("%.9g", x); };
   for (const PlanRow& r : plan.rows) {
@@ -286,7 +312,11 @@ void WritePlanOutputs(const Plan& plan, const std::string& plan_file, const std:
             "monte_carlo_rms_m",
             "monte_carlo_converged"},
            table,
-           "calib plan: " + plan.options.criterion + " selection; predicted and Monte Carlo held-out rms [m]");
+           "calib plan: " + std::string(PoseCriterionNames().Name(plan.options.criterion)) + " selection; predicted and Monte Carlo held-out rms [m]");
+}
+
+// poses/poses_N.csv (the chosen joint targets) and test_configurations.csv.
+void WritePoseFiles(const Plan& plan, const std::filesystem::path& dir) {
   std::filesystem::create_directory(dir / "poses");
   for (const PlanRow& r : plan.rows) {
     std::vector<std::vector<std::string>> q;
@@ -299,7 +329,7 @@ void WritePlanOutputs(const Plan& plan, const std::string& plan_file, const std:
              plan.variable_names,
              q,
              "calib plan: " + std::to_string(r.poses) + " poses of " + plan.robot + " chosen by " +
-                 plan.options.criterion + " (joint angles [rad])");
+                 PoseCriterionNames().Name(plan.options.criterion) + std::string(" (joint angles [rad])"));
   }
   std::vector<std::vector<std::string>> tests;
   for (const std::vector<double>& q : plan.test_configurations) {
@@ -312,30 +342,41 @@ void WritePlanOutputs(const Plan& plan, const std::string& plan_file, const std:
            tests,
            "calib plan: the test configurations the accuracy is predicted over (joint angles [rad]); a job's "
            "\"workspace\": {\"file\": ...} states every frame's accuracy over them");
-  if (plots) {
-    svg::Line chosen{"chosen poses (predicted)", {}, {}}, random{"random poses (predicted, median)", {}, {}},
-        mc{"chosen poses (Monte Carlo)", {}, {}};
-    for (const PlanRow& r : plan.rows) {
-      auto add = [&](svg::Line* l, double y) {
-        if (std::isfinite(y) && y > 0) {
-          l->x.push_back(r.poses);
-          l->y.push_back(1e3 * y);
-        }
-      };
-      add(&chosen, r.predicted_rms_m);
-      add(&random, r.random_predicted_rms_m);
-      add(&mc, r.monte_carlo_rms_m);
-    }
-    std::vector<svg::Line> lines = {chosen, random};
-    if (!mc.x.empty()) lines.push_back(mc);
-    WriteTextFile(dir / "plan.svg",
-                  svg::Lines("Predicted accuracy at the test configurations",
-                             "number of poses",
-                             "rms position error [mm]",
-                             lines,
-                             true,
-                             true));
+}
+
+// plan.svg: predicted (chosen, random) and Monte Carlo accuracy against the number of poses.
+void DrawPlanPlot(const Plan& plan, const std::filesystem::path& dir) {
+  svg::Line chosen{"chosen poses (predicted)", {}, {}}, random{"random poses (predicted, median)", {}, {}},
+      mc{"chosen poses (Monte Carlo)", {}, {}};
+  for (const PlanRow& r : plan.rows) {
+    auto add = [&](svg::Line* l, double y) {
+      if (std::isfinite(y) && y > 0) {
+        l->x.push_back(r.poses);
+        l->y.push_back(1e3 * y);
+      }
+    };
+    add(&chosen, r.predicted_rms_m);
+    add(&random, r.random_predicted_rms_m);
+    add(&mc, r.monte_carlo_rms_m);
   }
+  std::vector<svg::Line> lines = {chosen, random};
+  if (!mc.x.empty()) lines.push_back(mc);
+  WriteTextFile(dir / "plan.svg",
+                svg::Lines("Predicted accuracy at the test configurations",
+                           "number of poses",
+                           "rms position error [mm]",
+                           lines,
+                           true,
+                           true));
+}
+
+}  // namespace
+
+void WritePlanOutputs(const Plan& plan, const std::string& plan_file, const std::filesystem::path& dir, bool plots) {
+  WriteJsonFile(dir / "plan.json", PlanJson(plan, plan_file));
+  WritePlanCsv(plan, dir);
+  WritePoseFiles(plan, dir);
+  if (plots) DrawPlanPlot(plan, dir);
   const Report report = PlanReport(plan, plan_file, plots);
   WriteTextFile(dir / "plan.md", report.Markdown());
   WriteTextFile(dir / "plan.html", report.Html(dir));

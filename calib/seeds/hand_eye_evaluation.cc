@@ -1,11 +1,21 @@
 #include "calib/seeds/hand_eye_evaluation.h"
 
 #include <cstdio>
+#include <mutex>
 
+#include "calib/engine/job_blocks.h"
 #include "datasets/io/json_reader.h"
-#include "datasets/simulators/hand_eye_simulator.h"
+#include "datasets/camera_arm/hand_eye_simulator.h"
 
 namespace calib {
+
+const NameTable<HandEyeProtocol>& HandEyeProtocolNames() {
+  static const NameTable<HandEyeProtocol> names = {{HandEyeProtocol::kTopDown, "seed2_top_down"},
+                                                   {HandEyeProtocol::kSide, "seed2_side"},
+                                                   {HandEyeProtocol::kOutside, "seed2_outside"}};
+  return names;
+}
+
 namespace {
 
 struct TestTouch {
@@ -17,14 +27,14 @@ struct TestTouch {
 // Exp 1: 15 top-down locations at half the calibration spacing; Exp 2: one
 // location touched from the side at 9 yaws from +90 to -90 degrees; and, not
 // in the seed, top-down touches outside the calibration grid (extrapolation).
-std::vector<TestTouch> Protocol(const std::string& protocol, const HandEyeScenario& s) {
+std::vector<TestTouch> Protocol(HandEyeProtocol protocol, const HandEyeScenario& s) {
   std::vector<TestTouch> t;
   const double z = s.table_z + s.cube_half_m;
-  if (protocol == "seed2_top_down") {
+  if (protocol == HandEyeProtocol::kTopDown) {
     for (double x : {0.5, 0.6, 0.7}) {
       for (double y : {-0.25, -0.125, 0.0, 0.125, 0.25}) t.push_back({Eigen::Vector3d(x, y, z), "top", 0.0});
     }
-  } else if (protocol == "seed2_outside") {
+  } else if (protocol == HandEyeProtocol::kOutside) {
     for (const auto& [x, y] : std::vector<std::pair<double, double>>{{0.3, -0.3},
                                                                      {0.3, -0.15},
                                                                      {0.3, 0.0},
@@ -101,12 +111,12 @@ HandEyeEvaluationOptions ReadHandEyeEvaluation(const nlohmann::json& json,
                                                const std::filesystem::path& dir) {
   JsonObject obj(json, file, "evaluation");
   HandEyeEvaluationOptions o;
-  o.protocol = obj.Choice("protocol", "", {"seed2_top_down", "seed2_side", "seed2_outside"});
+  o.protocol = obj.Choice("protocol", HandEyeProtocolNames());
   o.scenario = dir / obj.String("scenario");
   if (obj.Has("knn")) {
     JsonObject k = obj.Object("knn");
     o.knn.k = k.Int("k", o.knn.k, 1, 1000);
-    o.knn.weighting = k.Choice("weighting", o.knn.weighting, {"inverse_distance", "uniform"});
+    o.knn.weighting = k.Choice("weighting", o.knn.weighting, KnnWeightingNames());
     o.knn.orientation_window_rad = k.Positive("orientation_window_deg", 45.0, 180, "deg") * M_PI / 180;
     k.Finish();
   }
@@ -161,12 +171,12 @@ HandEyeEvaluation EvaluateHandEye(const CameraArmDataset& data,
 }
 
 nlohmann::json ToJson(const HandEyeEvaluation& e) {
-  const bool top = e.protocol == "seed2_top_down";
+  const bool top = e.protocol == HandEyeProtocol::kTopDown;
   nlohmann::json reference = nullptr;  // the seed has no extrapolation experiment
-  if (e.protocol != "seed2_outside") {
+  if (e.protocol != HandEyeProtocol::kOutside) {
     reference = {{"uncalibrated_m", top ? 0.068 : 0.069}, {"knn_m", top ? 0.020 : 0.019}};
   }
-  return {{"protocol", e.protocol},
+  return {{"protocol", HandEyeProtocolNames().Name(e.protocol)},
           {"tests", e.tests},
           {"failures", e.failures},
           {"uncalibrated_m", e.uncalibrated_m},
@@ -175,6 +185,33 @@ nlohmann::json ToJson(const HandEyeEvaluation& e) {
           {"hybrid_m", e.hybrid_m},
           {"seed_reference", reference},
           {"per_test", e.per_test}};
+}
+
+namespace {
+
+HandEyeEvaluationOptions CheckedEvaluation(const CalibrationProblem& job, const nlohmann::json& block) {
+  HandEyeEvaluationOptions options = ReadHandEyeEvaluation(block, job.file.string(), job.file.parent_path());
+  if (job.datasets.empty() || job.datasets[0].spec.kind != "camera_arm") {
+    throw InputError(job.file.string() + ": evaluation: needs a camera_arm dataset first in \"datasets\"");
+  }
+  return options;
+}
+
+}  // namespace
+
+void RegisterHandEyeEvaluationJobBlock() {
+  static std::once_flag once;
+  std::call_once(once, [] {
+    RegisterJobBlock("evaluation", [](const CalibrationProblem& job, const nlohmann::json& block) {
+      CheckedEvaluation(job, block);
+    });
+  });
+}
+
+std::optional<HandEyeEvaluationOptions> JobHandEyeEvaluation(const CalibrationProblem& job) {
+  const nlohmann::json block = JobBlock(job, "evaluation");
+  if (block.is_null()) return std::nullopt;
+  return CheckedEvaluation(job, block);
 }
 
 }  // namespace calib

@@ -7,9 +7,11 @@
 
 #include <filesystem>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <string>
 #include <vector>
 
+#include "calib/engine/calibration_problem.h"
 #include "calib/seeds/knn_map.h"
 #include "datasets/camera_arm/camera_arm_dataset.h"
 #include "models/base/reporter.h"
@@ -17,8 +19,15 @@
 
 namespace calib {
 
+// The JPL hand-eye study's test touches: Exp 1 (top-down at half the grid
+// spacing), Exp 2 (from the side at 9 yaws), and, not in the study, top-down
+// outside the calibration grid.
+enum class HandEyeProtocol { kTopDown, kSide, kOutside };
+// seed2_top_down | seed2_side | seed2_outside
+const NameTable<HandEyeProtocol>& HandEyeProtocolNames();
+
 struct HandEyeEvaluationOptions {
-  std::string protocol;            // seed2_top_down (Exp 1) | seed2_side (Exp 2) | seed2_outside
+  HandEyeProtocol protocol = HandEyeProtocol::kTopDown;
   std::filesystem::path scenario;  // scenario.json of the simulated dataset
   KnnMapOptions knn;
 };
@@ -28,8 +37,16 @@ HandEyeEvaluationOptions ReadHandEyeEvaluation(const nlohmann::json& json,
                                                const std::string& file,
                                                const std::filesystem::path& dir);
 
+// Makes "evaluation" a block job files may hold (calib/engine/job_blocks.h):
+// read by ReadHandEyeEvaluation when the job loads, and it needs a camera_arm
+// dataset first. Idempotent.
+void RegisterHandEyeEvaluationJobBlock();
+
+// The job's "evaluation" block, checked (nullopt when the job has none).
+std::optional<HandEyeEvaluationOptions> JobHandEyeEvaluation(const CalibrationProblem& job);
+
 struct HandEyeEvaluation {
-  std::string protocol;
+  HandEyeProtocol protocol = HandEyeProtocol::kTopDown;
   int tests = 0;     // test touches every method completed
   int failures = 0;  // test touches dropped (not sensed, or IK failed for a method)
   double uncalibrated_m = 0, knn_m = 0, parametric_m = 0, hybrid_m = 0;  // mean errors

@@ -28,13 +28,15 @@ double OrientationAngle(const Eigen::Matrix3d& a, const Eigen::Matrix3d& b) {
   return Eigen::AngleAxisd(Eigen::Matrix3d(a.transpose() * b)).angle();
 }
 
+const NameTable<KnnWeighting>& KnnWeightingNames() {
+  static const NameTable<KnnWeighting> names = {{KnnWeighting::kInverseDistance, "inverse_distance"},
+                                                {KnnWeighting::kUniform, "uniform"}};
+  return names;
+}
+
 bool KnnMapOptions::IsValid(std::string* error) const {
   if (k < 1) {
     *error = "k must be >= 1";
-    return false;
-  }
-  if (weighting != "inverse_distance" && weighting != "uniform") {
-    *error = "weighting must be inverse_distance or uniform, got '" + weighting + "'";
     return false;
   }
   if (!(orientation_window_rad >= 0) || !(epsilon_m > 0)) {
@@ -90,7 +92,7 @@ bool KnnMap::Correct(const Eigen::Vector3d& sensed,
   double total = 0;
   if (neighbours) neighbours->clear();
   for (const auto& [d2, i] : found) {
-    const double w = options_.weighting == "uniform" ? 1.0 : 1.0 / (std::sqrt(d2) + options_.epsilon_m);
+    const double w = options_.weighting == KnnWeighting::kUniform ? 1.0 : 1.0 / (std::sqrt(d2) + options_.epsilon_m);
     offset += w * (samples_[i].arm - samples_[i].sensed);
     total += w;
     if (neighbours) neighbours->push_back(i);
@@ -110,7 +112,7 @@ nlohmann::json KnnMap::ToJson() const {
   }
   return {{"kind", "knn_map"},
           {"k", options_.k},
-          {"weighting", options_.weighting},
+          {"weighting", KnnWeightingNames().Name(options_.weighting)},
           {"orientation_window_rad", options_.orientation_window_rad},
           {"epsilon_m", options_.epsilon_m},
           {"samples", s}};
@@ -121,7 +123,7 @@ KnnMap KnnMap::FromJson(const nlohmann::json& json, const std::string& file) {
   if (top.String("kind") != "knn_map") top.Fail("kind", "expected \"knn_map\"");
   KnnMapOptions o;
   o.k = top.Int("k", 1, 1000);
-  o.weighting = top.Choice("weighting", o.weighting, {"inverse_distance", "uniform"});
+  o.weighting = top.Choice("weighting", o.weighting, KnnWeightingNames());
   o.orientation_window_rad = top.Positive("orientation_window_rad", o.orientation_window_rad, M_PI, "rad");
   o.epsilon_m = top.Positive("epsilon_m", o.epsilon_m, 1, "m");
   std::string error;

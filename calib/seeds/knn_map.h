@@ -12,11 +12,17 @@
 #include <string>
 #include <vector>
 
+#include "models/base/name_table.h"
+
 namespace calib {
+
+// How the k neighbours' corrections are averaged.
+enum class KnnWeighting { kInverseDistance, kUniform };
+const NameTable<KnnWeighting>& KnnWeightingNames();  // inverse_distance | uniform
 
 struct KnnMapOptions {
   int k = 3;
-  std::string weighting = "inverse_distance";  // or "uniform"
+  KnnWeighting weighting = KnnWeighting::kInverseDistance;
   double orientation_window_rad = M_PI / 4;    // samples within this of the desired orientation
   double epsilon_m = 1e-4;                     // 1 / (d + eps): a sample at the query does not divide by 0
   bool IsValid(std::string* error) const;

@@ -126,8 +126,7 @@ Dataset LoadCameraArm(const DatasetSpec& spec, const RobotModel& model, Reporter
     samples.push_back({s.q,
                        s.p_camera,
                        s.weight,
-                       stereo ? NoiseModel::FromCovariance(ds->stereo.Covariance(s.p_camera)) : noise,
-                       std::nullopt});
+                       stereo ? NoiseModel::FromCovariance(ds->stereo.Covariance(s.p_camera)) : noise});
   }
   const std::optional<double> encoder = spec.encoder_sigma_rad ? spec.encoder_sigma_rad : ds->encoder_sigma_rad;
   if (spec.joint_corrections) {
@@ -143,17 +142,13 @@ Dataset LoadCameraArm(const DatasetSpec& spec, const RobotModel& model, Reporter
     for (const std::vector<double>& v : values) pointers.push_back(v.data());
     AddEncoderNoise(*path, pointers, *encoder, &samples);
   }
-  Dataset d;
+  Dataset d = LoadedDataset(
+      ds,
+      model,
+      MakeCameraArmBuilder(model, ds->camera_frame, ds->hand_frame, std::move(samples), spec.loss),
+      WriteCameraArmSubset);
   d.reads_encoder_noise = true;
   d.encoder_sigma_rad = propagated ? *encoder : 0.0;  // what the model carries, what a redraw perturbs
-  d.builder = MakeCameraArmBuilder(model, ds->camera_frame, ds->hand_frame, std::move(samples), spec.loss);
-  d.metadata = ds->common.metadata;
-  d.truth = LoadTruth(ds->common, model);
-  for (const CameraArmSample& s : ds->held_out) d.held_out.push_back(s.q);
-  d.write_subset = [ds](const RobotModel& m,
-                        const std::vector<int>& indices,
-                        const std::filesystem::path& dir,
-                        const std::string& description) { WriteCameraArmSubset(*ds, m, indices, dir, description); };
   return d;
 }
 

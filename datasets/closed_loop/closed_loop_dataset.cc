@@ -6,7 +6,7 @@
 #include "datasets/io/csv.h"
 #include "datasets/io/json_reader.h"
 #include "models/base/errors.h"
-#include "problems/point/point_path_builder.h"
+#include "models/kinematic_path.h"
 
 namespace calib {
 namespace {
@@ -222,7 +222,7 @@ Dataset LoadClosedLoop(const DatasetSpec& spec, const RobotModel& model, Reporte
     samples.push_back(std::move(s));
   }
   Dataset d;
-  d.builder = std::make_shared<ClosedLoopBuilder>(
+  d.builder = MakeClosedLoopBuilder(
       ClosedLoopPath(model, ds->touched_link, ds->touched_frame, ds->touching_frame),
       ds->groups,
       std::move(samples),

@@ -12,7 +12,7 @@
 
 #include "datasets/io/sample_io.h"
 #include "models/robot_model.h"
-#include "problems/closed_loop/closed_loop_builder.h"
+#include "problems/closed_loop/closed_loop_kind.h"
 
 namespace calib {
 

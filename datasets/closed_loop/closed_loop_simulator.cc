@@ -1,6 +1,6 @@
 // The "closed_loop" scenario of `calib simulate`: the iCub holds a contact of
 // its right index finger on its left forearm's skin while both arms move
-// (datasets/simulators/self_touch_simulator.h, SimulateClosedLoop), for
+// (datasets/skin_touch/self_touch_simulator.h, SimulateClosedLoop), for
 // samples / configurations contacts. The dataset's groups start at the mean of
 // the activated taxels (what the skin says); their true points are kept in
 // contact_truth.
@@ -11,7 +11,7 @@
 #include "datasets/io/json_reader.h"
 #include "datasets/io/robot_io.h"
 #include "datasets/scenario.h"
-#include "datasets/simulators/self_touch_simulator.h"
+#include "datasets/skin_touch/self_touch_simulator.h"
 #include "models/base/errors.h"
 
 namespace calib {

@@ -96,7 +96,9 @@ namespace {
 // No key or string of a JSON input holds NUL: a name or path would be cut
 // there by the system (what `where` leads to names it).
 void RefuseNul(const nlohmann::json& j, const std::string& file, const std::string& where) {
-  const auto fail = [&](const std::string& at) {
+  const auto fail = [&](std::string at) {
+    // The NUL itself would cut the message where it stands.
+    for (size_t k = at.find('\0'); k != std::string::npos; k = at.find('\0', k)) at.replace(k, 1, "\\u0000");
     throw InputError(file + ": " + (at.empty() ? std::string("(top level)") : at) + ": holds a NUL byte (\\u0000)");
   };
   if (j.is_string()) {

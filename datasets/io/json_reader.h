@@ -4,6 +4,7 @@
 #pragma once
 
 #include <filesystem>
+#include <optional>
 #include <nlohmann/json.hpp>
 #include <set>
 #include <stdexcept>
@@ -11,6 +12,7 @@
 #include <vector>
 
 #include "models/base/errors.h"
+#include "models/base/name_table.h"
 
 namespace calib {
 
@@ -46,6 +48,17 @@ class JsonObject {
   std::string String(const std::string& key, const std::string& fallback);
   // One of `choices`.
   std::string Choice(const std::string& key, const std::string& fallback, const std::vector<std::string>& choices);
+  // One of the names in `table`, as its enum value.
+  template <class E>
+  E Choice(const std::string& key, E fallback, const NameTable<E>& table) {
+    return *table.Find(Choice(key, std::string(table.Name(fallback)), table.Names()));
+  }
+  template <class E>
+  E Choice(const std::string& key, const NameTable<E>& table) {
+    const std::string name = String(key);
+    if (const std::optional<E> v = table.Find(name)) return *v;
+    Fail(key, "expected one of [" + table.List() + "], got \"" + name + "\"");
+  }
   std::vector<double> Numbers(const std::string& key, int size);  // size -1: any
   std::vector<std::string> Strings(const std::string& key);
   JsonObject Object(const std::string& key);

@@ -76,6 +76,28 @@ NoiseModel ChooseNoise(const DatasetSpec& spec, const DatasetCommon& common, Rep
 // same joints as `model`.
 std::shared_ptr<const RobotModel> LoadTruth(const DatasetCommon& common, const RobotModel& model);
 
+// What every kind's loader fills alike from its loaded file `ds` (a struct
+// with `common` (DatasetCommon) and `held_out` (samples with `q`)): the
+// builder, the file's metadata and simulated truth, the held-out
+// configurations, and the subset writer write(*ds, model, indices, dir,
+// description).
+template <class Loaded, class WriteSubset>
+Dataset LoadedDataset(std::shared_ptr<const Loaded> ds,
+                      const RobotModel& model,
+                      std::shared_ptr<const ProblemBuilder> builder,
+                      WriteSubset write) {
+  Dataset d;
+  d.builder = std::move(builder);
+  d.metadata = ds->common.metadata;
+  d.truth = LoadTruth(ds->common, model);
+  for (const auto& s : ds->held_out) d.held_out.push_back(s.q);
+  d.write_subset = [ds, write](const RobotModel& m,
+                               const std::vector<int>& indices,
+                               const std::filesystem::path& dir,
+                               const std::string& description) { write(*ds, m, indices, dir, description); };
+  return d;
+}
+
 // The samples at `indices`, in that order.
 template <typename Sample>
 std::vector<Sample> Pick(const std::vector<Sample>& samples, const std::vector<int>& indices) {

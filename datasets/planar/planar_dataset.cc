@@ -3,7 +3,7 @@
 #include <cmath>
 
 #include "models/base/plausible.h"
-#include "problems/point/point_path_builder.h"
+#include "models/kinematic_path.h"
 
 namespace calib {
 namespace {
@@ -150,20 +150,15 @@ Dataset LoadPlanar(const DatasetSpec& spec, const RobotModel& model, Reporter& r
   const NoiseModel noise = point.stated() ? NoiseModel::Isotropic(point.EquivalentSigma(), 1) : NoiseModel::Unstated(1);
   std::vector<PlaneSample> samples;
   for (const PlanarTouch& t : ds->samples) samples.push_back({t.q, t.plane, t.distance_m, t.weight, noise});
-  Dataset d;
-  d.builder = std::make_shared<PlanarBuilder>(
-      FramePath(model, ds->reference_frame, ds->frame), ds->planes, std::move(samples), spec.loss);
-  d.metadata = ds->common.metadata;
-  d.truth = LoadTruth(ds->common, model);
+  Dataset d = LoadedDataset(
+      ds,
+      model,
+      MakePlanarBuilder(FramePath(model, ds->reference_frame, ds->frame), ds->planes, std::move(samples), spec.loss),
+      WritePlanarSubset);
   for (const Plane& p : ds->plane_truth) {
     d.own_truth.push_back({p.normal.x(), p.normal.y(), p.normal.z()});
     d.own_truth.push_back({p.offset_m});
   }
-  for (const PlanarTouch& t : ds->held_out) d.held_out.push_back(t.q);
-  d.write_subset = [ds](const RobotModel& m,
-                        const std::vector<int>& indices,
-                        const std::filesystem::path& dir,
-                        const std::string& description) { WritePlanarSubset(*ds, m, indices, dir, description); };
   return d;
 }
 

@@ -13,7 +13,7 @@
 
 #include "datasets/io/sample_io.h"
 #include "models/robot_model.h"
-#include "problems/planar/planar_builder.h"
+#include "problems/planar/planar_kind.h"
 
 namespace calib {
 

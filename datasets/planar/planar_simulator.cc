@@ -8,7 +8,7 @@
 #include "datasets/simulators/truth_perturbation.h"
 #include "models/base/errors.h"
 #include "models/base/interrupt.h"
-#include "problems/point/point_path_builder.h"
+#include "models/kinematic_path.h"
 
 namespace calib {
 namespace {

@@ -95,17 +95,11 @@ Dataset LoadPosition(const DatasetSpec& spec, const RobotModel& model, Reporter&
   auto ds = std::make_shared<const PositionDataset>(LoadPositionDataset(spec.path, model));
   const NoiseModel noise = ChooseNoise(spec, ds->common, reporter);
   std::vector<PointSample> samples;
-  for (const PositionSample& s : ds->samples) samples.push_back({s.q, s.p, s.weight, noise, std::nullopt});
-  Dataset d;
-  d.builder = MakePositionBuilder(model, ds->frame, ds->reference_frame, std::move(samples), spec.loss);
-  d.metadata = ds->common.metadata;
-  d.truth = LoadTruth(ds->common, model);
-  for (const PositionSample& s : ds->held_out) d.held_out.push_back(s.q);
-  d.write_subset = [ds](const RobotModel& m,
-                        const std::vector<int>& indices,
-                        const std::filesystem::path& dir,
-                        const std::string& description) { WritePositionSubset(*ds, m, indices, dir, description); };
-  return d;
+  for (const PositionSample& s : ds->samples) samples.push_back({s.q, s.p, s.weight, noise});
+  return LoadedDataset(ds,
+                       model,
+                       MakePositionBuilder(model, ds->frame, ds->reference_frame, std::move(samples), spec.loss),
+                       WritePositionSubset);
 }
 
 const bool kRegistered = RegisterDatasetKind("position", LoadPosition);

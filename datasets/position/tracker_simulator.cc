@@ -16,7 +16,7 @@
 #include "models/base/interrupt.h"
 #include "models/base/plausible.h"
 #include "models/transform.h"
-#include "problems/point/point_path_builder.h"
+#include "problems/point/point_kind.h"
 #include "problems/position/position_builder.h"
 
 namespace calib {
@@ -445,7 +445,7 @@ Dataset TrackerDataset(const RobotModel& nominal,
                        const std::string& name) {
   const NoiseModel noise = NoiseModel::Isotropic(sim.position_sigma_m);
   std::vector<PointSample> samples;
-  for (const PositionSample& m : sim.samples) samples.push_back({m.q, m.p, m.weight, noise, std::nullopt});
+  for (const PositionSample& m : sim.samples) samples.push_back({m.q, m.p, m.weight, noise});
   Dataset d = InMemoryDataset(name, MakePositionBuilder(nominal, s.frame, s.reference_frame, std::move(samples)));
   d.truth = std::make_shared<const RobotModel>(sim.truth);
   for (const PositionSample& m : sim.held_out) d.held_out.push_back(m.q);

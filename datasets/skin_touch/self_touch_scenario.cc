@@ -1,6 +1,6 @@
 // The "self_touch" scenario of `calib simulate` (seed 000): a perturbed iCub
 // touches the skin of its own forearm with the other arm's index finger
-// (datasets/simulators/self_touch_simulator.h). Its options are the
+// (datasets/skin_touch/self_touch_simulator.h). Its options are the
 // simulator's, in SI units; `calib simulate --scenario self_touch` fills them
 // from its flags, and RedrawSimulation from a dataset's recipe.
 #include <cmath>
@@ -9,7 +9,7 @@
 
 #include "datasets/io/json_reader.h"
 #include "datasets/scenario.h"
-#include "datasets/simulators/self_touch_simulator.h"
+#include "datasets/skin_touch/self_touch_simulator.h"
 #include "models/base/errors.h"
 
 namespace calib {

@@ -348,7 +348,7 @@ Dataset LoadSkinTouch(const DatasetSpec& spec, const RobotModel& model, Reporter
   for (const SkinTouchSample& s : ds->samples) {
     const Eigen::Matrix3d cov = s.covariance ? *s.covariance : per_sample ? TaxelCovariance(*ds->taxel_noise, s.normal)
                                                                           : Eigen::Matrix3d::Zero();
-    samples.push_back({s.q, s.p_s, s.weight, per_sample ? NoiseModel::FromCovariance(cov) : noise, std::nullopt});
+    samples.push_back({s.q, s.p_s, s.weight, per_sample ? NoiseModel::FromCovariance(cov) : noise});
   }
   if (per_sample && ds->taxel_noise->activation_radius_m) {
     reporter.Progress("dataset '" + spec.name + "': contacts from the skin's contact model (activation radius " +
@@ -376,25 +376,20 @@ Dataset LoadSkinTouch(const DatasetSpec& spec, const RobotModel& model, Reporter
     for (const std::vector<double>& v : values) pointers.push_back(v.data());
     if (!spec.joint_corrections) AddEncoderNoise(*path, pointers, *encoder, &samples);
   }
-  Dataset d;
+  Dataset d = LoadedDataset(ds,
+                            model,
+                            MakeSkinTouchBuilder(model,
+                                                 ds->touched_link,
+                                                 ds->touching_frame,
+                                                 std::move(samples),
+                                                 spec.loss,
+                                                 spec.joint_corrections ? *encoder : 0.0),
+                            WriteSkinTouchSubset);
   d.reads_encoder_noise = true;
   // The angles' noise the model carries (propagated into each point, or the
   // corrections' prior): what a redraw of these data perturbs the angles by.
   d.encoder_sigma_rad = encoder && (per_sample || spec.joint_corrections) ? *encoder : 0.0;
   d.sample_regions = SkinRegions(model, ds->samples);
-  d.builder = MakeSkinTouchBuilder(model,
-                                   ds->touched_link,
-                                   ds->touching_frame,
-                                   std::move(samples),
-                                   spec.loss,
-                                   spec.joint_corrections ? *encoder : 0.0);
-  d.metadata = ds->common.metadata;
-  d.truth = LoadTruth(ds->common, model);
-  for (const SkinTouchSample& s : ds->held_out) d.held_out.push_back(s.q);
-  d.write_subset = [ds](const RobotModel& m,
-                        const std::vector<int>& indices,
-                        const std::filesystem::path& dir,
-                        const std::string& description) { WriteSkinTouchSubset(*ds, m, indices, dir, description); };
   return d;
 }
 

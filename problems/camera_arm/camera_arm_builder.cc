@@ -8,7 +8,7 @@ std::unique_ptr<PointPathBuilder> MakeCameraArmBuilder(const RobotModel& model,
                                                        std::vector<PointSample> samples,
                                                        LossOptions loss) {
   return std::make_unique<PointPathBuilder>(
-      "camera_arm", FramePath(model, camera_frame, hand_frame), std::move(samples), std::move(loss));
+      "camera_arm", PointKind(), FramePath(model, camera_frame, hand_frame), std::move(samples), std::move(loss));
 }
 
 }  // namespace calib

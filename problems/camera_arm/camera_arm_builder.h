@@ -13,7 +13,7 @@
 #include <string>
 #include <vector>
 
-#include "problems/point/point_path_builder.h"
+#include "problems/point/point_kind.h"
 
 namespace calib {
 

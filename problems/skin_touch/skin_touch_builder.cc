@@ -23,6 +23,7 @@ std::unique_ptr<PointPathBuilder> MakeSkinTouchBuilder(const RobotModel& model,
                                                        LossOptions loss,
                                                        double correction_sigma_rad) {
   return std::make_unique<PointPathBuilder>("skin_touch",
+                                            PointKind(),
                                             SkinTouchPath(model, touched_link, touching_frame),
                                             std::move(samples),
                                             std::move(loss),

@@ -8,7 +8,7 @@
 #include <string>
 #include <vector>
 
-#include "problems/point/point_path_builder.h"
+#include "problems/point/point_kind.h"
 
 namespace calib {
 

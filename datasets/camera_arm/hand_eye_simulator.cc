@@ -1,4 +1,4 @@
-#include "datasets/simulators/hand_eye_simulator.h"
+#include "datasets/camera_arm/hand_eye_simulator.h"
 
 #include <Eigen/Geometry>
 #include <cmath>

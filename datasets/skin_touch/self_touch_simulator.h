@@ -45,6 +45,12 @@ struct SelfTouchOptions {
   bool IsValid(const RobotModel& model, std::string* error) const;
 };
 
+// The iCub's self-touch chain as Roncone et al. 2014 calibrate it: from the
+// touched left forearm's link back to the shoulders, then the right arm to
+// the index finger; twelve joints, 48 DH values (examples/seed1/exp1.json's
+// free set).
+const std::vector<std::string>& IcubSelfTouchJoints();
+
 // Nominal model with each joint's a, d and alpha, offset moved uniformly within
 // the stated amounts.
 RobotModel PerturbRobot(const RobotModel& nominal, double length_m, double angle_rad, std::mt19937_64* rng);

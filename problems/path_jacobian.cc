@@ -1,4 +1,4 @@
-#include "problems/point/path_jacobian.h"
+#include "problems/path_jacobian.h"
 
 #include <ceres/jet.h>
 

@@ -1,4 +1,4 @@
-#include "datasets/simulators/self_touch_simulator.h"
+#include "datasets/skin_touch/self_touch_simulator.h"
 
 #include <ceres/ceres.h>
 
@@ -106,6 +106,22 @@ bool SelfTouchOptions::IsValid(const RobotModel& model, std::string* error) cons
     }
   }
   return true;
+}
+
+const std::vector<std::string>& IcubSelfTouchJoints() {
+  static const std::vector<std::string> joints = {"l_wrist_prosup",
+                                                  "l_elbow",
+                                                  "l_shoulder_yaw",
+                                                  "l_shoulder_roll",
+                                                  "l_shoulder_pitch",
+                                                  "r_shoulder_pitch",
+                                                  "r_shoulder_roll",
+                                                  "r_shoulder_yaw",
+                                                  "r_elbow",
+                                                  "r_wrist_prosup",
+                                                  "r_wrist_pitch",
+                                                  "r_wrist_yaw"};
+  return joints;
 }
 
 RobotModel PerturbRobot(const RobotModel& nominal, double length_m, double angle_rad, std::mt19937_64* rng) {

@@ -1,0 +1,89 @@
+// What a run's numbers say, judged once, here (the report only words and
+// formats them): samples the stated noise cannot explain (outliers),
+// estimates beyond physical sense (implausible), a variance factor the model
+// or the stated noise cannot explain (misfit), every frame's accuracy, the
+// residuals by region of the sensor, and on simulated data each base
+// parameter's truth-equivalent value. result.json, residuals.csv, the plots
+// and the report of a run all read one RunFindings.
+#pragma once
+
+#include <cstddef>
+#include <map>
+#include <optional>
+#include <string>
+#include <utility>
+#include <vector>
+
+#include "calib/analysis/analysis.h"
+#include "calib/analysis/frame_accuracy.h"
+#include "calib/analysis/plausibility.h"
+#include "calib/analysis/region_bias.h"
+#include "calib/analysis/validation.h"
+#include "calib/engine/solve.h"
+
+namespace calib {
+
+// Limits past which an estimate is flagged as implausible: a change from
+// nominal beyond physical sense, or beyond this many prior sigmas.
+constexpr double kImplausibleLengthM = 0.1;
+constexpr double kImplausibleAngleRad = 0.5;
+constexpr double kImplausiblePriorSigmas = 5.0;
+
+// |W r| above which a sample of `dimension` residuals is judged an outlier:
+// the 1-in-1000 level of sqrt(chi^2_dimension) under the stated noise.
+double OutlierThreshold(int dimension);
+
+struct OutlierList {
+  std::vector<size_t> judged;  // indices into the residuals, largest first
+  // Simulated data name their wrong samples (dataset metadata simulation.outliers).
+  bool known = false;
+  int known_count = 0, found = 0;
+};
+OutlierList JudgeOutliers(const CalibrationProblem& problem, const std::vector<SampleResidual>& residuals);
+
+// The variance factor of stated noise against the residuals: above
+// kMisfitAbove the model or the stated noise misses something, below
+// kMisfitBelow the noise is stated too large (or the model fits the noise).
+// Judged only where the noise is stated (the covariance not scaled).
+constexpr double kMisfitAbove = 2.0;
+constexpr double kMisfitBelow = 0.5;
+struct Misfit {
+  enum Kind { kNone, kTooLarge, kTooSmall } kind = kNone;
+  double variance_factor = 1;
+};
+Misfit JudgeMisfit(const CovarianceReport& covariance);
+
+// Every coordinate's values in the convention of CoordinateValues(., nominal):
+// plain values as they are, rotations and directions relative to the nominal.
+struct CoordinateTable {
+  CoordinateTable(const CalibrationProblem& problem, const TrialResult& trial);
+  std::vector<Coordinate> coords;
+  std::vector<double> nominal, initial, final, truth;
+};
+
+struct RunFindings {
+  std::vector<SampleResidual> residuals;  // the best start's, per sample
+  std::vector<DatasetContribution> contributions;
+  // On simulated data: each base parameter's truth-equivalent value
+  // (TruthEquivalent) by name, and the noise-free fit's model error.
+  std::map<std::string, double> truth_equivalent;
+  std::optional<double> model_error_rms_m;
+  std::optional<ValidationResult> validation;  // the job's split / cross-validation, when it has one
+  // Estimates flagged as implausible, (coordinate name, why), in coordinate order.
+  std::vector<std::pair<std::string, std::string>> implausible;
+  OutlierList outliers;
+  Misfit misfit;
+  // Every frame's accuracy over the measured region and the job's workspace.
+  FrameAccuracyReport frames;
+  // Whether the result may go on a robot (exit 1 and no robot.urdf if not, unless accepted).
+  PlausibilityCheck plausibility;
+  // Residuals by region of the sensor (the skin's patches), after the fit
+  // and, on simulated data, against the truth: the sensor's own bias.
+  std::vector<RegionResidual> regions, regions_truth;
+};
+
+RunFindings ComputeFindings(const CalibrationProblem& problem,
+                            const AnalyzedRun& run,
+                            const ValidationResult* validation = nullptr);
+
+}  // namespace calib

@@ -1,0 +1,33 @@
+#include "calib/cli/run_extension.h"
+
+#include <map>
+#include <stdexcept>
+
+namespace calib::cli {
+namespace {
+
+std::map<std::string, RunExtension>& Registry() {
+  static std::map<std::string, RunExtension> registry;
+  return registry;
+}
+
+}  // namespace
+
+bool RegisterRunExtension(RunExtension extension) {
+  const std::string block = extension.block;
+  if (extension.register_block) extension.register_block();
+  if (!Registry().emplace(block, std::move(extension)).second) {
+    throw std::logic_error("run extension of job block '" + block + "' is registered twice");
+  }
+  return true;
+}
+
+std::vector<AfterFit> PrepareRunExtensions(const calib::CalibrationProblem& job) {
+  std::vector<AfterFit> steps;
+  for (const auto& [block, extension] : Registry()) {
+    if (AfterFit step = extension.before_fit(job)) steps.push_back(std::move(step));
+  }
+  return steps;
+}
+
+}  // namespace calib::cli
