@@ -222,6 +222,36 @@ nlohmann::json ValidationJson(const ValidationResult& v) {
 
 }  // namespace
 
+namespace {
+
+nlohmann::json BiasCorrectionJson(const BiasEstimate& b) {
+  nlohmann::json values = nlohmann::json::array();
+  for (size_t k = 0; k < b.parameters.size(); ++k) {
+    values.push_back({{"name", b.parameters[k]}, {"bias", b.bias[k]}, {"standard_error", b.standard_error[k]}});
+  }
+  return {{"method", "parametric bootstrap: datasets redrawn from the estimate, solved again"},
+          {"draws", b.draws},
+          {"converged", b.converged},
+          {"seed", b.seed},
+          {"values", values}};
+}
+
+nlohmann::json ContributionsJson(const std::vector<DatasetContribution>& contributions) {
+  nlohmann::json out = nlohmann::json::array();
+  for (const DatasetContribution& c : contributions) {
+    auto finite = [](double x) { return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json("inf"); };
+    out.push_back({{"name", c.name},
+                   {"samples", c.samples},
+                   {"rank_without", c.rank_without},
+                   {"O1_without", c.O1_without},
+                   {"volume_ratio", finite(c.volume_ratio)},
+                   {"volume_ratio_per_parameter", finite(c.volume_ratio_per_parameter)}});
+  }
+  return out;
+}
+
+}  // namespace
+
 nlohmann::json ResultJson(const CalibrationProblem& job, const AnalyzedRun& analyzed, const RunFindings& findings) {
   const std::vector<SampleResidual>& residuals = findings.residuals;
   const RunResult& result = analyzed.run;
@@ -245,29 +275,8 @@ nlohmann::json ResultJson(const CalibrationProblem& job, const AnalyzedRun& anal
                                   {"after", RegionsJson(findings.regions)}};
     if (!findings.regions_truth.empty()) out["residuals_by_region"]["truth"] = RegionsJson(findings.regions_truth);
   }
-  if (analyzed.bias) {
-    const BiasEstimate& b = *analyzed.bias;
-    nlohmann::json values = nlohmann::json::array();
-    for (size_t k = 0; k < b.parameters.size(); ++k) {
-      values.push_back({{"name", b.parameters[k]}, {"bias", b.bias[k]}, {"standard_error", b.standard_error[k]}});
-    }
-    out["bias_correction"] = {{"method", "parametric bootstrap: datasets redrawn from the estimate, solved again"},
-                              {"draws", b.draws},
-                              {"converged", b.converged},
-                              {"seed", b.seed},
-                              {"values", values}};
-  }
-  nlohmann::json contributions = nlohmann::json::array();
-  for (const DatasetContribution& c : findings.contributions) {
-    auto finite = [](double x) { return std::isfinite(x) ? nlohmann::json(x) : nlohmann::json("inf"); };
-    contributions.push_back({{"name", c.name},
-                             {"samples", c.samples},
-                             {"rank_without", c.rank_without},
-                             {"O1_without", c.O1_without},
-                             {"volume_ratio", finite(c.volume_ratio)},
-                             {"volume_ratio_per_parameter", finite(c.volume_ratio_per_parameter)}});
-  }
-  if (!contributions.empty()) out["dataset_contributions"] = contributions;
+  if (analyzed.bias) out["bias_correction"] = BiasCorrectionJson(*analyzed.bias);
+  if (!findings.contributions.empty()) out["dataset_contributions"] = ContributionsJson(findings.contributions);
   out["outliers"] = OutliersJson(job, residuals, findings.outliers);
   if (!findings.implausible.empty()) {
     nlohmann::json implausible = nlohmann::json::array();

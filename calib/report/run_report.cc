@@ -471,17 +471,13 @@ void AddEvaluationTable(Report* r, const nlohmann::json& e) {
   r->Paragraph(text);
 }
 
-// URDF origins are over-complete (six values and an offset per joint): what
-// the analysis made of them, in one paragraph near the top.
 std::string Capitalized(std::string s) {
   if (!s.empty()) s[0] = static_cast<char>(std::toupper(static_cast<unsigned char>(s[0])));
   return s;
 }
 
-// Every frame's accuracy: what the data determine, what the covariance
-// predicts, and (simulated data) what it is against the truth.
-void AddFrameAccuracy(Report* r, const FrameAccuracyReport& fa) {
-  r->Heading(1, "Accuracy of every frame");
+// What the frame table shows, what the data leave unseen, where the workspace is extrapolated.
+void AddFrameAccuracyIntro(Report* r, const FrameAccuracyReport& fa) {
   r->Paragraph("Poses in the frame of " + (fa.reference == "root" ? std::string("the robot's root") : "'" + fa.reference + "' (where the measurements are taken: the robot's base sits where the data put it)") +
                ". Predicted: the covariance carried to each frame, 1σ rms over the configurations measured and over "
                "the workspace (" + fa.workspace_source + "). A frame is determined when no combination the data "
@@ -498,6 +494,13 @@ void AddFrameAccuracy(Report* r, const FrameAccuracyReport& fa) {
     r->Paragraph(std::to_string(warnings.size()) + " frames moved by free values are not determined by these data:", true);
     r->List(warnings);
   }
+}
+
+// Every frame's accuracy: what the data determine, what the covariance
+// predicts, and (simulated data) what it is against the truth.
+void AddFrameAccuracy(Report* r, const FrameAccuracyReport& fa) {
+  r->Heading(1, "Accuracy of every frame");
+  AddFrameAccuracyIntro(r, fa);
   double largest = 0;
   bool truth = false;
   for (const FrameAccuracy& f : fa.frames) {
@@ -547,6 +550,8 @@ void AddFrameAccuracy(Report* r, const FrameAccuracyReport& fa) {
   r->Table(header, rows);
 }
 
+// URDF origins are over-complete (six values and an offset per joint): what
+// the analysis made of them, in one paragraph near the top.
 std::string OverCompleteNote(const CalibrationProblem& job, const AnalyzedRun& analyzed) {
   int origin_joints = 0;
   for (const Joint& j : job.model->joints) {
