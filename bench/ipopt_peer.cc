@@ -21,6 +21,7 @@
 #include "calib/engine/assembly.h"
 #include "calib/engine/job.h"
 #include "calib/engine/solve.h"
+#include "calib/seeds/hand_eye_evaluation.h"
 #include "models/base/errors.h"
 
 DEFINE_string(job, "examples/seed1/exp1.json", "Job to solve (its first start; no bounds).");
@@ -171,6 +172,8 @@ class LeastSquaresNlp : public Ipopt::TNLP {
 }  // namespace
 
 int main(int argc, char** argv) {
+  // Jobs with the hand-eye study's "evaluation" block load as under calib (calib/engine/job_blocks.h).
+  calib::RegisterHandEyeEvaluationJobBlock();
   gflags::SetUsageMessage("ipopt_peer [--job FILE]: the job's calibration solved by IPOPT; prints JSON");
   gflags::ParseCommandLineFlags(&argc, &argv, true);
   try {

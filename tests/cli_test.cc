@@ -148,6 +148,7 @@ TEST_F(CliTest, BadJobExitsNonZeroAndWritesNothing) {
   const Output out = Calib("run " + (dir / "job.json").string() + " --out " + (dir / "out").string());
   EXPECT_EQ(out.code, 2);
   EXPECT_NE(out.text.find("job.json"), std::string::npos) << out.text;
+  EXPECT_NE(out.text.find("typo: unknown key"), std::string::npos) << out.text;  // refused for the key, not the robot
   EXPECT_FALSE(std::filesystem::exists(dir / "out"));
 }
 

@@ -247,6 +247,44 @@ TEST(PathJacobian, PlaneCostEqualsAutodiffOfTheWholeChain) {
   }
 }
 
+// The residual values against each kind's equation written out here, with
+// the end point from the path's own forward kinematics (KinematicPath::
+// Evaluate): the costs above are held to each other, this holds them to the
+// equations (point, plane, held contact).
+TEST(PathJacobian, ResidualValuesAreTheKindsEquations) {
+  std::mt19937_64 rng(12);
+  std::uniform_real_distribution<double> angle(-1.5, 1.5);
+  Eigen::Matrix3d W;
+  W << 900, 10, -5, 0, 800, 20, 0, 0, 1000;
+  const Eigen::Vector3d target(0.1, -0.2, 0.05), n(0.48, -0.6, 0.64), contact(0.02, -0.05, 0.1);
+  const double d = 0.07, s = 0.002, w = 2e4;
+  for (const Case& c : Paths()) {
+    std::vector<double> q(c.model.variables.size());
+    for (double& x : q) x = angle(rng);
+    std::vector<std::vector<double>> values = PerturbedValues(c, &rng);
+    std::vector<const double*> path_values;
+    for (const auto& v : values) path_values.push_back(v.data());
+    const Eigen::Vector3d p = c.path->Evaluate<double>(path_values.data(), q.data()).topRightCorner<3, 1>();
+    for (Derivatives derivatives : {Derivatives::kChainRule, Derivatives::kChainAutodiff, Derivatives::kNumeric}) {
+      Eigen::Vector3d r;
+      ASSERT_TRUE(test::PointCost(c.path, q, target, W, derivatives)->Evaluate(path_values.data(), r.data(), nullptr));
+      EXPECT_LT((r - W * (p - target)).norm(), 1e-9) << c.name;
+      std::vector<const double*> plane = path_values;
+      const double offset[1] = {d};
+      plane.push_back(n.data());
+      plane.push_back(offset);
+      double rp = 0;
+      ASSERT_TRUE(test::PlaneCost(c.path, q, s, w, derivatives)->Evaluate(plane.data(), &rp, nullptr));
+      EXPECT_NEAR(rp, w * (n.dot(p) - d - s), 1e-9) << c.name;
+      std::vector<const double*> held = path_values;
+      held.push_back(contact.data());
+      const Eigen::Vector3d o(1e-3, -2e-3, 5e-4);
+      ASSERT_TRUE(test::ContactCost(c.path, q, o, W, derivatives)->Evaluate(held.data(), r.data(), nullptr));
+      EXPECT_LT((r - W * (p - contact - o)).norm(), 1e-9) << c.name;
+    }
+  }
+}
+
 TEST(PathJacobian, BlocksNotAskedForAreLeftAlone) {
   // Ceres passes null for constant blocks; the others must still be right.
   const Case c = Paths()[0];

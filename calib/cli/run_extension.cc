@@ -15,10 +15,10 @@ std::map<std::string, RunExtension>& Registry() {
 
 bool RegisterRunExtension(RunExtension extension) {
   const std::string block = extension.block;
+  if (!extension.before_fit) throw std::logic_error("run extension of job block '" + block + "' has no before_fit");
+  if (Registry().count(block)) throw std::logic_error("run extension of job block '" + block + "' is registered twice");
   if (extension.register_block) extension.register_block();
-  if (!Registry().emplace(block, std::move(extension)).second) {
-    throw std::logic_error("run extension of job block '" + block + "' is registered twice");
-  }
+  Registry().emplace(block, std::move(extension));
   return true;
 }
 

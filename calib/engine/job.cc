@@ -4,6 +4,7 @@
 #include <cmath>
 #include <cstdio>
 
+#include "calib/engine/bench_settings.h"
 #include "calib/engine/job_blocks.h"
 #include "datasets/io/json_reader.h"
 #include "datasets/io/robot_io.h"
@@ -386,6 +387,7 @@ void GuessInitialValues(CalibrationProblem* p, Reporter& reporter) {
 
 
 CalibrationProblem LoadJob(const std::filesystem::path& file, Reporter& reporter, const JobDatasets& source) {
+  RegisterBenchJobBlock();  // the engine's own (calib bench reads it); a protocol registers its block itself
   const nlohmann::json json = ReadJsonFile(file);
   JsonObject top(json, file.string(), "");
   for (const auto& [key, why] : source.refused) {

@@ -111,7 +111,8 @@ HandEyeEvaluationOptions ReadHandEyeEvaluation(const nlohmann::json& json,
                                                const std::filesystem::path& dir) {
   JsonObject obj(json, file, "evaluation");
   HandEyeEvaluationOptions o;
-  o.protocol = obj.Choice("protocol", HandEyeProtocolNames());
+  // Required: the message lists the protocols when it is missing too.
+  o.protocol = *HandEyeProtocolNames().Find(obj.Choice("protocol", "", HandEyeProtocolNames().Names()));
   o.scenario = dir / obj.String("scenario");
   if (obj.Has("knn")) {
     JsonObject k = obj.Object("knn");

@@ -5,6 +5,7 @@
 #include <cstdio>
 
 #include "datasets/io/robot_io.h"
+#include "models/base/format.h"
 #include "models/base/plausible.h"
 
 namespace calib {
@@ -76,11 +77,7 @@ std::vector<std::string> JointHeader(const RobotModel& model) {
   return header;
 }
 
-std::string FormatNumber(double x, const char* format) {
-  char buf[64];
-  std::snprintf(buf, sizeof buf, format, x);
-  return buf;
-}
+std::string FormatNumber(double x, const char* format) { return Fmt(format, x); }
 
 void AppendJointCells(const std::vector<double>& q, std::vector<std::string>* row) {
   for (double x : q) row->push_back(FormatNumber(x));
