@@ -30,6 +30,7 @@
 
 #include <Eigen/Core>
 #include <memory>
+#include <stdexcept>
 #include <vector>
 
 #include "models/kinematic_path.h"
@@ -81,6 +82,9 @@ class PathMeasurementCost : public ceres::CostFunction {
 
   explicit PathMeasurementCost(PathResidualData<Kind> data)
       : d_(std::move(data)), q_(d_.path->LocalAngles(d_.sample.q)), angles_(q_) {
+    int own_values = 0;
+    for (int size : d_.own_sizes) own_values += size;
+    if (own_values > Kind::kOwnValues) throw std::logic_error("a sample reads more own values than its kind declares");
     set_num_residuals(d_.num_residuals());
     *mutable_parameter_block_sizes() = d_.BlockSizes();
   }
@@ -159,16 +163,19 @@ class PathMeasurementCost : public ceres::CostFunction {
   // dh / d(p, own values), kResiduals x kLocal.
   Eigen::Matrix<double, kResiduals, kLocal> LocalDerivatives(const Eigen::Vector3d& p,
                                                              double const* const* own) const {
-    Jet pj[3];
+    // Fixed arrays: no allocation per evaluation (the constructor checked the sizes).
+    constexpr int kMaxOwn = Kind::kOwnValues > 0 ? Kind::kOwnValues : 1;
+    Jet pj[3], values[kMaxOwn];
+    const Jet* own_jets[kMaxOwn];
     for (int i = 0; i < 3; ++i) pj[i] = Jet(p[i], i);
-    std::vector<std::vector<Jet>> values(d_.num_own_blocks());
-    std::vector<const Jet*> own_jets;
-    for (int o = 0, at = 3; o < d_.num_own_blocks(); at += d_.own_sizes[o], ++o) {
-      for (int c = 0; c < d_.own_sizes[o]; ++c) values[o].push_back(Jet(own[o][c], at + c));
-      own_jets.push_back(values[o].data());
+    if constexpr (Kind::kOwnValues > 0) {
+      for (int o = 0, used = 0; o < d_.num_own_blocks(); ++o) {
+        own_jets[o] = values + used;
+        for (int c = 0; c < d_.own_sizes[o]; ++c, ++used) values[used] = Jet(own[o][c], 3 + used);
+      }
     }
     Jet h[kResiduals];
-    d_.kind->Predict(d_.sample, pj, own_jets.data(), h);
+    d_.kind->Predict(d_.sample, pj, own_jets, h);
     Eigen::Matrix<double, kResiduals, kLocal> dh;
     for (int i = 0; i < kResiduals; ++i) dh.row(i) = h[i].v.transpose();
     return dh;

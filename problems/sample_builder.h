@@ -258,17 +258,14 @@ class SampleBuilder : public ProblemBuilder {
     b->samples_ = std::move(samples);
     return b;
   }
-  // Unit normal draws, one per measured number. Three are drawn as the point
-  // kinds always drew them (in the order the compiler gives the arguments of
-  // one constructor), so that simulated figures stay reproducible.
+  // Unit normal draws, one per measured number, the last first: the order
+  // the point kinds' draws always had (GCC evaluated their three constructor
+  // arguments right to left), kept so that simulated figures stay as published,
+  // now stated rather than left to the compiler.
   static Value Draw(std::normal_distribution<double>& unit, std::mt19937_64& rng) {
-    if constexpr (kResiduals == 3) {
-      return Eigen::Vector3d(unit(rng), unit(rng), unit(rng));
-    } else {
-      Value v;
-      for (int i = 0; i < kResiduals; ++i) v[i] = unit(rng);
-      return v;
-    }
+    Value v;
+    for (int i = kResiduals - 1; i >= 0; --i) v[i] = unit(rng);
+    return v;
   }
 
   std::string name_;
