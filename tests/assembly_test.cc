@@ -104,11 +104,7 @@ TEST(Assembly, ResidualsAreTheForwardKinematicsByHand) {
 
 TEST(Assembly, ColumnsComeInTheOrderTheResidualsUseTheBlocks) {
   CalibrationProblem p = ArmProblem();
-  test::Free(&p, "j*.a");
-  test::Free(&p, "j*.offset");
-  test::Free(&p, "tool.tx");
-  test::Free(&p, "table.d");
-  test::Free(&p, "wall.d");
+  test::Free(&p, {"j*.a", "j*.offset", "tool.tx", "table.d", "wall.d"});
   for (int threads : {1, 2}) {
     ParameterValues values = p.initial;
     Assembly a = Assemble(p, p.parameters, &values, WithThreads(threads));
@@ -149,10 +145,7 @@ TEST(Assembly, ColumnsComeInTheOrderTheResidualsUseTheBlocks) {
 
 TEST(Assembly, FixedValuesAreHeldAndFreeOnesMove) {
   CalibrationProblem p = ArmProblem();
-  test::Free(&p, "j1.a");
-  test::Free(&p, "j2.offset");
-  test::Free(&p, "tool.tx");
-  test::Free(&p, "wall.d");
+  test::Free(&p, {"j1.a", "j2.offset", "tool.tx", "wall.d"});
   for (int threads : {1, 2}) {
     ParameterValues values = p.initial;
     Assembly a = Assemble(p, p.parameters, &values, WithThreads(threads));
@@ -196,7 +189,7 @@ TEST(Assembly, ThePlanesAreBlocksOfTheirOwn) {
   EXPECT_EQ(p.own_first, (std::vector<int>{7, 7}));
   EXPECT_EQ(p.layout[7].name, "table.normal");
   EXPECT_EQ(p.layout[10].name, "wall.offset");
-  test::Free(&p, "table");
+  test::Free(&p, {"table"});
   ParameterValues values = p.initial;
   EXPECT_EQ(values[9], (std::vector<double>{1, 0, 0}));
   EXPECT_EQ(values[10], (std::vector<double>{0.6}));
@@ -223,7 +216,7 @@ TEST(Assembly, JointCorrectionsAddABlockPerSampleWithItsPrior) {
                                                                         LossOptions(),
                                                                         sigma_q)));
   CalibrationProblem p = MakeProblem(m, std::move(datasets));
-  test::Free(&p, "j1.a");
+  test::Free(&p, {"j1.a"});
   for (int threads : {1, 2}) {
     ParameterValues values = p.initial;
     Assembly a = Assemble(p, p.parameters, &values, WithThreads(threads));
@@ -269,8 +262,7 @@ TEST(Assembly, JointCorrectionsAddABlockPerSampleWithItsPrior) {
 
 TEST(Assembly, PriorsAndBoundsOnlyWithTheConstraints) {
   CalibrationProblem p = ArmProblem();
-  test::Free(&p, "j1.a");
-  test::Free(&p, "j2.offset");
+  test::Free(&p, {"j1.a", "j2.offset"});
   p.parameters.prior[0][kDhA] = {true, 0.41, 0.005};
   p.parameters.lower[1][kDhOffset] = 0.05;
   p.parameters.upper[1][kDhOffset] = 0.2;

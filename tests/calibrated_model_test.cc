@@ -16,7 +16,6 @@
 #include <Eigen/Geometry>
 #include <cmath>
 #include <cstdio>
-#include <map>
 #include <random>
 
 #include "datasets/io/csv.h"
@@ -64,10 +63,8 @@ PoseError LinkError(const RobotModel& truth,
   const Eigen::Matrix4d T_root_tracker_true = truth.frames[truth.FrameIndex("tracker")].T_parent_frame();
   double sp = 0, sr = 0;
   for (const std::vector<double>& q : configs) {
-    std::map<std::string, double> named;
-    for (size_t v = 0; v < q.size(); ++v) named[truth.variables[v].name] = q[v];
     const Eigen::Matrix4d A = T_root_tracker_true.inverse() * Fk(truth, link, q);
-    const Eigen::Matrix4d B = T_root_tracker.inverse() * UrdfdomFk(*u, link, named);
+    const Eigen::Matrix4d B = T_root_tracker.inverse() * UrdfdomFk(*u, link, test::ByName(truth, q));
     sp += (A.topRightCorner<3, 1>() - B.topRightCorner<3, 1>()).squaredNorm();
     const double angle = Eigen::AngleAxisd(Eigen::Matrix3d(A.topLeftCorner<3, 3>().transpose() * B.topLeftCorner<3, 3>())).angle();
     sr += angle * angle;

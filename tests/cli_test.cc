@@ -121,11 +121,7 @@ TEST_F(CliTest, CorrectHasNoDefaultRobot) {
 TEST_F(CliTest, NoFreeValueReadByAnyDatasetIsAClearError) {
   // The eyes are on no self-touch path: run and analyze say so, exit 2, no abort.
   const auto dir = ScratchDir("offpath");
-  test::JobBuilder(Source("models/robots/icub_v1.json"))
-      .AcceptImplausible()
-      .Dataset("skin_touch", Source("datasets/data/icub_selftouch/dataset.json"))
-      .Free({"l_eye_tilt"})
-      .Write(dir);
+  test::IcubSkinTouchJob().Free({"l_eye_tilt"}).Write(dir);
   for (const char* command : {"run", "analyze"}) {
     const Output out =
         Calib(std::string(command) + " --quiet " + (dir / "job.json").string() + " --out " + (dir / command).string());

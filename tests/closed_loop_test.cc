@@ -24,6 +24,7 @@
 #include "datasets/skin_touch/self_touch_simulator.h"
 #include "models/base/errors.h"
 #include "tests/job_fixture.h"
+#include "tests/monte_carlo_check.h"
 #include "tests/path_costs.h"
 #include "tests/test_util.h"
 
@@ -67,15 +68,8 @@ TEST(ContactCost, JacobianEqualsDifferencesAndAutodiff) {
     std::vector<const double*> params;
     for (const auto& v : values) params.push_back(v.data());
     // Against numeric differences (Ceres' GradientChecker).
-    ceres::GradientChecker checker(
-        &fast, static_cast<const std::vector<const ceres::Manifold*>*>(nullptr), ceres::NumericDiffOptions());
-    ceres::GradientChecker::ProbeResults results;
-    checker.Probe(params.data(), 1e-7, &results);
     double scale = 0, worst = 0;
-    for (size_t b = 0; b < results.jacobians.size(); ++b) {
-      scale = std::max(scale, results.jacobians[b].cwiseAbs().maxCoeff());
-      worst = std::max(worst, (results.jacobians[b] - results.numeric_jacobians[b]).cwiseAbs().maxCoeff());
-    }
+    const ceres::GradientChecker::ProbeResults results = test::ProbeAgainstNumeric(fast, params, &scale, &worst);
     EXPECT_GT(scale, 100.0);
     EXPECT_LT(worst, 1e-6 * scale) << "trial " << trial << ": " << results.error_log;
     // Against autodiff of the same equation over the whole chain.
@@ -169,18 +163,30 @@ TEST(ClosedLoopDataset, BadInputNamesTheFileAndField) {
   EXPECT_NE(e.find("groups[0].point"), std::string::npos) << e;
 }
 
+// Simulated touches with noise-free encoders, from `seed`, `held_out` of them
+// kept for evaluation.
+SelfTouchOptions ExactEncoders(uint64_t seed, int held_out) {
+  SelfTouchOptions touch;
+  touch.seed = seed;
+  touch.encoder_sigma_rad = 0;
+  touch.num_held_out = held_out;
+  return touch;
+}
+
+// `groups` contacts, each held exactly (no fingertip scatter) through
+// `configurations` configurations.
+ClosedLoopOptions HeldContacts(int groups, int configurations) {
+  ClosedLoopOptions loop;
+  loop.groups = groups;
+  loop.configurations = configurations;
+  loop.contact_sigma_m = 0;
+  return loop;
+}
+
 // The simulator's data: every recorded configuration holds its group's true
 // contact to within the encoder noise and the stated contact scatter.
 TEST(ClosedLoopSimulator, EveryConfigurationHoldsItsContact) {
-  SelfTouchOptions touch;
-  touch.seed = 3;
-  touch.encoder_sigma_rad = 0;
-  touch.num_held_out = 5;
-  ClosedLoopOptions loop;
-  loop.groups = 4;
-  loop.configurations = 5;
-  loop.contact_sigma_m = 0;
-  const ClosedLoopSimulation sim = SimulateClosedLoop(Icub(), touch, loop);
+  const ClosedLoopSimulation sim = SimulateClosedLoop(Icub(), ExactEncoders(3, 5), HeldContacts(4, 5));
   ASSERT_EQ(sim.groups.size(), 4u);
   EXPECT_EQ(sim.held_out.size(), 5u);
   const auto path = ClosedLoopPath(sim.truth, "l_wrist_prosup", "", "r_index_tip");
@@ -219,15 +225,8 @@ CalibrationProblem BundledJob(const std::string& robot, const std::vector<std::s
 // closed-loop data are fitted exactly by moving the contacts alone; the
 // nominal robot is not (a negative control).
 TEST(ClosedLoopPhysics, TheTouchedLinkIsTheGaugeOfUnknownContacts) {
-  SelfTouchOptions touch;
-  touch.seed = 5;
-  touch.encoder_sigma_rad = 0;
-  touch.num_held_out = 0;
-  ClosedLoopOptions loop;
-  loop.groups = 8;
-  loop.configurations = 6;
-  loop.contact_sigma_m = 0;
-  const ClosedLoopSimulation sim = SimulateClosedLoop(Icub(), touch, loop);
+  const SelfTouchOptions touch = ExactEncoders(5, 0);
+  const ClosedLoopSimulation sim = SimulateClosedLoop(Icub(), touch, HeldContacts(8, 6));
   RobotModel gauge = sim.truth;
   const int j = gauge.JointIndex("l_wrist_prosup");
   gauge.joints[j].p = Icub().joints[j].p;
@@ -415,11 +414,7 @@ TEST(ClosedLoopMonteCarlo, OpenAndClosedMatchTheCramerRaoBound) {
   o.draws = 60;
   o.seed = 3;
   o.threads = 2;
-  const MonteCarloResult r = RunMonteCarlo(job, o, SilentReporter());
-  EXPECT_EQ(r.converged, 60);
-  EXPECT_EQ(r.num_parameters, 137);
-  EXPECT_GE(r.nees, r.nees_band_lo);
-  EXPECT_LE(r.nees, r.nees_band_hi);
+  test::ExpectNeesInBand(job, o, 137);
 }
 
 }  // namespace

@@ -15,6 +15,7 @@
 #include "calib/engine/solve.h"
 #include "datasets/dataset.h"
 #include "datasets/io/robot_io.h"
+#include "datasets/skin_touch/self_touch_simulator.h"
 #include "models/kinematic_path.h"
 #include "problems/closed_loop/closed_loop_kind.h"
 
@@ -123,21 +124,11 @@ TEST(CtuMrc, PalmToPalmRowsAreAClosedLoopThatTheModelCloses) {
   EXPECT_LT(t.after.all.max_m, 1e-5);
   EXPECT_LT(Eigen::Map<const Eigen::Vector3d>(t.final.back().data()).norm(), 1e-5);
   // Both arms free with the contact: a and d of the touched link (left wrist
-  // yaw) move with the contact unseen.
-  for (const char* j : {"l_shoulder_pitch",
-                        "l_shoulder_roll",
-                        "l_shoulder_yaw",
-                        "l_elbow",
-                        "l_wrist_prosup",
-                        "l_wrist_pitch",
-                        "l_wrist_yaw",
-                        "r_shoulder_pitch",
-                        "r_shoulder_roll",
-                        "r_shoulder_yaw",
-                        "r_elbow",
-                        "r_wrist_prosup",
-                        "r_wrist_pitch",
-                        "r_wrist_yaw"}) {
+  // yaw) move with the contact unseen. The seed's chain stops at the left
+  // wrist's prosupination; the wrist's pitch and yaw complete that arm.
+  std::vector<std::string> both_arms = IcubSelfTouchJoints();
+  both_arms.insert(both_arms.end(), {"l_wrist_pitch", "l_wrist_yaw"});
+  for (const std::string& j : both_arms) {
     for (const Coordinate& c : MatchParameters(p.layout, j)) p.parameters.free[c.block][c.index] = true;
   }
   const Analysis a = AnalyzeAt(p, p.initial, p.parameters);

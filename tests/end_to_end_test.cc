@@ -33,6 +33,15 @@ std::filesystem::path Simulate(const SelfTouchOptions& o, const std::string& nam
   return dir;
 }
 
+// 150 touches and 60 held out, at the simulator's default noise, from seed 5.
+SelfTouchOptions NoisyTouches() {
+  SelfTouchOptions o;
+  o.num_samples = 150;
+  o.num_held_out = 60;
+  o.seed = 5;
+  return o;
+}
+
 // The seed chain calibrated from `robot` on the dataset in `data`, with the
 // top-level keys of `extra` added.
 RunResult RunJob(const std::filesystem::path& data,
@@ -49,11 +58,7 @@ RunResult RunJob(const std::filesystem::path& data,
 }
 
 TEST(EndToEnd, PerturbedStartsReachTheNoiseFloorOnHeldOutTouches) {
-  SelfTouchOptions o;
-  o.num_samples = 150;
-  o.num_held_out = 60;
-  o.seed = 5;
-  const auto data = Simulate(o, "noisy");
+  const auto data = Simulate(NoisyTouches(), "noisy");
   // The floor: the same estimator started at the true parameters.
   const RunResult floor = RunJob(data, (data / "truth.json").string());
   ASSERT_GE(floor.best, 0);
@@ -89,11 +94,7 @@ TEST(EndToEnd, NoiseFreeDataIsFittedExactly) {
 }
 
 TEST(EndToEnd, SumOfNormsLossOfTheSeedConvergesToo) {
-  SelfTouchOptions o;
-  o.num_samples = 150;
-  o.num_held_out = 60;
-  o.seed = 5;
-  const auto data = Simulate(o, "l1");
+  const auto data = Simulate(NoisyTouches(), "l1");
   const RunResult l2 = RunJob(data, Source("models/robots/icub_v1.json"));
   const RunResult l1 = RunJob(data,
                               Source("models/robots/icub_v1.json"),

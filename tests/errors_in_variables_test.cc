@@ -38,9 +38,7 @@ const std::vector<std::string>& kFree = IcubSelfTouchJoints();
 // The twelve joints of the seed on the self-touch dataset `data`, whose entry
 // gets the keys of `entry_extra`.
 nlohmann::json Job(const std::string& data, const nlohmann::json& entry_extra, const nlohmann::json& solver) {
-  return test::JobBuilder(Source("models/robots/icub_v1.json"))
-      .AcceptImplausible()
-      .Dataset("skin_touch", data, entry_extra)
+  return test::IcubSkinTouchJob(data, entry_extra)
       .Free(kFree)
       .Set("identifiability", {{"auto_fix", true}})
       .Set("solver", solver)
@@ -290,10 +288,7 @@ TEST(JointCorrections, TheBundledExp1MeetsTheCovarianceTarget) {
   const auto dir = ScratchDir("eiv_exp1");
   const nlohmann::json r = test::RunJobResult(Source("examples/seed1/exp1_eiv.json"), dir / "out");
   ASSERT_TRUE(r.contains("metrics"));
-  const nlohmann::json& t = r["metrics"]["truth_check"];
-  EXPECT_EQ(t["count"], 47);
-  EXPECT_LE(t["z_rms"].get<double>(), 1.3);
-  EXPECT_LE(t["beyond_3_sigma"].get<int>(), 2);
+  EXPECT_LE(test::TruthCheckZRms(r, 47, 2), 1.3);
   // Corrected angles fit the skin's noise alone: the variance factor near 1.
   EXPECT_NEAR(r["solver"]["variance_factor"].get<double>(), 1.0, 0.2);
 }
@@ -358,14 +353,14 @@ TEST(JointCorrections, MistakesAreNamed) {
   }
   // A kind that does not model angle errors says so.
   const auto planar = dir / "planar.json";
-  test::WriteJson(
-      planar,
-      test::JobBuilder(Source("models/robots/ur5_probe.json"))
-          .AcceptImplausible()
-          .Dataset("planar", Source("examples/planar/data_table/dataset.json"), {{"joint_corrections", true}})
-          .Free({"shoulder_lift"})
-          .Set("solver", {{"linear_solver", "sparse_schur"}})
-          .json());
+  test::WriteJson(planar,
+                  test::OneDatasetJob(Source("models/robots/ur5_probe.json"),
+                                      "planar",
+                                      Source("examples/planar/data_table/dataset.json"),
+                                      {{"joint_corrections", true}})
+                      .Free({"shoulder_lift"})
+                      .Set("solver", {{"linear_solver", "sparse_schur"}})
+                      .json());
   const test::Output out = Calib("run --quiet " + planar.string() + " --out " + (dir / "out").string());
   EXPECT_NE(out.code, 0);
   EXPECT_NE(out.text.find("does not model errors in the joint angles"), std::string::npos) << out.text;

@@ -20,19 +20,13 @@ using test::Source;
 using test::WriteFile;
 
 nlohmann::json RunExperiment(const std::filesystem::path& dir, const std::string& protocol) {
-  test::JobBuilder(Source("models/robots/arms_robot.json"))
-      .AcceptImplausible()
-      .Dataset("camera_arm", "data/dataset.json")
-      .Free({"camera", "neck_*", "wam_*"})
-      .Set("identifiability", {{"auto_fix", true}})
-      .Set("solver", {{"max_iterations", 3000}})
-      .Set("evaluation", {{"protocol", protocol}, {"scenario", "data/scenario.json"}})
-      .Write(dir, protocol + ".json");
-  const Output out = Calib("run --quiet " + (dir / (protocol + ".json")).string() + " --out " +
-                           (dir / protocol).string());
-  EXPECT_EQ(out.code, 0) << out.text;
-  nlohmann::json r;
-  std::ifstream(dir / protocol / "result.json") >> r;
+  const auto job = test::OneDatasetJob(Source("models/robots/arms_robot.json"), "camera_arm", "data/dataset.json")
+                       .Free({"camera", "neck_*", "wam_*"})
+                       .Set("identifiability", {{"auto_fix", true}})
+                       .Set("solver", {{"max_iterations", 3000}})
+                       .Set("evaluation", {{"protocol", protocol}, {"scenario", "data/scenario.json"}})
+                       .Write(dir, protocol + ".json");
+  nlohmann::json r = test::RunJobResult(job, dir / protocol);
   EXPECT_TRUE(std::filesystem::exists(dir / protocol / "knn_map.json"));
   return r["evaluation"];
 }
@@ -102,9 +96,8 @@ TEST(HandEye, CorrectAppliesTheSavedMap) {
 
 TEST(HandEye, BadEvaluationBlockIsRejectedBeforeTheFit) {
   const auto dir = ScratchDir("bad");
-  test::JobBuilder(Source("models/robots/arms_robot.json"))
-      .AcceptImplausible()
-      .Dataset("camera_arm", Source("datasets/data/arms_cube/dataset.json"))
+  test::OneDatasetJob(
+      Source("models/robots/arms_robot.json"), "camera_arm", Source("datasets/data/arms_cube/dataset.json"))
       .Free({"camera"})
       .Set("evaluation", {{"protocol", "seed2_diagonal"}, {"scenario", "s.json"}})
       .Write(dir);

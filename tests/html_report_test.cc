@@ -39,9 +39,7 @@ TEST(HtmlReport, RunAndAnalyzeReportsShowTablesAndPlots) {
   const Output sim = Calib("simulate --quiet --samples 60 --held_out 20 --seed 8 --robot " +
                            Source("models/robots/icub_v1.json") + " --out " + (dir / "data").string());
   ASSERT_EQ(sim.code, 0) << sim.text;
-  test::JobBuilder(Source("models/robots/icub_v1.json"))
-      .AcceptImplausible()
-      .Dataset("skin_touch", "data/dataset.json")
+  test::IcubSkinTouchJob("data/dataset.json")
       .Free({"r_elbow", "r_wrist_prosup", "l_elbow"})
       .Set("solver", {{"max_iterations", 200}})
       .Write(dir);
@@ -72,11 +70,7 @@ TEST(HtmlReport, RunAndAnalyzeReportsShowTablesAndPlots) {
 TEST(HtmlReport, MarkdownReportShowsItsSvgPlots) {
   // report.md links the plots as images; they are SVG files drawn in process.
   const auto dir = ScratchDir("md");
-  test::JobBuilder(Source("models/robots/icub_v1.json"))
-      .AcceptImplausible()
-      .Dataset("skin_touch", Source("datasets/data/icub_selftouch/dataset.json"))
-      .Free({"r_elbow"})
-      .Write(dir);
+  test::IcubSkinTouchJob().Free({"r_elbow"}).Write(dir);
   const Output r = Calib("run --quiet " + (dir / "job.json").string() + " --out " + (dir / "out").string());
   ASSERT_EQ(r.code, 0) << r.text;
   std::ifstream in(dir / "out" / "report.md");

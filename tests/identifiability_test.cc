@@ -23,6 +23,11 @@ struct LinkSpec {
   double a, d, alpha, offset;
 };
 
+// Two links with parallel z axes (alpha = 0), and their values but the
+// twists: the arm of most cases below.
+const std::vector<LinkSpec> kParallelLinks = {{0.3, 0.1, 0, 0}, {0.2, 0.05, 0, 0}};
+const std::vector<std::string> kTwoLinksButTwists = {"j1.a", "j1.d", "j1.offset", "j2.a", "j2.d", "j2.offset"};
+
 // A serial arm of revolute DH links and a "tip" frame at `tip` in the last
 // link's frame.
 RobotModel ArmModel(const std::vector<LinkSpec>& links, const Eigen::Vector3d& tip) {
@@ -106,10 +111,8 @@ double Coefficient(const Combination& c, const std::string& name) {
 
 TEST(Identifiability, PlanarArmSeesOnlyTheSumOfParallelOffsets) {
   // Two parallel z axes (alpha = 0): d1 and d2 both shift the tip along z.
-  const Analysis a = AnalyzeProblem(ArmProblem({{0.3, 0.1, 0, 0}, {0.2, 0.05, 0, 0}},
-                                               Eigen::Vector3d::Zero(),
-                                               {"j1.a", "j1.d", "j1.offset", "j2.a", "j2.d", "j2.offset"},
-                                               Sampled(40, 0)));
+  const Analysis a =
+      AnalyzeProblem(ArmProblem(kParallelLinks, Eigen::Vector3d::Zero(), kTwoLinksButTwists, Sampled(40, 0)));
   const Identifiability& id = a.identifiability;
   EXPECT_EQ(id.columns.size(), 6u);
   EXPECT_EQ(id.rank, 5);
@@ -150,10 +153,8 @@ TEST(Identifiability, FewerResidualsThanParametersBoundTheRank) {
 TEST(Identifiability, NearlyParallelAxesMakeTheOffsetsWeaklyIdentifiable) {
   // Tilting the first axis by 3 mrad separates d1 from d2, but barely: the
   // direction d1 - d2 is above the rank tolerance and listed as weak.
-  const Analysis a = AnalyzeProblem(ArmProblem({{0.3, 0.1, 0.003, 0}, {0.2, 0.05, 0, 0}},
-                                               Eigen::Vector3d::Zero(),
-                                               {"j1.a", "j1.d", "j1.offset", "j2.a", "j2.d", "j2.offset"},
-                                               Sampled(40, 0)));
+  const Analysis a = AnalyzeProblem(ArmProblem(
+      {{0.3, 0.1, 0.003, 0}, {0.2, 0.05, 0, 0}}, Eigen::Vector3d::Zero(), kTwoLinksButTwists, Sampled(40, 0)));
   const Identifiability& id = a.identifiability;
   EXPECT_EQ(id.rank, 6);
   EXPECT_TRUE(id.unidentifiable.empty());
@@ -165,9 +166,8 @@ TEST(Identifiability, NearlyParallelAxesMakeTheOffsetsWeaklyIdentifiable) {
 }
 
 TEST(Identifiability, PreferredParametersEnterTheBaseSetFirst) {
-  const std::vector<std::string> free = {"j1.a", "j1.d", "j1.offset", "j2.a", "j2.d", "j2.offset"};
   for (const char* preferred : {"j1.d", "j2.d"}) {
-    CalibrationProblem problem = ArmProblem({{0.3, 0.1, 0, 0}, {0.2, 0.05, 0, 0}}, Eigen::Vector3d::Zero(), free);
+    CalibrationProblem problem = ArmProblem(kParallelLinks, Eigen::Vector3d::Zero(), kTwoLinksButTwists);
     problem.analysis.prefer = {preferred};
     const Analysis a = AnalyzeProblem(problem);
     ASSERT_EQ(a.identifiability.dependents.size(), 1u);
@@ -202,7 +202,7 @@ TEST(Identifiability, ConsecutiveParallelAxesLoseAllButOneOffset) {
 TEST(Identifiability, TipOnTheLastXAxisDoesNotSeeTheLastTwist) {
   // The tip lies on x of the last frame: rotating that frame about its x axis
   // (alpha of the last link) moves nothing.
-  const Analysis a = AnalyzeProblem(ArmProblem({{0.3, 0.1, 0, 0}, {0.2, 0.05, 0, 0}},
+  const Analysis a = AnalyzeProblem(ArmProblem(kParallelLinks,
                                                Eigen::Vector3d(0.1, 0, 0),
                                                {"j1.a", "j1.offset", "j2.a", "j2.d", "j2.alpha", "j2.offset"},
                                                Sampled(40, 0)));
@@ -234,10 +234,8 @@ TEST(Identifiability, GenericTipPointHasOneRedundantLastLinkValue) {
 TEST(Identifiability, CovarianceMatchesTheGaussNewtonInverse) {
   // An independent check of the Ceres covariance plumbing: sigma^2 (J^T J)^-1
   // from the whitened Jacobian (whitening by sigma gives (J^T J)^-1 directly).
-  const CalibrationProblem problem = ArmProblem({{0.3, 0.1, 0, 0}, {0.2, 0.05, 0, 0}},
-                                                Eigen::Vector3d::Zero(),
-                                                {"j1.a", "j1.offset", "j2.a", "j2.d", "j2.offset"},
-                                                Sampled(40, 1e-3));
+  const CalibrationProblem problem = ArmProblem(
+      kParallelLinks, Eigen::Vector3d::Zero(), {"j1.a", "j1.offset", "j2.a", "j2.d", "j2.offset"}, Sampled(40, 1e-3));
   const Analysis a = AnalyzeProblem(problem);
   ASSERT_TRUE(a.covariance.ok) << a.covariance.message;
   EXPECT_EQ(a.identifiability.rank, 5);
@@ -252,10 +250,8 @@ TEST(Identifiability, UnstatedNoiseScalesTheCovarianceByTheFittedVariance) {
   ArmOptions o;
   o.noise_m = 2e-3;
   o.noise_stated = false;  // residuals are then in metres
-  const CalibrationProblem problem = ArmProblem({{0.3, 0.1, 0, 0}, {0.2, 0.05, 0, 0}},
-                                                Eigen::Vector3d::Zero(),
-                                                {"j1.a", "j1.offset", "j2.a", "j2.d", "j2.offset"},
-                                                o);
+  const CalibrationProblem problem =
+      ArmProblem(kParallelLinks, Eigen::Vector3d::Zero(), {"j1.a", "j1.offset", "j2.a", "j2.d", "j2.offset"}, o);
   const AnalyzedRun run = RunAndAnalyze(problem, SilentReporter());
   ASSERT_GE(run.run.best, 0);
   const CovarianceReport& cov = run.at_solution.covariance;
@@ -270,10 +266,8 @@ TEST(Identifiability, UnstatedNoiseScalesTheCovarianceByTheFittedVariance) {
 }
 
 TEST(Identifiability, AutoFixFixesTheDependentValuesAndSolvesFullRank) {
-  CalibrationProblem problem = ArmProblem({{0.3, 0.1, 0, 0}, {0.2, 0.05, 0, 0}},
-                                          Eigen::Vector3d::Zero(),
-                                          {"j1.a", "j1.d", "j1.offset", "j2.a", "j2.d", "j2.offset"},
-                                          Sampled(40, 1e-4));
+  CalibrationProblem problem =
+      ArmProblem(kParallelLinks, Eigen::Vector3d::Zero(), kTwoLinksButTwists, Sampled(40, 1e-4));
   problem.auto_fix = true;
   problem.perturbation.fraction = 0.05;
   problem.perturbation.seed = 3;
@@ -293,10 +287,7 @@ TEST(Identifiability, BaseEstimatesLandOnTheirTruthEquivalents) {
   // d1* + (d2* - d2_nominal), the truth-equivalent, not on d1*.
   ArmOptions o;
   o.truth = {{0.301, 0.103, 0, 0.01}, {0.199, 0.052, 0, -0.02}};
-  CalibrationProblem problem = ArmProblem({{0.3, 0.1, 0, 0}, {0.2, 0.05, 0, 0}},
-                                          Eigen::Vector3d::Zero(),
-                                          {"j1.a", "j1.d", "j1.offset", "j2.a", "j2.d", "j2.offset"},
-                                          o);
+  CalibrationProblem problem = ArmProblem(kParallelLinks, Eigen::Vector3d::Zero(), kTwoLinksButTwists, o);
   problem.auto_fix = true;
   problem.analysis.prefer = {"j1.d"};
   const AnalyzedRun run = RunAndAnalyze(problem, SilentReporter(), false);
@@ -319,8 +310,7 @@ TEST(Identifiability, BaseEstimatesLandOnTheirTruthEquivalents) {
 }
 
 TEST(Identifiability, PriorSigmaScalingNeedsEveryPrior) {
-  CalibrationProblem problem =
-      ArmProblem({{0.3, 0.1, 0, 0}, {0.2, 0.05, 0, 0}}, Eigen::Vector3d::Zero(), {"j1.a", "j2.a"}, Sampled(20, 0));
+  CalibrationProblem problem = ArmProblem(kParallelLinks, Eigen::Vector3d::Zero(), {"j1.a", "j2.a"}, Sampled(20, 0));
   const Coordinate j1a = MatchParameters(problem.layout, "j1.a").at(0);
   problem.parameters.prior[j1a.block][j1a.index] = {true, problem.initial[j1a.block][j1a.index], 0.001};
   problem.analysis.scaling = ColumnScaling::kPriorSigma;
@@ -334,8 +324,7 @@ TEST(Identifiability, PriorSigmaScalingNeedsEveryPrior) {
 
 TEST(Identifiability, NoFreeValueOnAnyMeasuredPathIsAClearError) {
   // A frame beside the arm is on no measured path: nothing to analyse or solve.
-  const CalibrationProblem problem =
-      ArmProblem({{0.3, 0.1, 0, 0}, {0.2, 0.05, 0, 0}}, Eigen::Vector3d::Zero(), {"aside.tx"});
+  const CalibrationProblem problem = ArmProblem(kParallelLinks, Eigen::Vector3d::Zero(), {"aside.tx"});
   for (int k = 0; k < 2; ++k) {
     try {
       if (k == 0) AnalyzeProblem(problem);
@@ -349,7 +338,7 @@ TEST(Identifiability, NoFreeValueOnAnyMeasuredPathIsAClearError) {
 
 TEST(Identifiability, OnlyUnseenFreeValuesGiveRankZero) {
   // The tip sits at its frame's origin: turning the frame moves no point.
-  CalibrationProblem problem = ArmProblem({{0.3, 0.1, 0, 0}, {0.2, 0.05, 0, 0}}, Eigen::Vector3d::Zero(), {"tip.rx"});
+  CalibrationProblem problem = ArmProblem(kParallelLinks, Eigen::Vector3d::Zero(), {"tip.rx"});
   const Analysis a = AnalyzeProblem(problem);
   EXPECT_EQ(a.identifiability.rank, 0);
   ASSERT_EQ(a.identifiability.unidentifiable.size(), 1u);

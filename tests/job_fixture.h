@@ -90,4 +90,23 @@ class JobBuilder {
   std::map<std::filesystem::path, std::string> files_;
 };
 
+// A job on `robot` with one dataset of `kind` at `data` (the entry's `extra`
+// keys added), its implausible estimates accepted: how most test jobs start.
+inline JobBuilder OneDatasetJob(const std::filesystem::path& robot,
+                                const std::string& kind,
+                                const std::filesystem::path& data,
+                                const nlohmann::json& extra = nlohmann::json::object()) {
+  JobBuilder job(robot);
+  job.AcceptImplausible().Dataset(kind, data, extra);
+  return job;
+}
+
+// The iCub (models/robots/icub_v1.json) on the self-touch dataset `data`, by
+// default the bundled one.
+inline JobBuilder IcubSkinTouchJob(
+    const std::filesystem::path& data = Source("datasets/data/icub_selftouch/dataset.json"),
+    const nlohmann::json& extra = nlohmann::json::object()) {
+  return OneDatasetJob(Source("models/robots/icub_v1.json"), "skin_touch", data, extra);
+}
+
 }  // namespace calib::test

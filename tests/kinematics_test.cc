@@ -140,19 +140,9 @@ TEST(PointResidual, AutodiffJacobianMatchesNumericDifferences) {
         test::PointCost(path, q, Eigen::Vector3d(0.01, -0.05, 0.03), Whitening(), Derivatives::kChainAutodiff);
     std::vector<const double*> blocks;
     for (int b : path->blocks()) blocks.push_back(m.BlockData(b));
-    ceres::NumericDiffOptions numeric;
-    ceres::GradientChecker checker(
-        cost.get(), static_cast<const std::vector<const ceres::Manifold*>*>(nullptr), numeric);
-    ceres::GradientChecker::ProbeResults results;
-    // Probe's own verdict is relative per entry and fails on entries that are
-    // zero up to round-off (1e-14); compare absolutely against the scale of J.
-    checker.Probe(blocks.data(), 1e-7, &results);
-    ASSERT_EQ(results.jacobians.size(), path->blocks().size());
     double scale = 0, worst = 0;
-    for (size_t b = 0; b < results.jacobians.size(); ++b) {
-      scale = std::max(scale, results.jacobians[b].cwiseAbs().maxCoeff());
-      worst = std::max(worst, (results.jacobians[b] - results.numeric_jacobians[b]).cwiseAbs().maxCoeff());
-    }
+    const ceres::GradientChecker::ProbeResults results = test::ProbeAgainstNumeric(*cost, blocks, &scale, &worst);
+    ASSERT_EQ(results.jacobians.size(), path->blocks().size());
     EXPECT_GT(scale, 1.0);
     EXPECT_LT(worst, 1e-6 * scale) << results.error_log;
   }

@@ -14,6 +14,20 @@
 namespace calib {
 namespace {
 
+// The seed-1 job (examples/seed1/exp1.json).
+CalibrationProblem Exp1() { return LoadJob(test::Source("examples/seed1/exp1.json"), SilentReporter()); }
+
+// Monte Carlo of Exp 1: `draws` draws from seed 7, the recorded angles
+// perturbed by `encoder_sigma_deg`.
+MonteCarloResult Exp1Draws(int draws, double encoder_sigma_deg) {
+  const CalibrationProblem job = Exp1();
+  MonteCarloOptions o;
+  o.draws = draws;
+  o.seed = 7;
+  o.encoder_sigma_rad = encoder_sigma_deg * M_PI / 180;
+  return RunMonteCarlo(job, o, SilentReporter());
+}
+
 TEST(MonteCarlo, ChiSquareQuantilesAreAccurate) {
   // Reference values of the chi^2 distribution (tables): nu = 100, at the
   // band's quantiles and at others (the approximation once knew only 2.5 and
@@ -46,12 +60,7 @@ TEST(MonteCarlo, SeedProblemMatchesTheCramerRaoBound) {
   // off the truth by a little more than chance (the nonlinear model at this
   // noise: 2.4 against n/K = 0.47 in P^-1 units, which falls to chance with
   // a tenth of the noise), so the NEES itself sits just above its band.
-  const CalibrationProblem job = LoadJob(test::Source("examples/seed1/exp1.json"), SilentReporter());
-  MonteCarloOptions o;
-  o.draws = 100;
-  o.seed = 7;
-  o.encoder_sigma_rad = 0.1 * M_PI / 180;
-  const MonteCarloResult r = RunMonteCarlo(job, o, SilentReporter());
+  const MonteCarloResult r = Exp1Draws(100, 0.1);
   EXPECT_EQ(r.converged, 100);
   EXPECT_EQ(r.num_parameters, 47);  // the dependent value is held at truth
   EXPECT_GE(r.nees_spread, r.nees_spread_band_lo);
@@ -69,19 +78,14 @@ TEST(MonteCarlo, SeedProblemMatchesTheCramerRaoBound) {
 }
 
 TEST(MonteCarlo, UnmodelledEncoderNoiseMakesTheBoundOptimistic) {
-  const CalibrationProblem job = LoadJob(test::Source("examples/seed1/exp1.json"), SilentReporter());
-  MonteCarloOptions o;
-  o.draws = 60;
-  o.seed = 7;
-  o.encoder_sigma_rad = 0.2 * M_PI / 180;
-  const MonteCarloResult r = RunMonteCarlo(job, o, SilentReporter());
+  const MonteCarloResult r = Exp1Draws(60, 0.2);
   EXPECT_GT(r.nees, r.nees_band_hi);
   EXPECT_GT(r.whitened_cost, 1.2);
 }
 
 TEST(MonteCarlo, ThreadsShareTheDrawsWithoutChangingTheResult) {
   // Every draw has its own noise stream: one thread or two, the same study.
-  const CalibrationProblem job = LoadJob(test::Source("examples/seed1/exp1.json"), SilentReporter());
+  const CalibrationProblem job = Exp1();
   MonteCarloOptions o;
   o.draws = 12;
   o.seed = 3;

@@ -23,17 +23,12 @@ nlohmann::json RunWith(const std::filesystem::path& dir,
                        const std::string& data,
                        const nlohmann::json& loss,
                        const std::string& name) {
-  test::JobBuilder(Source("models/robots/icub_v1.json"))
-      .AcceptImplausible()
-      .Dataset("skin_touch", data)
-      .Free(IcubSelfTouchJoints())
-      .Set("identifiability", {{"auto_fix", true}})
-      .Set("solver", {{"loss", loss}})
-      .Write(dir, name + ".json");
-  const test::Output out =
-      Calib("run --quiet " + (dir / (name + ".json")).string() + " --out " + (dir / name).string());
-  EXPECT_EQ(out.code, 0) << out.text;
-  return nlohmann::json::parse(ReadText(dir / name / "result.json"));
+  const auto job = test::IcubSkinTouchJob(data)
+                       .Free(IcubSelfTouchJoints())
+                       .Set("identifiability", {{"auto_fix", true}})
+                       .Set("solver", {{"loss", loss}})
+                       .Write(dir, name + ".json");
+  return test::RunJobResult(job, dir / name);
 }
 
 TEST(Outliers, ARobustLossReachesTheCleanFloorAndTheRunListsThem) {

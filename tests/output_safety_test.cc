@@ -23,7 +23,6 @@ namespace calib {
 namespace {
 
 namespace fs = std::filesystem;
-using test::Calib;
 using test::Output;
 using test::ReadText;
 using test::Snapshot;
@@ -38,12 +37,14 @@ std::vector<std::string> Temporaries(const fs::path& dir) {
   return out;
 }
 
-// A job calibrating r_elbow on the self-touch dataset at `dataset`.
-test::JobBuilder Job(const std::string& dataset) {
-  test::JobBuilder job(Source("models/robots/icub_v1.json"));
-  job.AcceptImplausible().Dataset("skin_touch", dataset).Free({"r_elbow"});
-  return job;
+// `out` is a refusal: exit code 2 and a message that says `says`.
+void ExpectRefused(const Output& out, const std::string& says) {
+  EXPECT_EQ(out.code, 2) << out.text;
+  EXPECT_NE(out.text.find(says), std::string::npos) << out.text;
 }
+
+// A job calibrating r_elbow on the self-touch dataset at `dataset`.
+test::JobBuilder Job(const std::string& dataset) { return test::IcubSkinTouchJob(dataset).Free({"r_elbow"}); }
 
 class OutputSafetyTest : public ::testing::Test {
  protected:
@@ -83,17 +84,13 @@ class OutputSafetyTest : public ::testing::Test {
 };
 
 TEST_F(OutputSafetyTest, CurrentFolderIsRefused) {
-  const Output out = Run(".");
-  EXPECT_EQ(out.code, 2) << out.text;
-  EXPECT_NE(out.text.find("is the current folder"), std::string::npos) << out.text;
+  ExpectRefused(Run("."), "is the current folder");
   ExpectUntouched();
 }
 
 TEST_F(OutputSafetyTest, TheDatasetsFolderIsRefused) {
   for (const char* out_dir : {"j/data", "j/data/", "./j/data/."}) {
-    const Output out = Run(out_dir);
-    EXPECT_EQ(out.code, 2) << out.text;
-    EXPECT_NE(out.text.find("contains an input of this command"), std::string::npos) << out.text;
+    ExpectRefused(Run(out_dir), "contains an input of this command");
   }
   ExpectUntouched();
 }
@@ -103,15 +100,12 @@ TEST_F(OutputSafetyTest, TheJobsFolderAndAnAncestorOfTheInputsAreRefused) {
   // From elsewhere, the scratch folder is an ancestor of every input.
   const Output out = test::RunShell("cd / && " + std::string(CALIB_BINARY) + " run --quiet " +
                                     (dir_ / "j" / "job.json").string() + " --out " + dir_.string());
-  EXPECT_EQ(out.code, 2) << out.text;
-  EXPECT_NE(out.text.find("contains an input"), std::string::npos) << out.text;
+  ExpectRefused(out, "contains an input");
   ExpectUntouched();
 }
 
 TEST_F(OutputSafetyTest, AnInputFileItselfIsRefused) {
-  const Output out = Run("j/data/samples.csv");
-  EXPECT_EQ(out.code, 2) << out.text;
-  EXPECT_NE(out.text.find("is an input of this command"), std::string::npos) << out.text;
+  ExpectRefused(Run("j/data/samples.csv"), "is an input of this command");
   ExpectUntouched();
 }
 
@@ -119,16 +113,12 @@ TEST_F(OutputSafetyTest, AFolderOfSomeoneElseIsRefused) {
   fs::create_directories(dir_ / "theirs");
   WriteFile(dir_ / "theirs" / "notes.txt", "mine\n");
   before_ = Snapshot(dir_);
-  const Output out = Run("theirs");
-  EXPECT_EQ(out.code, 2) << out.text;
-  EXPECT_NE(out.text.find("calib did not write (it holds notes.txt)"), std::string::npos) << out.text;
+  ExpectRefused(Run("theirs"), "calib did not write (it holds notes.txt)");
   ExpectUntouched();
 }
 
 TEST_F(OutputSafetyTest, AnExistingFileIsRefused) {
-  const Output out = Run("sentinel.txt");
-  EXPECT_EQ(out.code, 2) << out.text;
-  EXPECT_NE(out.text.find("exists and is not a folder"), std::string::npos) << out.text;
+  ExpectRefused(Run("sentinel.txt"), "exists and is not a folder");
   ExpectUntouched();
 }
 
@@ -146,9 +136,7 @@ TEST_F(OutputSafetyTest, RootHomeAndAncestorsAreRefused) {
 TEST_F(OutputSafetyTest, ASymbolicLinkIsRefused) {
   fs::create_directories(dir_ / "real");
   fs::create_directory_symlink(dir_ / "real", dir_ / "link");
-  const Output out = Run("link");
-  EXPECT_EQ(out.code, 2) << out.text;
-  EXPECT_NE(out.text.find("symbolic link"), std::string::npos) << out.text;
+  ExpectRefused(Run("link"), "symbolic link");
   EXPECT_TRUE(fs::is_empty(dir_ / "real"));
   ExpectUntouched();
 }
@@ -174,8 +162,7 @@ TEST_F(OutputSafetyTest, AnEarlierOutputWithAForeignFileIsRefused) {
   fs::create_directories(dir_ / "out" / "my_folder");
   before_ = Snapshot(dir_);
   const Output out = Run("out");
-  EXPECT_EQ(out.code, 2) << out.text;
-  EXPECT_NE(out.text.find("calib did not write (my_notes.txt"), std::string::npos) << out.text;
+  ExpectRefused(out, "calib did not write (my_notes.txt");
   EXPECT_NE(out.text.find("my_notes.txt"), std::string::npos) << out.text;
   EXPECT_TRUE(fs::is_directory(dir_ / "out" / "my_folder"));
   ExpectUntouched();
@@ -187,9 +174,7 @@ TEST_F(OutputSafetyTest, ADatasetIsNotReplacedByARun) {
                                     Source("models/robots/icub_v1.json") + " --out sim");
   ASSERT_EQ(sim.code, 0) << sim.text;
   before_ = Snapshot(dir_);
-  const Output out = Run("sim");
-  EXPECT_EQ(out.code, 2) << out.text;
-  EXPECT_NE(out.text.find("holds a dataset made by `calib simulate`"), std::string::npos) << out.text;
+  ExpectRefused(Run("sim"), "holds a dataset made by `calib simulate`");
   ExpectUntouched();
 }
 
@@ -209,13 +194,9 @@ TEST_F(OutputSafetyTest, DevicesFoldersAndFifosAreRefusedAsInputs) {
     EXPECT_NE(out.text.find("expected a regular file"), std::string::npos) << out.text;
   }
   Job("/dev/zero").Write(dir_ / "j", "dev.json");
-  const Output dev = Run("out", "j/dev.json");
-  EXPECT_EQ(dev.code, 2) << dev.text;
-  EXPECT_NE(dev.text.find("/dev/zero: is a character device"), std::string::npos) << dev.text;
+  ExpectRefused(Run("out", "j/dev.json"), "/dev/zero: is a character device");
   ASSERT_EQ(mkfifo((dir_ / "fifo").c_str(), 0644), 0);
-  const Output fifo = Run("out", "fifo");
-  EXPECT_EQ(fifo.code, 2) << fifo.text;
-  EXPECT_NE(fifo.text.find("FIFO"), std::string::npos) << fifo.text;
+  ExpectRefused(Run("out", "fifo"), "FIFO");
   EXPECT_FALSE(fs::exists(dir_ / "out"));
   ExpectUntouched();
 }
@@ -428,17 +409,13 @@ TEST_F(CorrectTest, WritesANewFile) {
 
 TEST_F(CorrectTest, NeverOverwritesItsInput) {
   for (const std::string more : {"", "--overwrite"}) {
-    const Output out = Correct("points.csv", more);
-    EXPECT_EQ(out.code, 2) << out.text;
-    EXPECT_NE(out.text.find("is an input of this command"), std::string::npos) << out.text;
+    ExpectRefused(Correct("points.csv", more), "is an input of this command");
   }
   ExpectUntouched();
 }
 
 TEST_F(CorrectTest, ReplacesAnExistingFileOnlyWhenAsked) {
-  const Output refused = Correct("sentinel.txt");
-  EXPECT_EQ(refused.code, 2) << refused.text;
-  EXPECT_NE(refused.text.find("pass --overwrite"), std::string::npos) << refused.text;
+  ExpectRefused(Correct("sentinel.txt"), "pass --overwrite");
   ExpectUntouched();
   WriteFile(dir_ / "old.csv", "old\n");
   ASSERT_EQ(Correct("old.csv", "--overwrite").code, 0);
@@ -462,8 +439,7 @@ TEST_F(OutputSafetyTest, TheHandEyeScenarioRefusesARobotWithoutArmNeckAndCamera)
   const Output out =
       test::RunShell("cd " + dir_.string() + " && " + CALIB_BINARY + " simulate --scenario hand_eye --robot " +
                      Source("models/robots/icub_v1.json") + " --out sim");
-  EXPECT_EQ(out.code, 2) << out.text;
-  EXPECT_NE(out.text.find("does not fit the hand_eye scenario"), std::string::npos) << out.text;
+  ExpectRefused(out, "does not fit the hand_eye scenario");
   EXPECT_FALSE(fs::exists(dir_ / "sim"));
   ExpectUntouched();
 }
@@ -561,15 +537,11 @@ TEST_F(OutputSafetyTest, FewerResidualsThanParametersAreReported) {
     fs::copy_file(dir_ / "j" / "data" / f, dir_ / "one" / f);
   }
   WriteFile(dir_ / "one" / "samples.csv", csv.substr(0, csv.find('\n', first_row) + 1));
-  test::JobBuilder(Source("models/robots/icub_v1.json"))
-      .AcceptImplausible()
-      .Dataset("skin_touch", "one/dataset.json")
+  test::IcubSkinTouchJob("one/dataset.json")
       .Free({"r_*", "l_shoulder_*", "l_elbow", "l_wrist_prosup"})
       .Fixed({"r_eye_*"})
       .Write(dir_, "one.json");
-  const Output run = Run("out", "one.json");
-  EXPECT_EQ(run.code, 2) << run.text;
-  EXPECT_NE(run.text.find("give 3 residuals for 58 free parameters"), std::string::npos) << run.text;
+  ExpectRefused(Run("out", "one.json"), "give 3 residuals for 58 free parameters");
   EXPECT_FALSE(fs::exists(dir_ / "out"));
   const Output analyze =
       test::RunShell("cd " + dir_.string() + " && " + CALIB_BINARY + " analyze --quiet one.json --out an");

@@ -101,11 +101,7 @@ void ExpectBitwiseEqual(const Evaluation& a, const Evaluation& b, int threads) {
 // has a residual and a gradient).
 CalibrationProblem ArmProblemToEvaluate() {
   CalibrationProblem p = test::ArmProblem({LossType::kCauchy, 2.0});
-  test::Free(&p, "j*.a");
-  test::Free(&p, "j2.offset");
-  test::Free(&p, "tool.tx");
-  test::Free(&p, "table");
-  test::Free(&p, "wall.d");
+  test::Free(&p, {"j*.a", "j2.offset", "tool.tx", "table", "wall.d"});
   p.parameters.prior[0][kDhA] = {true, 0.41, 0.005};
   return p;
 }

@@ -1,11 +1,14 @@
 // Single residual blocks of the path kinds, as their builders make them, for
 // the derivative tests: the chain rule, autodiff of the whole chain or
-// numeric differences of the kind's one equation (problems/path_cost.h).
+// numeric differences of the kind's one equation (problems/path_cost.h); and
+// a cost's Jacobian probed against numeric differences.
 #pragma once
 
 #include <ceres/cost_function.h>
+#include <ceres/gradient_checker.h>
 
 #include <Eigen/Core>
+#include <algorithm>
 #include <memory>
 #include <vector>
 
@@ -58,6 +61,26 @@ inline std::unique_ptr<ceres::CostFunction> ContactCost(std::shared_ptr<const Ki
   s.offset = offset;
   return std::unique_ptr<ceres::CostFunction>(MakePathCost(
       SampleResidualData(std::make_shared<const ClosedLoopKind>(kind), std::move(path), s, whitening), derivatives));
+}
+
+// GradientChecker's probe of `cost` at `params`: the largest |J| and the
+// largest gap to central numeric differences, over every block. (Probe's own
+// verdict is relative per entry and fails on entries that are zero up to
+// round-off; the tests compare `worst` absolutely against `scale`.)
+inline ceres::GradientChecker::ProbeResults ProbeAgainstNumeric(ceres::CostFunction& cost,
+                                                                const std::vector<const double*>& params,
+                                                                double* scale,
+                                                                double* worst) {
+  ceres::GradientChecker checker(
+      &cost, static_cast<const std::vector<const ceres::Manifold*>*>(nullptr), ceres::NumericDiffOptions());
+  ceres::GradientChecker::ProbeResults results;
+  checker.Probe(params.data(), 1e-7, &results);
+  *scale = *worst = 0;
+  for (size_t b = 0; b < results.jacobians.size(); ++b) {
+    *scale = std::max(*scale, results.jacobians[b].cwiseAbs().maxCoeff());
+    *worst = std::max(*worst, (results.jacobians[b] - results.numeric_jacobians[b]).cwiseAbs().maxCoeff());
+  }
+  return results;
 }
 
 }  // namespace calib::test

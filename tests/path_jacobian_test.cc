@@ -84,6 +84,14 @@ std::vector<Case> Paths() {
   return cases;
 }
 
+// Joint angles for `c`'s robot, each uniform in [-1.5, 1.5] rad.
+std::vector<double> RandomAngles(const Case& c, std::mt19937_64* rng) {
+  std::uniform_real_distribution<double> angle(-1.5, 1.5);
+  std::vector<double> q(c.model.variables.size());
+  for (double& x : q) x = angle(*rng);
+  return q;
+}
+
 // Block values of the path, moved off the CAD values (exact zeros and right
 // angles hide errors), quaternions kept unit.
 std::vector<std::vector<double>> PerturbedValues(const Case& c, std::mt19937_64* rng) {
@@ -129,31 +137,12 @@ void Compare(ceres::CostFunction& a,
   }
 }
 
-// GradientChecker's probe of `cost` at `params`: the largest |J| and the
-// largest gap to central numeric differences, over every block.
-ceres::GradientChecker::ProbeResults ProbeAgainstNumeric(ceres::CostFunction& cost,
-                                                         const std::vector<const double*>& params,
-                                                         double* scale,
-                                                         double* worst) {
-  ceres::GradientChecker checker(
-      &cost, static_cast<const std::vector<const ceres::Manifold*>*>(nullptr), ceres::NumericDiffOptions());
-  ceres::GradientChecker::ProbeResults results;
-  checker.Probe(params.data(), 1e-7, &results);
-  *scale = *worst = 0;
-  for (size_t b = 0; b < results.jacobians.size(); ++b) {
-    *scale = std::max(*scale, results.jacobians[b].cwiseAbs().maxCoeff());
-    *worst = std::max(*worst, (results.jacobians[b] - results.numeric_jacobians[b]).cwiseAbs().maxCoeff());
-  }
-  return results;
-}
-
 TEST(PathJacobian, PointCostEqualsAutodiffOfTheWholeChain) {
   std::mt19937_64 rng(7);
-  std::uniform_real_distribution<double> angle(-1.5, 1.5);
   for (const Case& c : Paths()) {
     for (int trial = 0; trial < 20; ++trial) {
-      std::vector<double> q(c.model.variables.size());
-      for (double& x : q) x = trial == 0 ? 0.0 : angle(rng);
+      const std::vector<double> q =
+          trial == 0 ? std::vector<double>(c.model.variables.size(), 0.0) : RandomAngles(c, &rng);
       const std::vector<std::vector<double>> values =
           trial == 0 ? c.path->BlockValues(c.model) : PerturbedValues(c, &rng);
       Eigen::Matrix3d W;
@@ -172,16 +161,14 @@ TEST(PathJacobian, PointCostEqualsAutodiffOfTheWholeChain) {
 
 TEST(PathJacobian, PointCostMatchesNumericDifferences) {
   std::mt19937_64 rng(8);
-  std::uniform_real_distribution<double> angle(-1.5, 1.5);
   for (const Case& c : Paths()) {
-    std::vector<double> q(c.model.variables.size());
-    for (double& x : q) x = angle(rng);
+    const std::vector<double> q = RandomAngles(c, &rng);
     const std::vector<std::vector<double>> values = PerturbedValues(c, &rng);
     const auto cost = test::PointCost(c.path, q, Eigen::Vector3d::Zero(), Eigen::Matrix3d::Identity() * 1000);
     std::vector<const double*> params;
     for (const auto& v : values) params.push_back(v.data());
     double scale = 0, worst = 0;
-    const ceres::GradientChecker::ProbeResults results = ProbeAgainstNumeric(*cost, params, &scale, &worst);
+    const ceres::GradientChecker::ProbeResults results = test::ProbeAgainstNumeric(*cost, params, &scale, &worst);
     EXPECT_LT(worst, 1e-6 * scale) << c.name << ": " << results.error_log;
   }
 }
@@ -192,10 +179,9 @@ TEST(PathJacobian, CorrectedPointCostMatchesNumericDifferencesAndThePlainCost) {
   // the residual at a correction delta is the plain residual at q + delta
   // with the prior rows delta / sigma below it.
   std::mt19937_64 rng(10);
-  std::uniform_real_distribution<double> angle(-1.5, 1.5), small(-0.01, 0.01);
+  std::uniform_real_distribution<double> small(-0.01, 0.01);
   for (const Case& c : Paths()) {
-    std::vector<double> q(c.model.variables.size());
-    for (double& x : q) x = angle(rng);
+    const std::vector<double> q = RandomAngles(c, &rng);
     std::vector<std::vector<double>> values = PerturbedValues(c, &rng);
     const std::vector<int>& vars = c.path->Variables();
     std::vector<double> delta(vars.size());
@@ -211,7 +197,7 @@ TEST(PathJacobian, CorrectedPointCostMatchesNumericDifferencesAndThePlainCost) {
     std::vector<const double*> params;
     for (const auto& v : values) params.push_back(v.data());
     double scale = 0, worst = 0;
-    const ceres::GradientChecker::ProbeResults results = ProbeAgainstNumeric(cost, params, &scale, &worst);
+    const ceres::GradientChecker::ProbeResults results = test::ProbeAgainstNumeric(cost, params, &scale, &worst);
     EXPECT_GT(results.jacobians.back().cwiseAbs().maxCoeff(), 1.0) << c.name;
     EXPECT_LT(worst, 1e-6 * scale) << c.name << ": " << results.error_log;
 
@@ -228,11 +214,9 @@ TEST(PathJacobian, CorrectedPointCostMatchesNumericDifferencesAndThePlainCost) {
 
 TEST(PathJacobian, PlaneCostEqualsAutodiffOfTheWholeChain) {
   std::mt19937_64 rng(9);
-  std::uniform_real_distribution<double> angle(-1.5, 1.5);
   for (const Case& c : Paths()) {
     for (int trial = 0; trial < 10; ++trial) {
-      std::vector<double> q(c.model.variables.size());
-      for (double& x : q) x = angle(rng);
+      const std::vector<double> q = RandomAngles(c, &rng);
       std::vector<std::vector<double>> values = PerturbedValues(c, &rng);
       values.push_back({0.48, -0.6, 0.64});  // unit normal
       values.push_back({0.07});
@@ -253,14 +237,12 @@ TEST(PathJacobian, PlaneCostEqualsAutodiffOfTheWholeChain) {
 // equations (point, plane, held contact).
 TEST(PathJacobian, ResidualValuesAreTheKindsEquations) {
   std::mt19937_64 rng(12);
-  std::uniform_real_distribution<double> angle(-1.5, 1.5);
   Eigen::Matrix3d W;
   W << 900, 10, -5, 0, 800, 20, 0, 0, 1000;
   const Eigen::Vector3d target(0.1, -0.2, 0.05), n(0.48, -0.6, 0.64), contact(0.02, -0.05, 0.1);
   const double d = 0.07, s = 0.002, w = 2e4;
   for (const Case& c : Paths()) {
-    std::vector<double> q(c.model.variables.size());
-    for (double& x : q) x = angle(rng);
+    const std::vector<double> q = RandomAngles(c, &rng);
     std::vector<std::vector<double>> values = PerturbedValues(c, &rng);
     std::vector<const double*> path_values;
     for (const auto& v : values) path_values.push_back(v.data());

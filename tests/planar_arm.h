@@ -140,9 +140,11 @@ inline CalibrationProblem ArmProblem(const LossOptions& touch_loss = LossOptions
   return MakeProblem(m, std::move(datasets));
 }
 
-// Frees the coordinates whose names match `pattern`.
-inline void Free(CalibrationProblem* p, const std::string& pattern) {
-  for (const Coordinate& c : MatchParameters(p->layout, pattern)) p->parameters.free[c.block][c.index] = true;
+// Frees the coordinates whose names match any of `patterns`.
+inline void Free(CalibrationProblem* p, const std::vector<std::string>& patterns) {
+  for (const std::string& pattern : patterns) {
+    for (const Coordinate& c : MatchParameters(p->layout, pattern)) p->parameters.free[c.block][c.index] = true;
+  }
 }
 
 // Every residual of ArmProblem() by hand at `v` (model blocks, then the

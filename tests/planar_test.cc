@@ -15,8 +15,9 @@
 #include "datasets/io/robot_io.h"
 #include "datasets/planar/planar_simulator.h"
 #include "models/base/errors.h"
-#include "tests/path_costs.h"
 #include "problems/point/point_kind.h"
+#include "tests/monte_carlo_check.h"
+#include "tests/path_costs.h"
 #include "tests/test_util.h"
 
 namespace calib {
@@ -28,6 +29,17 @@ using test::Source;
 using test::WriteFile;
 
 RobotModel Ur5() { return LoadRobotModel(Source("models/robots/ur5_probe.json")); }
+
+// The simulated touches of `sim` as an in-memory planar dataset `name`,
+// measured by `nominal`'s probe, each with the simulation's noise.
+Dataset TouchesOfThePlanes(const std::string& name, const RobotModel& nominal, const PlanarSimulation& sim) {
+  std::vector<PlaneSample> data;
+  for (const PlanarTouch& t : sim.samples) {
+    data.push_back({t.q, t.plane, t.distance_m, t.weight, NoiseModel::Isotropic(sim.position_sigma_m, 1)});
+  }
+  return InMemoryDataset(
+      name, MakePlanarBuilder(FramePath(nominal, "world", "probe"), sim.planes, std::move(data), LossOptions()));
+}
 
 // A simulated planar problem in memory: the robot's mounting ("world") free,
 // the planes held at their (known) values.
@@ -45,13 +57,7 @@ CalibrationProblem PlanarProblem(const std::vector<std::string>& touch,
               {"front", Eigen::Vector3d::UnitX(), 0.5},
               {"side", Eigen::Vector3d::UnitY(), -0.45}};
   const PlanarSimulation sim = SimulatePlanar(nominal, s, SilentReporter());
-  std::vector<PlaneSample> data;
-  for (const PlanarTouch& t : sim.samples) {
-    data.push_back({t.q, t.plane, t.distance_m, t.weight, NoiseModel::Isotropic(sim.position_sigma_m, 1)});
-  }
-  Dataset d = InMemoryDataset("planes",
-                              MakePlanarBuilder(
-                                  FramePath(nominal, "world", "probe"), sim.planes, std::move(data), LossOptions()));
+  Dataset d = TouchesOfThePlanes("planes", nominal, sim);
   d.truth = std::make_shared<RobotModel>(sim.truth);
   for (const PlanarTouch& t : sim.held_out) d.held_out.push_back(t.q);
   for (const Plane& p : s.planes) {
@@ -89,15 +95,8 @@ TEST(Planar, ResidualJacobianMatchesNumericDifferences) {
     for (int b : path->blocks()) blocks.push_back(m.BlockData(b));
     blocks.push_back(normal.data());
     blocks.push_back(offset.data());
-    ceres::GradientChecker checker(
-        cost.get(), static_cast<const std::vector<const ceres::Manifold*>*>(nullptr), ceres::NumericDiffOptions());
-    ceres::GradientChecker::ProbeResults results;
-    checker.Probe(blocks.data(), 1e-7, &results);
     double scale = 0, worst = 0;
-    for (size_t b = 0; b < results.jacobians.size(); ++b) {
-      scale = std::max(scale, results.jacobians[b].cwiseAbs().maxCoeff());
-      worst = std::max(worst, (results.jacobians[b] - results.numeric_jacobians[b]).cwiseAbs().maxCoeff());
-    }
+    const ceres::GradientChecker::ProbeResults results = test::ProbeAgainstNumeric(*cost, blocks, &scale, &worst);
     EXPECT_GT(scale, 1.0);
     EXPECT_LT(worst, 1e-6 * scale) << results.error_log;
   }
@@ -158,13 +157,7 @@ TEST(Planar, PlanesAreEstimatedBlocksWithACovariance) {
               {"side", Eigen::Vector3d::UnitY(), -0.45}};
   const RobotModel nominal = Ur5();
   const PlanarSimulation sim = SimulatePlanar(nominal, s, SilentReporter());
-  std::vector<PlaneSample> data;
-  for (const PlanarTouch& t : sim.samples) {
-    data.push_back({t.q, t.plane, t.distance_m, t.weight, NoiseModel::Isotropic(sim.position_sigma_m, 1)});
-  }
-  Dataset d = InMemoryDataset("fixture",
-                              MakePlanarBuilder(
-                                  FramePath(nominal, "world", "probe"), sim.planes, std::move(data), LossOptions()));
+  Dataset d = TouchesOfThePlanes("fixture", nominal, sim);
   CalibrationProblem problem = MakeProblem(std::make_shared<RobotModel>(nominal), {d});
   for (const char* plane : {"table", "front", "side"}) {
     for (const Coordinate& c : MatchParameters(problem.layout, plane)) problem.parameters.free[c.block][c.index] = true;
@@ -194,11 +187,7 @@ TEST(Planar, MonteCarloResamplesThroughTheKind) {
   MonteCarloOptions o;
   o.draws = 60;
   o.seed = 2;
-  const MonteCarloResult r = RunMonteCarlo(problem, o, SilentReporter());
-  EXPECT_EQ(r.converged, 60);
-  EXPECT_EQ(r.num_parameters, 6);
-  EXPECT_GE(r.nees, r.nees_band_lo);
-  EXPECT_LE(r.nees, r.nees_band_hi);
+  const MonteCarloResult r = test::ExpectNeesInBand(problem, o, 6);
   EXPECT_NEAR(r.whitened_cost, 1.0, 0.1);
 }
 

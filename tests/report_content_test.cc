@@ -3,6 +3,9 @@
 // far from 1 called a misfit, and the seed-002 evaluation table.
 #include <gtest/gtest.h>
 
+#include <string>
+#include <vector>
+
 #include "calib/report/output.h"
 #include "tests/test_util.h"
 
@@ -10,6 +13,14 @@ namespace calib {
 namespace {
 
 using test::Source;
+
+// Every one of `parts` is in `text` (ExpectFound), or none is (ExpectNotFound).
+void ExpectFound(const std::string& text, const std::vector<std::string>& parts) {
+  for (const std::string& part : parts) EXPECT_NE(text.find(part), std::string::npos) << part;
+}
+void ExpectNotFound(const std::string& text, const std::vector<std::string>& parts) {
+  for (const std::string& part : parts) EXPECT_EQ(text.find(part), std::string::npos) << part;
+}
 
 TEST(ReportContent, UnitsFitTheirTables) {
   EXPECT_STREQ(LengthUnit(3e-5).name, "µm");
@@ -27,16 +38,18 @@ TEST(ReportContent, TheSeed2ReportFlagsItsDriftAndItsMisfitAndShowsTheEvaluation
   const nlohmann::json result = test::RunJobResult(Source("examples/seed2/exp1.json"), dir / "out");
   ASSERT_TRUE(result.contains("implausible_estimates"));
   EXPECT_NE(result["implausible_estimates"].dump().find("neck_pan2.d moved 1."), std::string::npos);
-  const std::string md = test::ReadText(dir / "out/report.md");
-  EXPECT_NE(md.find("Model misfit: variance factor 26."), std::string::npos);
-  EXPECT_NE(md.find("neck_pan2.d ⚠"), std::string::npos);
-  EXPECT_NE(md.find("neck_pan2.d moved 1."), std::string::npos);
-  EXPECT_NE(md.find("it drifted along a direction the data hardly see: moving"), std::string::npos);
-  EXPECT_NE(md.find("## End-effector error [mm]"), std::string::npos);
-  EXPECT_NE(md.find("Hand-eye evaluation (seed 002 protocol)"), std::string::npos);
-  for (const char* row : {"| uncalibrated |", "| kNN map |", "| parametric |", "| hybrid |"}) {
-    EXPECT_NE(md.find(row), std::string::npos) << row;
-  }
+  ExpectFound(test::ReadText(dir / "out/report.md"),
+              {"Model misfit: variance factor 26.",
+               "neck_pan2.d ⚠",
+               "neck_pan2.d moved 1.",
+               "it drifted along a direction the data hardly see: moving",
+               "## End-effector error [mm]",
+               "Hand-eye evaluation (seed 002 protocol)",
+               // the evaluation table's rows
+               "| uncalibrated |",
+               "| kNN map |",
+               "| parametric |",
+               "| hybrid |"});
   const std::string html = test::ReadText(dir / "out/report.html");
   EXPECT_NE(html.find("Hand-eye evaluation (seed 002 protocol)"), std::string::npos);
   EXPECT_NE(html.find("<td>hybrid</td>"), std::string::npos);
@@ -49,11 +62,8 @@ TEST(ReportContent, AFitToTheNoiseIsNotCalledAMisfit) {
   const nlohmann::json result = test::RunJobResult(Source("examples/tracker/ur5_urdf.json"), dir / "out");
   EXPECT_FALSE(result.contains("implausible_estimates"));
   const std::string md = test::ReadText(dir / "out/report.md");
-  EXPECT_EQ(md.find("misfit"), std::string::npos);
-  EXPECT_EQ(md.find("⚠"), std::string::npos);
-  EXPECT_NE(md.find("Lengths [mm]"), std::string::npos);
-  EXPECT_NE(md.find("End-effector error [µm]"), std::string::npos);
-  EXPECT_EQ(md.find("Hand-eye evaluation"), std::string::npos);
+  ExpectNotFound(md, {"misfit", "⚠", "Hand-eye evaluation"});
+  ExpectFound(md, {"Lengths [mm]", "End-effector error [µm]"});
 }
 
 }  // namespace

@@ -76,6 +76,17 @@ inline nlohmann::json RunJobResult(const std::filesystem::path& job, const std::
   return nlohmann::json::parse(ReadText(out / "result.json"));
 }
 
+// The truth check of a run's result.json (metrics.truth_check, which must be
+// there): `count` estimates compared with their truth-equivalents, at most
+// `max_beyond` of them beyond 3 sigma. Returns the rms of their z-scores, for
+// the caller's bound.
+inline double TruthCheckZRms(const nlohmann::json& result, int count, int max_beyond) {
+  const nlohmann::json& t = result["metrics"]["truth_check"];
+  EXPECT_EQ(t["count"], count);
+  EXPECT_LE(t["beyond_3_sigma"].get<int>(), max_beyond);
+  return t["z_rms"].get<double>();
+}
+
 // Starts calib in `cwd` in a process group of its own (as a shell job is),
 // with `env` ("NAME=value") added and stdout + stderr into `log`; for the
 // tests that send it signals. Returns the pid (also the group id).

@@ -69,10 +69,8 @@ TEST(Urdf, KinematicsMatchUrdfdomsPosesAndThePublishedDh) {
   std::mt19937_64 rng(5);
   for (int i = 0; i < 50; ++i) {
     const std::vector<double> q = RandomAngles(m, &rng);
-    std::map<std::string, double> named;
-    for (size_t v = 0; v < q.size(); ++v) named[m.variables[v].name] = q[v];
     const Eigen::Matrix4d T = Fk(m, "tool0", q);
-    EXPECT_LT((T - UrdfdomFk(*u, "tool0", named)).cwiseAbs().maxCoeff(), 1e-12);
+    EXPECT_LT((T - UrdfdomFk(*u, "tool0", test::ByName(m, q))).cwiseAbs().maxCoeff(), 1e-12);
     // The DH chain's end frame is the flange of the URDF.
     const Eigen::Matrix4d T_dh = KinematicPath(dh, Attachment(), dh.JointAttachment(5)).Evaluate(dh, q.data());
     EXPECT_LT((Fk(m, "flange", q) - T_dh).cwiseAbs().maxCoeff(), 1e-12);
@@ -407,9 +405,7 @@ TEST(Urdf, APitchNearNinetyDegreesIsReadExactly) {
   std::mt19937_64 rng(9);
   for (int i = 0; i < 20; ++i) {
     const std::vector<double> q = RandomAngles(m, &rng);
-    std::map<std::string, double> named;
-    for (size_t v = 0; v < q.size(); ++v) named[m.variables[v].name] = q[v];
-    EXPECT_LT((Fk(m, "tool0", q) - UrdfdomFk(*u, "tool0", named)).cwiseAbs().maxCoeff(), 1e-12);
+    EXPECT_LT((Fk(m, "tool0", q) - UrdfdomFk(*u, "tool0", test::ByName(m, q))).cwiseAbs().maxCoeff(), 1e-12);
   }
 }
 

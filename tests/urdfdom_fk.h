@@ -10,7 +10,16 @@
 #include <string>
 #include <vector>
 
+#include "models/robot_model.h"
+
 namespace calib::test {
+
+// `q` (in `m`'s variable order) by variable name, as UrdfdomFk takes it.
+inline std::map<std::string, double> ByName(const RobotModel& m, const std::vector<double>& q) {
+  std::map<std::string, double> named;
+  for (size_t v = 0; v < q.size(); ++v) named[m.variables[v].name] = q[v];
+  return named;
+}
 
 // The pose of link `tip` in the URDF's root link at joint values `q` (by joint name).
 inline Eigen::Matrix4d UrdfdomFk(const urdf::ModelInterface& u,

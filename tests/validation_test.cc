@@ -95,10 +95,7 @@ TEST(Fusion, TrackerAndPlanesOnOneUr5) {
   const auto dir = ScratchDir("fusion_ur5");
   const nlohmann::json r = test::RunJobResult(Source("examples/fusion/ur5.json"), dir / "out");
   ASSERT_TRUE(r.contains("metrics"));
-  const nlohmann::json& t = r["metrics"]["truth_check"];
-  EXPECT_EQ(t["count"], 34);
-  EXPECT_LT(t["z_rms"].get<double>(), 1.3);
-  EXPECT_LE(t["beyond_3_sigma"].get<int>(), 1);
+  EXPECT_LT(test::TruthCheckZRms(r, 34, 1), 1.3);
   ASSERT_EQ(r["dataset_contributions"].size(), 2u);
   for (const nlohmann::json& c : r["dataset_contributions"]) EXPECT_LT(c["rank_without"].get<int>(), 34) << c;
   for (const nlohmann::json& d : r["validation"]["datasets"]) {
