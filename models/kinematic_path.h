@@ -11,6 +11,7 @@
 #include <Eigen/Geometry>
 #include <memory>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 #include "models/robot_model.h"
@@ -30,6 +31,23 @@ struct PathStep {
   Eigen::Matrix3d origin_rotation = Eigen::Matrix3d::Identity();  // kLink, kOrigin: R0
   Eigen::Matrix4d fixed = Eigen::Matrix4d::Identity();  // kFixed
 };
+
+// Calls f(std::integral_constant<int, N>()) with N the size of a step's block
+// (`block_sizes()`), so fixed-size jets can be made for it: 4 to 6 values for
+// a link, 7 for a frame's translation and quaternion (and anything larger).
+template <typename F>
+void WithStepBlockSize(int size, F&& f) {
+  switch (size) {
+    case 4:
+      return f(std::integral_constant<int, 4>());
+    case 5:
+      return f(std::integral_constant<int, 5>());
+    case 6:
+      return f(std::integral_constant<int, 6>());
+    default:
+      return f(std::integral_constant<int, 7>());
+  }
+}
 
 class KinematicPath {
  public:
@@ -105,7 +123,7 @@ class KinematicPath {
   template <typename T>
   static Matrix4<T> LinkTransformTrig(
       const PathStep& s, const T* p, const T& st, const T& ct, const T& sa, const T& ca) {
-    if (s.reversed) return ReversedDhMatrixTrig<T>(-p[kDhA], -p[kDhD], -st, ct, -sa, ca);
+    if (s.reversed) return ModifiedDhMatrixTrig<T>(-p[kDhA], -p[kDhD], -st, ct, -sa, ca);  // rDH
     return DhMatrixTrig<T>(p[kDhA], p[kDhD], st, ct, sa, ca);
   }
   // A frame step with its translation `t` and unit quaternion `r` (x, y, z, w).

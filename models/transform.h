@@ -30,6 +30,18 @@ using Matrix4 = Eigen::Matrix<T, 4, 4>;
 template <typename T>
 using Vector3 = Eigen::Matrix<T, 3, 1>;
 
+// sin and cos of one angle as a pair: `const auto [s, c] = SinCosOf(x);`.
+template <typename T>
+struct SinCosPair {
+  T sin, cos;
+};
+template <typename T>
+SinCosPair<T> SinCosOf(const T& x) {
+  SinCosPair<T> r;
+  SinCos(x, &r.sin, &r.cos);
+  return r;
+}
+
 // Standard (distal) DH link: A = Rz(theta) Tz(d) Tx(a) Rx(alpha), the seed's dDH,
 // from the sines and cosines of theta and alpha.
 template <typename T>
@@ -43,45 +55,36 @@ Matrix4<T> DhMatrixTrig(const T& a, const T& d, const T& st, const T& ct, const 
 }
 template <typename T>
 Matrix4<T> DhMatrix(const T& a, const T& d, const T& alpha, const T& theta) {
-  T ct, st, ca, sa;
-  SinCos(theta, &st, &ct);
-  SinCos(alpha, &sa, &ca);
+  const auto [st, ct] = SinCosOf(theta);
+  const auto [sa, ca] = SinCosOf(alpha);
   return DhMatrixTrig<T>(a, d, st, ct, sa, ca);
 }
 
-// The seed's rDH matrix (seed 000, after eq. 1): the inverse of a standard link
-// written in the reversed parameters (a^, d^, alpha^, theta^) = -(a, d, alpha,
-// theta). Equal to Tx(a^) Rx(alpha^) Rz(theta^) Tz(d^) (Craig's modified DH).
-template <typename T>
-Matrix4<T> ReversedDhMatrixTrig(const T& a_hat, const T& d_hat, const T& st, const T& ct, const T& sa, const T& ca) {
-  Matrix4<T> m;
-  m << ct, -st, T(0), a_hat,               //
-      st * ca, ct * ca, -sa, -d_hat * sa,  //
-      st * sa, ct * sa, ca, d_hat * ca,    //
-      T(0), T(0), T(0), T(1);
-  return m;
-}
-template <typename T>
-Matrix4<T> ReversedDhMatrix(const T& a_hat, const T& d_hat, const T& alpha_hat, const T& theta_hat) {
-  T ct, st, ca, sa;
-  SinCos(theta_hat, &st, &ct);
-  SinCos(alpha_hat, &sa, &ca);
-  return ReversedDhMatrixTrig<T>(a_hat, d_hat, st, ct, sa, ca);
-}
-
 // Craig's modified DH link: A = Rx(alpha) Tx(a) Rz(theta) Tz(d), a and alpha
-// those of the link before the joint.
+// those of the link before the joint; from the sines and cosines of theta and alpha.
 template <typename T>
-Matrix4<T> ModifiedDhMatrix(const T& a, const T& d, const T& alpha, const T& theta) {
-  T ct, st, ca, sa;
-  SinCos(theta, &st, &ct);
-  SinCos(alpha, &sa, &ca);
+Matrix4<T> ModifiedDhMatrixTrig(const T& a, const T& d, const T& st, const T& ct, const T& sa, const T& ca) {
   Matrix4<T> m;
   m << ct, -st, T(0), a,               //
       st * ca, ct * ca, -sa, -d * sa,  //
       st * sa, ct * sa, ca, d * ca,    //
       T(0), T(0), T(0), T(1);
   return m;
+}
+template <typename T>
+Matrix4<T> ModifiedDhMatrix(const T& a, const T& d, const T& alpha, const T& theta) {
+  const auto [st, ct] = SinCosOf(theta);
+  const auto [sa, ca] = SinCosOf(alpha);
+  return ModifiedDhMatrixTrig<T>(a, d, st, ct, sa, ca);
+}
+
+// The seed's rDH matrix (Roncone et al. 2014, after eq. 1): the inverse of a
+// standard link written in the reversed parameters (a^, d^, alpha^, theta^) =
+// -(a, d, alpha, theta). It is Craig's modified DH link in those parameters,
+// Tx(a^) Rx(alpha^) Rz(theta^) Tz(d^).
+template <typename T>
+Matrix4<T> ReversedDhMatrix(const T& a_hat, const T& d_hat, const T& alpha_hat, const T& theta_hat) {
+  return ModifiedDhMatrix<T>(a_hat, d_hat, alpha_hat, theta_hat);
 }
 
 // Hayati's link: the standard DH link followed by Ry(beta),

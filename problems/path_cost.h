@@ -111,11 +111,11 @@ class PathMeasurementCost : public ceres::CostFunction {
     angle_jacobian.resize(3 * static_cast<size_t>(k));
     const Eigen::Vector3d p = [&] {
       if (!corrected) return PathPointJacobians(*d_.path, parameters, angles_, jacobians ? pointers.data() : nullptr);
-      std::vector<double> q = q_;
-      for (int j = 0; j < k; ++j) q[j] += delta[j];
+      thread_local PathAngles corrected_angles;  // per thread: costs are evaluated concurrently
+      corrected_angles.Assign(q_, delta);
       return PathPointJacobians(*d_.path,
                                 parameters,
-                                PathAngles(std::move(q)),
+                                corrected_angles,
                                 jacobians ? pointers.data() : nullptr,
                                 want_angles ? angle_jacobian.data() : nullptr);
     }();

@@ -64,16 +64,7 @@ void GenericLink(const PathStep& s,
                  const Eigen::Vector3d& u,
                  Eigen::Matrix4d* M,
                  Eigen::Matrix<double, 3, 7>* local) {
-  switch (size) {
-    case 4:
-      return GenericLinkStep<4>(s, p, q, u, M, local);
-    case 5:
-      return GenericLinkStep<5>(s, p, q, u, M, local);
-    case 6:
-      return GenericLinkStep<6>(s, p, q, u, M, local);
-    default:
-      return GenericLinkStep<7>(s, p, q, u, M, local);
-  }
+  WithStepBlockSize(size, [&](auto n) { GenericLinkStep<decltype(n)::value>(s, p, q, u, M, local); });
 }
 
 // The block coordinate the step's variable adds to.
@@ -90,6 +81,16 @@ bool FastDhLink(const PathStep& s) {
 
 PathAngles::PathAngles(std::vector<double> q_local) : q(std::move(q_local)), sin_q(q.size()), cos_q(q.size()) {
   for (size_t i = 0; i < q.size(); ++i) SinCos(q[i], &sin_q[i], &cos_q[i]);
+}
+
+void PathAngles::Assign(const std::vector<double>& q_recorded, const double* delta) {
+  q = q_recorded;
+  sin_q.resize(q.size());
+  cos_q.resize(q.size());
+  for (size_t i = 0; i < q.size(); ++i) {
+    if (delta != nullptr) q[i] += delta[i];
+    SinCos(q[i], &sin_q[i], &cos_q[i]);
+  }
 }
 
 Eigen::Vector3d PathPointJacobians(const KinematicPath& path,

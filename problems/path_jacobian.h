@@ -24,6 +24,9 @@ namespace calib {
 struct PathAngles {
   PathAngles() = default;
   explicit PathAngles(std::vector<double> q_local);
+  // q = q_recorded + delta (delta null: + 0), in the storage already held:
+  // no allocation once the vectors have grown to the path's size.
+  void Assign(const std::vector<double>& q_recorded, const double* delta);
   std::vector<double> q, sin_q, cos_q;
 };
 
