@@ -37,6 +37,50 @@ std::vector<CameraArmSample> ReadSamples(const std::filesystem::path& file,
   return samples;
 }
 
+// The kind's own keys of the metadata, checked against `model`; returns the
+// reader of its sample files.
+SampleReader<CameraArmSample> ReadOwnKeys(JsonObject& meta, const RobotModel& model, CameraArmDataset* ds) {
+  ds->hand_frame = meta.String("hand_frame", ds->hand_frame);
+  ds->camera_frame = meta.String("camera_frame", ds->camera_frame);
+  Attachment from, to;
+  if (!model.FrameAttachment(ds->camera_frame, &from)) {
+    meta.Fail("camera_frame", "robot '" + model.name + "' has no frame '" + ds->camera_frame + "'");
+  }
+  if (!model.FrameAttachment(ds->hand_frame, &to)) {
+    meta.Fail("hand_frame", "robot '" + model.name + "' has no frame '" + ds->hand_frame + "'");
+  }
+  if (meta.Has("encoder_sigma_rad")) ds->encoder_sigma_rad = meta.Sigma("encoder_sigma_rad", 0.1, "rad");
+  if (meta.Has("stereo")) {
+    JsonObject st = meta.Object("stereo");
+    ds->has_stereo = true;
+    ds->stereo.focal_px = st.Positive("focal_px", 1e6, "px");
+    ds->stereo.baseline_m = st.Positive("baseline_m", 10, "m");
+    ds->stereo.pixel_sigma = st.Sigma("pixel_sigma", 100, "px");
+    if (!(ds->stereo.focal_px > 0 && ds->stereo.baseline_m > 0 && ds->stereo.pixel_sigma > 0)) {
+      st.Fail("pixel_sigma", "focal_px, baseline_m and pixel_sigma must be positive");
+    }
+    st.Finish();
+  }
+  const std::vector<int> variables = KinematicPath(model, from, to).Variables();
+  return [&model, variables](const std::filesystem::path& csv) { return ReadSamples(csv, model, variables); };
+}
+
+nlohmann::json OwnKeys(const CameraArmDataset& ds) {
+  nlohmann::json meta = {{"kind", "camera_arm"}, {"hand_frame", ds.hand_frame}, {"camera_frame", ds.camera_frame}};
+  if (ds.has_stereo) meta["stereo"] = StereoJson(ds.stereo);
+  if (ds.encoder_sigma_rad) meta["encoder_sigma_rad"] = *ds.encoder_sigma_rad;
+  return meta;
+}
+
+SampleColumns<CameraArmSample> CameraArmColumns() {
+  return {{"camera_x", "camera_y", "camera_z", "grasp", "yaw_rad"},
+          [](const CameraArmSample& s, std::vector<std::string>* row) {
+            for (int i = 0; i < 3; ++i) row->push_back(FormatNumber(s.p_camera[i], "%.9f"));
+            row->push_back(s.grasp);
+            row->push_back(FormatNumber(s.yaw_rad, "%.6f"));
+          }};
+}
+
 }  // namespace
 
 nlohmann::json StereoJson(const StereoCamera& s) {
@@ -44,70 +88,14 @@ nlohmann::json StereoJson(const StereoCamera& s) {
 }
 
 CameraArmDataset LoadCameraArmDataset(const std::filesystem::path& file, const RobotModel& model) {
-  CameraArmDataset ds;
-  const nlohmann::json json = ReadJsonFile(file);
-  JsonObject meta(json, file.string(), "");
-  ds.common = ReadDatasetCommon(meta, "camera_arm");
-  ds.hand_frame = meta.String("hand_frame", ds.hand_frame);
-  ds.camera_frame = meta.String("camera_frame", ds.camera_frame);
-  Attachment from, to;
-  if (!model.FrameAttachment(ds.camera_frame, &from)) {
-    meta.Fail("camera_frame", "robot '" + model.name + "' has no frame '" + ds.camera_frame + "'");
-  }
-  if (!model.FrameAttachment(ds.hand_frame, &to)) {
-    meta.Fail("hand_frame", "robot '" + model.name + "' has no frame '" + ds.hand_frame + "'");
-  }
-  if (meta.Has("encoder_sigma_rad")) ds.encoder_sigma_rad = meta.Sigma("encoder_sigma_rad", 0.1, "rad");
-  if (meta.Has("stereo")) {
-    JsonObject st = meta.Object("stereo");
-    ds.has_stereo = true;
-    ds.stereo.focal_px = st.Positive("focal_px", 1e6, "px");
-    ds.stereo.baseline_m = st.Positive("baseline_m", 10, "m");
-    ds.stereo.pixel_sigma = st.Sigma("pixel_sigma", 100, "px");
-    if (!(ds.stereo.focal_px > 0 && ds.stereo.baseline_m > 0 && ds.stereo.pixel_sigma > 0)) {
-      st.Fail("pixel_sigma", "focal_px, baseline_m and pixel_sigma must be positive");
-    }
-    st.Finish();
-  }
-  meta.Finish();
-  const KinematicPath path(model, from, to);
-  ds.samples = ReadSamples(ds.common.samples_file, model, path.Variables());
-  if (!ds.common.held_out_file.empty()) ds.held_out = ReadSamples(ds.common.held_out_file, model, path.Variables());
-  return ds;
+  return ReadDatasetFile<CameraArmDataset>(file, "camera_arm", model, ReadOwnKeys);
 }
 
 void WriteCameraArmSamples(const std::filesystem::path& file,
                            const RobotModel& model,
                            const std::vector<CameraArmSample>& samples,
                            const std::string& comment) {
-  std::vector<std::string> header = JointHeader(model);
-  for (const char* c : {"camera_x", "camera_y", "camera_z", "grasp", "yaw_rad", "weight"}) header.push_back(c);
-  std::vector<std::vector<std::string>> rows;
-  for (const CameraArmSample& s : samples) {
-    std::vector<std::string> row;
-    AppendJointCells(s.q, &row);
-    for (int i = 0; i < 3; ++i) row.push_back(FormatNumber(s.p_camera[i], "%.9f"));
-    row.push_back(s.grasp);
-    row.push_back(FormatNumber(s.yaw_rad, "%.6f"));
-    row.push_back(FormatNumber(s.weight, "%g"));
-    rows.push_back(std::move(row));
-  }
-  WriteCsv(file, header, rows, comment);
-}
-
-void WriteCameraArmSubset(const CameraArmDataset& ds,
-                          const RobotModel& model,
-                          const std::vector<int>& indices,
-                          const std::filesystem::path& dir,
-                          const std::string& description) {
-  WriteCameraArmSamples(dir / "samples.csv", model, Pick(ds.samples, indices), description);
-  nlohmann::json meta = {{"kind", "camera_arm"},
-                         {"hand_frame", ds.hand_frame},
-                         {"camera_frame", ds.camera_frame},
-                         {"samples", "samples.csv"}};
-  if (ds.has_stereo) meta["stereo"] = StereoJson(ds.stereo);
-  if (ds.encoder_sigma_rad) meta["encoder_sigma_rad"] = *ds.encoder_sigma_rad;
-  WriteSubsetMetadata(ds.common, dir, meta, description);
+  WriteSampleCsv(file, model, CameraArmColumns(), samples, comment);
 }
 
 namespace {
@@ -146,7 +134,8 @@ Dataset LoadCameraArm(const DatasetSpec& spec, const RobotModel& model, Reporter
       ds,
       model,
       MakeCameraArmBuilder(model, ds->camera_frame, ds->hand_frame, std::move(samples), spec.loss),
-      WriteCameraArmSubset);
+      OwnKeys(*ds),
+      CameraArmColumns());
   d.reads_encoder_noise = true;
   d.encoder_sigma_rad = propagated ? *encoder : 0.0;  // what the model carries, what a redraw perturbs
   return d;

@@ -24,8 +24,7 @@ struct CameraArmSample {
   double weight = 1.0;
 };
 
-struct CameraArmDataset {
-  DatasetCommon common;
+struct CameraArmDataset : SampleFiles<CameraArmSample> {
   std::string hand_frame = "hand";      // the cube centre in the hand
   std::string camera_frame = "camera";  // the sensor frame the cube is measured in
   bool has_stereo = false;              // noise from a stereo model (else position_sigma_m)
@@ -33,8 +32,6 @@ struct CameraArmDataset {
   // The recorded arm and neck angles' noise: its share of each point's error
   // is propagated into the stereo covariance (first order, nominal model).
   std::optional<double> encoder_sigma_rad;
-  std::vector<CameraArmSample> samples;
-  std::vector<CameraArmSample> held_out;
 };
 
 // CSV columns: joint variables [rad], camera_x, camera_y, camera_z [m],
@@ -44,11 +41,6 @@ void WriteCameraArmSamples(const std::filesystem::path& file,
                            const RobotModel& model,
                            const std::vector<CameraArmSample>& samples,
                            const std::string& comment);
-void WriteCameraArmSubset(const CameraArmDataset& ds,
-                          const RobotModel& model,
-                          const std::vector<int>& indices,
-                          const std::filesystem::path& dir,
-                          const std::string& description);
 nlohmann::json StereoJson(const StereoCamera& stereo);
 
 }  // namespace calib

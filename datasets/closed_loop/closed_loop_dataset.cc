@@ -64,75 +64,116 @@ std::shared_ptr<const KinematicPath> ClosedLoopPath(const RobotModel& model,
   return FramePath(model, touched_frame, touching_frame);
 }
 
-ClosedLoopDataset LoadClosedLoopDataset(const std::filesystem::path& file, const RobotModel& model) {
-  ClosedLoopDataset ds;
-  const nlohmann::json json = ReadJsonFile(file);
-  JsonObject meta(json, file.string(), "");
-  ds.common = ReadDatasetCommon(meta, "closed_loop");
-  ds.touched_link = meta.String("touched_link", "");
-  ds.touched_frame = meta.String("touched_frame", "");
-  if (ds.touched_link.empty() == ds.touched_frame.empty()) {
+namespace {
+
+// What the kind's own keys give the reading of its samples.
+struct ClosedLoopKeys {
+  std::shared_ptr<const KinematicPath> path;  // touched frame -> touching frame
+  bool listed = false;                        // the groups are listed: the samples may use no others
+  std::vector<bool> has_point;                // per listed group: it gives its point
+  // contact_truth, as given
+  std::vector<std::pair<std::string, Eigen::Vector3d>> truth;
+};
+
+std::vector<ContactGroup> ReadGroups(JsonObject& meta, std::vector<bool>* has_point) {
+  std::vector<ContactGroup> groups;
+  for (JsonObject& g : meta.Objects("groups")) {
+    ContactGroup group;
+    group.name = g.String("name");
+    group.known = g.Bool("known", false);
+    has_point->push_back(g.Has("point"));
+    if (has_point->back()) group.point = Point(g, "point");
+    if (group.known && !has_point->back()) g.Fail("point", "a known contact needs its point");
+    g.Finish();
+    for (const ContactGroup& other : groups) {
+      if (other.name == group.name) g.Fail("name", "contact group '" + group.name + "' is listed twice");
+    }
+    groups.push_back(group);
+  }
+  return groups;
+}
+
+// The kind's own keys of the metadata, checked against `model`.
+ClosedLoopKeys ReadOwnKeys(JsonObject& meta, const RobotModel& model, ClosedLoopDataset* ds) {
+  ClosedLoopKeys keys;
+  ds->touched_link = meta.String("touched_link", "");
+  ds->touched_frame = meta.String("touched_frame", "");
+  if (ds->touched_link.empty() == ds->touched_frame.empty()) {
     meta.Fail("touched_link", "give exactly one of touched_link (a joint: the frame after it) and touched_frame");
   }
-  ds.touching_frame = meta.String("touching_frame");
-  std::shared_ptr<const KinematicPath> path;
+  ds->touching_frame = meta.String("touching_frame");
   try {
-    path = ClosedLoopPath(model, ds.touched_link, ds.touched_frame, ds.touching_frame);
+    keys.path = ClosedLoopPath(model, ds->touched_link, ds->touched_frame, ds->touching_frame);
   } catch (const InputError& e) {
-    meta.Fail(ds.touched_link.empty() ? "touched_frame" : "touched_link", e.what());
+    meta.Fail(ds->touched_link.empty() ? "touched_frame" : "touched_link", e.what());
   }
-  std::vector<bool> has_point;
-  const bool listed = meta.Has("groups");
-  if (listed) {
-    for (JsonObject& g : meta.Objects("groups")) {
-      ContactGroup group;
-      group.name = g.String("name");
-      group.known = g.Bool("known", false);
-      has_point.push_back(g.Has("point"));
-      if (has_point.back()) group.point = Point(g, "point");
-      if (group.known && !has_point.back()) g.Fail("point", "a known contact needs its point");
-      g.Finish();
-      for (const ContactGroup& other : ds.groups) {
-        if (other.name == group.name) g.Fail("name", "contact group '" + group.name + "' is listed twice");
-      }
-      ds.groups.push_back(group);
-    }
-  }
-  std::vector<std::pair<std::string, Eigen::Vector3d>> truth;
+  keys.listed = meta.Has("groups");
+  if (keys.listed) ds->groups = ReadGroups(meta, &keys.has_point);
   if (meta.Has("contact_truth")) {
     JsonObject t = meta.Object("contact_truth");
-    for (const std::string& name : t.Keys()) truth.push_back({name, Point(t, name)});
+    for (const std::string& name : t.Keys()) keys.truth.push_back({name, Point(t, name)});
     t.Finish();
   }
-  meta.Finish();
-  ds.samples = ReadRows(ds.common.samples_file, model, path->Variables(), &ds.groups, listed);
-  has_point.resize(ds.groups.size(), false);
-  // Unlisted points: the mean nominal touching point of the group's samples.
-  std::vector<Eigen::Vector3d> sum(ds.groups.size(), Eigen::Vector3d::Zero());
-  std::vector<int> count(ds.groups.size(), 0);
-  for (const ClosedLoopRow& r : ds.samples) {
-    sum[r.group] += path->Evaluate(model, r.q.data()).topRightCorner<3, 1>();
+  return keys;
+}
+
+// Every group needs samples; one without a listed point starts at the mean
+// nominal touching point of its samples.
+void StartGroupPoints(const std::filesystem::path& file,
+                      const RobotModel& model,
+                      const KinematicPath& path,
+                      std::vector<bool> has_point,
+                      ClosedLoopDataset* ds) {
+  has_point.resize(ds->groups.size(), false);
+  std::vector<Eigen::Vector3d> sum(ds->groups.size(), Eigen::Vector3d::Zero());
+  std::vector<int> count(ds->groups.size(), 0);
+  for (const ClosedLoopRow& r : ds->samples) {
+    sum[r.group] += path.Evaluate(model, r.q.data()).topRightCorner<3, 1>();
     ++count[r.group];
   }
-  for (size_t g = 0; g < ds.groups.size(); ++g) {
+  for (size_t g = 0; g < ds->groups.size(); ++g) {
     if (count[g] == 0)
-      throw InputError(file.string() + ": groups: contact group '" + ds.groups[g].name + "' has no samples");
-    if (!has_point[g]) ds.groups[g].point = sum[g] / count[g];
+      throw InputError(file.string() + ": groups: contact group '" + ds->groups[g].name + "' has no samples");
+    if (!has_point[g]) ds->groups[g].point = sum[g] / count[g];
   }
-  if (!truth.empty()) {
-    for (const ContactGroup& g : ds.groups) {
-      bool found = false;
-      for (const auto& [name, p] : truth) {
-        if (name != g.name) continue;
-        ds.contact_truth.push_back(p);
-        found = true;
-      }
-      if (!found) throw InputError(file.string() + ": contact_truth: no point for contact group '" + g.name + "'");
+}
+
+// The points of contact_truth in the order of `groups` (none without it).
+std::vector<Eigen::Vector3d> ContactTruth(const std::filesystem::path& file,
+                                          const std::vector<std::pair<std::string, Eigen::Vector3d>>& truth,
+                                          const std::vector<ContactGroup>& groups) {
+  std::vector<Eigen::Vector3d> out;
+  if (truth.empty()) return out;
+  for (const ContactGroup& g : groups) {
+    bool found = false;
+    for (const auto& [name, p] : truth) {
+      if (name != g.name) continue;
+      out.push_back(p);
+      found = true;
     }
+    if (!found) throw InputError(file.string() + ": contact_truth: no point for contact group '" + g.name + "'");
   }
+  return out;
+}
+
+// The group column holds the group's name.
+SampleColumns<ClosedLoopRow> ClosedLoopColumns(const std::vector<ContactGroup>& groups) {
+  return {{"group"},
+          [groups](const ClosedLoopRow& r, std::vector<std::string>* row) { row->push_back(groups.at(r.group).name); }};
+}
+
+}  // namespace
+
+ClosedLoopDataset LoadClosedLoopDataset(const std::filesystem::path& file, const RobotModel& model) {
+  ClosedLoopDataset ds;
+  ClosedLoopKeys keys;
+  ds.common = ReadDatasetMetadata(file, "closed_loop", [&](JsonObject& meta) { keys = ReadOwnKeys(meta, model, &ds); });
+  ds.samples = ReadRows(ds.common.samples_file, model, keys.path->Variables(), &ds.groups, keys.listed);
+  StartGroupPoints(file, model, *keys.path, keys.has_point, &ds);
+  ds.contact_truth = ContactTruth(file, keys.truth, ds.groups);
   if (!ds.common.held_out_file.empty()) {
     const CsvTable table = ReadCsv(ds.common.held_out_file);
-    ds.held_out = ReadJointRows(table, model, path->Variables(), {}).q;
+    ds.held_out = ReadJointRows(table, model, keys.path->Variables(), {}).q;
   }
   return ds;
 }
@@ -150,18 +191,7 @@ void WriteClosedLoopSamples(const std::filesystem::path& file,
                             const std::vector<ContactGroup>& groups,
                             const std::vector<ClosedLoopRow>& rows,
                             const std::string& comment) {
-  std::vector<std::string> header = JointHeader(model);
-  header.push_back("group");
-  header.push_back("weight");
-  std::vector<std::vector<std::string>> out;
-  for (const ClosedLoopRow& r : rows) {
-    std::vector<std::string> row;
-    AppendJointCells(r.q, &row);
-    row.push_back(groups.at(r.group).name);
-    row.push_back(FormatNumber(r.weight, "%g"));
-    out.push_back(std::move(row));
-  }
-  WriteCsv(file, header, out, comment);
+  WriteSampleCsv(file, model, ClosedLoopColumns(groups), rows, comment);
 }
 
 nlohmann::json ClosedLoopMetadata(const ClosedLoopDataset& ds) {
@@ -221,14 +251,13 @@ Dataset LoadClosedLoop(const DatasetSpec& spec, const RobotModel& model, Reporte
     s.noise = noise;
     samples.push_back(std::move(s));
   }
-  Dataset d;
-  d.builder = MakeClosedLoopBuilder(
-      ClosedLoopPath(model, ds->touched_link, ds->touched_frame, ds->touching_frame),
-      ds->groups,
-      std::move(samples),
-      spec.loss);
-  d.metadata = ds->common.metadata;
-  d.truth = LoadTruth(ds->common, model);
+  Dataset d =
+      FileDataset(ds->common,
+                  model,
+                  MakeClosedLoopBuilder(ClosedLoopPath(model, ds->touched_link, ds->touched_frame, ds->touching_frame),
+                                        ds->groups,
+                                        std::move(samples),
+                                        spec.loss));
   for (size_t g = 0; g < ds->contact_truth.size(); ++g) {
     if (!ds->groups[g].known)
       d.own_truth.push_back({ds->contact_truth[g].x(), ds->contact_truth[g].y(), ds->contact_truth[g].z()});

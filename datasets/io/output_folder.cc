@@ -15,6 +15,7 @@
 #include <ctime>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <optional>
 #include <set>
 #include <sstream>
 
@@ -208,6 +209,16 @@ void CheckProtectedPlace(const fs::path& target, const std::string& what) {
                        hint);
     }
   }
+}
+
+// The refusals above for `target`, then what stands there (links not
+// followed); nullopt when nothing does.
+std::optional<fs::file_status> CheckedPlaceStatus(const fs::path& target, const std::string& what) {
+  CheckProtectedPlace(target, what);
+  std::error_code ec;
+  const fs::file_status st = fs::symlink_status(target, ec);
+  if (!fs::exists(st)) return std::nullopt;
+  return st;
 }
 
 // A failure of the system, not of the user's input: the disk is full, a quota
@@ -438,13 +449,11 @@ OutputFolder::OutputFolder(const fs::path& out, std::string command, bool datase
 }
 
 void OutputFolder::Check() const {
-  CheckProtectedPlace(target_, "folder");
-  std::error_code ec;
-  const fs::file_status st = fs::symlink_status(target_, ec);
-  if (!fs::exists(st)) return;
+  const std::optional<fs::file_status> place = CheckedPlaceStatus(target_, "folder");
+  if (!place) return;
   const std::string hint =
       "; choose another output folder (a new name, an empty folder, or an earlier output of calib)";
-  if (!fs::is_directory(st)) throw InputError(target_.string() + ": exists and is not a folder" + hint);
+  if (!fs::is_directory(*place)) throw InputError(target_.string() + ": exists and is not a folder" + hint);
   std::string command;
   bool dataset = false;
   const std::vector<std::string> extra = UnaccountedEntries(target_, &command, &dataset);
@@ -531,12 +540,10 @@ OutputFile::OutputFile(const fs::path& out, bool overwrite) : target_(ResolveOut
 }
 
 void OutputFile::Check() const {
-  CheckProtectedPlace(target_, "file");
-  std::error_code ec;
-  const fs::file_status st = fs::symlink_status(target_, ec);
-  if (!fs::exists(st)) return;
-  if (fs::is_directory(st)) throw InputError(target_.string() + ": is a folder; give the file to write");
-  if (!fs::is_regular_file(st)) throw InputError(target_.string() + ": exists and is not a regular file");
+  const std::optional<fs::file_status> place = CheckedPlaceStatus(target_, "file");
+  if (!place) return;
+  if (fs::is_directory(*place)) throw InputError(target_.string() + ": is a folder; give the file to write");
+  if (!fs::is_regular_file(*place)) throw InputError(target_.string() + ": exists and is not a regular file");
   if (!overwrite_) {
     throw InputError(target_.string() + ": exists; pass --overwrite to replace it, or choose another file name");
   }

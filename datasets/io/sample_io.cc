@@ -143,6 +143,16 @@ std::shared_ptr<const RobotModel> LoadTruth(const DatasetCommon& common, const R
   return truth;
 }
 
+Dataset FileDataset(const DatasetCommon& common,
+                    const RobotModel& model,
+                    std::shared_ptr<const ProblemBuilder> builder) {
+  Dataset d;
+  d.builder = std::move(builder);
+  d.metadata = common.metadata;
+  d.truth = LoadTruth(common, model);
+  return d;
+}
+
 void WriteDatasetCommon(const DatasetCommon& c, const std::filesystem::path& dir, nlohmann::json* meta) {
   namespace fs = std::filesystem;
   auto rel = [&](const fs::path& p) { return fs::relative(fs::absolute(p), fs::absolute(dir)).string(); };

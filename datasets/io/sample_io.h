@@ -4,6 +4,7 @@
 #pragma once
 
 #include <filesystem>
+#include <functional>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <optional>
@@ -76,26 +77,77 @@ NoiseModel ChooseNoise(const DatasetSpec& spec, const DatasetCommon& common, Rep
 // same joints as `model`.
 std::shared_ptr<const RobotModel> LoadTruth(const DatasetCommon& common, const RobotModel& model);
 
-// What every kind's loader fills alike from its loaded file `ds` (a struct
-// with `common` (DatasetCommon) and `held_out` (samples with `q`)): the
-// builder, the file's metadata and simulated truth, the held-out
-// configurations, and the subset writer write(*ds, model, indices, dir,
-// description).
-template <class Loaded, class WriteSubset>
-Dataset LoadedDataset(std::shared_ptr<const Loaded> ds,
-                      const RobotModel& model,
-                      std::shared_ptr<const ProblemBuilder> builder,
-                      WriteSubset write) {
-  Dataset d;
-  d.builder = std::move(builder);
-  d.metadata = ds->common.metadata;
-  d.truth = LoadTruth(ds->common, model);
-  for (const auto& s : ds->held_out) d.held_out.push_back(s.q);
-  d.write_subset = [ds, write](const RobotModel& m,
-                               const std::vector<int>& indices,
-                               const std::filesystem::path& dir,
-                               const std::string& description) { write(*ds, m, indices, dir, description); };
-  return d;
+// The part of a loaded dataset every point-sample kind has: the common
+// metadata, the samples of the samples file and those of the held-out file.
+template <class Sample>
+struct SampleFiles {
+  DatasetCommon common;
+  std::vector<Sample> samples;
+  std::vector<Sample> held_out;
+};
+
+// A reader of a kind's sample files: the samples in one CSV file.
+template <class Sample>
+using SampleReader = std::function<std::vector<Sample>(const std::filesystem::path& csv)>;
+
+// Reads the metadata file `file` of a dataset of `kind`: the common keys
+// (ReadDatasetCommon), then the kind's own with read_own(meta); any other key
+// is an error.
+template <class ReadOwn>
+DatasetCommon ReadDatasetMetadata(const std::filesystem::path& file, const std::string& kind, ReadOwn read_own) {
+  const nlohmann::json json = ReadJsonFile(file);
+  JsonObject meta(json, file.string(), "");
+  DatasetCommon common = ReadDatasetCommon(meta, kind);
+  read_own(meta);
+  meta.Finish();
+  return common;
+}
+
+// Reads a dataset of `kind` (a SampleFiles<Sample>): its metadata, the kind's
+// own keys with read_own(meta, model, &ds), which checks them against `model`
+// and returns the reader of the kind's sample files (a path -> the samples
+// in it), then the samples file and the held-out file with that reader.
+template <class Loaded, class ReadOwn>
+Loaded ReadDatasetFile(const std::filesystem::path& file,
+                       const std::string& kind,
+                       const RobotModel& model,
+                       ReadOwn read_own) {
+  Loaded ds;
+  SampleReader<typename decltype(ds.samples)::value_type> read_samples;
+  ds.common = ReadDatasetMetadata(file, kind, [&](JsonObject& meta) { read_samples = read_own(meta, model, &ds); });
+  ds.samples = read_samples(ds.common.samples_file);
+  if (!ds.common.held_out_file.empty()) ds.held_out = read_samples(ds.common.held_out_file);
+  return ds;
+}
+
+// A kind's columns of a samples CSV, between the joint columns and `weight`:
+// their names and how a sample fills them.
+template <class Sample>
+struct SampleColumns {
+  std::vector<std::string> names;
+  std::function<void(const Sample& s, std::vector<std::string>* row)> cells;
+};
+
+// Writes `samples` as CSV: a column per model variable, the kind's `columns`,
+// `weight`.
+template <class Sample>
+void WriteSampleCsv(const std::filesystem::path& file,
+                    const RobotModel& model,
+                    const SampleColumns<Sample>& columns,
+                    const std::vector<Sample>& samples,
+                    const std::string& comment) {
+  std::vector<std::string> header = JointHeader(model);
+  header.insert(header.end(), columns.names.begin(), columns.names.end());
+  header.push_back("weight");
+  std::vector<std::vector<std::string>> rows;
+  for (const Sample& s : samples) {
+    std::vector<std::string> row;
+    AppendJointCells(s.q, &row);
+    columns.cells(s, &row);
+    row.push_back(FormatNumber(s.weight, "%g"));
+    rows.push_back(std::move(row));
+  }
+  WriteCsv(file, header, rows, comment);
 }
 
 // The samples at `indices`, in that order.
@@ -104,6 +156,37 @@ std::vector<Sample> Pick(const std::vector<Sample>& samples, const std::vector<i
   std::vector<Sample> out;
   for (int i : indices) out.push_back(samples[i]);
   return out;
+}
+
+// What a loader fills alike for every dataset read from files: the builder,
+// the file's metadata and simulated truth.
+Dataset FileDataset(const DatasetCommon& common,
+                    const RobotModel& model,
+                    std::shared_ptr<const ProblemBuilder> builder);
+
+// What every point-sample kind's loader fills alike from its loaded file `ds`
+// (a SampleFiles<Sample>): FileDataset, the held-out configurations, and the
+// subset writer: the samples at the indices as dir/samples.csv in the kind's
+// `columns`, and dir/dataset.json with the kind's keys `own_keys` ("kind" and
+// its own fields) and the common ones.
+template <class Loaded, class Sample>
+Dataset LoadedDataset(std::shared_ptr<const Loaded> ds,
+                      const RobotModel& model,
+                      std::shared_ptr<const ProblemBuilder> builder,
+                      const nlohmann::json& own_keys,
+                      const SampleColumns<Sample>& columns) {
+  Dataset d = FileDataset(ds->common, model, std::move(builder));
+  for (const auto& s : ds->held_out) d.held_out.push_back(s.q);
+  d.write_subset = [ds, own_keys, columns](const RobotModel& m,
+                                           const std::vector<int>& indices,
+                                           const std::filesystem::path& dir,
+                                           const std::string& description) {
+    WriteSampleCsv(dir / "samples.csv", m, columns, Pick(ds->samples, indices), description);
+    nlohmann::json meta = own_keys;
+    meta["samples"] = "samples.csv";
+    WriteSubsetMetadata(ds->common, dir, meta, description);
+  };
+  return d;
 }
 
 }  // namespace calib

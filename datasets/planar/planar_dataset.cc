@@ -70,32 +70,52 @@ std::vector<Plane> ReadPlanes(JsonObject& meta, const std::string& key) {
   return planes;
 }
 
-PlanarDataset LoadPlanarDataset(const std::filesystem::path& file, const RobotModel& model) {
-  PlanarDataset ds;
-  const nlohmann::json json = ReadJsonFile(file);
-  JsonObject meta(json, file.string(), "");
-  ds.common = ReadDatasetCommon(meta, "planar");
-  ds.frame = meta.String("frame");
-  ds.reference_frame = meta.String("reference_frame", ds.reference_frame);
+namespace {
+
+// The kind's own keys of the metadata, checked against `model`; returns the
+// reader of its sample files.
+SampleReader<PlanarTouch> ReadOwnKeys(JsonObject& meta, const RobotModel& model, PlanarDataset* ds) {
+  ds->frame = meta.String("frame");
+  ds->reference_frame = meta.String("reference_frame", ds->reference_frame);
   std::shared_ptr<const KinematicPath> path;
   try {
-    path = FramePath(model, ds.reference_frame, ds.frame);
+    path = FramePath(model, ds->reference_frame, ds->frame);
   } catch (const InputError& e) {
     meta.Fail("frame", e.what());
   }
-  ds.planes = ReadPlanes(meta, "planes");
+  ds->planes = ReadPlanes(meta, "planes");
   if (meta.Has("plane_truth")) {
-    ds.plane_truth = ReadPlanes(meta, "plane_truth");
-    bool same = ds.plane_truth.size() == ds.planes.size();
-    for (size_t p = 0; same && p < ds.planes.size(); ++p) same = ds.plane_truth[p].name == ds.planes[p].name;
+    ds->plane_truth = ReadPlanes(meta, "plane_truth");
+    bool same = ds->plane_truth.size() == ds->planes.size();
+    for (size_t p = 0; same && p < ds->planes.size(); ++p) same = ds->plane_truth[p].name == ds->planes[p].name;
     if (!same) meta.Fail("plane_truth", "expected the planes of \"planes\", in the same order");
   }
-  meta.Finish();
-  ds.samples = ReadTouches(ds.common.samples_file, model, path->Variables(), ds.planes);
-  if (!ds.common.held_out_file.empty()) {
-    ds.held_out = ReadTouches(ds.common.held_out_file, model, path->Variables(), ds.planes);
-  }
-  return ds;
+  return [&model, variables = path->Variables(), planes = ds->planes](const std::filesystem::path& csv) {
+    return ReadTouches(csv, model, variables, planes);
+  };
+}
+
+nlohmann::json OwnKeys(const PlanarDataset& ds) {
+  nlohmann::json meta = {{"kind", "planar"},
+                         {"frame", ds.frame},
+                         {"reference_frame", ds.reference_frame},
+                         {"planes", PlanesJson(ds.planes)}};
+  if (!ds.plane_truth.empty()) meta["plane_truth"] = PlanesJson(ds.plane_truth);
+  return meta;
+}
+
+// The plane column holds the plane's name.
+SampleColumns<PlanarTouch> PlanarColumns(const std::vector<Plane>& planes) {
+  return {{"plane", "distance_m"}, [planes](const PlanarTouch& s, std::vector<std::string>* row) {
+            row->push_back(planes.at(s.plane).name);
+            row->push_back(FormatNumber(s.distance_m, "%.9f"));
+          }};
+}
+
+}  // namespace
+
+PlanarDataset LoadPlanarDataset(const std::filesystem::path& file, const RobotModel& model) {
+  return ReadDatasetFile<PlanarDataset>(file, "planar", model, ReadOwnKeys);
 }
 
 nlohmann::json PlanesJson(const std::vector<Plane>& planes) {
@@ -111,33 +131,7 @@ void WritePlanarSamples(const std::filesystem::path& file,
                         const std::vector<Plane>& planes,
                         const std::vector<PlanarTouch>& samples,
                         const std::string& comment) {
-  std::vector<std::string> header = JointHeader(model);
-  for (const char* c : {"plane", "distance_m", "weight"}) header.push_back(c);
-  std::vector<std::vector<std::string>> rows;
-  for (const PlanarTouch& s : samples) {
-    std::vector<std::string> row;
-    AppendJointCells(s.q, &row);
-    row.push_back(planes.at(s.plane).name);
-    row.push_back(FormatNumber(s.distance_m, "%.9f"));
-    row.push_back(FormatNumber(s.weight, "%g"));
-    rows.push_back(std::move(row));
-  }
-  WriteCsv(file, header, rows, comment);
-}
-
-void WritePlanarSubset(const PlanarDataset& ds,
-                       const RobotModel& model,
-                       const std::vector<int>& indices,
-                       const std::filesystem::path& dir,
-                       const std::string& description) {
-  WritePlanarSamples(dir / "samples.csv", model, ds.planes, Pick(ds.samples, indices), description);
-  nlohmann::json meta = {{"kind", "planar"},
-                         {"frame", ds.frame},
-                         {"reference_frame", ds.reference_frame},
-                         {"planes", PlanesJson(ds.planes)},
-                         {"samples", "samples.csv"}};
-  if (!ds.plane_truth.empty()) meta["plane_truth"] = PlanesJson(ds.plane_truth);
-  WriteSubsetMetadata(ds.common, dir, meta, description);
+  WriteSampleCsv(file, model, PlanarColumns(planes), samples, comment);
 }
 
 namespace {
@@ -154,7 +148,8 @@ Dataset LoadPlanar(const DatasetSpec& spec, const RobotModel& model, Reporter& r
       ds,
       model,
       MakePlanarBuilder(FramePath(model, ds->reference_frame, ds->frame), ds->planes, std::move(samples), spec.loss),
-      WritePlanarSubset);
+      OwnKeys(*ds),
+      PlanarColumns(ds->planes));
   for (const Plane& p : ds->plane_truth) {
     d.own_truth.push_back({p.normal.x(), p.normal.y(), p.normal.z()});
     d.own_truth.push_back({p.offset_m});

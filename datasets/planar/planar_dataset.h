@@ -24,14 +24,11 @@ struct PlanarTouch {
   double weight = 1.0;
 };
 
-struct PlanarDataset {
-  DatasetCommon common;
+struct PlanarDataset : SampleFiles<PlanarTouch> {
   std::string frame;                     // the probe
   std::string reference_frame = "root";  // the frame the planes are given in
   std::vector<Plane> planes;             // initial values
   std::vector<Plane> plane_truth;        // simulated true planes (empty: unknown)
-  std::vector<PlanarTouch> samples;
-  std::vector<PlanarTouch> held_out;
 };
 
 // CSV columns: joint variables [rad], plane (a plane's name; optional with
@@ -48,11 +45,5 @@ void WritePlanarSamples(const std::filesystem::path& file,
                         const std::vector<Plane>& planes,
                         const std::vector<PlanarTouch>& samples,
                         const std::string& comment);
-// dir/dataset.json and samples.csv of the touches at `indices`.
-void WritePlanarSubset(const PlanarDataset& ds,
-                       const RobotModel& model,
-                       const std::vector<int>& indices,
-                       const std::filesystem::path& dir,
-                       const std::string& description);
 
 }  // namespace calib

@@ -26,67 +26,51 @@ std::vector<PositionSample> ReadSamples(const std::filesystem::path& file,
   return samples;
 }
 
-}  // namespace
-
 constexpr const char* kSetupHint =
     " (it is one of the dataset's setup_frames: a job lists them under \"frames\"; calib evaluate needs a robot "
     "file that has them, such as a run's robot.json)";
 
-PositionDataset LoadPositionDataset(const std::filesystem::path& file, const RobotModel& model) {
-  PositionDataset ds;
-  const nlohmann::json json = ReadJsonFile(file);
-  JsonObject meta(json, file.string(), "");
-  ds.common = ReadDatasetCommon(meta, "position");
-  ds.frame = meta.String("frame");
-  ds.reference_frame = meta.String("reference_frame", "root");
+// The kind's own keys of the metadata, checked against `model`; returns the
+// reader of its sample files.
+SampleReader<PositionSample> ReadOwnKeys(JsonObject& meta, const RobotModel& model, PositionDataset* ds) {
+  ds->frame = meta.String("frame");
+  ds->reference_frame = meta.String("reference_frame", "root");
   Attachment from, to;
-  if (!model.FrameAttachment(ds.reference_frame, &from)) {
+  if (!model.FrameAttachment(ds->reference_frame, &from)) {
     meta.Fail("reference_frame",
-              "robot '" + model.name + "' has no frame '" + ds.reference_frame + "'" +
+              "robot '" + model.name + "' has no frame '" + ds->reference_frame + "'" +
                   (meta.Has("setup_frames") ? kSetupHint : ""));
   }
   // The frames a simulation had to add to the robot, for the job's "frames".
   const bool setup = meta.Has("setup_frames");
-  if (!model.FrameAttachment(ds.frame, &to)) {
-    meta.Fail("frame",
-              "robot '" + model.name + "' has no frame '" + ds.frame + "'" +
-                  (setup ? kSetupHint : ""));
+  if (!model.FrameAttachment(ds->frame, &to)) {
+    meta.Fail("frame", "robot '" + model.name + "' has no frame '" + ds->frame + "'" + (setup ? kSetupHint : ""));
   }
-  meta.Finish();
-  const KinematicPath path(model, from, to);
-  ds.samples = ReadSamples(ds.common.samples_file, model, path.Variables());
-  if (!ds.common.held_out_file.empty()) ds.held_out = ReadSamples(ds.common.held_out_file, model, path.Variables());
-  return ds;
+  const std::vector<int> variables = KinematicPath(model, from, to).Variables();
+  return [&model, variables](const std::filesystem::path& csv) { return ReadSamples(csv, model, variables); };
+}
+
+nlohmann::json OwnKeys(const PositionDataset& ds) {
+  return {{"kind", "position"}, {"frame", ds.frame}, {"reference_frame", ds.reference_frame}};
+}
+
+SampleColumns<PositionSample> PositionColumns() {
+  return {{"x", "y", "z"}, [](const PositionSample& s, std::vector<std::string>* row) {
+            for (int i = 0; i < 3; ++i) row->push_back(FormatNumber(s.p[i], "%.12f"));
+          }};
+}
+
+}  // namespace
+
+PositionDataset LoadPositionDataset(const std::filesystem::path& file, const RobotModel& model) {
+  return ReadDatasetFile<PositionDataset>(file, "position", model, ReadOwnKeys);
 }
 
 void WritePositionSamples(const std::filesystem::path& file,
                           const RobotModel& model,
                           const std::vector<PositionSample>& samples,
                           const std::string& comment) {
-  std::vector<std::string> header = JointHeader(model);
-  for (const char* c : {"x", "y", "z", "weight"}) header.push_back(c);
-  std::vector<std::vector<std::string>> rows;
-  for (const PositionSample& s : samples) {
-    std::vector<std::string> row;
-    AppendJointCells(s.q, &row);
-    for (int i = 0; i < 3; ++i) row.push_back(FormatNumber(s.p[i], "%.12f"));
-    row.push_back(FormatNumber(s.weight, "%g"));
-    rows.push_back(std::move(row));
-  }
-  WriteCsv(file, header, rows, comment);
-}
-
-void WritePositionSubset(const PositionDataset& ds,
-                         const RobotModel& model,
-                         const std::vector<int>& indices,
-                         const std::filesystem::path& dir,
-                         const std::string& description) {
-  WritePositionSamples(dir / "samples.csv", model, Pick(ds.samples, indices), description);
-  WriteSubsetMetadata(
-      ds.common,
-      dir,
-      {{"kind", "position"}, {"frame", ds.frame}, {"reference_frame", ds.reference_frame}, {"samples", "samples.csv"}},
-      description);
+  WriteSampleCsv(file, model, PositionColumns(), samples, comment);
 }
 
 namespace {
@@ -99,7 +83,8 @@ Dataset LoadPosition(const DatasetSpec& spec, const RobotModel& model, Reporter&
   return LoadedDataset(ds,
                        model,
                        MakePositionBuilder(model, ds->frame, ds->reference_frame, std::move(samples), spec.loss),
-                       WritePositionSubset);
+                       OwnKeys(*ds),
+                       PositionColumns());
 }
 
 const bool kRegistered = RegisterDatasetKind("position", LoadPosition);

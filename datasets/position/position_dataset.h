@@ -20,12 +20,9 @@ struct PositionSample {
   double weight = 1.0;
 };
 
-struct PositionDataset {
-  DatasetCommon common;
+struct PositionDataset : SampleFiles<PositionSample> {
   std::string frame;                     // the measured frame
   std::string reference_frame = "root";  // the frame it is measured in
-  std::vector<PositionSample> samples;
-  std::vector<PositionSample> held_out;
 };
 
 // CSV columns: joint variables [rad], x, y, z [m], optional weight.
@@ -34,10 +31,5 @@ void WritePositionSamples(const std::filesystem::path& file,
                           const RobotModel& model,
                           const std::vector<PositionSample>& samples,
                           const std::string& comment);
-void WritePositionSubset(const PositionDataset& ds,
-                         const RobotModel& model,
-                         const std::vector<int>& indices,
-                         const std::filesystem::path& dir,
-                         const std::string& description);
 
 }  // namespace calib

@@ -40,8 +40,7 @@ std::vector<SkinTouchSample> ReadSamples(const std::filesystem::path& file,
                                          const RobotModel& model,
                                          const std::vector<int>& required_variables,
                                          int touched_joint,
-                                         const std::optional<TaxelNoise>& noise,
-                                         int* outside_model) {
+                                         const std::optional<TaxelNoise>& noise) {
   const bool on_surface = noise && noise->surface_correction;
   const bool contact_model = noise && noise->activation_radius_m && noise->contact_offset_m;
   const CsvTable table = ReadCsv(file);
@@ -81,8 +80,6 @@ std::vector<SkinTouchSample> ReadSamples(const std::filesystem::path& file,
         // 0 along the skin) still whitens.
         s.covariance = covariance + noise->normal_sigma_m * noise->normal_sigma_m * c.normal * c.normal.transpose() +
                        1e-12 * Eigen::Matrix3d::Identity();
-      } else {
-        ++*outside_model;
       }
     }
     samples.push_back(std::move(s));
@@ -197,21 +194,11 @@ bool ContactPosterior(const RobotModel& model,
   return true;
 }
 
-SkinTouchDataset LoadSkinTouchDataset(const std::filesystem::path& file, const RobotModel& model) {
-  SkinTouchDataset ds;
-  const nlohmann::json json = ReadJsonFile(file);
-  JsonObject meta(json, file.string(), "");
-  ds.common = ReadDatasetCommon(meta, "skin_touch");
-  ds.touched_link = meta.String("touched_link");
-  ds.touching_frame = meta.String("touching_frame");
-  const int touched = model.JointIndex(ds.touched_link);
-  if (touched < 0) meta.Fail("touched_link", "robot '" + model.name + "' has no joint '" + ds.touched_link + "'");
-  Attachment to;
-  if (!model.FrameAttachment(ds.touching_frame, &to)) {
-    meta.Fail("touching_frame", "robot '" + model.name + "' has no frame '" + ds.touching_frame + "'");
-  }
-  // Optional chain names, for people; checked so that they cannot mislead.
-  ds.chains = nlohmann::json::object();
+namespace {
+
+// Optional chain names, for people; checked so that they cannot mislead.
+nlohmann::json ReadChains(JsonObject& meta, const RobotModel& model, int touched, const Attachment& to) {
+  nlohmann::json chains = nlohmann::json::object();
   for (const char* key : {"touched_chain", "touching_chain"}) {
     if (!meta.Has(key)) continue;
     const std::string chain = meta.String(key);
@@ -225,46 +212,51 @@ SkinTouchDataset LoadSkinTouchDataset(const std::filesystem::path& file, const R
                 "chain '" + chain + "' does not contain the " +
                     (std::string(key) == "touched_chain" ? "touched link" : "touching frame's link"));
     }
-    ds.chains[key] = chain;
+    chains[key] = chain;
   }
-  if (meta.Has("taxel_noise")) {
-    JsonObject n = meta.Object("taxel_noise");
-    TaxelNoise noise;
-    noise.tangent_sigma_m = n.Sigma("tangent_sigma_m", 0.1, "m");
-    noise.normal_sigma_m = n.Sigma("normal_sigma_m", 0.1, "m");
-    noise.surface_correction = n.Bool("surface_correction", true);
-    if (n.Has("activation_radius_m") != n.Has("contact_offset_m")) {
-      n.Fail(n.Has("activation_radius_m") ? "contact_offset_m" : "activation_radius_m",
-             "the contact model needs both activation_radius_m and contact_offset_m");
-    }
-    if (n.Has("activation_radius_m")) {
-      noise.activation_radius_m = n.Positive("activation_radius_m", 0.1, "m");
-      noise.contact_offset_m = n.NumberIn("contact_offset_m", 0, *noise.activation_radius_m, "m");
-    }
-    n.Finish();
-    ds.taxel_noise = noise;
-  }
-  if (meta.Has("encoder_sigma_rad")) ds.encoder_sigma_rad = meta.Sigma("encoder_sigma_rad", 0.1, "rad");
-  meta.Finish();
-  const KinematicPath path(model, model.JointAttachment(touched), to);
-  ds.samples = ReadSamples(ds.common.samples_file, model, path.Variables(), touched, ds.taxel_noise, &ds.outside_contact_model);
-  if (!ds.common.held_out_file.empty()) {
-    int ignored = 0;  // held-out configurations use their angles only
-    ds.held_out = ReadSamples(ds.common.held_out_file, model, path.Variables(), touched, ds.taxel_noise, &ignored);
-  }
-  return ds;
+  return chains;
 }
 
-void WriteSkinTouchSubset(const SkinTouchDataset& ds,
-                          const RobotModel& model,
-                          const std::vector<int>& indices,
-                          const std::filesystem::path& dir,
-                          const std::string& description) {
-  WriteSkinTouchSamples(dir / "samples.csv", model, Pick(ds.samples, indices), description);
-  nlohmann::json meta = {{"kind", "skin_touch"},
-                         {"touched_link", ds.touched_link},
-                         {"touching_frame", ds.touching_frame},
-                         {"samples", "samples.csv"}};
+TaxelNoise ReadTaxelNoise(JsonObject n) {
+  TaxelNoise noise;
+  noise.tangent_sigma_m = n.Sigma("tangent_sigma_m", 0.1, "m");
+  noise.normal_sigma_m = n.Sigma("normal_sigma_m", 0.1, "m");
+  noise.surface_correction = n.Bool("surface_correction", true);
+  if (n.Has("activation_radius_m") != n.Has("contact_offset_m")) {
+    n.Fail(n.Has("activation_radius_m") ? "contact_offset_m" : "activation_radius_m",
+           "the contact model needs both activation_radius_m and contact_offset_m");
+  }
+  if (n.Has("activation_radius_m")) {
+    noise.activation_radius_m = n.Positive("activation_radius_m", 0.1, "m");
+    noise.contact_offset_m = n.NumberIn("contact_offset_m", 0, *noise.activation_radius_m, "m");
+  }
+  n.Finish();
+  return noise;
+}
+
+// The kind's own keys of the metadata, checked against `model`; returns the
+// reader of its sample files.
+SampleReader<SkinTouchSample> ReadOwnKeys(JsonObject& meta, const RobotModel& model, SkinTouchDataset* ds) {
+  ds->touched_link = meta.String("touched_link");
+  ds->touching_frame = meta.String("touching_frame");
+  const int touched = model.JointIndex(ds->touched_link);
+  if (touched < 0) meta.Fail("touched_link", "robot '" + model.name + "' has no joint '" + ds->touched_link + "'");
+  Attachment to;
+  if (!model.FrameAttachment(ds->touching_frame, &to)) {
+    meta.Fail("touching_frame", "robot '" + model.name + "' has no frame '" + ds->touching_frame + "'");
+  }
+  ds->chains = ReadChains(meta, model, touched, to);
+  if (meta.Has("taxel_noise")) ds->taxel_noise = ReadTaxelNoise(meta.Object("taxel_noise"));
+  if (meta.Has("encoder_sigma_rad")) ds->encoder_sigma_rad = meta.Sigma("encoder_sigma_rad", 0.1, "rad");
+  const std::vector<int> variables = KinematicPath(model, model.JointAttachment(touched), to).Variables();
+  return [&model, variables, touched, noise = ds->taxel_noise](const std::filesystem::path& csv) {
+    return ReadSamples(csv, model, variables, touched, noise);
+  };
+}
+
+nlohmann::json OwnKeys(const SkinTouchDataset& ds) {
+  nlohmann::json meta = {
+      {"kind", "skin_touch"}, {"touched_link", ds.touched_link}, {"touching_frame", ds.touching_frame}};
   meta.update(ds.chains);
   if (ds.taxel_noise) {
     meta["taxel_noise"] = {{"tangent_sigma_m", ds.taxel_noise->tangent_sigma_m},
@@ -276,27 +268,39 @@ void WriteSkinTouchSubset(const SkinTouchDataset& ds,
     }
   }
   if (ds.encoder_sigma_rad) meta["encoder_sigma_rad"] = *ds.encoder_sigma_rad;
-  WriteSubsetMetadata(ds.common, dir, meta, description);
+  return meta;
+}
+
+// The taxels column holds the activated ids joined by ';'.
+SampleColumns<SkinTouchSample> SkinTouchColumns() {
+  return {{"taxels"}, [](const SkinTouchSample& s, std::vector<std::string>* row) {
+            std::string ids;
+            for (int id : s.taxels) ids += (ids.empty() ? "" : ";") + std::to_string(id);
+            row->push_back(ids);
+          }};
+}
+
+}  // namespace
+
+SkinTouchDataset LoadSkinTouchDataset(const std::filesystem::path& file, const RobotModel& model) {
+  SkinTouchDataset ds = ReadDatasetFile<SkinTouchDataset>(file, "skin_touch", model, ReadOwnKeys);
+  // Touches whose taxels no contact of the contact model fires keep the
+  // taxels' mean, without a covariance (held-out ones count not: only their
+  // angles are used).
+  const std::optional<TaxelNoise>& noise = ds.taxel_noise;
+  if (noise && noise->activation_radius_m && noise->contact_offset_m) {
+    for (const SkinTouchSample& s : ds.samples) {
+      if (!s.covariance) ++ds.outside_contact_model;
+    }
+  }
+  return ds;
 }
 
 void WriteSkinTouchSamples(const std::filesystem::path& file,
                            const RobotModel& model,
                            const std::vector<SkinTouchSample>& samples,
                            const std::string& comment) {
-  std::vector<std::string> header = JointHeader(model);
-  header.push_back("taxels");
-  header.push_back("weight");
-  std::vector<std::vector<std::string>> rows;
-  for (const SkinTouchSample& s : samples) {
-    std::vector<std::string> row;
-    AppendJointCells(s.q, &row);
-    std::string ids;
-    for (int id : s.taxels) ids += (ids.empty() ? "" : ";") + std::to_string(id);
-    row.push_back(ids);
-    row.push_back(FormatNumber(s.weight, "%g"));
-    rows.push_back(std::move(row));
-  }
-  WriteCsv(file, header, rows, comment);
+  WriteSampleCsv(file, model, SkinTouchColumns(), samples, comment);
 }
 
 namespace {
@@ -384,7 +388,8 @@ Dataset LoadSkinTouch(const DatasetSpec& spec, const RobotModel& model, Reporter
                                                  std::move(samples),
                                                  spec.loss,
                                                  spec.joint_corrections ? *encoder : 0.0),
-                            WriteSkinTouchSubset);
+                            OwnKeys(*ds),
+                            SkinTouchColumns());
   d.reads_encoder_noise = true;
   // The angles' noise the model carries (propagated into each point, or the
   // corrections' prior): what a redraw of these data perturbs the angles by.

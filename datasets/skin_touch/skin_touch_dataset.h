@@ -57,16 +57,13 @@ bool ContactPosterior(const RobotModel& model,
                       Eigen::Vector3d* mean,
                       Eigen::Matrix3d* covariance);
 
-struct SkinTouchDataset {
-  DatasetCommon common;  // metadata file, noise, truth, held-out file
+struct SkinTouchDataset : SampleFiles<SkinTouchSample> {
   std::optional<TaxelNoise> taxel_noise;
   std::optional<double> encoder_sigma_rad;  // noise of the recorded angles
   std::string touched_link;                 // joint whose frame holds the touched taxels
   std::string touching_frame;               // frame that touches (a fingertip)
   nlohmann::json chains;                    // optional touched_chain / touching_chain, for people
-  std::vector<SkinTouchSample> samples;
-  std::vector<SkinTouchSample> held_out;
-  int outside_contact_model = 0;  // samples whose taxels no contact of the contact model fires
+  int outside_contact_model = 0;            // samples whose taxels no contact of the contact model fires
 };
 
 // Loads and checks a dataset against `model`: required columns present, no
@@ -92,14 +89,6 @@ SkinContact EstimateContact(const RobotModel& model, const std::vector<int>& tax
 // The covariance of that estimate: tangent_sigma^2 along the skin,
 // normal_sigma^2 along `normal`.
 Eigen::Matrix3d TaxelCovariance(const TaxelNoise& noise, const Eigen::Vector3d& normal);
-
-// Writes a dataset made of `indices` of ds.samples into `dir` (dataset.json and
-// samples.csv; truth and held-out set are referenced where they are).
-void WriteSkinTouchSubset(const SkinTouchDataset& ds,
-                          const RobotModel& model,
-                          const std::vector<int>& indices,
-                          const std::filesystem::path& dir,
-                          const std::string& description);
 
 // Writes samples as CSV with one column per model variable, `taxels`, `weight`.
 void WriteSkinTouchSamples(const std::filesystem::path& file,
