@@ -8,16 +8,18 @@ else()
   message(STATUS "Google Benchmark not found: bench/ is not built")
 endif()
 
-# Accuracy studies: plain executables that print tables.
-add_executable(cramer_rao cramer_rao.cc)
-target_link_libraries(cramer_rao PRIVATE calib_analysis calib_seeds gflags)
-target_compile_options(cramer_rao PRIVATE ${CALIB_WARNINGS})
-add_executable(pose_selection_bench pose_selection_bench.cc)
-target_link_libraries(pose_selection_bench PRIVATE calib_analysis calib_seeds gflags)
-target_compile_options(pose_selection_bench PRIVATE ${CALIB_WARNINGS})
-add_executable(jacobian_bench jacobian_bench.cc)
-target_link_libraries(jacobian_bench PRIVATE calib_analysis calib_seeds gflags)
-target_compile_options(jacobian_bench PRIVATE ${CALIB_WARNINGS})
+# A study: a plain executable of one source file (name.cc) that prints tables,
+# on the analyses and the seeds' protocols.
+function(calib_study name)
+  add_executable(${name} ${name}.cc)
+  target_link_libraries(${name} PRIVATE calib_analysis calib_seeds gflags)
+  target_compile_options(${name} PRIVATE ${CALIB_WARNINGS})
+endfunction()
+
+# Accuracy studies.
+calib_study(cramer_rao)
+calib_study(pose_selection_bench)
+calib_study(jacobian_bench)
 
 # The speed suite of issue 9 (bench/suite/main.cc): every figure in one run.
 add_library(calib_bench_suite STATIC suite/floor.cc suite/peer.cc suite/process.cc suite/scaling.cc)
@@ -37,9 +39,8 @@ if(PkgConfig_FOUND)
   pkg_check_modules(IPOPT QUIET IMPORTED_TARGET ipopt)
 endif()
 if(IPOPT_FOUND)
-  add_executable(ipopt_peer ipopt_peer.cc)
-  target_link_libraries(ipopt_peer PRIVATE calib_analysis calib_seeds gflags PkgConfig::IPOPT)
-  target_compile_options(ipopt_peer PRIVATE ${CALIB_WARNINGS})
+  calib_study(ipopt_peer)
+  target_link_libraries(ipopt_peer PRIVATE PkgConfig::IPOPT)
   target_compile_definitions(bench_suite PRIVATE CALIB_IPOPT_PEER="$<TARGET_FILE:ipopt_peer>")
   add_dependencies(bench_suite ipopt_peer)
 else()
@@ -47,7 +48,5 @@ else()
 endif()
 
 # Open loop against closed loop on one simulated iCub (issue 10).
-add_executable(closed_loop_study closed_loop_study.cc)
-target_link_libraries(closed_loop_study PRIVATE calib_analysis calib_seeds gflags)
-target_compile_options(closed_loop_study PRIVATE ${CALIB_WARNINGS})
+calib_study(closed_loop_study)
 target_compile_definitions(closed_loop_study PRIVATE CALIB_SOURCE_DIR="${CMAKE_SOURCE_DIR}")

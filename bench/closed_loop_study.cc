@@ -19,12 +19,12 @@
 #include <string>
 #include <vector>
 
+#include "bench/program.h"
 #include "calib/analysis/analysis.h"
 #include "calib/engine/calibration_problem.h"
 #include "calib/engine/job.h"
 #include "calib/engine/parameters.h"
 #include "calib/engine/solve.h"
-#include "calib/seeds/hand_eye_evaluation.h"
 #include "datasets/skin_touch/self_touch_simulator.h"
 #include "models/base/errors.h"
 #include "problems/closed_loop/closed_loop_kind.h"
@@ -154,10 +154,7 @@ void Report(const Case& c) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  // Jobs with the hand-eye study's "evaluation" block load as under calib (calib/engine/job_blocks.h).
-  calib::RegisterHandEyeEvaluationJobBlock();
-  gflags::SetUsageMessage("closed_loop_study: open loop against closed loop on one simulated iCub");
-  gflags::ParseCommandLineFlags(&argc, &argv, true);
+  calib::bench::StartProgram(&argc, &argv, "closed_loop_study: open loop against closed loop on one simulated iCub");
   try {
     const CalibrationProblem& both = Both();
     const Dataset& open = both.datasets[0];

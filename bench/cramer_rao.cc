@@ -23,10 +23,10 @@
 #include <string>
 #include <vector>
 
+#include "bench/program.h"
 #include "calib/analysis/monte_carlo.h"
 #include "calib/analysis/simulator_draws.h"
 #include "calib/engine/job.h"
-#include "calib/seeds/hand_eye_evaluation.h"
 #include "models/base/errors.h"
 
 DEFINE_string(job, "examples/seed1/exp1.json",
@@ -47,10 +47,7 @@ struct StderrReporter : calib::Reporter {
 };
 
 int main(int argc, char** argv) {
-  // Jobs with the hand-eye study's "evaluation" block load as under calib (calib/engine/job_blocks.h).
-  calib::RegisterHandEyeEvaluationJobBlock();
-  gflags::SetUsageMessage("Monte Carlo validation of the covariance against the Cramér-Rao bound");
-  gflags::ParseCommandLineFlags(&argc, &argv, true);
+  calib::bench::StartProgram(&argc, &argv, "Monte Carlo validation of the covariance against the Cramér-Rao bound");
   StderrReporter reporter;
   try {
     if (FLAGS_draw != "model" && FLAGS_draw != "simulator") {

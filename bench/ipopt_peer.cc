@@ -18,10 +18,10 @@
 #include <cstdio>
 #include <nlohmann/json.hpp>
 
+#include "bench/program.h"
 #include "calib/engine/assembly.h"
 #include "calib/engine/job.h"
 #include "calib/engine/solve.h"
-#include "calib/seeds/hand_eye_evaluation.h"
 #include "models/base/errors.h"
 
 DEFINE_string(job, "examples/seed1/exp1.json", "Job to solve (its first start; no bounds).");
@@ -172,10 +172,8 @@ class LeastSquaresNlp : public Ipopt::TNLP {
 }  // namespace
 
 int main(int argc, char** argv) {
-  // Jobs with the hand-eye study's "evaluation" block load as under calib (calib/engine/job_blocks.h).
-  calib::RegisterHandEyeEvaluationJobBlock();
-  gflags::SetUsageMessage("ipopt_peer [--job FILE]: the job's calibration solved by IPOPT; prints JSON");
-  gflags::ParseCommandLineFlags(&argc, &argv, true);
+  calib::bench::StartProgram(
+      &argc, &argv, "ipopt_peer [--job FILE]: the job's calibration solved by IPOPT; prints JSON");
   try {
     const calib::CalibrationProblem p = calib::LoadJob(FLAGS_job, calib::SilentReporter());
     const calib::ParameterSet& set = p.parameters;

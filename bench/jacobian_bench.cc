@@ -10,18 +10,16 @@
 
 #include <cstdio>
 
+#include "bench/program.h"
 #include "bench/suite/floor.h"
 #include "calib/engine/job.h"
-#include "calib/seeds/hand_eye_evaluation.h"
 #include "models/base/errors.h"
 
 DEFINE_string(job, "examples/seed1/exp1.json", "Job whose first dataset is a point-path kind (skin_touch, position).");
 DEFINE_int32(repeats, 21, "Timed passes over the samples per method (interleaved; the median is reported).");
 
 int main(int argc, char** argv) {
-  // Jobs with the hand-eye study's "evaluation" block load as under calib (calib/engine/job_blocks.h).
-  calib::RegisterHandEyeEvaluationJobBlock();
-  gflags::ParseCommandLineFlags(&argc, &argv, true);
+  calib::bench::StartProgram(&argc, &argv);
   try {
     const calib::CalibrationProblem problem = calib::LoadJob(FLAGS_job, calib::SilentReporter());
     const calib::bench::FloorResult r = calib::bench::MeasureJacobianFloor(problem, FLAGS_repeats);

@@ -11,11 +11,11 @@
 #include <random>
 #include <sstream>
 
+#include "bench/program.h"
 #include "calib/analysis/analysis.h"
 #include "calib/analysis/pose_selection.h"
 #include "calib/engine/job.h"
 #include "calib/engine/metrics.h"
-#include "calib/seeds/hand_eye_evaluation.h"
 #include "models/base/errors.h"
 
 DEFINE_string(job, "examples/seed1/exp1.json", "Job with one dataset that has a truth and held-out touches.");
@@ -45,9 +45,7 @@ double HeldOut(const calib::CalibrationProblem& problem, const std::vector<int>&
 }  // namespace
 
 int main(int argc, char** argv) {
-  // Jobs with the hand-eye study's "evaluation" block load as under calib (calib/engine/job_blocks.h).
-  calib::RegisterHandEyeEvaluationJobBlock();
-  gflags::ParseCommandLineFlags(&argc, &argv, true);
+  calib::bench::StartProgram(&argc, &argv);
   try {
     const calib::CalibrationProblem problem = calib::LoadJob(FLAGS_job, calib::SilentReporter());
     int n = 0;

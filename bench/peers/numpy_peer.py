@@ -19,11 +19,14 @@ import numpy as np
 from scipy.optimize import least_squares
 
 
+def _trig(alpha, theta):
+    """The batch size and cos, sin of theta and of alpha: what every link matrix and derivative is made of."""
+    return theta.shape[0], np.cos(theta), np.sin(theta), np.cos(alpha), np.sin(alpha)
+
+
 def dh(a, d, alpha, theta):
     """Standard DH A = Rz(theta) Tz(d) Tx(a) Rx(alpha) for arrays of theta (N,)."""
-    n = theta.shape[0]
-    ct, st = np.cos(theta), np.sin(theta)
-    ca, sa = np.cos(alpha), np.sin(alpha)
+    n, ct, st, ca, sa = _trig(alpha, theta)
     m = np.zeros((n, 4, 4))
     m[:, 0, 0] = ct
     m[:, 0, 1] = -st * ca
@@ -42,22 +45,17 @@ def dh(a, d, alpha, theta):
 
 def dh_derivatives(a, d, alpha, theta):
     """dA/da, dA/dd, dA/dalpha, dA/dtheta of dh(), each (N, 4, 4)."""
-    n = theta.shape[0]
-    ct, st = np.cos(theta), np.sin(theta)
-    ca, sa = np.cos(alpha), np.sin(alpha)
-    da = np.zeros((n, 4, 4))
+    n, ct, st, ca, sa = _trig(alpha, theta)
+    da, dd, dal, dth = np.zeros((4, n, 4, 4))  # one (N, 4, 4) array each
     da[:, 0, 3] = ct
     da[:, 1, 3] = st
-    dd = np.zeros((n, 4, 4))
     dd[:, 2, 3] = 1.0
-    dal = np.zeros((n, 4, 4))
     dal[:, 0, 1] = st * sa
     dal[:, 0, 2] = st * ca
     dal[:, 1, 1] = -ct * sa
     dal[:, 1, 2] = -ct * ca
     dal[:, 2, 1] = ca
     dal[:, 2, 2] = -sa
-    dth = np.zeros((n, 4, 4))
     dth[:, 0, 0] = -st
     dth[:, 0, 1] = -ct * ca
     dth[:, 0, 2] = ct * sa
@@ -72,9 +70,7 @@ def dh_derivatives(a, d, alpha, theta):
 def rdh(a, d, alpha, theta):
     """The seed's reversed link: inverse of a standard link, in (-a, -d, -alpha, -theta):
     Tx(a) Rx(alpha) Rz(theta) Tz(d) with the negated values passed in."""
-    n = theta.shape[0]
-    ct, st = np.cos(theta), np.sin(theta)
-    ca, sa = np.cos(alpha), np.sin(alpha)
+    n, ct, st, ca, sa = _trig(alpha, theta)
     m = np.zeros((n, 4, 4))
     m[:, 0, 0] = ct
     m[:, 0, 1] = -st
@@ -93,15 +89,11 @@ def rdh(a, d, alpha, theta):
 
 def rdh_derivatives(a, d, alpha, theta):
     """Derivatives of rdh() in its own (negated) arguments."""
-    n = theta.shape[0]
-    ct, st = np.cos(theta), np.sin(theta)
-    ca, sa = np.cos(alpha), np.sin(alpha)
-    da = np.zeros((n, 4, 4))
+    n, ct, st, ca, sa = _trig(alpha, theta)
+    da, dd, dal, dth = np.zeros((4, n, 4, 4))  # one (N, 4, 4) array each
     da[:, 0, 3] = 1.0
-    dd = np.zeros((n, 4, 4))
     dd[:, 1, 3] = -sa
     dd[:, 2, 3] = ca
-    dal = np.zeros((n, 4, 4))
     dal[:, 1, 0] = -st * sa
     dal[:, 1, 1] = -ct * sa
     dal[:, 1, 2] = -ca
@@ -110,7 +102,6 @@ def rdh_derivatives(a, d, alpha, theta):
     dal[:, 2, 1] = ct * ca
     dal[:, 2, 2] = -sa
     dal[:, 2, 3] = -d * sa
-    dth = np.zeros((n, 4, 4))
     dth[:, 0, 0] = -st
     dth[:, 0, 1] = -ct
     dth[:, 1, 0] = ct * ca

@@ -98,11 +98,7 @@ FloorSolve SolveWithFloor(const CalibrationProblem& problem, int repeats, int th
     ceres::Solve(o, &ceres_problem, &summary);
     if (r == 0) continue;
     out.times_s.push_back(summary.total_time_in_seconds);
-    out.final_cost = summary.final_cost;
-    out.iterations = static_cast<int>(summary.iterations.size()) - 1;
-    out.residual_s = summary.residual_evaluation_time_in_seconds;
-    out.jacobian_s = summary.jacobian_evaluation_time_in_seconds;
-    out.linear_solver_s = summary.linear_solver_time_in_seconds;
+    static_cast<SolveSummary&>(out) = Summarize(summary);
   }
   return out;
 }

@@ -10,6 +10,7 @@
 #include <vector>
 
 #include "calib/engine/calibration_problem.h"
+#include "calib/engine/solve.h"
 
 namespace calib::bench {
 
@@ -34,12 +35,9 @@ std::string FloorTable(const FloorResult& r);
 // DENSE_NORMAL_CHOLESKY, LM, the job's tolerances), to compare with the
 // engine's best setting. Every DH block on the path must be wholly free or
 // wholly fixed, frames fixed; throws InputError otherwise.
-struct FloorSolve {
+// The summary (SolveSummary) is the last solve's.
+struct FloorSolve : SolveSummary {
   std::vector<double> times_s;  // Ceres' total time per solve
-  double final_cost = 0;
-  int iterations = 0;
-  // Of the last solve: residual evaluations, residuals + Jacobian, linear solves.
-  double residual_s = 0, jacobian_s = 0, linear_solver_s = 0;
 };
 FloorSolve SolveWithFloor(const CalibrationProblem& problem, int repeats, int threads);
 

@@ -25,6 +25,7 @@
 #include <sstream>
 #include <thread>
 
+#include "bench/program.h"
 #include "bench/suite/floor.h"
 #include "bench/suite/peer.h"
 #include "bench/suite/process.h"
@@ -36,7 +37,6 @@
 #include "calib/report/bench_report.h"
 #include "calib/report/report.h"
 #include "calib/report/svg.h"
-#include "calib/seeds/hand_eye_evaluation.h"
 #include "datasets/io/json_reader.h"
 #include "datasets/io/output_folder.h"
 #include "models/base/errors.h"
@@ -652,10 +652,8 @@ void WriteSuite(Suite& suite, const fs::path& dir) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  // Jobs with the hand-eye study's "evaluation" block load as under calib (calib/engine/job_blocks.h).
-  calib::RegisterHandEyeEvaluationJobBlock();
-  gflags::SetUsageMessage("bench_suite --out DIR [--sections ...] [--quick]: the speed figures of issue 9 in one run");
-  gflags::ParseCommandLineFlags(&argc, &argv, true);
+  calib::bench::StartProgram(
+      &argc, &argv, "bench_suite --out DIR [--sections ...] [--quick]: the speed figures of issue 9 in one run");
   try {
     if (!FLAGS_scaling_case.empty()) {
       const size_t colon = FLAGS_scaling_case.find(':');

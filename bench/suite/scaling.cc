@@ -2,6 +2,7 @@
 
 #include <ceres/ceres.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <random>
@@ -11,6 +12,7 @@
 #include "calib/engine/solve.h"
 #include "datasets/dataset.h"
 #include "datasets/io/robot_io.h"
+#include "datasets/skin_touch/self_touch_simulator.h"
 #include "problems/position/position_builder.h"
 
 namespace calib::bench {
@@ -26,13 +28,10 @@ struct SetDefinition {
 };
 
 SetDefinition Definition(const std::string& set) {
-  const std::vector<std::string> right = {"r_shoulder_pitch",
-                                          "r_shoulder_roll",
-                                          "r_shoulder_yaw",
-                                          "r_elbow",
-                                          "r_wrist_prosup",
-                                          "r_wrist_pitch",
-                                          "r_wrist_yaw"};
+  // The right arm, shoulder to wrist: the self-touch chain from the right
+  // shoulder on.
+  const std::vector<std::string>& chain = IcubSelfTouchJoints();
+  const std::vector<std::string> right(std::find(chain.begin(), chain.end(), "r_shoulder_pitch"), chain.end());
   std::vector<std::string> left;
   for (const std::string& j : right) left.push_back("l" + j.substr(1));
   SetDefinition d;
@@ -130,35 +129,25 @@ ScalingResult RunScalingCase(const std::string& set, int samples, const std::str
   ceres::Solver::Summary summary;
   ceres::Solve(ToCeresOptions(problem.solver), assembly.problem.get(), &summary);
   r.solve_s = summary.total_time_in_seconds;
-  r.jacobian_s = summary.jacobian_evaluation_time_in_seconds;
-  r.linear_solver_s = summary.linear_solver_time_in_seconds;
-  r.iterations = static_cast<int>(summary.iterations.size()) - 1;
-  r.jacobian_evaluations = summary.num_jacobian_evaluations;
-  r.initial_cost = summary.initial_cost;
-  r.final_cost = summary.final_cost;
-  r.termination = ceres::TerminationTypeToString(summary.termination_type);
+  static_cast<SolveSummary&>(r) = Summarize(summary);
   r.rms_error_after_m = RmsTipError(problem, values, truth, held_out);
   return r;
 }
 
 nlohmann::json ToJson(const ScalingResult& r) {
-  return {{"set", r.set},
-          {"samples", r.samples},
-          {"residuals", r.residuals},
-          {"parameters", r.parameters},
-          {"build_s", r.build_s},
-          {"solve_s", r.solve_s},
-          {"jacobian_s", r.jacobian_s},
-          {"linear_solver_s", r.linear_solver_s},
-          {"iterations", r.iterations},
-          {"jacobian_evaluations", r.jacobian_evaluations},
-          {"initial_cost", r.initial_cost},
-          {"final_cost", r.final_cost},
-          {"termination", r.termination},
-          {"rms_error_before_m", r.rms_error_before_m},
-          {"rms_error_after_m", r.rms_error_after_m},
-          {"peak_rss_kb", r.peak_rss_kb},
-          {"process_s", r.process_s}};
+  nlohmann::json j = StepsJson(r);
+  j.update({{"set", r.set},
+            {"samples", r.samples},
+            {"residuals", r.residuals},
+            {"parameters", r.parameters},
+            {"build_s", r.build_s},
+            {"solve_s", r.solve_s},
+            {"jacobian_s", r.jacobian_s},
+            {"rms_error_before_m", r.rms_error_before_m},
+            {"rms_error_after_m", r.rms_error_after_m},
+            {"peak_rss_kb", r.peak_rss_kb},
+            {"process_s", r.process_s}});
+  return j;
 }
 
 ScalingResult ScalingResultFromJson(const nlohmann::json& j) {

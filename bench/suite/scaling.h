@@ -10,17 +10,17 @@
 #include <string>
 #include <vector>
 
+#include "calib/engine/solve.h"
+
 namespace calib::bench {
 
-struct ScalingResult {
+// The summary (SolveSummary) is the case's solve; of it the case's JSON
+// carries jacobian_s and the steps (StepsJson) to the parent.
+struct ScalingResult : SolveSummary {
   std::string set;  // right_arm | both_arms | upper_body
   int samples = 0, residuals = 0, parameters = 0;
   double build_s = 0;  // the residual blocks and the ceres::Problem
   double solve_s = 0;  // Ceres' total time
-  double jacobian_s = 0, linear_solver_s = 0;
-  int iterations = 0, jacobian_evaluations = 0;
-  double initial_cost = 0, final_cost = 0;
-  std::string termination;
   double rms_error_before_m = 0, rms_error_after_m = 0;  // tip positions vs the simulated truth
   long peak_rss_kb = 0;                                  // of the case's process (filled by the parent)
   double process_s = 0;                                  // the case's process, wall time (filled by the parent)

@@ -146,31 +146,26 @@ nlohmann::json IndicesJson(const ObservabilityIndices& o) {
   const char* convention =
       "singular values sigma_1 >= ... >= sigma_L of the whitened, column-scaled identification "
       "Jacobian (not of J^T J); m = number of poses";
-  return {{"O1",
-           {{"value", o.O1},
-            {"formula", "(sigma_1 ... sigma_L)^(1/L) / sqrt(m)"},
-            {"name", "Borm & Menq 1991, D-optimality"},
-            {"convention", convention}}},
-          {"O2",
-           {{"value", o.O2},
-            {"formula", "sigma_L / sigma_1"},
-            {"name", "Driels & Pathre 1990, inverse condition number"},
-            {"convention", convention}}},
-          {"O3",
-           {{"value", o.O3},
-            {"formula", "sigma_L"},
-            {"name", "Nahvi et al. 1994, E-optimality"},
-            {"convention", convention}}},
-          {"O4",
-           {{"value", o.O4},
-            {"formula", "sigma_L^2 / sigma_1"},
-            {"name", "Nahvi & Hollerbach 1996, noise amplification index"},
-            {"convention", convention}}},
-          {"O5",
-           {{"value", o.O5},
-            {"formula", "1 / (1/sigma_1 + ... + 1/sigma_L)"},
-            {"name", "Sun & Hollerbach 2008, A-type (formula as usually quoted: docs/reference.md §5)"},
-            {"convention", convention}}}};
+  struct Index {
+    const char* key;
+    double value;
+    const char* formula;
+    const char* name;
+  };
+  const Index indices[] = {{"O1", o.O1, "(sigma_1 ... sigma_L)^(1/L) / sqrt(m)", "Borm & Menq 1991, D-optimality"},
+                           {"O2", o.O2, "sigma_L / sigma_1", "Driels & Pathre 1990, inverse condition number"},
+                           {"O3", o.O3, "sigma_L", "Nahvi et al. 1994, E-optimality"},
+                           {"O4", o.O4, "sigma_L^2 / sigma_1", "Nahvi & Hollerbach 1996, noise amplification index"},
+                           {"O5",
+                            o.O5,
+                            "1 / (1/sigma_1 + ... + 1/sigma_L)",
+                            "Sun & Hollerbach 2008, A-type (formula as usually quoted: docs/reference.md §5)"}};
+  nlohmann::json j = nlohmann::json::object();
+  for (const Index& index : indices) {
+    j[index.key] = {
+        {"value", index.value}, {"formula", index.formula}, {"name", index.name}, {"convention", convention}};
+  }
+  return j;
 }
 
 }  // namespace

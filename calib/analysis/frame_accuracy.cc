@@ -130,25 +130,6 @@ int ReferenceFrame(const CalibrationProblem& p) {
   return -1;
 }
 
-// The layout's tangent coordinates as pose Jacobian columns: block b's
-// coordinates start at offset[b].
-struct LayoutColumns {
-  std::vector<Coordinate> coords;
-  std::vector<int> offset;
-  int columns = 0;
-  std::map<std::string, int> column_of;  // by coordinate name
-};
-
-LayoutColumns ColumnsOf(const ParameterLayout& layout) {
-  LayoutColumns out;
-  out.coords = Coordinates(layout);
-  out.offset.assign(layout.size(), 0);
-  for (int b = 1; b < layout.size(); ++b) out.offset[b] = out.offset[b - 1] + layout[b - 1].TangentSize();
-  out.columns = static_cast<int>(out.coords.size());
-  for (int k = 0; k < out.columns; ++k) out.column_of[out.coords[k].name] = k;
-  return out;
-}
-
 // The free columns of the analysis (physical units) and its unseen
 // directions: +1 on a dependent value, -beta on the base (J v = 0).
 struct UnseenDirections {
@@ -278,7 +259,7 @@ Eigen::MatrixXd FreeJacobian(const FrameJudge& j,
                              const std::vector<double>& q,
                              Eigen::MatrixXd* full) {
   Eigen::Matrix4d T;
-  *full = PoseJacobian(path, j.p.layout, j.solution, q, j.layout.offset, j.layout.columns, &T);
+  *full = PoseJacobian(path, j.p.layout, j.solution, q, j.layout, &T);
   const int nf = static_cast<int>(j.unseen.free_column.size());
   Eigen::MatrixXd Jf(6, nf);
   for (int k = 0; k < nf; ++k) Jf.col(k) = full->col(j.unseen.free_column[k]);
@@ -435,13 +416,23 @@ std::vector<std::string> ExtrapolationWarnings(const CalibrationProblem& p, cons
 
 }  // namespace
 
+LayoutColumns ColumnsOf(const ParameterLayout& layout) {
+  LayoutColumns out;
+  out.coords = Coordinates(layout);
+  out.offset.assign(layout.size(), 0);
+  for (int b = 1; b < layout.size(); ++b) out.offset[b] = out.offset[b - 1] + layout[b - 1].TangentSize();
+  out.columns = static_cast<int>(out.coords.size());
+  for (int k = 0; k < out.columns; ++k) out.column_of[out.coords[k].name] = k;
+  return out;
+}
+
 Eigen::MatrixXd PoseJacobian(const KinematicPath& path,
                              const ParameterLayout& layout,
                              const ParameterValues& values,
                              const std::vector<double>& q,
-                             const std::vector<int>& offset,
-                             int columns,
+                             const LayoutColumns& columns,
                              Eigen::Matrix4d* pose) {
+  const std::vector<int>& offset = columns.offset;
   const std::vector<PathStep>& steps = path.steps();
   const size_t n = steps.size();
   std::vector<Eigen::Matrix4d> M(n);
@@ -464,7 +455,7 @@ Eigen::MatrixXd PoseJacobian(const KinematicPath& path,
   const Eigen::Matrix4d T = suffix[0];
   *pose = T;
   const Eigen::Matrix3d Rt = T.topLeftCorner<3, 3>().transpose();
-  Eigen::MatrixXd J = Eigen::MatrixXd::Zero(6, columns);
+  Eigen::MatrixXd J = Eigen::MatrixXd::Zero(6, columns.columns);
   // One column of the pose's derivative from d(M_k) for a value of step k.
   auto column = [&](const Eigen::Matrix4d& prefix, const Eigen::Matrix4d& d, size_t k) {
     const Eigen::Matrix4d D = prefix * d * suffix[k + 1];

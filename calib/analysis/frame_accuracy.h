@@ -8,6 +8,7 @@
 #pragma once
 
 #include <Eigen/Core>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <string>
 #include <vector>
@@ -18,17 +19,27 @@
 
 namespace calib {
 
+// The layout's tangent coordinates as pose Jacobian columns: block b's
+// coordinates start at offset[b].
+struct LayoutColumns {
+  std::vector<Coordinate> coords;
+  std::vector<int> offset;
+  int columns = 0;
+  std::map<std::string, int> column_of;  // by coordinate name
+};
+
+LayoutColumns ColumnsOf(const ParameterLayout& layout);
+
 // The pose of the end of `path` at configuration `q` (all model variables)
 // and its derivative by every tangent coordinate of the layout (column
-// offset[b] + c for coordinate c of block b; `columns` in all): rows 0-2 the
+// columns.offset[b] + c for coordinate c of block b): rows 0-2 the
 // position in the path's start frame [m], rows 3-5 the rotation vector of a
 // small turn in the start frame [rad].
 Eigen::MatrixXd PoseJacobian(const KinematicPath& path,
                              const ParameterLayout& layout,
                              const ParameterValues& values,
                              const std::vector<double>& q,
-                             const std::vector<int>& offset,
-                             int columns,
+                             const LayoutColumns& columns,
                              Eigen::Matrix4d* pose);
 
 // Over a set of configurations: what the covariance predicts (rms over the

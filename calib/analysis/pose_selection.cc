@@ -28,85 +28,83 @@ double LogDet(const Eigen::MatrixXd& M) {
   return 2.0 * llt.matrixL().toDenseMatrix().diagonal().array().log().sum();
 }
 
-// Greedy D-optimal addition with M^-1 kept by Woodbury updates; M starts at
-// eps I so that the first poses can be ranked.
-void GreedyD(const std::vector<Eigen::MatrixXd>& blocks,
-             int count,
-             double eps,
-             std::vector<int>* chosen,
-             std::vector<bool>* used) {
-  const int n = static_cast<int>(blocks[0].cols());
-  Eigen::MatrixXd Minv = Eigen::MatrixXd::Identity(n, n) / eps;
-  for (int k : *chosen) {
-    const Eigen::MatrixXd& G = blocks[k];
-    const Eigen::MatrixXd S = Eigen::MatrixXd::Identity(G.rows(), G.rows()) + G * Minv * G.transpose();
-    Minv -= Minv * G.transpose() * S.inverse() * G * Minv;
-  }
-  while (static_cast<int>(chosen->size()) < count) {
+// The poses chosen so far, in the order chosen, and which candidates they are.
+struct Picks {
+  std::vector<int> chosen;
+  std::vector<bool> used;
+};
+
+// Greedy addition: until `count` poses are chosen, the unused candidate of
+// the highest score(k) (the first of equals) goes to take(k), then is chosen.
+template <typename Score, typename Take>
+void AddGreedily(size_t candidates, int count, Score score, Take take, Picks* picks) {
+  while (static_cast<int>(picks->chosen.size()) < count) {
     int best = -1;
-    double best_gain = -std::numeric_limits<double>::infinity();
-    for (size_t k = 0; k < blocks.size(); ++k) {
-      if ((*used)[k]) continue;
-      const Eigen::MatrixXd& G = blocks[k];
-      // det(M + G^T G) = det M * det(I + G M^-1 G^T)
-      const Eigen::MatrixXd S = Eigen::MatrixXd::Identity(G.rows(), G.rows()) + G * Minv * G.transpose();
-      const double gain = std::log(S.determinant());
-      if (gain > best_gain) {
-        best_gain = gain;
+    double best_score = -std::numeric_limits<double>::infinity();
+    for (size_t k = 0; k < candidates; ++k) {
+      if (picks->used[k]) continue;
+      const double s = score(k);
+      if (s > best_score) {
+        best_score = s;
         best = static_cast<int>(k);
       }
     }
-    const Eigen::MatrixXd& G = blocks[best];
+    take(best);
+    picks->chosen.push_back(best);
+    picks->used[best] = true;
+  }
+}
+
+// Greedy D-optimal addition with M^-1 kept by Woodbury updates; M starts at
+// eps I so that the first poses can be ranked.
+void GreedyD(const std::vector<Eigen::MatrixXd>& blocks, int count, double eps, Picks* picks) {
+  const int n = static_cast<int>(blocks[0].cols());
+  Eigen::MatrixXd Minv = Eigen::MatrixXd::Identity(n, n) / eps;
+  // M += G^T G: M^-1 -= M^-1 G^T S^-1 G M^-1, S = I + G M^-1 G^T.
+  auto add = [&](int k) {
+    const Eigen::MatrixXd& G = blocks[k];
     const Eigen::MatrixXd S = Eigen::MatrixXd::Identity(G.rows(), G.rows()) + G * Minv * G.transpose();
     Minv -= Minv * G.transpose() * S.inverse() * G * Minv;
-    chosen->push_back(best);
-    (*used)[best] = true;
-  }
+  };
+  for (int k : picks->chosen) add(k);
+  // det(M + G^T G) = det M * det(I + G M^-1 G^T)
+  auto gain = [&](size_t k) {
+    const Eigen::MatrixXd& G = blocks[k];
+    const Eigen::MatrixXd S = Eigen::MatrixXd::Identity(G.rows(), G.rows()) + G * Minv * G.transpose();
+    return std::log(S.determinant());
+  };
+  AddGreedily(blocks.size(), count, gain, add, picks);
 }
 
 // Greedy addition for an eigenvalue criterion (no cheap update): full
 // evaluation of each candidate.
-void GreedyEigen(const std::vector<Eigen::MatrixXd>& blocks,
-                 int count,
-                 PoseCriterion criterion,
-                 std::vector<int>* chosen,
-                 std::vector<bool>* used) {
+void GreedyEigen(const std::vector<Eigen::MatrixXd>& blocks, int count, PoseCriterion criterion, Picks* picks) {
   const int n = static_cast<int>(blocks[0].cols());
-  Eigen::MatrixXd M = Information(blocks, *chosen, n);
-  while (static_cast<int>(chosen->size()) < count) {
-    int best = -1;
-    double best_value = -std::numeric_limits<double>::infinity();
-    for (size_t k = 0; k < blocks.size(); ++k) {
-      if ((*used)[k]) continue;
-      const double v = PoseIndex(M + blocks[k].transpose() * blocks[k], criterion, 1);
-      if (v > best_value) {
-        best_value = v;
-        best = static_cast<int>(k);
-      }
-    }
-    M += blocks[best].transpose() * blocks[best];
-    chosen->push_back(best);
-    (*used)[best] = true;
-  }
+  Eigen::MatrixXd M = Information(blocks, picks->chosen, n);
+  AddGreedily(
+      blocks.size(),
+      count,
+      [&](size_t k) { return PoseIndex(M + blocks[k].transpose() * blocks[k], criterion, 1); },
+      [&](int k) { M += blocks[k].transpose() * blocks[k]; },
+      picks);
 }
 
 // Exchange passes: swap a chosen pose for an unused one while the criterion
 // improves. For O1 the swap is scored with two determinant-lemma updates.
 void Exchange(const std::vector<Eigen::MatrixXd>& blocks,
               const PoseSelectionOptions& o,
-              std::vector<int>* chosen,
-              std::vector<bool>* used,
+              Picks* picks,
               PoseSelection* out) {
   const int n = static_cast<int>(blocks[0].cols());
-  const int N = static_cast<int>(chosen->size());
+  const int N = static_cast<int>(picks->chosen.size());
   for (int pass = 0; pass < o.max_exchange_passes; ++pass) {
     ThrowIfInterrupted("selecting poses");
     ++out->passes;
     bool improved = false;
     for (int slot = 0; slot < N; ++slot) {
-      Eigen::MatrixXd M = Information(blocks, *chosen, n);
+      Eigen::MatrixXd M = Information(blocks, picks->chosen, n);
       const double current = o.criterion == PoseCriterion::kO1 ? LogDet(M) : PoseIndex(M, o.criterion, N);
-      const Eigen::MatrixXd& Gi = blocks[(*chosen)[slot]];
+      const Eigen::MatrixXd& Gi = blocks[picks->chosen[slot]];
       const Eigen::MatrixXd M_minus = M - Gi.transpose() * Gi;
       int best = -1;
       double best_value = current;
@@ -116,7 +114,7 @@ void Exchange(const std::vector<Eigen::MatrixXd>& blocks,
         const Eigen::MatrixXd Minv_minus = llt.solve(Eigen::MatrixXd::Identity(n, n));
         const double base = LogDet(M_minus);
         for (size_t k = 0; k < blocks.size(); ++k) {
-          if ((*used)[k]) continue;
+          if (picks->used[k]) continue;
           const Eigen::MatrixXd& G = blocks[k];
           const Eigen::MatrixXd S = Eigen::MatrixXd::Identity(G.rows(), G.rows()) + G * Minv_minus * G.transpose();
           const double value = base + std::log(S.determinant());
@@ -127,7 +125,7 @@ void Exchange(const std::vector<Eigen::MatrixXd>& blocks,
         }
       } else {
         for (size_t k = 0; k < blocks.size(); ++k) {
-          if ((*used)[k]) continue;
+          if (picks->used[k]) continue;
           const double value = PoseIndex(M_minus + blocks[k].transpose() * blocks[k], o.criterion, N);
           if (value > best_value * (1 + 1e-12)) {
             best_value = value;
@@ -136,9 +134,9 @@ void Exchange(const std::vector<Eigen::MatrixXd>& blocks,
         }
       }
       if (best >= 0) {
-        (*used)[(*chosen)[slot]] = false;
-        (*used)[best] = true;
-        (*chosen)[slot] = best;
+        picks->used[picks->chosen[slot]] = false;
+        picks->used[best] = true;
+        picks->chosen[slot] = best;
         ++out->exchanges;
         improved = true;
       }
@@ -219,24 +217,25 @@ PoseSelection SelectPoses(const std::vector<Eigen::MatrixXd>& blocks, const Pose
     out.random_choices.push_back(pick);
     out.index_random += PoseIndex(Information(blocks, pick, n), o.criterion, o.count) / o.random_subsets;
   }
-  std::vector<int> chosen;
-  std::vector<bool> used(blocks.size(), false);
+  Picks picks;
+  picks.used.assign(blocks.size(), false);
+  const std::vector<int>& chosen = picks.chosen;
   const double eps = 1e-9 * M_all.trace() / n;
   if (o.criterion == PoseCriterion::kO1) {
-    GreedyD(blocks, o.count, eps, &chosen, &used);
+    GreedyD(blocks, o.count, eps, &picks);
   } else {
     // Eigenvalue criteria are flat until the information is full rank: start
     // with D-optimal poses up to ceil(n / rows per pose), then follow the criterion.
     const int seed_poses =
         std::min(o.count, (n + static_cast<int>(blocks[0].rows()) - 1) / static_cast<int>(blocks[0].rows()));
-    GreedyD(blocks, seed_poses, eps, &chosen, &used);
-    GreedyEigen(blocks, o.count, o.criterion, &chosen, &used);
+    GreedyD(blocks, seed_poses, eps, &picks);
+    GreedyEigen(blocks, o.count, o.criterion, &picks);
   }
   out.index_greedy = PoseIndex(Information(blocks, chosen, n), o.criterion, o.count);
-  Exchange(blocks, o, &chosen, &used, &out);
+  Exchange(blocks, o, &picks, &out);
   out.index_after = PoseIndex(Information(blocks, chosen, n), o.criterion, o.count);
-  std::sort(chosen.begin(), chosen.end());
   out.indices = chosen;
+  std::sort(out.indices.begin(), out.indices.end());
   return out;
 }
 

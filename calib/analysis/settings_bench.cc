@@ -170,18 +170,7 @@ const Solved& RecordTimes(const std::vector<Solved>& runs, BenchResult* r) {
       median_run = &run;
     }
   }
-  const ceres::Solver::Summary& sum = median_run->summary;
-  r->preprocessor_s = sum.preprocessor_time_in_seconds;
-  r->residual_s = sum.residual_evaluation_time_in_seconds;
-  r->jacobian_s = sum.jacobian_evaluation_time_in_seconds;
-  r->linear_solver_s = sum.linear_solver_time_in_seconds;
-  r->iterations = static_cast<int>(sum.iterations.size()) - 1;
-  r->jacobian_evaluations = sum.num_jacobian_evaluations;
-  r->initial_cost = sum.initial_cost;
-  r->final_cost = sum.final_cost;
-  r->termination = ceres::TerminationTypeToString(sum.termination_type);
-  r->message = sum.message;
-  r->converged = sum.termination_type == ceres::CONVERGENCE;
+  static_cast<SolveSummary&>(*r) = Summarize(median_run->summary);
   return *median_run;
 }
 
@@ -311,6 +300,7 @@ nlohmann::json ToJson(const BenchReport& report) {
     if (!r.error.empty()) {
       j["error"] = r.error;
     } else {
+      j.update(StepsJson(r));
       j.update({{"times_s", r.times_s},
                 {"median_s", r.median_s},
                 {"min_s", r.min_s},
@@ -318,12 +308,6 @@ nlohmann::json ToJson(const BenchReport& report) {
                 {"preprocessor_s", r.preprocessor_s},
                 {"residual_evaluation_s", r.residual_s},
                 {"jacobian_evaluation_s", r.jacobian_s},
-                {"linear_solver_s", r.linear_solver_s},
-                {"iterations", r.iterations},
-                {"jacobian_evaluations", r.jacobian_evaluations},
-                {"initial_cost", r.initial_cost},
-                {"final_cost", r.final_cost},
-                {"termination", r.termination},
                 {"message", r.message},
                 {"converged", r.converged},
                 {"comparable", r.comparable},

@@ -13,24 +13,16 @@
 
 #include "calib/engine/bench_settings.h"
 #include "calib/engine/calibration_problem.h"
+#include "calib/engine/solve.h"
 #include "models/base/reporter.h"
 
 namespace calib {
 
-struct BenchResult {
+// The summary (SolveSummary) is the median solve's.
+struct BenchResult : SolveSummary {
   BenchSetting setting;
   std::vector<double> times_s;  // Ceres' total time of each timed solve
   double median_s = 0, min_s = 0, max_s = 0;
-  // Of the median solve: preprocessing (Ceres' checks and the reduced
-  // program), evaluating residuals alone, residuals and J, solving the linear
-  // systems.
-  double preprocessor_s = 0, residual_s = 0, jacobian_s = 0, linear_solver_s = 0;
-  int iterations = 0;
-  int jacobian_evaluations = 0;
-  double initial_cost = 0, final_cost = 0;
-  std::string termination;  // Ceres' termination type
-  std::string message;      // Ceres' message
-  bool converged = false;
   bool comparable = true;               // false when the setting changes the cost function (a loss)
   double cost_relative_difference = 0;  // |cost - cost_ref| / cost_ref
   double parameter_max_difference = 0;  // max |x - x_ref| over the free coordinates (m, rad)

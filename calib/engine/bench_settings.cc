@@ -72,28 +72,32 @@ std::vector<E> ChoiceList(JsonObject& obj,
   return values;
 }
 
-std::vector<bool> BoolList(JsonObject& obj, const std::string& key) {
+// The non-empty array `key` of `what`; each element must pass `fits`, else
+// "expected <element>, got ...".
+template <typename T>
+std::vector<T> ListOf(JsonObject& obj,
+                      const std::string& key,
+                      const std::string& what,
+                      const std::string& element,
+                      bool (*fits)(const nlohmann::json&)) {
   const nlohmann::json& v = obj.Raw(key);
-  if (!v.is_array() || v.empty()) obj.Fail(key, "expected a non-empty array of true/false, got " + Describe(v));
-  std::vector<bool> out;
+  if (!v.is_array() || v.empty()) obj.Fail(key, "expected a non-empty array of " + what + ", got " + Describe(v));
+  std::vector<T> out;
   for (const nlohmann::json& e : v) {
-    if (!e.is_boolean()) obj.Fail(key, "expected true or false, got " + Describe(e));
-    out.push_back(e.get<bool>());
+    if (!fits(e)) obj.Fail(key, "expected " + element + ", got " + Describe(e));
+    out.push_back(e.get<T>());
   }
   return out;
 }
 
+std::vector<bool> BoolList(JsonObject& obj, const std::string& key) {
+  return ListOf<bool>(obj, key, "true/false", "true or false", [](const nlohmann::json& e) { return e.is_boolean(); });
+}
+
 std::vector<int> ThreadList(JsonObject& obj, const std::string& key) {
-  const nlohmann::json& v = obj.Raw(key);
-  if (!v.is_array() || v.empty()) obj.Fail(key, "expected a non-empty array of thread counts, got " + Describe(v));
-  std::vector<int> out;
-  for (const nlohmann::json& e : v) {
-    if (!e.is_number_integer() || e.get<long long>() < 1 || e.get<long long>() > 256) {
-      obj.Fail(key, "expected integers in [1, 256], got " + Describe(e));
-    }
-    out.push_back(e.get<int>());
-  }
-  return out;
+  return ListOf<int>(obj, key, "thread counts", "integers in [1, 256]", [](const nlohmann::json& e) {
+    return e.is_number_integer() && e.get<long long>() >= 1 && e.get<long long>() <= 256;
+  });
 }
 
 // Every value of each dimension; the reference's value first.

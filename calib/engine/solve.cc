@@ -5,6 +5,7 @@
 #include <algorithm>
 #include <cctype>
 #include <cmath>
+#include <cstdarg>
 #include <cstdio>
 
 #include "calib/engine/assembly.h"
@@ -150,72 +151,68 @@ double RecentFall(const ceres::Solver::Summary& s, int n) {
   return now > 0 ? (then - now) / now : 0;
 }
 
+// A diagnosis' sentence through a printf format (cut at 899 characters).
+__attribute__((format(printf, 1, 2))) std::string Sentence(const char* format, ...) {
+  char text[900];
+  va_list args;
+  va_start(args, format);
+  std::vsnprintf(text, sizeof text, format, args);
+  va_end(args);
+  return text;
+}
+
 // Each diagnosis' sentence; `lm`: the trust region is Levenberg-Marquardt
 // (the other strategy is then the one to suggest).
 std::string CouldNotGoOn(const ceres::Solver::Summary& summary) {
-  char text[900];
-  std::snprintf(text,
-                sizeof text,
-                "the solver could not go on (%s): a residual or Jacobian was not finite or the linear "
-                "solver failed; check the data for NaN or outliers of metres, and the initial values "
-                "(a configuration at a singularity, a frame far off)",
-                summary.message.c_str());
-  return text;
+  return Sentence(
+      "the solver could not go on (%s): a residual or Jacobian was not finite or the linear "
+      "solver failed; check the data for NaN or outliers of metres, and the initial values "
+      "(a configuration at a singularity, a frame far off)",
+      summary.message.c_str());
 }
 
 std::string StoppedAtMaxIterations(const SolverOptions& solver, const ceres::Solver::Summary& summary, bool lm) {
-  char text[900];
   const double fall = RecentFall(summary, 10);
   if (fall > 1e-6) {
-    std::snprintf(text,
-                  sizeof text,
-                  "stopped at solver.max_iterations = %d with the cost still falling (%.2g %% over the last "
-                  "10 iterations): raise solver.max_iterations (e.g. to %d)%s; `calib bench JOB --out DIR` "
-                  "times both",
-                  solver.max_iterations,
-                  100 * fall,
-                  4 * solver.max_iterations,
-                  lm ? " or try solver.trust_region_strategy \"dogleg\", which can take fewer iterations "
-                       "along narrow valleys (a registration, a tool offset nearly aligned with it)"
-                     : " or try solver.trust_region_strategy \"levenberg_marquardt\"");
-  } else {
-    std::snprintf(text,
-                  sizeof text,
-                  "stopped at solver.max_iterations = %d with the cost no longer falling: the free "
-                  "parameters are probably not identifiable (see identifiability.auto_fix), or the "
-                  "tolerances are tighter than the data allow (solver.function_tolerance %.1g)",
-                  solver.max_iterations,
-                  solver.function_tolerance);
+    return Sentence(
+        "stopped at solver.max_iterations = %d with the cost still falling (%.2g %% over the last "
+        "10 iterations): raise solver.max_iterations (e.g. to %d)%s; `calib bench JOB --out DIR` "
+        "times both",
+        solver.max_iterations,
+        100 * fall,
+        4 * solver.max_iterations,
+        lm ? " or try solver.trust_region_strategy \"dogleg\", which can take fewer iterations "
+             "along narrow valleys (a registration, a tool offset nearly aligned with it)"
+           : " or try solver.trust_region_strategy \"levenberg_marquardt\"");
   }
-  return text;
+  return Sentence(
+      "stopped at solver.max_iterations = %d with the cost no longer falling: the free "
+      "parameters are probably not identifiable (see identifiability.auto_fix), or the "
+      "tolerances are tighter than the data allow (solver.function_tolerance %.1g)",
+      solver.max_iterations,
+      solver.function_tolerance);
 }
 
 std::string ResidualsAboveNoise(double variance_factor, bool lm) {
-  char text[900];
-  std::snprintf(text,
-                sizeof text,
-                "converged, but the residuals are %.1fx the stated noise (variance factor %.3g): a local "
-                "minimum from a start far off (a sensor's registration at the identity: try "
-                "solver.trust_region_strategy \"%s\", give a closer initial pose, or several starts with "
-                "perturbation.trials), a stated noise too small, or a model misfit (unmodelled effects: "
-                "compliance, backlash)",
-                std::sqrt(variance_factor),
-                variance_factor,
-                lm ? "dogleg" : "levenberg_marquardt");
-  return text;
+  return Sentence(
+      "converged, but the residuals are %.1fx the stated noise (variance factor %.3g): a local "
+      "minimum from a start far off (a sensor's registration at the identity: try "
+      "solver.trust_region_strategy \"%s\", give a closer initial pose, or several starts with "
+      "perturbation.trials), a stated noise too small, or a model misfit (unmodelled effects: "
+      "compliance, backlash)",
+      std::sqrt(variance_factor),
+      variance_factor,
+      lm ? "dogleg" : "levenberg_marquardt");
 }
 
 std::string ResidualsBelowNoise(double variance_factor, int dof) {
-  char text[900];
-  std::snprintf(text,
-                sizeof text,
-                "converged with residuals below the stated noise (variance factor %.3g, expected 1 +- %.2f): "
-                "the free parameters fit part of the noise, so weakly identifiable directions drift (see "
-                "identifiability: weakly identifiable); add data that constrain them, priors, or fix them, "
-                "or check that the stated noise is not too large",
-                variance_factor,
-                std::sqrt(2.0 / dof));
-  return text;
+  return Sentence(
+      "converged with residuals below the stated noise (variance factor %.3g, expected 1 +- %.2f): "
+      "the free parameters fit part of the noise, so weakly identifiable directions drift (see "
+      "identifiability: weakly identifiable); add data that constrain them, priors, or fix them, "
+      "or check that the stated noise is not too large",
+      variance_factor,
+      std::sqrt(2.0 / dof));
 }
 
 }  // namespace
@@ -241,6 +238,31 @@ std::string DiagnoseTrial(const SolverOptions& solver,
     return ResidualsBelowNoise(variance_factor, dof);
   }
   return "";
+}
+
+SolveSummary Summarize(const ceres::Solver::Summary& summary) {
+  SolveSummary s;
+  s.preprocessor_s = summary.preprocessor_time_in_seconds;
+  s.residual_s = summary.residual_evaluation_time_in_seconds;
+  s.jacobian_s = summary.jacobian_evaluation_time_in_seconds;
+  s.linear_solver_s = summary.linear_solver_time_in_seconds;
+  s.iterations = static_cast<int>(summary.iterations.size()) - 1;
+  s.jacobian_evaluations = summary.num_jacobian_evaluations;
+  s.initial_cost = summary.initial_cost;
+  s.final_cost = summary.final_cost;
+  s.termination = ceres::TerminationTypeToString(summary.termination_type);
+  s.message = summary.message;
+  s.converged = summary.termination_type == ceres::CONVERGENCE;
+  return s;
+}
+
+nlohmann::json StepsJson(const SolveSummary& s) {
+  return {{"linear_solver_s", s.linear_solver_s},
+          {"iterations", s.iterations},
+          {"jacobian_evaluations", s.jacobian_evaluations},
+          {"initial_cost", s.initial_cost},
+          {"final_cost", s.final_cost},
+          {"termination", s.termination}};
 }
 
 ParameterValues StartValues(const CalibrationProblem& p,

@@ -48,6 +48,26 @@ struct RunResult {
   PerCoordinate<bool> observed;  // coordinate read by a residual
 };
 
+// What one Ceres solve reports that the benches keep: the split of its time,
+// its steps and costs, and how it ended.
+struct SolveSummary {
+  // Preprocessing (Ceres' checks and the reduced program), evaluating
+  // residuals alone, residuals and J, solving the linear systems.
+  double preprocessor_s = 0, residual_s = 0, jacobian_s = 0, linear_solver_s = 0;
+  int iterations = 0;
+  int jacobian_evaluations = 0;
+  double initial_cost = 0, final_cost = 0;
+  std::string termination;  // Ceres' termination type
+  std::string message;      // Ceres' message
+  bool converged = false;
+};
+SolveSummary Summarize(const ceres::Solver::Summary& summary);
+
+// The steps and costs under the names every bench file gives them:
+// linear_solver_s, iterations, jacobian_evaluations, initial_cost,
+// final_cost, termination.
+nlohmann::json StepsJson(const SolveSummary& s);
+
 // The solver options as Ceres options (silent; no callbacks).
 ceres::Solver::Options ToCeresOptions(const SolverOptions& options);
 

@@ -82,6 +82,17 @@ nlohmann::json ParametersJson(const CalibrationProblem& job,
   return params;
 }
 
+// How a start's solve ended, as both trials[] and solver name it.
+nlohmann::json OutcomeJson(const TrialResult& r) {
+  return {{"initial_cost", r.initial_cost},
+          {"final_cost", r.final_cost},
+          {"iterations", r.iterations},
+          {"termination", r.termination},
+          {"variance_factor", r.variance_factor},
+          {"diagnosis", r.diagnosis},
+          {"time_s", r.time_s}};
+}
+
 nlohmann::json TrialsJson(const CalibrationProblem& job, const AnalyzedRun& analyzed) {
   const RunResult& result = analyzed.run;
   nlohmann::json trials = nlohmann::json::array();
@@ -95,36 +106,26 @@ nlohmann::json TrialsJson(const CalibrationProblem& job, const AnalyzedRun& anal
         finals[c.name] = trial_table.final[k];
       }
     }
-    trials.push_back({{"index", t},
-                      {"final_parameters", finals},
-                      {"before", MetricsJson(job, r.before)},
-                      {"after", MetricsJson(job, r.after)},
-                      {"initial_cost", r.initial_cost},
-                      {"final_cost", r.final_cost},
-                      {"iterations", r.iterations},
-                      {"termination", r.termination},
-                      {"converged", r.converged},
-                      {"variance_factor", r.variance_factor},
-                      {"diagnosis", r.diagnosis},
-                      {"time_s", r.time_s}});
+    nlohmann::json trial = OutcomeJson(r);
+    trial.update({{"index", t},
+                  {"final_parameters", finals},
+                  {"before", MetricsJson(job, r.before)},
+                  {"after", MetricsJson(job, r.after)},
+                  {"converged", r.converged}});
+    trials.push_back(trial);
   }
   return trials;
 }
 
 nlohmann::json SolverJson(const CalibrationProblem& job, const RunResult& result) {
   const TrialResult& best = result.trials[result.best];
-  return {{"iterations", best.iterations},
-          {"termination", best.termination},
-          {"message", best.message},
-          {"variance_factor", best.variance_factor},
-          {"diagnosis", best.diagnosis},
-          {"time_s", best.time_s},
-          {"initial_cost", best.initial_cost},
-          {"final_cost", best.final_cost},
-          {"num_residuals", result.num_residuals},
-          {"num_free_parameters", job.parameters.NumFree()},
-          {"linear_solver", LinearSolverNames().Name(job.solver.linear_solver)},
-          {"trust_region_strategy", TrustRegionNames().Name(job.solver.trust_region_strategy)}};
+  nlohmann::json solver = OutcomeJson(best);
+  solver.update({{"message", best.message},
+                 {"num_residuals", result.num_residuals},
+                 {"num_free_parameters", job.parameters.NumFree()},
+                 {"linear_solver", LinearSolverNames().Name(job.solver.linear_solver)},
+                 {"trust_region_strategy", TrustRegionNames().Name(job.solver.trust_region_strategy)}});
+  return solver;
 }
 
 nlohmann::json DatasetsJson(const CalibrationProblem& job) {
