@@ -58,16 +58,7 @@ void StepMatrixDerivatives(const KinematicPath& path,
                  const double* q,
                  Eigen::Matrix4d* M,
                  std::vector<Eigen::Matrix4d>* dM) {
-  switch (size) {
-    case 4:
-      return StepDerivatives<4>(path, s, x, q, M, dM);
-    case 5:
-      return StepDerivatives<5>(path, s, x, q, M, dM);
-    case 6:
-      return StepDerivatives<6>(path, s, x, q, M, dM);
-    default:
-      return StepDerivatives<7>(path, s, x, q, M, dM);
-  }
+  WithStepBlockSize(size, [&](auto n) { StepDerivatives<decltype(n)::value>(path, s, x, q, M, dM); });
 }
 
 Eigen::Vector3d Vee(const Eigen::Matrix3d& A) {
