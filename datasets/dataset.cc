@@ -1,18 +1,14 @@
 #include "datasets/dataset.h"
 
-#include <map>
-
 #include "datasets/io/json_reader.h"
 #include "datasets/io/robot_io.h"
 #include "models/base/errors.h"
+#include "models/base/registry.h"
 
 namespace calib {
 namespace {
 
-std::map<std::string, DatasetLoader>& Registry() {
-  static std::map<std::string, DatasetLoader> registry;
-  return registry;
-}
+Registry<DatasetLoader> g_loaders("dataset kind");
 
 }  // namespace
 
@@ -25,18 +21,13 @@ Dataset InMemoryDataset(std::string name, std::shared_ptr<const ProblemBuilder> 
 }
 
 bool RegisterDatasetKind(const std::string& kind, DatasetLoader loader) {
-  Registry()[kind] = std::move(loader);
-  return true;
+  return g_loaders.Add(kind, std::move(loader));
 }
 
-std::vector<std::string> RegisteredKinds() {
-  std::vector<std::string> kinds;
-  for (const auto& [kind, loader] : Registry()) kinds.push_back(kind);
-  return kinds;
-}
+std::vector<std::string> RegisteredKinds() { return g_loaders.Names(); }
 
 void CheckKnownKind(const std::string& kind, const std::string& where) {
-  if (Registry().count(kind)) return;
+  if (g_loaders.Find(kind)) return;
   std::string known;
   for (const std::string& k : RegisteredKinds()) known += (known.empty() ? "" : ", ") + k;
   throw InputError(where + ": unknown kind '" + kind + "' (known kinds: " + known + ")");
@@ -44,8 +35,7 @@ void CheckKnownKind(const std::string& kind, const std::string& where) {
 
 Dataset LoadDataset(const DatasetSpec& spec, const RobotModel& model, Reporter& reporter) {
   CheckKnownKind(spec.kind, spec.path.string() + ": dataset '" + spec.name + "'");
-  auto it = Registry().find(spec.kind);
-  Dataset d = it->second(spec, model, reporter);
+  Dataset d = (*g_loaders.Find(spec.kind))(spec, model, reporter);
   if ((spec.joint_corrections || spec.encoder_sigma_rad) && !d.reads_encoder_noise) {
     const std::string key = spec.joint_corrections ? "joint_corrections" : "encoder_sigma_rad";
     throw InputError((spec.entry.empty() ? spec.path.string() : spec.entry + "." + key) + ": dataset '" + spec.name +

@@ -1,36 +1,22 @@
 #include "datasets/scenario.h"
 
-#include <map>
-
 #include "datasets/io/json_reader.h"
 #include "models/base/errors.h"
 #include "datasets/io/robot_io.h"
+#include "models/base/registry.h"
 
 namespace calib {
 namespace {
 
-std::map<std::string, Scenario>& Registry() {
-  static std::map<std::string, Scenario> registry;
-  return registry;
-}
+Registry<Scenario> g_scenarios("simulation scenario");
 
 }  // namespace
 
-bool RegisterScenario(const std::string& name, Scenario scenario) {
-  Registry()[name] = std::move(scenario);
-  return true;
-}
+bool RegisterScenario(const std::string& name, Scenario scenario) { return g_scenarios.Add(name, std::move(scenario)); }
 
-const Scenario* FindScenario(const std::string& name) {
-  auto it = Registry().find(name);
-  return it == Registry().end() ? nullptr : &it->second;
-}
+const Scenario* FindScenario(const std::string& name) { return g_scenarios.Find(name); }
 
-std::vector<std::string> RegisteredScenarios() {
-  std::vector<std::string> names;
-  for (const auto& [name, s] : Registry()) names.push_back(name);
-  return names;
-}
+std::vector<std::string> RegisteredScenarios() { return g_scenarios.Names(); }
 
 SimulatedData RunScenario(const std::string& name,
                           const RobotModel& nominal,

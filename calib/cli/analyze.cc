@@ -19,9 +19,6 @@ namespace {
 constexpr const char* kUsage = "calib analyze JOB.json --out DIR [--quiet]";
 
 int Analyze(const std::vector<std::string>& args) {
-  if (const std::string problem = ArgumentProblem(args, 1, 1, "job file", {{"--out", &FLAGS_out}}); !problem.empty()) {
-    return UsageError(problem, kUsage);
-  }
   StderrReporter reporter;
   const calib::CalibrationProblem job = calib::LoadJob(args[0], reporter);
   calib::OutputFolder out(FLAGS_out, "analyze");
@@ -57,7 +54,8 @@ const bool kRegistered =
                      "see, a base parameter set and the covariance of the identifiable part. Writes "
                      "DIR/identifiability.json and DIR/report.md.",
                      {"out", "quiet", "plots"},
-                     Analyze});
+                     Analyze,
+                     Arguments{1, 1, "job file", {"--out"}}});
 
 }  // namespace
 }  // namespace calib::cli

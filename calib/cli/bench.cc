@@ -52,9 +52,6 @@ int PrintBench(const calib::CalibrationProblem& job,
 }
 
 int Bench(const std::vector<std::string>& args) {
-  if (const std::string problem = ArgumentProblem(args, 1, 1, "job file", {{"--out", &FLAGS_out}}); !problem.empty()) {
-    return UsageError(problem, kUsage);
-  }
   RequireRange("repeats", FLAGS_repeats, 0, 1000, "");
   StderrReporter reporter;
   const calib::CalibrationProblem job = calib::LoadJob(args[0], reporter);
@@ -87,7 +84,8 @@ bool Register() {
        "from the job's \"bench\" block or --settings (docs/formats.md). Writes DIR/bench.json, bench.md, "
        "bench.html and plots/bench.svg, and names the fastest setting that agrees.",
        {"out", "quiet", "plots", "settings", "repeats"},
-       Bench});
+       Bench,
+       Arguments{1, 1, "job file", {"--out"}}});
 }
 
 const bool kRegistered = Register();

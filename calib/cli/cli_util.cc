@@ -28,14 +28,15 @@ int UsageError(const std::string& problem, const char* usage) {
   return 2;
 }
 
-std::string ArgumentProblem(const std::vector<std::string>& args,
-                            size_t min,
-                            size_t max,
-                            const char* what,
-                            std::initializer_list<std::pair<const char*, const std::string*>> required) {
+std::string ArgumentProblem(const std::vector<std::string>& args, const Arguments& expected) {
+  const auto& [min, max, what, required] = expected;
   std::string missing;
-  for (const auto& [flag, value] : required) {
-    if (value->empty()) missing += (missing.empty() ? "" : ", ") + std::string(flag);
+  for (const char* label : required) {
+    const std::string flag = label;
+    const std::string name = flag.substr(2, flag.find(' ') - 2);
+    if (gflags::GetCommandLineFlagInfoOrDie(name.c_str()).current_value.empty()) {
+      missing += (missing.empty() ? "" : ", ") + flag;
+    }
   }
   if (!missing.empty()) return missing + (missing.find(',') == std::string::npos ? " is" : " are") + " missing";
   if (args.size() < min || args.size() > max) {

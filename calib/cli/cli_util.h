@@ -4,9 +4,7 @@
 #pragma once
 
 #include <filesystem>
-#include <initializer_list>
 #include <string>
-#include <utility>
 #include <vector>
 
 #include "calib/cli/command.h"
@@ -27,14 +25,9 @@ void PrintNotes(const std::vector<std::string>& notes);
 // Arguments a command cannot run with: the message, the usage, exit 2.
 int UsageError(const std::string& problem, const char* usage);
 
-// What is wrong with a command's arguments (empty: nothing): the number of
-// files named (`what`, between `min` and `max`) and the flags it needs
-// (name, value; empty is missing).
-std::string ArgumentProblem(const std::vector<std::string>& args,
-                            size_t min,
-                            size_t max,
-                            const char* what,
-                            std::initializer_list<std::pair<const char*, const std::string*>> required);
+// What is wrong with a command's arguments (empty: nothing): the flags it
+// needs, then the number of files named.
+std::string ArgumentProblem(const std::vector<std::string>& args, const Arguments& expected);
 
 // Whether a flag was given on the command line (rather than left at its default).
 bool Given(const char* flag);

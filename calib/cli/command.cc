@@ -1,24 +1,16 @@
 #include "calib/cli/command.h"
 
-#include <stdexcept>
+#include <utility>
 
 namespace calib::cli {
 namespace {
 
-std::map<std::string, Command>& Registry() {
-  static std::map<std::string, Command> registry;
-  return registry;
-}
+Registry<Command> g_commands("calib command");
 
 }  // namespace
 
-bool RegisterCommand(const std::string& name, Command command) {
-  if (!Registry().emplace(name, std::move(command)).second) {
-    throw std::logic_error("calib command '" + name + "' is registered twice");
-  }
-  return true;
-}
+bool RegisterCommand(const std::string& name, Command command) { return g_commands.Add(name, std::move(command)); }
 
-const std::map<std::string, Command>& Commands() { return Registry(); }
+const Registry<Command>& Commands() { return g_commands; }
 
 }  // namespace calib::cli

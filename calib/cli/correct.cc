@@ -63,12 +63,7 @@ void WarnAboutTargets(const calib::CompensationSummary& s, const calib::Compensa
 
 // `calib correct --targets`: compensated joint targets through the calibrated model.
 int CompensateTargets() {
-  std::string problem = ArgumentProblem(
-      {},
-      0,
-      0,
-      "files",
-      {{"--robot", &FLAGS_robot}, {"--nominal", &FLAGS_nominal}, {"--frame", &FLAGS_frame}, {"--out", &FLAGS_out}});
+  std::string problem = ArgumentProblem({}, {0, 0, "files", {"--robot", "--nominal", "--frame", "--out"}});
   if (problem.empty() && (!FLAGS_points.empty() || !FLAGS_map.empty())) {
     problem = std::string(!FLAGS_points.empty() ? "--points" : "--map") +
               " does not go with --targets (--targets compensates joint targets; --points corrects measured points)";
@@ -101,8 +96,7 @@ int CompensateTargets() {
 
 int Correct(const std::vector<std::string>& args) {
   if (args.empty() && !FLAGS_targets.empty()) return CompensateTargets();
-  std::string problem =
-      ArgumentProblem(args, 0, 0, "files", {{"--points (or --targets)", &FLAGS_points}, {"--out", &FLAGS_out}});
+  std::string problem = ArgumentProblem(args, {0, 0, "files", {"--points (or --targets)", "--out"}});
   if (!FLAGS_targets.empty() && problem.empty()) problem = "--targets takes no further arguments";
   if (!problem.empty()) return UsageError(problem, kUsage);
   calib::CheckInputFile(FLAGS_points);
@@ -143,7 +137,8 @@ const bool kRegistered = RegisterCommand(
      "(0: not reached within the limits, also listed in a warning), max_change_rad, conditioning and flag "
      "(large_change beyond --max_change_rad, default 0.05; near_singularity below 0.01), listed in a warning.",
      {"out", "points", "map", "robot", "camera_frame", "overwrite", "targets", "nominal", "frame", "max_change_rad"},
-     Correct});
+     Correct,
+     std::nullopt});  // its two forms check their own arguments
 
 }  // namespace
 }  // namespace calib::cli

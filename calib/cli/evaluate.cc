@@ -123,11 +123,6 @@ void PrintEvaluation(const calib::CalibrationProblem& p,
 }
 
 int EvaluateCommand(const std::vector<std::string>& args) {
-  if (const std::string problem =
-          ArgumentProblem(args, 2, 100000, "files (the model, then datasets)", {{"--out", &FLAGS_out}});
-      !problem.empty()) {
-    return UsageError(problem, kUsage);
-  }
   StderrReporter reporter;
   auto model = std::make_shared<calib::RobotModel>(calib::LoadRobotModel(args[0]));
   std::vector<calib::Dataset> datasets;
@@ -155,7 +150,8 @@ const bool kRegistered = RegisterCommand(
      "tracker (names or patterns, comma-separated) fits those set-up frames again first, the robot held: data "
      "of another campaign, the tracker set up anew.",
      {"out", "quiet", "register"},
-     EvaluateCommand});
+     EvaluateCommand,
+     Arguments{2, 100000, "files (the model, then datasets)", {"--out"}}});
 
 }  // namespace
 }  // namespace calib::cli

@@ -40,7 +40,7 @@ void PrintFlags(const std::vector<const char*>& flags) {
 
 void PrintUsage() {
   std::printf("calib: kinematic calibration engine (Ceres)\n\nusage: calib <command> [args] [flags]\n\n");
-  for (const auto& [name, c] : Commands()) std::printf("  %-12s %s\n", name.c_str(), c.usage);
+  for (const auto& [name, c] : Commands().Entries()) std::printf("  %-12s %s\n", name.c_str(), c.usage);
   std::printf(
       "\n`calib <command> --help` documents the command and its flags.\n"
       "Exit codes: 0 success, 1 a run that did not converge or failed, 2 bad input or a refused output "
@@ -91,6 +91,11 @@ int FilesystemErrorExit(const std::filesystem::filesystem_error& e) {
 int RunCommand(const std::string& name, const Command& command, int argc, char** argv) {
   try {
     const std::vector<std::string> args = ParseFlags(name, command, argc, argv);
+    if (command.arguments) {
+      if (const std::string problem = ArgumentProblem(args, *command.arguments); !problem.empty()) {
+        return UsageError(problem, command.usage);
+      }
+    }
     const int code = command.run(args);
     if (code == 0 && calib::PendingSignal() != 0) {
       // The signal came while the finished output was swapped into place.
@@ -134,21 +139,20 @@ int Main(int argc, char** argv) {
     return argc < 2 ? 2 : 0;
   }
   const std::string name = argv[1];
-  const auto it = Commands().find(name);
-  if (it == Commands().end()) {
+  const Command* command = Commands().Find(name);
+  if (command == nullptr) {
     std::fprintf(stderr, "calib: unknown command '%s'\n\n", name.c_str());
     PrintUsage();
     return 2;
   }
-  const Command& command = it->second;
   for (int i = 2; i < argc; ++i) {
     if (IsHelp(argv[i])) {
-      std::printf("usage: %s\n\n%s\n\nflags:\n", command.usage, command.summary);
-      PrintFlags(command.flags);
+      std::printf("usage: %s\n\n%s\n\nflags:\n", command->usage, command->summary);
+      PrintFlags(command->flags);
       return 0;
     }
   }
-  return RunCommand(name, command, argc, argv);
+  return RunCommand(name, *command, argc, argv);
 }
 
 }  // namespace

@@ -90,10 +90,6 @@ int SimulatorDraws(const std::vector<std::string>& args, calib::Reporter& report
 }
 
 int MonteCarloCommand(const std::vector<std::string>& args) {
-  if (const std::string problem = ArgumentProblem(args, 1, 100000, "job files", {{"--out", &FLAGS_out}});
-      !problem.empty()) {
-    return UsageError(problem, kUsage);
-  }
   if (FLAGS_draw != "simulator" && FLAGS_draw != "model") {
     return UsageError("--draw: expected simulator or model, got '" + FLAGS_draw + "'", kUsage);
   }
@@ -115,7 +111,8 @@ const bool kRegistered = RegisterCommand(
      "estimator and the covariance formula given the noise model; it cannot see a wrong noise model). "
      "Writes DIR/montecarlo.json and montecarlo.md.",
      {"out", "quiet", "draw", "draws", "seed", "threads"},
-     MonteCarloCommand});
+     MonteCarloCommand,
+     Arguments{1, 100000, "job files", {"--out"}}});
 
 }  // namespace
 }  // namespace calib::cli

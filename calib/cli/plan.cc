@@ -50,9 +50,6 @@ void PrintPlan(const calib::CalibrationProblem& problem,
 }
 
 int PlanCommand(const std::vector<std::string>& args) {
-  if (const std::string problem = ArgumentProblem(args, 1, 1, "plan file", {{"--out", &FLAGS_out}}); !problem.empty()) {
-    return UsageError(problem, kUsage);
-  }
   StderrReporter reporter;
   calib::PlanOptions options;
   std::vector<std::vector<double>> candidates;
@@ -78,7 +75,8 @@ const bool kRegistered = RegisterCommand(
      "block instead of \"datasets\" (docs/formats.md). Writes DIR/plan.json, plan.csv, plan.md, plan.html, "
      "plan.svg and poses/poses_N.csv (joint targets, rad).",
      {"out", "quiet", "plots"},
-     PlanCommand});
+     PlanCommand,
+     Arguments{1, 1, "plan file", {"--out"}}});
 
 }  // namespace
 }  // namespace calib::cli

@@ -119,9 +119,6 @@ int PlausibilityExit(const calib::PlausibilityCheck& plausibility, calib::Report
 }
 
 int RunJob(const std::vector<std::string>& args) {
-  if (const std::string problem = ArgumentProblem(args, 1, 1, "job file", {{"--out", &FLAGS_out}}); !problem.empty()) {
-    return UsageError(problem, kUsage);
-  }
   StderrReporter reporter;
   const calib::CalibrationProblem job = calib::LoadJob(args[0], reporter);
   const std::vector<AfterFit> after_fit = PrepareRunExtensions(job);
@@ -156,7 +153,8 @@ const bool kRegistered =
                      "DIR/result.json, DIR/robot.json, DIR/identifiability.json and DIR/report.md. Exits "
                      "non-zero, writing nothing, on bad input or when no start converges.",
                      {"out", "quiet", "plots"},
-                     RunJob});
+                     RunJob,
+                     Arguments{1, 1, "job file", {"--out"}}});
 
 }  // namespace
 }  // namespace calib::cli

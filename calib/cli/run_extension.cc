@@ -1,30 +1,28 @@
 #include "calib/cli/run_extension.h"
 
-#include <map>
 #include <stdexcept>
+
+#include "models/base/registry.h"
 
 namespace calib::cli {
 namespace {
 
-std::map<std::string, RunExtension>& Registry() {
-  static std::map<std::string, RunExtension> registry;
-  return registry;
-}
+Registry<RunExtension> g_extensions("run extension of job block");
 
 }  // namespace
 
 bool RegisterRunExtension(RunExtension extension) {
   const std::string block = extension.block;
   if (!extension.before_fit) throw std::logic_error("run extension of job block '" + block + "' has no before_fit");
-  if (Registry().count(block)) throw std::logic_error("run extension of job block '" + block + "' is registered twice");
-  if (extension.register_block) extension.register_block();
-  Registry().emplace(block, std::move(extension));
+  const std::function<void()> register_block = extension.register_block;
+  g_extensions.Add(block, std::move(extension));  // a second one throws before its block registers
+  if (register_block) register_block();
   return true;
 }
 
 std::vector<AfterFit> PrepareRunExtensions(const calib::CalibrationProblem& job) {
   std::vector<AfterFit> steps;
-  for (const auto& [block, extension] : Registry()) {
+  for (const auto& [block, extension] : g_extensions.Entries()) {
     if (AfterFit step = extension.before_fit(job)) steps.push_back(std::move(step));
   }
   return steps;

@@ -17,6 +17,19 @@ DECLARE_int32(held_out);  // and for held-out evaluation
 
 namespace calib::cli {
 
+// The flags of the scenarios driven by flags, besides --samples and
+// --held_out (simulate_self_touch.cc, simulate_hand_eye.cc), in the order
+// `calib simulate --help` lists them.
+inline constexpr const char* kSelfTouchFlags[] = {"length_perturbation_m",
+                                                  "angle_perturbation_deg",
+                                                  "encoder_sigma_deg",
+                                                  "activation_radius_m",
+                                                  "contact_offset_m",
+                                                  "outlier_fraction",
+                                                  "touched_link",
+                                                  "touching_frame"};
+inline constexpr const char* kHandEyeFlags[] = {"compliance_factor", "stretch_factor"};
+
 struct ScenarioFlags {
   // The flags that apply to the scenario; given with another scenario they are refused.
   std::vector<std::string> flags = {"samples", "held_out", "options"};
@@ -30,7 +43,8 @@ struct ScenarioFlags {
   bool announce = true;
 };
 
-// Declares the flags of the registered scenario `scenario`. Returns true, so
+// Declares the flags of the registered scenario `scenario` (once: a second
+// declaration is a programming error, std::logic_error). Returns true, so
 // that it can initialise a static in the declaring file.
 bool RegisterScenarioFlags(const std::string& scenario, ScenarioFlags flags);
 

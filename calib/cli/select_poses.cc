@@ -79,9 +79,6 @@ nlohmann::json SelectionReport(const std::string& job_file,
 }
 
 int SelectPosesCommand(const std::vector<std::string>& args) {
-  if (const std::string problem = ArgumentProblem(args, 1, 1, "job file", {{"--out", &FLAGS_out}}); !problem.empty()) {
-    return UsageError(problem, kUsage);
-  }
   RequireRange("count", FLAGS_count, 1, 1000000, "");
   StderrReporter reporter;
   const calib::CalibrationProblem job = calib::LoadJob(args[0], reporter);
@@ -115,7 +112,8 @@ const bool kRegistered =
                      "samples.csv) and DIR/selection.json with the index of all samples, of random "
                      "subsets, after greedy and after exchange.",
                      {"out", "quiet", "count", "criterion"},
-                     SelectPosesCommand});
+                     SelectPosesCommand,
+                     Arguments{1, 1, "job file", {"--out"}}});
 
 }  // namespace
 }  // namespace calib::cli

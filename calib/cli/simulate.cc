@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <cstdio>
 #include <filesystem>
+#include <iterator>
 #include <map>
 #include <string>
 #include <vector>
@@ -18,6 +19,7 @@
 #include "datasets/io/robot_io.h"
 #include "datasets/scenario.h"
 #include "models/base/errors.h"
+#include "models/base/registry.h"
 
 DEFINE_string(
     scenario,
@@ -35,26 +37,21 @@ DEFINE_int32(samples, 300, "Successful self-touches kept for calibration.");
 DEFINE_int32(held_out, 200, "Further self-touches kept for held-out evaluation.");
 
 namespace calib::cli {
-
 namespace {
 
-std::map<std::string, ScenarioFlags>& Declared() {
-  static std::map<std::string, ScenarioFlags> declared;
-  return declared;
-}
+Registry<ScenarioFlags> g_declared("flags of scenario");
 
 // The scenario's declared flags, or those every registered scenario takes.
 const ScenarioFlags& FlagsOf(const std::string& scenario) {
   static const ScenarioFlags kGeneric;
-  const auto it = Declared().find(scenario);
-  return it == Declared().end() ? kGeneric : it->second;
+  const ScenarioFlags* declared = g_declared.Find(scenario);
+  return declared ? *declared : kGeneric;
 }
 
 }  // namespace
 
 bool RegisterScenarioFlags(const std::string& scenario, ScenarioFlags flags) {
-  Declared()[scenario] = std::move(flags);
-  return true;
+  return g_declared.Add(scenario, std::move(flags));
 }
 
 namespace {
@@ -122,7 +119,7 @@ int SimulateRegistered(const std::string& name,
 }
 
 int Simulate(const std::vector<std::string>& args) {
-  if (const std::string problem = ArgumentProblem(args, 0, 0, "files", {{"--out", &FLAGS_out}}); !problem.empty()) {
+  if (const std::string problem = ArgumentProblem(args, {0, 0, "files", {"--out"}}); !problem.empty()) {
     return UsageError(problem, kUsage);
   }
   CheckScenarioFlags();
@@ -130,6 +127,16 @@ int Simulate(const std::vector<std::string>& args) {
   if (declared.options) return SimulateRegistered(FLAGS_scenario, declared, declared.options(), "the flags");
   const nlohmann::json options = FLAGS_options.empty() ? nlohmann::json::object() : calib::ReadJsonFile(FLAGS_options);
   return SimulateRegistered(FLAGS_scenario, declared, options, FLAGS_options.empty() ? "--options" : FLAGS_options);
+}
+
+// Its flags, in the order --help lists them: the generic ones, those of the
+// scenarios driven by flags, the files.
+std::vector<const char*> SimulateFlags() {
+  std::vector<const char*> flags = {"out", "quiet", "scenario", "robot", "samples", "held_out", "seed"};
+  flags.insert(flags.end(), std::begin(kSelfTouchFlags), std::end(kSelfTouchFlags));
+  flags.insert(flags.end(), std::begin(kHandEyeFlags), std::end(kHandEyeFlags));
+  flags.insert(flags.end(), {"options", "poses"});
+  return flags;
 }
 
 const bool kRegistered =
@@ -142,26 +149,9 @@ const bool kRegistered =
                      "--poses FILE.csv, exactly those configurations, e.g. a plan's); closed_loop: contacts held "
                      "while the arms move (the registered scenarios take their own options in --options FILE.json). "
                      "Writes DIR/dataset.json, samples.csv, held_out.csv and truth.json.",
-                     {"out",
-                      "quiet",
-                      "scenario",
-                      "robot",
-                      "samples",
-                      "held_out",
-                      "seed",
-                      "length_perturbation_m",
-                      "angle_perturbation_deg",
-                      "encoder_sigma_deg",
-                      "activation_radius_m",
-                      "contact_offset_m",
-                      "outlier_fraction",
-                      "touched_link",
-                      "touching_frame",
-                      "compliance_factor",
-                      "stretch_factor",
-                      "options",
-                      "poses"},
-                     Simulate});
+                     SimulateFlags(),
+                     Simulate,
+                     std::nullopt});  // checks its arguments itself: its usage error names --scenario
 
 }  // namespace
 }  // namespace calib::cli

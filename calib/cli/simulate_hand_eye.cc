@@ -1,6 +1,8 @@
 // `calib simulate --scenario hand_eye` (seed 002): the registered hand_eye
 // scenario (datasets/camera_arm/hand_eye_scenario.cc), the size of the true
 // arm's non-geometric errors from these flags.
+#include <iterator>
+
 #include "calib/cli/cli_util.h"
 #include "calib/cli/scenario_flags.h"
 
@@ -16,15 +18,11 @@ nlohmann::json OptionsFromFlags() {
   return {{"compliance_factor", FLAGS_compliance_factor}, {"stretch_factor", FLAGS_stretch_factor}};
 }
 
-ScenarioFlags HandEyeFlags() {
-  ScenarioFlags f;
-  f.flags = {"compliance_factor", "stretch_factor"};
-  f.options = OptionsFromFlags;
-  f.announce = false;
-  return f;
-}
-
-const bool kRegistered = RegisterScenarioFlags("hand_eye", HandEyeFlags());
+const bool kRegistered = RegisterScenarioFlags("hand_eye",
+                                               {{std::begin(kHandEyeFlags), std::end(kHandEyeFlags)},
+                                                OptionsFromFlags,
+                                                /*counts=*/false,
+                                                /*announce=*/false});
 
 }  // namespace
 }  // namespace calib::cli

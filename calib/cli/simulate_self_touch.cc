@@ -2,6 +2,9 @@
 // registered self_touch scenario (datasets/skin_touch/self_touch_scenario.cc)
 // with its options from these flags, in the units people give them.
 #include <cmath>
+#include <iterator>
+#include <string>
+#include <vector>
 
 #include "calib/cli/cli_util.h"
 #include "calib/cli/scenario_flags.h"
@@ -41,24 +44,14 @@ nlohmann::json OptionsFromFlags() {
           {"outlier_fraction", FLAGS_outlier_fraction}};
 }
 
-ScenarioFlags SelfTouchFlags() {
-  ScenarioFlags f;
-  f.flags = {"samples",
-             "held_out",
-             "length_perturbation_m",
-             "angle_perturbation_deg",
-             "encoder_sigma_deg",
-             "activation_radius_m",
-             "contact_offset_m",
-             "outlier_fraction",
-             "touched_link",
-             "touching_frame"};
-  f.options = OptionsFromFlags;
-  f.counts = true;
-  return f;
+// --samples and --held_out, then the flags of this file.
+std::vector<std::string> FlagNames() {
+  std::vector<std::string> flags = {"samples", "held_out"};
+  flags.insert(flags.end(), std::begin(kSelfTouchFlags), std::end(kSelfTouchFlags));
+  return flags;
 }
 
-const bool kRegistered = RegisterScenarioFlags("self_touch", SelfTouchFlags());
+const bool kRegistered = RegisterScenarioFlags("self_touch", {FlagNames(), OptionsFromFlags, /*counts=*/true});
 
 }  // namespace
 }  // namespace calib::cli

@@ -14,9 +14,6 @@ namespace {
 constexpr const char* kUsage = "calib tables RUN_DIR...";
 
 int Tables(const std::vector<std::string>& args) {
-  if (const std::string problem = ArgumentProblem(args, 1, 100000, "run folders", {}); !problem.empty()) {
-    return UsageError(problem, kUsage);
-  }
   std::vector<std::filesystem::path> dirs(args.begin(), args.end());
   std::printf("%s", calib::SeedTables(dirs).c_str());
   return 0;
@@ -28,7 +25,8 @@ const bool kRegistered = RegisterCommand("tables",
                                           "starts, plus held-out and parameter error against the simulated truth) and "
                                           "Table I (DH parameters, reversed links negated) from run folders.",
                                           {},
-                                          Tables});
+                                          Tables,
+                                          Arguments{1, 100000, "run folders", {}}});
 
 }  // namespace
 }  // namespace calib::cli

@@ -1,50 +1,22 @@
 #include "calib/engine/job_blocks.h"
 
-#include <map>
-#include <mutex>
-#include <stdexcept>
-
 #include "datasets/io/json_reader.h"
+#include "models/base/registry.h"
 
 namespace calib {
 namespace {
 
-struct Registry {
-  std::mutex mutex;
-  std::map<std::string, JobBlockCheck> checks;
-};
-
-Registry& Blocks() {
-  static Registry registry;
-  return registry;
-}
+Registry<JobBlockCheck> g_blocks("job block");
 
 }  // namespace
 
-void RegisterJobBlock(const std::string& key, JobBlockCheck check) {
-  Registry& r = Blocks();
-  std::lock_guard<std::mutex> lock(r.mutex);
-  if (!r.checks.emplace(key, std::move(check)).second) {
-    throw std::logic_error("job block '" + key + "' is registered twice");
-  }
-}
+void RegisterJobBlock(const std::string& key, JobBlockCheck check) { g_blocks.Add(key, std::move(check)); }
 
-std::vector<std::string> RegisteredJobBlocks() {
-  Registry& r = Blocks();
-  std::lock_guard<std::mutex> lock(r.mutex);
-  std::vector<std::string> keys;
-  for (const auto& [key, check] : r.checks) keys.push_back(key);
-  return keys;
-}
+std::vector<std::string> RegisteredJobBlocks() { return g_blocks.Names(); }
 
+// On a copy of the checks: a check may load what registers further blocks.
 void CheckJobBlocks(const CalibrationProblem& problem, const nlohmann::json& job) {
-  std::map<std::string, JobBlockCheck> checks;
-  {
-    Registry& r = Blocks();
-    std::lock_guard<std::mutex> lock(r.mutex);
-    checks = r.checks;
-  }
-  for (const auto& [key, check] : checks) {
+  for (const auto& [key, check] : g_blocks.Entries()) {
     if (job.is_object() && job.contains(key)) check(problem, job.at(key));
   }
 }

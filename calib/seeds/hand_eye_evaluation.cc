@@ -85,6 +85,11 @@ void WarnIkFailed(const TestTouch& t, Reporter& reporter) {
   reporter.Warning(line);
 }
 
+// The four methods' errors under their keys, a test's or their means [m].
+nlohmann::json MethodErrors(double uncalibrated_m, double knn_m, double parametric_m, double hybrid_m) {
+  return {{"uncalibrated_m", uncalibrated_m}, {"knn_m", knn_m}, {"parametric_m", parametric_m}, {"hybrid_m", hybrid_m}};
+}
+
 // Adds one completed test; `hand` is where each method's command put the real
 // hand: uncalibrated, kNN map, parametric, hybrid. Sums until the caller averages.
 void AddTest(const TestTouch& t, const Eigen::Vector3d hand[4], HandEyeEvaluation* e) {
@@ -95,13 +100,9 @@ void AddTest(const TestTouch& t, const Eigen::Vector3d hand[4], HandEyeEvaluatio
   e->parametric_m += err[2];
   e->hybrid_m += err[3];
   ++e->tests;
-  e->per_test.push_back({{"world", {t.world.x(), t.world.y(), t.world.z()}},
-                         {"grasp", t.grasp},
-                         {"yaw_rad", t.yaw},
-                         {"uncalibrated_m", err[0]},
-                         {"knn_m", err[1]},
-                         {"parametric_m", err[2]},
-                         {"hybrid_m", err[3]}});
+  nlohmann::json test = MethodErrors(err[0], err[1], err[2], err[3]);
+  test.update({{"world", {t.world.x(), t.world.y(), t.world.z()}}, {"grasp", t.grasp}, {"yaw_rad", t.yaw}});
+  e->per_test.push_back(std::move(test));
 }
 
 }  // namespace
@@ -177,15 +178,13 @@ nlohmann::json ToJson(const HandEyeEvaluation& e) {
   if (e.protocol != HandEyeProtocol::kOutside) {
     reference = {{"uncalibrated_m", top ? 0.068 : 0.069}, {"knn_m", top ? 0.020 : 0.019}};
   }
-  return {{"protocol", HandEyeProtocolNames().Name(e.protocol)},
-          {"tests", e.tests},
-          {"failures", e.failures},
-          {"uncalibrated_m", e.uncalibrated_m},
-          {"knn_m", e.knn_m},
-          {"parametric_m", e.parametric_m},
-          {"hybrid_m", e.hybrid_m},
-          {"seed_reference", reference},
-          {"per_test", e.per_test}};
+  nlohmann::json out = MethodErrors(e.uncalibrated_m, e.knn_m, e.parametric_m, e.hybrid_m);
+  out.update({{"protocol", HandEyeProtocolNames().Name(e.protocol)},
+              {"tests", e.tests},
+              {"failures", e.failures},
+              {"seed_reference", reference},
+              {"per_test", e.per_test}});
+  return out;
 }
 
 namespace {
