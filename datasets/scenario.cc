@@ -88,4 +88,22 @@ SimulatedData RedrawSimulation(const std::filesystem::path& dataset_file, uint64
   return RunScenario(name, LoadRobotModel(o.robot_file), o, reporter);
 }
 
+void CheckSampleCounts(const std::string& scenario, int samples, int held_out) {
+  if (samples < 1 || samples > 100000 || held_out < 0 || held_out > 100000) {
+    throw InputError(samples < 1 || samples > 100000
+                         ? "--samples: " + scenario + " scenario: expected a number in [1, 100000], got " +
+                               std::to_string(samples)
+                         : "--held_out: " + scenario + " scenario: expected a number in [0, 100000], got " +
+                               std::to_string(held_out));
+  }
+}
+
+void DatasetFolder::WriteDataset(const RobotModel& truth, nlohmann::json meta) const {
+  namespace fs = std::filesystem;
+  SaveRobotModel(truth, dir / "truth.json");
+  meta["robot"] = fs::relative(fs::absolute(robot_file), fs::absolute(final_dir)).string();
+  meta["truth"] = "truth.json";
+  WriteJsonFile(dir / "dataset.json", meta);
+}
+
 }  // namespace calib

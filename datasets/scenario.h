@@ -7,11 +7,14 @@
 #include <cstdint>
 #include <filesystem>
 #include <functional>
+#include <memory>
 #include <nlohmann/json.hpp>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
+#include "datasets/io/json_reader.h"
 #include "models/base/reporter.h"
 #include "models/robot_model.h"
 
@@ -39,6 +42,54 @@ struct SimulatedData {
   // inside the dataset are taken from there).
   std::function<void(const std::filesystem::path& dir, const std::filesystem::path& final_dir)> write;
 };
+
+// What the scenarios measuring one frame against a reference frame (planar,
+// tracker) read alike: the seed, samples and held_out (S's defaults kept when
+// unset), and `frame`, `reference_frame` from the scenario's options; returns
+// their reader for the scenario's own keys. S has those five members.
+template <typename S>
+JsonObject ReadFrameScenario(const ScenarioOptions& o, S* s) {
+  s->seed = o.seed;
+  if (o.samples) s->samples = *o.samples;
+  if (o.held_out) s->held_out = *o.held_out;
+  JsonObject j(o.options, o.options_file, o.options_path);
+  s->frame = j.String("frame", s->frame);
+  s->reference_frame = j.String("reference_frame", s->reference_frame);
+  return j;
+}
+
+// Throws InputError naming the flag (--samples, else --held_out) and
+// `scenario` when samples lies outside [1, 100000] or held_out outside
+// [0, 100000].
+void CheckSampleCounts(const std::string& scenario, int samples, int held_out);
+
+// Where a scenario's dataset is written: into `dir`, which becomes
+// `final_dir` (relative paths inside the dataset are taken from there);
+// dataset.json names the nominal robot's `robot_file`.
+struct DatasetFolder {
+  std::filesystem::path dir, final_dir, robot_file;
+  // Writes truth.json (the simulated true robot) and dataset.json: `meta`
+  // with "robot" (robot_file relative to final_dir) and "truth" added.
+  void WriteDataset(const RobotModel& truth, nlohmann::json meta) const;
+};
+
+// A simulation's result: `summary`, and a write that calls
+// `write(folder, nominal)` with the folder of options.robot_file and a copy
+// of `nominal` (`write` holds the simulation itself).
+template <typename Write>
+SimulatedData MakeSimulatedData(std::string summary,
+                                const ScenarioOptions& options,
+                                const RobotModel& nominal,
+                                Write write) {
+  SimulatedData out;
+  out.summary = std::move(summary);
+  auto model = std::make_shared<const RobotModel>(nominal);
+  out.write = [write, robot = options.robot_file, model](const std::filesystem::path& dir,
+                                                         const std::filesystem::path& final_dir) {
+    write(DatasetFolder{dir, final_dir, robot}, *model);
+  };
+  return out;
+}
 
 struct Scenario {
   std::string description;

@@ -57,7 +57,7 @@ SimulatedData Run(const RobotModel& nominal, const ScenarioOptions& options, Rep
   const std::filesystem::path robot = options.robot_file;
   out.write = [system, placements, attempts, robot](const std::filesystem::path& dir,
                                                     const std::filesystem::path& final_dir) {
-    WriteHandEyeDataset(dir, final_dir, robot, *system, *placements, attempts);
+    WriteHandEyeDataset({dir, final_dir, robot}, *system, *placements, attempts);
   };
   return out;
 }

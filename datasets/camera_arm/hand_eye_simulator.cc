@@ -141,18 +141,18 @@ HandEyeSystem::HandEyeSystem(const RobotModel& nominal, const HandEyeScenario& s
   rest_[neck_vars_[1]] = -0.3;
 }
 
-std::vector<double> HandEyeSystem::ArmRest(const Eigen::Vector3d& target) const {
+IkSetup HandEyeSystem::ArmSetup(const Eigen::Vector3d& target) const {
   // The redundancy as a function of the target: the rest posture faces it.
-  std::vector<double> r = rest_;
-  r[arm_vars_[0]] = std::atan2(target.y(), target.x());
-  return r;
+  IkSetup arm{hand_path_, arm_vars_, rest_};
+  arm.rest[arm_vars_[0]] = std::atan2(target.y(), target.x());
+  return arm;
 }
 
 bool HandEyeSystem::Touch(const RobotModel& model,
                           const Eigen::Vector3d& command,
                           const Eigen::Matrix3d& R,
                           Eigen::Vector3d* hand) const {
-  const IkResult ik = SolvePose(model, hand_path_, command, R, ArmRest(command), arm_vars_, IkOptions());
+  const IkResult ik = SolvePose(model, ArmSetup(command), command, R, IkOptions());
   if (!ik.success) return false;
   const std::vector<double> q_real = errors_.Apply(truth_, ik.q);
   *hand = hand_path_.Evaluate(truth_, q_real.data()).topRightCorner<3, 1>();
@@ -162,7 +162,7 @@ bool HandEyeSystem::Touch(const RobotModel& model,
 bool HandEyeSystem::Sense(const Eigen::Vector3d& world, const Eigen::Vector3d& look_at, Sensing* out) {
   Eigen::Vector3d aim = look_at;
   for (int pass = 0; pass < 2; ++pass) {
-    const IkResult gaze = SolveGaze(nominal_, camera_path_, aim, rest_, neck_vars_, IkOptions());
+    const IkResult gaze = SolveGaze(nominal_, {camera_path_, neck_vars_, rest_}, aim, IkOptions());
     if (!gaze.success) return false;
     // The neck really goes where its (true) geometry takes the commanded angles.
     const Eigen::Matrix4d T = camera_path_.Evaluate(truth_, gaze.q.data());
@@ -184,7 +184,7 @@ Eigen::Vector3d HandEyeSystem::SensedPosition(const RobotModel& model, const Sen
 
 bool HandEyeSystem::Place(const Eigen::Vector3d& target, const std::string& grasp, double yaw, Placement* out) {
   const Eigen::Matrix3d R = GraspOrientation(grasp, yaw);
-  const IkResult ik = SolvePose(nominal_, hand_path_, target, R, ArmRest(target), arm_vars_, IkOptions());
+  const IkResult ik = SolvePose(nominal_, ArmSetup(target), target, R, IkOptions());
   if (!ik.success) return false;
   // The cube ends where the real arm puts it; the encoders read the command.
   const std::vector<double> q_real = errors_.Apply(truth_, ik.q);
@@ -204,43 +204,37 @@ bool HandEyeSystem::Place(const Eigen::Vector3d& target, const std::string& gras
   return true;
 }
 
-void WriteHandEyeDataset(const std::filesystem::path& dir,
-                         const std::filesystem::path& final_dir,
-                         const std::filesystem::path& robot_file,
+void WriteHandEyeDataset(const DatasetFolder& folder,
                          const HandEyeSystem& system,
                          const std::vector<HandEyeSystem::Placement>& placements,
                          int attempts) {
-  namespace fs = std::filesystem;
   std::vector<CameraArmSample> samples;
   int top = 0;
   for (const auto& p : placements) {
     samples.push_back(p.sample);
     top += p.sample.grasp == "top";
   }
-  WriteCameraArmSamples(dir / "samples.csv",
+  WriteCameraArmSamples(folder.dir / "samples.csv",
                         system.nominal(),
                         samples,
                         "cube placements: encoder angles [rad] of arm and neck, cube centre in the camera frame [m]");
-  SaveRobotModel(system.truth(), dir / "truth.json");
   nlohmann::json scenario = system.scenario().ToJson();
   scenario["joint_errors"] = system.joint_errors().ToJson();
-  WriteJsonFile(dir / "scenario.json", scenario);
+  WriteJsonFile(folder.dir / "scenario.json", scenario);
   nlohmann::json meta = {{"kind", "camera_arm"},
                          {"description", "Simulated cube placements of seed 002 on " + system.nominal().name},
-                               {"robot", fs::relative(fs::absolute(robot_file), fs::absolute(final_dir)).string()},
-                               {"hand_frame", "hand"},
-                               {"camera_frame", "camera"},
-                               {"samples", "samples.csv"},
-                               {"truth", "truth.json"},
-                               {"stereo", StereoJson(system.scenario().stereo)},
-                               {"simulation",
-                                {{"scenario", "scenario.json"},
-                                 {"placements", placements.size()},
-                                 {"attempts", attempts},
-                                 {"top_down", top},
-                                 {"side", static_cast<int>(placements.size()) - top}}}};
+                         {"hand_frame", "hand"},
+                         {"camera_frame", "camera"},
+                         {"samples", "samples.csv"},
+                         {"stereo", StereoJson(system.scenario().stereo)},
+                         {"simulation",
+                          {{"scenario", "scenario.json"},
+                           {"placements", placements.size()},
+                           {"attempts", attempts},
+                           {"top_down", top},
+                           {"side", static_cast<int>(placements.size()) - top}}}};
   PutStatedSigma(&meta, "encoder_sigma_rad", system.scenario().encoder_sigma_rad);  // the arm's and neck's
-  WriteJsonFile(dir / "dataset.json", meta);
+  folder.WriteDataset(system.truth(), meta);
 }
 
 std::vector<HandEyeSystem::Placement> HandEyeSystem::CollectCalibration(int* attempts) {

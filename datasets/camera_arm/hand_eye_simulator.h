@@ -18,6 +18,7 @@
 #include <vector>
 
 #include "datasets/camera_arm/camera_arm_dataset.h"
+#include "datasets/scenario.h"
 #include "datasets/simulators/inverse_kinematics.h"
 #include "datasets/simulators/joint_errors.h"
 #include "models/kinematic_path.h"
@@ -97,7 +98,8 @@ class HandEyeSystem {
   std::vector<Placement> CollectCalibration(int* attempts);
 
  private:
-  std::vector<double> ArmRest(const Eigen::Vector3d& target) const;
+  // The arm's IK towards `target`: from the rest posture turned to face it.
+  IkSetup ArmSetup(const Eigen::Vector3d& target) const;
   RobotModel nominal_, truth_;
   HandEyeScenario scenario_;
   JointErrorModel errors_;
@@ -107,13 +109,11 @@ class HandEyeSystem {
   std::vector<double> rest_;
 };
 
-// Writes a camera_arm dataset of `placements` into `dir`: dataset.json (with the
+// Writes a camera_arm dataset of `placements` into the folder: dataset.json (with the
 // stereo model), samples.csv, truth.json (the true geometry) and scenario.json
 // (everything needed to rebuild the true robot, its joint errors and the test
-// protocols). `robot_file` is named relative to `final_dir`.
-void WriteHandEyeDataset(const std::filesystem::path& dir,
-                         const std::filesystem::path& final_dir,
-                         const std::filesystem::path& robot_file,
+// protocols).
+void WriteHandEyeDataset(const DatasetFolder& folder,
                          const HandEyeSystem& system,
                          const std::vector<HandEyeSystem::Placement>& placements,
                          int attempts);

@@ -51,14 +51,7 @@ Setup ReadSetup(const ScenarioOptions& o, const RobotModel& nominal) {
   return s;
 }
 
-void Write(const std::filesystem::path& dir,
-           const std::filesystem::path& final_dir,
-           const std::filesystem::path& robot_file,
-           const RobotModel& nominal,
-           const Setup& s,
-           const ClosedLoopSimulation& sim) {
-  namespace fs = std::filesystem;
-  SaveRobotModel(sim.truth, dir / "truth.json");
+void Write(const DatasetFolder& folder, const RobotModel& nominal, const Setup& s, const ClosedLoopSimulation& sim) {
   ClosedLoopDataset ds;
   ds.touched_link = s.touch.touched_link;
   ds.touching_frame = s.touch.touching_frame;
@@ -73,7 +66,7 @@ void Write(const std::filesystem::path& dir,
     ds.contact_truth.push_back(sim.groups[g].contact);
     for (const std::vector<double>& q : sim.groups[g].q) ds.samples.push_back({q, static_cast<int>(g), 1.0});
   }
-  WriteClosedLoopSamples(dir / "samples.csv",
+  WriteClosedLoopSamples(folder.dir / "samples.csv",
                          nominal,
                          ds.groups,
                          ds.samples,
@@ -84,13 +77,11 @@ void Write(const std::filesystem::path& dir,
     AppendJointCells(q, &row);
     rows.push_back(std::move(row));
   }
-  WriteCsv(dir / "held_out.csv", JointHeader(nominal), rows, "held-out self-touch configurations (true angles)");
+  WriteCsv(folder.dir / "held_out.csv", JointHeader(nominal), rows, "held-out self-touch configurations (true angles)");
   nlohmann::json meta = ClosedLoopMetadata(ds);
   meta["description"] = "Simulated closed-loop contacts of " + nominal.name + " (a contact held while the arms move)";
-  meta["robot"] = fs::relative(fs::absolute(robot_file), fs::absolute(final_dir)).string();
   meta["samples"] = "samples.csv";
   meta["held_out"] = "held_out.csv";
-  meta["truth"] = "truth.json";
   PutStatedSigma(&meta, "position_sigma_m", sim.position_sigma_m);
   meta["simulation"] = {{"scenario", "closed_loop"},
                         {"seed", s.touch.seed},
@@ -101,13 +92,12 @@ void Write(const std::filesystem::path& dir,
                          {{"length_m", s.touch.length_perturbation_m}, {"angle_rad", s.touch.angle_perturbation_rad}}},
                         {"encoder_sigma_rad", s.touch.encoder_sigma_rad},
                         {"attempts", sim.attempts}};
-  WriteJsonFile(dir / "dataset.json", meta);
+  folder.WriteDataset(sim.truth, meta);
 }
 
 SimulatedData Run(const RobotModel& nominal, const ScenarioOptions& options, Reporter& reporter) {
   const Setup s = ReadSetup(options, nominal);
   auto sim = std::make_shared<ClosedLoopSimulation>(SimulateClosedLoop(nominal, s.touch, s.loop, reporter));
-  SimulatedData out;
   char line[300];
   std::snprintf(line,
                 sizeof line,
@@ -117,13 +107,9 @@ SimulatedData Run(const RobotModel& nominal, const ScenarioOptions& options, Rep
                 sim->held_out.size(),
                 sim->attempts,
                 sim->position_sigma_m * 1e3);
-  out.summary = line;
-  const std::filesystem::path robot = options.robot_file;
-  auto model = std::make_shared<RobotModel>(nominal);
-  out.write = [sim, s, robot, model](const std::filesystem::path& dir, const std::filesystem::path& final_dir) {
-    Write(dir, final_dir, robot, *model, s, *sim);
-  };
-  return out;
+  return MakeSimulatedData(line, options, nominal, [sim, s](const DatasetFolder& folder, const RobotModel& model) {
+    Write(folder, model, s, *sim);
+  });
 }
 
 const bool kRegistered = RegisterScenario(

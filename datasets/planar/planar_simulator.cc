@@ -95,12 +95,7 @@ bool TouchPlane(const RobotModel& truth,
 
 PlanarScenario PlanarScenario::FromOptions(const ScenarioOptions& o) {
   PlanarScenario s;
-  s.seed = o.seed;
-  if (o.samples) s.samples = *o.samples;
-  if (o.held_out) s.held_out = *o.held_out;
-  JsonObject j(o.options, o.options_file, o.options_path);
-  s.frame = j.String("frame", s.frame);
-  s.reference_frame = j.String("reference_frame", s.reference_frame);
+  JsonObject j = ReadFrameScenario(o, &s);
   s.planes = DefaultPlanes();
   if (j.Has("planes")) s.planes = ReadPlanes(j, "planes");
   if (j.Has("touch")) s.touch = j.Strings("touch");
@@ -117,11 +112,7 @@ PlanarScenario PlanarScenario::FromOptions(const ScenarioOptions& o) {
   s.encoder_sigma_rad = j.NumberIn("encoder_sigma_rad", s.encoder_sigma_rad, 0, 0.1, "rad");
   s.probe_sigma_m = j.NumberIn("probe_sigma_m", s.probe_sigma_m, 0, 0.01, "m");
   j.Finish();
-  if (s.samples < 1 || s.samples > 100000 || s.held_out < 0 || s.held_out > 100000) {
-    throw InputError(s.samples < 1 || s.samples > 100000
-                         ? "--samples: planar scenario: expected a number in [1, 100000], got " + std::to_string(s.samples)
-                         : "--held_out: planar scenario: expected a number in [0, 100000], got " + std::to_string(s.held_out));
-  }
+  CheckSampleCounts("planar", s.samples, s.held_out);
   return s;
 }
 
@@ -195,37 +186,31 @@ PlanarSimulation SimulatePlanar(const RobotModel& nominal, const PlanarScenario&
   return sim;
 }
 
-void WritePlanarSimulation(const std::filesystem::path& dir,
-                           const std::filesystem::path& final_dir,
-                           const std::filesystem::path& robot_file,
+void WritePlanarSimulation(const DatasetFolder& folder,
                            const RobotModel& nominal,
                            const PlanarScenario& s,
                            const PlanarSimulation& sim) {
-  namespace fs = std::filesystem;
-  SaveRobotModel(sim.truth, dir / "truth.json");
-  WritePlanarSamples(dir / "samples.csv",
+  WritePlanarSamples(folder.dir / "samples.csv",
                      nominal,
                      sim.planes,
                      sim.samples,
                      "plane touches: joint angles in rad (measured), signed distance from the plane [m]");
-  WritePlanarSamples(dir / "held_out.csv",
+  WritePlanarSamples(folder.dir / "held_out.csv",
                      nominal,
                      sim.planes,
                      sim.held_out,
                      "held-out configurations (true angles; plane and distance unused)");
   nlohmann::json meta = {{"kind", "planar"},
-                               {"description", "Simulated plane touches of " + nominal.name},
-                               {"robot", fs::relative(fs::absolute(robot_file), fs::absolute(final_dir)).string()},
-                               {"frame", s.frame},
-                               {"reference_frame", s.reference_frame},
-                               {"planes", PlanesJson(sim.planes)},
-                               {"plane_truth", PlanesJson(s.planes)},
-                               {"samples", "samples.csv"},
-                               {"held_out", "held_out.csv"},
-                               {"truth", "truth.json"},
-                               {"simulation", {{"scenario", s.ToJson()}, {"attempts", sim.attempts}}}};
+                         {"description", "Simulated plane touches of " + nominal.name},
+                         {"frame", s.frame},
+                         {"reference_frame", s.reference_frame},
+                         {"planes", PlanesJson(sim.planes)},
+                         {"plane_truth", PlanesJson(s.planes)},
+                         {"samples", "samples.csv"},
+                         {"held_out", "held_out.csv"},
+                         {"simulation", {{"scenario", s.ToJson()}, {"attempts", sim.attempts}}}};
   PutStatedSigma(&meta, "position_sigma_m", sim.position_sigma_m);
-  WriteJsonFile(dir / "dataset.json", meta);
+  folder.WriteDataset(sim.truth, meta);
 }
 
 namespace {
@@ -233,16 +218,13 @@ namespace {
 SimulatedData RunPlanar(const RobotModel& nominal, const ScenarioOptions& options, Reporter& reporter) {
   const PlanarScenario s = PlanarScenario::FromOptions(options);
   auto sim = std::make_shared<PlanarSimulation>(SimulatePlanar(nominal, s, reporter));
-  SimulatedData out;
-  out.summary = std::to_string(sim->samples.size()) + " plane touches in " + std::to_string(sim->attempts) +
-                " attempts, " + std::to_string(sim->held_out.size()) + " held-out configurations; position sigma " +
-                std::to_string(sim->position_sigma_m) + " m";
-  const std::filesystem::path robot = options.robot_file;
-  auto model = std::make_shared<RobotModel>(nominal);
-  out.write = [sim, s, robot, model](const std::filesystem::path& dir, const std::filesystem::path& final_dir) {
-    WritePlanarSimulation(dir, final_dir, robot, *model, s, *sim);
-  };
-  return out;
+  const std::string summary = std::to_string(sim->samples.size()) + " plane touches in " +
+                              std::to_string(sim->attempts) + " attempts, " + std::to_string(sim->held_out.size()) +
+                              " held-out configurations; position sigma " + std::to_string(sim->position_sigma_m) +
+                              " m";
+  return MakeSimulatedData(summary, options, nominal, [sim, s](const DatasetFolder& folder, const RobotModel& model) {
+    WritePlanarSimulation(folder, model, s, *sim);
+  });
 }
 
 const bool kRegistered = RegisterScenario(

@@ -50,9 +50,8 @@ struct PlanarSimulation {
 };
 
 PlanarSimulation SimulatePlanar(const RobotModel& nominal, const PlanarScenario& scenario, Reporter& reporter);
-void WritePlanarSimulation(const std::filesystem::path& dir,
-                           const std::filesystem::path& final_dir,
-                           const std::filesystem::path& robot_file,
+// Writes dataset.json, samples.csv, held_out.csv and truth.json into the folder.
+void WritePlanarSimulation(const DatasetFolder& folder,
                            const RobotModel& nominal,
                            const PlanarScenario& scenario,
                            const PlanarSimulation& sim);

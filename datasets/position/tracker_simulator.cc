@@ -212,12 +212,7 @@ std::vector<double> BoxCorner(JsonObject& j, const char* key, const std::vector<
 
 TrackerScenario TrackerScenario::FromOptions(const ScenarioOptions& o) {
   TrackerScenario s;
-  s.seed = o.seed;
-  if (o.samples) s.samples = *o.samples;
-  if (o.held_out) s.held_out = *o.held_out;
-  JsonObject j(o.options, o.options_file, o.options_path);
-  s.frame = j.String("frame", s.frame);
-  s.reference_frame = j.String("reference_frame", s.reference_frame);
+  JsonObject j = ReadFrameScenario(o, &s);
   s.reflector_parent = j.String("reflector_parent", s.reflector_parent);
   s.reflector_xyz = BoxCorner(j, "reflector_xyz", s.reflector_xyz);
   if (j.Has("truth")) {
@@ -251,11 +246,7 @@ TrackerScenario TrackerScenario::FromOptions(const ScenarioOptions& o) {
     std::snprintf(value, sizeof value, "%g", s.noise_m + 0.1 * s.noise_per_m);
     throw InputError(o.options_file + ": noise_m + noise_per_m x 0.1 m is " + value + " m, " + plausible::SigmaRule());
   }
-  if (s.samples < 1 || s.samples > 100000 || s.held_out < 0 || s.held_out > 100000) {
-    throw InputError(s.samples < 1 || s.samples > 100000
-                         ? "--samples: tracker scenario: expected a number in [1, 100000], got " + std::to_string(s.samples)
-                         : "--held_out: tracker scenario: expected a number in [0, 100000], got " + std::to_string(s.held_out));
-  }
+  CheckSampleCounts("tracker", s.samples, s.held_out);
   return s;
 }
 
@@ -459,30 +450,24 @@ Dataset TrackerDataset(const RobotModel& nominal,
 
 namespace {
 
-void WriteTracker(const std::filesystem::path& dir,
-                  const std::filesystem::path& final_dir,
-                  const std::filesystem::path& robot_file,
+void WriteTracker(const DatasetFolder& folder,
                   const RobotModel& nominal,
                   const TrackerScenario& s,
                   const TrackerSimulation& sim,
                   const nlohmann::json& added) {
-  namespace fs = std::filesystem;
-  SaveRobotModel(sim.truth, dir / "truth.json");
-  WritePositionSamples(dir / "samples.csv",
+  WritePositionSamples(folder.dir / "samples.csv",
                        nominal,
                        sim.samples,
                        "laser-tracker measurements: joint angles [rad] (recorded), reflector position in the tracker "
                        "frame [m], weight (sigma / sigma_i)^2");
   WritePositionSamples(
-      dir / "held_out.csv", nominal, sim.held_out, "held-out configurations (true angles and positions)");
+      folder.dir / "held_out.csv", nominal, sim.held_out, "held-out configurations (true angles and positions)");
   nlohmann::json meta = {{"kind", "position"},
                          {"description", "Simulated laser-tracker measurements of " + nominal.name},
-                         {"robot", fs::relative(fs::absolute(robot_file), fs::absolute(final_dir)).string()},
                          {"frame", s.frame},
                          {"reference_frame", s.reference_frame},
                          {"samples", "samples.csv"},
                          {"held_out", "held_out.csv"},
-                         {"truth", "truth.json"},
                          {"simulation",
                           {{"scenario", "tracker"},
                            {"options", s.ToJson()},
@@ -490,7 +475,7 @@ void WriteTracker(const std::filesystem::path& dir,
                            {"mean_range_m", sim.mean_range_m}}}};
   if (!added.empty()) meta["setup_frames"] = added;
   PutStatedSigma(&meta, "position_sigma_m", sim.position_sigma_m);
-  WriteJsonFile(dir / "dataset.json", meta);
+  folder.WriteDataset(sim.truth, meta);
 }
 
 SimulatedData RunTracker(const RobotModel& robot, const ScenarioOptions& options, Reporter& reporter) {
@@ -508,7 +493,6 @@ SimulatedData RunTracker(const RobotModel& robot, const ScenarioOptions& options
                       " (a job lists it under \"frames\": see setup_frames in dataset.json)");
   }
   auto sim = std::make_shared<TrackerSimulation>(SimulateTracker(nominal, s, reporter));
-  SimulatedData out;
   char line[300];
   std::snprintf(line,
                 sizeof line,
@@ -518,14 +502,10 @@ SimulatedData RunTracker(const RobotModel& robot, const ScenarioOptions& options
                 sim->held_out.size(),
                 sim->mean_range_m,
                 sim->position_sigma_m * 1e6);
-  out.summary = line;
-  const std::filesystem::path robot_path = options.robot_file;
-  auto model = std::make_shared<RobotModel>(nominal);
-  out.write = [sim, s, robot_file = robot_path, model, added](const std::filesystem::path& dir,
-                                                              const std::filesystem::path& final_dir) {
-    WriteTracker(dir, final_dir, robot_file, *model, s, *sim, added);
-  };
-  return out;
+  return MakeSimulatedData(
+      line, options, nominal, [sim, s, added](const DatasetFolder& folder, const RobotModel& model) {
+        WriteTracker(folder, model, s, *sim, added);
+      });
 }
 
 const bool kRegistered = RegisterScenario(

@@ -66,18 +66,16 @@ void Solve(const IkResidual& functor, const RobotModel& model, const IkOptions& 
 }
 
 IkResidual MakeFunctor(const RobotModel& model,
-                       const KinematicPath& path,
-                       const std::vector<double>& rest,
-                       const std::vector<int>& variables,
+                       const IkSetup& setup,
                        IkResidual::Mode mode,
                        const Eigen::Vector3d& point) {
   IkResidual f;
   f.mode = mode;
   f.point = point;
-  f.path = path;
-  f.values = path.BlockValues(model);
-  f.rest = rest;
-  f.variables = variables;
+  f.path = setup.path;
+  f.values = setup.path.BlockValues(model);
+  f.rest = setup.rest;
+  f.variables = setup.variables;
   return f;
 }
 
@@ -98,13 +96,11 @@ std::vector<double> TwoStage(IkResidual f, const RobotModel& model, const IkOpti
 }  // namespace
 
 IkResult SolvePose(const RobotModel& model,
-                   const KinematicPath& path,
+                   const IkSetup& setup,
                    const Eigen::Vector3d& position,
                    const Eigen::Matrix3d& orientation,
-                   const std::vector<double>& rest,
-                   const std::vector<int>& variables,
                    const IkOptions& options) {
-  IkResidual f = MakeFunctor(model, path, rest, variables, IkResidual::kPose, position);
+  IkResidual f = MakeFunctor(model, setup, IkResidual::kPose, position);
   f.orientation = orientation;
   IkResult r;
   // A start can sit on the symmetric saddle half a turn away about the last
@@ -118,10 +114,10 @@ IkResult SolvePose(const RobotModel& model,
   }
   for (const auto& [base, turn] : starts) {
     IkResidual g = f;
-    g.rest[variables.front()] += base;
-    g.rest[variables.back()] += turn;
+    g.rest[setup.variables.front()] += base;
+    g.rest[setup.variables.back()] += turn;
     r.q = TwoStage(g, model, options);
-    const Eigen::Matrix4d m = path.Evaluate(model, r.q.data());
+    const Eigen::Matrix4d m = setup.path.Evaluate(model, r.q.data());
     r.position_error_m = (m.topRightCorner<3, 1>() - position).norm();
     r.orientation_error_rad =
         Eigen::AngleAxisd(Eigen::Matrix3d(m.topLeftCorner<3, 3>().transpose() * orientation)).angle();
@@ -133,27 +129,23 @@ IkResult SolvePose(const RobotModel& model,
 }
 
 IkResult SolvePosition(const RobotModel& model,
-                       const KinematicPath& path,
+                       const IkSetup& setup,
                        const Eigen::Vector3d& position,
-                       const std::vector<double>& rest,
-                       const std::vector<int>& variables,
                        const IkOptions& options) {
   IkResult r;
-  r.q = TwoStage(MakeFunctor(model, path, rest, variables, IkResidual::kPosition, position), model, options);
-  r.position_error_m = (path.Evaluate(model, r.q.data()).topRightCorner<3, 1>() - position).norm();
+  r.q = TwoStage(MakeFunctor(model, setup, IkResidual::kPosition, position), model, options);
+  r.position_error_m = (setup.path.Evaluate(model, r.q.data()).topRightCorner<3, 1>() - position).norm();
   r.success = r.position_error_m < options.position_tolerance_m;
   return r;
 }
 
 IkResult SolveGaze(const RobotModel& model,
-                   const KinematicPath& path,
+                   const IkSetup& setup,
                    const Eigen::Vector3d& target,
-                   const std::vector<double>& rest,
-                   const std::vector<int>& variables,
                    const IkOptions& options) {
   IkResult r;
-  r.q = TwoStage(MakeFunctor(model, path, rest, variables, IkResidual::kGaze, target), model, options);
-  const Eigen::Matrix4d m = path.Evaluate(model, r.q.data());
+  r.q = TwoStage(MakeFunctor(model, setup, IkResidual::kGaze, target), model, options);
+  const Eigen::Matrix4d m = setup.path.Evaluate(model, r.q.data());
   const Eigen::Vector3d c = m.topLeftCorner<3, 3>().transpose() * (target - m.topRightCorner<3, 1>());
   r.orientation_error_rad = std::atan2(std::hypot(c.x(), c.y()), c.z());
   r.success =

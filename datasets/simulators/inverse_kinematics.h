@@ -62,32 +62,36 @@ struct IkResult {
   double orientation_error_rad = 0;
 };
 
-// Moves `variables` of `rest` so that path's end frame (root -> hand) reaches
-// `position` with rotation `orientation` (root frame).
+// What an IK solve moves and from where: `variables` of the posture `rest`
+// (all the model's variables; every solve starts there and the redundancy is
+// pulled towards it), so that the end frame of `path` (root -> hand or
+// camera) meets the task.
+struct IkSetup {
+  KinematicPath path;
+  std::vector<int> variables;
+  std::vector<double> rest;
+};
+
+// Moves the setup's variables so that path's end frame reaches `position`
+// with rotation `orientation` (root frame).
 IkResult SolvePose(const RobotModel& model,
-                   const KinematicPath& path,
+                   const IkSetup& setup,
                    const Eigen::Vector3d& position,
                    const Eigen::Matrix3d& orientation,
-                   const std::vector<double>& rest,
-                   const std::vector<int>& variables,
                    const IkOptions& options);
 
 // The same for the position alone (the orientation left to the redundancy,
 // resolved towards `rest`).
 IkResult SolvePosition(const RobotModel& model,
-                       const KinematicPath& path,
+                       const IkSetup& setup,
                        const Eigen::Vector3d& position,
-                       const std::vector<double>& rest,
-                       const std::vector<int>& variables,
                        const IkOptions& options);
 
-// Moves `variables` so that `target` (root frame) lies on the optical axis
-// (z) of path's end frame (root -> camera), in front of it.
+// Moves the setup's variables so that `target` (root frame) lies on the
+// optical axis (z) of path's end frame (root -> camera), in front of it.
 IkResult SolveGaze(const RobotModel& model,
-                   const KinematicPath& path,
+                   const IkSetup& setup,
                    const Eigen::Vector3d& target,
-                   const std::vector<double>& rest,
-                   const std::vector<int>& variables,
                    const IkOptions& options);
 
 }  // namespace calib

@@ -69,14 +69,9 @@ SimulatedData Run(const RobotModel& nominal, const ScenarioOptions& options, Rep
                 sim->attempts,
                 100.0 * sim->successes / sim->attempts,
                 sim->position_sigma_m);
-  SimulatedData out;
-  out.summary = line;
-  const std::filesystem::path robot = options.robot_file;
-  auto model = std::make_shared<RobotModel>(nominal);
-  out.write = [sim, o, robot, model](const std::filesystem::path& dir, const std::filesystem::path& final_dir) {
-    WriteSelfTouchDataset(dir, final_dir, robot, *model, o, *sim);
-  };
-  return out;
+  return MakeSimulatedData(line, options, nominal, [sim, o](const DatasetFolder& folder, const RobotModel& model) {
+    WriteSelfTouchDataset(folder, model, o, *sim);
+  });
 }
 
 const bool kRegistered = RegisterScenario(

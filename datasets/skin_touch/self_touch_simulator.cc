@@ -134,37 +134,33 @@ RobotModel PerturbRobot(const RobotModel& nominal, double length_m, double angle
 }
 
 SelfTouchSolution SolveSelfTouch(const RobotModel& robot,
-                                 const KinematicPath& path,
-                                 const Eigen::Vector3d& contact,
-                                 const Eigen::Vector3d& normal,
+                                 const SelfTouchChain& chain,
+                                 const SkinContact& target,
                                  const std::vector<double>& q_start,
-                                 const std::vector<int>& ik_variables,
-                                 const std::vector<double>& lower,
-                                 const std::vector<double>& upper,
                                  const SelfTouchOptions& options) {
   SelfTouchIkResidual functor;
-  functor.path = path;
-  functor.values = path.BlockValues(robot);
+  functor.path = chain.path;
+  functor.values = chain.path.BlockValues(robot);
   functor.q_base = q_start;
-  functor.ik_variables = ik_variables;
-  functor.contact = contact;
-  functor.normal = normal;
+  functor.ik_variables = chain.ik_variables;
+  functor.contact = target.point;
+  functor.normal = target.normal;
   std::vector<double> x;
-  for (int v : ik_variables) x.push_back(q_start[v]);
+  for (int v : chain.ik_variables) x.push_back(q_start[v]);
   // Stage 1: orientation and position together (1 mm weighs like |z + n| = 1).
   functor.w_p = 1e3;
   functor.w_o = 1.0;
-  RunIkStage(functor, &x, lower, upper);
+  RunIkStage(functor, &x, chain.lower, chain.upper);
   // Stage 2: close the contact, orientation only as a tie-breaker.
   functor.w_o = 1e-3;
-  RunIkStage(functor, &x, lower, upper);
+  RunIkStage(functor, &x, chain.lower, chain.upper);
 
   SelfTouchSolution sol;
   sol.q = q_start;
-  for (size_t k = 0; k < ik_variables.size(); ++k) sol.q[ik_variables[k]] = x[k];
-  const Eigen::Matrix4d m = path.Evaluate(robot, sol.q.data());
-  sol.position_error_m = (m.topRightCorner<3, 1>() - contact).norm();
-  const double c = std::clamp(-m.block<3, 1>(0, 2).dot(normal), -1.0, 1.0);
+  for (size_t k = 0; k < chain.ik_variables.size(); ++k) sol.q[chain.ik_variables[k]] = x[k];
+  const Eigen::Matrix4d m = chain.path.Evaluate(robot, sol.q.data());
+  sol.position_error_m = (m.topRightCorner<3, 1>() - target.point).norm();
+  const double c = std::clamp(-m.block<3, 1>(0, 2).dot(target.normal), -1.0, 1.0);
   sol.normal_angle_rad = std::acos(c);
   sol.success =
       sol.position_error_m < options.position_tolerance_m && sol.normal_angle_rad < options.max_normal_angle_rad;
@@ -174,13 +170,21 @@ SelfTouchSolution SolveSelfTouch(const RobotModel& robot,
 namespace {
 
 // What every attempt shares: the floating-base path, the solver's variables
-// and bounds, and the taxels of the touched link.
-struct TouchSetup {
-  KinematicPath path;
+// and bounds, the posture of the others, and the taxels of the touched link.
+struct TouchSetup : SelfTouchChain {
   std::vector<double> q_base;
-  std::vector<int> ik_variables;
-  std::vector<double> lower, upper;
   std::vector<const Taxel*> taxels;
+
+  // A taxel to touch, drawn uniformly.
+  const Taxel& RandomTaxel(std::mt19937_64* rng) const {
+    return *taxels[std::uniform_int_distribution<size_t>(0, taxels.size() - 1)(*rng)];
+  }
+  // A solver start: q_base with every IK variable drawn uniformly within its bounds.
+  std::vector<double> RandomStart(std::mt19937_64* rng) const {
+    std::vector<double> q = q_base;
+    for (size_t k = 0; k < ik_variables.size(); ++k) q[ik_variables[k]] = Uniform(rng, lower[k], upper[k]);
+    return q;
+  }
 };
 
 TouchSetup MakeSetup(const RobotModel& truth, const SelfTouchOptions& options) {
@@ -212,6 +216,23 @@ Eigen::Vector3d DrawContact(const Taxel& target, const SelfTouchOptions& options
   const double radius = options.contact_offset_m * std::sqrt(Uniform(rng, 0, 1));
   const double phi = Uniform(rng, 0, 2 * M_PI);
   return target.position + radius * (std::cos(phi) * u + std::sin(phi) * w);
+}
+
+// One self-touch attempt: a random taxel, a contact drawn near it, the solver
+// from a random start (in that draw order).
+struct TouchAttempt {
+  Eigen::Vector3d contact;
+  SelfTouchSolution sol;
+};
+TouchAttempt TryTouch(const RobotModel& truth,
+                      const TouchSetup& setup,
+                      const SelfTouchOptions& options,
+                      std::mt19937_64* rng) {
+  const Taxel& target = setup.RandomTaxel(rng);
+  TouchAttempt a;
+  a.contact = DrawContact(target, options, rng);
+  a.sol = SolveSelfTouch(truth, setup, {a.contact, target.normal}, setup.RandomStart(rng), options);
+  return a;
 }
 
 // Recorded angles: the solution plus encoder noise, redrawn until within the limits.
@@ -246,14 +267,7 @@ SelfTouchSimulation SimulateSelfTouch(const RobotModel& nominal, const SelfTouch
   while (sim.successes < wanted && sim.attempts < max_attempts) {
     ThrowIfInterrupted("simulating self-touches");
     ++sim.attempts;
-    const Taxel& target = *setup.taxels[std::uniform_int_distribution<size_t>(0, setup.taxels.size() - 1)(rng)];
-    const Eigen::Vector3d contact = DrawContact(target, options, &rng);
-    std::vector<double> q_start = setup.q_base;
-    for (size_t k = 0; k < setup.ik_variables.size(); ++k) {
-      q_start[setup.ik_variables[k]] = Uniform(&rng, setup.lower[k], setup.upper[k]);
-    }
-    const SelfTouchSolution sol = SolveSelfTouch(
-        truth, setup.path, contact, target.normal, q_start, setup.ik_variables, setup.lower, setup.upper, options);
+    const auto [contact, sol] = TryTouch(truth, setup, options, &rng);
     if (!sol.success) continue;  // failed attempts are discarded, as in the seed
     SkinTouchSample s;
     for (const Taxel* t : setup.taxels) {
@@ -309,29 +323,23 @@ SelfTouchSimulation SimulateSelfTouch(const RobotModel& nominal, const SelfTouch
   return sim;
 }
 
-void WriteSelfTouchDataset(const std::filesystem::path& dir,
-                           const std::filesystem::path& final_dir,
-                           const std::filesystem::path& robot_file,
+void WriteSelfTouchDataset(const DatasetFolder& folder,
                            const RobotModel& nominal,
                            const SelfTouchOptions& o,
                            const SelfTouchSimulation& sim) {
-  namespace fs = std::filesystem;
-  SaveRobotModel(sim.truth, dir / "truth.json");
   const std::string comment = "joint angles in rad; taxels: activated taxel ids of robot " + nominal.name;
-  WriteSkinTouchSamples(dir / "samples.csv", nominal, sim.samples, comment + " (measured)");
-  WriteSkinTouchSamples(dir / "held_out.csv", nominal, sim.held_out, comment + " (true angles)");
+  WriteSkinTouchSamples(folder.dir / "samples.csv", nominal, sim.samples, comment + " (measured)");
+  WriteSkinTouchSamples(folder.dir / "held_out.csv", nominal, sim.held_out, comment + " (true angles)");
   const double rate = sim.attempts ? static_cast<double>(sim.successes) / sim.attempts : 0.0;
   nlohmann::json out = {
       {"kind", "skin_touch"},
       {"description", "Simulated self-touch of " + nominal.name + " (seed 000 protocol)"},
-      {"robot", fs::relative(fs::absolute(robot_file), fs::absolute(final_dir)).string()},
       {"touched_chain", nominal.chains[nominal.JointAttachment(nominal.JointIndex(o.touched_link)).chain].name},
       {"touched_link", o.touched_link},
       {"touching_chain", TouchingChain(nominal, o.touching_frame)},
       {"touching_frame", o.touching_frame},
       {"samples", "samples.csv"},
       {"held_out", "held_out.csv"},
-      {"truth", "truth.json"},
       {"simulation",
        {{"seed", o.seed},
         {"truth_perturbation", {{"length_m", o.length_perturbation_m}, {"angle_rad", o.angle_perturbation_rad}}},
@@ -365,7 +373,7 @@ void WriteSelfTouchDataset(const std::filesystem::path& dir,
     out["simulation"]["outliers"] = sim.outliers;  // sample indices of the wrong contacts
   }
   PutStatedSigma(&out, "position_sigma_m", sim.position_sigma_m);
-  WriteJsonFile(dir / "dataset.json", out);
+  folder.WriteDataset(sim.truth, out);
 }
 
 bool ClosedLoopOptions::IsValid(std::string* error) const {
@@ -391,13 +399,6 @@ ClosedLoopSimulation SimulateClosedLoop(const RobotModel& nominal,
   const RobotModel& truth = sim.truth;
   const TouchSetup setup = MakeSetup(truth, touch);
   std::normal_distribution<double> encoder(0.0, touch.encoder_sigma_rad), unit(0.0, 1.0);
-  auto random_start = [&] {
-    std::vector<double> q = setup.q_base;
-    for (size_t k = 0; k < setup.ik_variables.size(); ++k) {
-      q[setup.ik_variables[k]] = Uniform(&rng, setup.lower[k], setup.upper[k]);
-    }
-    return q;
-  };
   double sum_sq = 0;
   int recorded = 0;
   const int max_group_attempts = 20 * loop.groups;
@@ -408,7 +409,7 @@ ClosedLoopSimulation SimulateClosedLoop(const RobotModel& nominal,
                        std::to_string(loop.configurations) + " configurations each");
     }
     ThrowIfInterrupted("simulating closed-loop contacts");
-    const Taxel& target = *setup.taxels[std::uniform_int_distribution<size_t>(0, setup.taxels.size() - 1)(rng)];
+    const Taxel& target = setup.RandomTaxel(&rng);
     ClosedLoopGroup g;
     g.taxel = target.id;
     g.contact = DrawContact(target, touch, &rng);
@@ -421,8 +422,7 @@ ClosedLoopSimulation SimulateClosedLoop(const RobotModel& nominal,
     for (int a = 0; a < budget && static_cast<int>(g.q.size()) < loop.configurations; ++a) {
       ++sim.attempts;
       const Eigen::Vector3d held = g.contact + loop.contact_sigma_m * Eigen::Vector3d(unit(rng), unit(rng), unit(rng));
-      const SelfTouchSolution sol = SolveSelfTouch(
-          truth, setup.path, held, target.normal, random_start(), setup.ik_variables, setup.lower, setup.upper, touch);
+      const SelfTouchSolution sol = SolveSelfTouch(truth, setup, {held, target.normal}, setup.RandomStart(&rng), touch);
       if (!sol.success) continue;
       std::vector<double> q = NoisyAngles(truth, sol.q, &encoder, &rng);
       sum_sq += (setup.path.Evaluate(truth, q.data()).topRightCorner<3, 1>() - g.contact).squaredNorm();
@@ -439,11 +439,8 @@ ClosedLoopSimulation SimulateClosedLoop(const RobotModel& nominal,
   while (static_cast<int>(sim.held_out.size()) < touch.num_held_out) {
     ThrowIfInterrupted("simulating closed-loop contacts");
     ++sim.attempts;
-    const Taxel& target = *setup.taxels[std::uniform_int_distribution<size_t>(0, setup.taxels.size() - 1)(rng)];
-    const Eigen::Vector3d contact = DrawContact(target, touch, &rng);
-    const SelfTouchSolution sol = SolveSelfTouch(
-        truth, setup.path, contact, target.normal, random_start(), setup.ik_variables, setup.lower, setup.upper, touch);
-    if (sol.success) sim.held_out.push_back(sol.q);
+    const TouchAttempt attempt = TryTouch(truth, setup, touch, &rng);
+    if (attempt.sol.success) sim.held_out.push_back(attempt.sol.q);
   }
   return sim;
 }

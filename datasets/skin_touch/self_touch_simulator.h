@@ -12,6 +12,7 @@
 #include <string>
 #include <vector>
 
+#include "datasets/scenario.h"
 #include "datasets/skin_touch/skin_touch_dataset.h"
 #include "models/base/reporter.h"
 #include "models/kinematic_path.h"
@@ -55,10 +56,20 @@ const std::vector<std::string>& IcubSelfTouchJoints();
 // the stated amounts.
 RobotModel PerturbRobot(const RobotModel& nominal, double length_m, double angle_rad, std::mt19937_64* rng);
 
-// The seed's self-touch solver (eq. 2) on `path` (touched link -> fingertip):
-// bring the fingertip onto `contact` with its z axis as close as possible to
-// -normal, every joint within [lower, upper]. Solved with Ceres: a weighted
-// orientation + position stage, then a position-only polish.
+// What the self-touch solver moves: `ik_variables` (the variables of `path`,
+// touched link -> fingertip, less the fixed ones) within [lower, upper] (one
+// entry per IK variable).
+struct SelfTouchChain {
+  KinematicPath path;
+  std::vector<int> ik_variables;
+  std::vector<double> lower, upper;
+};
+
+// The seed's self-touch solver (eq. 2) on `chain` from `q_start` (all model
+// variables): bring the fingertip onto `target.point` with its z axis as
+// close as possible to -target.normal (touched link's frame), every IK
+// variable within its bounds. Solved with Ceres: a weighted orientation +
+// position stage, then a position-only polish.
 struct SelfTouchSolution {
   bool success = false;
   std::vector<double> q;  // all model variables
@@ -66,13 +77,9 @@ struct SelfTouchSolution {
   double normal_angle_rad = 0;  // angle between z_tip and -normal
 };
 SelfTouchSolution SolveSelfTouch(const RobotModel& robot,
-                                 const KinematicPath& path,
-                                 const Eigen::Vector3d& contact,
-                                 const Eigen::Vector3d& normal,
+                                 const SelfTouchChain& chain,
+                                 const SkinContact& target,
                                  const std::vector<double>& q_start,
-                                 const std::vector<int>& ik_variables,
-                                 const std::vector<double>& lower,
-                                 const std::vector<double>& upper,
                                  const SelfTouchOptions& options);
 
 struct SelfTouchSimulation {
@@ -89,13 +96,9 @@ struct SelfTouchSimulation {
   std::vector<int> outliers;         // indices into samples of the wrong contacts
 };
 
-// Progress (done, wanted) is reported through `progress` when not null.
-// Writes dataset.json, samples.csv, held_out.csv and truth.json into `dir`;
-// the metadata names `robot_file` relative to `final_dir`, where the folder
-// will live (it may be written elsewhere first).
-void WriteSelfTouchDataset(const std::filesystem::path& dir,
-                           const std::filesystem::path& final_dir,
-                           const std::filesystem::path& robot_file,
+// Writes dataset.json, samples.csv, held_out.csv and truth.json into the
+// folder (written elsewhere first, it names the robot from its final place).
+void WriteSelfTouchDataset(const DatasetFolder& folder,
                            const RobotModel& nominal,
                            const SelfTouchOptions& options,
                            const SelfTouchSimulation& sim);
