@@ -474,7 +474,7 @@ TEST(Generalisation, ACubeAtOneOrientationPredictsItsWorkspaceError) {
     for (double y : {-0.15, -0.05, 0.05, 0.15}) {
       for (double z : {0.2, 0.3, 0.4, 0.5}) {
         const IkResult r =
-            SolvePose(nominal, *to_reflector, Eigen::Vector3d(x, y, z), R, start, to_reflector->Variables(), ik);
+            SolvePose(nominal, {*to_reflector, to_reflector->Variables(), start}, Eigen::Vector3d(x, y, z), R, ik);
         if (!r.success) continue;
         start = r.q;
         for (size_t v = 0; v < r.q.size(); ++v) csv += (v ? "," : "") + FormatNumber(r.q[v]);

@@ -58,9 +58,9 @@ std::filesystem::path Placements(const std::string& sensor, double pixel_sigma, 
     std::vector<double> r = rest;
     r[arm[0]] = std::atan2(target.y(), target.x());
     const Eigen::Matrix3d R = Eigen::AngleAxisd(uyaw(rng), Eigen::Vector3d::UnitZ()).toRotationMatrix() * down;
-    const IkResult a = SolvePose(truth, to_hand, target, R, r, arm, o);
+    const IkResult a = SolvePose(truth, {to_hand, arm, r}, target, R, o);
     if (!a.success) continue;
-    const IkResult g = SolveGaze(truth, to_cam, target, a.q, neck, o);
+    const IkResult g = SolveGaze(truth, {to_cam, neck, a.q}, target, o);
     if (!g.success) continue;
     CameraArmSample s;
     s.q = g.q;

@@ -29,7 +29,7 @@ std::filesystem::path Simulate(const SelfTouchOptions& o, const std::string& nam
   const SelfTouchSimulation sim = SimulateSelfTouch(nominal, o);
   EXPECT_EQ(static_cast<int>(sim.samples.size()), o.num_samples);
   EXPECT_EQ(static_cast<int>(sim.held_out.size()), o.num_held_out);
-  WriteSelfTouchDataset(dir, dir, Source("models/robots/icub_v1.json"), nominal, o, sim);
+  WriteSelfTouchDataset({dir, dir, Source("models/robots/icub_v1.json")}, nominal, o, sim);
   return dir;
 }
 

@@ -24,14 +24,8 @@
 #include "tests/job_fixture.h"
 #include "tests/test_util.h"
 
-namespace calib {
+namespace calib::test {
 namespace {
-
-using test::Calib;
-using test::ReadText;
-using test::ScratchDir;
-using test::Source;
-using test::WriteFile;
 
 const std::vector<std::string>& kFree = IcubSelfTouchJoints();
 
@@ -383,4 +377,4 @@ TEST(JointCorrections, MistakesAreNamed) {
 }
 
 }  // namespace
-}  // namespace calib
+}  // namespace calib::test

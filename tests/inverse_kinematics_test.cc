@@ -48,7 +48,7 @@ TEST(InverseKinematics, ArmReachesTableTargetsTopDown) {
       // The rest posture faces the target (the redundancy as a function of it).
       std::vector<double> rest = a.rest;
       rest[a.arm_vars[0]] = std::atan2(y, x);
-      const IkResult r = SolvePose(a.model, a.hand, p, TopDown(), rest, a.arm_vars, o);
+      const IkResult r = SolvePose(a.model, {a.hand, a.arm_vars, rest}, p, TopDown(), o);
       if (!r.success) continue;
       ++reached;
       const Eigen::Matrix4d T = a.hand.Evaluate(a.model, r.q.data());
@@ -67,9 +67,10 @@ TEST(InverseKinematics, RedundancyIsAFunctionOfTheTarget) {
   const Arms a;
   IkOptions o;
   const Eigen::Vector3d p(0.55, 0.1, -0.19);
-  const IkResult r1 = SolvePose(a.model, a.hand, p, TopDown(), a.rest, a.arm_vars, o);
-  const IkResult r2 = SolvePose(a.model, a.hand, p, TopDown(), a.rest, a.arm_vars, o);
-  const IkResult r3 = SolvePose(a.model, a.hand, p + Eigen::Vector3d(0.005, 0, 0), TopDown(), a.rest, a.arm_vars, o);
+  const IkSetup arm{a.hand, a.arm_vars, a.rest};
+  const IkResult r1 = SolvePose(a.model, arm, p, TopDown(), o);
+  const IkResult r2 = SolvePose(a.model, arm, p, TopDown(), o);
+  const IkResult r3 = SolvePose(a.model, arm, p + Eigen::Vector3d(0.005, 0, 0), TopDown(), o);
   ASSERT_TRUE(r1.success && r3.success);
   double same = 0, near = 0;
   for (int v : a.arm_vars) {
@@ -84,7 +85,7 @@ TEST(InverseKinematics, NeckPointsTheCameraAtTheTarget) {
   const Arms a;
   IkOptions o;
   for (const Eigen::Vector3d& t : {Eigen::Vector3d(0.5, -0.3, -0.25), Eigen::Vector3d(0.8, 0.3, -0.25)}) {
-    const IkResult r = SolveGaze(a.model, a.camera, t, a.rest, a.neck_vars, o);
+    const IkResult r = SolveGaze(a.model, {a.camera, a.neck_vars, a.rest}, t, o);
     ASSERT_TRUE(r.success);
     const Eigen::Matrix4d T = a.camera.Evaluate(a.model, r.q.data());
     const Eigen::Vector3d c = T.topLeftCorner<3, 3>().transpose() * (t - T.topRightCorner<3, 1>());

@@ -11,13 +11,8 @@
 #include "tests/job_fixture.h"
 #include "tests/test_util.h"
 
-namespace calib {
+namespace calib::test {
 namespace {
-
-using test::Calib;
-using test::ReadText;
-using test::ScratchDir;
-using test::Source;
 
 nlohmann::json RunWith(const std::filesystem::path& dir,
                        const std::string& data,
@@ -63,4 +58,4 @@ TEST(Outliers, ARobustLossReachesTheCleanFloorAndTheRunListsThem) {
 }
 
 }  // namespace
-}  // namespace calib
+}  // namespace calib::test

@@ -9,14 +9,8 @@
 
 #include "tests/test_util.h"
 
-namespace calib {
+namespace calib::test {
 namespace {
-
-using test::Calib;
-using test::ReadText;
-using test::ScratchDir;
-using test::Source;
-using test::WriteFile;
 
 nlohmann::json Exp1With(const std::string& validation) {
   nlohmann::json j = nlohmann::json::parse(ReadText(Source("examples/seed1/exp1.json")));
@@ -128,4 +122,4 @@ TEST(Fusion, SkinTouchesAndClosedLoopsOnOneIcub) {
 }
 
 }  // namespace
-}  // namespace calib
+}  // namespace calib::test

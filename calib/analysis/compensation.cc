@@ -166,14 +166,9 @@ IkResult SolveTarget(const Compensation& c, size_t r, std::vector<double>* start
   }
   IkOptions ik;
   ik.limit_margin_rad = 0;
-  return t.positions ? SolvePosition(c.calibrated, c.calibrated_path, *position, *start, c.vars, ik)
-                     : SolvePose(c.calibrated,
-                                 c.calibrated_path,
-                                 *position,
-                                 wanted_nominal.topLeftCorner<3, 3>(),
-                                 *start,
-                                 c.vars,
-                                 ik);
+  const IkSetup setup{c.calibrated_path, c.vars, *start};
+  return t.positions ? SolvePosition(c.calibrated, setup, *position, ik)
+                     : SolvePose(c.calibrated, setup, *position, wanted_nominal.topLeftCorner<3, 3>(), ik);
 }
 
 bool InsideLimits(const RobotModel& m, const std::vector<int>& vars, const std::vector<double>& q) {
