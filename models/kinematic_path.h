@@ -123,8 +123,8 @@ class KinematicPath {
   template <typename T>
   static Matrix4<T> LinkTransformTrig(
       const PathStep& s, const T* p, const T& st, const T& ct, const T& sa, const T& ca) {
-    if (s.reversed) return ModifiedDhMatrixTrig<T>(-p[kDhA], -p[kDhD], -st, ct, -sa, ca);  // rDH
-    return DhMatrixTrig<T>(p[kDhA], p[kDhD], st, ct, sa, ca);
+    if (s.reversed) return DhMatrixTrig<DhForm::kModified, T>(-p[kDhA], -p[kDhD], -st, ct, -sa, ca);  // rDH
+    return DhMatrixTrig<DhForm::kStandard, T>(p[kDhA], p[kDhD], st, ct, sa, ca);
   }
   // A frame step with its translation `t` and unit quaternion `r` (x, y, z, w).
   template <typename T>

@@ -42,40 +42,40 @@ SinCosPair<T> SinCosOf(const T& x) {
   return r;
 }
 
-// Standard (distal) DH link: A = Rz(theta) Tz(d) Tx(a) Rx(alpha), the seed's dDH,
-// from the sines and cosines of theta and alpha.
-template <typename T>
+// The two DH link forms, from the sines and cosines of theta and alpha:
+// standard (distal) DH, A = Rz(theta) Tz(d) Tx(a) Rx(alpha), the seed's dDH;
+// Craig's modified DH, A = Rx(alpha) Tx(a) Rz(theta) Tz(d), a and alpha those
+// of the link before the joint.
+enum class DhForm { kStandard, kModified };
+template <DhForm kForm, typename T>
 Matrix4<T> DhMatrixTrig(const T& a, const T& d, const T& st, const T& ct, const T& sa, const T& ca) {
   Matrix4<T> m;
-  m << ct, -st * ca, st * sa, a * ct,  //
-      st, ct * ca, -ct * sa, a * st,   //
-      T(0), sa, ca, d,                 //
-      T(0), T(0), T(0), T(1);
+  if constexpr (kForm == DhForm::kStandard) {
+    m << ct, -st * ca, st * sa, a * ct,  //
+        st, ct * ca, -ct * sa, a * st,   //
+        T(0), sa, ca, d,                 //
+        T(0), T(0), T(0), T(1);
+  } else {
+    m << ct, -st, T(0), a,               //
+        st * ca, ct * ca, -sa, -d * sa,  //
+        st * sa, ct * sa, ca, d * ca,    //
+        T(0), T(0), T(0), T(1);
+  }
   return m;
+}
+template <DhForm kForm, typename T>
+Matrix4<T> DhFormMatrix(const T& a, const T& d, const T& alpha, const T& theta) {
+  const auto [st, ct] = SinCosOf(theta);
+  const auto [sa, ca] = SinCosOf(alpha);
+  return DhMatrixTrig<kForm, T>(a, d, st, ct, sa, ca);
 }
 template <typename T>
 Matrix4<T> DhMatrix(const T& a, const T& d, const T& alpha, const T& theta) {
-  const auto [st, ct] = SinCosOf(theta);
-  const auto [sa, ca] = SinCosOf(alpha);
-  return DhMatrixTrig<T>(a, d, st, ct, sa, ca);
-}
-
-// Craig's modified DH link: A = Rx(alpha) Tx(a) Rz(theta) Tz(d), a and alpha
-// those of the link before the joint; from the sines and cosines of theta and alpha.
-template <typename T>
-Matrix4<T> ModifiedDhMatrixTrig(const T& a, const T& d, const T& st, const T& ct, const T& sa, const T& ca) {
-  Matrix4<T> m;
-  m << ct, -st, T(0), a,               //
-      st * ca, ct * ca, -sa, -d * sa,  //
-      st * sa, ct * sa, ca, d * ca,    //
-      T(0), T(0), T(0), T(1);
-  return m;
+  return DhFormMatrix<DhForm::kStandard, T>(a, d, alpha, theta);
 }
 template <typename T>
 Matrix4<T> ModifiedDhMatrix(const T& a, const T& d, const T& alpha, const T& theta) {
-  const auto [st, ct] = SinCosOf(theta);
-  const auto [sa, ca] = SinCosOf(alpha);
-  return ModifiedDhMatrixTrig<T>(a, d, st, ct, sa, ca);
+  return DhFormMatrix<DhForm::kModified, T>(a, d, alpha, theta);
 }
 
 // The seed's rDH matrix (Roncone et al. 2014, after eq. 1): the inverse of a
