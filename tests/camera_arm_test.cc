@@ -68,8 +68,8 @@ std::filesystem::path Placements(const std::string& sensor, double pixel_sigma, 
     s.p_camera = pixel_sigma > 0 ? stereo.Sense(p, &rng) : p;
     (samples.size() < 60 ? samples : held_out).push_back(s);
   }
-  WriteCameraArmSamples(dir / "samples.csv", nominal, samples, "test placements");
-  WriteCameraArmSamples(dir / "held_out.csv", nominal, held_out, "test placements");
+  WriteSampleCsv(dir / "samples.csv", nominal, CameraArmColumns(), samples, "test placements");
+  WriteSampleCsv(dir / "held_out.csv", nominal, CameraArmColumns(), held_out, "test placements");
   nlohmann::json meta = {{"kind", "camera_arm"},
                          {"camera_frame", sensor},
                          {"samples", "samples.csv"},

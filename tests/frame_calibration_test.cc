@@ -52,7 +52,7 @@ TEST(FrameCalibration, FixedExternalSensorPoseIsRecovered) {
     p.p = path.Evaluate(truth, p.q.data()).topRightCorner<3, 1>();
     samples.push_back(p);
   }
-  WritePositionSamples(dir / "samples.csv", truth, samples, "tracker test");
+  WriteSampleCsv(dir / "samples.csv", truth, PositionColumns(), samples, "tracker test");
   // From the rough nominal tracker pose, not the registration the data give.
   const auto file =
       test::JobBuilder("robot.json")

@@ -72,6 +72,8 @@ nlohmann::json OwnKeys(const CameraArmDataset& ds) {
   return meta;
 }
 
+}  // namespace
+
 SampleColumns<CameraArmSample> CameraArmColumns() {
   return {{"camera_x", "camera_y", "camera_z", "grasp", "yaw_rad"},
           [](const CameraArmSample& s, std::vector<std::string>* row) {
@@ -81,21 +83,12 @@ SampleColumns<CameraArmSample> CameraArmColumns() {
           }};
 }
 
-}  // namespace
-
 nlohmann::json StereoJson(const StereoCamera& s) {
   return {{"focal_px", s.focal_px}, {"baseline_m", s.baseline_m}, {"pixel_sigma", s.pixel_sigma}};
 }
 
 CameraArmDataset LoadCameraArmDataset(const std::filesystem::path& file, const RobotModel& model) {
   return ReadDatasetFile<CameraArmDataset>(file, "camera_arm", model, ReadOwnKeys);
-}
-
-void WriteCameraArmSamples(const std::filesystem::path& file,
-                           const RobotModel& model,
-                           const std::vector<CameraArmSample>& samples,
-                           const std::string& comment) {
-  WriteSampleCsv(file, model, CameraArmColumns(), samples, comment);
 }
 
 namespace {

@@ -37,10 +37,8 @@ struct CameraArmDataset : SampleFiles<CameraArmSample> {
 // CSV columns: joint variables [rad], camera_x, camera_y, camera_z [m],
 // optional grasp (top | side), yaw_rad, weight.
 CameraArmDataset LoadCameraArmDataset(const std::filesystem::path& file, const RobotModel& model);
-void WriteCameraArmSamples(const std::filesystem::path& file,
-                           const RobotModel& model,
-                           const std::vector<CameraArmSample>& samples,
-                           const std::string& comment);
+// The CSV columns of its samples after the joint columns (WriteSampleCsv, weight last).
+SampleColumns<CameraArmSample> CameraArmColumns();
 nlohmann::json StereoJson(const StereoCamera& stereo);
 
 }  // namespace calib

@@ -214,10 +214,11 @@ void WriteHandEyeDataset(const DatasetFolder& folder,
     samples.push_back(p.sample);
     top += p.sample.grasp == "top";
   }
-  WriteCameraArmSamples(folder.dir / "samples.csv",
-                        system.nominal(),
-                        samples,
-                        "cube placements: encoder angles [rad] of arm and neck, cube centre in the camera frame [m]");
+  WriteSampleCsv(folder.dir / "samples.csv",
+                 system.nominal(),
+                 CameraArmColumns(),
+                 samples,
+                 "cube placements: encoder angles [rad] of arm and neck, cube centre in the camera frame [m]");
   nlohmann::json scenario = system.scenario().ToJson();
   scenario["joint_errors"] = system.joint_errors().ToJson();
   WriteJsonFile(folder.dir / "scenario.json", scenario);

@@ -156,13 +156,13 @@ std::vector<Eigen::Vector3d> ContactTruth(const std::filesystem::path& file,
   return out;
 }
 
+}  // namespace
+
 // The group column holds the group's name.
 SampleColumns<ClosedLoopRow> ClosedLoopColumns(const std::vector<ContactGroup>& groups) {
   return {{"group"},
           [groups](const ClosedLoopRow& r, std::vector<std::string>* row) { row->push_back(groups.at(r.group).name); }};
 }
-
-}  // namespace
 
 ClosedLoopDataset LoadClosedLoopDataset(const std::filesystem::path& file, const RobotModel& model) {
   ClosedLoopDataset ds;
@@ -184,14 +184,6 @@ nlohmann::json ContactGroupsJson(const std::vector<ContactGroup>& groups) {
     out.push_back({{"name", g.name}, {"point", {g.point.x(), g.point.y(), g.point.z()}}, {"known", g.known}});
   }
   return out;
-}
-
-void WriteClosedLoopSamples(const std::filesystem::path& file,
-                            const RobotModel& model,
-                            const std::vector<ContactGroup>& groups,
-                            const std::vector<ClosedLoopRow>& rows,
-                            const std::string& comment) {
-  WriteSampleCsv(file, model, ClosedLoopColumns(groups), rows, comment);
 }
 
 nlohmann::json ClosedLoopMetadata(const ClosedLoopDataset& ds) {
@@ -231,7 +223,7 @@ void WriteClosedLoopSubset(const ClosedLoopDataset& ds,
     r.group = new_index[r.group];
     sub.samples.push_back(r);
   }
-  WriteClosedLoopSamples(dir / "samples.csv", model, sub.groups, sub.samples, description);
+  WriteSampleCsv(dir / "samples.csv", model, ClosedLoopColumns(sub.groups), sub.samples, description);
   nlohmann::json meta = ClosedLoopMetadata(sub);
   meta["samples"] = "samples.csv";
   WriteSubsetMetadata(ds.common, dir, meta, description);

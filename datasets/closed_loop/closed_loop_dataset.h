@@ -43,12 +43,9 @@ std::shared_ptr<const KinematicPath> ClosedLoopPath(const RobotModel& model,
 // mean over their samples of the touching point under the nominal model.
 ClosedLoopDataset LoadClosedLoopDataset(const std::filesystem::path& file, const RobotModel& model);
 
-// CSV: the joint columns, `group`, `weight`.
-void WriteClosedLoopSamples(const std::filesystem::path& file,
-                            const RobotModel& model,
-                            const std::vector<ContactGroup>& groups,
-                            const std::vector<ClosedLoopRow>& rows,
-                            const std::string& comment);
+// The samples CSV's own column, `group` (WriteSampleCsv writes the joint columns before
+// it and `weight` after it).
+SampleColumns<ClosedLoopRow> ClosedLoopColumns(const std::vector<ContactGroup>& groups);
 nlohmann::json ContactGroupsJson(const std::vector<ContactGroup>& groups);
 // The dataset's metadata keys of its own (touched and touching frames, groups, contact_truth).
 nlohmann::json ClosedLoopMetadata(const ClosedLoopDataset& ds);

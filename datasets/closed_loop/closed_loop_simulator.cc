@@ -66,11 +66,11 @@ void Write(const DatasetFolder& folder, const RobotModel& nominal, const Setup& 
     ds.contact_truth.push_back(sim.groups[g].contact);
     for (const std::vector<double>& q : sim.groups[g].q) ds.samples.push_back({q, static_cast<int>(g), 1.0});
   }
-  WriteClosedLoopSamples(folder.dir / "samples.csv",
-                         nominal,
-                         ds.groups,
-                         ds.samples,
-                         "closed-loop contacts: joint angles in rad (recorded), the contact group held");
+  WriteSampleCsv(folder.dir / "samples.csv",
+                 nominal,
+                 ClosedLoopColumns(ds.groups),
+                 ds.samples,
+                 "closed-loop contacts: joint angles in rad (recorded), the contact group held");
   std::vector<std::vector<std::string>> rows;
   for (const std::vector<double>& q : sim.held_out) {
     std::vector<std::string> row;

@@ -104,6 +104,8 @@ nlohmann::json OwnKeys(const PlanarDataset& ds) {
   return meta;
 }
 
+}  // namespace
+
 // The plane column holds the plane's name.
 SampleColumns<PlanarTouch> PlanarColumns(const std::vector<Plane>& planes) {
   return {{"plane", "distance_m"}, [planes](const PlanarTouch& s, std::vector<std::string>* row) {
@@ -111,8 +113,6 @@ SampleColumns<PlanarTouch> PlanarColumns(const std::vector<Plane>& planes) {
             row->push_back(FormatNumber(s.distance_m, "%.9f"));
           }};
 }
-
-}  // namespace
 
 PlanarDataset LoadPlanarDataset(const std::filesystem::path& file, const RobotModel& model) {
   return ReadDatasetFile<PlanarDataset>(file, "planar", model, ReadOwnKeys);
@@ -124,14 +124,6 @@ nlohmann::json PlanesJson(const std::vector<Plane>& planes) {
     out.push_back({{"name", p.name}, {"normal", {p.normal.x(), p.normal.y(), p.normal.z()}}, {"offset_m", p.offset_m}});
   }
   return out;
-}
-
-void WritePlanarSamples(const std::filesystem::path& file,
-                        const RobotModel& model,
-                        const std::vector<Plane>& planes,
-                        const std::vector<PlanarTouch>& samples,
-                        const std::string& comment) {
-  WriteSampleCsv(file, model, PlanarColumns(planes), samples, comment);
 }
 
 namespace {

@@ -40,10 +40,7 @@ PlanarDataset LoadPlanarDataset(const std::filesystem::path& file, const RobotMo
 std::vector<Plane> ReadPlanes(JsonObject& meta, const std::string& key);
 
 nlohmann::json PlanesJson(const std::vector<Plane>& planes);
-void WritePlanarSamples(const std::filesystem::path& file,
-                        const RobotModel& model,
-                        const std::vector<Plane>& planes,
-                        const std::vector<PlanarTouch>& samples,
-                        const std::string& comment);
+// The CSV columns of its samples after the joint columns (WriteSampleCsv, weight last).
+SampleColumns<PlanarTouch> PlanarColumns(const std::vector<Plane>& planes);
 
 }  // namespace calib

@@ -190,16 +190,16 @@ void WritePlanarSimulation(const DatasetFolder& folder,
                            const RobotModel& nominal,
                            const PlanarScenario& s,
                            const PlanarSimulation& sim) {
-  WritePlanarSamples(folder.dir / "samples.csv",
-                     nominal,
-                     sim.planes,
-                     sim.samples,
-                     "plane touches: joint angles in rad (measured), signed distance from the plane [m]");
-  WritePlanarSamples(folder.dir / "held_out.csv",
-                     nominal,
-                     sim.planes,
-                     sim.held_out,
-                     "held-out configurations (true angles; plane and distance unused)");
+  WriteSampleCsv(folder.dir / "samples.csv",
+                 nominal,
+                 PlanarColumns(sim.planes),
+                 sim.samples,
+                 "plane touches: joint angles in rad (measured), signed distance from the plane [m]");
+  WriteSampleCsv(folder.dir / "held_out.csv",
+                 nominal,
+                 PlanarColumns(sim.planes),
+                 sim.held_out,
+                 "held-out configurations (true angles; plane and distance unused)");
   nlohmann::json meta = {{"kind", "planar"},
                          {"description", "Simulated plane touches of " + nominal.name},
                          {"frame", s.frame},

@@ -54,23 +54,16 @@ nlohmann::json OwnKeys(const PositionDataset& ds) {
   return {{"kind", "position"}, {"frame", ds.frame}, {"reference_frame", ds.reference_frame}};
 }
 
+}  // namespace
+
 SampleColumns<PositionSample> PositionColumns() {
   return {{"x", "y", "z"}, [](const PositionSample& s, std::vector<std::string>* row) {
             for (int i = 0; i < 3; ++i) row->push_back(FormatNumber(s.p[i], "%.12f"));
           }};
 }
 
-}  // namespace
-
 PositionDataset LoadPositionDataset(const std::filesystem::path& file, const RobotModel& model) {
   return ReadDatasetFile<PositionDataset>(file, "position", model, ReadOwnKeys);
-}
-
-void WritePositionSamples(const std::filesystem::path& file,
-                          const RobotModel& model,
-                          const std::vector<PositionSample>& samples,
-                          const std::string& comment) {
-  WriteSampleCsv(file, model, PositionColumns(), samples, comment);
 }
 
 namespace {

@@ -27,9 +27,7 @@ struct PositionDataset : SampleFiles<PositionSample> {
 
 // CSV columns: joint variables [rad], x, y, z [m], optional weight.
 PositionDataset LoadPositionDataset(const std::filesystem::path& file, const RobotModel& model);
-void WritePositionSamples(const std::filesystem::path& file,
-                          const RobotModel& model,
-                          const std::vector<PositionSample>& samples,
-                          const std::string& comment);
+// The CSV columns of its samples after the joint columns (WriteSampleCsv, weight last).
+SampleColumns<PositionSample> PositionColumns();
 
 }  // namespace calib

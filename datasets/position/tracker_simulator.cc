@@ -455,13 +455,17 @@ void WriteTracker(const DatasetFolder& folder,
                   const TrackerScenario& s,
                   const TrackerSimulation& sim,
                   const nlohmann::json& added) {
-  WritePositionSamples(folder.dir / "samples.csv",
-                       nominal,
-                       sim.samples,
-                       "laser-tracker measurements: joint angles [rad] (recorded), reflector position in the tracker "
-                       "frame [m], weight (sigma / sigma_i)^2");
-  WritePositionSamples(
-      folder.dir / "held_out.csv", nominal, sim.held_out, "held-out configurations (true angles and positions)");
+  WriteSampleCsv(folder.dir / "samples.csv",
+                 nominal,
+                 PositionColumns(),
+                 sim.samples,
+                 "laser-tracker measurements: joint angles [rad] (recorded), reflector position in the tracker "
+                 "frame [m], weight (sigma / sigma_i)^2");
+  WriteSampleCsv(folder.dir / "held_out.csv",
+                 nominal,
+                 PositionColumns(),
+                 sim.held_out,
+                 "held-out configurations (true angles and positions)");
   nlohmann::json meta = {{"kind", "position"},
                          {"description", "Simulated laser-tracker measurements of " + nominal.name},
                          {"frame", s.frame},

@@ -328,8 +328,8 @@ void WriteSelfTouchDataset(const DatasetFolder& folder,
                            const SelfTouchOptions& o,
                            const SelfTouchSimulation& sim) {
   const std::string comment = "joint angles in rad; taxels: activated taxel ids of robot " + nominal.name;
-  WriteSkinTouchSamples(folder.dir / "samples.csv", nominal, sim.samples, comment + " (measured)");
-  WriteSkinTouchSamples(folder.dir / "held_out.csv", nominal, sim.held_out, comment + " (true angles)");
+  WriteSampleCsv(folder.dir / "samples.csv", nominal, SkinTouchColumns(), sim.samples, comment + " (measured)");
+  WriteSampleCsv(folder.dir / "held_out.csv", nominal, SkinTouchColumns(), sim.held_out, comment + " (true angles)");
   const double rate = sim.attempts ? static_cast<double>(sim.successes) / sim.attempts : 0.0;
   nlohmann::json out = {
       {"kind", "skin_touch"},

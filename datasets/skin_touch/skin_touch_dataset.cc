@@ -271,6 +271,8 @@ nlohmann::json OwnKeys(const SkinTouchDataset& ds) {
   return meta;
 }
 
+}  // namespace
+
 // The taxels column holds the activated ids joined by ';'.
 SampleColumns<SkinTouchSample> SkinTouchColumns() {
   return {{"taxels"}, [](const SkinTouchSample& s, std::vector<std::string>* row) {
@@ -279,8 +281,6 @@ SampleColumns<SkinTouchSample> SkinTouchColumns() {
             row->push_back(ids);
           }};
 }
-
-}  // namespace
 
 SkinTouchDataset LoadSkinTouchDataset(const std::filesystem::path& file, const RobotModel& model) {
   SkinTouchDataset ds = ReadDatasetFile<SkinTouchDataset>(file, "skin_touch", model, ReadOwnKeys);
@@ -294,13 +294,6 @@ SkinTouchDataset LoadSkinTouchDataset(const std::filesystem::path& file, const R
     }
   }
   return ds;
-}
-
-void WriteSkinTouchSamples(const std::filesystem::path& file,
-                           const RobotModel& model,
-                           const std::vector<SkinTouchSample>& samples,
-                           const std::string& comment) {
-  WriteSampleCsv(file, model, SkinTouchColumns(), samples, comment);
 }
 
 namespace {

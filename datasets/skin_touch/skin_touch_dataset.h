@@ -90,10 +90,8 @@ SkinContact EstimateContact(const RobotModel& model, const std::vector<int>& tax
 // normal_sigma^2 along `normal`.
 Eigen::Matrix3d TaxelCovariance(const TaxelNoise& noise, const Eigen::Vector3d& normal);
 
-// Writes samples as CSV with one column per model variable, `taxels`, `weight`.
-void WriteSkinTouchSamples(const std::filesystem::path& file,
-                           const RobotModel& model,
-                           const std::vector<SkinTouchSample>& samples,
-                           const std::string& comment);
+// The samples CSV's own column, `taxels` (WriteSampleCsv writes one column per model
+// variable before it and `weight` after it).
+SampleColumns<SkinTouchSample> SkinTouchColumns();
 
 }  // namespace calib
