@@ -168,9 +168,10 @@ TEST(SkinContact, TheContactModelMatchesDrawnContactsAtAPatchEndAndInside) {
     ASSERT_GT(st.n, 2000);
     const Eigen::Vector3d drawn = st.sum / st.n;
     const Eigen::Vector3d spread = (st.sum2 / st.n - drawn.cwiseProduct(drawn)).cwiseMax(0).cwiseSqrt();
-    Eigen::Vector3d mean;
-    Eigen::Matrix3d cov;
-    ASSERT_TRUE(ContactPosterior(m, 0, *best, activation, offset, &mean, &cov));
+    const std::optional<ContactDistribution> posterior = ContactPosterior(m, 0, *best, {activation, offset});
+    ASSERT_TRUE(posterior.has_value());
+    const Eigen::Vector3d& mean = posterior->mean;
+    const Eigen::Matrix3d& cov = posterior->covariance;
     for (int i = 0; i < 3; ++i) {
       EXPECT_NEAR(mean[i], drawn[i], 4 * spread[i] / std::sqrt(double(st.n)) + 2e-6) << "axis " << i;
       EXPECT_NEAR(std::sqrt(cov(i, i)), spread[i], 0.05 * spread[i] + 2e-6) << "axis " << i;
@@ -181,9 +182,7 @@ TEST(SkinContact, TheContactModelMatchesDrawnContactsAtAPatchEndAndInside) {
     }
   }
   // Taxels no contact fires together (two far apart): outside the model.
-  Eigen::Vector3d mean;
-  Eigen::Matrix3d cov;
-  EXPECT_FALSE(ContactPosterior(m, 0, {0, 90}, activation, offset, &mean, &cov));
+  EXPECT_FALSE(ContactPosterior(m, 0, {0, 90}, {activation, offset}).has_value());
 }
 
 TEST(JointCorrections, ProjectedOutTheyEqualTheEncoderNoisePropagatedIntoEachPoint) {

@@ -68,17 +68,15 @@ std::vector<SkinTouchSample> ReadSamples(const std::filesystem::path& file,
     const SkinContact c = EstimateContact(model, s.taxels, on_surface);
     s.p_s = c.point;
     s.normal = c.normal;
-    Eigen::Vector3d mean;
-    Eigen::Matrix3d covariance;
     if (contact_model) {
-      if (ContactPosterior(
-              model, touched_joint, s.taxels, *noise->activation_radius_m, *noise->contact_offset_m, &mean, &covariance)) {
-        s.p_s = mean;
+      const ContactModel contact{*noise->activation_radius_m, *noise->contact_offset_m};
+      if (const std::optional<ContactDistribution> d = ContactPosterior(model, touched_joint, s.taxels, contact)) {
+        s.p_s = d->mean;
         // Across the skin, the sensor's own stated noise on top (the grid's
         // discs are planes: their spread along the normal is small), and a
         // micrometre everywhere, so that a contact offset of 0 (a spread of
         // 0 along the skin) still whitens.
-        s.covariance = covariance + noise->normal_sigma_m * noise->normal_sigma_m * c.normal * c.normal.transpose() +
+        s.covariance = d->covariance + noise->normal_sigma_m * noise->normal_sigma_m * c.normal * c.normal.transpose() +
                        1e-12 * Eigen::Matrix3d::Identity();
       }
     }
@@ -132,13 +130,10 @@ Eigen::Vector3d MeanTaxelPosition(const RobotModel& model, const std::vector<int
   return sum / static_cast<double>(taxels.size());
 }
 
-bool ContactPosterior(const RobotModel& model,
-                      int touched_joint,
-                      const std::vector<int>& taxels,
-                      double activation_radius_m,
-                      double contact_offset_m,
-                      Eigen::Vector3d* mean,
-                      Eigen::Matrix3d* covariance) {
+std::optional<ContactDistribution> ContactPosterior(const RobotModel& model,
+                                                    int touched_joint,
+                                                    const std::vector<int>& taxels,
+                                                    const ContactModel& contact) {
   // The taxels that can fire: those of the touched link.
   std::vector<const Taxel*> pool;
   std::vector<int> ids;
@@ -152,7 +147,7 @@ bool ContactPosterior(const RobotModel& model,
   std::vector<int> fired = taxels;
   std::sort(fired.begin(), fired.end());
   const Eigen::Vector3d centre = MeanTaxelPosition(model, taxels);
-  const double reach = activation_radius_m + contact_offset_m;
+  const double reach = contact.activation_radius_m + contact.contact_offset_m;
   // Rings of equal area (radius ~ sqrt) and spokes, turned by half a spoke
   // from ring to ring: every point stands for the same share of a disc.
   constexpr int kRings = 16, kSpokes = 48;
@@ -171,13 +166,13 @@ bool ContactPosterior(const RobotModel& model,
     const Eigen::Vector3d u = source->normal.unitOrthogonal();
     const Eigen::Vector3d w = source->normal.cross(u);
     for (int i = 0; i < kRings; ++i) {
-      const double r = contact_offset_m * std::sqrt((i + 0.5) / kRings);
+      const double r = contact.contact_offset_m * std::sqrt((i + 0.5) / kRings);
       for (int j = 0; j < kSpokes; ++j) {
         const double phi = 2 * M_PI * (j + 0.5 * (i % 2) + 0.25) / kSpokes;
         const Eigen::Vector3d c = source->position + r * (std::cos(phi) * u + std::sin(phi) * w);
         activated.clear();
         for (int k : near) {
-          if ((pool[k]->position - c).norm() < activation_radius_m) activated.push_back(ids[k]);
+          if ((pool[k]->position - c).norm() < contact.activation_radius_m) activated.push_back(ids[k]);
         }
         if (activated.size() != fired.size()) continue;
         std::sort(activated.begin(), activated.end());
@@ -188,10 +183,11 @@ bool ContactPosterior(const RobotModel& model,
       }
     }
   }
-  if (count < 3) return false;
-  *mean = sum / static_cast<double>(count);
-  *covariance = sum2 / static_cast<double>(count) - *mean * mean->transpose();
-  return true;
+  if (count < 3) return std::nullopt;
+  ContactDistribution d;
+  d.mean = sum / static_cast<double>(count);
+  d.covariance = sum2 / static_cast<double>(count) - d.mean * d.mean.transpose();
+  return d;
 }
 
 namespace {

@@ -47,15 +47,21 @@ struct TaxelNoise {
 // The contacts that would fire exactly `taxels` under the contact model above
 // (taxels of `model`'s patches on joint `touched_joint`), integrated on a fixed
 // grid over each taxel's disc: their mean and covariance in the touched link's
-// frame. False when no contact of the grid fires exactly these taxels (a
+// frame. None when no contact of the grid fires exactly these taxels (a
 // contact the model does not describe).
-bool ContactPosterior(const RobotModel& model,
-                      int touched_joint,
-                      const std::vector<int>& taxels,
-                      double activation_radius_m,
-                      double contact_offset_m,
-                      Eigen::Vector3d* mean,
-                      Eigen::Matrix3d* covariance);
+// The contact model's two numbers (TaxelNoise).
+struct ContactModel {
+  double activation_radius_m = 0;
+  double contact_offset_m = 0;
+};
+struct ContactDistribution {
+  Eigen::Vector3d mean;
+  Eigen::Matrix3d covariance;
+};
+std::optional<ContactDistribution> ContactPosterior(const RobotModel& model,
+                                                    int touched_joint,
+                                                    const std::vector<int>& taxels,
+                                                    const ContactModel& contact);
 
 struct SkinTouchDataset : SampleFiles<SkinTouchSample> {
   std::optional<TaxelNoise> taxel_noise;
