@@ -6,30 +6,18 @@
 
 #include <gtest/gtest.h>
 
+#include "datasets/camera_arm/hand_eye_simulator.h"
 #include "datasets/io/robot_io.h"
 #include "tests/test_util.h"
 
 namespace calib {
 namespace {
 
-struct Arms {
-  RobotModel model = LoadRobotModel(test::Source("models/robots/arms_robot.json"));
-  KinematicPath hand, camera;
-  std::vector<int> arm_vars, neck_vars;
-  std::vector<double> rest;
-  Arms() {
-    Attachment a;
-    model.FrameAttachment("hand", &a);
-    hand = KinematicPath(model, Attachment(), a);
-    model.FrameAttachment("camera", &a);
-    camera = KinematicPath(model, Attachment(), a);
-    arm_vars = hand.Variables();
-    neck_vars = camera.Variables();
-    rest.assign(model.variables.size(), 0.0);
-    const double arm_rest[7] = {0.0, 0.8, 0.0, 1.8, 0.0, 0.5, 0.0};
-    for (int k = 0; k < 7; ++k) rest[arm_vars[k]] = arm_rest[k];
-    rest[neck_vars[1]] = -0.3;  // tilt down
-  }
+// The seed-2 robot with the simulator's paths, variables and rest posture.
+struct Arms : HandEyeKinematics {
+  Arms() : Arms(LoadRobotModel(test::Source("models/robots/arms_robot.json"))) {}
+  explicit Arms(RobotModel m) : HandEyeKinematics(MakeHandEyeKinematics(m)), model(std::move(m)) {}
+  RobotModel model;
 };
 
 Eigen::Matrix3d TopDown() {

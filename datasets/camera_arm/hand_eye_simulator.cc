@@ -105,6 +105,22 @@ bool HandEyeSystem::FitsRobot(const RobotModel& model, std::string* error) {
   return WamJointErrors(1.0, 1.0).IsValid(model, error) || (*error = who + *error, false);
 }
 
+HandEyeKinematics MakeHandEyeKinematics(const RobotModel& model) {
+  HandEyeKinematics k;
+  Attachment hand, cam;
+  model.FrameAttachment("hand", &hand);
+  model.FrameAttachment("camera", &cam);
+  k.hand = KinematicPath(model, Attachment(), hand);
+  k.camera = KinematicPath(model, Attachment(), cam);
+  k.arm_vars = k.hand.Variables();
+  k.neck_vars = k.camera.Variables();
+  k.rest.assign(model.variables.size(), 0.0);
+  const double arm_rest[7] = {0.0, 0.8, 0.0, 1.8, 0.0, 0.5, 0.0};
+  for (int j = 0; j < 7; ++j) k.rest[k.arm_vars[j]] = arm_rest[j];
+  k.rest[k.neck_vars[1]] = -0.3;
+  return k;
+}
+
 HandEyeSystem::HandEyeSystem(const RobotModel& nominal, const HandEyeScenario& scenario)
     : nominal_(nominal), scenario_(scenario), rng_(scenario.seed) {
   std::string error;
@@ -128,23 +144,13 @@ HandEyeSystem::HandEyeSystem(const RobotModel& nominal, const HandEyeScenario& s
   camera.SetTransform(T);
   errors_ = WamJointErrors(scenario_.compliance_factor, scenario_.stretch_factor);
 
-  Attachment hand, cam;
-  nominal_.FrameAttachment("hand", &hand);
-  nominal_.FrameAttachment("camera", &cam);
-  hand_path_ = KinematicPath(nominal_, Attachment(), hand);
-  camera_path_ = KinematicPath(nominal_, Attachment(), cam);
-  arm_vars_ = hand_path_.Variables();
-  neck_vars_ = camera_path_.Variables();
-  rest_.assign(nominal_.variables.size(), 0.0);
-  const double arm_rest[7] = {0.0, 0.8, 0.0, 1.8, 0.0, 0.5, 0.0};
-  for (int k = 0; k < 7; ++k) rest_[arm_vars_[k]] = arm_rest[k];
-  rest_[neck_vars_[1]] = -0.3;
+  k_ = MakeHandEyeKinematics(nominal_);
 }
 
 IkSetup HandEyeSystem::ArmSetup(const Eigen::Vector3d& target) const {
   // The redundancy as a function of the target: the rest posture faces it.
-  IkSetup arm{hand_path_, arm_vars_, rest_};
-  arm.rest[arm_vars_[0]] = std::atan2(target.y(), target.x());
+  IkSetup arm{k_.hand, k_.arm_vars, k_.rest};
+  arm.rest[k_.arm_vars[0]] = std::atan2(target.y(), target.x());
   return arm;
 }
 
@@ -155,30 +161,30 @@ bool HandEyeSystem::Touch(const RobotModel& model,
   const IkResult ik = SolvePose(model, ArmSetup(command), command, R, IkOptions());
   if (!ik.success) return false;
   const std::vector<double> q_real = errors_.Apply(truth_, ik.q);
-  *hand = hand_path_.Evaluate(truth_, q_real.data()).topRightCorner<3, 1>();
+  *hand = k_.hand.Evaluate(truth_, q_real.data()).topRightCorner<3, 1>();
   return true;
 }
 
 bool HandEyeSystem::Sense(const Eigen::Vector3d& world, const Eigen::Vector3d& look_at, Sensing* out) {
   Eigen::Vector3d aim = look_at;
   for (int pass = 0; pass < 2; ++pass) {
-    const IkResult gaze = SolveGaze(nominal_, {camera_path_, neck_vars_, rest_}, aim, IkOptions());
+    const IkResult gaze = SolveGaze(nominal_, {k_.camera, k_.neck_vars, k_.rest}, aim, IkOptions());
     if (!gaze.success) return false;
     // The neck really goes where its (true) geometry takes the commanded angles.
-    const Eigen::Matrix4d T = camera_path_.Evaluate(truth_, gaze.q.data());
+    const Eigen::Matrix4d T = k_.camera.Evaluate(truth_, gaze.q.data());
     const Eigen::Vector3d p = T.topLeftCorner<3, 3>().transpose() * (world - T.topRightCorner<3, 1>());
     if (!(p.z() > 0.2)) return false;
     out->p_camera = scenario_.stereo.Sense(p, &rng_);
     out->q = gaze.q;
     std::normal_distribution<double> enc(0.0, scenario_.encoder_sigma_rad);
-    for (int v : neck_vars_) out->q[v] += enc(rng_);
+    for (int v : k_.neck_vars) out->q[v] += enc(rng_);
     aim = SensedPosition(nominal_, *out);
   }
   return true;
 }
 
 Eigen::Vector3d HandEyeSystem::SensedPosition(const RobotModel& model, const Sensing& s) const {
-  const Eigen::Matrix4d T = camera_path_.Evaluate(model, s.q.data());
+  const Eigen::Matrix4d T = k_.camera.Evaluate(model, s.q.data());
   return T.topLeftCorner<3, 3>() * s.p_camera + T.topRightCorner<3, 1>();
 }
 
@@ -188,16 +194,16 @@ bool HandEyeSystem::Place(const Eigen::Vector3d& target, const std::string& gras
   if (!ik.success) return false;
   // The cube ends where the real arm puts it; the encoders read the command.
   const std::vector<double> q_real = errors_.Apply(truth_, ik.q);
-  out->world = hand_path_.Evaluate(truth_, q_real.data()).topRightCorner<3, 1>();
+  out->world = k_.hand.Evaluate(truth_, q_real.data()).topRightCorner<3, 1>();
   std::vector<double> q_measured = ik.q;
   std::normal_distribution<double> enc(0.0, scenario_.encoder_sigma_rad);
-  for (int v : arm_vars_) q_measured[v] += enc(rng_);
-  out->x_arm = hand_path_.Evaluate(nominal_, q_measured.data()).topRightCorner<3, 1>();
+  for (int v : k_.arm_vars) q_measured[v] += enc(rng_);
+  out->x_arm = k_.hand.Evaluate(nominal_, q_measured.data()).topRightCorner<3, 1>();
   Sensing s;
   if (!Sense(out->world, out->x_arm, &s)) return false;
   out->x_sensed = SensedPosition(nominal_, s);
   out->sample.q = s.q;
-  for (int v : arm_vars_) out->sample.q[v] = q_measured[v];
+  for (int v : k_.arm_vars) out->sample.q[v] = q_measured[v];
   out->sample.p_camera = s.p_camera;
   out->sample.grasp = grasp;
   out->sample.yaw_rad = yaw;

@@ -56,6 +56,17 @@ struct HandEyeScenario {
 // front, +pi/2: from the right side).
 Eigen::Matrix3d GraspOrientation(const std::string& grasp, double yaw);
 
+// The WAM cell's kinematics on `model`: the paths from the root to "hand" and
+// to "camera", the arm's and the neck's variables along them, and the rest
+// posture the IK starts from (the arm's elbow bent, the head tilted down).
+// The model must have both frames (HandEyeSystem::FitsRobot).
+struct HandEyeKinematics {
+  KinematicPath hand, camera;  // structural: evaluate with any model
+  std::vector<int> arm_vars, neck_vars;
+  std::vector<double> rest;
+};
+HandEyeKinematics MakeHandEyeKinematics(const RobotModel& model);
+
 class HandEyeSystem {
  public:
   // Throws InputError when `nominal` lacks what the scenario needs (a "hand"
@@ -104,9 +115,7 @@ class HandEyeSystem {
   HandEyeScenario scenario_;
   JointErrorModel errors_;
   std::mt19937_64 rng_;
-  KinematicPath hand_path_, camera_path_;  // structural: evaluate with any model
-  std::vector<int> arm_vars_, neck_vars_;
-  std::vector<double> rest_;
+  HandEyeKinematics k_;
 };
 
 // Writes a camera_arm dataset of `placements` into the folder: dataset.json (with the
