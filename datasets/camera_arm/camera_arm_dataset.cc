@@ -1,6 +1,5 @@
 #include "datasets/camera_arm/camera_arm_dataset.h"
 
-#include "models/base/plausible.h"
 #include "models/kinematic_path.h"
 #include "problems/camera_arm/camera_arm_builder.h"
 
@@ -19,12 +18,8 @@ std::vector<CameraArmSample> ReadSamples(const std::filesystem::path& file,
   const int x = table.Column("camera_x"), y = table.Column("camera_y"), z = table.Column("camera_z");
   std::vector<CameraArmSample> samples;
   for (size_t r = 0; r < table.rows.size(); ++r) {
-    CameraArmSample s;
-    s.q = rows.q[r];
-    s.weight = rows.weight[r];
-    s.p_camera = Eigen::Vector3d(table.NumberIn(r, x, -plausible::kLength_m, plausible::kLength_m, "m"),
-                                 table.NumberIn(r, y, -plausible::kLength_m, plausible::kLength_m, "m"),
-                                 table.NumberIn(r, z, -plausible::kLength_m, plausible::kLength_m, "m"));
+    CameraArmSample s = JointSample<CameraArmSample>(rows, r);
+    s.p_camera = PointAt(table, r, x, y, z);
     if (!(s.p_camera.z() > 0)) table.Fail(r, z, "the cube must be in front of the sensor (camera_z > 0)");
     if (has_grasp) {
       s.grasp = table.rows[r][table.Column("grasp")];

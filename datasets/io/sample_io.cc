@@ -10,6 +10,12 @@
 
 namespace calib {
 
+Eigen::Vector3d PointAt(const CsvTable& table, size_t r, int x, int y, int z) {
+  return Eigen::Vector3d(table.NumberIn(r, x, -plausible::kLength_m, plausible::kLength_m, "m"),
+                         table.NumberIn(r, y, -plausible::kLength_m, plausible::kLength_m, "m"),
+                         table.NumberIn(r, z, -plausible::kLength_m, plausible::kLength_m, "m"));
+}
+
 JointRows ReadJointRows(const CsvTable& table,
                         const RobotModel& model,
                         const std::vector<int>& required,

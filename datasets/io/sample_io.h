@@ -3,6 +3,7 @@
 // samples, truth, held-out set).
 #pragma once
 
+#include <Eigen/Core>
 #include <filesystem>
 #include <functional>
 #include <memory>
@@ -25,6 +26,17 @@ struct JointRows {
   std::vector<double> weight;          // 1 without a weight column
   std::vector<int> line;
 };
+
+// A sample of row r: its angles and weight, the rest for the kind to fill.
+template <class Sample>
+Sample JointSample(const JointRows& rows, size_t r) {
+  Sample s;
+  s.q = rows.q[r];
+  s.weight = rows.weight[r];
+  return s;
+}
+// Row r's point from columns x, y, z [m], each within the plausible length.
+Eigen::Vector3d PointAt(const CsvTable& table, size_t r, int x, int y, int z);
 
 // Joint columns must be model variables within their limits; `required` must
 // be present; besides them only `data_columns` (read by the caller) and

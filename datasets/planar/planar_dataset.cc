@@ -25,9 +25,7 @@ std::vector<PlanarTouch> ReadTouches(const std::filesystem::path& file,
   }
   std::vector<PlanarTouch> touches;
   for (size_t r = 0; r < table.rows.size(); ++r) {
-    PlanarTouch t;
-    t.q = rows.q[r];
-    t.weight = rows.weight[r];
+    PlanarTouch t = JointSample<PlanarTouch>(rows, r);
     if (plane_col >= 0) {
       const std::string& name = table.rows[r][plane_col];
       t.plane = -1;

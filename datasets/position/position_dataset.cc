@@ -1,6 +1,5 @@
 #include "datasets/position/position_dataset.h"
 
-#include "models/base/plausible.h"
 #include "models/kinematic_path.h"
 #include "problems/position/position_builder.h"
 
@@ -15,12 +14,8 @@ std::vector<PositionSample> ReadSamples(const std::filesystem::path& file,
   const int x = table.Column("x"), y = table.Column("y"), z = table.Column("z");
   std::vector<PositionSample> samples;
   for (size_t r = 0; r < table.rows.size(); ++r) {
-    PositionSample s;
-    s.q = rows.q[r];
-    s.weight = rows.weight[r];
-    s.p = Eigen::Vector3d(table.NumberIn(r, x, -plausible::kLength_m, plausible::kLength_m, "m"),
-                          table.NumberIn(r, y, -plausible::kLength_m, plausible::kLength_m, "m"),
-                          table.NumberIn(r, z, -plausible::kLength_m, plausible::kLength_m, "m"));
+    PositionSample s = JointSample<PositionSample>(rows, r);
+    s.p = PointAt(table, r, x, y, z);
     samples.push_back(std::move(s));
   }
   return samples;

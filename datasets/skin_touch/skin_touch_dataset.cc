@@ -48,10 +48,8 @@ std::vector<SkinTouchSample> ReadSamples(const std::filesystem::path& file,
   const int taxel_col = table.Column("taxels");
   std::vector<SkinTouchSample> samples;
   for (size_t r = 0; r < table.rows.size(); ++r) {
-    SkinTouchSample s;
+    SkinTouchSample s = JointSample<SkinTouchSample>(rows, r);
     s.line = rows.line[r];
-    s.q = rows.q[r];
-    s.weight = rows.weight[r];
     s.taxels = ParseTaxelIds(table, r, taxel_col);
     for (int id : s.taxels) {
       int p = -1, t = -1;
