@@ -80,10 +80,10 @@ nlohmann::json SelectionReport(const std::string& job_file,
 
 int SelectPosesCommand(const std::vector<std::string>& args) {
   RequireRange("count", FLAGS_count, 1, 1000000, "");
+  const calib::PoseSelectionOptions o = OptionsFromFlags();  // a bad --criterion before any work
   StderrReporter reporter;
   const calib::CalibrationProblem job = calib::LoadJob(args[0], reporter);
   calib::OutputFolder out(FLAGS_out, "select-poses", /*dataset=*/true);
-  const calib::PoseSelectionOptions o = OptionsFromFlags();
   int n = 0;
   const std::vector<Eigen::MatrixXd> blocks = calib::SampleBlocks(job, &n);
   std::string error;

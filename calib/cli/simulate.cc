@@ -24,11 +24,12 @@
 DEFINE_string(
     scenario,
     "self_touch",
-    "Simulation scenario: self_touch (seed 000), hand_eye (seed 002: cube placements), planar (plane touches) or "
-    "tracker (a laser tracker measuring a reflector on the flange).");
+    "Simulation scenario: self_touch (the self-touch of Roncone et al. 2014), hand_eye (the JPL hand-eye study's cube "
+    "placements), planar (plane touches), tracker (a laser tracker measuring a reflector on the flange) or "
+    "closed_loop (contacts held while the arms move).");
 DEFINE_string(options,
               "",
-              "simulate: JSON file of a registered scenario's own options (planar, tracker; see docs/formats.md).");
+              "simulate: JSON file of a scenario's own options (planar, tracker, closed_loop; see docs/formats.md).");
 DEFINE_string(poses,
               "",
               "simulate --scenario tracker: a CSV of joint configurations to measure (one column per joint variable, "
@@ -141,17 +142,17 @@ std::vector<const char*> SimulateFlags() {
 
 const bool kRegistered =
     RegisterCommand("simulate",
-                    {"calib simulate --out DIR [--robot FILE] [options]",
+                    {kUsage,
                      "Simulate a dataset from a true robot perturbed from the nominal one. --scenario "
-                     "self_touch (seed 000): the self-touch solver, noisy encoders and activated-taxel "
-                     "positions; hand_eye (seed 002): cube placements sensed by the stereo head; planar: a "
+                     "self_touch (Roncone et al. 2014): the self-touch solver, noisy encoders and activated-taxel "
+                     "positions; hand_eye (the JPL hand-eye study): cube placements sensed by the stereo head; planar: a "
                      "probe touching planes; tracker: a laser tracker measuring a reflector on the flange (with "
                      "--poses FILE.csv, exactly those configurations, e.g. a plan's); closed_loop: contacts held "
                      "while the arms move (the registered scenarios take their own options in --options FILE.json). "
                      "Writes DIR/dataset.json, samples.csv, held_out.csv and truth.json.",
                      SimulateFlags(),
                      Simulate,
-                     std::nullopt});  // checks its arguments itself: its usage error names --scenario
+                     std::nullopt});  // checks its arguments itself (the --scenario it names decides which)
 
 }  // namespace
 }  // namespace calib::cli
