@@ -44,14 +44,14 @@ TEST(ReportContent, TheSeed2ReportFlagsItsDriftAndItsMisfitAndShowsTheEvaluation
                "neck_pan2.d moved 1.",
                "it drifted along a direction the data hardly see: moving",
                "## End-effector error [mm]",
-               "Hand-eye evaluation (seed 002 protocol)",
+               "Hand-eye evaluation (protocol of the JPL ARM-S study)",
                // the evaluation table's rows
                "| uncalibrated |",
                "| kNN map |",
                "| parametric |",
                "| hybrid |"});
   const std::string html = test::ReadText(dir / "out/report.html");
-  EXPECT_NE(html.find("Hand-eye evaluation (seed 002 protocol)"), std::string::npos);
+  EXPECT_NE(html.find("Hand-eye evaluation (protocol of the JPL ARM-S study)"), std::string::npos);
   EXPECT_NE(html.find("<td>hybrid</td>"), std::string::npos);
 }
 

@@ -436,7 +436,7 @@ std::string MisfitNote(const Misfit& m) {
   if (m.kind == Misfit::kTooLarge) {
     return "Model misfit: variance factor " + Fmt("%.2f", vf) + ", the residuals are " + Fmt("%.1f", std::sqrt(vf)) +
            "× the stated noise. Likely causes: errors the model does not have (joint compliance under gravity, "
-           "cable stretch, backlash, thermal drift: seed 002's arm shows them), the noise stated too small, "
+           "cable stretch, backlash, thermal drift: the JPL study's WAM arm shows them), the noise stated too small, "
            "outliers (a robust loss lists them), or a frame or sample that belongs to another set-up. Standard "
            "deviations computed from the stated noise are then too small by about that factor.";
   }
@@ -452,7 +452,7 @@ std::string MisfitNote(const Misfit& m) {
 // The seed-002 evaluation (result.json "evaluation"): the touch error of each
 // way of correcting the hand-eye error, and the seed's own figures.
 void AddEvaluationTable(Report* r, const nlohmann::json& e) {
-  r->Heading(1, "Hand-eye evaluation (seed 002 protocol)");
+  r->Heading(1, "Hand-eye evaluation (protocol of the JPL ARM-S study)");
   const std::vector<std::pair<const char*, const char*>> methods = {
       {"uncalibrated", "uncalibrated_m"}, {"kNN map", "knn_m"}, {"parametric", "parametric_m"}, {"hybrid", "hybrid_m"}};
   double smallest = 1.0;
