@@ -22,6 +22,30 @@ void AddTruthEquivalents(const CalibrationProblem& problem, const AnalyzedRun& r
   if (!te.values.empty()) f->model_error_rms_m = te.model_error_rms_m;
 }
 
+std::optional<TruthCheck> CheckAgainstTruth(const CoordinateTable& table,
+                                            const std::map<std::string, double>& truth_equivalent,
+                                            const CovarianceReport& cov) {
+  std::map<std::string, double> std_by_name;
+  for (size_t i = 0; cov.ok && i < cov.parameters.size(); ++i) std_by_name[cov.parameters[i]] = cov.std[i];
+  TruthCheck check;
+  double z_sum = 0;
+  for (size_t k = 0; k < table.coords.size(); ++k) {
+    const std::string& name = table.coords[k].name;
+    const auto eq = truth_equivalent.find(name);
+    const auto sd = std_by_name.find(name);
+    if (eq == truth_equivalent.end() || sd == std_by_name.end() || !(sd->second > 0)) continue;
+    const double z = (table.final[k] - eq->second) / sd->second;
+    check.z_scores[name] = z;
+    check.beyond_3_sigma += std::abs(z) > 3;
+    z_sum += z * z;
+    check.z_max_abs = std::max(check.z_max_abs, std::abs(z));
+    ++check.count;
+  }
+  if (check.count == 0) return std::nullopt;
+  check.z_rms = std::sqrt(z_sum / check.count);
+  return check;
+}
+
 // The direction (unseen first, then weak) that weighs most on `name`, in words.
 std::string WeakDirectionOf(const Identifiability& id, const std::string& name) {
   const Combination* best = nullptr;
@@ -123,7 +147,9 @@ RunFindings ComputeFindings(const CalibrationProblem& job, const AnalyzedRun& ru
   std::vector<std::vector<double>> workspace = job.workspace_configurations;
   if (workspace.empty()) workspace = WorkspaceConfigurations(job, &workspace_source);
   f.frames = AnalyzeFrameAccuracy(job, run, workspace, workspace_source);
-  const CoordinateTable table(job, best);
+  f.coordinates = CoordinateTable(job, best);
+  f.truth_check = CheckAgainstTruth(f.coordinates, f.truth_equivalent, run.at_solution.covariance);
+  const CoordinateTable& table = f.coordinates;
   for (size_t k = 0; k < table.coords.size(); ++k) {
     const Coordinate& c = table.coords[k];
     if (!job.parameters.free[c.block][c.index] || !run.run.observed[c.block][c.index]) continue;

@@ -56,9 +56,19 @@ Misfit JudgeMisfit(const CovarianceReport& covariance);
 // Every coordinate's values in the convention of CoordinateValues(., nominal):
 // plain values as they are, rotations and directions relative to the nominal.
 struct CoordinateTable {
+  CoordinateTable() = default;
   CoordinateTable(const CalibrationProblem& problem, const TrialResult& trial);
   std::vector<Coordinate> coords;
   std::vector<double> nominal, initial, final, truth;
+};
+
+// On simulated data: every estimate against its truth-equivalent value, in
+// units of its reported std, over the coordinates that have both (a std > 0):
+// about 1 rms when the error bars are honest.
+struct TruthCheck {
+  std::map<std::string, double> z_scores;  // (estimate - truth-equivalent) / std, by coordinate name
+  int count = 0, beyond_3_sigma = 0;
+  double z_rms = 0, z_max_abs = 0;
 };
 
 struct RunFindings {
@@ -68,6 +78,9 @@ struct RunFindings {
   // (TruthEquivalent) by name, and the noise-free fit's model error.
   std::map<std::string, double> truth_equivalent;
   std::optional<double> model_error_rms_m;
+  // The best start's value of every coordinate, and the truth check (none without a truth).
+  CoordinateTable coordinates;
+  std::optional<TruthCheck> truth_check;
   std::optional<ValidationResult> validation;  // the job's split / cross-validation, when it has one
   // Estimates flagged as implausible, (coordinate name, why), in coordinate order.
   std::vector<std::pair<std::string, std::string>> implausible;

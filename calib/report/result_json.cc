@@ -34,22 +34,13 @@ std::map<std::string, double> StdByName(const CovarianceReport& cov) {
 
 namespace {
 
-// (estimate - truth-equivalent) / std over the identifiable set: about 1
-// rms when the model can represent the truth and the noise is as stated.
-struct TruthCheck {
-  double z_sum = 0, z_max = 0;
-  int count = 0, beyond_3 = 0;
-};
-
-nlohmann::json ParametersJson(const CalibrationProblem& job,
-                              const AnalyzedRun& analyzed,
-                              const std::map<std::string, double>& truth_eq,
-                              TruthCheck* check) {
+nlohmann::json ParametersJson(const CalibrationProblem& job, const AnalyzedRun& analyzed, const RunFindings& findings) {
+  const std::map<std::string, double>& truth_eq = findings.truth_equivalent;
   const RunResult& result = analyzed.run;
   const std::map<std::string, double> std_by_name = StdByName(analyzed.at_solution.covariance);
   const bool truth = TruthValues(job).has_value();
   nlohmann::json params = nlohmann::json::array();
-  const CoordinateTable table(job, result.trials[result.best]);
+  const CoordinateTable& table = findings.coordinates;
   for (size_t k = 0; k < table.coords.size(); ++k) {
     const Coordinate& c = table.coords[k];
     nlohmann::json p = {{"name", c.name},
@@ -68,13 +59,8 @@ nlohmann::json ParametersJson(const CalibrationProblem& job,
     auto eq = truth_eq.find(c.name);
     if (eq != truth_eq.end()) {
       p["truth_equivalent"] = eq->second;
-      if (sd != std_by_name.end() && sd->second > 0) {
-        const double z = (table.final[k] - eq->second) / sd->second;
-        p["z_score"] = z;
-        check->beyond_3 += std::abs(z) > 3;
-        check->z_sum += z * z;
-        check->z_max = std::max(check->z_max, std::abs(z));
-        ++check->count;
+      if (findings.truth_check && findings.truth_check->z_scores.count(c.name)) {
+        p["z_score"] = findings.truth_check->z_scores.at(c.name);
       }
     }
     params.push_back(p);
@@ -260,14 +246,13 @@ nlohmann::json ResultJson(const CalibrationProblem& job, const AnalyzedRun& anal
   nlohmann::json out;
   out["job"] = {{"name", job.name}, {"file", job.file.string()}, {"robot", job.robot_file.string()}};
   if (!job.initial_guesses.empty()) out["initial_guesses"] = job.initial_guesses;
-  TruthCheck check;
-  out["parameters"] = ParametersJson(job, analyzed, findings.truth_equivalent, &check);
+  out["parameters"] = ParametersJson(job, analyzed, findings);
   out["metrics"] = {{"before", MetricsJson(job, best.before)}, {"after", MetricsJson(job, best.after)}};
-  if (check.count > 0) {
-    out["metrics"]["truth_check"] = {{"count", check.count},
-                                     {"z_rms", std::sqrt(check.z_sum / check.count)},
-                                     {"z_max_abs", check.z_max},
-                                     {"beyond_3_sigma", check.beyond_3}};
+  if (const std::optional<TruthCheck>& check = findings.truth_check) {
+    out["metrics"]["truth_check"] = {{"count", check->count},
+                                     {"z_rms", check->z_rms},
+                                     {"z_max_abs", check->z_max_abs},
+                                     {"beyond_3_sigma", check->beyond_3_sigma}};
     if (findings.model_error_rms_m) out["metrics"]["truth_check"]["model_error_rms_m"] = *findings.model_error_rms_m;
   }
   if (!findings.regions.empty()) {

@@ -301,7 +301,7 @@ ParameterTables ParameterRows(const CalibrationProblem& job,
   const RunResult& result = analyzed.run;
   const std::map<std::string, double> std_by_name = StdByName(analyzed.at_solution.covariance);
   ParameterTables out;
-  const CoordinateTable table(job, result.trials[result.best]);
+  const CoordinateTable& table = findings.coordinates;
   std::vector<size_t> shown;
   double largest_length = 0, largest_angle = 0;
   for (size_t k = 0; k < table.coords.size(); ++k) {
@@ -338,9 +338,11 @@ ParameterTables ParameterRows(const CalibrationProblem& job,
       row.push_back(In(u, table.truth[k]));
       auto eq = truth_eq.find(c.name);
       row.push_back(eq == truth_eq.end() ? std::string("-") : In(u, eq->second));
-      row.push_back(eq == truth_eq.end() || sd == std_by_name.end()
-                        ? std::string("-")
-                        : Fmt("%+.2f", (table.final[k] - eq->second) / sd->second));
+      std::string z = "-";
+      if (findings.truth_check && findings.truth_check->z_scores.count(c.name)) {
+        z = Fmt("%+.2f", findings.truth_check->z_scores.at(c.name));
+      }
+      row.push_back(z);
     }
     (c.length ? out.lengths : out.angles).push_back(row);
   }
