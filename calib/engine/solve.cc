@@ -116,12 +116,7 @@ TrialResult RunTrial(const CalibrationProblem& p,
 
   r.final = values;
   r.after = Evaluate(p, values, set, observed);
-  r.initial_cost = summary.initial_cost;
-  r.final_cost = summary.final_cost;
-  r.iterations = static_cast<int>(summary.iterations.size()) - 1;
-  r.converged = summary.termination_type == ceres::CONVERGENCE;
-  r.termination = ceres::TerminationTypeToString(summary.termination_type);
-  r.message = summary.message;
+  static_cast<SolveOutcome&>(r) = Outcome(summary);
   r.time_s = summary.total_time_in_seconds;
   const int dof = summary.num_residuals_reduced - summary.num_effective_parameters_reduced;
   r.variance_factor = dof > 0 ? 2 * summary.final_cost / dof : 0;
@@ -240,29 +235,39 @@ std::string DiagnoseTrial(const SolverOptions& solver,
   return "";
 }
 
-SolveSummary Summarize(const ceres::Solver::Summary& summary) {
-  SolveSummary s;
-  s.preprocessor_s = summary.preprocessor_time_in_seconds;
-  s.residual_s = summary.residual_evaluation_time_in_seconds;
-  s.jacobian_s = summary.jacobian_evaluation_time_in_seconds;
-  s.linear_solver_s = summary.linear_solver_time_in_seconds;
-  s.iterations = static_cast<int>(summary.iterations.size()) - 1;
-  s.jacobian_evaluations = summary.num_jacobian_evaluations;
+SolveOutcome Outcome(const ceres::Solver::Summary& summary) {
+  SolveOutcome s;
   s.initial_cost = summary.initial_cost;
   s.final_cost = summary.final_cost;
+  s.iterations = static_cast<int>(summary.iterations.size()) - 1;
   s.termination = ceres::TerminationTypeToString(summary.termination_type);
   s.message = summary.message;
   s.converged = summary.termination_type == ceres::CONVERGENCE;
   return s;
 }
 
-nlohmann::json StepsJson(const SolveSummary& s) {
-  return {{"linear_solver_s", s.linear_solver_s},
-          {"iterations", s.iterations},
-          {"jacobian_evaluations", s.jacobian_evaluations},
-          {"initial_cost", s.initial_cost},
+nlohmann::json OutcomeJson(const SolveOutcome& s) {
+  return {{"initial_cost", s.initial_cost},
           {"final_cost", s.final_cost},
+          {"iterations", s.iterations},
           {"termination", s.termination}};
+}
+
+SolveSummary Summarize(const ceres::Solver::Summary& summary) {
+  SolveSummary s;
+  static_cast<SolveOutcome&>(s) = Outcome(summary);
+  s.preprocessor_s = summary.preprocessor_time_in_seconds;
+  s.residual_s = summary.residual_evaluation_time_in_seconds;
+  s.jacobian_s = summary.jacobian_evaluation_time_in_seconds;
+  s.linear_solver_s = summary.linear_solver_time_in_seconds;
+  s.jacobian_evaluations = summary.num_jacobian_evaluations;
+  return s;
+}
+
+nlohmann::json StepsJson(const SolveSummary& s) {
+  nlohmann::json j = OutcomeJson(s);
+  j.update({{"linear_solver_s", s.linear_solver_s}, {"jacobian_evaluations", s.jacobian_evaluations}});
+  return j;
 }
 
 ParameterValues StartValues(const CalibrationProblem& p,

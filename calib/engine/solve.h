@@ -24,14 +24,24 @@ struct Metrics {
   double angle_error_rms_rad = 0;  // free, observed angles vs truth
 };
 
-struct TrialResult {
+// How one Ceres solve ended: its costs, its steps and why it stopped.
+struct SolveOutcome {
+  double initial_cost = 0, final_cost = 0;
+  int iterations = 0;       // Ceres' iterations after the initial evaluation
+  std::string termination;  // Ceres' termination type
+  std::string message;      // Ceres' message
+  bool converged = false;
+};
+SolveOutcome Outcome(const ceres::Solver::Summary& summary);
+
+// The outcome under the names every file that reports a solve gives it:
+// initial_cost, final_cost, iterations, termination.
+nlohmann::json OutcomeJson(const SolveOutcome& s);
+
+// The outcome (SolveOutcome) is the start's solve.
+struct TrialResult : SolveOutcome {
   ParameterValues initial, final;
   Metrics before, after;
-  double initial_cost = 0, final_cost = 0;
-  int iterations = 0;
-  bool converged = false;
-  std::string termination;  // Ceres termination type
-  std::string message;
   double time_s = 0;
   // 2 cost / (residuals - free parameters): ~1 when the residuals match the
   // stated noise (0 when there are no degrees of freedom left).
@@ -48,24 +58,18 @@ struct RunResult {
   PerCoordinate<bool> observed;  // coordinate read by a residual
 };
 
-// What one Ceres solve reports that the benches keep: the split of its time,
-// its steps and costs, and how it ended.
-struct SolveSummary {
+// What one Ceres solve reports that the benches keep: its outcome, the split
+// of its time and its Jacobian evaluations.
+struct SolveSummary : SolveOutcome {
   // Preprocessing (Ceres' checks and the reduced program), evaluating
   // residuals alone, residuals and J, solving the linear systems.
   double preprocessor_s = 0, residual_s = 0, jacobian_s = 0, linear_solver_s = 0;
-  int iterations = 0;
   int jacobian_evaluations = 0;
-  double initial_cost = 0, final_cost = 0;
-  std::string termination;  // Ceres' termination type
-  std::string message;      // Ceres' message
-  bool converged = false;
 };
 SolveSummary Summarize(const ceres::Solver::Summary& summary);
 
-// The steps and costs under the names every bench file gives them:
-// linear_solver_s, iterations, jacobian_evaluations, initial_cost,
-// final_cost, termination.
+// The outcome (OutcomeJson) and the steps under the names every bench file
+// gives them: linear_solver_s, jacobian_evaluations.
 nlohmann::json StepsJson(const SolveSummary& s);
 
 // The solver options as Ceres options (silent; no callbacks).

@@ -83,14 +83,10 @@ nlohmann::json ParametersJson(const CalibrationProblem& job,
 }
 
 // How a start's solve ended, as both trials[] and solver name it.
-nlohmann::json OutcomeJson(const TrialResult& r) {
-  return {{"initial_cost", r.initial_cost},
-          {"final_cost", r.final_cost},
-          {"iterations", r.iterations},
-          {"termination", r.termination},
-          {"variance_factor", r.variance_factor},
-          {"diagnosis", r.diagnosis},
-          {"time_s", r.time_s}};
+nlohmann::json TrialOutcomeJson(const TrialResult& r) {
+  nlohmann::json j = OutcomeJson(r);
+  j.update({{"variance_factor", r.variance_factor}, {"diagnosis", r.diagnosis}, {"time_s", r.time_s}});
+  return j;
 }
 
 nlohmann::json TrialsJson(const CalibrationProblem& job, const AnalyzedRun& analyzed) {
@@ -106,7 +102,7 @@ nlohmann::json TrialsJson(const CalibrationProblem& job, const AnalyzedRun& anal
         finals[c.name] = trial_table.final[k];
       }
     }
-    nlohmann::json trial = OutcomeJson(r);
+    nlohmann::json trial = TrialOutcomeJson(r);
     trial.update({{"index", t},
                   {"final_parameters", finals},
                   {"before", MetricsJson(job, r.before)},
@@ -119,7 +115,7 @@ nlohmann::json TrialsJson(const CalibrationProblem& job, const AnalyzedRun& anal
 
 nlohmann::json SolverJson(const CalibrationProblem& job, const RunResult& result) {
   const TrialResult& best = result.trials[result.best];
-  nlohmann::json solver = OutcomeJson(best);
+  nlohmann::json solver = TrialOutcomeJson(best);
   solver.update({{"message", best.message},
                  {"num_residuals", result.num_residuals},
                  {"num_free_parameters", job.parameters.NumFree()},
