@@ -58,6 +58,18 @@ JsonObject ReadFrameScenario(const ScenarioOptions& o, S* s) {
   return j;
 }
 
+// The dataset.json keys those scenarios write alike: the kind, a description,
+// the measured frame and its reference frame, and the two sample files.
+template <typename S>
+nlohmann::json FrameScenarioMetadata(const char* kind, const std::string& description, const S& s) {
+  return {{"kind", kind},
+          {"description", description},
+          {"frame", s.frame},
+          {"reference_frame", s.reference_frame},
+          {"samples", "samples.csv"},
+          {"held_out", "held_out.csv"}};
+}
+
 // Throws InputError naming the flag (--samples, else --held_out) and
 // `scenario` when samples lies outside [1, 100000] or held_out outside
 // [0, 100000].

@@ -1,7 +1,7 @@
 #include "datasets/camera_arm/camera_arm_dataset.h"
 
 #include "models/kinematic_path.h"
-#include "problems/camera_arm/camera_arm_builder.h"
+#include "problems/point/point_kind.h"
 
 namespace calib {
 namespace {
@@ -121,7 +121,15 @@ Dataset LoadCameraArm(const DatasetSpec& spec, const RobotModel& model, Reporter
   Dataset d = LoadedDataset(
       ds,
       model,
-      MakeCameraArmBuilder(model, ds->camera_frame, ds->hand_frame, std::move(samples), spec.loss),
+      // A point kind with nothing of its own in problems/: one point residual per
+      // placement, r = W (T_camera_hand(Phi, q_neck, q_arm) * 0 - p_camera), the cube
+      // centre predicted in the camera frame through the reversed neck chain (camera
+      // -> head -> root) and the forward arm chain (root -> hand), against the stereo
+      // measurement; W = chol(Sigma_stereo(p_camera))^-1, each sample with its own
+      // noise model. With a camera frame fixed to the root (an external sensor) the
+      // path has no neck.
+      std::make_unique<PointPathBuilder>(
+          "camera_arm", PointKind(), FramePath(model, ds->camera_frame, ds->hand_frame), std::move(samples), spec.loss),
       OwnKeys(*ds),
       CameraArmColumns());
   d.reads_encoder_noise = true;

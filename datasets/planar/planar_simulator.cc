@@ -200,15 +200,10 @@ void WritePlanarSimulation(const DatasetFolder& folder,
                  PlanarColumns(sim.planes),
                  sim.held_out,
                  "held-out configurations (true angles; plane and distance unused)");
-  nlohmann::json meta = {{"kind", "planar"},
-                         {"description", "Simulated plane touches of " + nominal.name},
-                         {"frame", s.frame},
-                         {"reference_frame", s.reference_frame},
-                         {"planes", PlanesJson(sim.planes)},
-                         {"plane_truth", PlanesJson(s.planes)},
-                         {"samples", "samples.csv"},
-                         {"held_out", "held_out.csv"},
-                         {"simulation", {{"scenario", s.ToJson()}, {"attempts", sim.attempts}}}};
+  nlohmann::json meta = FrameScenarioMetadata("planar", "Simulated plane touches of " + nominal.name, s);
+  meta["planes"] = PlanesJson(sim.planes);
+  meta["plane_truth"] = PlanesJson(s.planes);
+  meta["simulation"] = {{"scenario", s.ToJson()}, {"attempts", sim.attempts}};
   PutStatedSigma(&meta, "position_sigma_m", sim.position_sigma_m);
   folder.WriteDataset(sim.truth, meta);
 }

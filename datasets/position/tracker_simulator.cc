@@ -466,17 +466,9 @@ void WriteTracker(const DatasetFolder& folder,
                  PositionColumns(),
                  sim.held_out,
                  "held-out configurations (true angles and positions)");
-  nlohmann::json meta = {{"kind", "position"},
-                         {"description", "Simulated laser-tracker measurements of " + nominal.name},
-                         {"frame", s.frame},
-                         {"reference_frame", s.reference_frame},
-                         {"samples", "samples.csv"},
-                         {"held_out", "held_out.csv"},
-                         {"simulation",
-                          {{"scenario", "tracker"},
-                           {"options", s.ToJson()},
-                           {"attempts", sim.attempts},
-                           {"mean_range_m", sim.mean_range_m}}}};
+  nlohmann::json meta = FrameScenarioMetadata("position", "Simulated laser-tracker measurements of " + nominal.name, s);
+  meta["simulation"] = {
+      {"scenario", "tracker"}, {"options", s.ToJson()}, {"attempts", sim.attempts}, {"mean_range_m", sim.mean_range_m}};
   if (!added.empty()) meta["setup_frames"] = added;
   PutStatedSigma(&meta, "position_sigma_m", sim.position_sigma_m);
   folder.WriteDataset(sim.truth, meta);
