@@ -106,7 +106,7 @@ nlohmann::json PlanJson(const Plan& plan, const std::string& plan_file) {
 
 namespace {
 
-// Where the candidates come from, what the cell allows, how poses are chosen.
+// The candidates: how many, where, measured how; what the data can identify.
 void AddPlanSetup(Report* r, const Plan& plan, const std::string& plan_file) {
   const PlanOptions& o = plan.options;
   const TrackerScenario& s = o.scenario;
@@ -135,6 +135,12 @@ void AddPlanSetup(Report* r, const Plan& plan, const std::string& plan_file) {
                 plan.base_parameters,
                 plan.dependent.size());
   r->Paragraph(line);
+}
+
+// What the cell allows, and where the candidates come from.
+void AddCellLimits(Report* r, const PlanOptions& o) {
+  const TrackerScenario& s = o.scenario;
+  char line[1600];
   std::snprintf(line,
                 sizeof line,
                 "Every candidate and test configuration is one the cell allows, on the simulated true robot: each "
@@ -152,6 +158,11 @@ void AddPlanSetup(Report* r, const Plan& plan, const std::string& plan_file) {
             "allow and are left out.";
   }
   r->Paragraph(cell);
+}
+
+// How the poses are chosen and judged.
+void AddPoseChoice(Report* r, const PlanOptions& o) {
+  char line[1600];
   std::snprintf(line,
                 sizeof line,
                 "For each number of poses, the poses are chosen by greedy addition and exchange on %s; the "
@@ -273,6 +284,8 @@ std::vector<std::string> PlanNotes(const Plan& plan, const DisplayUnit& u) {
 Report PlanReport(const Plan& plan, const std::string& plan_file, bool with_plot) {
   Report r("Pose plan: " + plan.robot);
   AddPlanSetup(&r, plan, plan_file);
+  AddCellLimits(&r, plan.options);
+  AddPoseChoice(&r, plan.options);
   const DisplayUnit u = AddPlanTable(&r, plan);
   r.List(PlanNotes(plan, u));
   if (with_plot) r.Image("plan", "plan.svg", "predicted accuracy against the number of poses");
