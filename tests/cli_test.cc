@@ -1,5 +1,6 @@
 // The `calib` command line as a user meets it: help, bad input, failed solves
 // (non-zero exit, nothing written) and a complete simulate -> run round trip.
+#include <ceres/version.h>
 #include <gtest/gtest.h>
 #include <unistd.h>
 
@@ -10,6 +11,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "calib_version.h"
 #include "datasets/dataset.h"
 #include "datasets/io/robot_io.h"
 #include "datasets/skin_touch/skin_touch_dataset.h"
@@ -62,6 +64,14 @@ TEST_F(CliTest, HelpDocumentsCommandsAndFlags) {
   EXPECT_NE(run.text.find("--quiet"), std::string::npos);
   const Output sim = Calib("simulate --help");
   EXPECT_NE(sim.text.find("--encoder_sigma_deg"), std::string::npos);
+}
+
+TEST_F(CliTest, VersionNamesTheEngineAndCeres) {
+  for (const char* arg : {"--version", "version"}) {
+    const Output v = Calib(arg);
+    EXPECT_EQ(v.code, 0) << arg;
+    EXPECT_EQ(v.text, std::string("calib ") + CALIB_VERSION + " (Ceres Solver " + CERES_VERSION_STRING + ")\n") << arg;
+  }
 }
 
 // Whole datasets drawn again from the recipe the simulation recorded, each

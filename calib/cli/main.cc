@@ -5,6 +5,7 @@
 // only; the library never reads FLAGS_.
 // Exit codes: 0 success, 1 a run that did not converge or failed, 2 bad input
 // or a refused output place, 128 + n a signal (130 SIGINT, 143 SIGTERM, 129 SIGHUP).
+#include <ceres/version.h>
 #include <gflags/gflags.h>
 #include <glog/logging.h>
 #include <signal.h>
@@ -19,6 +20,7 @@
 #include <string>
 #include <vector>
 
+#include "calib_version.h"
 #include "calib/cli/cli_util.h"
 #include "calib/cli/command.h"
 #include "models/base/errors.h"
@@ -42,7 +44,7 @@ void PrintUsage() {
   std::printf("calib: kinematic calibration engine (Ceres)\n\nusage: calib <command> [args] [flags]\n\n");
   for (const auto& [name, c] : Commands().Entries()) std::printf("  %-12s %s\n", name.c_str(), c.usage);
   std::printf(
-      "\n`calib <command> --help` documents the command and its flags.\n"
+      "\n`calib <command> --help` documents the command and its flags; `calib --version` the versions.\n"
       "Exit codes: 0 success, 1 a run that did not converge or failed, 2 bad input or a refused output "
       "place, 128+n a signal (130 SIGINT, 143 SIGTERM, 129 SIGHUP).\n");
 }
@@ -137,6 +139,10 @@ int Main(int argc, char** argv) {
   if (argc < 2 || IsHelp(argv[1]) || !std::strcmp(argv[1], "help")) {
     PrintUsage();
     return argc < 2 ? 2 : 0;
+  }
+  if (!std::strcmp(argv[1], "--version") || !std::strcmp(argv[1], "version")) {
+    std::printf("calib %s (Ceres Solver %s)\n", CALIB_VERSION, CERES_VERSION_STRING);
+    return 0;
   }
   const std::string name = argv[1];
   const Command* command = Commands().Find(name);
