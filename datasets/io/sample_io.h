@@ -89,8 +89,9 @@ NoiseModel ChooseNoise(const DatasetSpec& spec, const DatasetCommon& common, Rep
 // same joints as `model`.
 std::shared_ptr<const RobotModel> LoadTruth(const DatasetCommon& common, const RobotModel& model);
 
-// The part of a loaded dataset every point-sample kind has: the common
-// metadata, the samples of the samples file and those of the held-out file.
+// What a loaded dataset has when its samples are rows of a CSV, one sample a
+// row (every kind but closed_loop): the common metadata, the samples of the
+// samples file and those of the held-out file.
 template <class Sample>
 struct SampleFiles {
   DatasetCommon common;
@@ -176,7 +177,7 @@ Dataset FileDataset(const DatasetCommon& common,
                     const RobotModel& model,
                     std::shared_ptr<const ProblemBuilder> builder);
 
-// What every point-sample kind's loader fills alike from its loaded file `ds`
+// What the loader of every such kind fills alike from its loaded file `ds`
 // (a SampleFiles<Sample>): FileDataset, the held-out configurations, and the
 // subset writer: the samples at the indices as dir/samples.csv in the kind's
 // `columns`, and dir/dataset.json with the kind's keys `own_keys` ("kind" and
