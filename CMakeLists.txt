@@ -226,3 +226,13 @@ else()
   endif()
   add_subdirectory(bench)
 endif()
+
+# The user guide as a browsable site: `cmake --build build --target docs`
+# writes build/site/ (open build/site/index.html); needs Debian's mkdocs.
+find_program(CALIB_MKDOCS mkdocs)
+if(CALIB_MKDOCS)
+  add_custom_target(docs
+                    COMMAND ${CALIB_MKDOCS} build --strict --config-file ${CMAKE_SOURCE_DIR}/mkdocs.yml
+                            --site-dir ${CMAKE_BINARY_DIR}/site
+                    COMMENT "Building the user guide into ${CMAKE_BINARY_DIR}/site")
+endif()

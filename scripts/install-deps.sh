@@ -4,11 +4,13 @@
 # python3 runs the layering check, numpy/scipy the Python peer of the bench,
 # coinor-libipopt-dev the optional IPOPT bench target (found through pkgconf's
 # pkg-config); chromium renders
-# report.html in a test; liburdfdom-dev reads URDF robot models.
+# report.html in a test; liburdfdom-dev reads URDF robot models; mkdocs builds
+# the user guide (docs/), which a test builds to find broken links.
 set -euo pipefail
 packages=(build-essential cmake libceres-dev libeigen3-dev libsuitesparse-dev libgflags-dev
           libgoogle-glog-dev nlohmann-json3-dev libgtest-dev libbenchmark-dev python3
-          python3-numpy python3-scipy coinor-libipopt-dev pkgconf chromium libnanoflann-dev liburdfdom-dev)
+          python3-numpy python3-scipy coinor-libipopt-dev pkgconf chromium libnanoflann-dev liburdfdom-dev
+          mkdocs)
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

@@ -1,36 +1,124 @@
 #!/usr/bin/env python3
-"""The seed-1 figures README.md states, from the jobs as shipped.
+"""The figures README.md and the user guide state, from the example jobs as shipped.
 
-Runs `calib run examples/seed1/exp1.json` (the bundled self-touch dataset) into
-a folder of its own under the system's temporary folder, and prints each
-figure as the README words it. With --check README.md it instead looks for
-every printed phrase in that file and exits 1 naming the ones it lacks, so the
-README cannot drift from what the job gives (tests/CMakeLists.txt runs it).
+Runs the example jobs the README's headline table quotes (`calib run` on
+examples/seed1/exp1.json, tracker/ur5_urdf.json, seed2/exp1.json,
+planar/corner.json, fusion/ur5.json, closed_loop/mix.json; a few seconds in
+all), each into a folder of its own under the system's temporary folder, and
+from their result.json / identifiability.json makes
+  - the README's headline table (the block between the markers
+    <!-- readme_figures:begin --> and <!-- readme_figures:end -->), and
+  - the seed-1 figures the guide words in its text (docs/reproductions.md,
+    docs/analysis.md).
+Without options it prints both. --write README.md replaces the README's block
+with the table (the rest of the file is left as it is). --check FILE... exits 1
+naming every figure that the files given (README.md and the guide's pages) do
+not state as the jobs give it now, so that neither can drift from the jobs
+(tests/CMakeLists.txt runs it).
 
-Usage: scripts/readme_figures.py [--calib build/bin/calib] [--check README.md]
+Usage: scripts/readme_figures.py [--calib build/bin/calib] [--write README.md | --check README.md docs/*.md]
 """
 import argparse
+import glob
 import json
+import math
 import os
 import subprocess
 import sys
 import tempfile
 
+BEGIN, END = "<!-- readme_figures:begin -->", "<!-- readme_figures:end -->"
+JOBS = ["seed1/exp1", "tracker/ur5_urdf", "seed2/exp1", "planar/corner", "fusion/ur5", "closed_loop/mix"]
+
 
 def sig(x, digits=4):
-    """x to `digits` significant digits, as the README writes it."""
+    """x to `digits` significant digits, as the guide writes it."""
     return f"{x:.{digits}g}" if abs(x) >= 1e-3 else f"{x:.{digits - 1}e}".replace("e-0", "e-")
 
 
-def figures(calib, root):
-    with tempfile.TemporaryDirectory(prefix="calib-readme-") as tmp:
-        out = os.path.join(tmp, "exp1")
-        job = os.path.join(root, "examples", "seed1", "exp1.json")
-        r = subprocess.run([calib, "run", job, "--out", out, "--quiet", "--noplots"], capture_output=True, text=True)
+def three(value):
+    """`value` with three significant digits and no exponent (as models/base/quantity.h)."""
+    if value == 0:
+        return "0"
+    decimals = max(0, 2 - math.floor(math.log10(abs(value))))
+    return f"{value:.{decimals}f}"
+
+
+def length(metres):
+    """A length in the unit that fits: µm below 1 mm, mm below 1 m, else m (as quantity.h)."""
+    size = abs(metres)
+    if 0 < size < 1e-3:
+        return three(metres * 1e6) + " µm"
+    if 0 < size < 1:
+        return three(metres * 1e3) + " mm"
+    return three(metres) + " m"
+
+
+def run_jobs(calib, root, tmp):
+    """Each example job's result.json and identifiability.json, by job name."""
+    out = {}
+    for job in JOBS:
+        folder = os.path.join(tmp, job.replace("/", "_"))
+        path = os.path.join(root, "examples", job + ".json")
+        r = subprocess.run([calib, "run", path, "--out", folder, "--quiet", "--noplots"], capture_output=True, text=True)
         if r.returncode != 0:
-            sys.exit(f"readme_figures: calib run {job} failed ({r.returncode}):\n{r.stdout}{r.stderr}")
-        ident = json.load(open(os.path.join(out, "identifiability.json")))
-        result = json.load(open(os.path.join(out, "result.json")))
+            sys.exit(f"readme_figures: calib run {path} failed ({r.returncode}):\n{r.stdout}{r.stderr}")
+        out[job] = {name: json.load(open(os.path.join(folder, name + ".json"), encoding="utf-8"))
+                    for name in ("result", "identifiability")}
+    return out
+
+
+def frame(result, name):
+    return next(f for f in result["frame_accuracy"]["frames"] if f["name"] == name)
+
+
+def headline(runs):
+    """The README's headline table: one row per example, each number from its run."""
+    exp1 = runs["seed1/exp1"]["result"]["metrics"]
+    tracker = runs["tracker/ur5_urdf"]["result"]
+    tool0 = frame(tracker, "tool0")["measured_region"]
+    hand_eye = runs["seed2/exp1"]["result"]["evaluation"]
+    corner = runs["planar/corner"]["result"]["metrics"]
+    fusion = runs["fusion/ur5"]["result"]["validation"]["datasets"]
+    mix = runs["closed_loop/mix"]["result"]["metrics"]
+    exp1_check = exp1["truth_check"]
+    rows = [
+        ("UR5 from its URDF, laser tracker at an unknown pose (`examples/tracker/ur5_urdf.json`)",
+         f"reflector on held-out poses {length(tracker['metrics']['before']['held_out']['rms_m'])} → "
+         f"{length(tracker['metrics']['after']['held_out']['rms_m'])} rms; tool0 against the truth "
+         f"{length(tool0['truth']['nominal_position_rms_m'])} → {length(tool0['truth']['calibrated_position_rms_m'])}",
+         "[tracker](docs/tracker.md)"),
+        ("iCub self-touch, Roncone et al. 2014 Exp 1: 48 DH values, 300 touches (`examples/seed1/exp1.json`)",
+         f"held-out touches against the truth {length(exp1['before']['held_out']['mean_m'])} → "
+         f"{length(exp1['after']['held_out']['mean_m'])} mean; estimates against the truth z rms "
+         f"{exp1_check['z_rms']:.2f} (1 is honest)",
+         "[self-touch](docs/self-touch.md), [reproductions](docs/reproductions.md)"),
+        ("WAM arm + stereo head placing a cube, the JPL ARM-S study's Exp 1 (`examples/seed2/exp1.json`)",
+         f"placement error {length(hand_eye['uncalibrated_m'])} → {length(hand_eye['hybrid_m'])} "
+         f"(model + kNN map; kNN alone {length(hand_eye['knn_m'])}; the paper: 6.8 cm → 2.0 cm)",
+         "[cameras](docs/cameras.md)"),
+        ("UR5 probe touching the three planes of a corner (`examples/planar/corner.json`)",
+         f"held-out probe error {length(corner['before']['held_out']['rms_m'])} → "
+         f"{length(corner['after']['held_out']['rms_m'])} rms",
+         "[planes and closed loops](docs/planes-closed-loop.md)"),
+        ("Tracker and planes in one job (`examples/fusion/ur5.json`), 5-fold cross-validation",
+         "; ".join(f"{d['dataset']} {length(d['rms_m'])} measured / {length(d['predicted_rms_m'])} predicted"
+                   for d in fusion),
+         "[several kinds](docs/fusion.md)"),
+        ("iCub skin touches + contacts held while the arms move (`examples/closed_loop/mix.json`)",
+         f"held-out touches against the truth {length(mix['before']['held_out']['rms_m'])} → "
+         f"{length(mix['after']['held_out']['rms_m'])} rms",
+         "[planes and closed loops](docs/planes-closed-loop.md)"),
+    ]
+    lines = ["| example | result (simulated truth; figures from the run as shipped) | how, in the guide |",
+             "|---|---|---|"]
+    lines += [f"| {a} | {b} | {c} |" for a, b, c in rows]
+    return lines
+
+
+def seed_one_phrases(run):
+    """The seed-1 figures the guide states in its text, worded as there."""
+    ident, result = run["identifiability"], run["result"]
     o = {k: v["value"] for k, v in ident["observability_identifiable_set"].items()}
     cov = ident["covariance"]
     pos = cov["position_std_m"]
@@ -54,23 +142,61 @@ def figures(calib, root):
     ]
 
 
+def block_of(text, name):
+    if text.count(BEGIN) != 1 or text.count(END) != 1 or text.index(BEGIN) > text.index(END):
+        sys.exit(f"readme_figures: {name} must hold the markers {BEGIN} and {END} once each, in that order")
+    return text.index(BEGIN) + len(BEGIN), text.index(END)
+
+
+def check(files, table, phrases):
+    """Names each figure the files do not state; True when all are there."""
+    texts = {f: open(f, encoding="utf-8").read() for f in files}
+    readme = next((f for f in files if os.path.basename(f) == "README.md"), None)
+    ok = True
+    if readme:
+        start, end = block_of(texts[readme], readme)
+        stated = [line for line in texts[readme][start:end].strip().split("\n") if line]
+        for line in table:
+            if line not in stated:
+                print(f"{readme}: the headline table lacks '{line}' (what the jobs give now; "
+                      f"scripts/readme_figures.py --write README.md rewrites it)", file=sys.stderr)
+                ok = False
+    joined = " ".join(" ".join(t.split()) for t in texts.values())  # line breaks as spaces
+    for phrase in phrases:
+        if phrase not in joined:
+            print(f"none of {', '.join(files)} states '{phrase}' (what examples/seed1/exp1.json gives now)",
+                  file=sys.stderr)
+            ok = False
+    return ok
+
+
 def main():
     root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     p.add_argument("--calib", default=os.path.join(root, "build", "bin", "calib"))
-    p.add_argument("--check", metavar="README", help="exit 1 unless every figure appears in this file")
+    mode = p.add_mutually_exclusive_group()
+    mode.add_argument("--check", nargs="+", metavar="FILE", help="exit 1 unless these files state every figure")
+    mode.add_argument("--write", metavar="README", help="rewrite the headline table between the markers")
     a = p.parse_args()
-    lines = figures(a.calib, root)
-    if not a.check:
-        print("\n".join(lines))
-        return
-    text = " ".join(open(a.check, encoding="utf-8").read().split())  # line breaks as spaces
-    missing = [line for line in lines if line not in text]
-    for line in missing:
-        print(f"{a.check}: does not state '{line}' (what examples/seed1/exp1.json gives now)", file=sys.stderr)
-    if missing:
-        sys.exit(1)
-    print(f"{a.check}: all {len(lines)} seed-1 figures are those of the job as shipped")
+    with tempfile.TemporaryDirectory(prefix="calib-readme-") as tmp:
+        runs = run_jobs(a.calib, root, tmp)
+    table, phrases = headline(runs), seed_one_phrases(runs["seed1/exp1"])
+    if a.write:
+        text = open(a.write, encoding="utf-8").read()
+        start, end = block_of(text, a.write)
+        new = text[:start] + "\n" + "\n".join(table) + "\n" + text[end:]
+        fd, temporary = tempfile.mkstemp(prefix=".readme-figures-", dir=os.path.dirname(os.path.abspath(a.write)))
+        with os.fdopen(fd, "w", encoding="utf-8") as f:
+            f.write(new)
+        os.replace(temporary, a.write)
+        print(f"{a.write}: headline table rewritten ({len(table) - 2} rows)")
+    elif a.check:
+        files = [f for pattern in a.check for f in (sorted(glob.glob(pattern)) or [pattern])]
+        if not check(files, table, phrases):
+            sys.exit(1)
+        print(f"{len(table) - 2} headline rows and {len(phrases)} seed-1 figures are those of the jobs as shipped")
+    else:
+        print("\n".join(table + [""] + phrases))
 
 
 if __name__ == "__main__":

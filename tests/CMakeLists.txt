@@ -46,11 +46,36 @@ add_test(NAME Layering.TheCheckFindsEveryViolation
          COMMAND ${Python3_EXECUTABLE} ${CMAKE_SOURCE_DIR}/tests/check_layering.py
                  ${CMAKE_SOURCE_DIR}/tests/data/layering_bad --expect-violations 4)
 set_tests_properties(Layering.IncludesFollowTheDependencyDirection Layering.TheCheckFindsEveryViolation PROPERTIES LABELS fast)
-# The seed-1 figures README.md states are those of examples/seed1/exp1.json as shipped.
-add_test(NAME Readme.SeedOneFiguresAreThoseOfTheJobAsShipped
+# README.md's headline table and the seed-1 figures the guide states are
+# those of the example jobs as shipped.
+add_test(NAME Readme.FiguresAreThoseOfTheJobsAsShipped
          COMMAND ${Python3_EXECUTABLE} ${CMAKE_SOURCE_DIR}/scripts/readme_figures.py
-                 --calib ${CMAKE_BINARY_DIR}/bin/calib --check ${CMAKE_SOURCE_DIR}/README.md)
-set_tests_properties(Readme.SeedOneFiguresAreThoseOfTheJobAsShipped PROPERTIES LABELS fast)
+                 --calib ${CMAKE_BINARY_DIR}/bin/calib --check ${CMAKE_SOURCE_DIR}/README.md
+                 ${CMAKE_SOURCE_DIR}/docs/reproductions.md ${CMAKE_SOURCE_DIR}/docs/analysis.md)
+set_tests_properties(Readme.FiguresAreThoseOfTheJobsAsShipped PROPERTIES LABELS fast)
+
+# The user guide (docs/, mkdocs.yml) builds without a warning (a link to a
+# missing page is one) and every relative link of README.md and the guide
+# leads to a file and heading that exist; a negative control for the latter.
+add_test(NAME Docs.LinksResolve
+         COMMAND ${Python3_EXECUTABLE} ${CMAKE_SOURCE_DIR}/scripts/check_links.py
+                 ${CMAKE_SOURCE_DIR}/README.md ${CMAKE_SOURCE_DIR}/docs)
+add_test(NAME Docs.TheLinkCheckFindsEveryBrokenLink
+         COMMAND ${Python3_EXECUTABLE} ${CMAKE_SOURCE_DIR}/scripts/check_links.py
+                 ${CMAKE_SOURCE_DIR}/tests/data/docs_bad/README.md ${CMAKE_SOURCE_DIR}/tests/data/docs_bad/docs
+                 --expect-broken 4)
+find_program(CALIB_MKDOCS mkdocs)
+if(CALIB_MKDOCS)
+  add_test(NAME Docs.SiteBuildsWithoutBrokenLinks
+           COMMAND ${CALIB_MKDOCS} build --strict --quiet --config-file ${CMAKE_SOURCE_DIR}/mkdocs.yml
+                   --site-dir ${CMAKE_BINARY_DIR}/site-test)
+else()
+  add_test(NAME Docs.SiteBuildsWithoutBrokenLinks
+           COMMAND ${CMAKE_COMMAND} -E echo "mkdocs not found (scripts/install-deps.sh installs it): not built")
+  set_tests_properties(Docs.SiteBuildsWithoutBrokenLinks PROPERTIES SKIP_REGULAR_EXPRESSION "not built")
+endif()
+set_tests_properties(Docs.LinksResolve Docs.TheLinkCheckFindsEveryBrokenLink Docs.SiteBuildsWithoutBrokenLinks
+                     PROPERTIES LABELS fast)
 
 # find_package(calib) from an installed tree, as a user's project does (not
 # in a sanitizer build: its libraries need the sanitizer's flags downstream too).

@@ -131,7 +131,7 @@ const nlohmann::json* FrameEntry(const nlohmann::json& result, const std::string
   return nullptr;
 }
 
-// README, "Calibrate your own robot": steps 1-3 as written (seed 3).
+// README, "Your own robot in five minutes" (and docs/tracker.md): steps 1-3 as written (seed 3).
 TEST(CalibratedModel, TheReadmeRecipeGivesATool0WithinAThirdOfAMillimetre) {
   const fs::path dir = test::ScratchDir("readme");
   const Outcome o = RunSeed(dir, Source("models/robots/ur5.urdf"), "wrist_3_joint", "*_joint", ScenarioUrdf(), 3, "tool0");
