@@ -53,6 +53,11 @@ add_test(NAME Readme.FiguresAreThoseOfTheJobsAsShipped
                  --calib ${CMAKE_BINARY_DIR}/bin/calib --check ${CMAKE_SOURCE_DIR}/README.md
                  ${CMAKE_SOURCE_DIR}/docs/reproductions.md ${CMAKE_SOURCE_DIR}/docs/analysis.md)
 set_tests_properties(Readme.FiguresAreThoseOfTheJobsAsShipped PROPERTIES LABELS fast)
+# README.md's five-minute walkthrough, run as written in a fresh folder.
+add_test(NAME Readme.WalkthroughRunsAsWritten
+         COMMAND ${Python3_EXECUTABLE} ${CMAKE_SOURCE_DIR}/tests/readme_walkthrough.py
+                 ${CMAKE_SOURCE_DIR} ${CMAKE_BINARY_DIR}/bin/calib)
+set_tests_properties(Readme.WalkthroughRunsAsWritten PROPERTIES LABELS fast)
 
 # The user guide (docs/, mkdocs.yml) builds without a warning (a link to a
 # missing page is one) and every relative link of README.md and the guide
