@@ -7,6 +7,7 @@
 #include <cmath>
 #include <nlohmann/json.hpp>
 
+#include "models/base/quantity.h"
 #include "tests/test_util.h"
 
 namespace calib::test {
@@ -43,8 +44,7 @@ TEST(Validation, CrossValidationScoresEverySampleOnceAndMatchesItsPrediction) {
   // The report carries the same figures.
   const std::string report = ReadText(dir / "cv" / "report.md");
   EXPECT_NE(report.find("Held-out validation"), std::string::npos);
-  char rms[32];
-  std::snprintf(rms, sizeof rms, "%.3f", 1e3 * measured);
+  const std::string rms = "held-out rms " + Length(measured);  // in the verdict, three significant digits
   EXPECT_NE(report.find(rms), std::string::npos) << rms;
 }
 

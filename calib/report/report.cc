@@ -1,6 +1,8 @@
 #include "calib/report/report.h"
 
+#include <cctype>
 #include <fstream>
+#include <regex>
 #include <sstream>
 
 #include "calib/report/svg.h"
@@ -33,6 +35,27 @@ std::string Escape(const std::string& s) {
   return out;
 }
 
+// Escaped text with its in-report links "[words](#anchor)" made HTML links and "**words**" bold.
+std::string Inline(const std::string& s) {
+  static const std::regex kLink("\\[([^\\[\\]]+)\\]\\(#([^()\\s]+)\\)");
+  static const std::regex kBold("\\*\\*([^*]+)\\*\\*");
+  return std::regex_replace(
+      std::regex_replace(Escape(s), kLink, "<a href=\"#$2\">$1</a>"), kBold, "<strong>$1</strong>");
+}
+
+const char* ToneClass(Report::Tone tone) {
+  switch (tone) {
+    case Report::Tone::kGood:
+      return "status good";
+    case Report::Tone::kCaution:
+      return "status caution";
+    case Report::Tone::kBad:
+      return "status bad";
+    default:
+      return "status";
+  }
+}
+
 std::string ReadFile(const std::filesystem::path& file) {
   std::ifstream in(file, std::ios::binary);
   std::stringstream ss;
@@ -45,7 +68,9 @@ constexpr const char* kStyle =
     "table{border-collapse:collapse;margin:1em 0;font-size:14px}"
     "th,td{border:1px solid #bbb;padding:3px 8px;text-align:left}th{background:#eee}"
     "td{font-variant-numeric:tabular-nums}img{max-width:100%;display:block;margin:1em 0}"
-    ".strong{font-weight:bold;color:#a00}";
+    ".strong{font-weight:bold;color:#a00}"
+    ".status{font-weight:bold;font-size:1.15em;padding:6px 10px;border-left:6px solid #888;background:#f4f4f4}"
+    ".good{border-color:#2a7a2a}.caution{border-color:#c80}.bad{border-color:#a00;color:#a00}";
 
 // After load, record what rendered, for people debugging and for the browser test.
 constexpr const char* kProbe =
@@ -70,6 +95,27 @@ void Report::Paragraph(const std::string& text, bool strong) {
   b.strong = strong;
   b.text = text;
   blocks_.push_back(b);
+}
+
+void Report::Status(const std::string& text, Tone tone) {
+  Block b;
+  b.strong = true;
+  b.tone = tone;
+  b.text = text;
+  blocks_.push_back(b);
+}
+
+std::string Report::Anchor(const std::string& heading) {
+  std::string out;
+  for (char c : heading) {
+    const unsigned char u = static_cast<unsigned char>(c);
+    if (std::isalnum(u) || c == '-' || c == '_' || u >= 0x80) {
+      out += static_cast<char>(std::tolower(u));
+    } else if (c == ' ') {
+      out += '-';
+    }
+  }
+  return out;
 }
 
 void Report::Table(const std::vector<std::string>& header, const std::vector<std::vector<std::string>>& rows) {
@@ -139,10 +185,15 @@ std::string Report::Html(const std::filesystem::path& dir) const {
   for (const Block& b : blocks_) {
     switch (b.kind) {
       case Block::kHeading:
-        h << "<h" << b.level + 1 << ">" << Escape(b.text) << "</h" << b.level + 1 << ">\n";
+        h << "<h" << b.level + 1 << " id=\"" << Escape(Anchor(b.text)) << "\">" << Escape(b.text) << "</h"
+          << b.level + 1 << ">\n";
         break;
       case Block::kParagraph:
-        h << "<p" << (b.strong ? " class=\"strong\"" : "") << ">" << Escape(b.text) << "</p>\n";
+        h << "<p"
+          << (b.tone != Tone::kPlain ? std::string(" class=\"") + ToneClass(b.tone) + "\""
+              : b.strong             ? std::string(" class=\"strong\"")
+                                     : std::string())
+          << ">" << Inline(b.text) << "</p>\n";
         break;
       case Block::kTable:
         h << "<table><thead><tr>";
@@ -157,7 +208,7 @@ std::string Report::Html(const std::filesystem::path& dir) const {
         break;
       case Block::kList:
         h << "<ul>";
-        for (const std::string& item : b.items) h << "<li>" << Escape(item) << "</li>";
+        for (const std::string& item : b.items) h << "<li>" << Inline(item) << "</li>";
         h << "</ul>\n";
         break;
       case Block::kImage:
