@@ -377,7 +377,8 @@ TEST(Workflow, EvaluateRegistersASetUpMadeAnew) {
   second["truth"] = (dir / "data3/truth.json").string();
   Simulate(Source("models/robots/ur5.urdf"), second, 11, dir / "second");
   const std::string model = (dir / "run3/robot.json").string(), data = (dir / "second/dataset.json").string();
-  const Output as_is = Calib("evaluate --quiet " + model + " " + data + " --out " + (dir / "as_is").string());
+  // Not --quiet: the warning that suggests --register is what is checked.
+  const Output as_is = Calib("evaluate " + model + " " + data + " --out " + (dir / "as_is").string());
   ASSERT_EQ(as_is.code, 0) << as_is.text;
   EXPECT_NE(as_is.text.find("--register"), std::string::npos) << as_is.text;
   const Output registered = Calib("evaluate --quiet " + model + " " + data +
@@ -497,7 +498,8 @@ TEST(Generalisation, ACubeAtOneOrientationPredictsItsWorkspaceError) {
       if (priors) job["parameters"]["priors"] = {{"length_m", 5e-4}, {"angle_rad", 1e-3}};
       const std::string name = std::string(priors ? "priors" : "plain") + std::to_string(seed);
       WriteFile(dir / (name + ".json"), job.dump());
-      const Output o = Calib("run --quiet " + (dir / (name + ".json")).string() + " --out " + (dir / name).string());
+      // Not --quiet: the extrapolation warning is what is checked.
+      const Output o = Calib("run " + (dir / (name + ".json")).string() + " --out " + (dir / name).string());
       ASSERT_EQ(o.code, 0) << o.text;
       EXPECT_NE(o.text.find("only near where they were taken"), std::string::npos) << o.text;
       const nlohmann::json result = nlohmann::json::parse(ReadText(dir / name / "result.json"));

@@ -4,17 +4,22 @@
 #include <gtest/gtest.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <fstream>
 #include <nlohmann/json.hpp>
 #include <sstream>
+#include <string>
+#include <utility>
+#include <vector>
 
 #include "calib_version.h"
 #include "datasets/dataset.h"
 #include "datasets/io/robot_io.h"
 #include "datasets/skin_touch/skin_touch_dataset.h"
+#include "models/base/quantity.h"
 #include "tests/job_fixture.h"
 #include "tests/test_util.h"
 
@@ -145,7 +150,74 @@ TEST_F(CliTest, UnknownCommandAndFlagAreRejected) {
   EXPECT_EQ(Calib("calibrate x.json").code, 2);
   const Output flag = Calib("run x.json --out /tmp/x --samples 3");
   EXPECT_EQ(flag.code, 2);
-  EXPECT_NE(flag.text.find("unknown flag --samples"), std::string::npos) << flag.text;
+  EXPECT_NE(flag.text.find("calib run: --samples is not a flag of run (simulate takes it)"), std::string::npos)
+      << flag.text;
+  const Output unknown = Calib("run x.json --out /tmp/x --no_such_flag 3");
+  EXPECT_EQ(unknown.code, 2);
+  EXPECT_NE(unknown.text.find("calib run: unknown flag --no_such_flag"), std::string::npos) << unknown.text;
+  EXPECT_NE(unknown.text.find("usage: calib run JOB.json --out DIR"), std::string::npos) << unknown.text;
+}
+
+// A usage error names what is missing or extra, and what was expected.
+TEST_F(CliTest, UsageErrorsNameWhatIsMissing) {
+  const auto dir = ScratchDir("usage");
+  const std::string cd = "cd " + dir.string() + " && " + CALIB_BINARY + " ";
+  const std::vector<std::pair<std::string, std::string>> cases = {
+      {"run job.json", "error: calib run: missing --out DIR (the output folder)\nusage: calib run JOB.json"},
+      {"run", "calib run: missing --out DIR (the output folder); expected 1 job file (JOB.json), got 0\n"},
+      {"run a.json b.json --out o", "calib run: expected 1 job file (JOB.json), got 2: 'a.json', 'b.json'\n"},
+      {"evaluate robot.json --out o",
+       "calib evaluate: expected 2 or more files (MODEL.json, then one or more DATASET.json), got 1: 'robot.json'"},
+      {"montecarlo --out o", "calib montecarlo: expected 1 or more job files (JOB.json...), got 0"},
+      {"simulate extra --out o", "calib simulate: expected no positional arguments (only flags), got 1: 'extra'"},
+      {"correct --points p.csv", "calib correct: missing --out OUT.csv (the file to write)"},
+      {"correct --targets t.csv --out o.csv",
+       "calib correct: missing --robot CALIBRATED (the calibrated robot.json), "
+       "--nominal NOMINAL"},
+      {"tables", "calib tables: expected 1 or more folders"},
+      {"analyze job.json --count 3 --out o",
+       "calib analyze: --count is not a flag of analyze (select-poses takes it); see calib analyze --help"},
+      {"run job.json --out", "calib run: --out: missing value"},
+      {"run job.json --out o --quiet=maybe", "calib run: --quiet: invalid value 'maybe'"},
+  };
+  for (const auto& [args, message] : cases) {
+    const Output o = test::RunShell(cd + args);
+    EXPECT_EQ(o.code, 2) << args << ": " << o.text;
+    EXPECT_NE(o.text.find(message), std::string::npos) << args << ": " << o.text;
+  }
+  EXPECT_TRUE(std::filesystem::is_empty(dir));
+}
+
+// --quiet: the run's final lines (the result, the rank, what was written)
+// and nothing else; without it, the warnings and the per-frame lines too.
+TEST_F(CliTest, QuietPrintsOnlyErrorsAndTheFinalLines) {
+  const auto dir = ScratchDir("quiet");
+  JobFor(*data_, {{"max_iterations", 300}}).Write(dir);
+  const Output loud = Calib("run " + (dir / "job.json").string() + " --out " + (dir / "loud").string());
+  ASSERT_EQ(loud.code, 0) << loud.text;
+  for (const char* part : {"WARNING: rank-deficient", "frame accuracy in", "[start 1/2]"}) {
+    EXPECT_NE(loud.text.find(part), std::string::npos) << part << "\n" << loud.text;
+  }
+  const Output quiet = Calib("run --quiet " + (dir / "job.json").string() + " --out " + (dir / "quiet").string());
+  ASSERT_EQ(quiet.code, 0) << quiet.text;
+  const nlohmann::json r = nlohmann::json::parse(test::ReadText(dir / "quiet" / "result.json"));
+  const std::string name = r["job"]["name"];
+  std::istringstream lines(quiet.text);
+  std::vector<std::string> got;
+  for (std::string line; std::getline(lines, line);) got.push_back(line);
+  ASSERT_EQ(got.size(), 3u) << quiet.text;
+  const std::string before = Length(r["metrics"]["before"]["mean_m"].get<double>());
+  const std::string after = Length(r["metrics"]["after"]["mean_m"].get<double>());
+  EXPECT_EQ(got[0].rfind(name + ": mean error " + before + " -> " + after + " over ", 0), 0u) << got[0];
+  EXPECT_EQ(got[1].rfind("identifiability: rank ", 0), 0u) << got[1];
+  EXPECT_EQ(got[2].rfind("wrote " + (dir / "quiet").string() + "/{result.json,", 0), 0u) << got[2];
+  // The warnings are still in the files.
+  EXPECT_NE(test::ReadText(dir / "quiet" / "report.md").find("rank"), std::string::npos);
+  // analyze --quiet: its result line and what it wrote, not the list of combinations.
+  const Output analyze = Calib("analyze --quiet " + (dir / "job.json").string() + " --out " + (dir / "an").string());
+  ASSERT_EQ(analyze.code, 0) << analyze.text;
+  EXPECT_EQ(analyze.text.find("  - "), std::string::npos) << analyze.text;
+  EXPECT_EQ(std::count(analyze.text.begin(), analyze.text.end(), '\n'), 2) << analyze.text;
 }
 
 TEST_F(CliTest, BadJobExitsNonZeroAndWritesNothing) {
@@ -320,7 +392,7 @@ TEST_F(CliTest, SelectPosesWritesALoadableSubset) {
 TEST_F(CliTest, TablesOnMissingRunFails) {
   const Output out = Calib("tables /nonexistent/run");
   EXPECT_EQ(out.code, 2);
-  EXPECT_NE(out.text.find("/nonexistent/run/result.json: no such file"), std::string::npos) << out.text;
+  EXPECT_NE(out.text.find("/nonexistent/run: no such folder"), std::string::npos) << out.text;
 }
 
 }  // namespace

@@ -73,10 +73,10 @@ class OutputSafetyTest : public ::testing::Test {
     EXPECT_TRUE(Temporaries(dir_ / "j").empty());
   }
 
-  // `calib run` of the scratch job in the scratch folder, without plots.
+  // `calib run` of the scratch job in the scratch folder, not --quiet: the
+  // notes on what became of earlier outputs are part of what is checked.
   Output Run(const std::string& out, const std::string& job = "j/job.json") const {
-    return test::RunShell("cd " + dir_.string() + " && " + CALIB_BINARY + " run --quiet " + job + " --out '" + out +
-                          "'");
+    return test::RunShell("cd " + dir_.string() + " && " + CALIB_BINARY + " run " + job + " --out '" + out + "'");
   }
 
   fs::path dir_;

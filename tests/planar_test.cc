@@ -230,8 +230,8 @@ TEST(Planar, LoaderErrorsNameTheFileAndField) {
 
 TEST(Planar, ExampleJobsRunEndToEnd) {
   const auto dir = ScratchDir("examples");
-  const Output table = test::Calib("run --quiet " + Source("examples/planar/table.json") +
-                                   " --out " + (dir / "table").string());
+  // Not --quiet: the warning on what the table cannot see is checked.
+  const Output table = test::Calib("run " + Source("examples/planar/table.json") + " --out " + (dir / "table").string());
   ASSERT_EQ(table.code, 0) << table.text;
   EXPECT_NE(table.text.find("world.tx is not seen at all"), std::string::npos) << table.text;
   EXPECT_NE(table.text.find("rank 3 of 6"), std::string::npos) << table.text;

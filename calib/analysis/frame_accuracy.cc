@@ -15,6 +15,7 @@
 #include "datasets/io/csv.h"
 #include "datasets/io/sample_io.h"
 #include "models/base/errors.h"
+#include "models/base/quantity.h"
 #include "models/transform.h"
 #include "models/kinematic_path.h"
 
@@ -569,35 +570,50 @@ std::string UndeterminedFramesLine(const FrameAccuracyReport& r) {
          names + " (report: Accuracy of every frame)";
 }
 
+namespace {
+
+// `text` right-aligned in `width` characters (µ counts as one, though two bytes).
+std::string PadLeft(const std::string& text, size_t width) {
+  size_t chars = 0;
+  for (const char c : text) chars += (static_cast<unsigned char>(c) & 0xC0) != 0x80;
+  return chars >= width ? text : std::string(width - chars, ' ') + text;
+}
+
+const char* DeterminedWords(const FrameAccuracy& f) {
+  if (!f.moved) return "held";
+  if (f.position_determined && f.orientation_determined) return "determined";
+  if (f.position_determined) return "position only";
+  return f.orientation_determined ? "orientation only" : "not determined";
+}
+
+// One frame's console line: name, determined or not, predicted 1 sigma
+// (position, orientation), and against the truth when there is one.
+std::string FrameAccuracyLine(const FrameAccuracy& f) {
+  char head[128];
+  std::snprintf(head, sizeof head, "  %-22s %-16s", f.name.c_str(), DeterminedWords(f));
+  std::string line = head;
+  line += PadLeft(f.workspace.predicted ? Length(f.workspace.position_std_m) : "n/a", 10);
+  line += PadLeft(f.point ? "(a point)" : f.workspace.predicted ? Angle(f.workspace.orientation_std_rad) : "n/a", 13);
+  if (f.measured.has_truth) {
+    line += "   truth " + Length(f.measured.nominal_position_m) + " -> " + Length(f.measured.calibrated_position_m);
+    if (!f.point) {
+      line += ", " + Angle(f.measured.nominal_orientation_rad) + " -> " + Angle(f.measured.calibrated_orientation_rad);
+    }
+  }
+  return line;
+}
+
+}  // namespace
+
 std::vector<std::string> FrameAccuracyLines(const FrameAccuracyReport& r) {
   std::vector<std::string> out;
   bool truth = false;
   for (const FrameAccuracy& f : r.frames) truth |= f.measured.has_truth;
-  out.push_back("frame accuracy in '" + r.reference + "' (predicted 1 sigma over the workspace" +
+  out.push_back("frame accuracy in '" + r.reference + "' (predicted 1 sigma over the workspace: position, orientation" +
                 (truth ? "; vs truth on held-out configurations, nominal -> calibrated" : "") + "):");
   for (const FrameAccuracy& f : r.frames) {
     if (!f.joint.empty() && f.name == f.joint) continue;  // a joint's frame without a link name: see the report
-    char line[400];
-    const char* det = !f.moved ? "held" : f.position_determined && f.orientation_determined ? "determined"
-                      : f.position_determined ? "position only" : f.orientation_determined ? "orientation only"
-                      : "not determined";
-    int k = f.workspace.predicted ? std::snprintf(line, sizeof line, "  %-22s %-16s %8.4f mm", f.name.c_str(), det,
-                                                  1e3 * f.workspace.position_std_m)
-                                  : std::snprintf(line, sizeof line, "  %-22s %-16s      n/a   ", f.name.c_str(), det);
-    if (k > 0 && k < static_cast<int>(sizeof line)) {
-      k += f.point || !f.workspace.predicted
-               ? std::snprintf(line + k, sizeof line - k, "  %s  ", f.point ? "(a point)" : "   n/a   ")
-               : std::snprintf(line + k, sizeof line - k, " %8.4f mrad", 1e3 * f.workspace.orientation_std_rad);
-    }
-    if (f.measured.has_truth && k > 0 && k < static_cast<int>(sizeof line)) {
-      k += std::snprintf(line + k, sizeof line - k, "   truth %.4f -> %.4f mm", 1e3 * f.measured.nominal_position_m,
-                         1e3 * f.measured.calibrated_position_m);
-      if (!f.point && k > 0 && k < static_cast<int>(sizeof line)) {
-        std::snprintf(line + k, sizeof line - k, ", %.4f -> %.4f mrad", 1e3 * f.measured.nominal_orientation_rad,
-                      1e3 * f.measured.calibrated_orientation_rad);
-      }
-    }
-    out.push_back(line);
+    out.push_back(FrameAccuracyLine(f));
   }
   return out;
 }

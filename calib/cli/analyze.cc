@@ -16,7 +16,7 @@
 namespace calib::cli {
 namespace {
 
-constexpr const char* kUsage = "calib analyze JOB.json --out DIR [--quiet]";
+constexpr const char* kUsage = "calib analyze JOB.json --out DIR [--noplots] [--quiet]";
 
 int Analyze(const std::vector<std::string>& args) {
   StderrReporter reporter;
@@ -41,7 +41,7 @@ int Analyze(const std::vector<std::string>& args) {
       id.unidentifiable.size(),
       id.weakly_identifiable.size(),
       id.observability_base.O1);
-  for (const auto& c : id.unidentifiable) std::printf("  - %s\n", c.words.c_str());
+  for (const auto& c : id.unidentifiable) PrintDetail("  - " + c.words);
   std::printf("wrote %s/{identifiability.json,report.md,report.html}\n", out.path().c_str());
   return 0;
 }
@@ -52,10 +52,11 @@ const bool kRegistered =
                      "Observability and identifiability of the job's free parameters at its initial values, "
                      "before any fit: singular values, rank, indices O1-O5, the combinations the data cannot "
                      "see, a base parameter set and the covariance of the identifiable part. Writes "
-                     "DIR/identifiability.json and DIR/report.md.",
+                     "DIR/identifiability.json, report.md and report.html (plots/ with --plots); prints the rank "
+                     "and the combinations the data cannot see.",
                      {"out", "quiet", "plots"},
                      Analyze,
-                     Arguments{1, 1, "job file", {"--out"}}});
+                     Arguments{1, 1, "job file (JOB.json)", {kOutFolder}}});
 
 }  // namespace
 }  // namespace calib::cli

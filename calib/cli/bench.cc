@@ -24,7 +24,8 @@ DEFINE_int32(repeats, 0, "bench: timed solves per setting (0: the bench block's,
 namespace calib::cli {
 namespace {
 
-constexpr const char* kUsage = "calib bench JOB.json --out DIR [--settings FILE.json] [--repeats N] [--quiet]";
+constexpr const char* kUsage =
+    "calib bench JOB.json --out DIR [--settings FILE.json] [--repeats N] [--noplots] [--quiet]";
 
 // The reference and the fastest setting that agrees with it; exit 1 when none does.
 int PrintBench(const calib::CalibrationProblem& job,
@@ -85,7 +86,7 @@ bool Register() {
        "bench.html and plots/bench.svg, and names the fastest setting that agrees.",
        {"out", "quiet", "plots", "settings", "repeats"},
        Bench,
-       Arguments{1, 1, "job file", {"--out"}}});
+       Arguments{1, 1, "job file (JOB.json)", {kOutFolder}}});
 }
 
 const bool kRegistered = Register();

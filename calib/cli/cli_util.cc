@@ -13,18 +13,47 @@
 
 namespace calib::cli {
 
+bool Quiet() { return FLAGS_quiet; }
+
 void StderrReporter::Progress(const std::string& line) {
-  if (!FLAGS_quiet) std::fprintf(stderr, "%s\n", line.c_str());
+  if (!Quiet()) std::fprintf(stderr, "%s\n", line.c_str());
 }
 
-void StderrReporter::Warning(const std::string& text) { std::fprintf(stderr, "%s\n", text.c_str()); }
+void StderrReporter::Warning(const std::string& text) {
+  if (!Quiet()) std::fprintf(stderr, "%s\n", text.c_str());
+}
 
 void PrintNotes(const std::vector<std::string>& notes) {
+  if (Quiet()) return;
   for (const std::string& n : notes) std::fprintf(stderr, "note: %s\n", n.c_str());
 }
 
+void PrintDetail(const std::string& line) {
+  if (!Quiet()) std::printf("%s\n", line.c_str());
+}
+
+void PrintError(const std::string& text) { std::fprintf(stderr, "%s\n", text.c_str()); }
+
+namespace {
+
+// "calib NAME" of a usage line.
+std::string CommandOf(const char* usage) {
+  const std::string u = usage;
+  const size_t second = u.find(' ', u.find(' ') + 1);
+  return u.substr(0, second);
+}
+
+// 'a', 'b' (or "none").
+std::string Quoted(const std::vector<std::string>& args) {
+  std::string given;
+  for (const std::string& a : args) given += (given.empty() ? "'" : ", '") + a + "'";
+  return given.empty() ? "none" : given;
+}
+
+}  // namespace
+
 int UsageError(const std::string& problem, const char* usage) {
-  std::fprintf(stderr, "error: %s\nusage: %s\n", problem.c_str(), usage);
+  std::fprintf(stderr, "error: %s: %s\nusage: %s\n", CommandOf(usage).c_str(), problem.c_str(), usage);
   return 2;
 }
 
@@ -38,17 +67,16 @@ std::string ArgumentProblem(const std::vector<std::string>& args, const Argument
       missing += (missing.empty() ? "" : ", ") + flag;
     }
   }
-  if (!missing.empty()) return missing + (missing.find(',') == std::string::npos ? " is" : " are") + " missing";
+  std::string problem = missing.empty() ? "" : "missing " + missing;
   if (args.size() < min || args.size() > max) {
-    std::string given;
-    for (const std::string& a : args) given += (given.empty() ? "'" : ", '") + a + "'";
-    const std::string count = min == max   ? std::to_string(min)
+    const std::string count = max == 0     ? "no"
+                              : min == max ? std::to_string(min)
                               : max > 1000 ? std::to_string(min) + " or more"
                                            : std::to_string(min) + " to " + std::to_string(max);
-    return "expected " + count + " " + what + ", got " + std::to_string(args.size()) +
-           (given.empty() ? std::string() : " (" + given + ")");
+    problem += (problem.empty() ? "" : "; ") + ("expected " + count + " " + what + ", got ") +
+               std::to_string(args.size()) + (args.empty() ? "" : ": " + Quoted(args));
   }
-  return "";
+  return problem;
 }
 
 bool Given(const char* flag) { return !gflags::GetCommandLineFlagInfoOrDie(flag).is_default; }
@@ -90,6 +118,19 @@ struct FlagArgument {
   bool negated = false;  // --noflag
 };
 
+// A flag `name` does not take: which commands do, if any.
+std::string NotAFlagOf(const std::string& name, const std::string& flag) {
+  std::string others;
+  for (const auto& [other, command] : Commands().Entries()) {
+    for (const char* f : command.flags) {
+      if (flag == f) others += (others.empty() ? "" : ", ") + other;
+    }
+  }
+  const std::string what = others.empty() ? "unknown flag --" + flag
+                                          : "--" + flag + " is not a flag of " + name + " (" + others + " takes it)";
+  return what + "; see calib " + name + " --help";
+}
+
 FlagArgument SplitFlag(const std::string& name, const Command& command, const std::string& arg) {
   FlagArgument a;
   a.flag = arg.substr(2);
@@ -106,9 +147,7 @@ FlagArgument SplitFlag(const std::string& name, const Command& command, const st
     a.flag = a.flag.substr(2);
     a.negated = true;
   }
-  if (!known(a.flag)) {
-    throw calib::InputError("calib " + name + ": unknown flag --" + a.flag + " (see calib " + name + " --help)");
-  }
+  if (!known(a.flag)) throw calib::InputError(NotAFlagOf(name, a.flag));
   return a;
 }
 
@@ -151,7 +190,7 @@ std::vector<std::string> ParseFlags(const std::string& name, const Command& comm
       } else if (i + 1 < argc) {
         a.value = argv[++i];
       } else {
-        throw calib::InputError("--" + a.flag + ": missing value");
+        throw calib::InputError("--" + a.flag + ": missing value (the last argument; a value follows the flag)");
       }
     }
     SetFlag(a.flag, a.value);

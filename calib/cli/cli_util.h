@@ -12,21 +12,40 @@
 
 namespace calib::cli {
 
-// Progress on stderr unless --quiet; warnings always.
+// --quiet: the console shows only errors and a command's final lines (its
+// result and the "wrote ..." line); progress, warnings, notes and detail
+// lines are left out (the warnings stay in the files the command writes).
+bool Quiet();
+
+// Progress and warnings on stderr, both left out with --quiet.
 class StderrReporter : public calib::Reporter {
  public:
   void Progress(const std::string& line) override;
   void Warning(const std::string& text) override;
 };
 
-// An output's notes (an earlier output replaced, ...), "note: ..." on stderr.
+// An output's notes (an earlier output replaced, ...), "note: ..." on stderr
+// unless --quiet.
 void PrintNotes(const std::vector<std::string>& notes);
 
-// Arguments a command cannot run with: the message, the usage, exit 2.
+// A line of a command's result that is not one of its final lines (per-frame
+// accuracy, a table the files hold too): on stdout unless --quiet.
+void PrintDetail(const std::string& line);
+
+// An error that does not end the command at once (an implausible result):
+// on stderr, --quiet or not.
+void PrintError(const std::string& text);
+
+// How a usage error names a missing --out folder.
+inline constexpr const char* kOutFolder = "--out DIR (the output folder)";
+
+// Arguments a command cannot run with: "error: calib NAME: " and the
+// problem, the usage, exit 2.
 int UsageError(const std::string& problem, const char* usage);
 
 // What is wrong with a command's arguments (empty: nothing): the flags it
-// needs, then the number of files named.
+// needs ("missing --out DIR (the output folder)"), then the number of
+// positional arguments, expected and given, naming them.
 std::string ArgumentProblem(const std::vector<std::string>& args, const Arguments& expected);
 
 // Whether a flag was given on the command line (rather than left at its default).

@@ -5,6 +5,7 @@
 
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "models/base/registry.h"
@@ -31,6 +32,9 @@ struct Command {
   int (*run)(const std::vector<std::string>& args);
   // Checked before `run` (a usage error, exit 2, when they are off); none: `run` checks them itself.
   std::optional<Arguments> arguments;
+  // What a shared flag means for this command, where its own description
+  // (written for every command that takes it) says less: flag, text.
+  std::vector<std::pair<const char*, const char*>> flag_help = {};
 };
 
 // Registers `command` as `name` (a second registration of a name is a

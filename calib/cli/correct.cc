@@ -17,8 +17,12 @@
 #include "datasets/io/json_reader.h"
 #include "datasets/io/output_folder.h"
 #include "datasets/io/robot_io.h"
+#include "models/base/quantity.h"
 
-DEFINE_string(points, "", "CSV of points to correct (see calib correct --help).");
+DEFINE_string(points,
+              "",
+              "correct: CSV of sensed points to correct (x, y, z sensed with the nominal model, or raw measurements "
+              "with --robot; grasp and yaw_rad optional).");
 DEFINE_string(targets, "", "correct: CSV of joint targets taught with the nominal model, or of wanted x, y, z.");
 DEFINE_string(nominal,
               "",
@@ -27,21 +31,25 @@ DEFINE_string(frame, "", "correct --targets: the frame that must reach the targe
 DEFINE_double(max_change_rad,
               0.05,
               "correct --targets: a compensation that moves a joint by more than this [rad] is flagged large_change.");
-DEFINE_string(map, "", "kNN map written by a seed-002 run (knn_map.json or hybrid_map.json).");
-DEFINE_string(camera_frame, "camera", "Frame the camera measurements are in.");
+DEFINE_string(map, "", "correct --points: a kNN map written by a seed-002 run (knn_map.json or hybrid_map.json).");
+DEFINE_string(camera_frame, "camera", "correct --points --robot: the frame the camera measurements are in.");
 DEFINE_bool(overwrite, false, "correct: replace an existing --out file (never one of the inputs).");
 
 namespace calib::cli {
 namespace {
 
 constexpr const char* kUsage =
-    "calib correct --points FILE.csv --out OUT.csv [--map MAP.json] [--robot ROBOT.json] [--overwrite]";
+    "calib correct --points FILE.csv --out OUT.csv [--map MAP.json] [--robot ROBOT.json] [--camera_frame FRAME] "
+    "[--overwrite] [--quiet]  |  calib correct --targets FILE.csv --robot CALIBRATED --nominal NOMINAL --frame FRAME "
+    "--out OUT.csv [--max_change_rad X] [--overwrite] [--quiet]";
 constexpr const char* kTargetsUsage =
     "calib correct --targets FILE.csv --robot CALIBRATED --nominal NOMINAL --frame FRAME --out OUT.csv "
-    "[--overwrite]";
+    "[--max_change_rad X] [--overwrite] [--quiet]";
 
-// Targets not reached, or reached but suspect: what to check before commanding them.
+// Targets not reached, or reached but suspect: what to check before commanding
+// them (--quiet: the final line counts them; the output's columns ok and flag list them).
 void WarnAboutTargets(const calib::CompensationSummary& s, const calib::CompensationLimits& limits) {
+  if (Quiet()) return;
   if (s.failed > 0) {
     std::fprintf(stderr,
                  "WARNING: %d target(s) not reached (ok = 0 in the output; CSV lines %s): beyond a joint limit or "
@@ -63,7 +71,14 @@ void WarnAboutTargets(const calib::CompensationSummary& s, const calib::Compensa
 
 // `calib correct --targets`: compensated joint targets through the calibrated model.
 int CompensateTargets() {
-  std::string problem = ArgumentProblem({}, {0, 0, "files", {"--robot", "--nominal", "--frame", "--out"}});
+  std::string problem = ArgumentProblem({},
+                                        {0,
+                                         0,
+                                         "positional arguments",
+                                         {"--robot CALIBRATED (the calibrated robot.json)",
+                                          "--nominal NOMINAL (the robot model the targets were taught with)",
+                                          "--frame FRAME (the frame that must reach the targets)",
+                                          "--out OUT.csv (the file to write)"}});
   if (problem.empty() && (!FLAGS_points.empty() || !FLAGS_map.empty())) {
     problem = std::string(!FLAGS_points.empty() ? "--points" : "--map") +
               " does not go with --targets (--targets compensates joint targets; --points corrects measured points)";
@@ -82,22 +97,30 @@ int CompensateTargets() {
   });
   PrintNotes(out.notes());
   WarnAboutTargets(s, limits);
-  std::printf("compensated %d targets of frame '%s' (%d not reached); largest residual %.2e m",
-              s.targets,
-              FLAGS_frame.c_str(),
-              s.failed,
-              s.max_residual_m);
+  std::string line = "compensated " + std::to_string(s.targets) + " targets of frame '" + FLAGS_frame + "' (" +
+                     std::to_string(s.failed) + " not reached, " + std::to_string(s.flagged) +
+                     " suspect); largest residual " + calib::Length(s.max_residual_m);
   if (s.mean_uncompensated_m > 0) {
-    std::printf("; uncompensated, the robot would miss by %.3e m on average", s.mean_uncompensated_m);
+    line += "; uncompensated, the robot would miss by " + calib::Length(s.mean_uncompensated_m) + " on average";
   }
-  std::printf("; wrote %s\n", out.path().c_str());
+  std::printf("%s; wrote %s\n", line.c_str(), out.path().c_str());
   return 0;
 }
 
 int Correct(const std::vector<std::string>& args) {
-  if (args.empty() && !FLAGS_targets.empty()) return CompensateTargets();
-  std::string problem = ArgumentProblem(args, {0, 0, "files", {"--points (or --targets)", "--out"}});
-  if (!FLAGS_targets.empty() && problem.empty()) problem = "--targets takes no further arguments";
+  if (!FLAGS_targets.empty()) {
+    if (args.empty()) return CompensateTargets();
+    return UsageError("--targets takes no positional arguments, got " + std::to_string(args.size()) + ": '" + args[0] +
+                          (args.size() > 1 ? "', ..." : "'"),
+                      kTargetsUsage);
+  }
+  std::string problem = ArgumentProblem(args,
+                                        {0,
+                                         0,
+                                         "positional arguments (only flags)",
+                                         {"--points FILE.csv (the points to correct; or --targets FILE.csv, the "
+                                          "joint targets to compensate)",
+                                          "--out OUT.csv (the file to write)"}});
   if (!problem.empty()) return UsageError(problem, kUsage);
   calib::CheckInputFile(FLAGS_points);
   calib::CorrectionInputs in;
@@ -136,9 +159,23 @@ const bool kRegistered = RegisterCommand(
      "uncompensated_error_m, residual_m (the predicted residual), orientation_residual_rad, ok "
      "(0: not reached within the limits, also listed in a warning), max_change_rad, conditioning and flag "
      "(large_change beyond --max_change_rad, default 0.05; near_singularity below 0.01), listed in a warning.",
-     {"out", "points", "map", "robot", "camera_frame", "overwrite", "targets", "nominal", "frame", "max_change_rad"},
+     {"out",
+      "quiet",
+      "points",
+      "map",
+      "robot",
+      "camera_frame",
+      "overwrite",
+      "targets",
+      "nominal",
+      "frame",
+      "max_change_rad"},
      Correct,
-     std::nullopt});  // its two forms check their own arguments
+     std::nullopt,  // its two forms check their own arguments
+     {{"out", "The CSV file to write (an existing one replaced only with --overwrite, never one of the inputs)."},
+      {"robot",
+       "The calibrated robot.json of a run: --points turns raw measurements into root-frame positions through it; "
+       "--targets compensates the targets through it."}}});
 
 }  // namespace
 }  // namespace calib::cli

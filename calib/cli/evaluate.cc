@@ -24,6 +24,7 @@
 #include "datasets/io/robot_io.h"
 #include "models/base/errors.h"
 #include "models/base/plausible.h"
+#include "models/base/quantity.h"
 
 DEFINE_string(register,
               "",
@@ -104,22 +105,24 @@ void WarnAboutSetup(const calib::CalibrationProblem& p, const calib::ModelEvalua
                    setup + " fits it again before judging the model");
 }
 
+// The final lines: the model's error on the data, and what was written.
 void PrintEvaluation(const calib::CalibrationProblem& p,
                      const calib::ModelEvaluation& e,
                      const std::vector<std::string>& registered,
                      calib::Reporter& reporter,
                      const std::filesystem::path& out) {
-  std::printf("%s on %d samples: mean error %.5f m, rms %.5f m, max %.5f m",
-              p.model->name.c_str(),
-              e.metrics.all.count,
-              e.metrics.all.mean_m,
-              e.metrics.all.rms_m,
-              e.metrics.all.max_m);
-  if (e.metrics.has_held_out) std::printf("; held-out vs truth %.5f m", e.metrics.held_out.mean_m);
-  if (!registered.empty()) std::printf("; %zu set-up values fitted again (--register)", registered.size());
+  const calib::ErrorStats& all = e.metrics.all;
+  std::string line = p.model->name + " on " + std::to_string(all.count) + " samples: mean error " +
+                     calib::Length(all.mean_m) + ", rms " + calib::Length(all.rms_m) + ", max " +
+                     calib::Length(all.max_m);
+  if (e.metrics.has_held_out) line += "; held-out vs truth " + calib::Length(e.metrics.held_out.mean_m);
+  if (!registered.empty())
+    line += "; " + std::to_string(registered.size()) + " set-up values fitted again (--register)";
   if (registered.empty() && e.noise_stated && e.variance_factor > 100) WarnAboutSetup(p, e, reporter);
-  std::printf(
-      "; variance factor %.3f\nwrote %s/{evaluation.json,residuals.csv,report.md}\n", e.variance_factor, out.c_str());
+  std::printf("%s; variance factor %s\nwrote %s/{evaluation.json,residuals.csv,report.md}\n",
+              line.c_str(),
+              calib::SignificantDigits(e.variance_factor).c_str(),
+              out.c_str());
 }
 
 int EvaluateCommand(const std::vector<std::string>& args) {
@@ -146,12 +149,13 @@ const bool kRegistered = RegisterCommand(
      "Score a (calibrated) robot model, e.g. a run's robot.json, on measurements it was not fitted to: "
      "each dataset's kind from its own file, the model held; a dataset's own unknowns (a closed loop's "
      "contact points) are fitted first. Writes DIR/evaluation.json (error statistics per dataset, held-out "
-     "error against a simulated truth, variance factor), DIR/residuals.csv and DIR/report.md. --register "
+     "error against a simulated truth, variance factor), DIR/residuals.csv and DIR/report.md; prints the mean, rms "
+     "and max error and the variance factor. --register "
      "tracker (names or patterns, comma-separated) fits those set-up frames again first, the robot held: data "
      "of another campaign, the tracker set up anew.",
      {"out", "quiet", "register"},
      EvaluateCommand,
-     Arguments{2, 100000, "files (the model, then datasets)", {"--out"}}});
+     Arguments{2, 100000, "files (MODEL.json, then one or more DATASET.json)", {kOutFolder}}});
 
 }  // namespace
 }  // namespace calib::cli

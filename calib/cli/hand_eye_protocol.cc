@@ -8,6 +8,7 @@
 #include "calib/cli/run_extension.h"
 #include "calib/seeds/hand_eye_evaluation.h"
 #include "datasets/camera_arm/camera_arm_dataset.h"
+#include "models/base/quantity.h"
 
 namespace calib::cli {
 namespace {
@@ -23,16 +24,16 @@ void Evaluate(const calib::HandEyeEvaluationOptions& options,
   additions->extra["evaluation"] = calib::ToJson(e);
   additions->files.emplace_back("knn_map.json", e.knn_map);
   additions->files.emplace_back("hybrid_map.json", e.hybrid_map);
+  // One of the run's final lines (kept with --quiet): the protocol's verdict.
   std::printf(
-      "%s: mean touch error over %d tests (%d dropped): uncalibrated %.4f m, kNN map %.4f m, "
-      "parametric %.4f m, hybrid %.4f m\n",
+      "%s: mean touch error over %d tests (%d dropped): uncalibrated %s, kNN map %s, parametric %s, hybrid %s\n",
       calib::HandEyeProtocolNames().Name(options.protocol),
       e.tests,
       e.failures,
-      e.uncalibrated_m,
-      e.knn_m,
-      e.parametric_m,
-      e.hybrid_m);
+      calib::Length(e.uncalibrated_m).c_str(),
+      calib::Length(e.knn_m).c_str(),
+      calib::Length(e.parametric_m).c_str(),
+      calib::Length(e.hybrid_m).c_str());
 }
 
 AfterFit BeforeFit(const calib::CalibrationProblem& job) {

@@ -29,14 +29,26 @@
 namespace calib::cli {
 namespace {
 
-void PrintFlags(const std::vector<const char*>& flags) {
-  for (const char* name : flags) {
-    gflags::CommandLineFlagInfo info;
-    if (!gflags::GetCommandLineFlagInfo(name, &info)) continue;
-    std::printf("  --%-24s %s (default: %s)\n",
-                name,
-                info.description.c_str(),
-                info.default_value.empty() ? "\"\"" : info.default_value.c_str());
+// A flag's default as given (0.05, not gflags' 0.050000000000000003).
+std::string DefaultText(const gflags::CommandLineFlagInfo& info) {
+  if (info.default_value.empty()) return "\"\"";
+  if (info.type != "double") return info.default_value;
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.10g", std::strtod(info.default_value.c_str(), nullptr));
+  return buf;
+}
+
+// Each flag of `command`: its meaning for this command (flag_help, else its
+// own description without a leading "NAME: "), and its default.
+void PrintFlags(const std::string& name, const Command& command) {
+  for (const char* flag : command.flags) {
+    const gflags::CommandLineFlagInfo info = gflags::GetCommandLineFlagInfoOrDie(flag);
+    std::string text = info.description;
+    if (text.rfind(name + ": ", 0) == 0) text = text.substr(name.size() + 2);
+    for (const auto& [f, own] : command.flag_help) {
+      if (!std::strcmp(f, flag)) text = own;
+    }
+    std::printf("  --%-24s %s (default: %s)\n", flag, text.c_str(), DefaultText(info).c_str());
   }
 }
 
@@ -92,7 +104,12 @@ int FilesystemErrorExit(const std::filesystem::filesystem_error& e) {
 
 int RunCommand(const std::string& name, const Command& command, int argc, char** argv) {
   try {
-    const std::vector<std::string> args = ParseFlags(name, command, argc, argv);
+    std::vector<std::string> args;
+    try {
+      args = ParseFlags(name, command, argc, argv);
+    } catch (const calib::InputError& e) {
+      return UsageError(e.what(), command.usage);  // a flag not taken, a bad value, a missing one
+    }
     if (command.arguments) {
       if (const std::string problem = ArgumentProblem(args, *command.arguments); !problem.empty()) {
         return UsageError(problem, command.usage);
@@ -153,8 +170,11 @@ int Main(int argc, char** argv) {
   }
   for (int i = 2; i < argc; ++i) {
     if (IsHelp(argv[i])) {
-      std::printf("usage: %s\n\n%s\n\nflags:\n", command->usage, command->summary);
-      PrintFlags(command->flags);
+      std::printf("usage: %s\n\n%s\n\n%s\n",
+                  command->usage,
+                  command->summary,
+                  command->flags.empty() ? "flags: none" : "flags:");
+      PrintFlags(name, *command);
       return 0;
     }
   }

@@ -112,7 +112,10 @@ const bool kRegistered = RegisterCommand(
      "Writes DIR/montecarlo.json and montecarlo.md.",
      {"out", "quiet", "draw", "draws", "seed", "threads"},
      MonteCarloCommand,
-     Arguments{1, 100000, "job files", {"--out"}}});
+     Arguments{1, 100000, "job files (JOB.json...)", {kOutFolder}},
+     {{"seed",
+       "The first seed S: --draw simulator draws its datasets with seeds S .. S+K-1; --draw model its noise "
+       "draws from S (each draw a stream of its own)."}}});
 
 }  // namespace
 }  // namespace calib::cli

@@ -2,6 +2,8 @@
 // the robot (calib/analysis/plan.h).
 #include "calib/analysis/plan.h"
 
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <string>
@@ -12,12 +14,37 @@
 #include "calib/cli/command.h"
 #include "calib/report/plan_report.h"
 #include "datasets/io/output_folder.h"
+#include "models/base/quantity.h"
 
 namespace calib::cli {
 namespace {
 
-constexpr const char* kUsage = "calib plan PLAN.json --out DIR [--quiet]";
+constexpr const char* kUsage = "calib plan PLAN.json --out DIR [--noplots] [--quiet]";
 
+// The table's values in one unit, µm when every one is below 1 mm; NaN: "n/a".
+struct TableUnit {
+  double scale = 1e3;
+  const char* name = "mm";
+};
+
+TableUnit UnitOf(const calib::Plan& plan) {
+  double largest = 0;
+  std::vector<double> values = {plan.predicted_all_rms_m};
+  for (const calib::PlanRow& r : plan.rows) {
+    values.insert(values.end(), {r.predicted_rms_m, r.random_predicted_rms_m, r.monte_carlo_rms_m});
+  }
+  for (double v : values) {
+    if (std::isfinite(v)) largest = std::max(largest, v);
+  }
+  return largest < 1e-3 ? TableUnit{1e6, "µm"} : TableUnit{};
+}
+
+std::string Cell(double metres, const TableUnit& unit) {
+  return std::isfinite(metres) ? calib::SignificantDigits(metres * unit.scale) : "n/a";
+}
+
+// The table (detail lines: not with --quiet), then the final lines: the
+// recommendation and what was written.
 void PrintPlan(const calib::CalibrationProblem& problem,
                const calib::PlanOptions& options,
                const calib::Plan& plan,
@@ -28,19 +55,37 @@ void PrintPlan(const calib::CalibrationProblem& problem,
               plan.base_parameters,
               options.candidates,
               options.test_configurations);
-  std::printf("  poses  predicted rms [mm]  random [mm]  Monte Carlo [mm]\n");
+  const TableUnit unit = UnitOf(plan);
+  char line[200];
+  std::snprintf(
+      line, sizeof line, "  poses  predicted rms [%s]  random [%s]  Monte Carlo [%s]", unit.name, unit.name, unit.name);
+  PrintDetail(line);
   for (const calib::PlanRow& r : plan.rows) {
-    std::printf("  %5d  %18.4f  %11.4f  %16.4f\n",
-                r.poses,
-                1e3 * r.predicted_rms_m,
-                1e3 * r.random_predicted_rms_m,
-                1e3 * r.monte_carlo_rms_m);
+    std::snprintf(line,
+                  sizeof line,
+                  "  %5d  %18s  %11s  %16s",
+                  r.poses,
+                  Cell(r.predicted_rms_m, unit).c_str(),
+                  Cell(r.random_predicted_rms_m, unit).c_str(),
+                  Cell(r.monte_carlo_rms_m, unit).c_str());
+    PrintDetail(line);
   }
-  std::printf("  all %d candidates: %.4f mm\n", options.candidates, 1e3 * plan.predicted_all_rms_m);
+  PrintDetail("  all " + std::to_string(options.candidates) +
+              " candidates: " + calib::Length(plan.predicted_all_rms_m));
   const int recommended = calib::RecommendedPoses(plan);
-  const std::string wanted = options.target_rms_m > 0 ? "the target" : "within twice that";
+  const std::string wanted = options.target_rms_m > 0
+                                 ? "the target (" + calib::Length(options.target_rms_m) + ")"
+                                 : "within twice that of all " + std::to_string(options.candidates) + " candidates (" +
+                                       calib::Length(plan.predicted_all_rms_m) + ")";
   if (recommended > 0) {
-    std::printf("  fewest poses listed that predict %s: %d\n", wanted.c_str(), recommended);
+    double predicted = 0;
+    for (const calib::PlanRow& r : plan.rows) {
+      if (r.poses == recommended) predicted = r.predicted_rms_m;
+    }
+    std::printf("  fewest poses listed that predict %s: %d (predicted rms %s)\n",
+                wanted.c_str(),
+                recommended,
+                calib::Length(predicted).c_str());
   } else {
     std::printf("  no number of poses listed predicts %s: plan more\n", wanted.c_str());
   }
@@ -73,10 +118,12 @@ const bool kRegistered = RegisterCommand(
      "(the identifiable parameters' covariance propagated to the measured frame over test configurations), "
      "beside random choices and checked by a Monte Carlo study. A plan file is a job file with a \"plan\" "
      "block instead of \"datasets\" (docs/formats.md). Writes DIR/plan.json, plan.csv, plan.md, plan.html, "
-     "plan.svg and poses/poses_N.csv (joint targets, rad).",
+     "test_configurations.csv, poses/poses_N.csv (joint targets, rad) and, with --plots, plan.svg. Prints the "
+     "table of predicted accuracy per number of poses and the fewest poses that reach the plan's target_rms_m "
+     "(without one: twice the accuracy of every candidate measured).",
      {"out", "quiet", "plots"},
      PlanCommand,
-     Arguments{1, 1, "plan file", {"--out"}}});
+     Arguments{1, 1, "plan file (PLAN.json)", {kOutFolder}}});
 
 }  // namespace
 }  // namespace calib::cli

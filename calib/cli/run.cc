@@ -16,11 +16,12 @@
 #include "calib/engine/job.h"
 #include "calib/report/output.h"
 #include "datasets/io/output_folder.h"
+#include "models/base/quantity.h"
 
 namespace calib::cli {
 namespace {
 
-constexpr const char* kUsage = "calib run JOB.json --out DIR [--quiet]";
+constexpr const char* kUsage = "calib run JOB.json --out DIR [--noplots] [--quiet]";
 
 // No start converged: why each ended, exit 1.
 int ReportNoConvergence(const std::string& job_file, const calib::RunResult& result) {
@@ -45,15 +46,8 @@ std::optional<calib::ValidationResult> ValidateHeldOut(const calib::CalibrationP
   if (!job.validation.enabled()) return std::nullopt;
   calib::ValidationResult validation = calib::Validate(job, job.validation, reporter);
   for (const calib::HeldOutStats& h : validation.datasets) {
-    char line[200];
-    std::snprintf(line,
-                  sizeof line,
-                  "  held out '%s': %d samples, rms %.3f mm (covariance predicts %.3f mm)",
-                  h.dataset.c_str(),
-                  h.samples,
-                  1e3 * h.rms_m,
-                  1e3 * h.predicted_rms_m);
-    reporter.Progress(line);
+    reporter.Progress("  held out '" + h.dataset + "': " + std::to_string(h.samples) + " samples, rms " +
+                      calib::Length(h.rms_m) + " (covariance predicts " + calib::Length(h.predicted_rms_m) + ")");
   }
   return validation;
 }
@@ -77,34 +71,33 @@ std::string WrittenFiles(const std::filesystem::path& out) {
   return files;
 }
 
+// The final lines: the result (before -> after, what the data identify) and what was written.
 void PrintRunSummary(const calib::CalibrationProblem& job,
                      const calib::AnalyzedRun& analyzed,
                      const std::filesystem::path& out) {
   const calib::RunResult& result = analyzed.run;
   const calib::TrialResult& best = result.trials[result.best];
-  std::printf("%s: mean error %.5f m -> %.5f m over %d samples",
-              job.name.c_str(),
-              best.before.all.mean_m,
-              best.after.all.mean_m,
-              best.after.all.count);
+  std::string line = job.name + ": mean error " + calib::Length(best.before.all.mean_m) + " -> " +
+                     calib::Length(best.after.all.mean_m) + " over " + std::to_string(best.after.all.count) +
+                     " samples";
   if (best.after.has_held_out) {
-    std::printf("; held-out vs truth %.5f m -> %.5f m", best.before.held_out.mean_m, best.after.held_out.mean_m);
+    line += "; held-out vs truth " + calib::Length(best.before.held_out.mean_m) + " -> " +
+            calib::Length(best.after.held_out.mean_m);
   }
+  const size_t starts = result.trials.size();
+  line += " (" + (starts == 1 ? std::string("1 start") : "best of " + std::to_string(starts) + " starts") + ", " +
+          std::to_string(best.iterations) + " iterations, " + calib::SignificantDigits(best.time_s) + " s)";
   const calib::Identifiability& id = analyzed.at_solution.identifiability;
   const std::string fixed = analyzed.auto_fixed.empty()
                                 ? std::string()
                                 : ", " + std::to_string(analyzed.auto_fixed.size()) + " dependent values fixed";
-  std::printf(
-      " (best of %zu starts, %d iterations, %.3f s)\nidentifiability: rank %d of %zu free parameters%s\n"
-      "wrote %s/{%s}\n",
-      result.trials.size(),
-      best.iterations,
-      best.time_s,
-      id.rank,
-      id.columns.size(),
-      fixed.c_str(),
-      out.c_str(),
-      WrittenFiles(out).c_str());
+  std::printf("%s\nidentifiability: rank %d of %zu free parameters%s\nwrote %s/{%s}\n",
+              line.c_str(),
+              id.rank,
+              id.columns.size(),
+              fixed.c_str(),
+              out.c_str(),
+              WrittenFiles(out).c_str());
 }
 
 // An implausible result is reported; exit 1 unless the job accepts it.
@@ -114,7 +107,11 @@ int PlausibilityExit(const calib::PlausibilityCheck& plausibility, calib::Report
                                            : "error: implausible result (robot.urdf not written; the job's "
                                              "\"accept_implausible\": true accepts it):";
   for (const std::string& r : plausibility.reasons) text += "\n  - " + r;
-  reporter.Warning(text);
+  if (plausibility.accepted) {
+    reporter.Warning(text);
+  } else {
+    PrintError(text);
+  }
   return plausibility.accepted ? 0 : 1;
 }
 
@@ -139,7 +136,7 @@ int RunJob(const std::vector<std::string>& args) {
   });
   PrintNotes(out.notes());
   for (const std::string& w : notes.warnings) reporter.Warning("warning: " + w);
-  for (const std::string& line : notes.frames) std::printf("%s\n", line.c_str());
+  for (const std::string& line : notes.frames) PrintDetail(line);
   PrintRunSummary(job, analyzed, out.path());
   return PlausibilityExit(notes.plausibility, reporter);
 }
@@ -149,12 +146,17 @@ const bool kRegistered =
                     {kUsage,
                      "Run a calibration job: load the robot and datasets, check identifiability (a loud "
                      "warning when rank-deficient; \"identifiability\": {\"auto_fix\": true} fixes the "
-                     "dependent values), solve from every start, analyse the solution, write "
-                     "DIR/result.json, DIR/robot.json, DIR/identifiability.json and DIR/report.md. Exits "
-                     "non-zero, writing nothing, on bad input or when no start converges.",
+                     "dependent values), solve from every start, analyse the solution, check it on the job's "
+                     "held-out data, and write the run folder: DIR/result.json, robot.json, nominal_robot.json, "
+                     "joint_table.csv, identifiability.json, residuals.csv, report.md and report.html (plots/ "
+                     "with --plots), and, where the robot allows, robot.urdf, dh_table.csv and robot_dh.json. "
+                     "Prints the accuracy of every frame, then the result: the mean error before -> after (and "
+                     "against the truth on held-out data when simulated), the rank, and what was written. Exits "
+                     "2 on bad input and 1 when no start converges, writing nothing; 1 on an implausible result "
+                     "(written, without robot.urdf) unless the job accepts it.",
                      {"out", "quiet", "plots"},
                      RunJob,
-                     Arguments{1, 1, "job file", {"--out"}}});
+                     Arguments{1, 1, "job file (JOB.json)", {kOutFolder}}});
 
 }  // namespace
 }  // namespace calib::cli

@@ -16,15 +16,16 @@
 #include "datasets/io/output_folder.h"
 #include "models/base/errors.h"
 
-DEFINE_int32(count, 30, "Number of samples to choose.");
+DEFINE_int32(count, 30, "select-poses: the number of samples N to choose.");
 DEFINE_string(criterion,
               "O1",
-              "Observability index to maximise: O1 (D-optimal), O3 (E-optimal), O4 (noise amplification).");
+              "select-poses: the observability index to maximise: O1 (D-optimal), O3 (E-optimal), O4 (noise "
+              "amplification).");
 
 namespace calib::cli {
 namespace {
 
-constexpr const char* kUsage = "calib select-poses JOB.json --count N --criterion O1|O3|O4 --out DIR";
+constexpr const char* kUsage = "calib select-poses JOB.json --out DIR [--count N] [--criterion O1|O3|O4] [--quiet]";
 
 // --count (checked before the job loads) and --criterion.
 calib::PoseSelectionOptions OptionsFromFlags() {
@@ -113,7 +114,7 @@ const bool kRegistered =
                      "subsets, after greedy and after exchange.",
                      {"out", "quiet", "count", "criterion"},
                      SelectPosesCommand,
-                     Arguments{1, 1, "job file", {"--out"}}});
+                     Arguments{1, 1, "job file (JOB.json)", {kOutFolder}}});
 
 }  // namespace
 }  // namespace calib::cli

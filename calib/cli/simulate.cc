@@ -34,8 +34,14 @@ DEFINE_string(poses,
               "",
               "simulate --scenario tracker: a CSV of joint configurations to measure (one column per joint variable, "
               "e.g. a plan's poses/poses_NNN.csv) instead of drawing --samples of them.");
-DEFINE_int32(samples, 300, "Successful self-touches kept for calibration.");
-DEFINE_int32(held_out, 200, "Further self-touches kept for held-out evaluation.");
+DEFINE_int32(samples,
+             300,
+             "simulate: samples kept for calibration (self_touch: successful self-touches; the default holds for "
+             "self_touch, the other scenarios take theirs from --options unless given).");
+DEFINE_int32(held_out,
+             200,
+             "simulate: further samples kept for held-out evaluation (the default holds for self_touch, as "
+             "--samples).");
 
 namespace calib::cli {
 namespace {
@@ -120,7 +126,8 @@ int SimulateRegistered(const std::string& name,
 }
 
 int Simulate(const std::vector<std::string>& args) {
-  if (const std::string problem = ArgumentProblem(args, {0, 0, "files", {"--out"}}); !problem.empty()) {
+  if (const std::string problem = ArgumentProblem(args, {0, 0, "positional arguments (only flags)", {kOutFolder}});
+      !problem.empty()) {
     return UsageError(problem, kUsage);
   }
   CheckScenarioFlags();
@@ -140,19 +147,24 @@ std::vector<const char*> SimulateFlags() {
   return flags;
 }
 
-const bool kRegistered =
-    RegisterCommand("simulate",
-                    {kUsage,
-                     "Simulate a dataset from a true robot perturbed from the nominal one. --scenario "
-                     "self_touch (Roncone et al. 2014): the self-touch solver, noisy encoders and activated-taxel "
-                     "positions; hand_eye (the JPL hand-eye study): cube placements sensed by the stereo head; planar: a "
-                     "probe touching planes; tracker: a laser tracker measuring a reflector on the flange (with "
-                     "--poses FILE.csv, exactly those configurations, e.g. a plan's); closed_loop: contacts held "
-                     "while the arms move (the registered scenarios take their own options in --options FILE.json). "
-                     "Writes DIR/dataset.json, samples.csv, held_out.csv and truth.json.",
-                     SimulateFlags(),
-                     Simulate,
-                     std::nullopt});  // checks its arguments itself (the --scenario it names decides which)
+const bool kRegistered = RegisterCommand(
+    "simulate",
+    {kUsage,
+     "Simulate a dataset from a true robot perturbed from the nominal one. --scenario "
+     "self_touch (Roncone et al. 2014): the self-touch solver, noisy encoders and activated-taxel "
+     "positions; hand_eye (the JPL hand-eye study): cube placements sensed by the stereo head; planar: a "
+     "probe touching planes; tracker: a laser tracker measuring a reflector on the flange (with "
+     "--poses FILE.csv, exactly those configurations, e.g. a plan's); closed_loop: contacts held "
+     "while the arms move (the registered scenarios take their own options in --options FILE.json). "
+     "Writes DIR/dataset.json, samples.csv, held_out.csv and truth.json.",
+     SimulateFlags(),
+     Simulate,
+     std::nullopt,  // checks its arguments itself (the --scenario it names decides which)
+     {{"robot",
+       "The nominal robot model (default per scenario: models/robots/icub_v1.json for self_touch, "
+       "arms_robot.json for hand_eye, ur5_probe.json for planar, ur5_tracker.json for tracker, "
+       "icub_v1.json for closed_loop)."},
+      {"seed", "The random seed of the simulation (truth, poses, noise)."}}});
 
 }  // namespace
 }  // namespace calib::cli

@@ -10,17 +10,19 @@
 #include "calib/cli/scenario_flags.h"
 #include "datasets/skin_touch/self_touch_simulator.h"
 
-DEFINE_double(length_perturbation_m, 0.002, "Truth: each a, d moved by U[-x, x] [m].");
-DEFINE_double(angle_perturbation_deg, 1.0, "Truth: each alpha, offset moved by U[-x, x] [deg].");
-DEFINE_double(encoder_sigma_deg, 0.1, "Gaussian encoder noise on recorded joint angles [deg].");
-DEFINE_double(activation_radius_m, 0.008, "Taxels within this distance of the contact fire [m].");
-DEFINE_double(contact_offset_m, 0.004, "Contact point: a taxel plus a uniform offset in a disc of this radius [m].");
+DEFINE_double(length_perturbation_m, 0.002, "self_touch: the truth: each a, d moved by U[-x, x] [m].");
+DEFINE_double(angle_perturbation_deg, 1.0, "self_touch: the truth: each alpha, offset moved by U[-x, x] [deg].");
+DEFINE_double(encoder_sigma_deg, 0.1, "self_touch: Gaussian encoder noise on the recorded joint angles [deg].");
+DEFINE_double(activation_radius_m, 0.008, "self_touch: taxels within this distance of the contact fire [m].");
+DEFINE_double(contact_offset_m,
+              0.004,
+              "self_touch: the contact point: a taxel plus a uniform offset in a disc of this radius [m].");
 DEFINE_double(outlier_fraction,
               0.0,
               "self_touch: fraction of calibration samples with a wrong contact (the taxels around another taxel "
               "2-6 cm away); their indices go into dataset.json's simulation.outliers.");
-DEFINE_string(touched_link, "l_wrist_prosup", "Joint whose frame carries the touched skin.");
-DEFINE_string(touching_frame, "r_index_tip", "Frame that touches (fingertip).");
+DEFINE_string(touched_link, "l_wrist_prosup", "self_touch: the joint whose frame carries the touched skin.");
+DEFINE_string(touching_frame, "r_index_tip", "self_touch: the frame that touches (a fingertip).");
 
 namespace calib::cli {
 namespace {

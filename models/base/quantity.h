@@ -6,16 +6,28 @@
 
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <string>
 
 namespace calib {
 
+// `value` rounded to `digits` significant digits (0, non-finite: unchanged),
+// so that the unit is chosen on what is shown: 0.9996 mm is "1.00 mm", not "1000 µm".
+inline double RoundToSignificant(double value, int digits = 3) {
+  if (value == 0.0 || !std::isfinite(value)) return value;
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "%.*e", digits - 1, value);
+  return std::strtod(buf, nullptr);
+}
+
 // `value` (already in `unit`) with `digits` significant digits, without an
-// exponent: 2647 -> "2647", 54.49 -> "54.5", 0.5 -> "0.500".
+// exponent (a whole number keeps its digits): 2647 -> "2647", 54.49 -> "54.5",
+// 0.5 -> "0.500", 9.996 -> "10.0".
 inline std::string SignificantDigits(double value, int digits = 3) {
   if (!std::isfinite(value)) return std::isnan(value) ? "nan" : (value > 0 ? "inf" : "-inf");
-  if (value == 0.0) return "0";
-  const int magnitude = static_cast<int>(std::floor(std::log10(std::fabs(value))));
+  const double rounded = RoundToSignificant(value, digits);
+  if (rounded == 0.0) return "0";  // -0 too
+  const int magnitude = static_cast<int>(std::floor(std::log10(std::fabs(rounded))));
   int decimals = digits - 1 - magnitude;
   if (decimals < 0) decimals = 0;
   char buf[64];
@@ -23,17 +35,17 @@ inline std::string SignificantDigits(double value, int digits = 3) {
   return buf;
 }
 
-// A length in metres: µm below 1 mm, mm below 1 m, else m.
+// A length in metres: µm below 1 mm, mm below 1 m, else m (0 and non-finite in m).
 inline std::string Length(double metres, int digits = 3) {
-  const double size = std::fabs(metres);
+  const double size = std::fabs(RoundToSignificant(metres, digits));
   if (size < 1e-3 && size > 0.0) return SignificantDigits(metres * 1e6, digits) + " µm";
   if (size < 1.0 && size > 0.0) return SignificantDigits(metres * 1e3, digits) + " mm";
   return SignificantDigits(metres, digits) + " m";
 }
 
-// An angle in radians: mrad below 0.01 rad (0.57 deg), else degrees.
+// An angle in radians: mrad below 0.01 rad (0.57 deg), else degrees (0 and non-finite in deg).
 inline std::string Angle(double radians, int digits = 3) {
-  const double size = std::fabs(radians);
+  const double size = std::fabs(RoundToSignificant(radians, digits));
   if (size < 1e-2 && size > 0.0) return SignificantDigits(radians * 1e3, digits) + " mrad";
   return SignificantDigits(radians * 180.0 / M_PI, digits) + " deg";
 }
