@@ -9,6 +9,7 @@
 #include "datasets/io/json_reader.h"
 #include "datasets/io/robot_io.h"
 #include "models/base/plausible.h"
+#include "models/base/quantity.h"
 
 namespace calib {
 
@@ -252,9 +253,9 @@ std::vector<Dataset> LoadDatasets(const std::vector<DatasetSpec>& specs, const R
     char line[160];
     std::snprintf(line,
                   sizeof line,
-                  "  %d samples, sigma %.4g m",
+                  "  %d samples, sigma %s",
                   datasets.back().builder->num_samples(),
-                  datasets.back().builder->equivalent_sigma_m());
+                  Length(datasets.back().builder->equivalent_sigma_m()).c_str());
     reporter.Progress(line);
   }
   return datasets;

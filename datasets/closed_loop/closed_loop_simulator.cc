@@ -13,6 +13,7 @@
 #include "datasets/scenario.h"
 #include "datasets/skin_touch/self_touch_simulator.h"
 #include "models/base/errors.h"
+#include "models/base/quantity.h"
 
 namespace calib {
 namespace {
@@ -101,12 +102,12 @@ SimulatedData Run(const RobotModel& nominal, const ScenarioOptions& options, Rep
   char line[300];
   std::snprintf(line,
                 sizeof line,
-                "%zu contacts held in %d configurations each, %zu held-out; %d IK attempts; sigma %.2f mm",
+                "%zu contacts held in %d configurations each, %zu held-out; %d IK attempts; sigma %s",
                 sim->groups.size(),
                 s.loop.configurations,
                 sim->held_out.size(),
                 sim->attempts,
-                sim->position_sigma_m * 1e3);
+                Length(sim->position_sigma_m).c_str());
   return MakeSimulatedData(line, options, nominal, [sim, s](const DatasetFolder& folder, const RobotModel& model) {
     Write(folder, model, s, *sim);
   });

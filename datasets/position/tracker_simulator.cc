@@ -15,6 +15,7 @@
 #include "models/base/errors.h"
 #include "models/base/interrupt.h"
 #include "models/base/plausible.h"
+#include "models/base/quantity.h"
 #include "models/transform.h"
 #include "problems/point/point_kind.h"
 #include "problems/position/position_builder.h"
@@ -492,12 +493,12 @@ SimulatedData RunTracker(const RobotModel& robot, const ScenarioOptions& options
   char line[300];
   std::snprintf(line,
                 sizeof line,
-                "%zu tracker measurements (%d configurations drawn), %zu held-out; mean range %.2f m, sigma %.1f um",
+                "%zu tracker measurements (%d configurations drawn), %zu held-out; mean range %s, sigma %s",
                 sim->samples.size(),
                 sim->attempts,
                 sim->held_out.size(),
-                sim->mean_range_m,
-                sim->position_sigma_m * 1e6);
+                Length(sim->mean_range_m).c_str(),
+                Length(sim->position_sigma_m).c_str());
   return MakeSimulatedData(
       line, options, nominal, [sim, s, added](const DatasetFolder& folder, const RobotModel& model) {
         WriteTracker(folder, model, s, *sim, added);

@@ -11,6 +11,7 @@
 #include "datasets/scenario.h"
 #include "datasets/skin_touch/self_touch_simulator.h"
 #include "models/base/errors.h"
+#include "models/base/quantity.h"
 
 namespace calib {
 namespace {
@@ -64,11 +65,11 @@ SimulatedData Run(const RobotModel& nominal, const ScenarioOptions& options, Rep
   char line[300];
   std::snprintf(line,
                 sizeof line,
-                "%d self-touches in %d attempts (success rate %.1f %%); position sigma %.4f m",
+                "%d self-touches in %d attempts (success rate %.1f %%); position sigma %s",
                 sim->successes,
                 sim->attempts,
                 100.0 * sim->successes / sim->attempts,
-                sim->position_sigma_m);
+                Length(sim->position_sigma_m).c_str());
   return MakeSimulatedData(line, options, nominal, [sim, o](const DatasetFolder& folder, const RobotModel& model) {
     WriteSelfTouchDataset(folder, model, o, *sim);
   });

@@ -2,8 +2,8 @@
 
 #include <Eigen/Geometry>
 #include <cmath>
-#include <cstdio>
 
+#include "models/base/quantity.h"
 #include "problems/path_jacobian.h"
 
 namespace calib {
@@ -60,15 +60,8 @@ std::string PointKind::GuessInitialValues(const SampleBuilder<PointKind>& builde
   r[1] = q.y();
   r[2] = q.z();
   r[3] = q.w();
-  char line[200];
-  std::snprintf(line,
-                sizeof line,
-                "frame '%s' registered to the nominal model (Umeyama, %d points): rms %.4g m -> %.4g m",
-                reference_frame.c_str(),
-                n,
-                before,
-                after);
-  return line;
+  return "frame '" + reference_frame + "' registered to the nominal model (Umeyama, " + std::to_string(n) +
+         " points): rms " + Length(before) + " -> " + Length(after);
 }
 
 }  // namespace calib
