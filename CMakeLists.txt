@@ -148,6 +148,7 @@ add_library(calib_analysis STATIC
   calib/analysis/compensation.cc
   calib/analysis/findings.cc
   calib/analysis/frame_accuracy.cc
+  calib/analysis/leverage.cc
   calib/analysis/monte_carlo.cc
   calib/analysis/bias_correction.cc
   calib/analysis/simulator_draws.cc
@@ -166,6 +167,7 @@ add_library(calib_report STATIC
   calib/report/report.cc
   calib/report/svg.cc
   calib/report/output.cc
+  calib/report/pictures.cc
   calib/report/result_json.cc
   calib/report/run_report.cc)
 target_link_libraries(calib_report PUBLIC calib_analysis)

@@ -51,8 +51,10 @@ TEST(HtmlReport, RunAndAnalyzeReportsShowTablesAndPlots) {
     const Output dom = RenderDom(out / "report.html", dir / (std::string("profile_") + command));
     ASSERT_EQ(dom.code, 0) << dom.text.substr(0, 2000);
     // Histogram, singular values, correlation (and after a fit the skin's
-    // residuals by region): all decode in the browser.
-    const int images = std::string(command) == "run" ? 4 : 3;
+    // residuals by region and the pictures: errors where the samples were
+    // taken, leverage over the samples and there, predicted accuracy over the
+    // workspace, errors over the skin): all decode in the browser.
+    const int images = std::string(command) == "run" ? 9 : 3;
     EXPECT_EQ(Attribute(dom.text, "data-images"), images) << command;
     EXPECT_EQ(Attribute(dom.text, "data-images-loaded"), images) << command;
     EXPECT_GE(Attribute(dom.text, "data-tables"), 3) << command;

@@ -536,6 +536,7 @@ Identifiability AnalyzeIdentifiability(const IdentificationJacobian& jac,
   Eigen::MatrixXd Js = jac.J;
   for (int j = 0; j < n; ++j) Js.col(j) *= id.columns[j].scale;
   id.scaled_jacobian = Js;
+  id.sample_of_row = jac.sample_of_row;
   const Eigen::MatrixXd V = SingularValues(Js, &id);
   const double s1 = n > 0 ? id.singular_values[0] : 0;
   id.absolute_tolerance = options.rank_tolerance * s1;

@@ -95,6 +95,7 @@ struct Identifiability {
   std::vector<DependentParameter> dependents;
   Eigen::MatrixXd beta;             // base x dependent, physical: J_d = sum_k beta(k, d) J_base[k]
   Eigen::MatrixXd scaled_jacobian;  // J * D, for pose selection and reports
+  std::vector<int> sample_of_row;   // global sample index of each row of scaled_jacobian
 };
 
 // `decision`: an analysis of the same free set made earlier (at the initial

@@ -4,8 +4,13 @@
 #include <cmath>
 #include <cstdio>
 
+#include <Eigen/Eigenvalues>
+
+#include "calib/analysis/leverage.h"
 #include "calib/analysis/monte_carlo.h"
 #include "models/base/format.h"
+#include "problems/planar/planar_kind.h"
+#include "problems/point/point_kind.h"
 
 namespace calib {
 namespace {
@@ -87,6 +92,101 @@ std::string ImplausibleNote(
                        : "; it drifted along a direction the data hardly see: " + weak);
 }
 
+// Each sample's place (SamplePlace), in dataset and sample order.
+std::vector<SamplePlace> SamplePlaces(const CalibrationProblem& p, const ParameterValues& values) {
+  std::vector<SamplePlace> out;
+  for (const Dataset& d : p.datasets) {
+    const KinematicPath* measured = d.builder->MeasuredPath();
+    const std::vector<std::vector<double>> qs = d.builder->Configurations();
+    Attachment at;
+    if (!measured || measured->to_frame() < 0 ||
+        !p.model->FrameAttachment(p.model->frames[measured->to_frame()].name, &at)) {
+      out.resize(out.size() + qs.size());
+      continue;
+    }
+    const KinematicPath path(*p.model, Attachment(), at);
+    std::vector<const double*> blocks;
+    for (int b : path.blocks()) blocks.push_back(values[b].data());
+    for (const std::vector<double>& q : qs) {
+      out.push_back({true, path.Evaluate<double>(blocks.data(), q.data()).topRightCorner<3, 1>()});
+    }
+  }
+  return out;
+}
+
+// A skin patch's centre and principal axes (largest spread first), from its taxels.
+struct PatchAxes {
+  Eigen::Vector3d centre = Eigen::Vector3d::Zero(), u = Eigen::Vector3d::UnitX(), v = Eigen::Vector3d::UnitY();
+  Eigen::Vector2d Of(const Eigen::Vector3d& x) const { return {u.dot(x - centre), v.dot(x - centre)}; }
+};
+PatchAxes AxesOf(const SkinPatch& patch) {
+  PatchAxes a;
+  for (const Taxel& t : patch.taxels) a.centre += t.position / static_cast<double>(patch.taxels.size());
+  Eigen::Matrix3d scatter = Eigen::Matrix3d::Zero();
+  for (const Taxel& t : patch.taxels) scatter += (t.position - a.centre) * (t.position - a.centre).transpose();
+  const Eigen::Matrix3d e = Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d>(scatter).eigenvectors();
+  a.u = e.col(2);
+  a.v = e.col(1);
+  return a;
+}
+
+// The skin patches of dataset `d` (its samples' regions name them) with
+// each sample at its measured point, the touched taxels' mean.
+void AddSkinPatches(const CalibrationProblem& p, int d, int first, const std::vector<SampleResidual>& residuals,
+                    std::vector<SurfaceMap>* out) {
+  const Dataset& ds = p.datasets[d];
+  const auto* points = dynamic_cast<const PointPathBuilder*>(ds.builder.get());
+  if (!points || ds.sample_regions.size() != points->samples().size()) return;
+  for (const SkinPatch& patch : p.model->skin) {
+    if (patch.taxels.empty()) continue;
+    const PatchAxes axes = AxesOf(patch);
+    SurfaceMap m;
+    m.dataset = ds.spec.name;
+    m.name = patch.name;
+    for (const Taxel& t : patch.taxels) m.taxels.push_back(axes.Of(t.position));
+    for (size_t i = 0; i < ds.sample_regions.size(); ++i) {
+      if (ds.sample_regions[i].name.rfind(patch.name + " ", 0) != 0) continue;
+      const int k = first + static_cast<int>(i);
+      m.samples.push_back(k);
+      m.place_m.push_back(axes.Of(points->samples()[i].target));
+      m.before_m.push_back(residuals[k].before_m);
+      m.after_m.push_back(residuals[k].after_m);
+    }
+    if (!m.samples.empty()) out->push_back(std::move(m));
+  }
+}
+
+// The planes of dataset `d`, each touch at its probe point within the plane
+// (calibrated values) and its signed distance before and after.
+void AddPlanes(const CalibrationProblem& p, int d, int first, const TrialResult& best, std::vector<SurfaceMap>* out) {
+  const Dataset& ds = p.datasets[d];
+  const auto* planar = dynamic_cast<const PlanarBuilder*>(ds.builder.get());
+  if (!planar) return;
+  const ConstBlocks before = DatasetView(p, d, best.initial), after = DatasetView(p, d, best.final);
+  const std::vector<Plane>& planes = planar->measurement().planes;
+  for (size_t k = 0; k < planes.size(); ++k) {
+    const Eigen::Vector3d n = Eigen::Map<const Eigen::Vector3d>(after.own[2 * k]).normalized();
+    // Two axes within the plane: from the root axis least along the normal.
+    Eigen::Index least = 0;
+    n.cwiseAbs().minCoeff(&least);
+    const Eigen::Vector3d u = n.cross(Eigen::Vector3d::Unit(least)).normalized(), v = n.cross(u);
+    SurfaceMap m;
+    m.dataset = ds.spec.name;
+    m.name = planes[k].name;
+    m.plane = true;
+    for (size_t i = 0; i < planar->samples().size(); ++i) {
+      const PlaneSample& s = planar->samples()[i];
+      if (s.plane != static_cast<int>(k)) continue;
+      const Eigen::Vector3d x = planar->EndPoint(after, s.q);
+      m.samples.push_back(first + static_cast<int>(i));
+      m.place_m.push_back({u.dot(x), v.dot(x)});
+      m.before_m.push_back(planar->Predicted(before, s)[0] - s.distance_m);
+      m.after_m.push_back(planar->Predicted(after, s)[0] - s.distance_m);
+    }
+    if (!m.samples.empty()) out->push_back(std::move(m));
+  }
+}
+
 }  // namespace
 
 double OutlierThreshold(int dimension) {
@@ -162,6 +262,15 @@ RunFindings ComputeFindings(const CalibrationProblem& job, const AnalyzedRun& ru
   f.regions = ResidualsByRegion(job, best.final, run.solved_set);
   if (const std::optional<ParameterValues> truth = TruthValues(job)) {
     f.regions_truth = ResidualsByRegion(job, *truth, run.solved_set);
+  }
+  f.places = SamplePlaces(job, best.final);
+  f.leverage = SampleLeverage(run.at_solution.identifiability);
+  f.workspace = PredictMeasuredFrames(job, run, f.frames, workspace);
+  int first = 0;
+  for (int d = 0; d < static_cast<int>(job.datasets.size()); ++d) {
+    AddSkinPatches(job, d, first, f.residuals, &f.surfaces);
+    AddPlanes(job, d, first, best, &f.surfaces);
+    first += job.datasets[d].builder->num_samples();
   }
   return f;
 }

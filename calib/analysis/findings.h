@@ -7,6 +7,7 @@
 // and the report of a run all read one RunFindings.
 #pragma once
 
+#include <Eigen/Core>
 #include <cstddef>
 #include <map>
 #include <optional>
@@ -71,6 +72,30 @@ struct TruthCheck {
   double z_rms = 0, z_max_abs = 0;
 };
 
+// Where a sample was taken: the frame at the end of its dataset's measured
+// path (a reflector, a fingertip, a probe) in the robot's root frame at the
+// sample's configuration under the calibrated values [m]; not located for a
+// kind without a frame at the end of a path.
+struct SamplePlace {
+  bool located = false;
+  Eigen::Vector3d position_m = Eigen::Vector3d::Zero();
+};
+
+// A sensing surface with each sample's place on it in the surface's own 2-D
+// coordinates [m] and its error there: a skin patch (the touched taxels' mean
+// along the patch's two principal axes, from its centre; the error the
+// sample's distance) or a plane (the probe point along two axes within the
+// plane, from the foot of the root's origin; the error the signed distance
+// from the plane, + on the normal's side).
+struct SurfaceMap {
+  std::string dataset, name;
+  bool plane = false;                    // else a skin patch
+  std::vector<Eigen::Vector2d> taxels;   // a patch's taxels (its outline); none for a plane
+  std::vector<int> samples;              // indices into RunFindings::residuals
+  std::vector<Eigen::Vector2d> place_m;  // per sample
+  std::vector<double> before_m, after_m;
+};
+
 struct RunFindings {
   std::vector<SampleResidual> residuals;  // the best start's, per sample
   std::vector<DatasetContribution> contributions;
@@ -93,6 +118,14 @@ struct RunFindings {
   // Residuals by region of the sensor (the skin's patches), after the fit
   // and, on simulated data, against the truth: the sensor's own bias.
   std::vector<RegionResidual> regions, regions_truth;
+  // Per sample (as `residuals`): where it was taken, and its leverage on the
+  // identifiable set at the solution (calib/analysis/leverage.h; they sum to the rank).
+  std::vector<SamplePlace> places;
+  std::vector<double> leverage;
+  // The measured frames' predicted accuracy over the job's workspace (in the root frame).
+  std::vector<WorkspacePrediction> workspace;
+  // The skin patches and the planes the samples touched, with their errors there.
+  std::vector<SurfaceMap> surfaces;
 };
 
 RunFindings ComputeFindings(const CalibrationProblem& problem,

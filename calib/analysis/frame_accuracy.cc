@@ -617,4 +617,42 @@ std::vector<std::string> UndeterminedFrameWarnings(const FrameAccuracyReport& r)
   return out;
 }
 
+std::vector<WorkspacePrediction> PredictMeasuredFrames(const CalibrationProblem& p,
+                                                       const AnalyzedRun& run,
+                                                       const FrameAccuracyReport& report,
+                                                       const std::vector<std::vector<double>>& workspace) {
+  std::vector<WorkspacePrediction> out;
+  if (run.run.best < 0) return out;
+  const RobotModel& model = *p.model;
+  const LayoutColumns layout = ColumnsOf(p.layout);
+  const ModelCovariance cov = ModelCovarianceOf(p, run.at_solution.covariance, layout);
+  const ParameterValues& solution = run.run.trials[run.run.best].final;
+  for (const Dataset& d : p.datasets) {
+    const KinematicPath* measured = d.builder->MeasuredPath();
+    if (!measured || measured->to_frame() < 0) continue;
+    const std::string& name = model.frames[measured->to_frame()].name;
+    if (std::any_of(out.begin(), out.end(), [&](const WorkspacePrediction& w) { return w.frame == name; })) continue;
+    WorkspacePrediction w;
+    w.frame = name;
+    w.predicted = cov.ok;
+    for (const FrameAccuracy& f : report.frames) {
+      if (f.name == name) w.complete = f.root.position_determined && f.root.prediction_complete;
+    }
+    Attachment at;
+    model.FrameAttachment(name, &at);
+    const KinematicPath path(model, Attachment(), at);
+    for (const std::vector<double>& q : workspace) {
+      Eigen::Matrix4d T;
+      const Eigen::MatrixXd full = PoseJacobian(path, p.layout, solution, q, layout, &T);
+      w.position_m.push_back(T.topRightCorner<3, 1>());
+      if (!cov.ok) continue;
+      Eigen::MatrixXd Jc(3, cov.column.size());
+      for (size_t c = 0; c < cov.column.size(); ++c) Jc.col(c) = full.col(cov.column[c]).head<3>();
+      w.position_std_m.push_back(std::sqrt(std::max(0.0, (Jc * cov.covariance * Jc.transpose()).trace())));
+    }
+    out.push_back(std::move(w));
+  }
+  return out;
+}
+
 }  // namespace calib

@@ -117,6 +117,27 @@ FrameAccuracyReport AnalyzeFrameAccuracy(const CalibrationProblem& problem,
 
 nlohmann::json FrameAccuracyJson(const FrameAccuracyReport& report);
 
+// Per configuration of a workspace, where a frame the datasets measure (a
+// reflector, a fingertip, a probe) sits in the robot's root frame under the
+// calibrated values, and the covariance's 1-sigma position there,
+// sqrt(trace C_p): what RegionAccuracy::position_std_m is the rms of (the
+// root view of FrameAccuracy::workspace), for a picture of where the
+// calibrated robot is how accurate.
+struct WorkspacePrediction {
+  std::string frame;
+  bool predicted = false;  // the covariance exists (else no sigma)
+  // The data determine the frame's position and the covariance covers every
+  // unseen combination that moves it: else sigma is the part the data see.
+  bool complete = true;
+  std::vector<Eigen::Vector3d> position_m;
+  std::vector<double> position_std_m;
+};
+// One per distinct frame at the end of a dataset's measured path, in dataset order.
+std::vector<WorkspacePrediction> PredictMeasuredFrames(const CalibrationProblem& problem,
+                                                       const AnalyzedRun& run,
+                                                       const FrameAccuracyReport& report,
+                                                       const std::vector<std::vector<double>>& workspace);
+
 // One line per frame that is not determined (the report), and all of them
 // in one line (the console; empty when every frame is determined).
 std::vector<std::string> UndeterminedFrameWarnings(const FrameAccuracyReport& report);

@@ -12,6 +12,7 @@
 #include <sstream>
 
 #include "calib/analysis/monte_carlo.h"
+#include "calib/report/pictures.h"
 #include "calib/report/svg.h"
 #include "datasets/io/csv.h"
 #include "datasets/io/input_files.h"
@@ -64,6 +65,20 @@ void WriteResidualsCsv(const CalibrationProblem& job,
            rows,
            "per sample (dataset order, sample index within it): the kind's error [m] before and after the fit, "
            "and |W r| after (units of the stated noise)");
+}
+
+void WriteSamplesCsv(const CalibrationProblem& job, const RunFindings& f, const std::filesystem::path& file) {
+  std::vector<std::vector<std::string>> rows;
+  for (size_t i = 0; i < f.residuals.size() && i < f.leverage.size() && i < f.places.size(); ++i) {
+    const SampleResidual& s = f.residuals[i];
+    rows.push_back({job.datasets[s.dataset].spec.name, std::to_string(s.sample), Fmt("%.6f", f.leverage[i])});
+    for (int k = 0; k < 3; ++k) rows.back().push_back(f.places[i].located ? Fmt("%.6f", f.places[i].position_m[k]) : "");
+  }
+  WriteCsv(file,
+           {"dataset", "sample", "leverage", "x_m", "y_m", "z_m"},
+           rows,
+           "per sample (as residuals.csv): its leverage on the identifiable set (they sum to the rank) and its "
+           "measured point in the robot's root frame [m] (empty: the kind measures no point at a path's end)");
 }
 
 namespace {
@@ -171,11 +186,14 @@ RobotFiles MakeRobotFiles(const CalibrationProblem& job,
   return f;
 }
 
-// The report's plots (unless --noplots), with the residuals by region when the data have regions.
-ReportPlots DrawRunPlots(const AnalyzedRun& run,
+// The report's plots (unless --noplots), with the residuals by region when
+// the data have regions, and the pictures of where things are (into `pictures`).
+ReportPlots DrawRunPlots(const CalibrationProblem& job,
+                         const AnalyzedRun& run,
                          const RunFindings& findings,
                          const std::filesystem::path& dir,
-                         bool plots_wanted) {
+                         bool plots_wanted,
+                         Report* pictures) {
   std::vector<double> before, after;
   for (const SampleResidual& s : findings.residuals) {
     before.push_back(s.before_m);
@@ -198,6 +216,11 @@ ReportPlots DrawRunPlots(const AnalyzedRun& run,
                                  bars,
                                  false));
     plots.files.push_back("plots/region_bias.svg");
+  }
+  if (plots_wanted) {
+    std::vector<std::string> notes;
+    const std::vector<Picture> drawn = DrawRunPictures(job, run, findings, dir, &notes);
+    *pictures = PicturesSection(drawn, notes);
   }
   return plots;
 }
@@ -226,6 +249,8 @@ RunOutputNotes WriteRunOutputs(const CalibrationProblem& job,
   for (const std::string& e : findings.frames.extrapolation) warnings.push_back(e);
   nlohmann::json result = ResultJson(job, run, findings);
   result.update(more);
+  // Each sample's leverage (dataset and sample order, as residuals.csv): they sum to the rank.
+  result["sample_leverage"] = findings.leverage;
   WriteJsonFile(dir / "result.json", result);
   for (const auto& [name, json] : files) WriteJsonFile(dir / name, json);
   WriteJsonFile(
@@ -242,9 +267,12 @@ RunOutputNotes WriteRunOutputs(const CalibrationProblem& job,
     WriteTextFile(dir / "dh_table.csv", JointTableCsv(dh.nominal.model, dh.calibrated.model));
     if (dh.model_file_reason.empty()) SaveRobotModel(dh.calibrated.model, dir / "robot_dh.json");
   }
-  const ReportPlots plots = DrawRunPlots(run, findings, dir, plots_wanted);
+  Report pictures("");
+  const ReportPlots plots = DrawRunPlots(job, run, findings, dir, plots_wanted, &pictures);
   WriteResidualsCsv(job, findings.residuals, dir / "residuals.csv");
-  const Report report = RunReport(job, run, plots, findings, more);
+  WriteSamplesCsv(job, findings, dir / "leverage.csv");
+  Report report = RunReport(job, run, plots, findings, more);
+  report.Append(pictures);
   WriteTextFile(dir / "report.md", report.Markdown());
   WriteTextFile(dir / "report.html", report.Html(dir));
   return {warnings, FrameAccuracyLines(findings.frames), findings.plausibility};

@@ -31,5 +31,7 @@ void AddWorstSamples(Report* r, const CalibrationProblem& job, const std::vector
 void WriteResidualsCsv(const CalibrationProblem& job,
                        const std::vector<SampleResidual>& residuals,
                        const std::filesystem::path& file);
+// After a run: each sample's leverage and place (leverage.csv).
+void WriteSamplesCsv(const CalibrationProblem& job, const RunFindings& findings, const std::filesystem::path& file);
 
 }  // namespace calib

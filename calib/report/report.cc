@@ -1,5 +1,6 @@
 #include "calib/report/report.h"
 
+#include <algorithm>
 #include <fstream>
 #include <sstream>
 
@@ -204,9 +205,19 @@ ReportPlots DrawReportPlots(const nlohmann::json& data, const std::filesystem::p
     plots.files.push_back(std::string("plots/") + name);
   };
   if (data.contains("errors") && !data["errors"].empty()) {
-    std::vector<svg::Series> series;
-    for (const auto& e : data["errors"]) series.push_back({e["label"], e["values"].get<std::vector<double>>()});
-    write("errors.svg", svg::Histogram("End-effector error per sample", "per-sample Euclidean error [mm]", series));
+    // A panel per series, each in the unit its largest value fits (before
+    // in mm and after in µm both readable; one shared axis showed the after
+    // as a single bar).
+    std::vector<svg::HistogramPanel> panels;
+    for (const auto& e : data["errors"]) {
+      std::vector<double> v = e["values"].get<std::vector<double>>();
+      double largest = 0;
+      for (double x : v) largest = std::max(largest, x);
+      const bool um = largest < 1.0, m = largest >= 1e3;
+      for (double& x : v) x *= um ? 1e3 : m ? 1e-3 : 1.0;
+      panels.push_back({e["label"], std::string("error per sample [") + (um ? "µm" : m ? "m" : "mm") + "]", v});
+    }
+    write("errors.svg", svg::HistogramPanels("Error per sample (each panel on its own axis)", panels));
   }
   if (data.contains("singular_values") && !data["singular_values"].empty()) {
     const std::vector<double> s = data["singular_values"];

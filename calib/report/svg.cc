@@ -5,6 +5,8 @@
 #include <cstdio>
 #include <sstream>
 
+#include "models/base/quantity.h"
+
 namespace calib::svg {
 namespace {
 
@@ -55,8 +57,8 @@ std::vector<double> Ticks(double lo, double hi) {
 // A plot area of width x height with margins, and the mapping of values.
 class Canvas {
  public:
-  Canvas(int width, int height, int left, int bottom, const std::string& title)
-      : width_(width), height_(height), left_(left), bottom_(bottom) {
+  Canvas(int width, int height, int left, int bottom, const std::string& title, int right = 20)
+      : width_(width), height_(height), left_(left), bottom_(bottom), right_(right) {
     out_ << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << width << "\" height=\"" << height
          << "\" viewBox=\"0 0 " << width << " " << height << "\" font-family=\"sans-serif\" font-size=\"11\">\n"
          << "<rect width=\"100%\" height=\"100%\" fill=\"white\"/>\n"
@@ -64,7 +66,7 @@ class Canvas {
          << "</text>\n";
   }
   double x0() const { return left_; }
-  double x1() const { return width_ - 20; }
+  double x1() const { return width_ - right_; }
   double y0() const { return height_ - bottom_; }  // bottom of the plot area
   double y1() const { return 28; }
   void SetX(double lo, double hi, bool log) { SetRange(lo, hi, log, &xlo_, &xhi_, &xlog_); }
@@ -133,47 +135,146 @@ class Canvas {
     for (int d = 0; d <= decades; d += every) t.push_back(lo * std::pow(10.0, d));
     return t;
   }
-  int width_, height_, left_, bottom_;
+  int width_, height_, left_, bottom_, right_;
   double xlo_ = 0, xhi_ = 1, ylo_ = 0, yhi_ = 1;
   bool xlog_ = false, ylog_ = false;
   std::ostringstream out_;
 };
 
-}  // namespace
+// Panels (each a whole <svg> of `width` x `height`) in a grid of `columns`
+// under a title: one image.
+std::string Compose(const std::string& title, const std::vector<std::string>& panels, int width, int height,
+                    int columns) {
+  columns = std::max(1, std::min(columns, static_cast<int>(panels.size())));
+  const int rows = (static_cast<int>(panels.size()) + columns - 1) / columns;
+  const int top = 26, w = width * columns, h = top + height * rows;
+  std::ostringstream out;
+  out << "<svg xmlns=\"http://www.w3.org/2000/svg\" width=\"" << w << "\" height=\"" << h << "\" viewBox=\"0 0 " << w
+      << " " << h << "\" font-family=\"sans-serif\" font-size=\"11\">\n<rect width=\"100%\" height=\"100%\" "
+      << "fill=\"white\"/>\n<text x=\"" << w / 2 << "\" y=\"18\" text-anchor=\"middle\" font-size=\"14\" "
+      << "font-weight=\"bold\">" << Escape(title) << "</text>\n";
+  for (size_t i = 0; i < panels.size(); ++i) {
+    out << "<g transform=\"translate(" << width * (static_cast<int>(i) % columns) << ","
+        << top + height * (static_cast<int>(i) / columns) << ")\">\n" << panels[i] << "</g>\n";
+  }
+  out << "</svg>\n";
+  return out.str();
+}
 
-std::string Histogram(const std::string& title, const std::string& x_label, const std::vector<Series>& series,
-                      int bins) {
+// One histogram panel: counts over bins from 0 to the largest value, in one colour.
+std::string HistogramPanelSvg(const HistogramPanel& p, int bins, const char* colour) {
   double top = 0;
-  for (const Series& s : series) {
-    for (double v : s.values) top = std::max(top, v);
-  }
+  for (double v : p.values) top = std::max(top, v);
   if (!(top > 0)) top = 1;
-  std::vector<std::vector<int>> counts(series.size(), std::vector<int>(bins, 0));
+  std::vector<int> counts(bins, 0);
   int most = 1;
-  for (size_t k = 0; k < series.size(); ++k) {
-    for (double v : series[k].values) {
-      const int b = std::min(bins - 1, std::max(0, static_cast<int>(v / top * bins)));
-      most = std::max(most, ++counts[k][b]);
-    }
-  }
-  Canvas c(640, 360, 56, 40, title);
+  for (double v : p.values) most = std::max(most, ++counts[std::min(bins - 1, std::max(0, static_cast<int>(v / top * bins)))]);
+  Canvas c(420, 300, 50, 40, p.label);
   c.SetX(0, top, false);
   c.SetY(0, most * 1.05, false);
-  c.Axes(x_label, "samples");
-  for (size_t k = 0; k < series.size(); ++k) {
-    for (int b = 0; b < bins; ++b) {
-      if (counts[k][b] == 0) continue;
-      const double xa = c.X(top * b / bins), xb = c.X(top * (b + 1) / bins);
-      c.out() << "<rect x=\"" << Num(xa) << "\" y=\"" << Num(c.Y(counts[k][b])) << "\" width=\"" << Num(xb - xa)
-              << "\" height=\"" << Num(c.y0() - c.Y(counts[k][b])) << "\" fill=\"" << kColours[k % 6]
-              << "\" fill-opacity=\"0.6\"/>\n";
-    }
+  c.Axes(p.x_label, "samples");
+  for (int b = 0; b < bins; ++b) {
+    if (counts[b] == 0) continue;
+    const double xa = c.X(top * b / bins), xb = c.X(top * (b + 1) / bins);
+    c.out() << "<rect class=\"s\" x=\"" << Num(xa) << "\" y=\"" << Num(c.Y(counts[b])) << "\" width=\"" << Num(xb - xa)
+            << "\" height=\"" << Num(c.y0() - c.Y(counts[b])) << "\" fill=\"" << colour << "\"/>\n";
   }
-  std::vector<std::string> labels;
-  for (const Series& s : series) labels.push_back(s.label);
-  c.Legend(labels);
+  std::vector<double> sorted = p.values;
+  std::sort(sorted.begin(), sorted.end());
+  if (!sorted.empty()) {
+    const double median = sorted[sorted.size() / 2];
+    c.out() << "<line x1=\"" << Num(c.X(median)) << "\" y1=\"" << c.y1() << "\" x2=\"" << Num(c.X(median)) << "\" y2=\""
+            << c.y0() << "\" stroke=\"black\" stroke-dasharray=\"5,4\"/><text x=\"" << Num(c.X(median) + 4) << "\" y=\""
+            << c.y1() + 12 << "\">median " << SignificantDigits(median) << "</text>\n";
+  }
   return c.Finish();
 }
+
+// Viridis at t in [0, 1] (five stops, linear between them); a diverging
+// blue-white-red at t in [-1, 1].
+std::string Colour(double t, bool diverging) {
+  static const double kViridis[5][3] = {{68, 1, 84}, {59, 82, 139}, {33, 145, 140}, {94, 201, 98}, {253, 231, 37}};
+  static const double kDiverging[3][3] = {{33, 102, 172}, {247, 247, 247}, {178, 24, 43}};
+  const int stops = diverging ? 3 : 5;
+  const double (*map)[3] = diverging ? kDiverging : kViridis;
+  double u = diverging ? (std::max(-1.0, std::min(1.0, t)) + 1) / 2 : std::max(0.0, std::min(1.0, t));
+  u *= stops - 1;
+  const int k = std::min(stops - 2, static_cast<int>(u));
+  const double f = u - k;
+  char buf[24];
+  std::snprintf(buf, sizeof buf, "rgb(%d,%d,%d)", static_cast<int>(map[k][0] + f * (map[k + 1][0] - map[k][0])),
+                static_cast<int>(map[k][1] + f * (map[k + 1][1] - map[k][1])),
+                static_cast<int>(map[k][2] + f * (map[k + 1][2] - map[k][2])));
+  return buf;
+}
+
+// The colour bar of [lo, hi] right of a dot panel's plot area.
+void ColourBar(Canvas& c, double lo, double hi, bool diverging, const std::string& label) {
+  const int steps = 24;
+  const double x = c.x1() + 10, h = (c.y0() - c.y1()) / steps;
+  for (int i = 0; i < steps; ++i) {
+    const double t = (i + 0.5) / steps;
+    c.out() << "<rect x=\"" << Num(x) << "\" y=\"" << Num(c.y0() - (i + 1) * h) << "\" width=\"12\" height=\""
+            << Num(h + 0.5) << "\" fill=\"" << Colour(diverging ? 2 * t - 1 : t, diverging) << "\"/>\n";
+  }
+  for (double v : Ticks(lo, hi)) {
+    const double y = c.y0() - (c.y0() - c.y1()) * (v - lo) / (hi - lo);
+    c.out() << "<text x=\"" << Num(x + 15) << "\" y=\"" << Num(y + 4) << "\">" << Label(v) << "</text>\n";
+  }
+  c.out() << "<text transform=\"translate(" << Num(x + 58) << "," << (c.y0() + c.y1()) / 2
+          << ") rotate(-90)\" text-anchor=\"middle\">" << Escape(label) << "</text>\n";
+}
+
+// [lo, hi] widened about its middle to `span`.
+void Widen(double* lo, double* hi, double span) {
+  const double mid = (*lo + *hi) / 2;
+  *lo = mid - span / 2;
+  *hi = mid + span / 2;
+}
+
+std::string DotPanelSvg(const DotPanel& p) {
+  double xlo = 1e300, xhi = -1e300, ylo = 1e300, yhi = -1e300, vlo = 1e300, vhi = -1e300;
+  auto extend = [&](const std::vector<double>& x, const std::vector<double>& y) {
+    for (size_t i = 0; i < x.size() && i < y.size(); ++i) {
+      xlo = std::min(xlo, x[i]), xhi = std::max(xhi, x[i]), ylo = std::min(ylo, y[i]), yhi = std::max(yhi, y[i]);
+    }
+  };
+  extend(p.x, p.y);
+  extend(p.back_x, p.back_y);
+  for (double v : p.value) vlo = std::min(vlo, v), vhi = std::max(vhi, v);
+  if (xlo > xhi) xlo = ylo = 0, xhi = yhi = 1;
+  if (vlo > vhi) vlo = 0, vhi = 1;
+  if (p.diverging) vhi = std::max(std::abs(vlo), std::abs(vhi)), vlo = -vhi;
+  else vlo = std::min(vlo, 0.0);
+  if (!(vhi > vlo)) vhi = vlo + 1;
+  Canvas c(420, 360, 56, 40, p.title, 92);
+  // One scale on both axes, with a margin of 5 %.
+  const double pw = c.x1() - c.x0(), ph = c.y0() - c.y1();
+  const double scale = std::min(pw / std::max(1.05 * (xhi - xlo), 1e-9), ph / std::max(1.05 * (yhi - ylo), 1e-9));
+  Widen(&xlo, &xhi, pw / scale);
+  Widen(&ylo, &yhi, ph / scale);
+  c.SetX(xlo, xhi, false);
+  c.SetY(ylo, yhi, false);
+  c.Axes(p.x_label, p.y_label);
+  for (size_t i = 0; i < p.back_x.size() && i < p.back_y.size(); ++i) {
+    c.out() << "<circle class=\"b\" cx=\"" << Num(c.X(p.back_x[i])) << "\" cy=\"" << Num(c.Y(p.back_y[i]))
+            << "\" r=\"1.5\" fill=\"#ccc\"/>\n";
+  }
+  std::vector<size_t> order(std::min(p.x.size(), std::min(p.y.size(), p.value.size())));
+  for (size_t i = 0; i < order.size(); ++i) order[i] = i;
+  std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) {
+    return (p.diverging ? std::abs(p.value[a]) : p.value[a]) < (p.diverging ? std::abs(p.value[b]) : p.value[b]);
+  });
+  for (size_t i : order) {
+    const double t = p.diverging ? p.value[i] / vhi : (p.value[i] - vlo) / (vhi - vlo);
+    c.out() << "<circle class=\"s\" cx=\"" << Num(c.X(p.x[i])) << "\" cy=\"" << Num(c.Y(p.y[i]))
+            << "\" r=\"3.5\" fill=\"" << Colour(t, p.diverging) << "\" stroke=\"#333\" stroke-width=\"0.4\"/>\n";
+  }
+  ColourBar(c, vlo, vhi, p.diverging, p.value_label);
+  return c.Finish();
+}
+
+}  // namespace
 
 std::string LogBars(const std::string& title, const std::string& x_label, const std::string& y_label,
                     const std::vector<double>& values, int highlight_from, double line, const std::string& line_label) {
@@ -306,6 +407,46 @@ std::string Lines(const std::string& title, const std::string& x_label, const st
     }
   }
   c.Legend(labels);
+  return c.Finish();
+}
+
+std::string HistogramPanels(const std::string& title, const std::vector<HistogramPanel>& panels, int bins) {
+  std::vector<std::string> svgs;
+  for (size_t k = 0; k < panels.size(); ++k) svgs.push_back(HistogramPanelSvg(panels[k], bins, kColours[k % 6]));
+  return Compose(title, svgs, 420, 300, static_cast<int>(panels.size()));
+}
+
+std::string DotPanels(const std::string& title, const std::vector<DotPanel>& panels, int columns) {
+  std::vector<std::string> svgs;
+  for (const DotPanel& p : panels) svgs.push_back(DotPanelSvg(p));
+  return Compose(title, svgs, 420, 360, columns);
+}
+
+std::string Stems(const std::string& title,
+                  const std::string& x_label,
+                  const std::string& y_label,
+                  const std::vector<double>& values,
+                  double line,
+                  const std::string& line_label) {
+  double hi = line;
+  for (double v : values) hi = std::max(hi, v);
+  if (!(hi > 0)) hi = 1;
+  Canvas c(840, 320, 56, 40, title);
+  const int n = static_cast<int>(values.size());
+  c.SetX(0.5, n + 0.5, false);
+  c.SetY(0, hi * 1.05, false);
+  c.Axes(x_label, y_label);
+  const double w = std::max(0.6, 0.8 * (c.X(1.5) - c.X(0.5)));
+  for (int i = 0; i < n; ++i) {
+    c.out() << "<line class=\"s\" x1=\"" << Num(c.X(i + 1)) << "\" y1=\"" << c.y0() << "\" x2=\"" << Num(c.X(i + 1))
+            << "\" y2=\"" << Num(c.Y(std::max(values[i], 0.0))) << "\" stroke=\"" << kColours[1] << "\" stroke-width=\""
+            << Num(w) << "\"/>\n";
+  }
+  if (line > 0) {
+    c.out() << "<line x1=\"" << c.x0() << "\" y1=\"" << Num(c.Y(line)) << "\" x2=\"" << c.x1() << "\" y2=\""
+            << Num(c.Y(line)) << "\" stroke=\"black\" stroke-dasharray=\"5,4\"/><text x=\"" << c.x1() - 4 << "\" y=\""
+            << c.y1() + 14 << "\" text-anchor=\"end\">dashed: " << Escape(line_label) << "</text>\n";
+  }
   return c.Finish();
 }
 

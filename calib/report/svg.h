@@ -9,15 +9,6 @@
 
 namespace calib::svg {
 
-struct Series {
-  std::string label;
-  std::vector<double> values;
-};
-
-// Histograms of several series over shared bins from 0 to the largest value.
-std::string Histogram(const std::string& title, const std::string& x_label, const std::vector<Series>& series,
-                      int bins = 40);
-
 // Bars on a log axis; bars from `highlight_from` on are drawn in the second
 // colour; a dashed line at `line` (<= 0: none) labelled `line_label`.
 std::string LogBars(const std::string& title, const std::string& x_label, const std::string& y_label,
@@ -43,5 +34,38 @@ struct Line {
 };
 std::string Lines(const std::string& title, const std::string& x_label, const std::string& y_label,
                   const std::vector<Line>& lines, bool log_x, bool log_y);
+
+// Histograms side by side, each panel with its own axis (and so its own
+// unit): a before and an after 100 times smaller both stay readable, where one
+// shared axis would show the after as a single bar. A dashed line at each
+// panel's median.
+struct HistogramPanel {
+  std::string label;    // the panel's title
+  std::string x_label;  // with the unit its values are in
+  std::vector<double> values;
+};
+std::string HistogramPanels(const std::string& title, const std::vector<HistogramPanel>& panels, int bins = 30);
+
+// Dots at (x, y), each coloured by its value on the panel's own colour scale
+// (a bar at its right, labelled `value_label`), larger values drawn last (on
+// top); grey dots at (back_x, back_y) beneath them (a skin patch's taxels).
+// Both axes at one scale, so that a view keeps the workspace's shape. Sample
+// dots are circles of class "s", the grey ones of class "b".
+struct DotPanel {
+  std::string title, x_label, y_label, value_label;
+  std::vector<double> x, y, value;
+  std::vector<double> back_x, back_y;
+  bool diverging = false;  // values of either sign: blue, white at 0, red, symmetric
+};
+std::string DotPanels(const std::string& title, const std::vector<DotPanel>& panels, int columns);
+
+// A stem per value at 1..n over a linear axis from 0 (lines of class "s"),
+// and a dashed line at `line` (<= 0: none) labelled `line_label`.
+std::string Stems(const std::string& title,
+                  const std::string& x_label,
+                  const std::string& y_label,
+                  const std::vector<double>& values,
+                  double line,
+                  const std::string& line_label);
 
 }  // namespace calib::svg
