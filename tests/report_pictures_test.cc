@@ -115,8 +115,11 @@ TEST(ReportPictures, EveryExampleShowsItsPicturesInTheBrowser) {
     auto expect = [&](const std::string& id, int marks) {
       const auto it = drawn.find("plot-" + id);
       ASSERT_NE(it, drawn.end()) << examples[e].job << ": no picture " << id;
-      if (marks >= 0) EXPECT_EQ(it->second.marks, marks) << examples[e].job << ": " << id;
-      if (marks < 0) EXPECT_GT(it->second.marks, 0) << examples[e].job << ": " << id;
+      if (marks >= 0) {
+        EXPECT_EQ(it->second.marks, marks) << examples[e].job << ": " << id;
+      } else {
+        EXPECT_GT(it->second.marks, 0) << examples[e].job << ": " << id;
+      }
       // Painted: at least 2 % of its pixels not white (a blank or broken image has none).
       EXPECT_GT(it->second.ink, it->second.area / 50) << examples[e].job << ": " << id;
       EXPECT_TRUE(std::filesystem::exists(out / "plots" / (id + ".svg"))) << id;
