@@ -10,11 +10,15 @@ from their result.json / identifiability.json makes
     <!-- readme_figures:begin --> and <!-- readme_figures:end -->), and
   - the seed-1 figures the guide words in its text (docs/reproductions.md,
     docs/analysis.md).
-Without options it prints both. --write README.md replaces the README's block
-with the table (the rest of the file is left as it is). --check FILE... exits 1
+It also draws the README's pictures (docs/images/): two SVGs of the tracker
+example's report and a screenshot of that report's first screen (Chromium).
+Without options it prints the table and the figures. --write README.md replaces
+the README's block with the table (the rest of the file is left as it is) and
+redraws the pictures. --check FILE... exits 1
 naming every figure that the files given (README.md and the guide's pages) do
-not state as the jobs give it now, so that neither can drift from the jobs
-(tests/CMakeLists.txt runs it).
+not state as the jobs give it now, and every SVG picture that is not the one the
+run draws now (the screenshot, which depends on the browser, only for being
+there), so that none can drift from the jobs (tests/CMakeLists.txt runs it).
 
 Usage: scripts/readme_figures.py [--calib build/bin/calib] [--write README.md | --check README.md docs/*.md]
 """
@@ -23,11 +27,17 @@ import glob
 import json
 import math
 import os
+import shutil
 import subprocess
 import sys
 import tempfile
 
 BEGIN, END = "<!-- readme_figures:begin -->", "<!-- readme_figures:end -->"
+# The README shows this run's report: its first screen (a screenshot) and two of its pictures.
+PICTURED_JOB = "tracker/ur5_urdf"
+PICTURES = {"tracker_error_map.svg": "plots/error_map_tracker.svg",
+            "tracker_predicted_accuracy.svg": "plots/predicted_accuracy_reflector.svg"}
+SCREENSHOT = "report_first_screen.png"
 JOBS = ["seed1/exp1", "tracker/ur5_urdf", "seed2/exp1", "planar/corner", "fusion/ur5", "closed_loop/mix"]
 
 
@@ -60,11 +70,13 @@ def run_jobs(calib, root, tmp):
     for job in JOBS:
         folder = os.path.join(tmp, job.replace("/", "_"))
         path = os.path.join(root, "examples", job + ".json")
-        r = subprocess.run([calib, "run", path, "--out", folder, "--quiet", "--noplots"], capture_output=True, text=True)
+        plots = [] if job == PICTURED_JOB else ["--noplots"]
+        r = subprocess.run([calib, "run", path, "--out", folder, "--quiet"] + plots, capture_output=True, text=True)
         if r.returncode != 0:
             sys.exit(f"readme_figures: calib run {path} failed ({r.returncode}):\n{r.stdout}{r.stderr}")
         out[job] = {name: json.load(open(os.path.join(folder, name + ".json"), encoding="utf-8"))
                     for name in ("result", "identifiability")}
+        out[job]["folder"] = folder
     return out
 
 
@@ -170,6 +182,37 @@ def check(files, table, phrases):
     return ok
 
 
+def write_pictures(run, images):
+    """The README's pictures from the run: its SVGs copied, its report's first screen shot in Chromium."""
+    os.makedirs(images, exist_ok=True)
+    for name, source in PICTURES.items():
+        shutil.copyfile(os.path.join(run["folder"], source), os.path.join(images, name))
+    chromium = shutil.which("chromium")
+    if not chromium:
+        print("readme_figures: no chromium: the report's screenshot is left as it is", file=sys.stderr)
+        return
+    report = "file://" + os.path.join(run["folder"], "report.html")
+    shot = os.path.join(images, SCREENSHOT)
+    subprocess.run([chromium, "--headless", "--no-sandbox", "--disable-gpu", "--hide-scrollbars",
+                    "--window-size=1100,1300", f"--screenshot={shot}", report],
+                   capture_output=True, check=True, timeout=120)
+
+
+def check_pictures(run, images):
+    """Names each README picture that is not what the run draws now (the screenshot: only that it exists)."""
+    ok = True
+    for name, source in PICTURES.items():
+        mine = os.path.join(images, name)
+        if not os.path.isfile(mine) or open(mine, "rb").read() != open(os.path.join(run["folder"], source), "rb").read():
+            print(f"{mine}: not the picture {PICTURED_JOB} draws now (scripts/readme_figures.py --write "
+                  f"README.md redraws it)", file=sys.stderr)
+            ok = False
+    if not os.path.isfile(os.path.join(images, SCREENSHOT)):
+        print(f"{os.path.join(images, SCREENSHOT)}: missing", file=sys.stderr)
+        ok = False
+    return ok
+
+
 def main():
     root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
     p = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
@@ -178,8 +221,12 @@ def main():
     mode.add_argument("--check", nargs="+", metavar="FILE", help="exit 1 unless these files state every figure")
     mode.add_argument("--write", metavar="README", help="rewrite the headline table between the markers")
     a = p.parse_args()
+    images = os.path.join(root, "docs", "images")
     with tempfile.TemporaryDirectory(prefix="calib-readme-") as tmp:
         runs = run_jobs(a.calib, root, tmp)
+        if a.write:
+            write_pictures(runs[PICTURED_JOB], images)
+        pictures_ok = check_pictures(runs[PICTURED_JOB], images) if a.check else True
     table, phrases = headline(runs), seed_one_phrases(runs["seed1/exp1"])
     if a.write:
         text = open(a.write, encoding="utf-8").read()
@@ -192,7 +239,7 @@ def main():
         print(f"{a.write}: headline table rewritten ({len(table) - 2} rows)")
     elif a.check:
         files = [f for pattern in a.check for f in (sorted(glob.glob(pattern)) or [pattern])]
-        if not check(files, table, phrases):
+        if not check(files, table, phrases) or not pictures_ok:
             sys.exit(1)
         print(f"{len(table) - 2} headline rows and {len(phrases)} seed-1 figures are those of the jobs as shipped")
     else:
