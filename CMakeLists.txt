@@ -78,6 +78,7 @@ configure_file(${CMAKE_BINARY_DIR}/generated/calib_version.h.tmp ${CMAKE_BINARY_
 set(CALIB_WARNINGS -Wall -Wextra -Wshadow)
 
 add_library(calib_models STATIC
+  models/base/eigen_decompositions.cc
   models/base/interrupt.cc
   models/base/plausible.cc
   models/base/reporter.cc

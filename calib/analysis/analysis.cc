@@ -13,6 +13,7 @@
 #include <unordered_set>
 
 #include "calib/engine/assembly.h"
+#include "models/base/eigen_decompositions.h"
 #include "models/base/errors.h"
 #include "models/base/format.h"
 

@@ -8,6 +8,7 @@
 #include "datasets/io/csv.h"
 #include "datasets/io/sample_io.h"
 #include "datasets/simulators/inverse_kinematics.h"
+#include "models/base/eigen_decompositions.h"
 #include "models/base/errors.h"
 #include "models/base/plausible.h"
 #include "models/kinematic_path.h"

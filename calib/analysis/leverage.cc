@@ -4,6 +4,8 @@
 #include <Eigen/SVD>
 #include <algorithm>
 
+#include "models/base/eigen_decompositions.h"
+
 namespace calib {
 
 std::vector<double> SampleLeverage(const Eigen::MatrixXd& J,

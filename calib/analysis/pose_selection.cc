@@ -10,6 +10,7 @@
 #include <random>
 
 #include "calib/analysis/analysis.h"
+#include "models/base/eigen_decompositions.h"
 #include "models/base/errors.h"
 #include "models/base/interrupt.h"
 

@@ -5,6 +5,8 @@
 #include <unordered_map>
 #include <unordered_set>
 
+#include "models/base/eigen_decompositions.h"
+
 namespace calib {
 
 Eigen::MatrixXd EliminationProjector(const Eigen::MatrixXd& N) {
