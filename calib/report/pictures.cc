@@ -234,7 +234,7 @@ std::vector<Picture> DrawRunPictures(const CalibrationProblem& job,
 Report PicturesSection(const std::vector<Picture>& pictures, const std::vector<std::string>& notes) {
   Report r("");
   if (pictures.empty() && notes.empty()) return r;
-  r.Heading(1, "Pictures: where the errors, the information and the accuracy are");
+  r.Heading(1, kPicturesHeading);
   for (const Picture& p : pictures) {
     r.Image(p.id, p.file, p.caption);
     r.Paragraph(p.caption);

@@ -31,6 +31,8 @@ std::vector<Picture> DrawRunPictures(const CalibrationProblem& problem,
                                      std::vector<std::string>* notes);
 
 // A section "Pictures" of the report: each picture with its caption.
+// The heading of the pictures' section (the verdict links to it).
+inline constexpr const char* kPicturesHeading = "Pictures: where the errors, the information and the accuracy are";
 Report PicturesSection(const std::vector<Picture>& pictures, const std::vector<std::string>& notes);
 
 }  // namespace calib

@@ -9,6 +9,7 @@
 
 #include "calib/analysis/monte_carlo.h"
 #include "calib/report/output_parts.h"
+#include "calib/report/pictures.h"
 #include "calib/report/svg.h"
 #include "datasets/io/csv.h"
 #include "datasets/io/input_files.h"
@@ -1204,6 +1205,11 @@ Report RunReport(const CalibrationProblem& job,
   const TrialResult& best = result.trials[result.best];
   Report r("Calibration report: " + job.name);
   AddVerdict(&r, job, analyzed, findings, extra);
+  if (!plots.files.empty()) {
+    r.Paragraph("**Pictures** of each sample's error where it was measured (before and after), of the samples that "
+                "carry the information (their leverage) and of the predicted accuracy over the workspace: [" +
+                std::string(kPicturesHeading) + "](#" + Report::Anchor(kPicturesHeading) + ").");
+  }
   r.Heading(1, "The run");
   AddRunSummary(&r, job, analyzed);
   if (analyzed.bias) AddBiasCorrectionNote(&r, analyzed);
