@@ -16,6 +16,7 @@ namespace {
 
 using test::Calib;
 using test::Output;
+using test::RenderDom;
 using test::RunShell;
 using test::ScratchDir;
 using test::Source;
@@ -24,13 +25,6 @@ int Attribute(const std::string& dom, const std::string& name) {
   std::smatch m;
   if (!std::regex_search(dom, m, std::regex(name + "=\"(\\d+)\""))) return -1;
   return std::stoi(m[1]);
-}
-
-Output RenderDom(const std::filesystem::path& html, const std::filesystem::path& profile) {
-  return RunShell(
-      "timeout 120 chromium --headless --no-sandbox --disable-gpu --disable-quic --no-first-run "
-      "--disable-background-networking --disable-component-update --disable-sync --user-data-dir=" +
-      profile.string() + " --dump-dom file://" + html.string());
 }
 
 TEST(HtmlReport, RunAndAnalyzeReportsShowTablesAndPlots) {

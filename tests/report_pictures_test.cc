@@ -55,10 +55,7 @@ std::map<std::string, Drawn> Render(const std::filesystem::path& out, const std:
   if (heatmap != std::string::npos) html.erase(heatmap, html.find('>', heatmap) + 1 - heatmap);
   std::filesystem::create_directories(scratch);
   test::WriteFile(scratch / "probed.html", html);
-  const Output dom = RunShell(
-      "timeout 120 chromium --headless --no-sandbox --disable-gpu --disable-quic --no-first-run "
-      "--disable-background-networking --disable-component-update --disable-sync --user-data-dir=" +
-      (scratch / "profile").string() + " --dump-dom file://" + (scratch / "probed.html").string());
+  const Output dom = test::RenderDom(scratch / "probed.html", scratch / "profile");
   std::map<std::string, Drawn> drawn;
   std::smatch m;
   if (dom.code != 0 || !std::regex_search(dom.text, m, std::regex("<pre id=\"probe\">([^<]*)</pre>"))) return drawn;

@@ -68,6 +68,15 @@ inline Output RunShell(const std::string& command) {
 // The calib binary with arguments.
 inline Output Calib(const std::string& args) { return RunShell(std::string(CALIB_BINARY) + " " + args); }
 
+// The DOM of `html` after headless Chromium (Debian's chromium) has loaded
+// and scripted it, offline, with its profile in `profile`.
+inline Output RenderDom(const std::filesystem::path& html, const std::filesystem::path& profile) {
+  return RunShell(
+      "timeout 120 chromium --headless --no-sandbox --disable-gpu --disable-quic --no-first-run "
+      "--disable-background-networking --disable-component-update --disable-sync --user-data-dir=" +
+      profile.string() + " --dump-dom file://" + html.string());
+}
+
 // `calib run --quiet JOB --out OUT`, which must succeed; its result.json.
 inline nlohmann::json RunJobResult(const std::filesystem::path& job, const std::filesystem::path& out) {
   const Output o = Calib("run --quiet " + job.string() + " --out " + out.string());
