@@ -89,6 +89,9 @@ add_library(calib_models STATIC
 # The models are templated on the scalar (double and ceres::Jet, ceres/rotation.h):
 # they link what they include.
 target_link_libraries(calib_models PUBLIC Eigen3::Eigen Ceres::ceres)
+# Nothing but explicit instantiations, and the longest file to compile: on its
+# own it compiles beside a batch instead of lengthening one.
+set_source_files_properties(models/base/eigen_decompositions.cc PROPERTIES SKIP_UNITY_BUILD_INCLUSION ON)
 
 # Measurement kinds live in folders of their own (problems/<kind>/ and
 # datasets/<kind>/); they are picked up by these globs, so that adding a kind
@@ -181,6 +184,15 @@ add_library(calib_seeds STATIC
 target_link_libraries(calib_seeds PUBLIC calib_engine)
 
 set(CALIB_LIBRARIES calib_models calib_problems calib_datasets calib_engine calib_analysis calib_report calib_seeds)
+# Unity build: each library's sources are compiled a few at a time as one
+# translation unit, so the heavy headers (Eigen, Ceres, nlohmann-json) are
+# parsed, and their templates instantiated and optimised, once per batch
+# instead of once per file; a build from scratch of `calib` takes about a
+# third less time. Off suits editing (a change recompiles one file, not its
+# batch); .ci/run builds its sanitizer variant with it off, so every file still
+# compiles on its own. Names in a file's anonymous namespace must therefore be
+# unique within its library.
+option(CALIB_UNITY_BUILD "Compile each library's sources in batches (faster from scratch)" ON)
 foreach(lib ${CALIB_LIBRARIES})
   target_include_directories(${lib} PUBLIC $<BUILD_INTERFACE:${CMAKE_SOURCE_DIR}>
                                            $<BUILD_INTERFACE:${CMAKE_BINARY_DIR}/generated>
@@ -188,12 +200,14 @@ foreach(lib ${CALIB_LIBRARIES})
   target_compile_options(${lib} PRIVATE ${CALIB_WARNINGS})
   string(REPLACE "calib_" "" export_name ${lib})
   set_target_properties(${lib} PROPERTIES EXPORT_NAME ${export_name})  # calib::engine, ...
+  set_target_properties(${lib} PROPERTIES UNITY_BUILD ${CALIB_UNITY_BUILD} UNITY_BUILD_BATCH_SIZE 6)
 endforeach()
 
 file(GLOB CALIB_CLI_SOURCES CONFIGURE_DEPENDS ${CMAKE_SOURCE_DIR}/calib/cli/*.cc)
 add_executable(calib ${CALIB_CLI_SOURCES})
 target_link_libraries(calib PRIVATE calib_report calib_seeds gflags)
 target_compile_options(calib PRIVATE ${CALIB_WARNINGS})
+set_target_properties(calib PROPERTIES UNITY_BUILD ${CALIB_UNITY_BUILD} UNITY_BUILD_BATCH_SIZE 6)
 # Where `calib simulate` finds its default robots (models/robots/*.json): the
 # source tree of this build, then the installed share/calib.
 include(GNUInstallDirs)

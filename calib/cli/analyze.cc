@@ -16,7 +16,7 @@
 namespace calib::cli {
 namespace {
 
-constexpr const char* kUsage = "calib analyze JOB.json --out DIR [--noplots] [--quiet]";
+constexpr const char* kAnalyzeUsage = "calib analyze JOB.json --out DIR [--noplots] [--quiet]";
 
 int Analyze(const std::vector<std::string>& args) {
   StderrReporter reporter;
@@ -46,9 +46,9 @@ int Analyze(const std::vector<std::string>& args) {
   return 0;
 }
 
-const bool kRegistered =
+const bool kAnalyzeRegistered =
     RegisterCommand("analyze",
-                    {kUsage,
+                    {kAnalyzeUsage,
                      "Observability and identifiability of the job's free parameters at its initial values, "
                      "before any fit: singular values, rank, indices O1-O5, the combinations the data cannot "
                      "see, a base parameter set and the covariance of the identifiable part. Writes "

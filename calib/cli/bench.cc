@@ -24,7 +24,7 @@ DEFINE_int32(repeats, 0, "bench: timed solves per setting (0: the bench block's,
 namespace calib::cli {
 namespace {
 
-constexpr const char* kUsage =
+constexpr const char* kBenchUsage =
     "calib bench JOB.json --out DIR [--settings FILE.json] [--repeats N] [--noplots] [--quiet]";
 
 // The reference and the fastest setting that agrees with it; exit 1 when none does.
@@ -76,7 +76,7 @@ bool Register() {
   calib::RegisterBenchJobBlock();
   return RegisterCommand(
       "bench",
-      {kUsage,
+      {kBenchUsage,
        "Time the job's solve under a matrix of solver settings: linear solver and its dense or sparse "
        "backend, trust region (Levenberg-Marquardt, dogleg traditional and subspace), Jacobi scaling, "
        "threads, loss, and derivatives (the engine's chain rule, autodiff of the whole chain, numeric "
@@ -89,7 +89,7 @@ bool Register() {
        Arguments{1, 1, "job file (JOB.json)", {kOutFolder}}});
 }
 
-const bool kRegistered = Register();
+const bool kBenchRegistered = Register();
 
 }  // namespace
 }  // namespace calib::cli

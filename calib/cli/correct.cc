@@ -38,7 +38,7 @@ DEFINE_bool(overwrite, false, "correct: replace an existing --out file (never on
 namespace calib::cli {
 namespace {
 
-constexpr const char* kUsage =
+constexpr const char* kCorrectUsage =
     "calib correct --points FILE.csv --out OUT.csv [--map MAP.json] [--robot ROBOT.json] [--camera_frame FRAME] "
     "[--overwrite] [--quiet]  |  calib correct --targets FILE.csv --robot CALIBRATED --nominal NOMINAL --frame FRAME "
     "--out OUT.csv [--max_change_rad X] [--overwrite] [--quiet]";
@@ -121,7 +121,7 @@ int Correct(const std::vector<std::string>& args) {
                                          {"--points FILE.csv (the points to correct; or --targets FILE.csv, the "
                                           "joint targets to compensate)",
                                           "--out OUT.csv (the file to write)"}});
-  if (!problem.empty()) return UsageError(problem, kUsage);
+  if (!problem.empty()) return UsageError(problem, kCorrectUsage);
   calib::CheckInputFile(FLAGS_points);
   calib::CorrectionInputs in;
   in.camera_frame = FLAGS_camera_frame;
@@ -142,9 +142,9 @@ int Correct(const std::vector<std::string>& args) {
   return 0;
 }
 
-const bool kRegistered = RegisterCommand(
+const bool kCorrectRegistered = RegisterCommand(
     "correct",
-    {kUsage,
+    {kCorrectUsage,
      "Apply a seed-002 calibration to new sensed points (objects, obstacles): --map applies a kNN "
      "map (knn_map.json of a run) to positions x, y, z sensed with the nominal model; --robot "
      "(a calibrated robot.json) turns raw measurements (neck angles, camera_x, camera_y, "

@@ -34,7 +34,7 @@ DEFINE_string(register,
 namespace calib::cli {
 namespace {
 
-constexpr const char* kUsage =
+constexpr const char* kEvaluateUsage =
     "calib evaluate MODEL.json DATASET.json [DATASET.json...] --out DIR [--register FRAMES] [--quiet]";
 
 // The dataset `path`, named after its folder; a name taken (a/data, b/data) or
@@ -143,9 +143,9 @@ int EvaluateCommand(const std::vector<std::string>& args) {
   return 0;
 }
 
-const bool kRegistered = RegisterCommand(
+const bool kEvaluateRegistered = RegisterCommand(
     "evaluate",
-    {kUsage,
+    {kEvaluateUsage,
      "Score a (calibrated) robot model, e.g. a run's robot.json, on measurements it was not fitted to: "
      "each dataset's kind from its own file, the model held; a dataset's own unknowns (a closed loop's "
      "contact points) are fitted first. Writes DIR/evaluation.json (error statistics per dataset, held-out "

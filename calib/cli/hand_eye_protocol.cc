@@ -45,7 +45,8 @@ AfterFit BeforeFit(const calib::CalibrationProblem& job) {
                               RunAdditions* additions) { Evaluate(options, fitted, solution, reporter, additions); };
 }
 
-const bool kRegistered = RegisterRunExtension({"evaluation", calib::RegisterHandEyeEvaluationJobBlock, BeforeFit});
+const bool kHandEyeProtocolRegistered =
+    RegisterRunExtension({"evaluation", calib::RegisterHandEyeEvaluationJobBlock, BeforeFit});
 
 }  // namespace
 }  // namespace calib::cli

@@ -27,7 +27,7 @@ DEFINE_int32(threads, 2, "montecarlo: draws made concurrently (the result does n
 namespace calib::cli {
 namespace {
 
-constexpr const char* kUsage =
+constexpr const char* kMontecarloUsage =
     "calib montecarlo JOB.json [JOB.json...] --out DIR [--draw simulator|model] [--draws K] [--seed S] "
     "[--threads N] [--quiet]";
 
@@ -39,7 +39,8 @@ void WriteStudy(calib::OutputFolder& out, const nlohmann::json& result, const st
 
 // --draw model: one job, the model's own noise on its fixed poses (the Cramér-Rao check).
 int ModelDraws(const std::vector<std::string>& args, calib::Reporter& reporter) {
-  if (args.size() != 1) return UsageError("--draw model validates one job, got " + std::to_string(args.size()), kUsage);
+  if (args.size() != 1)
+    return UsageError("--draw model validates one job, got " + std::to_string(args.size()), kMontecarloUsage);
   const calib::CalibrationProblem job = calib::LoadJob(args[0], reporter);
   calib::OutputFolder out(FLAGS_out, "montecarlo");
   calib::MonteCarloOptions o;
@@ -91,7 +92,7 @@ int SimulatorDraws(const std::vector<std::string>& args, calib::Reporter& report
 
 int MonteCarloCommand(const std::vector<std::string>& args) {
   if (FLAGS_draw != "simulator" && FLAGS_draw != "model") {
-    return UsageError("--draw: expected simulator or model, got '" + FLAGS_draw + "'", kUsage);
+    return UsageError("--draw: expected simulator or model, got '" + FLAGS_draw + "'", kMontecarloUsage);
   }
   RequireRange("draws", FLAGS_draws, 2, 100000, "");
   RequireRange("threads", FLAGS_threads, 1, 256, "");
@@ -99,9 +100,9 @@ int MonteCarloCommand(const std::vector<std::string>& args) {
   return FLAGS_draw == "model" ? ModelDraws(args, reporter) : SimulatorDraws(args, reporter);
 }
 
-const bool kRegistered = RegisterCommand(
+const bool kMontecarloRegistered = RegisterCommand(
     "montecarlo",
-    {kUsage,
+    {kMontecarloUsage,
      "Is the covariance the jobs report honest? --draw simulator (default): whole datasets drawn again from "
      "the simulator that made the jobs' one dataset (seeds S .. S+K-1: a new truth, poses, the sensors' own "
      "errors; the dataset.json records its simulation recipe), each calibrated as the job says; per job the "

@@ -19,7 +19,7 @@
 namespace calib::cli {
 namespace {
 
-constexpr const char* kUsage = "calib plan PLAN.json --out DIR [--noplots] [--quiet]";
+constexpr const char* kPlanUsage = "calib plan PLAN.json --out DIR [--noplots] [--quiet]";
 
 // The table's values in one unit, µm when every one is below 1 mm; NaN: "n/a".
 struct TableUnit {
@@ -107,9 +107,9 @@ int PlanCommand(const std::vector<std::string>& args) {
   return 0;
 }
 
-const bool kRegistered = RegisterCommand(
+const bool kPlanRegistered = RegisterCommand(
     "plan",
-    {kUsage,
+    {kPlanUsage,
      "How many poses, and which, before touching the robot: candidate configurations within the joint "
      "limits and the plan's workspace box (simulated measurements of the plan's tracker scenario), the "
      "identifiable parameters of the plan's free set, for each of the plan's numbers of poses a greedy and "

@@ -21,7 +21,7 @@
 namespace calib::cli {
 namespace {
 
-constexpr const char* kUsage = "calib run JOB.json --out DIR [--noplots] [--quiet]";
+constexpr const char* kRunUsage = "calib run JOB.json --out DIR [--noplots] [--quiet]";
 
 // No start converged: why each ended, exit 1.
 int ReportNoConvergence(const std::string& job_file, const calib::RunResult& result) {
@@ -141,9 +141,9 @@ int RunJob(const std::vector<std::string>& args) {
   return PlausibilityExit(notes.plausibility, reporter);
 }
 
-const bool kRegistered =
+const bool kRunRegistered =
     RegisterCommand("run",
-                    {kUsage,
+                    {kRunUsage,
                      "Run a calibration job: load the robot and datasets, check identifiability (a loud "
                      "warning when rank-deficient; \"identifiability\": {\"auto_fix\": true} fixes the "
                      "dependent values), solve from every start, analyse the solution, check it on the job's "

@@ -25,10 +25,11 @@ DEFINE_string(criterion,
 namespace calib::cli {
 namespace {
 
-constexpr const char* kUsage = "calib select-poses JOB.json --out DIR [--count N] [--criterion O1|O3|O4] [--quiet]";
+constexpr const char* kSelectPosesUsage =
+    "calib select-poses JOB.json --out DIR [--count N] [--criterion O1|O3|O4] [--quiet]";
 
 // --count (checked before the job loads) and --criterion.
-calib::PoseSelectionOptions OptionsFromFlags() {
+calib::PoseSelectionOptions PoseSelectionFromFlags() {
   calib::PoseSelectionOptions o;
   o.count = FLAGS_count;
   const std::optional<calib::PoseCriterion> criterion = calib::PoseCriterionNames().Find(FLAGS_criterion);
@@ -81,7 +82,7 @@ nlohmann::json SelectionReport(const std::string& job_file,
 
 int SelectPosesCommand(const std::vector<std::string>& args) {
   RequireRange("count", FLAGS_count, 1, 1000000, "");
-  const calib::PoseSelectionOptions o = OptionsFromFlags();  // a bad --criterion before any work
+  const calib::PoseSelectionOptions o = PoseSelectionFromFlags();  // a bad --criterion before any work
   StderrReporter reporter;
   const calib::CalibrationProblem job = calib::LoadJob(args[0], reporter);
   calib::OutputFolder out(FLAGS_out, "select-poses", /*dataset=*/true);
@@ -104,9 +105,9 @@ int SelectPosesCommand(const std::vector<std::string>& args) {
   return 0;
 }
 
-const bool kRegistered =
+const bool kSelectPosesRegistered =
     RegisterCommand("select-poses",
-                    {kUsage,
+                    {kSelectPosesUsage,
                      "Choose N of the job's dataset samples that maximise an observability index of the "
                      "identifiable parameters (greedy addition, then exchange; determinant-lemma and "
                      "Woodbury updates for O1). Writes the subset as a dataset (DIR/dataset.json, "

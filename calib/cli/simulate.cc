@@ -63,7 +63,7 @@ bool RegisterScenarioFlags(const std::string& scenario, ScenarioFlags flags) {
 
 namespace {
 
-constexpr const char* kUsage = "calib simulate --out DIR [--scenario NAME] [--robot FILE] [options]";
+constexpr const char* kSimulateUsage = "calib simulate --out DIR [--scenario NAME] [--robot FILE] [options]";
 
 // An unknown --scenario, or the flags of another scenario, are refused rather
 // than silently ignored.
@@ -128,7 +128,7 @@ int SimulateRegistered(const std::string& name,
 int Simulate(const std::vector<std::string>& args) {
   if (const std::string problem = ArgumentProblem(args, {0, 0, "positional arguments (only flags)", {kOutFolder}});
       !problem.empty()) {
-    return UsageError(problem, kUsage);
+    return UsageError(problem, kSimulateUsage);
   }
   CheckScenarioFlags();
   const ScenarioFlags& declared = FlagsOf(FLAGS_scenario);
@@ -147,9 +147,9 @@ std::vector<const char*> SimulateFlags() {
   return flags;
 }
 
-const bool kRegistered = RegisterCommand(
+const bool kSimulateRegistered = RegisterCommand(
     "simulate",
-    {kUsage,
+    {kSimulateUsage,
      "Simulate a dataset from a true robot perturbed from the nominal one. --scenario "
      "self_touch (Roncone et al. 2014): the self-touch solver, noisy encoders and activated-taxel "
      "positions; hand_eye (the JPL hand-eye study): cube placements sensed by the stereo head; planar: a "

@@ -12,17 +12,17 @@ DEFINE_double(stretch_factor, 1.0, "hand_eye: size of the cable stretch of the t
 namespace calib::cli {
 namespace {
 
-nlohmann::json OptionsFromFlags() {
+nlohmann::json HandEyeOptionsFromFlags() {
   RequireRange("compliance_factor", FLAGS_compliance_factor, 0, 100, "");
   RequireRange("stretch_factor", FLAGS_stretch_factor, 0, 100, "");
   return {{"compliance_factor", FLAGS_compliance_factor}, {"stretch_factor", FLAGS_stretch_factor}};
 }
 
-const bool kRegistered = RegisterScenarioFlags("hand_eye",
-                                               {{std::begin(kHandEyeFlags), std::end(kHandEyeFlags)},
-                                                OptionsFromFlags,
-                                                /*counts=*/false,
-                                                /*announce=*/false});
+const bool kSimulateHandEyeRegistered = RegisterScenarioFlags("hand_eye",
+                                                              {{std::begin(kHandEyeFlags), std::end(kHandEyeFlags)},
+                                                               HandEyeOptionsFromFlags,
+                                                               /*counts=*/false,
+                                                               /*announce=*/false});
 
 }  // namespace
 }  // namespace calib::cli

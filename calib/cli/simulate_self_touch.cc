@@ -27,7 +27,7 @@ DEFINE_string(touching_frame, "r_index_tip", "self_touch: the frame that touches
 namespace calib::cli {
 namespace {
 
-nlohmann::json OptionsFromFlags() {
+nlohmann::json SelfTouchOptionsFromFlags() {
   RequireRange("samples", FLAGS_samples, 1, calib::SelfTouchOptions::kMaxSamples, "");
   RequireRange("held_out", FLAGS_held_out, 0, calib::SelfTouchOptions::kMaxSamples, "");
   RequireRange("length_perturbation_m", FLAGS_length_perturbation_m, 0, 0.1, "m");
@@ -47,13 +47,14 @@ nlohmann::json OptionsFromFlags() {
 }
 
 // --samples and --held_out, then the flags of this file.
-std::vector<std::string> FlagNames() {
+std::vector<std::string> SelfTouchFlagNames() {
   std::vector<std::string> flags = {"samples", "held_out"};
   flags.insert(flags.end(), std::begin(kSelfTouchFlags), std::end(kSelfTouchFlags));
   return flags;
 }
 
-const bool kRegistered = RegisterScenarioFlags("self_touch", {FlagNames(), OptionsFromFlags, /*counts=*/true});
+const bool kSimulateSelfTouchRegistered =
+    RegisterScenarioFlags("self_touch", {SelfTouchFlagNames(), SelfTouchOptionsFromFlags, /*counts=*/true});
 
 }  // namespace
 }  // namespace calib::cli

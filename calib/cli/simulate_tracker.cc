@@ -11,7 +11,7 @@ ScenarioFlags TrackerFlags() {
   return f;
 }
 
-const bool kRegistered = RegisterScenarioFlags("tracker", TrackerFlags());
+const bool kSimulateTrackerRegistered = RegisterScenarioFlags("tracker", TrackerFlags());
 
 }  // namespace
 }  // namespace calib::cli

@@ -11,7 +11,7 @@
 namespace calib::cli {
 namespace {
 
-constexpr const char* kUsage = "calib tables RUN_DIR... [--quiet]";
+constexpr const char* kTablesUsage = "calib tables RUN_DIR... [--quiet]";
 
 int Tables(const std::vector<std::string>& args) {
   std::vector<std::string> skipped;
@@ -22,9 +22,9 @@ int Tables(const std::vector<std::string>& args) {
   return 0;
 }
 
-const bool kRegistered = RegisterCommand(
+const bool kTablesRegistered = RegisterCommand(
     "tables",
-    {kUsage,
+    {kTablesUsage,
      "Print the seed's tables from the result.json of calib run outputs: RUN_DIR is a run folder, or a folder of "
      "them (the folders directly inside it that hold a result.json, by name; others are named in a note and not "
      "read). Table II: end-effector error before/after (mean ± std over starts), with held-out and parameter error "

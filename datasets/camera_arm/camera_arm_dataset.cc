@@ -34,7 +34,7 @@ std::vector<CameraArmSample> ReadSamples(const std::filesystem::path& file,
 
 // The kind's own keys of the metadata, checked against `model`; returns the
 // reader of its sample files.
-SampleReader<CameraArmSample> ReadOwnKeys(JsonObject& meta, const RobotModel& model, CameraArmDataset* ds) {
+SampleReader<CameraArmSample> ReadCameraArmKeys(JsonObject& meta, const RobotModel& model, CameraArmDataset* ds) {
   ds->hand_frame = meta.String("hand_frame", ds->hand_frame);
   ds->camera_frame = meta.String("camera_frame", ds->camera_frame);
   Attachment from, to;
@@ -83,7 +83,7 @@ nlohmann::json StereoJson(const StereoCamera& s) {
 }
 
 CameraArmDataset LoadCameraArmDataset(const std::filesystem::path& file, const RobotModel& model) {
-  return ReadDatasetFile<CameraArmDataset>(file, "camera_arm", model, ReadOwnKeys);
+  return ReadDatasetFile<CameraArmDataset>(file, "camera_arm", model, ReadCameraArmKeys);
 }
 
 namespace {
@@ -137,7 +137,7 @@ Dataset LoadCameraArm(const DatasetSpec& spec, const RobotModel& model, Reporter
   return d;
 }
 
-const bool kRegistered = RegisterDatasetKind("camera_arm", LoadCameraArm);
+const bool kCameraArmDatasetRegistered = RegisterDatasetKind("camera_arm", LoadCameraArm);
 
 }  // namespace
 

@@ -73,7 +73,7 @@ Scenario HandEye() {
   return s;
 }
 
-const bool kRegistered = RegisterScenario("hand_eye", HandEye());
+const bool kHandEyeScenarioRegistered = RegisterScenario("hand_eye", HandEye());
 
 }  // namespace
 }  // namespace calib

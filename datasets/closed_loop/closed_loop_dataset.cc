@@ -94,7 +94,7 @@ std::vector<ContactGroup> ReadGroups(JsonObject& meta, std::vector<bool>* has_po
 }
 
 // The kind's own keys of the metadata, checked against `model`.
-ClosedLoopKeys ReadOwnKeys(JsonObject& meta, const RobotModel& model, ClosedLoopDataset* ds) {
+ClosedLoopKeys ReadClosedLoopKeys(JsonObject& meta, const RobotModel& model, ClosedLoopDataset* ds) {
   ClosedLoopKeys keys;
   ds->touched_link = meta.String("touched_link", "");
   ds->touched_frame = meta.String("touched_frame", "");
@@ -167,7 +167,8 @@ SampleColumns<ClosedLoopRow> ClosedLoopColumns(const std::vector<ContactGroup>& 
 ClosedLoopDataset LoadClosedLoopDataset(const std::filesystem::path& file, const RobotModel& model) {
   ClosedLoopDataset ds;
   ClosedLoopKeys keys;
-  ds.common = ReadDatasetMetadata(file, "closed_loop", [&](JsonObject& meta) { keys = ReadOwnKeys(meta, model, &ds); });
+  ds.common =
+      ReadDatasetMetadata(file, "closed_loop", [&](JsonObject& meta) { keys = ReadClosedLoopKeys(meta, model, &ds); });
   ds.samples = ReadRows(ds.common.samples_file, model, keys.path->Variables(), &ds.groups, keys.listed);
   StartGroupPoints(file, model, *keys.path, keys.has_point, &ds);
   ds.contact_truth = ContactTruth(file, keys.truth, ds.groups);
@@ -262,7 +263,7 @@ Dataset LoadClosedLoop(const DatasetSpec& spec, const RobotModel& model, Reporte
   return d;
 }
 
-const bool kRegistered = RegisterDatasetKind("closed_loop", LoadClosedLoop);
+const bool kClosedLoopDatasetRegistered = RegisterDatasetKind("closed_loop", LoadClosedLoop);
 
 }  // namespace
 }  // namespace calib

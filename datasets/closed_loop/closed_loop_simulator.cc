@@ -113,7 +113,7 @@ SimulatedData Run(const RobotModel& nominal, const ScenarioOptions& options, Rep
   });
 }
 
-const bool kRegistered = RegisterScenario(
+const bool kClosedLoopSimulatorRegistered = RegisterScenario(
     "closed_loop",
     {"the iCub holds a contact (right index finger on the left forearm's skin) while its arms move; --samples "
      "contacts x configurations; options: configurations, contact_sigma_m, known_contacts, touched_link, "

@@ -72,7 +72,7 @@ namespace {
 
 // The kind's own keys of the metadata, checked against `model`; returns the
 // reader of its sample files.
-SampleReader<PlanarTouch> ReadOwnKeys(JsonObject& meta, const RobotModel& model, PlanarDataset* ds) {
+SampleReader<PlanarTouch> ReadPlanarKeys(JsonObject& meta, const RobotModel& model, PlanarDataset* ds) {
   ds->frame = meta.String("frame");
   ds->reference_frame = meta.String("reference_frame", ds->reference_frame);
   std::shared_ptr<const KinematicPath> path;
@@ -113,7 +113,7 @@ SampleColumns<PlanarTouch> PlanarColumns(const std::vector<Plane>& planes) {
 }
 
 PlanarDataset LoadPlanarDataset(const std::filesystem::path& file, const RobotModel& model) {
-  return ReadDatasetFile<PlanarDataset>(file, "planar", model, ReadOwnKeys);
+  return ReadDatasetFile<PlanarDataset>(file, "planar", model, ReadPlanarKeys);
 }
 
 nlohmann::json PlanesJson(const std::vector<Plane>& planes) {
@@ -147,7 +147,7 @@ Dataset LoadPlanar(const DatasetSpec& spec, const RobotModel& model, Reporter& r
   return d;
 }
 
-const bool kRegistered = RegisterDatasetKind("planar", LoadPlanar);
+const bool kPlanarDatasetRegistered = RegisterDatasetKind("planar", LoadPlanar);
 
 }  // namespace
 }  // namespace calib

@@ -222,7 +222,7 @@ SimulatedData RunPlanar(const RobotModel& nominal, const ScenarioOptions& option
   });
 }
 
-const bool kRegistered = RegisterScenario(
+const bool kPlanarSimulatorRegistered = RegisterScenario(
     "planar",
     {"a probe touching planes (a table and two walls of a corner) on a robot with a frame the planes are "
      "given in; options: frame, reference_frame, planes, touch, frame_translation_m, frame_rotation_rad, "

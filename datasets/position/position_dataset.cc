@@ -27,7 +27,7 @@ constexpr const char* kSetupHint =
 
 // The kind's own keys of the metadata, checked against `model`; returns the
 // reader of its sample files.
-SampleReader<PositionSample> ReadOwnKeys(JsonObject& meta, const RobotModel& model, PositionDataset* ds) {
+SampleReader<PositionSample> ReadPositionKeys(JsonObject& meta, const RobotModel& model, PositionDataset* ds) {
   ds->frame = meta.String("frame");
   ds->reference_frame = meta.String("reference_frame", "root");
   Attachment from, to;
@@ -58,7 +58,7 @@ SampleColumns<PositionSample> PositionColumns() {
 }
 
 PositionDataset LoadPositionDataset(const std::filesystem::path& file, const RobotModel& model) {
-  return ReadDatasetFile<PositionDataset>(file, "position", model, ReadOwnKeys);
+  return ReadDatasetFile<PositionDataset>(file, "position", model, ReadPositionKeys);
 }
 
 namespace {
@@ -75,7 +75,7 @@ Dataset LoadPosition(const DatasetSpec& spec, const RobotModel& model, Reporter&
                        PositionColumns());
 }
 
-const bool kRegistered = RegisterDatasetKind("position", LoadPosition);
+const bool kPositionDatasetRegistered = RegisterDatasetKind("position", LoadPosition);
 
 }  // namespace
 

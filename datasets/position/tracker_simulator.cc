@@ -505,7 +505,7 @@ SimulatedData RunTracker(const RobotModel& robot, const ScenarioOptions& options
       });
 }
 
-const bool kRegistered = RegisterScenario(
+const bool kTrackerSimulatorRegistered = RegisterScenario(
     "tracker",
     {"a laser tracker a few metres away measuring a reflector on the flange, its registration and the "
      "reflector offset unknown; options: frame, reference_frame, reflector_parent, reflector_xyz, noise_m, "

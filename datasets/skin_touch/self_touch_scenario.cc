@@ -75,7 +75,7 @@ SimulatedData Run(const RobotModel& nominal, const ScenarioOptions& options, Rep
   });
 }
 
-const bool kRegistered = RegisterScenario(
+const bool kSelfTouchScenarioRegistered = RegisterScenario(
     "self_touch",
     {"seed 000: the iCub touches its left forearm's skin with its right index finger (the self-touch solver, noisy "
      "encoders, the activated taxels); options: touched_link, touching_frame, length_perturbation_m, "

@@ -230,7 +230,7 @@ TaxelNoise ReadTaxelNoise(JsonObject n) {
 
 // The kind's own keys of the metadata, checked against `model`; returns the
 // reader of its sample files.
-SampleReader<SkinTouchSample> ReadOwnKeys(JsonObject& meta, const RobotModel& model, SkinTouchDataset* ds) {
+SampleReader<SkinTouchSample> ReadSkinTouchKeys(JsonObject& meta, const RobotModel& model, SkinTouchDataset* ds) {
   ds->touched_link = meta.String("touched_link");
   ds->touching_frame = meta.String("touching_frame");
   const int touched = model.JointIndex(ds->touched_link);
@@ -277,7 +277,7 @@ SampleColumns<SkinTouchSample> SkinTouchColumns() {
 }
 
 SkinTouchDataset LoadSkinTouchDataset(const std::filesystem::path& file, const RobotModel& model) {
-  SkinTouchDataset ds = ReadDatasetFile<SkinTouchDataset>(file, "skin_touch", model, ReadOwnKeys);
+  SkinTouchDataset ds = ReadDatasetFile<SkinTouchDataset>(file, "skin_touch", model, ReadSkinTouchKeys);
   // Touches whose taxels no contact of the contact model fires keep the
   // taxels' mean, without a covariance (held-out ones count not: only their
   // angles are used).
@@ -385,7 +385,7 @@ Dataset LoadSkinTouch(const DatasetSpec& spec, const RobotModel& model, Reporter
   return d;
 }
 
-const bool kRegistered = RegisterDatasetKind("skin_touch", LoadSkinTouch);
+const bool kSkinTouchDatasetRegistered = RegisterDatasetKind("skin_touch", LoadSkinTouch);
 
 }  // namespace
 
