@@ -77,6 +77,11 @@ configure_file(${CMAKE_BINARY_DIR}/generated/calib_version.h.tmp ${CMAKE_BINARY_
 #   models <- problems <- datasets <- engine <- analysis <- report, seeds <- cli
 set(CALIB_WARNINGS -Wall -Wextra -Wshadow)
 
+# A static library needs no other library to be built first: without this,
+# make compiles the layers one after another and one core idles at the end
+# of each.
+set(CMAKE_OPTIMIZE_DEPENDENCIES ON)
+
 add_library(calib_models STATIC
   models/base/eigen_decompositions.cc
   models/base/interrupt.cc
