@@ -87,6 +87,7 @@ add_library(calib_models STATIC
   models/base/interrupt.cc
   models/base/plausible.cc
   models/base/reporter.cc
+  models/camera_model.cc
   models/dh_conversion.cc
   models/robot_model.cc
   models/kinematic_path.cc

@@ -16,7 +16,7 @@
 
 namespace calib {
 
-enum class Unit { kMetre, kRadian };
+enum class Unit { kMetre, kRadian, kPixel, kUnitless };
 
 struct BlockInfo {
   std::string name;                      // "r_elbow", "camera.translation", "table.normal"

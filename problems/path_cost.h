@@ -31,6 +31,7 @@
 #include <Eigen/Core>
 #include <memory>
 #include <stdexcept>
+#include <type_traits>
 #include <vector>
 
 #include "models/kinematic_path.h"
@@ -38,6 +39,38 @@
 #include "problems/problem_builder.h"
 
 namespace calib {
+
+namespace kind_traits {
+template <class Kind, class = void>
+struct HasEndPoint : std::false_type {};
+template <class Kind>
+struct HasEndPoint<Kind, std::void_t<decltype(Kind::kEndPoint)>> : std::true_type {};
+
+// The point on the path's end frame that sample s measures: a kind's
+// kEndPoint member (a board's corner) or, without one, null for the frame's
+// origin.
+template <class Kind>
+const Eigen::Vector3d* EndPointOf(const typename Kind::Sample& s) {
+  if constexpr (HasEndPoint<Kind>::value) {
+    return &(s.*Kind::kEndPoint);
+  } else {
+    (void)s;
+    return nullptr;
+  }
+}
+
+// The kind's Predict; false when it says the measurement has no prediction
+// there (a point behind a camera). A Predict returning void always has one.
+template <class Kind, typename T>
+bool CallPredict(const Kind& kind, const typename Kind::Sample& s, const T* p, T const* const* own, T* h) {
+  if constexpr (std::is_same_v<decltype(kind.Predict(s, p, own, h)), bool>) {
+    return kind.Predict(s, p, own, h);
+  } else {
+    kind.Predict(s, p, own, h);
+    return true;
+  }
+}
+}  // namespace kind_traits
 
 // What one residual block needs besides the kind: the sample, its whitening
 // W, the sizes of the own blocks it reads, and the encoder prior of its
@@ -109,20 +142,25 @@ class PathMeasurementCost : public ceres::CostFunction {
       }
     }
     angle_jacobian.resize(3 * static_cast<size_t>(k));
+    const Eigen::Vector3d* end_point = kind_traits::EndPointOf<Kind>(d_.sample);
     const Eigen::Vector3d p = [&] {
-      if (!corrected) return PathPointJacobians(*d_.path, parameters, angles_, jacobians ? pointers.data() : nullptr);
+      if (!corrected) {
+        return PathPointJacobians(
+            *d_.path, parameters, angles_, jacobians ? pointers.data() : nullptr, nullptr, end_point);
+      }
       thread_local PathAngles corrected_angles;  // per thread: costs are evaluated concurrently
       corrected_angles.Assign(q_, delta);
       return PathPointJacobians(*d_.path,
                                 parameters,
                                 corrected_angles,
                                 jacobians ? pointers.data() : nullptr,
-                                want_angles ? angle_jacobian.data() : nullptr);
+                                want_angles ? angle_jacobian.data() : nullptr,
+                                end_point);
     }();
     // The value in double precision (as every other evaluation of the kind),
     // the derivatives of h from jets.
     Eigen::Matrix<double, kResiduals, 1> h;
-    d_.kind->Predict(d_.sample, p.data(), parameters + np, h.data());
+    if (!kind_traits::CallPredict(*d_.kind, d_.sample, p.data(), parameters + np, h.data())) return false;
     Eigen::Map<Eigen::Matrix<double, kResiduals, 1>> r(residuals);
     r = d_.whitening * (h - d_.measured);
     for (int j = 0; corrected && j < k; ++j) residuals[kResiduals + j] = delta[j] / d_.correction_sigma_rad;
@@ -175,7 +213,7 @@ class PathMeasurementCost : public ceres::CostFunction {
       }
     }
     Jet h[kResiduals];
-    d_.kind->Predict(d_.sample, pj, own_jets, h);
+    kind_traits::CallPredict(*d_.kind, d_.sample, pj, own_jets, h);  // it projects: the value did
     Eigen::Matrix<double, kResiduals, kLocal> dh;
     for (int i = 0; i < kResiduals; ++i) dh.row(i) = h[i].v.transpose();
     return dh;
@@ -204,9 +242,14 @@ struct PathMeasurementFunctor {
     std::vector<T> q(q_.size());
     for (size_t i = 0; i < q_.size(); ++i) q[i] = corrected ? T(q_[i]) + blocks[np + no][i] : T(q_[i]);
     const Matrix4<T> T_start_end = d_.path->template EvaluateLocal<T>(blocks, q.data());
-    const T p[3] = {T_start_end(0, 3), T_start_end(1, 3), T_start_end(2, 3)};
+    T p[3] = {T_start_end(0, 3), T_start_end(1, 3), T_start_end(2, 3)};
+    if (const Eigen::Vector3d* c = kind_traits::EndPointOf<Kind>(d_.sample)) {
+      for (int i = 0; i < 3; ++i) {
+        p[i] += T_start_end(i, 0) * (*c)[0] + T_start_end(i, 1) * (*c)[1] + T_start_end(i, 2) * (*c)[2];
+      }
+    }
     T h[kResiduals];
-    d_.kind->Predict(d_.sample, p, blocks + np, h);
+    if (!kind_traits::CallPredict(*d_.kind, d_.sample, p, blocks + np, h)) return false;
     Eigen::Matrix<T, kResiduals, 1> e;
     for (int i = 0; i < kResiduals; ++i) e[i] = h[i] - T(d_.measured[i]);
     Eigen::Map<Eigen::Matrix<T, kResiduals, 1>> r(residuals);

@@ -97,7 +97,8 @@ Eigen::Vector3d PathPointJacobians(const KinematicPath& path,
                                    const double* const* values,
                                    const PathAngles& angles,
                                    double* const* jacobians,
-                                   double* angle_jacobian) {
+                                   double* angle_jacobian,
+                                   const Eigen::Vector3d* end_point) {
   const std::vector<PathStep>& steps = path.steps();
   const size_t n = steps.size();
   // Scratch per thread: residuals are evaluated concurrently with num_threads > 1.
@@ -110,7 +111,8 @@ Eigen::Vector3d PathPointJacobians(const KinematicPath& path,
   // Backwards: u_k = M_k u_{k+1}, the end point in the frame before step k;
   // a step with values is evaluated once, with jets, giving M_k and its
   // local derivative together.
-  Eigen::Vector3d u = Eigen::Vector3d::Zero();  // the end frame's origin, in the end frame
+  // The end point in the end frame (its origin unless given).
+  Eigen::Vector3d u = end_point != nullptr ? *end_point : Eigen::Vector3d::Zero();
   for (size_t k = n; k-- > 0;) {
     const PathStep& s = steps[k];
     Eigen::Matrix4d M;

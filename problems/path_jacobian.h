@@ -34,11 +34,14 @@ struct PathAngles {
 // block_sizes()[k], row-major, or null when not wanted (jacobians itself may
 // be null: the point only). angle_jacobian, when not null: 3 x
 // Variables().size(), row-major, the derivative with respect to the path's
-// joint angles (errors in the recorded angles). Returns the point.
+// joint angles (errors in the recorded angles). end_point, when not null:
+// the point in the path's end frame [m] (a board's corner; null: the end
+// frame's origin). Returns the point.
 Eigen::Vector3d PathPointJacobians(const KinematicPath& path,
                                    const double* const* values,
                                    const PathAngles& angles,
                                    double* const* jacobians,
-                                   double* angle_jacobian = nullptr);
+                                   double* angle_jacobian = nullptr,
+                                   const Eigen::Vector3d* end_point = nullptr);
 
 }  // namespace calib

@@ -25,6 +25,7 @@
 
 #include <Eigen/Core>
 #include <algorithm>
+#include <limits>
 #include <memory>
 #include <optional>
 #include <random>
@@ -68,8 +69,10 @@ struct MeasurementKind {
 namespace sample_value {
 // A sample's measured value as a vector, whether stored as a number or a point.
 inline Eigen::Matrix<double, 1, 1> Get(double x) { return Eigen::Matrix<double, 1, 1>(x); }
+inline Eigen::Vector2d Get(const Eigen::Vector2d& x) { return x; }
 inline Eigen::Vector3d Get(const Eigen::Vector3d& x) { return x; }
 inline void Set(double* x, const Eigen::Matrix<double, 1, 1>& v) { *x = v[0]; }
+inline void Set(Eigen::Vector2d* x, const Eigen::Vector2d& v) { *x = v; }
 inline void Set(Eigen::Vector3d* x, const Eigen::Vector3d& v) { *x = v; }
 }  // namespace sample_value
 
@@ -228,19 +231,27 @@ class SampleBuilder : public ProblemBuilder {
     return out;
   }
 
-  // End-of-path position in its start frame [m]; q: all model variables.
-  Eigen::Vector3d EndPoint(const ConstBlocks& values, const std::vector<double>& q) const {
+  // End-of-path position in its start frame [m]; q: all model variables;
+  // end_point: the point in the end frame (null: its origin).
+  Eigen::Vector3d EndPoint(const ConstBlocks& values,
+                           const std::vector<double>& q,
+                           const Eigen::Vector3d* end_point = nullptr) const {
     std::vector<const double*> v;
     for (int b : path_->blocks()) v.push_back(values.model[b]);
-    return path_->Evaluate<double>(v.data(), q.data()).template topRightCorner<3, 1>();
+    const Eigen::Matrix4d T = path_->Evaluate<double>(v.data(), q.data());
+    if (end_point == nullptr) return T.template topRightCorner<3, 1>();
+    return T.template topLeftCorner<3, 3>() * *end_point + T.template topRightCorner<3, 1>();
   }
-  // What `values` predict sample s measures, h.
+  // What `values` predict sample s measures, h (NaN where the kind has no
+  // prediction: a point behind a camera).
   Value Predicted(const ConstBlocks& values, const Sample& s) const {
-    const Eigen::Vector3d p = EndPoint(values, s.q);
+    const Eigen::Vector3d p = EndPoint(values, s.q, kind_traits::EndPointOf<Kind>(s));
     std::vector<const double*> own;
     for (int o : kind_->OwnBlocksOf(s)) own.push_back(values.own[o]);
     Value h;
-    kind_->Predict(s, p.data(), own.data(), h.data());
+    if (!kind_traits::CallPredict(*kind_, s, p.data(), own.data(), h.data())) {
+      h.setConstant(std::numeric_limits<double>::quiet_NaN());
+    }
     return h;
   }
   static Value Measured(const Sample& s) { return sample_value::Get(s.*Kind::kMeasured); }

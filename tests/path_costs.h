@@ -64,15 +64,17 @@ inline std::unique_ptr<ceres::CostFunction> ContactCost(std::shared_ptr<const Ki
 }
 
 // GradientChecker's probe of `cost` at `params`: the largest |J| and the
-// largest gap to central numeric differences, over every block. (Probe's own
+// largest gap to numeric differences (GradientChecker's are Ridders'
+// extrapolations, first step and tolerances from `options`), over every block. (Probe's own
 // verdict is relative per entry and fails on entries that are zero up to
 // round-off; the tests compare `worst` absolutely against `scale`.)
-inline ceres::GradientChecker::ProbeResults ProbeAgainstNumeric(ceres::CostFunction& cost,
-                                                                const std::vector<const double*>& params,
-                                                                double* scale,
-                                                                double* worst) {
-  ceres::GradientChecker checker(
-      &cost, static_cast<const std::vector<const ceres::Manifold*>*>(nullptr), ceres::NumericDiffOptions());
+inline ceres::GradientChecker::ProbeResults ProbeAgainstNumeric(
+    ceres::CostFunction& cost,
+    const std::vector<const double*>& params,
+    double* scale,
+    double* worst,
+    const ceres::NumericDiffOptions& options = ceres::NumericDiffOptions()) {
+  ceres::GradientChecker checker(&cost, static_cast<const std::vector<const ceres::Manifold*>*>(nullptr), options);
   ceres::GradientChecker::ProbeResults results;
   checker.Probe(params.data(), 1e-7, &results);
   *scale = *worst = 0;
