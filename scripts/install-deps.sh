@@ -5,12 +5,13 @@
 # coinor-libipopt-dev the optional IPOPT bench target (found through pkgconf's
 # pkg-config); chromium renders
 # report.html in a test; liburdfdom-dev reads URDF robot models; mkdocs builds
-# the user guide (docs/), which a test builds to find broken links.
+# the user guide (docs/), which a test builds to find broken links; libopencv-dev
+# is the hand-eye peer of the pixel kind's test (cv::calibrateHandEye).
 set -euo pipefail
 packages=(build-essential cmake libceres-dev libeigen3-dev libsuitesparse-dev libgflags-dev
           libgoogle-glog-dev nlohmann-json3-dev libgtest-dev libbenchmark-dev python3
           python3-numpy python3-scipy coinor-libipopt-dev pkgconf chromium libnanoflann-dev liburdfdom-dev
-          mkdocs)
+          mkdocs libopencv-dev)
 missing=()
 for p in "${packages[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")

@@ -33,6 +33,12 @@ foreach(source ${CALIB_TEST_SOURCES})
   endif()
 endforeach()
 
+# The hand-eye peer: OpenCV's calibrateHandEye and solvePnP (Debian's
+# libopencv-dev) on the same detections as the engine's pixel kind.
+find_package(OpenCV REQUIRED COMPONENTS core calib3d)
+target_include_directories(hand_eye_peer_test SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
+target_link_libraries(hand_eye_peer_test PRIVATE opencv_core opencv_calib3d)
+
 # The dependency direction of the includes (models <- problems <- datasets <-
 # engine <- analysis <- report, seeds <- cli), and a negative control.
 find_package(Python3 COMPONENTS Interpreter REQUIRED)

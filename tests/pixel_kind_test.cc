@@ -3,9 +3,10 @@
 // and numeric differences (with the board's corners off the end frame's
 // origin and the intrinsics free); what one view determines (only the
 // camera's pose relative to the board: 6 of the 12 values of the mount and
-// the board); the mount and the board recovered exactly from exact pixels and
-// within their predicted std from noisy ones; and the points that do not
-// project, named.
+// the board); the mount and the board recovered exactly from exact pixels,
+// within their predicted std from noisy ones, and spread over redrawn noise
+// as the covariance predicts; and the points that do not project, named.
+// The scene is tests/eye_in_hand_scene.h.
 #include <ceres/gradient_checker.h>
 #include <gtest/gtest.h>
 
@@ -17,10 +18,9 @@
 #include "calib/analysis/analysis.h"
 #include "calib/analysis/monte_carlo.h"
 #include "calib/engine/job.h"
-#include "datasets/io/robot_io.h"
-#include "datasets/simulators/inverse_kinematics.h"
 #include "models/base/errors.h"
 #include "problems/camera/pixel_kind.h"
+#include "tests/eye_in_hand_scene.h"
 #include "tests/monte_carlo_check.h"
 #include "tests/path_costs.h"
 #include "tests/test_util.h"
@@ -28,126 +28,11 @@
 namespace calib {
 namespace {
 
-using test::Source;
-
-constexpr int kColumns = 9, kRows = 6;
-constexpr double kSquareM = 0.03;
-
-Eigen::Matrix4d Pose(const Eigen::Vector3d& t, const Eigen::Matrix3d& R) {
-  Eigen::Matrix4d T = Eigen::Matrix4d::Identity();
-  T.topLeftCorner<3, 3>() = R;
-  T.topRightCorner<3, 1>() = t;
-  return T;
-}
-
-CameraIntrinsics Intrinsics() {
-  CameraIntrinsics c;
-  c.fx = 900;
-  c.fy = 905;
-  c.cx = 642;
-  c.cy = 481;
-  c.distortion = {-0.21, 0.08, 0.0007, -0.0004, -0.01};
-  return c;
-}
-
-// The UR5 with a camera on its flange and a board on the table; `offset`
-// moves both away from their nominal poses (the truth of a simulation).
-RobotModel EyeInHandUr5(double offset) {
-  RobotModel m = LoadRobotModel(Source("models/robots/ur5_probe.json"));
-  Frame camera;
-  camera.name = "camera";
-  camera.parent_joint = 5;
-  camera.SetTransform(Pose(Eigen::Vector3d(0.0 + offset, 0.06 - 0.5 * offset, 0.04 + 0.7 * offset),
-                           Eigen::AngleAxisd(0.1 + 2 * offset, Eigen::Vector3d(0.2, 0.1, 1.0).normalized())
-                               .toRotationMatrix()));
-  Frame board;
-  board.name = "board";
-  board.parent_joint = -1;
-  board.SetTransform(Pose(Eigen::Vector3d(-0.52 - offset, -0.18 + 0.8 * offset, 0.0 + 0.3 * offset),
-                          Eigen::AngleAxisd(-1.5 * offset, Eigen::Vector3d(0.3, -0.2, 1.0).normalized())
-                              .toRotationMatrix()));
-  m.frames.push_back(camera);
-  m.frames.push_back(board);
-  std::string error;
-  if (!m.Finalize(&error)) ADD_FAILURE() << error;
-  return m;
-}
-
-std::vector<Eigen::Vector3d> Corners() {
-  std::vector<Eigen::Vector3d> out;
-  for (int r = 0; r < kRows; ++r) {
-    for (int c = 0; c < kColumns; ++c) out.emplace_back(c * kSquareM, r * kSquareM, 0.0);
-  }
-  return out;
-}
-
-// `n` configurations that put the camera above the board looking at its
-// centre, from around it and rolled, found by IK on `model`.
-std::vector<std::vector<double>> Views(const RobotModel& model, int n, uint64_t seed) {
-  IkSetup setup{*FramePath(model, "root", "camera"), {0, 1, 2, 3, 4, 5}, {0, -M_PI / 2, M_PI / 2, -M_PI / 2, -M_PI / 2, 0}};
-  const Eigen::Vector3d centre(-0.40, -0.105, 0.0);
-  std::mt19937_64 rng(seed);
-  std::uniform_real_distribution<double> lateral(-0.15, 0.15), height(0.28, 0.42), roll(-0.6, 0.6);
-  std::vector<std::vector<double>> out;
-  for (int attempt = 0; attempt < 20 * n && static_cast<int>(out.size()) < n; ++attempt) {
-    const Eigen::Vector3d at = centre + Eigen::Vector3d(lateral(rng), lateral(rng), height(rng));
-    const Eigen::Vector3d z = (centre - at).normalized();
-    const Eigen::Vector3d x0 = z.cross(Eigen::Vector3d::UnitY()).normalized();
-    const Eigen::Vector3d x = Eigen::AngleAxisd(roll(rng), z) * x0;
-    Eigen::Matrix3d R;
-    R << x, z.cross(x), z;
-    const IkResult ik = SolvePose(model, setup, at, R, IkOptions());
-    if (ik.success) out.push_back(ik.q);
-  }
-  EXPECT_EQ(static_cast<int>(out.size()), n) << "views found by IK";
-  return out;
-}
-
-// Every corner of every view as `truth` sees it, with noise of `sigma_px`
-// (0: exact); corners outside the image are not seen.
-std::vector<PixelSample> Observe(const RobotModel& truth,
-                                 const std::vector<std::vector<double>>& views,
-                                 double sigma_px,
-                                 uint64_t seed) {
-  const CameraIntrinsics camera = Intrinsics();
-  const std::shared_ptr<const KinematicPath> path = FramePath(truth, "camera", "board");
-  std::mt19937_64 rng(seed);
-  std::normal_distribution<double> noise(0.0, sigma_px > 0 ? sigma_px : 1.0);
-  std::vector<PixelSample> out;
-  for (const std::vector<double>& q : views) {
-    const Eigen::Matrix4d T = path->Evaluate(truth, q.data());
-    for (const Eigen::Vector3d& c : Corners()) {
-      Eigen::Vector2d uv;
-      if (!ProjectPoint(camera, T.topLeftCorner<3, 3>() * c + T.topRightCorner<3, 1>(), &uv)) continue;
-      if (uv[0] < 0 || uv[1] < 0 || uv[0] > camera.width || uv[1] > camera.height) continue;
-      PixelSample s;
-      s.q = q;
-      s.point = c;
-      s.pixel = uv;
-      if (sigma_px > 0) s.pixel += Eigen::Vector2d(noise(rng), noise(rng));
-      s.noise = NoiseModel::Isotropic(sigma_px > 0 ? sigma_px : 0.3, 2);
-      out.push_back(s);
-    }
-  }
-  return out;
-}
-
-// An eye-in-hand problem on the nominal model: the camera's mount and the
-// board's pose free, the truth known.
-CalibrationProblem HandEyeProblem(int views, double sigma_px, uint64_t seed) {
-  const RobotModel nominal = EyeInHandUr5(0.0), truth = EyeInHandUr5(0.01);
-  std::vector<PixelSample> samples = Observe(truth, Views(truth, views, seed), sigma_px, seed + 100);
-  Dataset d = InMemoryDataset(
-      "board",
-      MakePixelBuilder(FramePath(nominal, "camera", "board"), "cam", Intrinsics(), std::move(samples), LossOptions()));
-  d.truth = std::make_shared<RobotModel>(truth);
-  d.own_truth = {Intrinsics().Focal(), Intrinsics().Distortion()};
-  CalibrationProblem problem = MakeProblem(std::make_shared<RobotModel>(nominal), {d});
-  for (const char* frame : {"camera", "board"}) {
-    for (const Coordinate& c : MatchParameters(problem.layout, frame)) problem.parameters.free[c.block][c.index] = true;
-  }
-  return problem;
-}
+using test::EyeInHandUr5;
+using test::HandEyeProblem;
+using test::Intrinsics;
+using test::Observe;
+using test::Views;
 
 std::unique_ptr<ceres::CostFunction> PixelCost(std::shared_ptr<const KinematicPath> path,
                                                const PixelSample& s,
