@@ -27,13 +27,6 @@ namespace calib::test {
 constexpr int kColumns = 9, kRows = 6;
 constexpr double kSquareM = 0.03;
 
-inline Eigen::Matrix4d Pose(const Eigen::Vector3d& t, const Eigen::Matrix3d& R) {
-  Eigen::Matrix4d T = Eigen::Matrix4d::Identity();
-  T.topLeftCorner<3, 3>() = R;
-  T.topRightCorner<3, 1>() = t;
-  return T;
-}
-
 inline CameraIntrinsics Intrinsics() {
   CameraIntrinsics c;
   c.fx = 900;
@@ -51,15 +44,15 @@ inline RobotModel EyeInHandUr5(double offset) {
   Frame camera;
   camera.name = "camera";
   camera.parent_joint = 5;
-  camera.SetTransform(Pose(Eigen::Vector3d(0.0 + offset, 0.06 - 0.5 * offset, 0.04 + 0.7 * offset),
-                           Eigen::AngleAxisd(0.1 + 2 * offset, Eigen::Vector3d(0.2, 0.1, 1.0).normalized())
-                               .toRotationMatrix()));
+  camera.SetTransform((Eigen::Translation3d(0.0 + offset, 0.06 - 0.5 * offset, 0.04 + 0.7 * offset) *
+                       Eigen::AngleAxisd(0.1 + 2 * offset, Eigen::Vector3d(0.2, 0.1, 1.0).normalized()))
+                          .matrix());
   Frame board;
   board.name = "board";
   board.parent_joint = -1;
-  board.SetTransform(Pose(Eigen::Vector3d(-0.52 - offset, -0.18 + 0.8 * offset, 0.0 + 0.3 * offset),
-                          Eigen::AngleAxisd(-1.5 * offset, Eigen::Vector3d(0.3, -0.2, 1.0).normalized())
-                              .toRotationMatrix()));
+  board.SetTransform((Eigen::Translation3d(-0.52 - offset, -0.18 + 0.8 * offset, 0.0 + 0.3 * offset) *
+                      Eigen::AngleAxisd(-1.5 * offset, Eigen::Vector3d(0.3, -0.2, 1.0).normalized()))
+                         .matrix());
   Frame flange;  // the frame after the last joint: the robot's pose, as a controller reports it
   flange.name = "flange";
   flange.parent_joint = 5;

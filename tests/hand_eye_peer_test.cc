@@ -16,6 +16,7 @@
 #include <cstdio>
 #include <map>
 #include <opencv2/calib3d.hpp>
+#include <opencv2/core/eigen.hpp>
 #include <string>
 #include <vector>
 
@@ -37,19 +38,10 @@ MountError ErrorOf(const Eigen::Matrix4d& estimate, const Eigen::Matrix4d& truth
   return e;
 }
 
+// OpenCV's copies between its matrices and Eigen's (opencv2/core/eigen.hpp).
 cv::Mat ToCv(const Eigen::MatrixXd& m) {
-  cv::Mat out(static_cast<int>(m.rows()), static_cast<int>(m.cols()), CV_64F);
-  for (int r = 0; r < m.rows(); ++r) {
-    for (int c = 0; c < m.cols(); ++c) out.at<double>(r, c) = m(r, c);
-  }
-  return out;
-}
-
-Eigen::MatrixXd ToEigen(const cv::Mat& m) {
-  Eigen::MatrixXd out(m.rows, m.cols);
-  for (int r = 0; r < m.rows; ++r) {
-    for (int c = 0; c < m.cols; ++c) out(r, c) = m.at<double>(r, c);
-  }
+  cv::Mat out;
+  cv::eigen2cv(m, out);
   return out;
 }
 
@@ -104,8 +96,12 @@ Eigen::Matrix4d OpenCvMount(const RobotModel& truth,
   cv::Mat R, t;
   cv::calibrateHandEye(R_gripper2base, t_gripper2base, R_target2cam, t_target2cam, R, t, method);
   Eigen::Matrix4d X = Eigen::Matrix4d::Identity();
-  X.topLeftCorner<3, 3>() = ToEigen(R);
-  X.topRightCorner<3, 1>() = ToEigen(t);
+  Eigen::Matrix3d rotation;
+  Eigen::Vector3d translation;
+  cv::cv2eigen(R, rotation);
+  cv::cv2eigen(t, translation);
+  X.topLeftCorner<3, 3>() = rotation;
+  X.topRightCorner<3, 1>() = translation;
   return X;
 }
 
